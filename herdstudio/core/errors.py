@@ -1,0 +1,74 @@
+"""Typed errors of the headless core.
+
+Every error a user can cause (a bad file, too few snapshots, an empty mask) is a
+``HerdstudioError`` whose message says what is wrong and what to do about it; the CLI
+prints it as one line and exits with code 2, the GUI shows it in a dialog.
+"""
+
+from __future__ import annotations
+
+
+class HerdstudioError(Exception):
+    """Base of every error the user can act on."""
+
+
+class Cancelled(HerdstudioError):
+    """Raised from a ``progress`` callback to stop long work; nothing is changed."""
+
+
+class ImageError(HerdstudioError):
+    """An image file that cannot be read, or holds no usable image."""
+
+
+class MaskError(HerdstudioError):
+    """A mask that is empty, too small, or otherwise unusable for the method."""
+
+
+class OrderingError(HerdstudioError):
+    """The snapshots cannot be ordered (too few, all identical, bad distance matrix)."""
+
+
+class TemplateError(HerdstudioError):
+    """A skeleton template that is malformed (no root, a cycle, a zero-length bone...)."""
+
+
+class FitError(HerdstudioError):
+    """A skeleton cannot be fitted (bad view axis, empty target...)."""
+
+
+class LinkError(HerdstudioError):
+    """Two views' cycles cannot be linked."""
+
+
+class ExportError(HerdstudioError):
+    """An export cannot be written."""
+
+
+class ProjectError(HerdstudioError):
+    """A project folder that cannot be loaded or saved.
+
+    ``file`` is the path of the offending file and ``field`` the JSON path inside it
+    (e.g. ``snapshots[3].mask``); both appear in the message.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, field: str | None = None):
+        self.file = file
+        self.field = field
+        where = ", ".join(part for part in (file, field and f"field {field}") if part)
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+class ProjectFormatError(ProjectError):
+    """project.json is not valid JSON, or a field has the wrong type or range."""
+
+
+class ProjectVersionError(ProjectError):
+    """The project was written by a newer herdstudio (or has an unknown version)."""
+
+
+class ProjectReferenceError(ProjectError):
+    """An id refers to a view or snapshot that does not exist, or ids are duplicated."""
+
+
+class ProjectFileError(ProjectError):
+    """A referenced file is missing, unreadable, or lies outside the project folder."""

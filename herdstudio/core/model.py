@@ -1,0 +1,263 @@
+"""The data types of a herdstudio project, and the conventions every module follows.
+
+Conventions
+-----------
+============  =========================================  =====================
+data          dtype and shape                            names
+============  =========================================  =====================
+image         uint8 (H, W, 3) RGB or (H, W, 4) RGBA      ``image``
+mask          bool (H, W), True = the animal             ``mask``
+point set     float64 (N, 2) in (x, y): x right, y down  names end in ``_xy``
+bounding box  (x, y, w, h) int pixels in the photo        ``bbox``
+quaternion    (w, x, y, z) float, unit length            ``q`` / ``pose``
+============  =========================================  =====================
+
+(x, y) matches OpenCV contours and Qt scene coordinates; where a scikit-image routine
+wants (row, col), convert inside the function and name the result ``*_rc``.
+
+Values (``View``, ``Snapshot``, results) are frozen: an edit builds a new value with
+``dataclasses.replace`` and swaps it in, which makes undo a swap of references. ``Project``
+is the one mutable container. Every computed result carries ``inputs``, a fingerprint of
+what it was computed from, so that a stale result is recomputed, never silently reused.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+Progress = Callable[[int, int], None]
+"""``progress(done, total)``; it may raise ``errors.Cancelled`` to stop the work."""
+
+RngLike = np.random.Generator | int | None
+
+NAMED_AXES = ("side", "top", "front")
+ViewAxis = str | tuple[float, float, float]
+"""One of ``NAMED_AXES`` or a custom viewing direction as a 3-vector."""
+
+CycleKind = Literal["half", "full"]
+
+
+def as_rng(rng: RngLike) -> np.random.Generator:
+    """A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy)."""
+    return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+
+
+def _frozen_array(array: np.ndarray) -> np.ndarray:
+    array = np.asarray(array)
+    if array.flags.writeable:
+        array = array.copy()
+        array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class View:
+    """One source photo of the herd, seen along one axis, fitted with one template.
+
+    ``image`` is a path relative to the project folder (``images/...``); in a project
+    that was never saved it may be an absolute path, and saving copies the file in.
+    ``template`` is a built-in template name or a project-relative path to a JSON file.
+    """
+
+    id: str
+    image: str
+    axis: ViewAxis = "side"
+    template: str = "quadruped"
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Snapshot:
+    """One animal cut out of a view's photo.
+
+    ``mask`` covers exactly ``bbox`` (``mask.shape == (h, w)``), so a 24-megapixel photo
+    with twenty animals does not keep twenty photo-sized masks. ``flipped`` mirrors the
+    animal horizontally so it faces the herd's heading; ``excluded`` keeps it out of the
+    ordering without deleting it.
+    """
+
+    id: str
+    view: str
+    mask: np.ndarray
+    bbox: tuple[int, int, int, int]
+    flipped: bool = False
+    excluded: bool = False
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        mask = np.asarray(self.mask)
+        if mask.ndim != 2 or mask.dtype != bool:
+            raise ValueError(f"snapshot {self.id!r}: mask must be a 2-D bool array")
+        x, y, w, h = (int(v) for v in self.bbox)
+        if mask.shape != (h, w):
+            raise ValueError(
+                f"snapshot {self.id!r}: mask shape {mask.shape} does not match bbox {w}x{h}"
+            )
+        object.__setattr__(self, "bbox", (x, y, w, h))
+        object.__setattr__(self, "mask", _frozen_array(mask))
+
+    def oriented_mask(self) -> np.ndarray:
+        """The mask as the method sees it: mirrored when ``flipped``."""
+        return self.mask[:, ::-1] if self.flipped else self.mask
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Distances:
+    """The shape-distance matrix of a view's snapshots, rows in ``snapshot_ids`` order."""
+
+    snapshot_ids: tuple[str, ...]
+    matrix: np.ndarray
+    inputs: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "snapshot_ids", tuple(self.snapshot_ids))
+        object.__setattr__(self, "matrix", _frozen_array(np.asarray(self.matrix, np.float64)))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Cycle:
+    """A view's motion cycle: snapshot ids in playing order.
+
+    A ``"half"`` cycle is an open path from one extreme to the other (played back and
+    forth); a ``"full"`` cycle is closed (the last frame is followed by the first).
+    ``terms`` holds the cost's parts ``{"Cs", "Cu", "Cd"}``.
+    """
+
+    view: str
+    order: tuple[str, ...]
+    kind: CycleKind
+    cost: float
+    terms: Mapping[str, float]
+    outliers: tuple[str, ...]
+    extremes: tuple[str, str]
+    inputs: str
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Fit:
+    """A template skeleton fitted to one snapshot.
+
+    ``pose`` maps each joint name to its local rotation (w, x, y, z); ``placement`` holds
+    the 2-D mapping onto the photo (``tx``, ``ty``, ``scale``, ``flip``). ``locked``
+    joints keep their rotation when the rest is refitted; ``manual`` marks a hand edit.
+    """
+
+    snapshot_id: str
+    template: str
+    pose: Mapping[str, tuple[float, float, float, float]]
+    placement: Mapping[str, float]
+    iou: float
+    inputs: str
+    locked: tuple[str, ...] = ()
+    manual: bool = False
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Link:
+    """How the cycles of two views play in sync (report §4.1).
+
+    Frame ``i`` of view ``views[0]`` pairs with frame ``pairs[i][1]`` of ``views[1]``
+    after both cycles are made full and resampled to a common length; ``costs[s]`` is
+    Eq. 7 for shift ``s`` (in the chosen direction).
+    """
+
+    views: tuple[str, str]
+    shift: int
+    reversed: bool
+    costs: tuple[float, ...]
+    pairs: tuple[tuple[int, int], ...]
+    inputs: str
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class OrderingConstraints:
+    """What the user fixed by hand for one view's ordering; the optimizer respects it.
+
+    ``extremes`` forces the two extremal nodes; ``pinned`` is a partial order: these
+    snapshot ids must appear in the cycle, in this relative order.
+    """
+
+    extremes: tuple[str, str] | None = None
+    pinned: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class Parameters:
+    """Tuning parameters of every step, saved with the project."""
+
+    points: int = 100
+    shape_method: str = "herdstudio"
+    shape_cost: str = "euclidean"
+    rotation_invariant: bool = False
+    lambda1: float = 2.5
+    lambda2: float = 0.5
+    outlier_c: float = 2.0
+    cycle: str = "auto"
+    optimizer: str = "default"
+    seed: int = 0
+    fit_method: str = "default"
+    fps: float = 12.0
+    feather: float = 1.0
+    match_colors: bool = False
+
+
+@dataclass(eq=False)
+class Project:
+    """The one mutable container: views, snapshots, parameters and computed results.
+
+    ``folder`` is where the project was loaded from or last saved to (None if never).
+    Dicts keep insertion order, which is the order snapshots are shown in.
+    """
+
+    views: dict[str, View] = field(default_factory=dict)
+    snapshots: dict[str, Snapshot] = field(default_factory=dict)
+    parameters: Parameters = field(default_factory=Parameters)
+    constraints: dict[str, OrderingConstraints] = field(default_factory=dict)
+    distances: dict[str, Distances] = field(default_factory=dict)
+    cycles: dict[str, Cycle] = field(default_factory=dict)
+    fits: dict[str, Fit] = field(default_factory=dict)
+    link: Link | None = None
+    folder: Path | None = None
+
+    def snapshots_of(self, view_id: str, *, include_excluded: bool = True) -> list[Snapshot]:
+        """The snapshots cut from one view, in project order."""
+        return [
+            s
+            for s in self.snapshots.values()
+            if s.view == view_id and (include_excluded or not s.excluded)
+        ]
+
+    def image_path(self, view_id: str) -> Path:
+        """Absolute path of a view's photo."""
+        path = Path(self.views[view_id].image)
+        if path.is_absolute() or self.folder is None:
+            return path
+        return self.folder / path
+
+    def new_id(self, prefix: str) -> str:
+        """An id not yet used by any view or snapshot, like ``prefix`` + a number."""
+        used = set(self.views) | set(self.snapshots)
+        n = 1
+        while f"{prefix}{n:02d}" in used:
+            n += 1
+        return f"{prefix}{n:02d}"
+
+
+def mask_digest(mask: np.ndarray) -> str:
+    """A short content hash of a mask, for result fingerprints."""
+    mask = np.ascontiguousarray(mask, dtype=bool)
+    digest = hashlib.sha1(np.packbits(mask).tobytes())
+    digest.update(repr(mask.shape).encode())
+    return digest.hexdigest()[:16]
+
+
+def fingerprint(*parts: Any) -> str:
+    """A stable hash of JSON-able parts (strings, numbers, lists, dicts)."""
+    text = json.dumps(parts, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha1(text.encode()).hexdigest()[:16]
