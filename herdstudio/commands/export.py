@@ -1,9 +1,156 @@
-"""Subcommands: (to be written)."""
+"""Subcommands ``run`` (the whole pipeline, then an optional export) and ``export``."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+import time
+from pathlib import Path
+
+from herdstudio.core.export import FORMATS, ExportResult, export_project, parse_formats
+from herdstudio.core.playback import INBETWEENS, PLAY_MODES
+from herdstudio.core.project_io import load_project
+
+FORMAT_HELP = f"formats to write, comma- or space-separated: {', '.join(FORMATS)} (default: all)"
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's subcommands to the CLI."""
+    """Add ``run`` and ``export`` to the CLI."""
+    run = subparsers.add_parser(
+        "run",
+        help="compute what is missing or stale (distances, cycle, fits, link, sprites)",
+        description="Bring every result of a project up to date: shape distances, the "
+        "motion cycle, a skeleton fit per snapshot, the link of two views, and the "
+        "sprites. Results whose inputs did not change are reused; the project is saved. "
+        "With --export, the animation is exported too.",
+    )
+    run.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    run.add_argument("--export", type=Path, metavar="OUT", help="export into this folder")
+    run.add_argument("--force", action="store_true", help="recompute every result")
+    _export_options(run)
+    run.set_defaults(func=run_run)
+
+    export = subparsers.add_parser(
+        "export",
+        help="export the animation (sprite sheet, frames, previews, player, poses, Godot)",
+        description="Write the project's animation into OUT: sprites.png + sprites.json "
+        "(Aseprite JSON, loads in Phaser), frames/<view>_<NN>.png, preview.gif, "
+        "preview.apng, player.html, poses.json and sprites.tres (Godot). Other files in "
+        "OUT are kept; a previous export is replaced.",
+    )
+    export.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    export.add_argument("out", type=Path, metavar="OUT", help="the export folder")
+    _export_options(export)
+    export.set_defaults(func=run_export)
+
+
+def _export_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--formats", nargs="+", metavar="FORMAT", help=FORMAT_HELP)
+    parser.add_argument("--fps", type=float, help="frames per second (default: the project's)")
+    parser.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    parser.add_argument("--mode", choices=PLAY_MODES, default="auto", help="play mode")
+    parser.add_argument(
+        "--inbetween",
+        choices=INBETWEENS,
+        default="none",
+        help="add in-between frames by cross-dissolve or morph (default none)",
+    )
+    parser.add_argument(
+        "--inbetweens",
+        type=int,
+        default=1,
+        metavar="N",
+        help="in-betweens per step with --inbetween (default 1)",
+    )
+
+
+class StderrProgress:
+    """Progress on stderr: a live percentage on a terminal, else nothing between lines."""
+
+    def __init__(self) -> None:
+        self.tty = sys.stderr.isatty()
+        self.last = 0.0
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.monotonic()
+        if self.tty and total and (now - self.last > 0.1 or done == total):
+            self.last = now
+            print(f"\r  {100 * done / total:5.1f}%", end="", file=sys.stderr, flush=True)
+
+    def line(self, text: str) -> None:
+        print(("\r" if self.tty else "") + text + (" " * 8 if self.tty else ""), file=sys.stderr)
+
+
+def run_run(args: argparse.Namespace) -> int:
+    """``herdstudio run``: the pipeline with progress on stderr, a summary on stdout."""
+    from herdstudio.core.pipeline import run_pipeline
+
+    formats = parse_formats(args.formats) if args.export else None
+    project = load_project(args.project)
+    progress = StderrProgress()
+    report = run_pipeline(project, progress=progress, force=args.force, log=progress.line)
+    print(f"pipeline: {args.project} in {report.seconds:.1f} s")
+    for line in report.summary():
+        print(f"  {line}")
+    print(f"  saved: {report.saved}" if report.saved else "  nothing changed: not saved")
+    if args.export:
+        result = export_project(
+            project,
+            args.export,
+            formats=formats,
+            progress=progress,
+            sprite_sets=report.sprites,
+            **_timing(args),
+        )
+        _print_export(result)
+    return 0
+
+
+def run_export(args: argparse.Namespace) -> int:
+    """``herdstudio export``: export the project as it is (stale results are named)."""
+    from herdstudio.core.pipeline import stale_results
+
+    formats = parse_formats(args.formats)
+    project = load_project(args.project)
+    stale = stale_results(project)
+    for line in stale:
+        print(f"herdstudio export: warning: {line}", file=sys.stderr)
+    if stale:
+        print("herdstudio export: run `herdstudio run PROJECT` to update them", file=sys.stderr)
+    result = export_project(
+        project, args.out, formats=formats, progress=StderrProgress(), **_timing(args)
+    )
+    _print_export(result)
+    return 0
+
+
+def _timing(args: argparse.Namespace) -> dict:
+    return {
+        "fps": args.fps,
+        "speed": args.speed,
+        "mode": args.mode,
+        "inbetween": args.inbetween,
+        "inbetweens": args.inbetweens,
+    }
+
+
+def _print_export(result: ExportResult) -> None:
+    if sys.stderr.isatty():
+        print("\r" + " " * 12 + "\r", end="", file=sys.stderr)
+    views = ", ".join(result.views)
+    print(
+        f"exported {len(result.files)} files ({views}) to {result.folder} in {result.seconds:.1f} s"
+    )
+    for name in _grouped(result.files):
+        print(f"  {name}")
+    for path in result.removed:
+        print(f"  removed old {path}")
+    for note in result.notes:
+        print(f"  note: {note}")
+
+
+def _grouped(files: tuple[str, ...]) -> list[str]:
+    """File names with the frame sequence folded into one line."""
+    frames = [f for f in files if f.startswith("frames/")]
+    rest = [f for f in files if not f.startswith("frames/")]
+    return rest + ([f"frames/ ({len(frames)} PNG files)"] if frames else [])

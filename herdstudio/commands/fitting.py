@@ -1,9 +1,189 @@
-"""Subcommands: (to be written)."""
+"""Subcommands ``fit`` (a template skeleton on one mask) and ``link`` (sync two views)."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from herdstudio.core.errors import FitError, LinkError
+from herdstudio.core.model import NAMED_AXES, Project, ViewAxis
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's subcommands to the CLI."""
+    """Add ``fit`` and ``link`` to the CLI."""
+    fit = subparsers.add_parser(
+        "fit",
+        help="fit a template skeleton to one silhouette mask",
+        description="Fit a template skeleton to a silhouette (a PNG whose alpha, or gray "
+        "level, above 127 is the animal) and print the IoU, the pose (a unit quaternion "
+        "w, x, y, z per joint) and the placement (tx, ty in the mask's pixels, scale, flip).",
+    )
+    fit.add_argument("mask", type=Path, metavar="MASK", help="the silhouette image")
+    fit.add_argument(
+        "--template",
+        required=True,
+        metavar="NAME|FILE.json",
+        help="a built-in template (goose, elephant, horse, quadruped) or a template file",
+    )
+    fit.add_argument(
+        "--view",
+        default="side",
+        metavar="AXIS",
+        help="side, top, front, or x,y,z: the direction from the animal to the camera "
+        "(default: side)",
+    )
+    fit.add_argument("--method", choices=("default", "random"), default="default")
+    fit.add_argument("--budget", type=int, default=None, help="IoU evaluations (default 4000)")
+    fit.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    fit.add_argument("--overlay", type=Path, metavar="OUT.png", help="also save an overlay image")
+    fit.add_argument("--json", action="store_true", help="print JSON instead of a summary")
+    fit.set_defaults(func=run_fit)
+
+    link = subparsers.add_parser(
+        "link",
+        help="link the motion cycles of a project's two views",
+        description="Fit the skeletons the two views' cycles still lack (or whose inputs "
+        "changed; hand-corrected fits are kept), link the cycles (report Eq. 7-8) and "
+        "save the project.",
+    )
+    link.add_argument("project", type=Path, metavar="PROJECT", help="the project folder")
+    link.add_argument("--json", action="store_true", help="print JSON instead of a summary")
+    link.set_defaults(func=run_link)
+
+
+def parse_view(text: str) -> ViewAxis:
+    """``side``/``top``/``front`` or ``x,y,z`` as a view axis (FitError if malformed)."""
+    if text in NAMED_AXES:
+        return text
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise FitError(f"--view {text!r}: use side, top, front or three numbers x,y,z")
+    return values  # type: ignore[return-value]
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    """``herdstudio fit``: fit, print, and optionally save an overlay."""
+    from herdstudio.core.fitting import DEFAULT_BUDGET, fit_pose
+    from herdstudio.core.imageio import load_mask
+    from herdstudio.core.kinematics import view_axis_vector
+    from herdstudio.core.skeleton import load_template
+
+    axis = parse_view(args.view)
+    view_axis_vector(axis)  # a zero vector fails here, before any file is read
+    template = load_template(args.template)
+    mask = load_mask(args.mask)
+    result = fit_pose(
+        template,
+        mask,
+        axis=axis,
+        method=args.method,
+        budget=args.budget or DEFAULT_BUDGET,
+        rng=args.seed,
+    )
+    if args.overlay:
+        _save_overlay(args.overlay, template, mask, axis, result)
+    report = {
+        "iou": round(result.iou, 6),
+        "pose": {name: [round(c, 8) for c in q] for name, q in result.pose.items()},
+        "placement": {
+            "tx": round(result.placement.tx, 4),
+            "ty": round(result.placement.ty, 4),
+            "scale": round(result.placement.scale, 6),
+            "flip": result.placement.flip,
+        },
+        "template": template.name,
+        "view": axis if isinstance(axis, str) else list(axis),
+        "evaluations": result.evaluations,
+    }
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        bent = {n: a for n, a in result.angles.items() if abs(a) >= 1.0}
+        print(f"{args.mask}: template {template.name}, view {args.view}, IoU {result.iou:.3f}")
+        print(f"placement: {report['placement']}")
+        print("joint angles (deg, in the picture plane, from rest): "
+              + (", ".join(f"{n} {a:+.0f}" for n, a in bent.items()) or "all at rest"))
+    return 0
+
+
+def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result) -> None:
+    """The mask in gray, the drawn skeleton green where it matches, red where it does not."""
+    import cv2
+
+    from herdstudio.core.atomic import atomic_save_png
+    from herdstudio.core.kinematics import skeleton_2d
+    from herdstudio.core.render import render_skeleton
+
+    drawn = render_skeleton(template, result.pose, axis, result.placement, mask.shape)
+    image = np.zeros((*mask.shape, 3), np.uint8)
+    image[mask] = (110, 110, 110)
+    image[drawn & mask] = (90, 200, 90)
+    image[drawn & ~mask] = (210, 70, 70)
+    points = result.placement.apply(skeleton_2d(template, result.pose, axis))
+    for j, parent in enumerate(template.parents):
+        if parent >= 0:
+            a, b = np.rint(points[[parent, j]]).astype(int)
+            cv2.line(image, tuple(int(v) for v in a), tuple(int(v) for v in b), (255, 230, 0), 1)
+    atomic_save_png(path, image)
+
+
+def run_link(args: argparse.Namespace) -> int:
+    """``herdstudio link``: fit what is missing or stale, link, save."""
+    from herdstudio.core import posing
+    from herdstudio.core.project_io import load_project, save_project
+
+    project = load_project(args.project)
+    views = [v for v in project.views if v in project.cycles]
+    if len(views) != 2:
+        posing.compute_link(project)  # raises the LinkError that says what is missing
+        raise LinkError("linking needs exactly two views with a motion cycle")
+    fitted = _refresh_fits(project, views)
+    changed = bool(fitted)
+    if project.link is None or project.link.inputs != posing.link_inputs(project):
+        project.link = posing.compute_link(project)
+        changed = True
+    if changed:
+        save_project(project)
+    link = project.link
+    summary = {
+        "views": list(link.views),
+        "shift": link.shift,
+        "reversed": link.reversed,
+        "cost": link.costs[link.shift],
+        "length": len(link.pairs),
+        "fitted": fitted,
+        "iou": {sid: round(project.fits[sid].iou, 4) for v in views for sid in project.cycles[v].order},
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        direction = "reversed" if link.reversed else "same direction"
+        print(
+            f"{args.project}: linked {link.views[0]} and {link.views[1]} over {len(link.pairs)} "
+            f"frames: shift {link.shift}, {direction}, cost {summary['cost']:.3f}"
+            + (f"; fitted {len(fitted)} snapshot(s)" if fitted else "")
+        )
+    return 0
+
+
+def _refresh_fits(project: Project, views: list[str]) -> list[str]:
+    """Fit every cycle snapshot with no fit or a stale one; hand-corrected fits are kept."""
+    from herdstudio.core import posing
+
+    fitted = []
+    for view in views:
+        for sid in project.cycles[view].order:
+            fit = project.fits.get(sid)
+            if fit is not None and (fit.manual or fit.inputs == posing.fit_inputs(project, sid)):
+                continue
+            project.fits[sid] = posing.compute_fit(project, sid)
+            fitted.append(sid)
+    return fitted

@@ -1,9 +1,244 @@
-"""Subcommands: (to be written)."""
+"""Subcommands ``distances`` (the shape-distance matrix of masks) and ``order`` (the cycle).
+
+MASKS are PNG or GIF files, or folders of them (their .png/.gif files, in name order);
+a pixel belongs to the animal where alpha > 127 for images with alpha, else where
+gray > 127 (``imageio.load_mask``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import io
+import json
+import sys
+import warnings
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+from herdstudio.core.atomic import atomic_save_npy
+from herdstudio.core.contours import MaskPiecesWarning
+from herdstudio.core.errors import HerdstudioError, OrderingError
+from herdstudio.core.imageio import load_mask
+from herdstudio.core.model import Progress
+from herdstudio.core.motion_path import CYCLES, METHODS, OrderResult, order_cycle
+from herdstudio.core.shape_context import COSTS, distance_matrix
+from herdstudio.core.shape_context import METHODS as SHAPE_METHODS
+
+MASK_SUFFIXES = (".png", ".gif")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's subcommands to the CLI."""
+    """Add ``distances`` and ``order`` to the CLI."""
+    dist = subparsers.add_parser(
+        "distances",
+        help="shape-distance matrix of masks (shape contexts, Eq. 1)",
+        description="Compute the symmetric shape-distance matrix of MASKS and save it as .npy "
+        "(rows and columns in the order the masks are listed).",
+    )
+    _masks_argument(dist, required=True)
+    dist.add_argument("--out", required=True, type=Path, metavar="D.npy", help="where to save")
+    dist.add_argument(
+        "--method", choices=SHAPE_METHODS, default="herdstudio", help="shape distance"
+    )
+    _shape_options(dist)
+    dist.set_defaults(func=run_distances)
+
+    order = subparsers.add_parser(
+        "order",
+        help="order masks (or a distance matrix) into a motion cycle",
+        description="Order the snapshots into a motion cycle: outliers left out, the path "
+        "through the two most distant snapshots that minimizes Eq. 5. Give MASKS, or "
+        "--distances D.npy for a symmetric matrix (nodes named 0..N-1).",
+    )
+    _masks_argument(order, required=False)
+    order.add_argument(
+        "--distances", type=Path, metavar="D.npy", help="order this matrix instead of masks"
+    )
+    order.add_argument("--cycle", choices=CYCLES, default="auto", help="cycle kind (auto)")
+    order.add_argument("--method", choices=METHODS, default="default", help="optimizer")
+    order.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    order.add_argument(
+        "--shape-method", choices=SHAPE_METHODS, default="herdstudio", help="shape distance"
+    )
+    _shape_options(order)
+    order.add_argument("--json", action="store_true", help="print one JSON object")
+    order.set_defaults(func=run_order)
+
+
+def _masks_argument(parser: argparse.ArgumentParser, *, required: bool) -> None:
+    parser.add_argument(
+        "masks",
+        nargs="+" if required else "*",
+        type=Path,
+        metavar="MASKS",
+        help="PNG/GIF mask files or folders of them (taken in name order)",
+    )
+
+
+def _shape_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--points", type=_points, default=100, help="contour points per mask (100)")
+    parser.add_argument(
+        "--cost", choices=COSTS, default="euclidean", help="per-point cost (euclidean)"
+    )
+    parser.add_argument(
+        "--rotation-invariant",
+        action="store_true",
+        help="measure shape-context angles from the contour tangent",
+    )
+
+
+def _points(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+    if not 3 <= value <= 2000:
+        raise argparse.ArgumentTypeError(f"must be between 3 and 2000, got {value}")
+    return value
+
+
+def expand_masks(items: Sequence[Path]) -> list[Path]:
+    """Mask files from files and folders (a folder's .png/.gif files in name order)."""
+    files: list[Path] = []
+    for item in items:
+        if item.is_dir():
+            found = sorted(
+                p for p in item.iterdir() if p.is_file() and p.suffix.lower() in MASK_SUFFIXES
+            )
+            if not found:
+                raise OrderingError(f"{item}: the folder holds no .png or .gif mask")
+            files.extend(found)
+        elif item.exists():
+            files.append(item)
+        else:
+            raise OrderingError(f"{item}: no such file or folder")
+    return files
+
+
+@contextmanager
+def _reported_warnings(command: str) -> Iterator[None]:
+    """Print the core's mask warnings as one line each on stderr."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MaskPiecesWarning)
+        try:
+            yield
+        finally:
+            for warning in caught:
+                print(f"herdstudio {command}: warning: {warning.message}", file=sys.stderr)
+
+
+def _progress(label: str) -> Progress | None:
+    """A one-line progress display on stderr when it is a terminal."""
+    if not sys.stderr.isatty():
+        return None
+
+    def report(done: int, total: int) -> None:
+        end = "\n" if done >= total else ""
+        print(f"\r{label}: {done}/{total}", end=end, file=sys.stderr, flush=True)
+
+    return report
+
+
+def _matrix_of(
+    files: list[Path], args: argparse.Namespace, method: str, command: str
+) -> np.ndarray:
+    masks = [load_mask(path) for path in files]
+    with _reported_warnings(command):
+        return distance_matrix(
+            masks,
+            n_points=args.points,
+            method=method,
+            cost=args.cost,
+            rotation_invariant=args.rotation_invariant,
+            names=[str(path) for path in files],
+            progress=_progress("distances"),
+        )
+
+
+def run_distances(args: argparse.Namespace) -> int:
+    """``herdstudio distances``: compute and save the matrix."""
+    files = expand_masks(args.masks)
+    if len(files) < 2:
+        raise OrderingError(f"a distance matrix needs at least 2 masks, got {len(files)}")
+    matrix = _matrix_of(files, args, args.method, "distances")
+    if args.out.parent and not args.out.parent.is_dir():
+        raise HerdstudioError(f"{args.out}: the folder {args.out.parent} does not exist")
+    atomic_save_npy(args.out, matrix)
+    print(
+        f"wrote {args.out}: {len(files)} x {len(files)} distances ({args.method}, "
+        f"{args.points} points, {args.cost})"
+    )
+    for i, path in enumerate(files):
+        print(f"  {i:4d}  {path}")
+    return 0
+
+
+def load_distances(path: Path) -> np.ndarray:
+    """A matrix from a .npy file (no pickle), or an ``OrderingError`` saying what is wrong."""
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise OrderingError(f"{path}: cannot read ({error.strerror or error})") from None
+    try:
+        matrix = np.load(io.BytesIO(data), allow_pickle=False)
+    except (ValueError, OSError, EOFError) as error:
+        raise OrderingError(f"{path}: not a .npy array file ({error})") from None
+    if not isinstance(matrix, np.ndarray):
+        raise OrderingError(f"{path}: holds several arrays; save one matrix with numpy.save")
+    return matrix
+
+
+def run_order(args: argparse.Namespace) -> int:
+    """``herdstudio order``: order masks or a matrix; print the cycle."""
+    if args.distances is not None and args.masks:
+        raise OrderingError("give either MASKS or --distances D.npy, not both")
+    if args.distances is not None:
+        matrix = load_distances(args.distances)
+        names = [str(i) for i in range(len(matrix))] if matrix.ndim == 2 else []
+    elif args.masks:
+        files = expand_masks(args.masks)
+        if len(files) < 3:
+            raise OrderingError(f"at least 3 masks are needed to order a motion, got {len(files)}")
+        matrix = _matrix_of(files, args, args.shape_method, "order")
+        names = [str(path) for path in files]
+    else:
+        raise OrderingError("give MASKS (files or folders) or --distances D.npy")
+    result = order_cycle(
+        matrix, cycle=args.cycle, method=args.method, rng=args.seed, progress=_progress("search")
+    )
+    if args.json:
+        print(json.dumps(as_json(result, names)))
+    else:
+        print("\n".join(describe(result, names)))
+    return 0
+
+
+def as_json(result: OrderResult, names: Sequence[str]) -> dict:
+    """The ``--json`` object: order, cycle, cost, outliers, extremes (by name)."""
+    return {
+        "order": [names[i] for i in result.order],
+        "cycle": result.kind,
+        "cost": result.cost,
+        "outliers": [names[i] for i in result.outliers],
+        "extremes": [names[i] for i in result.extremes],
+    }
+
+
+def describe(result: OrderResult, names: Sequence[str]) -> list[str]:
+    """A readable summary of the cycle, one frame per line."""
+    terms = ", ".join(f"{k} {v:.4f}" for k, v in result.terms.items())
+    others = [f"{k} {v:.4f}" for k, v in result.alternatives.items() if k != result.kind]
+    lines = [
+        f"{result.kind} cycle of {len(result.order)} of {len(names)} snapshots: "
+        f"cost {result.cost:.4f} ({terms})" + (f"; best {others[0]}" if others else ""),
+        f"extremes: {names[result.extremes[0]]}, {names[result.extremes[1]]}",
+        "outliers: " + (", ".join(names[i] for i in result.outliers) or "none"),
+    ]
+    lines += [f"  {n:3d}  {names[i]}" for n, i in enumerate(result.order, start=1)]
+    left = sorted(set(range(len(names))) - set(result.order) - set(result.outliers))
+    if left:
+        lines.append("not in the cycle: " + ", ".join(names[i] for i in left))
+    return lines

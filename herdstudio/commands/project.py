@@ -1,9 +1,160 @@
-"""Subcommands: (to be written)."""
+"""Subcommands ``new`` (a project from one or more photos) and ``info`` (check and summarize)."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
+from collections.abc import Callable
+from pathlib import Path
+
+from herdstudio.core.errors import HerdstudioError, ProjectFileError
+from herdstudio.core.imageio import image_info
+from herdstudio.core.model import Project
+from herdstudio.core.project_io import load_project, new_project, save_project
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's subcommands to the CLI."""
+    """Add ``new`` and ``info`` to the CLI."""
+    new = subparsers.add_parser(
+        "new",
+        help="create a project folder from one photo per view",
+        description="Create a project folder (NAME.herd) holding copies of the photos, one "
+        "view per photo. Cut the animals out next with `herdstudio gui` or `herdstudio cut`.",
+    )
+    new.add_argument("photos", nargs="+", metavar="PHOTO", help="one photo per view")
+    new.add_argument(
+        "--out",
+        required=True,
+        type=Path,
+        metavar="NAME.herd",
+        help="the project folder to create (must not exist or be empty)",
+    )
+    new.add_argument(
+        "--axis",
+        action="append",
+        metavar="AXIS",
+        help="view axis of each photo, in order: side, top, front or x,y,z "
+        "(default: side, top, front)",
+    )
+    new.add_argument(
+        "--template",
+        action="append",
+        metavar="NAME",
+        help="skeleton template: one for all photos or one per photo "
+        "(a built-in name or a .json file; default quadruped)",
+    )
+    new.set_defaults(func=run_new)
+
+    info = subparsers.add_parser(
+        "info",
+        help="validate a project and summarize it",
+        description="Load a project (validating every field and file) and print its views, "
+        "snapshots and computed results, with whether each result is stale.",
+    )
+    info.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    info.set_defaults(func=run_info)
+
+
+def run_new(args: argparse.Namespace) -> int:
+    """``herdstudio new``: build the project, refuse to overwrite, save it."""
+    out: Path = args.out
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise ProjectFileError(
+            "already exists and is not empty; choose another name", file=str(out)
+        )
+    templates = args.template
+    if templates is not None and len(templates) == 1:
+        templates = templates[0]
+    project = new_project(args.photos, axes=args.axis, templates=templates)
+    save_project(project, out)
+    print(f"created {out}")
+    for view in project.views.values():
+        info = image_info(project.image_path(view.id))
+        print(
+            f"  view {view.id}: {view.image} ({info.width}x{info.height}), axis "
+            f"{_axis(view.axis)}, template {view.template}"
+        )
+    print(f"next: herdstudio gui {out}")
+    return 0
+
+
+def run_info(args: argparse.Namespace) -> int:
+    """``herdstudio info``: load (which validates) and print a summary."""
+    project = load_project(args.project)
+    for line in summarize(project):
+        print(line)
+    return 0
+
+
+def summarize(project: Project) -> list[str]:
+    """Human-readable lines describing a loaded project."""
+    lines = [
+        f"{project.folder}: {len(project.views)} view(s), {len(project.snapshots)} snapshot(s)"
+    ]
+    for view in project.views.values():
+        snaps = project.snapshots_of(view.id)
+        excluded = sum(s.excluded for s in snaps)
+        info = image_info(project.image_path(view.id))
+        reduced = f", loaded at 1/{info.factor}" if info.factor > 1 else ""
+        lines.append(
+            f"  view {view.id}: {view.image} {info.width}x{info.height}{reduced}, axis "
+            f"{_axis(view.axis)}, template {view.template}, {len(snaps)} snapshot(s)"
+            + (f" ({excluded} excluded)" if excluded else "")
+        )
+    fresh = _freshness(project)
+    for view_id, distances in project.distances.items():
+        lines.append(
+            f"  distances {view_id}: {len(distances.snapshot_ids)} snapshots, "
+            f"{fresh('distances', view_id, distances.inputs)}"
+        )
+    for view_id, cycle in project.cycles.items():
+        lines.append(
+            f"  cycle {view_id}: {cycle.kind}, {len(cycle.order)} frames, cost "
+            f"{cycle.cost:.4g}, {fresh('cycle', view_id, cycle.inputs)}"
+        )
+    if project.fits:
+        states = [fresh("fit", sid, fit.inputs) for sid, fit in project.fits.items()]
+        counts = ", ".join(f"{states.count(s)} {s}" for s in sorted(set(states)))
+        lines.append(
+            f"  fits: {len(project.fits)} of {len(project.snapshots)} snapshots ({counts})"
+        )
+    if project.link is not None:
+        link = project.link
+        lines.append(
+            f"  link {link.views[0]}+{link.views[1]}: shift {link.shift}"
+            f"{', reversed' if link.reversed else ''}, "
+            f"{fresh('link', None, link.inputs)}"
+        )
+    if not (project.distances or project.cycles or project.fits or project.link):
+        lines.append("  no results computed yet")
+    return lines
+
+
+_FINGERPRINTS = {
+    "distances": ("herdstudio.core.ordering", "distances_inputs"),
+    "cycle": ("herdstudio.core.ordering", "cycle_inputs"),
+    "fit": ("herdstudio.core.posing", "fit_inputs"),
+    "link": ("herdstudio.core.posing", "link_inputs"),
+}
+
+
+def _freshness(project: Project) -> Callable[[str, str | None, str], str]:
+    """``fresh(kind, key, inputs)`` -> "up to date", "stale" or "not checked"."""
+
+    def fresh(kind: str, key: str | None, inputs: str) -> str:
+        module_name, name = _FINGERPRINTS[kind]
+        try:
+            function = getattr(importlib.import_module(module_name), name)
+        except (ImportError, AttributeError):
+            return "not checked"
+        try:
+            current = function(project) if key is None else function(project, key)
+        except HerdstudioError:
+            return "stale"
+        return "up to date" if current == inputs else "stale"
+
+    return fresh
+
+
+def _axis(axis: str | tuple[float, float, float]) -> str:
+    return axis if isinstance(axis, str) else ",".join(f"{v:g}" for v in axis)

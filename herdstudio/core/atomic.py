@@ -1,0 +1,186 @@
+"""Atomic file writes: a crash at any moment leaves either the old file or the new one.
+
+Each writer puts the data in a temporary file in the same folder (so ``os.replace`` is a
+rename on one file system), flushes and fsyncs it, renames it over the target, then
+fsyncs the folder so the rename itself survives a power cut. On any error the temporary
+file is removed and the target is untouched. (Batch writers may skip the per-file
+folder fsync and call ``fsync_folder`` once, before the file that refers to the others.)
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, BinaryIO
+
+import numpy as np
+
+from herdstudio.core.errors import HerdstudioError
+
+TEMP_PREFIX = ".herdtmp-"
+"""Prefix of the temporary files; a crash may leave one behind, and loaders ignore them."""
+
+
+def fsync_folder(folder: str | os.PathLike[str]) -> None:
+    """Make a rename inside ``folder`` durable (a no-op where folders cannot be opened)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def _atomic_write(
+    path: str | os.PathLike[str], write: Callable[[BinaryIO], object], sync_folder: bool
+) -> None:
+    """Call ``write(handle)`` on a temp file beside ``path``, fsync it, move it into place."""
+    path = Path(path)
+    folder = path.parent
+    fd, temp_name = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=".part", dir=folder)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(temp_name, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(temp_name)
+        raise
+    if sync_folder:
+        fsync_folder(folder)
+
+
+def atomic_write_bytes(
+    path: str | os.PathLike[str], data: bytes, *, sync_folder: bool = True
+) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, replace).
+
+    ``sync_folder=False`` skips the folder fsync, for a caller that writes many files
+    and calls ``fsync_folder`` once before the write that depends on them.
+    """
+    _atomic_write(path, lambda handle: handle.write(data), sync_folder)
+
+
+def atomic_copy_file(
+    source: str | os.PathLike[str], path: str | os.PathLike[str], *, sync_folder: bool = True
+) -> None:
+    """Copy the file ``source`` to ``path`` atomically, without holding it all in memory."""
+    with open(source, "rb") as src:
+        _atomic_write(path, lambda handle: shutil.copyfileobj(src, handle, 1 << 20), sync_folder)
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Write ``text`` as UTF-8 to ``path`` atomically (newlines are written as ``\\n``)."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def dumps_json(obj: Any) -> str:
+    """Readable, diff-friendly JSON: sorted keys, indent 2, trailing newline, no NaN.
+
+    Like ``json.dumps(obj, sort_keys=True, indent=2)``, except that a short list of plain
+    values (a bbox, a quaternion, a row of ids) stays on one line.
+    """
+    return _dump(obj, 0) + "\n"
+
+
+_LINE = 100
+_SCALARS = (str, int, float, type(None))
+
+
+def _dump(obj: Any, level: int) -> str:
+    pad, inner = "  " * level, "  " * (level + 1)
+    if isinstance(obj, dict):
+        if not obj:
+            return "{}"
+        items = sorted(((_key(k), v) for k, v in obj.items()), key=lambda item: item[0])
+        body = ",\n".join(f"{inner}{_scalar(k)}: {_dump(v, level + 1)}" for k, v in items)
+        return f"{{\n{body}\n{pad}}}"
+    if isinstance(obj, list | tuple):
+        if not obj:
+            return "[]"
+        if all(isinstance(v, _SCALARS) for v in obj):
+            line = "[" + ", ".join(_scalar(v) for v in obj) + "]"
+            if len(inner) + len(line) <= _LINE:
+                return line
+        body = ",\n".join(f"{inner}{_dump(v, level + 1)}" for v in obj)
+        return f"[\n{body}\n{pad}]"
+    return _scalar(obj)
+
+
+def _scalar(value: Any) -> str:
+    return json.dumps(value, allow_nan=False, ensure_ascii=False)
+
+
+def _key(key: Any) -> str:
+    """A JSON object key as ``json.dumps`` spells it (str, or a number, bool or None)."""
+    if isinstance(key, str):
+        return key
+    if isinstance(key, _SCALARS):
+        return _scalar(key)
+    raise TypeError(f"keys must be str, int, float, bool or None, not {type(key).__name__}")
+
+
+def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> None:
+    """Write ``obj`` as JSON (see ``dumps_json``) to ``path`` atomically.
+
+    Raises ``ValueError`` for NaN/inf and ``TypeError`` for non-JSON values before
+    anything is written.
+    """
+    atomic_write_text(path, dumps_json(obj))
+
+
+def encode_png(array: np.ndarray) -> bytes:
+    """PNG bytes of a uint8 image: (H, W) gray, (H, W, 3) RGB or (H, W, 4) RGBA.
+
+    A bool array is written as 0/255 gray. Raises ``HerdstudioError`` for other shapes.
+    """
+    import cv2
+
+    array = np.asarray(array)
+    if array.dtype == bool:
+        array = array.astype(np.uint8) * 255
+    if array.dtype != np.uint8:
+        raise HerdstudioError(f"cannot write a PNG from a {array.dtype} array (uint8 expected)")
+    if array.ndim == 3 and array.shape[2] == 3:
+        array = cv2.cvtColor(array, cv2.COLOR_RGB2BGR)
+    elif array.ndim == 3 and array.shape[2] == 4:
+        array = cv2.cvtColor(array, cv2.COLOR_RGBA2BGRA)
+    elif array.ndim != 2:
+        raise HerdstudioError(f"cannot write a PNG from an array of shape {array.shape}")
+    if 0 in array.shape:
+        raise HerdstudioError(f"cannot write an empty image of shape {array.shape} as PNG")
+    ok, buffer = cv2.imencode(".png", np.ascontiguousarray(array))
+    if not ok:
+        raise HerdstudioError(f"PNG encoding failed for an array of shape {array.shape}")
+    return buffer.tobytes()
+
+
+def atomic_save_png(
+    path: str | os.PathLike[str], array: np.ndarray, *, sync_folder: bool = True
+) -> None:
+    """Encode ``array`` as PNG in memory (see ``encode_png``) and write it atomically."""
+    atomic_write_bytes(path, encode_png(array), sync_folder=sync_folder)
+
+
+def atomic_save_npy(
+    path: str | os.PathLike[str], array: np.ndarray, *, sync_folder: bool = True
+) -> None:
+    """Save a numeric array as ``.npy`` (no pickle) atomically."""
+    array = np.asarray(array)
+    if array.dtype == object:
+        raise HerdstudioError("object arrays cannot be saved (no pickle in herdstudio files)")
+    buffer = io.BytesIO()
+    np.save(buffer, array, allow_pickle=False)
+    atomic_write_bytes(path, buffer.getvalue(), sync_folder=sync_folder)

@@ -1,0 +1,259 @@
+"""What the cut panel's gestures do: each one is one undoable step on the draft or project.
+
+A rectangle or a GrabCut-label stroke pushes a pending draft and starts the core's
+``grabcut`` in the ``JobRunner``; its result completes that same undo step. Brush, eraser
+and polygon edit the draft's mask at once (and are replayed over every later GrabCut
+result, so a refine never throws a hand correction away). Accept turns the draft into a
+snapshot — adding the snapshot and clearing the draft is one step, so undo brings the
+draft back.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from PySide6.QtCore import QObject, Signal
+
+from herdstudio.core import segmentation as seg
+from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
+from herdstudio.gui.edits import add_snapshot, replace_mask, tight_crop
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+log = logging.getLogger(__name__)
+
+JOB = "grabcut"
+EDIT_AGAIN_MARGIN = 0.10
+"""A snapshot edited again is refined inside its bbox grown by this fraction per side."""
+
+
+def _clip_bbox(x0: float, y0: float, x1: float, y1: float, width: int, height: int) -> BBox:
+    ix0, iy0 = max(0, int(np.floor(x0))), max(0, int(np.floor(y0)))
+    ix1, iy1 = min(width, int(np.ceil(x1))), min(height, int(np.ceil(y1)))
+    return ix0, iy0, max(0, ix1 - ix0), max(0, iy1 - iy0)
+
+
+def _union(a: BBox | None, b: BBox) -> BBox:
+    if a is None or a[2] == 0 or a[3] == 0:
+        return b
+    x0, y0 = min(a[0], b[0]), min(a[1], b[1])
+    x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
+    return x0, y0, x1 - x0, y1 - y0
+
+
+def _reframe(mask: np.ndarray | None, bbox: BBox | None, frame: BBox) -> np.ndarray:
+    """``mask`` (covering ``bbox``) placed on a False canvas covering ``frame``."""
+    out = np.zeros((frame[3], frame[2]), bool)
+    if mask is not None and bbox is not None and mask.size:
+        dx, dy = bbox[0] - frame[0], bbox[1] - frame[1]
+        out[dy : dy + mask.shape[0], dx : dx + mask.shape[1]] = mask
+    return out
+
+
+def apply_edit(
+    mask: np.ndarray | None, bbox: BBox | None, edit: tuple[str, Any], size: tuple[int, int]
+) -> tuple[np.ndarray, BBox]:
+    """Apply one hand edit (``("stroke", Stroke)`` or ``("polygon", (points, subtract))``).
+
+    The mask's frame grows to hold what is painted; ``size`` is the photo's (W, H).
+    """
+    kind, payload = edit
+    width, height = size
+    if kind == "stroke":
+        pts, r = payload.points_xy, payload.radius
+        extent = (
+            pts[:, 0].min() - r,
+            pts[:, 1].min() - r,
+            pts[:, 0].max() + r,
+            pts[:, 1].max() + r,
+        )
+    else:
+        pts = payload[0]
+        extent = (pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max() + 1, pts[:, 1].max() + 1)
+    frame = _union(bbox, _clip_bbox(*extent, width, height))
+    canvas = _reframe(mask, bbox, frame)
+    offset = np.array([frame[0], frame[1]], np.float64)
+    if kind == "stroke":
+        local = seg.Stroke(payload.points_xy - offset, payload.radius, payload.label)
+        canvas = seg.paint_strokes(canvas, [local])
+    else:
+        region = seg.polygon_mask(payload[0] - offset, canvas.shape)
+        canvas = canvas & ~region if payload[1] else canvas | region
+    return canvas, frame
+
+
+class CutController(QObject):
+    """Turns gestures into draft/project edits and runs GrabCut off the GUI thread.
+
+    ``image`` is a callable returning the current view's photo (or None). Signals:
+    ``message(text)`` for the status line, ``cut_finished()`` when a proposal arrives.
+    """
+
+    message = Signal(str)
+    cut_finished = Signal()
+
+    def __init__(
+        self,
+        session: Session,
+        runner: JobRunner,
+        image: Callable[[], np.ndarray | None],
+        parent: QObject | None = None,
+    ) -> None:
+        super().__init__(parent)
+        self.session = session
+        self.runner = runner
+        self.drafts = DraftModel(self)
+        self._image = image
+        self.iterations = 5
+
+    @property
+    def draft(self) -> Draft | None:
+        return self.drafts.draft
+
+    def _push(self, text: str, new: Draft | None, completes: Draft | None = None) -> None:
+        self.session.undo_stack.push(DraftEdit(self.drafts, text, new, completes=completes))
+
+    def _size(self) -> tuple[int, int]:
+        image = self._image()
+        return (0, 0) if image is None else (image.shape[1], image.shape[0])
+
+    # -- GrabCut ---------------------------------------------------------------------
+
+    def start_rect(self, view_id: str, rect: BBox) -> None:
+        """A new cut from a rectangle (replaces a draft in progress)."""
+        old = self.draft
+        keep = old.snapshot_id if old is not None and old.view == view_id else None
+        draft = Draft(
+            view=view_id, rect=tuple(int(v) for v in rect), snapshot_id=keep, pending=True
+        )
+        self._push("Cut rectangle", draft)
+        self._run(draft)
+
+    def add_label_stroke(self, stroke: Any) -> bool:
+        """Add a GrabCut hint stroke (sure/probable fg/bg) and refine; False if no cut."""
+        old = self.draft
+        if old is None:
+            self.message.emit("Drag a rectangle around an animal first, then add strokes.")
+            return False
+        rect = old.rect or self._grown(old.bbox)
+        new = old.evolve(rect=rect, strokes=(*old.strokes, ("label", stroke)), pending=True)
+        self._push(f"Stroke: {stroke.label.replace('_', ' ')}", new)
+        self._run(new)
+        return True
+
+    def rerun(self) -> None:
+        """Run GrabCut again on the current draft (one more refine)."""
+        old = self.draft
+        if old is None or old.rect is None and old.bbox is None:
+            self.message.emit("Nothing to re-run: drag a rectangle first.")
+            return
+        new = old.evolve(rect=old.rect or self._grown(old.bbox), pending=True)
+        self._push("Re-run GrabCut", new)
+        self._run(new)
+
+    def cancel(self) -> None:
+        """Stop a running GrabCut; the draft keeps its last proposal."""
+        self.runner.cancel(JOB)
+
+    def _grown(self, bbox: BBox | None) -> BBox | None:
+        if bbox is None:
+            return None
+        x, y, w, h = bbox
+        mx, my = w * EDIT_AGAIN_MARGIN, h * EDIT_AGAIN_MARGIN
+        return _clip_bbox(x - mx, y - my, x + w + mx, y + h + my, *self._size())
+
+    def _run(self, base: Draft) -> None:
+        image = self._image()
+        if image is None or base.rect is None:
+            return
+        rect = base.rect
+        labels = [payload for kind, payload in base.strokes if kind in ("label", "stroke")]
+        previous = base.result
+        iterations = self.iterations
+
+        def work(progress: Callable[[int, int], None]) -> Any:
+            return seg.grabcut(
+                image,
+                rect,
+                strokes=labels,
+                previous=previous,
+                iterations=iterations,
+                progress=progress,
+            )
+
+        self.message.emit("GrabCut running…")
+        self.runner.run(JOB, work, lambda result: self._on_result(base, result))
+
+    def _on_result(self, base: Draft, result: Any) -> None:
+        if self.draft is not base:  # undone or superseded meanwhile: drop it
+            return
+        mask, bbox = np.asarray(result.mask, bool), tuple(int(v) for v in result.bbox)
+        size = self._size()
+        for kind, payload in base.strokes:  # replay the hand edits over the new proposal
+            if kind != "label":
+                mask, bbox = apply_edit(mask, bbox, (kind, payload), size)
+        self._push(
+            "GrabCut proposal",
+            base.evolve(mask=mask, bbox=bbox, result=result, pending=False),
+            base,
+        )
+        self.message.emit("Proposal ready: refine with strokes, or press Enter to accept.")
+        self.cut_finished.emit()
+
+    # -- hand edits --------------------------------------------------------------------
+
+    def paint(self, view_id: str, stroke: Any, text: str) -> None:
+        """A brush (label ``fg``) or eraser (``bg``) stroke: edits the mask at once."""
+        old = self.draft if self.draft is not None else Draft(view=view_id)
+        self._hand_edit(old, ("stroke", stroke), text)
+
+    def polygon(self, view_id: str, points_xy: np.ndarray, subtract: bool) -> None:
+        """Add (or subtract) a polygon/lasso region to the mask."""
+        old = self.draft if self.draft is not None else Draft(view=view_id)
+        self._hand_edit(
+            old, ("polygon", (points_xy, subtract)), "Polygon" + (" (cut away)" if subtract else "")
+        )
+
+    def _hand_edit(self, old: Draft, edit: tuple[str, Any], text: str) -> None:
+        mask, bbox = apply_edit(old.mask, old.bbox, edit, self._size())
+        self._push(text, old.evolve(mask=mask, bbox=bbox, strokes=(*old.strokes, edit)))
+
+    # -- accept / discard / edit again --------------------------------------------------
+
+    def accept(self) -> str | None:
+        """Make the draft a snapshot (or update the one edited again); returns its id."""
+        draft = self.draft
+        if draft is None or not draft.has_mask:
+            self.message.emit("Nothing to accept: the cut is empty.")
+            return None
+        mask, bbox = tight_crop(draft.mask, draft.bbox)
+        stack = self.session.undo_stack
+        stack.beginMacro("Accept cut")
+        if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:
+            snapshot_id = draft.snapshot_id
+            replace_mask(self.session, snapshot_id, mask, bbox)
+        else:
+            snapshot_id = add_snapshot(self.session, draft.view, mask, bbox)
+        self._push("Clear draft", None)
+        stack.endMacro()
+        self.message.emit(f"Snapshot {snapshot_id} saved in the project.")
+        return snapshot_id
+
+    def discard(self) -> None:
+        """Drop the draft (undoable)."""
+        if self.draft is not None:
+            self.runner.cancel(JOB)
+            self._push("Discard cut", None)
+
+    def edit_again(self, snapshot_id: str) -> None:
+        """Load an accepted snapshot's mask into the draft to refine it."""
+        snapshot = self.session.project.snapshots.get(snapshot_id)
+        if snapshot is None:
+            return
+        draft = Draft(
+            view=snapshot.view, mask=snapshot.mask, bbox=snapshot.bbox, snapshot_id=snapshot_id
+        )
+        self._push(f"Edit {snapshot.name or snapshot_id} again", draft)

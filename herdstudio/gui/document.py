@@ -1,0 +1,194 @@
+"""The open project as a document: new, open, save, save as, autosave, recovery, close.
+
+Every user-facing question or error goes through the ``Prompts`` of the window (one
+method each), so tests can answer them and no flow here opens a dialog by itself. A
+failed save keeps the document dirty; autosave writes only the recovery copy, never the
+project folder, and never marks the document clean.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Protocol
+
+from PySide6.QtCore import QObject, QSettings, Signal
+
+from herdstudio.core import project_io
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.model import Project, ViewAxis
+from herdstudio.gui.recovery import RecoveryEntry, RecoveryStore
+from herdstudio.gui.session import Session
+from herdstudio.gui.settings import add_recent_project
+
+log = logging.getLogger(__name__)
+PHOTO_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".webp")
+MAX_VIEWS = 2
+
+
+class Prompts(Protocol):
+    """The questions a document flow may ask the user."""
+
+    def show_error(self, title: str, message: str) -> None: ...
+    def ask_restore(self, entry: RecoveryEntry) -> bool: ...
+    def ask_views(self, photos: list[Path]) -> tuple[list[ViewAxis], list[str]] | None: ...
+    def ask_save_folder(self) -> Path | None: ...
+    def ask_save_changes(self) -> str:
+        """ "save", "discard" or "cancel"."""
+        ...
+
+
+def photos_in(paths: list[Path]) -> list[Path]:
+    """The photos named by ``paths`` (files, or the photos inside folders), sorted."""
+    found: list[Path] = []
+    for path in paths:
+        if path.is_dir():
+            found += sorted(p for p in path.iterdir() if p.suffix.lower() in PHOTO_SUFFIXES)
+        else:
+            found.append(path)
+    return found
+
+
+class Document(QObject):
+    """Project file flows for one window. ``message(text)`` reports to the status bar."""
+
+    message = Signal(str)
+    folder_changed = Signal()
+
+    def __init__(
+        self,
+        session: Session,
+        settings: QSettings,
+        recovery: RecoveryStore,
+        prompts: Prompts,
+        parent: QObject | None = None,
+    ) -> None:
+        super().__init__(parent)
+        self.session = session
+        self.settings = settings
+        self.recovery = recovery
+        self.prompts = prompts
+        self._recovery_key: Path | None = None
+
+    @property
+    def folder(self) -> Path | None:
+        return self.session.project.folder
+
+    @property
+    def dirty(self) -> bool:
+        return not self.session.undo_stack.isClean()
+
+    def new_from_photos(self, paths: list[Path]) -> bool:
+        """Start a project from one or two photos (or a folder of photos)."""
+        photos = photos_in(paths)
+        if not photos:
+            self.prompts.show_error("New project", "No photo found (JPEG, PNG, TIFF, BMP or WebP).")
+            return False
+        if len(photos) > MAX_VIEWS:
+            self.message.emit(
+                f"{len(photos)} photos found: the project uses the first {MAX_VIEWS}."
+            )
+            photos = photos[:MAX_VIEWS]
+        answer = self.prompts.ask_views(photos)
+        if answer is None:
+            return False
+        axes, templates = answer
+        try:
+            project = project_io.new_project(
+                [str(p) for p in photos], axes=axes, templates=templates
+            )
+        except HerdstudioError as error:
+            self.prompts.show_error("Cannot start a project", str(error))
+            return False
+        self._replace(project)
+        return True
+
+    def open_project(self, folder: Path) -> bool:
+        """Open a project folder; offers to restore edits a crashed session left."""
+        try:
+            project = project_io.load_project(folder)
+        except HerdstudioError as error:
+            self.prompts.show_error("Cannot open the project", str(error))
+            return False
+        project.folder = Path(folder)
+        self._replace(project)
+        add_recent_project(self.settings, folder)
+        self.offer_recovery(Path(folder))
+        return True
+
+    def offer_recovery(self, folder: Path | None) -> bool:
+        """If a crashed session left edits of ``folder`` (None = unsaved), offer them."""
+        for entry in self.recovery.orphans(folder):
+            if not self.prompts.ask_restore(entry):
+                self.recovery.discard(entry)
+                continue
+            try:
+                project = self.recovery.restore(entry)
+            except HerdstudioError as error:
+                self.prompts.show_error("Cannot restore the unsaved edits", str(error))
+                return False
+            self._replace(project, clear_recovery=False)
+            self.session.undo_stack.resetClean()
+            self.message.emit("Unsaved edits restored: save to keep them.")
+            return True
+        return False
+
+    def save(self) -> bool:
+        """Save to the project's folder (asks for one if it has none)."""
+        if self.folder is None:
+            return self.save_as()
+        return self._save_to(self.folder)
+
+    def save_as(self, folder: Path | None = None) -> bool:
+        """Save to a new folder chosen by the user (or ``folder``)."""
+        folder = folder or self.prompts.ask_save_folder()
+        return folder is not None and self._save_to(Path(folder))
+
+    def _save_to(self, folder: Path) -> bool:
+        old_key = self._recovery_key
+        try:
+            project_io.save_project(self.session.project, folder)
+        except (HerdstudioError, OSError) as error:
+            self.prompts.show_error("Cannot save the project", str(error))
+            return False
+        self.session.project.folder = folder
+        self.session.undo_stack.setClean()
+        self.recovery.clear(old_key)
+        self._recovery_key = folder
+        add_recent_project(self.settings, folder)
+        self.folder_changed.emit()
+        self.message.emit(f"Saved {folder}")
+        return True
+
+    def autosave(self) -> bool:
+        """Write the recovery copy if there are unsaved edits; True if written."""
+        if not self.dirty or not self.session.project.views:
+            return False
+        try:
+            self.recovery.write(self.session.project, self._recovery_key)
+        except (HerdstudioError, OSError) as error:
+            log.warning("autosave failed: %s", error)
+            self.message.emit(f"Autosave failed: {error}")
+            return False
+        return True
+
+    def maybe_close(self) -> bool:
+        """Ask to save unsaved edits; False if the user cancels closing."""
+        if not self.dirty:
+            return True
+        answer = self.prompts.ask_save_changes()
+        if answer == "save":
+            return self.save()
+        return answer == "discard"
+
+    def closed(self) -> None:
+        """The window closed cleanly: its recovery copy is not needed any more."""
+        self.recovery.clear(self._recovery_key)
+        self.recovery.release()
+
+    def _replace(self, project: Project, *, clear_recovery: bool = True) -> None:
+        if clear_recovery:
+            self.recovery.clear(self._recovery_key)
+        self.session.set_project(project)
+        self._recovery_key = self.folder
+        self.folder_changed.emit()

@@ -1,0 +1,96 @@
+"""Common snapshot edits, each one undoable step through ``Session.edit``.
+
+These are the verbs of the snapshot list and the cut panel (rename, exclude, flip,
+delete, add, replace the mask); they build new frozen values and hand them to the
+session, never mutating the project themselves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import replace
+
+import numpy as np
+
+from herdstudio.core.model import Snapshot, ViewAxis
+from herdstudio.gui.session import DELETE, Session
+
+BBox = tuple[int, int, int, int]
+
+
+def tight_crop(mask: np.ndarray, bbox: BBox) -> tuple[np.ndarray, BBox]:
+    """Crop a bbox-sized mask to the bounding box of its True pixels."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        return mask[:0, :0], (bbox[0], bbox[1], 0, 0)
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    return mask[r0:r1, c0:c1], (bbox[0] + int(c0), bbox[1] + int(r0), int(c1 - c0), int(r1 - r0))
+
+
+def add_snapshot(session: Session, view_id: str, mask: np.ndarray, bbox: BBox) -> str:
+    """Add a new snapshot of ``view_id``; returns its id."""
+    snapshot_id = session.project.new_id("s")
+    snapshot = Snapshot(id=snapshot_id, view=view_id, mask=mask, bbox=bbox)
+    session.edit(f"Add snapshot {snapshot_id}", [("snapshots", snapshot_id, snapshot)])
+    return snapshot_id
+
+
+def replace_mask(session: Session, snapshot_id: str, mask: np.ndarray, bbox: BBox) -> None:
+    """Give a snapshot a new cut (keeps its id, name and flags)."""
+    old = session.project.snapshots[snapshot_id]
+    new = replace(old, mask=mask, bbox=bbox)
+    session.edit(f"Re-cut {_label(old)}", [("snapshots", snapshot_id, new)])
+
+
+def rename_snapshot(session: Session, snapshot_id: str, name: str) -> None:
+    """Set a snapshot's display name (blank = show its id)."""
+    old = session.project.snapshots[snapshot_id]
+    name = name.strip()
+    if name != old.name:
+        session.edit(f"Rename {_label(old)}", [("snapshots", snapshot_id, replace(old, name=name))])
+
+
+def set_flag(session: Session, snapshot_ids: Iterable[str], flag: str, value: bool) -> None:
+    """Set ``excluded`` or ``flipped`` on several snapshots in one step."""
+    if flag not in ("excluded", "flipped"):
+        raise ValueError(f"unknown snapshot flag {flag!r}")
+    snapshots = session.project.snapshots
+    changes = [
+        ("snapshots", sid, replace(snapshots[sid], **{flag: value}))
+        for sid in snapshot_ids
+        if sid in snapshots and getattr(snapshots[sid], flag) != value
+    ]
+    verb = {("excluded", True): "Exclude", ("excluded", False): "Include"}.get(
+        (flag, value), "Flip" if value else "Unflip"
+    )
+    session.edit(f"{verb} {_count(changes)}", changes)
+
+
+def delete_snapshots(session: Session, snapshot_ids: Iterable[str]) -> None:
+    """Delete snapshots (and their fits) in one step."""
+    project = session.project
+    ids = [sid for sid in snapshot_ids if sid in project.snapshots]
+    changes = [("snapshots", sid, DELETE) for sid in ids]
+    changes += [("fits", sid, DELETE) for sid in ids if sid in project.fits]
+    session.edit(f"Delete {_count(ids)}", changes)
+
+
+def _label(snapshot: Snapshot) -> str:
+    return snapshot.name or snapshot.id
+
+
+def _count(items: list[object]) -> str:
+    return "1 snapshot" if len(items) == 1 else f"{len(items)} snapshots"
+
+
+def set_views(session: Session, axes: list[ViewAxis], templates: list[str]) -> None:
+    """Set every view's axis and template (in project order) in one step."""
+    changes = [
+        ("views", view.id, replace(view, axis=axis, template=template))
+        for view, axis, template in zip(
+            session.project.views.values(), axes, templates, strict=True
+        )
+        if view.axis != axis or view.template != template
+    ]
+    session.edit("Set view axes and templates", changes)

@@ -1,0 +1,221 @@
+"""The export dialog: pick formats and a folder, run ``core.export.export_project``.
+
+The export runs in the JobRunner on a detached copy of the project, with progress and
+Cancel; the dialog then lists what was written. Nothing in the project changes, so an
+export is not an undo step.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from PySide6.QtCore import Qt, QUrl
+from PySide6.QtGui import QDesktopServices
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDialog,
+    QDialogButtonBox,
+    QDoubleSpinBox,
+    QFileDialog,
+    QFormLayout,
+    QGridLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QProgressBar,
+    QPushButton,
+    QVBoxLayout,
+    QWidget,
+)
+
+from herdstudio.core.export import FORMATS, ExportResult, export_project
+from herdstudio.gui.panels.background import detached
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+FORMAT_TEXT = {
+    "sheet": ("Sprite sheet", "sprites.png + sprites.json (Aseprite JSON; Phaser, Pixi)"),
+    "frames": ("Frames", "frames/<view>_<NN>.png, one PNG per frame"),
+    "gif": ("GIF preview", "preview.gif, all views side by side"),
+    "apng": ("APNG preview", "preview.apng, full alpha"),
+    "player": ("Web player", "player.html: one file, plays in any browser"),
+    "poses": ("Poses", "poses.json: each joint's quaternion per frame"),
+    "godot": ("Godot", "sprites.tres: a SpriteFrames resource"),
+}
+MODES = (("auto", "Auto (ping-pong a half cycle)"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
+INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
+JOB = "export"
+
+
+class ExportDialog(QDialog):
+    """Choose what to export and where; runs the export in the background."""
+
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.setWindowTitle("Export animation")
+        self.session = session
+        self.runner = runner
+        self.result: ExportResult | None = None
+        self.folder = QLineEdit(str(self._default_folder()))
+        self.folder.setToolTip(
+            "Existing files in this folder are kept; a previous export is replaced"
+        )
+        browse = QPushButton("Browse…")
+        browse.clicked.connect(self._browse)
+        self.checks = {fmt: QCheckBox(FORMAT_TEXT.get(fmt, (fmt, ""))[0]) for fmt in FORMATS}
+        params = session.project.parameters
+        self.fps = _spin(1.0, 120.0, params.fps, " fps")
+        self.speed = _spin(0.1, 10.0, 1.0, "×")
+        self.mode = _combo(MODES)
+        self.inbetween = _combo(INBETWEENS)
+        self.progress = QProgressBar()
+        self.progress.setTextVisible(False)
+        self.progress.hide()
+        self.message = QLabel()
+        self.message.setWordWrap(True)
+        self.message.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.buttons = QDialogButtonBox()
+        self.export_button = self.buttons.addButton(
+            "Export", QDialogButtonBox.ButtonRole.AcceptRole
+        )
+        self.open_button = self.buttons.addButton(
+            "Open folder", QDialogButtonBox.ButtonRole.ActionRole
+        )
+        self.close_button = self.buttons.addButton(QDialogButtonBox.StandardButton.Close)
+        self.open_button.setEnabled(False)
+        self.export_button.setDefault(True)
+        self._build(browse)
+        self.export_button.clicked.connect(self.start)
+        self.open_button.clicked.connect(self._open_folder)
+        self.close_button.clicked.connect(self.reject)
+        runner.progress.connect(self._on_progress)
+        runner.finished.connect(self._on_finished)
+        runner.failed.connect(self._on_failed)
+        self._check_ready()
+
+    def _build(self, browse: QPushButton) -> None:
+        where = QHBoxLayout()
+        where.addWidget(self.folder, 1)
+        where.addWidget(browse)
+        formats = QGroupBox("Formats")
+        grid = QGridLayout(formats)
+        for row, fmt in enumerate(FORMATS):
+            box = self.checks[fmt]
+            box.setChecked(True)
+            grid.addWidget(box, row, 0)
+            hint = QLabel(FORMAT_TEXT.get(fmt, ("", ""))[1])
+            hint.setObjectName("hint")
+            grid.addWidget(hint, row, 1)
+            box.toggled.connect(self._check_ready)
+        timing = QGroupBox("Timing")
+        form = QFormLayout(timing)
+        form.addRow("Frame rate", self.fps)
+        form.addRow("Speed", self.speed)
+        form.addRow("Play mode", self.mode)
+        form.addRow("In-betweens", self.inbetween)
+        layout = QVBoxLayout(self)
+        layout.addWidget(QLabel("Output folder"))
+        layout.addLayout(where)
+        layout.addWidget(formats)
+        layout.addWidget(timing)
+        layout.addWidget(self.progress)
+        layout.addWidget(self.message)
+        layout.addWidget(self.buttons)
+        self.folder.textChanged.connect(self._check_ready)
+
+    def formats(self) -> tuple[str, ...]:
+        """The formats ticked, in the core's order."""
+        return tuple(fmt for fmt in FORMATS if self.checks[fmt].isChecked())
+
+    def start(self) -> None:
+        """Run the export in the background."""
+        out = Path(self.folder.text().strip()).expanduser()
+        project = detached(self.session.project)
+        options = {
+            "formats": self.formats(),
+            "fps": self.fps.value(),
+            "speed": self.speed.value(),
+            "mode": self.mode.currentData(),
+            "inbetween": self.inbetween.currentData(),
+        }
+
+        def work(progress):
+            return export_project(project, out, progress=progress, **options)
+
+        self.result = None
+        self.message.setText(f"Exporting to {out}…")
+        self.progress.setRange(0, 0)
+        self.progress.show()
+        self.export_button.setEnabled(False)
+        self.close_button.setText("Cancel")
+        self.runner.run(JOB, work, self._on_done)
+
+    def reject(self) -> None:
+        if self.runner.is_running(JOB):
+            self.runner.cancel(JOB)
+            self.message.setText("Cancelling…")
+            return
+        super().reject()
+
+    def _on_done(self, result: ExportResult) -> None:
+        self.result = result
+        lines = [f"Wrote {len(result.files)} files to {result.folder} in {result.seconds:.1f} s."]
+        lines += list(result.notes)
+        if result.removed:
+            lines.append(f"Removed {len(result.removed)} files of the previous export.")
+        self.message.setText("\n".join(lines))
+        self.open_button.setEnabled(True)
+
+    def _on_progress(self, name: str, done: int, total: int) -> None:
+        if name == JOB and total > 0:
+            self.progress.setRange(0, total)
+            self.progress.setValue(done)
+
+    def _on_finished(self, name: str) -> None:
+        if name != JOB:
+            return
+        self.progress.hide()
+        self.close_button.setText("Close")
+        self._check_ready()
+        if self.result is None and self.message.text().startswith(("Exporting", "Cancelling")):
+            self.message.setText("Export cancelled; nothing was changed.")
+
+    def _on_failed(self, name: str, message: str) -> None:
+        if name == JOB:
+            self.message.setText(f"Export failed: {message.splitlines()[0] if message else ''}")
+
+    def _check_ready(self) -> None:
+        ready = bool(self.formats()) and bool(self.folder.text().strip())
+        self.export_button.setEnabled(ready and not self.runner.is_running(JOB))
+
+    def _browse(self) -> None:
+        folder = QFileDialog.getExistingDirectory(self, "Export into", self.folder.text())
+        if folder:
+            self.folder.setText(folder)
+
+    def _open_folder(self) -> None:
+        if self.result is not None:
+            QDesktopServices.openUrl(QUrl.fromLocalFile(os.fspath(self.result.folder)))
+
+    def _default_folder(self) -> Path:
+        folder = self.session.project.folder
+        return (folder / "export") if folder is not None else Path.home() / "herdstudio-export"
+
+
+def _spin(low: float, high: float, value: float, suffix: str) -> QDoubleSpinBox:
+    box = QDoubleSpinBox()
+    box.setRange(low, high)
+    box.setDecimals(2)
+    box.setValue(value)
+    box.setSuffix(suffix)
+    return box
+
+
+def _combo(choices: tuple[tuple[str, str], ...]) -> QComboBox:
+    box = QComboBox()
+    for value, text in choices:
+        box.addItem(text, value)
+    return box

@@ -1,0 +1,363 @@
+"""The fit page of the skeleton panel: each snapshot's fitted skeleton, corrected by hand.
+
+Fitting is the core's (``core.posing.compute_fit``, run in the JobRunner); so is the
+link between two views (``posing.compute_link``). By hand the user drags a bone to turn
+it (the fit becomes ``manual``), locks joints, and refits the unlocked rest from the
+current pose. Each of those is one undoable session edit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtWidgets import (
+    QComboBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSplitter,
+    QVBoxLayout,
+    QWidget,
+)
+
+from herdstudio.core import posing
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.kinematics import Placement, Pose
+from herdstudio.core.model import Fit
+from herdstudio.gui.panels.background import detached, stage
+from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
+from herdstudio.gui.panels.link_plot import LinkPlot
+from herdstudio.gui.panels.thumbnails import Thumbnails, view_photo
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+WATCHED = ("views", "snapshots", "cycles", "fits", "link")
+FIT_ALL_JOB, LINK_JOB = "fit all", "link views"
+
+
+class FitPage(QWidget):
+    """Snapshot strip, the fit canvas with its tools, and the link plot."""
+
+    snapshot_shown = Signal(str)
+
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.session = session
+        self.runner = runner
+        self.snapshot_id: str | None = None
+        self.selected_joint: str | None = None
+        self.preview_iou: float | None = None
+        self.thumbnails = Thumbnails(56)
+        self.view_box = QComboBox()
+        self.canvas = FitCanvas()
+        self.strip = ThumbStrip(reorderable=False, icon=56)
+        self.fit_button = _button("Fit", "Fit the skeleton to this snapshot")
+        self.fit_all_button = _button("Fit all", "Fit every snapshot without an up-to-date fit")
+        self.lock_button = _button("Lock joint", "Keep the selected joint's angle in a refit (L)")
+        self.lock_button.setCheckable(True)
+        self.lock_button.setShortcut("L")
+        self.refit_button = _button("Refit unlocked", "Refit the unlocked joints from this pose")
+        self.link_button = _button("Link views", "Find the shift that plays two views in step")
+        self.iou_label = QLabel()
+        self.iou_label.setStyleSheet("font-size: 16px; font-weight: bold;")
+        self.status = QLabel()
+        self.status.setWordWrap(True)
+        self.link_plot = LinkPlot()
+        self._iou_timer = QTimer(self)
+        self._iou_timer.setSingleShot(True)
+        self._iou_timer.setInterval(40)
+        self._iou_timer.timeout.connect(self._update_preview_iou)
+        self._pending_pose: Pose | None = None
+        self._pending_joint: str | None = None
+        self._build()
+        self._connect()
+        self.refresh()
+
+    def _build(self) -> None:
+        bar = QHBoxLayout()
+        bar.addWidget(QLabel("View"))
+        bar.addWidget(self.view_box)
+        for button in (self.fit_button, self.fit_all_button, self.lock_button, self.refit_button):
+            bar.addWidget(button)
+        hint = QLabel("Drag a bone to turn it · click a bone to pick its joint · L locks it")
+        hint.setObjectName("hint")
+        bar.addWidget(hint)
+        bar.addStretch(1)
+        bar.addWidget(self.iou_label)
+        side = QVBoxLayout()
+        side.addWidget(self.link_button)
+        side.addWidget(self.link_plot, 1)
+        side.addWidget(self.status)
+        side_widget = QWidget()
+        side_widget.setLayout(side)
+        self.link_side = side_widget
+        splitter = QSplitter()
+        splitter.addWidget(self.canvas)
+        splitter.addWidget(side_widget)
+        splitter.setStretchFactor(0, 1)
+        splitter.setSizes([900, 320])
+        layout = QVBoxLayout(self)
+        layout.addLayout(bar)
+        layout.addWidget(splitter, 1)
+        layout.addWidget(self.strip)
+
+    def _connect(self) -> None:
+        self.session.changed.connect(self._on_changed)
+        self.session.project_replaced.connect(self.refresh)
+        self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
+        self.strip.currentItemChanged.connect(self._on_strip_current)
+        self.fit_button.clicked.connect(lambda: self.refit(from_current=False))
+        self.refit_button.clicked.connect(lambda: self.refit(from_current=True))
+        self.fit_all_button.clicked.connect(self.fit_all)
+        self.lock_button.clicked.connect(self.toggle_lock)
+        self.link_button.clicked.connect(self.link_views)
+        self.canvas.pose_dragged.connect(self.set_pose)
+        self.canvas.pose_previewed.connect(self._on_preview)
+        self.canvas.joint_clicked.connect(self.select_joint)
+
+    # -- reading the model ------------------------------------------------------------
+
+    @property
+    def view_id(self) -> str | None:
+        return self.view_box.currentData()
+
+    def refresh(self) -> None:
+        """Rebuild from the project (after open, or when views change)."""
+        current = self.view_id
+        self.view_box.blockSignals(True)
+        self.view_box.clear()
+        for view in self.session.project.views.values():
+            self.view_box.addItem(view.id, view.id)
+        self.view_box.setCurrentIndex(max(self.view_box.findData(current), 0))
+        self.view_box.blockSignals(False)
+        self._refresh_view()
+
+    def snapshot_order(self) -> list[str]:
+        """The view's snapshots: in cycle order when there is a cycle."""
+        project, view = self.session.project, self.view_id
+        if view is None:
+            return []
+        cycle = project.cycles.get(view)
+        ids = [s for s in cycle.order if s in project.snapshots] if cycle else []
+        return ids + [s.id for s in project.snapshots_of(view) if s.id not in ids]
+
+    def _refresh_view(self) -> None:
+        project = self.session.project
+        ids = self.snapshot_order()
+        entries = []
+        for sid in ids:
+            fit = project.fits.get(sid)
+            caption = "—" if fit is None else f"{'✎ ' if fit.manual else ''}{fit.iou:.2f}"
+            snapshot = project.snapshots[sid]
+            entries.append((sid, caption, self.thumbnails.get(project, sid), snapshot.name or sid))
+        self.strip.set_items(entries)
+        if self.snapshot_id not in ids:
+            self.snapshot_id = ids[0] if ids else None
+        self._select_in_strip()
+        self._show_snapshot()
+        self.link_plot.show_link(project.link)
+        with_cycles = [v for v in project.views if v in project.cycles]
+        self.link_button.setEnabled(len(with_cycles) == 2)
+        self.link_side.setVisible(len(project.views) >= 2)
+        self.fit_all_button.setEnabled(bool(ids))
+
+    def _select_in_strip(self) -> None:
+        self.strip.blockSignals(True)
+        for row in range(self.strip.count()):
+            if self.strip.item(row).data(Qt.ItemDataRole.UserRole) == self.snapshot_id:
+                self.strip.setCurrentRow(row)
+        self.strip.blockSignals(False)
+
+    def _show_snapshot(self) -> None:
+        project, sid = self.session.project, self.snapshot_id
+        snapshot = project.snapshots.get(sid) if sid else None
+        has = snapshot is not None
+        for button in (self.fit_button, self.lock_button, self.refit_button):
+            button.setEnabled(has)
+        if snapshot is None:
+            self.canvas.show_crop(None, None, (0, 0))
+            self.canvas.show_skeleton(None, "side", None, None)
+            self.iou_label.setText("")
+            return
+        photo = view_photo(project, snapshot.view)
+        shape = (
+            photo.shape
+            if photo is not None
+            else (snapshot.bbox[1] + snapshot.bbox[3], snapshot.bbox[0] + snapshot.bbox[2])
+        )
+        x0, y0, x1, y1 = crop_box(snapshot.bbox, shape)
+        new_crop = self.canvas.origin != (x0, y0) or self.canvas.image_size() != (x1 - x0, y1 - y0)
+        self.canvas.origin = (x0, y0)
+        crop = photo[y0:y1, x0:x1] if photo is not None else None
+        at = (snapshot.bbox[0] - x0, snapshot.bbox[1] - y0)
+        self.canvas.show_crop(crop, mask_tint(snapshot.mask), at)
+        fit = project.fits.get(sid)
+        self._show_fit(fit)
+        if new_crop:
+            self.canvas.fit_to_window()
+        self.snapshot_shown.emit(sid)
+
+    def _show_fit(self, fit: Fit | None) -> None:
+        project = self.session.project
+        self.lock_button.setChecked(bool(fit and self.selected_joint in fit.locked))
+        self.refit_button.setEnabled(fit is not None)
+        if fit is None:
+            self.canvas.show_skeleton(None, "side", None, None)
+            self.iou_label.setText("not fitted")
+            return
+        try:
+            template = posing.view_template(project, self.view_id)
+        except HerdstudioError as error:
+            self.status.setText(str(error))
+            return
+        axis = project.views[self.view_id].axis
+        placement = Placement.from_dict(fit.placement)
+        self.canvas.selected = self.selected_joint
+        self.canvas.show_skeleton(template, axis, fit.pose, placement, frozenset(fit.locked))
+        manual = " (by hand)" if fit.manual else ""
+        self.iou_label.setText(f"IoU {fit.iou:.3f}{manual}")
+
+    # -- edits ------------------------------------------------------------------------
+
+    def select_snapshot(self, snapshot_id: str) -> None:
+        """Show a snapshot (switching view if needed)."""
+        snapshot = self.session.project.snapshots.get(snapshot_id)
+        if snapshot is None:
+            return
+        if snapshot.view != self.view_id:
+            self.view_box.setCurrentIndex(self.view_box.findData(snapshot.view))
+        self.snapshot_id = snapshot_id
+        self._select_in_strip()
+        self._show_snapshot()
+
+    def select_joint(self, name: str) -> None:
+        """Make ``name`` the joint the Lock button acts on."""
+        self.selected_joint = name
+        fit = self.session.project.fits.get(self.snapshot_id or "")
+        self.lock_button.setChecked(bool(fit and name in fit.locked))
+        self.lock_button.setText(f"Lock {name}")
+        self._show_fit(fit)
+
+    def set_pose(self, joint: str, pose: Pose) -> None:
+        """Commit a hand-turned joint: the fit becomes manual, the joint locked, IoU new."""
+        sid = self.snapshot_id
+        fit = self.session.project.fits.get(sid or "")
+        if fit is None:
+            return
+        self._iou_timer.stop()
+        new = posing.set_joint_rotation(self.session.project, fit, joint, pose[joint])
+        self.selected_joint = joint
+        self.session.edit(f"Turn {joint} of {sid}", [("fits", sid, new)])
+
+    def toggle_lock(self) -> None:
+        """Lock or unlock the selected joint of the shown fit."""
+        sid, joint = self.snapshot_id, self.selected_joint
+        fit = self.session.project.fits.get(sid or "")
+        if fit is None or joint is None:
+            self.lock_button.setChecked(False)
+            self.status.setText("Click a bone first to choose the joint to lock.")
+            return
+        locked = set(fit.locked) ^ {joint}
+        verb = "Lock" if joint in locked else "Unlock"
+        new = dataclasses.replace(fit, locked=tuple(sorted(locked)))
+        self.session.edit(f"{verb} {joint} of {sid}", [("fits", sid, new)])
+
+    def refit(self, *, from_current: bool) -> None:
+        """Fit the shown snapshot in the background.
+
+        ``from_current`` refits the unlocked joints from the current pose (locked joints
+        keep their angle); otherwise the fit starts afresh from the rest pose.
+        """
+        sid = self.snapshot_id
+        if sid is None:
+            return
+        project = detached(self.session.project)
+        fit = project.fits.get(sid)
+        if from_current and fit is None:
+            return
+
+        def work(progress):
+            if from_current:
+                return posing.refit(project, fit, progress=progress)
+            return posing.compute_fit(project, sid, progress=progress)
+
+        def done(new: Fit) -> None:
+            verb = "Refit the unlocked joints of" if from_current else "Fit"
+            self.session.edit(f"{verb} {sid}", [("fits", sid, new)])
+            self.status.setText(f"{sid}: IoU {new.iou:.3f}")
+
+        self.status.setText(f"Fitting {sid}…")
+        self.runner.run(f"fit {sid}", work, done)
+
+    def fit_all(self) -> None:
+        """Fit every snapshot of the view that has no up-to-date fit (hand fits are kept)."""
+        project = detached(self.session.project)
+        todo = [
+            sid
+            for sid in self.snapshot_order()
+            if not project.snapshots[sid].excluded
+            and not (
+                (fit := project.fits.get(sid)) is not None
+                and (fit.manual or fit.inputs == posing.fit_inputs(project, sid))
+            )
+        ]
+        if not todo:
+            self.status.setText("Every snapshot already has an up-to-date fit.")
+            return
+
+        def work(progress):
+            fits = {}
+            for k, sid in enumerate(todo):
+                part = stage(progress, k * 1000 // len(todo), (k + 1) * 1000 // len(todo))
+                fits[sid] = posing.compute_fit(project, sid, progress=part)
+            return fits
+
+        def done(fits: dict[str, Fit]) -> None:
+            changes = [("fits", sid, fit) for sid, fit in fits.items()]
+            self.session.edit(f"Fit {len(changes)} snapshots", changes)
+            self.status.setText(f"Fitted {len(changes)} snapshots.")
+
+        self.status.setText(f"Fitting {len(todo)} snapshots…")
+        self.runner.run(FIT_ALL_JOB, work, done)
+
+    def link_views(self) -> None:
+        """Link the two views' cycles in the background."""
+        project = detached(self.session.project)
+
+        def done(link) -> None:
+            self.session.edit("Link the two views", [("link", "", link)])
+
+        self.runner.run(LINK_JOB, lambda _p: posing.compute_link(project), done)
+
+    # -- signals ------------------------------------------------------------------------
+
+    def _on_preview(self, joint: str, pose: Pose) -> None:
+        self._pending_joint, self._pending_pose = joint, pose
+        self._iou_timer.start()
+
+    def _update_preview_iou(self) -> None:
+        fit = self.session.project.fits.get(self.snapshot_id or "")
+        if fit is None or self._pending_pose is None or self._pending_joint is None:
+            return
+        joint, pose = self._pending_joint, self._pending_pose
+        preview = posing.set_joint_rotation(self.session.project, fit, joint, pose[joint])
+        self.preview_iou = preview.iou
+        self.iou_label.setText(f"IoU {self.preview_iou:.3f} (was {fit.iou:.3f})")
+
+    def _on_strip_current(self, item, _old) -> None:
+        if item is not None:
+            self.select_snapshot(item.data(Qt.ItemDataRole.UserRole))
+
+    def _on_changed(self, field: str, key: str) -> None:
+        if field == "views":
+            self.refresh()
+        elif field in WATCHED:
+            self._refresh_view()
+
+
+def _button(text: str, tip: str) -> QPushButton:
+    button = QPushButton(text)
+    button.setToolTip(tip)
+    return button

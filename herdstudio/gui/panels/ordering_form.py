@@ -1,0 +1,120 @@
+"""The ordering parameters as a form: every change is an undoable edit of ``Parameters``.
+
+Widgets show ``session.project.parameters`` and are refreshed from it (with their signals
+blocked, so a refresh never echoes back as an edit). A run of changes to one field, such
+as holding a spin box arrow, merges into one undo step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from PySide6.QtWidgets import QComboBox, QDoubleSpinBox, QFormLayout, QSpinBox, QWidget
+
+from herdstudio.core.model import Parameters
+from herdstudio.gui.session import Session
+
+CYCLE_CHOICES = (("auto", "Auto"), ("half", "Half (back and forth)"), ("full", "Full (loop)"))
+OPTIMIZER_CHOICES = (
+    ("default", "Default (exact when small)"),
+    ("annealing-xu", "Annealing (Xu et al.)"),
+    ("random", "Random search"),
+)
+MERGE_BASE = 7100
+"""Undo merge ids of this form: MERGE_BASE + the field's index."""
+
+
+class OrderingForm(QWidget):
+    """lambda1, lambda2, c, cycle type, optimizer, seed and number of contour points."""
+
+    FIELDS = ("lambda1", "lambda2", "outlier_c", "cycle", "optimizer", "seed", "points")
+
+    def __init__(self, session: Session, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.session = session
+        self.lambda1 = self._double(0.0, 100.0, 0.1, "Weight of uneven steps (Cu)")
+        self.lambda2 = self._double(0.0, 100.0, 0.1, "Weight of poor coverage (1 - Cd)")
+        self.outlier_c = self._double(0.0, 10.0, 0.1, "Outlier threshold: mean + c x std")
+        self.cycle = self._combo(CYCLE_CHOICES, "Half: open path played back and forth")
+        self.optimizer = self._combo(OPTIMIZER_CHOICES, "How the motion path is searched")
+        self.seed = self._int(0, 2**31 - 1, "Random seed (the same seed, the same cycle)")
+        self.points = self._int(10, 1000, "Contour points per silhouette")
+        form = QFormLayout(self)
+        form.setContentsMargins(0, 0, 0, 0)
+        form.addRow("λ1 (evenness)", self.lambda1)
+        form.addRow("λ2 (coverage)", self.lambda2)
+        form.addRow("Outlier c", self.outlier_c)
+        form.addRow("Cycle", self.cycle)
+        form.addRow("Optimizer", self.optimizer)
+        form.addRow("Seed", self.seed)
+        form.addRow("Points", self.points)
+        for index, name in enumerate(self.FIELDS):
+            self._connect(index, name)
+        session.changed.connect(self._on_changed)
+        session.project_replaced.connect(self.refresh)
+        self.refresh()
+
+    def refresh(self) -> None:
+        """Show the project's parameters."""
+        params = self.session.project.parameters
+        for name in self.FIELDS:
+            widget = getattr(self, name)
+            widget.blockSignals(True)
+            value = getattr(params, name)
+            if isinstance(widget, QComboBox):
+                index = widget.findData(value)
+                if index < 0:
+                    widget.addItem(str(value), value)
+                    index = widget.count() - 1
+                widget.setCurrentIndex(index)
+            else:
+                widget.setValue(value)
+            widget.blockSignals(False)
+
+    def _set(self, index: int, name: str, value: object) -> None:
+        params: Parameters = self.session.project.parameters
+        if getattr(params, name) == value:
+            return
+        label = self.layout().labelForField(getattr(self, name)).text()
+        self.session.edit(
+            f"Set {label} to {value}",
+            [("parameters", "", dataclasses.replace(params, **{name: value}))],
+            merge_id=MERGE_BASE + index,
+        )
+
+    def _connect(self, index: int, name: str) -> None:
+        widget = getattr(self, name)
+        if isinstance(widget, QComboBox):
+            widget.currentIndexChanged.connect(
+                lambda _i, w=widget: self._set(index, name, w.currentData())
+            )
+        else:
+            widget.valueChanged.connect(lambda value: self._set(index, name, value))
+
+    def _on_changed(self, field: str, _key: str) -> None:
+        if field == "parameters":
+            self.refresh()
+
+    @staticmethod
+    def _double(low: float, high: float, step: float, tip: str) -> QDoubleSpinBox:
+        box = QDoubleSpinBox()
+        box.setRange(low, high)
+        box.setSingleStep(step)
+        box.setDecimals(2)
+        box.setToolTip(tip)
+        return box
+
+    @staticmethod
+    def _int(low: int, high: int, tip: str) -> QSpinBox:
+        box = QSpinBox()
+        box.setRange(low, high)
+        box.setToolTip(tip)
+        return box
+
+    @staticmethod
+    def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
+        box = QComboBox()
+        for value, text in choices:
+            box.addItem(text, value)
+        box.setToolTip(tip)
+        return box

@@ -1,0 +1,425 @@
+"""The playback panel: every view animating in sync, and the 2.5D view between them.
+
+Which frame (and which in-between) to show at time t comes from the core's playback
+model (``core.playback.Playback``); the sprites from ``core.sprites``. A QTimer only
+asks for redraws; the time shown is read from a wall clock, so a late timer drops
+frames instead of slowing the animation down (pyqtgraph's ImageView does the same).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+from PySide6.QtCore import QPointF, Qt, QTimer
+from PySide6.QtGui import QImage, QKeySequence, QPainter, QShortcut
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDoubleSpinBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
+
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.playback import FrameRef, Playback
+from herdstudio.core.sprites import SpriteSet, build_sprites, sprites_inputs
+from herdstudio.gui.panels.background import detached
+from herdstudio.gui.panels.playback_frames import FrameImages, prepare_morphs
+from herdstudio.gui.panels.playback_overlay import skeleton_outline
+from herdstudio.gui.panels.sprite_stage import SpriteStage
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+PANEL_SPRITE_SIDE = 480
+"""Sprites for the panel are built at most this large (exports use full size)."""
+TICK_MS = 15
+SCRUB_STEPS = 1000
+WATCHED = ("views", "snapshots", "cycles", "fits", "link", "parameters")
+SPRITES_JOB, MORPH_JOB = "playback sprites", "playback in-betweens"
+MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
+INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
+
+
+class PlaybackPanel(QWidget):
+    """Play, pause, scrub, speed, loop mode, in-betweens, skeleton overlay, view angle."""
+
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+        super().__init__(parent)
+        self.session = session
+        self.runner = runner
+        self.clock: Callable[[], float] = time.monotonic
+        self.playback: Playback | None = None
+        self.images: FrameImages | None = None
+        self.sets: dict[str, SpriteSet] = {}
+        self.current: FrameRef | None = None
+        self.position = 0.0
+        self._started_at: float | None = None
+        self._resume_after_scrub = False
+        self._reload_pending = False
+        self.timer = QTimer(self)
+        self.timer.setInterval(TICK_MS)
+        self.timer.timeout.connect(self._tick)
+        self.stages: dict[str, SpriteStage] = {}
+        self.stage_row = QHBoxLayout()
+        self.blend_stage = SpriteStage("2.5D")
+        self.message = QLabel()
+        self.message.setObjectName("placeholder")
+        self.message.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self._make_controls()
+        self._build()
+        session.changed.connect(self._on_changed)
+        session.project_replaced.connect(self.reload)
+        self.reload()
+
+    # -- construction -------------------------------------------------------------------
+
+    def _make_controls(self) -> None:
+        self.play_button = QPushButton("Play")
+        self.play_button.setCheckable(True)
+        self.play_button.setToolTip("Play / pause (Space)")
+        self.play_button.toggled.connect(self.set_playing)
+        self.scrub = QSlider(Qt.Orientation.Horizontal)
+        self.scrub.setRange(0, SCRUB_STEPS - 1)
+        self.scrub.setToolTip("Drag to scrub through the cycle")
+        self.scrub.sliderPressed.connect(self._scrub_pressed)
+        self.scrub.sliderReleased.connect(self._scrub_released)
+        self.scrub.valueChanged.connect(self._scrubbed)
+        self.time_label = QLabel("0.00 s")
+        self.speed = QDoubleSpinBox()
+        self.speed.setRange(0.05, 8.0)
+        self.speed.setSingleStep(0.25)
+        self.speed.setValue(1.0)
+        self.speed.setSuffix("×")
+        self.speed.setToolTip("Playback speed")
+        self.speed.valueChanged.connect(self.set_speed)
+        self.mode = _combo(MODES, "Loop a full cycle; play a half cycle back and forth")
+        self.mode.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
+        self.inbetween = _combo(INBETWEENS, "What to show between two frames")
+        self.inbetween.currentIndexChanged.connect(lambda _i: self._on_inbetween())
+        self.overlay = QCheckBox("Skeleton")
+        self.overlay.setToolTip("Draw the fitted skeleton over the sprites")
+        self.overlay.toggled.connect(lambda _on: self._show())
+        self.angle = QSlider(Qt.Orientation.Horizontal)
+        self.angle.setRange(0, 90)
+        self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
+        self.angle.valueChanged.connect(lambda _v: self._show())
+        self.angle_label = QLabel("0°")
+        self.angle_label.setMinimumWidth(36)
+        for key, slot in (
+            ("Space", self.play_button.toggle),
+            ("Right", lambda: self.step(1)),
+            ("Left", lambda: self.step(-1)),
+            ("Home", lambda: self.seek_phase(0.0)),
+        ):
+            shortcut = QShortcut(QKeySequence(key), self)
+            shortcut.setContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
+            shortcut.activated.connect(slot)
+
+    def _build(self) -> None:
+        stages = QWidget()
+        stages.setLayout(self.stage_row)
+        self.blend_box = QWidget()
+        blend_box = QVBoxLayout(self.blend_box)
+        blend_box.setContentsMargins(0, 0, 0, 0)
+        blend_box.addWidget(self.blend_stage, 1)
+        angle_row = QHBoxLayout()
+        angle_row.addWidget(QLabel("View angle"))
+        angle_row.addWidget(self.angle, 1)
+        angle_row.addWidget(self.angle_label)
+        blend_box.addLayout(angle_row)
+        top = QHBoxLayout()
+        top.addWidget(stages, 2)
+        top.addWidget(self.blend_box, 1)
+        transport = QHBoxLayout()
+        transport.addWidget(self.play_button)
+        transport.addWidget(self.scrub, 1)
+        transport.addWidget(self.time_label)
+        options = QHBoxLayout()
+        for text, widget in (
+            ("Speed", self.speed),
+            ("Mode", self.mode),
+            ("In-betweens", self.inbetween),
+        ):
+            options.addWidget(QLabel(text))
+            options.addWidget(widget)
+        options.addWidget(self.overlay)
+        options.addStretch(1)
+        layout = QVBoxLayout(self)
+        layout.addWidget(self.message)
+        layout.addLayout(top, 1)
+        layout.addLayout(transport)
+        layout.addLayout(options)
+
+    # -- model ------------------------------------------------------------------------------
+
+    def reload(self) -> None:
+        """Rebuild the sprites (in the background) for the views that have a cycle."""
+        project = self.session.project
+        views = [v for v in project.views if v in project.cycles and project.cycles[v].order]
+        if not views:
+            self._set_sets({}, "Order the snapshots on the Graph panel to see them play")
+            return
+        stale = [
+            v
+            for v in views
+            if v not in self.sets
+            or self.sets[v].inputs != sprites_inputs(project, v, max_side=PANEL_SPRITE_SIDE)
+        ]
+        if not stale:
+            self._set_sets({v: self.sets[v] for v in views})
+            return
+        copy = detached(project)
+
+        def work(progress):
+            built = {}
+            for k, view in enumerate(views):
+                if view in stale:
+                    built[view] = build_sprites(copy, view, max_side=PANEL_SPRITE_SIDE)
+                progress(k + 1, len(views))
+            return built
+
+        self.message.setText("Preparing the sprites…")
+        self.runner.run(SPRITES_JOB, work, lambda built: self._sprites_built(views, built))
+
+    def _sprites_built(self, views: list[str], built: dict[str, SpriteSet]) -> None:
+        sets = {v: built.get(v) or self.sets.get(v) for v in views}
+        self._set_sets({v: s for v, s in sets.items() if s is not None})
+
+    def _set_sets(self, sets: dict[str, SpriteSet], message: str = "") -> None:
+        self.sets = sets
+        self.images = FrameImages(sets) if sets else None
+        self.message.setText(message)
+        self.message.setVisible(bool(message))
+        self._make_stages()
+        self._rebuild_playback()
+
+    def _make_stages(self) -> None:
+        for stage in self.stages.values():
+            stage.deleteLater()
+        self.stages = {}
+        for view in self.sets:
+            stage = SpriteStage(view)
+            self.stages[view] = stage
+            self.stage_row.addWidget(stage, 1)
+
+    def _rebuild_playback(self) -> None:
+        """A new playback model from the project, continuing at the same phase."""
+        phase = self.playback.phase_at(self.position) if self.playback else 0.0
+        if not self.sets:
+            self.playback, self.current = None, None
+            self._enable(False)
+            return
+        try:
+            playback = Playback.from_project(
+                self.session.project,
+                views=list(self.sets),
+                speed=self.speed.value(),
+                mode=self.mode.currentData(),
+                inbetween=self.inbetween.currentData(),
+            )
+        except HerdstudioError as error:
+            self.playback, self.current = None, None
+            self.message.setText(str(error))
+            self.message.show()
+            self._enable(False)
+            return
+        self.playback = playback
+        self._restart_clock(phase * playback.period)
+        span = round(playback.axis_angle)
+        self.blend_box.setVisible(len(playback.tracks) > 1)
+        self.angle.setEnabled(len(playback.tracks) > 1 and span > 0)
+        self.angle.setRange(0, max(span, 1))
+        self._enable(True)
+        if self.inbetween.currentData() == "morph":
+            self._prepare_morphs()
+        self._show()
+
+    def _enable(self, on: bool) -> None:
+        for widget in (self.play_button, self.scrub, self.speed, self.mode, self.inbetween):
+            widget.setEnabled(on)
+        if not on:
+            self.play_button.setChecked(False)
+
+    # -- the clock --------------------------------------------------------------------------
+
+    def set_playing(self, playing: bool) -> None:
+        """Start or stop the animation (the Play button's state follows)."""
+        if self.play_button.isChecked() != playing:
+            self.play_button.setChecked(playing)
+            return
+        self.play_button.setText("Pause" if playing else "Play")
+        if playing and self.playback is not None:
+            self._started_at = self.clock()
+            self.timer.start()
+        else:
+            self._sync_position()
+            self._started_at = None
+            self.timer.stop()
+
+    @property
+    def playing(self) -> bool:
+        return self.timer.isActive()
+
+    def set_speed(self, speed: float) -> None:
+        """Change the speed without a jump in the animation."""
+        if self.playback is None:
+            return
+        self._sync_position()
+        self.playback = self.playback.with_speed(speed, at=self.position)
+        self._restart_clock(self.position)
+
+    def step(self, frames: int) -> None:
+        """Pause and move by whole frames of the first view."""
+        if self.playback is None:
+            return
+        self.set_playing(False)
+        count = len(self.playback.sequence(self.playback.views[0]))
+        phase = self.playback.phase_at(self.position)
+        index = round(phase * count) + frames
+        self.seek_phase((index % count) / count)
+
+    def seek_phase(self, phase: float) -> None:
+        """Show the cycle at ``phase`` in [0, 1)."""
+        if self.playback is None:
+            return
+        shift = (phase - self.playback.phase_at(self.position)) % 1.0
+        self._restart_clock(self.position + shift * self.playback.period)
+        self._show()
+
+    def _restart_clock(self, position: float) -> None:
+        """Continue from ``position`` (playback seconds), now."""
+        self.position = position
+        if self._started_at is not None:
+            self._started_at = self.clock()
+
+    def _sync_position(self) -> None:
+        if self._started_at is not None:
+            now = self.clock()
+            self.position += now - self._started_at
+            self._started_at = now
+
+    def _tick(self) -> None:
+        self._sync_position()
+        self._show()
+
+    # -- drawing ----------------------------------------------------------------------------
+
+    def _show(self) -> None:
+        if self.playback is None or self.images is None:
+            self.current = None
+            return
+        ref = self.playback.frame_at(self.position)
+        self.current = ref
+        mode = self.inbetween.currentData()
+        shown: dict[str, QImage] = {}
+        for view, frame in ref.views.items():
+            image = self.images.frame(frame, mode)
+            shown[view] = image
+            count = len(self.playback.tracks[self.playback.views.index(view)].frames)
+            outlines, joints = self._overlay(view, frame.snapshot_id)
+            self.stages[view].show_frame(
+                [(image, 1.0)], f"frame {frame.index + 1}/{count}", outlines, joints
+            )
+        self._show_blend(shown)
+        self.scrub.blockSignals(True)
+        self.scrub.setValue(int(ref.phase * SCRUB_STEPS) % SCRUB_STEPS)
+        self.scrub.blockSignals(False)
+        period = self.playback.period
+        self.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
+
+    def _show_blend(self, shown: dict[str, QImage]) -> None:
+        mix = self.playback.view_mix(self.angle.value())
+        self.angle_label.setText(f"{mix.angle:.0f}°")
+        composed = compose_aligned(
+            [
+                (shown[v], weight, QPointF(*self.sets[v].anchor_xy))
+                for v, weight in mix.weights.items()
+                if v in shown
+            ]
+        )
+        names = " + ".join(f"{v} {w:.0%}" for v, w in mix.weights.items() if w > 0.003)
+        self.blend_stage.show_frame([(composed, 1.0)], names)
+
+    def _overlay(self, view: str, snapshot_id: str):
+        if not self.overlay.isChecked():
+            return [], []
+        return skeleton_outline(self.session.project, self.sets[view], snapshot_id)
+
+    # -- controls ---------------------------------------------------------------------------
+
+    def _scrub_pressed(self) -> None:
+        self._resume_after_scrub = self.playing
+        self.set_playing(False)
+
+    def _scrub_released(self) -> None:
+        if self._resume_after_scrub:
+            self.set_playing(True)
+
+    def _scrubbed(self, value: int) -> None:
+        self.seek_phase(value / SCRUB_STEPS)
+
+    def _on_inbetween(self) -> None:
+        self._rebuild_playback()
+
+    def _prepare_morphs(self) -> None:
+        if self.images is None or self.images.morphs or self.playback is None:
+            return
+        images, sets, playback = self.images, dict(self.sets), self.playback
+
+        def done(table) -> None:
+            if self.images is images:
+                images.morphs = table
+                self._show()
+
+        self.runner.run(MORPH_JOB, lambda progress: prepare_morphs(sets, playback, progress), done)
+
+    def _on_changed(self, field: str, _key: str) -> None:
+        if field in WATCHED and not self._reload_pending:
+            self._reload_pending = True
+            if self.isVisible():
+                QTimer.singleShot(0, self._reload_if_pending)
+
+    def _reload_if_pending(self) -> None:
+        if self._reload_pending:
+            self._reload_pending = False
+            self.reload()
+
+    def showEvent(self, event) -> None:
+        super().showEvent(event)
+        self._reload_if_pending()
+
+    def hideEvent(self, event) -> None:
+        self.set_playing(False)
+        super().hideEvent(event)
+
+
+def compose_aligned(layers: list[tuple[QImage, float, QPointF]]) -> QImage:
+    """Sprites of different canvases added with weights, their anchors on one point."""
+    left = max((a.x() for _, _, a in layers), default=0.0)
+    top = max((a.y() for _, _, a in layers), default=0.0)
+    right = max((i.width() - a.x() for i, _, a in layers), default=1.0)
+    bottom = max((i.height() - a.y() for i, _, a in layers), default=1.0)
+    size = (max(1, round(left + right)), max(1, round(top + bottom)))
+    out = QImage(*size, QImage.Format.Format_ARGB32_Premultiplied)
+    out.fill(0)
+    painter = QPainter(out)
+    painter.setCompositionMode(QPainter.CompositionMode.CompositionMode_Plus)
+    for image, weight, anchor in layers:
+        if weight > 0.003:
+            painter.setOpacity(min(1.0, weight))
+            painter.drawImage(QPointF(left - anchor.x(), top - anchor.y()), image)
+    painter.end()
+    return out
+
+
+def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
+    box = QComboBox()
+    for value, text in choices:
+        box.addItem(text, value)
+    box.setToolTip(tip)
+    return box

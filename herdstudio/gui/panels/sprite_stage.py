@@ -1,0 +1,101 @@
+"""A widget that shows one animation frame: sprite layers, an optional skeleton, a caption.
+
+The stage only paints what it is given: the playback panel decides which sprites, with
+what opacity, and where the skeleton's bone outlines lie (in sprite-canvas pixels).
+Sprites are scaled to fit the widget, keeping their aspect ratio, on a neutral floor.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from PySide6.QtCore import QPointF, QRectF, QSize, Qt
+from PySide6.QtGui import QColor, QImage, QPainter, QPaintEvent, QPen, QPolygonF
+from PySide6.QtWidgets import QSizePolicy, QWidget
+
+FLOOR = QColor(58, 61, 67)
+SKELETON_COLOR = QColor(90, 200, 255)
+CAPTION_COLOR = QColor(200, 204, 210)
+
+
+class SpriteStage(QWidget):
+    """Paints ``layers`` (QImage, opacity) of one canvas size, plus bone outlines."""
+
+    def __init__(self, title: str = "", parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.title = title
+        self.caption = ""
+        self.layers: list[tuple[QImage, float]] = []
+        self.canvas_size = QSize(0, 0)
+        self.outlines: list[QPolygonF] = []
+        self.joints: list[QPointF] = []
+        self.setMinimumSize(160, 160)
+        self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
+
+    def show_frame(
+        self,
+        layers: Sequence[tuple[QImage, float]],
+        caption: str = "",
+        outlines: Sequence[QPolygonF] = (),
+        joints: Sequence[QPointF] = (),
+    ) -> None:
+        """Show these layers (all of one canvas size) and bone outlines, then repaint."""
+        self.layers = [(image, opacity) for image, opacity in layers if opacity > 0.003]
+        if layers:
+            sizes = [image.size() for image, _ in layers]
+            self.canvas_size = QSize(max(s.width() for s in sizes), max(s.height() for s in sizes))
+        self.caption = caption
+        self.outlines = list(outlines)
+        self.joints = list(joints)
+        self.update()
+
+    def target_rect(self) -> QRectF:
+        """Where the canvas is drawn in the widget (aspect kept, centred, with a margin)."""
+        area = QRectF(self.rect()).adjusted(8, 26, -8, -8)
+        width, height = self.canvas_size.width(), self.canvas_size.height()
+        if width <= 0 or height <= 0 or area.width() <= 0 or area.height() <= 0:
+            return area
+        scale = min(area.width() / width, area.height() / height)
+        w, h = width * scale, height * scale
+        return QRectF(area.center().x() - w / 2, area.center().y() - h / 2, w, h)
+
+    def paintEvent(self, event: QPaintEvent) -> None:
+        painter = QPainter(self)
+        painter.setRenderHint(QPainter.RenderHint.Antialiasing)
+        painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
+        painter.fillRect(self.rect(), self.palette().base())
+        target = self.target_rect()
+        painter.fillRect(target, FLOOR)
+        for image, opacity in self.layers:
+            painter.setOpacity(min(1.0, opacity))
+            painter.drawImage(target, image)
+        painter.setOpacity(1.0)
+        if self.outlines or self.joints:
+            self._paint_skeleton(painter, target)
+        painter.setPen(CAPTION_COLOR)
+        font = painter.font()
+        font.setBold(True)
+        painter.setFont(font)
+        text = f"{self.title}   {self.caption}".strip()
+        painter.drawText(QRectF(10, 4, self.width() - 20, 20), Qt.AlignmentFlag.AlignLeft, text)
+        painter.end()
+
+    def _paint_skeleton(self, painter: QPainter, target: QRectF) -> None:
+        if self.canvas_size.width() <= 0:
+            return
+        scale = target.width() / self.canvas_size.width()
+        painter.save()
+        painter.translate(target.topLeft())
+        painter.scale(scale, scale)
+        pen = QPen(SKELETON_COLOR, 1.6 / scale)
+        painter.setPen(pen)
+        fill = QColor(SKELETON_COLOR)
+        fill.setAlpha(40)
+        painter.setBrush(fill)
+        for polygon in self.outlines:
+            painter.drawPolygon(polygon)
+        painter.setBrush(QColor("white"))
+        radius = 2.5 / scale
+        for point in self.joints:
+            painter.drawEllipse(point, radius, radius)
+        painter.restore()

@@ -1,0 +1,287 @@
+"""The template editor: start from a built-in template or a file, edit it, save it as JSON.
+
+The template being edited is a document of its own (it is not in the project until a
+view uses it), but its edits share the session's undo stack, so Ctrl+Z undoes a joint
+drag like any other edit. Each edit swaps one immutable ``Template`` for another.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QUndoCommand
+from PySide6.QtWidgets import (
+    QComboBox,
+    QFileDialog,
+    QHBoxLayout,
+    QHeaderView,
+    QLabel,
+    QPushButton,
+    QSplitter,
+    QTreeWidget,
+    QTreeWidgetItem,
+    QVBoxLayout,
+    QWidget,
+)
+
+from herdstudio.core.atomic import atomic_write_json
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.model import NAMED_AXES
+from herdstudio.core.skeleton import Template, builtin_templates, load_template, template_to_json
+from herdstudio.gui.panels import template_edits as edits
+from herdstudio.gui.panels.template_canvas import TemplateCanvas
+from herdstudio.gui.panels.template_form import JointForm
+from herdstudio.gui.session import Session
+
+
+class TemplateEdit(QUndoCommand):
+    """One template edit on the session's undo stack: swap the editor's template."""
+
+    def __init__(self, editor: TemplateEditor, text: str, before: Template, after: Template):
+        super().__init__(text)
+        self._editor, self._before, self._after = editor, before, after
+
+    def redo(self) -> None:
+        self._editor.set_template(self._after, keep_path=True)
+
+    def undo(self) -> None:
+        self._editor.set_template(self._before, keep_path=True)
+
+
+class TemplateEditor(QWidget):
+    """Joint tree, the template drawn at rest, the selected joint's properties."""
+
+    template_saved = Signal(str)
+    """The path a template was saved to."""
+
+    def __init__(self, session: Session, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.session = session
+        self.template: Template | None = None
+        self.path: Path | None = None
+        self.selected: str | None = None
+        self._items: dict[str, QTreeWidgetItem] = {}
+        self.source = QComboBox()
+        self.source.addItems(builtin_templates())
+        self.source.setToolTip("Start from a built-in template")
+        self.axis = QComboBox()
+        self.axis.addItems(NAMED_AXES)
+        self.axis.setToolTip("The view the template is drawn and edited in")
+        self.open_button = QPushButton("Open…")
+        self.save_button = QPushButton("Save as…")
+        self.tree = QTreeWidget()
+        self.tree.setHeaderLabels(["Joint"])
+        self.tree.header().setStretchLastSection(False)
+        self.tree.header().setSectionResizeMode(0, QHeaderView.ResizeMode.ResizeToContents)
+        self.tree.setIndentation(14)
+        self.tree.setEditTriggers(QTreeWidget.EditTrigger.DoubleClicked)
+        self.add_button = QPushButton("Add child")
+        self.remove_button = QPushButton("Remove")
+        self.canvas = TemplateCanvas()
+        self.form = JointForm()
+        self.status = QLabel()
+        self.status.setWordWrap(True)
+        self._build()
+        self._connect()
+        if self.source.count():
+            self.load(self.source.currentText(), undoable=False)
+
+    def _build(self) -> None:
+        bar = QHBoxLayout()
+        bar.addWidget(QLabel("Template"))
+        bar.addWidget(self.source)
+        bar.addWidget(self.open_button)
+        bar.addWidget(self.save_button)
+        bar.addStretch(1)
+        bar.addWidget(QLabel("Drawn along"))
+        bar.addWidget(self.axis)
+        left = QVBoxLayout()
+        left.addWidget(self.tree, 1)
+        buttons = QHBoxLayout()
+        buttons.addWidget(self.add_button)
+        buttons.addWidget(self.remove_button)
+        left.addLayout(buttons)
+        right = QVBoxLayout()
+        right.addWidget(self.form)
+        right.addWidget(self.status)
+        right.addStretch(1)
+        splitter = QSplitter()
+        for layout in (left, None, right):
+            holder = QWidget()
+            if layout is None:
+                holder = self.canvas
+            else:
+                holder.setLayout(layout)
+            splitter.addWidget(holder)
+        splitter.setStretchFactor(1, 1)
+        splitter.setSizes([240, 640, 300])
+        main = QVBoxLayout(self)
+        main.addLayout(bar)
+        main.addWidget(splitter, 1)
+
+    def _connect(self) -> None:
+        self.source.activated.connect(lambda _i: self.load(self.source.currentText()))
+        self.axis.currentTextChanged.connect(
+            lambda axis: self.canvas.show_template(self.template, axis)
+        )
+        self.open_button.clicked.connect(self._open_dialog)
+        self.save_button.clicked.connect(self._save_dialog)
+        self.add_button.clicked.connect(self.add_child)
+        self.remove_button.clicked.connect(self.remove_selected)
+        self.tree.currentItemChanged.connect(self._on_tree_current)
+        self.tree.itemChanged.connect(self._on_tree_renamed)
+        self.canvas.joint_selected.connect(self.select)
+        self.canvas.joint_moved.connect(
+            lambda name, offset: self.apply(f"Move joint {name}", edits.set_offset, name, offset)
+        )
+        self.form.changed.connect(self._on_form_changed)
+
+    # -- document ---------------------------------------------------------------------
+
+    def load(self, name_or_path: str | Path, *, undoable: bool = True) -> bool:
+        """Start editing a built-in template (by name) or a template file."""
+        try:
+            template = load_template(name_or_path)
+        except HerdstudioError as error:
+            self.status.setText(f"<span style='color:#e06060'>{error}</span>")
+            return False
+        is_file = isinstance(name_or_path, Path) or str(name_or_path).endswith(".json")
+        self.path = Path(name_or_path) if is_file else None
+        self.selected = template.root
+        if undoable and self.template is not None:
+            text = f"Open template {Path(name_or_path).name if is_file else name_or_path}"
+            self.session.undo_stack.push(TemplateEdit(self, text, self.template, template))
+        else:
+            self.set_template(template, keep_path=True)
+        self.status.setText(f"Loaded {name_or_path}")
+        return True
+
+    def open_template(self, template: Template) -> None:
+        """Start editing a loaded template (not an undo step); its file is its ``source``."""
+        source = template.source
+        self.path = Path(source) if source.endswith(".json") else None
+        self.selected = template.root
+        self.set_template(template, keep_path=True)
+        if source in builtin_templates():
+            self.source.setCurrentText(source)
+
+    def save(self, path: str | Path) -> Path:
+        """Write the template as JSON (atomically); later saves default to this file."""
+        if self.template is None:
+            raise HerdstudioError("there is no template to save")
+        path = Path(path)
+        if path.suffix != ".json":
+            path = path.with_suffix(".json")
+        atomic_write_json(path, template_to_json(self.template))
+        self.path = path
+        self.status.setText(f"Saved {path}")
+        self.template_saved.emit(str(path))
+        return path
+
+    def set_template(self, template: Template, *, keep_path: bool = False) -> None:
+        """Show ``template`` (used by load, undo and redo)."""
+        self.template = template
+        if not keep_path:
+            self.path = None
+        self._fill_tree()
+        self.canvas.show_template(template, self.axis.currentText())
+        if self.selected not in template.names:
+            self.selected = template.root
+        self.select(self.selected)
+
+    def apply(
+        self, text: str, edit: Callable[..., object], *args: object, **kwargs: object
+    ) -> bool:
+        """Run one template edit as an undo step; show its error and change nothing if bad."""
+        if self.template is None:
+            return False
+        try:
+            after = edit(self.template, *args, **kwargs)
+        except HerdstudioError as error:
+            self.status.setText(f"<span style='color:#e06060'>{error}</span>")
+            self.canvas.show_template(self.template)
+            return False
+        if isinstance(after, tuple):
+            after, self.selected = after
+        self.session.undo_stack.push(TemplateEdit(self, text, self.template, after))
+        self.status.setText("")
+        return True
+
+    # -- actions ----------------------------------------------------------------------
+
+    def select(self, name: str | None) -> None:
+        """Make ``name`` the joint shown in the form, the tree and the canvas."""
+        self.selected = name
+        self.canvas.select(name)
+        self.form.show_joint(self.template, name)
+        item = self._items.get(name) if name else None
+        if item is not None and self.tree.currentItem() is not item:
+            self.tree.blockSignals(True)
+            self.tree.setCurrentItem(item)
+            self.tree.blockSignals(False)
+        root = self.template.root if self.template else None
+        self.remove_button.setEnabled(name is not None and name != root)
+
+    def add_child(self) -> None:
+        """Add a joint below the selected one."""
+        if self.selected is not None:
+            self.apply(f"Add a joint to {self.selected}", edits.add_joint, self.selected)
+
+    def remove_selected(self) -> None:
+        """Remove the selected joint (its children move up to its parent)."""
+        if self.selected is not None:
+            self.apply(f"Remove joint {self.selected}", edits.remove_joint, self.selected)
+
+    def _on_form_changed(self, name: str, field: str, value: object) -> None:
+        if field == "name":
+            if value != name and self.apply(f"Rename {name}", edits.rename_joint, name, value):
+                self.select(str(value))
+        elif field == "offset":
+            self.apply(f"Move joint {name}", edits.set_offset, name, value)
+        elif field == "mirror":
+            self.apply(f"Mirror {name}", edits.set_mirror, name, value)
+        else:
+            self.apply(f"Set {field} of {name}", edits.set_joint_fields, name, **{field: value})
+
+    # -- tree ---------------------------------------------------------------------------
+
+    def _fill_tree(self) -> None:
+        self.tree.blockSignals(True)
+        self.tree.clear()
+        self._items = {}
+        for joint in self.template.joints if self.template else ():
+            parent = self._items.get(joint.parent) if joint.parent else None
+            item = QTreeWidgetItem(parent or self.tree, [joint.name])
+            item.setFlags(item.flags() | Qt.ItemFlag.ItemIsEditable)
+            item.setData(0, Qt.ItemDataRole.UserRole, joint.name)
+            self._items[joint.name] = item
+        self.tree.expandAll()
+        self.tree.blockSignals(False)
+
+    def _on_tree_current(self, item: QTreeWidgetItem | None, _old: object) -> None:
+        if item is not None:
+            self.select(item.data(0, Qt.ItemDataRole.UserRole))
+
+    def _on_tree_renamed(self, item: QTreeWidgetItem, _column: int) -> None:
+        old = item.data(0, Qt.ItemDataRole.UserRole)
+        new = item.text(0).strip()
+        if new != old and self.apply(f"Rename {old}", edits.rename_joint, old, new):
+            self.select(new)
+        else:
+            self._fill_tree()
+
+    def _open_dialog(self) -> None:
+        path, _ = QFileDialog.getOpenFileName(self, "Open template", "", "Templates (*.json)")
+        if path:
+            self.load(Path(path))
+
+    def _save_dialog(self) -> None:
+        start = str(self.path or Path.home() / f"{self.template.name}.json")
+        path, _ = QFileDialog.getSaveFileName(self, "Save template", start, "Templates (*.json)")
+        if path:
+            try:
+                self.save(path)
+            except (HerdstudioError, OSError) as error:
+                self.status.setText(f"<span style='color:#e06060'>{error}</span>")

@@ -1,0 +1,89 @@
+"""Rendering the application to a PNG (``herdstudio gui --screenshot``), for the README."""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+from PySide6.QtWidgets import QApplication
+
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.model import Project
+from herdstudio.gui.main_window import MainWindow
+
+log = logging.getLogger(__name__)
+
+
+def compute_missing(project: Project, panel: str) -> None:
+    """Compute the cycles (and, for the skeleton/playback panels, the fits) a panel shows.
+
+    Uses the core's project-level steps when they are installed; a step that fails is
+    logged and skipped, so the screenshot still shows what there is.
+    """
+    try:
+        if panel in ("skeleton", "playback"):
+            from herdstudio.core.pipeline import run_pipeline
+
+            run_pipeline(project)
+            return
+        from herdstudio.core import ordering
+    except ImportError as error:
+        log.warning("cannot compute results for the screenshot: %s", error)
+        return
+    for view_id in project.views:
+        if len(project.snapshots_of(view_id, include_excluded=False)) < 3:
+            continue
+        try:
+            project.distances[view_id] = ordering.compute_distances(project, view_id)
+            project.cycles[view_id] = ordering.compute_cycle(project, view_id)
+        except HerdstudioError as error:
+            log.warning("view %s: %s", view_id, error)
+
+
+def _settle(window: MainWindow, timeout: float) -> None:
+    """Process events until no background job runs (photo loading, GrabCut...)."""
+    app = QApplication.instance()
+    deadline = time.monotonic() + timeout
+    for _ in range(5):
+        app.processEvents()
+    while window.runner.is_running() and time.monotonic() < deadline:
+        window.runner.wait(50)
+        app.processEvents()
+    for _ in range(5):
+        app.processEvents()
+
+
+def prepare_window(
+    project: Path | None, panel: str, *, size: tuple[int, int], timeout: float = 120.0
+) -> MainWindow:
+    """A window on ``project`` showing ``panel``, results computed, first snapshot selected."""
+    window = MainWindow()
+    errors: list[str] = []
+    window.show_error = lambda title, message: errors.append(f"{title}: {message}")  # type: ignore[method-assign]
+    window.resize(*size)
+    if project is not None:
+        if not window.document.open_project(project):
+            raise HerdstudioError("; ".join(errors) or f"{project}: cannot open the project")
+        compute_missing(window.session.project, panel)
+        window.session.set_project(window.session.project)
+    window.show_panel(panel)
+    window.show()
+    _settle(window, timeout)
+    first = next(iter(window.session.project.snapshots), None)
+    shown = window.panels[panel]
+    if first is not None:
+        select = getattr(shown, "select_snapshot", None)
+        if callable(select):
+            select(first)
+    _settle(window, timeout)
+    for error in errors:
+        log.warning("%s", error)
+    return window
+
+
+def render_window(window: MainWindow, out: Path) -> None:
+    """Grab the window's pixels into a PNG."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not window.grab().save(str(out), "PNG"):
+        raise HerdstudioError(f"{out}: cannot write the screenshot")

@@ -1,0 +1,68 @@
+"""The keyboard shortcuts, in one table: the help dialog (F1) and the README show it."""
+
+from __future__ import annotations
+
+SHORTCUTS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
+    (
+        "Project",
+        (
+            ("Ctrl+N", "New project from one or two photos (or a folder of photos)"),
+            ("Ctrl+O", "Open a project folder"),
+            ("Ctrl+S", "Save"),
+            ("Ctrl+Shift+S", "Save as a new project folder"),
+            ("Ctrl+E", "Export the animation"),
+            ("Ctrl+Z", "Undo"),
+            ("Ctrl+Shift+Z", "Redo (also Ctrl+Y)"),
+            ("Ctrl+1 … Ctrl+4", "Cut, graph, skeleton, playback panel"),
+            ("F1", "This help"),
+            ("Ctrl+Q", "Quit"),
+        ),
+    ),
+    (
+        "Cut panel",
+        (
+            ("R", "Rectangle: drag around an animal, GrabCut proposes a cut"),
+            ("0 / 1", "Stroke: sure background / sure foreground"),
+            ("2 / 3", "Stroke: probable background / probable foreground"),
+            ("B / E", "Brush / eraser: paint the mask directly"),
+            ("P", "Polygon or lasso (Ctrl or right button cuts away)"),
+            ("[ / ]", "Smaller / larger brush"),
+            ("N", "Re-run GrabCut"),
+            ("Enter", "Accept the cut as a snapshot"),
+            ("Esc", "Discard the cut (or the polygon being drawn)"),
+            ("Backspace", "Remove the last polygon vertex"),
+            ("F", "Fit the photo to the window"),
+            ("Wheel", "Zoom at the cursor"),
+            ("Space+drag, middle drag", "Pan"),
+        ),
+    ),
+    (
+        "Snapshot list",
+        (
+            ("Enter, double-click", "Edit the snapshot again"),
+            ("F2", "Rename"),
+            ("H", "Flip to the herd's heading"),
+            ("X", "Exclude from (or include in) the ordering"),
+            ("Delete", "Delete"),
+        ),
+    ),
+)
+
+
+def shortcuts_markdown() -> str:
+    """The table as Markdown, for the README."""
+    lines = ["| Keys | Action |", "|---|---|"]
+    for section, rows in SHORTCUTS:
+        lines.append(f"| **{section}** | |")
+        lines += [f"| {keys} | {action} |" for keys, action in rows]
+    return "\n".join(lines)
+
+
+def shortcuts_html() -> str:
+    """The table as HTML, for the help dialog."""
+    parts = ["<table cellspacing='0' cellpadding='4'>"]
+    for section, rows in SHORTCUTS:
+        parts.append(f"<tr><td colspan='2'><h3>{section}</h3></td></tr>")
+        parts += [f"<tr><td><b>{keys}</b></td><td>{action}</td></tr>" for keys, action in rows]
+    parts.append("</table>")
+    return "".join(parts)

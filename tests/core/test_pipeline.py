@@ -1,0 +1,192 @@
+"""run_pipeline: what is missing or stale is computed, the rest reused, work saved.
+
+The step functions are replaced by counting fakes here (the real ones are exercised on
+the README's example in tests/test_cli_run.py), so these tests check the bookkeeping:
+fingerprints, order, manual fits, the link rule, saving and cancelling.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+from export_synth import synthetic_project
+
+from herdstudio.core import pipeline
+from herdstudio.core.errors import Cancelled, OrderingError
+from herdstudio.core.model import Cycle, Distances, Fit, Link, fingerprint, mask_digest
+
+
+class FakeSteps:
+    """Step functions whose inputs are mask digests; each compute is counted."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.calls: list[tuple[str, str]] = []
+        for name in (
+            "distances_inputs",
+            "compute_distances",
+            "cycle_inputs",
+            "compute_cycle",
+        ):
+            monkeypatch.setattr(pipeline.ordering, name, getattr(self, name))
+        for name in ("fit_inputs", "compute_fit", "link_inputs", "compute_link"):
+            monkeypatch.setattr(pipeline.posing, name, getattr(self, name))
+        self.fail_on: str | None = None
+
+    def _call(self, what: str, key: str) -> None:
+        self.calls.append((what, key))
+        if self.fail_on == f"{what}:{key}":
+            raise OrderingError(f"cannot {what} {key}")
+
+    def distances_inputs(self, project, view):
+        return fingerprint([mask_digest(s.mask) for s in project.snapshots_of(view)])
+
+    def compute_distances(self, project, view, *, progress=None):
+        self._call("distances", view)
+        if progress:
+            progress(1, 2)
+        ids = tuple(s.id for s in project.snapshots_of(view))
+        return Distances(ids, [[0.0] * len(ids)] * len(ids), self.distances_inputs(project, view))
+
+    def cycle_inputs(self, project, view):
+        return fingerprint(project.distances[view].inputs, "cycle")
+
+    def compute_cycle(self, project, view, *, progress=None):
+        self._call("cycle", view)
+        order = tuple(s.id for s in project.snapshots_of(view, include_excluded=False))
+        kind = "half"
+        return Cycle(
+            view, order, kind, 1.0, {}, (), (order[0], order[-1]), self.cycle_inputs(project, view)
+        )
+
+    def fit_inputs(self, project, sid):
+        return fingerprint(mask_digest(project.snapshots[sid].mask))
+
+    def compute_fit(self, project, sid, *, progress=None):
+        self._call("fit", sid)
+        snap = project.snapshots[sid]
+        x, y, w, h = snap.bbox
+        placement = {"tx": x + w / 2, "ty": y + h / 2, "scale": 10.0, "flip": 0.0}
+        return Fit(
+            sid, "quadruped", {"root": (1, 0, 0, 0)}, placement, 0.8, self.fit_inputs(project, sid)
+        )
+
+    def link_inputs(self, project):
+        return fingerprint([project.cycles[v].inputs for v in sorted(project.cycles)])
+
+    def compute_link(self, project):
+        self._call("link", "")
+        a, b = list(project.cycles)
+        return Link((a, b), 0, False, (0.0,), ((0, 0),), self.link_inputs(project))
+
+
+@pytest.fixture
+def fake(monkeypatch):
+    return FakeSteps(monkeypatch)
+
+
+@pytest.fixture
+def project(tmp_path):
+    project = synthetic_project(
+        tmp_path / "photos", views=(("side", 4, "half"), ("top", 3, "full"))
+    )
+    project.distances.clear()
+    project.cycles.clear()
+    project.fits.clear()
+    project.link = None
+    return project
+
+
+def test_first_run_computes_everything_second_reuses(project, fake, tmp_path, monkeypatch):
+    saves = []
+    monkeypatch.setattr(pipeline, "save_project", lambda p: saves.append(p) or tmp_path)
+    project.folder = tmp_path / "p.herd"
+    first = pipeline.run_pipeline(project)
+    assert first.count("computed", "distances") == 2 and first.count("computed", "fit") == 7
+    assert first.count("computed", "link") == 1 and set(first.sprites) == {"side", "top"}
+    assert len(saves) == 1 and first.saved == tmp_path
+    fake.calls.clear()
+    second = pipeline.run_pipeline(project)
+    assert fake.calls == []
+    assert second.count("reused") == 2 + 2 + 7 + 1 and not second.changed
+    assert len(saves) == 1 and second.saved is None  # nothing new: not saved again
+    assert any("sprites" in line for line in second.summary())
+
+
+def test_a_changed_mask_recomputes_only_what_depends_on_it(project, fake):
+    pipeline.run_pipeline(project, save=False)
+    fake.calls.clear()
+    snap = project.snapshots["top01"]
+    mask = snap.mask.copy()
+    mask[0, 0] = not mask[0, 0]
+    project.snapshots["top01"] = dataclasses.replace(snap, mask=mask)
+    pipeline.run_pipeline(project, save=False)
+    assert fake.calls == [("distances", "top"), ("cycle", "top"), ("fit", "top01"), ("link", "")]
+
+
+def test_force_recomputes_and_manual_fits_are_kept(project, fake):
+    pipeline.run_pipeline(project, save=False)
+    project.fits["side02"] = dataclasses.replace(project.fits["side02"], manual=True, inputs="old")
+    fake.calls.clear()
+    report = pipeline.run_pipeline(project, save=False)
+    kept = [r for r in report.records if r.action == "kept"]
+    assert [r.key for r in kept] == ["side02"] and "hand-corrected" in kept[0].note
+    assert fake.calls == []
+    forced = pipeline.run_pipeline(project, save=False, force=True)
+    assert forced.count("computed", "fit") == 7 and forced.count("kept") == 0
+
+
+def test_one_view_has_no_link(project, fake):
+    for sid in [s for s in project.snapshots if s.startswith("top")]:
+        del project.snapshots[sid]
+    del project.views["top"]
+    report = pipeline.run_pipeline(project, save=False)
+    assert [r.action for r in report.records if r.step == "link"] == ["skipped"]
+    assert ("link", "") not in fake.calls and project.link is None
+
+
+def test_progress_and_log_cover_the_run(project, fake):
+    seen, lines = [], []
+    pipeline.run_pipeline(
+        project, save=False, progress=lambda d, t: seen.append((d, t)), log=lines.append
+    )
+    assert seen[-1][0] == seen[-1][1]
+    assert [d for d, _ in seen] == sorted(d for d, _ in seen)
+    assert lines[0].startswith("[1/") and "distances side: computed" in lines[0]
+    assert len(lines) == 2 + 2 + 7 + 1 + 2
+
+
+def test_finished_steps_are_saved_when_a_later_one_fails(project, fake, tmp_path, monkeypatch):
+    saves = []
+    monkeypatch.setattr(pipeline, "save_project", lambda p: saves.append(dict(p.distances)))
+    project.folder = tmp_path
+    fake.fail_on = "cycle:top"
+    with pytest.raises(OrderingError, match="cannot cycle top"):
+        pipeline.run_pipeline(project)
+    assert len(saves) == 1 and set(saves[0]) == {"side", "top"}
+
+
+def test_cancelling_stops_and_keeps_finished_work(project, fake, tmp_path, monkeypatch):
+    saves = []
+    monkeypatch.setattr(pipeline, "save_project", lambda p: saves.append(set(p.fits)))
+    project.folder = tmp_path
+
+    def cancel(done, total):
+        if done >= 5 * pipeline.STEP_UNITS:
+            raise Cancelled("stop")
+
+    with pytest.raises(Cancelled):
+        pipeline.run_pipeline(project, progress=cancel)
+    assert saves and len(saves[0]) >= 1
+
+
+def test_stale_results_name_what_a_run_would_redo(project, fake):
+    pipeline.run_pipeline(project, save=False)
+    assert pipeline.stale_results(project) == []
+    snap = project.snapshots["side01"]
+    mask = snap.mask.copy()
+    mask[0, 0] = not mask[0, 0]
+    project.snapshots["side01"] = dataclasses.replace(snap, mask=mask)
+    stale = pipeline.stale_results(project)
+    assert "the shape distances of view 'side' are stale" in stale
+    assert "the fit of snapshot 'side01' is stale" in stale

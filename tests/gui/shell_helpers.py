@@ -1,0 +1,67 @@
+"""Helpers of the shell's GUI tests: photos to cut, projects, mouse gestures on a canvas."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+from PySide6.QtCore import QPointF, Qt
+from PySide6.QtTest import QTest
+
+from herdstudio.core.model import Project, View
+
+REPO = Path(__file__).resolve().parents[2]
+EXAMPLE = REPO / "examples" / "muybridge-gallop"
+
+
+def herd_photo(width: int = 320, height: int = 220, seed: int = 0) -> np.ndarray:
+    """A light, slightly noisy field with two dark 'animals' (ellipses) on it."""
+    rng = np.random.default_rng(seed)
+    yy, xx = np.mgrid[0:height, 0:width]
+    image = np.empty((height, width, 3), np.float64)
+    image[...] = (190, 200, 160)
+    image += rng.normal(0, 6, image.shape)
+    for cx, cy, rx, ry in ((0.3, 0.5, 0.14, 0.18), (0.72, 0.5, 0.12, 0.16)):
+        inside = ((xx - cx * width) / (rx * width)) ** 2 + (
+            (yy - cy * height) / (ry * height)
+        ) ** 2 < 1
+        image[inside] = (60, 40, 30) + rng.normal(0, 6, (int(inside.sum()), 3))
+    return np.clip(image, 0, 255).astype(np.uint8)
+
+
+def animal_rect(width: int = 320, height: int = 220) -> tuple[int, int, int, int]:
+    """A rectangle around the first animal of ``herd_photo``."""
+    return int(0.12 * width), int(0.26 * height), int(0.36 * width), int(0.48 * height)
+
+
+def write_photo(path: Path, array: np.ndarray | None = None) -> Path:
+    Image.fromarray(herd_photo() if array is None else array).save(path)
+    return path
+
+
+def one_view_project(photo: Path) -> Project:
+    return Project(views={"side": View(id="side", image=str(photo), axis="side")})
+
+
+def drag(
+    canvas, points_xy, button=Qt.MouseButton.LeftButton, modifier=Qt.KeyboardModifier.NoModifier
+):
+    """Press at the first image point, move through the others, release at the last."""
+    viewport = canvas.viewport()
+    view_points = [canvas.mapFromScene(QPointF(float(x), float(y))) for x, y in points_xy]
+    QTest.mousePress(viewport, button, modifier, view_points[0])
+    for point in view_points[1:]:
+        QTest.mouseMove(viewport, point)
+    QTest.mouseRelease(viewport, button, modifier, view_points[-1])
+
+
+def click(canvas, x, y, button=Qt.MouseButton.LeftButton):
+    viewport = canvas.viewport()
+    point = canvas.mapFromScene(QPointF(float(x), float(y)))
+    QTest.mousePress(viewport, button, Qt.KeyboardModifier.NoModifier, point)
+    QTest.mouseRelease(viewport, button, Qt.KeyboardModifier.NoModifier, point)
+
+
+def line(a, b, n=8):
+    return [(a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t) for t in np.linspace(0, 1, n)]

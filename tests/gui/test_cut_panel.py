@@ -1,0 +1,247 @@
+import threading
+import time
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtTest import QTest
+from shell_helpers import animal_rect, click, drag, herd_photo, line, one_view_project, write_photo
+
+from herdstudio.core import segmentation as seg
+from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+
+@pytest.fixture
+def panel(qtbot, tmp_path):
+    photo = write_photo(tmp_path / "herd.png")
+    session = Session(one_view_project(photo))
+    runner = JobRunner()
+    panel = CutPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(900, 600)
+    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
+        panel.show()
+    panel.canvas.fit_to_window()
+    panel.canvas.setFocus()
+    yield panel
+    runner.wait(5000)
+
+
+def cut_rectangle(qtbot, panel, rect=None):
+    x, y, w, h = rect or animal_rect()
+    panel.set_tool("rect")
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    return panel.controller.draft
+
+
+def full_mask(draft, shape=(220, 320)):
+    out = np.zeros(shape, bool)
+    x, y, w, h = draft.bbox
+    out[y : y + h, x : x + w] = draft.mask
+    return out
+
+
+def test_rectangle_drag_shows_a_proposal_on_the_animal(qtbot, panel):
+    draft = cut_rectangle(qtbot, panel)
+    mask = full_mask(draft)
+    assert draft.rect == pytest.approx(animal_rect(), abs=2)
+    assert mask[110, 96]  # the animal's centre
+    assert not mask[10, 10] and mask.sum() > 1500
+    assert panel.canvas.layer("proposal").isVisible()
+    assert panel.session.undo_stack.count() == 1
+
+
+def test_strokes_refine_and_undo_redo_restore_each_state(qtbot, panel):
+    first = cut_rectangle(qtbot, panel)
+    QTest.keyClick(panel, Qt.Key.Key_0)
+    assert panel.tool_name == "bg"
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((80, 110), (110, 110)))
+    second = panel.controller.draft
+    assert len(second.strokes) == 1 and second.strokes[0][1].label == "bg"
+    assert not full_mask(second)[110, 95]  # sure background wins
+    stack = panel.session.undo_stack
+    assert stack.count() == 2  # the stroke and its proposal are one step
+    stack.undo()
+    assert panel.controller.draft is first
+    stack.undo()
+    assert panel.controller.draft is None
+    assert not panel.canvas.layer("proposal").isVisible()
+    stack.redo()
+    assert panel.controller.draft is first
+    stack.redo()
+    assert panel.controller.draft is second
+
+
+def test_accept_adds_a_snapshot_and_undo_brings_the_draft_back(qtbot, panel):
+    draft = cut_rectangle(qtbot, panel)
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    project = panel.session.project
+    assert len(project.snapshots) == 1
+    snapshot = next(iter(project.snapshots.values()))
+    assert snapshot.view == "side" and snapshot.mask.any()
+    assert snapshot.mask.sum() == full_mask(draft).sum()
+    assert panel.controller.draft is None
+    assert panel.snapshots.selected_ids() == [snapshot.id]
+    panel.session.undo_stack.undo()
+    assert not project.snapshots and panel.controller.draft is draft
+
+
+def test_brush_and_eraser_strokes_are_one_undo_step_each(qtbot, panel):
+    stack = panel.session.undo_stack
+    QTest.keyClick(panel, Qt.Key.Key_B)
+    panel.size_box.setValue(6)
+    drag(panel.canvas, line((40, 40), (120, 40)))
+    assert stack.count() == 1
+    painted = full_mask(panel.controller.draft)
+    assert painted[40, 80] and painted[40, 40] and not painted[60, 80]
+    QTest.keyClick(panel, Qt.Key.Key_E)
+    drag(panel.canvas, line((80, 30), (80, 50)))
+    assert stack.count() == 2
+    erased = full_mask(panel.controller.draft)
+    assert not erased[40, 80] and erased[40, 50]
+    stack.undo()
+    assert np.array_equal(full_mask(panel.controller.draft), painted)
+    stack.undo()
+    assert panel.controller.draft is None
+
+
+def test_brush_edits_survive_a_grabcut_refine(qtbot, panel):
+    cut_rectangle(qtbot, panel)
+    QTest.keyClick(panel, Qt.Key.Key_B)
+    panel.size_box.setValue(4)
+    drag(panel.canvas, line((150, 20), (170, 20)))  # far outside the animal
+    QTest.keyClick(panel, Qt.Key.Key_1)
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((90, 100), (100, 100)))
+    assert full_mask(panel.controller.draft)[20, 160]
+
+
+def test_polygon_adds_and_cuts_away(qtbot, panel):
+    QTest.keyClick(panel, Qt.Key.Key_P)
+    for x, y in ((200, 40), (260, 40), (260, 100), (200, 100)):
+        click(panel.canvas, x, y)
+    click(panel.canvas, 200, 40)  # near the first vertex: closes
+    mask = full_mask(panel.controller.draft)
+    assert mask[70, 230] and not mask[120, 230]
+    drag(
+        panel.canvas,
+        [(220, 60), (240, 60), (240, 80), (220, 80)],
+        button=Qt.MouseButton.RightButton,
+    )
+    mask = full_mask(panel.controller.draft)
+    assert not mask[70, 230] and mask[50, 205]
+    assert panel.session.undo_stack.count() == 2
+
+
+def test_snapshot_list_verbs_are_undoable(qtbot, panel, monkeypatch):
+    cut_rectangle(qtbot, panel)
+    sid = panel.accept()
+    listing = panel.snapshots
+    assert listing.list.count() == 1
+    monkeypatch.setattr(
+        "herdstudio.gui.snapshot_list.QInputDialog.getText", lambda *a, **k: ("lead mare", True)
+    )
+    listing.actions_by_name["rename"].trigger()
+    listing.actions_by_name["flip"].trigger()
+    listing.actions_by_name["exclude"].trigger()
+    snapshot = panel.session.project.snapshots[sid]
+    assert (snapshot.name, snapshot.flipped, snapshot.excluded) == ("lead mare", True, True)
+    assert "lead mare" in listing.list.item(0).text()
+    listing.actions_by_name["edit"].trigger()
+    assert panel.controller.draft.snapshot_id == sid
+    listing.actions_by_name["delete"].trigger()
+    assert sid not in panel.session.project.snapshots and listing.list.count() == 0
+    for _ in range(5):
+        panel.session.undo_stack.undo()
+    assert panel.session.project.snapshots[sid].name == ""
+
+
+def test_edit_again_updates_the_same_snapshot(qtbot, panel):
+    cut_rectangle(qtbot, panel)
+    sid = panel.accept()
+    before = panel.session.project.snapshots[sid]
+    panel.controller.edit_again(sid)
+    QTest.keyClick(panel, Qt.Key.Key_B)
+    panel.size_box.setValue(5)
+    drag(panel.canvas, line((150, 30), (160, 30)))
+    panel.accept()
+    after = panel.session.project.snapshots[sid]
+    assert list(panel.session.project.snapshots) == [sid]
+    assert after.mask.sum() > before.mask.sum() and after.bbox != before.bbox
+
+
+def test_grabcut_on_a_large_photo_runs_off_the_gui_thread(qtbot, tmp_path, monkeypatch, request):
+    big = np.kron(herd_photo(), np.ones((20, 20, 1), np.uint8))  # 6400 x 4400 = 28 MP
+    photo = tmp_path / "big.jpg"
+    write_photo(photo, big)
+    threads = []
+    real = seg.grabcut
+
+    def spy(*args, **kwargs):
+        threads.append(threading.get_ident())
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(seg, "grabcut", spy)
+    runner = JobRunner()
+    panel = CutPanel(Session(one_view_project(photo)), runner)
+    qtbot.addWidget(panel)
+    request.addfinalizer(lambda: runner.wait(30000))
+    with qtbot.waitSignal(panel.image_loaded, timeout=20000):
+        panel.show()
+    ticks = []
+    timer = QTimer()
+    timer.timeout.connect(lambda: ticks.append(time.monotonic()))
+    timer.start(5)
+    x, y, w, h = (v * 20 for v in animal_rect())
+    started = time.monotonic()
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=30000):
+        panel.controller.start_rect("side", (x, y, w, h))
+        assert panel.runner.is_running("grabcut")
+    timer.stop()
+    assert threads and threads[0] != threading.get_ident()
+    assert len([t for t in ticks if t > started]) >= 3
+    assert panel.controller.draft.has_mask
+
+
+def test_stop_cancels_a_running_grabcut(qtbot, panel, monkeypatch):
+    def slow(image, rect, *, progress=None, **kwargs):
+        for i in range(400):
+            progress(i, 400)
+            time.sleep(0.01)
+        raise AssertionError("not cancelled")
+
+    monkeypatch.setattr(seg, "grabcut", slow)
+    panel.controller.start_rect("side", animal_rect())
+    assert panel.actions_by_name["cancel"].isEnabled()
+    with qtbot.waitSignal(panel.runner.finished, timeout=5000):
+        qtbot.wait(50)
+        panel.actions_by_name["cancel"].trigger()
+    assert not panel.runner.is_running()
+    assert panel.controller.draft.pending and panel.controller.draft.mask is None
+    assert not panel.session.project.snapshots
+
+
+def test_cut_on_the_real_herd_photo(qtbot, shared_data):
+    from shell_helpers import EXAMPLE
+
+    photos = sorted((EXAMPLE / "images").glob("*")) if (EXAMPLE / "images").is_dir() else []
+    photo = photos[0] if photos else shared_data / "herd-photos" / "horses.jpg"
+    runner = JobRunner()
+    panel = CutPanel(Session(one_view_project(photo)), runner)
+    qtbot.addWidget(panel)
+    panel.resize(900, 600)
+    with qtbot.waitSignal(panel.image_loaded, timeout=10000):
+        panel.show()
+    width, height = panel.canvas.image_size()
+    rect = (width // 4, height // 4, width // 2, height // 2)
+    draft = cut_rectangle(qtbot, panel, rect)
+    assert draft.has_mask
+    x, y, w, h = draft.bbox
+    assert x >= rect[0] - 1 and y >= rect[1] - 1
+    assert x + w <= rect[0] + rect[2] + 1 and y + h <= rect[1] + rect[3] + 1
+    assert panel.accept() in panel.session.project.snapshots
+    runner.wait(10000)

@@ -1,0 +1,121 @@
+import pytest
+from PySide6.QtCore import QPoint, Qt
+from PySide6.QtTest import QTest
+from synthetic_projects import ellipse_project
+
+from herdstudio.core import ordering
+from herdstudio.gui.panels.graph_panel import GraphPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+
+def _drag(widget, start: QPoint, end: QPoint, steps: int = 6) -> None:
+    QTest.mousePress(widget, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, start)
+    for k in range(1, steps + 1):
+        QTest.mouseMove(widget, start + (end - start) * (k / steps))
+    QTest.mouseRelease(widget, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, end)
+
+
+def _item_center(strip, row: int) -> QPoint:
+    return strip.visualItemRect(strip.item(row)).center()
+
+
+@pytest.fixture
+def ordered(qtbot, tmp_path):
+    session = Session(ellipse_project(tmp_path / "proj", 8))
+    runner = JobRunner()
+    panel = GraphPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(1300, 850)
+    panel.show()
+    qtbot.waitExposed(panel)
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    yield session, runner, panel
+    runner.wait(30000)  # no job may outlive the test's widgets
+
+
+def test_recompute_draws_the_cycle(ordered):
+    session, _runner, panel = ordered
+    cycle = session.project.cycles["side"]
+    assert len(cycle.order) >= 6
+    assert "side" in session.project.distances
+    closed = 1 if cycle.kind == "full" else 0
+    assert len(panel.graph.path_points) == len(cycle.order) + closed
+    assert set(panel.graph.node_items) == set(session.project.distances["side"].snapshot_ids)
+    assert panel.strip.ids() == cycle.order
+    assert f"{cycle.cost:.4f}" in panel.cost_label.text()
+    assert session.undo_stack.count() == 1
+
+
+def test_dragging_a_thumbnail_reorders_and_undo_reverts(qtbot, ordered):
+    session, runner, panel = ordered
+    before = session.project.cycles["side"]
+    strip = panel.strip
+    start, end = _item_center(strip, 0), _item_center(strip, 2) + QPoint(20, 0)
+    with qtbot.waitSignal(runner.finished, timeout=30000):  # the core scores the new order
+        _drag(strip.viewport(), start, end)
+        expected = (*before.order[1:3], before.order[0], *before.order[3:])
+        assert session.project.cycles["side"].order == expected  # shown at once
+    cycle = session.project.cycles["side"]
+    assert cycle.order == expected and cycle.cost > before.cost  # the optimum was better
+    assert set(cycle.terms) == {"Cs", "Cu", "Cd"}
+    assert cycle.inputs == ordering.cycle_inputs(session.project, "side")
+    assert session.project.constraints["side"].pinned == expected
+    assert strip.ids() == expected
+    assert session.undo_stack.count() == 2
+    assert session.undo_stack.undoText() == "Reorder the cycle"
+    session.undo_stack.undo()
+    assert session.project.cycles["side"] is before
+    assert "side" not in session.project.constraints
+    assert strip.ids() == before.order
+
+
+def test_a_pinned_order_survives_a_recompute(qtbot, ordered):
+    session, runner, panel = ordered
+    strip = panel.strip
+    _drag(strip.viewport(), _item_center(strip, 3), _item_center(strip, 0) - QPoint(20, 0))
+    pinned = session.project.constraints["side"].pinned
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    order = session.project.cycles["side"].order
+    assert [s for s in order if s in pinned] == list(pinned)
+    qtbot.mouseClick(panel.unpin_button, Qt.MouseButton.LeftButton)
+    assert "side" not in session.project.constraints
+
+
+def test_drag_out_leaves_a_snapshot_out_and_back_in(qtbot, ordered):
+    session, _runner, panel = ordered
+    strip, shelf = panel.strip, panel.shelf
+    gone = strip.ids()[1]
+    target = shelf.viewport().mapToGlobal(shelf.viewport().rect().center())
+    _drag(strip.viewport(), _item_center(strip, 1), strip.viewport().mapFromGlobal(target))
+    assert gone not in session.project.cycles["side"].order
+    assert session.project.snapshots[gone].excluded
+    assert gone in shelf.ids()
+    row = shelf.ids().index(gone)
+    drop = strip.viewport().mapToGlobal(_item_center(strip, 0) - QPoint(30, 0))
+    _drag(shelf.viewport(), _item_center(shelf, row), shelf.viewport().mapFromGlobal(drop))
+    assert session.project.cycles["side"].order[0] == gone
+    assert not session.project.snapshots[gone].excluded
+    session.undo_stack.undo()
+    session.undo_stack.undo()
+    assert not session.project.snapshots[gone].excluded
+    assert gone in session.project.cycles["side"].order
+
+
+def test_parameters_are_undoable_edits_and_mark_the_cycle_stale(qtbot, ordered):
+    session, _runner, panel = ordered
+    box = panel.form.lambda1
+    box.setFocus()
+    qtbot.keyClick(box, Qt.Key.Key_Up)
+    qtbot.keyClick(box, Qt.Key.Key_Up)
+    assert session.project.parameters.lambda1 == pytest.approx(2.7)
+    assert session.undo_stack.count() == 2  # two arrow presses merge into one step
+    assert "Out of date" in panel.status.text()
+    panel.form.cycle.setCurrentIndex(panel.form.cycle.findData("full"))
+    assert session.project.parameters.cycle == "full"
+    session.undo_stack.undo()
+    session.undo_stack.undo()
+    assert session.project.parameters.lambda1 == 2.5 and box.value() == 2.5
+    assert panel.status.text() == ""

@@ -1,0 +1,144 @@
+import pytest
+from PySide6.QtCore import Qt
+from synthetic_projects import two_view_project
+
+from herdstudio.gui.panels.playback_panel import PlaybackPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+
+class FakeClock:
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+@pytest.fixture
+def panel(qtbot, tmp_path):
+    session = Session(two_view_project(tmp_path / "proj", 6, 4))
+    runner = JobRunner()
+    panel = PlaybackPanel(session, runner)
+    panel.clock = FakeClock()
+    qtbot.addWidget(panel)
+    panel.resize(1000, 600)
+    panel.show()
+    qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
+    yield panel
+    runner.wait(30000)
+
+
+def _index(panel, view="side"):
+    return panel.current.views[view].index
+
+
+def test_play_advances_the_shown_frame_with_time(qtbot, panel):
+    fps = panel.playback.fps
+    assert _index(panel) == 0
+    qtbot.mouseClick(panel.play_button, Qt.MouseButton.LeftButton)
+    assert panel.playing and panel.play_button.text() == "Pause"
+    panel.clock.now += 1.01 / fps
+    qtbot.wait(60)
+    assert _index(panel) == 1
+    panel.clock.now += 2 / fps
+    qtbot.wait(60)
+    assert _index(panel) == 3
+    assert panel.stages["side"].caption == "frame 4/6"
+    # the top view (4 frames) covers its own cycle in the same period: in sync
+    assert panel.current.views["top"].index == 2
+    qtbot.mouseClick(panel.play_button, Qt.MouseButton.LeftButton)
+    panel.clock.now += 5 / fps
+    qtbot.wait(60)
+    assert _index(panel) == 3 and not panel.playing
+
+
+def test_speed_changes_the_rate(qtbot, panel):
+    fps = panel.playback.fps
+    panel.speed.setValue(2.0)
+    qtbot.mouseClick(panel.play_button, Qt.MouseButton.LeftButton)
+    panel.clock.now += 1.01 / fps
+    qtbot.wait(60)
+    assert _index(panel) == 2
+    panel.speed.setValue(0.5)  # no jump when the speed changes
+    assert _index(panel) == 2
+    panel.clock.now += 1.01 / fps
+    qtbot.wait(60)
+    assert _index(panel) == 2
+    panel.clock.now += 1.01 / fps
+    qtbot.wait(60)
+    assert _index(panel) == 3
+
+
+def test_view_angle_slider_switches_and_blends_the_views(qtbot, panel):
+    assert panel.angle.isEnabled() and panel.angle.maximum() == 90
+    panel.angle.setFocus()
+    qtbot.keyClick(panel.angle, Qt.Key.Key_Home)
+    mix = panel.playback.view_mix(panel.angle.value())
+    assert mix.weights["side"] == 1.0 and panel.blend_stage.caption == "side 100%"
+    qtbot.keyClick(panel.angle, Qt.Key.Key_End)
+    assert panel.angle.value() == 90
+    assert panel.blend_stage.caption == "top 100%"
+    panel.angle.setValue(45)
+    assert "side 50%" in panel.blend_stage.caption and "top 50%" in panel.blend_stage.caption
+
+
+def test_scrub_and_step_move_through_the_cycle(qtbot, panel):
+    panel.scrub.setValue(500)
+    assert _index(panel) == 3
+    panel.setFocus()
+    qtbot.keyClick(panel, Qt.Key.Key_Right)
+    assert _index(panel) == 4
+    qtbot.keyClick(panel, Qt.Key.Key_Left)
+    qtbot.keyClick(panel, Qt.Key.Key_Left)
+    assert _index(panel) == 2
+
+
+def test_dissolve_inbetweens_blend_toward_the_next_frame(qtbot, panel):
+    panel.inbetween.setCurrentIndex(panel.inbetween.findData("dissolve"))
+    panel.seek_phase(0.5 / 6)
+    frame = panel.current.views["side"]
+    assert frame.next_index == 1 and 0.4 < frame.blend < 0.6
+    assert not panel.stages["side"].layers[0][0].isNull()
+
+
+def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
+    from synthetic_projects import horse_project
+
+    from herdstudio.core import posing
+    from herdstudio.core.model import Cycle
+
+    project = horse_project(tmp_path / "horse", 2)
+    for sid in project.snapshots:
+        project.fits[sid] = posing.compute_fit(project, sid)
+    project.cycles["side"] = Cycle("side", ("h01", "h02"), "full", 0.0, {}, (), ("h01", "h02"), "")
+    panel = PlaybackPanel(Session(project), JobRunner())
+    qtbot.addWidget(panel)
+    panel.show()
+    qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
+    assert not panel.blend_box.isVisible()  # one view: no 2.5D view
+    assert panel.stages["side"].outlines == []
+    qtbot.mouseClick(panel.overlay, Qt.MouseButton.LeftButton)
+    outlines = panel.stages["side"].outlines
+    joints = len(panel.stages["side"].joints)
+    assert len(outlines) > 10 and joints == len(posing.view_template(project, "side").names)
+    # the root of the skeleton sits on the sprites' common anchor
+    anchor = panel.sets["side"].anchor_xy
+    root = panel.stages["side"].joints[0]
+    assert abs(root.x() - anchor[0]) < 1e-6 and abs(root.y() - anchor[1]) < 1e-6
+    qtbot.mouseClick(panel.overlay, Qt.MouseButton.LeftButton)
+    assert panel.stages["side"].outlines == []
+
+
+def test_morph_inbetweens_are_prepared_in_the_background(qtbot, panel):
+    with qtbot.waitSignal(panel.runner.finished, timeout=30000):
+        panel.inbetween.setCurrentIndex(panel.inbetween.findData("morph"))
+    assert panel.images.morphs  # every step's in-betweens, from core.morph
+    panel.seek_phase(0.5 / 6)
+    frame = panel.current.views["side"]
+    assert frame.blend == pytest.approx(0.5, abs=0.05)
+    key = ("side", frame.snapshot_id, frame.next_snapshot_id, 2)
+    shown = panel.stages["side"].layers[0][0]
+    from herdstudio.gui.imaging import to_qimage
+
+    assert shown == to_qimage(panel.images.morphs[key])
