@@ -91,3 +91,21 @@ def test_export_errors_are_one_line_with_exit_code_2(tmp_path, capsys):
     assert len(err) == 1 and "no ordered cycle" in err[0]
     assert main(["export", str(tmp_path / "p.herd"), str(tmp_path / "o"), "--formats", "psd"]) == 2
     assert "unknown export format" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+def test_the_example_export_plays_in_chromium_and_phaser(example_run, tmp_path):
+    from browser.cdp import Browser, find_chromium
+    from browser.checks import PHASER, check_phaser, check_player
+
+    _, out, code, _ = example_run
+    assert code == 0
+    binary = find_chromium()
+    if binary is None:
+        pytest.skip("headless Chromium not found: install Debian's 'chromium' (.ci/setup-browser)")
+    with Browser(binary) as browser:
+        check_player(browser, out, views=len(json.loads((out / "poses.json").read_text())["views"]))
+        if not PHASER.is_file():
+            pytest.skip(f"Phaser not installed at {PHASER}: run 'npm ci' in tests/js")
+        check_phaser(browser, out, PHASER, tmp_path)

@@ -109,8 +109,10 @@ def run_fit(args: argparse.Namespace) -> int:
         bent = {n: a for n, a in result.angles.items() if abs(a) >= 1.0}
         print(f"{args.mask}: template {template.name}, view {args.view}, IoU {result.iou:.3f}")
         print(f"placement: {report['placement']}")
-        print("joint angles (deg, in the picture plane, from rest): "
-              + (", ".join(f"{n} {a:+.0f}" for n, a in bent.items()) or "all at rest"))
+        print(
+            "joint angles (deg, in the picture plane, from rest): "
+            + (", ".join(f"{n} {a:+.0f}" for n, a in bent.items()) or "all at rest")
+        )
     return 0
 
 
@@ -160,7 +162,9 @@ def run_link(args: argparse.Namespace) -> int:
         "cost": link.costs[link.shift],
         "length": len(link.pairs),
         "fitted": fitted,
-        "iou": {sid: round(project.fits[sid].iou, 4) for v in views for sid in project.cycles[v].order},
+        "iou": {
+            sid: round(project.fits[sid].iou, 4) for v in views for sid in project.cycles[v].order
+        },
     }
     if args.json:
         print(json.dumps(summary, indent=2))

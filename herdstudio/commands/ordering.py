@@ -14,6 +14,7 @@ import sys
 import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -22,12 +23,16 @@ from herdstudio.core.atomic import atomic_save_npy
 from herdstudio.core.contours import MaskPiecesWarning
 from herdstudio.core.errors import HerdstudioError, OrderingError
 from herdstudio.core.imageio import load_mask
-from herdstudio.core.model import Progress
+from herdstudio.core.model import Parameters, Progress
 from herdstudio.core.motion_path import CYCLES, METHODS, OrderResult, order_cycle
+from herdstudio.core.ordering import compute_cycle
+from herdstudio.core.project_io import PROJECT_FILE, load_project
 from herdstudio.core.shape_context import COSTS, distance_matrix
 from herdstudio.core.shape_context import METHODS as SHAPE_METHODS
 
 MASK_SUFFIXES = (".png", ".gif")
+DEFAULTS = Parameters()
+"""Options left out take the project defaults (for a project folder: its own parameters)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -50,19 +55,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "order",
         help="order masks (or a distance matrix) into a motion cycle",
         description="Order the snapshots into a motion cycle: outliers left out, the path "
-        "through the two most distant snapshots that minimizes Eq. 5. Give MASKS, or "
-        "--distances D.npy for a symmetric matrix (nodes named 0..N-1).",
+        "through the two most distant snapshots that minimizes Eq. 5. Give MASKS, a "
+        "project folder (each view is ordered with the project's parameters and "
+        "constraints; nothing is saved), or --distances D.npy for a symmetric matrix "
+        "(nodes named 0..N-1).",
     )
     _masks_argument(order, required=False)
     order.add_argument(
         "--distances", type=Path, metavar="D.npy", help="order this matrix instead of masks"
     )
-    order.add_argument("--cycle", choices=CYCLES, default="auto", help="cycle kind (auto)")
-    order.add_argument("--method", choices=METHODS, default="default", help="optimizer")
-    order.add_argument("--seed", type=int, default=0, help="random seed (0)")
-    order.add_argument(
-        "--shape-method", choices=SHAPE_METHODS, default="herdstudio", help="shape distance"
-    )
+    order.add_argument("--cycle", choices=CYCLES, help="cycle kind (auto)")
+    order.add_argument("--method", choices=METHODS, help="optimizer (default)")
+    order.add_argument("--seed", type=int, help="random seed (0)")
+    order.add_argument("--shape-method", choices=SHAPE_METHODS, help="shape distance (herdstudio)")
     _shape_options(order)
     order.add_argument("--json", action="store_true", help="print one JSON object")
     order.set_defaults(func=run_order)
@@ -195,6 +200,8 @@ def run_order(args: argparse.Namespace) -> int:
     """``herdstudio order``: order masks or a matrix; print the cycle."""
     if args.distances is not None and args.masks:
         raise OrderingError("give either MASKS or --distances D.npy, not both")
+    if len(args.masks) == 1 and (args.masks[0] / PROJECT_FILE).is_file():
+        return _order_project(args)
     if args.distances is not None:
         matrix = load_distances(args.distances)
         names = [str(i) for i in range(len(matrix))] if matrix.ndim == 2 else []
@@ -202,17 +209,64 @@ def run_order(args: argparse.Namespace) -> int:
         files = expand_masks(args.masks)
         if len(files) < 3:
             raise OrderingError(f"at least 3 masks are needed to order a motion, got {len(files)}")
-        matrix = _matrix_of(files, args, args.shape_method, "order")
+        matrix = _matrix_of(files, args, args.shape_method or DEFAULTS.shape_method, "order")
         names = [str(path) for path in files]
     else:
         raise OrderingError("give MASKS (files or folders) or --distances D.npy")
     result = order_cycle(
-        matrix, cycle=args.cycle, method=args.method, rng=args.seed, progress=_progress("search")
+        matrix,
+        cycle=args.cycle or DEFAULTS.cycle,
+        method=args.method or DEFAULTS.optimizer,
+        rng=DEFAULTS.seed if args.seed is None else args.seed,
+        progress=_progress("search"),
     )
     if args.json:
         print(json.dumps(as_json(result, names)))
     else:
         print("\n".join(describe(result, names)))
+    return 0
+
+
+def _order_project(args: argparse.Namespace) -> int:
+    """``herdstudio order PROJECT``: each view's cycle by snapshot id (the project is not saved)."""
+    project = load_project(args.masks[0])
+    given = {
+        "cycle": args.cycle,
+        "optimizer": args.method,
+        "seed": args.seed,
+        "shape_method": args.shape_method,
+        "points": args.points,
+        "shape_cost": args.cost,
+        "rotation_invariant": args.rotation_invariant,
+    }
+    changes = {key: value for key, value in given.items() if value is not None}
+    project.parameters = replace(project.parameters, **changes)
+    out: dict[str, dict] = {}
+    for view in project.views:
+        with _reported_warnings("order"):
+            cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
+        out[view] = {
+            "order": list(cycle.order),
+            "cycle": cycle.kind,
+            "cost": cycle.cost,
+            "outliers": list(cycle.outliers),
+            "extremes": list(cycle.extremes),
+        }
+        if not args.json:
+            constraints = project.constraints.get(view)
+            pins = (
+                f"; pinned: {', '.join(constraints.pinned)}"
+                if constraints and constraints.pinned
+                else ""
+            )
+            print(
+                f"view {view}: {cycle.kind} cycle of {len(cycle.order)} snapshots, "
+                f"cost {cycle.cost:.4f}{pins}"
+            )
+            print("  order: " + " ".join(cycle.order))
+            print("  outliers: " + (" ".join(cycle.outliers) or "none"))
+    if args.json:
+        print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0
 
 

@@ -63,12 +63,17 @@ def largest_piece(mask: np.ndarray, *, name: str = "mask") -> tuple[np.ndarray, 
     return labels == best + 1, int(count - 1), dropped
 
 
-def outer_contour(piece: np.ndarray) -> np.ndarray:
-    """The outer boundary of one connected piece as (m, 2) float64 (x, y) pixel centres."""
-    padded = np.pad(piece.astype(np.uint8), 1)  # a piece touching the border stays closed
-    contours, _ = cv2.findContours(padded, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    longest = max(contours, key=len)
-    return longest[:, 0, :].astype(np.float64) - 1.0
+def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
+    """The outer boundary of every piece (pieces inside holes too) as (m, 2) float64 (x, y)."""
+    padded = np.pad(np.asarray(mask != 0, dtype=np.uint8), 1)  # border pieces stay closed
+    contours, hierarchy = cv2.findContours(padded, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+    if hierarchy is None:
+        return []
+    return [
+        c[:, 0, :].astype(np.float64) - 1.0
+        for c, h in zip(contours, hierarchy[0], strict=True)
+        if h[3] < 0
+    ]
 
 
 def resample_closed(points_xy: np.ndarray, n: int) -> tuple[np.ndarray, float]:
@@ -91,17 +96,22 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
     """
     if n_points < 3:
         raise ValueError(f"n_points must be at least 3, got {n_points}")
-    piece, pieces, dropped = largest_piece(mask, name=name)
+    mask = np.asarray(mask)
+    if mask.ndim != 2:
+        raise MaskError(f"{name}: a mask must be 2-D, got shape {mask.shape}")
+    outer = outer_boundaries(mask)
+    if len(outer) == 1 and np.count_nonzero(mask) >= MIN_PIXELS:
+        boundary, pieces, dropped = outer[0], 1, 0  # the common case, without labelling
+    else:
+        piece, pieces, dropped = largest_piece(mask, name=name)
+        boundary = max(outer_boundaries(piece), key=len)
     if pieces > 1:
-        share = 100.0 * dropped / (dropped + int(piece.sum()))
+        share = 100.0 * dropped / np.count_nonzero(mask)
         warnings.warn(
             f"{name}: the mask has {pieces} separate pieces; only the largest is used "
             f"({dropped} pixels, {share:.1f}% of the mask, left out)",
             MaskPiecesWarning,
             stacklevel=2,
         )
-    boundary = outer_contour(piece)
-    if len(np.unique(boundary, axis=0)) < 3:
-        raise MaskError(f"{name}: the mask is too thin to have an outline (a line of pixels)")
     points, perimeter = resample_closed(boundary, n_points)
     return Contour(points, perimeter, pieces, dropped)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from herdstudio.core.errors import FitError
 from herdstudio.core.kinematics import Placement, PlanarChain, bone_ellipses
 from herdstudio.core.model import Progress
 from herdstudio.core.render import SHIFT, UNIT_CIRCLE, WorkingCanvas, ellipse_polygons
@@ -50,7 +51,7 @@ class Objective:
         centres, axes, angles = bone_ellipses(template, chain.positions(np.zeros(n)))
         self.bones = np.flatnonzero(axes[:, 1] > 0)
         if self.bones.size == 0:
-            raise ValueError(f"template {template.name!r} draws nothing")
+            raise FitError(f"template {template.name!r} draws nothing: every bone has width 0")
         self.bone_parents = template.parents[self.bones]
         self.bone_angles0 = angles[self.bones]
         self.local_polys = axes[self.bones, None, :] * UNIT_CIRCLE[None, :, :]
@@ -121,22 +122,29 @@ class Objective:
         """Draw bones ``ids`` (polygons ``polys``) into their layers; area off the canvas."""
         if len(ids) == 0:
             return 0.0
+        points, fixed = self._to_fixed(polys, placement)
+        return self._fill(ids, points, fixed, placement, trunk, limbs)
+
+    @staticmethod
+    def _to_fixed(polys: np.ndarray, placement: Placement) -> tuple[np.ndarray, np.ndarray]:
+        """(..., K, 2) model polygons to canvas points, float and OpenCV fixed-point."""
         unit = float(1 << SHIFT)
         f = -placement.scale if placement.flip else placement.scale
         gain = np.array([f * unit, -placement.scale * unit])
         points = polys * gain + np.array([placement.tx * unit, placement.ty * unit])
-        fixed = np.rint(points).astype(np.int32)
+        return points, np.rint(points).astype(np.int32)
+
+    def _fill(self, ids, points, fixed, placement, trunk, limbs) -> float:
+        """Fill fixed-point polygons into their layers; the area that fell off the canvas."""
         is_limb = self.is_limb
-        for k, poly in zip(ids, fixed):
+        for k, poly in zip(ids, fixed, strict=True):
             cv2.fillConvexPoly(limbs if is_limb[k] else trunk, poly, 255, cv2.LINE_AA, SHIFT)
         x, y, w, h = cv2.boundingRect(fixed.reshape(-1, 2))
-        if (
-            min(x, y) >= -0.5 * unit
-            and x + w - 1 <= self._canvas_high[0]
-            and (y + h - 1 <= self._canvas_high[1])
-        ):
+        low = -0.5 * (1 << SHIFT)
+        high = self._canvas_high
+        if min(x, y) >= low and x + w - 1 <= high[0] and y + h - 1 <= high[1]:
             return 0.0
-        outside = ((points < -0.5 * unit) | (points > self._canvas_high)).any(axis=2)
+        outside = ((points < low) | (points > high)).any(axis=2)
         return float(outside.mean(axis=1) @ self.bone_areas[ids]) * placement.scale**2
 
     def _rest_overlap(self, template) -> float:
@@ -249,11 +257,17 @@ class Objective:
         f = -p.scale if p.flip else p.scale
         return np.stack([(xy[:, 0] - p.tx) / f, (p.ty - xy[:, 1]) / p.scale], axis=1)
 
-    def _measure_moved(self, ids, polys, static_off, theta) -> tuple[float, float]:
-        """Score the static layers plus the moved bones ``ids`` drawn as ``polys``."""
+    def _measure_moved(self, ids, polys, static_off, theta, fixed=None) -> tuple[float, float]:
+        """Score the static layers plus the moved bones ``ids`` drawn as ``polys``.
+
+        ``polys`` may come as (canvas points, fixed-point) already (see ``_to_fixed``).
+        """
         np.copyto(self.trunk, self.static_trunk)
         np.copyto(self.limbs, self.static_limbs)
-        off = self._draw(ids, polys, self.placement, self.trunk, self.limbs)
+        if fixed is None:
+            off = self._draw(ids, polys, self.placement, self.trunk, self.limbs)
+        else:
+            off = self._fill(ids, polys, fixed, self.placement, self.trunk, self.limbs)
         score, value = self._measure(
             self.trunk, self.limbs, static_off + off, theta, self.placement
         )
@@ -267,12 +281,13 @@ class Objective:
             return False
         static_off = self._prepare_static(j)
         pivot = self.chain.positions(self.theta)[j]
-        relative = self.polys[moved] - pivot
+        turned = _turn_each(self.polys[moved] - pivot, np.asarray(deltas)) + pivot
+        points, fixed = self._to_fixed(turned, self.placement)
         best_score, best_delta = self.score, None
         theta = self.theta.copy()
-        for delta in deltas:
+        for d, delta in enumerate(deltas):
             theta[j] = self.theta[j] + delta
-            score, _ = self._measure_moved(moved, _turn(relative, delta) + pivot, static_off, theta)
+            score, _ = self._measure_moved(moved, points[d], static_off, theta, fixed[d])
             if score > best_score:
                 best_score, best_delta = score, delta
         if best_delta is None:
@@ -352,8 +367,9 @@ class Objective:
             off = self._draw(
                 moved, _turn(relative, delta) + pivot, self.placement, self.trunk, self.limbs
             )
-            scores.append(self._measure(self.trunk, self.limbs, static_off + off, theta,
-                                        self.placement)[0])
+            scores.append(
+                self._measure(self.trunk, self.limbs, static_off + off, theta, self.placement)[0]
+            )
         theta[j] = self.theta[j] + deltas[int(np.argmax(scores))]
         self.theta = theta
         self.polys = self.model_polygons(theta, self.placement.scale)
@@ -375,14 +391,16 @@ class Objective:
         below_c = self.polys[moved[inner]] - pivot_c
         best_score, best = (-np.inf if force else self.score), None
         theta = self.theta.copy()
+        deltas_j = np.asarray(deltas_j, float)
         for dc in deltas_c:
             bent = relative.copy()
             bent[inner] = _turn(below_c, dc) + (pivot_c - pivot_j)
-            for dj in deltas_j:
+            points, fixed = self._to_fixed(_turn_each(bent, deltas_j) + pivot_j, self.placement)
+            for d, dj in enumerate(deltas_j):
                 if dj == 0 and dc == 0:
                     continue
                 theta[j], theta[c] = self.theta[j] + dj, self.theta[c] + dc
-                score, _ = self._measure_moved(moved, _turn(bent, dj) + pivot_j, static_off, theta)
+                score, _ = self._measure_moved(moved, points[d], static_off, theta, fixed[d])
                 if score > best_score:
                     best_score, best = score, (dj, dc)
         if best is None:
@@ -390,6 +408,16 @@ class Objective:
         theta[j], theta[c] = self.theta[j] + best[0], self.theta[c] + best[1]
         self.set_state(theta, self.placement, best_score)
         return True
+
+
+def _turn_each(points: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Points (..., 2) turned by each of ``angles``: shape (len(angles), ..., 2)."""
+    shape = (len(angles),) + (1,) * (points.ndim - 1)
+    c, s = np.cos(angles).reshape(shape), np.sin(angles).reshape(shape)
+    out = np.empty((len(angles), *points.shape))
+    out[..., 0] = c * points[..., 0] - s * points[..., 1]
+    out[..., 1] = s * points[..., 0] + c * points[..., 1]
+    return out
 
 
 def _turn(points: np.ndarray, angle: float) -> np.ndarray:

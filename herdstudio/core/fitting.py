@@ -130,7 +130,10 @@ def fit_pose(
         placement=placement,
         iou=measure_iou(template, pose, axis, placement, mask),
         evaluations=objective.evaluations,
-        angles={n: math.degrees(a) for n, a in zip(template.names, chain.total_angles(theta))},
+        angles={
+            n: math.degrees(a)
+            for n, a in zip(template.names, chain.total_angles(theta), strict=True)
+        },
         working_iou=objective.best_iou,
     )
 
@@ -149,8 +152,8 @@ def measure_iou(
             template, pose, axis, canvas.to_canvas(placement), canvas.target.shape
         )
         # pixels drawn outside the crop count against the fit, as at full size
-        return iou(canvas.target > 0, drawn)
-    return iou(mask, render_skeleton(template, pose, axis, placement, mask.shape))
+        return float(iou(canvas.target > 0, drawn))
+    return float(iou(mask, render_skeleton(template, pose, axis, placement, mask.shape)))
 
 
 def _active_joints(chain: PlanarChain, locked: Sequence[str]) -> list[int]:
@@ -184,7 +187,7 @@ def _start_placements(
 def pose_angles(template: Template, pose: Pose, axis: ViewAxis) -> dict[str, float]:
     """In-plane angles (degrees, relative to rest) of an in-plane ``pose`` for ``axis``."""
     chain = PlanarChain(template, axis, pose)
-    return {n: math.degrees(a) for n, a in zip(template.names, chain.base_angles)}
+    return {n: math.degrees(a) for n, a in zip(template.names, chain.base_angles, strict=True)}
 
 
 def angles_pose(template: Template, angles: Mapping[str, float], axis: ViewAxis) -> Pose:

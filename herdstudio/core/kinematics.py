@@ -247,10 +247,6 @@ class Placement:
             [self.tx + f * self.scale * uv[..., 0], self.ty - self.scale * uv[..., 1]], -1
         )
 
-    def image_angle(self, angle: float) -> float:
-        """A model-2D rotation angle as seen in the image (clockwise-positive pixels)."""
-        return angle if self.flip else -angle
-
     def as_dict(self) -> dict[str, float]:
         return {"tx": self.tx, "ty": self.ty, "scale": self.scale, "flip": float(self.flip)}
 

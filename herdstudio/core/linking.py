@@ -75,7 +75,7 @@ def resample_cycle(poses: np.ndarray, length: int) -> np.ndarray:
         i = int(np.floor(position))
         t = position - i
         a, b = poses[i % count], poses[(i + 1) % count]
-        out[k] = [slerp(qa, qb, t) for qa, qb in zip(a, b)]
+        out[k] = [slerp(qa, qb, t) for qa, qb in zip(a, b, strict=True)]
     return out
 
 
@@ -131,6 +131,6 @@ def link_cycles(
         costs=backward if is_reversed else forward,
         costs_forward=forward,
         costs_reversed=backward,
-        pairs=tuple((int(x), int(y)) for x, y in zip(i, partner)),
+        pairs=tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True)),
         length=length,
     )

@@ -10,13 +10,15 @@ in playing order:
 3. Distances are divided by the largest distance among the kept snapshots and the
    path minimizing Eq. 5 (``path_cost``) is searched for, as a half cycle (an open path
    from one extreme to the other) or a full cycle (a closed path through both).
-4. ``cycle="auto"`` optimizes both and keeps the one with the lower cost C. Both are
-   scored on the same normalized scale, and the shape of the data decides: when the
-   snapshots lie on a loop in shape space (a gallop, a walk: the way out differs from
-   the way back), a closed path has short, even steps and wins through its larger
-   distinction; when they lie on a segment (a wing beat, whose down-swing mirrors its
-   up-swing), any closed path must either jump back (one long step: Cs and Cu rise) or
-   zigzag (steps twice as long), so the open path wins. Ties go to the half cycle.
+4. ``cycle="auto"`` optimizes both and compares them as they will be played
+   (``path_cost.played_cost``): a full cycle loops as it is; a half cycle plays back
+   and forth, e1..e2..e1, with the same steps (so the same Cs and Cu) but every inner
+   frame shown twice, which lowers its Cd. The lower Eq. 5 cost of the two loops wins
+   (ties: half). On a loop in shape space (a gallop, a walk: the way back differs from
+   the way out) the closed path earns its closing step by showing frames the open one
+   cannot reach without a jump or a zigzag; on a segment (a wing beat, whose down-swing
+   mirrors its up-swing) the open path already shows every state and its back-and-forth
+   loop has short, even steps, while a closed path must jump back or zigzag.
 
 The returned order is canonical: a half cycle runs from extremes[0] to extremes[1]
 (forced extremes in the order given, else the one first in input order first); a full
@@ -34,7 +36,7 @@ import numpy as np
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.model import CycleKind, Progress, RngLike, as_rng
-from herdstudio.core.path_cost import LAMBDA1, LAMBDA2, path_cost
+from herdstudio.core.path_cost import LAMBDA1, LAMBDA2, path_cost, played_cost
 from herdstudio.core.path_local import iterated_local_search
 from herdstudio.core.path_search import (
     EXHAUSTIVE_LIMIT,
@@ -58,7 +60,8 @@ class OrderResult:
     """A motion cycle as indices into the input matrix.
 
     ``terms`` holds ``Cs``, ``Cu``, ``Cd``; ``alternatives`` the best cost found for each
-    kind tried (both for ``cycle="auto"``); ``evaluations`` counts the paths costed.
+    kind tried (both for ``cycle="auto"``) and ``loop_costs`` the cost of each as played
+    (``path_cost.played_cost``); ``evaluations`` counts the paths costed.
     """
 
     order: tuple[int, ...]
@@ -70,6 +73,7 @@ class OrderResult:
     method: str
     evaluations: int
     alternatives: dict[str, float] = field(default_factory=dict)
+    loop_costs: dict[str, float] = field(default_factory=dict)
 
 
 def check_distances(distances: np.ndarray) -> np.ndarray:
@@ -152,19 +156,8 @@ def order_cycle(
         )
     local = {v: i for i, v in enumerate(kept)}
     normalized = d[np.ix_(kept, kept)] / scale
-    kinds: list[CycleKind] = ["half", "full"] if cycle == "auto" else [cycle]  # type: ignore[list-item]
-    if len(kept) < 3:
-        kinds = [k for k in kinds if k == "half"]
-        if not kinds:
-            raise OrderingError(
-                f"a full cycle needs 3 snapshots, only {len(kept)} are left after "
-                f"{len(outliers)} outlier(s) and the exclusions"
-            )
-    generator = as_rng(rng)
-    seeds = generator.integers(2**63, size=len(kinds))
-    results: dict[str, SearchResult] = {}
-    for index, kind in enumerate(kinds):
-        problem = Problem(
+    problems = [
+        Problem(
             normalized,
             kind,
             (local[ends[0]], local[ends[1]]),
@@ -172,10 +165,14 @@ def order_cycle(
             lambda1,
             lambda2,
         )
-        _check_feasible(problem, pins)
-        part = _scaled(progress, index, len(kinds))
-        results[kind] = _search(problem, method, np.random.default_rng(seeds[index]), budget, part)
-    kind = min(results, key=lambda k: (results[k].cost, k != "half"))
+        for kind in _kinds(cycle, len(kept), len(outliers))
+    ]
+    results = _optimize(problems, method, as_rng(rng), budget, progress)
+    loops = {
+        k: played_cost(normalized, r.path, k, lambda1=lambda1, lambda2=lambda2)  # type: ignore[arg-type]
+        for k, r in results.items()
+    }
+    kind = min(results, key=lambda k: (loops[k], k != "half"))
     best = results[kind]
     order = _canonical([kept[v] for v in best.path], kind, ends, pins, forced=extremes is not None)
     terms = path_cost(normalized, [local[v] for v in order], kind, lambda1=lambda1, lambda2=lambda2)
@@ -189,7 +186,39 @@ def order_cycle(
         method=method,
         evaluations=sum(r.evaluations for r in results.values()),
         alternatives={k: r.cost for k, r in results.items()},
+        loop_costs=loops,
     )
+
+
+def _kinds(cycle: str, kept: int, outliers: int) -> list[CycleKind]:
+    """The cycle kinds to optimize: both for ``auto`` (a full cycle needs 3 snapshots)."""
+    kinds: list[CycleKind] = ["half", "full"] if cycle == "auto" else [cycle]  # type: ignore[list-item]
+    if kept >= 3:
+        return kinds
+    if "half" not in kinds:
+        raise OrderingError(
+            f"a full cycle needs 3 snapshots, only {kept} are left after {outliers} "
+            "outlier(s) and the exclusions"
+        )
+    return ["half"]
+
+
+def _optimize(
+    problems: list[Problem],
+    method: str,
+    rng: np.random.Generator,
+    budget: int | None,
+    progress: Progress | None,
+) -> dict[str, SearchResult]:
+    """Run the optimizer on each problem, each with its own seed drawn from ``rng``."""
+    seeds = rng.integers(2**63, size=len(problems))
+    results: dict[str, SearchResult] = {}
+    for index, problem in enumerate(problems):
+        _check_feasible(problem)
+        part = _scaled(progress, index, len(problems))
+        generator = np.random.default_rng(seeds[index])
+        results[problem.kind] = _search(problem, method, generator, budget, part)
+    return results
 
 
 def _select(
@@ -229,7 +258,7 @@ def _select(
     return kept, outliers, ends, pins
 
 
-def _check_feasible(problem: Problem, pins: Sequence[int]) -> None:
+def _check_feasible(problem: Problem) -> None:
     """A half path keeps its extremes at the ends: pinned extremes must be first or last."""
     if problem.kind != "half":
         return
@@ -295,7 +324,7 @@ def _canonical(
         if len(pins) >= 2 and order.index(pins[0]) > order.index(pins[1]):
             order = order[::-1]
         return order
-    if len(pins) >= 1:
+    if len(pins) >= 2:
         start = pins[0]
     elif forced:
         start = ends[0]

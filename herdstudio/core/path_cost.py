@@ -94,6 +94,30 @@ def path_cost(
     return CostTerms(cs + lambda1 * cu + lambda2 * (1.0 - cd), cs, cu, cd)
 
 
+def played_cost(
+    distances: np.ndarray,
+    path: Sequence[int],
+    kind: CycleKind,
+    *,
+    lambda1: float = LAMBDA1,
+    lambda2: float = LAMBDA2,
+) -> float:
+    """Eq. 5 of the loop as played: a full cycle as is, a half cycle back and forth.
+
+    The back-and-forth loop of a half path e1..e2 is e1..e2..e1: the same steps twice
+    (so the same Cs and Cu), and every inner frame shown twice, which lowers its Cd
+    (a frame and its repeat are at distance 0). ``cycle="auto"`` compares these.
+    """
+    if kind == "full":
+        return path_cost(distances, path, kind, lambda1=lambda1, lambda2=lambda2).cost
+    nodes = np.asarray(path, dtype=np.intp)
+    loop = np.concatenate([nodes, nodes[-2:0:-1]])
+    steps = path_steps(distances, nodes, "half")
+    frames = len(loop)
+    cd = float(distances[np.ix_(loop, loop)].sum() / (frames * (frames - 1)))
+    return float(steps.mean() + lambda1 * steps.var() + lambda2 * (1.0 - cd))
+
+
 def batch_costs(
     distances: np.ndarray,
     paths: np.ndarray,

@@ -251,11 +251,11 @@ class _Neighbourhood:
 
         return _Move(ds1, ds2, 0, None, invalid, build)
 
-    def best_move(self) -> tuple[list[int], float, int] | None:
-        """The best improving move that keeps the pinned order, and how many were costed."""
+    def costs(self) -> np.ndarray:
+        """The cost after each move of every kind (inf where a move is not allowed)."""
         moves = [move for move in self._moves() if move is not None]
         sizes = [move.ds1.size for move in moves]
-        offsets = np.cumsum([0, *sizes])
+        self._moves_made, self._offsets = moves, np.cumsum([0, *sizes])
         dlength = np.repeat([move.dlength for move in moves], sizes)
         zeros = [np.zeros(size) for size in sizes]
         dpairs = [z if m.dpairs is None else m.dpairs for m, z in zip(moves, zeros, strict=True)]
@@ -272,12 +272,24 @@ class _Neighbourhood:
             z if m.invalid is None else m.invalid.ravel() for m, z in zip(moves, zeros, strict=True)
         ]
         costs[np.concatenate(blocked) != 0] = np.inf
+        return costs
+
+    def build(self, index: int) -> list[int] | None:
+        """The path after move ``index`` of ``costs()``; None if it breaks the pinned order."""
+        kind = int(np.searchsorted(self._offsets, index, side="right") - 1)
+        path = self._moves_made[kind].build(int(index - self._offsets[kind]))
+        if self.problem.pinned and not pinned_ok(path, self.problem.pinned, self.problem.kind):
+            return None
+        return path
+
+    def best_move(self) -> tuple[list[int], float, int] | None:
+        """The best improving move that keeps the pinned order, and how many were costed."""
+        costs = self.costs()
         candidates = np.flatnonzero(costs < self.cost - IMPROVEMENT)
         for index in candidates[np.argsort(costs[candidates], kind="stable")]:
-            kind = int(np.searchsorted(offsets, index, side="right") - 1)
-            path = moves[kind].build(int(index - offsets[kind]))
-            if not self.problem.pinned or pinned_ok(path, self.problem.pinned, self.problem.kind):
-                return path, float(costs[index]), int(offsets[-1])
+            path = self.build(int(index))
+            if path is not None:
+                return path, float(costs[index]), len(costs)
         return None
 
 
@@ -358,7 +370,7 @@ def iterated_local_search(
     *,
     rng: np.random.Generator,
     kicks: int | None = None,
-    strength: int = 3,
+    strength: int = 4,
     progress: Progress | None = None,
 ) -> SearchResult:
     """Descend from the shortest path, then ``kicks`` rounds of kick-and-descend.

@@ -96,7 +96,7 @@ class _Runner:
         self.done += 1
         if self.progress is not None:
             self.progress(self.done * STEP_UNITS, self.total * STEP_UNITS)
-        if self.log is not None:
+        if self.log is not None and (record.action != "reused" or record.note):
             timing = f" in {record.seconds:.1f} s" if record.action == "computed" else ""
             note = f" ({record.note})" if record.note else ""
             what = f"{record.step} {record.key}: {record.action}"
@@ -122,7 +122,8 @@ def run_pipeline(
     """Bring every result of ``project`` up to date (see the module docstring).
 
     ``progress(done, total)`` spans the whole run and may raise ``Cancelled``; ``log``
-    receives one line per step. Raises the step's ``HerdstudioError`` (after saving the
+    receives a line for each step that did something (reused ones are only counted).
+    Raises the step's ``HerdstudioError`` (after saving the
     steps that finished) when one cannot be computed.
     """
     started = time.perf_counter()

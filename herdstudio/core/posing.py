@@ -78,7 +78,7 @@ def mask_placement(snapshot: Snapshot, placement: Placement) -> Placement:
 
 
 def fit_inputs(project: Project, snapshot_id: str) -> str:
-    """Fingerprint of what a snapshot's fit is computed from (mask, bbox, view, template, method)."""
+    """Fingerprint of what a snapshot's fit depends on: mask, bbox, view, template, method."""
     snapshot = _snapshot(project, snapshot_id)
     view = _view(project, snapshot.view)
     axis = view.axis if isinstance(view.axis, str) else [float(c) for c in view.axis]
@@ -218,7 +218,7 @@ def bone_outlines(project: Project, fit: Fit) -> dict[str, np.ndarray]:
     uv = skeleton_2d(template, fit.pose, _view(project, snapshot.view).axis)
     polygons, drawn = skeleton_polygons(template, uv)
     placed = Placement.from_dict(fit.placement).apply(polygons)
-    return {template.names[j]: poly for j, poly in zip(drawn, placed)}
+    return {template.names[j]: poly for j, poly in zip(drawn, placed, strict=True)}
 
 
 def _fit_iou(project, snapshot, template, pose, placement) -> float:

@@ -83,7 +83,7 @@ def iou(a: np.ndarray, b: np.ndarray) -> float:
     """Intersection over union of two masks of one shape (Eq. 6); 0 if both are empty."""
     a, b = np.asarray(a, bool), np.asarray(b, bool)
     union = np.count_nonzero(a | b)
-    return np.count_nonzero(a & b) / union if union else 0.0
+    return float(np.count_nonzero(a & b) / union) if union else 0.0
 
 
 @dataclass(frozen=True, eq=False)

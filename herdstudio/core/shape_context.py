@@ -5,9 +5,9 @@ log-polar histogram of where the other points lie (Belongie, Malik & Puzicha 200
 ``n_radial`` x ``n_angular`` bins (5 x 12), radii relative to the mean pairwise point
 distance (scale invariant), bin edges log-spaced from 1/8 to 2 with everything closer
 than 1/8 in the innermost bin and points beyond 2 left out (as Belongie's
-``sc_compute.m``), each bin holding the share of the other ``n - 1`` points. Angles are absolute (a herd
-shares one orientation) unless ``rotation_invariant``, where they are measured from
-the contour's tangent at the point.
+``sc_compute.m``), each bin holding the share of the other ``n - 1`` points. Angles
+are absolute (a herd shares one orientation) unless ``rotation_invariant``, where they
+are measured from the contour's tangent at the point.
 
 Eq. 1 is used exactly: ``D(k, l) = mean_i min_j c(f_i, h_j) + mean_j min_i c(f_i, h_j)``
 with ``c`` the Euclidean distance between histograms (default), the chi-square
@@ -95,23 +95,29 @@ def _counts(
 ) -> np.ndarray:
     """``shape_context_counts`` of a (N, n, 2) chunk (bounded memory: N * n * n temporaries)."""
     count, n, _ = points.shape
-    delta = points[:, None, :, :] - points[:, :, None, :]  # [s, i, j] = p_j - p_i
-    radius = np.hypot(delta[..., 0], delta[..., 1])
+    x, y = points[..., 0], points[..., 1]
+    dx = x[:, None, :] - x[:, :, None]  # [s, i, j] = x_j - x_i
+    dy = y[:, None, :] - y[:, :, None]
+    radius = np.sqrt(dx * dx + dy * dy)
     mean = radius.sum(axis=(1, 2)) / (n * (n - 1))
-    radius /= np.maximum(mean, np.finfo(float).tiny)[:, None, None]
-    angle = np.arctan2(delta[..., 1], delta[..., 0])
+    scale = np.maximum(mean, np.finfo(float).tiny)[:, None, None]
+    edges = np.logspace(np.log10(r_inner), np.log10(r_outer), n_radial)
+    ring = np.zeros(radius.shape, dtype=np.int32)  # 0: inside r_inner ... n_radial: outside
+    for edge in edges:
+        ring += radius >= edge * scale
+    angle = np.arctan2(dy, dx)
     if rotation_invariant:
         tangent = np.roll(points, -1, axis=1) - np.roll(points, 1, axis=1)
-        angle -= np.arctan2(tangent[..., 1], tangent[..., 0])[:, :, None]
-    edges = np.logspace(np.log10(r_inner), np.log10(r_outer), n_radial)
-    ring = np.searchsorted(edges, radius, side="right")  # 0: inside r_inner ... n_radial: out
-    sector = np.floor(np.mod(angle, 2 * np.pi) / (2 * np.pi / n_angular)).astype(np.intp)
-    sector = np.minimum(sector, n_angular - 1)
+        angle = np.mod(angle - np.arctan2(tangent[..., 1], tangent[..., 0])[:, :, None], 2 * np.pi)
+    else:
+        angle += np.pi  # bins keep their edges at multiples of 2 pi / n_angular
+    sector = (angle * (n_angular / (2 * np.pi))).astype(np.int32)
+    np.minimum(sector, n_angular - 1, out=sector)
     inside = ring < n_radial
     inside[:, np.arange(n), np.arange(n)] = False
     bins = n_radial * n_angular
-    base = (np.arange(count * n) * bins).reshape(count, n, 1)
-    flat = base + ring * n_angular + sector
+    flat = ring * n_angular + sector
+    flat += (np.arange(count * n, dtype=np.int32) * bins).reshape(count, n, 1)
     counts = np.bincount(flat[inside], minlength=count * n * bins)
     return counts.reshape(count, n, bins).astype(np.int32)
 

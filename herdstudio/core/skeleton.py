@@ -273,7 +273,7 @@ def _parse_limits(value: Any, where: str) -> dict[str, tuple[float, float]]:
         return {}
     if isinstance(value, list):
         pair = _limit_pair(value, where)
-        return {view: pair for view in LIMIT_VIEWS}
+        return dict.fromkeys(LIMIT_VIEWS, pair)
     if isinstance(value, dict):
         bad = sorted(set(value) - set(LIMIT_VIEWS))
         if bad:

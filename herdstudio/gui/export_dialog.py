@@ -32,6 +32,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.export import FORMATS, ExportResult, export_project
+from herdstudio.core.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -53,7 +54,7 @@ JOB = "export"
 class ExportDialog(QDialog):
     """Choose what to export and where; runs the export in the background."""
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.setWindowTitle("Export animation")
         self.session = session
@@ -142,7 +143,7 @@ class ExportDialog(QDialog):
             "inbetween": self.inbetween.currentData(),
         }
 
-        def work(progress):
+        def work(progress: Progress) -> ExportResult:
             return export_project(project, out, progress=progress, **options)
 
         self.result = None

@@ -2,17 +2,12 @@
 
 from __future__ import annotations
 
-import functools
-import http.server
-import threading
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from cdp import Browser, find_chromium
-
-REPO = Path(__file__).resolve().parents[2]
-PHASER = REPO / "tests" / "js" / "node_modules" / "phaser" / "dist" / "phaser.min.js"
+from browser.cdp import Browser, find_chromium
+from browser.checks import PHASER
 
 
 @pytest.fixture(scope="session")
@@ -45,26 +40,3 @@ def synthetic_export(tmp_path_factory) -> Path:
     project.link = make_link(project, shift=3)
     export_project(project, folder / "out", fps=30)
     return folder / "out"
-
-
-class _QuietHandler(http.server.SimpleHTTPRequestHandler):
-    def log_message(self, format: str, *args: object) -> None:  # noqa: A002 - stdlib name
-        pass
-
-
-@pytest.fixture
-def serve() -> Iterator:
-    """``serve(folder)`` -> base URL of a static server on 127.0.0.1 for that folder."""
-    servers = []
-
-    def start(folder: Path) -> str:
-        handler = functools.partial(_QuietHandler, directory=str(folder))
-        server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
-        threading.Thread(target=server.serve_forever, daemon=True).start()
-        servers.append(server)
-        return f"http://127.0.0.1:{server.server_address[1]}/"
-
-    yield start
-    for server in servers:
-        server.shutdown()
-        server.server_close()

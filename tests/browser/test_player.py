@@ -3,39 +3,15 @@
 from __future__ import annotations
 
 import pytest
-from cdp import file_url
+from browser.checks import check_player, open_player, sample
 
 pytestmark = pytest.mark.browser
 
-FRAMES = "document.body.dataset.frames"
-
-
-def open_player(browser, folder):
-    session = browser.open(file_url(folder / "player.html"))
-    browser.wait_for(session, f"document.readyState === 'complete' && {FRAMES}")
-    return session
-
-
-def sample(browser, session, count=12, every=0.06):
-    values = []
-    for _ in range(count):
-        values.append(browser.evaluate(session, FRAMES))
-        browser.pump(every)
-    return values
-
 
 def test_player_plays_in_sync_without_errors(browser, synthetic_export):
-    session = open_player(browser, synthetic_export)
-    values = sample(browser, session)
-    assert len(set(values)) >= 3, f"the frame did not advance: {values}"
-    assert all(len(v.split(",")) == 2 for v in values)  # both views, every time
+    session = check_player(browser, synthetic_export, views=2)
     status = browser.evaluate(session, "document.getElementById('status').textContent")
     assert "side" in status and "top" in status
-    requests = browser.evaluate(
-        session, "performance.getEntriesByType('resource').map(e => e.name)"
-    )
-    assert all(name.startswith("data:") for name in requests)  # nothing from the network
-    assert browser.problems(session) == []
 
 
 def test_player_controls_pause_step_and_cross_fade(browser, synthetic_export):

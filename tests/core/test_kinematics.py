@@ -56,8 +56,11 @@ def test_twist_angle_and_slerp(rng):
 
 @pytest.mark.parametrize(
     ("axis", "right", "up"),
-    [("side", [1, 0, 0], [0, 1, 0]), ("top", [1, 0, 0], [0, 0, -1]),
-     ("front", [0, 0, -1], [0, 1, 0])],
+    [
+        ("side", [1, 0, 0], [0, 1, 0]),
+        ("top", [1, 0, 0], [0, 0, -1]),
+        ("front", [0, 0, -1], [0, 1, 0]),
+    ],
 )
 def test_named_view_bases(axis, right, up):
     basis = view_basis(axis)
@@ -97,7 +100,8 @@ def test_planar_chain_from_an_out_of_plane_base_pose(axis, rng):
     base = {n: tuple(_random_unit(rng) * [1, 0.3, 0.3, 0.3]) for n in template.names}
     chain = PlanarChain(template, axis, base)
     np.testing.assert_allclose(
-        chain.positions(np.zeros(len(template.names))), skeleton_2d(template, base, axis),
+        chain.positions(np.zeros(len(template.names))),
+        skeleton_2d(template, base, axis),
         atol=1e-9,
     )
     theta = rng.uniform(-0.8, 0.8, len(template.names))

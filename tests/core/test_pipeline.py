@@ -154,6 +154,12 @@ def test_progress_and_log_cover_the_run(project, fake):
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
     assert lines[0].startswith("[1/") and "distances side: computed" in lines[0]
     assert len(lines) == 2 + 2 + 7 + 1 + 2
+    lines.clear()
+    pipeline.run_pipeline(project, save=False, log=lines.append)
+    assert [line.split("] ")[1].split(" in ")[0] for line in lines] == [
+        "sprites side: computed",
+        "sprites top: computed",
+    ]
 
 
 def test_finished_steps_are_saved_when_a_later_one_fails(project, fake, tmp_path, monkeypatch):

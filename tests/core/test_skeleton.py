@@ -93,42 +93,88 @@ def test_limits_as_a_pair_apply_to_every_view():
     template = template_from_json(
         _doc(ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [-10, 20]})
     )
-    assert template.joints[1].limits == {v: (-10, 20) for v in ("side", "top", "front")}
+    assert template.joints[1].limits == dict.fromkeys(("side", "top", "front"), (-10, 20))
     assert template_to_json(template)["joints"][1]["limits"] == [-10, 20]
 
 
 @pytest.mark.parametrize(
     ("joints", "message"),
     [
-        ([{"name": "a", "parent": "b", "offset": [1, 0, 0]}, {"name": "b", "parent": "a",
-          "offset": [1, 0, 0]}], "no root"),
+        (
+            [
+                {"name": "a", "parent": "b", "offset": [1, 0, 0]},
+                {"name": "b", "parent": "a", "offset": [1, 0, 0]},
+            ],
+            "no root",
+        ),
         ([ROOT, {"name": "other"}], "several root joints (root, other)"),
-        ([ROOT, {"name": "a", "parent": "b", "offset": [1, 0, 0]},
-          {"name": "b", "parent": "a", "offset": [1, 0, 0]}], "cycle (a -> b -> a)"),
+        (
+            [
+                ROOT,
+                {"name": "a", "parent": "b", "offset": [1, 0, 0]},
+                {"name": "b", "parent": "a", "offset": [1, 0, 0]},
+            ],
+            "cycle (a -> b -> a)",
+        ),
         ([ROOT, {"name": "a", "parent": "nowhere", "offset": [1, 0, 0]}], "unknown parent"),
         ([ROOT, {"name": "a", "parent": "root", "offset": [0, 0, 0]}], "bone length must be > 0"),
-        ([ROOT, {"name": "a", "parent": "root", "direction": [1, 0, 0], "length": -2}],
-         "bone length must be > 0 (got -2)"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0]},
-          {"name": "a", "parent": "root", "offset": [0, 1, 0]}], "duplicate joint name 'a'"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [10, 20]}],
-         "the rest pose, 0, must be allowed"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [-200, 20]}],
-         "-180 <= min"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [1]}],
-         "limits must be [min, max]"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0],
-                 "limits": {"diagonal": [-1, 1]}}], "unknown view(s) diagonal"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "widht": 2}],
-         "unknown key(s) 'widht'"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "width": -1}],
-         "width must be >= 0"),
+        (
+            [ROOT, {"name": "a", "parent": "root", "direction": [1, 0, 0], "length": -2}],
+            "bone length must be > 0 (got -2)",
+        ),
+        (
+            [
+                ROOT,
+                {"name": "a", "parent": "root", "offset": [1, 0, 0]},
+                {"name": "a", "parent": "root", "offset": [0, 1, 0]},
+            ],
+            "duplicate joint name 'a'",
+        ),
+        (
+            [ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [10, 20]}],
+            "the rest pose, 0, must be allowed",
+        ),
+        (
+            [ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [-200, 20]}],
+            "-180 <= min",
+        ),
+        (
+            [ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "limits": [1]}],
+            "limits must be [min, max]",
+        ),
+        (
+            [
+                ROOT,
+                {
+                    "name": "a",
+                    "parent": "root",
+                    "offset": [1, 0, 0],
+                    "limits": {"diagonal": [-1, 1]},
+                },
+            ],
+            "unknown view(s) diagonal",
+        ),
+        (
+            [ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "widht": 2}],
+            "unknown key(s) 'widht'",
+        ),
+        (
+            [ROOT, {"name": "a", "parent": "root", "offset": [1, 0, 0], "width": -1}],
+            "width must be >= 0",
+        ),
         ([ROOT, {"name": "a", "parent": "root", "offset": [1, 0, "x"]}], "finite number"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [0, 0, 1], "mirror": "b"},
-          {"name": "b", "parent": "root", "offset": [0, 0, 1], "mirror": "a"}],
-         "not the mirror (z negated)"),
-        ([ROOT, {"name": "a", "parent": "root", "offset": [0, 0, 1], "mirror": "zz"}],
-         "mirror partner 'zz' does not exist"),
+        (
+            [
+                ROOT,
+                {"name": "a", "parent": "root", "offset": [0, 0, 1], "mirror": "b"},
+                {"name": "b", "parent": "root", "offset": [0, 0, 1], "mirror": "a"},
+            ],
+            "not the mirror (z negated)",
+        ),
+        (
+            [ROOT, {"name": "a", "parent": "root", "offset": [0, 0, 1], "mirror": "zz"}],
+            "mirror partner 'zz' does not exist",
+        ),
         ([{"name": "root", "offset": [1, 0, 0]}], "the root joint has no bone"),
     ],
 )

@@ -119,3 +119,21 @@ def test_parameters_are_undoable_edits_and_mark_the_cycle_stale(qtbot, ordered):
     session.undo_stack.undo()
     assert session.project.parameters.lambda1 == 2.5 and box.value() == 2.5
     assert panel.status.text() == ""
+
+
+def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
+    from pathlib import Path
+
+    from herdstudio.core.project_io import load_project
+
+    folder = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
+    if not (folder / "project.json").is_file():
+        pytest.skip("examples/muybridge-gallop is not there")
+    session = Session(load_project(folder))
+    panel = GraphPanel(session, JobRunner())
+    qtbot.addWidget(panel)
+    cycle = session.project.cycles["side"]
+    assert len(panel.graph.node_items) == len(session.project.distances["side"].snapshot_ids)
+    assert len(panel.graph.path_points) == len(cycle.order) + (cycle.kind == "full")
+    assert panel.strip.ids() == cycle.order
+    assert all(not panel.thumbnails.get(session.project, s).isNull() for s in cycle.order)

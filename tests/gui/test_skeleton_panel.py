@@ -204,3 +204,23 @@ def test_link_views_plots_the_cost_of_every_shift(qtbot, tmp_path):
     assert len(heights) == len(link.costs) and min(heights) == heights[link.shift]
     session.undo_stack.undo()
     assert session.project.link is None and page.link_plot.bars is None
+
+
+def test_use_an_edited_template_for_the_view(qtbot, tmp_path):
+    session, _runner, panel = _panel(qtbot, tmp_path)
+    editor = panel.editor
+    panel.tabs.setCurrentIndex(1)
+    assert editor.template.name == "horse" and editor.path is None
+    assert panel.use_template_for_view()  # the unchanged built-in: nothing to save
+    assert session.project.views["side"].template == "horse"
+    editor.select("muzzle")
+    qtbot.mouseClick(editor.add_button, Qt.MouseButton.LeftButton)
+    qtbot.mouseClick(panel.use_button, Qt.MouseButton.LeftButton)
+    assert "Save" in panel.use_status.text()
+    assert session.project.views["side"].template == "horse"
+    path = editor.save(tmp_path / "proj" / "templates" / "horse_plus.json")
+    qtbot.mouseClick(panel.use_button, Qt.MouseButton.LeftButton)
+    assert session.project.views["side"].template == "templates/horse_plus.json"
+    assert path.is_file()
+    session.undo_stack.undo()
+    assert session.project.views["side"].template == "horse"

@@ -13,11 +13,19 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+from collections.abc import Callable
 
 from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core import ordering
-from herdstudio.core.model import Cycle, Distances, OrderingConstraints, Project, Snapshot
+from herdstudio.core.model import (
+    Cycle,
+    Distances,
+    OrderingConstraints,
+    Progress,
+    Project,
+    Snapshot,
+)
 from herdstudio.gui.panels.background import detached, stage
 from herdstudio.gui.session import DELETE, Session
 from herdstudio.gui.workers import JobRunner
@@ -31,10 +39,10 @@ def job_name(view_id: str) -> str:
     return f"order {view_id}"
 
 
-def recompute_job(project: Project, view_id: str):
+def recompute_job(project: Project, view_id: str) -> Callable[[Progress], tuple[Distances, Cycle]]:
     """A job: the view's distances (if stale) then its cycle, on a detached project."""
 
-    def work(progress):
+    def work(progress: Progress) -> tuple[Distances, Cycle]:
         distances = project.distances.get(view_id)
         if distances is None or distances.inputs != ordering.distances_inputs(project, view_id):
             distances = ordering.compute_distances(
@@ -52,7 +60,7 @@ class CycleEditor(QObject):
 
     message = Signal(str)
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QObject | None = None):
+    def __init__(self, session: Session, runner: JobRunner, parent: QObject | None = None) -> None:
         super().__init__(parent)
         self.session = session
         self.runner = runner

@@ -27,9 +27,17 @@ class ThumbStrip(QListWidget):
     delete_requested = Signal(str)
     """Delete or Backspace on the current thumbnail."""
 
-    def __init__(self, *, reorderable: bool = True, icon: int = 64, parent: QWidget | None = None):
+    def __init__(
+        self,
+        *,
+        reorderable: bool = True,
+        icon: int = 64,
+        placeholder: str = "",
+        parent: QWidget | None = None,
+    ):
         super().__init__(parent)
         self.reorderable = reorderable
+        self.placeholder = placeholder
         self.setViewMode(QListView.ViewMode.IconMode)
         self.setFlow(QListView.Flow.LeftToRight)
         self.setWrapping(False)
@@ -129,6 +137,11 @@ class ThumbStrip(QListWidget):
 
     def paintEvent(self, event: QPaintEvent) -> None:
         super().paintEvent(event)
+        if self.count() == 0 and self.placeholder:
+            painter = QPainter(self.viewport())
+            painter.setPen(self.palette().placeholderText().color())
+            painter.drawText(self.viewport().rect(), Qt.AlignmentFlag.AlignCenter, self.placeholder)
+            painter.end()
         if self._gap is None or self.count() == 0:
             return
         rects = [self.visualItemRect(self.item(i)) for i in range(self.count())]

@@ -24,7 +24,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core import posing
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.kinematics import Placement, Pose
-from herdstudio.core.model import Fit
+from herdstudio.core.model import Fit, Progress
 from herdstudio.gui.panels.background import detached, stage
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
@@ -42,7 +42,7 @@ class FitPage(QWidget):
 
     snapshot_shown = Signal(str)
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
         self.runner = runner
@@ -278,7 +278,7 @@ class FitPage(QWidget):
         if from_current and fit is None:
             return
 
-        def work(progress):
+        def work(progress: Progress) -> Fit:
             if from_current:
                 return posing.refit(project, fit, progress=progress)
             return posing.compute_fit(project, sid, progress=progress)
@@ -307,7 +307,7 @@ class FitPage(QWidget):
             self.status.setText("Every snapshot already has an up-to-date fit.")
             return
 
-        def work(progress):
+        def work(progress: Progress) -> dict[str, Fit]:
             fits = {}
             for k, sid in enumerate(todo):
                 part = stage(progress, k * 1000 // len(todo), (k + 1) * 1000 // len(todo))

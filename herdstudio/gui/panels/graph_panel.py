@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 from PySide6.QtCore import QPoint, Qt
+from PySide6.QtGui import QPixmap
 from PySide6.QtWidgets import (
     QComboBox,
     QFrame,
@@ -43,7 +44,7 @@ WATCHED = ("views", "snapshots", "constraints", "distances", "cycles", "paramete
 class GraphPanel(QWidget):
     """Snapshot graph, ordering parameters, the cost, and the editable cycle strip."""
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
         self.runner = runner
@@ -68,9 +69,13 @@ class GraphPanel(QWidget):
         self.status.setWordWrap(True)
         self.cost_label = QLabel()
         self.cost_label.setTextFormat(Qt.TextFormat.RichText)
-        self.strip = ThumbStrip(reorderable=True, icon=72)
+        self.strip = ThumbStrip(
+            reorderable=True, icon=72, placeholder="Press Recompute to find the motion cycle"
+        )
         self.strip.setToolTip("Drag to reorder (pins the order); drag out or Delete to leave out")
-        self.shelf = ThumbStrip(reorderable=False, icon=56)
+        self.shelf = ThumbStrip(
+            reorderable=False, icon=56, placeholder="Nothing left out; drag a frame here to drop it"
+        )
         self.shelf.setToolTip("Left out: outliers and excluded snapshots; drag into the cycle")
         self._build()
         self._connect()
@@ -210,7 +215,9 @@ class GraphPanel(QWidget):
             shelf.append(self._entry(project, snapshot.id, why))
         self.shelf.set_items(shelf)
 
-    def _entry(self, project: Project, snapshot_id: str, caption: str):
+    def _entry(
+        self, project: Project, snapshot_id: str, caption: str
+    ) -> tuple[str, str, QPixmap, str]:
         snapshot = project.snapshots[snapshot_id]
         label = snapshot.name or snapshot.id
         return snapshot_id, caption, self.thumbnails.get(project, snapshot_id), label

@@ -28,7 +28,8 @@ EXTREME_COLOR = QColor(236, 152, 28)
 OUTLIER_COLOR = QColor(214, 60, 60)
 EXCLUDED_COLOR = QColor(150, 150, 150)
 EDGE_COLOR = QColor(150, 160, 175)
-NODE_FILL = QColor(58, 61, 68, 235)
+NODE_FILL = QColor(212, 215, 221, 240)
+"""A light card behind each cut-out: dark animals read well on it, on a dark view."""
 SHADE_LEVELS = 6
 NEIGHBOURS = 4
 """Edges drawn per node: its nearest neighbours (a full graph of N = 50 is a hairball)."""

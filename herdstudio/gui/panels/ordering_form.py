@@ -17,8 +17,10 @@ from herdstudio.gui.session import Session
 CYCLE_CHOICES = (("auto", "Auto"), ("half", "Half (back and forth)"), ("full", "Full (loop)"))
 OPTIMIZER_CHOICES = (
     ("default", "Default (exact when small)"),
+    ("local", "Local search"),
+    ("exhaustive", "Exhaustive (small sets)"),
     ("annealing-xu", "Annealing (Xu et al.)"),
-    ("random", "Random search"),
+    ("random", "Random search (report)"),
 )
 MERGE_BASE = 7100
 """Undo merge ids of this form: MERGE_BASE + the field's index."""

@@ -26,6 +26,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.model import Progress
 from herdstudio.core.playback import FrameRef, Playback
 from herdstudio.core.sprites import SpriteSet, build_sprites, sprites_inputs
 from herdstudio.gui.panels.background import detached
@@ -48,7 +49,7 @@ INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph
 class PlaybackPanel(QWidget):
     """Play, pause, scrub, speed, loop mode, in-betweens, skeleton overlay, view angle."""
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
         self.runner = runner
@@ -175,7 +176,7 @@ class PlaybackPanel(QWidget):
             return
         copy = detached(project)
 
-        def work(progress):
+        def work(progress: Progress) -> dict[str, SpriteSet]:
             built = {}
             for k, view in enumerate(views):
                 if view in stale:
@@ -345,7 +346,7 @@ class PlaybackPanel(QWidget):
         names = " + ".join(f"{v} {w:.0%}" for v, w in mix.weights.items() if w > 0.003)
         self.blend_stage.show_frame([(composed, 1.0)], names)
 
-    def _overlay(self, view: str, snapshot_id: str):
+    def _overlay(self, view: str, snapshot_id: str) -> tuple[list, list]:
         if not self.overlay.isChecked():
             return [], []
         return skeleton_outline(self.session.project, self.sets[view], snapshot_id)

@@ -25,7 +25,7 @@ from herdstudio.gui.workers import JobRunner
 class SkeletonPanel(QWidget):
     """Fit page and template editor as two tabs."""
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None):
+    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
         self.runner = runner

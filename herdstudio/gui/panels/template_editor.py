@@ -39,7 +39,9 @@ from herdstudio.gui.session import Session
 class TemplateEdit(QUndoCommand):
     """One template edit on the session's undo stack: swap the editor's template."""
 
-    def __init__(self, editor: TemplateEditor, text: str, before: Template, after: Template):
+    def __init__(
+        self, editor: TemplateEditor, text: str, before: Template, after: Template
+    ) -> None:
         super().__init__(text)
         self._editor, self._before, self._after = editor, before, after
 
@@ -174,6 +176,7 @@ class TemplateEditor(QWidget):
         path = Path(path)
         if path.suffix != ".json":
             path = path.with_suffix(".json")
+        path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_json(path, template_to_json(self.template))
         self.path = path
         self.status.setText(f"Saved {path}")

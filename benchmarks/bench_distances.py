@@ -1,0 +1,114 @@
+"""Distance-matrix speed: herdstudio's batched Eq. 1 against OpenCV's extractor, per pair.
+
+Usage (from the repository root; the data lives in ../shared/data)::
+
+    nice python benchmarks/bench_distances.py [--opencv-pairs 400]
+
+MPEG-7 dev silhouettes (``../shared/data/mpeg7-dev``), 100 contour points each. For
+N = 60 and N = 200 it times the whole herdstudio matrix (2 worker threads and 1) and
+OpenCV's ``ShapeContextDistanceExtractor`` (the ``method="opencv"`` path, symmetrized:
+two calls per pair, 2 worker threads) on the full matrix at N = 60 and on a random
+sample of ``--opencv-pairs`` pairs at N = 200, and prints the time per pair and the
+speed-up. Then the N = 500 matrix (the 200 shapes, their mirror images and 100 of them
+turned by 90 degrees) with its wall time and peak traced memory (tracemalloc).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import os
+import time
+import tracemalloc
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from herdstudio.core.contours import sample_contour
+from herdstudio.core.imageio import load_mask
+from herdstudio.core.shape_context import _opencv_matrix, distance_matrix
+
+DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "mpeg7-dev"
+POINTS = 100
+
+
+def mpeg7_masks() -> list[np.ndarray]:
+    with open(DATA / "labels.csv") as handle:
+        rows = list(csv.DictReader(handle))
+    return [load_mask(DATA / "shapes" / row["file"]) for row in rows]
+
+
+def herdstudio_time(masks: list[np.ndarray], workers: int) -> float:
+    start = time.perf_counter()
+    distance_matrix(masks, n_points=POINTS, workers=workers)
+    return time.perf_counter() - start
+
+
+def opencv_time(masks: list[np.ndarray], pairs: int | None, seed: int = 0) -> tuple[float, int]:
+    """Seconds per pair of OpenCV's extractor on all pairs, or on ``pairs`` random pairs."""
+    points = np.array([sample_contour(m, POINTS).points_xy for m in masks])
+    if pairs is not None:
+        rng = np.random.default_rng(seed)
+        chosen = set()
+        while len(chosen) < pairs:
+            i, j = sorted(int(v) for v in rng.choice(len(masks), 2, replace=False))
+            chosen.add((i, j))
+        subsets = [points[[i, j]] for i, j in sorted(chosen)]
+    else:
+        subsets = [points]
+    count = 0
+    start = time.perf_counter()
+    for subset in subsets:
+        names = [str(k) for k in range(len(subset))]
+        _opencv_matrix(subset, rotation_invariant=False, workers=2, names=names, progress=None)
+        count += len(subset) * (len(subset) - 1) // 2
+    return (time.perf_counter() - start) / count, count
+
+
+def five_hundred(masks: list[np.ndarray]) -> list[np.ndarray]:
+    mirrored = [m[:, ::-1] for m in masks]
+    turned = [np.ascontiguousarray(np.rot90(m)) for m in masks[:100]]
+    return masks + mirrored + turned
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--opencv-pairs", type=int, default=400, help="sampled pairs at N=200")
+    args = parser.parse_args()
+    warnings.simplefilter("ignore")  # a few MPEG-7 masks have specks: the largest piece is used
+    masks = mpeg7_masks()
+    print(f"machine: {os.cpu_count()} cores (shared with other work), {POINTS} points per mask")
+    print()
+    print(
+        "| N | pairs | herdstudio, 2 threads | herdstudio, 1 thread | OpenCV (pairs timed) "
+        "| speed-up (2 threads) |"
+    )
+    print("|---|---|---|---|---|---|")
+    for n in (60, 200):
+        subset = masks[:: len(masks) // n][:n] if n < len(masks) else masks
+        pairs = n * (n - 1) // 2
+        two = herdstudio_time(subset, 2) / pairs
+        one = herdstudio_time(subset, 1) / pairs
+        per_pair, timed = opencv_time(subset, None if n <= 60 else args.opencv_pairs)
+        print(
+            f"| {n} | {pairs} | {two * 1e6:.1f} µs | {one * 1e6:.1f} µs | "
+            f"{per_pair * 1e3:.2f} ms ({timed}) | {per_pair / two:.0f}x |"
+        )
+    big = five_hundred(masks)
+    tracemalloc.start()
+    start = time.perf_counter()
+    distance_matrix(big, n_points=POINTS)
+    seconds = time.perf_counter() - start
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    pairs = len(big) * (len(big) - 1) // 2
+    print()
+    print(
+        f"N = {len(big)}: {seconds:.1f} s for {pairs} pairs ({seconds / pairs * 1e6:.1f} µs "
+        f"per pair), peak traced memory {peak / 2**20:.0f} MB"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,113 @@
+"""GrabCut's working image and its starting labels from a rectangle.
+
+Plain GrabCut starts with everything outside the rectangle as sure background and
+everything inside as probable foreground, so the first foreground colour model is half
+background whenever the animal fills the box loosely (grass between a horse's legs) and the
+background model is empty when the box touches the photo's edge. Three changes, measured
+in benchmarks/results/grabcut.md:
+
+- a *band* of probable background just inside the rectangle (``BAND_FRACTION`` of its
+  width/height per side) gives the background model samples even when the box touches
+  the photo's edge;
+- *background-like* pixels inside get probable background at the start: those whose
+  colour the first background model explains better than its ``NOVELTY_QUANTILE`` of its
+  own samples, but at most ``MAX_BACKGROUND_SHARE`` of the inside (the most
+  background-like), so the first foreground model is learnt from what is new in the box;
+- the working image is edge-preserving smoothed (bilateral) and in CIE Lab, so texture
+  (grass, foliage) makes tighter colour clusters and distances are closer to perceived ones.
+
+If GrabCut still finds (almost) nothing, ``core_labels`` seeds a sure-foreground ellipse
+at the rectangle's centre for one more try: a rectangle means an animal is there.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+BAND_FRACTION = 0.05
+NOVELTY_QUANTILE = 0.1
+MAX_BACKGROUND_SHARE = 0.5
+CORE_FRACTION = 0.2
+BILATERAL = (7, 30.0, 5.0)
+"""Diameter, colour sigma and space sigma of the smoothing, in working pixels."""
+
+BoxXYXY = tuple[int, int, int, int]
+
+
+def working_image(crop: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab."""
+    if (crop.shape[1], crop.shape[0]) != size:
+        crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA)
+    rgb = np.ascontiguousarray(crop[:, :, :3])
+    diameter, sigma_color, sigma_space = BILATERAL
+    smooth = cv2.bilateralFilter(rgb, diameter, sigma_color, sigma_space)
+    return cv2.cvtColor(smooth, cv2.COLOR_RGB2LAB)
+
+
+def rect_labels(shape: tuple[int, int], box: BoxXYXY) -> np.ndarray:
+    """Sure background outside ``box`` (x0, y0, x1, y1), a probable-background band
+    inside its border, probable foreground within."""
+    x0, y0, x1, y1 = box
+    labels = np.full(shape, cv2.GC_BGD, np.uint8)
+    labels[y0:y1, x0:x1] = cv2.GC_PR_BGD
+    bx = max(1, round(BAND_FRACTION * (x1 - x0)))
+    by = max(1, round(BAND_FRACTION * (y1 - y0)))
+    if x1 - x0 > 2 * bx and y1 - y0 > 2 * by:
+        labels[y0 + by : y1 - by, x0 + bx : x1 - bx] = cv2.GC_PR_FGD
+    else:  # too thin for a band: the whole inside is probable foreground
+        labels[y0:y1, x0:x1] = cv2.GC_PR_FGD
+    return labels
+
+
+def core_labels(labels: np.ndarray, box: BoxXYXY) -> np.ndarray:
+    """A copy of ``labels`` with a sure-foreground ellipse at the centre of ``box``."""
+    x0, y0, x1, y1 = box
+    out = labels.copy()
+    center = (round((x0 + x1 - 1) / 2), round((y0 + y1 - 1) / 2))
+    axes = (
+        max(1, round(CORE_FRACTION * (x1 - x0) / 2)),
+        max(1, round(CORE_FRACTION * (y1 - y0) / 2)),
+    )
+    cv2.ellipse(out, center, axes, 0, 0, 360, cv2.GC_FGD, -1)
+    return out
+
+
+def gmm_log_likelihood(model: np.ndarray, pixels: np.ndarray) -> np.ndarray:
+    """log p(pixel) under an OpenCV GrabCut colour model (1, 65) -- 5 weights, 5 means,
+    5 covariances, as ``cv2.grabCut`` stores them -- approximated by its best component
+    (as GrabCut assigns pixels), float32 (N,) for ``pixels`` (N, 3)."""
+    flat = np.asarray(model, np.float64).ravel()
+    k = 5
+    weights, means = flat[:k], flat[k : 4 * k].reshape(k, 3)
+    covs = flat[4 * k :].reshape(k, 3, 3) + np.eye(3) * 1e-2
+    x = np.asarray(pixels, np.float32).reshape(-1, 1, 3)
+    best = np.full(len(x), -np.inf, np.float32)
+    for weight, mean, cov in zip(weights, means, covs, strict=True):
+        if weight <= 0:
+            continue
+        whiten = np.linalg.inv(np.linalg.cholesky(cov))
+        affine = np.hstack([whiten, -(whiten @ mean)[:, None]]).astype(np.float32)
+        z = cv2.transform(x, affine).reshape(-1, 3)
+        log_norm = np.log(weight) - 0.5 * (np.linalg.slogdet(cov)[1] + 3 * np.log(2 * np.pi))
+        np.maximum(best, np.float32(log_norm) - 0.5 * np.einsum("ni,ni->n", z, z), out=best)
+    return best
+
+
+def mark_background_like(
+    labels: np.ndarray, work: np.ndarray, bgd_model: np.ndarray, free: np.ndarray
+) -> np.ndarray:
+    """A copy of ``labels`` where the most background-like ``free`` probable-foreground
+    pixels become probable background (see the module docstring)."""
+    inside = free & (labels == cv2.GC_PR_FGD)
+    background = (labels == cv2.GC_BGD) | (labels == cv2.GC_PR_BGD)
+    if not inside.any() or not background.any():
+        return labels.copy()
+    likelihood = gmm_log_likelihood(bgd_model, work.reshape(-1, 3)).reshape(labels.shape)
+    threshold = max(
+        np.quantile(likelihood[background], NOVELTY_QUANTILE),
+        np.quantile(likelihood[inside], 1 - MAX_BACKGROUND_SHARE),
+    )
+    out = labels.copy()
+    out[inside & (likelihood > threshold)] = cv2.GC_PR_BGD
+    return out
