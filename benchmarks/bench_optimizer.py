@@ -11,7 +11,11 @@ full cycle. ``random`` draws as many paths as ``annealing-xu`` does (960,501, th
 published schedule); both cost their paths in numpy batches. ``default`` is the
 exhaustive search up to 10 nodes and the iterated local search above. ``best known`` is
 the best of 3 long local-search runs (1000 kicks each, other seeds), a reference for
-how far each method is from the optimum where it cannot be enumerated.
+how far each method is from the optimum where it cannot be enumerated. ``to reach`` is
+the time the local search needs to reach the better baseline's cost: the shortest run
+(0, 1, 2, 4, ... kicks) whose cost is no higher; below 11 nodes it is the exhaustive
+search's time. The two ratios divide the faster baseline's time by the default's whole
+run and by ``to reach``.
 """
 
 from __future__ import annotations
@@ -44,17 +48,27 @@ def timed(d: np.ndarray, **options) -> tuple[float, float]:
     return result.cost, time.perf_counter() - start
 
 
+def time_to_reach(d: np.ndarray, cycle: str, target: float) -> float:
+    """Seconds of the shortest local-search run (in kicks) that reaches ``target``."""
+    if len(d) <= 10:
+        return timed(d, cycle=cycle)[1]
+    kicks = 0
+    while True:
+        cost, seconds = timed(d, cycle=cycle, method="local", budget=kicks)
+        if cost <= target + 1e-12 or kicks > 4096:
+            return seconds
+        kicks = max(1, 2 * kicks)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 100])
     args = parser.parse_args()
     print(f"machine: {os.cpu_count()} cores (shared with other work)")
     print()
-    print(
-        "| N | graph | cycle | default | random | annealing-xu | best known | "
-        "time ratio (fastest baseline / default) |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
+    header = "| N | graph | cycle | default | random | annealing-xu | best known | to reach |"
+    print(header + " ratio: whole run | ratio: to reach |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         for kind in ("loop", "uniform"):
             d = graph(kind, n, seed=n)
@@ -70,13 +84,12 @@ def main() -> None:
                     best = min([*long, default[0], random[0], xu[0]])
                 else:
                     best = order_cycle(d, cycle=cycle, method="exhaustive").cost
-                ratio = min(random[1], xu[1]) / default[1]
+                fastest = min(random[1], xu[1])
+                reach = time_to_reach(d, cycle, min(random[0], xu[0]))
                 cells = [f"{c:.4f} ({s:.2f} s)" for c, s in (default, random, xu)]
-                print(
-                    f"| {n} | {kind} | {cycle} | " + " | ".join(cells) + f" | {best:.4f} | "
-                    f"{ratio:.0f}x |",
-                    flush=True,
-                )
+                row = f"| {n} | {kind} | {cycle} | " + " | ".join(cells) + f" | {best:.4f} | "
+                row += f"{reach:.3f} s | {fastest / default[1]:.0f}x | {fastest / reach:.0f}x |"
+                print(row, flush=True)
 
 
 if __name__ == "__main__":

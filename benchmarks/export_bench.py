@@ -84,7 +84,7 @@ def case(name: str, project: Project, work: Path, repeat: int) -> list[tuple[str
     rows.append(
         (
             name,
-            "export, all formats (sprites built)",
+            "export, all formats (incl. building sprites)",
             best(lambda: export_project(project, work / "a"), repeat),
         )
     )

@@ -6,6 +6,7 @@ import json
 import shutil
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -111,6 +112,22 @@ def test_order_a_project_folder(tmp_path, capsys):
     assert result["order"] == ["s4", "s3", "s2", "s1", "s0"] and result["extremes"] == ["s4", "s0"]
     assert run("order", folder) == 0
     assert "order: s4 s3 s2 s1 s0" in capsys.readouterr().out
+
+
+def test_a_project_keeps_its_parameters_unless_overridden(tmp_path, capsys):
+    photo = tmp_path / "photo.png"
+    Image.fromarray(np.full((100, 600, 3), 200, np.uint8)).save(photo)
+    project = new_project([photo])
+    view = next(iter(project.views))
+    for i, b in enumerate((10, 16, 22, 28, 34)):
+        mask = ellipse(50, b, size=(80, 110))
+        project.snapshots[f"s{i}"] = Snapshot(f"s{i}", view, mask, (110 * i, 10, 110, 80))
+    project.parameters = replace(project.parameters, cycle="full", shape_cost="hellinger")
+    folder = save_project(project, tmp_path / "p.herd")
+    assert run("order", folder, "--json") == 0
+    assert json.loads(capsys.readouterr().out)["cycle"] == "full"
+    assert run("order", folder, "--json", "--cycle", "half") == 0
+    assert json.loads(capsys.readouterr().out)["cycle"] == "half"
 
 
 # --- bad input: one line on stderr, exit code 2 ------------------------------------

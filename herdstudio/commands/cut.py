@@ -1,9 +1,173 @@
-"""Subcommands: (to be written)."""
+"""Subcommand ``cut``: GrabCut one animal out of a photo from a rectangle and strokes."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from herdstudio.core.errors import ExportError, MaskError
+
+if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
+    from herdstudio.core.imageio import ImageInfo
+    from herdstudio.core.segmentation import CutResult
+    from herdstudio.core.strokes import Stroke
+
+STROKE_OPTIONS = (
+    ("fg", "fg", "a sure-foreground disc (repeatable)"),
+    ("bg", "bg", "a sure-background disc (repeatable)"),
+    ("probable-fg", "probable_fg", "a probable-foreground disc (repeatable)"),
+    ("probable-bg", "probable_bg", "a probable-background disc (repeatable)"),
+)
+"""(option, stroke label, help) of the stroke options."""
+
+
+class _AppendStroke(argparse.Action):
+    """Collect every stroke option, of whatever kind, in one list in the order typed."""
+
+    def __init__(self, option_strings, dest, const=None, **kwargs) -> None:
+        super().__init__(option_strings, dest, nargs=None, const=const, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        strokes = [*getattr(namespace, self.dest, []), (option_string, self.const, values)]
+        setattr(namespace, self.dest, strokes)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add this module's subcommands to the CLI."""
+    """Add ``cut`` to the CLI."""
+    cut = subparsers.add_parser(
+        "cut",
+        help="cut one animal out of a photo with GrabCut",
+        description="Cut the animal inside a rectangle out of a photo (GrabCut on a crop at "
+        "a capped working resolution, edges refined at full resolution) and save the mask "
+        "as an 8-bit PNG the size of the photo (255 = animal, 0 = background). Coordinates "
+        "are pixels of the photo as loaded (upright; photos above 64 megapixels are reduced "
+        "on loading, and the command says so). Discs are centred on pixel X,Y (column, row) "
+        "with radius R pixels and are applied in the order given.",
+    )
+    cut.add_argument("image", type=Path, metavar="IMAGE", help="the photo")
+    cut.add_argument(
+        "--rect", required=True, metavar="X,Y,W,H", help="the box around the animal (pixels)"
+    )
+    for option, label, text in STROKE_OPTIONS:
+        cut.add_argument(
+            f"--{option}",
+            action=_AppendStroke,
+            default=[],
+            dest="strokes",
+            const=label,
+            metavar="X,Y,R",
+            help=text,
+        )
+    cut.add_argument("--out", required=True, type=Path, metavar="MASK.png", help="mask to write")
+    cut.add_argument(
+        "--crop",
+        action="store_true",
+        help="save only the mask's bounding box (its x,y,w,h is printed) instead of a "
+        "photo-sized mask",
+    )
+    cut.add_argument("--iterations", type=int, default=5, help="GrabCut iterations (default 5)")
+    cut.add_argument(
+        "--max-side",
+        type=int,
+        default=None,
+        help="longest side of GrabCut's working image (default: the library's, fast)",
+    )
+    cut.add_argument("--json", action="store_true", help="print JSON instead of a summary")
+    cut.set_defaults(func=run_cut)
+
+
+def _numbers(text: str, count: int, option: str, form: str) -> tuple[float, ...]:
+    """``count`` finite comma-separated numbers, or a MaskError naming the option."""
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise MaskError(f"{option} {text!r}: use {form} (numbers separated by commas)")
+    return values
+
+
+def parse_rect(text: str) -> tuple[float, float, float, float]:
+    """``X,Y,W,H`` as four numbers (MaskError if malformed or empty)."""
+    x, y, w, h = _numbers(text, 4, "--rect", "X,Y,W,H")
+    if w <= 0 or h <= 0:
+        raise MaskError(f"--rect {text!r}: width and height must be positive")
+    return x, y, w, h
+
+
+def parse_disc(text: str, option: str, label: str) -> Stroke:
+    """``X,Y,R`` as a one-point ``Stroke`` centred on pixel (X, Y)."""
+    from herdstudio.core.strokes import Stroke
+
+    x, y, radius = _numbers(text, 3, option, "X,Y,R")
+    if radius <= 0:
+        raise MaskError(f"{option} {text!r}: the radius R must be positive")
+    return Stroke(np.array([[x + 0.5, y + 0.5]]), radius, label)
+
+
+def run_cut(args: argparse.Namespace) -> int:
+    """``herdstudio cut``: load, cut, save, report."""
+    from herdstudio.core.imageio import load_image_with_info, save_mask
+    from herdstudio.core.segmentation import DEFAULT_MAX_SIDE, grabcut
+
+    rect = parse_rect(args.rect)
+    strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]
+    if args.iterations < 1:
+        raise MaskError(f"--iterations {args.iterations}: use 1 or more")
+    max_side = DEFAULT_MAX_SIDE if args.max_side is None else args.max_side
+    if max_side < 16:
+        raise MaskError(f"--max-side {max_side}: use 16 or more")
+    image, info = load_image_with_info(args.image)
+    start = time.perf_counter()
+    result = grabcut(image, rect, strokes=strokes, iterations=args.iterations, max_side=max_side)
+    seconds = time.perf_counter() - start
+    if result.is_empty:
+        raise MaskError(
+            f"{args.image}: GrabCut found no animal in the rectangle; add --fg discs on it "
+            "or draw the rectangle closer around it"
+        )
+    mask = result.mask if args.crop else result.full_mask()
+    try:
+        save_mask(args.out, mask)
+    except OSError as error:
+        raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
+    _report(args, image, info, result, seconds)
+    return 0
+
+
+def _report(
+    args: argparse.Namespace, image: np.ndarray, info: ImageInfo, result: CutResult, seconds: float
+) -> None:
+    """Print what was written (one line, or JSON with ``--json``)."""
+    height, width = image.shape[:2]
+    summary = {
+        "image": str(args.image),
+        "size": [width, height],
+        "reduced_by": info.factor,
+        "out": str(args.out),
+        "cropped": bool(args.crop),
+        "bbox": list(result.bbox),
+        "area": int(result.mask.sum()),
+        "seconds": round(seconds, 3),
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return
+    x, y, w, h = result.bbox
+    if info.factor > 1:
+        print(
+            f"note: the photo was reduced {info.factor}x on loading; coordinates are in "
+            f"its {width}x{height} pixels"
+        )
+    shape = f"{w}x{h} (the bbox)" if args.crop else f"{width}x{height}"
+    print(
+        f"{args.out}: {shape} mask, animal at x={x} y={y} w={w} h={h}, "
+        f"{summary['area']} px, cut in {seconds:.2f} s"
+    )

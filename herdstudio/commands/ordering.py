@@ -84,13 +84,12 @@ def _masks_argument(parser: argparse.ArgumentParser, *, required: bool) -> None:
 
 
 def _shape_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--points", type=_points, default=100, help="contour points per mask (100)")
-    parser.add_argument(
-        "--cost", choices=COSTS, default="euclidean", help="per-point cost (euclidean)"
-    )
+    parser.add_argument("--points", type=_points, help="contour points per mask (100)")
+    parser.add_argument("--cost", choices=COSTS, help="per-point cost (euclidean)")
     parser.add_argument(
         "--rotation-invariant",
         action="store_true",
+        default=None,
         help="measure shape-context angles from the contour tangent",
     )
 
@@ -154,10 +153,10 @@ def _matrix_of(
     with _reported_warnings(command):
         return distance_matrix(
             masks,
-            n_points=args.points,
+            n_points=args.points or DEFAULTS.points,
             method=method,
-            cost=args.cost,
-            rotation_invariant=args.rotation_invariant,
+            cost=args.cost or DEFAULTS.shape_cost,
+            rotation_invariant=bool(args.rotation_invariant),
             names=[str(path) for path in files],
             progress=_progress("distances"),
         )
@@ -174,7 +173,7 @@ def run_distances(args: argparse.Namespace) -> int:
     atomic_save_npy(args.out, matrix)
     print(
         f"wrote {args.out}: {len(files)} x {len(files)} distances ({args.method}, "
-        f"{args.points} points, {args.cost})"
+        f"{args.points or DEFAULTS.points} points, {args.cost or DEFAULTS.shape_cost})"
     )
     for i, path in enumerate(files):
         print(f"  {i:4d}  {path}")

@@ -74,15 +74,14 @@ def core_labels(labels: np.ndarray, box: BoxXYXY) -> np.ndarray:
 
 
 def gmm_log_likelihood(model: np.ndarray, pixels: np.ndarray) -> np.ndarray:
-    """log p(pixel) under an OpenCV GrabCut colour model (1, 65) -- 5 weights, 5 means,
-    5 covariances, as ``cv2.grabCut`` stores them -- approximated by its best component
-    (as GrabCut assigns pixels), float32 (N,) for ``pixels`` (N, 3)."""
+    """log p(pixel), float32 (N,), for ``pixels`` (N, 3) under an OpenCV GrabCut colour
+    model (1, 65): 5 weights, 5 means, 5 covariances, as ``cv2.grabCut`` stores them."""
     flat = np.asarray(model, np.float64).ravel()
     k = 5
     weights, means = flat[:k], flat[k : 4 * k].reshape(k, 3)
     covs = flat[4 * k :].reshape(k, 3, 3) + np.eye(3) * 1e-2
     x = np.asarray(pixels, np.float32).reshape(-1, 1, 3)
-    best = np.full(len(x), -np.inf, np.float32)
+    terms = []
     for weight, mean, cov in zip(weights, means, covs, strict=True):
         if weight <= 0:
             continue
@@ -90,8 +89,10 @@ def gmm_log_likelihood(model: np.ndarray, pixels: np.ndarray) -> np.ndarray:
         affine = np.hstack([whiten, -(whiten @ mean)[:, None]]).astype(np.float32)
         z = cv2.transform(x, affine).reshape(-1, 3)
         log_norm = np.log(weight) - 0.5 * (np.linalg.slogdet(cov)[1] + 3 * np.log(2 * np.pi))
-        np.maximum(best, np.float32(log_norm) - 0.5 * np.einsum("ni,ni->n", z, z), out=best)
-    return best
+        terms.append(np.float32(log_norm) - 0.5 * np.einsum("ni,ni->n", z, z))
+    stacked = np.array(terms)
+    top = stacked.max(axis=0)
+    return top + np.log(np.exp(stacked - top).sum(axis=0))
 
 
 def mark_background_like(

@@ -19,9 +19,9 @@ from PIL import Image
 from herdstudio import __version__
 from herdstudio.core.atomic import encode_png
 from herdstudio.core.export_sheet import Sheet
-from herdstudio.core.model import Fit, Project
+from herdstudio.core.model import Fit, Link, Project
 from herdstudio.core.playback import Playback
-from herdstudio.core.sprites import SpriteSet
+from herdstudio.core.sprites import Sprite, SpriteSet
 
 PREVIEW_GAP = 8
 """Pixels between views side by side in the previews."""
@@ -168,22 +168,12 @@ def poses_document(
     for tag in sheet.tags:
         view = project.views[tag.view]
         sprites = sprite_sets[tag.view]
-        frames = []
-        for index, sprite in enumerate(sprites.sprites):
-            fit = None if sprite.between else project.fits.get(sprite.snapshot_id)
-            snapshot = project.snapshots.get(sprite.snapshot_id)
-            frame = {
-                "index": index,
-                "snapshot": None if sprite.between else sprite.snapshot_id,
-                "name": snapshot.name if snapshot is not None else "",
-                "file": paths[tag.view][index],
-                "sheet_frames": keys.get((tag.view, index), []),
-                "fit": None if fit is None else _fit_json(fit),
-            }
-            if sprite.between:
-                a, b, t = sprite.between
-                frame["between"] = {"from": a, "to": b, "t": round(t, 6)}
-            frames.append(frame)
+        frames = [
+            _frame_json(
+                project, sprite, index, paths[tag.view][index], keys.get((tag.view, index), [])
+            )
+            for index, sprite in enumerate(sprites.sprites)
+        ]
         views.append(
             {
                 "id": tag.view,
@@ -203,7 +193,6 @@ def poses_document(
                 "frames": frames,
             }
         )
-    link = project.link
     return {
         "format": "herdstudio-poses",
         "version": 1,
@@ -213,14 +202,37 @@ def poses_document(
         "speed": playback.speed,
         "period_ms": round(playback.period * 1000.0, 3),
         "views": views,
-        "link": None
-        if link is None
-        else {
-            "views": list(link.views),
-            "shift": link.shift,
-            "reversed": link.reversed,
-            "pairs": [list(p) for p in link.pairs],
-        },
+        "link": _link_json(project.link),
+    }
+
+
+def _frame_json(project: Project, sprite: Sprite, index: int, file: str, keys: list[str]) -> dict:
+    """One frame of poses.json: its snapshot, files, fit; or what an in-between blends."""
+    fit = None if sprite.between else project.fits.get(sprite.snapshot_id)
+    snapshot = project.snapshots.get(sprite.snapshot_id)
+    frame = {
+        "index": index,
+        "snapshot": None if sprite.between else sprite.snapshot_id,
+        "name": snapshot.name if snapshot is not None else "",
+        "file": file,
+        "sheet_frames": keys,
+        "fit": None if fit is None else _fit_json(fit),
+    }
+    if sprite.between:
+        a, b, t = sprite.between
+        frame["between"] = {"from": a, "to": b, "t": round(t, 6)}
+    return frame
+
+
+def _link_json(link: Link | None) -> dict | None:
+    if link is None:
+        return None
+    pairs = [list(p) for p in link.pairs]
+    return {
+        "views": list(link.views),
+        "shift": link.shift,
+        "reversed": link.reversed,
+        "pairs": pairs,
     }
 
 

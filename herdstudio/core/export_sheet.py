@@ -113,54 +113,59 @@ def pack_sheet(
     missing = [v for v in playback.views if v not in sprite_sets]
     if missing:
         raise ExportError(f"no sprites for view(s) {missing}")
-    placed: dict[tuple[str, int], tuple[int, int, int, int]] = {}
-    offsets: dict[tuple[str, int], tuple[int, int]] = {}
-    x = y = shelf_h = sheet_w = 0
-    for view in playback.views:  # each view starts a new shelf
+    boxes = {
+        (view, i): trim_box(s.rgba) if trim else (0, 0, *sprite_sets[view].size)
+        for view in playback.views
+        for i, s in enumerate(sprite_sets[view].sprites)
+    }
+    placed = _shelves(playback.views, boxes, padding=padding, max_width=max_width)
+    height = max(y + h for _, y, _, h in placed.values())
+    width = max(x + w for x, _, w, _ in placed.values())
+    image = np.zeros((height, width, 4), np.uint8)
+    for (view, index), (px, py, w, h) in placed.items():
+        ox, oy = boxes[view, index][:2]
+        rgba = sprite_sets[view].sprites[index].rgba
+        image[py : py + h, px : px + w] = rgba[oy : oy + h, ox : ox + w]
+    tags = tuple(plan_tag(playback, view) for view in playback.views)
+    frames = []
+    for tag in tags:
+        for index, duration in zip(tag.frames, tag.durations_ms, strict=True):
+            box = boxes[tag.view, index]
+            size = sprite_sets[tag.view].size
+            frame = SheetFrame(
+                str(len(frames)), tag.view, index, placed[tag.view, index], box[:2], size, duration
+            )
+            frames.append(frame)
+    pivots = {}
+    for view in playback.views:
+        (w, h), (ax, ay) = sprite_sets[view].size, sprite_sets[view].anchor_xy
+        pivots[view] = (ax / w, ay / h)
+    return Sheet(image, tuple(frames), tags, pivots)
+
+
+def _shelves(
+    views: tuple[str, ...],
+    boxes: Mapping[tuple[str, int], tuple[int, int, int, int]],
+    *,
+    padding: int,
+    max_width: int,
+) -> dict[tuple[str, int], tuple[int, int, int, int]]:
+    """Sheet rectangles: left to right, a new shelf per view and wherever a row is full."""
+    placed = {}
+    x = y = shelf_h = 0
+    for view in views:
         if shelf_h:
             x, y, shelf_h = 0, y + shelf_h + padding, 0
-        for index, sprite in enumerate(sprite_sets[view].sprites):
-            box = trim_box(sprite.rgba) if trim else (0, 0, *sprite_sets[view].size)
-            w, h = box[2], box[3]
+        for key in [k for k in boxes if k[0] == view]:
+            w, h = boxes[key][2:]
             if w > max_width:
                 raise ExportError(f"a frame of view {view!r} is wider than {max_width} px")
             if x and x + w > max_width:
                 x, y, shelf_h = 0, y + shelf_h + padding, 0
-            placed[view, index] = (x, y, w, h)
-            offsets[view, index] = (box[0], box[1])
-            sheet_w, shelf_h = max(sheet_w, x + w), max(shelf_h, h)
+            placed[key] = (x, y, w, h)
+            shelf_h = max(shelf_h, h)
             x += w + padding
-    sheet_h = y + shelf_h
-    image = np.zeros((sheet_h, sheet_w, 4), np.uint8)
-    for (view, index), (px, py, w, h) in placed.items():
-        ox, oy = offsets[view, index]
-        image[py : py + h, px : px + w] = (
-            sprite_sets[view].sprites[index].rgba[oy : oy + h, ox : ox + w]
-        )
-    tags = tuple(plan_tag(playback, view) for view in playback.views)
-    frames = []
-    for tag in tags:
-        size = sprite_sets[tag.view].size
-        for index, duration in zip(tag.frames, tag.durations_ms, strict=True):
-            frames.append(
-                SheetFrame(
-                    str(len(frames)),
-                    tag.view,
-                    index,
-                    placed[tag.view, index],
-                    offsets[tag.view, index],
-                    size,
-                    duration,
-                )
-            )
-    pivots = {
-        v: (
-            sprite_sets[v].anchor_xy[0] / sprite_sets[v].size[0],
-            sprite_sets[v].anchor_xy[1] / sprite_sets[v].size[1],
-        )
-        for v in playback.views
-    }
-    return Sheet(image, tuple(frames), tags, pivots)
+    return placed
 
 
 def sheet_json(

@@ -221,7 +221,9 @@ def _link(project: Project, runner: _Runner, force: bool) -> None:
         note = "needs exactly two views with a cycle" if len(with_cycles) > 2 else ""
         if project.link is not None and set(project.link.views) - set(with_cycles):
             project.link = None  # it names a view that no longer has a cycle
-        runner.record(StepRecord("link", "views", "skipped", note=note))
+        count = len(with_cycles)
+        key = f"({count} view{'' if count == 1 else 's'} with a cycle)"
+        runner.record(StepRecord("link", key, "skipped", note=note))
         return
     current = posing.link_inputs(project)
     fresh = not force and project.link is not None and project.link.inputs == current

@@ -61,8 +61,8 @@ __all__ = [
     "polygon_mask",
 ]
 
-DEFAULT_MAX_SIDE = 400
-"""Longest side of GrabCut's working image: about 0.3 s for five iterations on 2 cores."""
+DEFAULT_MAX_SIDE = 300
+"""Longest side of GrabCut's working image (at most ~100 000 pixels: see the benchmark)."""
 MARGIN_FRACTION = 0.1
 MARGIN_MIN = 8
 MIN_RECT_SIDE = 4
@@ -142,6 +142,11 @@ def _check_image(image: np.ndarray) -> np.ndarray:
     return image
 
 
+def _show(rect: Sequence[float]) -> str:
+    """``x,y,w,h`` as the user typed it (integers without a decimal point)."""
+    return ",".join(f"{float(v):g}" for v in rect)
+
+
 def _check_rect(rect: Sequence[float], shape: tuple[int, int]) -> Box:
     """The rectangle as ints, clipped to the photo; MaskError when unusable."""
     try:
@@ -149,15 +154,15 @@ def _check_rect(rect: Sequence[float], shape: tuple[int, int]) -> Box:
     except (TypeError, ValueError):
         raise MaskError(f"a rectangle is four numbers x, y, w, h; got {rect!r}") from None
     if not all(math.isfinite(v) for v in (x, y, w, h)) or w <= 0 or h <= 0:
-        raise MaskError(f"the rectangle {rect!r} is empty: drag a box around the animal")
+        raise MaskError(f"the rectangle {_show(rect)} is empty: drag a box around the animal")
     height, width = shape
     x0, y0 = max(0, math.floor(x)), max(0, math.floor(y))
     x1, y1 = min(width, math.ceil(x + w)), min(height, math.ceil(y + h))
     if x1 <= x0 or y1 <= y0:
-        raise MaskError(f"the rectangle {tuple(rect)} lies outside the {width}x{height} photo")
+        raise MaskError(f"the rectangle {_show(rect)} lies outside the {width}x{height} photo")
     if min(x1 - x0, y1 - y0) < MIN_RECT_SIDE:
         raise MaskError(
-            f"the rectangle {tuple(rect)} is too small (under {MIN_RECT_SIDE} px inside the "
+            f"the rectangle {_show(rect)} is too small (under {MIN_RECT_SIDE} px inside the "
             "photo): drag a box around the whole animal"
         )
     return x0, y0, x1 - x0, y1 - y0
@@ -383,8 +388,10 @@ def grabcut(
         work, labels, models = _propose(image, rect, strokes, iterations, max_side, steps)
     else:
         work = previous.state.work
-        models = (previous.state.bgd_model.copy(), previous.state.fgd_model.copy())
-        labels = _iterate(work, work.paint(previous.state.labels, new), models, iterations, steps)
+        models = (np.zeros((1, 65)), np.zeros((1, 65)))
+        labels = work.paint(previous.state.labels, new)
+        cv2.grabCut(work.pixels, labels, None, *models, 0, cv2.GC_INIT_WITH_MASK)
+        labels = _iterate(work, labels, models, iterations, steps)
     fg = _clean(labels)
     state = CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, *models, strokes)
     result = _to_photo(image, state, fg)

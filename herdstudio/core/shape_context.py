@@ -57,12 +57,14 @@ def shape_context_counts(
     r_inner: float = 1 / 8,
     r_outer: float = 2.0,
     rotation_invariant: bool = False,
+    workers: int = 1,
 ) -> np.ndarray:
     """Log-polar shape-context bin counts of one or many point sets.
 
     ``points_xy`` is (n, 2) or (N, n, 2); the result is int32 (n, n_radial * n_angular)
     or (N, n, n_radial * n_angular): how many of the other ``n - 1`` points fall in each
-    bin (bin index = radial * n_angular + angular, radial 0 innermost).
+    bin (bin index = radial * n_angular + angular, radial 0 innermost). Chunks of 16
+    point sets run on ``workers`` threads.
     """
     points = np.asarray(points_xy, dtype=np.float64)
     single = points.ndim == 2
@@ -70,7 +72,9 @@ def shape_context_counts(
         points = points[None]
     options = (n_radial, n_angular, r_inner, r_outer, rotation_invariant)
     bins = n_radial * n_angular
-    chunks = [_counts(points[s : s + 64], *options) for s in range(0, len(points), 64)]
+    parts = [points[s : s + 16] for s in range(0, len(points), 16)]
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        chunks = list(pool.map(lambda part: _counts(part, *options), parts))
     counts = np.concatenate(chunks) if chunks else np.zeros((0, points.shape[1], bins), np.int32)
     return counts[0] if single else counts
 
@@ -388,6 +392,10 @@ def distance_matrix(
             progress=progress,
         )
     counts = shape_context_counts(
-        points, n_radial=n_radial, n_angular=n_angular, rotation_invariant=rotation_invariant
+        points,
+        n_radial=n_radial,
+        n_angular=n_angular,
+        rotation_invariant=rotation_invariant,
+        workers=workers,
     )
     return counts_matrix(counts, cost=cost, workers=workers, progress=progress)

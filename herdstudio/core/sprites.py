@@ -57,7 +57,8 @@ class SpriteSet:
     """The sprites of one view, in cycle order, on one canvas with one anchor.
 
     ``anchor_xy`` is the pivot in canvas pixels from the canvas' top-left corner (where
-    the root or the feet are in every frame); ``scale`` is canvas pixels per photo pixel for an animal of median size;
+    the root or the feet are in every frame); ``scale`` is canvas pixels per photo pixel
+    for an animal of median size;
     ``anchor_source`` is ``"fit"`` or ``"ground"``; ``source`` is ``"photo"`` or
     ``"silhouette"``; ``inputs`` fingerprints what the set was built from.
     """
@@ -176,23 +177,15 @@ def build_sprites(
         max_side=max_side,
         anchor=anchor,
     )
-    order, kind = view_order(project, view_id)
-    missing = [sid for sid in order if sid not in project.snapshots]
-    if missing:
-        raise ExportError(f"view {view_id!r}: the cycle names unknown snapshots {missing}")
-    if not order:
-        raise ExportError(f"view {view_id!r} has no snapshots to make sprites from")
-    snapshots = [project.snapshots[sid] for sid in order]
+    snapshots, kind = _frames(project, view_id)
     if photo is None:
         photo = _load_photo(project.image_path(view_id))
-    fits = [project.fits.get(s.id) for s in snapshots]
-    use_fit = anchor == "fit" or (anchor == "auto" and all(f is not None for f in fits))
-    if use_fit and not all(f is not None for f in fits):
-        raise ExportError(f"view {view_id!r}: anchor='fit' needs a fit for every frame")
+    fits = _anchor_fits(project, view_id, snapshots, anchor)
+    use_fit = fits is not None
     margin = int(np.ceil(2 * feather)) + 2
     cuts = [
-        _cut(photo, snap, fit if use_fit else None, margin)
-        for snap, fit in zip(snapshots, fits, strict=True)
+        _cut(photo, snap, fits[i] if fits is not None else None, margin)
+        for i, snap in enumerate(snapshots)
     ]
     scales = _scales(cuts, normalize_scale)
     base, canvas, anchor_xy = _layout(cuts, scales, pad=margin, max_side=max_side)
@@ -214,6 +207,28 @@ def build_sprites(
         source="photo" if photo is not None else "silhouette",
         inputs=inputs,
     )
+
+
+def _frames(project: Project, view_id: str) -> tuple[list[Snapshot], CycleKind]:
+    """The view's snapshots in cycle order and the cycle kind (ExportError if none)."""
+    order, kind = view_order(project, view_id)
+    missing = [sid for sid in order if sid not in project.snapshots]
+    if missing:
+        raise ExportError(f"view {view_id!r}: the cycle names unknown snapshots {missing}")
+    if not order:
+        raise ExportError(f"view {view_id!r} has no snapshots to make sprites from")
+    return [project.snapshots[sid] for sid in order], kind
+
+
+def _anchor_fits(
+    project: Project, view_id: str, snapshots: Sequence[Snapshot], anchor: AnchorMode
+) -> list[Fit] | None:
+    """The fits to anchor on (``"auto"``: when every frame has one), or None (ground line)."""
+    fits = [project.fits.get(s.id) for s in snapshots]
+    complete = all(f is not None for f in fits)
+    if anchor == "fit" and not complete:
+        raise ExportError(f"view {view_id!r}: anchor='fit' needs a fit for every frame")
+    return fits if complete and anchor in ("auto", "fit") else None  # type: ignore[return-value]
 
 
 def _load_photo(path: Path) -> np.ndarray | None:

@@ -185,8 +185,9 @@ def polygon_mask(
 ) -> np.ndarray:
     """The filled polygon (lasso) through ``points_xy`` as a bool mask of ``shape`` (H, W).
 
-    Pixels whose centre lies inside the polygon are True; fewer than three points give an
-    empty mask. ``offset`` is the photo position of the mask's top-left corner.
+    Pixels inside the polygon or crossed by its outline are True (OpenCV's ``fillPoly``:
+    a polygon through pixel centres covers exactly those pixels and the ones between);
+    fewer than three points give an empty mask. ``offset`` is the photo position of the mask's top-left corner.
     """
     height, width = (int(v) for v in shape)
     out = np.zeros((height, width), np.uint8)

@@ -36,8 +36,8 @@ def _index(panel, view="side"):
 def test_play_advances_the_shown_frame_with_time(qtbot, panel):
     fps = panel.playback.fps
     assert _index(panel) == 0
-    qtbot.mouseClick(panel.play_button, Qt.MouseButton.LeftButton)
-    assert panel.playing and panel.play_button.text() == "Pause"
+    qtbot.mouseClick(panel.controls.play_button, Qt.MouseButton.LeftButton)
+    assert panel.playing and panel.controls.play_button.text() == "Pause"
     panel.clock.now += 1.01 / fps
     qtbot.wait(60)
     assert _index(panel) == 1
@@ -47,7 +47,7 @@ def test_play_advances_the_shown_frame_with_time(qtbot, panel):
     assert panel.stages["side"].caption == "frame 4/6"
     # the top view (4 frames) covers its own cycle in the same period: in sync
     assert panel.current.views["top"].index == 2
-    qtbot.mouseClick(panel.play_button, Qt.MouseButton.LeftButton)
+    qtbot.mouseClick(panel.controls.play_button, Qt.MouseButton.LeftButton)
     panel.clock.now += 5 / fps
     qtbot.wait(60)
     assert _index(panel) == 3 and not panel.playing
@@ -55,12 +55,12 @@ def test_play_advances_the_shown_frame_with_time(qtbot, panel):
 
 def test_speed_changes_the_rate(qtbot, panel):
     fps = panel.playback.fps
-    panel.speed.setValue(2.0)
-    qtbot.mouseClick(panel.play_button, Qt.MouseButton.LeftButton)
+    panel.controls.speed.setValue(2.0)
+    qtbot.mouseClick(panel.controls.play_button, Qt.MouseButton.LeftButton)
     panel.clock.now += 1.01 / fps
     qtbot.wait(60)
     assert _index(panel) == 2
-    panel.speed.setValue(0.5)  # no jump when the speed changes
+    panel.controls.speed.setValue(0.5)  # no jump when the speed changes
     assert _index(panel) == 2
     panel.clock.now += 1.01 / fps
     qtbot.wait(60)
@@ -71,20 +71,20 @@ def test_speed_changes_the_rate(qtbot, panel):
 
 
 def test_view_angle_slider_switches_and_blends_the_views(qtbot, panel):
-    assert panel.angle.isEnabled() and panel.angle.maximum() == 90
-    panel.angle.setFocus()
-    qtbot.keyClick(panel.angle, Qt.Key.Key_Home)
-    mix = panel.playback.view_mix(panel.angle.value())
+    assert panel.controls.angle.isEnabled() and panel.controls.angle.maximum() == 90
+    panel.controls.angle.setFocus()
+    qtbot.keyClick(panel.controls.angle, Qt.Key.Key_Home)
+    mix = panel.playback.view_mix(panel.controls.angle.value())
     assert mix.weights["side"] == 1.0 and panel.blend_stage.caption == "side 100%"
-    qtbot.keyClick(panel.angle, Qt.Key.Key_End)
-    assert panel.angle.value() == 90
+    qtbot.keyClick(panel.controls.angle, Qt.Key.Key_End)
+    assert panel.controls.angle.value() == 90
     assert panel.blend_stage.caption == "top 100%"
-    panel.angle.setValue(45)
+    panel.controls.angle.setValue(45)
     assert "side 50%" in panel.blend_stage.caption and "top 50%" in panel.blend_stage.caption
 
 
 def test_scrub_and_step_move_through_the_cycle(qtbot, panel):
-    panel.scrub.setValue(500)
+    panel.controls.scrub.setValue(500)
     assert _index(panel) == 3
     panel.setFocus()
     qtbot.keyClick(panel, Qt.Key.Key_Right)
@@ -95,7 +95,7 @@ def test_scrub_and_step_move_through_the_cycle(qtbot, panel):
 
 
 def test_dissolve_inbetweens_blend_toward_the_next_frame(qtbot, panel):
-    panel.inbetween.setCurrentIndex(panel.inbetween.findData("dissolve"))
+    panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("dissolve"))
     panel.seek_phase(0.5 / 6)
     frame = panel.current.views["side"]
     assert frame.next_index == 1 and 0.4 < frame.blend < 0.6
@@ -118,7 +118,7 @@ def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
     qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
     assert not panel.blend_box.isVisible()  # one view: no 2.5D view
     assert panel.stages["side"].outlines == []
-    qtbot.mouseClick(panel.overlay, Qt.MouseButton.LeftButton)
+    qtbot.mouseClick(panel.controls.overlay, Qt.MouseButton.LeftButton)
     outlines = panel.stages["side"].outlines
     joints = len(panel.stages["side"].joints)
     assert len(outlines) > 10 and joints == len(posing.view_template(project, "side").names)
@@ -126,13 +126,13 @@ def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
     anchor = panel.sets["side"].anchor_xy
     root = panel.stages["side"].joints[0]
     assert abs(root.x() - anchor[0]) < 1e-6 and abs(root.y() - anchor[1]) < 1e-6
-    qtbot.mouseClick(panel.overlay, Qt.MouseButton.LeftButton)
+    qtbot.mouseClick(panel.controls.overlay, Qt.MouseButton.LeftButton)
     assert panel.stages["side"].outlines == []
 
 
 def test_morph_inbetweens_are_prepared_in_the_background(qtbot, panel):
     with qtbot.waitSignal(panel.runner.finished, timeout=30000):
-        panel.inbetween.setCurrentIndex(panel.inbetween.findData("morph"))
+        panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("morph"))
     assert panel.images.morphs  # every step's in-betweens, from core.morph
     panel.seek_phase(0.5 / 6)
     frame = panel.current.views["side"]
@@ -142,3 +142,14 @@ def test_morph_inbetweens_are_prepared_in_the_background(qtbot, panel):
     from herdstudio.gui.imaging import to_qimage
 
     assert shown == to_qimage(panel.images.morphs[key])
+
+
+def test_clicking_a_frame_of_the_filmstrip_shows_it(qtbot, panel):
+    strip = panel.filmstrip
+    assert strip.ids() == panel.playback.tracks[0].frames
+    qtbot.mouseClick(
+        strip.viewport(),
+        Qt.MouseButton.LeftButton,
+        pos=strip.visualItemRect(strip.item(4)).center(),
+    )
+    assert _index(panel) == 4 and strip.currentRow() == 4

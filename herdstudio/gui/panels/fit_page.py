@@ -16,6 +16,7 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QPushButton,
+    QSizePolicy,
     QSplitter,
     QVBoxLayout,
     QWidget,
@@ -83,6 +84,7 @@ class FitPage(QWidget):
             bar.addWidget(button)
         hint = QLabel("Drag a bone to turn it · click a bone to pick its joint · L locks it")
         hint.setObjectName("hint")
+        hint.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         bar.addWidget(hint)
         bar.addStretch(1)
         bar.addWidget(self.iou_label)

@@ -33,7 +33,7 @@ MARGIN = 0.25
 PICK_PX = 14.0
 """How close (screen pixels) a press must be to a bone to grab it."""
 BONE = QColor(255, 196, 64)
-BONE_FILL = QColor(255, 196, 64, 55)
+BONE_FILL = QColor(255, 196, 64, 38)
 LOCKED = QColor(235, 80, 80)
 JOINT = QColor(250, 250, 250)
 ACTIVE = QColor(90, 200, 255)

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QMenu,
     QProgressBar,
     QPushButton,
+    QScrollArea,
     QSplitter,
     QVBoxLayout,
     QWidget,
@@ -101,10 +102,16 @@ class GraphPanel(QWidget):
         side.addStretch(1)
         side_widget = QWidget()
         side_widget.setLayout(side)
-        side_widget.setMaximumWidth(300)
+        side_scroll = QScrollArea()
+        side_scroll.setWidget(side_widget)
+        side_scroll.setWidgetResizable(True)
+        side_scroll.setFrameShape(QFrame.Shape.NoFrame)
+        side_scroll.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        side_scroll.setMinimumWidth(250)
+        side_scroll.setMaximumWidth(320)
         splitter = QSplitter()
         splitter.addWidget(self.graph)
-        splitter.addWidget(side_widget)
+        splitter.addWidget(side_scroll)
         splitter.setStretchFactor(0, 1)
         bottom = QHBoxLayout()
         cycle_box = QVBoxLayout()

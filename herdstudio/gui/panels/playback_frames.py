@@ -22,10 +22,10 @@ from herdstudio.gui.imaging import to_qimage
 
 MORPH_STEPS = 4
 """Morph in-betweens are prepared at blends k / MORPH_STEPS, k = 1 .. MORPH_STEPS - 1."""
-DISSOLVE_STEPS = 16
+DISSOLVE_STEPS = 8
 """Dissolve blends are rounded to 1 / DISSOLVE_STEPS so that the cache stays small."""
 
-BLEND_CACHE = 96
+BLEND_CACHE = 192
 """In-between images kept (a few cycles' worth at playback size)."""
 
 MorphTable = dict[tuple[str, str, str, int], np.ndarray]

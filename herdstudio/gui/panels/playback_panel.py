@@ -12,15 +12,10 @@ import time
 from collections.abc import Callable
 
 from PySide6.QtCore import QPointF, Qt, QTimer
-from PySide6.QtGui import QImage, QKeySequence, QPainter, QShortcut
+from PySide6.QtGui import QImage, QKeySequence, QShortcut
 from PySide6.QtWidgets import (
-    QCheckBox,
-    QComboBox,
-    QDoubleSpinBox,
     QHBoxLayout,
     QLabel,
-    QPushButton,
-    QSlider,
     QVBoxLayout,
     QWidget,
 )
@@ -30,20 +25,20 @@ from herdstudio.core.model import Progress
 from herdstudio.core.playback import FrameRef, Playback
 from herdstudio.core.sprites import SpriteSet, build_sprites, sprites_inputs
 from herdstudio.gui.panels.background import detached
+from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.playback_controls import SCRUB_STEPS, PlaybackControls
 from herdstudio.gui.panels.playback_frames import FrameImages, prepare_morphs
 from herdstudio.gui.panels.playback_overlay import skeleton_outline
-from herdstudio.gui.panels.sprite_stage import SpriteStage
+from herdstudio.gui.panels.sprite_stage import SpriteStage, compose_aligned
+from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 PANEL_SPRITE_SIDE = 480
 """Sprites for the panel are built at most this large (exports use full size)."""
 TICK_MS = 15
-SCRUB_STEPS = 1000
 WATCHED = ("views", "snapshots", "cycles", "fits", "link", "parameters")
 SPRITES_JOB, MORPH_JOB = "playback sprites", "playback in-betweens"
-MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
-INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
 
 
 class PlaybackPanel(QWidget):
@@ -66,12 +61,17 @@ class PlaybackPanel(QWidget):
         self.timer.setInterval(TICK_MS)
         self.timer.timeout.connect(self._tick)
         self.stages: dict[str, SpriteStage] = {}
+        self.thumbnails = Thumbnails(40)
+        self.filmstrip = ThumbStrip(reorderable=False, icon=40)
+        self.filmstrip.setToolTip("The first view's cycle; click a frame to show it")
+        self.filmstrip.itemClicked.connect(self._on_film_clicked)
         self.stage_row = QHBoxLayout()
         self.blend_stage = SpriteStage("2.5D")
         self.message = QLabel()
         self.message.setObjectName("placeholder")
         self.message.setAlignment(Qt.AlignmentFlag.AlignCenter)
-        self._make_controls()
+        self.controls = PlaybackControls()
+        self._connect_controls()
         self._build()
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self.reload)
@@ -79,40 +79,19 @@ class PlaybackPanel(QWidget):
 
     # -- construction -------------------------------------------------------------------
 
-    def _make_controls(self) -> None:
-        self.play_button = QPushButton("Play")
-        self.play_button.setCheckable(True)
-        self.play_button.setToolTip("Play / pause (Space)")
-        self.play_button.toggled.connect(self.set_playing)
-        self.scrub = QSlider(Qt.Orientation.Horizontal)
-        self.scrub.setRange(0, SCRUB_STEPS - 1)
-        self.scrub.setToolTip("Drag to scrub through the cycle")
-        self.scrub.sliderPressed.connect(self._scrub_pressed)
-        self.scrub.sliderReleased.connect(self._scrub_released)
-        self.scrub.valueChanged.connect(self._scrubbed)
-        self.time_label = QLabel("0.00 s")
-        self.speed = QDoubleSpinBox()
-        self.speed.setRange(0.05, 8.0)
-        self.speed.setSingleStep(0.25)
-        self.speed.setValue(1.0)
-        self.speed.setSuffix("×")
-        self.speed.setToolTip("Playback speed")
-        self.speed.valueChanged.connect(self.set_speed)
-        self.mode = _combo(MODES, "Loop a full cycle; play a half cycle back and forth")
-        self.mode.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
-        self.inbetween = _combo(INBETWEENS, "What to show between two frames")
-        self.inbetween.currentIndexChanged.connect(lambda _i: self._on_inbetween())
-        self.overlay = QCheckBox("Skeleton")
-        self.overlay.setToolTip("Draw the fitted skeleton over the sprites")
-        self.overlay.toggled.connect(lambda _on: self._show())
-        self.angle = QSlider(Qt.Orientation.Horizontal)
-        self.angle.setRange(0, 90)
-        self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
-        self.angle.valueChanged.connect(lambda _v: self._show())
-        self.angle_label = QLabel("0°")
-        self.angle_label.setMinimumWidth(36)
+    def _connect_controls(self) -> None:
+        c = self.controls
+        c.play_button.toggled.connect(self.set_playing)
+        c.scrub.sliderPressed.connect(self._scrub_pressed)
+        c.scrub.sliderReleased.connect(self._scrub_released)
+        c.scrub.valueChanged.connect(self._scrubbed)
+        c.speed.valueChanged.connect(self.set_speed)
+        c.mode.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
+        c.inbetween.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
+        c.overlay.toggled.connect(lambda _on: self._show())
+        c.angle.valueChanged.connect(lambda _v: self._show())
         for key, slot in (
-            ("Space", self.play_button.toggle),
+            ("Space", c.play_button.toggle),
             ("Right", lambda: self.step(1)),
             ("Left", lambda: self.step(-1)),
             ("Home", lambda: self.seek_phase(0.0)),
@@ -122,39 +101,22 @@ class PlaybackPanel(QWidget):
             shortcut.activated.connect(slot)
 
     def _build(self) -> None:
+        c = self.controls
         stages = QWidget()
         stages.setLayout(self.stage_row)
         self.blend_box = QWidget()
         blend_box = QVBoxLayout(self.blend_box)
         blend_box.setContentsMargins(0, 0, 0, 0)
         blend_box.addWidget(self.blend_stage, 1)
-        angle_row = QHBoxLayout()
-        angle_row.addWidget(QLabel("View angle"))
-        angle_row.addWidget(self.angle, 1)
-        angle_row.addWidget(self.angle_label)
-        blend_box.addLayout(angle_row)
+        blend_box.addLayout(c.angle_row())
         top = QHBoxLayout()
         top.addWidget(stages, 2)
         top.addWidget(self.blend_box, 1)
-        transport = QHBoxLayout()
-        transport.addWidget(self.play_button)
-        transport.addWidget(self.scrub, 1)
-        transport.addWidget(self.time_label)
-        options = QHBoxLayout()
-        for text, widget in (
-            ("Speed", self.speed),
-            ("Mode", self.mode),
-            ("In-betweens", self.inbetween),
-        ):
-            options.addWidget(QLabel(text))
-            options.addWidget(widget)
-        options.addWidget(self.overlay)
-        options.addStretch(1)
         layout = QVBoxLayout(self)
         layout.addWidget(self.message)
         layout.addLayout(top, 1)
-        layout.addLayout(transport)
-        layout.addLayout(options)
+        layout.addWidget(self.filmstrip)
+        layout.addWidget(c)
 
     # -- model ------------------------------------------------------------------------------
 
@@ -199,6 +161,26 @@ class PlaybackPanel(QWidget):
         self._make_stages()
         self._rebuild_playback()
 
+    def _fill_filmstrip(self) -> None:
+        project = self.session.project
+        frames = self.playback.tracks[0].frames if self.playback else ()
+        self.filmstrip.set_items(
+            [
+                (sid, str(k + 1), self.thumbnails.get(project, sid), sid)
+                for k, sid in enumerate(frames)
+            ]
+        )
+        self.filmstrip.setVisible(bool(frames))
+
+    def _on_film_clicked(self, item) -> None:
+        if self.playback is None:
+            return
+        track = self.playback.tracks[0]
+        index = track.frames.index(item.data(Qt.ItemDataRole.UserRole))
+        sequence = self.playback.sequence(track.view)
+        self.set_playing(False)
+        self.seek_phase((sequence.index(index) + 0.001) / len(sequence))
+
     def _make_stages(self) -> None:
         for stage in self.stages.values():
             stage.deleteLater()
@@ -213,47 +195,49 @@ class PlaybackPanel(QWidget):
         phase = self.playback.phase_at(self.position) if self.playback else 0.0
         if not self.sets:
             self.playback, self.current = None, None
+            self._fill_filmstrip()
             self._enable(False)
             return
         try:
             playback = Playback.from_project(
                 self.session.project,
                 views=list(self.sets),
-                speed=self.speed.value(),
-                mode=self.mode.currentData(),
-                inbetween=self.inbetween.currentData(),
+                speed=self.controls.speed.value(),
+                mode=self.controls.mode.currentData(),
+                inbetween=self.controls.inbetween.currentData(),
             )
         except HerdstudioError as error:
             self.playback, self.current = None, None
             self.message.setText(str(error))
             self.message.show()
+            self._fill_filmstrip()
             self._enable(False)
             return
         self.playback = playback
+        self._fill_filmstrip()
         self._restart_clock(phase * playback.period)
         span = round(playback.axis_angle)
         self.blend_box.setVisible(len(playback.tracks) > 1)
-        self.angle.setEnabled(len(playback.tracks) > 1 and span > 0)
-        self.angle.setRange(0, max(span, 1))
+        self.controls.angle.setEnabled(len(playback.tracks) > 1 and span > 0)
+        self.controls.angle.setRange(0, max(span, 1))
         self._enable(True)
-        if self.inbetween.currentData() == "morph":
+        if self.controls.inbetween.currentData() == "morph":
             self._prepare_morphs()
         self._show()
 
     def _enable(self, on: bool) -> None:
-        for widget in (self.play_button, self.scrub, self.speed, self.mode, self.inbetween):
-            widget.setEnabled(on)
+        self.controls.set_enabled(on)
         if not on:
-            self.play_button.setChecked(False)
+            self.controls.play_button.setChecked(False)
 
     # -- the clock --------------------------------------------------------------------------
 
     def set_playing(self, playing: bool) -> None:
         """Start or stop the animation (the Play button's state follows)."""
-        if self.play_button.isChecked() != playing:
-            self.play_button.setChecked(playing)
+        if self.controls.play_button.isChecked() != playing:
+            self.controls.play_button.setChecked(playing)
             return
-        self.play_button.setText("Pause" if playing else "Play")
+        self.controls.play_button.setText("Pause" if playing else "Play")
         if playing and self.playback is not None:
             self._started_at = self.clock()
             self.timer.start()
@@ -316,7 +300,7 @@ class PlaybackPanel(QWidget):
             return
         ref = self.playback.frame_at(self.position)
         self.current = ref
-        mode = self.inbetween.currentData()
+        mode = self.controls.inbetween.currentData()
         shown: dict[str, QImage] = {}
         for view, frame in ref.views.items():
             image = self.images.frame(frame, mode)
@@ -327,15 +311,20 @@ class PlaybackPanel(QWidget):
                 [(image, 1.0)], f"frame {frame.index + 1}/{count}", outlines, joints
             )
         self._show_blend(shown)
-        self.scrub.blockSignals(True)
-        self.scrub.setValue(int(ref.phase * SCRUB_STEPS) % SCRUB_STEPS)
-        self.scrub.blockSignals(False)
+        first = ref.views[self.playback.views[0]]
+        if self.filmstrip.currentRow() != first.index:
+            self.filmstrip.blockSignals(True)
+            self.filmstrip.setCurrentRow(first.index)
+            self.filmstrip.blockSignals(False)
+        self.controls.scrub.blockSignals(True)
+        self.controls.scrub.setValue(int(ref.phase * SCRUB_STEPS) % SCRUB_STEPS)
+        self.controls.scrub.blockSignals(False)
         period = self.playback.period
-        self.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
+        self.controls.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
 
     def _show_blend(self, shown: dict[str, QImage]) -> None:
-        mix = self.playback.view_mix(self.angle.value())
-        self.angle_label.setText(f"{mix.angle:.0f}°")
+        mix = self.playback.view_mix(self.controls.angle.value())
+        self.controls.angle_label.setText(f"{mix.angle:.0f}°")
         composed = compose_aligned(
             [
                 (shown[v], weight, QPointF(*self.sets[v].anchor_xy))
@@ -347,7 +336,7 @@ class PlaybackPanel(QWidget):
         self.blend_stage.show_frame([(composed, 1.0)], names)
 
     def _overlay(self, view: str, snapshot_id: str) -> tuple[list, list]:
-        if not self.overlay.isChecked():
+        if not self.controls.overlay.isChecked():
             return [], []
         return skeleton_outline(self.session.project, self.sets[view], snapshot_id)
 
@@ -363,9 +352,6 @@ class PlaybackPanel(QWidget):
 
     def _scrubbed(self, value: int) -> None:
         self.seek_phase(value / SCRUB_STEPS)
-
-    def _on_inbetween(self) -> None:
-        self._rebuild_playback()
 
     def _prepare_morphs(self) -> None:
         if self.images is None or self.images.morphs or self.playback is None:
@@ -397,30 +383,3 @@ class PlaybackPanel(QWidget):
     def hideEvent(self, event) -> None:
         self.set_playing(False)
         super().hideEvent(event)
-
-
-def compose_aligned(layers: list[tuple[QImage, float, QPointF]]) -> QImage:
-    """Sprites of different canvases added with weights, their anchors on one point."""
-    left = max((a.x() for _, _, a in layers), default=0.0)
-    top = max((a.y() for _, _, a in layers), default=0.0)
-    right = max((i.width() - a.x() for i, _, a in layers), default=1.0)
-    bottom = max((i.height() - a.y() for i, _, a in layers), default=1.0)
-    size = (max(1, round(left + right)), max(1, round(top + bottom)))
-    out = QImage(*size, QImage.Format.Format_ARGB32_Premultiplied)
-    out.fill(0)
-    painter = QPainter(out)
-    painter.setCompositionMode(QPainter.CompositionMode.CompositionMode_Plus)
-    for image, weight, anchor in layers:
-        if weight > 0.003:
-            painter.setOpacity(min(1.0, weight))
-            painter.drawImage(QPointF(left - anchor.x(), top - anchor.y()), image)
-    painter.end()
-    return out
-
-
-def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
-    box = QComboBox()
-    for value, text in choices:
-        box.addItem(text, value)
-    box.setToolTip(tip)
-    return box

@@ -14,6 +14,8 @@ from PySide6.QtGui import QColor, QImage, QPainter, QPaintEvent, QPen, QPolygonF
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
 FLOOR = QColor(58, 61, 67)
+MAX_ZOOM = 2.0
+"""Sprites are enlarged at most this much (beyond it they only get blurry)."""
 SKELETON_COLOR = QColor(90, 200, 255)
 CAPTION_COLOR = QColor(200, 204, 210)
 
@@ -55,7 +57,7 @@ class SpriteStage(QWidget):
         width, height = self.canvas_size.width(), self.canvas_size.height()
         if width <= 0 or height <= 0 or area.width() <= 0 or area.height() <= 0:
             return area
-        scale = min(area.width() / width, area.height() / height)
+        scale = min(area.width() / width, area.height() / height, MAX_ZOOM)
         w, h = width * scale, height * scale
         return QRectF(area.center().x() - w / 2, area.center().y() - h / 2, w, h)
 
@@ -99,3 +101,26 @@ class SpriteStage(QWidget):
         for point in self.joints:
             painter.drawEllipse(point, radius, radius)
         painter.restore()
+
+
+def compose_aligned(layers: list[tuple[QImage, float, QPointF]]) -> QImage:
+    """Sprites of different canvases added with weights, their anchors on one point.
+
+    The layers are summed (premultiplied, ``CompositionMode_Plus``), so weights that add
+    up to 1 give a true cross-fade, as in the 2.5D view.
+    """
+    left = max((a.x() for _, _, a in layers), default=0.0)
+    top = max((a.y() for _, _, a in layers), default=0.0)
+    right = max((i.width() - a.x() for i, _, a in layers), default=1.0)
+    bottom = max((i.height() - a.y() for i, _, a in layers), default=1.0)
+    size = (max(1, round(left + right)), max(1, round(top + bottom)))
+    out = QImage(*size, QImage.Format.Format_ARGB32_Premultiplied)
+    out.fill(0)
+    painter = QPainter(out)
+    painter.setCompositionMode(QPainter.CompositionMode.CompositionMode_Plus)
+    for image, weight, anchor in layers:
+        if weight > 0.003:
+            painter.setOpacity(min(1.0, weight))
+            painter.drawImage(QPointF(left - anchor.x(), top - anchor.y()), image)
+    painter.end()
+    return out

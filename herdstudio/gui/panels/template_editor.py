@@ -15,10 +15,12 @@ from PySide6.QtGui import QUndoCommand
 from PySide6.QtWidgets import (
     QComboBox,
     QFileDialog,
+    QFrame,
     QHBoxLayout,
     QHeaderView,
     QLabel,
     QPushButton,
+    QScrollArea,
     QSplitter,
     QTreeWidget,
     QTreeWidgetItem,
@@ -109,16 +111,19 @@ class TemplateEditor(QWidget):
         right.addWidget(self.form)
         right.addWidget(self.status)
         right.addStretch(1)
+        tree_pane, form_pane = QWidget(), QWidget()
+        tree_pane.setLayout(left)
+        form_pane.setLayout(right)
+        form_scroll = QScrollArea()
+        form_scroll.setWidget(form_pane)
+        form_scroll.setWidgetResizable(True)
+        form_scroll.setFrameShape(QFrame.Shape.NoFrame)
+        form_scroll.setMinimumWidth(200)
         splitter = QSplitter()
-        for layout in (left, None, right):
-            holder = QWidget()
-            if layout is None:
-                holder = self.canvas
-            else:
-                holder.setLayout(layout)
-            splitter.addWidget(holder)
+        for pane in (tree_pane, self.canvas, form_scroll):
+            splitter.addWidget(pane)
         splitter.setStretchFactor(1, 1)
-        splitter.setSizes([240, 640, 300])
+        splitter.setSizes([220, 560, 400])
         main = QVBoxLayout(self)
         main.addLayout(bar)
         main.addWidget(splitter, 1)
@@ -168,6 +173,7 @@ class TemplateEditor(QWidget):
         self.set_template(template, keep_path=True)
         if source in builtin_templates():
             self.source.setCurrentText(source)
+        self.status.setText(f"Editing {template.name} ({source or 'not saved'})")
 
     def save(self, path: str | Path) -> Path:
         """Write the template as JSON (atomically); later saves default to this file."""

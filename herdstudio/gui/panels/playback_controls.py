@@ -1,0 +1,89 @@
+"""The playback panel's controls: transport (play, scrub, time), options, view angle.
+
+Widgets only: the playback panel connects them to its clock and its playback model.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QDoubleSpinBox,
+    QHBoxLayout,
+    QLabel,
+    QPushButton,
+    QSlider,
+    QVBoxLayout,
+    QWidget,
+)
+
+SCRUB_STEPS = 1000
+MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
+INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
+
+
+class PlaybackControls(QWidget):
+    """Play/pause, scrub bar, time, speed, loop mode, in-betweens, skeleton, view angle."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.play_button = QPushButton("Play")
+        self.play_button.setCheckable(True)
+        self.play_button.setToolTip("Play / pause (Space); ← → step a frame, Home rewinds")
+        self.scrub = QSlider(Qt.Orientation.Horizontal)
+        self.scrub.setRange(0, SCRUB_STEPS - 1)
+        self.scrub.setToolTip("Drag to scrub through the cycle")
+        self.time_label = QLabel("0.00 s")
+        self.speed = QDoubleSpinBox()
+        self.speed.setRange(0.05, 8.0)
+        self.speed.setSingleStep(0.25)
+        self.speed.setValue(1.0)
+        self.speed.setSuffix("×")
+        self.speed.setToolTip("Playback speed")
+        self.mode = _combo(MODES, "Loop a full cycle; play a half cycle back and forth")
+        self.inbetween = _combo(INBETWEENS, "What to show between two frames")
+        self.overlay = QCheckBox("Skeleton")
+        self.overlay.setToolTip("Draw the fitted skeleton over the sprites")
+        self.angle = QSlider(Qt.Orientation.Horizontal)
+        self.angle.setRange(0, 90)
+        self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
+        self.angle_label = QLabel("0°")
+        self.angle_label.setMinimumWidth(36)
+        transport = QHBoxLayout()
+        transport.addWidget(self.play_button)
+        transport.addWidget(self.scrub, 1)
+        transport.addWidget(self.time_label)
+        options = QHBoxLayout()
+        for text, widget in (("Speed", self.speed), ("Mode", self.mode)):
+            options.addWidget(QLabel(text))
+            options.addWidget(widget)
+        options.addWidget(QLabel("In-betweens"))
+        options.addWidget(self.inbetween)
+        options.addWidget(self.overlay)
+        options.addStretch(1)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addLayout(transport)
+        layout.addLayout(options)
+
+    def angle_row(self) -> QHBoxLayout:
+        """The view-angle slider with its label (placed under the 2.5D view)."""
+        row = QHBoxLayout()
+        row.addWidget(QLabel("View angle"))
+        row.addWidget(self.angle, 1)
+        row.addWidget(self.angle_label)
+        return row
+
+    def set_enabled(self, on: bool) -> None:
+        """Enable the transport and options (off when there is nothing to play)."""
+        for widget in (self.play_button, self.scrub, self.speed, self.mode, self.inbetween):
+            widget.setEnabled(on)
+
+
+def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
+    box = QComboBox()
+    for value, text in choices:
+        box.addItem(text, value)
+    box.setToolTip(tip)
+    return box
