@@ -26,6 +26,39 @@ def make_project(tmp_path: Path) -> Path:
     return project_io.save_project(project, tmp_path / "tiny.herd")
 
 
+def make_herd_project(tmp_path: Path, count: int = 3) -> Path:
+    """A project with ``count`` cut-out ellipses of different shapes, no results yet."""
+    from herdstudio.core import project_io
+    from herdstudio.core.model import Snapshot
+
+    photo = tmp_path / "herd.png"
+    image = np.full((120, 80 * count, 3), 200, np.uint8)
+    yy, xx = np.mgrid[0:40, 0:60]
+    masks = []
+    for i in range(count):
+        a = 0.6 + 0.15 * i
+        masks.append(((xx - 30) / (28 * a)) ** 2 + ((yy - 20) / (18 / a)) ** 2 < 1)
+        image[40:80, 10 + 80 * i : 70 + 80 * i][masks[-1]] = (60, 40, 30)
+    Image.fromarray(image).save(photo)
+    project = project_io.new_project([photo])
+    for i, mask in enumerate(masks):
+        sid = f"s{i:02d}"
+        bbox = (10 + 80 * i, 40, 60, 40)
+        project.snapshots[sid] = Snapshot(id=sid, view="side", mask=mask, bbox=bbox)
+    return project_io.save_project(project, tmp_path / "herd.herd")
+
+
+def folder_bytes(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def run_gui(*args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, QT_QPA_PLATFORM="offscreen")
+    env.pop("DISPLAY", None)
+    command = [sys.executable, "-m", "herdstudio", "gui", *args]
+    return subprocess.run(command, env=env, cwd=REPO, capture_output=True, timeout=120)
+
+
 def test_screenshot_renders_the_window_offscreen(tmp_path):
     project = make_project(tmp_path)
     out = tmp_path / "shots" / "cut.png"
@@ -69,3 +102,35 @@ def test_screenshot_must_be_a_png(tmp_path, capsys):
 def test_panel_choice_is_checked(tmp_path):
     with pytest.raises(SystemExit):
         main(["gui", "--panel", "nonsense"])
+
+
+@pytest.mark.slow
+def test_screenshot_computes_the_fits_without_writing_into_the_project(tmp_path):
+    project = make_herd_project(tmp_path)
+    before = folder_bytes(project)
+    out = tmp_path / "playback.png"
+    result = run_gui(str(project), "--panel", "playback", "--screenshot", str(out))
+    assert result.returncode == 0, result.stderr.decode()[-3000:]
+    assert out.is_file()
+    assert folder_bytes(project) == before
+
+
+def test_screenshot_reports_a_failing_step_and_still_renders(tmp_path, monkeypatch, capsys):
+    from herdstudio.core import posing
+    from herdstudio.core.errors import FitError
+
+    def broken_fit(project, snapshot_id, *, progress=None):
+        raise FitError(f"snapshot {snapshot_id}: the template does not fit")
+
+    monkeypatch.setattr(posing, "compute_fit", broken_fit)
+    for name in ("HERDSTUDIO_SETTINGS", "HERDSTUDIO_RECOVERY_DIR", "QT_QPA_PLATFORM"):
+        monkeypatch.setenv(name, os.environ.get(name, ""))  # restored after the command
+    project = make_herd_project(tmp_path)
+    before = folder_bytes(project)
+    out = tmp_path / "skeleton.png"
+    assert main(["gui", str(project), "--panel", "skeleton", "--screenshot", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "partial results" in err and "the template does not fit" in err
+    with Image.open(out) as shot:
+        assert np.asarray(shot.convert("RGB")).std() > 10
+    assert folder_bytes(project) == before  # the distances and cycle it computed are not saved

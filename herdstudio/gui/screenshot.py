@@ -3,42 +3,49 @@
 from __future__ import annotations
 
 import logging
+import sys
 import time
 from pathlib import Path
 
 from PySide6.QtWidgets import QApplication
 
+from herdstudio.core import ordering
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.model import Project
+from herdstudio.core.pipeline import run_pipeline
 from herdstudio.gui.main_window import MainWindow
 
 log = logging.getLogger(__name__)
 
 
 def compute_missing(project: Project, panel: str) -> None:
-    """Compute the cycles (and, for the skeleton/playback panels, the fits) a panel shows.
+    """Compute, in memory only, the results ``panel`` shows that are missing or stale.
 
-    Uses the core's project-level steps when they are installed; a step that fails is
-    logged and skipped, so the screenshot still shows what there is.
+    The cut and graph panels need each view's distances and cycle; the skeleton and
+    playback panels the fits too (``run_pipeline(save=False)``). Fresh results are
+    reused and nothing is written into the project folder. A step that fails is reported
+    on stderr and the screenshot still shows what there is.
     """
-    try:
-        if panel in ("skeleton", "playback"):
-            from herdstudio.core.pipeline import run_pipeline
-
-            run_pipeline(project)
-            return
-        from herdstudio.core import ordering
-    except ImportError as error:
-        log.warning("cannot compute results for the screenshot: %s", error)
-        return
-    for view_id in project.views:
-        if len(project.snapshots_of(view_id, include_excluded=False)) < 3:
-            continue
+    steps = [lambda: run_pipeline(project, save=False)]
+    if panel not in ("skeleton", "playback"):
+        steps = [lambda view_id=view_id: _order_view(project, view_id) for view_id in project.views]
+    for step in steps:
         try:
-            project.distances[view_id] = ordering.compute_distances(project, view_id)
-            project.cycles[view_id] = ordering.compute_cycle(project, view_id)
+            step()
         except HerdstudioError as error:
-            log.warning("view %s: %s", view_id, error)
+            sys.stderr.write(f"herdstudio: the {panel} panel shows partial results: {error}\n")
+
+
+def _order_view(project: Project, view_id: str) -> None:
+    """The view's distances and cycle, recomputed only when missing or stale."""
+    if len(project.snapshots_of(view_id, include_excluded=False)) < 3:
+        return
+    distances = project.distances.get(view_id)
+    if distances is None or distances.inputs != ordering.distances_inputs(project, view_id):
+        project.distances[view_id] = ordering.compute_distances(project, view_id)
+    cycle = project.cycles.get(view_id)
+    if cycle is None or cycle.inputs != ordering.cycle_inputs(project, view_id):
+        project.cycles[view_id] = ordering.compute_cycle(project, view_id)
 
 
 def _settle(window: MainWindow, timeout: float) -> None:

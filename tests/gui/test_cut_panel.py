@@ -8,6 +8,7 @@ from PySide6.QtTest import QTest
 from shell_helpers import animal_rect, click, drag, herd_photo, line, one_view_project, write_photo
 
 from herdstudio.core import segmentation as seg
+from herdstudio.core.errors import Cancelled
 from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -178,12 +179,18 @@ def test_grabcut_on_a_large_photo_runs_off_the_gui_thread(qtbot, tmp_path, monke
     big = np.kron(herd_photo(), np.ones((20, 20, 1), np.uint8))  # 6400 x 4400 = 28 MP
     photo = tmp_path / "big.jpg"
     write_photo(photo, big)
-    threads = []
+    threads, outcomes = [], []
     real = seg.grabcut
 
-    def spy(*args, **kwargs):
+    def spy(*args, **kwargs):  # the real GrabCut, noting its thread and how it ended
         threads.append(threading.get_ident())
-        return real(*args, **kwargs)
+        try:
+            result = real(*args, **kwargs)
+        except Cancelled:
+            outcomes.append("cancelled")
+            raise
+        outcomes.append("done")
+        return result
 
     monkeypatch.setattr(seg, "grabcut", spy)
     runner = JobRunner()
@@ -196,15 +203,30 @@ def test_grabcut_on_a_large_photo_runs_off_the_gui_thread(qtbot, tmp_path, monke
     timer = QTimer()
     timer.timeout.connect(lambda: ticks.append(time.monotonic()))
     timer.start(5)
-    x, y, w, h = (v * 20 for v in animal_rect())
+    rect = tuple(v * 20 for v in animal_rect())
     started = time.monotonic()
     with qtbot.waitSignal(panel.controller.cut_finished, timeout=30000):
-        panel.controller.start_rect("side", (x, y, w, h))
+        panel.controller.start_rect("side", rect)
         assert panel.runner.is_running("grabcut")
+    assert outcomes == ["done"] and threads[0] != threading.get_ident()
+    assert len([t for t in ticks if t > started]) >= 3  # the event loop kept serving
+    draft = panel.controller.draft
+    assert draft.has_mask and full_mask(draft, big.shape[:2])[110 * 20, 96 * 20]
+
+    def stop_at_first_progress(name, done, total):  # the user presses Stop mid-run
+        if name == "grabcut" and panel.actions_by_name["cancel"].isEnabled():
+            panel.actions_by_name["cancel"].trigger()
+
+    qtbot.waitUntil(lambda: not runner.is_running(), timeout=5000)  # the first job's signals
+    runner.progress.connect(stop_at_first_progress)
+    cancelled_at = time.monotonic()
+    panel.controller.start_rect("side", rect)
+    qtbot.waitUntil(lambda: len(outcomes) == 2 and not runner.is_running(), timeout=30000)
     timer.stop()
-    assert threads and threads[0] != threading.get_ident()
-    assert len([t for t in ticks if t > started]) >= 3
-    assert panel.controller.draft.has_mask
+    assert outcomes == ["done", "cancelled"]  # it stopped at a progress point, not at the end
+    assert len([t for t in ticks if t > cancelled_at]) >= 3
+    assert not runner.is_running()
+    assert panel.controller.draft.pending and panel.controller.draft.mask is None
 
 
 def test_stop_cancels_a_running_grabcut(qtbot, panel, monkeypatch):
@@ -240,8 +262,13 @@ def test_cut_on_the_real_herd_photo(qtbot, shared_data):
     rect = (width // 4, height // 4, width // 2, height // 2)
     draft = cut_rectangle(qtbot, panel, rect)
     assert draft.has_mask
+    # The drag lands on screen pixels: the rectangle is the intended one within a pixel
+    # of the view, and the mask stays inside the rectangle the user dragged (GrabCut's
+    # contract: outside the rectangle is sure background).
+    screen_pixel = 1 / panel.canvas.zoom()
+    assert draft.rect == pytest.approx(rect, abs=screen_pixel + 1)
     x, y, w, h = draft.bbox
-    assert x >= rect[0] - 1 and y >= rect[1] - 1
-    assert x + w <= rect[0] + rect[2] + 1 and y + h <= rect[1] + rect[3] + 1
+    rx, ry, rw, rh = draft.rect
+    assert rx <= x and ry <= y and x + w <= rx + rw and y + h <= ry + rh
     assert panel.accept() in panel.session.project.snapshots
     runner.wait(10000)
