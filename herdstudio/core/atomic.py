@@ -27,6 +27,16 @@ TEMP_PREFIX = ".herdtmp-"
 """Prefix of the temporary files; a crash may leave one behind, and loaders ignore them."""
 
 
+def _default_file_mode() -> int:
+    """The mode ``open()`` would give a new file (0666 less the umask), read once at import."""
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
+_NEW_FILE_MODE = _default_file_mode()
+
+
 def fsync_folder(folder: str | os.PathLike[str]) -> None:
     """Make a rename inside ``folder`` durable (a no-op where folders cannot be opened)."""
     try:
@@ -49,6 +59,12 @@ def _atomic_write(
     folder = path.parent
     fd, temp_name = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=".part", dir=folder)
     try:
+        # mkstemp makes the file private (0600); give it the mode a plain write would.
+        try:
+            mode = path.stat().st_mode & 0o777
+        except OSError:
+            mode = _NEW_FILE_MODE
+        os.chmod(temp_name, mode)
         with os.fdopen(fd, "wb") as handle:
             write(handle)
             handle.flush()

@@ -140,3 +140,18 @@ def test_copy_file(tmp_path):
     atomic_copy_file(source, tmp_path / "out" / "dst.bin")
     assert (tmp_path / "out" / "dst.bin").read_bytes() == source.read_bytes()
     assert leftovers(tmp_path / "out") == []
+
+
+def test_written_files_get_the_usual_mode_not_private(tmp_path):
+    import os
+
+    from herdstudio.core.atomic import atomic_write_text
+
+    target = tmp_path / "a.txt"
+    atomic_write_text(target, "x")
+    umask = os.umask(0o022)
+    os.umask(umask)
+    assert target.stat().st_mode & 0o777 == 0o666 & ~umask
+    target.chmod(0o640)
+    atomic_write_text(target, "y")
+    assert target.stat().st_mode & 0o777 == 0o640
