@@ -9,7 +9,9 @@ Sections (all by default), each printing a markdown table:
 - ``quality``: rectangle alone. The 13 GrabCut-benchmark photos with their rectangles
   (``x1 y1 x2 y2``; the 128 band of the ground truth is not scored) and Weizmann horses
   1-60 (colour photo resized to its mask; rectangle = mask bbox grown by 5% per side),
-  plus horses 61-160, the held-out set the method's constants were chosen on. Plain =
+  plus horses 61-160, the set the method's constants were chosen on (1-60 and the 13
+  photos were only scored), and the 13 photos and horses 1-60 upscaled 4x (bicubic;
+  plain not run there: tens of seconds a photo). Plain =
   ``cv2.grabCut`` on the whole photo, 5 iterations, ``GC_INIT_WITH_RECT`` (a rectangle
   covering the whole photo is shrunk by 1 px, which plain GrabCut needs). Both are run
   with OpenCV RNG seeds 0..seeds-1 (k-means starts differ); IoU and error rate are
@@ -66,6 +68,21 @@ def grabcut_samples() -> list[Sample]:
         truth = cv2.imread(str(GRABCUT / "ground-truth" / f"{name}.png"), cv2.IMREAD_GRAYSCALE)
         x1, y1, x2, y2 = (int(v) for v in box_file.read_text().split())
         out.append((name, image, truth > 128, truth != 128, (x1, y1, x2 - x1, y2 - y1)))
+    return out
+
+
+def upscaled(samples: list[Sample], factor: int) -> list[Sample]:
+    """The samples enlarged ``factor`` times (photo bicubic, ground truth nearest): a
+    check that working at a capped resolution keeps edges at the photo's resolution."""
+    out = []
+    for name, image, truth, scored, (x, y, w, h) in samples:
+        size = (image.shape[1] * factor, image.shape[0] * factor)
+        big = cv2.resize(image, size, interpolation=cv2.INTER_CUBIC)
+        truth, scored = (
+            cv2.resize(m.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+            for m in (truth, scored)
+        )
+        out.append((name, big, truth, scored, (x * factor, y * factor, w * factor, h * factor)))
     return out
 
 
@@ -174,7 +191,8 @@ def quality(sets: dict[str, list[Sample]], seeds: int) -> None:
     print("| data | method | mean IoU | min IoU | error rate | median s (wall / cpu) |")
     print("|---|---|---|---|---|---|")
     for set_name, samples in sets.items():
-        for method in ("plain", "herdstudio"):
+        methods = ("herdstudio",) if "upscaled" in set_name else ("plain", "herdstudio")
+        for method in methods:
             ious, errors, times = [], [], {}
             lows = []
             for seed in range(seeds):
@@ -240,20 +258,21 @@ def strokes_needed(sample: Sample, method: str) -> tuple[int | None, float]:
 def simulated_strokes(sets: dict[str, list[Sample]]) -> None:
     print(f"## Simulated strokes to IoU {TARGET_IOU:.2f} (cap {MAX_STROKES})\n")
     print(
-        "| data | method | reach 0.90 | already at 0 strokes | mean strokes (reached) "
-        "| median | mean final IoU |"
+        "| data | method | reach 0.90 | at 0 strokes | mean strokes (reached) | median "
+        f"| mean strokes (unreached = {MAX_STROKES}) | mean final IoU |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for set_name, samples in sets.items():
         for method in ("plain", "herdstudio"):
             runs = [strokes_needed(sample, method) for sample in samples]
             reached = [n for n, _ in runs if n is not None]
+            capped = [MAX_STROKES if n is None else n for n, _ in runs]
             print(
                 f"| {set_name} | {method} | {len(reached)}/{len(runs)} "
                 f"| {sum(n == 0 for n in reached)} "
                 f"| {np.mean(reached) if reached else float('nan'):.2f} "
                 f"| {statistics.median(reached) if reached else float('nan'):.0f} "
-                f"| {np.mean([v for _, v in runs]):.3f} |",
+                f"| {np.mean(capped):.2f} | {np.mean([v for _, v in runs]):.3f} |",
                 flush=True,
             )
     print()
@@ -362,7 +381,8 @@ ABLATIONS: dict[str, list[tuple[object, str, object]]] = {
     "no clean-up": [(segmentation, "clean_mask", lambda mask, **_: mask.copy())],
     "no core retry": [(segmentation, "COLLAPSE_FRACTION", 0.0)],
     "bilinear edges, no guided filter": [(cut_edges, "full_resolution_mask", _bilinear_only)],
-    "max_side 300": [(segmentation, "DEFAULT_MAX_SIDE", 300)],
+    "max_side 200": [(segmentation, "DEFAULT_MAX_SIDE", 200)],
+    "max_side 400": [(segmentation, "DEFAULT_MAX_SIDE", 400)],
     "max_side 600": [(segmentation, "DEFAULT_MAX_SIDE", 600)],
 }
 
@@ -427,11 +447,15 @@ def main() -> int:
     gc_samples = grabcut_samples()
     test = horse_samples(1, last)
     sets = {"grabcut-13": gc_samples, f"horses 1-{last}": test}
-    held_out = {"horses 61-160 (held out)": horse_samples(61, 100 if args.quick else 160)}
+    tuning = {"horses 61-160 (tuning set)": horse_samples(61, 100 if args.quick else 160)}
+    big = {
+        "grabcut-13 upscaled 4x (1.8-4.9 MP)": upscaled(gc_samples, 4),
+        f"horses 1-{last} upscaled 4x": upscaled(test, 4),
+    }
     for name in sections:
         start = time.perf_counter()
         if name == "quality":
-            quality({**sets, **held_out}, seeds)
+            quality({**sets, **tuning, **big}, seeds)
         elif name == "strokes":
             simulated_strokes(sets)
         elif name == "scribbles":
@@ -439,7 +463,7 @@ def main() -> int:
         elif name == "speed":
             speed(2 if args.quick else 5)
         else:
-            ablation({**sets, **held_out})
+            ablation({**sets, **tuning, **big})
         print(
             f"({name}: {time.perf_counter() - start:.0f} s, load average "
             f"{os.getloadavg()[0]:.1f})\n",

@@ -1,13 +1,16 @@
 """Bringing a working-resolution GrabCut mask back to the photo's resolution.
 
 GrabCut runs on a crop reduced to at most ``max_side`` pixels, so a 24-megapixel photo's
-mask comes back 10-15x coarser than the photo. The mask is resampled (bilinear, so edges
+mask comes back 10-20x coarser than the photo. The mask is resampled (bilinear, so edges
 are smooth rather than blocky) onto a *refine grid* over the animal's box, at full
-resolution when that box has at most ``REFINE_MAX_PIXELS`` pixels and coarser otherwise,
-and snapped to the photo's edges there with a guided filter (He et al. 2010) whose guide is
-the photo's luminance; the result is resampled to full resolution and thresholded. The cost
-is bounded by ``REFINE_MAX_PIXELS`` plus a few byte-wide passes over the box, whatever the
-photo size.
+resolution when that box has at most ``REFINE_MAX_PIXELS`` pixels and coarser otherwise.
+Where the resampled mask is uncertain -- within one working pixel of the boundary -- a
+guided filter (He et al. 2010) whose guide is the photo's luminance snaps the edge to the
+photo's edges; elsewhere the resampled mask stands, so the filter can move an edge by up
+to a working pixel but cannot erase a thin leg. The result is resampled to full resolution
+and thresholded. The cost is bounded by ``REFINE_MAX_PIXELS`` plus a few byte-wide passes
+over the box, whatever the photo size. A photo small enough to be cut at full resolution
+keeps GrabCut's own edges.
 """
 
 from __future__ import annotations
@@ -86,10 +89,13 @@ def full_resolution_mask(
         flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
         borderMode=cv2.BORDER_REPLICATE,
     )
-    guide = _gray(image, region, size).astype(np.float32) / 255.0
-    radius = max(2, round(GUIDE_RADIUS * tx / sx))
-    refined = cv2.ximgproc.guidedFilter(guide, soft, radius, GUIDE_EPS)
+    uncertain = (soft > 0.01) & (soft < 0.99)  # within a working pixel of the boundary
+    if uncertain.any():
+        guide = _gray(image, region, size).astype(np.float32) / 255.0
+        radius = max(2, round(GUIDE_RADIUS * tx / sx))
+        refined = cv2.ximgproc.guidedFilter(guide, soft, radius, GUIDE_EPS)
+        soft = np.where(uncertain, refined, soft)
     if size == (width, height):
-        return refined > 0.5
-    level = np.clip(refined * 255.0 + 0.5, 0, 255).astype(np.uint8)
+        return soft > 0.5
+    level = np.clip(soft * 255.0 + 0.5, 0, 255).astype(np.uint8)
     return cv2.resize(level, (width, height), interpolation=cv2.INTER_LINEAR) > 127

@@ -90,6 +90,8 @@ def gmm_log_likelihood(model: np.ndarray, pixels: np.ndarray) -> np.ndarray:
         z = cv2.transform(x, affine).reshape(-1, 3)
         log_norm = np.log(weight) - 0.5 * (np.linalg.slogdet(cov)[1] + 3 * np.log(2 * np.pi))
         terms.append(np.float32(log_norm) - 0.5 * np.einsum("ni,ni->n", z, z))
+    if not terms:  # an unfitted model
+        return np.full(len(x), -np.inf, np.float32)
     stacked = np.array(terms)
     top = stacked.max(axis=0)
     return top + np.log(np.exp(stacked - top).sum(axis=0))
@@ -105,6 +107,8 @@ def mark_background_like(
     if not inside.any() or not background.any():
         return labels.copy()
     likelihood = gmm_log_likelihood(bgd_model, work.reshape(-1, 3)).reshape(labels.shape)
+    if not np.isfinite(likelihood).any():
+        return labels.copy()
     threshold = max(
         np.quantile(likelihood[background], NOVELTY_QUANTILE),
         np.quantile(likelihood[inside], 1 - MAX_BACKGROUND_SHARE),

@@ -14,16 +14,18 @@ calls it from a worker thread, ``herdstudio cut`` from the command line):
    seeds a sure-foreground core at the rectangle's centre.
 4. **Clean** (``mask_cleanup``): stray pieces and pinholes go, written back into the label
    map so a refine starts from what the user sees.
-5. **Back to full resolution** (``cut_edges``): bilinear upsampling and a guided filter on
-   the photo's luminance; sure strokes are then painted at full resolution.
+5. **Back to full resolution** (``cut_edges``): bilinear upsampling, and within a working
+   pixel of the boundary a guided filter on the photo's luminance; sure strokes are then
+   painted at full resolution.
 
 A refine passes the last ``CutResult`` as ``previous`` and *all* strokes of the cut so far:
 the strokes the previous result already holds are recognised (by value) and only the new
-ones are painted into its label map, and GrabCut continues with its colour models
-(``GC_EVAL``), so a refine costs the iterations alone. When ``previous`` does not fit (other
-photo or rectangle, strokes removed, a foreground stroke outside its crop) the cut starts
-afresh with all the strokes. GrabCut's k-means start is seeded (``rng``), so the same input
-gives the same mask.
+ones are painted into its label map; the colour models are refitted to that map
+(``GC_INIT_WITH_MASK``, as in OpenCV's grabcut sample) and GrabCut iterates again on the
+stored working image, so a refine skips the crop, the reduction and the initialisation.
+When ``previous`` does not fit (other photo or rectangle, strokes removed, a foreground
+stroke outside the rectangle) the cut starts afresh with all the strokes. GrabCut's k-means
+start is seeded (``rng``), so the same input gives the same mask.
 """
 
 from __future__ import annotations
@@ -66,6 +68,7 @@ DEFAULT_MAX_SIDE = 300
 MARGIN_FRACTION = 0.1
 MARGIN_MIN = 8
 MIN_RECT_SIDE = 4
+MIN_WORK_SIDE = 32
 COLLAPSE_FRACTION = 0.1
 """A proposal covering less than this share of the rectangle counts as 'found nothing'."""
 _MIN_SAMPLES = 10
@@ -82,8 +85,8 @@ class CutState:
     photo box GrabCut works on; ``scale_xy`` its working pixels per photo pixel;
     ``pixels`` the crop's working image (uint8 Lab, shared by every refine of a cut);
     ``labels`` its uint8 GrabCut label map (``cv2.GC_BGD`` ... ``GC_PR_FGD``, after
-    clean-up); ``bgd_model`` / ``fgd_model`` GrabCut's (1, 65) colour models; ``strokes``
-    every stroke painted into ``labels``, in order. Arrays are read-only.
+    clean-up); ``strokes`` every stroke painted into ``labels``, in order. Arrays are
+    read-only. About 4 bytes per working pixel (under 0.4 MB) plus the shared image.
     """
 
     image_shape: tuple[int, int]
@@ -92,12 +95,10 @@ class CutState:
     scale_xy: tuple[float, float]
     pixels: np.ndarray
     labels: np.ndarray
-    bgd_model: np.ndarray
-    fgd_model: np.ndarray
     strokes: tuple[Stroke, ...]
 
     def __post_init__(self) -> None:
-        for array in (self.pixels, self.labels, self.bgd_model, self.fgd_model):
+        for array in (self.pixels, self.labels):
             array.flags.writeable = False
 
     @property
@@ -139,7 +140,7 @@ def _check_image(image: np.ndarray) -> np.ndarray:
         )
     if min(image.shape[:2]) < MIN_RECT_SIDE:
         raise ImageError(f"the photo ({image.shape[1]}x{image.shape[0]}) is too small to cut")
-    return image
+    return np.ascontiguousarray(image)  # OpenCV refuses flipped or strided views
 
 
 def _show(rect: Sequence[float]) -> str:
@@ -206,9 +207,13 @@ class _Work:
     def of(cls, image: np.ndarray, crop: Box, max_side: int) -> _Work:
         """The crop of ``image`` reduced to at most ``max_side`` pixels a side."""
         cx0, cy0, cx1, cy1 = crop
-        scale = min(1.0, max_side / max(cx1 - cx0, cy1 - cy0))
-        size = (max(1, round((cx1 - cx0) * scale)), max(1, round((cy1 - cy0) * scale)))
-        scale_xy = (size[0] / (cx1 - cx0), size[1] / (cy1 - cy0))
+        width, height = cx1 - cx0, cy1 - cy0
+        scale = min(1.0, max_side / max(width, height))
+        size = (  # a thin crop keeps a few rows (its pixels are then not square)
+            max(round(width * scale), min(width, MIN_WORK_SIDE)),
+            max(round(height * scale), min(height, MIN_WORK_SIDE)),
+        )
+        scale_xy = (size[0] / width, size[1] / height)
         return cls(crop, scale_xy, cut_init.working_image(image[cy0:cy1, cx0:cx1], size))
 
     @property
@@ -274,17 +279,22 @@ def _iterate(
     return labels
 
 
-def _initial_models(
-    work: _Work, labels: np.ndarray, free: np.ndarray
-) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """Fit the colour models to ``labels``, move background-like ``free`` pixels to
-    probable background, and fit again (see ``cut_init``)."""
+def _fit_models(work: _Work, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """GrabCut's colour models fitted (k-means) to the current labels."""
     _check_samples(labels)
     models = (np.zeros((1, 65)), np.zeros((1, 65)))
     cv2.grabCut(work.pixels, labels, None, *models, 0, cv2.GC_INIT_WITH_MASK)
-    labels = cut_init.mark_background_like(labels, work.pixels, models[0], free)
-    cv2.grabCut(work.pixels, labels, None, *models, 0, cv2.GC_INIT_WITH_MASK)
-    return labels, models
+    return models
+
+
+def _initial_models(
+    work: _Work, labels: np.ndarray, free: np.ndarray
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
+    """Move the background-like ``free`` pixels of a first labelling to probable
+    background (see ``cut_init``) and fit the colour models to the result."""
+    background = _fit_models(work, labels)[0]
+    labels = cut_init.mark_background_like(labels, work.pixels, background, free)
+    return labels, _fit_models(work, labels)
 
 
 def _propose(
@@ -294,8 +304,8 @@ def _propose(
     iterations: int,
     max_side: int,
     steps: _Steps,
-) -> tuple[_Work, np.ndarray, tuple[np.ndarray, np.ndarray]]:
-    """A first cut from the rectangle (and strokes): the labels and models after iterating."""
+) -> tuple[_Work, np.ndarray]:
+    """A first cut from the rectangle (and strokes): the working image and final labels."""
     work = _Work.of(image, _crop_box(rect, image.shape[:2]), max_side)
     box = work.box(rect)
     start = work.paint(cut_init.rect_labels(work.pixels.shape[:2], box), strokes)
@@ -309,7 +319,7 @@ def _propose(
         seeded = work.paint(cut_init.core_labels(start, box), strokes)
         labels, models = _initial_models(work, seeded, free)
         labels = _iterate(work, labels, models, iterations, steps)
-    return work, labels, models
+    return work, labels
 
 
 def _clean(labels: np.ndarray) -> np.ndarray:
@@ -329,15 +339,14 @@ def _to_photo(image: np.ndarray, state: CutState, fg: np.ndarray) -> CutResult:
     x, y, w, h = fg_box
     region = cut_edges.refine_region((x, y, x + w, y + h), state.crop, state.scale_xy)
     full = cut_edges.full_resolution_mask(image, fg, state.crop, state.scale_xy, region)
-    rx, ry, rw, rh = state.rect
-    inside = np.zeros_like(full)
-    inside[
-        max(0, ry - region[1]) : ry + rh - region[1], max(0, rx - region[0]) : rx + rw - region[0]
-    ] = True
-    full &= inside
+    rx, ry, rw, rh = state.rect  # GrabCut keeps nothing outside the rectangle
+    x0, y0 = max(rx, region[0]), max(ry, region[1])
+    x1, y1 = min(rx + rw, region[2]), min(ry + rh, region[3])
+    full = full[y0 - region[1] : y1 - region[1], x0 - region[0] : x1 - region[0]]
     sure = [s for s in state.strokes if s.is_sure]
-    full = paint_strokes(full, sure, offset=region[:2])
-    mask, bbox = crop_to_mask(full, offset=region[:2])
+    if sure:
+        full = paint_strokes(full, sure, offset=(x0, y0))
+    mask, bbox = crop_to_mask(full, offset=(x0, y0))
     return CutResult(mask, bbox, state)
 
 
@@ -385,15 +394,13 @@ def grabcut(
     steps = _Steps(iterations, progress)
     new = None if previous is None else _new_strokes(previous.state, shape, rect, strokes)
     if new is None:
-        work, labels, models = _propose(image, rect, strokes, iterations, max_side, steps)
+        work, labels = _propose(image, rect, strokes, iterations, max_side, steps)
     else:
         work = previous.state.work
-        models = (np.zeros((1, 65)), np.zeros((1, 65)))
         labels = work.paint(previous.state.labels, new)
-        cv2.grabCut(work.pixels, labels, None, *models, 0, cv2.GC_INIT_WITH_MASK)
-        labels = _iterate(work, labels, models, iterations, steps)
+        labels = _iterate(work, labels, _fit_models(work, labels), iterations, steps)
     fg = _clean(labels)
-    state = CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, *models, strokes)
+    state = CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, strokes)
     result = _to_photo(image, state, fg)
     steps.step()
     return result

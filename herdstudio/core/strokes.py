@@ -187,7 +187,8 @@ def polygon_mask(
 
     Pixels inside the polygon or crossed by its outline are True (OpenCV's ``fillPoly``:
     a polygon through pixel centres covers exactly those pixels and the ones between);
-    fewer than three points give an empty mask. ``offset`` is the photo position of the mask's top-left corner.
+    fewer than three points give an empty mask. ``offset`` is the photo position of the
+    mask's top-left corner.
     """
     height, width = (int(v) for v in shape)
     out = np.zeros((height, width), np.uint8)

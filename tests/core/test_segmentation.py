@@ -46,7 +46,9 @@ def test_rectangle_alone_cuts_the_animal(photo):
     result = seg.grabcut(image, RECT)
     x, y, w, h = result.bbox
     assert result.mask.dtype == bool and result.mask.shape == (h, w)
-    assert RECT[0] <= x and x + w <= RECT[0] + RECT[2] and RECT[1] <= y and y + h <= RECT[1] + RECT[3]
+    assert (
+        RECT[0] <= x and x + w <= RECT[0] + RECT[2] and RECT[1] <= y and y + h <= RECT[1] + RECT[3]
+    )
     assert iou(result.full_mask(), truth) > 0.95
 
 
@@ -115,14 +117,45 @@ def test_foreground_stroke_outside_the_rectangle_grows_it(photo):
     assert result.full_mask()[110, 150]
 
 
-def test_erasing_everything_gives_an_empty_result(photo):
+def wipe(rect):
+    x, y, w, h = rect
+    return seg.Stroke(np.array([[x, y + h / 2], [x + w, y + h / 2]]), h, "bg")
+
+
+def test_erasing_everything_says_what_to_do(photo):
     image, _ = photo
     first = seg.grabcut(image, RECT)
-    x, y, w, h = RECT
-    wipe = seg.Stroke(np.array([[x, y + h / 2], [x + w, y + h / 2]]), h, "bg")
-    empty = seg.grabcut(image, RECT, strokes=[wipe], previous=first)
+    with pytest.raises(MaskError, match="nothing inside the rectangle can be foreground"):
+        seg.grabcut(image, RECT, strokes=[wipe(RECT)], previous=first)
+    with pytest.raises(MaskError, match="nothing inside the rectangle can be foreground"):
+        seg.grabcut(image, RECT, strokes=[wipe(RECT)])
+
+
+def finds_nothing(image, labels, rect, bgd, fgd, iterations, mode):
+    """A stand-in for cv2.grabCut whose iterations turn every probable pixel to background."""
+    if mode == cv2.GC_EVAL:
+        labels[labels == cv2.GC_PR_FGD] = cv2.GC_PR_BGD
+
+
+def test_a_proposal_that_finds_nothing_retries_from_a_core(photo, monkeypatch):
+    image, _ = photo
+    monkeypatch.setattr(cv2, "grabCut", finds_nothing)
+    calls = []
+    result = seg.grabcut(image, RECT, iterations=2, progress=lambda d, t: calls.append((d, t)))
+    x, y, w, h = result.bbox  # the sure-foreground core, centred in the rectangle
+    assert abs((x + w / 2) - (RECT[0] + RECT[2] / 2)) < 2 and 0 < w < RECT[2] / 3
+    assert calls[-1] == (5, 5)
+
+
+def test_a_refine_that_finds_nothing_is_an_empty_result(photo, monkeypatch):
+    image, _ = photo
+    first = seg.grabcut(image, RECT)
+    monkeypatch.setattr(cv2, "grabCut", finds_nothing)
+    stroke = seg.Stroke(np.array([[40.0, 40.0]]), 2, "probable_bg")
+    empty = seg.grabcut(image, RECT, strokes=[stroke], previous=first)
     assert empty.is_empty and empty.mask.shape == (0, 0) and empty.bbox[2:] == (0, 0)
-    assert empty.full_mask().shape == image.shape[:2]
+    assert not empty.full_mask().any() and empty.full_mask().shape == image.shape[:2]
+    assert empty.state.strokes == (stroke,)
 
 
 def test_progress_is_reported_and_cancel_propagates(photo):
@@ -173,10 +206,6 @@ def test_bad_images_and_strokes_are_refused(photo):
         seg.Stroke(np.array([[1.0, 2.0]]), 0, "fg")
     with pytest.raises(MaskError, match="finite"):
         seg.Stroke(np.array([[np.nan, 2.0]]), 1, "fg")
-    with pytest.raises(MaskError, match="nothing inside the rectangle can be foreground"):
-        x, y, w, h = RECT
-        wipe = seg.Stroke(np.array([[x, y + h / 2], [x + w, y + h / 2]]), h, "bg")
-        seg.grabcut(image, RECT, strokes=[wipe])
 
 
 # -- brush, eraser, lasso --------------------------------------------------------------
