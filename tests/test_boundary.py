@@ -15,7 +15,8 @@ def test_core_and_cli_never_import_qt():
         for package in (core, cmds):
             for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
                 importlib.import_module(info.name)
-        leaked = sorted(m for m in sys.modules if m.split(".")[0] in {"PySide6", "shiboken6", "pyqtgraph"})
+        qt = {"PySide6", "shiboken6", "pyqtgraph"}
+        leaked = sorted(m for m in sys.modules if m.split(".")[0] in qt)
         assert not leaked, leaked
         """
     )
