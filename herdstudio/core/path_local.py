@@ -285,6 +285,12 @@ class _Neighbourhood:
     def best_move(self) -> tuple[list[int], float, int] | None:
         """The best improving move that keeps the pinned order, and how many were costed."""
         costs = self.costs()
+        first = int(np.argmin(costs))  # the first of the cheapest, as the stable sort below
+        if not costs[first] < self.cost - IMPROVEMENT:
+            return None
+        path = self.build(first)
+        if path is not None:
+            return path, float(costs[first]), len(costs)
         candidates = np.flatnonzero(costs < self.cost - IMPROVEMENT)
         for index in candidates[np.argsort(costs[candidates], kind="stable")]:
             path = self.build(int(index))
@@ -365,6 +371,11 @@ def _random_move(problem: Problem, path: list[int], rng: np.random.Generator) ->
     return rest[:t] + [node] + rest[t:]
 
 
+def patience(size: int) -> int:
+    """Rounds without a new best after which the default local search stops."""
+    return max(18, size * size // 64)
+
+
 def iterated_local_search(
     problem: Problem,
     *,
@@ -373,21 +384,36 @@ def iterated_local_search(
     strength: int = 4,
     progress: Progress | None = None,
 ) -> SearchResult:
-    """Descend from the shortest path, then ``kicks`` rounds of kick-and-descend.
+    """Descend from the shortest path, then rounds of kick-and-descend.
 
-    ``kicks`` defaults to ``20 + 2 * size``. The kicked path is kept when it is no worse
-    than the current one (so plateaus are crossed); the best path seen is returned.
+    With ``kicks`` given, exactly that many rounds are run. By default (``kicks=None``)
+    at most ``20 + 2 * size`` rounds are run, and the run stops early once
+    ``patience(size)`` = ``max(18, size**2 // 64)`` rounds in a row have not improved
+    the best path (18 rounds up to 34 nodes, 156 at 100): on small graphs the best is found
+    within a few kicks, on large ones improvements come far apart (up to ~125 kicks on
+    the 100-node benchmark graphs), so the patience grows faster than the size. The
+    stop depends only on the costs seen, so the run stays deterministic per seed. The
+    kicked path is kept when it is no worse than the current one (so plateaus are
+    crossed); the best path seen is returned.
     """
+    stop_early = kicks is None
     kicks = 20 + 2 * problem.size if kicks is None else kicks
+    wait = patience(problem.size)
     current, current_cost, evaluations = descend(problem, start_path(problem))
     best, best_cost = current, current_cost
+    since_best = 0
     for round_ in range(kicks):
+        if stop_early and since_best >= wait:
+            if progress is not None:
+                progress(kicks, kicks)
+            break
+        since_best += 1
         path, cost, counted = descend(problem, kick(problem, current, rng, strength))
         evaluations += counted
         if cost <= current_cost + IMPROVEMENT:
             current, current_cost = path, cost
         if cost < best_cost - IMPROVEMENT:
-            best, best_cost = path, cost
+            best, best_cost, since_best = path, cost, 0
         if progress is not None:
             progress(round_ + 1, kicks)
     return SearchResult(tuple(best), problem.cost(best), evaluations)
