@@ -137,3 +137,11 @@ def test_missing_photo_and_unwritable_output(tmp_path, photo, capsys):
     bad = tmp_path / "missing-folder" / "m.png"
     assert main(["cut", str(path), "--rect", rect_arg(), "--out", str(bad)]) == 2
     assert "cannot write" in capsys.readouterr().err
+
+
+def test_help_states_the_library_default(capsys):
+    from herdstudio.core.segmentation import DEFAULT_MAX_SIDE
+
+    with pytest.raises(SystemExit):
+        main(["cut", "--help"])
+    assert f"default {DEFAULT_MAX_SIDE}" in " ".join(capsys.readouterr().out.split())

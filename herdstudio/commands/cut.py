@@ -7,14 +7,13 @@ import json
 import math
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from herdstudio.core.errors import ExportError, MaskError
 
 if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
-    from herdstudio.core.imageio import ImageInfo
     from herdstudio.core.segmentation import CutResult
     from herdstudio.core.strokes import Stroke
 
@@ -30,10 +29,18 @@ STROKE_OPTIONS = (
 class _AppendStroke(argparse.Action):
     """Collect every stroke option, of whatever kind, in one list in the order typed."""
 
-    def __init__(self, option_strings, dest, const=None, **kwargs) -> None:
+    def __init__(
+        self, option_strings: list[str], dest: str, const: str | None = None, **kwargs: Any
+    ) -> None:
         super().__init__(option_strings, dest, nargs=None, const=const, **kwargs)
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
         strokes = [*getattr(namespace, self.dest, []), (option_string, self.const, values)]
         setattr(namespace, self.dest, strokes)
 
@@ -45,10 +52,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="cut one animal out of a photo with GrabCut",
         description="Cut the animal inside a rectangle out of a photo (GrabCut on a crop at "
         "a capped working resolution, edges refined at full resolution) and save the mask "
-        "as an 8-bit PNG the size of the photo (255 = animal, 0 = background). Coordinates "
-        "are pixels of the photo as loaded (upright; photos above 64 megapixels are reduced "
-        "on loading, and the command says so). Discs are centred on pixel X,Y (column, row) "
-        "with radius R pixels and are applied in the order given.",
+        "as an 8-bit PNG the size of the photo (255 = animal, 0 = background), so any "
+        "image tool can use it. Coordinates are pixels of the upright photo (EXIF "
+        "orientation applied) at its full size. Discs are centred on pixel X,Y (column, "
+        "row) with radius R pixels and are applied in the order given, a later one "
+        "painting over an earlier one.",
     )
     cut.add_argument("image", type=Path, metavar="IMAGE", help="the photo")
     cut.add_argument(
@@ -76,7 +84,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--max-side",
         type=int,
         default=None,
-        help="longest side of GrabCut's working image (default: the library's, fast)",
+        help="longest side of GrabCut's working image (default 300: under 0.5 s on any "
+        "photo; larger is slower and rarely better)",
     )
     cut.add_argument("--json", action="store_true", help="print JSON instead of a summary")
     cut.set_defaults(func=run_cut)
@@ -114,7 +123,7 @@ def parse_disc(text: str, option: str, label: str) -> Stroke:
 
 def run_cut(args: argparse.Namespace) -> int:
     """``herdstudio cut``: load, cut, save, report."""
-    from herdstudio.core.imageio import load_image_with_info, save_mask
+    from herdstudio.core.imageio import load_image, save_mask
     from herdstudio.core.segmentation import DEFAULT_MAX_SIDE, grabcut
 
     rect = parse_rect(args.rect)
@@ -124,7 +133,7 @@ def run_cut(args: argparse.Namespace) -> int:
     max_side = DEFAULT_MAX_SIDE if args.max_side is None else args.max_side
     if max_side < 16:
         raise MaskError(f"--max-side {max_side}: use 16 or more")
-    image, info = load_image_with_info(args.image)
+    image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
     start = time.perf_counter()
     result = grabcut(image, rect, strokes=strokes, iterations=args.iterations, max_side=max_side)
     seconds = time.perf_counter() - start
@@ -138,19 +147,16 @@ def run_cut(args: argparse.Namespace) -> int:
         save_mask(args.out, mask)
     except OSError as error:
         raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
-    _report(args, image, info, result, seconds)
+    _report(args, image, result, seconds)
     return 0
 
 
-def _report(
-    args: argparse.Namespace, image: np.ndarray, info: ImageInfo, result: CutResult, seconds: float
-) -> None:
+def _report(args: argparse.Namespace, image: np.ndarray, result: CutResult, seconds: float) -> None:
     """Print what was written (one line, or JSON with ``--json``)."""
     height, width = image.shape[:2]
     summary = {
         "image": str(args.image),
         "size": [width, height],
-        "reduced_by": info.factor,
         "out": str(args.out),
         "cropped": bool(args.crop),
         "bbox": list(result.bbox),
@@ -161,11 +167,6 @@ def _report(
         print(json.dumps(summary, indent=2))
         return
     x, y, w, h = result.bbox
-    if info.factor > 1:
-        print(
-            f"note: the photo was reduced {info.factor}x on loading; coordinates are in "
-            f"its {width}x{height} pixels"
-        )
     shape = f"{w}x{h} (the bbox)" if args.crop else f"{width}x{height}"
     print(
         f"{args.out}: {shape} mask, animal at x={x} y={y} w={w} h={h}, "

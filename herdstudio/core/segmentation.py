@@ -379,8 +379,10 @@ def grabcut(
     sample); ``previous`` the last result of the same cut, to refine from (see the module
     docstring); ``max_side`` caps GrabCut's working resolution (a refine keeps the
     previous one). ``progress(done, total)`` is called after every iteration and may raise
-    ``Cancelled``. Raises ``ImageError`` for an unusable photo and ``MaskError`` for an
-    empty, tiny or outside rectangle, or strokes that leave GrabCut nothing to separate.
+    ``Cancelled``. ``rng`` seeds GrabCut's k-means start (default: the same every call).
+    A rectangle partly outside the photo is clipped. Raises ``ImageError`` for an unusable
+    photo and ``MaskError`` for an empty, tiny or outside rectangle, or strokes that leave
+    GrabCut nothing to separate.
     """
     image = _check_image(image)
     if iterations < 1 or max_side < 16:

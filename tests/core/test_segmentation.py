@@ -312,3 +312,38 @@ def test_llama_of_the_grabcut_benchmark(shared_data):
     result = seg.grabcut(image, (x0, y0, x1 - x0, y1 - y0))
     scored = truth != 128
     assert iou(result.full_mask()[scored], (truth > 128)[scored]) > 0.9
+
+
+def scribble_strokes(marks):
+    """A scribble image (1 = fg, 2 = bg) as strokes, one per horizontal run of pixels."""
+    strokes = []
+    for value, label in ((2, "bg"), (1, "fg")):
+        hit = np.pad(marks == value, ((0, 0), (1, 1)))
+        for row in np.flatnonzero(hit.any(axis=1)):
+            edges = np.flatnonzero(np.diff(hit[row].astype(np.int8)))
+            for start, stop in zip(edges[::2], edges[1::2], strict=True):
+                points = [[start + 0.5, row + 0.5], [stop - 0.5, row + 0.5]]
+                strokes.append(seg.Stroke(np.array(points), 0.5, label))
+    return strokes
+
+
+def test_benchmark_scribbles_refine_the_bush(shared_data):
+    from PIL import Image
+
+    from herdstudio.core.imageio import load_image
+
+    folder = shared_data / "grabcut-benchmark"
+    image = load_image(folder / "images" / "bush.jpg")
+    truth = cv2.imread(str(folder / "ground-truth" / "bush.png"), cv2.IMREAD_GRAYSCALE)
+    marks = np.asarray(Image.open(folder / "scribbles-set-2" / "bush-anno.png"))
+    x0, y0, x1, y1 = (int(v) for v in (folder / "bboxes" / "bush.txt").read_text().split())
+    rect = (x0, y0, x1 - x0, y1 - y0)
+    scored = truth != 128
+    proposal = seg.grabcut(image, rect)
+    refined = seg.grabcut(image, rect, strokes=scribble_strokes(marks), previous=proposal)
+    assert refined.state.pixels is proposal.state.pixels
+    before = iou(proposal.full_mask()[scored], (truth > 128)[scored])
+    after = iou(refined.full_mask()[scored], (truth > 128)[scored])
+    assert after > before + 0.03 and after > 0.9
+    full = refined.full_mask()
+    assert full[marks == 1].all() and not full[marks == 2].any()  # sure strokes are obeyed
