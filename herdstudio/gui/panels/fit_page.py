@@ -32,6 +32,7 @@ from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
 from herdstudio.gui.panels.thumbnails import Thumbnails, view_photo
 from herdstudio.gui.session import Session
+from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
 
 WATCHED = ("views", "snapshots", "cycles", "fits", "link")
@@ -127,13 +128,7 @@ class FitPage(QWidget):
 
     def refresh(self) -> None:
         """Rebuild from the project (after open, or when views change)."""
-        current = self.view_id
-        self.view_box.blockSignals(True)
-        self.view_box.clear()
-        for view in self.session.project.views.values():
-            self.view_box.addItem(view.id, view.id)
-        self.view_box.setCurrentIndex(max(self.view_box.findData(current), 0))
-        self.view_box.blockSignals(False)
+        refill_view_box(self.view_box, self.session.project)
         self._refresh_view()
 
     def snapshot_order(self) -> list[str]:

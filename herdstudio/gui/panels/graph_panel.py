@@ -37,6 +37,7 @@ from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
+from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
 
 WATCHED = ("views", "snapshots", "constraints", "distances", "cycles", "parameters")
@@ -151,14 +152,7 @@ class GraphPanel(QWidget):
 
     def refresh(self) -> None:
         """Rebuild everything from the project (after open, or a view was added)."""
-        current = self.view_id
-        self.view_box.blockSignals(True)
-        self.view_box.clear()
-        for view in self.session.project.views.values():
-            self.view_box.addItem(view.id, view.id)
-        index = self.view_box.findData(current)
-        self.view_box.setCurrentIndex(max(index, 0))
-        self.view_box.blockSignals(False)
+        refill_view_box(self.view_box, self.session.project)
         self.view_box.setEnabled(self.view_box.count() > 1)
         self._refresh_view()
 
