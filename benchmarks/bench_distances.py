@@ -25,9 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from herdstudio.core.contours import sample_contour
-from herdstudio.core.imageio import load_mask
-from herdstudio.core.shape_context import _opencv_matrix, distance_matrix
+from herdstudio.core.cut.contours import sample_contour
+from herdstudio.core.order.shape_context import _opencv_matrix, distance_matrix
+from herdstudio.core.project.imageio import load_mask
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "mpeg7-dev"
 POINTS = 100

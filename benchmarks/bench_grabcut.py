@@ -43,9 +43,11 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from herdstudio.core import cut_edges, cut_init, segmentation
-from herdstudio.core.imageio import load_image
-from herdstudio.core.segmentation import Stroke, grabcut, paint_labels
+from herdstudio.core.cut import edges as cut_edges
+from herdstudio.core.cut import initial as cut_init
+from herdstudio.core.cut import segmentation
+from herdstudio.core.cut.segmentation import Stroke, grabcut, paint_labels
+from herdstudio.core.project.imageio import load_image
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
 GRABCUT = DATA / "grabcut-benchmark"

@@ -26,11 +26,11 @@ sys.path.insert(0, str(REPO / "tests"))
 
 from export_synth import synthetic_project  # noqa: E402
 
-from herdstudio.core.export import FORMATS, export_project  # noqa: E402
-from herdstudio.core.imageio import load_image  # noqa: E402
-from herdstudio.core.model import Project  # noqa: E402
-from herdstudio.core.playback import Playback  # noqa: E402
-from herdstudio.core.sprites import build_sprites  # noqa: E402
+from herdstudio.core.animate.playback import Playback  # noqa: E402
+from herdstudio.core.animate.sprites import build_sprites  # noqa: E402
+from herdstudio.core.export.folder import FORMATS, export_project  # noqa: E402
+from herdstudio.core.project.imageio import load_image  # noqa: E402
+from herdstudio.core.project.model import Project  # noqa: E402
 
 
 def best(fn: Callable[[], object], repeat: int) -> float:
@@ -123,7 +123,7 @@ def main() -> int:
         example = REPO / "examples" / "muybridge-gallop"
         if (example / "project.json").is_file():
             from herdstudio.core.pipeline import run_pipeline
-            from herdstudio.core.project_io import load_project
+            from herdstudio.core.project.io import load_project
 
             shutil.copytree(example, work / "gallop")
             gallop = load_project(work / "gallop")

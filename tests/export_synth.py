@@ -14,7 +14,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from herdstudio.core.model import Cycle, Fit, Link, Project, Snapshot, View
+from herdstudio.core.project.model import Cycle, Fit, Link, Project, Snapshot, View
 
 
 def draw_animal(phase: float, size: float) -> tuple[np.ndarray, tuple[float, float]]:

@@ -140,7 +140,7 @@ def test_missing_photo_and_unwritable_output(tmp_path, photo, capsys):
 
 
 def test_help_states_the_library_default(capsys):
-    from herdstudio.core.segmentation import DEFAULT_MAX_SIDE
+    from herdstudio.core.cut.segmentation import DEFAULT_MAX_SIDE
 
     with pytest.raises(SystemExit):
         main(["cut", "--help"])

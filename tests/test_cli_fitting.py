@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from herdstudio.cli import main
-from herdstudio.core.atomic import atomic_save_png
-from herdstudio.core.imageio import save_mask
-from herdstudio.core.kinematics import Placement, PlanarChain
-from herdstudio.core.model import Cycle, Snapshot
-from herdstudio.core.render import render_skeleton
-from herdstudio.core.skeleton import load_template
+from herdstudio.core.pose.kinematics import Placement, PlanarChain
+from herdstudio.core.pose.render import render_skeleton
+from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.project.atomic import atomic_save_png
+from herdstudio.core.project.imageio import save_mask
+from herdstudio.core.project.model import Cycle, Snapshot
 
 
 def _horse_mask(axis="side", phase=0.0, shape=(240, 320)):
@@ -92,7 +92,7 @@ def test_an_empty_mask_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def _two_view_project(tmp_path):
-    from herdstudio.core.project_io import new_project, save_project
+    from herdstudio.core.project.io import new_project, save_project
 
     photos = []
     for name in ("side", "top"):
@@ -116,7 +116,7 @@ def _two_view_project(tmp_path):
 
 
 def test_link_fits_what_is_missing_links_and_saves(tmp_path, capsys):
-    from herdstudio.core.project_io import load_project
+    from herdstudio.core.project.io import load_project
 
     folder = _two_view_project(tmp_path)
     assert main(["link", str(folder), "--json"]) == 0
@@ -130,7 +130,7 @@ def test_link_fits_what_is_missing_links_and_saves(tmp_path, capsys):
 
 
 def test_link_without_two_cycles_is_one_line_and_exit_2(tmp_path, capsys):
-    from herdstudio.core.project_io import load_project, save_project
+    from herdstudio.core.project.io import load_project, save_project
 
     folder = _two_view_project(tmp_path)
     project = load_project(folder)

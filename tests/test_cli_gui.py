@@ -13,8 +13,8 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def make_project(tmp_path: Path) -> Path:
-    from herdstudio.core import project_io
-    from herdstudio.core.model import Snapshot
+    from herdstudio.core.project import io as project_io
+    from herdstudio.core.project.model import Snapshot
 
     photo = tmp_path / "herd.png"
     image = np.full((120, 200, 3), 200, np.uint8)
@@ -28,8 +28,8 @@ def make_project(tmp_path: Path) -> Path:
 
 def make_herd_project(tmp_path: Path, count: int = 3) -> Path:
     """A project with ``count`` cut-out ellipses of different shapes, no results yet."""
-    from herdstudio.core import project_io
-    from herdstudio.core.model import Snapshot
+    from herdstudio.core.project import io as project_io
+    from herdstudio.core.project.model import Snapshot
 
     photo = tmp_path / "herd.png"
     image = np.full((120, 80 * count, 3), 200, np.uint8)
@@ -116,8 +116,8 @@ def test_screenshot_computes_the_fits_without_writing_into_the_project(tmp_path)
 
 
 def test_screenshot_reports_a_failing_step_and_still_renders(tmp_path, monkeypatch, capsys):
-    from herdstudio.core import posing
     from herdstudio.core.errors import FitError
+    from herdstudio.core.pose import posing
 
     def broken_fit(project, snapshot_id, *, progress=None):
         raise FitError(f"snapshot {snapshot_id}: the template does not fit")

@@ -15,9 +15,9 @@ import pytest
 from PIL import Image
 
 from herdstudio.cli import main
-from herdstudio.core.imageio import save_mask
-from herdstudio.core.model import OrderingConstraints, Snapshot
-from herdstudio.core.project_io import new_project, save_project
+from herdstudio.core.project.imageio import save_mask
+from herdstudio.core.project.io import new_project, save_project
+from herdstudio.core.project.model import OrderingConstraints, Snapshot
 
 
 def ellipse(a: int, b: int, size: tuple[int, int] = (90, 130)) -> np.ndarray:

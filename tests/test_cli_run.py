@@ -20,7 +20,7 @@ from export_synth import synthetic_project
 
 from herdstudio.cli import main
 from herdstudio.core.pipeline import run_pipeline
-from herdstudio.core.project_io import load_project, save_project
+from herdstudio.core.project.io import load_project, save_project
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE = REPO / "examples" / "muybridge-gallop"

@@ -21,9 +21,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from herdstudio.core.model import Snapshot
-from herdstudio.core.ordering import compute_cycle, compute_distances
-from herdstudio.core.project_io import new_project, save_project
+from herdstudio.core.order.ordering import compute_cycle, compute_distances
+from herdstudio.core.project.io import new_project, save_project
+from herdstudio.core.project.model import Snapshot
 
 HERE = Path(__file__).resolve().parent
 COCO = HERE.parents[2] / "shared" / "data" / "coco-herds"

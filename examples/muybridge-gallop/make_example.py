@@ -23,11 +23,11 @@ import cv2
 import numpy as np
 from scipy import ndimage as ndi
 
-from herdstudio.core.atomic import atomic_save_png
-from herdstudio.core.imageio import load_image
-from herdstudio.core.model import OrderingConstraints, Snapshot
-from herdstudio.core.ordering import compute_cycle, compute_distances
-from herdstudio.core.project_io import new_project, save_project
+from herdstudio.core.order.ordering import compute_cycle, compute_distances
+from herdstudio.core.project.atomic import atomic_save_png
+from herdstudio.core.project.imageio import load_image
+from herdstudio.core.project.io import new_project, save_project
+from herdstudio.core.project.model import OrderingConstraints, Snapshot
 
 HERE = Path(__file__).resolve().parent
 PLATE = HERE.parents[2] / "shared" / "data" / "muybridge" / "plates" / "horse_gallop_12frames.jpg"

@@ -14,8 +14,8 @@ import numpy as np
 from herdstudio.core.errors import ExportError, MaskError
 
 if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
-    from herdstudio.core.segmentation import CutResult
-    from herdstudio.core.strokes import Stroke
+    from herdstudio.core.cut.segmentation import CutResult
+    from herdstudio.core.cut.strokes import Stroke
 
 STROKE_OPTIONS = (
     ("fg", "fg", "a sure-foreground disc (repeatable)"),
@@ -113,7 +113,7 @@ def parse_rect(text: str) -> tuple[float, float, float, float]:
 
 def parse_disc(text: str, option: str, label: str) -> Stroke:
     """``X,Y,R`` as a one-point ``Stroke`` centred on pixel (X, Y)."""
-    from herdstudio.core.strokes import Stroke
+    from herdstudio.core.cut.strokes import Stroke
 
     x, y, radius = _numbers(text, 3, option, "X,Y,R")
     if radius <= 0:
@@ -123,8 +123,8 @@ def parse_disc(text: str, option: str, label: str) -> Stroke:
 
 def run_cut(args: argparse.Namespace) -> int:
     """``herdstudio cut``: load, cut, save, report."""
-    from herdstudio.core.imageio import load_image, save_mask
-    from herdstudio.core.segmentation import DEFAULT_MAX_SIDE, grabcut
+    from herdstudio.core.cut.segmentation import DEFAULT_MAX_SIDE, grabcut
+    from herdstudio.core.project.imageio import load_image, save_mask
 
     rect = parse_rect(args.rect)
     strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]

@@ -7,9 +7,9 @@ import sys
 import time
 from pathlib import Path
 
-from herdstudio.core.export import FORMATS, ExportResult, export_project, parse_formats
-from herdstudio.core.playback import INBETWEENS, PLAY_MODES
-from herdstudio.core.project_io import load_project
+from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
+from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
+from herdstudio.core.project.io import load_project
 
 FORMAT_HELP = f"formats to write, comma- or space-separated: {', '.join(FORMATS)} (default: all)"
 

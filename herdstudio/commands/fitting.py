@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.core.errors import FitError, LinkError
-from herdstudio.core.model import NAMED_AXES, Project, ViewAxis
+from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -71,10 +71,10 @@ def parse_view(text: str) -> ViewAxis:
 
 def run_fit(args: argparse.Namespace) -> int:
     """``herdstudio fit``: fit, print, and optionally save an overlay."""
-    from herdstudio.core.fitting import DEFAULT_BUDGET, fit_pose
-    from herdstudio.core.imageio import load_mask
-    from herdstudio.core.kinematics import view_axis_vector
-    from herdstudio.core.skeleton import load_template
+    from herdstudio.core.pose.fitting import DEFAULT_BUDGET, fit_pose
+    from herdstudio.core.pose.kinematics import view_axis_vector
+    from herdstudio.core.pose.skeleton import load_template
+    from herdstudio.core.project.imageio import load_mask
 
     axis = parse_view(args.view)
     view_axis_vector(axis)  # a zero vector fails here, before any file is read
@@ -120,9 +120,9 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
     """The mask in gray, the drawn skeleton green where it matches, red where it does not."""
     import cv2
 
-    from herdstudio.core.atomic import atomic_save_png
-    from herdstudio.core.kinematics import skeleton_2d
-    from herdstudio.core.render import render_skeleton
+    from herdstudio.core.pose.kinematics import skeleton_2d
+    from herdstudio.core.pose.render import render_skeleton
+    from herdstudio.core.project.atomic import atomic_save_png
 
     drawn = render_skeleton(template, result.pose, axis, result.placement, mask.shape)
     image = np.zeros((*mask.shape, 3), np.uint8)
@@ -139,8 +139,8 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
 
 def run_link(args: argparse.Namespace) -> int:
     """``herdstudio link``: fit what is missing or stale, link, save."""
-    from herdstudio.core import posing
-    from herdstudio.core.project_io import load_project, save_project
+    from herdstudio.core.pose import posing
+    from herdstudio.core.project.io import load_project, save_project
 
     project = load_project(args.project)
     views = [v for v in project.views if v in project.cycles]
@@ -180,7 +180,7 @@ def run_link(args: argparse.Namespace) -> int:
 
 def _refresh_fits(project: Project, views: list[str]) -> list[str]:
     """Fit every cycle snapshot with no fit or a stale one; hand-corrected fits are kept."""
-    from herdstudio.core import posing
+    from herdstudio.core.pose import posing
 
     fitted = []
     for view in views:

@@ -19,16 +19,16 @@ from pathlib import Path
 
 import numpy as np
 
-from herdstudio.core.atomic import atomic_save_npy
-from herdstudio.core.contours import MaskPiecesWarning
+from herdstudio.core.cut.contours import MaskPiecesWarning
 from herdstudio.core.errors import HerdstudioError, OrderingError
-from herdstudio.core.imageio import load_mask
-from herdstudio.core.model import Parameters, Progress
-from herdstudio.core.motion_path import CYCLES, METHODS, OrderResult, order_cycle
-from herdstudio.core.ordering import compute_cycle
-from herdstudio.core.project_io import PROJECT_FILE, load_project
-from herdstudio.core.shape_context import COSTS, distance_matrix
-from herdstudio.core.shape_context import METHODS as SHAPE_METHODS
+from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
+from herdstudio.core.order.ordering import compute_cycle
+from herdstudio.core.order.shape_context import COSTS, distance_matrix
+from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
+from herdstudio.core.project.atomic import atomic_save_npy
+from herdstudio.core.project.imageio import load_mask
+from herdstudio.core.project.io import PROJECT_FILE, load_project
+from herdstudio.core.project.model import Parameters, Progress
 
 MASK_SUFFIXES = (".png", ".gif")
 DEFAULTS = Parameters()

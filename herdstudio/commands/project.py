@@ -8,9 +8,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from herdstudio.core.errors import HerdstudioError, ProjectFileError
-from herdstudio.core.imageio import image_info
-from herdstudio.core.model import Project
-from herdstudio.core.project_io import load_project, new_project, save_project
+from herdstudio.core.project.imageio import image_info
+from herdstudio.core.project.io import load_project, new_project, save_project
+from herdstudio.core.project.model import Project
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -131,10 +131,10 @@ def summarize(project: Project) -> list[str]:
 
 
 _FINGERPRINTS = {
-    "distances": ("herdstudio.core.ordering", "distances_inputs"),
-    "cycle": ("herdstudio.core.ordering", "cycle_inputs"),
-    "fit": ("herdstudio.core.posing", "fit_inputs"),
-    "link": ("herdstudio.core.posing", "link_inputs"),
+    "distances": ("herdstudio.core.order.ordering", "distances_inputs"),
+    "cycle": ("herdstudio.core.order.ordering", "cycle_inputs"),
+    "fit": ("herdstudio.core.pose.posing", "fit_inputs"),
+    "link": ("herdstudio.core.pose.posing", "link_inputs"),
 }
 
 

@@ -22,10 +22,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from herdstudio.core import ordering, posing
-from herdstudio.core.model import Progress, Project
-from herdstudio.core.project_io import save_project
-from herdstudio.core.sprites import SpriteSet, build_sprites
+from herdstudio.core.animate.sprites import SpriteSet, build_sprites
+from herdstudio.core.order import ordering
+from herdstudio.core.pose import posing
+from herdstudio.core.project.io import save_project
+from herdstudio.core.project.model import Progress, Project
 
 Action = Literal["computed", "reused", "kept", "skipped"]
 Log = Callable[[str], None]

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from herdstudio.core import segmentation as seg
+from herdstudio.core.cut import segmentation as seg
 from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
 from herdstudio.gui.edits import add_snapshot, replace_mask, tight_crop
 from herdstudio.gui.session import Session

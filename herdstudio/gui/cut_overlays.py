@@ -6,7 +6,7 @@ from PySide6.QtCore import QPointF, QRectF, Qt
 from PySide6.QtGui import QColor, QPainterPath, QPen
 from PySide6.QtWidgets import QGraphicsItemGroup, QGraphicsPathItem, QGraphicsRectItem
 
-from herdstudio.core.model import Project
+from herdstudio.core.project.model import Project
 from herdstudio.gui.canvas import ImageCanvas, cosmetic_pen
 from herdstudio.gui.cut_draft import Draft
 from herdstudio.gui.cut_tools import STROKE_KINDS

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.model import NAMED_AXES, ViewAxis
+from herdstudio.core.project.model import NAMED_AXES, ViewAxis
 from herdstudio.gui.imaging import to_qpixmap
 from herdstudio.gui.shortcuts import shortcuts_html
 
@@ -53,7 +53,7 @@ class HelpDialog(QDialog):
 def builtin_template_names() -> list[str]:
     """Names of the built-in skeleton templates (the default one if none can be listed)."""
     try:
-        from herdstudio.core.skeleton import builtin_templates
+        from herdstudio.core.pose.skeleton import builtin_templates
     except ImportError:
         return list(DEFAULT_TEMPLATES)
     try:
@@ -67,9 +67,9 @@ def builtin_template_names() -> list[str]:
 def template_preview(template: str, axis: ViewAxis, size: int = PREVIEW_SIZE) -> np.ndarray | None:
     """The template's rest pose seen along ``axis``, as a gray image; None if unavailable."""
     try:
-        from herdstudio.core.kinematics import Placement, skeleton_2d
-        from herdstudio.core.render import draw_polygons, skeleton_polygons
-        from herdstudio.core.skeleton import load_template
+        from herdstudio.core.pose.kinematics import Placement, skeleton_2d
+        from herdstudio.core.pose.render import draw_polygons, skeleton_polygons
+        from herdstudio.core.pose.skeleton import load_template
     except ImportError:
         return None
     try:

@@ -14,9 +14,9 @@ from typing import Protocol
 
 from PySide6.QtCore import QObject, QSettings, Signal
 
-from herdstudio.core import project_io
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.model import Project, ViewAxis
+from herdstudio.core.project import io as project_io
+from herdstudio.core.project.model import Project, ViewAxis
 from herdstudio.gui.recovery import RecoveryEntry, RecoveryStore
 from herdstudio.gui.session import Session
 from herdstudio.gui.settings import add_recent_project

@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from herdstudio.core.model import Snapshot, ViewAxis
+from herdstudio.core.project.model import Snapshot, ViewAxis
 from herdstudio.gui.session import DELETE, Session
 
 BBox = tuple[int, int, int, int]

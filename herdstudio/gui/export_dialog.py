@@ -31,8 +31,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.export import FORMATS, ExportResult, export_project
-from herdstudio.core.model import Progress
+from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
+from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner

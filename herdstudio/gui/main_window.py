@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.model import ViewAxis
+from herdstudio.core.project.model import ViewAxis
 from herdstudio.gui.dialogs import HelpDialog, ViewsDialog
 from herdstudio.gui.document import Document
 from herdstudio.gui.edits import set_views

@@ -9,10 +9,10 @@ from pathlib import Path
 
 from PySide6.QtWidgets import QApplication
 
-from herdstudio.core import ordering
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.model import Project
+from herdstudio.core.order import ordering
 from herdstudio.core.pipeline import run_pipeline
+from herdstudio.core.project.model import Project
 from herdstudio.gui.main_window import MainWindow
 
 log = logging.getLogger(__name__)

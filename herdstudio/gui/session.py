@@ -13,7 +13,7 @@ from typing import Any
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
-from herdstudio.core.model import Project
+from herdstudio.core.project.model import Project
 
 DICT_FIELDS = ("views", "snapshots", "constraints", "distances", "cycles", "fits")
 VALUE_FIELDS = ("parameters", "link")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from PySide6.QtWidgets import QComboBox
 
-from herdstudio.core.model import Project
+from herdstudio.core.project.model import Project
 
 
 def refill_view_box(box: QComboBox, project: Project) -> None:

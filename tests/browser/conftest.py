@@ -33,7 +33,7 @@ def synthetic_export(tmp_path_factory) -> Path:
     """A two-view synthetic project exported in every format, at 30 fps (fast to watch)."""
     from export_synth import make_link, synthetic_project
 
-    from herdstudio.core.export import export_project
+    from herdstudio.core.export.folder import export_project
 
     folder = tmp_path_factory.mktemp("browser")
     project = synthetic_project(folder / "photos", views=(("side", 6, "half"), ("top", 5, "full")))

@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from herdstudio.core.model import (
+from herdstudio.core.project.io import new_project
+from herdstudio.core.project.model import (
     Cycle,
     Distances,
     Fit,
@@ -25,7 +26,6 @@ from herdstudio.core.model import (
     Snapshot,
     mask_digest,
 )
-from herdstudio.core.project_io import new_project
 
 
 def write_photos(folder: Path) -> list[Path]:

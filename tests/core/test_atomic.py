@@ -10,8 +10,9 @@ import cv2
 import numpy as np
 import pytest
 
-from herdstudio.core import atomic
-from herdstudio.core.atomic import (
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.project import atomic
+from herdstudio.core.project.atomic import (
     TEMP_PREFIX,
     atomic_copy_file,
     atomic_save_npy,
@@ -21,7 +22,6 @@ from herdstudio.core.atomic import (
     atomic_write_text,
     dumps_json,
 )
-from herdstudio.core.errors import HerdstudioError
 
 
 def leftovers(folder):
@@ -145,7 +145,7 @@ def test_copy_file(tmp_path):
 def test_written_files_get_the_usual_mode_not_private(tmp_path):
     import os
 
-    from herdstudio.core.atomic import atomic_write_text
+    from herdstudio.core.project.atomic import atomic_write_text
 
     target = tmp_path / "a.txt"
     atomic_write_text(target, "x")

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from herdstudio.core.contours import (
+from herdstudio.core.cut.contours import (
     MIN_PIXELS,
     MaskPiecesWarning,
     resample_closed,

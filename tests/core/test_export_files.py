@@ -10,10 +10,10 @@ import pytest
 from export_checks import check_previews, check_sheet
 from export_synth import synthetic_project
 
-from herdstudio.core import export as export_module
 from herdstudio.core.errors import Cancelled, ExportError
-from herdstudio.core.export import FORMATS, MANIFEST, export_project, parse_formats
-from herdstudio.core.model import Cycle
+from herdstudio.core.export import folder as export_module
+from herdstudio.core.export.folder import FORMATS, MANIFEST, export_project, parse_formats
+from herdstudio.core.project.model import Cycle
 
 ALL_FILES = {
     "sprites.png",

@@ -9,8 +9,8 @@ import pytest
 from export_synth import make_link, synthetic_project
 from PIL import Image
 
-from herdstudio.core.export import export_project
-from herdstudio.core.export_media import file_stems, godot_string, rounded_durations
+from herdstudio.core.export.folder import export_project
+from herdstudio.core.export.media import file_stems, godot_string, rounded_durations
 
 
 def durations(path) -> list[int]:

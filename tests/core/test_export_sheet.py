@@ -9,10 +9,10 @@ import pytest
 from export_synth import make_link, synthetic_project
 from PIL import Image
 
-from herdstudio.core.export import export_project
-from herdstudio.core.export_sheet import pack_sheet, plan_tag, sheet_json
-from herdstudio.core.playback import Playback, Track
-from herdstudio.core.sprites import build_all_sprites
+from herdstudio.core.animate.playback import Playback, Track
+from herdstudio.core.animate.sprites import build_all_sprites
+from herdstudio.core.export.folder import export_project
+from herdstudio.core.export.sheet import pack_sheet, plan_tag, sheet_json
 
 FRAME_KEYS = {"frame", "rotated", "trimmed", "spriteSourceSize", "sourceSize", "duration"}
 META_KEYS = {"app", "version", "image", "format", "size", "scale", "frameTags"}

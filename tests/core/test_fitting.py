@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import Cancelled, FitError, MaskError
-from herdstudio.core.fitting import fit_pose, measure_iou
-from herdstudio.core.kinematics import Placement, PlanarChain, skeleton_2d
-from herdstudio.core.render import render_skeleton, skeleton_polygons
-from herdstudio.core.skeleton import load_template
+from herdstudio.core.pose.fitting import fit_pose, measure_iou
+from herdstudio.core.pose.kinematics import Placement, PlanarChain, skeleton_2d
+from herdstudio.core.pose.render import render_skeleton, skeleton_polygons
+from herdstudio.core.pose.skeleton import load_template
 
 SPREAD = 20.0  # degrees: a plausible pose turns each joint at most this far from rest
 TOLERANCE = 20.0  # degrees, on the picture-plane direction of what an observable joint turns
@@ -68,7 +68,7 @@ def _observable(template, chain, theta, placement, mask, axis="side"):
     """Joints the mask shows: turning one by TOLERANCE (either way) changes at least
     OBSERVABLE of the mask, and at most HIDDEN of what it moves lies under other bones
     (a leg behind its partner or inside the body can take any pose the mask allows)."""
-    from herdstudio.core.render import draw_polygons
+    from herdstudio.core.pose.render import draw_polygons
 
     polygons, bones = skeleton_polygons(template, skeleton_2d(template, chain.pose(theta), axis))
     placed = placement.apply(polygons)
@@ -124,7 +124,7 @@ def test_default_beats_random_at_equal_budget():
 
 
 def test_default_beats_random_on_a_real_gallop_silhouette(shared_data):
-    from herdstudio.core.imageio import load_mask
+    from herdstudio.core.project.imageio import load_mask
 
     mask = load_mask(shared_data / "muybridge" / "gallop-horse-cutout" / "horse_07.png")
     template = load_template("horse")
@@ -140,7 +140,7 @@ def test_limbs_the_silhouette_does_not_show_stay_at_rest():
     placement = Placement(300, 200, 100)
     polygons, drawn = skeleton_polygons(template, skeleton_2d(template, None, "side"))
     limb = np.array([_under_mirror(template, j) for j in drawn])
-    from herdstudio.core.render import draw_polygons
+    from herdstudio.core.pose.render import draw_polygons
 
     canvas = np.zeros((420, 600), np.uint8)
     draw_polygons(canvas, placement.apply(polygons[~limb]))

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from herdstudio.core import imageio
 from herdstudio.core.errors import ImageError, MaskError
-from herdstudio.core.imageio import (
+from herdstudio.core.project import imageio
+from herdstudio.core.project.imageio import (
     HARD_MAX_PIXELS,
     image_info,
     load_image,

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import FitError
-from herdstudio.core.kinematics import (
+from herdstudio.core.pose.kinematics import (
     Placement,
     PlanarChain,
     initial_placement,
@@ -21,8 +21,8 @@ from herdstudio.core.kinematics import (
     twist_angle,
     view_basis,
 )
-from herdstudio.core.render import render_skeleton
-from herdstudio.core.skeleton import load_template
+from herdstudio.core.pose.render import render_skeleton
+from herdstudio.core.pose.skeleton import load_template
 
 AXES = ["side", "top", "front", (0.3, 0.5, 0.8), (0.0, -1.0, 0.0), (-1.0, 0.2, 0.1)]
 

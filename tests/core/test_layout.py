@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.layout import classical_mds
+from herdstudio.core.order.layout import classical_mds
 
 
 def _pairwise(points: np.ndarray) -> np.ndarray:

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from herdstudio.core import posing
 from herdstudio.core.errors import LinkError
-from herdstudio.core.kinematics import quat_about
-from herdstudio.core.linking import (
+from herdstudio.core.pose import posing
+from herdstudio.core.pose.kinematics import quat_about
+from herdstudio.core.pose.linking import (
     full_cycle,
     link_cycles,
     mirror_half,
@@ -18,7 +18,7 @@ from herdstudio.core.linking import (
     resample_cycle,
     resample_positions,
 )
-from herdstudio.core.model import Cycle, Project, Snapshot, View
+from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
 Z = np.array([0.0, 0.0, 1.0])
 
@@ -136,7 +136,7 @@ def _project(poses_by_view: dict[str, np.ndarray], kinds: dict[str, str]) -> Pro
 
 
 def _fit(sid, pose):
-    from herdstudio.core.model import Fit
+    from herdstudio.core.project.model import Fit
 
     return Fit(sid, "horse", pose, {"tx": 0, "ty": 0, "scale": 1, "flip": 0.0}, 0.9, "in")
 

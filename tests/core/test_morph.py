@@ -6,8 +6,8 @@ import cv2
 import numpy as np
 import pytest
 
+from herdstudio.core.animate.morph import Morph, align_cyclic, cross_dissolve, inbetween
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.morph import Morph, align_cyclic, cross_dissolve, inbetween
 
 
 def disc(cx: float, cy: float, r: float, colour=(200, 40, 40), size=(60, 100)) -> np.ndarray:

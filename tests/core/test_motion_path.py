@@ -10,12 +10,11 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from herdstudio.core import ordering
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.model import OrderingConstraints, Project, Snapshot, View
-from herdstudio.core.motion_path import find_extremes, find_outliers, order_cycle
-from herdstudio.core.path_cost import batch_costs, path_cost, played_cost
-from herdstudio.core.path_search import (
+from herdstudio.core.order import ordering
+from herdstudio.core.order.motion_path import find_extremes, find_outliers, order_cycle
+from herdstudio.core.order.path_cost import batch_costs, path_cost, played_cost
+from herdstudio.core.order.path_search import (
     Problem,
     annealing_xu,
     count_paths,
@@ -25,6 +24,7 @@ from herdstudio.core.path_search import (
     sample_paths,
     xu_evaluations,
 )
+from herdstudio.core.project.model import OrderingConstraints, Project, Snapshot, View
 
 NO_OUTLIERS = 1e9
 
@@ -421,8 +421,8 @@ def forward_share(order: list[int], period: int) -> float:
 
 
 def test_muybridge_gallop_is_recovered_as_a_full_cycle(shared_data):
-    from herdstudio.core.imageio import load_mask
-    from herdstudio.core.shape_context import distance_matrix
+    from herdstudio.core.order.shape_context import distance_matrix
+    from herdstudio.core.project.imageio import load_mask
 
     files = sorted((shared_data / "muybridge" / "gallop-horse-cutout").glob("horse_*.png"))
     shuffle = np.random.default_rng(0).permutation(len(files))
@@ -460,7 +460,7 @@ def coco_masks(shared_data, image_id: int, category: int) -> list[np.ndarray]:
 
 def test_coco_elephants_walking_in_a_line(shared_data):
     """COCO 597 (licence: no derivatives, so only read here): seven elephants in side view."""
-    from herdstudio.core.shape_context import distance_matrix
+    from herdstudio.core.order.shape_context import distance_matrix
 
     masks = coco_masks(shared_data, 597, 22)
     assert len(masks) == 7

@@ -14,7 +14,7 @@ from export_synth import synthetic_project
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import Cancelled, OrderingError
-from herdstudio.core.model import Cycle, Distances, Fit, Link, fingerprint, mask_digest
+from herdstudio.core.project.model import Cycle, Distances, Fit, Link, fingerprint, mask_digest
 
 
 class FakeSteps:

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
+from herdstudio.core.animate.playback import Playback, Sync, Track, mix_weight, sync_from_link
 from herdstudio.core.errors import ExportError
-from herdstudio.core.model import Cycle, Link, Project, View
-from herdstudio.core.playback import Playback, Sync, Track, mix_weight, sync_from_link
+from herdstudio.core.project.model import Cycle, Link, Project, View
 
 HALF = Track("side", ("a", "b", "c", "d"), "half")
 FULL = Track("top", ("p", "q", "r"), "full")

@@ -9,12 +9,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from herdstudio.core import posing
 from herdstudio.core.errors import FitError, TemplateError
-from herdstudio.core.kinematics import Placement
-from herdstudio.core.model import Parameters, Project, Snapshot, View
-from herdstudio.core.render import iou, render_skeleton
-from herdstudio.core.skeleton import load_template, template_to_json
+from herdstudio.core.pose import posing
+from herdstudio.core.pose.kinematics import Placement
+from herdstudio.core.pose.render import iou, render_skeleton
+from herdstudio.core.pose.skeleton import load_template, template_to_json
+from herdstudio.core.project.model import Parameters, Project, Snapshot, View
 
 BBOX = (500, 300, 360, 240)
 

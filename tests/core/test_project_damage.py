@@ -19,7 +19,7 @@ from herdstudio.core.errors import (
     ProjectReferenceError,
     ProjectVersionError,
 )
-from herdstudio.core.project_io import load_project, save_project
+from herdstudio.core.project.io import load_project, save_project
 
 
 @pytest.fixture(scope="module")

@@ -17,8 +17,8 @@ from herdstudio.core.errors import (
     ProjectFormatError,
     ProjectReferenceError,
 )
-from herdstudio.core.model import Distances, Parameters, Snapshot
-from herdstudio.core.project_io import load_project, new_project, save_project
+from herdstudio.core.project.io import load_project, new_project, save_project
+from herdstudio.core.project.model import Distances, Parameters, Snapshot
 
 
 @pytest.fixture

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import MaskError
-from herdstudio.core.kinematics import Placement, bone_ellipses, skeleton_2d
-from herdstudio.core.render import WorkingCanvas, ellipse_polygons, iou, render_skeleton
-from herdstudio.core.skeleton import load_template, template_from_json
+from herdstudio.core.pose.kinematics import Placement, bone_ellipses, skeleton_2d
+from herdstudio.core.pose.render import WorkingCanvas, ellipse_polygons, iou, render_skeleton
+from herdstudio.core.pose.skeleton import load_template, template_from_json
 
 STICK = template_from_json(
     {

@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 from project_samples import project_state, sample_project, write_photos
 
-from herdstudio.core.atomic import TEMP_PREFIX
-from herdstudio.core.project_io import load_project, save_project
+from herdstudio.core.project.atomic import TEMP_PREFIX
+from herdstudio.core.project.io import load_project, save_project
 
 SNAPSHOTS = 8
 KILLS = 40
@@ -30,7 +30,7 @@ FORKER = textwrap.dedent(
     sys.path.insert(0, sys.argv[1])
     from pathlib import Path
     from project_samples import sample_project
-    from herdstudio.core.project_io import save_project
+    from herdstudio.core.project.io import save_project
 
     photos, folder, n = [Path(p) for p in sys.argv[2:4]], Path(sys.argv[4]), int(sys.argv[5])
     save_project(sample_project(photos, snapshots=n), Path(sys.argv[6]))  # warm up imports

@@ -6,9 +6,9 @@ import cv2
 import numpy as np
 import pytest
 
-from herdstudio.core import segmentation as seg
+from herdstudio.core.cut import segmentation as seg
+from herdstudio.core.cut.cleanup import crop_to_mask, drop_small_pieces, fill_small_holes
 from herdstudio.core.errors import Cancelled, ImageError, MaskError
-from herdstudio.core.mask_cleanup import crop_to_mask, drop_small_pieces, fill_small_holes
 
 
 def animal_photo(rng, size=(160, 120), scale=1):
@@ -303,7 +303,7 @@ def test_mask_to_bbox_and_crop():
 
 
 def test_llama_of_the_grabcut_benchmark(shared_data):
-    from herdstudio.core.imageio import load_image
+    from herdstudio.core.project.imageio import load_image
 
     folder = shared_data / "grabcut-benchmark"
     image = load_image(folder / "images" / "llama.jpg")
@@ -330,7 +330,7 @@ def scribble_strokes(marks):
 def test_benchmark_scribbles_refine_the_bush(shared_data):
     from PIL import Image
 
-    from herdstudio.core.imageio import load_image
+    from herdstudio.core.project.imageio import load_image
 
     folder = shared_data / "grabcut-benchmark"
     image = load_image(folder / "images" / "bush.jpg")

@@ -9,10 +9,10 @@ import cv2
 import numpy as np
 import pytest
 
-from herdstudio.core import shape_context as sc
-from herdstudio.core.contours import sample_contour
+from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.errors import Cancelled, MaskError, OrderingError
-from herdstudio.core.imageio import load_mask
+from herdstudio.core.order import shape_context as sc
+from herdstudio.core.project.imageio import load_mask
 
 
 def ellipse(a: float, b: float, angle: float = 0.0, size: int = 120) -> np.ndarray:

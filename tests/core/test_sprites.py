@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 from export_synth import draw_animal, synthetic_project
 
-from herdstudio.core.errors import ExportError
-from herdstudio.core.model import Cycle, Fit, Parameters, Project, Snapshot, View
-from herdstudio.core.sprites import (
+from herdstudio.core.animate.sprites import (
     Sprite,
     build_sprites,
     feather_alpha,
@@ -18,6 +16,8 @@ from herdstudio.core.sprites import (
     match_cycle_colors,
     sprites_inputs,
 )
+from herdstudio.core.errors import ExportError
+from herdstudio.core.project.model import Cycle, Fit, Parameters, Project, Snapshot, View
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> float:
@@ -174,8 +174,8 @@ def test_a_bbox_partly_outside_the_photo_is_padded():
 
 def test_a_flipped_fit_lands_on_the_same_anchor_to_the_pixel():
     """The same animal twice, once mirrored in the photo (flipped), fitted via posing."""
-    from herdstudio.core.kinematics import Placement
-    from herdstudio.core.posing import photo_placement
+    from herdstudio.core.pose.kinematics import Placement
+    from herdstudio.core.pose.posing import photo_placement
 
     mask, (cx, cy) = draw_animal(0.3, 24)
     h, w = mask.shape

@@ -9,7 +9,7 @@ from PIL import Image
 from PySide6.QtCore import QPointF, Qt
 from PySide6.QtTest import QTest
 
-from herdstudio.core.model import Project, View
+from herdstudio.core.project.model import Project, View
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "examples" / "muybridge-gallop"

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from herdstudio.core.model import Cycle, Project, Snapshot, View
+from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
 CELL = 80
 
@@ -83,10 +83,10 @@ def two_view_project(folder: Path, n_side: int = 6, n_top: int = 4) -> Project:
 
 def horse_project(folder: Path, n: int = 2, seed: int = 7) -> Project:
     """Side-view snapshots of the horse template drawn in a few random poses."""
-    from herdstudio.core.fitting import angles_pose
-    from herdstudio.core.kinematics import Placement
-    from herdstudio.core.render import render_skeleton
-    from herdstudio.core.skeleton import load_template
+    from herdstudio.core.pose.fitting import angles_pose
+    from herdstudio.core.pose.kinematics import Placement
+    from herdstudio.core.pose.render import render_skeleton
+    from herdstudio.core.pose.skeleton import load_template
 
     rng = np.random.default_rng(seed)
     template = load_template("horse")

@@ -7,7 +7,7 @@ from PySide6.QtCore import Qt, QTimer
 from PySide6.QtTest import QTest
 from shell_helpers import animal_rect, click, drag, herd_photo, line, one_view_project, write_photo
 
-from herdstudio.core import segmentation as seg
+from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.errors import Cancelled
 from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.session import Session

@@ -3,7 +3,7 @@ import json
 from PySide6.QtCore import Qt
 from synthetic_projects import ellipse_project, true_phase
 
-from herdstudio.core.model import Cycle
+from herdstudio.core.project.model import Cycle
 from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner

@@ -3,7 +3,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 from synthetic_projects import ellipse_project
 
-from herdstudio.core import ordering
+from herdstudio.core.order import ordering
 from herdstudio.gui.panels.graph_panel import GraphPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -124,7 +124,7 @@ def test_parameters_are_undoable_edits_and_mark_the_cycle_stale(qtbot, ordered):
 def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
     from pathlib import Path
 
-    from herdstudio.core.project_io import load_project
+    from herdstudio.core.project.io import load_project
 
     folder = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
     if not (folder / "project.json").is_file():

@@ -8,7 +8,7 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 from shell_helpers import EXAMPLE, animal_rect, write_photo
 
-from herdstudio.core.model import Snapshot
+from herdstudio.core.project.model import Snapshot
 from herdstudio.gui import dialogs
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.recovery import RecoveryStore

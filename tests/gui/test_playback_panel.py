@@ -105,8 +105,8 @@ def test_dissolve_inbetweens_blend_toward_the_next_frame(qtbot, panel):
 def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
     from synthetic_projects import horse_project
 
-    from herdstudio.core import posing
-    from herdstudio.core.model import Cycle
+    from herdstudio.core.pose import posing
+    from herdstudio.core.project.model import Cycle
 
     project = horse_project(tmp_path / "horse", 2)
     for sid in project.snapshots:

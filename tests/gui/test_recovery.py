@@ -10,8 +10,8 @@ import pytest
 from PySide6.QtCore import QSettings
 from shell_helpers import REPO, one_view_project, write_photo
 
-from herdstudio.core import project_io
-from herdstudio.core.model import Snapshot
+from herdstudio.core.project import io as project_io
+from herdstudio.core.project.model import Snapshot
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.recovery import RecoveryStore
 
@@ -77,7 +77,7 @@ def test_recovery_from_a_killed_app_is_offered_and_restores_the_edits(
         import os, signal
         import numpy as np
         from PySide6.QtWidgets import QApplication
-        from herdstudio.core.model import Snapshot
+        from herdstudio.core.project.model import Snapshot
         from herdstudio.gui.main_window import MainWindow
 
         app = QApplication([])

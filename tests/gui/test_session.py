@@ -1,6 +1,6 @@
 import numpy as np
 
-from herdstudio.core.model import Project, Snapshot, View
+from herdstudio.core.project.model import Project, Snapshot, View
 from herdstudio.gui.session import DELETE, Session
 
 

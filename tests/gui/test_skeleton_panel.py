@@ -2,8 +2,8 @@ import pytest
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
-from herdstudio.core.model import Project
-from herdstudio.core.skeleton import load_template, template_to_json
+from herdstudio.core.pose.skeleton import load_template, template_to_json
+from herdstudio.core.project.model import Project
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.panels.template_edits import set_offset
 from herdstudio.gui.session import Session
@@ -169,8 +169,8 @@ def test_fit_all_fits_every_snapshot_in_one_step(qtbot, tmp_path):
 def test_link_views_plots_the_cost_of_every_shift(qtbot, tmp_path):
     from synthetic_projects import horse_project
 
-    from herdstudio.core.fitting import angles_pose
-    from herdstudio.core.model import Cycle, Fit, Snapshot, View
+    from herdstudio.core.pose.fitting import angles_pose
+    from herdstudio.core.project.model import Cycle, Fit, Snapshot, View
     from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
     from herdstudio.gui.workers import JobRunner
 

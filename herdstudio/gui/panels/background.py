@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from herdstudio.core.model import Progress, Project
+from herdstudio.core.project.model import Progress, Project
 
 
 def detached(project: Project) -> Project:

@@ -26,8 +26,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core import segmentation as seg
-from herdstudio.core.imageio import load_image
+from herdstudio.core.cut import segmentation as seg
+from herdstudio.core.project.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays

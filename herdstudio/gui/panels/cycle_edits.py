@@ -17,8 +17,8 @@ from collections.abc import Callable
 
 from PySide6.QtCore import QObject, Signal
 
-from herdstudio.core import ordering
-from herdstudio.core.model import (
+from herdstudio.core.order import ordering
+from herdstudio.core.project.model import (
     Cycle,
     Distances,
     OrderingConstraints,

@@ -22,10 +22,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core import posing
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.kinematics import Placement, Pose
-from herdstudio.core.model import Fit, Progress
+from herdstudio.core.pose import posing
+from herdstudio.core.pose.kinematics import Placement, Pose
+from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached, stage
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint

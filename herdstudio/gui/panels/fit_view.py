@@ -22,9 +22,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.kinematics import Placement, PlanarChain, Pose
-from herdstudio.core.render import skeleton_polygons
-from herdstudio.core.skeleton import Template
+from herdstudio.core.pose.kinematics import Placement, PlanarChain, Pose
+from herdstudio.core.pose.render import skeleton_polygons
+from herdstudio.core.pose.skeleton import Template
 from herdstudio.gui.canvas import ImageCanvas, cosmetic_pen
 from herdstudio.gui.imaging import mask_overlay
 

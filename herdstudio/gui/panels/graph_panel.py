@@ -28,9 +28,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core import ordering
-from herdstudio.core.layout import classical_mds
-from herdstudio.core.model import Cycle, Distances, OrderingConstraints, Project
+from herdstudio.core.order import ordering
+from herdstudio.core.order.layout import classical_mds
+from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView

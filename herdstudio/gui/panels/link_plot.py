@@ -11,7 +11,7 @@ import pyqtgraph as pg
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QWidget
 
-from herdstudio.core.model import Link
+from herdstudio.core.project.model import Link
 
 BAR_COLOR = QColor(90, 150, 230)
 CHOSEN_COLOR = QColor(236, 152, 28)

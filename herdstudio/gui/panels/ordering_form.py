@@ -11,7 +11,7 @@ import dataclasses
 
 from PySide6.QtWidgets import QComboBox, QDoubleSpinBox, QFormLayout, QSpinBox, QWidget
 
-from herdstudio.core.model import Parameters
+from herdstudio.core.project.model import Parameters
 from herdstudio.gui.session import Session
 
 CYCLE_CHOICES = (("auto", "Auto"), ("half", "Half (back and forth)"), ("full", "Full (loop)"))

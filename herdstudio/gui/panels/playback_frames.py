@@ -14,10 +14,10 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from PySide6.QtGui import QImage
 
-from herdstudio.core.model import Progress
-from herdstudio.core.morph import Morph, cross_dissolve
-from herdstudio.core.playback import Playback, ViewFrame
-from herdstudio.core.sprites import SpriteSet
+from herdstudio.core.animate.morph import Morph, cross_dissolve
+from herdstudio.core.animate.playback import Playback, ViewFrame
+from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.project.model import Progress
 from herdstudio.gui.imaging import to_qimage
 
 MORPH_STEPS = 4

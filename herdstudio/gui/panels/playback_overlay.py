@@ -13,12 +13,12 @@ import numpy as np
 from PySide6.QtCore import QPointF
 from PySide6.QtGui import QPolygonF
 
+from herdstudio.core.animate.sprites import SpriteSet
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.kinematics import Placement, skeleton_2d
-from herdstudio.core.model import Project
-from herdstudio.core.posing import view_template
-from herdstudio.core.render import skeleton_polygons
-from herdstudio.core.sprites import SpriteSet
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
+from herdstudio.core.pose.posing import view_template
+from herdstudio.core.pose.render import skeleton_polygons
+from herdstudio.core.project.model import Project
 
 
 def canvas_placement(project: Project, sprites: SpriteSet, snapshot_id: str) -> Placement | None:

@@ -20,10 +20,10 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from herdstudio.core.animate.playback import FrameRef, Playback
+from herdstudio.core.animate.sprites import SpriteSet, build_sprites, sprites_inputs
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.model import Progress
-from herdstudio.core.playback import FrameRef, Playback
-from herdstudio.core.sprites import SpriteSet, build_sprites, sprites_inputs
+from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.playback_controls import SCRUB_STEPS, PlaybackControls

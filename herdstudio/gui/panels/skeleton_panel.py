@@ -14,8 +14,8 @@ from pathlib import Path
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QTabWidget, QVBoxLayout, QWidget
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.posing import view_template
-from herdstudio.core.skeleton import builtin_templates, load_template, template_to_json
+from herdstudio.core.pose.posing import view_template
+from herdstudio.core.pose.skeleton import builtin_templates, load_template, template_to_json
 from herdstudio.gui.panels.fit_page import FitPage
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.session import Session

@@ -29,10 +29,10 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import TemplateError
-from herdstudio.core.kinematics import forward_kinematics, view_basis
-from herdstudio.core.model import ViewAxis
-from herdstudio.core.render import skeleton_polygons
-from herdstudio.core.skeleton import Template
+from herdstudio.core.pose.kinematics import forward_kinematics, view_basis
+from herdstudio.core.pose.render import skeleton_polygons
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.project.model import ViewAxis
 from herdstudio.gui.panels.template_edits import set_offset
 
 SCALE = 100.0

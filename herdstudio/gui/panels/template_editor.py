@@ -28,10 +28,15 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.atomic import atomic_write_json
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.model import NAMED_AXES
-from herdstudio.core.skeleton import Template, builtin_templates, load_template, template_to_json
+from herdstudio.core.pose.skeleton import (
+    Template,
+    builtin_templates,
+    load_template,
+    template_to_json,
+)
+from herdstudio.core.project.atomic import atomic_write_json
+from herdstudio.core.project.model import NAMED_AXES
 from herdstudio.gui.panels import template_edits as edits
 from herdstudio.gui.panels.template_canvas import TemplateCanvas
 from herdstudio.gui.panels.template_form import JointForm

@@ -14,7 +14,7 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from herdstudio.core.errors import TemplateError
-from herdstudio.core.skeleton import Joint, Template, template_from_json, template_to_json
+from herdstudio.core.pose.skeleton import Joint, Template, template_from_json, template_to_json
 
 Vector = tuple[float, float, float]
 

@@ -20,7 +20,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.skeleton import LIMIT_VIEWS, Joint, Template
+from herdstudio.core.pose.skeleton import LIMIT_VIEWS, Joint, Template
 
 NO_MIRROR = "(none)"
 

@@ -16,7 +16,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QPixmap
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.model import Project, Snapshot
+from herdstudio.core.project.model import Project, Snapshot
 from herdstudio.gui.imaging import cutout_rgba, to_qpixmap
 
 log = logging.getLogger(__name__)
@@ -27,7 +27,7 @@ SILHOUETTE_RGB = (70, 90, 120)
 
 @functools.lru_cache(maxsize=2)
 def _photo(path: str, mtime_ns: int) -> np.ndarray | None:
-    from herdstudio.core.imageio import load_image
+    from herdstudio.core.project.imageio import load_image
 
     try:
         return load_image(path)

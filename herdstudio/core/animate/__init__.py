@@ -1,0 +1,30 @@
+"""From fitted snapshots to a playable animation: sprites, playback timing, morphs and in-betweens.
+
+Public functions, by module:
+
+- ``inbetweens.with_inbetweens``: Sprite sets with ``count`` in-betweens per step, and the matching
+  playback.
+- ``morph.cross_dissolve``: ``(1 - t) * a + t * b`` on premultiplied RGBA; ``t`` in [0, 1].
+- ``morph.align_cyclic``: ``points_b`` rolled so that point i matches point i of ``points_a`` best.
+- ``morph.inbetween``: One in-between of two sprites by ``"dissolve"`` or ``"morph"`` (set up each
+  call;
+- ``playback.mix_weight``: Weight of the second view: 0 near the first axis, 1 near the second,
+  smoothstep between.
+- ``playback.axis_vector``: Unit animal-to-camera direction of a named or custom axis
+  (``kinematics``' convention).
+- ``playback.sync_from_link``: Per-view ``Sync`` from a link between two views (others start at 0).
+- ``playback.replace_sync``: A copy of ``playback`` with one view's sync changed (e.g. a manual
+  phase nudge).
+- ``sprites.view_order``: The frames of a view: its cycle's order and kind, else its snapshots in
+  project order.
+- ``sprites.sprites_inputs``: The fingerprint of what ``build_sprites`` would build for this view.
+- ``sprites.build_sprites``: The sprites of one view in cycle order (see the module docstring).
+- ``sprites.ground_anchor``: The ground contact of a mask: its column centroid at the bottom edge
+  of the mask.
+- ``sprites.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``
+  pixels inside the edge.
+- ``sprites.match_cycle_colors``: Shift each sprite's colour (CIELAB mean, lightness spread) toward
+  the cycle's mean.
+- ``sprites.build_all_sprites``: ``build_sprites`` for every view that has frames, keyed by view
+  id.
+"""

@@ -1,0 +1,436 @@
+"""Sprites: each snapshot's cut-out on one canvas per view, aligned along the cycle.
+
+A sprite is the RGBA cut-out of the source photo with the snapshot's mask as alpha.
+All sprites of a view share one canvas size and one anchor (pivot) point, and every
+animal is scaled so that it has the cycle's median size: played in turn, the frames do
+not jitter or breathe even though they come from different individuals at different
+depths (Xu et al.'s pose consistency).
+
+Anchor: the fitted skeleton's root (``project.fits[...].placement``, photo pixels) when
+every frame has a fit, otherwise the ground line: the bottom of the mask, at the mask's
+column centroid. Size: the fit's ``scale`` when every frame has a fit, otherwise the
+square root of the mask area. A view whose photo file is missing still gets sprites:
+flat-coloured silhouettes from the masks (``SpriteSet.source == "silhouette"``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import cv2
+import numpy as np
+
+from herdstudio.core.errors import ExportError
+from herdstudio.core.project.model import (
+    CycleKind,
+    Fit,
+    Progress,
+    Project,
+    Snapshot,
+    fingerprint,
+    mask_digest,
+)
+
+AnchorMode = Literal["auto", "fit", "ground"]
+SILHOUETTE_RGB = (48, 44, 40)
+"""Colour of silhouette sprites (a view without its photo)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Sprite:
+    """One frame: ``rgba`` is uint8 (H, W, 4) on the view's common canvas.
+
+    An in-between made by ``morph`` has ``between = (from_id, to_id, t)`` and a
+    ``snapshot_id`` that names no snapshot.
+    """
+
+    snapshot_id: str
+    rgba: np.ndarray
+    between: tuple[str, str, float] | None = None
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SpriteSet:
+    """The sprites of one view, in cycle order, on one canvas with one anchor.
+
+    ``anchor_xy`` is the pivot in canvas pixels from the canvas' top-left corner (where
+    the root or the feet are in every frame); ``scale`` is canvas pixels per photo pixel
+    for an animal of median size;
+    ``anchor_source`` is ``"fit"`` or ``"ground"``; ``source`` is ``"photo"`` or
+    ``"silhouette"``; ``inputs`` fingerprints what the set was built from.
+    """
+
+    view: str
+    kind: CycleKind
+    sprites: tuple[Sprite, ...]
+    anchor_xy: tuple[float, float]
+    scale: float
+    anchor_source: str
+    source: str
+    inputs: str
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """Canvas (width, height) in pixels."""
+        height, width = self.sprites[0].rgba.shape[:2]
+        return width, height
+
+    @property
+    def snapshot_ids(self) -> tuple[str, ...]:
+        return tuple(sprite.snapshot_id for sprite in self.sprites)
+
+
+@dataclass(frozen=True, slots=True)
+class _Cut:
+    """A snapshot's cut-out before placement, in its own (oriented) crop pixels.
+
+    Points are in edge coordinates (pixel (i, j) covers [i, i+1] x [j, j+1]), in which
+    mirroring is ``x -> width - x`` and resizing is a plain scale.
+    """
+
+    rgb: np.ndarray  # uint8 (h, w, 3)
+    alpha: np.ndarray  # float32 (h, w) in [0, 1]
+    anchor_xy: tuple[float, float]
+    box: tuple[float, float, float, float]  # tight mask extent x0, y0, x1, y1 in crop pixels
+    size: float
+
+
+def view_order(project: Project, view_id: str) -> tuple[tuple[str, ...], CycleKind]:
+    """The frames of a view: its cycle's order and kind, else its snapshots in project order."""
+    cycle = project.cycles.get(view_id)
+    if cycle is not None and cycle.order:
+        return tuple(cycle.order), cycle.kind
+    ids = tuple(s.id for s in project.snapshots_of(view_id, include_excluded=False))
+    return ids, "full"
+
+
+def sprites_inputs(
+    project: Project,
+    view_id: str,
+    *,
+    feather: float | None = None,
+    match_colors: bool | None = None,
+    normalize_scale: bool = True,
+    max_side: int | None = 1024,
+    anchor: AnchorMode = "auto",
+) -> str:
+    """The fingerprint of what ``build_sprites`` would build for this view."""
+    params = project.parameters
+    order, kind = view_order(project, view_id)
+    photo = project.image_path(view_id)
+    stat = photo.stat() if photo.is_file() else None
+    snaps = [project.snapshots[sid] for sid in order if sid in project.snapshots]
+    return fingerprint(
+        "sprites",
+        view_id,
+        list(order),
+        kind,
+        str(photo),
+        stat and [stat.st_size, stat.st_mtime_ns],
+        [[s.id, mask_digest(s.mask), list(s.bbox), s.flipped] for s in snaps],
+        [_fit_key(project.fits.get(s.id)) for s in snaps],
+        params.feather if feather is None else feather,
+        params.match_colors if match_colors is None else match_colors,
+        normalize_scale,
+        max_side,
+        anchor,
+    )
+
+
+def _fit_key(fit: Fit | None) -> object:
+    return None if fit is None else dict(fit.placement)
+
+
+def build_sprites(
+    project: Project,
+    view_id: str,
+    *,
+    photo: np.ndarray | None = None,
+    feather: float | None = None,
+    match_colors: bool | None = None,
+    normalize_scale: bool = True,
+    max_side: int | None = 1024,
+    anchor: AnchorMode = "auto",
+    progress: Progress | None = None,
+) -> SpriteSet:
+    """The sprites of one view in cycle order (see the module docstring).
+
+    ``photo`` overrides loading the view's image; ``feather`` (output pixels) and
+    ``match_colors`` default to the project parameters; ``max_side`` caps the canvas
+    (larger animals are scaled down, never up). Raises ``ExportError`` for a view
+    without frames and ``ImageError`` for a photo that exists but cannot be read.
+    """
+    if view_id not in project.views:
+        raise ExportError(f"no view {view_id!r} in the project")
+    params = project.parameters
+    feather = params.feather if feather is None else float(feather)
+    match_colors = params.match_colors if match_colors is None else bool(match_colors)
+    inputs = sprites_inputs(
+        project,
+        view_id,
+        feather=feather,
+        match_colors=match_colors,
+        normalize_scale=normalize_scale,
+        max_side=max_side,
+        anchor=anchor,
+    )
+    snapshots, kind = _frames(project, view_id)
+    if photo is None:
+        photo = _load_photo(project.image_path(view_id))
+    fits = _anchor_fits(project, view_id, snapshots, anchor)
+    use_fit = fits is not None
+    margin = int(np.ceil(2 * feather)) + 2
+    cuts = [
+        _cut(photo, snap, fits[i] if fits is not None else None, margin)
+        for i, snap in enumerate(snapshots)
+    ]
+    scales = _scales(cuts, normalize_scale)
+    base, canvas, anchor_xy = _layout(cuts, scales, pad=margin, max_side=max_side)
+    sprites = []
+    for i, (snap, cut) in enumerate(zip(snapshots, cuts, strict=True)):
+        rgba = _place(cut, base * scales[i], anchor_xy, canvas, feather)
+        sprites.append(Sprite(snap.id, rgba))
+        if progress is not None:
+            progress(i + 1, len(cuts))
+    if match_colors and photo is not None:
+        sprites = match_cycle_colors(sprites)
+    return SpriteSet(
+        view=view_id,
+        kind=kind,
+        sprites=tuple(sprites),
+        anchor_xy=anchor_xy,
+        scale=base,
+        anchor_source="fit" if use_fit else "ground",
+        source="photo" if photo is not None else "silhouette",
+        inputs=inputs,
+    )
+
+
+def _frames(project: Project, view_id: str) -> tuple[list[Snapshot], CycleKind]:
+    """The view's snapshots in cycle order and the cycle kind (ExportError if none)."""
+    order, kind = view_order(project, view_id)
+    missing = [sid for sid in order if sid not in project.snapshots]
+    if missing:
+        raise ExportError(f"view {view_id!r}: the cycle names unknown snapshots {missing}")
+    if not order:
+        raise ExportError(f"view {view_id!r} has no snapshots to make sprites from")
+    return [project.snapshots[sid] for sid in order], kind
+
+
+def _anchor_fits(
+    project: Project, view_id: str, snapshots: Sequence[Snapshot], anchor: AnchorMode
+) -> list[Fit] | None:
+    """The fits to anchor on (``"auto"``: when every frame has one), or None (ground line)."""
+    fits = [project.fits.get(s.id) for s in snapshots]
+    complete = all(f is not None for f in fits)
+    if anchor == "fit" and not complete:
+        raise ExportError(f"view {view_id!r}: anchor='fit' needs a fit for every frame")
+    return fits if complete and anchor in ("auto", "fit") else None  # type: ignore[return-value]
+
+
+def _load_photo(path: Path) -> np.ndarray | None:
+    """The view's photo, or None when the file is not there (silhouette sprites)."""
+    if not path.is_file():
+        return None
+    from herdstudio.core.project.imageio import load_image
+
+    return load_image(path)
+
+
+def ground_anchor(mask: np.ndarray) -> tuple[float, float]:
+    """The ground contact of a mask: its column centroid at the bottom edge of the mask.
+
+    In pixels from the mask's top-left corner (the bottom edge of the lowest row).
+    """
+    rows, cols = np.nonzero(mask)
+    if rows.size == 0:
+        h, w = mask.shape
+        return w / 2.0, float(h)
+    return float(cols.mean()) + 0.5, float(rows.max()) + 1.0
+
+
+def _cut(photo: np.ndarray | None, snap: Snapshot, fit: Fit | None, margin: int) -> _Cut:
+    """Crop the photo around the snapshot with a margin; mask as alpha; mirror if flipped."""
+    x, y, w, h = snap.bbox
+    mask = np.pad(snap.mask, margin).astype(np.float32)
+    if photo is None:
+        rgb = np.empty(mask.shape + (3,), np.uint8)
+        rgb[:] = SILHOUETTE_RGB
+    else:
+        rgb, photo_alpha = _crop(photo, x - margin, y - margin, w + 2 * margin, h + 2 * margin)
+        if photo_alpha is not None:
+            mask *= photo_alpha
+    if fit is not None:  # placements are in pixel-centre photo coordinates
+        ax, ay = (
+            float(fit.placement["tx"]) + 0.5 - (x - margin),
+            float(fit.placement["ty"]) + 0.5 - (y - margin),
+        )
+        size = float(fit.placement.get("scale", 0.0)) or float(np.sqrt(snap.mask.sum()))
+    else:
+        ax, ay = ground_anchor(snap.mask)
+        ax, ay = ax + margin, ay + margin
+        size = float(np.sqrt(max(int(snap.mask.sum()), 1)))
+    rows, cols = np.nonzero(snap.mask)
+    if rows.size == 0:
+        box = (margin, margin, margin + w, margin + h)
+    else:
+        box = (
+            cols.min() + margin,
+            rows.min() + margin,
+            cols.max() + 1 + margin,
+            rows.max() + 1 + margin,
+        )
+    width = mask.shape[1]
+    if snap.flipped:
+        rgb, mask = rgb[:, ::-1], mask[:, ::-1]
+        ax = width - ax
+        box = (width - box[2], box[1], width - box[0], box[3])
+    return _Cut(
+        np.ascontiguousarray(rgb),
+        np.ascontiguousarray(mask),
+        (ax, ay),
+        tuple(float(v) for v in box),
+        size,
+    )
+
+
+def _crop(
+    photo: np.ndarray, x: int, y: int, w: int, h: int
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The (h, w) window of the photo at (x, y), edge pixels repeated outside the photo."""
+    height, width = photo.shape[:2]
+    pad = ((max(0, -y), max(0, y + h - height)), (max(0, -x), max(0, x + w - width)), (0, 0))
+    x0, y0 = max(0, x), max(0, y)
+    window = photo[y0 : min(height, y + h), x0 : min(width, x + w)]
+    if window.size == 0:
+        raise ExportError(f"a snapshot's bbox {(x, y, w, h)} lies outside its photo")
+    window = np.pad(window, pad, mode="edge")
+    alpha = window[..., 3].astype(np.float32) / 255.0 if window.shape[2] == 4 else None
+    return np.ascontiguousarray(window[..., :3]), alpha
+
+
+def _scales(cuts: Sequence[_Cut], normalize: bool) -> np.ndarray:
+    """Per-frame factors bringing each animal to the cycle's median size."""
+    sizes = np.array([cut.size for cut in cuts], dtype=np.float64)
+    if not normalize or np.any(sizes <= 0):
+        return np.ones(len(cuts))
+    return float(np.median(sizes)) / sizes
+
+
+def _layout(
+    cuts: Sequence[_Cut], scales: np.ndarray, *, pad: int, max_side: int | None
+) -> tuple[float, tuple[int, int], tuple[float, float]]:
+    """Overall scale, canvas (w, h) and common anchor so every scaled frame fits."""
+    left = max((c.anchor_xy[0] - c.box[0]) * s for c, s in zip(cuts, scales, strict=True))
+    right = max((c.box[2] - c.anchor_xy[0]) * s for c, s in zip(cuts, scales, strict=True))
+    top = max((c.anchor_xy[1] - c.box[1]) * s for c, s in zip(cuts, scales, strict=True))
+    bottom = max((c.box[3] - c.anchor_xy[1]) * s for c, s in zip(cuts, scales, strict=True))
+    left, top = max(left, 0.0), max(top, 0.0)
+    right, bottom = max(right, 0.0), max(bottom, 0.0)
+    base = 1.0
+    extent = max(left + right, top + bottom, 1.0)
+    if max_side is not None and extent + 2 * pad > max_side:
+        base = max(max_side - 2 * pad, 1) / extent
+    width = int(np.ceil((left + right) * base)) + 2 * pad
+    height = int(np.ceil((top + bottom) * base)) + 2 * pad
+    anchor = (round(float(left * base + pad), 3), round(float(top * base + pad), 3))
+    return base, (width, height), anchor
+
+
+def _place(
+    cut: _Cut,
+    scale: float,
+    anchor_xy: tuple[float, float],
+    canvas: tuple[int, int],
+    feather: float,
+) -> np.ndarray:
+    """Scale the cut-out about its anchor onto the canvas anchor; feather the alpha inside."""
+    rgb, alpha, (ax, ay) = cut.rgb, cut.alpha, cut.anchor_xy
+    if scale < 0.5:  # area-average first so a strong reduction does not alias
+        pre = scale * 1.5
+        size = (max(1, round(rgb.shape[1] * pre)), max(1, round(rgb.shape[0] * pre)))
+        fx, fy = size[0] / rgb.shape[1], size[1] / rgb.shape[0]
+        rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
+        alpha = cv2.resize(alpha, size, interpolation=cv2.INTER_AREA)
+        ax, ay, scale = ax * fx, ay * fy, scale / fx
+    # q = scale * (p - a) + anchor in edge coordinates; OpenCV samples at pixel centres
+    tx = scale * (0.5 - ax) + anchor_xy[0] - 0.5
+    ty = scale * (0.5 - ay) + anchor_xy[1] - 0.5
+    matrix = np.array([[scale, 0, tx], [0, scale, ty]])
+    out_rgb = cv2.warpAffine(
+        rgb, matrix, canvas, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
+    out_alpha = cv2.warpAffine(alpha, matrix, canvas, flags=cv2.INTER_LINEAR, borderValue=0.0)
+    out_alpha = feather_alpha(out_alpha, feather)
+    return np.dstack([out_rgb, np.round(np.clip(out_alpha, 0, 1) * 255).astype(np.uint8)])
+
+
+def feather_alpha(alpha: np.ndarray, feather: float) -> np.ndarray:
+    """Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather`` pixels inside the edge.
+
+    The ramp lies inside the mask, so no background colour from the photo bleeds into the
+    sprite's edge; ``feather <= 0`` returns the alpha unchanged.
+    """
+    if feather <= 0:
+        return alpha
+    inside = (alpha > 0.5).astype(np.uint8)
+    if not inside.any():
+        return alpha
+    distance = cv2.distanceTransform(inside, cv2.DIST_L2, 3)
+    ramp = np.clip(distance / (2.0 * feather), 0.0, 1.0)
+    return np.minimum(alpha, ramp.astype(np.float32))
+
+
+def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> list[Sprite]:
+    """Shift each sprite's colour (CIELAB mean, lightness spread) toward the cycle's mean.
+
+    Different individuals then read as one animal; ``strength`` in [0, 1] blends between
+    the original (0) and the full match (1). Transparent pixels are left alone.
+    """
+    stats = [_lab_stats(sprite.rgba) for sprite in sprites]
+    valid = [s for s in stats if s is not None]
+    if not valid:
+        return list(sprites)
+    target_mean = np.mean([s[0] for s in valid], axis=0)
+    target_std = float(np.mean([s[1] for s in valid]))
+    out = []
+    for sprite, stat in zip(sprites, stats, strict=True):
+        if stat is None:
+            out.append(sprite)
+            continue
+        mean, std = stat
+        lab = cv2.cvtColor(sprite.rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)
+        gain = target_std / std if std > 1e-3 else 1.0
+        matched = lab - mean
+        matched[..., 0] *= gain
+        matched += target_mean
+        lab = lab + strength * (matched - lab)
+        rgb = cv2.cvtColor(np.clip(np.round(lab), 0, 255).astype(np.uint8), cv2.COLOR_LAB2RGB)
+        rgb = np.where(sprite.rgba[..., 3:] > 0, rgb, sprite.rgba[..., :3])
+        out.append(Sprite(sprite.snapshot_id, np.dstack([rgb, sprite.rgba[..., 3]])))
+    return out
+
+
+def _lab_stats(rgba: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Mean Lab colour and lightness standard deviation of the opaque pixels."""
+    opaque = rgba[..., 3] > 127
+    if opaque.sum() < 4:
+        return None
+    lab = cv2.cvtColor(rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)[opaque]
+    return lab.mean(axis=0), float(lab[:, 0].std())
+
+
+def build_all_sprites(
+    project: Project, *, progress: Progress | None = None, **options: object
+) -> dict[str, SpriteSet]:
+    """``build_sprites`` for every view that has frames, keyed by view id."""
+    views = [v for v in project.views if view_order(project, v)[0]]
+    out = {}
+    for i, view_id in enumerate(views):
+        out[view_id] = build_sprites(project, view_id, **options)  # type: ignore[arg-type]
+        if progress is not None:
+            progress(i + 1, len(views))
+    return out

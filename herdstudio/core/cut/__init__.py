@@ -1,0 +1,43 @@
+"""Cutting animals out of the photo: GrabCut segmentation, strokes, mask clean-up, contours.
+
+Public functions, by module:
+
+- ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least
+  ``keep_fraction`` of its area.
+- ``cleanup.fill_small_holes``: Fill holes of at most ``max_hole_fraction`` of the mask's area.
+- ``cleanup.clean_mask``: ``drop_small_pieces`` then ``fill_small_holes``, respecting sure strokes.
+- ``cleanup.mask_to_bbox``: The tight (x, y, w, h) box of a mask's True pixels (shifted by
+  ``offset``), or None.
+- ``cleanup.crop_to_mask``: The mask cut to its tight box, and that box in photo coordinates.
+- ``contours.largest_piece``: The largest 8-connected piece of ``mask``, the number of pieces, the
+  pixels dropped.
+- ``contours.outer_boundaries``: The outer boundary of every piece (pieces inside holes too) as (m,
+  2) float64 (x, y).
+- ``contours.resample_closed``: ``n`` points spaced evenly by arc length along a closed polyline,
+  and its length.
+- ``contours.sample_contour``: ``n_points`` points evenly spaced along the outer contour of the
+  mask's largest piece.
+- ``edges.refine_region``: The photo box (x0, y0, x1, y1) to rebuild: the working mask's box
+  ``fg_box``
+- ``edges.full_resolution_mask``: The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the
+  working mask ``fg``.
+- ``initial.working_image``: The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab.
+- ``initial.rect_labels``: Sure background outside ``box`` (x0, y0, x1, y1), a probable-background
+  band
+- ``initial.core_labels``: A copy of ``labels`` with a sure-foreground ellipse at the centre of
+  ``box``.
+- ``initial.gmm_log_likelihood``: log p(pixel), float32 (N,), for ``pixels`` (N, 3) under an OpenCV
+  GrabCut colour
+- ``initial.mark_background_like``: A copy of ``labels`` where the most background-like ``free``
+  probable-foreground
+- ``segmentation.grabcut``: Cut the animal in ``rect`` (x, y, w, h) out of ``image`` (uint8 RGB;
+  alpha ignored).
+- ``strokes.paint_labels``: A copy of a GrabCut label map with each stroke painted in its label
+  code, in order.
+- ``strokes.stroke_footprint``: Where any of the strokes paints, as a bool mask of ``shape`` (as
+  ``paint_labels``).
+- ``strokes.paint_strokes``: A copy of a bool mask with brush strokes added and eraser strokes
+  removed, in order.
+- ``strokes.polygon_mask``: The filled polygon (lasso) through ``points_xy`` as a bool mask of
+  ``shape`` (H, W).
+"""

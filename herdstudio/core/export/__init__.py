@@ -1,0 +1,38 @@
+"""Writing the animation for games and the web: sheets, frames, GIF/APNG, player, poses, Godot.
+
+Public functions, by module:
+
+- ``folder.parse_formats``: Validated format names, in ``FORMATS`` order (``None`` or ``"all"`` =
+  all).
+- ``folder.export_project``: Write the chosen formats of the project's animation into the folder
+  ``out``.
+- ``media.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
+  ``_``).
+- ``media.frame_paths``: ``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two
+  digits).
+- ``media.frame_files``: The PNG bytes of every frame, keyed by relative path.
+- ``media.preview_frames``: One period of all views side by side: an RGBA image at each change, its
+  ms.
+- ``media.rounded_durations``: Durations rounded to multiples of ``unit`` ms, cumulatively (the
+  total is kept).
+- ``media.encode_gif``: An endlessly looping GIF (frames composited on ``GIF_BACKGROUND``, 10 ms
+  units).
+- ``media.encode_apng``: An endlessly looping APNG with full alpha (each frame replaces the last).
+- ``media.poses_document``: Per view and frame: each joint's quaternion (w, x, y, z), with template
+  and axis.
+- ``media.godot_string``: A Godot text-resource string literal (quotes, backslashes, control
+  characters escaped).
+- ``media.godot_sprite_frames``: A Godot 4 ``SpriteFrames`` resource: one animation per view over
+  ``sprites.png``.
+- ``player.player_data``: What the page needs: per view its canvas, anchor, frame rects and synced
+  sequence.
+- ``player.player_html``: The complete page (UTF-8 text).
+- ``sheet.plan_tag``: The tag of ``view``: a plain ping-pong where the synced sequence allows, else
+  explicit.
+- ``sheet.trim_box``: (x, y, w, h) of the pixels with alpha > 0; a 1x1 box for a fully transparent
+  image.
+- ``sheet.pack_sheet``: Pack every view's sprites (shelf packing, one shelf run per view) into one
+  sheet.
+- ``sheet.sheet_json``: The Aseprite json-hash document of a packed sheet (see the module
+  docstring).
+"""

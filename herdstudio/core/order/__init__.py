@@ -1,0 +1,66 @@
+"""Ordering cut-outs into a motion cycle: shape distances, snapshot graph, motion-path search.
+
+Public functions, by module:
+
+- ``layout.classical_mds``: Coordinates whose Euclidean distances best match ``distances``
+  (Torgerson MDS).
+- ``motion_path.check_distances``: The matrix as float64 if it is square, finite, non-negative and
+  symmetric.
+- ``motion_path.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu +
+  c * sigma of those.
+- ``motion_path.find_extremes``: The two of ``nodes`` farthest apart (ties: the first pair in input
+  order).
+- ``motion_path.order_cycle``: Order the snapshots of a distance matrix into a motion cycle (see
+  module docstring).
+- ``ordering.distances_inputs``: Fingerprint of what the view's distance matrix is computed from.
+- ``ordering.compute_distances``: The shape-distance matrix of the view's snapshots that are not
+  excluded.
+- ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
+- ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else
+  computed now).
+- ``path_cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
+  one.
+- ``path_cost.aggregate_cost``: Eq. 5 from the path's sums (broadcasts over arrays).
+- ``path_cost.path_steps``: The step distances of a path, with the closing step last for a full
+  cycle.
+- ``path_cost.path_cost``: Eq. 2-5 for one path over a normalized distance matrix (the reference
+  version).
+- ``path_cost.played_cost``: Eq. 5 of the loop as played: a full cycle as is, a half cycle back and
+  forth.
+- ``path_cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
+  ``lengths[b]``.
+- ``path_local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
+- ``path_local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order,
+  one more if needed.
+- ``path_local.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
+  stay valid.
+- ``path_local.patience``: Rounds without a new best after which the default local search stops.
+- ``path_local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
+  descend.
+- ``path_search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative
+  order.
+- ``path_search.pinned_ok_batch``: ``pinned_ok`` for every row of a padded path batch.
+- ``path_search.count_paths``: How many distinct paths (full cycles up to rotation and reflection)
+  ``size`` nodes have.
+- ``path_search.exhaustive``: The exact optimum by enumerating every path (ties: the first
+  enumerated).
+- ``path_search.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
+  their lengths.
+- ``path_search.random_search``: The best of ``evaluations`` random paths (the report's method).
+- ``path_search.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
+  plus the first.
+- ``path_search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
+  the best seen.
+- ``shape_context.shape_context_counts``: Log-polar shape-context bin counts of one or many point
+  sets.
+- ``shape_context.shape_contexts``: Normalized shape contexts: ``shape_context_counts / (n - 1)``,
+  float64.
+- ``shape_context.point_costs``: The (len(f), len(h)) matrix of per-point costs between two
+  histogram sets.
+- ``shape_context.shape_distance``: Eq. 1 between two histogram sets: nearest neighbours both ways,
+  averaged, added.
+- ``shape_context.counts_matrix``: The symmetric (N, N) Eq. 1 matrix of N snapshots' shape-context
+  counts (N, n, d).
+- ``shape_context.distance_matrix``: The (N, N) shape-distance matrix of N masks (Eq. 1), symmetric
+  with zero diagonal.
+"""

@@ -1,0 +1,341 @@
+"""The motion path through the snapshot graph (report §2.2): outliers, extremes, the cycle.
+
+``order_cycle(D)`` takes a symmetric shape-distance matrix and returns the snapshots
+in playing order:
+
+1. Excluded snapshots are dropped. A snapshot whose smallest distance to the others
+   exceeds ``mu + c * sigma`` of those smallest distances (c = 2.0) is an outlier and
+   left out (forced extremes and pinned snapshots never are).
+2. The extremal nodes are the two kept snapshots farthest apart (or those forced).
+3. Distances are divided by the largest distance among the kept snapshots and the
+   path minimizing Eq. 5 (``path_cost``) is searched for, as a half cycle (an open path
+   from one extreme to the other) or a full cycle (a closed path through both).
+4. ``cycle="auto"`` optimizes both and compares them as they will be played
+   (``path_cost.played_cost``): a full cycle loops as it is; a half cycle plays back
+   and forth, e1..e2..e1, with the same steps (so the same Cs and Cu) but every inner
+   frame shown twice, which lowers its Cd. The lower Eq. 5 cost of the two loops wins
+   (ties: half). On a loop in shape space (a gallop, a walk: the way back differs from
+   the way out) the closed path earns its closing step by showing frames the open one
+   cannot reach without a jump or a zigzag; on a segment (a wing beat, whose down-swing
+   mirrors its up-swing) the open path already shows every state and its back-and-forth
+   loop has short, even steps, while a closed path must jump back or zigzag.
+
+The returned order is canonical: a half cycle runs from extremes[0] to extremes[1]
+(forced extremes in the order given, else the one first in input order first); a full
+cycle starts at its node first in input order (or the forced first extreme) and runs
+toward that node's lower-numbered neighbour. With two or more pinned snapshots, the
+order reads the pinned ones forward (a full cycle then starts at pinned[0]).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from herdstudio.core.errors import OrderingError
+from herdstudio.core.order.path_cost import LAMBDA1, LAMBDA2, path_cost, played_cost
+from herdstudio.core.order.path_local import iterated_local_search
+from herdstudio.core.order.path_search import (
+    EXHAUSTIVE_LIMIT,
+    XU_SCHEDULE,
+    Problem,
+    SearchResult,
+    annealing_xu,
+    count_paths,
+    exhaustive,
+    random_search,
+    xu_evaluations,
+)
+from herdstudio.core.project.model import CycleKind, Progress, RngLike, as_rng
+
+CYCLES = ("auto", "half", "full")
+METHODS = ("default", "random", "annealing-xu", "exhaustive", "local")
+"""``default`` = exhaustive where there are at most EXHAUSTIVE_LIMIT paths, else ``local``."""
+
+
+@dataclass(frozen=True, slots=True)
+class OrderResult:
+    """A motion cycle as indices into the input matrix.
+
+    ``terms`` holds ``Cs``, ``Cu``, ``Cd``; ``alternatives`` the best cost found for each
+    kind tried (both for ``cycle="auto"``) and ``loop_costs`` the cost of each as played
+    (``path_cost.played_cost``); ``evaluations`` counts the paths costed.
+    """
+
+    order: tuple[int, ...]
+    kind: CycleKind
+    cost: float
+    terms: dict[str, float]
+    outliers: tuple[int, ...]
+    extremes: tuple[int, int]
+    method: str
+    evaluations: int
+    alternatives: dict[str, float] = field(default_factory=dict)
+    loop_costs: dict[str, float] = field(default_factory=dict)
+
+
+def check_distances(distances: np.ndarray) -> np.ndarray:
+    """The matrix as float64 if it is square, finite, non-negative and symmetric."""
+    d = np.asarray(distances)
+    if d.ndim != 2 or d.shape[0] != d.shape[1]:
+        raise OrderingError(f"the distance matrix must be square, got shape {d.shape}")
+    if not np.issubdtype(d.dtype, np.number) or np.issubdtype(d.dtype, np.complexfloating):
+        raise OrderingError(f"the distance matrix must hold real numbers, got {d.dtype}")
+    d = d.astype(np.float64)
+    if not np.isfinite(d).all():
+        raise OrderingError("the distance matrix has NaN or infinite entries")
+    if (d < 0).any():
+        raise OrderingError("the distance matrix has negative entries")
+    scale = max(float(np.abs(d).max()), 1e-300)
+    if not np.allclose(d, d.T, rtol=1e-9, atol=1e-12 * scale):
+        i, j = np.unravel_index(np.argmax(np.abs(d - d.T)), d.shape)
+        raise OrderingError(
+            f"the distance matrix is not symmetric (D[{i},{j}] = {d[i, j]:g} but "
+            f"D[{j},{i}] = {d[j, i]:g})"
+        )
+    d = 0.5 * (d + d.T)
+    np.fill_diagonal(d, 0.0)
+    return d
+
+
+def find_outliers(distances: np.ndarray, nodes: Sequence[int], *, c: float = 2.0) -> list[int]:
+    """Nodes whose smallest distance to the other ``nodes`` exceeds mu + c * sigma of those."""
+    nodes = list(nodes)
+    if len(nodes) < 3:
+        return []
+    sub = distances[np.ix_(nodes, nodes)] + np.diag(np.full(len(nodes), np.inf))
+    nearest = sub.min(axis=1)
+    threshold = nearest.mean() + c * nearest.std()
+    return [v for v, d in zip(nodes, nearest, strict=True) if d > threshold]
+
+
+def find_extremes(distances: np.ndarray, nodes: Sequence[int]) -> tuple[int, int]:
+    """The two of ``nodes`` farthest apart (ties: the first pair in input order)."""
+    nodes = sorted(nodes)
+    sub = distances[np.ix_(nodes, nodes)]
+    i, j = np.unravel_index(int(np.argmax(sub)), sub.shape)
+    return (nodes[min(i, j)], nodes[max(i, j)])
+
+
+def order_cycle(
+    distances: np.ndarray,
+    *,
+    cycle: str = "auto",
+    method: str = "default",
+    lambda1: float = LAMBDA1,
+    lambda2: float = LAMBDA2,
+    c: float = 2.0,
+    rng: RngLike = None,
+    extremes: tuple[int, int] | None = None,
+    pinned: Sequence[int] = (),
+    excluded: Sequence[int] = (),
+    budget: int | None = None,
+    progress: Progress | None = None,
+) -> OrderResult:
+    """Order the snapshots of a distance matrix into a motion cycle (see module docstring).
+
+    ``budget`` is the number of random paths for ``"random"`` (default: as many as
+    ``"annealing-xu"`` draws, 960,501) or the number of kicks for ``"local"``.
+    Raises ``OrderingError`` for a bad matrix, too few snapshots, all snapshots
+    identical, or constraints that cannot be met.
+    """
+    if cycle not in CYCLES:
+        raise OrderingError(f"unknown cycle {cycle!r}; use one of {', '.join(CYCLES)}")
+    if method not in METHODS:
+        raise OrderingError(f"unknown optimizer {method!r}; use one of {', '.join(METHODS)}")
+    d = check_distances(distances)
+    kept, outliers, ends, pins = _select(
+        d, c=c, extremes=extremes, pinned=pinned, excluded=excluded
+    )
+    scale = float(d[np.ix_(kept, kept)].max())
+    if scale <= 0:
+        raise OrderingError(
+            "all snapshots are identical (every distance is 0): there is no motion to order"
+        )
+    local = {v: i for i, v in enumerate(kept)}
+    normalized = d[np.ix_(kept, kept)] / scale
+    problems = [
+        Problem(
+            normalized,
+            kind,
+            (local[ends[0]], local[ends[1]]),
+            tuple(local[v] for v in pins),
+            lambda1,
+            lambda2,
+        )
+        for kind in _kinds(cycle, len(kept), len(outliers))
+    ]
+    results = _optimize(problems, method, as_rng(rng), budget, progress)
+    loops = {
+        k: played_cost(normalized, r.path, k, lambda1=lambda1, lambda2=lambda2)  # type: ignore[arg-type]
+        for k, r in results.items()
+    }
+    kind = min(results, key=lambda k: (loops[k], k != "half"))
+    best = results[kind]
+    order = _canonical([kept[v] for v in best.path], kind, ends, pins, forced=extremes is not None)
+    terms = path_cost(normalized, [local[v] for v in order], kind, lambda1=lambda1, lambda2=lambda2)
+    return OrderResult(
+        order=tuple(order),
+        kind=kind,  # type: ignore[arg-type]
+        cost=terms.cost,
+        terms=terms.as_dict(),
+        outliers=tuple(outliers),
+        extremes=ends,
+        method=method,
+        evaluations=sum(r.evaluations for r in results.values()),
+        alternatives={k: r.cost for k, r in results.items()},
+        loop_costs=loops,
+    )
+
+
+def _kinds(cycle: str, kept: int, outliers: int) -> list[CycleKind]:
+    """The cycle kinds to optimize: both for ``auto`` (a full cycle needs 3 snapshots)."""
+    kinds: list[CycleKind] = ["half", "full"] if cycle == "auto" else [cycle]  # type: ignore[list-item]
+    if kept >= 3:
+        return kinds
+    if "half" not in kinds:
+        raise OrderingError(
+            f"a full cycle needs 3 snapshots, only {kept} are left after {outliers} "
+            "outlier(s) and the exclusions"
+        )
+    return ["half"]
+
+
+def _optimize(
+    problems: list[Problem],
+    method: str,
+    rng: np.random.Generator,
+    budget: int | None,
+    progress: Progress | None,
+) -> dict[str, SearchResult]:
+    """Run the optimizer on each problem, each with its own seed drawn from ``rng``."""
+    seeds = rng.integers(2**63, size=len(problems))
+    results: dict[str, SearchResult] = {}
+    for index, problem in enumerate(problems):
+        _check_feasible(problem)
+        part = _scaled(progress, index, len(problems))
+        generator = np.random.default_rng(seeds[index])
+        results[problem.kind] = _search(problem, method, generator, budget, part)
+    return results
+
+
+def _select(
+    d: np.ndarray,
+    *,
+    c: float,
+    extremes: tuple[int, int] | None,
+    pinned: Sequence[int],
+    excluded: Sequence[int],
+) -> tuple[list[int], list[int], tuple[int, int], tuple[int, ...]]:
+    """Kept nodes, outliers, extremes and pins after checking the user's constraints."""
+    count = len(d)
+    named = {"excluded": excluded, "pinned": pinned, "extremes": extremes or ()}
+    for what, values in named.items():
+        for v in values:
+            if not 0 <= int(v) < count:
+                raise OrderingError(f"{what}: snapshot {v} does not exist (0..{count - 1})")
+    out = {int(v) for v in excluded}
+    pins = tuple(int(v) for v in pinned)
+    if len(set(pins)) != len(pins):
+        raise OrderingError("pinned: a snapshot is pinned twice")
+    protected = set(pins) | {int(v) for v in extremes or ()}
+    if protected & out:
+        v = min(protected & out)
+        raise OrderingError(f"snapshot {v} is excluded but also pinned or forced as an extreme")
+    if extremes is not None and int(extremes[0]) == int(extremes[1]):
+        raise OrderingError("the two forced extremes must be different snapshots")
+    usable = [v for v in range(count) if v not in out]
+    if len(usable) < 3:
+        raise OrderingError(
+            f"at least 3 usable snapshots are needed to order a motion, got {len(usable)}"
+        )
+    outliers = [v for v in find_outliers(d, usable, c=c) if v not in protected]
+    kept = [v for v in usable if v not in outliers]
+    forced = extremes is not None
+    ends = (int(extremes[0]), int(extremes[1])) if forced else find_extremes(d, kept)
+    return kept, outliers, ends, pins
+
+
+def _check_feasible(problem: Problem) -> None:
+    """A half path keeps its extremes at the ends: pinned extremes must be first or last."""
+    if problem.kind != "half":
+        return
+    where = [i for i, v in enumerate(problem.pinned) if v in problem.extremes]
+    if any(0 < i < len(problem.pinned) - 1 for i in where):
+        raise OrderingError(
+            "a half cycle starts and ends at its extremes, but the pinned order puts an "
+            "extreme between other pinned snapshots"
+        )
+    if len(where) == 2 and problem.pinned[0] == problem.pinned[-1]:
+        raise OrderingError("the pinned order cannot hold both extremes at one end")
+
+
+def _search(
+    problem: Problem,
+    method: str,
+    rng: np.random.Generator,
+    budget: int | None,
+    progress: Progress | None,
+) -> SearchResult:
+    """Run one optimizer on one problem."""
+    if method == "default":
+        small = count_paths(problem.size, problem.kind) <= EXHAUSTIVE_LIMIT
+        method = "exhaustive" if small else "local"
+    if method == "exhaustive":
+        if count_paths(problem.size, problem.kind) > 50 * EXHAUSTIVE_LIMIT:
+            raise OrderingError(
+                f"exhaustive search over {problem.size} snapshots would take too long; "
+                "use the default optimizer"
+            )
+        return exhaustive(problem, progress=progress)
+    if method == "local":
+        return iterated_local_search(problem, rng=rng, kicks=budget, progress=progress)
+    if method == "random":
+        evaluations = budget or xu_evaluations(**XU_SCHEDULE)  # type: ignore[arg-type]
+        return random_search(problem, rng=rng, evaluations=evaluations, progress=progress)
+    return annealing_xu(problem, rng=rng, progress=progress)
+
+
+def _scaled(progress: Progress | None, part: int, parts: int) -> Progress | None:
+    """A progress callback for part ``part`` of ``parts`` equal parts of the work."""
+    if progress is None:
+        return None
+
+    def report(done: int, total: int) -> None:
+        progress(part * 1000 + int(1000 * done / max(total, 1)), parts * 1000)
+
+    return report
+
+
+def _canonical(
+    order: list[int],
+    kind: str,
+    ends: tuple[int, int],
+    pins: Sequence[int],
+    *,
+    forced: bool,
+) -> list[int]:
+    """Rotate/reflect a cycle into the documented reading order."""
+    if kind == "half":
+        if order[0] != ends[0]:
+            order = order[::-1]
+        if len(pins) >= 2 and order.index(pins[0]) > order.index(pins[1]):
+            order = order[::-1]
+        return order
+    if len(pins) >= 2:
+        start = pins[0]
+    elif forced:
+        start = ends[0]
+    else:
+        start = min(order)
+    i = order.index(start)
+    order = order[i:] + order[:i]
+    if len(pins) >= 3:
+        if order.index(pins[1]) > order.index(pins[2]):
+            order = [order[0]] + order[1:][::-1]
+        return order
+    if order[-1] < order[1]:
+        order = [order[0]] + order[1:][::-1]
+    return order

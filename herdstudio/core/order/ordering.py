@@ -1,0 +1,149 @@
+"""The ordering steps of a project: a view's shape distances, then its motion cycle.
+
+Each step has an ``*_inputs`` fingerprint of everything its result depends on, so the
+pipeline and the GUI can tell a fresh result from a stale one:
+
+- distances: the ids of the view's snapshots that are not excluded, the digest of
+  each oriented (flipped) mask, the flipped flags, and the shape parameters
+  (points, shape method, shape cost, rotation invariance);
+- cycle: the distances' fingerprint, the cost and search parameters (lambda1,
+  lambda2, outlier c, cycle kind, optimizer, seed) and the view's constraints
+  (forced extremes, pinned order).
+
+Excluded snapshots are left out of the distance matrix altogether; the cycle is
+searched over the matrix's snapshots (outliers are found among them).
+"""
+
+from __future__ import annotations
+
+from herdstudio.core.errors import OrderingError
+from herdstudio.core.order.motion_path import order_cycle
+from herdstudio.core.order.shape_context import distance_matrix
+from herdstudio.core.project.model import (
+    Cycle,
+    Distances,
+    OrderingConstraints,
+    Progress,
+    Project,
+    Snapshot,
+    fingerprint,
+    mask_digest,
+)
+
+
+def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
+    if view_id not in project.views:
+        raise OrderingError(f"there is no view {view_id!r} in the project")
+    return project.snapshots_of(view_id, include_excluded=False)
+
+
+def distances_inputs(project: Project, view_id: str) -> str:
+    """Fingerprint of what the view's distance matrix is computed from."""
+    params = project.parameters
+    snapshots = [
+        [s.id, mask_digest(s.oriented_mask()), s.flipped]
+        for s in _ordered_snapshots(project, view_id)
+    ]
+    shape = [params.points, params.shape_method, params.shape_cost, params.rotation_invariant]
+    return fingerprint("distances", snapshots, shape)
+
+
+def compute_distances(
+    project: Project, view_id: str, *, progress: Progress | None = None
+) -> Distances:
+    """The shape-distance matrix of the view's snapshots that are not excluded.
+
+    Raises ``OrderingError`` with fewer than 3 such snapshots and ``MaskError`` (naming
+    the snapshot) for an empty or too small mask.
+    """
+    snapshots = _ordered_snapshots(project, view_id)
+    if len(snapshots) < 3:
+        raise OrderingError(
+            f"view {view_id!r} has {len(snapshots)} snapshot(s) to order; cut out at least 3"
+        )
+    params = project.parameters
+    matrix = distance_matrix(
+        [s.oriented_mask() for s in snapshots],
+        n_points=params.points,
+        method=params.shape_method,
+        cost=params.shape_cost,
+        rotation_invariant=params.rotation_invariant,
+        names=[f"snapshot {s.id!r}" for s in snapshots],
+        progress=progress,
+    )
+    return Distances(
+        snapshot_ids=tuple(s.id for s in snapshots),
+        matrix=matrix,
+        inputs=distances_inputs(project, view_id),
+    )
+
+
+def _constraints(project: Project, view_id: str) -> OrderingConstraints:
+    return project.constraints.get(view_id) or OrderingConstraints()
+
+
+def cycle_inputs(project: Project, view_id: str) -> str:
+    """Fingerprint of what the view's motion cycle is computed from."""
+    params = project.parameters
+    constraints = _constraints(project, view_id)
+    search = [
+        params.lambda1,
+        params.lambda2,
+        params.outlier_c,
+        params.cycle,
+        params.optimizer,
+        params.seed,
+    ]
+    extremes = list(constraints.extremes) if constraints.extremes else None
+    chosen = [extremes, list(constraints.pinned)]
+    return fingerprint("cycle", distances_inputs(project, view_id), search, chosen)
+
+
+def compute_cycle(project: Project, view_id: str, *, progress: Progress | None = None) -> Cycle:
+    """The view's motion cycle, from its stored distances when fresh (else computed now).
+
+    Raises ``OrderingError`` when the constraints name snapshots that are not in the
+    view or are excluded, and for the cases ``order_cycle`` refuses.
+    """
+    distances = project.distances.get(view_id)
+    if distances is None or distances.inputs != distances_inputs(project, view_id):
+        distances = compute_distances(project, view_id, progress=progress)
+    ids = list(distances.snapshot_ids)
+    index = {sid: i for i, sid in enumerate(ids)}
+    constraints = _constraints(project, view_id)
+
+    def position(sid: str, what: str) -> int:
+        if sid not in index:
+            known = project.snapshots.get(sid)
+            why = "is excluded" if known is not None and known.view == view_id else "is not in"
+            raise OrderingError(f"{what} snapshot {sid!r} {why} view {view_id!r}")
+        return index[sid]
+
+    extremes = None
+    if constraints.extremes is not None:
+        first, second = constraints.extremes
+        extremes = (position(first, "extreme"), position(second, "extreme"))
+    pinned = [position(sid, "pinned") for sid in constraints.pinned]
+    params = project.parameters
+    result = order_cycle(
+        distances.matrix,
+        cycle=params.cycle,
+        method=params.optimizer,
+        lambda1=params.lambda1,
+        lambda2=params.lambda2,
+        c=params.outlier_c,
+        rng=params.seed,
+        extremes=extremes,
+        pinned=pinned,
+        progress=progress,
+    )
+    return Cycle(
+        view=view_id,
+        order=tuple(ids[i] for i in result.order),
+        kind=result.kind,
+        cost=result.cost,
+        terms=dict(result.terms),
+        outliers=tuple(ids[i] for i in result.outliers),
+        extremes=(ids[result.extremes[0]], ids[result.extremes[1]]),
+        inputs=cycle_inputs(project, view_id),
+    )

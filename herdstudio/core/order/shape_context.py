@@ -1,0 +1,401 @@
+"""Shape-context descriptors and the snapshot distance matrix (report §2.1.1, Eq. 1).
+
+Each snapshot is ``n`` contour points (``contours.sample_contour``); each point gets a
+log-polar histogram of where the other points lie (Belongie, Malik & Puzicha 2002):
+``n_radial`` x ``n_angular`` bins (5 x 12), radii relative to the mean pairwise point
+distance (scale invariant), bin edges log-spaced from 1/8 to 2 with everything closer
+than 1/8 in the innermost bin and points beyond 2 left out (as Belongie's
+``sc_compute.m``), each bin holding the share of the other ``n - 1`` points. Angles
+are absolute (a herd shares one orientation) unless ``rotation_invariant``, where they
+are measured from the contour's tangent at the point.
+
+Eq. 1 is used exactly: ``D(k, l) = mean_i min_j c(f_i, h_j) + mean_j min_i c(f_i, h_j)``
+with ``c`` the Euclidean distance between histograms (default), the chi-square
+statistic ``0.5 * sum (f - h)^2 / (f + h)``, or the Hellinger distance (Euclidean
+between square-root histograms, which bounds chi-square: chi2 <= H^2 <= 2 chi2, at the
+speed of the Euclidean cost). All three scale linearly with the histograms, so
+Eq. 1 runs on the integer bin counts and is scaled at the end.
+
+Speed: descriptors are computed once per snapshot; the point-to-point costs of many
+snapshot pairs at once come from one matrix product (``|f|^2 + |h|^2 - 2 f.h`` as a
+single GEMM on augmented vectors), so no Python loop runs per point pair. Pairs are
+processed in blocks of bounded size on a thread pool (BLAS and numpy's reductions
+release the GIL), which bounds memory at any N and uses every core. For the
+Euclidean cost the GEMM runs in float32 on integer counts, where it is exact.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections.abc import Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from typing import Any
+
+import cv2
+import numpy as np
+
+from herdstudio.core.cut.contours import sample_contour
+from herdstudio.core.errors import OrderingError
+from herdstudio.core.project.model import Progress
+
+METHODS = ("herdstudio", "opencv")
+COSTS = ("euclidean", "chi-square", "hellinger")
+BLOCK_POINTS = 2048
+"""Contour points per side of one block of the pairwise cost matrix (32 MB in float64)."""
+
+
+MAX_POINTS = 2000
+"""Most contour points per snapshot: keeps the integer GEMM below exact float32 range."""
+
+
+def shape_context_counts(
+    points_xy: np.ndarray,
+    *,
+    n_radial: int = 5,
+    n_angular: int = 12,
+    r_inner: float = 1 / 8,
+    r_outer: float = 2.0,
+    rotation_invariant: bool = False,
+    workers: int = 1,
+) -> np.ndarray:
+    """Log-polar shape-context bin counts of one or many point sets.
+
+    ``points_xy`` is (n, 2) or (N, n, 2); the result is int32 (n, n_radial * n_angular)
+    or (N, n, n_radial * n_angular): how many of the other ``n - 1`` points fall in each
+    bin (bin index = radial * n_angular + angular, radial 0 innermost). Chunks of 16
+    point sets run on ``workers`` threads.
+    """
+    points = np.asarray(points_xy, dtype=np.float64)
+    single = points.ndim == 2
+    if single:
+        points = points[None]
+    options = (n_radial, n_angular, r_inner, r_outer, rotation_invariant)
+    bins = n_radial * n_angular
+    parts = [points[s : s + 16] for s in range(0, len(points), 16)]
+    with ThreadPoolExecutor(max_workers=max(1, workers)) as pool:
+        chunks = list(pool.map(lambda part: _counts(part, *options), parts))
+    counts = np.concatenate(chunks) if chunks else np.zeros((0, points.shape[1], bins), np.int32)
+    return counts[0] if single else counts
+
+
+def shape_contexts(points_xy: np.ndarray, **options: Any) -> np.ndarray:
+    """Normalized shape contexts: ``shape_context_counts / (n - 1)``, float64.
+
+    Each histogram holds the share of the other points in each bin (it sums to 1 minus
+    the share beyond the outer radius). Options as ``shape_context_counts``.
+    """
+    counts = shape_context_counts(points_xy, **options)
+    return counts / (counts.shape[-2] - 1)
+
+
+def _counts(
+    points: np.ndarray,
+    n_radial: int,
+    n_angular: int,
+    r_inner: float,
+    r_outer: float,
+    rotation_invariant: bool,
+) -> np.ndarray:
+    """``shape_context_counts`` of a (N, n, 2) chunk (bounded memory: N * n * n temporaries)."""
+    count, n, _ = points.shape
+    x, y = points[..., 0], points[..., 1]
+    dx = x[:, None, :] - x[:, :, None]  # [s, i, j] = x_j - x_i
+    dy = y[:, None, :] - y[:, :, None]
+    radius = np.sqrt(dx * dx + dy * dy)
+    mean = radius.sum(axis=(1, 2)) / (n * (n - 1))
+    scale = np.maximum(mean, np.finfo(float).tiny)[:, None, None]
+    edges = np.logspace(np.log10(r_inner), np.log10(r_outer), n_radial)
+    ring = np.zeros(radius.shape, dtype=np.int32)  # 0: inside r_inner ... n_radial: outside
+    for edge in edges:
+        ring += radius >= edge * scale
+    angle = np.arctan2(dy, dx)
+    if rotation_invariant:
+        tangent = np.roll(points, -1, axis=1) - np.roll(points, 1, axis=1)
+        angle = np.mod(angle - np.arctan2(tangent[..., 1], tangent[..., 0])[:, :, None], 2 * np.pi)
+    else:
+        angle += np.pi  # bins keep their edges at multiples of 2 pi / n_angular
+    sector = (angle * (n_angular / (2 * np.pi))).astype(np.int32)
+    np.minimum(sector, n_angular - 1, out=sector)
+    inside = ring < n_radial
+    inside[:, np.arange(n), np.arange(n)] = False
+    bins = n_radial * n_angular
+    flat = ring * n_angular + sector
+    flat += (np.arange(count * n, dtype=np.int32) * bins).reshape(count, n, 1)
+    counts = np.bincount(flat[inside], minlength=count * n * bins)
+    return counts.reshape(count, n, bins).astype(np.int32)
+
+
+def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.ndarray:
+    """The (len(f), len(h)) matrix of per-point costs between two histogram sets."""
+    f, h = np.asarray(f, np.float64), np.asarray(h, np.float64)
+    if cost == "euclidean":
+        sq = (f * f).sum(1)[:, None] + (h * h).sum(1)[None, :] - 2.0 * f @ h.T
+        return np.sqrt(np.maximum(sq, 0.0))
+    if cost == "chi-square":
+        return _chi_square_costs(f, h)
+    if cost == "hellinger":
+        return point_costs(np.sqrt(f), np.sqrt(h))
+    raise ValueError(f"unknown shape cost {cost!r}; use one of {COSTS}")
+
+
+def shape_distance(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> float:
+    """Eq. 1 between two histogram sets: nearest neighbours both ways, averaged, added."""
+    c = point_costs(f, h, cost=cost)
+    return float(c.min(axis=1).mean() + c.min(axis=0).mean())
+
+
+def _chi_square_costs(f: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """``0.5 * sum_k (f_k - h_k)^2 / (f_k + h_k)`` for every row pair, one bin at a time.
+
+    Uses ``(f - h)^2 / (f + h) = f + h - 4 f h / (f + h)``; a bin empty on either side
+    contributes ``f + h`` (its harmonic part is 0), so only shared bins are divided.
+    """
+    out = 0.5 * (f.sum(1)[:, None] + h.sum(1)[None, :])
+    product = np.empty_like(out)
+    total = np.empty_like(out)
+    for k in range(f.shape[1]):
+        a, b = f[:, k], h[:, k]
+        if not (a.any() and b.any()):
+            continue
+        np.multiply.outer(a, b, out=product)
+        np.add.outer(a, b, out=total)
+        total += 1e-300  # 0 / 0 -> 0
+        product /= total
+        product *= 2.0
+        out -= product
+    return np.maximum(out, 0.0)
+
+
+def _augmented(values: np.ndarray, dtype: type) -> tuple[np.ndarray, np.ndarray]:
+    """``[v, |v|^2, 1]`` and ``[-2v, 1, |v|^2]`` per point: their dot is ``|v - v'|^2``.
+
+    For integer counts below ``MAX_POINTS`` every product and partial sum of the GEMM
+    is an integer below 2^24, so float32 computes it exactly.
+    """
+    squares = (values * values).sum(axis=2, keepdims=True)
+    ones = np.ones_like(squares)
+    left = np.concatenate([values, squares, ones], axis=2).astype(dtype)
+    right = np.concatenate([-2 * values, ones, squares], axis=2).astype(dtype)
+    return left, right
+
+
+def _euclidean_terms(left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Eq. 1 (Euclidean) for every pair of two blocks of augmented vectors -> (A, B).
+
+    One GEMM gives the squared distances of all point pairs (exact integers for
+    counts in float32); the nearest-neighbour minima are taken on them, then
+    square-rooted in float64.
+    """
+    na, n, e = left.shape
+    nb = right.shape[0]
+    squared = (left.reshape(na * n, e) @ right.reshape(nb * n, e).T).reshape(na, n, nb, n)
+    row = np.sqrt(np.maximum(squared.min(axis=3), 0).astype(np.float64))  # (na, n, nb)
+    col = np.sqrt(np.maximum(squared.min(axis=1), 0).astype(np.float64))  # (na, nb, n)
+    return row.mean(axis=1) + col.mean(axis=2)
+
+
+def _chi_square_terms(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
+    """Eq. 1 with the chi-square point cost (on counts) for every pair of two blocks."""
+    na, n, d = fa.shape
+    nb = fb.shape[0]
+    costs = _chi_square_costs(fa.reshape(na * n, d), fb.reshape(nb * n, d))
+    costs = costs.reshape(na, n, nb, n)
+    return costs.min(axis=3).mean(axis=1) + costs.min(axis=1).mean(axis=2)
+
+
+def _blocks(count: int, size: int) -> list[tuple[int, int, int, int]]:
+    """Upper-triangle block pairs ``(i0, i1, j0, j1)`` covering every pair i <= j."""
+    starts = list(range(0, count, size))
+    return [
+        (i, min(i + size, count), j, min(j + size, count))
+        for a, i in enumerate(starts)
+        for j in starts[a:]
+    ]
+
+
+def _pairs_in(block: tuple[int, int, int, int]) -> int:
+    i0, i1, j0, j1 = block
+    if i0 == j0:
+        m = i1 - i0
+        return m * (m - 1) // 2
+    return (i1 - i0) * (j1 - j0)
+
+
+def _run_blocks(
+    tasks: Sequence[tuple[int, int, int, int]],
+    work,
+    store,
+    *,
+    workers: int,
+    progress: Progress | None,
+    total: int,
+) -> None:
+    """Run ``work(block)`` on a thread pool, ``store(block, result)`` and report progress.
+
+    At most ``2 * workers`` blocks are in flight (bounded memory); a ``Cancelled`` raised
+    by ``progress`` cancels the rest.
+    """
+    done = 0
+    pending: dict[Future, tuple[int, int, int, int]] = {}
+    queue = list(tasks)[::-1]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        try:
+            while queue or pending:
+                while queue and len(pending) < 2 * workers:
+                    block = queue.pop()
+                    pending[pool.submit(work, block)] = block
+                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in finished:
+                    block = pending.pop(future)
+                    store(block, future.result())
+                    done += _pairs_in(block)
+                if progress is not None:
+                    progress(done, total)
+        finally:
+            for future in pending:
+                future.cancel()
+
+
+def counts_matrix(
+    counts: np.ndarray,
+    *,
+    cost: str = "euclidean",
+    workers: int | None = None,
+    block_points: int = BLOCK_POINTS,
+    progress: Progress | None = None,
+) -> np.ndarray:
+    """The symmetric (N, N) Eq. 1 matrix of N snapshots' shape-context counts (N, n, d).
+
+    Distances are between the normalized histograms ``counts / (n - 1)``; both point
+    costs scale linearly, so Eq. 1 runs on the integer counts and is divided at the end.
+    """
+    if cost not in COSTS:
+        raise ValueError(f"unknown shape cost {cost!r}; use one of {COSTS}")
+    count, n, _ = counts.shape
+    scale = n - 1 if cost != "hellinger" else np.sqrt(n - 1)
+    if n > MAX_POINTS:
+        raise ValueError(f"at most {MAX_POINTS} contour points are supported, got {n}")
+    matrix = np.zeros((count, count))
+    size = max(1, block_points // n)
+    if cost == "euclidean":
+        left, right = _augmented(counts.astype(np.int64), np.float32)
+    elif cost == "hellinger":  # Euclidean on square-root histograms, in float64
+        left, right = _augmented(np.sqrt(counts.astype(np.float64)), np.float64)
+    else:
+        values = counts.astype(np.float64)
+
+    def work(block: tuple[int, int, int, int]) -> np.ndarray:
+        i0, i1, j0, j1 = block
+        if cost == "chi-square":
+            return _chi_square_terms(values[i0:i1], values[j0:j1])
+        return _euclidean_terms(left[i0:i1], right[j0:j1])
+
+    def store(block: tuple[int, int, int, int], terms: np.ndarray) -> None:
+        i0, i1, j0, j1 = block
+        matrix[i0:i1, j0:j1] = terms
+        matrix[j0:j1, i0:i1] = terms.T
+
+    total = count * (count - 1) // 2
+    workers = workers or os.cpu_count() or 1
+    _run_blocks(_blocks(count, size), work, store, workers=workers, progress=progress, total=total)
+    np.fill_diagonal(matrix, 0.0)
+    return (matrix + matrix.T) / (2.0 * scale)
+
+
+def _opencv_matrix(
+    points: np.ndarray,
+    *,
+    rotation_invariant: bool,
+    workers: int,
+    names: Sequence[str],
+    progress: Progress | None,
+) -> np.ndarray:
+    """OpenCV's ShapeContextDistanceExtractor on every pair, symmetrized (mean both ways)."""
+    count = len(points)
+    local = threading.local()
+    shapes = [np.ascontiguousarray(p, dtype=np.float32).reshape(1, -1, 2) for p in points]
+
+    def extractor() -> cv2.ShapeContextDistanceExtractor:
+        if not hasattr(local, "extractor"):
+            local.extractor = cv2.createShapeContextDistanceExtractor()
+            local.extractor.setRotationInvariant(rotation_invariant)
+        return local.extractor
+
+    def work(block: tuple[int, int, int, int]) -> list[tuple[int, int, float]]:
+        i0, i1, j0, j1 = block
+        out = []
+        for i in range(i0, i1):
+            for j in range(max(j0, i + 1), j1):
+                try:
+                    ab = extractor().computeDistance(shapes[i], shapes[j])
+                    ba = extractor().computeDistance(shapes[j], shapes[i])
+                except cv2.error as error:
+                    message = str(error).strip().splitlines()[-1]
+                    raise OrderingError(
+                        f"OpenCV's shape context failed on {names[i]} and {names[j]}: {message}"
+                    ) from None
+                if not (np.isfinite(ab) and np.isfinite(ba)):
+                    raise OrderingError(
+                        f"OpenCV's shape context gave no finite distance for {names[i]} "
+                        f"and {names[j]}; try method='herdstudio'"
+                    )
+                out.append((i, j, 0.5 * (ab + ba)))
+        return out
+
+    matrix = np.zeros((count, count))
+
+    def store(block: tuple[int, int, int, int], values: list[tuple[int, int, float]]) -> None:
+        for i, j, value in values:
+            matrix[i, j] = matrix[j, i] = value
+
+    total = count * (count - 1) // 2
+    _run_blocks(_blocks(count, 8), work, store, workers=workers, progress=progress, total=total)
+    return matrix
+
+
+def distance_matrix(
+    masks: Sequence[np.ndarray],
+    *,
+    n_points: int = 100,
+    method: str = "herdstudio",
+    cost: str = "euclidean",
+    rotation_invariant: bool = False,
+    n_radial: int = 5,
+    n_angular: int = 12,
+    names: Sequence[str] | None = None,
+    workers: int | None = None,
+    progress: Progress | None = None,
+) -> np.ndarray:
+    """The (N, N) shape-distance matrix of N masks (Eq. 1), symmetric with zero diagonal.
+
+    ``method="herdstudio"`` is this module's shape contexts and Eq. 1 with ``cost``;
+    ``method="opencv"`` runs OpenCV's ShapeContextDistanceExtractor (its defaults, with
+    Hungarian matching and a thin-plate-spline) on the same sampled points. ``names``
+    label the masks in messages and warnings. Raises ``MaskError`` for an empty or too
+    small mask and ``OrderingError`` where OpenCV fails.
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown shape method {method!r}; use one of {METHODS}")
+    names = list(names) if names is not None else [f"mask {i}" for i in range(len(masks))]
+    points = np.array(
+        [sample_contour(m, n_points, name=nm).points_xy for m, nm in zip(masks, names, strict=True)]
+    )
+    points = points.reshape(len(masks), n_points, 2)
+    workers = workers or os.cpu_count() or 1
+    if method == "opencv":
+        return _opencv_matrix(
+            points,
+            rotation_invariant=rotation_invariant,
+            workers=workers,
+            names=names,
+            progress=progress,
+        )
+    counts = shape_context_counts(
+        points,
+        n_radial=n_radial,
+        n_angular=n_angular,
+        rotation_invariant=rotation_invariant,
+        workers=workers,
+    )
+    return counts_matrix(counts, cost=cost, workers=workers, progress=progress)

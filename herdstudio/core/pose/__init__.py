@@ -1,0 +1,110 @@
+"""Template skeletons and their fits: kinematics, rendering, fitter and search, posing, linking.
+
+Public functions, by module:
+
+- ``fit_placement.angle_grid``: Deltas for joint j on a ``step``-degree grid over its range (at
+  most ``reach`` away).
+- ``fit_placement.tip``: The end of the single-child path below ``joint``.
+- ``fit_placement.scan_root``: The ``keep`` best whole-body tilts (10-degree grid, at most +-60, >=
+  25 apart).
+- ``fit_placement.placement_search``: Pattern search over translation, log-scale and the body tilt,
+  shrinking steps.
+- ``fit_placement.two_link_ik``: Angle changes (dj, dc) of joints j and c putting the tip pe on
+  ``target``.
+- ``fit_search.search_random``: The report's search: random angles for all joints at once; the best
+  IoU is kept.
+- ``fit_search.search_default``: Grown start hypotheses, the two best refined, sweeps, a joint
+  polish, restarts.
+- ``fit_search.settle_limbs``: Put back at rest every limb whose fitted pose the silhouette does
+  not support.
+- ``fitting.fit_pose``: Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
+- ``fitting.measure_iou``: IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels
+  a side.
+- ``fitting.pose_angles``: In-plane angles (degrees, relative to rest) of an in-plane ``pose`` for
+  ``axis``.
+- ``fitting.angles_pose``: The pose of in-plane angles (degrees, relative to rest; missing joints
+  at rest).
+- ``kinematics.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
+- ``kinematics.quat_about``: The unit quaternion turning by ``angle`` radians about the unit vector
+  ``axis``.
+- ``kinematics.quat_normalize``: q scaled to unit length; ValueError for a zero or non-finite
+  quaternion.
+- ``kinematics.quat_to_matrix``: The 3x3 rotation matrix of a unit quaternion.
+- ``kinematics.twist_angle``: Angle (radians, in (-pi, pi]) of the twist of q about ``axis``
+  (swing-twist split).
+- ``kinematics.slerp``: Spherical interpolation from a (t=0) to b (t=1) along the shorter arc.
+- ``kinematics.view_axis_vector``: The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a
+  3-vector.
+- ``kinematics.view_basis``: The picture plane (right, up) of a view axis (see the module table).
+- ``kinematics.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and
+  its sign.
+- ``kinematics.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
+  unlimited).
+- ``kinematics.pose_array``: (J, 4) unit quaternions in template order; joints missing from
+  ``pose`` are at rest.
+- ``kinematics.global_rotations``: (J, 3, 3) global rotation of every joint (parent's global times
+  local).
+- ``kinematics.forward_kinematics``: (J, 3) model positions of the joints; the root is at the
+  origin.
+- ``kinematics.skeleton_2d``: (J, 2) model-2D joint positions: forward kinematics projected along
+  ``axis``.
+- ``kinematics.bone_ellipses``: Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected
+  bone ellipses.
+- ``kinematics.initial_placement``: A first placement of the (rest) skeleton over a silhouette,
+  from bbox and moments.
+- ``linking.mirror_half``: A half cycle a..b made full: a..b followed by the way back, ends not
+  repeated.
+- ``linking.full_cycle``: The frames of a full cycle: mirrored when ``kind == "half"``, else
+  unchanged.
+- ``linking.resample_positions``: Where each of ``length`` evenly spaced samples falls in a closed
+  cycle of ``count``.
+- ``linking.resample_cycle``: A closed cycle of poses (N, J, 4) resampled to (length, J, 4) by
+  slerp.
+- ``linking.pose_distances``: (La, Lb) matrix of Eq. 8 summed over joints between every pose of a
+  and of b.
+- ``linking.shift_costs``: Eq. 7 for every shift: (forward, reversed) cost arrays from a square
+  distance matrix.
+- ``linking.link_cycles``: Align two cycles of poses (N, J, 4) over the same J joints (see the
+  module doc).
+- ``posing.view_template``: The template of a view: a built-in name, or a JSON path relative to the
+  project.
+- ``posing.photo_placement``: A placement on the snapshot's oriented mask expressed in photo
+  pixels.
+- ``posing.mask_placement``: A placement in photo pixels expressed on the snapshot's oriented mask.
+- ``posing.fit_inputs``: Fingerprint of what a snapshot's fit depends on: mask, bbox, view,
+  template, method.
+- ``posing.compute_fit``: Fit the view's template to a snapshot (the project's fit method and
+  seed).
+- ``posing.refit``: Refit the unlocked joints of a fit from its current pose (its locked joints
+  kept).
+- ``posing.set_joint_rotation``: A copy of ``fit`` with one joint's local rotation replaced (a hand
+  edit).
+- ``posing.drag_joint``: Turn the parent of ``joint`` in the picture plane so that ``joint`` points
+  at ``xy``.
+- ``posing.skeleton_xy``: (J, 2) photo-pixel positions of a fit's joints, in template order (for
+  overlays).
+- ``posing.bone_outlines``: Photo-pixel outline (16, 2) of every drawn bone ellipse, keyed by its
+  joint.
+- ``posing.link_inputs``: Fingerprint of the two linked views' cycles and of the poses of their
+  fits.
+- ``posing.compute_link``: Link the cycles of the project's two views through their fitted poses
+  (Eq. 7/8).
+- ``render.ellipse_polygons``: (N, 16, 2) polygon vertices of N ellipses (centre, (half-length,
+  half-width), angle).
+- ``render.inset``: Ellipse polygons (pixels) pulled in by half a pixel towards their centres.
+- ``render.draw_polygons``: Fill each convex ellipse polygon ((N, K, 2) pixel coordinates) into a
+  uint8 canvas.
+- ``render.skeleton_polygons``: Model-2D ellipse polygons of the drawn bones, and the joint index
+  of each.
+- ``render.render_skeleton``: The skeleton drawn as filled bone ellipses: a bool mask of ``shape``
+  (H, W).
+- ``render.iou``: Intersection over union of two masks of one shape (Eq. 6); 0 if both are empty.
+- ``skeleton.builtin_templates``: Names of the templates shipped in ``resources/skeletons``,
+  sorted.
+- ``skeleton.load_template``: A built-in template by name (``"horse"``) or a template JSON file by
+  path.
+- ``skeleton.template_from_json``: Validate a template's JSON object and build the Template
+  (TemplateError if bad).
+- ``skeleton.template_to_json``: The JSON object of a template (``load_template`` reads it back
+  unchanged).
+"""

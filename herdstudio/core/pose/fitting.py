@@ -1,0 +1,205 @@
+"""Fitting a template skeleton to a silhouette: in-plane joint angles and a 2-D placement.
+
+The fit maximises IoU (Eq. 6) between the silhouette and the skeleton drawn as bone
+ellipses, over one in-plane angle per joint (report §3.2.1: rotations stay in the
+projection plane) and the placement (translation, scale, horizontal flip). It runs on a
+working canvas (the silhouette's box, longer side ``side`` pixels) with anti-aliased
+drawing against the mask's pixel coverage, so the score changes smoothly with sub-pixel
+moves; the reported ``iou`` is then measured on the mask itself.
+
+What keeps the pose plausible (the report's Fig. 9: limbs folded onto each other or
+into the body to game the IoU must not win):
+
+1. joint limits (per view, from the template) are hard bounds on every angle;
+2. a pull towards the rest pose, ``rest_weight * sum(share_j * angle_j**2)`` (radians),
+   where ``share_j`` is the part of the drawing joint j moves: an angle leaves rest only
+   for a real gain, and joints the silhouette cannot see stay at rest;
+3. a fold penalty, ``overlap_weight * max(0, O - O_rest - 3% |S|) / |S|``, with O the
+   area where limbs (mirror-paired bones and what hangs from them) overlap the trunk:
+   a leg tucked into the belly costs what it hides. Limbs overlapping each other (legs
+   crossing in a side view) are free, and area drawn off the canvas counts as false
+   positives, so a limb cannot be hidden off-picture either;
+4. a local search: it grows the pose from the root and then refines it in small steps,
+   it does not hunt for a global optimum far from rest.
+
+``method="default"`` (``fit_search.search_default``): start hypotheses (both flips, the
+two best whole-body tilts of each) are placed (pattern search from bbox and moments) and
+grown from the root (each joint scanned with the bones below it hidden); the two best
+are refined (coarse scans of joint pairs, sweeps of picture-plane and local steps from
+the root to the leaves, inverse kinematics aiming limbs at uncovered blobs, placement
+moves that keep the feet planted) and the better one is swept twice more, polished by
+a (1+1) evolution strategy over all parameters, and the leftover budget goes to
+restarts of joint pairs. ``method="random"``: the report's search, random angles within
+the limits for all joints at once, the best IoU kept. Both count every IoU evaluation
+against ``budget``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from herdstudio.core.errors import FitError, MaskError
+from herdstudio.core.pose.fit_objective import BudgetExhausted, Objective
+from herdstudio.core.pose.fit_search import search_default, search_random, settle_limbs
+from herdstudio.core.pose.kinematics import (
+    Placement,
+    PlanarChain,
+    Pose,
+    ViewAxis,
+    initial_placement,
+)
+from herdstudio.core.pose.render import WorkingCanvas, iou, render_skeleton
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.project.model import Progress, RngLike, as_rng
+
+METHODS = ("default", "random")
+DEFAULT_BUDGET = 5000
+REPORT_SIDE = 1024  # the final IoU is measured with the mask scaled to at most this side
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """A fitted pose: ``placement`` is in the mask's pixels; ``iou`` measured there.
+
+    ``angles`` are the in-plane angles in degrees relative to the rest pose (the fit's
+    parameters); ``working_iou`` is the IoU on the working canvas the search ran on.
+    """
+
+    pose: dict[str, tuple[float, float, float, float]]
+    placement: Placement
+    iou: float
+    evaluations: int
+    angles: dict[str, float]
+    working_iou: float
+
+
+def fit_pose(
+    template: Template,
+    mask: np.ndarray,
+    *,
+    axis: ViewAxis = "side",
+    method: str = "default",
+    init: Pose | None = None,
+    init_placement: Placement | None = None,
+    locked: Sequence[str] = (),
+    budget: int = DEFAULT_BUDGET,
+    rng: RngLike = None,
+    progress: Progress | None = None,
+    side: int = 224,
+    rest_weight: float = 0.03,
+    overlap_weight: float = 0.5,
+) -> FitResult:
+    """Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
+
+    ``init`` starts from a pose (joint -> quaternion) instead of the rest pose and
+    ``init_placement`` (mask pixels) from a placement instead of bbox/moments; with
+    ``init`` the search stays local (refinement, no coarse scans). ``locked`` joints
+    keep their ``init`` rotation. ``budget`` caps the number of IoU evaluations.
+    """
+    if method not in METHODS:
+        raise FitError(f"unknown fit method {method!r}: use one of {', '.join(METHODS)}")
+    if budget < 10:
+        raise FitError(f"the fit budget must be at least 10 IoU evaluations, not {budget}")
+    for name in locked:
+        template.index(name)
+    mask = np.asarray(mask, bool)
+    canvas = WorkingCanvas.from_mask(mask, side=side)
+    chain = PlanarChain(template, axis, init)
+    objective = Objective(
+        chain,
+        canvas,
+        budget=budget,
+        progress=progress,
+        rest_weight=rest_weight,
+        overlap_weight=overlap_weight,
+    )
+    active = _active_joints(chain, locked)
+    starts = _start_placements(mask, template, axis, init, init_placement, canvas)
+    try:
+        if method == "random":
+            search_random(objective, starts, active, as_rng(rng))
+        else:
+            search_default(objective, starts, active, as_rng(rng), local=init is not None)
+    except BudgetExhausted:
+        pass
+    theta, placement_canvas = objective.best_theta, objective.best_placement
+    if method == "default":
+        theta = settle_limbs(objective, theta, placement_canvas)
+    pose = chain.pose(theta)
+    placement = canvas.to_mask(placement_canvas)
+    return FitResult(
+        pose=pose,
+        placement=placement,
+        iou=measure_iou(template, pose, axis, placement, mask),
+        evaluations=objective.evaluations,
+        angles={
+            n: math.degrees(a)
+            for n, a in zip(template.names, chain.total_angles(theta), strict=True)
+        },
+        working_iou=objective.best_iou,
+    )
+
+
+def measure_iou(
+    template: Template, pose: Pose, axis: ViewAxis, placement: Placement, mask: np.ndarray
+) -> float:
+    """IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels a side."""
+    mask = np.asarray(mask, bool)
+    if not mask.any():
+        raise MaskError("the mask is empty: it has no foreground pixel")
+    factor = min(1.0, REPORT_SIDE / max(mask.shape))
+    if factor < 1.0:
+        canvas = WorkingCanvas.from_mask(mask, side=REPORT_SIDE, margin=0.15)
+        drawn = render_skeleton(
+            template, pose, axis, canvas.to_canvas(placement), canvas.target.shape
+        )
+        # pixels drawn outside the crop count against the fit, as at full size
+        return float(iou(canvas.target > 0, drawn))
+    return float(iou(mask, render_skeleton(template, pose, axis, placement, mask.shape)))
+
+
+def _active_joints(chain: PlanarChain, locked: Sequence[str]) -> list[int]:
+    """Joints the search may turn: not locked, not rigid, with bones below them."""
+    names = chain.template.names
+    locked_set = set(locked)
+    return [
+        j
+        for j in range(len(names))
+        if chain.has_children[j] and names[j] not in locked_set and chain.hi[j] > chain.lo[j]
+    ]
+
+
+def _start_placements(
+    mask: np.ndarray,
+    template: Template,
+    axis: ViewAxis,
+    init: Pose | None,
+    init_placement: Placement | None,
+    canvas: WorkingCanvas,
+) -> list[Placement]:
+    """Canvas placements to start from: the given one, or bbox/moments for both flips."""
+    if init_placement is not None:
+        return [canvas.to_canvas(init_placement)]
+    return [
+        canvas.to_canvas(initial_placement(mask, template, axis, flip=flip, pose=init))
+        for flip in (False, True)
+    ]
+
+
+def pose_angles(template: Template, pose: Pose, axis: ViewAxis) -> dict[str, float]:
+    """In-plane angles (degrees, relative to rest) of an in-plane ``pose`` for ``axis``."""
+    chain = PlanarChain(template, axis, pose)
+    return {n: math.degrees(a) for n, a in zip(template.names, chain.base_angles, strict=True)}
+
+
+def angles_pose(template: Template, angles: Mapping[str, float], axis: ViewAxis) -> Pose:
+    """The pose of in-plane angles (degrees, relative to rest; missing joints at rest)."""
+    chain = PlanarChain(template, axis)
+    theta = np.zeros(len(template.names))
+    for name, degrees in angles.items():
+        theta[template.index(name)] = math.radians(degrees)
+    return chain.pose(theta)

@@ -1,0 +1,400 @@
+"""Quaternions, forward kinematics, projection along a view axis, and the 2-D placement.
+
+Conventions: quaternions are (w, x, y, z), unit length; a joint's local rotation turns
+the bones below it (see ``skeleton``). The view axis points from the animal towards the
+camera; the picture plane has ``right`` and ``up`` vectors with ``up = axis x right``
+(so a positive rotation about the axis is counter-clockwise on screen):
+
+=======  ===========  ==========  ==========================================
+view     axis         right       up
+=======  ===========  ==========  ==========================================
+side     +z           +x          +y   (the animal faces right)
+top      +y           +x          -z   (seen from above, head to the right)
+front    +x           -z          +y   (seen from in front)
+custom   a            see below   the world up (+y) projected on the plane
+=======  ===========  ==========  ==========================================
+
+For a custom axis ``right = up x axis``; if the axis is (nearly) vertical, right is +x
+projected on the plane. Model-2D coordinates are (u, v) = (p . right, p . up), v up; a
+``Placement`` maps them to image pixels (x right, y down, pixel centres at integers).
+
+In-plane poses (``PlanarChain``): every fitted rotation is a rotation about the view axis
+expressed in the parent joint's frame (the parent's global rotation applied to the axis'
+inverse). All global rotations are then rotations about the one view axis, so they
+commute and the projection of the 3-D forward kinematics is exactly a planar chain whose
+bone vectors are the projected rest offsets turned by the summed angles -- the same for
+every view axis, and starting from any base pose, not only the rest pose.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from herdstudio.core.errors import FitError
+from herdstudio.core.pose.skeleton import LIMIT_VIEWS, Template
+from herdstudio.core.project.model import NAMED_AXES, ViewAxis
+
+Pose = Mapping[str, tuple[float, float, float, float]]
+IDENTITY = (1.0, 0.0, 0.0, 0.0)
+_NAMED_VECTORS = {"side": (0.0, 0.0, 1.0), "top": (0.0, 1.0, 0.0), "front": (1.0, 0.0, 0.0)}
+
+
+# --- quaternions --------------------------------------------------------------------------
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a * b (apply b, then a); works on (..., 4) arrays."""
+    aw, ax, ay, az = np.moveaxis(np.asarray(a, float), -1, 0)
+    bw, bx, by, bz = np.moveaxis(np.asarray(b, float), -1, 0)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
+
+
+def quat_about(axis: np.ndarray, angle: float) -> np.ndarray:
+    """The unit quaternion turning by ``angle`` radians about the unit vector ``axis``."""
+    half = 0.5 * angle
+    return np.concatenate([[math.cos(half)], math.sin(half) * np.asarray(axis, float)])
+
+
+def quat_normalize(q: np.ndarray) -> np.ndarray:
+    """q scaled to unit length; ValueError for a zero or non-finite quaternion."""
+    q = np.asarray(q, float)
+    norm = float(np.linalg.norm(q))
+    if not math.isfinite(norm) or norm < 1e-12:
+        raise ValueError(f"not a rotation quaternion: {q.tolist()}")
+    return q / norm
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """The 3x3 rotation matrix of a unit quaternion."""
+    w, x, y, z = quat_normalize(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def twist_angle(q: np.ndarray, axis: np.ndarray) -> float:
+    """Angle (radians, in (-pi, pi]) of the twist of q about ``axis`` (swing-twist split)."""
+    w, *v = np.asarray(q, float)
+    angle = 2.0 * math.atan2(float(np.dot(v, axis)), w)
+    return math.remainder(angle, 2 * math.pi)
+
+
+def slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
+    """Spherical interpolation from a (t=0) to b (t=1) along the shorter arc."""
+    a, b = quat_normalize(a), quat_normalize(b)
+    dot = float(np.dot(a, b))
+    if dot < 0:
+        b, dot = -b, -dot
+    if dot > 0.9995:
+        return quat_normalize(a + t * (b - a))
+    theta = math.acos(dot)
+    return (math.sin((1 - t) * theta) * a + math.sin(t * theta) * b) / math.sin(theta)
+
+
+# --- view axis and projection ---------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class ViewBasis:
+    """The picture plane of a view axis: ``axis`` points to the camera."""
+
+    axis: np.ndarray
+    right: np.ndarray
+    up: np.ndarray
+
+    def project(self, points: np.ndarray) -> np.ndarray:
+        """Orthographic projection of (..., 3) model points to (..., 2) (u right, v up)."""
+        points = np.asarray(points, float)
+        return np.stack([points @ self.right, points @ self.up], axis=-1)
+
+
+def view_axis_vector(axis: ViewAxis) -> np.ndarray:
+    """The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a 3-vector."""
+    if isinstance(axis, str):
+        if axis not in _NAMED_VECTORS:
+            raise FitError(
+                f"unknown view {axis!r}: use one of {', '.join(NAMED_AXES)} or a 3-vector x,y,z"
+            )
+        return np.array(_NAMED_VECTORS[axis])
+    try:
+        vector = np.asarray(axis, float).reshape(3)
+    except (TypeError, ValueError):
+        raise FitError(f"a view axis must be 3 numbers, not {axis!r}") from None
+    norm = float(np.linalg.norm(vector))
+    if not math.isfinite(norm) or norm < 1e-9:
+        shown = ", ".join(f"{c:g}" for c in vector)
+        raise FitError(f"the view axis ({shown}) has length 0: give a direction")
+    return vector / norm
+
+
+def view_basis(axis: ViewAxis) -> ViewBasis:
+    """The picture plane (right, up) of a view axis (see the module table)."""
+    a = view_axis_vector(axis)
+    world_up = np.array([0.0, 1.0, 0.0]) - a[1] * a
+    if np.linalg.norm(world_up) > 1e-6:
+        up = world_up / np.linalg.norm(world_up)
+        right = np.cross(up, a)
+    else:
+        forward = np.array([1.0, 0.0, 0.0]) - a[0] * a
+        right = forward / np.linalg.norm(forward)
+        up = np.cross(a, right)
+    return ViewBasis(a, right, up)
+
+
+def limit_view(axis: ViewAxis) -> tuple[str, float]:
+    """The named view whose limits apply to ``axis`` (the nearest one) and its sign.
+
+    The sign is -1 when the axis looks from the opposite side, which mirrors the angles.
+    """
+    a = view_axis_vector(axis)
+    dots = {name: float(np.dot(a, _NAMED_VECTORS[name])) for name in LIMIT_VIEWS}
+    name = max(dots, key=lambda n: abs(dots[n]))
+    return name, 1.0 if dots[name] >= 0 else -1.0
+
+
+def joint_limits(template: Template, axis: ViewAxis) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint (min, max) in-plane angles in radians for a view (+-inf: unlimited)."""
+    view, sign = limit_view(axis)
+    lo = np.full(len(template.joints), -np.inf)
+    hi = np.full(len(template.joints), np.inf)
+    for i, joint in enumerate(template.joints):
+        if view in joint.limits:
+            a, b = (math.radians(v) for v in joint.limits[view])
+            lo[i], hi[i] = (a, b) if sign > 0 else (-b, -a)
+    return lo, hi
+
+
+# --- forward kinematics ---------------------------------------------------------------------
+
+
+def pose_array(template: Template, pose: Pose | None) -> np.ndarray:
+    """(J, 4) unit quaternions in template order; joints missing from ``pose`` are at rest."""
+    out = np.tile(np.array(IDENTITY), (len(template.joints), 1))
+    for name, q in (pose or {}).items():
+        try:
+            out[template.index(name)] = quat_normalize(q)
+        except ValueError as error:
+            raise FitError(f"joint {name!r}: {error}") from None
+    return out
+
+
+def global_rotations(template: Template, pose: Pose | None) -> np.ndarray:
+    """(J, 3, 3) global rotation of every joint (parent's global times local)."""
+    local = pose_array(template, pose)
+    out = np.empty((len(local), 3, 3))
+    for i, parent in enumerate(template.parents):
+        rotation = quat_to_matrix(local[i])
+        out[i] = rotation if parent < 0 else out[parent] @ rotation
+    return out
+
+
+def forward_kinematics(template: Template, pose: Pose | None = None) -> np.ndarray:
+    """(J, 3) model positions of the joints; the root is at the origin."""
+    rotations = global_rotations(template, pose)
+    positions = np.zeros((len(template.joints), 3))
+    for i, parent in enumerate(template.parents):
+        if parent >= 0:
+            positions[i] = positions[parent] + rotations[parent] @ template.offsets[i]
+    return positions
+
+
+def skeleton_2d(template: Template, pose: Pose | None, axis: ViewAxis) -> np.ndarray:
+    """(J, 2) model-2D joint positions: forward kinematics projected along ``axis``."""
+    return view_basis(axis).project(forward_kinematics(template, pose))
+
+
+# --- placement ------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class Placement:
+    """Maps model-2D (u, v) to image (x, y): x = tx + f*scale*u, y = ty - scale*v.
+
+    f = -1 when ``flip`` (the animal faces left), else +1; (tx, ty) is where the root lands.
+    """
+
+    tx: float
+    ty: float
+    scale: float
+    flip: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("tx", "ty", "scale"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        object.__setattr__(self, "flip", bool(self.flip))
+
+    def apply(self, uv: np.ndarray) -> np.ndarray:
+        """(..., 2) model-2D points to image pixels."""
+        uv = np.asarray(uv, float)
+        f = -1.0 if self.flip else 1.0
+        return np.stack(
+            [self.tx + f * self.scale * uv[..., 0], self.ty - self.scale * uv[..., 1]], -1
+        )
+
+    def as_dict(self) -> dict[str, float]:
+        return {"tx": self.tx, "ty": self.ty, "scale": self.scale, "flip": float(self.flip)}
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, float]) -> Placement:
+        try:
+            return cls(
+                float(data["tx"]), float(data["ty"]), float(data["scale"]), bool(data["flip"])
+            )
+        except (KeyError, TypeError, ValueError):
+            raise FitError(
+                f"a placement needs tx, ty, scale and flip, not {dict(data)!r}"
+            ) from None
+
+
+def bone_ellipses(template: Template, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected bone ellipses.
+
+    Each bone is a spheroid (its length by its width) seen along the axis: the outline
+    is an ellipse across the bone of the template width and, along the projected bone,
+    of the projected length when the bone lies in the picture plane, never shorter than
+    the width (seen end-on a bone is a disc, not a line). Row 0 (the root) is unused.
+    """
+    parents = template.parents
+    start = uv[np.maximum(parents, 0)]
+    vectors = uv - start
+    projected = np.linalg.norm(vectors, axis=1)
+    lengths = np.linalg.norm(template.offsets, axis=1)
+    half_width = 0.5 * template.widths
+    along = _spheroid_half_length(projected, lengths, half_width)
+    angles = np.arctan2(vectors[:, 1], vectors[:, 0])
+    centres = 0.5 * (uv + start)
+    axes = np.stack([along, half_width], axis=1)
+    axes[parents < 0] = 0.0
+    return centres, axes, angles
+
+
+def _spheroid_half_length(projected: np.ndarray, lengths: np.ndarray, half_width: np.ndarray):
+    ratio = np.divide(projected, lengths, out=np.zeros_like(projected), where=lengths > 0)
+    return np.sqrt((0.5 * projected) ** 2 + half_width**2 * np.clip(1 - ratio**2, 0, 1))
+
+
+def initial_placement(
+    mask: np.ndarray,
+    template: Template,
+    axis: ViewAxis,
+    *,
+    flip: bool = False,
+    pose: Pose | None = None,
+) -> Placement:
+    """A first placement of the (rest) skeleton over a silhouette, from bbox and moments.
+
+    The scale matches the geometric mean of the bounding-box ratios (width and height);
+    the translation puts the skeleton's area centroid on the silhouette's centroid.
+    """
+    ys, xs = np.nonzero(mask)
+    if xs.size == 0:
+        raise FitError("the silhouette is empty: nothing to fit")
+    uv = skeleton_2d(template, pose, axis)
+    centres, axes, angles = bone_ellipses(template, uv)
+    drawn = axes[:, 1] > 0
+    if not drawn.any():
+        raise FitError(f"template {template.name!r} draws nothing (all bone widths are 0)")
+    centres, axes, angles = centres[drawn], axes[drawn], angles[drawn]
+    ext_u = np.hypot(axes[:, 0] * np.cos(angles), axes[:, 1] * np.sin(angles))
+    ext_v = np.hypot(axes[:, 0] * np.sin(angles), axes[:, 1] * np.cos(angles))
+    width = np.max(centres[:, 0] + ext_u) - np.min(centres[:, 0] - ext_u)
+    height = np.max(centres[:, 1] + ext_v) - np.min(centres[:, 1] - ext_v)
+    sil_w, sil_h = float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1)
+    scale = math.sqrt(sil_w / max(width, 1e-9) * sil_h / max(height, 1e-9))
+    areas = axes[:, 0] * axes[:, 1]
+    centroid = (centres * areas[:, None]).sum(0) / areas.sum()
+    f = -1.0 if flip else 1.0
+    tx = float(xs.mean()) - f * scale * centroid[0]
+    ty = float(ys.mean()) + scale * centroid[1]
+    return Placement(tx, ty, scale, flip)
+
+
+# --- in-plane parameterisation --------------------------------------------------------------
+
+
+class PlanarChain:
+    """A template's pose as one in-plane angle per joint, on top of a base pose.
+
+    ``theta[j]`` turns joint j about the view axis in its parent's frame; theta = 0 is
+    the base pose (the rest pose by default). Positions in model 2-D are then
+    ``A @ R(Theta[parent]) e`` with ``Theta = A @ theta`` (A: ancestors-or-self matrix)
+    and ``e`` the projected base bone vectors, so evaluating a pose costs two small
+    matrix products.
+    """
+
+    def __init__(self, template: Template, axis: ViewAxis, base: Pose | None = None):
+        self.template = template
+        self.basis = view_basis(axis)
+        self.base = pose_array(template, base)
+        n = len(template.joints)
+        parents = template.parents
+        rotations = global_rotations(template, base)
+        self.parents = parents
+        self.ancestors = np.zeros((n, n))
+        for j in range(n):
+            k = j
+            while k >= 0:
+                self.ancestors[j, k] = 1.0
+                k = parents[k]
+        vectors = np.zeros((n, 3))
+        self.local_axes = np.zeros((n, 3))
+        for j in range(n):
+            p = parents[j]
+            frame = np.eye(3) if p < 0 else rotations[p]
+            self.local_axes[j] = frame.T @ self.basis.axis
+            if p >= 0:
+                vectors[j] = rotations[p] @ template.offsets[j]
+        self.offsets_2d = self.basis.project(vectors)
+        self._ex, self._ey = self.offsets_2d[:, 0].copy(), self.offsets_2d[:, 1].copy()
+        self._parent_or_self = np.maximum(parents, 0)
+        self.base_angles = np.array(
+            [twist_angle(self.base[j], self.local_axes[j]) for j in range(n)]
+        )
+        lo, hi = joint_limits(template, axis)
+        self.lo = np.minimum(lo - self.base_angles, 0.0)
+        self.hi = np.maximum(hi - self.base_angles, 0.0)
+        self.lengths_2d = np.linalg.norm(self.offsets_2d, axis=1)
+        has_children = np.zeros(n, bool)
+        has_children[parents[parents >= 0]] = True
+        self.has_children = has_children
+
+    def positions(self, theta: np.ndarray) -> np.ndarray:
+        """(J, 2) model-2D joint positions for in-plane angles ``theta``."""
+        turn = (self.ancestors @ theta)[self._parent_or_self]
+        c, s = np.cos(turn), np.sin(turn)
+        ex, ey = self._ex, self._ey  # zero for the root, which has no bone
+        bones = np.empty((len(turn), 2))
+        bones[:, 0] = c * ex - s * ey
+        bones[:, 1] = s * ex + c * ey
+        return self.ancestors @ bones
+
+    def total_angles(self, theta: np.ndarray) -> np.ndarray:
+        """In-plane angle of every joint relative to rest (base angle + theta)."""
+        return self.base_angles + theta
+
+    def pose(self, theta: np.ndarray) -> dict[str, tuple[float, float, float, float]]:
+        """The 3-D pose (joint -> unit quaternion) of in-plane angles ``theta``."""
+        out = {}
+        for j, name in enumerate(self.template.names):
+            turn = quat_about(self.local_axes[j], float(theta[j]))
+            q = quat_normalize(quat_multiply(turn, self.base[j]))
+            if q[0] < 0:
+                q = -q
+            out[name] = tuple(float(c) for c in q)
+        return out

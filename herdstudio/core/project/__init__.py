@@ -1,0 +1,53 @@
+"""The project on disk and in memory: model, schema, checks, migrations, atomic files, photos.
+
+Public functions, by module:
+
+- ``atomic.fsync_folder``: Make a rename inside ``folder`` durable (a no-op where folders cannot be
+  opened).
+- ``atomic.atomic_write_bytes``: Write ``data`` to ``path`` atomically (temp file in the same
+  folder, fsync, replace).
+- ``atomic.atomic_copy_file``: Copy the file ``source`` to ``path`` atomically, without holding it
+  all in memory.
+- ``atomic.atomic_write_text``: Write ``text`` as UTF-8 to ``path`` atomically (newlines are
+  written as ``\n``).
+- ``atomic.dumps_json``: Readable, diff-friendly JSON: sorted keys, indent 2, trailing newline, no
+  NaN.
+- ``atomic.atomic_write_json``: Write ``obj`` as JSON (see ``dumps_json``) to ``path`` atomically.
+- ``atomic.encode_png``: PNG bytes of a uint8 image: (H, W) gray, (H, W, 3) RGB or (H, W, 4) RGBA.
+- ``atomic.atomic_save_png``: Encode ``array`` as PNG in memory (see ``encode_png``) and write it
+  atomically.
+- ``atomic.atomic_save_npy``: Save a numeric array as ``.npy`` (no pickle) atomically.
+- ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
+  template.
+- ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises
+  ``ValueError``.
+- ``imageio.reduction_factor``: The smallest integer ``f`` with ``ceil(width/f) * ceil(height/f) <=
+  max_pixels``.
+- ``imageio.image_info``: What ``load_image(path, max_pixels=...)`` returns, from the file header
+  alone.
+- ``imageio.load_image_with_info``: ``load_image`` and the ``ImageInfo`` that maps its pixels back
+  to the file's.
+- ``imageio.load_image``: A photo as uint8 (H, W, 3) RGB or (H, W, 4) RGBA, upright, at most
+  ``max_pixels``.
+- ``imageio.load_mask``: A mask file as bool (H, W): alpha > 127 when the file has alpha, else gray
+  > 127.
+- ``imageio.save_mask``: Write a bool (H, W) mask as an 8-bit single-channel 0/255 PNG, atomically.
+- ``io.load_project``: Read and validate a project folder; raises a ``ProjectError`` naming file
+  and field.
+- ``io.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
+- ``io.resolve_inside``: The file a project-relative path names, refusing anything that leaves
+  ``folder``.
+- ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
+- ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
+- ``migrate.document_version``: The schema version of a parsed project.json; raises for a missing
+  or bad one.
+- ``migrate.migrate``: Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is
+  kept).
+- ``model.as_rng``: A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
+- ``model.mask_digest``: A short content hash of a mask, for result fingerprints.
+- ``model.fingerprint``: A stable hash of JSON-able parts (strings, numbers, lists, dicts).
+- ``schema.decode_project``: A ``Project`` from a version-2 document; raises a ``ProjectError`` on
+  any problem.
+- ``schema.encode_project``: The version-2 document of a project; the callbacks name (and plan)
+  each file.
+"""

@@ -1,0 +1,130 @@
+"""Typed reads from a parsed project.json, for the schema: each failure is a
+``ProjectError`` naming the file and the field (``snapshots[3].bbox``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from typing import Any, NoReturn
+
+from herdstudio.core.errors import ProjectFormatError, ProjectReferenceError
+from herdstudio.core.project.model import NAMED_AXES, ViewAxis
+
+ID_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
+"""View and snapshot ids: they appear in file names, so letters, digits, ``_`` and ``-``."""
+
+
+def is_template_path(template: str) -> bool:
+    """Whether a view's template names a JSON file rather than a built-in template."""
+    return template.endswith(".json") or "/" in template or "\\" in template
+
+
+def parse_axis(value: Any) -> ViewAxis:
+    """A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises ``ValueError``."""
+    if isinstance(value, str) and "," in value:
+        value = value.split(",")
+    if isinstance(value, str):
+        if value not in NAMED_AXES:
+            raise ValueError(f"unknown axis {value!r}: use {', '.join(NAMED_AXES)} or x,y,z")
+        return value
+    try:
+        vector = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"an axis must be a name or 3 numbers, got {value!r}") from None
+    if any(isinstance(v, bool) for v in value) or len(vector) != 3:
+        raise ValueError(f"an axis must be a name or 3 numbers, got {value!r}")
+    if not all(math.isfinite(v) for v in vector) or not any(vector):
+        raise ValueError(f"an axis vector must be finite and non-zero, got {vector}")
+    return vector
+
+
+class Checker:
+    """Typed reads from a parsed document; each failure names the file and the field."""
+
+    def __init__(self, file: str):
+        self.file = file
+
+    def fail(self, field: str, message: str, kind: type = ProjectFormatError) -> NoReturn:
+        raise kind(message, file=self.file, field=field)
+
+    def as_obj(self, value: Any, field: str, required: tuple = (), optional: tuple = ()) -> dict:
+        if not isinstance(value, dict):
+            self.fail(field, f"must be an object, got {_kind(value)}")
+        for key in required:
+            if key not in value:
+                self.fail(f"{field}.{key}" if field else key, "is missing")
+        unknown = sorted(set(value) - set(required) - set(optional))
+        if unknown:
+            self.fail(field or "(top level)", f"unknown key(s) {', '.join(unknown)}")
+        return value
+
+    def as_list(self, value: Any, field: str, length: int | None = None) -> list:
+        if not isinstance(value, list):
+            self.fail(field, f"must be a list, got {_kind(value)}")
+        if length is not None and len(value) != length:
+            self.fail(field, f"must have {length} items, got {len(value)}")
+        return value
+
+    def as_str(self, value: Any, field: str, *, empty: bool = False) -> str:
+        if not isinstance(value, str):
+            self.fail(field, f"must be a string, got {_kind(value)}")
+        if not empty and not value:
+            self.fail(field, "must not be empty")
+        return value
+
+    def as_id(self, value: Any, field: str) -> str:
+        value = self.as_str(value, field)
+        if not ID_PATTERN.fullmatch(value):
+            self.fail(field, f"{value!r} is not a valid id (letters, digits, _ and -, max 64)")
+        return value
+
+    def as_bool(self, value: Any, field: str) -> bool:
+        if not isinstance(value, bool):
+            self.fail(field, f"must be true or false, got {_kind(value)}")
+        return value
+
+    def as_int(self, value: Any, field: str, low: float = -math.inf, high: float = math.inf) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(field, f"must be an integer, got {_kind(value)}")
+        if not low <= value <= high:
+            self.fail(field, f"{value} is out of range [{low}, {high}]")
+        return value
+
+    def as_float(
+        self, value: Any, field: str, low: float = -math.inf, high: float = math.inf
+    ) -> float:
+        if isinstance(value, str) and value in ("inf", "-inf", "nan"):
+            number = float(value)
+        elif isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(field, f"must be a number, got {_kind(value)}")
+        else:
+            number = float(value)
+        if not math.isnan(number) and not low <= number <= high:
+            self.fail(field, f"{number} is out of range [{low}, {high}]")
+        return number
+
+    def as_map(self, value: Any, field: str) -> dict:
+        """An object with free keys (ids), checked only to be an object."""
+        return self.as_obj(value, field, optional=tuple(value) if isinstance(value, dict) else ())
+
+    def known(self, value: str, field: str, ids: Mapping, what: str) -> str:
+        if value not in ids:
+            self.fail(
+                field, f"refers to {what} {value!r}, which does not exist", ProjectReferenceError
+            )
+        return value
+
+    def unique(self, values: list, field: str) -> None:
+        seen: set = set()
+        for i, value in enumerate(values):
+            if value in seen:
+                self.fail(f"{field}[{i}]", f"duplicate id {value!r}", ProjectReferenceError)
+            seen.add(value)
+
+
+def _kind(value: Any) -> str:
+    return {dict: "an object", list: "a list", str: "a string", bool: "a boolean"}.get(
+        type(value), "null" if value is None else type(value).__name__
+    )

@@ -1,0 +1,457 @@
+"""The project folder on disk: ``NAME.herd/`` <-> ``Project``.
+
+Layout::
+
+    gallop.herd/
+      project.json            everything but arrays (see project_schema)
+      images/                 the source photos, copied in on the first save
+      masks/ID-DIGEST.png     one 8-bit 0/255 PNG per snapshot, cropped to its bbox
+      results/*.npy           distance matrices (allow_pickle=False)
+      templates/*.json        custom skeleton templates a view refers to (if any)
+
+``load_project`` validates everything and never writes. ``save_project`` writes new
+files under new (content-addressed) names first, ``project.json`` last with
+``os.replace``, then removes what the new project.json no longer refers to; a crash at
+any moment leaves a folder that loads as the old or the new project. One process saves
+a project at a time.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path, PurePosixPath, PureWindowsPath
+from typing import Any
+
+import numpy as np
+
+from herdstudio.core.errors import (
+    HerdstudioError,
+    ProjectError,
+    ProjectFileError,
+    ProjectFormatError,
+)
+from herdstudio.core.project.atomic import (
+    TEMP_PREFIX,
+    atomic_copy_file,
+    atomic_save_npy,
+    atomic_write_json,
+    fsync_folder,
+)
+from herdstudio.core.project.check import is_template_path, parse_axis
+from herdstudio.core.project.imageio import image_info, load_mask, save_mask
+from herdstudio.core.project.migrate import migrate
+from herdstudio.core.project.model import (
+    Distances,
+    Project,
+    Snapshot,
+    View,
+    ViewAxis,
+    mask_digest,
+)
+from herdstudio.core.project.schema import decode_project, encode_project
+
+PROJECT_FILE = "project.json"
+IMAGES, MASKS, RESULTS, TEMPLATES = "images", "masks", "results", "templates"
+STALE_TEMP_SECONDS = 3600
+"""Temp files older than this are leftovers of a crashed save and are removed."""
+
+DEFAULT_AXES = ("side", "top", "front")
+"""Axes ``new_project`` gives the first, second and third photo (then ``side``)."""
+
+
+# ---------------------------------------------------------------------------- loading
+
+
+def load_project(folder: str | os.PathLike[str]) -> Project:
+    """Read and validate a project folder; raises a ``ProjectError`` naming file and field."""
+    folder = Path(folder).absolute()
+    file = folder / PROJECT_FILE
+    if not folder.is_dir():
+        raise ProjectFileError("no such project folder", file=str(folder))
+    if not file.is_file():
+        raise ProjectFileError("not a herdstudio project (project.json is missing)", file=str(file))
+    try:
+        raw = file.read_bytes()
+    except OSError as error:
+        raise ProjectFileError(f"cannot read: {error.strerror}", file=str(file)) from None
+    document = migrate(parse_json(raw, str(file)), str(file))
+    project = decode_project(document, _FolderFiles(folder), str(file))
+    project.folder = folder
+    return project
+
+
+def parse_json(raw: bytes, file: str) -> dict[str, Any]:
+    """Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity."""
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ProjectFormatError(f"not UTF-8 text (byte {error.start})", file=file) from None
+    try:
+        document = json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_no_constant)
+    except json.JSONDecodeError as error:
+        where = f"line {error.lineno} column {error.colno}"
+        message = f"not valid JSON, damaged or truncated? ({error.msg} at {where})"
+        raise ProjectFormatError(message, file=file) from None
+    except (ValueError, RecursionError) as error:
+        raise ProjectFormatError(f"not valid JSON ({error})", file=file) from None
+    if not isinstance(document, dict):
+        raise ProjectFormatError("must hold a JSON object", file=file)
+    return document
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    result = dict(pairs)
+    if len(result) != len(pairs):
+        seen: set[str] = set()
+        duplicate = next(k for k, _ in pairs if k in seen or seen.add(k))
+        raise ValueError(f"duplicate key {duplicate!r}")
+    return result
+
+
+def _no_constant(name: str) -> None:
+    raise ValueError(f"{name} is not allowed in a project file")
+
+
+def resolve_inside(folder: Path, relative: str, *, file: str, field: str) -> Path:
+    """The file a project-relative path names, refusing anything that leaves ``folder``.
+
+    Absolute paths, ``..``, backslashes and symlinks that lead outside are errors, as is
+    a missing file.
+    """
+    if not relative or "\x00" in relative or "\\" in relative:
+        raise ProjectFileError(f"{relative!r} is not a valid relative path", file=file, field=field)
+    pure = PurePosixPath(relative)
+    if pure.is_absolute() or PureWindowsPath(relative).drive:
+        message = f"{relative!r} is an absolute path; files must lie inside the project folder"
+        raise ProjectFileError(message, file=file, field=field)
+    if ".." in pure.parts:
+        message = f"{relative!r} leads outside the project folder (..)"
+        raise ProjectFileError(message, file=file, field=field)
+    path = folder / pure
+    try:
+        inside = path.resolve().is_relative_to(folder.resolve())
+    except (OSError, RuntimeError):
+        inside = False
+    if not inside:
+        message = f"{relative!r} is a link to a file outside the project folder"
+        raise ProjectFileError(message, file=file, field=field)
+    if not path.is_file():
+        raise ProjectFileError(f"{relative!r} does not exist", file=file, field=field)
+    return path
+
+
+class _FolderFiles:
+    """``ProjectFiles`` over a project folder, for loading."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.file = str(folder / PROJECT_FILE)
+
+    def _path(self, relative: str, field: str) -> Path:
+        return resolve_inside(self.folder, relative, file=self.file, field=field)
+
+    def image_size(self, path: str, field: str) -> tuple[int, int]:
+        try:
+            info = image_info(self._path(path, field))
+        except HerdstudioError as error:
+            raise ProjectFileError(str(error), file=self.file, field=field) from None
+        return info.width, info.height
+
+    def mask(self, path: str, field: str, shape: tuple[int, int]) -> np.ndarray:
+        try:
+            mask = load_mask(self._path(path, field), allow_empty=True)
+        except ProjectError:
+            raise
+        except HerdstudioError as error:
+            raise ProjectFileError(str(error), file=self.file, field=field) from None
+        if mask.shape != shape:
+            message = (
+                f"{path} is {mask.shape[1]}x{mask.shape[0]} pixels but the snapshot's bbox "
+                f"is {shape[1]}x{shape[0]}"
+            )
+            raise ProjectFileError(message, file=self.file, field=field)
+        return mask
+
+    def matrix(self, path: str, field: str, size: int) -> np.ndarray:
+        full = self._path(path, field)
+        try:
+            matrix = np.load(full, allow_pickle=False)
+        except (OSError, ValueError, EOFError) as error:
+            message = f"{path} is not a readable .npy array ({error})"
+            raise ProjectFileError(message, file=self.file, field=field) from None
+        return _check_matrix(matrix, path, size, file=self.file, field=field)
+
+    def template(self, path: str, field: str) -> None:
+        self._path(path, field)
+
+
+def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -> np.ndarray:
+    """A (size, size) real matrix without NaN, as float64."""
+    if not isinstance(matrix, np.ndarray) or not np.issubdtype(matrix.dtype, np.floating):
+        kind = getattr(matrix, "dtype", type(matrix).__name__)
+        raise ProjectFileError(f"{path} holds {kind}, not a float array", file=file, field=field)
+    if matrix.shape != (size, size):
+        message = f"{path} has shape {matrix.shape}, expected ({size}, {size}) for {size} snapshots"
+        raise ProjectFileError(message, file=file, field=field)
+    if np.isnan(matrix).any():
+        raise ProjectFileError(f"{path} contains NaN", file=file, field=field)
+    return matrix.astype(np.float64, copy=False)
+
+
+# ---------------------------------------------------------------------------- saving
+
+
+def save_project(project: Project, folder: str | os.PathLike[str] | None = None) -> Path:
+    """Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
+
+    Photos and templates given by absolute path are copied in and the views point at
+    the copies; ``project.folder`` is set to the folder. Nothing is written when the
+    project would not load back (the ``ProjectError`` says why).
+    """
+    if folder is None and project.folder is None:
+        raise ProjectFileError("the project was never saved: choose a folder to save it in")
+    target = Path(folder if folder is not None else project.folder).absolute()
+    if target.exists() and not target.is_dir():
+        raise ProjectFileError("exists and is not a folder", file=str(target))
+    plan = _SavePlan(project, target)
+    document = encode_project(
+        project,
+        image=plan.name_image,
+        template=plan.name_template,
+        mask=plan.name_mask,
+        matrix=plan.name_matrix,
+    )
+    try:
+        decode_project(document, plan, str(target / PROJECT_FILE))
+    except ProjectError as error:
+        raise type(error)(f"nothing was saved: {error}") from None
+    try:
+        plan.write_files()
+        atomic_write_json(target / PROJECT_FILE, document)
+    except OSError as error:
+        raise ProjectFileError(f"cannot save: {error}", file=str(target)) from None
+    _remove_unreferenced(target, plan.referenced)
+    project.views.update(plan.moved_views)
+    project.folder = target
+    return target
+
+
+class _SavePlan:
+    """Names every file of the project being saved and records what must be written.
+
+    It also serves as the ``ProjectFiles`` of the in-memory arrays, so that the document
+    can be validated before anything touches the disk.
+    """
+
+    def __init__(self, project: Project, target: Path):
+        self.target = target
+        self.source = project.folder
+        self.copies: dict[str, Path] = {}
+        self.masks: dict[str, np.ndarray] = {}
+        self.matrices: dict[str, np.ndarray] = {}
+        self.referenced: set[str] = set()
+        self.moved_views: dict[str, View] = {}
+
+    # -- naming (called by encode_project)
+    def name_image(self, view: View) -> str:
+        relative = self._place(view.image, IMAGES, f"photo of view {view.id!r}")
+        if relative != view.image:
+            self.moved_views[view.id] = replace(self.moved_views.get(view.id, view), image=relative)
+        return relative
+
+    def name_template(self, view: View) -> str:
+        if not is_template_path(view.template):
+            return view.template
+        relative = self._place(view.template, TEMPLATES, f"template of view {view.id!r}")
+        if relative != view.template:
+            self.moved_views[view.id] = replace(
+                self.moved_views.get(view.id, view), template=relative
+            )
+        return relative
+
+    def name_mask(self, snapshot: Snapshot) -> str:
+        relative = f"{MASKS}/{snapshot.id}-{mask_digest(snapshot.mask)}.png"
+        self.masks[relative] = snapshot.mask
+        self.referenced.add(relative)
+        return relative
+
+    def name_matrix(self, view_id: str, distances: Distances) -> str:
+        matrix = np.ascontiguousarray(distances.matrix)
+        digest = hashlib.sha1(matrix.tobytes() + repr(matrix.shape).encode()).hexdigest()[:16]
+        relative = f"{RESULTS}/distances-{view_id}-{digest}.npy"
+        self.matrices[relative] = matrix
+        self.referenced.add(relative)
+        return relative
+
+    def _place(self, path: str, subfolder: str, what: str) -> str:
+        """The project-relative name of a file, planning a copy when it lies outside."""
+        source = Path(path)
+        if not source.is_absolute():
+            source = (self.source or Path.cwd()) / source
+        if not source.is_file():
+            raise ProjectFileError(f"the {what} is missing: {source}")
+        target_root, real = self.target.resolve(), source.resolve()
+        if real.is_relative_to(target_root):
+            relative = real.relative_to(target_root).as_posix()
+        else:
+            relative = self._copy_name(source, subfolder)
+            self.copies[relative] = source
+        self.referenced.add(relative)
+        return relative
+
+    def _copy_name(self, source: Path, subfolder: str) -> str:
+        """``subfolder/NAME`` for a copy of ``source``, suffixed by a hash on a name clash."""
+        name = re.sub(r"[^\w.-]", "_", source.name).lstrip(".") or "file"
+        relative = f"{subfolder}/{name}"
+        existing = self.target / relative
+        planned = self.copies.get(relative)
+        if planned is not None and _same_file(planned, source):
+            return relative
+        if planned is None and (not existing.exists() or existing.is_symlink()):
+            return relative
+        if planned is None and _same_file(existing, source):
+            return relative
+        stem, suffix = os.path.splitext(name)
+        return f"{subfolder}/{stem}-{_file_digest(source)[:8]}{suffix}"
+
+    # -- ProjectFiles over the in-memory project (validation before writing)
+    def image_size(self, path: str, field: str) -> tuple[int, int]:
+        source = self.copies.get(path) or self.target / path
+        try:
+            info = image_info(source)
+        except HerdstudioError as error:
+            raise ProjectFileError(str(error), field=field) from None
+        return info.width, info.height
+
+    def mask(self, path: str, field: str, shape: tuple[int, int]) -> np.ndarray:
+        return self.masks[path]
+
+    def matrix(self, path: str, field: str, size: int) -> np.ndarray:
+        return _check_matrix(self.matrices[path], path, size, file=PROJECT_FILE, field=field)
+
+    def template(self, path: str, field: str) -> None:
+        """Template files were checked to exist when they were named."""
+
+    # -- writing
+    def write_files(self) -> None:
+        """Write every planned file that is not already in place (before project.json)."""
+        for sub in {Path(r).parent for r in self.referenced}:
+            (self.target / sub).mkdir(parents=True, exist_ok=True)
+        self.target.mkdir(parents=True, exist_ok=True)
+        for relative, source in self.copies.items():
+            existing = self.target / relative
+            if existing.is_symlink() or not existing.is_file() or not _same_file(existing, source):
+                atomic_copy_file(source, existing, sync_folder=False)
+        for relative, mask in self.masks.items():
+            if not (self.target / relative).is_file():
+                save_mask(self.target / relative, mask, sync_folder=False)
+        for relative, matrix in self.matrices.items():
+            if not (self.target / relative).is_file():
+                atomic_save_npy(self.target / relative, matrix, sync_folder=False)
+        for sub in {Path(r).parent for r in self.referenced}:
+            fsync_folder(self.target / sub)  # the new names are durable before project.json
+
+
+def _file_digest(path: Path) -> str:
+    digest = hashlib.sha1()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether two files hold the same bytes."""
+    try:
+        if a.stat().st_size != b.stat().st_size:
+            return False
+        return _file_digest(a) == _file_digest(b)
+    except OSError:
+        return False
+
+
+def _remove_unreferenced(target: Path, referenced: set[str]) -> None:
+    """After a save: drop masks and matrices project.json no longer names, and old temp files.
+
+    Photos and templates are left alone (the user may have put them there). A file that
+    cannot be removed is left: it is harmless and the next save tries again.
+    """
+    now = time.time()
+    for sub in ("", IMAGES, MASKS, RESULTS, TEMPLATES):
+        folder = target / sub
+        if not folder.is_dir():
+            continue
+        for path in folder.iterdir():
+            try:
+                if path.is_symlink() or not path.is_file():
+                    continue
+                unused = (
+                    sub in (MASKS, RESULTS)
+                    and path.suffix in (".png", ".npy")
+                    and f"{sub}/{path.name}" not in referenced
+                )
+                age = now - path.stat().st_mtime
+                stale = path.name.startswith(TEMP_PREFIX) and age > STALE_TEMP_SECONDS
+                if unused or stale:
+                    path.unlink()
+            except OSError:
+                pass
+
+
+# ---------------------------------------------------------------------------- new projects
+
+
+def new_project(
+    photos: Sequence[str | os.PathLike[str]],
+    *,
+    axes: Sequence[ViewAxis | str] | None = None,
+    templates: str | Sequence[str] | None = None,
+) -> Project:
+    """A project with one view per photo, not yet saved (views hold absolute paths).
+
+    ``axes`` gives each photo's view axis (default: side, top, front, then side);
+    ``templates`` one template name or JSON path for all photos, or one per photo
+    (default ``quadruped``). Raises ``ImageError`` for a photo that cannot be read.
+    """
+    photos = [Path(p) for p in photos]
+    if not photos:
+        raise ProjectError("a project needs at least one photo")
+    axis_list = _per_photo(axes, photos, "axes", default=None)
+    template_list = _per_photo(templates, photos, "templates", default="quadruped")
+    project = Project()
+    for i, (photo, axis, template) in enumerate(zip(photos, axis_list, template_list, strict=True)):
+        image_info(photo)  # a clear ImageError now rather than at the first cut
+        if axis is None:
+            axis = DEFAULT_AXES[i] if i < len(DEFAULT_AXES) else "side"
+        try:
+            axis = parse_axis(axis)
+        except ValueError as error:
+            raise ProjectFormatError(f"axis for {photo}: {error}") from None
+        if is_template_path(template):
+            template = str(Path(template).absolute())
+        view_id = (
+            axis if isinstance(axis, str) and axis not in project.views else project.new_id("view")
+        )
+        project.views[view_id] = View(
+            id=view_id, image=str(photo.absolute()), axis=axis, template=template
+        )
+    return project
+
+
+def _per_photo(values: Any, photos: list[Path], what: str, *, default: Any) -> list[Any]:
+    """One value per photo from None (the default), a single string, or a sequence."""
+    if values is None:
+        return [default] * len(photos)
+    if isinstance(values, str) and what == "templates":
+        return [values] * len(photos)
+    values = list(values) if not isinstance(values, str) else [values]
+    if len(values) != len(photos):
+        message = f"{len(values)} {what} given for {len(photos)} photo(s): give one per photo"
+        raise ProjectFormatError(message)
+    return values

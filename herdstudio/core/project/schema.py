@@ -1,0 +1,432 @@
+"""project.json version 2: the document <-> ``Project`` conversion, with full validation.
+
+The document holds no arrays: masks, photos, templates and distance matrices are files
+beside it, reached through a ``ProjectFiles`` object (the folder when loading, the
+in-memory arrays when a save checks what it is about to write). Every problem raises a
+``ProjectError`` subclass naming the file and the field, e.g. ``snapshots[3].bbox``.
+
+Non-finite floats in results (an infinite cost) are written as the strings ``"inf"``,
+``"-inf"`` and ``"nan"``, since JSON has no such numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, fields
+from typing import Any, Protocol
+
+import numpy as np
+
+from herdstudio import __version__
+from herdstudio.core.errors import ProjectReferenceError
+from herdstudio.core.project.check import Checker, is_template_path, parse_axis
+from herdstudio.core.project.migrate import SCHEMA_VERSION
+from herdstudio.core.project.model import (
+    Cycle,
+    Distances,
+    Fit,
+    Link,
+    OrderingConstraints,
+    Parameters,
+    Project,
+    Snapshot,
+    View,
+    ViewAxis,
+)
+
+Document = dict[str, Any]
+
+_PARAMETER_RANGES: dict[str, tuple[float, float]] = {
+    "points": (4, 10_000),
+    "lambda1": (0.0, math.inf),
+    "lambda2": (0.0, math.inf),
+    "outlier_c": (0.0, math.inf),
+    "seed": (0, 2**63 - 1),
+    "fps": (0.1, 1000.0),
+    "feather": (0.0, 1000.0),
+}
+_CYCLE_CHOICES = ("auto", "half", "full")
+
+
+class ProjectFiles(Protocol):
+    """Access to the files a document refers to (checked paths, typed errors)."""
+
+    def image_size(self, path: str, field: str) -> tuple[int, int]:
+        """The (width, height) ``load_image`` gives for a view's photo."""
+
+    def mask(self, path: str, field: str, shape: tuple[int, int]) -> np.ndarray:
+        """A snapshot's bool mask, checked to have ``shape``."""
+
+    def matrix(self, path: str, field: str, size: int) -> np.ndarray:
+        """A float64 (size, size) distance matrix."""
+
+    def template(self, path: str, field: str) -> None:
+        """Check that a project-relative template file exists."""
+
+
+def _number_out(value: float) -> float | str:
+    """A float for JSON: non-finite values become ``"inf"``, ``"-inf"`` or ``"nan"``."""
+    value = float(value)
+    return value if math.isfinite(value) else str(value)
+
+
+# ---------------------------------------------------------------------------- decoding
+
+
+def decode_project(document: Document, files: ProjectFiles, file: str) -> Project:
+    """A ``Project`` from a version-2 document; raises a ``ProjectError`` on any problem."""
+    check = Checker(file)
+    check.as_obj(
+        document,
+        "",
+        required=("schema_version", "views", "snapshots"),
+        optional=("parameters", "constraints", "results", "herdstudio"),
+    )
+    if document["schema_version"] != SCHEMA_VERSION:
+        check.fail("schema_version", f"expected {SCHEMA_VERSION}")
+    if "herdstudio" in document:
+        check.as_str(document["herdstudio"], "herdstudio")
+    project = Project(parameters=_decode_parameters(check, document.get("parameters", {})))
+    project.views, sizes = _decode_views(check, document["views"], files)
+    project.snapshots = _decode_snapshots(check, document["snapshots"], project, sizes, files)
+    _decode_constraints(check, document.get("constraints", {}), project)
+    results = check.as_obj(
+        document.get("results", {}), "results", optional=("distances", "cycles", "fits", "link")
+    )
+    _decode_distances(check, results.get("distances", {}), project, files)
+    _decode_cycles(check, results.get("cycles", {}), project)
+    _decode_fits(check, results.get("fits", {}), project)
+    if results.get("link") is not None:
+        project.link = _decode_link(check, results["link"], project)
+    return project
+
+
+def _decode_parameters(check: Checker, data: Any) -> Parameters:
+    names = tuple(f.name for f in fields(Parameters))
+    check.as_obj(data, "parameters", optional=names)
+    defaults = Parameters()
+    values = {}
+    for name, value in data.items():
+        field, default = f"parameters.{name}", getattr(defaults, name)
+        low, high = _PARAMETER_RANGES.get(name, (-math.inf, math.inf))
+        if isinstance(default, bool):
+            values[name] = check.as_bool(value, field)
+        elif isinstance(default, int):
+            values[name] = check.as_int(value, field, low, high)
+        elif isinstance(default, float):
+            values[name] = check.as_float(value, field, low, high)
+            if not math.isfinite(values[name]):
+                check.fail(field, "must be finite")
+        else:
+            values[name] = check.as_str(value, field)
+    if values.get("cycle", "auto") not in _CYCLE_CHOICES:
+        check.fail("parameters.cycle", f"must be one of {', '.join(_CYCLE_CHOICES)}")
+    return Parameters(**values)
+
+
+def _decode_views(
+    check: Checker, data: Any, files: ProjectFiles
+) -> tuple[dict[str, View], dict[str, tuple[int, int]]]:
+    """The views, and the (width, height) of each view's photo as ``load_image`` gives it."""
+    views: dict[str, View] = {}
+    sizes: dict[str, tuple[int, int]] = {}
+    for i, item in enumerate(check.as_list(data, "views")):
+        at = f"views[{i}]"
+        check.as_obj(item, at, required=("id", "image"), optional=("axis", "template"))
+        view_id = check.as_id(item["id"], f"{at}.id")
+        if view_id in views:
+            check.fail(f"{at}.id", f"duplicate view id {view_id!r}", ProjectReferenceError)
+        image = check.as_str(item["image"], f"{at}.image")
+        sizes[view_id] = files.image_size(image, f"{at}.image")
+        try:
+            axis = parse_axis(item.get("axis", "side"))
+        except ValueError as error:
+            check.fail(f"{at}.axis", str(error))
+        template = check.as_str(item.get("template", "quadruped"), f"{at}.template")
+        if is_template_path(template):
+            files.template(template, f"{at}.template")
+        views[view_id] = View(id=view_id, image=image, axis=axis, template=template)
+    return views, sizes
+
+
+def _decode_snapshots(
+    check: Checker,
+    data: Any,
+    project: Project,
+    sizes: dict[str, tuple[int, int]],
+    files: ProjectFiles,
+) -> dict[str, Snapshot]:
+    snapshots: dict[str, Snapshot] = {}
+    for i, item in enumerate(check.as_list(data, "snapshots")):
+        at = f"snapshots[{i}]"
+        check.as_obj(
+            item,
+            at,
+            required=("id", "view", "mask", "bbox"),
+            optional=("flipped", "excluded", "name"),
+        )
+        snapshot_id = check.as_id(item["id"], f"{at}.id")
+        if snapshot_id in snapshots or snapshot_id in project.views:
+            what = "snapshot" if snapshot_id in snapshots else "view"
+            check.fail(f"{at}.id", f"{snapshot_id!r} is already a {what} id", ProjectReferenceError)
+        view = check.known(
+            check.as_str(item["view"], f"{at}.view"), f"{at}.view", project.views, "view"
+        )
+        box = check.as_list(item["bbox"], f"{at}.bbox", 4)
+        x, y = (check.as_int(v, f"{at}.bbox", 0) for v in box[:2])
+        w, h = (check.as_int(v, f"{at}.bbox", 1) for v in box[2:])
+        width, height = sizes[view]
+        if x + w > width or y + h > height:
+            check.fail(f"{at}.bbox", f"{[x, y, w, h]} reaches outside the {width}x{height} photo")
+        mask = files.mask(check.as_str(item["mask"], f"{at}.mask"), f"{at}.mask", (h, w))
+        snapshots[snapshot_id] = Snapshot(
+            id=snapshot_id,
+            view=view,
+            mask=mask,
+            bbox=(x, y, w, h),
+            flipped=check.as_bool(item.get("flipped", False), f"{at}.flipped"),
+            excluded=check.as_bool(item.get("excluded", False), f"{at}.excluded"),
+            name=check.as_str(item.get("name", ""), f"{at}.name", empty=True),
+        )
+    return snapshots
+
+
+def _snapshot_ids(
+    check: Checker, data: Any, field: str, project: Project, view: str, *, unique: bool = True
+) -> tuple[str, ...]:
+    """A list of snapshot ids, all of ``view`` (and distinct when ``unique``)."""
+    ids = [check.as_str(v, f"{field}[{i}]") for i, v in enumerate(check.as_list(data, field))]
+    if unique:
+        check.unique(ids, field)
+    for i, snapshot_id in enumerate(ids):
+        check.known(snapshot_id, f"{field}[{i}]", project.snapshots, "snapshot")
+        if project.snapshots[snapshot_id].view != view:
+            message = f"snapshot {snapshot_id!r} is not in view {view!r}"
+            check.fail(f"{field}[{i}]", message, ProjectReferenceError)
+    return tuple(ids)
+
+
+def _decode_constraints(check: Checker, data: Any, project: Project) -> None:
+    for view, item in check.as_map(data, "constraints").items():
+        at = f"constraints.{view}"
+        check.known(view, at, project.views, "view")
+        check.as_obj(item, at, optional=("extremes", "pinned"))
+        extremes = item.get("extremes")
+        if extremes is not None:
+            check.as_list(extremes, f"{at}.extremes", 2)
+            extremes = _snapshot_ids(check, extremes, f"{at}.extremes", project, view, unique=False)
+        pinned = _snapshot_ids(check, item.get("pinned", []), f"{at}.pinned", project, view)
+        project.constraints[view] = OrderingConstraints(extremes=extremes, pinned=pinned)
+
+
+def _decode_distances(check: Checker, data: Any, project: Project, files: ProjectFiles) -> None:
+    for view, item in check.as_map(data, "results.distances").items():
+        at = f"results.distances.{view}"
+        check.known(view, at, project.views, "view")
+        check.as_obj(item, at, required=("snapshot_ids", "matrix", "inputs"))
+        ids = _snapshot_ids(check, item["snapshot_ids"], f"{at}.snapshot_ids", project, view)
+        path = check.as_str(item["matrix"], f"{at}.matrix")
+        project.distances[view] = Distances(
+            snapshot_ids=ids,
+            matrix=files.matrix(path, f"{at}.matrix", len(ids)),
+            inputs=check.as_str(item["inputs"], f"{at}.inputs"),
+        )
+
+
+def _decode_cycles(check: Checker, data: Any, project: Project) -> None:
+    for view, item in check.as_map(data, "results.cycles").items():
+        at = f"results.cycles.{view}"
+        check.known(view, at, project.views, "view")
+        required = ("order", "kind", "cost", "terms", "outliers", "extremes", "inputs")
+        check.as_obj(item, at, required=required)
+        kind = check.as_str(item["kind"], f"{at}.kind")
+        if kind not in ("half", "full"):
+            check.fail(f"{at}.kind", f"must be half or full, got {kind!r}")
+        terms = check.as_map(item["terms"], f"{at}.terms")
+        check.as_list(item["extremes"], f"{at}.extremes", 2)
+        ids = {
+            key: _snapshot_ids(check, item[key], f"{at}.{key}", project, view, unique=False)
+            for key in ("order", "outliers", "extremes")
+        }
+        project.cycles[view] = Cycle(
+            view=view,
+            order=ids["order"],
+            kind=kind,
+            cost=check.as_float(item["cost"], f"{at}.cost"),
+            terms={k: check.as_float(v, f"{at}.terms.{k}") for k, v in terms.items()},
+            outliers=ids["outliers"],
+            extremes=(ids["extremes"][0], ids["extremes"][1]),
+            inputs=check.as_str(item["inputs"], f"{at}.inputs"),
+        )
+
+
+def _decode_fits(check: Checker, data: Any, project: Project) -> None:
+    for snapshot_id, item in check.as_map(data, "results.fits").items():
+        at = f"results.fits.{snapshot_id}"
+        check.known(snapshot_id, at, project.snapshots, "snapshot")
+        required = ("template", "pose", "placement", "iou", "inputs")
+        check.as_obj(item, at, required=required, optional=("locked", "manual"))
+        pose = check.as_map(item["pose"], f"{at}.pose")
+        placement = check.as_map(item["placement"], f"{at}.placement")
+        locked = check.as_list(item.get("locked", []), f"{at}.locked")
+        project.fits[snapshot_id] = Fit(
+            snapshot_id=snapshot_id,
+            template=check.as_str(item["template"], f"{at}.template"),
+            pose={j: _quaternion(check, q, f"{at}.pose.{j}") for j, q in pose.items()},
+            placement={
+                k: _placement_value(check, v, f"{at}.placement.{k}") for k, v in placement.items()
+            },
+            iou=check.as_float(item["iou"], f"{at}.iou", 0.0, 1.0),
+            inputs=check.as_str(item["inputs"], f"{at}.inputs"),
+            locked=tuple(check.as_str(v, f"{at}.locked[{i}]") for i, v in enumerate(locked)),
+            manual=check.as_bool(item.get("manual", False), f"{at}.manual"),
+        )
+
+
+def _quaternion(check: Checker, data: Any, field: str) -> tuple[float, float, float, float]:
+    w, x, y, z = (check.as_float(v, field) for v in check.as_list(data, field, 4))
+    if not all(math.isfinite(v) for v in (w, x, y, z)) or not any((w, x, y, z)):
+        check.fail(field, f"{[w, x, y, z]} is not a valid rotation")
+    return (w, x, y, z)
+
+
+def _placement_value(check: Checker, value: Any, field: str) -> float | bool:
+    return value if isinstance(value, bool) else check.as_float(value, field)
+
+
+def _decode_link(check: Checker, data: Any, project: Project) -> Link:
+    at = "results.link"
+    check.as_obj(data, at, required=("views", "shift", "reversed", "costs", "pairs", "inputs"))
+    views = check.as_list(data["views"], f"{at}.views", 2)
+    for i, view in enumerate(views):
+        field = f"{at}.views[{i}]"
+        check.known(check.as_str(view, field), field, project.views, "view")
+    pairs = []
+    for i, pair in enumerate(check.as_list(data["pairs"], f"{at}.pairs")):
+        a, b = (
+            check.as_int(v, f"{at}.pairs[{i}]", 0)
+            for v in check.as_list(pair, f"{at}.pairs[{i}]", 2)
+        )
+        pairs.append((a, b))
+    costs = check.as_list(data["costs"], f"{at}.costs")
+    return Link(
+        views=(views[0], views[1]),
+        shift=check.as_int(data["shift"], f"{at}.shift"),
+        reversed=check.as_bool(data["reversed"], f"{at}.reversed"),
+        costs=tuple(check.as_float(v, f"{at}.costs[{i}]") for i, v in enumerate(costs)),
+        pairs=tuple(pairs),
+        inputs=check.as_str(data["inputs"], f"{at}.inputs"),
+    )
+
+
+# ---------------------------------------------------------------------------- encoding
+
+
+def encode_project(
+    project: Project,
+    *,
+    image: Callable[[View], str],
+    template: Callable[[View], str],
+    mask: Callable[[Snapshot], str],
+    matrix: Callable[[str, Distances], str],
+) -> Document:
+    """The version-2 document of a project; the callbacks name (and plan) each file.
+
+    Results and constraints that refer to deleted snapshots or views are left out: they
+    are stale by definition and would make the file fail its own validation.
+    """
+    views, snapshots = project.views, project.snapshots
+
+    def alive(ids: tuple | list, view: str) -> bool:
+        return all(i in snapshots and snapshots[i].view == view for i in ids)
+
+    constraints = {}
+    for view, c in project.constraints.items():
+        if view in views:
+            extremes = list(c.extremes) if c.extremes and alive(c.extremes, view) else None
+            pinned = list(dict.fromkeys(i for i in c.pinned if alive([i], view)))
+            constraints[view] = {"extremes": extremes, "pinned": pinned}
+    distances = {
+        view: {"snapshot_ids": list(d.snapshot_ids), "matrix": matrix(view, d), "inputs": d.inputs}
+        for view, d in project.distances.items()
+        if view in views and alive(d.snapshot_ids, view)
+    }
+    cycles = {
+        view: _encode_cycle(c)
+        for view, c in project.cycles.items()
+        if view in views and alive((*c.order, *c.outliers, *c.extremes), view)
+    }
+    fits = {sid: _encode_fit(f) for sid, f in project.fits.items() if sid in snapshots}
+    link = project.link
+    link_ok = link is not None and all(v in views for v in link.views)
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "herdstudio": __version__,
+        "parameters": asdict(project.parameters),
+        "views": [
+            {"id": v.id, "image": image(v), "axis": _encode_axis(v.axis), "template": template(v)}
+            for v in views.values()
+        ],
+        "snapshots": [_encode_snapshot(s, mask(s)) for s in snapshots.values()],
+        "constraints": constraints,
+        "results": {
+            "distances": distances,
+            "cycles": cycles,
+            "fits": fits,
+            "link": _encode_link(link) if link_ok else None,
+        },
+    }
+
+
+def _encode_axis(axis: ViewAxis) -> str | list[float]:
+    return axis if isinstance(axis, str) else [float(v) for v in axis]
+
+
+def _encode_snapshot(s: Snapshot, mask_path: str) -> dict:
+    return {
+        "id": s.id,
+        "view": s.view,
+        "mask": mask_path,
+        "bbox": [int(v) for v in s.bbox],
+        "flipped": bool(s.flipped),
+        "excluded": bool(s.excluded),
+        "name": s.name,
+    }
+
+
+def _encode_cycle(c: Cycle) -> dict:
+    return {
+        "order": list(c.order),
+        "kind": c.kind,
+        "cost": _number_out(c.cost),
+        "terms": {k: _number_out(v) for k, v in c.terms.items()},
+        "outliers": list(c.outliers),
+        "extremes": list(c.extremes),
+        "inputs": c.inputs,
+    }
+
+
+def _encode_fit(f: Fit) -> dict:
+    return {
+        "template": f.template,
+        "pose": {j: [_number_out(v) for v in q] for j, q in f.pose.items()},
+        "placement": {
+            k: v if isinstance(v, bool) else _number_out(v) for k, v in f.placement.items()
+        },
+        "iou": _number_out(f.iou),
+        "inputs": f.inputs,
+        "locked": list(f.locked),
+        "manual": bool(f.manual),
+    }
+
+
+def _encode_link(link: Link) -> dict:
+    return {
+        "views": list(link.views),
+        "shift": int(link.shift),
+        "reversed": bool(link.reversed),
+        "costs": [_number_out(v) for v in link.costs],
+        "pairs": [[int(a), int(b)] for a, b in link.pairs],
+        "inputs": link.inputs,
+    }

@@ -1,0 +1,31 @@
+"""The core's house rules: stage subpackages whose ``__init__`` names every public function."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+CORE = Path(__file__).resolve().parents[1] / "herdstudio" / "core"
+STAGES = ("project", "cut", "order", "pose", "animate", "export")
+
+
+@pytest.mark.parametrize("stage", STAGES)
+def test_stage_init_names_every_public_function(stage: str) -> None:
+    folder = CORE / stage
+    listed = ast.get_docstring(ast.parse((folder / "__init__.py").read_text())) or ""
+    missing = []
+    for module in sorted(folder.glob("*.py")):
+        if module.name == "__init__.py":
+            continue
+        for node in ast.parse(module.read_text()).body:
+            if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
+                if f"``{module.stem}.{node.name}``" not in listed:
+                    missing.append(f"{module.stem}.{node.name}")
+    assert not missing, f"herdstudio/core/{stage}/__init__.py does not name: {missing}"
+
+
+def test_core_top_level_holds_only_errors_and_pipeline() -> None:
+    modules = sorted(p.name for p in CORE.glob("*.py"))
+    assert modules == ["__init__.py", "errors.py", "pipeline.py"]
