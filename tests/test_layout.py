@@ -20,12 +20,12 @@ def test_stage_init_names_every_public_function(stage: str) -> None:
         if module.name == "__init__.py":
             continue
         for node in ast.parse(module.read_text()).body:
-            if isinstance(node, ast.FunctionDef) and not node.name.startswith("_"):
-                if f"``{module.stem}.{node.name}``" not in listed:
-                    missing.append(f"{module.stem}.{node.name}")
+            public = isinstance(node, ast.FunctionDef) and not node.name.startswith("_")
+            if public and f"``{module.stem}.{node.name}``" not in listed:
+                missing.append(f"{module.stem}.{node.name}")
     assert not missing, f"herdstudio/core/{stage}/__init__.py does not name: {missing}"
 
 
-def test_core_top_level_holds_only_errors_and_pipeline() -> None:
+def test_core_top_level_holds_only_errors_progress_and_pipeline() -> None:
     modules = sorted(p.name for p in CORE.glob("*.py"))
-    assert modules == ["__init__.py", "errors.py", "pipeline.py"]
+    assert modules == ["__init__.py", "errors.py", "pipeline.py", "progress.py"]

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.core.errors import FitError, LinkError
-from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
+from herdstudio.core.project.model import NAMED_AXES, ViewAxis
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -139,21 +139,17 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
 
 def run_link(args: argparse.Namespace) -> int:
     """``herdstudio link``: fit what is missing or stale, link, save."""
+    from herdstudio.core.pipeline import ensure
     from herdstudio.core.pose import posing
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.io import load_project
 
     project = load_project(args.project)
     views = [v for v in project.views if v in project.cycles]
     if len(views) != 2:
         posing.compute_link(project)  # raises the LinkError that says what is missing
         raise LinkError("linking needs exactly two views with a motion cycle")
-    fitted = _refresh_fits(project, views)
-    changed = bool(fitted)
-    if project.link is None or project.link.inputs != posing.link_inputs(project):
-        project.link = posing.compute_link(project)
-        changed = True
-    if changed:
-        save_project(project)
+    report = ensure(project, ("fit", "link"), views=views, save=True)
+    fitted = [r.key for r in report.records if r.step == "fit" and r.action == "computed"]
     link = project.link
     summary = {
         "views": list(link.views),
@@ -176,18 +172,3 @@ def run_link(args: argparse.Namespace) -> int:
             + (f"; fitted {len(fitted)} snapshot(s)" if fitted else "")
         )
     return 0
-
-
-def _refresh_fits(project: Project, views: list[str]) -> list[str]:
-    """Fit every cycle snapshot with no fit or a stale one; hand-corrected fits are kept."""
-    from herdstudio.core.pose import posing
-
-    fitted = []
-    for view in views:
-        for sid in project.cycles[view].order:
-            fit = project.fits.get(sid)
-            if fit is not None and (fit.manual or fit.inputs == posing.fit_inputs(project, sid)):
-                continue
-            project.fits[sid] = posing.compute_fit(project, sid)
-            fitted.append(sid)
-    return fitted

@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import importlib
-from collections.abc import Callable
 from pathlib import Path
 
-from herdstudio.core.errors import HerdstudioError, ProjectFileError
+from herdstudio.core import pipeline
+from herdstudio.core.errors import ProjectFileError
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.model import Project
@@ -101,19 +100,19 @@ def summarize(project: Project) -> list[str]:
             f"{_axis(view.axis)}, template {view.template}, {len(snaps)} snapshot(s)"
             + (f" ({excluded} excluded)" if excluded else "")
         )
-    fresh = _freshness(project)
+    state = _states(project)
     for view_id, distances in project.distances.items():
         lines.append(
             f"  distances {view_id}: {len(distances.snapshot_ids)} snapshots, "
-            f"{fresh('distances', view_id, distances.inputs)}"
+            f"{state['distances', view_id]}"
         )
     for view_id, cycle in project.cycles.items():
         lines.append(
             f"  cycle {view_id}: {cycle.kind}, {len(cycle.order)} frames, cost "
-            f"{cycle.cost:.4g}, {fresh('cycle', view_id, cycle.inputs)}"
+            f"{cycle.cost:.4g}, {state['cycle', view_id]}"
         )
     if project.fits:
-        states = [fresh("fit", sid, fit.inputs) for sid, fit in project.fits.items()]
+        states = [state["fit", sid] for sid in project.fits]
         counts = ", ".join(f"{states.count(s)} {s}" for s in sorted(set(states)))
         lines.append(
             f"  fits: {len(project.fits)} of {len(project.snapshots)} snapshots ({counts})"
@@ -123,37 +122,21 @@ def summarize(project: Project) -> list[str]:
         lines.append(
             f"  link {link.views[0]}+{link.views[1]}: shift {link.shift}"
             f"{', reversed' if link.reversed else ''}, "
-            f"{fresh('link', None, link.inputs)}"
+            f"{state['link', '+'.join(link.views)]}"
         )
     if not (project.distances or project.cycles or project.fits or project.link):
         lines.append("  no results computed yet")
     return lines
 
 
-_FINGERPRINTS = {
-    "distances": ("herdstudio.core.order.ordering", "distances_inputs"),
-    "cycle": ("herdstudio.core.order.ordering", "cycle_inputs"),
-    "fit": ("herdstudio.core.pose.posing", "fit_inputs"),
-    "link": ("herdstudio.core.pose.posing", "link_inputs"),
-}
-
-
-def _freshness(project: Project) -> Callable[[str, str | None, str], str]:
-    """``fresh(kind, key, inputs)`` -> "up to date", "stale" or "not checked"."""
-
-    def fresh(kind: str, key: str | None, inputs: str) -> str:
-        module_name, name = _FINGERPRINTS[kind]
-        try:
-            function = getattr(importlib.import_module(module_name), name)
-        except (ImportError, AttributeError):
-            return "not checked"
-        try:
-            current = function(project) if key is None else function(project, key)
-        except HerdstudioError:
-            return "stale"
-        return "up to date" if current == inputs else "stale"
-
-    return fresh
+def _states(project: Project) -> dict[tuple[str, str], str]:
+    """``pipeline.status`` of every stored result, by ``(step, key)``."""
+    stored = {"distances": project.distances, "cycle": project.cycles, "fit": project.fits}
+    entries = [
+        e for step, keys in stored.items() for e in pipeline.status(project, [step], keys=keys)
+    ]
+    entries += pipeline.status(project, ["link"])
+    return {(e.step, e.key): e.state for e in entries}
 
 
 def _axis(axis: str | tuple[float, float, float]) -> str:

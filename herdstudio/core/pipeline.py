@@ -1,11 +1,15 @@
-"""The whole method headless: compute what is missing or stale, reuse the rest, save.
+"""The one freshness rule, and the whole method headless on top of it.
 
 Steps, in order, per view: shape ``distances``, the ``cycle``, a ``fit`` per snapshot of
 the cycle; then the ``link`` (only when exactly two views have a cycle) and the
-``sprites``. A result is reused when its ``inputs`` fingerprint equals what the step
-function (``ordering.*_inputs``, ``posing.*_inputs``) computes for the project now;
-otherwise it is recomputed, so a changed mask or parameter never leaves a stale result.
-Fits marked ``manual`` (a hand correction) are kept unless ``force``.
+``sprites``. ``status`` says, per step and key, whether a result is ``missing``,
+``stale``, ``hand-kept`` or ``up to date``: a result is up to date when its ``inputs``
+fingerprint equals what the step function (``ordering.*_inputs``, ``posing.*_inputs``)
+computes for the project now, so a changed mask or parameter never leaves a stale result
+unnoticed; a fit marked ``manual`` (a hand correction) is hand-kept. ``ensure`` computes
+what ``status`` calls missing or stale (everything with ``force``) and reuses the rest;
+the CLI (``run``, ``link``, ``info``, ``export``), the screenshot path and the GUI panels
+all ask these two functions, and no other module compares fingerprints.
 
 The results go into the project (``project.distances``, ``.cycles``, ``.fits``,
 ``.link``) and the project is saved with ``project_io.save_project`` when it has a
@@ -17,21 +21,42 @@ returned in the report for the export, not saved.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites
+from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.order import ordering
 from herdstudio.core.pose import posing
+from herdstudio.core.progress import span
 from herdstudio.core.project.io import save_project
 from herdstudio.core.project.model import Progress, Project
 
+Step = Literal["distances", "cycle", "fit", "link"]
+State = Literal["missing", "stale", "hand-kept", "up to date"]
 Action = Literal["computed", "reused", "kept", "skipped"]
 Log = Callable[[str], None]
+STEPS: tuple[Step, ...] = ("distances", "cycle", "fit", "link")
+"""The steps whose results are saved in the project, in the order they depend on."""
 STEP_UNITS = 1000
 """Progress units per step (the inner progress of a long step is spread over them)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Status:
+    """One saved result's state: ``step``, ``key`` (a view, a snapshot id, or ``a+b``)."""
+
+    step: Step
+    key: str
+    state: State
+    note: str = ""
+
+    @property
+    def needed(self) -> bool:
+        """Whether ``ensure`` computes it (without ``force``)."""
+        return self.state in ("missing", "stale")
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,17 +105,195 @@ class PipelineReport:
         return lines
 
 
+def status(
+    project: Project,
+    steps: Iterable[Step] = STEPS,
+    *,
+    views: Iterable[str] | None = None,
+    keys: Iterable[str] | None = None,
+) -> list[Status]:
+    """The state of every saved result ``ensure`` would look at, per step and key.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    steps : iterable of {"distances", "cycle", "fit", "link"}
+        The steps to report, always in the order of ``STEPS``.
+    views : iterable of str, optional
+        Only these views (default: every view with a snapshot that is not excluded).
+    keys : iterable of str, optional
+        Report exactly these keys for each step instead: view ids for ``distances`` and
+        ``cycle``, snapshot ids for ``fit`` (a snapshot outside any cycle too); ignored
+        for ``link``, whose key is the two views joined by ``+``.
+
+    Returns
+    -------
+    list of Status
+        By default ``distances`` and ``cycle`` per view, ``fit`` per snapshot of each
+        view's current cycle, and ``link`` when two views have a cycle or a link exists.
+        A result downstream of a stale one is only called stale once its own inputs
+        differ, so a run of the first stale step can make the list grow.
+    """
+    wanted = set(steps)
+    chosen = _views(project, views)
+    out: list[Status] = []
+    for step in STEPS:
+        if step not in wanted:
+            continue
+        if step == "link":
+            out += _link_status(project)
+            continue
+        listed = list(keys) if keys is not None else _keys(project, step, chosen)
+        out += [_state(project, step, key) for key in listed]
+    return out
+
+
+def ensure(
+    project: Project,
+    steps: Iterable[Step] = STEPS,
+    *,
+    views: Iterable[str] | None = None,
+    force: bool = False,
+    progress: Progress | None = None,
+    log: Log | None = None,
+    save: bool = False,
+) -> PipelineReport:
+    """Compute the results of ``steps`` that ``status`` calls missing or stale, in order.
+
+    Parameters
+    ----------
+    project : Project
+        Changed in place: ``distances``, ``cycles``, ``fits`` and ``link`` get the new
+        results; the rest is reused.
+    steps : iterable of {"distances", "cycle", "fit", "link"}
+        Which steps to bring up to date (a step missing from it is neither computed nor
+        checked, so e.g. ``("fit", "link")`` fits the current cycles as they are).
+    views : iterable of str, optional
+        Only these views (default: every view with a snapshot that is not excluded).
+    force : bool
+        Recompute everything, hand-kept fits included.
+    progress : callable ``(done, total) -> None``, optional
+        Spans the whole call; it may raise ``Cancelled``.
+    log : callable ``(line) -> None``, optional
+        Receives a line for each step that did something (reused ones are only counted).
+    save : bool
+        Save the project (when it has a folder and anything changed), also when a step
+        fails or is cancelled, so finished work is never lost.
+
+    Returns
+    -------
+    PipelineReport
+        One ``StepRecord`` per step and key.
+
+    Raises
+    ------
+    HerdstudioError
+        The first step that cannot be computed (after saving the finished ones when
+        ``save``); ``Cancelled`` when ``progress`` cancels.
+    """
+    return _run(project, set(steps), views, force, progress, log, save, sprites=False)
+
+
+def run_pipeline(
+    project: Project,
+    *,
+    progress: Progress | None = None,
+    force: bool = False,
+    log: Log | None = None,
+    save: bool = True,
+) -> PipelineReport:
+    """Bring every result of ``project`` up to date, build the sprites, save.
+
+    ``ensure`` of every step followed by the sprites of each view (rebuilt every run,
+    returned in ``PipelineReport.sprites``, never saved); the arguments are those of
+    ``ensure``, but ``save`` defaults to True.
+
+    Raises
+    ------
+    HerdstudioError
+        The first step that cannot be computed, after saving the steps that finished.
+    """
+    return _run(project, set(STEPS), None, force, progress, log, save, sprites=True)
+
+
+_STALE_LINES = {
+    "distances": "the shape distances of view {key!r} are stale",
+    "cycle": "the cycle of view {key!r} is stale",
+    "fit": "the fit of snapshot {key!r} is stale",
+    "link": "the link of the two views is stale",
+}
+
+
+def stale_results(project: Project) -> list[str]:
+    """One line for each result ``status`` calls stale (missing ones are not listed)."""
+    return [_STALE_LINES[s.step].format(key=s.key) for s in status(project) if s.state == "stale"]
+
+
+def _views(project: Project, views: Iterable[str] | None) -> list[str]:
+    """The views a run works on: those with a snapshot that is not excluded."""
+    chosen = project.views if views is None else [v for v in views if v in project.views]
+    return [v for v in chosen if project.snapshots_of(v, include_excluded=False)]
+
+
+def _keys(project: Project, step: Step, views: list[str]) -> list[str]:
+    """Default keys of a step: the views, or the snapshots of their current cycles."""
+    if step != "fit":
+        return list(views)
+    return [sid for v in views if v in project.cycles for sid in project.cycles[v].order]
+
+
+def _stored(project: Project, step: Step, key: str):
+    if step == "distances":
+        return project.distances.get(key)
+    if step == "cycle":
+        return project.cycles.get(key)
+    return project.fits.get(key)
+
+
+def _current_inputs(project: Project, step: Step, key: str) -> str:
+    if step == "distances":
+        return ordering.distances_inputs(project, key)
+    if step == "cycle":
+        return ordering.cycle_inputs(project, key)
+    if step == "fit":
+        return posing.fit_inputs(project, key)
+    return posing.link_inputs(project)
+
+
+def _state(project: Project, step: Step, key: str) -> Status:
+    """The freshness rule itself, for one result."""
+    result = project.link if step == "link" else _stored(project, step, key)
+    if result is None:
+        return Status(step, key, "missing")
+    try:
+        fresh, note = result.inputs == _current_inputs(project, step, key), ""
+    except HerdstudioError as error:  # e.g. its template file is gone: it cannot be current
+        fresh, note = False, str(error)
+    if step == "fit" and result.manual:
+        note = "" if fresh else "hand-corrected fit kept; its inputs changed"
+        return Status(step, key, "hand-kept", note)
+    return Status(step, key, "up to date" if fresh else "stale", note)
+
+
+def _link_status(project: Project) -> list[Status]:
+    """The link's state: missing when two views have a cycle, stale when a view lost it."""
+    with_cycles = [v for v in project.views if v in project.cycles]
+    link = project.link
+    if link is None:
+        return [Status("link", "+".join(with_cycles), "missing")] if len(with_cycles) == 2 else []
+    key = "+".join(link.views)
+    if set(link.views) - set(with_cycles):
+        return [Status("link", key, "stale", "a linked view has no cycle")]
+    return [_state(project, "link", key)]
+
+
 class _Runner:
     """Carries the progress bookkeeping across steps."""
 
     def __init__(self, total: int, progress: Progress | None, log: Log | None) -> None:
         self.total, self.done, self.progress, self.log = total, 0, progress, log
         self.report = PipelineReport()
-
-    def inner(self, done: int, total: int) -> None:
-        if self.progress is not None and total > 0:
-            part = min(STEP_UNITS - 1, int(STEP_UNITS * done / total))
-            self.progress(self.done * STEP_UNITS + part, self.total * STEP_UNITS)
 
     def record(self, record: StepRecord) -> None:
         self.report.records.append(record)
@@ -103,43 +306,65 @@ class _Runner:
             what = f"{record.step} {record.key}: {record.action}"
             self.log(f"[{self.done}/{self.total}] {what}{timing}{note}")
 
-    def run(self, step: str, key: str, fresh: bool, compute: Callable[[], None]) -> None:
-        if fresh:
-            self.record(StepRecord(step, key, "reused"))
-            return
+    def timed(self, step: str, key: str, compute: Callable[[Progress | None], str]) -> None:
+        """Run one step with its share of the progress; ``compute`` returns a note."""
+        start = self.done * STEP_UNITS
+        part = span(self.progress, start, start + STEP_UNITS - 1, self.total * STEP_UNITS)
         started = time.perf_counter()
-        compute()
-        self.record(StepRecord(step, key, "computed", time.perf_counter() - started))
+        note = compute(part)
+        self.record(StepRecord(step, key, "computed", time.perf_counter() - started, note))
+
+    def bring_up_to_date(self, project: Project, entry: Status, force: bool) -> None:
+        """Reuse, keep or compute one result, as ``entry`` and ``force`` say."""
+        if entry.state == "hand-kept" and not force:
+            self.record(StepRecord(entry.step, entry.key, "kept", note=entry.note))
+        elif not (force or entry.needed):
+            self.record(StepRecord(entry.step, entry.key, "reused"))
+        else:
+            self.timed(entry.step, entry.key, lambda part: _compute(project, entry, part))
 
 
-def run_pipeline(
+def _compute(project: Project, entry: Status, progress: Progress | None) -> str:
+    step, key = entry.step, entry.key
+    if step == "distances":
+        project.distances[key] = ordering.compute_distances(project, key, progress=progress)
+    elif step == "cycle":
+        project.cycles[key] = ordering.compute_cycle(project, key, progress=progress)
+    elif step == "fit":
+        project.fits[key] = posing.compute_fit(project, key, progress=progress)
+    else:
+        project.link = posing.compute_link(project)
+    return ""
+
+
+def _run(
     project: Project,
+    steps: set[str],
+    views: Iterable[str] | None,
+    force: bool,
+    progress: Progress | None,
+    log: Log | None,
+    save: bool,
     *,
-    progress: Progress | None = None,
-    force: bool = False,
-    log: Log | None = None,
-    save: bool = True,
+    sprites: bool,
 ) -> PipelineReport:
-    """Bring every result of ``project`` up to date (see the module docstring).
-
-    ``progress(done, total)`` spans the whole run and may raise ``Cancelled``; ``log``
-    receives a line for each step that did something (reused ones are only counted).
-    Raises the step's ``HerdstudioError`` (after saving the
-    steps that finished) when one cannot be computed.
-    """
     started = time.perf_counter()
-    views = [v for v in project.views if project.snapshots_of(v, include_excluded=False)]
-    runner = _Runner(_planned_steps(project, views), progress, log)
+    chosen = _views(project, views)
+    ordering_steps = [s for s in ("distances", "cycle") if s in steps]
+    runner = _Runner(_planned_steps(project, chosen, steps, sprites), progress, log)
     try:
-        for view in views:
-            _order_view(project, view, runner, force)
-        fits = sum(len(project.cycles[v].order) for v in views)
-        runner.total = runner.done + fits + 1 + len(views)  # now that the cycles are known
-        for view in views:
-            _fit_view(project, view, runner, force)
-        _link(project, runner, force)
-        for view in views:
-            _sprites(project, view, runner)
+        for view in chosen:
+            for step in ordering_steps:  # each checked only now: the cycle reads the distances
+                runner.bring_up_to_date(project, _state(project, step, view), force)
+        if "fit" in steps:
+            fits = _keys(project, "fit", chosen)
+            runner.total = runner.done + len(fits) + ("link" in steps) + sprites * len(chosen)
+            for sid in fits:
+                runner.bring_up_to_date(project, _state(project, "fit", sid), force)
+        if "link" in steps:
+            _link(project, runner, force)
+        for view in chosen if sprites else ():
+            runner.timed("sprites", view, lambda part, v=view: _sprites(project, v, runner, part))
     finally:
         report = runner.report
         if save and project.folder is not None and report.changed:
@@ -148,71 +373,11 @@ def run_pipeline(
     return report
 
 
-def stale_results(project: Project) -> list[str]:
-    """What ``run_pipeline`` would recompute, one line each (missing results not listed).
-
-    A result downstream of a stale one is only named once its own inputs differ, so the
-    list can grow after a run of the first stale step; it is empty when all is fresh.
-    """
-    out = []
-    for view in project.views:
-        distances, cycle = project.distances.get(view), project.cycles.get(view)
-        if distances is not None and distances.inputs != ordering.distances_inputs(project, view):
-            out.append(f"the shape distances of view {view!r} are stale")
-        if cycle is not None and cycle.inputs != ordering.cycle_inputs(project, view):
-            out.append(f"the cycle of view {view!r} is stale")
-        for sid in cycle.order if cycle is not None else ():
-            fit = project.fits.get(sid)
-            if fit is not None and not fit.manual and fit.inputs != posing.fit_inputs(project, sid):
-                out.append(f"the fit of snapshot {sid!r} is stale")
-    link = project.link
-    linked = link is not None and all(v in project.cycles for v in link.views)
-    if linked and link.inputs != posing.link_inputs(project):
-        out.append("the link of the two views is stale")
-    return out
-
-
-def _planned_steps(project: Project, views: list[str]) -> int:
+def _planned_steps(project: Project, views: list[str], steps: set[str], sprites: bool) -> int:
     """How many steps a run has, for the progress total (refined once cycles are known)."""
+    per_view = len(steps & {"distances", "cycle"}) + sprites
     fits = sum(len(project.snapshots_of(v, include_excluded=False)) for v in views)
-    return 3 * len(views) + fits + 1
-
-
-def _order_view(project: Project, view: str, runner: _Runner, force: bool) -> None:
-    """Distances and cycle of one view."""
-    current = ordering.distances_inputs(project, view)
-    distances = project.distances.get(view)
-    fresh = not force and distances is not None and distances.inputs == current
-
-    def distances_step() -> None:
-        project.distances[view] = ordering.compute_distances(project, view, progress=runner.inner)
-
-    runner.run("distances", view, fresh, distances_step)
-    current = ordering.cycle_inputs(project, view)
-    cycle = project.cycles.get(view)
-    fresh = not force and cycle is not None and cycle.inputs == current
-
-    def cycle_step() -> None:
-        project.cycles[view] = ordering.compute_cycle(project, view, progress=runner.inner)
-
-    runner.run("cycle", view, fresh, cycle_step)
-
-
-def _fit_view(project: Project, view: str, runner: _Runner, force: bool) -> None:
-    """A fit for every snapshot of the view's cycle (hand-corrected fits are kept)."""
-    for snapshot_id in project.cycles[view].order:
-        fit = project.fits.get(snapshot_id)
-        current = posing.fit_inputs(project, snapshot_id)
-        if fit is not None and fit.manual and not force:
-            note = "" if fit.inputs == current else "hand-corrected fit kept; its inputs changed"
-            runner.record(StepRecord("fit", snapshot_id, "kept", note=note))
-            continue
-        fresh = not force and fit is not None and fit.inputs == current
-
-        def fit_step(sid: str = snapshot_id) -> None:
-            project.fits[sid] = posing.compute_fit(project, sid, progress=runner.inner)
-
-        runner.run("fit", snapshot_id, fresh, fit_step)
+    return per_view * len(views) + ("fit" in steps) * fits + ("link" in steps)
 
 
 def _link(project: Project, runner: _Runner, force: bool) -> None:
@@ -226,19 +391,11 @@ def _link(project: Project, runner: _Runner, force: bool) -> None:
         key = f"({count} view{'' if count == 1 else 's'} with a cycle)"
         runner.record(StepRecord("link", key, "skipped", note=note))
         return
-    current = posing.link_inputs(project)
-    fresh = not force and project.link is not None and project.link.inputs == current
-
-    def link_step() -> None:
-        project.link = posing.compute_link(project)
-
-    runner.run("link", "+".join(with_cycles), fresh, link_step)
+    runner.bring_up_to_date(project, _link_status(project)[0], force)
 
 
-def _sprites(project: Project, view: str, runner: _Runner) -> None:
-    """The view's sprites, noting when the photo is missing (silhouettes)."""
-    started = time.perf_counter()
-    sprites = build_sprites(project, view, progress=runner.inner)
+def _sprites(project: Project, view: str, runner: _Runner, progress: Progress | None) -> str:
+    """The view's sprites; the note says when the photo is missing (silhouettes)."""
+    sprites = build_sprites(project, view, progress=progress)
     runner.report.sprites[view] = sprites
-    note = "no photo found: silhouettes of the masks" if sprites.source == "silhouette" else ""
-    runner.record(StepRecord("sprites", view, "computed", time.perf_counter() - started, note))
+    return "no photo found: silhouettes of the masks" if sprites.source == "silhouette" else ""

@@ -10,8 +10,7 @@ from pathlib import Path
 from PySide6.QtWidgets import QApplication
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.order import ordering
-from herdstudio.core.pipeline import run_pipeline
+from herdstudio.core.pipeline import ensure, run_pipeline
 from herdstudio.core.project.model import Project
 from herdstudio.gui.main_window import MainWindow
 
@@ -28,24 +27,15 @@ def compute_missing(project: Project, panel: str) -> None:
     """
     steps = [lambda: run_pipeline(project, save=False)]
     if panel not in ("skeleton", "playback"):
-        steps = [lambda view_id=view_id: _order_view(project, view_id) for view_id in project.views]
+        orderable = [
+            v for v in project.views if len(project.snapshots_of(v, include_excluded=False)) >= 3
+        ]
+        steps = [lambda v=v: ensure(project, ("distances", "cycle"), views=[v]) for v in orderable]
     for step in steps:
         try:
             step()
         except HerdstudioError as error:
             sys.stderr.write(f"herdstudio: the {panel} panel shows partial results: {error}\n")
-
-
-def _order_view(project: Project, view_id: str) -> None:
-    """The view's distances and cycle, recomputed only when missing or stale."""
-    if len(project.snapshots_of(view_id, include_excluded=False)) < 3:
-        return
-    distances = project.distances.get(view_id)
-    if distances is None or distances.inputs != ordering.distances_inputs(project, view_id):
-        project.distances[view_id] = ordering.compute_distances(project, view_id)
-    cycle = project.cycles.get(view_id)
-    if cycle is None or cycle.inputs != ordering.cycle_inputs(project, view_id):
-        project.cycles[view_id] = ordering.compute_cycle(project, view_id)
 
 
 def _settle(window: MainWindow, timeout: float) -> None:

@@ -13,7 +13,7 @@ import pytest
 from export_synth import synthetic_project
 
 from herdstudio.core import pipeline
-from herdstudio.core.errors import Cancelled, OrderingError
+from herdstudio.core.errors import Cancelled, OrderingError, TemplateError
 from herdstudio.core.project.model import Cycle, Distances, Fit, Link, fingerprint, mask_digest
 
 
@@ -196,3 +196,71 @@ def test_stale_results_name_what_a_run_would_redo(project, fake):
     stale = pipeline.stale_results(project)
     assert "the shape distances of view 'side' are stale" in stale
     assert "the fit of snapshot 'side01' is stale" in stale
+
+
+def states(project, *args, **kwargs):
+    return {(s.step, s.key): s.state for s in pipeline.status(project, *args, **kwargs)}
+
+
+def test_status_names_each_result_missing_stale_hand_kept_or_up_to_date(project, fake):
+    before = states(project)
+    assert before == {
+        ("distances", "side"): "missing",
+        ("distances", "top"): "missing",
+        ("cycle", "side"): "missing",
+        ("cycle", "top"): "missing",
+    }  # no cycle yet: no fit or link is asked for
+    pipeline.run_pipeline(project, save=False)
+    after = states(project)
+    assert len(after) == 2 + 2 + 7 + 1 and set(after.values()) == {"up to date"}
+    project.fits["side02"] = dataclasses.replace(project.fits["side02"], manual=True, inputs="x")
+    del project.fits["side03"]
+    snap = project.snapshots["top01"]
+    project.snapshots["top01"] = dataclasses.replace(snap, mask=~snap.mask)
+    now = states(project)
+    assert now["fit", "side02"] == "hand-kept" and now["fit", "side03"] == "missing"
+    assert now["distances", "top"] == now["fit", "top01"] == "stale"
+    assert now["distances", "side"] == "up to date"
+    assert states(project, ["fit"], keys=["side02"]) == {("fit", "side02"): "hand-kept"}
+    assert set(states(project, ["distances", "cycle"], views=["side"])) == {
+        ("distances", "side"),
+        ("cycle", "side"),
+    }
+
+
+def test_ensure_computes_only_the_steps_asked_for(project, fake):
+    report = pipeline.ensure(project, ("distances", "cycle"), views=["top"])
+    assert fake.calls == [("distances", "top"), ("cycle", "top")]
+    assert not report.sprites and report.saved is None and set(project.cycles) == {"top"}
+    fake.calls.clear()
+    pipeline.ensure(project, ("distances", "cycle", "fit"))
+    assert fake.calls == [("distances", "side"), ("cycle", "side")] + [
+        ("fit", sid) for sid in (*project.cycles["side"].order, *project.cycles["top"].order)
+    ]
+    fake.calls.clear()
+    report = pipeline.ensure(project, ("fit", "link"))
+    assert fake.calls == [("link", "")] and report.count("reused", "fit") == 7
+
+
+def test_a_fingerprint_that_cannot_be_computed_is_stale_with_the_reason(project, fake, monkeypatch):
+    pipeline.run_pipeline(project, save=False)
+
+    def broken(project, sid):
+        raise TemplateError("template file 'legs.json' is missing")
+
+    monkeypatch.setattr(pipeline.posing, "fit_inputs", broken)
+    entry = pipeline.status(project, ["fit"], keys=["side01"])[0]
+    assert entry.state == "stale" and "legs.json" in entry.note
+
+
+def test_info_agrees_with_run_on_hand_corrected_fits(project, fake, tmp_path):
+    from herdstudio.commands.project import summarize
+
+    pipeline.run_pipeline(project, save=False)
+    project.folder = tmp_path
+    project.fits["side02"] = dataclasses.replace(project.fits["side02"], manual=True, inputs="x")
+    lines = summarize(project)
+    assert any("fits: 7 of 7 snapshots (1 hand-kept, 6 up to date)" in line for line in lines)
+    assert any(line.startswith("  link side+top") and "up to date" in line for line in lines)
+    report = pipeline.run_pipeline(project, save=False)
+    assert report.count("kept", "fit") == 1 and report.count("computed", "fit") == 0

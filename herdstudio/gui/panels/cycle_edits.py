@@ -18,6 +18,7 @@ from collections.abc import Callable
 from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.order import ordering
+from herdstudio.core.pipeline import ensure
 from herdstudio.core.project.model import (
     Cycle,
     Distances,
@@ -43,14 +44,9 @@ def recompute_job(project: Project, view_id: str) -> Callable[[Progress], tuple[
     """A job: the view's distances (if stale) then its cycle, on a detached project."""
 
     def work(progress: Progress) -> tuple[Distances, Cycle]:
-        distances = project.distances.get(view_id)
-        if distances is None or distances.inputs != ordering.distances_inputs(project, view_id):
-            distances = ordering.compute_distances(
-                project, view_id, progress=stage(progress, 0, 900)
-            )
-            project.distances[view_id] = distances
+        ensure(project, ("distances",), views=[view_id], progress=stage(progress, 0, 900))
         cycle = ordering.compute_cycle(project, view_id, progress=stage(progress, 900, 1000))
-        return distances, cycle
+        return project.distances[view_id], cycle
 
     return work
 

@@ -22,6 +22,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import Placement, Pose
@@ -292,13 +293,9 @@ class FitPage(QWidget):
         """Fit every snapshot of the view that has no up-to-date fit (hand fits are kept)."""
         project = detached(self.session.project)
         todo = [
-            sid
-            for sid in self.snapshot_order()
-            if not project.snapshots[sid].excluded
-            and not (
-                (fit := project.fits.get(sid)) is not None
-                and (fit.manual or fit.inputs == posing.fit_inputs(project, sid))
-            )
+            entry.key
+            for entry in pipeline.status(project, ["fit"], keys=self.snapshot_order())
+            if entry.needed and not project.snapshots[entry.key].excluded
         ]
         if not todo:
             self.status.setText("Every snapshot already has an up-to-date fit.")

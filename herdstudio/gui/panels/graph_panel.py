@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.order import ordering
+from herdstudio.core import pipeline
 from herdstudio.core.order.layout import classical_mds
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
@@ -247,7 +247,7 @@ class GraphPanel(QWidget):
             for name, value, note in rows
         )
         self.cost_label.setText(f"<table>{cells}</table>{summary}")
-        stale = cycle.inputs != ordering.cycle_inputs(project, view)
+        stale = pipeline.status(project, ["cycle"], keys=[view])[0].state == "stale"
         self.status.setText(
             "<span style='color:#b06000'>Out of date: the snapshots or parameters changed."
             " Press Recompute.</span>"
