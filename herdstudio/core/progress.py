@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 Progress = Callable[[int, int], None]
+"""``progress(done, total)``; it may raise ``errors.Cancelled`` to stop the work."""
 
 
 def span(progress: Progress | None, start: int, end: int, total: int) -> Progress | None:

@@ -1,26 +1,23 @@
 """The one mutation gateway of the GUI: the open project, its undo stack, change signals.
 
 Panels read ``session.project`` and never assign into it. Every user edit goes through
-``Session.edit``, which pushes one ``ProjectEdit`` onto the ``QUndoStack``: a list of
-``(field, key, value)`` swaps of immutable values, so undo is a swap of references back.
+``Session.edit``, which pushes one ``ProjectEdit`` onto the ``QUndoStack``. The edit
+itself is the core's ``core.project.edit.Edit`` (a list of ``(field, key, value)`` swaps
+of immutable values, so undo is a swap of references back); ``ProjectEdit`` only wraps
+it for Qt and turns each swap into a ``changed`` signal.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import Any
 
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
 
+from herdstudio.core.project.edit import DELETE, Change, Edit
 from herdstudio.core.project.model import Project
 
-DICT_FIELDS = ("views", "snapshots", "constraints", "distances", "cycles", "fits")
-VALUE_FIELDS = ("parameters", "link")
-DELETE = object()
-"""As a change's value: remove the key (its position is restored on undo)."""
-
-Change = tuple[str, str, Any]
+__all__ = ["DELETE", "Change", "ProjectEdit", "Session"]
 
 
 class Session(QObject):
@@ -54,61 +51,25 @@ class Session(QObject):
         """
         changes = list(changes)
         if changes:
-            self.undo_stack.push(ProjectEdit(self, text, changes, merge_id))
-
-    def swap(self, field: str, key: str, value: Any, index: int | None = None) -> tuple[Any, int]:
-        """Set one value and return ``(old value, old index)``; used by ``ProjectEdit`` only."""
-        if field in VALUE_FIELDS:
-            old = getattr(self.project, field)
-            setattr(self.project, field, None if value is DELETE else value)
-            self.changed.emit(field, "")
-            return old, -1
-        if field not in DICT_FIELDS:
-            raise KeyError(f"unknown project field {field!r}")
-        table: dict[str, Any] = getattr(self.project, field)
-        keys = list(table)
-        old_index = keys.index(key) if key in table else -1
-        old = table.get(key, DELETE)
-        if value is DELETE:
-            table.pop(key, None)
-        elif index is None or index < 0 or key in table:
-            table[key] = value
-        else:
-            items = [(k, v) for k, v in table.items() if k != key]
-            items.insert(min(index, len(items)), (key, value))
-            table.clear()
-            table.update(items)
-        self.changed.emit(field, key)
-        return old, old_index
+            self.undo_stack.push(ProjectEdit(self, Edit(text, changes, merge_id)))
 
 
 class ProjectEdit(QUndoCommand):
-    """One undoable step: swap values into the project, and back on undo."""
+    """The ``QUndoCommand`` of one core ``Edit``: redo applies it, undo reverts it."""
 
-    def __init__(self, session: Session, text: str, changes: list[Change], merge_id: int):
-        super().__init__(text)
-        self._session = session
-        self._new = changes
-        self._old: list[tuple[str, str, Any, int]] = []
-        self._merge_id = merge_id
+    def __init__(self, session: Session, edit: Edit) -> None:
+        super().__init__(edit.text)
+        self.session = session
+        self.edit = edit
 
     def id(self) -> int:  # noqa: A003 - Qt's name
-        return self._merge_id
+        return self.edit.merge_id
 
     def redo(self) -> None:
-        self._old = []
-        for field, key, value in self._new:
-            old, index = self._session.swap(field, key, value)
-            self._old.append((field, key, old, index))
+        self.edit.apply(self.session.project, self.session.changed.emit)
 
     def undo(self) -> None:
-        for field, key, old, index in reversed(self._old):
-            self._session.swap(field, key, old, index)
+        self.edit.revert(self.session.project, self.session.changed.emit)
 
     def mergeWith(self, other: QUndoCommand) -> bool:  # noqa: N802 - Qt's name
-        if not isinstance(other, ProjectEdit) or other.id() != self.id():
-            return False
-        if [c[:2] for c in other._new] != [c[:2] for c in self._new]:
-            return False
-        self._new = other._new
-        return True
+        return isinstance(other, ProjectEdit) and self.edit.merge(other.edit)

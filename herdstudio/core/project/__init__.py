@@ -1,4 +1,4 @@
-"""The project on disk and in memory: model, schema, checks, migrations, atomic files, photos.
+"""The project in memory and on disk: model, edits, schema, checks, migrations, files, photos.
 
 Public functions, by module:
 
@@ -17,6 +17,8 @@ Public functions, by module:
 - ``atomic.atomic_save_png``: Encode ``array`` as PNG in memory (see ``encode_png``) and write it
   atomically.
 - ``atomic.atomic_save_npy``: Save a numeric array as ``.npy`` (no pickle) atomically.
+- ``edit.swap``: Put one value into a project field and return the old value and its position
+  (``Edit`` applies and reverts lists of them).
 - ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
   template.
 - ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises

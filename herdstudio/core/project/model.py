@@ -25,15 +25,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
 
-Progress = Callable[[int, int], None]
-"""``progress(done, total)``; it may raise ``errors.Cancelled`` to stop the work."""
+from herdstudio.core.progress import Progress as Progress  # every stage imports it from here
 
 RngLike = np.random.Generator | int | None
 
@@ -207,6 +206,12 @@ class Parameters:
     match_colors: bool = False
 
 
+_TABLE = {"edit": "table"}
+_VALUE = {"edit": "value"}
+_RESULT_TABLE = {"edit": "table", "result": True}
+_RESULT_VALUE = {"edit": "value", "result": True}
+
+
 @dataclass(eq=False)
 class Project:
     """The one mutable container: views, snapshots, parameters and computed results.
@@ -215,15 +220,23 @@ class Project:
     Dicts keep insertion order, which is the order snapshots are shown in.
     """
 
-    views: dict[str, View] = field(default_factory=dict)
-    snapshots: dict[str, Snapshot] = field(default_factory=dict)
-    parameters: Parameters = field(default_factory=Parameters)
-    constraints: dict[str, OrderingConstraints] = field(default_factory=dict)
-    distances: dict[str, Distances] = field(default_factory=dict)
-    cycles: dict[str, Cycle] = field(default_factory=dict)
-    fits: dict[str, Fit] = field(default_factory=dict)
-    link: Link | None = None
+    views: dict[str, View] = field(default_factory=dict, metadata=_TABLE)
+    snapshots: dict[str, Snapshot] = field(default_factory=dict, metadata=_TABLE)
+    parameters: Parameters = field(default_factory=Parameters, metadata=_VALUE)
+    constraints: dict[str, OrderingConstraints] = field(default_factory=dict, metadata=_TABLE)
+    distances: dict[str, Distances] = field(default_factory=dict, metadata=_RESULT_TABLE)
+    cycles: dict[str, Cycle] = field(default_factory=dict, metadata=_RESULT_TABLE)
+    fits: dict[str, Fit] = field(default_factory=dict, metadata=_RESULT_TABLE)
+    link: Link | None = field(default=None, metadata=_RESULT_VALUE)
     folder: Path | None = None
+
+    def detached(self) -> Project:
+        """A copy whose tables later edits do not change (the frozen values are shared).
+
+        A background job reads this while the user keeps editing the original, so it
+        sees one consistent state; copying the dicts is enough because values are frozen.
+        """
+        return replace(self, **{name: dict(getattr(self, name)) for name in TABLE_FIELDS})
 
     def snapshots_of(self, view_id: str, *, include_excluded: bool = True) -> list[Snapshot]:
         """The snapshots cut from one view, in project order."""
@@ -247,6 +260,14 @@ class Project:
         while f"{prefix}{n:02d}" in used:
             n += 1
         return f"{prefix}{n:02d}"
+
+
+TABLE_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("edit") == "table")
+"""The ``Project`` fields that map ids to frozen values (an edit swaps one key)."""
+VALUE_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("edit") == "value")
+"""The ``Project`` fields that hold one frozen value (an edit swaps the whole value)."""
+RESULT_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("result"))
+"""The computed results, each carrying its ``inputs`` fingerprint (saved under ``results``)."""
 
 
 def mask_digest(mask: np.ndarray) -> str:

@@ -19,6 +19,7 @@ from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.order import ordering
 from herdstudio.core.pipeline import ensure
+from herdstudio.core.progress import span
 from herdstudio.core.project.model import (
     Cycle,
     Distances,
@@ -27,7 +28,7 @@ from herdstudio.core.project.model import (
     Project,
     Snapshot,
 )
-from herdstudio.gui.panels.background import detached, stage
+from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import DELETE, Session
 from herdstudio.gui.workers import JobRunner
 
@@ -44,8 +45,8 @@ def recompute_job(project: Project, view_id: str) -> Callable[[Progress], tuple[
     """A job: the view's distances (if stale) then its cycle, on a detached project."""
 
     def work(progress: Progress) -> tuple[Distances, Cycle]:
-        ensure(project, ("distances",), views=[view_id], progress=stage(progress, 0, 900))
-        cycle = ordering.compute_cycle(project, view_id, progress=stage(progress, 900, 1000))
+        ensure(project, ("distances",), views=[view_id], progress=span(progress, 0, 900, 1000))
+        cycle = ordering.compute_cycle(project, view_id, progress=span(progress, 900, 1000, 1000))
         return project.distances[view_id], cycle
 
     return work

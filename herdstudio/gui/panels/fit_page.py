@@ -26,8 +26,9 @@ from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import Placement, Pose
+from herdstudio.core.progress import span
 from herdstudio.core.project.model import Fit, Progress
-from herdstudio.gui.panels.background import detached, stage
+from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
@@ -304,7 +305,7 @@ class FitPage(QWidget):
         def work(progress: Progress) -> dict[str, Fit]:
             fits = {}
             for k, sid in enumerate(todo):
-                part = stage(progress, k * 1000 // len(todo), (k + 1) * 1000 // len(todo))
+                part = span(progress, k * 1000 // len(todo), (k + 1) * 1000 // len(todo), 1000)
                 fits[sid] = posing.compute_fit(project, sid, progress=part)
             return fits
 
