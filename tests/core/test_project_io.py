@@ -18,7 +18,14 @@ from herdstudio.core.errors import (
     ProjectReferenceError,
 )
 from herdstudio.core.project.io import load_project, new_project, save_project
-from herdstudio.core.project.model import Distances, Parameters, Snapshot
+from herdstudio.core.project.model import (
+    RESULT_FIELDS,
+    TABLE_FIELDS,
+    VALUE_FIELDS,
+    Distances,
+    Parameters,
+    Snapshot,
+)
 
 
 @pytest.fixture
@@ -260,3 +267,10 @@ def test_new_project_with_a_bad_photo(tmp_path, photos):
         new_project([photos[0], fake])
     with pytest.raises(ProjectError, match="at least one photo"):
         new_project([])
+
+
+def test_project_json_holds_every_field_of_the_project(saved):
+    document = json.loads((saved.folder / "project.json").read_text())
+    results = set(document["results"])
+    assert results == set(RESULT_FIELDS)
+    assert set(TABLE_FIELDS) | set(VALUE_FIELDS) <= set(document) | results

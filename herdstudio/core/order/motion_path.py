@@ -48,6 +48,7 @@ from herdstudio.core.order.path_search import (
     random_search,
     xu_evaluations,
 )
+from herdstudio.core.progress import span
 from herdstudio.core.project.model import CycleKind, Progress, RngLike, as_rng
 
 CYCLES = ("auto", "half", "full")
@@ -215,7 +216,7 @@ def _optimize(
     results: dict[str, SearchResult] = {}
     for index, problem in enumerate(problems):
         _check_feasible(problem)
-        part = _scaled(progress, index, len(problems))
+        part = span(progress, 1000 * index, 1000 * (index + 1), 1000 * len(problems))
         generator = np.random.default_rng(seeds[index])
         results[problem.kind] = _search(problem, method, generator, budget, part)
     return results
@@ -296,17 +297,6 @@ def _search(
         evaluations = budget or xu_evaluations(**XU_SCHEDULE)  # type: ignore[arg-type]
         return random_search(problem, rng=rng, evaluations=evaluations, progress=progress)
     return annealing_xu(problem, rng=rng, progress=progress)
-
-
-def _scaled(progress: Progress | None, part: int, parts: int) -> Progress | None:
-    """A progress callback for part ``part`` of ``parts`` equal parts of the work."""
-    if progress is None:
-        return None
-
-    def report(done: int, total: int) -> None:
-        progress(part * 1000 + int(1000 * done / max(total, 1)), parts * 1000)
-
-    return report
 
 
 def _canonical(

@@ -22,10 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.project.model import CycleKind
-
-LAMBDA1 = 2.5
-LAMBDA2 = 0.5
+from herdstudio.core.project.model import LAMBDA1, LAMBDA2, CycleKind
 
 
 @dataclass(frozen=True, slots=True)

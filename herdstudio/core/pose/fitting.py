@@ -52,7 +52,7 @@ from herdstudio.core.pose.kinematics import (
     ViewAxis,
     initial_placement,
 )
-from herdstudio.core.pose.render import WorkingCanvas, iou, render_skeleton
+from herdstudio.core.pose.render import FIT_SIDE, WorkingCanvas, iou, render_skeleton
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import Progress, RngLike, as_rng
 
@@ -89,7 +89,7 @@ def fit_pose(
     budget: int = DEFAULT_BUDGET,
     rng: RngLike = None,
     progress: Progress | None = None,
-    side: int = 224,
+    side: int = FIT_SIDE,
     rest_weight: float = 0.03,
     overlap_weight: float = 0.5,
 ) -> FitResult:

@@ -86,6 +86,10 @@ def iou(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.count_nonzero(a & b) / union) if union else 0.0
 
 
+FIT_SIDE = 224
+"""The working canvas's longer side, in pixels, while a fit searches (``fitting.fit_pose``)."""
+
+
 @dataclass(frozen=True, eq=False)
 class WorkingCanvas:
     """A silhouette cropped around its bounding box (plus a margin) and scaled down.
@@ -102,7 +106,9 @@ class WorkingCanvas:
     coverage: np.ndarray | None = None
 
     @classmethod
-    def from_mask(cls, mask: np.ndarray, *, side: int = 160, margin: float = 0.15) -> WorkingCanvas:
+    def from_mask(
+        cls, mask: np.ndarray, *, side: int = FIT_SIDE, margin: float = 0.15
+    ) -> WorkingCanvas:
         """Crop ``mask`` to its bbox grown by ``margin`` on each side; scale the longer side."""
         mask = np.asarray(mask, bool)
         if mask.ndim != 2:

@@ -186,17 +186,27 @@ class OrderingConstraints:
     pinned: tuple[str, ...] = ()
 
 
+SHAPE_POINTS = 100
+"""Contour points sampled per silhouette for its shape contexts."""
+LAMBDA1 = 2.5
+"""Weight of the unevenness term ``Cu`` in the path cost (report Eq. 5)."""
+LAMBDA2 = 0.5
+"""Weight of the coverage term ``1 - Cd`` in the path cost (report Eq. 5)."""
+OUTLIER_C = 2.0
+"""``c`` of the outlier threshold mu + c * sigma on the nearest-neighbour distances."""
+
+
 @dataclass(frozen=True, slots=True)
 class Parameters:
-    """Tuning parameters of every step, saved with the project."""
+    """Tuning parameters of every step, saved with the project (the defaults are the method's)."""
 
-    points: int = 100
+    points: int = SHAPE_POINTS
     shape_method: str = "herdstudio"
     shape_cost: str = "euclidean"
     rotation_invariant: bool = False
-    lambda1: float = 2.5
-    lambda2: float = 0.5
-    outlier_c: float = 2.0
+    lambda1: float = LAMBDA1
+    lambda2: float = LAMBDA2
+    outlier_c: float = OUTLIER_C
     cycle: str = "auto"
     optimizer: str = "default"
     seed: int = 0

@@ -23,6 +23,7 @@ from herdstudio.core.errors import ProjectReferenceError
 from herdstudio.core.project.check import Checker, is_template_path, parse_axis
 from herdstudio.core.project.migrate import SCHEMA_VERSION
 from herdstudio.core.project.model import (
+    RESULT_FIELDS,
     Cycle,
     Distances,
     Fit,
@@ -91,9 +92,7 @@ def decode_project(document: Document, files: ProjectFiles, file: str) -> Projec
     project.views, sizes = _decode_views(check, document["views"], files)
     project.snapshots = _decode_snapshots(check, document["snapshots"], project, sizes, files)
     _decode_constraints(check, document.get("constraints", {}), project)
-    results = check.as_obj(
-        document.get("results", {}), "results", optional=("distances", "cycles", "fits", "link")
-    )
+    results = check.as_obj(document.get("results", {}), "results", optional=RESULT_FIELDS)
     _decode_distances(check, results.get("distances", {}), project, files)
     _decode_cycles(check, results.get("cycles", {}), project)
     _decode_fits(check, results.get("fits", {}), project)
