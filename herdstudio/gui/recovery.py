@@ -87,17 +87,7 @@ class RecoveryStore:
     def write(self, project: Project, original: Path | None) -> Path:
         """Write a recovery copy of ``project`` (which stays untouched, folder included)."""
         folder = self.folder_for(original)
-        copy = Project(
-            views=dict(project.views),
-            snapshots=dict(project.snapshots),
-            parameters=project.parameters,
-            constraints=dict(project.constraints),
-            distances=dict(project.distances),
-            cycles=dict(project.cycles),
-            fits=dict(project.fits),
-            link=project.link,
-            folder=project.folder,
-        )
+        copy = project.detached()
         copy.views = {k: _absolute_view(copy, v) for k, v in copy.views.items()}
         copy.folder = None
         project_io.save_project(copy, folder / PROJECT_DIR)
