@@ -51,3 +51,17 @@ def test_the_core_imports_with_qt_blocked():
     )
     assert result.returncode == 0, result.stderr
     assert result.stdout.split()[1] == "ok" and int(result.stdout.split()[0]) > 40
+
+
+def test_a_panel_that_cannot_be_imported_is_an_error_not_a_placeholder():
+    code = (
+        "import sys\n"
+        "sys.modules['herdstudio.gui.panels.graph_panel'] = None\n"
+        "import herdstudio.gui.main_window\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO), "QT_QPA_PLATFORM": "offscreen"}
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True
+    )
+    assert result.returncode != 0
+    assert "ImportError" in result.stderr and "graph_panel" in result.stderr

@@ -22,6 +22,9 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
+from herdstudio.core.pose.render import draw_polygons, skeleton_polygons
+from herdstudio.core.pose.skeleton import builtin_templates, load_template
 from herdstudio.core.project.model import NAMED_AXES, ViewAxis
 from herdstudio.gui.imaging import to_qpixmap
 from herdstudio.gui.shortcuts import shortcuts_html
@@ -53,10 +56,6 @@ class HelpDialog(QDialog):
 def builtin_template_names() -> list[str]:
     """Names of the built-in skeleton templates (the default one if none can be listed)."""
     try:
-        from herdstudio.core.pose.skeleton import builtin_templates
-    except ImportError:
-        return list(DEFAULT_TEMPLATES)
-    try:
         names = builtin_templates()
     except HerdstudioError as error:
         log.warning("cannot list templates: %s", error)
@@ -66,12 +65,6 @@ def builtin_template_names() -> list[str]:
 
 def template_preview(template: str, axis: ViewAxis, size: int = PREVIEW_SIZE) -> np.ndarray | None:
     """The template's rest pose seen along ``axis``, as a gray image; None if unavailable."""
-    try:
-        from herdstudio.core.pose.kinematics import Placement, skeleton_2d
-        from herdstudio.core.pose.render import draw_polygons, skeleton_polygons
-        from herdstudio.core.pose.skeleton import load_template
-    except ImportError:
-        return None
     try:
         skeleton = load_template(template)
         polygons, _ = skeleton_polygons(skeleton, skeleton_2d(skeleton, None, axis))

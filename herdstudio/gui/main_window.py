@@ -7,15 +7,12 @@ so tests can answer them).
 
 from __future__ import annotations
 
-import importlib
-import logging
 from pathlib import Path
 
-from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtCore import QSettings, QTimer
 from PySide6.QtGui import QAction, QCloseEvent, QKeySequence
 from PySide6.QtWidgets import (
     QFileDialog,
-    QLabel,
     QMainWindow,
     QMessageBox,
     QTabWidget,
@@ -26,33 +23,24 @@ from herdstudio.core.project.model import ViewAxis
 from herdstudio.gui.dialogs import HelpDialog, ViewsDialog
 from herdstudio.gui.document import Document
 from herdstudio.gui.edits import set_views
+from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.job_status import JobStatus
 from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.panels.graph_panel import GraphPanel
+from herdstudio.gui.panels.playback_panel import PlaybackPanel
+from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
 from herdstudio.gui.recovery import RecoveryEntry, RecoveryStore
 from herdstudio.gui.session import Session
 from herdstudio.gui.settings import make_settings, recent_projects, recovery_root
 from herdstudio.gui.workers import JobRunner
 
-log = logging.getLogger(__name__)
 AUTOSAVE_MS = 30_000
 PANELS = (
-    ("cut", "Cut", None),
-    ("graph", "Graph", ("herdstudio.gui.panels.graph_panel", "GraphPanel")),
-    ("skeleton", "Skeleton", ("herdstudio.gui.panels.skeleton_panel", "SkeletonPanel")),
-    ("playback", "Playback", ("herdstudio.gui.panels.playback_panel", "PlaybackPanel")),
+    ("cut", "Cut", CutPanel),
+    ("graph", "Graph", GraphPanel),
+    ("skeleton", "Skeleton", SkeletonPanel),
+    ("playback", "Playback", PlaybackPanel),
 )
-
-
-def _panel_class(module_name: str, class_name: str) -> type[QWidget] | str:
-    """The panel class, or why it cannot be loaded (a placeholder then says so)."""
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as error:
-        if isinstance(error, ModuleNotFoundError) and error.name == module_name:
-            return "not available in this build"
-        log.warning("cannot load %s: %s", module_name, error)
-        return f"could not be loaded: {error}"
-    return getattr(module, class_name)
 
 
 class MainWindow(QMainWindow):
@@ -76,8 +64,8 @@ class MainWindow(QMainWindow):
         self.tabs = QTabWidget()
         self.tabs.setDocumentMode(True)
         self.panels: dict[str, QWidget] = {}
-        for key, title, where in PANELS:
-            self.panels[key] = self._make_panel(key, where)
+        for key, title, panel in PANELS:
+            self.panels[key] = panel(self.session, self.runner)
             self.tabs.addTab(self.panels[key], title)
         self.setCentralWidget(self.tabs)
         self.job_status = JobStatus(self.runner)
@@ -94,17 +82,6 @@ class MainWindow(QMainWindow):
         self._restore_layout()
 
     # -- construction ----------------------------------------------------------------
-
-    def _make_panel(self, key: str, where: tuple[str, str] | None) -> QWidget:
-        if where is None:
-            return CutPanel(self.session, self.runner)
-        cls = _panel_class(*where)
-        if isinstance(cls, str):
-            label = QLabel(f"The {key} panel is {cls}.")
-            label.setAlignment(Qt.AlignmentFlag.AlignCenter)
-            label.setObjectName("placeholder")
-            return label
-        return cls(self.session, self.runner)
 
     def _action(
         self, name: str, text: str, keys: list[str], slot: object, tip: str = ""
@@ -272,11 +249,7 @@ class MainWindow(QMainWindow):
         HelpDialog(self).exec()
 
     def export(self) -> None:
-        cls = _panel_class("herdstudio.gui.export_dialog", "ExportDialog")
-        if isinstance(cls, str):
-            self.show_error("Export", f"Export is {cls}.")
-            return
-        cls(self.session, self.runner, self).exec()  # type: ignore[attr-defined]
+        ExportDialog(self.session, self.runner, self).exec()
 
     def edit_views(self) -> None:
         views = list(self.session.project.views.values())
