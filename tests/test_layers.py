@@ -64,4 +64,4 @@ def test_a_panel_that_cannot_be_imported_is_an_error_not_a_placeholder():
         [sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True
     )
     assert result.returncode != 0
-    assert "ImportError" in result.stderr and "graph_panel" in result.stderr
+    assert "ModuleNotFoundError: import of herdstudio.gui.panels.graph_panel" in result.stderr
