@@ -57,6 +57,5 @@ def test_a_test_that_leaves_a_timer_a_thread_or_a_job_running_fails(tmp_path):
     assert "the test left running: QTimer (every 1000 ms)" in out
     assert "ERROR at teardown of test_leaves_a_job" in out
     assert "the test left running: QThreadPool (1 job(s) running)" in out
-    assert (
-        "ERROR at teardown of test_leaves_a_thread - Failed: the test left running: QThread" in out
-    )
+    assert "ERROR at teardown of test_leaves_a_thread" in out
+    assert "the test left running: QThread\n" in out
