@@ -1,8 +1,9 @@
 """A pytest plugin that makes Qt unimportable, for the Qt-free test job of ``.ci/run``.
 
-``python -m pytest -p tests.qtfree -p no:pytest-qt tests/core`` runs the core's tests as if
-PySide6 were not installed (napari checks its headless layer the same way): any import of
-PySide6, shiboken6 or pyqtgraph, by the core or by a test, fails with ``ImportError``.
+``python -m pytest -p tests.qtfree -p no:pytest-qt tests/core`` runs the core's tests (its
+doctests included, tests/core/test_doctests.py) as if PySide6 were not installed, as napari
+checks its headless layer: any import of PySide6, shiboken6 or pyqtgraph, by the core or by
+a test, fails with ``ImportError``.
 Blocking at import is quicker in CI than a second virtual environment without PySide6.
 """
 

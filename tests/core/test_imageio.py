@@ -104,7 +104,8 @@ def test_16bit_gray_keeps_the_high_byte(tmp_path, rgb):
     gray16 = rgb[..., 0].astype(np.uint16) * 257 + 200  # low byte noise must not matter
     path = tmp_path / "g16.png"
     assert cv2.imwrite(str(path), gray16)
-    assert Image.open(path).mode.startswith("I")
+    with Image.open(path) as written:
+        assert written.mode.startswith("I")
     image = load_image(path)
     assert image.dtype == np.uint8 and image.shape == (30, 40, 3)
     np.testing.assert_array_equal(image[..., 1], (gray16 >> 8).astype(np.uint8))

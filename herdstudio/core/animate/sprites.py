@@ -162,6 +162,40 @@ def build_sprites(
     ``match_colors`` default to the project parameters; ``max_side`` caps the canvas
     (larger animals are scaled down, never up). Raises ``ExportError`` for a view
     without frames and ``ImageError`` for a photo that exists but cannot be read.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view to build.
+    photo : (H, W, 3) or (H, W, 4) uint8 ndarray, optional
+        The view's photo, instead of loading it.
+    feather : float, optional
+        The alpha ramp inside the edge, in output pixels.
+    match_colors : bool, optional
+        Even out the sprites' colours across the cycle.
+    normalize_scale : bool
+        Scale every animal to the median size.
+    max_side : int or None
+        The canvas's longest side in pixels.
+    anchor : {"auto", "fit", "ground"}
+        The pivot: the fitted root, or the feet on the ground.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    SpriteSet
+        One (h, w, 4) uint8 RGBA sprite per frame on a shared canvas, and
+        ``anchor_xy`` in canvas pixels from the top-left.
+
+    Raises
+    ------
+    ExportError
+        A view without frames.
+    ImageError
+        A photo that exists but cannot be read.
     """
     if view_id not in project.views:
         raise ExportError(f"no view {view_id!r} in the project")

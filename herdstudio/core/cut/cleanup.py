@@ -96,6 +96,34 @@ def clean_mask(
     The defaults are what ``segmentation.grabcut`` uses (chosen on held-out horse photos,
     see benchmarks/results/grabcut.md): a thin stem that GrabCut broke still leaves both
     halves (pieces of 10% of the largest stay), pinholes under 1% of the area close.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        The cut-out, True = the animal.
+    keep_fraction : float
+        Keep every piece of at least this fraction of the largest piece's area.
+    min_area : int
+        Also drop pieces smaller than this many pixels.
+    max_hole_fraction : float
+        Fill holes of at most this fraction of the mask's area.
+    sure_fg, sure_bg : (H, W) bool ndarray, optional
+        Pixels the user painted as sure foreground / background; never changed.
+
+    Returns
+    -------
+    (H, W) bool ndarray
+        A new mask; ``mask`` is not modified.
+
+    Examples
+    --------
+    >>> mask = np.zeros((24, 30), bool)
+    >>> mask[2:22, 2:22] = True  # the animal, 400 pixels
+    >>> mask[10, 10] = False  # a pinhole
+    >>> mask[5, 27] = True  # a speck of background
+    >>> cleaned = clean_mask(mask)
+    >>> bool(cleaned[10, 10]), bool(cleaned[5, 27]), int(cleaned.sum())
+    (True, False, 400)
     """
     kept = drop_small_pieces(mask, keep_fraction=keep_fraction, min_area=min_area, keep=sure_fg)
     return fill_small_holes(kept, max_hole_fraction=max_hole_fraction, protect=sure_bg)

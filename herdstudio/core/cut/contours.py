@@ -93,6 +93,33 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
 
     Other pieces are dropped with a ``MaskPiecesWarning`` naming ``name``; an empty or too
     small mask raises ``MaskError``.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        The silhouette, True = the animal.
+    n_points : int
+        How many points to sample.
+    name : str
+        What to call the mask in warnings and errors.
+
+    Returns
+    -------
+    Contour
+        ``points_xy`` (n_points, 2) float64 in (x, y) pixel coordinates, x right and y
+        down, evenly spaced by arc length; ``perimeter`` in pixels.
+
+    Raises
+    ------
+    MaskError
+        An empty or too small mask.
+
+    Examples
+    --------
+    >>> square = np.pad(np.ones((10, 10), bool), 2)
+    >>> contour = sample_contour(square, 4)
+    >>> contour.points_xy.shape, contour.perimeter, contour.pieces
+    ((4, 2), 36.0, 1)
     """
     if n_points < 3:
         raise ValueError(f"n_points must be at least 3, got {n_points}")

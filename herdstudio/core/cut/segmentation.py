@@ -384,6 +384,40 @@ def grabcut(
     A rectangle partly outside the photo is clipped. Raises ``ImageError`` for an unusable
     photo and ``MaskError`` for an empty, tiny or outside rectangle, or strokes that leave
     GrabCut nothing to separate.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB (an alpha channel is ignored).
+    rect : (x, y, w, h) sequence of float
+        The box around the animal in photo pixels, x right and y down from the top-left.
+    strokes : sequence of Stroke
+        Every hint stroke of this cut so far, ``points_xy`` (N, 2) in photo pixels.
+    previous : CutResult, optional
+        The last result of the same cut, to refine from.
+    iterations : int
+        GrabCut iterations.
+    max_side : int
+        The longer side of GrabCut's working image, in pixels.
+    progress : callable ``(done, total) -> None``, optional
+        Called after every iteration; may raise ``Cancelled``.
+    rng : numpy.random.Generator, int or None
+        Seeds GrabCut's k-means start.
+
+    Returns
+    -------
+    CutResult
+        ``mask`` bool (h, w) covering ``bbox`` (x, y, w, h) in photo pixels, and the state
+        a later refinement continues from.
+
+    Raises
+    ------
+    ImageError
+        An unusable photo.
+    MaskError
+        An empty, tiny or outside rectangle, or strokes that leave nothing to separate.
+    Cancelled
+        When ``progress`` cancels.
     """
     image = _check_image(image)
     if iterations < 1 or max_side < 16:

@@ -100,6 +100,42 @@ def export_project(
     multiplies the frame rate to match (``export_inbetweens``).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written; ``Cancelled`` from ``progress`` likewise.
+
+    Parameters
+    ----------
+    project : Project
+        Read only; every view with a cycle is exported.
+    out : str or os.PathLike
+        The folder to write into (created if missing; files of an earlier export that are
+        no longer produced are removed).
+    formats : iterable of str, str or None
+        Names from ``FORMATS`` (or ``"all"``).
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+    sprite_sets : mapping of str to SpriteSet, optional
+        Sprites already built, by view id.
+    fps : float, optional
+        Frames per second (default: the project's).
+    speed : float
+        Playback speed factor.
+    mode : {"auto", "loop", "pingpong"}
+        How a cycle plays.
+    inbetween : {"none", "dissolve", "morph"}
+        Frames added between the cut-outs.
+    inbetweens : int
+        How many per step.
+
+    Returns
+    -------
+    ExportResult
+        The files written (relative to ``folder``), those removed, and notes.
+
+    Raises
+    ------
+    ExportError
+        Nothing to export, or ``out`` cannot be written; ``out`` is unchanged then.
+    Cancelled
+        When ``progress`` cancels; ``out`` is unchanged.
     """
     started = time.perf_counter()
     chosen = parse_formats(formats)

@@ -141,6 +141,51 @@ def order_cycle(
     ``"annealing-xu"`` draws, 960,501) or the number of kicks for ``"local"``.
     Raises ``OrderingError`` for a bad matrix, too few snapshots, all snapshots
     identical, or constraints that cannot be met.
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+        Symmetric, non-negative shape distances (``shape_context.distance_matrix``).
+    cycle : {"auto", "half", "full"}
+        A half cycle plays back and forth, a full one loops; ``"auto"`` tries both.
+    method : str
+        The search (``METHODS``): ``"default"``, ``"local"``, ``"annealing-xu"``,
+        ``"random"`` or ``"exhaustive"``.
+    lambda1, lambda2 : float
+        Weights of unevenness and coverage in the cost (report Eq. 5).
+    c : float
+        Outlier threshold mu + c * sigma on the nearest-neighbour distances.
+    rng : numpy.random.Generator, int or None
+        Randomness of the search.
+    extremes : (int, int), optional
+        Force the two extremal nodes (row indices).
+    pinned : sequence of int
+        Nodes that must be on the path, in this relative order.
+    excluded : sequence of int
+        Nodes to leave out.
+    budget : int, optional
+        Paths for ``"random"``, kicks for ``"local"``.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    OrderResult
+        ``order`` as row indices of ``distances`` in playing order, with its kind, cost
+        and terms.
+
+    Raises
+    ------
+    OrderingError
+        A bad matrix, too few snapshots, all snapshots identical, or constraints that
+        cannot be met.
+
+    Examples
+    --------
+    >>> x = np.array([0.0, 1, 2, 3, 4, 5])  # six poses along one stroke
+    >>> result = order_cycle(np.abs(x[:, None] - x[None]), cycle="half", rng=0)
+    >>> result.order, result.kind, result.extremes
+    ((0, 1, 2, 3, 4, 5), 'half', (0, 5))
     """
     if cycle not in CYCLES:
         raise OrderingError(f"unknown cycle {cycle!r}; use one of {', '.join(CYCLES)}")

@@ -55,6 +55,28 @@ def compute_distances(
 
     Raises ``OrderingError`` with fewer than 3 such snapshots and ``MaskError`` (naming
     the snapshot) for an empty or too small mask.
+
+    Parameters
+    ----------
+    project : Project
+        Read only; its ``parameters`` choose the shape method.
+    view_id : str
+        The view whose snapshots are compared.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    Distances
+        ``matrix`` (N, N) float64 with rows in ``snapshot_ids`` order, and the ``inputs``
+        fingerprint ``pipeline.status`` compares.
+
+    Raises
+    ------
+    OrderingError
+        Fewer than 3 snapshots to compare.
+    MaskError
+        An empty or too small mask, naming the snapshot.
     """
     snapshots = _ordered_snapshots(project, view_id)
     if len(snapshots) < 3:
@@ -104,6 +126,26 @@ def compute_cycle(project: Project, view_id: str, *, progress: Progress | None =
 
     Raises ``OrderingError`` when the constraints name snapshots that are not in the
     view or are excluded, and for the cases ``order_cycle`` refuses.
+
+    Parameters
+    ----------
+    project : Project
+        Read only; its ``parameters`` and the view's ``constraints`` steer the search.
+    view_id : str
+        The view to order.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    Cycle
+        Snapshot ids in playing order, with kind, cost, terms, outliers and extremes.
+
+    Raises
+    ------
+    OrderingError
+        Constraints naming snapshots not in the view (or excluded), and what
+        ``motion_path.order_cycle`` refuses.
     """
     distances = project.distances.get(view_id)
     if distances is None or distances.inputs != distances_inputs(project, view_id):

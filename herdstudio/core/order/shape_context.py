@@ -374,6 +374,39 @@ def distance_matrix(
     Hungarian matching and a thin-plate-spline) on the same sampled points. ``names``
     label the masks in messages and warnings. Raises ``MaskError`` for an empty or too
     small mask and ``OrderingError`` where OpenCV fails.
+
+    Parameters
+    ----------
+    masks : sequence of (H, W) bool ndarray
+        The silhouettes, any sizes (shape contexts are scale-invariant).
+    n_points : int
+        Contour points sampled per mask.
+    method : {"herdstudio", "opencv"}
+        Whose shape contexts and matching.
+    cost : {"euclidean", "chi-square", "hellinger"}
+        The per-point histogram cost of Eq. 1.
+    rotation_invariant : bool
+        Measure angles relative to each point's tangent.
+    n_radial, n_angular : int
+        Log-polar histogram bins.
+    names : sequence of str, optional
+        Labels of the masks in messages.
+    workers : int, optional
+        Threads (default: the CPU count).
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    (N, N) float64 ndarray
+        Symmetric, zero diagonal, non-negative.
+
+    Raises
+    ------
+    MaskError
+        An empty or too small mask.
+    OrderingError
+        Where OpenCV's extractor fails.
     """
     if method not in METHODS:
         raise ValueError(f"unknown shape method {method!r}; use one of {METHODS}")

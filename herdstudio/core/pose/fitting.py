@@ -99,6 +99,48 @@ def fit_pose(
     ``init_placement`` (mask pixels) from a placement instead of bbox/moments; with
     ``init`` the search stays local (refinement, no coarse scans). ``locked`` joints
     keep their ``init`` rotation. ``budget`` caps the number of IoU evaluations.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton to fit.
+    mask : (H, W) bool ndarray
+        The silhouette, True = the animal.
+    axis : str or (x, y, z)
+        The direction from the animal to the camera (``kinematics`` conventions).
+    method : {"default", "random"}
+        The search; ``"random"`` is the report's.
+    init : dict of str to (w, x, y, z), optional
+        A start pose (unit quaternions per joint); the search then stays local.
+    init_placement : Placement, optional
+        A start placement in mask pixels.
+    locked : sequence of str
+        Joints that keep their ``init`` rotation.
+    budget : int
+        IoU evaluations, at least 10.
+    rng : numpy.random.Generator, int or None
+        Randomness of the search.
+    progress : callable ``(done, total) -> None``, optional
+        Counts evaluations; may raise ``Cancelled``.
+    side : int
+        The working canvas's longer side in pixels.
+    rest_weight, overlap_weight : float
+        Penalties on leaving the rest pose and on limbs overlapping.
+
+    Returns
+    -------
+    FitResult
+        ``pose`` (unit quaternions w, x, y, z per joint), ``placement`` mapping the
+        skeleton onto mask pixels (x right, y down), and its IoU.
+
+    Raises
+    ------
+    FitError
+        An unknown method or too small a budget.
+    TemplateError
+        A locked joint the template does not have.
+    MaskError
+        An empty mask.
     """
     if method not in METHODS:
         raise FitError(f"unknown fit method {method!r}: use one of {', '.join(METHODS)}")

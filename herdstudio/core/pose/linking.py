@@ -106,6 +106,25 @@ def link_cycles(
     """Align two cycles of poses (N, J, 4) over the same J joints (see the module doc).
 
     ``length`` is the common length (default: the longer full cycle's).
+
+    Parameters
+    ----------
+    poses_a, poses_b : (N, J, 4) float ndarray
+        Each frame's unit quaternions (w, x, y, z) over the same J joints, in cycle order.
+    kind_a, kind_b : {"half", "full"}
+        A half cycle is made full by mirroring before aligning.
+    length : int, optional
+        The common length L both full cycles are resampled to.
+
+    Returns
+    -------
+    LinkResult
+        The best shift and direction (Eq. 8) and the cost of every shift (Eq. 7).
+
+    Raises
+    ------
+    LinkError
+        Pose arrays of different joints, an empty cycle, or an unknown kind.
     """
     poses_a, poses_b = np.asarray(poses_a, float), np.asarray(poses_b, float)
     if poses_a.ndim != 3 or poses_b.ndim != 3 or poses_a.shape[1:] != poses_b.shape[1:]:

@@ -120,6 +120,33 @@ def compute_fit(
 
     ``init`` (a Fit, or a pose) starts from that pose and stays local; a Fit's placement
     is reused too. ``locked`` joints keep the ``init`` rotation.
+
+    Parameters
+    ----------
+    project : Project
+        Read only: the snapshot's mask and view, the view's template, the fit method and
+        seed.
+    snapshot_id : str
+        The snapshot to fit.
+    init : Fit or dict of str to (w, x, y, z), optional
+        Where to start.
+    locked : sequence of str
+        Joints that keep the ``init`` rotation.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    Fit
+        Its ``placement`` in photo pixels (x right, y down; the snapshot's bbox offset and
+        ``flipped`` mirroring folded in), so it draws straight over the photo.
+
+    Raises
+    ------
+    FitError
+        An unknown snapshot or view.
+    TemplateError
+        A template that cannot be loaded.
     """
     snapshot = _snapshot(project, snapshot_id)
     view = _view(project, snapshot.view)
@@ -258,7 +285,25 @@ def link_inputs(project: Project) -> str:
 
 
 def compute_link(project: Project) -> Link:
-    """Link the cycles of the project's two views through their fitted poses (Eq. 7/8)."""
+    """Link the cycles of the project's two views through their fitted poses (Eq. 7/8).
+
+    Parameters
+    ----------
+    project : Project
+        Read only: exactly two views with a cycle, every snapshot of both cycles fitted.
+
+    Returns
+    -------
+    Link
+        The shift and direction that best align the two cycles, Eq. 7's cost per shift
+        and the frame pairs.
+
+    Raises
+    ------
+    LinkError
+        Not exactly two views with a cycle, unfitted snapshots, or templates with no
+        joint in common; the message says which.
+    """
     first, second = _linked_views(project, strict=True)
     joints = _shared_joints(project, first, second)
     arrays = [_cycle_poses(project, view_id, joints) for view_id in (first, second)]

@@ -260,6 +260,25 @@ def load_image(
 
     See the module docstring for the policy; raises ``ImageError`` naming the file.
     ``max_pixels=None`` disables the reduction (the hard cap still applies).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        A PNG, JPEG, TIFF, BMP, WebP, GIF or PPM file; EXIF orientation is applied.
+    max_pixels : int or None
+        Reduce by the smallest integer factor that fits (``reduction_factor``); None keeps
+        the full size.
+
+    Returns
+    -------
+    numpy.ndarray
+        uint8 (H, W, 3) RGB, or (H, W, 4) RGBA when the file has alpha; row 0 is the top
+        of the picture, column 0 its left (pixel (x, y) is ``image[y, x]``).
+
+    Raises
+    ------
+    ImageError
+        A missing, unreadable, truncated or too large file, naming it.
     """
     return load_image_with_info(path, max_pixels=max_pixels)[0]
 
@@ -269,6 +288,25 @@ def load_mask(path: str | os.PathLike[str], *, allow_empty: bool = False) -> np.
 
     Raises ``ImageError`` for an unreadable file and ``MaskError`` for an empty mask
     (unless ``allow_empty``: a project keeps a snapshot whose mask was erased).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        An image file; its alpha channel if it has one, else its gray level.
+    allow_empty : bool
+        Accept a mask with no True pixel.
+
+    Returns
+    -------
+    numpy.ndarray
+        bool (H, W), True where the animal is; ``mask[y, x]`` for pixel (x, y).
+
+    Raises
+    ------
+    ImageError
+        The file cannot be read.
+    MaskError
+        The mask is empty and ``allow_empty`` is False.
     """
     path = Path(path)
     with _opened(path) as image:

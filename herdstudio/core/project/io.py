@@ -69,7 +69,27 @@ DEFAULT_AXES = ("side", "top", "front")
 
 
 def load_project(folder: str | os.PathLike[str]) -> Project:
-    """Read and validate a project folder; raises a ``ProjectError`` naming file and field."""
+    """Read and validate a project folder; raises a ``ProjectError`` naming file and field.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        A ``NAME.herd`` folder holding ``project.json``, its masks, matrices and photos.
+
+    Returns
+    -------
+    Project
+        Every field checked against the schema and every referenced file read; masks are
+        bool (h, w) arrays covering their snapshot's bbox (x, y, w, h) in photo pixels.
+
+    Raises
+    ------
+    ProjectError
+        ``ProjectFileError`` (missing or unreadable file), ``ProjectFormatError`` (bad
+        JSON or field), ``ProjectVersionError`` (a schema this version cannot read) or
+        ``ProjectReferenceError`` (an id or file that does not exist); the message names
+        the file and the field.
+    """
     folder = Path(folder).absolute()
     file = folder / PROJECT_FILE
     if not folder.is_dir():
@@ -213,6 +233,24 @@ def save_project(project: Project, folder: str | os.PathLike[str] | None = None)
     Photos and templates given by absolute path are copied in and the views point at
     the copies; ``project.folder`` is set to the folder. Nothing is written when the
     project would not load back (the ``ProjectError`` says why).
+
+    Parameters
+    ----------
+    project : Project
+        Saved as it is; ``project.folder`` and views given by absolute path are updated.
+    folder : str or os.PathLike, optional
+        Where to write (created if missing); default ``project.folder``.
+
+    Returns
+    -------
+    pathlib.Path
+        The absolute project folder.
+
+    Raises
+    ------
+    ProjectError
+        When there is no folder to save to, or the project would not load back; nothing
+        is written then.
     """
     if folder is None and project.folder is None:
         raise ProjectFileError("the project was never saved: choose a folder to save it in")
@@ -418,6 +456,29 @@ def new_project(
     ``axes`` gives each photo's view axis (default: side, top, front, then side);
     ``templates`` one template name or JSON path for all photos, or one per photo
     (default ``quadruped``). Raises ``ImageError`` for a photo that cannot be read.
+
+    Parameters
+    ----------
+    photos : sequence of str or os.PathLike
+        One photo per view, in view order.
+    axes : sequence of str or (x, y, z), optional
+        Each view's direction from the animal to the camera: ``"side"``, ``"top"``,
+        ``"front"`` or a 3-vector (x right, y up, z towards the side camera).
+    templates : str or sequence of str, optional
+        A built-in template name or a JSON file, for all views or one per view.
+
+    Returns
+    -------
+    Project
+        One view per photo, named after its axis (``side``, ``top``...) or ``view01``...
+        when that is taken or custom; absolute photo paths, no snapshots yet.
+
+    Raises
+    ------
+    ImageError
+        A photo that cannot be read.
+    ProjectError
+        Counts of ``axes`` or ``templates`` that do not match ``photos``, or a bad axis.
     """
     photos = [Path(p) for p in photos]
     if not photos:
