@@ -18,8 +18,10 @@ import numpy as np
 from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.cut import segmentation as seg
+from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.hand_edits import apply_hand_edit, clip_box
 from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
-from herdstudio.gui.edits import add_snapshot, replace_mask, tight_crop
+from herdstudio.gui.edits import add_snapshot, replace_mask
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
@@ -28,61 +30,6 @@ log = logging.getLogger(__name__)
 JOB = "grabcut"
 EDIT_AGAIN_MARGIN = 0.10
 """A snapshot edited again is refined inside its bbox grown by this fraction per side."""
-
-
-def _clip_bbox(x0: float, y0: float, x1: float, y1: float, width: int, height: int) -> BBox:
-    ix0, iy0 = max(0, int(np.floor(x0))), max(0, int(np.floor(y0)))
-    ix1, iy1 = min(width, int(np.ceil(x1))), min(height, int(np.ceil(y1)))
-    return ix0, iy0, max(0, ix1 - ix0), max(0, iy1 - iy0)
-
-
-def _union(a: BBox | None, b: BBox) -> BBox:
-    if a is None or a[2] == 0 or a[3] == 0:
-        return b
-    x0, y0 = min(a[0], b[0]), min(a[1], b[1])
-    x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
-    return x0, y0, x1 - x0, y1 - y0
-
-
-def _reframe(mask: np.ndarray | None, bbox: BBox | None, frame: BBox) -> np.ndarray:
-    """``mask`` (covering ``bbox``) placed on a False canvas covering ``frame``."""
-    out = np.zeros((frame[3], frame[2]), bool)
-    if mask is not None and bbox is not None and mask.size:
-        dx, dy = bbox[0] - frame[0], bbox[1] - frame[1]
-        out[dy : dy + mask.shape[0], dx : dx + mask.shape[1]] = mask
-    return out
-
-
-def apply_edit(
-    mask: np.ndarray | None, bbox: BBox | None, edit: tuple[str, Any], size: tuple[int, int]
-) -> tuple[np.ndarray, BBox]:
-    """Apply one hand edit (``("stroke", Stroke)`` or ``("polygon", (points, subtract))``).
-
-    The mask's frame grows to hold what is painted; ``size`` is the photo's (W, H).
-    """
-    kind, payload = edit
-    width, height = size
-    if kind == "stroke":
-        pts, r = payload.points_xy, payload.radius
-        extent = (
-            pts[:, 0].min() - r,
-            pts[:, 1].min() - r,
-            pts[:, 0].max() + r,
-            pts[:, 1].max() + r,
-        )
-    else:
-        pts = payload[0]
-        extent = (pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max() + 1, pts[:, 1].max() + 1)
-    frame = _union(bbox, _clip_bbox(*extent, width, height))
-    canvas = _reframe(mask, bbox, frame)
-    offset = np.array([frame[0], frame[1]], np.float64)
-    if kind == "stroke":
-        local = seg.Stroke(payload.points_xy - offset, payload.radius, payload.label)
-        canvas = seg.paint_strokes(canvas, [local])
-    else:
-        region = seg.polygon_mask(payload[0] - offset, canvas.shape)
-        canvas = canvas & ~region if payload[1] else canvas | region
-    return canvas, frame
 
 
 class CutController(QObject):
@@ -163,7 +110,7 @@ class CutController(QObject):
             return None
         x, y, w, h = bbox
         mx, my = w * EDIT_AGAIN_MARGIN, h * EDIT_AGAIN_MARGIN
-        return _clip_bbox(x - mx, y - my, x + w + mx, y + h + my, *self._size())
+        return clip_box(x - mx, y - my, x + w + mx, y + h + my, *self._size())
 
     def _run(self, base: Draft) -> None:
         image = self._image()
@@ -194,7 +141,7 @@ class CutController(QObject):
         size = self._size()
         for kind, payload in base.strokes:  # replay the hand edits over the new proposal
             if kind != "label":
-                mask, bbox = apply_edit(mask, bbox, (kind, payload), size)
+                mask, bbox = apply_hand_edit(mask, bbox, (kind, payload), size)
         self._push(
             "GrabCut proposal",
             base.evolve(mask=mask, bbox=bbox, result=result, pending=False),
@@ -218,7 +165,7 @@ class CutController(QObject):
         )
 
     def _hand_edit(self, old: Draft, edit: tuple[str, Any], text: str) -> None:
-        mask, bbox = apply_edit(old.mask, old.bbox, edit, self._size())
+        mask, bbox = apply_hand_edit(old.mask, old.bbox, edit, self._size())
         self._push(text, old.evolve(mask=mask, bbox=bbox, strokes=(*old.strokes, edit)))
 
     # -- accept / discard / edit again --------------------------------------------------
@@ -229,7 +176,7 @@ class CutController(QObject):
         if draft is None or not draft.has_mask:
             self.message.emit("Nothing to accept: the cut is empty.")
             return None
-        mask, bbox = tight_crop(draft.mask, draft.bbox)
+        mask, bbox = crop_to_mask(draft.mask, offset=draft.bbox[:2])
         stack = self.session.undo_stack
         stack.beginMacro("Accept cut")
         if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:

@@ -21,6 +21,10 @@ Public functions, by module:
   ``fg_box``
 - ``edges.full_resolution_mask``: The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the
   working mask ``fg``.
+- ``hand_edits.clip_box``: The integer box (x, y, w, h) covering [x0, x1) x [y0, y1), clipped to
+  the photo.
+- ``hand_edits.apply_hand_edit``: One hand correction of a cut (a stroke or a polygon), growing its
+  box to hold what is painted.
 - ``initial.working_image``: The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab.
 - ``initial.rect_labels``: Sure background outside ``box`` (x0, y0, x1, y1), a probable-background
   band
