@@ -1,1 +1,6 @@
-"""The headless core: plain functions and small data types over numpy; never imports Qt."""
+"""The headless core: plain functions and small data types over numpy; never imports Qt.
+
+Stages, each importing only those before it: ``project`` (data, files, edits), ``cut``,
+``order``, ``pose``, ``animate``, ``export``; then ``pipeline`` (``status`` and ``ensure``:
+the one freshness rule). ``errors`` and ``progress`` sit below them all.
+"""
