@@ -170,7 +170,8 @@ def ensure(
         Which steps to bring up to date (a step missing from it is neither computed nor
         checked, so e.g. ``("fit", "link")`` fits the current cycles as they are).
     views : iterable of str, optional
-        Only these views (default: every view with a snapshot that is not excluded).
+        Only these views (default: every view with a snapshot that is not excluded); the
+        link is always that of the project's two views with a cycle.
     force : bool
         Recompute everything, hand-kept fits included.
     progress : callable ``(done, total) -> None``, optional

@@ -2,9 +2,10 @@
 
 A timer or worker that outlives its test fires into the next one (or into a deleted
 widget), which makes GUI suites flaky in ways no single test shows. So every QTimer,
-QThread and QThreadPool a test starts is remembered, and after the test (once pytest-qt
-has closed its widgets and Qt has deleted what was scheduled for deletion) any that is
-still active fails the test, naming what it belongs to.
+QThread and QThreadPool a test starts (their ``start()`` from Python; the static
+``QTimer.singleShot`` is not seen) is remembered, and after the test (once pytest-qt has
+closed its widgets and Qt has deleted what was scheduled for deletion) any that is still
+active fails the test, naming what it belongs to, and is stopped.
 """
 
 from __future__ import annotations
