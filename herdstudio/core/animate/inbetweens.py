@@ -30,7 +30,34 @@ def with_inbetweens(
     count: int = 1,
     progress: Progress | None = None,
 ) -> tuple[dict[str, SpriteSet], Playback]:
-    """Sprite sets with ``count`` in-betweens per step, and the matching playback."""
+    """Sprite sets with ``count`` in-betweens per step, and the matching playback.
+
+    Parameters
+    ----------
+    sprite_sets : mapping of str to SpriteSet
+        Each view's sprites in cycle order.
+    playback : Playback
+        The timing the in-betweens are fitted into.
+    method : {"dissolve", "morph"}
+        A cross-dissolve of premultiplied RGBA, or a thin-plate-spline morph between the
+        matched outlines.
+    count : int
+        In-betweens per step, 1 to ``MAX_INBETWEENS``.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    sprite_sets : dict of str to SpriteSet
+        The sprites with the in-betweens inserted (``Sprite.between`` names each pair).
+    playback : Playback
+        The same period and sync at ``count + 1`` times the frame rate.
+
+    Raises
+    ------
+    ExportError
+        ``count`` out of range.
+    """
     if not 1 <= count <= MAX_INBETWEENS:
         raise ExportError(f"in-betweens per step must be 1 to {MAX_INBETWEENS}, got {count}")
     factor = count + 1

@@ -109,7 +109,27 @@ def pack_sheet(
     padding: int = 2,
     max_width: int = MAX_SHEET_WIDTH,
 ) -> Sheet:
-    """Pack every view's sprites (shelf packing, one shelf run per view) into one sheet."""
+    """Pack every view's sprites (shelf packing, one shelf run per view) into one sheet.
+
+    Parameters
+    ----------
+    sprite_sets : mapping of str to SpriteSet
+        Each view's sprites, RGBA (h, w, 4) uint8 on the view's canvas.
+    playback : Playback
+        Which frames each view plays, and in which order.
+    trim : bool
+        Cut each sprite to its pixels with alpha > 0 (the offset is kept in the JSON).
+    padding : int
+        Transparent pixels between sprites.
+    max_width : int
+        The sheet's widest row, in pixels.
+
+    Returns
+    -------
+    Sheet
+        The packed (H, W, 4) uint8 RGBA image, and per frame its ``rect`` (x, y, w, h) in
+        the sheet from the top-left, its trim ``offset`` and ``source_size`` on the canvas.
+    """
     missing = [v for v in playback.views if v not in sprite_sets]
     if missing:
         raise ExportError(f"no sprites for view(s) {missing}")

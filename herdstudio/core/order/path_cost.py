@@ -79,7 +79,24 @@ def path_cost(
     lambda1: float = LAMBDA1,
     lambda2: float = LAMBDA2,
 ) -> CostTerms:
-    """Eq. 2-5 for one path over a normalized distance matrix (the reference version)."""
+    """Eq. 2-5 for one path over a normalized distance matrix (the reference version).
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+        Shape distances normalized to [0, 1].
+    path : sequence of int
+        Node indices in playing order.
+    kind : {"half", "full"}
+        A full cycle also steps from the last node back to the first.
+    lambda1, lambda2 : float
+        Weights of the unevenness ``Cu`` and of the coverage term ``1 - Cd`` (Eq. 5).
+
+    Returns
+    -------
+    CostTerms
+        ``cost`` = Cs + lambda1 * Cu + lambda2 * (1 - Cd) and its parts.
+    """
     if len(path) < min_length(kind):
         raise ValueError(f"a {kind} cycle needs at least {min_length(kind)} nodes")
     nodes = np.asarray(path, dtype=np.intp)

@@ -47,7 +47,24 @@ _NAMED_VECTORS = {"side": (0.0, 0.0, 1.0), "top": (0.0, 1.0, 0.0), "front": (1.0
 
 
 def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton product a * b (apply b, then a); works on (..., 4) arrays."""
+    """Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
+
+    Parameters
+    ----------
+    a, b : (..., 4) float array_like
+        Quaternions (w, x, y, z); the leading shapes broadcast.
+
+    Returns
+    -------
+    (..., 4) float ndarray
+        Not normalized (a product of unit quaternions is unit up to rounding).
+
+    Examples
+    --------
+    >>> quarter = quat_about(np.array([0.0, 0.0, 1.0]), np.pi / 2)  # 90 degrees about z
+    >>> np.round(quat_multiply(quarter, quarter), 6) + 0.0  # 180 degrees about z
+    array([0., 0., 0., 1.])
+    """
     aw, ax, ay, az = np.moveaxis(np.asarray(a, float), -1, 0)
     bw, bx, by, bz = np.moveaxis(np.asarray(b, float), -1, 0)
     return np.stack(
@@ -125,7 +142,29 @@ class ViewBasis:
 
 
 def view_axis_vector(axis: ViewAxis) -> np.ndarray:
-    """The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a 3-vector."""
+    """The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a 3-vector.
+
+    Parameters
+    ----------
+    axis : {"side", "top", "front"} or (x, y, z)
+        The direction from the animal to the camera, in model coordinates: x the animal's
+        forward (its head), y up, z towards the side camera.
+
+    Returns
+    -------
+    (3,) float64 ndarray
+        Unit length.
+
+    Raises
+    ------
+    FitError
+        An unknown name, not three numbers, or a vector that is not finite or has length 0.
+
+    Examples
+    --------
+    >>> view_axis_vector("top"), view_axis_vector((0, 0, 2))
+    (array([0., 1., 0.]), array([0., 0., 1.]))
+    """
     if isinstance(axis, str):
         if axis not in _NAMED_VECTORS:
             raise FitError(
@@ -205,7 +244,30 @@ def global_rotations(template: Template, pose: Pose | None) -> np.ndarray:
 
 
 def forward_kinematics(template: Template, pose: Pose | None = None) -> np.ndarray:
-    """(J, 3) model positions of the joints; the root is at the origin."""
+    """(J, 3) model positions of the joints; the root is at the origin.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton: joints in parent-first order with rest offsets.
+    pose : dict of str to (w, x, y, z), optional
+        Local rotation per joint (unit quaternions); missing joints, or all when None, are
+        at rest.
+
+    Returns
+    -------
+    (J, 3) float64 ndarray
+        Model coordinates (x forward, y up, z towards the side camera), rows in
+        ``template.names`` order.
+
+    Examples
+    --------
+    >>> from herdstudio.core.pose.skeleton import load_template
+    >>> horse = load_template("horse")
+    >>> positions = forward_kinematics(horse)
+    >>> positions.shape == (len(horse.names), 3), positions[0].tolist()
+    (True, [0.0, 0.0, 0.0])
+    """
     rotations = global_rotations(template, pose)
     positions = np.zeros((len(template.joints), 3))
     for i, parent in enumerate(template.parents):
@@ -215,7 +277,23 @@ def forward_kinematics(template: Template, pose: Pose | None = None) -> np.ndarr
 
 
 def skeleton_2d(template: Template, pose: Pose | None, axis: ViewAxis) -> np.ndarray:
-    """(J, 2) model-2D joint positions: forward kinematics projected along ``axis``."""
+    """(J, 2) model-2D joint positions: forward kinematics projected along ``axis``.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton.
+    pose : dict of str to (w, x, y, z) or None
+        Local rotation per joint; None is the rest pose.
+    axis : {"side", "top", "front"} or (x, y, z)
+        The direction from the animal to the camera.
+
+    Returns
+    -------
+    (J, 2) float64 ndarray
+        Model-2D (u, v) = (p . right, p . up) with v up; ``Placement.apply`` maps them to
+        image pixels (x right, y down).
+    """
     return view_basis(axis).project(forward_kinematics(template, pose))
 
 

@@ -118,7 +118,24 @@ def builtin_templates() -> tuple[str, ...]:
 
 
 def load_template(name_or_path: str | Path) -> Template:
-    """A built-in template by name (``"horse"``) or a template JSON file by path."""
+    """A built-in template by name (``"horse"``) or a template JSON file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or pathlib.Path
+        A built-in name (``builtin_templates()``) or a template JSON file.
+
+    Returns
+    -------
+    Template
+        Joints with their parents and rest offsets in model coordinates (x forward, y up,
+        z towards the side camera) and joint limits per view.
+
+    Raises
+    ------
+    TemplateError
+        An unknown name, or a file that is missing, unreadable or not a valid template.
+    """
     text = str(name_or_path)
     is_path = isinstance(name_or_path, Path) or text.endswith(".json") or "/" in text
     if not is_path and "\\" not in text:
