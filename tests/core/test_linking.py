@@ -11,12 +11,17 @@ from herdstudio.core.errors import LinkError
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import quat_about
 from herdstudio.core.pose.linking import (
+    ViewCycle,
     full_cycle,
+    link_confidence,
     link_cycles,
+    link_observables,
+    link_views,
     mirror_half,
     pose_distances,
     resample_cycle,
     resample_positions,
+    shared_direction,
 )
 from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
@@ -168,3 +173,91 @@ def test_compute_link_says_what_is_missing():
     del project.fits["top02"]
     with pytest.raises(LinkError, match="top02 have no fitted skeleton"):
         posing.compute_link(project)
+
+
+# --- the shared-observable link (issue 12) ----------------------------------------------------
+
+
+def _goose_cycle(axis, sign=1.0, length=12, *, start=0.0, backwards=False, lag=1.2):
+    """In-plane poses of a right-wing beat: shoulder and (lagging) wrist swing by sin(phase)."""
+    from herdstudio.core.pose.fitting import angles_pose
+    from herdstudio.core.pose.skeleton import load_template
+
+    template = load_template("goose")
+    poses = []
+    for k in range(length):
+        phase = 2 * math.pi * (start + (-k if backwards else k) / length)
+        angles = {"shoulder_r": sign * 20 * math.sin(phase)}
+        if lag is not None:
+            angles["wrist_r"] = sign * 25 * math.sin(phase - lag)
+        poses.append(angles_pose(template, angles, axis))
+    return ViewCycle(template, axis, poses)
+
+
+def test_the_sign_of_a_bend_seen_from_the_top_changes_the_shared_link_not_eq8():
+    # Seen from the side the wing swings about z; from the top, about y. The sign of the
+    # top-view bend decides which way the wing tip moves along x, which both views see.
+    side = _goose_cycle("side")
+    plus, minus = _goose_cycle("top", +1.0), _goose_cycle("top", -1.0)
+    shared_plus, shared_minus = link_views(side, plus), link_views(side, minus)
+    assert shared_plus.method == shared_minus.method == "shared"
+    assert shared_plus.direction is not None and abs(shared_plus.direction[0]) == 1.0
+    assert not np.allclose(shared_plus.costs_forward, shared_minus.costs_forward, rtol=0.1)
+    assert {shared_plus.shift, shared_minus.shift} == {0, 6}  # half a cycle apart
+    assert not shared_plus.ambiguous and shared_plus.confidence > 0.4
+    report_plus = link_views(side, plus, method="report")
+    report_minus = link_views(side, minus, method="report")
+    np.testing.assert_allclose(report_plus.costs_forward, report_minus.costs_forward)
+    assert report_plus.costs_forward[0] == pytest.approx(report_plus.costs_forward[6])
+    assert report_plus.ambiguous  # Eq. 8 cannot tell the two apart, and says so
+
+
+@pytest.mark.parametrize("shift", [0, 3, 7, 11])
+@pytest.mark.parametrize("backwards", [False, True])
+def test_cycles_of_8_and_12_frames_link_after_resampling(shift, backwards):
+    side = _goose_cycle("side", -1.0, length=12)
+    top = _goose_cycle("top", +1.0, length=8, start=shift / 12, backwards=backwards)
+    result = link_views(side, top)
+    assert result.length == 12 and len(result.costs_forward) == len(result.costs_reversed) == 12
+    assert result.reversed == backwards
+    assert result.shift == (shift if backwards else -shift % 12)
+    assert not result.ambiguous
+
+
+def test_a_symmetric_motion_is_reported_as_ambiguous():
+    # One joint swinging by a pure sine: played backwards it is the same motion half a
+    # cycle later, so the direction cannot be told from the views.
+    side = _goose_cycle("side", -1.0, lag=None)
+    top = _goose_cycle("top", +1.0, start=0.25, lag=None)
+    result = link_views(side, top)
+    assert result.ambiguous and result.confidence < 0.05
+    assert min(result.costs_forward) == pytest.approx(min(result.costs_reversed), abs=1e-9)
+
+
+def test_parallel_axes_fall_back_to_eq8_and_shared_is_refused_there():
+    side = _goose_cycle("side", -1.0)
+    other = ViewCycle(side.template, (0.1, 0.0, 1.0), side.poses)
+    assert shared_direction("side", (0.1, 0.0, 1.0)) is None
+    assert link_views(side, other).method == "report"
+    with pytest.raises(LinkError, match="parallel"):
+        link_views(side, other, method="shared")
+    with pytest.raises(LinkError, match="unknown link method"):
+        link_views(side, other, method="best")
+    np.testing.assert_allclose(shared_direction("side", "front"), [0.0, 1.0, 0.0])
+
+
+def test_a_mirrored_half_cycle_does_not_count_the_other_direction_as_a_rival():
+    values = np.linspace(0.0, 1.0, 7)[:, None] ** np.array([[1.0, 2.0]])  # a -> b
+    result = link_observables(values, values, kind_a="half", kind_b="half")
+    assert result.shift == 0 and not result.reversed and not result.ambiguous
+    assert link_confidence(np.array([1.0, 2, 3, 4]), np.array([1.0, 2, 3, 4]), 0, False) == 0.0
+
+
+def test_the_project_link_stores_method_both_directions_and_confidence():
+    a = _cycle(8)
+    project = _project({"side": a, "top": np.roll(a, -3, axis=0)}, {"side": "full", "top": "full"})
+    link = posing.compute_link(project, method="report")
+    assert link.method == "report" and link.shift == 5
+    assert len(link.costs_forward) == len(link.costs_reversed) == 8
+    assert link.confidence is not None and 0.0 <= link.confidence <= 1.0
+    assert posing.compute_link(project).method == "shared"

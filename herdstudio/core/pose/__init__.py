@@ -64,8 +64,24 @@ Public functions, by module:
   and of b.
 - ``linking.shift_costs``: Eq. 7 for every shift: (forward, reversed) cost arrays from a square
   distance matrix.
-- ``linking.link_cycles``: Align two cycles of poses (N, J, 4) over the same J joints (see the
-  module doc).
+- ``linking.resample_values``: A closed cycle of values (N, ...) resampled to (length, ...) by
+  linear interpolation.
+- ``linking.position_distances``: (La, Lb) matrix of mean squared differences of observables (L, J)
+  over joints.
+- ``linking.link_confidence``: ``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing
+  tells them apart.
+- ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
+  (nearly) parallel axes.
+- ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of
+  observables).
+- ``linking.observables``: (N, J) positions of ``joints`` along ``direction``, relative to the
+  root, in body lengths.
+- ``linking.link_cycles``: Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the
+  same J joints.
+- ``linking.link_observables``: The shared-observable link (``method="shared"``) of two cycles of
+  (N, J) observables.
+- ``linking.link_views``: Link two views' fitted cycles by ``method`` (see the module doc) over
+  shared joints.
 - ``posing.view_template``: The template of a view: a built-in name, or a JSON path relative to the
   project.
 - ``posing.photo_placement``: A placement on the snapshot's oriented mask expressed in photo
@@ -87,8 +103,8 @@ Public functions, by module:
   joint.
 - ``posing.link_inputs``: Fingerprint of the two linked views' cycles and of the poses of their
   fits.
-- ``posing.compute_link``: Link the cycles of the project's two views through their fitted poses
-  (Eq. 7/8).
+- ``posing.compute_link``: Link the cycles of the project's two views through their fits
+  (``linking.link_views``).
 - ``render.ellipse_polygons``: (N, 16, 2) polygon vertices of N ellipses (centre, (half-length,
   half-width), angle).
 - ``render.inset``: Ellipse polygons (pixels) pulled in by half a pixel towards their centres.

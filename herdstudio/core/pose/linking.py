@@ -1,18 +1,35 @@
 """Linking the motion cycles of two views so that they play in sync (report §4.1).
 
-Each cycle is a sequence of fitted poses, (N, J, 4) quaternion arrays over the joints
-both views share. A half cycle is first made full by mirroring it in time
-(a -> ... -> b -> ... -> a, the ends not repeated); the two full cycles are resampled to
-a common length L (slerp between neighbouring poses; the report assumed equal lengths);
-then every cyclic shift s, in both directions, is scored by Eq. 7,
+A half cycle is first made full by mirroring it in time (a -> ... -> b -> ... -> a, the
+ends not repeated); the two full cycles are resampled to a common length L; every
+cyclic shift s, in both directions, is scored, and the cheapest wins. The forward
+direction pairs frame i of the first cycle with frame (i + s) mod L of the second, the
+reversed one with (s - i) mod L. Two scores (``method``):
 
-    C(s) = sum_i sum_joints d(A_i, B_(i+s) mod L),   d(q, q') = 1 - <q, q'>^2  (Eq. 8),
+``"shared"`` (the default where it applies): two orthographic views with axes a1 and a2
+both see the joint positions along ``d = a1 x a2`` (side and top: the forward axis x;
+side and front: the vertical y). Each fitted pose gives, per shared joint, its position
+along d relative to the root, in body lengths (the largest extent of the rest
+skeleton), resampled linearly; the cost of a shift is the root mean square of the
+differences over frames and joints. It sees which way a joint bends, not only how far.
 
-(the reversed direction pairs A_i with B_(s-i) mod L) in O(L^2), and the cheapest wins.
+``"report"``: Eq. 7 over the fits' quaternions,
+``C(s) = sum_i sum_joints d(A_i, B_(i+s) mod L)``, ``d(q, q') = 1 - <q, q'>^2`` (Eq. 8),
+resampled by slerp. Two in-plane rotations about different axes give
+``<R_z(t), R_y(p)> = cos(t/2) cos(p/2)``: Eq. 8 sees how far a joint bends, never which
+way, so it is only sound for two views along (nearly) the same axis; ``"auto"`` uses it
+there (axes within ``PARALLEL_DEGREES``) and ``"shared"`` everywhere else.
+
+Confidence: ``1 - best / rival``, the rival being the cheaper of the best shift of the
+same direction outside the chosen shift's neighbours (+-1 frame) and the best shift of
+the other direction (left out when a cycle is a mirrored half cycle, which plays the
+same both ways). A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``: two
+clearly different alignments explain the views about equally well.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TypeVar
@@ -20,10 +37,20 @@ from typing import TypeVar
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.kinematics import slerp
-from herdstudio.core.project.model import CycleKind
+from herdstudio.core.pose.kinematics import (
+    Pose,
+    forward_kinematics,
+    pose_array,
+    slerp,
+    view_axis_vector,
+)
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.project.model import CycleKind, ViewAxis
 
 T = TypeVar("T")
+METHODS = ("auto", "shared", "report")
+PARALLEL_DEGREES = 20.0
+AMBIGUOUS_BELOW = 0.2
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,7 +59,8 @@ class LinkResult:
 
     ``costs`` are those of the chosen direction (``costs_forward``/``costs_reversed``
     both are kept for plotting); ``pairs[i] = (i, k)`` pairs frame i of the first
-    resampled full cycle with frame k of the second; ``length`` is L.
+    resampled full cycle with frame k of the second; ``length`` is L; ``method`` is
+    ``"shared"`` or ``"report"``; ``direction`` the shared direction d (None for Eq. 8).
     """
 
     shift: int
@@ -42,6 +70,20 @@ class LinkResult:
     costs_reversed: np.ndarray
     pairs: tuple[tuple[int, int], ...]
     length: int
+    method: str = "report"
+    confidence: float = 0.0
+    ambiguous: bool = True
+    direction: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class ViewCycle:
+    """One view's cycle for linking: its template, view axis, fitted poses in order, kind."""
+
+    template: Template
+    axis: ViewAxis
+    poses: Sequence[Pose]
+    kind: CycleKind = "full"
 
 
 def mirror_half(frames: Sequence[T]) -> list[T]:
@@ -79,10 +121,28 @@ def resample_cycle(poses: np.ndarray, length: int) -> np.ndarray:
     return out
 
 
+def resample_values(values: np.ndarray, length: int) -> np.ndarray:
+    """A closed cycle of values (N, ...) resampled to (length, ...) by linear interpolation."""
+    values = np.asarray(values, float)
+    count = len(values)
+    if count == 0 or length < 1:
+        raise LinkError("cannot resample an empty cycle")
+    position = resample_positions(count, length)
+    i = np.floor(position).astype(int)
+    t = (position - i).reshape(-1, *([1] * (values.ndim - 1)))
+    return (1 - t) * values[i % count] + t * values[(i + 1) % count]
+
+
 def pose_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(La, Lb) matrix of Eq. 8 summed over joints between every pose of a and of b."""
     dots = np.einsum("ijc,kjc->ikj", np.asarray(a, float), np.asarray(b, float))
     return (1.0 - dots**2).sum(axis=2)
+
+
+def position_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(La, Lb) matrix of mean squared differences of observables (L, J) over joints."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return ((a[:, None, :] - b[None, :, :]) ** 2).mean(axis=2)
 
 
 def shift_costs(distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -95,6 +155,62 @@ def shift_costs(distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return forward, backward
 
 
+def link_confidence(
+    forward: np.ndarray,
+    backward: np.ndarray,
+    shift: int,
+    is_reversed: bool,
+    *,
+    direction_matters: bool = True,
+) -> float:
+    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart."""
+    chosen, other = (backward, forward) if is_reversed else (forward, backward)
+    length = len(chosen)
+    best = float(chosen[shift])
+    near = {shift % length, (shift - 1) % length, (shift + 1) % length}
+    rivals = [float(c) for s, c in enumerate(chosen) if s not in near]
+    if direction_matters:
+        rivals.append(float(np.min(other)))
+    if not rivals:
+        return 0.0
+    rival = min(rivals)
+    if rival <= 1e-15:
+        return 0.0
+    return float(min(1.0, max(0.0, 1.0 - best / rival)))
+
+
+def shared_direction(
+    axis_a: ViewAxis, axis_b: ViewAxis, *, parallel_degrees: float = PARALLEL_DEGREES
+) -> np.ndarray | None:
+    """The unit direction ``a1 x a2`` both views see, or None for (nearly) parallel axes."""
+    cross = np.cross(view_axis_vector(axis_a), view_axis_vector(axis_b))
+    norm = float(np.linalg.norm(cross))
+    if norm < math.sin(math.radians(parallel_degrees)):
+        return None
+    return cross / norm
+
+
+def body_length(template: Template) -> float:
+    """The largest extent of the rest skeleton along x, y or z (the unit of observables)."""
+    rest = forward_kinematics(template)
+    extent = float(np.max(rest.max(axis=0) - rest.min(axis=0)))
+    return extent if extent > 1e-9 else 1.0
+
+
+def observables(
+    template: Template, poses: Sequence[Pose], direction: np.ndarray, joints: Sequence[str]
+) -> np.ndarray:
+    """(N, J) positions of ``joints`` along ``direction``, relative to the root, in body lengths."""
+    index = [template.index(name) for name in joints]
+    d = np.asarray(direction, float)
+    scale = body_length(template)
+    rows = []
+    for pose in poses:
+        positions = forward_kinematics(template, pose)
+        rows.append((positions[index] - positions[0]) @ d / scale)
+    return np.array(rows, float).reshape(len(rows), len(index))
+
+
 def link_cycles(
     poses_a: np.ndarray,
     poses_b: np.ndarray,
@@ -103,7 +219,7 @@ def link_cycles(
     kind_b: CycleKind = "full",
     length: int | None = None,
 ) -> LinkResult:
-    """Align two cycles of poses (N, J, 4) over the same J joints (see the module doc).
+    """Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the same J joints.
 
     ``length`` is the common length (default: the longer full cycle's).
     """
@@ -113,16 +229,92 @@ def link_cycles(
             f"the two cycles must hold poses of the same joints, not shapes "
             f"{poses_a.shape} and {poses_b.shape}"
         )
-    if len(poses_a) == 0 or len(poses_b) == 0:
-        raise LinkError("a cycle to link is empty")
-    full_a = np.asarray(full_cycle(list(poses_a), kind_a))
-    full_b = np.asarray(full_cycle(list(poses_b), kind_b))
-    length = length or max(len(full_a), len(full_b))
+    full_a, full_b, length = _full_pair(poses_a, poses_b, kind_a, kind_b, length)
     a, b = resample_cycle(full_a, length), resample_cycle(full_b, length)
     forward, backward = shift_costs(pose_distances(a, b))
+    return _result(forward, backward, "report", "half" in (kind_a, kind_b), None)
+
+
+def link_observables(
+    values_a: np.ndarray,
+    values_b: np.ndarray,
+    *,
+    kind_a: CycleKind = "full",
+    kind_b: CycleKind = "full",
+    length: int | None = None,
+    direction: np.ndarray | None = None,
+) -> LinkResult:
+    """The shared-observable link (``method="shared"``) of two cycles of (N, J) observables.
+
+    Costs are the RMS difference (body lengths) over the L frames and J joints.
+    """
+    values_a, values_b = np.asarray(values_a, float), np.asarray(values_b, float)
+    if values_a.ndim != 2 or values_b.ndim != 2 or values_a.shape[1] != values_b.shape[1]:
+        raise LinkError(
+            f"the two cycles must hold the same joints, not shapes "
+            f"{values_a.shape} and {values_b.shape}"
+        )
+    full_a, full_b, length = _full_pair(values_a, values_b, kind_a, kind_b, length)
+    a, b = resample_values(full_a, length), resample_values(full_b, length)
+    forward, backward = shift_costs(position_distances(a, b))
+    forward, backward = np.sqrt(forward / length), np.sqrt(backward / length)
+    d = None if direction is None else tuple(float(c) for c in direction)
+    return _result(forward, backward, "shared", "half" in (kind_a, kind_b), d)
+
+
+def link_views(
+    a: ViewCycle,
+    b: ViewCycle,
+    *,
+    method: str = "auto",
+    joints: Sequence[str] | None = None,
+    length: int | None = None,
+    parallel_degrees: float = PARALLEL_DEGREES,
+) -> LinkResult:
+    """Link two views' fitted cycles by ``method`` (see the module doc) over shared joints."""
+    if method not in METHODS:
+        raise LinkError(f"unknown link method {method!r}: use one of {', '.join(METHODS)}")
+    if joints is None:
+        names_b = set(b.template.names)
+        joints = [n for n in a.template.names if n in names_b]
+    if not joints:
+        raise LinkError("the two views' templates have no joint in common")
+    direction = shared_direction(a.axis, b.axis, parallel_degrees=parallel_degrees)
+    kinds = {"kind_a": a.kind, "kind_b": b.kind, "length": length}
+    if method == "shared" and direction is None:
+        raise LinkError(
+            "the two view axes are (nearly) parallel, so they share no direction to compare "
+            "along: use the report's method"
+        )
+    if method == "report" or direction is None:
+        arrays = [
+            np.array(
+                [[pose_array(v.template, p)[v.template.index(n)] for n in joints] for p in v.poses]
+            ).reshape(len(v.poses), len(joints), 4)
+            for v in (a, b)
+        ]
+        return link_cycles(arrays[0], arrays[1], **kinds)
+    values = [observables(v.template, v.poses, direction, joints) for v in (a, b)]
+    return link_observables(values[0], values[1], direction=direction, **kinds)
+
+
+def _full_pair(a, b, kind_a, kind_b, length):
+    """Both cycles made full, and the common length (default: the longer one's)."""
+    if len(a) == 0 or len(b) == 0:
+        raise LinkError("a cycle to link is empty")
+    full_a = np.asarray(full_cycle(list(a), kind_a))
+    full_b = np.asarray(full_cycle(list(b), kind_b))
+    return full_a, full_b, length or max(len(full_a), len(full_b))
+
+
+def _result(forward, backward, method, half, direction) -> LinkResult:
+    """The cheapest shift and direction, its confidence and frame pairs."""
+    length = len(forward)
     best_f, best_b = int(np.argmin(forward)), int(np.argmin(backward))
-    is_reversed = bool(backward[best_b] < forward[best_f] - 1e-12)
+    tolerance = 1e-9 * max(1.0, float(np.max(forward)))
+    is_reversed = bool(backward[best_b] < forward[best_f] - tolerance)
     shift = best_b if is_reversed else best_f
+    confidence = link_confidence(forward, backward, shift, is_reversed, direction_matters=not half)
     i = np.arange(length)
     partner = (shift - i) % length if is_reversed else (i + shift) % length
     return LinkResult(
@@ -133,4 +325,8 @@ def link_cycles(
         costs_reversed=backward,
         pairs=tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True)),
         length=length,
+        method=method,
+        confidence=confidence,
+        ambiguous=confidence < AMBIGUOUS_BELOW,
+        direction=direction,
     )

@@ -26,7 +26,7 @@ from herdstudio.core.pose.kinematics import (
     skeleton_2d,
     view_basis,
 )
-from herdstudio.core.pose.linking import link_cycles
+from herdstudio.core.pose.linking import ViewCycle, link_views
 from herdstudio.core.pose.render import skeleton_polygons
 from herdstudio.core.pose.skeleton import (
     Template,
@@ -257,17 +257,24 @@ def link_inputs(project: Project) -> str:
     return fingerprint("link", parts)
 
 
-def compute_link(project: Project) -> Link:
-    """Link the cycles of the project's two views through their fitted poses (Eq. 7/8)."""
+def compute_link(project: Project, *, method: str = "auto") -> Link:
+    """Link the cycles of the project's two views through their fits (``linking.link_views``).
+
+    ``method``: ``"auto"`` (shared joint positions, Eq. 8 for parallel axes), ``"shared"``
+    or ``"report"`` (Eq. 7-8 on the quaternions).
+    """
     first, second = _linked_views(project, strict=True)
     joints = _shared_joints(project, first, second)
-    arrays = [_cycle_poses(project, view_id, joints) for view_id in (first, second)]
-    result = link_cycles(
-        arrays[0],
-        arrays[1],
-        kind_a=project.cycles[first].kind,
-        kind_b=project.cycles[second].kind,
-    )
+    cycles = [
+        ViewCycle(
+            view_template(project, view_id),
+            project.views[view_id].axis,
+            [project.fits[sid].pose for sid in _fitted_order(project, view_id)],
+            project.cycles[view_id].kind,
+        )
+        for view_id in (first, second)
+    ]
+    result = link_views(cycles[0], cycles[1], method=method, joints=joints)
     return Link(
         views=(first, second),
         shift=result.shift,
@@ -275,6 +282,11 @@ def compute_link(project: Project) -> Link:
         costs=tuple(float(c) for c in result.costs),
         pairs=result.pairs,
         inputs=link_inputs(project),
+        method=result.method,
+        costs_forward=tuple(float(c) for c in result.costs_forward),
+        costs_reversed=tuple(float(c) for c in result.costs_reversed),
+        confidence=result.confidence,
+        ambiguous=result.ambiguous,
     )
 
 
@@ -306,7 +318,7 @@ def _shared_joints(project: Project, first: str, second: str) -> list[str]:
     return shared
 
 
-def _cycle_poses(project: Project, view_id: str, joints: Sequence[str]) -> np.ndarray:
+def _fitted_order(project: Project, view_id: str) -> tuple[str, ...]:
     order = project.cycles[view_id].order
     missing = [sid for sid in order if sid not in project.fits]
     if missing:
@@ -314,11 +326,7 @@ def _cycle_poses(project: Project, view_id: str, joints: Sequence[str]) -> np.nd
             f"view {view_id!r}: snapshot(s) {', '.join(missing)} have no fitted skeleton; "
             "fit them first"
         )
-    identity = (1.0, 0.0, 0.0, 0.0)
-    return np.array(
-        [[project.fits[sid].pose.get(name, identity) for name in joints] for sid in order],
-        float,
-    )
+    return tuple(order)
 
 
 def _rounded_pose(pose: Mapping[str, Sequence[float]]) -> dict[str, list[float]]:

@@ -164,7 +164,10 @@ class Link:
 
     Frame ``i`` of view ``views[0]`` pairs with frame ``pairs[i][1]`` of ``views[1]``
     after both cycles are made full and resampled to a common length; ``costs[s]`` is
-    Eq. 7 for shift ``s`` (in the chosen direction).
+    Eq. 7 for shift ``s`` (in the chosen direction). ``method`` is ``"shared"`` (joint
+    positions both views see) or ``"report"`` (Eq. 8); ``costs_forward``/``costs_reversed``
+    hold both directions (empty in projects saved before they existed), ``confidence``
+    how clearly the best shift wins (None: not measured) and ``ambiguous`` flags a guess.
     """
 
     views: tuple[str, str]
@@ -173,6 +176,11 @@ class Link:
     costs: tuple[float, ...]
     pairs: tuple[tuple[int, int], ...]
     inputs: str
+    method: str = "report"
+    costs_forward: tuple[float, ...] = ()
+    costs_reversed: tuple[float, ...] = ()
+    confidence: float | None = None
+    ambiguous: bool = False
 
 
 @dataclass(frozen=True, slots=True, eq=False)

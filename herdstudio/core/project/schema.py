@@ -297,7 +297,12 @@ def _placement_value(check: Checker, value: Any, field: str) -> float | bool:
 
 def _decode_link(check: Checker, data: Any, project: Project) -> Link:
     at = "results.link"
-    check.as_obj(data, at, required=("views", "shift", "reversed", "costs", "pairs", "inputs"))
+    check.as_obj(
+        data,
+        at,
+        required=("views", "shift", "reversed", "costs", "pairs", "inputs"),
+        optional=("method", "costs_forward", "costs_reversed", "confidence", "ambiguous"),
+    )
     views = check.as_list(data["views"], f"{at}.views", 2)
     for i, view in enumerate(views):
         field = f"{at}.views[{i}]"
@@ -317,7 +322,24 @@ def _decode_link(check: Checker, data: Any, project: Project) -> Link:
         costs=tuple(check.as_float(v, f"{at}.costs[{i}]") for i, v in enumerate(costs)),
         pairs=tuple(pairs),
         inputs=check.as_str(data["inputs"], f"{at}.inputs"),
+        **_decode_link_quality(check, data, at),
     )
+
+
+def _decode_link_quality(check: Checker, data: Any, at: str) -> dict[str, Any]:
+    """The optional fields of a link (method, both directions' costs, confidence)."""
+    out: dict[str, Any] = {}
+    if "method" in data:
+        out["method"] = check.as_str(data["method"], f"{at}.method")
+    for key in ("costs_forward", "costs_reversed"):
+        if key in data:
+            values = check.as_list(data[key], f"{at}.{key}")
+            out[key] = tuple(check.as_float(v, f"{at}.{key}[{i}]") for i, v in enumerate(values))
+    if data.get("confidence") is not None:
+        out["confidence"] = check.as_float(data["confidence"], f"{at}.confidence")
+    if "ambiguous" in data:
+        out["ambiguous"] = check.as_bool(data["ambiguous"], f"{at}.ambiguous")
+    return out
 
 
 # ---------------------------------------------------------------------------- encoding
@@ -429,4 +451,9 @@ def _encode_link(link: Link) -> dict:
         "costs": [_number_out(v) for v in link.costs],
         "pairs": [[int(a), int(b)] for a, b in link.pairs],
         "inputs": link.inputs,
+        "method": link.method,
+        "costs_forward": [_number_out(v) for v in link.costs_forward],
+        "costs_reversed": [_number_out(v) for v in link.costs_reversed],
+        "confidence": None if link.confidence is None else _number_out(link.confidence),
+        "ambiguous": bool(link.ambiguous),
     }
