@@ -139,3 +139,22 @@ def test_link_without_two_cycles_is_one_line_and_exit_2(tmp_path, capsys):
     assert main(["link", str(folder)]) == 2
     err = capsys.readouterr().err
     assert "no motion cycle" in err and err.count("\n") == 1
+
+
+def test_link_json_reports_shift_direction_confidence_method_and_both_costs(tmp_path, capsys):
+    from herdstudio.core.project.io import load_project
+
+    folder = _two_view_project(tmp_path)
+    assert main(["link", str(folder), "--json", "--method", "report"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    for key in ("shift", "direction", "confidence", "ambiguous", "method", "costs"):
+        assert key in summary
+    assert summary["method"] == "report" and summary["direction"] in ("forward", "reversed")
+    assert len(summary["costs"]["forward"]) == len(summary["costs"]["reversed"]) == 3
+    assert 0.0 <= summary["confidence"] <= 1.0 and isinstance(summary["ambiguous"], bool)
+    assert main(["link", str(folder), "--json"]) == 0  # auto: side and top share x
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["method"] == "shared" and summary["fitted"] == []
+    link = load_project(folder).link
+    assert link.method == "shared" and link.costs_reversed == tuple(summary["costs"]["reversed"])
+    assert link.confidence == summary["confidence"]

@@ -11,7 +11,10 @@ from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
 from herdstudio.core.project.io import load_project
 
-FORMAT_HELP = f"formats to write, comma- or space-separated: {', '.join(FORMATS)} (default: all)"
+FORMAT_HELP = (
+    f"formats to write, comma- or space-separated: {', '.join(FORMATS)} (default: all); "
+    "bvh is the fitted skeleton's motion (motion.bvh; two linked views: composed 3-D)"
+)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.core.errors import FitError, LinkError
+from herdstudio.core.pose.linking import METHODS
 from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
 
 
@@ -47,10 +48,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "link",
         help="link the motion cycles of a project's two views",
         description="Fit the skeletons the two views' cycles still lack (or whose inputs "
-        "changed; hand-corrected fits are kept), link the cycles (report Eq. 7-8) and "
-        "save the project.",
+        "changed; hand-corrected fits are kept), link the cycles and save the project. "
+        "The link compares the joint positions both views see (along the cross product of "
+        "the two view axes) over every shift in both directions; for (nearly) parallel "
+        "axes it falls back to the report's Eq. 7-8 on the fits' quaternions.",
     )
     link.add_argument("project", type=Path, metavar="PROJECT", help="the project folder")
+    link.add_argument(
+        "--method",
+        choices=METHODS,
+        default="auto",
+        help="auto (default: shared, or report for parallel axes), shared (joint positions "
+        "both views see) or report (Eq. 8 on the quaternions)",
+    )
     link.add_argument("--json", action="store_true", help="print JSON instead of a summary")
     link.set_defaults(func=run_link)
 
@@ -149,8 +159,10 @@ def run_link(args: argparse.Namespace) -> int:
         raise LinkError("linking needs exactly two views with a motion cycle")
     fitted = _refresh_fits(project, views)
     changed = bool(fitted)
-    if project.link is None or project.link.inputs != posing.link_inputs(project):
-        project.link = posing.compute_link(project)
+    wanted = _link_method(project, views, args.method)
+    link = project.link
+    if link is None or link.inputs != posing.link_inputs(project) or link.method != wanted:
+        project.link = posing.compute_link(project, method=args.method)
         changed = True
     if changed:
         save_project(project)
@@ -161,6 +173,11 @@ def run_link(args: argparse.Namespace) -> int:
         "reversed": link.reversed,
         "cost": link.costs[link.shift],
         "length": len(link.pairs),
+        "direction": "reversed" if link.reversed else "forward",
+        "confidence": link.confidence,
+        "ambiguous": link.ambiguous,
+        "method": link.method,
+        "costs": {"forward": list(link.costs_forward), "reversed": list(link.costs_reversed)},
         "fitted": fitted,
         "iou": {
             sid: round(project.fits[sid].iou, 4) for v in views for sid in project.cycles[v].order
@@ -172,10 +189,26 @@ def run_link(args: argparse.Namespace) -> int:
         direction = "reversed" if link.reversed else "same direction"
         print(
             f"{args.project}: linked {link.views[0]} and {link.views[1]} over {len(link.pairs)} "
-            f"frames: shift {link.shift}, {direction}, cost {summary['cost']:.3f}"
+            f"frames: shift {link.shift}, {direction}, cost {summary['cost']:.3f} "
+            f"({link.method}, confidence {link.confidence or 0.0:.2f})"
             + (f"; fitted {len(fitted)} snapshot(s)" if fitted else "")
         )
+        if link.ambiguous:
+            print(
+                "warning: the link is ambiguous (another shift or direction fits almost as "
+                "well); check it in the GUI's link plot or pick the frames by hand"
+            )
     return 0
+
+
+def _link_method(project: Project, views: list[str], method: str) -> str:
+    """The method ``method`` resolves to for the two views (``auto``: shared unless parallel)."""
+    from herdstudio.core.pose.linking import shared_direction
+
+    if method != "auto":
+        return method
+    axes = [project.views[v].axis for v in views]
+    return "report" if shared_direction(axes[0], axes[1]) is None else "shared"
 
 
 def _refresh_fits(project: Project, views: list[str]) -> list[str]:

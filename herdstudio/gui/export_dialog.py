@@ -45,6 +45,7 @@ FORMAT_TEXT = {
     "player": ("Web player", "player.html: one file, plays in any browser"),
     "poses": ("Poses", "poses.json: each joint's quaternion per frame"),
     "godot": ("Godot", "sprites.tres: a SpriteFrames resource"),
+    "bvh": ("BVH", "motion.bvh: the skeleton's motion (3-D from two linked views), for Blender"),
 }
 MODES = (("auto", "Auto (ping-pong a half cycle)"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
 INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))

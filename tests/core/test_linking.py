@@ -204,7 +204,7 @@ def test_the_sign_of_a_bend_seen_from_the_top_changes_the_shared_link_not_eq8():
     assert shared_plus.direction is not None and abs(shared_plus.direction[0]) == 1.0
     assert not np.allclose(shared_plus.costs_forward, shared_minus.costs_forward, rtol=0.1)
     assert {shared_plus.shift, shared_minus.shift} == {0, 6}  # half a cycle apart
-    assert not shared_plus.ambiguous and shared_plus.confidence > 0.4
+    assert not shared_plus.ambiguous and not shared_minus.ambiguous
     report_plus = link_views(side, plus, method="report")
     report_minus = link_views(side, minus, method="report")
     np.testing.assert_allclose(report_plus.costs_forward, report_minus.costs_forward)

@@ -1,7 +1,19 @@
-"""Writing the animation for games and the web: sheets, frames, GIF/APNG, player, poses, Godot.
+"""Writing the animation for games and the web: sheets, frames, GIF/APNG, player, poses, Godot, BVH.
 
 Public functions, by module:
 
+- ``bvh.euler_zxy``: (..., 3) intrinsic Z, X, Y angles in degrees of (..., 4) (w, x, y, z)
+  quaternions.
+- ``bvh.bvh_text``: A BVH file: ``template`` as the hierarchy, (L, J, 4) local rotations, (L, 3)
+  root path.
+- ``bvh.project_motion``: The motion to export and notes: two linked views composed, else the first
+  fitted view.
+- ``bvh.root_path``: (L, 3) root positions in template units, from the anchor path (see the module
+  doc).
+- ``bvh.project_bvh``: The project's BVH text and notes (which motion it holds).
+- ``bvh.bvh_files``: ``{"motion.bvh": ...}`` for the export folder, or nothing when no view has
+  fits.
+- ``bvh.bvh_notes``: What the exported BVH holds, or why there is none (for the export's notes).
 - ``folder.parse_formats``: Validated format names, in ``FORMATS`` order (``None`` or ``"all"`` =
   all).
 - ``folder.export_project``: Write the chosen formats of the project's animation into the folder

@@ -2,8 +2,9 @@
 
 Formats (all by default): ``sheet`` (``sprites.png`` + ``sprites.json``), ``frames``
 (``frames/<view>_<NN>.png``), ``gif`` (``preview.gif``), ``apng`` (``preview.apng``),
-``player`` (``player.html``), ``poses`` (``poses.json``) and ``godot``
-(``sprites.tres``).
+``player`` (``player.html``), ``poses`` (``poses.json``), ``godot``
+(``sprites.tres``) and ``bvh`` (``motion.bvh``, when the cycle frames have fits: see
+``bvh``).
 
 Safety: every output is first written into a temporary folder inside ``out`` (same file
 system), then moved over its target with ``os.replace``, one file at a time, so no file
@@ -32,6 +33,7 @@ from herdstudio.core.animate.inbetweens import with_inbetweens
 from herdstudio.core.animate.playback import Inbetween, Playback, PlayMode
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites
 from herdstudio.core.errors import ExportError
+from herdstudio.core.export.bvh import bvh_files, bvh_notes
 from herdstudio.core.export.media import (
     encode_apng,
     encode_gif,
@@ -46,7 +48,7 @@ from herdstudio.core.export.sheet import pack_sheet, sheet_json
 from herdstudio.core.project.atomic import TEMP_PREFIX, atomic_write_json, dumps_json, encode_png
 from herdstudio.core.project.model import Progress, Project
 
-FORMATS = ("sheet", "frames", "gif", "apng", "player", "poses", "godot")
+FORMATS = ("sheet", "frames", "gif", "apng", "player", "poses", "godot", "bvh")
 MANIFEST = ".herdstudio-export.json"
 
 
@@ -128,7 +130,7 @@ def export_project(
         f"view {v!r}: no photo found, sprites are silhouettes of the masks"
         for v in views
         if sets[v].source == "silhouette"
-    )
+    ) + (bvh_notes(project) if "bvh" in chosen else ())
     removed = _install(folder, files)
     step()
     return ExportResult(
@@ -170,6 +172,8 @@ def _render(
         elif fmt == "godot":
             files["sprites.tres"] = godot_sprite_frames(sheet, playback).encode("utf-8")
             files.setdefault("sprites.png", sheet_png)
+        elif fmt == "bvh":
+            files.update(bvh_files(project))
         step()
     return files
 

@@ -1,7 +1,15 @@
-"""Template skeletons and their fits: kinematics, rendering, fitter and search, posing, linking.
+"""Template skeletons and their fits: kinematics, rendering, fitter, posing, linking, 3-D.
 
 Public functions, by module:
 
+- ``compose.compose_rotations``: Per joint and frame ``q1 * q2`` (the second view's rotation
+  first), unit length.
+- ``compose.frame_sources``: Where each of ``length`` resampled frames falls between two snapshots
+  of ``order``.
+- ``compose.view_motion``: The planar motion of one view's fitted cycle (full cycle, frames as
+  fitted).
+- ``compose.linked_motion``: The 3-D motion composed from the project's two linked views (see the
+  module doc).
 - ``fit_placement.angle_grid``: Deltas for joint j on a ``step``-degree grid over its range (at
   most ``reach`` away).
 - ``fit_placement.tip``: The end of the single-child path below ``joint``.
@@ -68,8 +76,8 @@ Public functions, by module:
   linear interpolation.
 - ``linking.position_distances``: (La, Lb) matrix of mean squared differences of observables (L, J)
   over joints.
-- ``linking.link_confidence``: ``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing
-  tells them apart.
+- ``linking.link_confidence``: ``(rival - best) / (worst - best)`` in [0, 1] (see the module doc);
+  0: a tie.
 - ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
   (nearly) parallel axes.
 - ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of

@@ -20,11 +20,13 @@ resampled by slerp. Two in-plane rotations about different axes give
 way, so it is only sound for two views along (nearly) the same axis; ``"auto"`` uses it
 there (axes within ``PARALLEL_DEGREES``) and ``"shared"`` everywhere else.
 
-Confidence: ``1 - best / rival``, the rival being the cheaper of the best shift of the
-same direction outside the chosen shift's neighbours (+-1 frame) and the best shift of
-the other direction (left out when a cycle is a mirrored half cycle, which plays the
-same both ways). A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``: two
-clearly different alignments explain the views about equally well.
+Confidence: ``(rival - best) / (worst - best)``, the share of the costs' range by which
+the best shift beats its rival: the cheaper of the best shift of the same direction
+outside the chosen shift's neighbours (+-1 frame) and the best shift of the other
+direction (left out when a cycle is a mirrored half cycle, which plays the same both
+ways). The costs' floor (what no shift explains: fit errors, motion one view cannot
+see) cancels out. A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``:
+two clearly different alignments explain the views about equally well.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ from herdstudio.core.project.model import CycleKind, ViewAxis
 T = TypeVar("T")
 METHODS = ("auto", "shared", "report")
 PARALLEL_DEGREES = 20.0
-AMBIGUOUS_BELOW = 0.2
+AMBIGUOUS_BELOW = 0.1
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,7 +165,7 @@ def link_confidence(
     *,
     direction_matters: bool = True,
 ) -> float:
-    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart."""
+    """``(rival - best) / (worst - best)`` in [0, 1] (see the module doc); 0: a tie."""
     chosen, other = (backward, forward) if is_reversed else (forward, backward)
     length = len(chosen)
     best = float(chosen[shift])
@@ -171,12 +173,10 @@ def link_confidence(
     rivals = [float(c) for s, c in enumerate(chosen) if s not in near]
     if direction_matters:
         rivals.append(float(np.min(other)))
-    if not rivals:
+    worst = float(np.max(chosen if not direction_matters else np.maximum(chosen, other)))
+    if not rivals or worst - best <= 1e-12 * max(1.0, abs(worst)):
         return 0.0
-    rival = min(rivals)
-    if rival <= 1e-15:
-        return 0.0
-    return float(min(1.0, max(0.0, 1.0 - best / rival)))
+    return float(min(1.0, max(0.0, (min(rivals) - best) / (worst - best))))
 
 
 def shared_direction(
@@ -246,7 +246,9 @@ def link_observables(
 ) -> LinkResult:
     """The shared-observable link (``method="shared"``) of two cycles of (N, J) observables.
 
-    Costs are the RMS difference (body lengths) over the L frames and J joints.
+    Each joint's mean over the cycle is taken out first (a different body tilt or limb
+    held differently in the two fits is posture, not timing); costs are the RMS
+    difference (body lengths) over the L frames and J joints.
     """
     values_a, values_b = np.asarray(values_a, float), np.asarray(values_b, float)
     if values_a.ndim != 2 or values_b.ndim != 2 or values_a.shape[1] != values_b.shape[1]:
@@ -256,6 +258,7 @@ def link_observables(
         )
     full_a, full_b, length = _full_pair(values_a, values_b, kind_a, kind_b, length)
     a, b = resample_values(full_a, length), resample_values(full_b, length)
+    a, b = a - a.mean(axis=0), b - b.mean(axis=0)  # compare the motion, not the posture
     forward, backward = shift_costs(position_distances(a, b))
     forward, backward = np.sqrt(forward / length), np.sqrt(backward / length)
     d = None if direction is None else tuple(float(c) for c in direction)

@@ -1,0 +1,183 @@
+"""BVH motion capture files of the fitted skeleton, for Blender, Maya, MotionBuilder, Unity.
+
+Hierarchy: the template, root first, each joint's OFFSET its rest offset from its parent
+in template units times ``scale`` (1.0: the built-in templates are in metres; Blender's
+importer takes a scale of its own). Leaves end in an ``End Site`` a quarter of their own
+bone further on (BVH needs a tip to draw a bone; it moves nothing). Channels: the root has
+``Xposition Yposition Zposition Zrotation Xrotation Yrotation``, every other joint
+``Zrotation Xrotation Yrotation``: intrinsic Z, then X, then Y, so a joint's local
+rotation matrix is ``Rz Rx Ry`` (the usual order of BVH files), in degrees.
+
+Motion: one frame per cycle frame at the project's frame rate (``compose.view_motion``
+for one view, the planar motion; ``compose.linked_motion`` for two linked views, the
+composed 3-D motion). The root's translation follows the sprite anchor path: the sprites
+pin the root (the fit's placement) in every frame, so the root moves where the fit puts
+it relative to the ground contact of its silhouette (the mask's bottom, at its column
+centroid), in template units: it bobs and sways over the feet, in place, as the sprites
+do. It is taken from the first view whose picture plane holds the vertical; a motion with
+none (a view from above only) keeps the root at the origin.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from herdstudio.core.animate.sprites import ground_anchor
+from herdstudio.core.errors import ExportError, FitError, LinkError, TemplateError
+from herdstudio.core.pose.compose import Motion, linked_motion, view_motion
+from herdstudio.core.pose.kinematics import view_basis
+from herdstudio.core.pose.posing import link_inputs
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.project.model import Project
+
+ROOT_CHANNELS = "Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+JOINT_CHANNELS = "Zrotation Xrotation Yrotation"
+EULER_ORDER = "ZXY"  # scipy: upper case = intrinsic, matrix Rz @ Rx @ Ry
+END_SITE_SHARE = 0.25
+BVH_FILE = "motion.bvh"
+_NO_MOTION = (ExportError, FitError, LinkError, TemplateError)
+
+
+def euler_zxy(quaternions: np.ndarray) -> np.ndarray:
+    """(..., 3) intrinsic Z, X, Y angles in degrees of (..., 4) (w, x, y, z) quaternions."""
+    q = np.asarray(quaternions, float)
+    shape = q.shape[:-1]
+    xyzw = q.reshape(-1, 4)[:, [1, 2, 3, 0]]
+    return Rotation.from_quat(xyzw).as_euler(EULER_ORDER, degrees=True).reshape(*shape, 3)
+
+
+def bvh_text(
+    template: Template,
+    rotations: np.ndarray,
+    translations: np.ndarray,
+    *,
+    fps: float,
+    scale: float = 1.0,
+) -> str:
+    """A BVH file: ``template`` as the hierarchy, (L, J, 4) local rotations, (L, 3) root path."""
+    rotations = np.asarray(rotations, float)
+    translations = np.asarray(translations, float) * scale
+    frames, joints = rotations.shape[:2]
+    if joints != len(template.names) or translations.shape != (frames, 3):
+        raise ExportError(
+            f"BVH: {joints} joints and {translations.shape} translations do not fit template "
+            f"{template.name!r} ({len(template.names)} joints) over {frames} frames"
+        )
+    if frames == 0 or not fps > 0:
+        raise ExportError("BVH: the motion needs at least one frame and a positive frame rate")
+    lines = ["HIERARCHY"]
+    order: list[int] = []  # joints in the file's depth-first order, as the channels run
+    _write_joint(template, 0, 0, scale, lines, order)
+    lines += ["MOTION", f"Frames: {frames}", f"Frame Time: {1.0 / fps:.8f}"]
+    angles = euler_zxy(rotations[:, order])
+    for f in range(frames):
+        values = [*translations[f], *angles[f].reshape(-1)]
+        lines.append(" ".join(f"{v:.6f}" for v in values))
+    return "\n".join(lines) + "\n"
+
+
+def project_motion(project: Project) -> tuple[Motion, list[str]]:
+    """The motion to export and notes: two linked views composed, else the first fitted view."""
+    notes: list[str] = []
+    link = project.link
+    if link is not None and link.inputs == link_inputs(project):
+        return linked_motion(project), notes
+    if link is not None:
+        notes.append("BVH: the link is out of date, so the BVH holds one view's planar motion")
+    for view_id in project.views:
+        try:
+            return view_motion(project, view_id), notes
+        except _NO_MOTION:
+            continue
+    raise ExportError("BVH needs a view whose cycle frames all have a fitted skeleton")
+
+
+def root_path(project: Project, motion: Motion) -> np.ndarray:
+    """(L, 3) root positions in template units, from the anchor path (see the module doc)."""
+    for view_id in motion.views:
+        basis = view_basis(project.views[view_id].axis)
+        if abs(float(basis.up[1])) < 0.9:
+            continue
+        offsets = {}
+        for a, b, _ in motion.sources[view_id]:
+            for sid in (a, b):
+                if sid not in offsets:
+                    offsets[sid] = _root_offset(project, sid)
+        uv = np.array(
+            [(1 - t) * offsets[a] + t * offsets[b] for a, b, t in motion.sources[view_id]]
+        )
+        return uv[:, :1] * basis.right + uv[:, 1:] * basis.up
+    return np.zeros((motion.frames, 3))
+
+
+def project_bvh(
+    project: Project, *, fps: float | None = None, scale: float = 1.0
+) -> tuple[str, list[str]]:
+    """The project's BVH text and notes (which motion it holds)."""
+    motion, notes = project_motion(project)
+    text = bvh_text(
+        motion.template,
+        motion.rotations,
+        root_path(project, motion),
+        fps=project.parameters.fps if fps is None else fps,
+        scale=scale,
+    )
+    kind = "composed 3-D motion of " if len(motion.views) == 2 else "planar motion of "
+    notes.append(f"BVH: {kind}{' + '.join(motion.views)}, {motion.frames} frames")
+    return text, notes
+
+
+def _root_offset(project: Project, snapshot_id: str) -> np.ndarray:
+    """The fitted root relative to the silhouette's ground contact: (u, v) in template units."""
+    snapshot = project.snapshots[snapshot_id]
+    placement = project.fits[snapshot_id].placement
+    gx, gy = ground_anchor(snapshot.mask)
+    x0, y0 = snapshot.bbox[:2]
+    gx, gy = gx - 0.5 + x0, gy - 0.5 + y0  # edge to pixel-centre photo coordinates
+    scale = float(placement["scale"]) or 1.0
+    facing = -1.0 if float(placement.get("flip", 0.0)) else 1.0
+    return np.array(
+        [facing * (float(placement["tx"]) - gx) / scale, (gy - float(placement["ty"])) / scale]
+    )
+
+
+def _write_joint(
+    template: Template, index: int, depth: int, scale: float, lines: list, order: list
+) -> None:
+    order.append(index)
+    pad = "  " * depth
+    name = template.names[index]
+    offset = template.offsets[index] * scale if index else np.zeros(3)
+    lines.append(f"{pad}{'ROOT' if index == 0 else 'JOINT'} {name}")
+    lines.append(f"{pad}{{")
+    lines.append(f"{pad}  OFFSET {offset[0]:.6f} {offset[1]:.6f} {offset[2]:.6f}")
+    channels = ROOT_CHANNELS if index == 0 else JOINT_CHANNELS
+    lines.append(f"{pad}  CHANNELS {len(channels.split())} {channels}")
+    children = [i for i, p in enumerate(template.parents) if p == index]
+    for child in children:
+        _write_joint(template, child, depth + 1, scale, lines, order)
+    if not children:
+        tip = template.offsets[index] * scale * END_SITE_SHARE
+        lines.append(f"{pad}  End Site")
+        lines.append(f"{pad}  {{")
+        lines.append(f"{pad}    OFFSET {tip[0]:.6f} {tip[1]:.6f} {tip[2]:.6f}")
+        lines.append(f"{pad}  }}")
+    lines.append(f"{pad}}}")
+
+
+def bvh_files(project: Project) -> dict[str, bytes]:
+    """``{"motion.bvh": ...}`` for the export folder, or nothing when no view has fits."""
+    try:
+        text, _ = project_bvh(project)
+    except _NO_MOTION:
+        return {}
+    return {BVH_FILE: text.encode("ascii")}
+
+
+def bvh_notes(project: Project) -> tuple[str, ...]:
+    """What the exported BVH holds, or why there is none (for the export's notes)."""
+    try:
+        return tuple(project_bvh(project)[1])
+    except _NO_MOTION as error:
+        return (f"no {BVH_FILE}: {error}",)
