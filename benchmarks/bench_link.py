@@ -70,8 +70,10 @@ def main() -> None:
     }
     seconds = time.perf_counter() - started
     print(f"{3 * GRID} fits (budget {args.budget}) in {seconds:.1f} s\n")
-    print("| views | lengths | method | right (shift and direction) | ambiguous |"
-          " confidence median | min |")
+    print(
+        "| views | lengths | method | right (shift and direction) | ambiguous |"
+        " confidence median | min |"
+    )
     print("|---|---|---|---|---|---|---|")
     for second in ("top", "front"):
         for lengths in LENGTHS:

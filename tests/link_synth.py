@@ -4,8 +4,8 @@ The motion (phase u in [0, 1), one wing beat): each shoulder rolls about the bod
 (the flap, about 30 deg, with a second harmonic: the downstroke is not the upstroke played
 backwards), sweeps about the vertical y (20 deg, a quarter beat ahead of the flap, so the
 wing tip draws a loop), and the hand sweeps and folds a fifth of a beat behind; the head
-nods about z and the tail tilts. Silhouettes are the template's bone ellipses drawn from the 3-D pose
-(``render.render_skeleton``); they are then fitted by the real fitter
+nods about z and the tail tilts. Silhouettes are the template's bone ellipses drawn from
+the 3-D pose (``render.render_skeleton``); they are then fitted by the real fitter
 (``fitting.fit_pose``), so a link sees only what each view's in-plane fit recovered.
 """
 
