@@ -1,7 +1,10 @@
-"""The link between two views' cycles as a plot: the cost of every cyclic shift (Eq. 7).
+"""The link between two views' cycles as a plot: the cost of every cyclic shift, both ways.
 
-The chosen shift (the minimum) is marked; a clear minimum means the two cycles lock
-in step, a flat curve that the link is a guess. The numbers come from ``Link.costs``.
+Bars side by side per shift: playing the second view forwards (blue) and backwards
+(violet); the chosen shift is orange. A clear minimum means the two cycles lock in step;
+another bar almost as low (the link's confidence is small) means the link is a guess, and
+the plot says so in its title. The numbers come from ``Link.costs_forward`` and
+``Link.costs_reversed`` (projects saved before those existed: ``Link.costs`` alone).
 """
 
 from __future__ import annotations
@@ -13,12 +16,15 @@ from PySide6.QtWidgets import QWidget
 
 from herdstudio.core.project.model import Link
 
-BAR_COLOR = QColor(90, 150, 230)
+FORWARD_COLOR = QColor(90, 150, 230)
+REVERSED_COLOR = QColor(160, 110, 210)
 CHOSEN_COLOR = QColor(236, 152, 28)
+WARNING_COLOR = "#d04a2a"
+METHOD_TEXT = {"shared": "joint positions both views see", "report": "Eq. 8 on the quaternions"}
 
 
 class LinkPlot(pg.PlotWidget):
-    """Bars of the link cost per shift, the chosen shift highlighted."""
+    """Bars of the link cost per shift in both directions, the chosen one highlighted."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -28,23 +34,65 @@ class LinkPlot(pg.PlotWidget):
         self.setLabel("left", "cost")
         self.showGrid(x=False, y=True, alpha=0.2)
         self.setMouseEnabled(x=False, y=False)
-        self.bars: pg.BarGraphItem | None = None
+        self.bars: pg.BarGraphItem | None = None  # the chosen direction's costs
+        self.other_bars: pg.BarGraphItem | None = None
+        self.warning = ""
         self.setMinimumHeight(150)
 
     def show_link(self, link: Link | None) -> None:
-        """Plot ``link.costs`` (or clear the plot)."""
+        """Plot both directions' costs of ``link`` (or clear the plot)."""
         self.clear()
-        self.bars = None
+        self.bars = self.other_bars = None
+        self.warning = ""
         if link is None or not link.costs:
             self.setTitle("Link the two views to see the cost of each shift")
             return
-        costs = np.asarray(link.costs, float)
-        shifts = np.arange(len(costs))
-        brushes = [pg.mkBrush(CHOSEN_COLOR if s == link.shift else BAR_COLOR) for s in shifts]
-        self.bars = pg.BarGraphItem(x=shifts, height=costs, width=0.8, brushes=brushes)
-        self.addItem(self.bars)
-        direction = "reversed" if link.reversed else "same direction"
-        self.setTitle(
-            f"{link.views[0]} ↔ {link.views[1]}: shift {link.shift} ({direction}),"
-            f" cost {costs[link.shift]:.3g}"
+        chosen = np.asarray(link.costs, float)
+        other = np.asarray(link.costs_forward if link.reversed else link.costs_reversed, float)
+        both = len(other) == len(chosen)
+        shifts = np.arange(len(chosen))
+        width, offset = (0.4, 0.2) if both else (0.8, 0.0)
+        if both:
+            self.addLegend(offset=(-4, 2), colCount=2)
+        own = REVERSED_COLOR if link.reversed else FORWARD_COLOR
+        brushes = [pg.mkBrush(CHOSEN_COLOR if s == link.shift else own) for s in shifts]
+        self.bars = pg.BarGraphItem(
+            x=shifts + (offset if link.reversed else -offset),
+            height=chosen,
+            width=width,
+            brushes=brushes,
+            brush=pg.mkBrush(own),
+            name="backwards" if link.reversed else "forwards",
         )
+        self.addItem(self.bars)
+        if both:
+            self.other_bars = pg.BarGraphItem(
+                x=shifts + (-offset if link.reversed else offset),
+                height=other,
+                width=width,
+                brush=pg.mkBrush(FORWARD_COLOR if link.reversed else REVERSED_COLOR),
+                name="forwards" if link.reversed else "backwards",
+            )
+            self.addItem(self.other_bars)
+        self.setXRange(-0.6, len(chosen) - 0.4, padding=0)
+        self.setYRange(0, float(max(chosen.max(), other.max() if both else 0.0)) * 1.3)
+        self.setTitle(self._title(link, chosen), size="9pt")
+        if self.warning:
+            self.setToolTip(f"{self.warning}: check the playback, or pick the frames by hand")
+        else:
+            self.setToolTip("")
+
+    def _title(self, link: Link, chosen: np.ndarray) -> str:
+        direction = "backwards" if link.reversed else "forwards"
+        text = (
+            f"{link.views[0]} ↔ {link.views[1]}: shift {link.shift} ({direction}),"
+            f" cost {chosen[link.shift]:.3g}"
+        )
+        method = METHOD_TEXT.get(link.method, link.method)
+        details = (
+            method if link.confidence is None else f"{method}, confidence {link.confidence:.2f}"
+        )
+        if link.ambiguous:
+            self.warning = "Ambiguous: another shift or direction fits almost as well"
+            details += f"<br><span style='color:{WARNING_COLOR}'>⚠ {self.warning}</span>"
+        return f"{text}<br><small>{details}</small>"
