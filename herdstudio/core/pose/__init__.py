@@ -76,8 +76,8 @@ Public functions, by module:
   linear interpolation.
 - ``linking.position_distances``: (La, Lb) matrix of mean squared differences of observables (L, J)
   over joints.
-- ``linking.link_confidence``: ``(rival - best) / (worst - best)`` in [0, 1] (see the module doc);
-  0: a tie.
+- ``linking.link_confidence``: ``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing
+  tells them apart.
 - ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
   (nearly) parallel axes.
 - ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of

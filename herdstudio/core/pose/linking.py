@@ -20,13 +20,12 @@ resampled by slerp. Two in-plane rotations about different axes give
 way, so it is only sound for two views along (nearly) the same axis; ``"auto"`` uses it
 there (axes within ``PARALLEL_DEGREES``) and ``"shared"`` everywhere else.
 
-Confidence: ``(rival - best) / (worst - best)``, the share of the costs' range by which
-the best shift beats its rival: the cheaper of the best shift of the same direction
-outside the chosen shift's neighbours (+-1 frame) and the best shift of the other
+Confidence: ``1 - best / rival``, how much the best shift beats its rival: the cheaper of
+the best shift of the same direction outside the chosen shift's neighbours (+-1 frame,
+for cycles of at least ``NEIGHBOURS_FROM`` frames) and the best shift of the other
 direction (left out when a cycle is a mirrored half cycle, which plays the same both
-ways). The costs' floor (what no shift explains: fit errors, motion one view cannot
-see) cancels out. A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``:
-two clearly different alignments explain the views about equally well.
+ways). A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``: two clearly
+different alignments explain the views about equally well (within 10%).
 """
 
 from __future__ import annotations
@@ -53,6 +52,7 @@ T = TypeVar("T")
 METHODS = ("auto", "shared", "report")
 PARALLEL_DEGREES = 20.0
 AMBIGUOUS_BELOW = 0.1
+NEIGHBOURS_FROM = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,18 +165,21 @@ def link_confidence(
     *,
     direction_matters: bool = True,
 ) -> float:
-    """``(rival - best) / (worst - best)`` in [0, 1] (see the module doc); 0: a tie."""
+    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart."""
     chosen, other = (backward, forward) if is_reversed else (forward, backward)
     length = len(chosen)
     best = float(chosen[shift])
-    near = {shift % length, (shift - 1) % length, (shift + 1) % length}
+    reach = 1 if length >= NEIGHBOURS_FROM else 0
+    near = {(shift + k) % length for k in range(-reach, reach + 1)}
     rivals = [float(c) for s, c in enumerate(chosen) if s not in near]
     if direction_matters:
         rivals.append(float(np.min(other)))
-    worst = float(np.max(chosen if not direction_matters else np.maximum(chosen, other)))
-    if not rivals or worst - best <= 1e-12 * max(1.0, abs(worst)):
+    if not rivals:
         return 0.0
-    return float(min(1.0, max(0.0, (min(rivals) - best) / (worst - best))))
+    rival = min(rivals)
+    if rival <= 1e-15:
+        return 0.0
+    return float(min(1.0, max(0.0, 1.0 - best / rival)))
 
 
 def shared_direction(
