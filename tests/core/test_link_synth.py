@@ -1,0 +1,43 @@
+"""The link on fits by the real fitter of a 3-D wing beat seen from the side and the front.
+
+A smaller version of ``benchmarks/bench_link.py`` (which also covers side+top, lengths 8
+and 12 and every shift): 8 phases per view, a lower fit budget.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from herdstudio.core.pose.linking import ViewCycle, link_views
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from link_synth import fitted_cycle, goose  # noqa: E402
+
+PHASES = 8
+
+
+@pytest.fixture(scope="module")
+def fits():
+    template = goose()
+    phases = [k / PHASES for k in range(PHASES)]
+    return template, {v: fitted_cycle(template, v, phases, budget=2500) for v in ("side", "front")}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("backwards", [False, True])
+def test_side_and_front_fits_give_back_the_known_shift_and_direction(fits, backwards):
+    template, poses = fits
+    side = ViewCycle(template, "side", poses["side"])
+    for shift in range(PHASES):
+        order = [(shift + (-k if backwards else k)) % PHASES for k in range(PHASES)]
+        front = ViewCycle(template, "front", [poses["front"][k] for k in order])
+        shared = link_views(side, front)
+        assert shared.method == "shared"
+        assert (shared.shift, shared.reversed) == (
+            (shift, True) if backwards else (-shift % 8, False)
+        )
+        report = link_views(side, front, method="report")
+        assert report.ambiguous  # Eq. 8 on the same fits cannot tell the shifts apart
