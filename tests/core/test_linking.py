@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from project_samples import sample_project, write_photos
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.pose import posing
@@ -23,6 +26,7 @@ from herdstudio.core.pose.linking import (
     resample_positions,
     shared_direction,
 )
+from herdstudio.core.project.io import load_project, save_project
 from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
 Z = np.array([0.0, 0.0, 1.0])
@@ -261,3 +265,30 @@ def test_the_project_link_stores_method_both_directions_and_confidence():
     assert len(link.costs_forward) == len(link.costs_reversed) == 8
     assert link.confidence is not None and 0.0 <= link.confidence <= 1.0
     assert posing.compute_link(project).method == "shared"
+
+
+def test_a_saved_link_keeps_method_costs_and_confidence_and_old_files_still_load(tmp_path):
+    project = sample_project(write_photos(tmp_path / "photos"))
+    project.link = replace(
+        project.link,
+        method="shared",
+        costs_forward=(0.5, 0.25, 1.0),
+        costs_reversed=(0.7, 0.6, 0.9),
+        confidence=0.4,
+        ambiguous=False,
+    )
+    folder = save_project(project, tmp_path / "p.herd")
+    link = load_project(folder).link
+    assert (link.method, link.confidence, link.ambiguous) == ("shared", 0.4, False)
+    assert link.costs_forward == (0.5, 0.25, 1.0) and link.costs_reversed == (0.7, 0.6, 0.9)
+    document = json.loads((folder / "project.json").read_text())
+    for key in ("method", "costs_forward", "costs_reversed", "confidence", "ambiguous"):
+        del document["results"]["link"][key]  # as saved before issue 12
+    (folder / "project.json").write_text(json.dumps(document))
+    old = load_project(folder).link
+    assert (old.method, old.confidence, old.ambiguous, old.costs_reversed) == (
+        "report",
+        None,
+        False,
+        (),
+    )
