@@ -6,7 +6,10 @@ beat. For side+top and side+front, for cycle lengths 12/12, 12/8 and 8/12 (resam
 12), and for every one of the 12 shifts in both directions, the second view's cycle is
 cut from those fits starting at the shift (backwards for the reversed direction) and
 linked to the first view's; a link is right when it gives back the known shift AND
-direction. Baseline in the same run: the report's Eq. 8 (``method="report"``).
+direction. Baseline in the same run: the report's Eq. 8 (``method="report"``). Then the
+3-D composition (``compose.compose_rotations``) of each phase's side fit with the other
+view's: the mean 3-D joint error against the known pose, against the rest pose and the
+side fit alone as baselines.
 
     nice python benchmarks/bench_link.py [--budget 5000]
 """
@@ -23,9 +26,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
 
-from link_synth import fitted_cycle, goose  # noqa: E402
+from link_synth import fitted_cycle, goose, true_pose  # noqa: E402
 
-from herdstudio.core.pose.linking import ViewCycle, link_views  # noqa: E402
+from herdstudio.core.pose.compose import compose_rotations  # noqa: E402
+from herdstudio.core.pose.kinematics import forward_kinematics, pose_array  # noqa: E402
+from herdstudio.core.pose.linking import ViewCycle, body_length, link_views  # noqa: E402
 
 GRID = 24  # fitted phases: k / 24 covers every frame of 8- and 12-frame cycles at 12 shifts
 LENGTHS = ((12, 12), (12, 8), (8, 12))
@@ -86,6 +91,42 @@ def main() -> None:
                     f"| side+{second} | {lengths[0]}/{lengths[1]} | {name} | {right}/24 |"
                     f" {ambiguous}/24 | {np.median(conf):.3f} | {conf.min():.3f} |"
                 )
+    composition_errors(template, fits)
+
+
+def composition_errors(template, fits) -> None:
+    """Mean 3-D joint error (body lengths, root-relative) of rest, side alone and composed."""
+    scale = body_length(template)
+
+    def error(pose, phase):
+        got, true = (
+            forward_kinematics(template, pose),
+            forward_kinematics(template, true_pose(phase)),
+        )
+        return np.linalg.norm((got - got[0]) - (true - true[0]), axis=1).mean() / scale
+
+    def named(rotations):
+        return {n: tuple(q) for n, q in zip(template.names, rotations, strict=True)}
+
+    print("\n| 3-D pose from | mean joint error (body lengths) |\n|---|---|")
+    phases = [k / GRID for k in range(GRID)]
+    rows = {"rest pose": [error(None, p) for p in phases]}
+    rows["side fit alone"] = [error(fits["side"][k], p) for k, p in enumerate(phases)]
+    for second in ("top", "front"):
+        rows[f"side + {second} composed"] = [
+            error(
+                named(
+                    compose_rotations(
+                        pose_array(template, fits["side"][k]),
+                        pose_array(template, fits[second][k]),
+                    )
+                ),
+                p,
+            )
+            for k, p in enumerate(phases)
+        ]
+    for name, values in rows.items():
+        print(f"| {name} | {np.mean(values):.4f} |")
 
 
 if __name__ == "__main__":

@@ -73,7 +73,7 @@ def bvh_text(
     angles = euler_zxy(rotations[:, order])
     for f in range(frames):
         values = [*translations[f], *angles[f].reshape(-1)]
-        lines.append(" ".join(f"{v:.6f}" for v in values))
+        lines.append(" ".join(f"{round(v, 6) + 0.0:.6f}" for v in values))
     return "\n".join(lines) + "\n"
 
 

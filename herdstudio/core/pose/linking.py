@@ -293,15 +293,16 @@ def link_views(
             "along: use the report's method"
         )
     if method == "report" or direction is None:
-        arrays = [
-            np.array(
-                [[pose_array(v.template, p)[v.template.index(n)] for n in joints] for p in v.poses]
-            ).reshape(len(v.poses), len(joints), 4)
-            for v in (a, b)
-        ]
-        return link_cycles(arrays[0], arrays[1], **kinds)
+        return link_cycles(_quaternions(a, joints), _quaternions(b, joints), **kinds)
     values = [observables(v.template, v.poses, direction, joints) for v in (a, b)]
     return link_observables(values[0], values[1], direction=direction, **kinds)
+
+
+def _quaternions(view: ViewCycle, joints: Sequence[str]) -> np.ndarray:
+    """(N, J, 4) quaternions of ``joints`` in every pose of ``view``."""
+    index = [view.template.index(name) for name in joints]
+    rows = [pose_array(view.template, pose)[index] for pose in view.poses]
+    return np.array(rows, float).reshape(len(rows), len(index), 4)
 
 
 def _full_pair(a, b, kind_a, kind_b, length):
