@@ -21,10 +21,12 @@ from herdstudio.core.pose.linking import (
     link_observables,
     link_views,
     mirror_half,
+    pick_shift,
     pose_distances,
     resample_cycle,
     resample_positions,
     shared_direction,
+    shift_pairs,
 )
 from herdstudio.core.project.io import load_project, save_project
 from herdstudio.core.project.model import Cycle, Project, Snapshot, View
@@ -292,3 +294,19 @@ def test_a_saved_link_keeps_method_costs_and_confidence_and_old_files_still_load
         False,
         (),
     )
+
+
+def test_pick_shift_sets_pairs_and_costs_of_the_chosen_direction():
+    a = _cycle(8)
+    project = _project({"side": a, "top": np.roll(a, -3, axis=0)}, {"side": "full", "top": "full"})
+    link = posing.compute_link(project)
+    picked = pick_shift(link, 2, True)
+    assert picked.pairs == shift_pairs(8, 2, True) and picked.pairs[3] == (3, 7)
+    assert picked.costs == link.costs_reversed and picked.confidence is None
+    assert picked.inputs == link.inputs and picked.method == link.method
+    with pytest.raises(LinkError, match="outside"):
+        pick_shift(link, 8, False)
+    old = replace(link, costs_forward=(), costs_reversed=())
+    with pytest.raises(LinkError, match="other direction"):
+        pick_shift(old, 1, not link.reversed)
+    assert pick_shift(old, 1, link.reversed).costs == link.costs

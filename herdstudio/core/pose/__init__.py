@@ -78,6 +78,10 @@ Public functions, by module:
   over joints.
 - ``linking.link_confidence``: ``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing
   tells them apart.
+- ``linking.shift_pairs``: Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod
+  L reversed.
+- ``linking.pick_shift``: ``link`` set by hand to ``shift`` in a direction: pairs and costs follow,
+  confidence None.
 - ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
   (nearly) parallel axes.
 - ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TypeVar
 
 import numpy as np
@@ -46,7 +46,7 @@ from herdstudio.core.pose.kinematics import (
     view_axis_vector,
 )
 from herdstudio.core.pose.skeleton import Template
-from herdstudio.core.project.model import CycleKind, ViewAxis
+from herdstudio.core.project.model import CycleKind, Link, ViewAxis
 
 T = TypeVar("T")
 METHODS = ("auto", "shared", "report")
@@ -180,6 +180,38 @@ def link_confidence(
     if rival <= 1e-15:
         return 0.0
     return float(min(1.0, max(0.0, 1.0 - best / rival)))
+
+
+def shift_pairs(length: int, shift: int, is_reversed: bool) -> tuple[tuple[int, int], ...]:
+    """Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod L reversed."""
+    i = np.arange(length)
+    partner = (shift - i) % length if is_reversed else (i + shift) % length
+    return tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True))
+
+
+def pick_shift(link: Link, shift: int, is_reversed: bool) -> Link:
+    """``link`` set by hand to ``shift`` in a direction: pairs and costs follow, confidence None.
+
+    For a link the user overrides where the cost curve is ambiguous; it keeps its inputs,
+    so it stays valid until the fits or cycles change.
+    """
+    length = len(link.pairs)
+    if not 0 <= shift < length:
+        raise LinkError(f"shift {shift} is outside the cycle of {length} frames")
+    costs = link.costs_reversed if is_reversed else link.costs_forward
+    if len(costs) != length:
+        if is_reversed != link.reversed:
+            raise LinkError("this link has no costs of the other direction: link the views again")
+        costs = link.costs
+    return replace(
+        link,
+        shift=shift,
+        reversed=is_reversed,
+        costs=tuple(costs),
+        pairs=shift_pairs(length, shift, is_reversed),
+        confidence=None,
+        ambiguous=False,
+    )
 
 
 def shared_direction(
@@ -322,15 +354,13 @@ def _result(forward, backward, method, half, direction) -> LinkResult:
     is_reversed = bool(backward[best_b] < forward[best_f] - tolerance)
     shift = best_b if is_reversed else best_f
     confidence = link_confidence(forward, backward, shift, is_reversed, direction_matters=not half)
-    i = np.arange(length)
-    partner = (shift - i) % length if is_reversed else (i + shift) % length
     return LinkResult(
         shift=shift,
         reversed=is_reversed,
         costs=backward if is_reversed else forward,
         costs_forward=forward,
         costs_reversed=backward,
-        pairs=tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True)),
+        pairs=shift_pairs(length, shift, is_reversed),
         length=length,
         method=method,
         confidence=confidence,

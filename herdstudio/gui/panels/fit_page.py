@@ -25,6 +25,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import Placement, Pose
+from herdstudio.core.pose.linking import pick_shift
 from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached, stage
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
@@ -67,6 +68,7 @@ class FitPage(QWidget):
         self.status = QLabel()
         self.status.setWordWrap(True)
         self.link_plot = LinkPlot()
+        self.link_plot.shift_picked.connect(self.pick_link_shift)
         self._iou_timer = QTimer(self)
         self._iou_timer.setSingleShot(True)
         self._iou_timer.setInterval(40)
@@ -327,6 +329,13 @@ class FitPage(QWidget):
             self.session.edit("Link the two views", [("link", "", link)])
 
         self.runner.run(LINK_JOB, lambda _p: posing.compute_link(project), done)
+
+    def pick_link_shift(self, shift: int, reversed_: bool) -> None:
+        """Set the link to a shift and direction the user clicked in the link plot (undoable)."""
+        link = self.session.project.link
+        if link is not None:
+            picked = pick_shift(link, shift, reversed_)
+            self.session.edit("Pick the link's shift", [("link", "", picked)])
 
     # -- signals ------------------------------------------------------------------------
 

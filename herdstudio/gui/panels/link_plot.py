@@ -3,14 +3,17 @@
 Bars side by side per shift: playing the second view forwards (blue) and backwards
 (violet); the chosen shift is orange. A clear minimum means the two cycles lock in step;
 another bar almost as low (the link's confidence is small) means the link is a guess, and
-the plot says so in its title. The numbers come from ``Link.costs_forward`` and
-``Link.costs_reversed`` (projects saved before those existed: ``Link.costs`` alone).
+the plot says so in its title. Clicking a bar picks that shift and direction by hand
+(``linking.pick_shift``, through the page that owns the plot). The numbers come from
+``Link.costs_forward`` and ``Link.costs_reversed`` (projects saved before those existed:
+``Link.costs`` alone).
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pyqtgraph as pg
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QColor
 from PySide6.QtWidgets import QWidget
 
@@ -24,7 +27,13 @@ METHOD_TEXT = {"shared": "joint positions both views see", "report": "Eq. 8 on t
 
 
 class LinkPlot(pg.PlotWidget):
-    """Bars of the link cost per shift in both directions, the chosen one highlighted."""
+    """Bars of the link cost per shift in both directions, the chosen one highlighted.
+
+    Clicking a bar emits ``shift_picked(shift, reversed)``: the user's own choice where the
+    link is ambiguous.
+    """
+
+    shift_picked = Signal(int, bool)
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -37,13 +46,16 @@ class LinkPlot(pg.PlotWidget):
         self.bars: pg.BarGraphItem | None = None  # the chosen direction's costs
         self.other_bars: pg.BarGraphItem | None = None
         self.warning = ""
+        self.link: Link | None = None
         self.setMinimumHeight(150)
+        self.scene().sigMouseClicked.connect(self._on_click)
 
     def show_link(self, link: Link | None) -> None:
         """Plot both directions' costs of ``link`` (or clear the plot)."""
         self.clear()
         self.bars = self.other_bars = None
         self.warning = ""
+        self.link = link
         if link is None or not link.costs:
             self.setTitle("Link the two views to see the cost of each shift")
             return
@@ -82,6 +94,27 @@ class LinkPlot(pg.PlotWidget):
         else:
             self.setToolTip("")
 
+    def bar_at(self, x: float) -> tuple[int, bool] | None:
+        """The (shift, reversed) of the bar at view x (forwards left, backwards right)."""
+        link = self.link
+        if link is None or not link.costs:
+            return None
+        shift = int(round(x))
+        if not 0 <= shift < len(link.costs) or abs(x - shift) > 0.45:
+            return None
+        both = self.other_bars is not None
+        return shift, (x > shift) if both else link.reversed
+
+    def _on_click(self, event) -> None:
+        if event.button() != Qt.MouseButton.LeftButton or self.link is None:
+            return
+        view = self.plotItem.vb
+        if not view.sceneBoundingRect().contains(event.scenePos()):
+            return
+        picked = self.bar_at(view.mapSceneToView(event.scenePos()).x())
+        if picked is not None and picked != (self.link.shift, self.link.reversed):
+            self.shift_picked.emit(*picked)
+
     def _title(self, link: Link, chosen: np.ndarray) -> str:
         direction = "backwards" if link.reversed else "forwards"
         text = (
@@ -89,9 +122,10 @@ class LinkPlot(pg.PlotWidget):
             f" cost {chosen[link.shift]:.3g}"
         )
         method = METHOD_TEXT.get(link.method, link.method)
-        details = (
-            method if link.confidence is None else f"{method}, confidence {link.confidence:.2f}"
-        )
+        if link.confidence is None:
+            details = f"{method}, picked by hand" if link.costs_forward else method
+        else:
+            details = f"{method}, confidence {link.confidence:.2f}; click a bar to pick another"
         if link.ambiguous:
             self.warning = "Ambiguous: another shift or direction fits almost as well"
             details += f"<br><span style='color:{WARNING_COLOR}'>⚠ {self.warning}</span>"
