@@ -6,7 +6,8 @@ beat. For side+top and side+front, for cycle lengths 12/12, 12/8 and 8/12 (resam
 12), and for every one of the 12 shifts in both directions, the second view's cycle is
 cut from those fits starting at the shift (backwards for the reversed direction) and
 linked to the first view's; a link is right when it gives back the known shift AND
-direction. Baseline in the same run: the report's Eq. 8 (``method="report"``). Then the
+direction. Baselines in the same run: the shared link on the fitted joints alone (no
+silhouettes) and the report's Eq. 8 (``method="report"``). Then the
 3-D composition (``compose.compose_rotations``) of each phase's side fit with the other
 view's: the mean 3-D joint error against the known pose, against the rest pose and the
 side fit alone as baselines.
@@ -26,11 +27,11 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
 
-from link_synth import fitted_cycle, goose, true_pose  # noqa: E402
+from link_synth import fitted_views, goose, true_pose  # noqa: E402
 
 from herdstudio.core.pose.compose import compose_rotations  # noqa: E402
 from herdstudio.core.pose.kinematics import forward_kinematics, pose_array  # noqa: E402
-from herdstudio.core.pose.linking import ViewCycle, body_length, link_views  # noqa: E402
+from herdstudio.core.pose.linking import body_length, link_views  # noqa: E402
 
 GRID = 24  # fitted phases: k / 24 covers every frame of 8- and 12-frame cycles at 12 shifts
 LENGTHS = ((12, 12), (12, 8), (8, 12))
@@ -48,19 +49,28 @@ def expected(shift: int, backwards: bool) -> tuple[int, bool]:
     return (shift, True) if backwards else ((-shift) % 12, False)
 
 
-def run_case(template, fits, first, second, lengths, method):
+METHODS = (
+    ("shared, silhouettes (new default)", "shared", True),
+    ("shared, fitted joints", "shared", False),
+    ("Eq. 8 (report)", "report", False),
+)
+
+
+def run_case(template, fits, first, second, lengths, method, silhouettes):
     """Right links out of 24, ambiguous ones, and the confidences."""
     length_a, length_b = lengths
-    a = ViewCycle(template, first, [fits[first][k] for k in cycle_phases(length_a, 0, False)])
+    frames_a = cycle_phases(length_a, 0, False)
+    a = fits[first].cycle(template, first, frames_a, silhouettes=silhouettes)
     right, ambiguous, confidences = 0, 0, []
     for backwards in (False, True):
         for shift in range(12):
-            poses = [fits[second][k] for k in cycle_phases(length_b, shift, backwards)]
-            result = link_views(a, ViewCycle(template, second, poses), method=method, length=12)
+            frames = cycle_phases(length_b, shift, backwards)
+            b = fits[second].cycle(template, second, frames, silhouettes=silhouettes)
+            result = link_views(a, b, method=method, length=12)
             right += (result.shift, result.reversed) == expected(shift, backwards)
             ambiguous += result.ambiguous
             confidences.append(result.confidence)
-    return right, ambiguous, np.array(confidences), result.method
+    return right, ambiguous, np.array(confidences)
 
 
 def main() -> None:
@@ -69,8 +79,9 @@ def main() -> None:
     args = parser.parse_args()
     template = goose()
     started = time.perf_counter()
+    phases = [k / GRID for k in range(GRID)]
     fits = {
-        axis: fitted_cycle(template, axis, [k / GRID for k in range(GRID)], budget=args.budget)
+        axis: fitted_views(template, axis, phases, budget=args.budget)
         for axis in ("side", "top", "front")
     }
     seconds = time.perf_counter() - started
@@ -82,11 +93,10 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for second in ("top", "front"):
         for lengths in LENGTHS:
-            for method in ("auto", "report"):
-                right, ambiguous, conf, used = run_case(
-                    template, fits, "side", second, lengths, method
+            for name, method, silhouettes in METHODS:
+                right, ambiguous, conf = run_case(
+                    template, fits, "side", second, lengths, method, silhouettes
                 )
-                name = "shared (new)" if used == "shared" else "Eq. 8 (report)"
                 print(
                     f"| side+{second} | {lengths[0]}/{lengths[1]} | {name} | {right}/24 |"
                     f" {ambiguous}/24 | {np.median(conf):.3f} | {conf.min():.3f} |"
@@ -111,14 +121,14 @@ def composition_errors(template, fits) -> None:
     print("\n| 3-D pose from | mean joint error (body lengths) |\n|---|---|")
     phases = [k / GRID for k in range(GRID)]
     rows = {"rest pose": [error(None, p) for p in phases]}
-    rows["side fit alone"] = [error(fits["side"][k], p) for k, p in enumerate(phases)]
+    rows["side fit alone"] = [error(fits["side"].poses[k], p) for k, p in enumerate(phases)]
     for second in ("top", "front"):
         rows[f"side + {second} composed"] = [
             error(
                 named(
                     compose_rotations(
-                        pose_array(template, fits["side"][k]),
-                        pose_array(template, fits[second][k]),
+                        pose_array(template, fits["side"].poses[k]),
+                        pose_array(template, fits[second].poses[k]),
                     )
                 ),
                 p,

@@ -12,11 +12,13 @@ the 3-D pose (``render.render_skeleton``); they are then fitted by the real fitt
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from herdstudio.core.pose.fitting import fit_pose
 from herdstudio.core.pose.kinematics import Placement, quat_about, quat_multiply, skeleton_2d
+from herdstudio.core.pose.linking import ViewCycle
 from herdstudio.core.pose.render import render_skeleton, skeleton_polygons
 from herdstudio.core.pose.skeleton import Template, load_template
 
@@ -60,10 +62,32 @@ def render_view(template: Template, pose, axis: str, margin: int = 12) -> np.nda
     return render_skeleton(template, pose, axis, placement, (height, width))
 
 
-def fitted_cycle(template: Template, axis: str, phases, *, budget: int = 5000) -> list[dict]:
-    """The real fitter's in-plane poses of the silhouettes at ``phases`` along ``axis``."""
-    poses = []
+@dataclass(frozen=True, eq=False)
+class Fitted:
+    """The real fitter's results on the silhouettes of one view: per phase, in order."""
+
+    poses: list[dict]
+    placements: list[Placement]
+    masks: list[np.ndarray]
+
+    def cycle(self, template: Template, axis: str, frames, *, silhouettes: bool = True):
+        """A ``ViewCycle`` of the given frame indices (with the silhouettes, or without)."""
+        extra = {}
+        if silhouettes:
+            extra = {
+                "masks": [self.masks[k] for k in frames],
+                "placements": [self.placements[k] for k in frames],
+            }
+        return ViewCycle(template, axis, [self.poses[k] for k in frames], **extra)
+
+
+def fitted_views(template: Template, axis: str, phases, *, budget: int = 5000) -> Fitted:
+    """The real fitter's in-plane fits of the silhouettes at ``phases`` along ``axis``."""
+    poses, placements, masks = [], [], []
     for phase in phases:
         mask = render_view(template, true_pose(phase), axis)
-        poses.append(fit_pose(template, mask, axis=axis, budget=budget, rng=0).pose)
-    return poses
+        result = fit_pose(template, mask, axis=axis, budget=budget, rng=0)
+        poses.append(result.pose)
+        placements.append(result.placement)
+        masks.append(mask)
+    return Fitted(poses, placements, masks)

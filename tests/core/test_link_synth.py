@@ -11,10 +11,10 @@ from pathlib import Path
 
 import pytest
 
-from herdstudio.core.pose.linking import ViewCycle, link_views
+from herdstudio.core.pose.linking import link_views
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from link_synth import fitted_cycle, goose  # noqa: E402
+from link_synth import fitted_views, goose  # noqa: E402
 
 PHASES = 8
 
@@ -23,19 +23,19 @@ PHASES = 8
 def fits():
     template = goose()
     phases = [k / PHASES for k in range(PHASES)]
-    return template, {v: fitted_cycle(template, v, phases, budget=2500) for v in ("side", "front")}
+    return template, {v: fitted_views(template, v, phases, budget=2500) for v in ("side", "front")}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("backwards", [False, True])
 def test_side_and_front_fits_give_back_the_known_shift_and_direction(fits, backwards):
-    template, poses = fits
-    side = ViewCycle(template, "side", poses["side"])
+    template, views = fits
+    side = views["side"].cycle(template, "side", range(PHASES))
     for shift in range(PHASES):
         order = [(shift + (-k if backwards else k)) % PHASES for k in range(PHASES)]
-        front = ViewCycle(template, "front", [poses["front"][k] for k in order])
+        front = views["front"].cycle(template, "front", order)
         shared = link_views(side, front)
-        assert shared.method == "shared"
+        assert shared.method == "shared" and not shared.ambiguous
         assert (shared.shift, shared.reversed) == (
             (shift, True) if backwards else (-shift % 8, False)
         )

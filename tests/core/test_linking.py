@@ -15,12 +15,14 @@ from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import quat_about
 from herdstudio.core.pose.linking import (
     ViewCycle,
+    bone_observables,
     full_cycle,
     link_confidence,
     link_cycles,
     link_observables,
     link_views,
     mirror_half,
+    observables,
     pick_shift,
     pose_distances,
     resample_cycle,
@@ -310,3 +312,24 @@ def test_pick_shift_sets_pairs_and_costs_of_the_chosen_direction():
     with pytest.raises(LinkError, match="other direction"):
         pick_shift(old, 1, not link.reversed)
     assert pick_shift(old, 1, link.reversed).costs == link.costs
+
+
+def test_bone_observables_read_where_the_silhouette_is_not_where_the_fit_put_the_bone():
+    from herdstudio.core.pose.fitting import angles_pose
+    from herdstudio.core.pose.kinematics import Placement
+    from herdstudio.core.pose.render import render_skeleton
+    from herdstudio.core.pose.skeleton import load_template
+
+    goose = load_template("goose")
+    placement = Placement(200.0, 220.0, 300.0)
+    swung = angles_pose(goose, {"shoulder_r": -35.0, "shoulder_l": -35.0}, "side")
+    mask = render_skeleton(goose, swung, "side", placement, (420, 480))
+    x = np.array([1.0, 0.0, 0.0])
+    wing = [goose.index(n) for n in ("elbow_r", "wrist_r", "wing_tip_r")]
+    truth = bone_observables(goose, swung, placement, mask, "side", x, wing)
+    at_rest = bone_observables(goose, {}, placement, mask, "side", x, wing)
+    fitted_rest = observables(goose, [{}], x, ["elbow_r", "wrist_r", "wing_tip_r"])[0]
+    np.testing.assert_allclose(at_rest, truth, atol=0.03)  # the pixels, not the bone
+    assert np.abs(truth - fitted_rest).max() > 0.1  # where the rest-pose bones would put them
+    empty = bone_observables(goose, {}, placement, np.zeros((4, 4), bool), "side", x, wing)
+    assert np.all(np.isfinite(empty))  # no pixel: the fitted midpoints

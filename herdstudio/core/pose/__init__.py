@@ -88,6 +88,8 @@ Public functions, by module:
   observables).
 - ``linking.observables``: (N, J) positions of ``joints`` along ``direction``, relative to the
   root, in body lengths.
+- ``linking.bone_observables``: Per bone: the mean position along ``direction`` of the silhouette
+  pixels it covers.
 - ``linking.link_cycles``: Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the
   same J joints.
 - ``linking.link_observables``: The shared-observable link (``method="shared"``) of two cycles of

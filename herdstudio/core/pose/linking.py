@@ -7,11 +7,16 @@ direction pairs frame i of the first cycle with frame (i + s) mod L of the secon
 reversed one with (s - i) mod L. Two scores (``method``):
 
 ``"shared"`` (the default where it applies): two orthographic views with axes a1 and a2
-both see the joint positions along ``d = a1 x a2`` (side and top: the forward axis x;
-side and front: the vertical y). Each fitted pose gives, per shared joint, its position
-along d relative to the root, in body lengths (the largest extent of the rest
-skeleton), resampled linearly; the cost of a shift is the root mean square of the
-differences over frames and joints. It sees which way a joint bends, not only how far.
+both see positions along ``d = a1 x a2`` (side and top: the forward axis x; side and
+front: the vertical y). With the silhouettes (``ViewCycle.masks``, as the project has
+them), each drawn bone's observable is the mean position along d of the silhouette
+pixels nearest to it (``bone_observables``): what the photo shows of that limb, so a
+bone the in-plane fit turned the wrong way to stand in for foreshortening still reports
+where its limb is. Without silhouettes it is each joint's fitted position
+(``observables``). Both are relative to the root and in body lengths (the largest extent
+of the rest skeleton); each is resampled linearly, its mean over the cycle taken out,
+and the cost of a shift is the root mean square of the differences over frames and
+bones. It sees which way a joint bends, not only how far.
 
 ``"report"``: Eq. 7 over the fits' quaternions,
 ``C(s) = sum_i sum_joints d(A_i, B_(i+s) mod L)``, ``d(q, q') = 1 - <q, q'>^2`` (Eq. 8),
@@ -39,11 +44,14 @@ import numpy as np
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.pose.kinematics import (
+    Placement,
     Pose,
     forward_kinematics,
     pose_array,
+    skeleton_2d,
     slerp,
     view_axis_vector,
+    view_basis,
 )
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import CycleKind, Link, ViewAxis
@@ -53,6 +61,7 @@ METHODS = ("auto", "shared", "report")
 PARALLEL_DEGREES = 20.0
 AMBIGUOUS_BELOW = 0.1
 NEIGHBOURS_FROM = 6
+MAX_PIXELS = 20000  # silhouette pixels read per frame (evenly subsampled beyond)
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,12 +89,19 @@ class LinkResult:
 
 @dataclass(frozen=True, eq=False)
 class ViewCycle:
-    """One view's cycle for linking: its template, view axis, fitted poses in order, kind."""
+    """One view's cycle for linking: its template, view axis, fitted poses in order, kind.
+
+    With ``masks`` (bool silhouettes, one per pose) and ``placements`` (each fit's
+    placement on its mask) the shared link reads the silhouettes (``bone_observables``);
+    without, the fitted joints (``observables``).
+    """
 
     template: Template
     axis: ViewAxis
     poses: Sequence[Pose]
     kind: CycleKind = "full"
+    masks: Sequence[np.ndarray] | None = None
+    placements: Sequence[Placement] | None = None
 
 
 def mirror_half(frames: Sequence[T]) -> list[T]:
@@ -246,6 +262,51 @@ def observables(
     return np.array(rows, float).reshape(len(rows), len(index))
 
 
+def bone_observables(
+    template: Template,
+    pose: Pose,
+    placement: Placement,
+    mask: np.ndarray,
+    axis: ViewAxis,
+    direction: np.ndarray,
+    bones: Sequence[int],
+) -> np.ndarray:
+    """Per bone: the mean position along ``direction`` of the silhouette pixels it covers.
+
+    Each pixel of ``mask`` goes to the nearest fitted bone ``bones[k]`` (joint indices;
+    distance to the bone's segment less half its width), relative to the root, in body
+    lengths. A bone the fit turned the wrong way (to stand in for foreshortening) still
+    gets the pixels of the limb it explains, and their position is what both views see.
+    A bone with no pixel gets its fitted midpoint.
+    """
+    basis = view_basis(axis)
+    d = np.array([float(np.dot(direction, basis.right)), float(np.dot(direction, basis.up))])
+    rows, cols = np.nonzero(mask)
+    step = max(1, len(rows) // MAX_PIXELS)
+    rows, cols = rows[::step], cols[::step]
+    facing = -1.0 if placement.flip else 1.0
+    pixels = np.stack(
+        [facing * (cols - placement.tx) / placement.scale, (placement.ty - rows) / placement.scale],
+        axis=1,
+    )
+    uv = skeleton_2d(template, pose, axis)
+    bones = np.asarray(bones, int)
+    start, end = uv[template.parents[bones]], uv[bones]
+    along = end - start
+    share = ((pixels[:, None] - start[None]) * along[None]).sum(axis=2)
+    share = np.clip(share / np.maximum((along**2).sum(axis=1), 1e-12)[None], 0.0, 1.0)
+    nearest = start[None] + share[..., None] * along[None]
+    gap = np.linalg.norm(pixels[:, None] - nearest, axis=2) - 0.5 * template.widths[bones][None]
+    owner = np.argmin(gap, axis=1) if len(pixels) else np.zeros(0, int)
+    coordinate = pixels @ d
+    out = 0.5 * (start + end) @ d
+    counts = np.bincount(owner, minlength=len(bones))
+    sums = np.bincount(owner, weights=coordinate, minlength=len(bones))
+    covered = counts >= 3
+    out[covered] = sums[covered] / counts[covered]
+    return out / body_length(template)
+
+
 def link_cycles(
     poses_a: np.ndarray,
     poses_b: np.ndarray,
@@ -326,8 +387,30 @@ def link_views(
         )
     if method == "report" or direction is None:
         return link_cycles(_quaternions(a, joints), _quaternions(b, joints), **kinds)
-    values = [observables(v.template, v.poses, direction, joints) for v in (a, b)]
+    bones = [n for n in joints if _drawn(a.template, n) and _drawn(b.template, n)]
+    if bones and all(v.masks is not None and v.placements is not None for v in (a, b)):
+        values = [_silhouette_values(v, direction, bones) for v in (a, b)]
+    else:
+        values = [observables(v.template, v.poses, direction, joints) for v in (a, b)]
     return link_observables(values[0], values[1], direction=direction, **kinds)
+
+
+def _silhouette_values(view: ViewCycle, direction: np.ndarray, bones: Sequence[str]):
+    """(N, B) ``bone_observables`` of every frame over the bones ending at ``bones``."""
+    if len(view.masks) != len(view.poses) or len(view.placements) != len(view.poses):
+        raise LinkError("a view to link needs one mask and one placement per fitted pose")
+    index = [view.template.index(name) for name in bones]
+    rows = [
+        bone_observables(view.template, pose, placement, mask, view.axis, direction, index)
+        for pose, placement, mask in zip(view.poses, view.placements, view.masks, strict=True)
+    ]
+    return np.array(rows, float).reshape(len(rows), len(index))
+
+
+def _drawn(template: Template, name: str) -> bool:
+    """Whether the bone ending at joint ``name`` is drawn (not the root, not a helper)."""
+    index = template.index(name)
+    return index > 0 and template.widths[index] > 0
 
 
 def _quaternions(view: ViewCycle, joints: Sequence[str]) -> np.ndarray:

@@ -265,15 +265,7 @@ def compute_link(project: Project, *, method: str = "auto") -> Link:
     """
     first, second = _linked_views(project, strict=True)
     joints = _shared_joints(project, first, second)
-    cycles = [
-        ViewCycle(
-            view_template(project, view_id),
-            project.views[view_id].axis,
-            [project.fits[sid].pose for sid in _fitted_order(project, view_id)],
-            project.cycles[view_id].kind,
-        )
-        for view_id in (first, second)
-    ]
+    cycles = [_view_cycle(project, view_id) for view_id in (first, second)]
     result = link_views(cycles[0], cycles[1], method=method, joints=joints)
     return Link(
         views=(first, second),
@@ -316,6 +308,23 @@ def _shared_joints(project: Project, first: str, second: str) -> list[str]:
     if not shared:
         raise LinkError(f"views {first!r} and {second!r} use templates with no joint in common")
     return shared
+
+
+def _view_cycle(project: Project, view_id: str) -> ViewCycle:
+    """A view's cycle for linking: fitted poses, silhouettes and placements on them."""
+    order = _fitted_order(project, view_id)
+    snapshots = [project.snapshots[sid] for sid in order]
+    return ViewCycle(
+        view_template(project, view_id),
+        project.views[view_id].axis,
+        [project.fits[sid].pose for sid in order],
+        project.cycles[view_id].kind,
+        masks=[snapshot.oriented_mask() for snapshot in snapshots],
+        placements=[
+            mask_placement(snapshot, Placement.from_dict(project.fits[snapshot.id].placement))
+            for snapshot in snapshots
+        ],
+    )
 
 
 def _fitted_order(project: Project, view_id: str) -> tuple[str, ...]:
