@@ -159,13 +159,12 @@ def run_link(args: argparse.Namespace) -> int:
         raise LinkError("linking needs exactly two views with a motion cycle")
     fitted = _refresh_fits(project, views)
     changed = bool(fitted)
-    wanted = _link_method(project, views, args.method)
-    link = project.link
-    if link is None or link.inputs != posing.link_inputs(project) or link.method != wanted:
-        project.link = posing.compute_link(project, method=args.method)
+    if project.link is None or project.link.inputs != posing.link_inputs(project):
+        project.link = posing.compute_link(project)
         changed = True
     if changed:
         save_project(project)
+    _relink_by_method(project, views, args.method)
     link = project.link
     summary = {
         "views": list(link.views),
@@ -201,14 +200,23 @@ def run_link(args: argparse.Namespace) -> int:
     return 0
 
 
-def _link_method(project: Project, views: list[str], method: str) -> str:
-    """The method ``method`` resolves to for the two views (``auto``: shared unless parallel)."""
-    from herdstudio.core.pose.linking import shared_direction
+def _relink_by_method(project: Project, views: list[str], method: str) -> None:
+    """Link again (and save) when the up-to-date link used another method than ``method``.
 
-    if method != "auto":
-        return method
-    axes = [project.views[v].axis for v in views]
-    return "report" if shared_direction(axes[0], axes[1]) is None else "shared"
+    ``auto`` resolves to ``shared`` unless the two axes are (nearly) parallel; a link saved
+    before the shared method existed is a ``report`` link and is redone.
+    """
+    from herdstudio.core.pose import posing
+    from herdstudio.core.pose.linking import shared_direction
+    from herdstudio.core.project.io import save_project
+
+    wanted = method
+    if method == "auto":
+        axes = [project.views[v].axis for v in views]
+        wanted = "report" if shared_direction(axes[0], axes[1]) is None else "shared"
+    if project.link is not None and project.link.method != wanted:
+        project.link = posing.compute_link(project, method=method)
+        save_project(project)
 
 
 def _refresh_fits(project: Project, views: list[str]) -> list[str]:

@@ -7,11 +7,15 @@ import math
 import shutil
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
-import bvhio
 import numpy as np
 import pytest
+
+with warnings.catch_warnings():  # bvhio 1.5 imports PyGLM as "glm", which PyGLM deprecates
+    warnings.simplefilter("ignore", PendingDeprecationWarning)
+    import bvhio
 
 from herdstudio.core.errors import ExportError, LinkError
 from herdstudio.core.export.bvh import (

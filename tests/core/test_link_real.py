@@ -10,9 +10,13 @@ the link must say rather than pick a shift silently.
 from __future__ import annotations
 
 import json
+import warnings
 
-import bvhio
 import pytest
+
+with warnings.catch_warnings():  # bvhio 1.5 imports PyGLM as "glm", which PyGLM deprecates
+    warnings.simplefilter("ignore", PendingDeprecationWarning)
+    import bvhio
 
 from herdstudio.core.cut.segmentation import grabcut
 from herdstudio.core.export.bvh import project_bvh
