@@ -35,8 +35,9 @@ def test_both_directions_are_drawn_and_the_chosen_shift_is_marked(qtbot):
     chosen = plot.bars.opts["brushes"][2].color()
     assert chosen == CHOSEN_COLOR and plot.bars.opts["brushes"][0].color() != CHOSEN_COLOR
     title = plot.plotItem.titleLabel.text
-    assert "shift 2 (backwards)" in title and "confidence 0.80" in title
-    assert plot.warning == "" and "Ambiguous" not in title
+    assert "shift 2 backwards" in title and "confidence 0.80" in title
+    assert plot.toolTip().startswith("side ↔ top: Click a bar")
+    assert plot.warning == "" and "mbiguous" not in title
 
 
 def test_an_ambiguous_link_is_flagged_and_an_old_link_still_plots(qtbot):
@@ -44,7 +45,8 @@ def test_an_ambiguous_link_is_flagged_and_an_old_link_still_plots(qtbot):
     qtbot.addWidget(plot)
     plot.show_link(_link(confidence=0.02, ambiguous=True, method="report"))
     assert plot.warning.startswith("Ambiguous")
-    assert "Ambiguous" in plot.plotItem.titleLabel.text and "Eq. 8" in plot.plotItem.titleLabel.text
+    assert "ambiguous" in plot.plotItem.titleLabel.text and "Eq. 8" in plot.plotItem.titleLabel.text
+    assert "Ambiguous: another shift" in plot.toolTip()
     old = _link(reversed=False, costs_forward=(), costs_reversed=(), confidence=None)
     plot.show_link(old)
     assert plot.other_bars is None and len(plot.bars.opts["height"]) == 4 and not plot.warning
@@ -87,7 +89,7 @@ def test_clicking_a_bar_picks_that_shift_and_direction_by_hand(qtbot):
     )
     assert by_hand.confidence is None and not by_hand.ambiguous
     plot.show_link(by_hand)
-    assert "picked by hand" in plot.plotItem.titleLabel.text
+    assert "by hand" in plot.plotItem.titleLabel.text
 
 
 def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot, tmp_path):
@@ -132,6 +134,6 @@ def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot,
     picked = session.project.link
     assert (picked.shift, picked.reversed) == (target, False) and picked.confidence is None
     assert picked.pairs[0] == (0, target)
-    assert "picked by hand" in page.link_plot.plotItem.titleLabel.text
+    assert "by hand" in page.link_plot.plotItem.titleLabel.text
     session.undo_stack.undo()
     assert session.project.link is computed

@@ -23,7 +23,7 @@ FORWARD_COLOR = QColor(90, 150, 230)
 REVERSED_COLOR = QColor(160, 110, 210)
 CHOSEN_COLOR = QColor(236, 152, 28)
 WARNING_COLOR = "#d04a2a"
-METHOD_TEXT = {"shared": "joint positions both views see", "report": "Eq. 8 on the quaternions"}
+METHOD_TEXT = {"shared": "what both views see", "report": "Eq. 8 (quaternions)"}
 
 
 class LinkPlot(pg.PlotWidget):
@@ -89,10 +89,11 @@ class LinkPlot(pg.PlotWidget):
         self.setXRange(-0.6, len(chosen) - 0.4, padding=0)
         self.setYRange(0, float(max(chosen.max(), other.max() if both else 0.0)) * 1.3)
         self.setTitle(self._title(link, chosen), size="9pt")
-        if self.warning:
-            self.setToolTip(f"{self.warning}: check the playback, or pick the frames by hand")
-        else:
-            self.setToolTip("")
+        hint = "Click a bar to use that shift and direction instead."
+        views = f"{link.views[0]} ↔ {link.views[1]}: "
+        self.setToolTip(views + (f"{self.warning}. " if self.warning else "") + hint)
+        step = max(1, len(chosen) // 12)
+        self.getAxis("bottom").setTicks([[(s, str(s)) for s in shifts[::step]]])
 
     def bar_at(self, x: float) -> tuple[int, bool] | None:
         """The (shift, reversed) of the bar at view x (forwards left, backwards right)."""
@@ -116,17 +117,15 @@ class LinkPlot(pg.PlotWidget):
             self.shift_picked.emit(*picked)
 
     def _title(self, link: Link, chosen: np.ndarray) -> str:
+        """Short lines (the plot sits in a narrow panel): the choice, its grounds, a warning."""
         direction = "backwards" if link.reversed else "forwards"
-        text = (
-            f"{link.views[0]} ↔ {link.views[1]}: shift {link.shift} ({direction}),"
-            f" cost {chosen[link.shift]:.3g}"
-        )
+        text = f"shift {link.shift} {direction}, cost {chosen[link.shift]:.3g}"
         method = METHOD_TEXT.get(link.method, link.method)
         if link.confidence is None:
-            details = f"{method}, picked by hand" if link.costs_forward else method
+            details = f"{method}, by hand" if link.costs_forward else method
         else:
-            details = f"{method}, confidence {link.confidence:.2f}; click a bar to pick another"
+            details = f"{method}, confidence {link.confidence:.2f}"
         if link.ambiguous:
             self.warning = "Ambiguous: another shift or direction fits almost as well"
-            details += f"<br><span style='color:{WARNING_COLOR}'>⚠ {self.warning}</span>"
+            details += f"<br><span style='color:{WARNING_COLOR}'>⚠ ambiguous link</span>"
         return f"{text}<br><small>{details}</small>"
