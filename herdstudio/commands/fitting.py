@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.core.errors import FitError, LinkError
-from herdstudio.core.project.model import NAMED_AXES, ViewAxis
+from herdstudio.core.pose.linking import METHODS
+from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -47,10 +48,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "link",
         help="link the motion cycles of a project's two views",
         description="Fit the skeletons the two views' cycles still lack (or whose inputs "
-        "changed; hand-corrected fits are kept), link the cycles (report Eq. 7-8) and "
-        "save the project.",
+        "changed; hand-corrected fits are kept), link the cycles and save the project. "
+        "The link compares the joint positions both views see (along the cross product of "
+        "the two view axes) over every shift in both directions; for (nearly) parallel "
+        "axes it falls back to the report's Eq. 7-8 on the fits' quaternions.",
     )
     link.add_argument("project", type=Path, metavar="PROJECT", help="the project folder")
+    link.add_argument(
+        "--method",
+        choices=METHODS,
+        default="auto",
+        help="auto (default: shared, or report for parallel axes), shared (joint positions "
+        "both views see) or report (Eq. 8 on the quaternions)",
+    )
     link.add_argument("--json", action="store_true", help="print JSON instead of a summary")
     link.set_defaults(func=run_link)
 
@@ -150,6 +160,7 @@ def run_link(args: argparse.Namespace) -> int:
         raise LinkError("linking needs exactly two views with a motion cycle")
     report = ensure(project, ("fit", "link"), views=views, save=True)
     fitted = [r.key for r in report.records if r.step == "fit" and r.action == "computed"]
+    _relink_by_method(project, views, args.method)
     link = project.link
     summary = {
         "views": list(link.views),
@@ -157,6 +168,11 @@ def run_link(args: argparse.Namespace) -> int:
         "reversed": link.reversed,
         "cost": link.costs[link.shift],
         "length": len(link.pairs),
+        "direction": "reversed" if link.reversed else "forward",
+        "confidence": link.confidence,
+        "ambiguous": link.ambiguous,
+        "method": link.method,
+        "costs": {"forward": list(link.costs_forward), "reversed": list(link.costs_reversed)},
         "fitted": fitted,
         "iou": {
             sid: round(project.fits[sid].iou, 4) for v in views for sid in project.cycles[v].order
@@ -168,7 +184,32 @@ def run_link(args: argparse.Namespace) -> int:
         direction = "reversed" if link.reversed else "same direction"
         print(
             f"{args.project}: linked {link.views[0]} and {link.views[1]} over {len(link.pairs)} "
-            f"frames: shift {link.shift}, {direction}, cost {summary['cost']:.3f}"
+            f"frames: shift {link.shift}, {direction}, cost {summary['cost']:.3f} "
+            f"({link.method}, confidence {link.confidence or 0.0:.2f})"
             + (f"; fitted {len(fitted)} snapshot(s)" if fitted else "")
         )
+        if link.ambiguous:
+            print(
+                "warning: the link is ambiguous (another shift or direction fits almost as "
+                "well); check it in the GUI's link plot or pick the frames by hand"
+            )
     return 0
+
+
+def _relink_by_method(project: Project, views: list[str], method: str) -> None:
+    """Link again (and save) when the stored link used another method than ``method``.
+
+    ``ensure`` keeps the link fresh; this only honours the method asked for on the command
+    line (``auto`` resolves to ``shared`` unless the two views' axes are nearly parallel).
+    """
+    from herdstudio.core.pose import posing
+    from herdstudio.core.pose.linking import shared_direction
+    from herdstudio.core.project.io import save_project
+
+    wanted = method
+    if method == "auto":
+        axes = [project.views[v].axis for v in views]
+        wanted = "report" if shared_direction(axes[0], axes[1]) is None else "shared"
+    if project.link is not None and project.link.method != wanted:
+        project.link = posing.compute_link(project, method=method)
+        save_project(project)

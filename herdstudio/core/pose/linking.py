@@ -1,29 +1,67 @@
 """Linking the motion cycles of two views so that they play in sync (report §4.1).
 
-Each cycle is a sequence of fitted poses, (N, J, 4) quaternion arrays over the joints
-both views share. A half cycle is first made full by mirroring it in time
-(a -> ... -> b -> ... -> a, the ends not repeated); the two full cycles are resampled to
-a common length L (slerp between neighbouring poses; the report assumed equal lengths);
-then every cyclic shift s, in both directions, is scored by Eq. 7,
+A half cycle is first made full by mirroring it in time (a -> ... -> b -> ... -> a, the
+ends not repeated); the two full cycles are resampled to a common length L; every
+cyclic shift s, in both directions, is scored, and the cheapest wins. The forward
+direction pairs frame i of the first cycle with frame (i + s) mod L of the second, the
+reversed one with (s - i) mod L. Two scores (``method``):
 
-    C(s) = sum_i sum_joints d(A_i, B_(i+s) mod L),   d(q, q') = 1 - <q, q'>^2  (Eq. 8),
+``"shared"`` (the default where it applies): two orthographic views with axes a1 and a2
+both see positions along ``d = a1 x a2`` (side and top: the forward axis x; side and
+front: the vertical y). With the silhouettes (``ViewCycle.masks``, as the project has
+them), each drawn bone's observable is the mean position along d of the silhouette
+pixels nearest to it (``bone_observables``): what the photo shows of that limb, so a
+bone the in-plane fit turned the wrong way to stand in for foreshortening still reports
+where its limb is. Without silhouettes it is each joint's fitted position
+(``observables``). Both are relative to the root and in body lengths (the largest extent
+of the rest skeleton); each is resampled linearly, its mean over the cycle taken out,
+and the cost of a shift is the root mean square of the differences over frames and
+bones. It sees which way a joint bends, not only how far.
 
-(the reversed direction pairs A_i with B_(s-i) mod L) in O(L^2), and the cheapest wins.
+``"report"``: Eq. 7 over the fits' quaternions,
+``C(s) = sum_i sum_joints d(A_i, B_(i+s) mod L)``, ``d(q, q') = 1 - <q, q'>^2`` (Eq. 8),
+resampled by slerp. Two in-plane rotations about different axes give
+``<R_z(t), R_y(p)> = cos(t/2) cos(p/2)``: Eq. 8 sees how far a joint bends, never which
+way, so it is only sound for two views along (nearly) the same axis; ``"auto"`` uses it
+there (axes within ``PARALLEL_DEGREES``) and ``"shared"`` everywhere else.
+
+Confidence: ``1 - best / rival``, how much the best shift beats its rival: the cheaper of
+the best shift of the same direction outside the chosen shift's neighbours (+-1 frame,
+for cycles of at least ``NEIGHBOURS_FROM`` frames) and the best shift of the other
+direction (left out when a cycle is a mirrored half cycle, which plays the same both
+ways). A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``: two clearly
+different alignments explain the views about equally well (within 10%).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TypeVar
 
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.kinematics import slerp
-from herdstudio.core.project.model import CycleKind
+from herdstudio.core.pose.kinematics import (
+    Placement,
+    Pose,
+    forward_kinematics,
+    pose_array,
+    skeleton_2d,
+    slerp,
+    view_axis_vector,
+    view_basis,
+)
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.project.model import CycleKind, Link, ViewAxis
 
 T = TypeVar("T")
+METHODS = ("auto", "shared", "report")
+PARALLEL_DEGREES = 20.0
+AMBIGUOUS_BELOW = 0.1
+NEIGHBOURS_FROM = 6
+MAX_PIXELS = 20000  # silhouette pixels read per frame (evenly subsampled beyond)
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,7 +70,8 @@ class LinkResult:
 
     ``costs`` are those of the chosen direction (``costs_forward``/``costs_reversed``
     both are kept for plotting); ``pairs[i] = (i, k)`` pairs frame i of the first
-    resampled full cycle with frame k of the second; ``length`` is L.
+    resampled full cycle with frame k of the second; ``length`` is L; ``method`` is
+    ``"shared"`` or ``"report"``; ``direction`` the shared direction d (None for Eq. 8).
     """
 
     shift: int
@@ -42,6 +81,27 @@ class LinkResult:
     costs_reversed: np.ndarray
     pairs: tuple[tuple[int, int], ...]
     length: int
+    method: str = "report"
+    confidence: float = 0.0
+    ambiguous: bool = True
+    direction: tuple[float, float, float] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class ViewCycle:
+    """One view's cycle for linking: its template, view axis, fitted poses in order, kind.
+
+    With ``masks`` (bool silhouettes, one per pose) and ``placements`` (each fit's
+    placement on its mask) the shared link reads the silhouettes (``bone_observables``);
+    without, the fitted joints (``observables``).
+    """
+
+    template: Template
+    axis: ViewAxis
+    poses: Sequence[Pose]
+    kind: CycleKind = "full"
+    masks: Sequence[np.ndarray] | None = None
+    placements: Sequence[Placement] | None = None
 
 
 def mirror_half(frames: Sequence[T]) -> list[T]:
@@ -79,10 +139,28 @@ def resample_cycle(poses: np.ndarray, length: int) -> np.ndarray:
     return out
 
 
+def resample_values(values: np.ndarray, length: int) -> np.ndarray:
+    """A closed cycle of values (N, ...) resampled to (length, ...) by linear interpolation."""
+    values = np.asarray(values, float)
+    count = len(values)
+    if count == 0 or length < 1:
+        raise LinkError("cannot resample an empty cycle")
+    position = resample_positions(count, length)
+    i = np.floor(position).astype(int)
+    t = (position - i).reshape(-1, *([1] * (values.ndim - 1)))
+    return (1 - t) * values[i % count] + t * values[(i + 1) % count]
+
+
 def pose_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(La, Lb) matrix of Eq. 8 summed over joints between every pose of a and of b."""
     dots = np.einsum("ijc,kjc->ikj", np.asarray(a, float), np.asarray(b, float))
     return (1.0 - dots**2).sum(axis=2)
+
+
+def position_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(La, Lb) matrix of mean squared differences of observables (L, J) over joints."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return ((a[:, None, :] - b[None, :, :]) ** 2).mean(axis=2)
 
 
 def shift_costs(distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -95,6 +173,140 @@ def shift_costs(distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return forward, backward
 
 
+def link_confidence(
+    forward: np.ndarray,
+    backward: np.ndarray,
+    shift: int,
+    is_reversed: bool,
+    *,
+    direction_matters: bool = True,
+) -> float:
+    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart."""
+    chosen, other = (backward, forward) if is_reversed else (forward, backward)
+    length = len(chosen)
+    best = float(chosen[shift])
+    reach = 1 if length >= NEIGHBOURS_FROM else 0
+    near = {(shift + k) % length for k in range(-reach, reach + 1)}
+    rivals = [float(c) for s, c in enumerate(chosen) if s not in near]
+    if direction_matters:
+        rivals.append(float(np.min(other)))
+    if not rivals:
+        return 0.0
+    rival = min(rivals)
+    if rival <= 1e-15:
+        return 0.0
+    return float(min(1.0, max(0.0, 1.0 - best / rival)))
+
+
+def shift_pairs(length: int, shift: int, is_reversed: bool) -> tuple[tuple[int, int], ...]:
+    """Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod L reversed."""
+    i = np.arange(length)
+    partner = (shift - i) % length if is_reversed else (i + shift) % length
+    return tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True))
+
+
+def pick_shift(link: Link, shift: int, is_reversed: bool) -> Link:
+    """``link`` set by hand to ``shift`` in a direction: pairs and costs follow, confidence None.
+
+    For a link the user overrides where the cost curve is ambiguous; it keeps its inputs,
+    so it stays valid until the fits or cycles change.
+    """
+    length = len(link.pairs)
+    if not 0 <= shift < length:
+        raise LinkError(f"shift {shift} is outside the cycle of {length} frames")
+    costs = link.costs_reversed if is_reversed else link.costs_forward
+    if len(costs) != length:
+        if is_reversed != link.reversed:
+            raise LinkError("this link has no costs of the other direction: link the views again")
+        costs = link.costs
+    return replace(
+        link,
+        shift=shift,
+        reversed=is_reversed,
+        costs=tuple(costs),
+        pairs=shift_pairs(length, shift, is_reversed),
+        confidence=None,
+        ambiguous=False,
+    )
+
+
+def shared_direction(
+    axis_a: ViewAxis, axis_b: ViewAxis, *, parallel_degrees: float = PARALLEL_DEGREES
+) -> np.ndarray | None:
+    """The unit direction ``a1 x a2`` both views see, or None for (nearly) parallel axes."""
+    cross = np.cross(view_axis_vector(axis_a), view_axis_vector(axis_b))
+    norm = float(np.linalg.norm(cross))
+    if norm < math.sin(math.radians(parallel_degrees)):
+        return None
+    return cross / norm
+
+
+def body_length(template: Template) -> float:
+    """The largest extent of the rest skeleton along x, y or z (the unit of observables)."""
+    rest = forward_kinematics(template)
+    extent = float(np.max(rest.max(axis=0) - rest.min(axis=0)))
+    return extent if extent > 1e-9 else 1.0
+
+
+def observables(
+    template: Template, poses: Sequence[Pose], direction: np.ndarray, joints: Sequence[str]
+) -> np.ndarray:
+    """(N, J) positions of ``joints`` along ``direction``, relative to the root, in body lengths."""
+    index = [template.index(name) for name in joints]
+    d = np.asarray(direction, float)
+    scale = body_length(template)
+    rows = []
+    for pose in poses:
+        positions = forward_kinematics(template, pose)
+        rows.append((positions[index] - positions[0]) @ d / scale)
+    return np.array(rows, float).reshape(len(rows), len(index))
+
+
+def bone_observables(
+    template: Template,
+    pose: Pose,
+    placement: Placement,
+    mask: np.ndarray,
+    axis: ViewAxis,
+    direction: np.ndarray,
+    bones: Sequence[int],
+) -> np.ndarray:
+    """Per bone: the mean position along ``direction`` of the silhouette pixels it covers.
+
+    Each pixel of ``mask`` goes to the nearest fitted bone ``bones[k]`` (joint indices;
+    distance to the bone's segment less half its width), relative to the root, in body
+    lengths. A bone the fit turned the wrong way (to stand in for foreshortening) still
+    gets the pixels of the limb it explains, and their position is what both views see.
+    A bone with no pixel gets its fitted midpoint.
+    """
+    basis = view_basis(axis)
+    d = np.array([float(np.dot(direction, basis.right)), float(np.dot(direction, basis.up))])
+    rows, cols = np.nonzero(mask)
+    step = max(1, len(rows) // MAX_PIXELS)
+    rows, cols = rows[::step], cols[::step]
+    facing = -1.0 if placement.flip else 1.0
+    pixels = np.stack(
+        [facing * (cols - placement.tx) / placement.scale, (placement.ty - rows) / placement.scale],
+        axis=1,
+    )
+    uv = skeleton_2d(template, pose, axis)
+    bones = np.asarray(bones, int)
+    start, end = uv[template.parents[bones]], uv[bones]
+    along = end - start
+    share = ((pixels[:, None] - start[None]) * along[None]).sum(axis=2)
+    share = np.clip(share / np.maximum((along**2).sum(axis=1), 1e-12)[None], 0.0, 1.0)
+    nearest = start[None] + share[..., None] * along[None]
+    gap = np.linalg.norm(pixels[:, None] - nearest, axis=2) - 0.5 * template.widths[bones][None]
+    owner = np.argmin(gap, axis=1) if len(pixels) else np.zeros(0, int)
+    coordinate = pixels @ d
+    out = 0.5 * (start + end) @ d
+    counts = np.bincount(owner, minlength=len(bones))
+    sums = np.bincount(owner, weights=coordinate, minlength=len(bones))
+    covered = counts >= 3
+    out[covered] = sums[covered] / counts[covered]
+    return out / body_length(template)
+
+
 def link_cycles(
     poses_a: np.ndarray,
     poses_b: np.ndarray,
@@ -103,7 +315,7 @@ def link_cycles(
     kind_b: CycleKind = "full",
     length: int | None = None,
 ) -> LinkResult:
-    """Align two cycles of poses (N, J, 4) over the same J joints (see the module doc).
+    """Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the same J joints.
 
     ``length`` is the common length (default: the longer full cycle's).
 
@@ -132,24 +344,128 @@ def link_cycles(
             f"the two cycles must hold poses of the same joints, not shapes "
             f"{poses_a.shape} and {poses_b.shape}"
         )
-    if len(poses_a) == 0 or len(poses_b) == 0:
-        raise LinkError("a cycle to link is empty")
-    full_a = np.asarray(full_cycle(list(poses_a), kind_a))
-    full_b = np.asarray(full_cycle(list(poses_b), kind_b))
-    length = length or max(len(full_a), len(full_b))
+    full_a, full_b, length = _full_pair(poses_a, poses_b, kind_a, kind_b, length)
     a, b = resample_cycle(full_a, length), resample_cycle(full_b, length)
     forward, backward = shift_costs(pose_distances(a, b))
+    return _result(forward, backward, "report", "half" in (kind_a, kind_b), None)
+
+
+def link_observables(
+    values_a: np.ndarray,
+    values_b: np.ndarray,
+    *,
+    kind_a: CycleKind = "full",
+    kind_b: CycleKind = "full",
+    length: int | None = None,
+    direction: np.ndarray | None = None,
+) -> LinkResult:
+    """The shared-observable link (``method="shared"``) of two cycles of (N, J) observables.
+
+    Each joint's mean over the cycle is taken out first (a different body tilt or limb
+    held differently in the two fits is posture, not timing); costs are the RMS
+    difference (body lengths) over the L frames and J joints.
+    """
+    values_a, values_b = np.asarray(values_a, float), np.asarray(values_b, float)
+    if values_a.ndim != 2 or values_b.ndim != 2 or values_a.shape[1] != values_b.shape[1]:
+        raise LinkError(
+            f"the two cycles must hold the same joints, not shapes "
+            f"{values_a.shape} and {values_b.shape}"
+        )
+    full_a, full_b, length = _full_pair(values_a, values_b, kind_a, kind_b, length)
+    a, b = resample_values(full_a, length), resample_values(full_b, length)
+    a, b = a - a.mean(axis=0), b - b.mean(axis=0)  # compare the motion, not the posture
+    forward, backward = shift_costs(position_distances(a, b))
+    forward, backward = np.sqrt(forward / length), np.sqrt(backward / length)
+    d = None if direction is None else tuple(float(c) for c in direction)
+    return _result(forward, backward, "shared", "half" in (kind_a, kind_b), d)
+
+
+def link_views(
+    a: ViewCycle,
+    b: ViewCycle,
+    *,
+    method: str = "auto",
+    joints: Sequence[str] | None = None,
+    length: int | None = None,
+    parallel_degrees: float = PARALLEL_DEGREES,
+) -> LinkResult:
+    """Link two views' fitted cycles by ``method`` (see the module doc) over shared joints."""
+    if method not in METHODS:
+        raise LinkError(f"unknown link method {method!r}: use one of {', '.join(METHODS)}")
+    if joints is None:
+        names_b = set(b.template.names)
+        joints = [n for n in a.template.names if n in names_b]
+    if not joints:
+        raise LinkError("the two views' templates have no joint in common")
+    direction = shared_direction(a.axis, b.axis, parallel_degrees=parallel_degrees)
+    kinds = {"kind_a": a.kind, "kind_b": b.kind, "length": length}
+    if method == "shared" and direction is None:
+        raise LinkError(
+            "the two view axes are (nearly) parallel, so they share no direction to compare "
+            "along: use the report's method"
+        )
+    if method == "report" or direction is None:
+        return link_cycles(_quaternions(a, joints), _quaternions(b, joints), **kinds)
+    bones = [n for n in joints if _drawn(a.template, n) and _drawn(b.template, n)]
+    if bones and all(v.masks is not None and v.placements is not None for v in (a, b)):
+        values = [_silhouette_values(v, direction, bones) for v in (a, b)]
+    else:
+        values = [observables(v.template, v.poses, direction, joints) for v in (a, b)]
+    return link_observables(values[0], values[1], direction=direction, **kinds)
+
+
+def _silhouette_values(view: ViewCycle, direction: np.ndarray, bones: Sequence[str]):
+    """(N, B) ``bone_observables`` of every frame over the bones ending at ``bones``."""
+    if len(view.masks) != len(view.poses) or len(view.placements) != len(view.poses):
+        raise LinkError("a view to link needs one mask and one placement per fitted pose")
+    index = [view.template.index(name) for name in bones]
+    rows = [
+        bone_observables(view.template, pose, placement, mask, view.axis, direction, index)
+        for pose, placement, mask in zip(view.poses, view.placements, view.masks, strict=True)
+    ]
+    return np.array(rows, float).reshape(len(rows), len(index))
+
+
+def _drawn(template: Template, name: str) -> bool:
+    """Whether the bone ending at joint ``name`` is drawn (not the root, not a helper)."""
+    index = template.index(name)
+    return index > 0 and template.widths[index] > 0
+
+
+def _quaternions(view: ViewCycle, joints: Sequence[str]) -> np.ndarray:
+    """(N, J, 4) quaternions of ``joints`` in every pose of ``view``."""
+    index = [view.template.index(name) for name in joints]
+    rows = [pose_array(view.template, pose)[index] for pose in view.poses]
+    return np.array(rows, float).reshape(len(rows), len(index), 4)
+
+
+def _full_pair(a, b, kind_a, kind_b, length):
+    """Both cycles made full, and the common length (default: the longer one's)."""
+    if len(a) == 0 or len(b) == 0:
+        raise LinkError("a cycle to link is empty")
+    full_a = np.asarray(full_cycle(list(a), kind_a))
+    full_b = np.asarray(full_cycle(list(b), kind_b))
+    return full_a, full_b, length or max(len(full_a), len(full_b))
+
+
+def _result(forward, backward, method, half, direction) -> LinkResult:
+    """The cheapest shift and direction, its confidence and frame pairs."""
+    length = len(forward)
     best_f, best_b = int(np.argmin(forward)), int(np.argmin(backward))
-    is_reversed = bool(backward[best_b] < forward[best_f] - 1e-12)
+    tolerance = 1e-9 * max(1.0, float(np.max(forward)))
+    is_reversed = bool(backward[best_b] < forward[best_f] - tolerance)
     shift = best_b if is_reversed else best_f
-    i = np.arange(length)
-    partner = (shift - i) % length if is_reversed else (i + shift) % length
+    confidence = link_confidence(forward, backward, shift, is_reversed, direction_matters=not half)
     return LinkResult(
         shift=shift,
         reversed=is_reversed,
         costs=backward if is_reversed else forward,
         costs_forward=forward,
         costs_reversed=backward,
-        pairs=tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True)),
+        pairs=shift_pairs(length, shift, is_reversed),
         length=length,
+        method=method,
+        confidence=confidence,
+        ambiguous=confidence < AMBIGUOUS_BELOW,
+        direction=direction,
     )

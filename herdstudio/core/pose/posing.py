@@ -26,7 +26,7 @@ from herdstudio.core.pose.kinematics import (
     skeleton_2d,
     view_basis,
 )
-from herdstudio.core.pose.linking import link_cycles
+from herdstudio.core.pose.linking import ViewCycle, link_views
 from herdstudio.core.pose.render import skeleton_polygons
 from herdstudio.core.pose.skeleton import (
     Template,
@@ -270,33 +270,47 @@ def _fit_iou(project, snapshot, template, pose, placement) -> float:
 # --- linking ----------------------------------------------------------------------------------
 
 
+LINK_VERSION = "link-2"
+"""Bumped when the linking method changes, so links made by an older method are stale."""
+
+
 def link_inputs(project: Project) -> str:
-    """Fingerprint of the two linked views' cycles and of the poses of their fits."""
+    """Fingerprint of what the link reads: both cycles, their fits' poses and placements,
+    the silhouettes (the shared link measures them) and the views' axes."""
     views = _linked_views(project, strict=False)
     parts = []
     for view_id in views:
         cycle = project.cycles[view_id]
-        poses = {
-            sid: None if sid not in project.fits else _rounded_pose(project.fits[sid].pose)
-            for sid in cycle.order
-        }
-        parts.append([view_id, cycle.kind, list(cycle.order), poses])
-    return fingerprint("link", parts)
+        fits = {}
+        for sid in cycle.order:
+            fit = project.fits.get(sid)
+            snapshot = project.snapshots.get(sid)
+            fits[sid] = (
+                None
+                if fit is None or snapshot is None
+                else [_rounded_pose(fit.pose), fit.placement, mask_digest(snapshot.mask)]
+            )
+        axis = project.views[view_id].axis
+        parts.append([view_id, str(axis), cycle.kind, list(cycle.order), fits])
+    return fingerprint(LINK_VERSION, parts)
 
 
-def compute_link(project: Project) -> Link:
-    """Link the cycles of the project's two views through their fitted poses (Eq. 7/8).
+def compute_link(project: Project, *, method: str = "auto") -> Link:
+    """Link the cycles of the project's two views through their fits (``linking.link_views``).
 
     Parameters
     ----------
     project : Project
         Read only: exactly two views with a cycle, every snapshot of both cycles fitted.
+    method : {"auto", "shared", "report"}
+        ``"auto"``: the joint positions both views see (Eq. 8 when the axes are nearly
+        parallel); ``"shared"``; or ``"report"`` (Eq. 7-8 on the quaternions).
 
     Returns
     -------
     Link
-        The shift and direction that best align the two cycles, Eq. 7's cost per shift
-        and the frame pairs.
+        The shift and direction that best align the two cycles, the cost of every shift in
+        both directions, the confidence and the frame pairs.
 
     Raises
     ------
@@ -306,13 +320,8 @@ def compute_link(project: Project) -> Link:
     """
     first, second = _linked_views(project, strict=True)
     joints = _shared_joints(project, first, second)
-    arrays = [_cycle_poses(project, view_id, joints) for view_id in (first, second)]
-    result = link_cycles(
-        arrays[0],
-        arrays[1],
-        kind_a=project.cycles[first].kind,
-        kind_b=project.cycles[second].kind,
-    )
+    cycles = [_view_cycle(project, view_id) for view_id in (first, second)]
+    result = link_views(cycles[0], cycles[1], method=method, joints=joints)
     return Link(
         views=(first, second),
         shift=result.shift,
@@ -320,6 +329,11 @@ def compute_link(project: Project) -> Link:
         costs=tuple(float(c) for c in result.costs),
         pairs=result.pairs,
         inputs=link_inputs(project),
+        method=result.method,
+        costs_forward=tuple(float(c) for c in result.costs_forward),
+        costs_reversed=tuple(float(c) for c in result.costs_reversed),
+        confidence=result.confidence,
+        ambiguous=result.ambiguous,
     )
 
 
@@ -351,7 +365,24 @@ def _shared_joints(project: Project, first: str, second: str) -> list[str]:
     return shared
 
 
-def _cycle_poses(project: Project, view_id: str, joints: Sequence[str]) -> np.ndarray:
+def _view_cycle(project: Project, view_id: str) -> ViewCycle:
+    """A view's cycle for linking: fitted poses, silhouettes and placements on them."""
+    order = _fitted_order(project, view_id)
+    snapshots = [project.snapshots[sid] for sid in order]
+    return ViewCycle(
+        view_template(project, view_id),
+        project.views[view_id].axis,
+        [project.fits[sid].pose for sid in order],
+        project.cycles[view_id].kind,
+        masks=[snapshot.oriented_mask() for snapshot in snapshots],
+        placements=[
+            mask_placement(snapshot, Placement.from_dict(project.fits[snapshot.id].placement))
+            for snapshot in snapshots
+        ],
+    )
+
+
+def _fitted_order(project: Project, view_id: str) -> tuple[str, ...]:
     order = project.cycles[view_id].order
     missing = [sid for sid in order if sid not in project.fits]
     if missing:
@@ -359,11 +390,7 @@ def _cycle_poses(project: Project, view_id: str, joints: Sequence[str]) -> np.nd
             f"view {view_id!r}: snapshot(s) {', '.join(missing)} have no fitted skeleton; "
             "fit them first"
         )
-    identity = (1.0, 0.0, 0.0, 0.0)
-    return np.array(
-        [[project.fits[sid].pose.get(name, identity) for name in joints] for sid in order],
-        float,
-    )
+    return tuple(order)
 
 
 def _rounded_pose(pose: Mapping[str, Sequence[float]]) -> dict[str, list[float]]:
