@@ -72,3 +72,11 @@ class ProjectReferenceError(ProjectError):
 
 class ProjectFileError(ProjectError):
     """A referenced file is missing, unreadable, or lies outside the project folder."""
+
+
+class ProjectLockedError(ProjectError):
+    """Another process is writing the project (or export) folder; it holds the lock."""
+
+
+class InputFileError(HerdstudioError):
+    """A file herdstudio refuses to read: not a regular file, too large, too deeply nested."""

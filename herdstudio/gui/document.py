@@ -24,6 +24,8 @@ from herdstudio.gui.settings import add_recent_project
 log = logging.getLogger(__name__)
 PHOTO_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".webp")
 MAX_VIEWS = 2
+SAVE_LOCK_WAIT = 2.0
+"""Seconds a GUI save waits for another saver of the folder (a `herdstudio run`, say)."""
 
 
 class Prompts(Protocol):
@@ -147,7 +149,7 @@ class Document(QObject):
     def _save_to(self, folder: Path) -> bool:
         old_key = self._recovery_key
         try:
-            project_io.save_project(self.session.project, folder)
+            project_io.save_project(self.session.project, folder, wait=SAVE_LOCK_WAIT)
         except (HerdstudioError, OSError) as error:
             self.prompts.show_error("Cannot save the project", str(error))
             return False

@@ -27,6 +27,8 @@ from herdstudio.core.project.model import Project, View
 log = logging.getLogger(__name__)
 META = "recovery.json"
 PROJECT_DIR = "project"
+AUTOSAVE_LOCK_WAIT = 0.5
+"""Autosave holds the recovery copy's lock like any saver; it does not wait long for it."""
 LIVE_OWNERS: set[str] = set()
 """Owners (one per open window) alive in this process."""
 
@@ -100,7 +102,7 @@ class RecoveryStore:
         )
         copy.views = {k: _absolute_view(copy, v) for k, v in copy.views.items()}
         copy.folder = None
-        project_io.save_project(copy, folder / PROJECT_DIR)
+        project_io.save_project(copy, folder / PROJECT_DIR, wait=AUTOSAVE_LOCK_WAIT)
         meta = {
             "original": str(Path(original).resolve()) if original else None,
             "saved_at": time.time(),

@@ -1,4 +1,5 @@
-"""The project on disk and in memory: model, schema, checks, migrations, atomic files, photos.
+"""The project on disk and in memory: model, schema, checks, migrations, atomic files, photos,
+locks and defensive file reads.
 
 Public functions, by module:
 
@@ -39,6 +40,9 @@ Public functions, by module:
   ``folder``.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
+- ``lock.lock_holder``: Who holds (or last held) the lock of ``folder``, as text for a message.
+- ``lock.folder_lock``: Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s
+  for it.
 - ``migrate.document_version``: The schema version of a parsed project.json; raises for a missing
   or bad one.
 - ``migrate.migrate``: Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is
@@ -46,6 +50,15 @@ Public functions, by module:
 - ``model.as_rng``: A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
 - ``model.mask_digest``: A short content hash of a mask, for result fingerprints.
 - ``model.fingerprint``: A stable hash of JSON-able parts (strings, numbers, lists, dicts).
+- ``safefile.check_regular_file``: The ``stat`` of ``path`` if it is a regular file no larger
+  than ``limit``.
+- ``safefile.read_limited``: The bytes of a regular file of at most ``limit`` bytes (checked
+  before reading).
+- ``safefile.json_depth``: The deepest nesting of arrays/objects in JSON bytes (strings skipped).
+- ``safefile.load_json_file``: Parse a JSON file with its size and nesting bounded.
+- ``safefile.parse_json_bytes``: Strict JSON (UTF-8, no NaN, nesting bounded) from bytes.
+- ``safefile.load_npy``: One numeric array from an ``.npy`` file (no pickle), its header checked
+  first.
 - ``schema.decode_project``: A ``Project`` from a version-2 document; raises a ``ProjectError`` on
   any problem.
 - ``schema.encode_project``: The version-2 document of a project; the callbacks name (and plan)

@@ -12,8 +12,10 @@ Layout::
 ``load_project`` validates everything and never writes. ``save_project`` writes new
 files under new (content-addressed) names first, ``project.json`` last with
 ``os.replace``, then removes what the new project.json no longer refers to; a crash at
-any moment leaves a folder that loads as the old or the new project. One process saves
-a project at a time.
+any moment leaves a folder that loads as the old or the new project. Every saver holds
+the folder's lock (``lock.folder_lock``) while it writes, so saves never interleave; a
+load that races a save (its project.json replaced, old masks removed, while it reads)
+notices that project.json changed and starts over, so it never sees a half state.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import numpy as np
 
 from herdstudio.core.errors import (
     HerdstudioError,
+    InputFileError,
     ProjectError,
     ProjectFileError,
     ProjectFormatError,
@@ -45,6 +48,7 @@ from herdstudio.core.project.atomic import (
 )
 from herdstudio.core.project.check import is_template_path, parse_axis
 from herdstudio.core.project.imageio import image_info, load_mask, save_mask
+from herdstudio.core.project.lock import DEFAULT_WAIT, folder_lock
 from herdstudio.core.project.migrate import migrate
 from herdstudio.core.project.model import (
     Distances,
@@ -54,10 +58,21 @@ from herdstudio.core.project.model import (
     ViewAxis,
     mask_digest,
 )
+from herdstudio.core.project.safefile import (
+    MAX_JSON_DEPTH,
+    MAX_NPY_BYTES,
+    json_depth,
+    load_npy,
+    read_limited,
+)
 from herdstudio.core.project.schema import decode_project, encode_project
 
 PROJECT_FILE = "project.json"
 IMAGES, MASKS, RESULTS, TEMPLATES = "images", "masks", "results", "templates"
+MAX_PROJECT_BYTES = 256 << 20
+"""Largest project.json read (256 MB: about a million snapshots)."""
+LOAD_ATTEMPTS = 5
+"""Loads restarted when a concurrent save replaced project.json mid-read."""
 STALE_TEMP_SECONDS = 3600
 """Temp files older than this are leftovers of a crashed save and are removed."""
 
@@ -69,21 +84,61 @@ DEFAULT_AXES = ("side", "top", "front")
 
 
 def load_project(folder: str | os.PathLike[str]) -> Project:
-    """Read and validate a project folder; raises a ``ProjectError`` naming file and field."""
+    """Read and validate a project folder; raises a ``ProjectError`` naming file and field.
+
+    A save racing the load (another process replaced project.json and removed files
+    the old one named) is detected and the load starts over on the new project.json.
+    """
     folder = Path(folder).absolute()
     file = folder / PROJECT_FILE
     if not folder.is_dir():
         raise ProjectFileError("no such project folder", file=str(folder))
-    if not file.is_file():
+    for attempt in range(LOAD_ATTEMPTS):
+        raw, stamp = _read_project_file(folder, file)
+        try:
+            document = migrate(parse_json(raw, str(file)), str(file))
+            project = decode_project(document, _FolderFiles(folder), str(file))
+        except ProjectFileError:
+            if attempt + 1 < LOAD_ATTEMPTS and _stamp(file) != stamp:
+                continue  # project.json was replaced while we read: read the new one
+            raise
+        project.folder = folder
+        return project
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _stamp(file: Path) -> tuple[int, int, int] | None:
+    """What changes when project.json is replaced (inode, size, mtime)."""
+    try:
+        info = file.stat()
+    except OSError:
+        return None
+    return info.st_ino, info.st_size, info.st_mtime_ns
+
+
+def _read_project_file(folder: Path, file: Path) -> tuple[bytes, tuple[int, int, int] | None]:
+    """project.json's bytes (a regular file inside the folder, size bounded) and its stamp."""
+    if not file.exists() and not file.is_symlink():
         raise ProjectFileError("not a herdstudio project (project.json is missing)", file=str(file))
     try:
-        raw = file.read_bytes()
-    except OSError as error:
-        raise ProjectFileError(f"cannot read: {error.strerror}", file=str(file)) from None
-    document = migrate(parse_json(raw, str(file)), str(file))
-    project = decode_project(document, _FolderFiles(folder), str(file))
-    project.folder = folder
-    return project
+        inside = file.resolve().parent == folder.resolve()
+    except (OSError, RuntimeError):
+        inside = False
+    if not inside:
+        message = "is a link to a file outside the project folder; herdstudio refuses it"
+        raise ProjectFileError(message, file=str(file))
+    stamp = _stamp(file)
+    try:
+        raw = read_limited(file, limit=MAX_PROJECT_BYTES, what="project file")
+    except InputFileError as error:
+        raise ProjectFileError(_reason(error, file), file=str(file)) from None
+    return raw, stamp
+
+
+def _reason(error: Exception, path: Path | str) -> str:
+    """An error's message without the leading ``PATH: `` (the caller names the file)."""
+    text, prefix = str(error), f"{path}: "
+    return text[len(prefix) :] if text.startswith(prefix) else text
 
 
 def parse_json(raw: bytes, file: str) -> dict[str, Any]:
@@ -92,6 +147,10 @@ def parse_json(raw: bytes, file: str) -> dict[str, Any]:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
         raise ProjectFormatError(f"not UTF-8 text (byte {error.start})", file=file) from None
+    depth = json_depth(raw)
+    if depth > MAX_JSON_DEPTH:
+        message = f"nested {depth} deep; herdstudio reads JSON nested at most {MAX_JSON_DEPTH} deep"
+        raise ProjectFormatError(message, file=file)
     try:
         document = json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_no_constant)
     except json.JSONDecodeError as error:
@@ -142,7 +201,8 @@ def resolve_inside(folder: Path, relative: str, *, file: str, field: str) -> Pat
         message = f"{relative!r} is a link to a file outside the project folder"
         raise ProjectFileError(message, file=file, field=field)
     if not path.is_file():
-        raise ProjectFileError(f"{relative!r} does not exist", file=file, field=field)
+        problem = "is not a regular file" if path.exists() else "does not exist"
+        raise ProjectFileError(f"{relative!r} {problem}", file=file, field=field)
     return path
 
 
@@ -181,9 +241,9 @@ class _FolderFiles:
     def matrix(self, path: str, field: str, size: int) -> np.ndarray:
         full = self._path(path, field)
         try:
-            matrix = np.load(full, allow_pickle=False)
-        except (OSError, ValueError, EOFError) as error:
-            message = f"{path} is not a readable .npy array ({error})"
+            matrix = load_npy(full, limit=min(MAX_NPY_BYTES, 8 * size * size + 4096))
+        except InputFileError as error:
+            message = f"{path} is not a readable .npy array ({_reason(error, full)})"
             raise ProjectFileError(message, file=self.file, field=field) from None
         return _check_matrix(matrix, path, size, file=self.file, field=field)
 
@@ -207,12 +267,16 @@ def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -
 # ---------------------------------------------------------------------------- saving
 
 
-def save_project(project: Project, folder: str | os.PathLike[str] | None = None) -> Path:
+def save_project(
+    project: Project, folder: str | os.PathLike[str] | None = None, *, wait: float = DEFAULT_WAIT
+) -> Path:
     """Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 
     Photos and templates given by absolute path are copied in and the views point at
     the copies; ``project.folder`` is set to the folder. Nothing is written when the
-    project would not load back (the ``ProjectError`` says why).
+    project would not load back (the ``ProjectError`` says why). The folder's lock is
+    held while writing; another saver holding it for over ``wait`` seconds gives a
+    ``ProjectLockedError`` naming it.
     """
     if folder is None and project.folder is None:
         raise ProjectFileError("the project was never saved: choose a folder to save it in")
@@ -232,11 +296,13 @@ def save_project(project: Project, folder: str | os.PathLike[str] | None = None)
     except ProjectError as error:
         raise type(error)(f"nothing was saved: {error}") from None
     try:
-        plan.write_files()
-        atomic_write_json(target / PROJECT_FILE, document)
+        target.mkdir(parents=True, exist_ok=True)
+        with folder_lock(target, wait=wait):
+            plan.write_files()
+            atomic_write_json(target / PROJECT_FILE, document)
+            _remove_unreferenced(target, plan.referenced)
     except OSError as error:
-        raise ProjectFileError(f"cannot save: {error}", file=str(target)) from None
-    _remove_unreferenced(target, plan.referenced)
+        raise ProjectFileError(f"cannot save: {_os_reason(error)}", file=str(target)) from None
     project.views.update(plan.moved_views)
     project.folder = target
     return target
@@ -356,6 +422,12 @@ class _SavePlan:
                 atomic_save_npy(self.target / relative, matrix, sync_folder=False)
         for sub in {Path(r).parent for r in self.referenced}:
             fsync_folder(self.target / sub)  # the new names are durable before project.json
+
+
+def _os_reason(error: OSError) -> str:
+    """``strerror: path`` of an OSError, without Python's ``[Errno N]`` decoration."""
+    name = error.filename if error.filename is not None else ""
+    return f"{error.strerror or error}" + (f" ({name})" if name else "")
 
 
 def _file_digest(path: Path) -> str:
