@@ -62,6 +62,11 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
         metavar="N",
         help="in-betweens per step with --inbetween (default 1)",
     )
+    parser.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace files in OUT that herdstudio did not write (default: refuse, naming them)",
+    )
 
 
 class StderrProgress:
@@ -131,6 +136,7 @@ def _timing(args: argparse.Namespace) -> dict:
         "mode": args.mode,
         "inbetween": args.inbetween,
         "inbetweens": args.inbetweens,
+        "overwrite": args.overwrite,
     }
 
 
