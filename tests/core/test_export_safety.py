@@ -29,6 +29,12 @@ def project(tmp_path):
     return synthetic_project(tmp_path / "photos", views=VIEWS)
 
 
+def shorten(project) -> None:
+    """The side cycle loses its last two frames (their files become stale)."""
+    cycle = project.cycles["side"]
+    project.cycles["side"] = dataclasses.replace(cycle, order=cycle.order[:3])
+
+
 def tree(folder: Path) -> dict[str, bytes | str]:
     """Every file (bytes) and link (its target) under ``folder``."""
     found: dict[str, bytes | str] = {}
@@ -46,7 +52,8 @@ def test_a_users_own_file_is_not_overwritten(project, tmp_path, mine):
     out = tmp_path / "out"
     (out / mine).parent.mkdir(parents=True, exist_ok=True)
     (out / mine).write_bytes(b"my own work")
-    with pytest.raises(ExportError, match=rf"{out / mine} .*not written by herdstudio.*--overwrite"):
+    refusal = rf"{out / mine} .*not written by herdstudio.*--overwrite"
+    with pytest.raises(ExportError, match=refusal):
         export_project(project, out)
     assert tree(out) == {mine: b"my own work"}  # nothing else written either
     export_project(project, out, overwrite=True)
@@ -62,7 +69,7 @@ def test_a_file_changed_since_the_export_counts_as_the_users(project, tmp_path):
         export_project(project, out)
     assert tree(out) == before
     # and a stale one that was edited is not removed either
-    project.cycles["side"] = dataclasses.replace(project.cycles["side"], order=project.cycles["side"].order[:3])
+    shorten(project)
     (out / "frames" / "side_04.png").write_bytes(b"retouched")
     result = export_project(project, out, overwrite=True)
     assert "frames/side_04.png" not in result.removed
@@ -78,7 +85,7 @@ def test_a_linked_frames_folder_is_not_followed(project, tmp_path):
     with pytest.raises(ExportError, match=r"frames is a link.*never writes through links"):
         export_project(project, out)
     assert not any(elsewhere.iterdir())
-    assert [p.name for p in out.iterdir() if p.name != ".herdstudio-export.lock"] == ["frames"]
+    assert [p.name for p in out.iterdir()] == ["frames"]
 
 
 def test_a_linked_manifest_entry_is_neither_followed_nor_its_target_deleted(project, tmp_path):
@@ -91,7 +98,7 @@ def test_a_linked_manifest_entry_is_neither_followed_nor_its_target_deleted(proj
     (out / "player.html").symlink_to(precious)
     with pytest.raises(ExportError, match="player.html"):  # a link in the way: refused
         export_project(project, out)
-    project.cycles["side"] = dataclasses.replace(project.cycles["side"], order=project.cycles["side"].order[:3])
+    shorten(project)
     result = export_project(project, out, overwrite=True)  # replaces the link itself
     assert precious.read_bytes() == b"keep me"
     assert not (out / "player.html").is_symlink() and (out / "player.html").stat().st_size > 100
@@ -183,7 +190,7 @@ def test_sigkilled_exports_leave_old_or_new_files_and_no_leftovers(tmp_path):
         export_project(p, ref)
         export_time = time.perf_counter() - started
         for rel, data in tree(ref).items():
-            if rel not in (MANIFEST, ".herdstudio-export.lock"):
+            if rel != MANIFEST:
                 versions.setdefault(rel, set()).add(data)
     export_project(projects[0], out)
     helper = subprocess.Popen(
@@ -212,7 +219,7 @@ def test_sigkilled_exports_leave_old_or_new_files_and_no_leftovers(tmp_path):
             left = [p.name for p in out.iterdir() if p.name.startswith(TEMP_PREFIX)]
             mid_export += bool(left)
             for rel, data in tree(out).items():
-                if rel.startswith(TEMP_PREFIX) or rel in (MANIFEST, ".herdstudio-export.lock"):
+                if rel.startswith(TEMP_PREFIX) or rel == MANIFEST:
                     continue
                 assert data in versions[rel], f"kill {kill}: {rel} is neither old nor new"
             export_project(projects[kill % 2], out)  # no --overwrite: all files are known

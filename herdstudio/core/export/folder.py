@@ -20,8 +20,8 @@ leaves files the next export knows as its own) and again after. The next export:
 - never writes or deletes through a link (a linked ``out/frames`` is refused);
 - removes only files listed there that it no longer produces (e.g. frames of a cycle
   that got shorter), and only if they still hold what it wrote;
-- removes temporary folders of exports killed earlier (it holds the folder's lock,
-  ``.herdstudio-export.lock``, so none can be in use).
+- removes temporary folders of exports killed earlier (it holds a lock on the folder,
+  so none can be in use).
 
 An ``out`` inside the project folder is refused. Nothing else in ``out`` is ever touched.
 """
@@ -63,7 +63,8 @@ from herdstudio.core.project.safefile import parse_json_bytes, read_limited
 
 FORMATS = ("sheet", "frames", "gif", "apng", "player", "poses", "godot")
 MANIFEST = ".herdstudio-export.json"
-EXPORT_LOCK = ".herdstudio-export.lock"
+EXPORT_LOCK = None
+"""Exports lock the export folder itself (no lock file is left in OUT)."""
 EXPORT_LOCK_WAIT = 5.0
 
 

@@ -69,35 +69,39 @@ def folder_lock(
     folder: str | os.PathLike[str],
     *,
     wait: float = DEFAULT_WAIT,
-    name: str = LOCK_FILE,
+    name: str | None = LOCK_FILE,
     what: str = "project",
 ) -> Iterator[Path]:
     """Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s for it.
 
-    Raises ``ProjectLockedError`` naming the holder when it stays taken, and
+    ``name=None`` locks the folder itself (POSIX), leaving no file in it but naming no
+    holder. Raises ``ProjectLockedError`` naming the holder when it stays taken, and
     ``OSError`` when the lock file cannot be opened (a read-only folder, say).
     """
     folder = Path(folder)
-    path = folder / name
-    flags = os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_CLOEXEC", 0)
-    fd = os.open(path, flags, 0o644)
+    path = folder / name if name is not None else folder
+    nofollow = getattr(os, "O_NOFOLLOW", 0) if name is not None else 0
+    flags = os.O_RDWR | os.O_CREAT if name is not None else os.O_RDONLY
+    fd = os.open(path, flags | nofollow | getattr(os, "O_CLOEXEC", 0), 0o644)
     try:
         deadline = time.monotonic() + max(0.0, wait)
         while not _try_lock(fd):
             if time.monotonic() >= deadline:
-                holder = lock_holder(folder, name)
+                holder = lock_holder(folder, name) if name else "another herdstudio process"
                 raise ProjectLockedError(
                     f"the {what} is being written by {holder}; "
                     f"waited {wait:g} s: try again when it is done",
                     file=str(folder),
                 )
             time.sleep(_POLL)
-        _write_holder(fd)
+        if name is not None:
+            _write_holder(fd)
         try:
             yield path
         finally:
-            with contextlib.suppress(OSError):
-                os.ftruncate(fd, 0)
+            if name is not None:
+                with contextlib.suppress(OSError):
+                    os.ftruncate(fd, 0)
             _unlock(fd)
     finally:
         os.close(fd)
