@@ -11,12 +11,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from herdstudio.commands.args import COORD_MAX, int_in
 from herdstudio.core.errors import ExportError, MaskError
 
 if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
     from herdstudio.core.cut.segmentation import CutResult
     from herdstudio.core.cut.strokes import Stroke
 
+MAX_ITERATIONS = 100
 STROKE_OPTIONS = (
     ("fg", "fg", "a sure-foreground disc (repeatable)"),
     ("bg", "bg", "a sure-background disc (repeatable)"),
@@ -82,7 +84,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cut.add_argument("--iterations", type=int, default=5, help="GrabCut iterations (default 5)")
     cut.add_argument(
         "--max-side",
-        type=int,
+        type=int_in(16, 10_000),
         default=None,
         help="longest side of GrabCut's working image (default 300: under 0.5 s on any "
         "photo; larger is slower and rarely better)",
@@ -100,6 +102,8 @@ def _numbers(text: str, count: int, option: str, form: str) -> tuple[float, ...]
         values = ()
     if len(values) != count or not all(math.isfinite(v) for v in values):
         raise MaskError(f"{option} {text!r}: use {form} (numbers separated by commas)")
+    if any(abs(v) > COORD_MAX for v in values):
+        raise MaskError(f"{option} {text!r}: pixel values must be within ±{COORD_MAX:.0f}")
     return values
 
 
@@ -128,8 +132,8 @@ def run_cut(args: argparse.Namespace) -> int:
 
     rect = parse_rect(args.rect)
     strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]
-    if args.iterations < 1:
-        raise MaskError(f"--iterations {args.iterations}: use 1 or more")
+    if not 1 <= args.iterations <= MAX_ITERATIONS:
+        raise MaskError(f"--iterations {args.iterations}: use 1 or more, at most {MAX_ITERATIONS}")
     max_side = DEFAULT_MAX_SIDE if args.max_side is None else args.max_side
     if max_side < 16:
         raise MaskError(f"--max-side {max_side}: use 16 or more")

@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+from herdstudio.commands.args import FPS, SPEED, int_in
+from herdstudio.core.animate.inbetweens import MAX_INBETWEENS
 from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
 from herdstudio.core.project.io import load_project
@@ -46,8 +48,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _export_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--formats", nargs="+", metavar="FORMAT", help=FORMAT_HELP)
-    parser.add_argument("--fps", type=float, help="frames per second (default: the project's)")
-    parser.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    parser.add_argument("--fps", type=FPS, help="frames per second (default: the project's)")
+    parser.add_argument("--speed", type=SPEED, default=1.0, help="playback speed (default 1)")
     parser.add_argument("--mode", choices=PLAY_MODES, default="auto", help="play mode")
     parser.add_argument(
         "--inbetween",
@@ -57,7 +59,7 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--inbetweens",
-        type=int,
+        type=int_in(1, MAX_INBETWEENS),
         default=1,
         metavar="N",
         help="in-betweens per step with --inbetween (default 1)",
@@ -90,7 +92,7 @@ def run_run(args: argparse.Namespace) -> int:
     """``herdstudio run``: the pipeline with progress on stderr, a summary on stdout."""
     from herdstudio.core.pipeline import run_pipeline
 
-    formats = parse_formats(args.formats) if args.export else None
+    formats = _formats(args) if args.export else None
     project = load_project(args.project)
     progress = StderrProgress()
     report = run_pipeline(project, progress=progress, force=args.force, log=progress.line)
@@ -115,7 +117,7 @@ def run_export(args: argparse.Namespace) -> int:
     """``herdstudio export``: export the project as it is (stale results are named)."""
     from herdstudio.core.pipeline import stale_results
 
-    formats = parse_formats(args.formats)
+    formats = _formats(args)
     project = load_project(args.project)
     stale = stale_results(project)
     for line in stale:
@@ -127,6 +129,11 @@ def run_export(args: argparse.Namespace) -> int:
     )
     _print_export(result)
     return 0
+
+
+def _formats(args: argparse.Namespace) -> tuple[str, ...]:
+    """``--formats gif,sheet`` or ``--formats gif sheet`` (or both mixed) as format names."""
+    return parse_formats(" ".join(args.formats) if args.formats else None)
 
 
 def _timing(args: argparse.Namespace) -> dict:

@@ -9,7 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from herdstudio.core.errors import FitError, LinkError
+from herdstudio.commands.args import SEED, check_output_file, int_in
+from herdstudio.core.errors import FitError, LinkError, TemplateError
+from herdstudio.core.project.check import is_template_path
 from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
 
 
@@ -37,8 +39,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(default: side)",
     )
     fit.add_argument("--method", choices=("default", "random"), default="default")
-    fit.add_argument("--budget", type=int, default=None, help="IoU evaluations (default 4000)")
-    fit.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    fit.add_argument(
+        "--budget", type=int_in(10, 10_000_000), default=None, help="IoU evaluations (default 4000)"
+    )
+    fit.add_argument("--seed", type=SEED, default=0, help="random seed (default 0)")
     fit.add_argument("--overlay", type=Path, metavar="OUT.png", help="also save an overlay image")
     fit.add_argument("--json", action="store_true", help="print JSON instead of a summary")
     fit.set_defaults(func=run_fit)
@@ -75,9 +79,14 @@ def run_fit(args: argparse.Namespace) -> int:
     from herdstudio.core.pose.kinematics import view_axis_vector
     from herdstudio.core.pose.skeleton import load_template
     from herdstudio.core.project.imageio import load_mask
+    from herdstudio.core.project.safefile import load_json_file
 
     axis = parse_view(args.view)
     view_axis_vector(axis)  # a zero vector fails here, before any file is read
+    if args.overlay:
+        check_output_file(args.overlay, "--overlay")
+    if is_template_path(args.template):  # bounded, regular, well-nested before parsing
+        load_json_file(args.template, what="template file", error=TemplateError)
     template = load_template(args.template)
     mask = load_mask(args.mask)
     result = fit_pose(
@@ -85,7 +94,7 @@ def run_fit(args: argparse.Namespace) -> int:
         mask,
         axis=axis,
         method=args.method,
-        budget=args.budget or DEFAULT_BUDGET,
+        budget=DEFAULT_BUDGET if args.budget is None else args.budget,
         rng=args.seed,
     )
     if args.overlay:

@@ -8,7 +8,6 @@ gray > 127 (``imageio.load_mask``).
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import sys
 import warnings
@@ -19,16 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
+from herdstudio.commands.args import POINTS, SEED, check_output_file
 from herdstudio.core.cut.contours import MaskPiecesWarning
-from herdstudio.core.errors import HerdstudioError, OrderingError
+from herdstudio.core.errors import OrderingError
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
 from herdstudio.core.order.ordering import compute_cycle
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.imageio import load_mask
-from herdstudio.core.project.io import PROJECT_FILE, load_project
+from herdstudio.core.project.io import PROJECT_FILE, load_project, matrix_problem
 from herdstudio.core.project.model import Parameters, Progress
+from herdstudio.core.project.safefile import load_npy
 
 MASK_SUFFIXES = (".png", ".gif")
 DEFAULTS = Parameters()
@@ -66,7 +67,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     order.add_argument("--cycle", choices=CYCLES, help="cycle kind (auto)")
     order.add_argument("--method", choices=METHODS, help="optimizer (default)")
-    order.add_argument("--seed", type=int, help="random seed (0)")
+    order.add_argument("--seed", type=SEED, help="random seed (0)")
     order.add_argument("--shape-method", choices=SHAPE_METHODS, help="shape distance (herdstudio)")
     _shape_options(order)
     order.add_argument("--json", action="store_true", help="print one JSON object")
@@ -84,7 +85,7 @@ def _masks_argument(parser: argparse.ArgumentParser, *, required: bool) -> None:
 
 
 def _shape_options(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--points", type=_points, help="contour points per mask (100)")
+    parser.add_argument("--points", type=POINTS, help="contour points per mask (100)")
     parser.add_argument("--cost", choices=COSTS, help="per-point cost (euclidean)")
     parser.add_argument(
         "--rotation-invariant",
@@ -92,16 +93,6 @@ def _shape_options(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="measure shape-context angles from the contour tangent",
     )
-
-
-def _points(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
-    if not 3 <= value <= 2000:
-        raise argparse.ArgumentTypeError(f"must be between 3 and 2000, got {value}")
-    return value
 
 
 def expand_masks(items: Sequence[Path]) -> list[Path]:
@@ -167,9 +158,9 @@ def run_distances(args: argparse.Namespace) -> int:
     files = expand_masks(args.masks)
     if len(files) < 2:
         raise OrderingError(f"a distance matrix needs at least 2 masks, got {len(files)}")
+    check_output_file(args.out, "--out")
     matrix = _matrix_of(files, args, args.method, "distances")
-    if args.out.parent and not args.out.parent.is_dir():
-        raise HerdstudioError(f"{args.out}: the folder {args.out.parent} does not exist")
+    check_output_file(args.out, "--out")
     atomic_save_npy(args.out, matrix)
     print(
         f"wrote {args.out}: {len(files)} x {len(files)} distances ({args.method}, "
@@ -181,17 +172,28 @@ def run_distances(args: argparse.Namespace) -> int:
 
 
 def load_distances(path: Path) -> np.ndarray:
-    """A matrix from a .npy file (no pickle), or an ``OrderingError`` saying what is wrong."""
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise OrderingError(f"{path}: cannot read ({error.strerror or error})") from None
-    try:
-        matrix = np.load(io.BytesIO(data), allow_pickle=False)
-    except (ValueError, OSError, EOFError) as error:
-        raise OrderingError(f"{path}: not a .npy array file ({error})") from None
-    if not isinstance(matrix, np.ndarray):
+    """A matrix from a .npy file (no pickle), or an ``OrderingError`` saying what is wrong.
+
+    The file must be a regular file whose header fits its size; the matrix square, of
+    at least 3 snapshots, finite, non-negative and symmetric.
+    """
+    if path.suffix.lower() == ".npz":
         raise OrderingError(f"{path}: holds several arrays; save one matrix with numpy.save")
+    matrix = load_npy(path, error=OrderingError)
+    if matrix.ndim != 2 or matrix.shape[0] != matrix.shape[1]:
+        raise OrderingError(f"{path}: a distance matrix must be square, got shape {matrix.shape}")
+    if matrix.shape[0] < 3:
+        raise OrderingError(f"{path}: at least 3 snapshots are needed, got {matrix.shape[0]}")
+    if not np.issubdtype(matrix.dtype, np.number) or np.issubdtype(
+        matrix.dtype, np.complexfloating
+    ):
+        raise OrderingError(f"{path}: holds {matrix.dtype}, not real numbers")
+    matrix = matrix.astype(np.float64)
+    if not np.isfinite(matrix).all():
+        raise OrderingError(f"{path}: holds NaN or infinite distances")
+    problem = matrix_problem(matrix)
+    if problem:
+        raise OrderingError(f"{path}: {problem}")
     return matrix
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import sys
 from collections.abc import Callable
 from pathlib import Path
 
@@ -66,6 +67,7 @@ def run_new(args: argparse.Namespace) -> int:
     if templates is not None and len(templates) == 1:
         templates = templates[0]
     project = new_project(args.photos, axes=args.axis, templates=templates)
+    _warn_unknown_templates(project)
     save_project(project, out)
     print(f"created {out}")
     for view in project.views.values():
@@ -76,6 +78,21 @@ def run_new(args: argparse.Namespace) -> int:
         )
     print(f"next: herdstudio gui {out}")
     return 0
+
+
+def _warn_unknown_templates(project: Project) -> None:
+    """A template name that is neither built in nor a file: fitting will fail until changed."""
+    from herdstudio.core.pose.skeleton import builtin_templates
+    from herdstudio.core.project.check import is_template_path
+
+    known = builtin_templates()
+    for view in project.views.values():
+        if not is_template_path(view.template) and view.template not in known:
+            print(
+                f"herdstudio new: warning: view {view.id}: template {view.template!r} is not "
+                f"built in ({', '.join(known)}) nor a .json file; fitting needs one of them",
+                file=sys.stderr,
+            )
 
 
 def run_info(args: argparse.Namespace) -> int:

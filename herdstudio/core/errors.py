@@ -80,3 +80,23 @@ class ProjectLockedError(ProjectError):
 
 class InputFileError(HerdstudioError):
     """A file herdstudio refuses to read: not a regular file, too large, too deeply nested."""
+
+
+def printable(text: str) -> str:
+    """``text`` with control characters, line breaks and lone surrogates escaped.
+
+    Error messages quote user-named files and names; escaping keeps each message on one
+    line that cannot forge another (``a\\nherdstudio: error: ...``) and always encodes.
+    """
+    if text.isprintable():
+        return text
+    out = []
+    for char in text:
+        if char.isprintable() or char == " ":
+            out.append(char)
+        elif char in "\n\t\r":
+            out.append({"\n": "\\n", "\t": "\\t", "\r": "\\r"}[char])
+        else:
+            code = ord(char)
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}")
+    return "".join(out)

@@ -38,6 +38,8 @@ Public functions, by module:
 - ``io.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
 - ``io.resolve_inside``: The file a project-relative path names, refusing anything that leaves
   ``folder``.
+- ``io.matrix_problem``: Why a square distance matrix is unusable (negative or asymmetric
+  entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
 - ``lock.lock_holder``: Who holds (or last held) the lock of ``folder``, as text for a message.

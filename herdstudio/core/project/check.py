@@ -72,6 +72,8 @@ class Checker:
             self.fail(field, f"must be a string, got {_kind(value)}")
         if not empty and not value:
             self.fail(field, "must not be empty")
+        if not _valid_unicode(value):
+            self.fail(field, f"{value!r} is not valid Unicode text (a lone surrogate)")
         return value
 
     def as_id(self, value: Any, field: str) -> str:
@@ -122,6 +124,15 @@ class Checker:
             if value in seen:
                 self.fail(f"{field}[{i}]", f"duplicate id {value!r}", ProjectReferenceError)
             seen.add(value)
+
+
+def _valid_unicode(text: str) -> bool:
+    """Whether ``text`` can be written as UTF-8 (JSON allows lone surrogates; files do not)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def _kind(value: Any) -> str:

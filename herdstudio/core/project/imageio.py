@@ -44,6 +44,7 @@ from PIL import ExifTags, Image
 
 from herdstudio.core.errors import ImageError, MaskError
 from herdstudio.core.project.atomic import atomic_save_png
+from herdstudio.core.project.safefile import check_regular_file
 
 DEFAULT_MAX_PIXELS = 64_000_000
 """Soft cap: larger photos are reduced by an integer factor on load."""
@@ -127,6 +128,7 @@ def _opened(path: Path) -> Iterator[Image.Image]:
         raise ImageError(f"{path}: no such file")
     if path.is_dir():
         raise ImageError(f"{path}: is a folder, not an image")
+    check_regular_file(path, what="image file", error=ImageError)  # a FIFO would block
     try:
         with warnings.catch_warnings():
             # Our own caps (checked right after opening) replace Pillow's bomb warning.

@@ -61,7 +61,9 @@ from herdstudio.core.project.model import (
 from herdstudio.core.project.safefile import (
     MAX_JSON_DEPTH,
     MAX_NPY_BYTES,
+    NOT_NPY,
     json_depth,
+    load_json_file,
     load_npy,
     read_limited,
 )
@@ -212,6 +214,7 @@ class _FolderFiles:
     def __init__(self, folder: Path):
         self.folder = folder
         self.file = str(folder / PROJECT_FILE)
+        self._masks: dict[str, np.ndarray] = {}  # many snapshots may name one file
 
     def _path(self, relative: str, field: str) -> Path:
         return resolve_inside(self.folder, relative, file=self.file, field=field)
@@ -219,17 +222,16 @@ class _FolderFiles:
     def image_size(self, path: str, field: str) -> tuple[int, int]:
         try:
             info = image_info(self._path(path, field))
+        except ProjectError:
+            raise
         except HerdstudioError as error:
             raise ProjectFileError(str(error), file=self.file, field=field) from None
         return info.width, info.height
 
     def mask(self, path: str, field: str, shape: tuple[int, int]) -> np.ndarray:
-        try:
-            mask = load_mask(self._path(path, field), allow_empty=True)
-        except ProjectError:
-            raise
-        except HerdstudioError as error:
-            raise ProjectFileError(str(error), file=self.file, field=field) from None
+        mask = self._masks.get(path)
+        if mask is None:
+            mask = self._masks[path] = self._load_mask(path, field)
         if mask.shape != shape:
             message = (
                 f"{path} is {mask.shape[1]}x{mask.shape[0]} pixels but the snapshot's bbox "
@@ -238,17 +240,36 @@ class _FolderFiles:
             raise ProjectFileError(message, file=self.file, field=field)
         return mask
 
+    def _load_mask(self, path: str, field: str) -> np.ndarray:
+        try:
+            mask = load_mask(self._path(path, field), allow_empty=True)
+        except ProjectError:
+            raise
+        except HerdstudioError as error:
+            raise ProjectFileError(str(error), file=self.file, field=field) from None
+        mask.flags.writeable = False  # shared by every snapshot naming the file
+        return mask
+
     def matrix(self, path: str, field: str, size: int) -> np.ndarray:
         full = self._path(path, field)
         try:
             matrix = load_npy(full, limit=min(MAX_NPY_BYTES, 8 * size * size + 4096))
         except InputFileError as error:
-            message = f"{path} is not a readable .npy array ({_reason(error, full)})"
+            reason = _reason(error, full).removeprefix(NOT_NPY + " (").removesuffix(")")
+            message = f"{path} is not a readable .npy array ({reason})"
             raise ProjectFileError(message, file=self.file, field=field) from None
         return _check_matrix(matrix, path, size, file=self.file, field=field)
 
     def template(self, path: str, field: str) -> None:
-        self._path(path, field)
+        """A project template file must be a bounded, well-formed JSON object."""
+        full = self._path(path, field)
+        try:
+            data = load_json_file(full, what="template file")
+        except InputFileError as error:
+            raise ProjectFileError(_reason(error, full), file=self.file, field=field) from None
+        if not isinstance(data, dict):
+            message = f"{path} must hold a JSON object (a skeleton template)"
+            raise ProjectFileError(message, file=self.file, field=field)
 
 
 def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -> np.ndarray:
@@ -261,7 +282,22 @@ def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -
         raise ProjectFileError(message, file=file, field=field)
     if np.isnan(matrix).any():
         raise ProjectFileError(f"{path} contains NaN", file=file, field=field)
+    problem = matrix_problem(matrix)
+    if problem:
+        raise ProjectFileError(f"{path} {problem}", file=file, field=field)
     return matrix.astype(np.float64, copy=False)
+
+
+def matrix_problem(matrix: np.ndarray) -> str | None:
+    """Why a square distance matrix is unusable (negative or asymmetric entries), or None."""
+    if (matrix < 0).any():
+        return "holds negative distances"
+    finite = np.where(np.isfinite(matrix), matrix, 0.0)
+    tolerance = 1e-6 * max(float(np.abs(finite).max(initial=0.0)), 1.0)
+    unequal = np.abs(finite - finite.T) > tolerance
+    if (unequal | (np.isinf(matrix) != np.isinf(matrix.T))).any():
+        return "is not symmetric (the distance i->j differs from j->i)"
+    return None
 
 
 # ---------------------------------------------------------------------------- saving

@@ -26,6 +26,7 @@ MAX_JSON_DEPTH = 64
 MAX_NPY_BYTES = 2 << 30
 """Largest array an ``.npy`` file may hold: 2 GB (a 16000x16000 float64 matrix)."""
 
+NOT_NPY = "not a .npy array file"
 _STRINGS = re.compile(rb'"(?:[^"\\]|\\.)*"', re.DOTALL)
 _BRACKETS = re.compile(rb"[\[\]{}]")
 
@@ -165,4 +166,4 @@ def load_npy(
     except HerdstudioError:
         raise
     except (OSError, ValueError, EOFError, TypeError, OverflowError) as failure:
-        raise error(f"{path}: not a readable {what} ({failure})") from None
+        raise error(f"{path}: {NOT_NPY} ({failure})") from None

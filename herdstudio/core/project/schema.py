@@ -47,6 +47,16 @@ _PARAMETER_RANGES: dict[str, tuple[float, float]] = {
     "feather": (0.0, 1000.0),
 }
 _CYCLE_CHOICES = ("auto", "half", "full")
+PARAMETER_CHOICES: dict[str, tuple[str, ...]] = {
+    "shape_method": ("herdstudio", "opencv"),
+    "shape_cost": ("euclidean", "chi-square", "hellinger"),
+    "optimizer": ("default", "random", "annealing-xu", "exhaustive", "local"),
+    "fit_method": ("default", "random"),
+}
+"""The values each text parameter may take (the stages' METHODS/COSTS; a test keeps them equal)."""
+PLACEMENT_LIMIT = 1e7
+"""Largest |tx|, |ty| and scale of a fit's placement (pixels): far beyond any photo."""
+QUATERNION_LIMIT = 1e6
 
 
 class ProjectFiles(Protocol):
@@ -122,7 +132,16 @@ def _decode_parameters(check: Checker, data: Any) -> Parameters:
             values[name] = check.as_str(value, field)
     if values.get("cycle", "auto") not in _CYCLE_CHOICES:
         check.fail("parameters.cycle", f"must be one of {', '.join(_CYCLE_CHOICES)}")
+    _check_choices(check, values)
     return Parameters(**values)
+
+
+def _check_choices(check: Checker, values: dict[str, Any]) -> None:
+    """Text parameters must name a method the stages know (else ``run`` would fail later)."""
+    for name, choices in PARAMETER_CHOICES.items():
+        if name in values and values[name] not in choices:
+            message = f"unknown value {values[name]!r}: use one of {', '.join(choices)}"
+            check.fail(f"parameters.{name}", message)
 
 
 def _decode_views(
@@ -246,7 +265,9 @@ def _decode_cycles(check: Checker, data: Any, project: Project) -> None:
         terms = check.as_map(item["terms"], f"{at}.terms")
         check.as_list(item["extremes"], f"{at}.extremes", 2)
         ids = {
-            key: _snapshot_ids(check, item[key], f"{at}.{key}", project, view, unique=False)
+            key: _snapshot_ids(
+                check, item[key], f"{at}.{key}", project, view, unique=key != "extremes"
+            )
             for key in ("order", "outliers", "extremes")
         }
         project.cycles[view] = Cycle(
@@ -274,10 +295,8 @@ def _decode_fits(check: Checker, data: Any, project: Project) -> None:
             snapshot_id=snapshot_id,
             template=check.as_str(item["template"], f"{at}.template"),
             pose={j: _quaternion(check, q, f"{at}.pose.{j}") for j, q in pose.items()},
-            placement={
-                k: _placement_value(check, v, f"{at}.placement.{k}") for k, v in placement.items()
-            },
-            iou=check.as_float(item["iou"], f"{at}.iou", 0.0, 1.0),
+            placement=_placement(check, placement, f"{at}.placement"),
+            iou=_finite(check, item["iou"], f"{at}.iou", 0.0, 1.0),
             inputs=check.as_str(item["inputs"], f"{at}.inputs"),
             locked=tuple(check.as_str(v, f"{at}.locked[{i}]") for i, v in enumerate(locked)),
             manual=check.as_bool(item.get("manual", False), f"{at}.manual"),
@@ -286,9 +305,32 @@ def _decode_fits(check: Checker, data: Any, project: Project) -> None:
 
 def _quaternion(check: Checker, data: Any, field: str) -> tuple[float, float, float, float]:
     w, x, y, z = (check.as_float(v, field) for v in check.as_list(data, field, 4))
-    if not all(math.isfinite(v) for v in (w, x, y, z)) or not any((w, x, y, z)):
+    finite = all(math.isfinite(v) and abs(v) <= QUATERNION_LIMIT for v in (w, x, y, z))
+    if not finite or math.sqrt(w * w + x * x + y * y + z * z) < 1e-9:
         check.fail(field, f"{[w, x, y, z]} is not a valid rotation")
     return (w, x, y, z)
+
+
+def _finite(check: Checker, value: Any, field: str, low: float, high: float) -> float:
+    """A number in [low, high], NaN and infinities refused."""
+    number = check.as_float(value, field, low, high)
+    if not math.isfinite(number):
+        check.fail(field, f"must be a finite number, got {value!r}")
+    return number
+
+
+def _placement(check: Checker, data: dict, field: str) -> dict[str, float | bool]:
+    """A fit's placement: finite tx, ty and a positive scale (pixels), and flip."""
+    check.as_obj(data, field, required=("tx", "ty", "scale"), optional=("flip",))
+    limit = PLACEMENT_LIMIT
+    placement: dict[str, float | bool] = {
+        "tx": _finite(check, data["tx"], f"{field}.tx", -limit, limit),
+        "ty": _finite(check, data["ty"], f"{field}.ty", -limit, limit),
+        "scale": _finite(check, data["scale"], f"{field}.scale", 0.0, limit),
+    }
+    if "flip" in data:
+        placement["flip"] = _placement_value(check, data["flip"], f"{field}.flip")
+    return placement
 
 
 def _placement_value(check: Checker, value: Any, field: str) -> float | bool:

@@ -1,0 +1,76 @@
+"""Range-checked argparse types shared by every command: a bad number is a one-line usage error.
+
+``int_in(1, 100)`` and ``float_in(0.1, 1000)`` give argparse ``type=`` callables that
+accept only finite numbers in the closed range, so ``--fps 1e-9``, ``--speed 1e-300``,
+``--budget 0`` or ``--seed -1`` are refused by argparse itself, naming the option and the
+range, before any file is read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+
+from herdstudio.core.errors import HerdstudioError
+
+SEED_MAX = 2**63 - 1
+"""Largest seed (numpy generators take any non-negative integer; JSON keeps 64 bits)."""
+COORD_MAX = 1_000_000.0
+"""Largest pixel coordinate or radius accepted (no photo herdstudio opens is wider)."""
+
+
+def int_in(low: int, high: int) -> Callable[[str], int]:
+    """An argparse type: a whole number in [low, high]."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip(), 10)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a whole number: {text!r}") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be from {low} to {high}, got {text.strip()}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+def float_in(low: float, high: float) -> Callable[[str], float]:
+    """An argparse type: a finite number in [low, high]."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+        if not math.isfinite(value) or not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be from {low:g} to {high:g}, got {text!r}")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+SEED = int_in(0, SEED_MAX)
+POINTS = int_in(4, 2000)
+"""Contour points per mask: the project's minimum (4) to a size that still runs."""
+FPS = float_in(0.1, 1000.0)
+"""Frames per second, as the project parameter allows."""
+SPEED = float_in(0.01, 100.0)
+
+
+def check_output_file(path: Path, option: str) -> None:
+    """Refuse an output path that names a folder or lies in a missing or read-only folder.
+
+    Checked before any work, so a long computation does not end in a write error.
+    """
+    if path.is_dir():
+        raise HerdstudioError(f"{option} {path}: is a folder; give a file name")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise HerdstudioError(f"{option} {path}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise HerdstudioError(f"{option} {path}: the folder {parent} is not writable")
