@@ -11,7 +11,7 @@ import numpy as np
 
 from herdstudio.commands.args import SEED, check_output_file, int_in
 from herdstudio.core.errors import FitError, LinkError, TemplateError
-from herdstudio.core.project.check import is_template_path
+from herdstudio.core.project.check import is_template_path, template_problem
 from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
 
 
@@ -86,7 +86,11 @@ def run_fit(args: argparse.Namespace) -> int:
     if args.overlay:
         check_output_file(args.overlay, "--overlay")
     if is_template_path(args.template):  # bounded, regular, well-nested before parsing
-        load_json_file(args.template, what="template file", error=TemplateError)
+        problem = template_problem(
+            load_json_file(args.template, what="template file", error=TemplateError)
+        )
+        if problem:
+            raise TemplateError(f"template file {args.template} {problem}")
     template = load_template(args.template)
     mask = load_mask(args.mask)
     result = fit_pose(

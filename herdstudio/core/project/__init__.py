@@ -20,6 +20,8 @@ Public functions, by module:
 - ``atomic.atomic_save_npy``: Save a numeric array as ``.npy`` (no pickle) atomically.
 - ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
   template.
+- ``check.template_problem``: Why parsed template JSON is refused before fitting (too big, not
+  an object), or None.
 - ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises
   ``ValueError``.
 - ``imageio.reduction_factor``: The smallest integer ``f`` with ``ceil(width/f) * ceil(height/f) <=
@@ -59,6 +61,8 @@ Public functions, by module:
 - ``safefile.json_depth``: The deepest nesting of arrays/objects in JSON bytes (strings skipped).
 - ``safefile.load_json_file``: Parse a JSON file with its size and nesting bounded.
 - ``safefile.parse_json_bytes``: Strict JSON (UTF-8, no NaN, nesting bounded) from bytes.
+- ``safefile.json_failure``: A JSON parse failure in words (Python's integer-digits limit said
+  plainly).
 - ``safefile.load_npy``: One numeric array from an ``.npy`` file (no pickle), its header checked
   first.
 - ``schema.decode_project``: A ``Project`` from a version-2 document; raises a ``ProjectError`` on

@@ -57,7 +57,10 @@ def _atomic_write(
     """Call ``write(handle)`` on a temp file beside ``path``, fsync it, move it into place."""
     path = Path(path)
     folder = path.parent
-    fd, temp_name = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=".part", dir=folder)
+    try:
+        fd, temp_name = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=".part", dir=folder)
+    except OSError as error:  # name the file the caller asked for, not the temp file
+        raise OSError(error.errno, error.strerror, str(path)) from None
     try:
         # mkstemp makes the file private (0600); give it the mode a plain write would.
         try:

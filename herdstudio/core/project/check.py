@@ -21,6 +21,22 @@ def is_template_path(template: str) -> bool:
     return template.endswith(".json") or "/" in template or "\\" in template
 
 
+MAX_TEMPLATE_JOINTS = 256
+"""Most joints a skeleton template may have (the built-in ones have 20 to 30)."""
+
+
+def template_problem(data: Any) -> str | None:
+    """Why parsed template JSON is refused before fitting (too big, not an object), or None."""
+    if not isinstance(data, dict):
+        return "must hold a JSON object (a skeleton template)"
+    joints = data.get("joints")
+    if isinstance(joints, list) and len(joints) > MAX_TEMPLATE_JOINTS:
+        return (
+            f"has {len(joints)} joints; herdstudio fits templates of at most {MAX_TEMPLATE_JOINTS}"
+        )
+    return None
+
+
 def parse_axis(value: Any) -> ViewAxis:
     """A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises ``ValueError``."""
     if isinstance(value, str) and "," in value:

@@ -20,6 +20,7 @@ notices that project.json changed and starts over, so it never sees a half state
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -46,7 +47,7 @@ from herdstudio.core.project.atomic import (
     atomic_write_json,
     fsync_folder,
 )
-from herdstudio.core.project.check import is_template_path, parse_axis
+from herdstudio.core.project.check import is_template_path, parse_axis, template_problem
 from herdstudio.core.project.imageio import image_info, load_mask, save_mask
 from herdstudio.core.project.lock import DEFAULT_WAIT, folder_lock
 from herdstudio.core.project.migrate import migrate
@@ -60,9 +61,9 @@ from herdstudio.core.project.model import (
 )
 from herdstudio.core.project.safefile import (
     MAX_JSON_DEPTH,
-    MAX_NPY_BYTES,
     NOT_NPY,
     json_depth,
+    json_failure,
     load_json_file,
     load_npy,
     read_limited,
@@ -160,7 +161,7 @@ def parse_json(raw: bytes, file: str) -> dict[str, Any]:
         message = f"not valid JSON, damaged or truncated? ({error.msg} at {where})"
         raise ProjectFormatError(message, file=file) from None
     except (ValueError, RecursionError) as error:
-        raise ProjectFormatError(f"not valid JSON ({error})", file=file) from None
+        raise ProjectFormatError(f"not valid JSON ({json_failure(error)})", file=file) from None
     if not isinstance(document, dict):
         raise ProjectFormatError("must hold a JSON object", file=file)
     return document
@@ -253,7 +254,7 @@ class _FolderFiles:
     def matrix(self, path: str, field: str, size: int) -> np.ndarray:
         full = self._path(path, field)
         try:
-            matrix = load_npy(full, limit=min(MAX_NPY_BYTES, 8 * size * size + 4096))
+            matrix = load_npy(full)
         except InputFileError as error:
             reason = _reason(error, full).removeprefix(NOT_NPY + " (").removesuffix(")")
             message = f"{path} is not a readable .npy array ({reason})"
@@ -267,9 +268,9 @@ class _FolderFiles:
             data = load_json_file(full, what="template file")
         except InputFileError as error:
             raise ProjectFileError(_reason(error, full), file=self.file, field=field) from None
-        if not isinstance(data, dict):
-            message = f"{path} must hold a JSON object (a skeleton template)"
-            raise ProjectFileError(message, file=self.file, field=field)
+        problem = template_problem(data)
+        if problem:
+            raise ProjectFileError(f"{path} {problem}", file=self.file, field=field)
 
 
 def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -> np.ndarray:
@@ -334,8 +335,12 @@ def save_project(
     try:
         target.mkdir(parents=True, exist_ok=True)
         with folder_lock(target, wait=wait):
-            plan.write_files()
-            atomic_write_json(target / PROJECT_FILE, document)
+            try:
+                plan.write_files()
+                atomic_write_json(target / PROJECT_FILE, document)
+            except OSError:
+                plan.remove_created()  # a full disk leaves the folder as it was
+                raise
             _remove_unreferenced(target, plan.referenced)
     except OSError as error:
         raise ProjectFileError(f"cannot save: {_os_reason(error)}", file=str(target)) from None
@@ -359,6 +364,7 @@ class _SavePlan:
         self.matrices: dict[str, np.ndarray] = {}
         self.referenced: set[str] = set()
         self.moved_views: dict[str, View] = {}
+        self.created: list[Path] = []
 
     # -- naming (called by encode_project)
     def name_image(self, view: View) -> str:
@@ -441,6 +447,17 @@ class _SavePlan:
         """Template files were checked to exist when they were named."""
 
     # -- writing
+    def _created(self, path: Path) -> None:
+        """Record ``path`` as new (to remove if the save fails) unless it exists already."""
+        if not (path.exists() or path.is_symlink()):
+            self.created.append(path)
+
+    def remove_created(self) -> None:
+        """Remove the files this save wrote that did not exist before (after a failure)."""
+        for path in reversed(self.created):
+            with contextlib.suppress(OSError):
+                path.unlink()
+
     def write_files(self) -> None:
         """Write every planned file that is not already in place (before project.json)."""
         for sub in {Path(r).parent for r in self.referenced}:
@@ -449,12 +466,15 @@ class _SavePlan:
         for relative, source in self.copies.items():
             existing = self.target / relative
             if existing.is_symlink() or not existing.is_file() or not _same_file(existing, source):
+                self._created(existing)
                 atomic_copy_file(source, existing, sync_folder=False)
         for relative, mask in self.masks.items():
             if not (self.target / relative).is_file():
+                self._created(self.target / relative)
                 save_mask(self.target / relative, mask, sync_folder=False)
         for relative, matrix in self.matrices.items():
             if not (self.target / relative).is_file():
+                self._created(self.target / relative)
                 atomic_save_npy(self.target / relative, matrix, sync_folder=False)
         for sub in {Path(r).parent for r in self.referenced}:
             fsync_folder(self.target / sub)  # the new names are durable before project.json

@@ -126,7 +126,15 @@ def parse_json_bytes(
     except UnicodeDecodeError as failure:
         raise error(f"{name}: the {what} is not UTF-8 text (byte {failure.start})") from None
     except (ValueError, RecursionError) as failure:
-        raise error(f"{name}: the {what} is not valid JSON ({failure})") from None
+        raise error(f"{name}: the {what} is not valid JSON ({json_failure(failure)})") from None
+
+
+def json_failure(failure: Exception) -> str:
+    """A JSON parse failure in words (Python's integer-digits limit said plainly)."""
+    text = str(failure)
+    if "integer string conversion" in text:
+        return "a number has more than 4300 digits"
+    return text
 
 
 def _no_constant(name: str) -> None:

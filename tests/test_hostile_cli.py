@@ -1,0 +1,698 @@
+"""Hostile input at the CLI: exit 2, one line on stderr, no traceback, no hang, nothing changed.
+
+The cases of issue 14 (sizes without bounds, deep JSON, huge numbers, bad names, broken
+fits, bogus parameters, out-of-range arguments, bad output paths, FIFOs, links, a full
+disk) plus every damage of tests/core/test_project_damage.py, each run through
+``herdstudio``'s ``main`` (FIFOs and resource limits in a real process with a timeout).
+After each, the project folders are byte-identical to before.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+sys.path.insert(0, str(Path(__file__).parent / "core"))
+
+from export_synth import synthetic_project  # noqa: E402
+from project_samples import sample_project, write_photos  # noqa: E402
+from test_project_damage import DAMAGES  # noqa: E402
+
+from herdstudio.cli import main  # noqa: E402
+from herdstudio.core.export.folder import export_project  # noqa: E402
+from herdstudio.core.order import ordering  # noqa: E402
+from herdstudio.core.pipeline import stale_results  # noqa: E402
+from herdstudio.core.pose import posing  # noqa: E402
+from herdstudio.core.project.io import save_project  # noqa: E402
+from herdstudio.core.project.model import Project  # noqa: E402
+
+TIMEOUT = 60
+
+
+@dataclass
+class Scene:
+    """A scratch folder with a saved sample project, an exportable project, masks, a photo."""
+
+    tmp: Path
+    project: Path
+    anim: Path
+    masks: Path
+    photo: Path
+
+    def document(self) -> dict:
+        return json.loads((self.project / "project.json").read_text())
+
+    def write_document(self, document: dict) -> None:
+        (self.project / "project.json").write_text(json.dumps(document, indent=1))
+
+    def edit(self, change: Callable[[dict], object]) -> None:
+        document = self.document()
+        change(document)
+        self.write_document(document)
+
+    def npy(self, name: str, array: np.ndarray) -> Path:
+        path = self.tmp / name
+        np.save(path, array, allow_pickle=array.dtype == object)
+        return path
+
+    def file(self, name: str, data: bytes | str) -> Path:
+        path = self.tmp / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(data.encode("utf-8", "surrogatepass") if isinstance(data, str) else data)
+        return path
+
+
+@pytest.fixture(scope="module")
+def pristine(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("hostile")
+    save_project(sample_project(write_photos(root / "photos")), root / "p.herd")
+    anim = synthetic_project(root / "anim-photos", views=(("side", 4, "half"),))
+    save_project(fresh(anim), root / "anim.herd")
+    masks = root / "masks"
+    masks.mkdir()
+    for i in range(4):
+        mask = np.zeros((40, 60), np.uint8)
+        mask[10 : 25 + 2 * i, 10 : 40 + 3 * i] = 255
+        Image.fromarray(mask).save(masks / f"m{i}.png")
+    return root
+
+
+@pytest.fixture
+def scene(pristine, tmp_path) -> Scene:
+    for name in ("p.herd", "anim.herd", "masks", "photos", "anim-photos"):
+        shutil.copytree(pristine / name, tmp_path / name, symlinks=True)
+    anim = tmp_path / "anim.herd"
+    document = json.loads((anim / "project.json").read_text())
+    for view in document["views"]:  # the copy's photos, not the pristine ones
+        view["image"] = view["image"].replace(str(pristine), str(tmp_path))
+    (anim / "project.json").write_text(json.dumps(document))
+    return Scene(
+        tmp_path,
+        tmp_path / "p.herd",
+        anim,
+        tmp_path / "masks",
+        tmp_path / "photos" / "top.png",
+    )
+
+
+def fresh(project: Project) -> Project:
+    """The project with every result's inputs current (so export warns about nothing)."""
+    for view, cycle in project.cycles.items():
+        project.cycles[view] = replace(cycle, inputs=ordering.cycle_inputs(project, view))
+    for sid, fit in project.fits.items():
+        project.fits[sid] = replace(fit, inputs=posing.fit_inputs(project, sid))
+    assert not stale_results(project)
+    return project
+
+
+def run_main(argv: list[str]) -> int:
+    try:
+        return main([str(a) for a in argv])
+    except SystemExit as stop:  # argparse
+        return int(stop.code or 0)
+
+
+def digest(folder: Path) -> dict[str, object]:
+    """Every file (content hash; huge sparse ones by size and mtime), link and folder."""
+    found: dict[str, object] = {}
+    for path in sorted(folder.rglob("*")):
+        key = path.relative_to(folder).as_posix()
+        if path.is_symlink():
+            found[key] = "link:" + os.readlink(path)
+        elif path.is_file() and path.stat().st_size > 64 << 20:
+            found[key] = (path.stat().st_size, path.stat().st_mtime_ns)
+        elif path.is_file():
+            found[key] = hashlib.sha1(path.read_bytes()).hexdigest()
+        else:
+            found[key] = "dir" if path.is_dir() else "special"
+    return found
+
+
+def snapshot(scene: Scene) -> tuple[dict, dict]:
+    return digest(scene.project), digest(scene.anim)
+
+
+def assert_one_line_error(code: int, err: str, match: str) -> None:
+    assert code == 2, err
+    assert "Traceback" not in err, err
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    assert re.search(match, err), err
+
+
+# ---------------------------------------------------------------------------- cases
+
+CASES: dict[str, tuple[Callable[[Scene], list], str]] = {}
+
+
+def case(name: str, match: str):
+    """Register ``setup(scene) -> argv``; ``match`` is a regex the error line must hold."""
+
+    def register(setup: Callable[[Scene], list]) -> Callable[[Scene], list]:
+        assert name not in CASES
+        CASES[name] = (setup, match)
+        return setup
+
+    return register
+
+
+def project_edit(name: str, match: str, change: Callable[[dict], object]) -> None:
+    """A case: ``herdstudio info`` on the project with project.json edited by ``change``."""
+
+    def setup(scene: Scene) -> list:
+        scene.edit(change)
+        return ["info", scene.project]
+
+    case(name, match)(setup)
+
+
+def setter(*path_and_value):
+    *path, value = path_and_value
+
+    def change(document: dict) -> None:
+        target = document
+        for key in path[:-1]:
+            target = target[key]
+        target[path[-1]] = value
+
+    return change
+
+
+# -- sizes and nesting
+@case("sparse 4 GB project.json", r"project file is 4\.0 GB, over the 256\.0 MB limit")
+def _(scene):
+    with open(scene.project / "project.json", "r+b") as handle:
+        handle.truncate(4 << 30)
+    return ["info", scene.project]
+
+
+@case("npy header claims 300000x300000 in a project", r"claims 670\.6 GB, over the 2\.0 GB")
+def _(scene):
+    matrix = scene.project / scene.document()["results"]["distances"]["side"]["matrix"]
+    _forge_npy_header(matrix, (300000, 300000))
+    return ["info", scene.project]
+
+
+@case("npy header claims 300000x300000 for order", r"claims 670\.6 GB, over the 2\.0 GB")
+def _(scene):
+    path = scene.npy("D.npy", np.zeros((3, 3)))
+    _forge_npy_header(path, (300000, 300000))
+    return ["order", "--distances", path]
+
+
+@case("npy header larger than the file", r"truncated")
+def _(scene):
+    path = scene.npy("D.npy", np.zeros((3, 3)))
+    _forge_npy_header(path, (300, 300))
+    return ["order", "--distances", path]
+
+
+def _forge_npy_header(path: Path, shape: tuple[int, int]) -> None:
+    header = {"descr": "<f8", "fortran_order": False, "shape": shape}
+    body = path.read_bytes()[128:]
+    text = repr(header).encode().ljust(128 - 10 - 1) + b"\n"
+    path.write_bytes(b"\x93NUMPY\x01\x00" + len(text).to_bytes(2, "little") + text + body)
+
+
+@case("template /dev/zero", r"/dev/zero: is a device or socket")
+def _(scene):
+    return ["fit", scene.masks / "m0.png", "--template", "/dev/zero"]
+
+
+@case("template is a folder", r"is a folder")
+def _(scene):
+    return ["fit", scene.masks / "m0.png", "--template", f"{scene.masks}/"]
+
+
+NESTED = "[" * 100000 + "]" * 100000
+
+
+@case("project.json nested 100000 deep", r"nested 100000 deep")
+def _(scene):
+    (scene.project / "project.json").write_text(NESTED)
+    return ["info", scene.project]
+
+
+@case("template nested 100000 deep", r"nested 100000 deep")
+def _(scene):
+    return ["fit", scene.masks / "m0.png", "--template", scene.file("t.json", NESTED)]
+
+
+@case("project template nested 100000 deep", r"views\[0\]\.template: .*nested 100000 deep")
+def _(scene):
+    (scene.project / "templates").mkdir(exist_ok=True)
+    (scene.project / "templates" / "deep.json").write_text(NESTED)
+    scene.edit(setter("views", 0, "template", "templates/deep.json"))
+    return ["info", scene.project]
+
+
+@case("project template of 5000 joints", r"has 5000 joints")
+def _(scene):
+    joints = [{"name": f"j{i}", "parent": f"j{i - 1}" if i else None} for i in range(5000)]
+    (scene.project / "templates").mkdir(exist_ok=True)
+    (scene.project / "templates" / "chain.json").write_text(json.dumps({"joints": joints}))
+    scene.edit(setter("views", 0, "template", "templates/chain.json"))
+    return ["info", scene.project]
+
+
+@case("fit a template of 5000 joints", r"has 5000 joints")
+def _(scene):
+    joints = [{"name": f"j{i}", "parent": f"j{i - 1}" if i else None} for i in range(5000)]
+    template = scene.file("chain.json", json.dumps({"name": "chain", "joints": joints}))
+    return ["fit", scene.masks / "m0.png", "--template", template]
+
+
+@case("number with 5000 digits in project.json", r"not valid JSON \(a number has more than")
+def _(scene):
+    text = (scene.project / "project.json").read_text()
+    (scene.project / "project.json").write_text(text.replace('"seed": 0', '"seed": ' + "9" * 5000))
+    return ["info", scene.project]
+
+
+@case("number with 5000 digits in a template", r"not valid JSON")
+def _(scene):
+    return ["fit", scene.masks / "m0.png", "--template", scene.file("t.json", "9" * 5000)]
+
+
+# -- names
+project_edit(
+    "lone surrogate in a snapshot name",
+    r"snapshots\[0\]\.name: .*not valid Unicode",
+    setter("snapshots", 0, "name", "\ud800"),
+)
+project_edit(
+    "lone surrogate in a result's inputs",
+    r"results\.cycles\.side\.inputs: .*not valid Unicode",
+    setter("results", "cycles", "side", "inputs", "a\udfffb"),
+)
+project_edit(
+    "control characters in a mask path are escaped",
+    r"'masks/x\\nherdstudio info: error: forged\.png' does not exist",
+    setter("snapshots", 0, "mask", "masks/x\nherdstudio info: error: forged.png"),
+)
+
+
+@case("newline in a photo name is escaped", r"x\\nherdstudio new: error: forged\.png")
+def _(scene):
+    return ["new", scene.tmp / "x\nherdstudio new: error: forged.png", "--out", scene.tmp / "n"]
+
+
+@case("project.json links outside the folder", r"link to a file outside the project")
+def _(scene):
+    outside = scene.tmp / "elsewhere.json"
+    shutil.move(scene.project / "project.json", outside)
+    (scene.project / "project.json").symlink_to(outside)
+    return ["info", scene.project]
+
+
+# -- fits, parameters and results
+for key in ("tx", "ty", "scale"):
+    project_edit(
+        f"placement without {key}",
+        rf"results\.fits\.s01\.placement\.{key}: is missing",
+        lambda d, key=key: d["results"]["fits"]["s01"]["placement"].pop(key),
+    )
+for key, value in (("tx", "inf"), ("ty", "-inf"), ("scale", "nan"), ("scale", -1.0)):
+    project_edit(
+        f"placement {key} {value}",
+        rf"results\.fits\.s01\.placement\.{key}: ",
+        setter("results", "fits", "s01", "placement", key, value),
+    )
+project_edit(
+    "placement with an unknown key",
+    r"placement: unknown key\(s\) rotation",
+    setter("results", "fits", "s01", "placement", "rotation", 3),
+)
+project_edit(
+    "fit iou nan",
+    r"results\.fits\.s01\.iou: must be a finite number",
+    setter("results", "fits", "s01", "iou", "nan"),
+)
+project_edit(
+    "quaternion of 1e308",
+    r"pose\.root: .*not a valid rotation",
+    setter("results", "fits", "s01", "pose", "root", [1e308, 1e308, 0, 0]),
+)
+project_edit(
+    "tiny quaternion",
+    r"pose\.neck: .*not a valid rotation",
+    setter("results", "fits", "s01", "pose", "neck", [1e-12, 0, 0, 0]),
+)
+for name in ("shape_method", "shape_cost", "optimizer", "fit_method"):
+    project_edit(
+        f"bogus parameters.{name}",
+        rf"parameters\.{name}: unknown value 'bogus'",
+        setter("parameters", name, "bogus"),
+    )
+project_edit(
+    "parameters.points below the minimum",
+    r"parameters\.points: 3 is out of range",
+    setter("parameters", "points", 3),
+)
+project_edit(
+    "parameters.fps 1e308",
+    r"parameters\.fps: .* out of range",
+    setter("parameters", "fps", 1e308),
+)
+project_edit(
+    "cycle order with duplicate ids",
+    r"results\.cycles\.side\.order\[1\]: duplicate id",
+    setter("results", "cycles", "side", "order", ["s01", "s01", "s02"]),
+)
+
+
+@case("project matrix with negative distances", r"holds negative distances")
+def _(scene):
+    path = scene.project / scene.document()["results"]["distances"]["side"]["matrix"]
+    np.save(path, -np.ones((4, 4)))
+    return ["info", scene.project]
+
+
+@case("project matrix not symmetric", r"is not symmetric")
+def _(scene):
+    path = scene.project / scene.document()["results"]["distances"]["side"]["matrix"]
+    np.save(path, np.arange(16.0).reshape(4, 4))
+    return ["info", scene.project]
+
+
+# -- arguments
+CUT = ("cut", "{photo}", "--out", "{tmp}/m.png")
+ARGUMENTS = {
+    "cut --rect 1e308": (CUT + ("--rect", "1e308,0,10,10"), r"--rect .*within ±1000000"),
+    "cut --rect nan": (CUT + ("--rect", "nan,0,10,10"), r"--rect 'nan,0,10,10': use X,Y,W,H"),
+    "cut --rect empty": (CUT + ("--rect", ""), r"--rect '': use X,Y,W,H"),
+    "cut --fg 1e308": (CUT + ("--rect", "1,1,20,20", "--fg", "1,1,1e308"), r"--fg .*within"),
+    "cut --iterations 1000": (CUT + ("--rect", "1,1,20,20", "--iterations", "1000"), "at most"),
+    "cut --max-side 0": (CUT + ("--rect", "1,1,20,20", "--max-side", "0"), r"from 16 to"),
+    "cut --max-side x": (CUT + ("--rect", "1,1,20,20", "--max-side", "x"), "not a whole number"),
+    "export --fps 1e-9": (("export", "{anim}", "{tmp}/o", "--fps", "1e-9"), r"--fps: must be"),
+    "export --fps 1e9": (("export", "{anim}", "{tmp}/o", "--fps", "1e9"), r"--fps: must be"),
+    "export --fps nan": (("export", "{anim}", "{tmp}/o", "--fps", "nan"), r"--fps: must be"),
+    "export --speed 1e-300": (("export", "{anim}", "{tmp}/o", "--speed", "1e-300"), "--speed"),
+    "export --speed -1": (("export", "{anim}", "{tmp}/o", "--speed", "-1"), "--speed"),
+    "export --inbetweens 0": (("export", "{anim}", "{tmp}/o", "--inbetweens", "0"), "from 1 to"),
+    "export --inbetweens 99": (("export", "{anim}", "{tmp}/o", "--inbetweens", "99"), "to 8"),
+    "export --formats bogus": (("export", "{anim}", "{tmp}/o", "--formats", "gif,psd"), "psd"),
+    "export --mode bogus": (("export", "{anim}", "{tmp}/o", "--mode", "sideways"), "invalid"),
+    "fit --budget 0": (("fit", "{masks}/m0.png", "--template", "horse", "--budget", "0"), "10 to"),
+    "fit --budget -5": (("fit", "{masks}/m0.png", "--template", "horse", "--budget", "-5"), "to"),
+    "fit --seed -1": (("fit", "{masks}/m0.png", "--template", "horse", "--seed", "-1"), "0 to"),
+    "fit --view 0,0,0": (("fit", "{masks}/m0.png", "--template", "horse", "--view", "0,0,0"), "0"),
+    "fit --view bogus": (
+        ("fit", "{masks}/m0.png", "--template", "horse", "--view", "up"),
+        "--view",
+    ),
+    "fit template unicorn": (("fit", "{masks}/m0.png", "--template", "unicorn"), "unicorn"),
+    "order --seed abc": (("order", "{masks}", "--seed", "abc"), "not a whole number"),
+    "order --seed 2**64": (("order", "{masks}", "--seed", str(2**64)), "must be from 0"),
+    "order --points 3": (("order", "{masks}", "--points", "3"), "from 4 to 2000"),
+    "distances --points 100000": (
+        ("distances", "{masks}", "--out", "{tmp}/D.npy", "--points", "100000"),
+        "from 4 to 2000",
+    ),
+    "order --method garbage": (("order", "{masks}", "--method", "garbage"), "invalid choice"),
+    "unknown command": (("frobnicate",), "invalid choice"),
+    "unknown option": (("info", "{project}", "--colour"), "unrecognized arguments"),
+    "missing argument": (("export", "{anim}"), "required"),
+}
+for name, (argv, match) in ARGUMENTS.items():
+
+    def setup(scene, argv=argv):
+        where = {
+            "photo": scene.photo,
+            "tmp": scene.tmp,
+            "anim": scene.anim,
+            "masks": scene.masks,
+            "project": scene.project,
+        }
+        return [a.format(**where) for a in argv]
+
+    case(name, match)(setup)
+
+
+MATRICES = {
+    "order --distances 0x0": (np.zeros((0, 0)), "at least 3 snapshots"),
+    "order --distances 2x2": (np.zeros((2, 2)), "at least 3 snapshots"),
+    "order --distances 1-D": (np.zeros(5), "must be square"),
+    "order --distances 3x4": (np.zeros((3, 4)), "must be square"),
+    "order --distances with inf": (np.array([[0, 1, np.inf], [1, 0, 1], [np.inf, 1, 0]]), "inf"),
+    "order --distances with nan": (np.array([[0, 1, np.nan], [1, 0, 1], [np.nan, 1, 0]]), "NaN"),
+    "order --distances negative": (-np.ones((3, 3)), "negative"),
+    "order --distances asymmetric": (np.arange(9.0).reshape(3, 3), "not symmetric"),
+    "order --distances of text": (np.array([["a"] * 3] * 3), "not real numbers"),
+    "order --distances pickled": (np.array([{"a": 1}] * 9, dtype=object), "Python objects"),
+}
+for name, (matrix, match) in MATRICES.items():
+    case(name, match)(
+        lambda scene, matrix=matrix: ["order", "--distances", scene.npy("D.npy", matrix)]
+    )
+
+
+@case("order --distances not numpy", r"not a \.npy array file")
+def _(scene):
+    return ["order", "--distances", scene.file("D.npy", b"\x93NUMPY garbage")]
+
+
+# -- output paths
+@case("distances --out names a folder", r"--out .*: is a folder")
+def _(scene):
+    return ["distances", scene.masks, "--out", scene.masks]
+
+
+@case("distances --out in a missing folder", r"does not exist")
+def _(scene):
+    return ["distances", scene.masks, "--out", scene.tmp / "nope" / "D.npy"]
+
+
+@case("distances --out under /proc", r"/proc/herdstudio-test\.npy: ")
+def _(scene):
+    return ["distances", scene.masks, "--out", "/proc/herdstudio-test.npy"]
+
+
+@case("fit --overlay names a folder", r"--overlay .*: is a folder")
+def _(scene):
+    return ["fit", scene.masks / "m0.png", "--template", "horse", "--overlay", scene.tmp]
+
+
+@case("fit --overlay in a missing folder", r"does not exist")
+def _(scene):
+    return [
+        "fit",
+        scene.masks / "m0.png",
+        "--template",
+        "horse",
+        "--overlay",
+        scene.tmp / "x/o.png",
+    ]
+
+
+@case("cut --out names a folder", r"cannot write")
+def _(scene):
+    return ["cut", scene.photo, "--rect", "1,1,40,40", "--out", scene.tmp]
+
+
+@case("export OUT is a file", r"is a file, not a folder")
+def _(scene):
+    return ["export", scene.anim, scene.file("o.txt", "x")]
+
+
+@case("export OUT is the project folder", r"inside the project folder")
+def _(scene):
+    return ["export", scene.anim, scene.anim]
+
+
+@case("export OUT is PROJECT/masks", r"inside the project folder")
+def _(scene):
+    return ["export", scene.anim, scene.anim / "masks"]
+
+
+@case("export over a user's player.html", r"player\.html .*not written by herdstudio")
+def _(scene):
+    scene.file("o/player.html", "<p>my page</p>")
+    return ["export", scene.anim, scene.tmp / "o"]
+
+
+@case("export over a user's frame", r"side_00\.png .*not written by herdstudio")
+def _(scene):
+    scene.file("o/frames/side_00.png", b"my drawing")
+    return ["export", scene.anim, scene.tmp / "o"]
+
+
+@case("export through a linked frames folder", r"frames is a link")
+def _(scene):
+    (scene.tmp / "o").mkdir()
+    (scene.tmp / "elsewhere").mkdir()
+    (scene.tmp / "o" / "frames").symlink_to(scene.tmp / "elsewhere")
+    return ["export", scene.anim, scene.tmp / "o"]
+
+
+@case("new over a non-empty folder", r"already exists and is not empty")
+def _(scene):
+    return ["new", scene.photo, "--out", scene.project]
+
+
+@case("info on a file", r"no such project folder")
+def _(scene):
+    return ["info", scene.photo]
+
+
+@case("export of a project without cycles", r"no ordered cycle")
+def _(scene):
+    document = json.loads((scene.anim / "project.json").read_text())
+    document["results"].update(cycles={}, link=None)
+    (scene.anim / "project.json").write_text(json.dumps(document))
+    return ["export", scene.anim, scene.tmp / "o"]
+
+
+# ---------------------------------------------------------------------------- tests
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_hostile_input(scene, capsys, name):
+    setup, match = CASES[name]
+    argv = setup(scene)
+    before = snapshot(scene)
+    code = run_main(argv)
+    out, err = capsys.readouterr()
+    if os.environ.get("HERDSTUDIO_SHOW_ERRORS"):
+        print(f"{name}: {err.strip()}", file=sys.__stderr__)
+    assert_one_line_error(code, err, match)
+    assert snapshot(scene) == before
+    foreign = scene.tmp / "o"
+    if foreign.is_dir():  # a refused export wrote nothing
+        assert not [p for p in foreign.rglob("*") if p.name.startswith((".herd", "sprites"))]
+
+
+@pytest.mark.parametrize("name", list(DAMAGES))
+def test_damaged_project(scene, capsys, name):
+    damage, _, message = DAMAGES[name]
+    damage(scene.project)
+    before = snapshot(scene)
+    code = run_main(["info", scene.project])
+    _, err = capsys.readouterr()
+    assert_one_line_error(code, err, message)
+    assert snapshot(scene) == before
+
+
+# -- real processes: FIFOs (must not hang), resource limits
+
+
+def fifo(scene: Scene, name: str) -> Path:
+    path = scene.tmp / name
+    os.mkfifo(path)
+    return path
+
+
+def _replace_with_fifo(path: Path) -> Path:
+    path.unlink()
+    os.mkfifo(path)
+    return path
+
+
+PROCESS_CASES: dict[str, tuple[Callable[[Scene], list], str]] = {
+    "cut a FIFO photo": (
+        lambda s: ["cut", fifo(s, "p.png"), "--rect", "1,1,9,9", "--out", s.tmp / "m.png"],
+        "FIFO",
+    ),
+    "fit a FIFO mask": (lambda s: ["fit", fifo(s, "m.png"), "--template", "horse"], "FIFO"),
+    "fit a FIFO template": (
+        lambda s: ["fit", s.masks / "m0.png", "--template", fifo(s, "t.json")],
+        "FIFO",
+    ),
+    "order --distances FIFO": (lambda s: ["order", "--distances", fifo(s, "D.npy")], "FIFO"),
+    "order a FIFO mask": (
+        lambda s: ["order", *sorted(s.masks.iterdir()), fifo(s, "m.png")],
+        "FIFO",
+    ),
+    "new from a FIFO photo": (lambda s: ["new", fifo(s, "p.jpg"), "--out", s.tmp / "n"], "FIFO"),
+    "info with a FIFO project.json": (
+        lambda s: ["info", _replace_with_fifo(s.project / "project.json")],
+        "no such project folder",
+    ),
+    "info with a FIFO mask": (
+        lambda s: [
+            "info",
+            _replace_with_fifo(s.project / s.document()["snapshots"][0]["mask"]).parent.parent,
+        ],
+        "is not a regular file",
+    ),
+}
+
+
+def run_process(argv: list, **kwargs) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+    return subprocess.run(
+        [sys.executable, "-m", "herdstudio", *map(str, argv)],
+        capture_output=True,
+        text=True,
+        timeout=TIMEOUT,
+        env=env,
+        **kwargs,
+    )
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs FIFOs")
+@pytest.mark.parametrize("name", list(PROCESS_CASES))
+def test_fifo_inputs_do_not_hang(scene, name):
+    setup, match = PROCESS_CASES[name]
+    argv = setup(scene)
+    if name == "info with a FIFO project.json":
+        argv = ["info", scene.project]
+        match = "FIFO"
+    done = run_process(argv)  # raises TimeoutExpired on a hang
+    assert_one_line_error(done.returncode, done.stderr, match)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(sys.platform == "win32", reason="POSIX resource limits")
+def test_a_file_size_limit_during_save_is_one_line_and_leaves_nothing(scene):
+    import resource
+
+    out = scene.tmp / "n.herd"
+    big = scene.tmp / "big.png"
+    Image.fromarray(np.random.default_rng(0).integers(0, 255, (300, 300, 3), np.uint8)).save(big)
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
+
+    done = run_process(["new", big, "--out", out], preexec_fn=limit)
+    assert_one_line_error(done.returncode, done.stderr, r"cannot save: File too large")
+    assert not [p for p in out.rglob("*") if p.is_file() and p.stat().st_size]
+
+
+@pytest.mark.slow
+def test_exports_of_odd_but_valid_input_succeed(scene):
+    """A folder name that is not UTF-8, a FIFO where the manifest goes: export works."""
+    odd = Path(os.fsdecode(bytes(scene.tmp) + b"/caf\xe9.herd"))
+    shutil.copytree(scene.anim, odd)
+    out = scene.tmp / "o"
+    out.mkdir()
+    os.mkfifo(out / ".herdstudio-export.json")
+    done = run_process(["export", odd, out, "--formats", "sheet", "player"])
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    assert (out / "player.html").is_file() and (out / ".herdstudio-export.json").is_file()
+
+
+def test_the_suite_is_big_enough():
+    assert len(CASES) + len(PROCESS_CASES) >= 60
+    assert len(DAMAGES) >= 52
+
+
+def test_export_reference_project_is_exportable(scene):
+    """The scene's exportable project really exports (so refusals above are about OUT)."""
+    from herdstudio.core.project.io import load_project
+
+    export_project(load_project(scene.anim), scene.tmp / "ok")
+    assert (scene.tmp / "ok" / "sprites.png").is_file()
