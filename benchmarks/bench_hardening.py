@@ -18,14 +18,25 @@ Usage (from the repository root)::
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
+import signal
+import subprocess
 import sys
 import tempfile
+import time
+import types
 from pathlib import Path
+
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path[:0] = [str(ROOT / "tests" / "core"), str(ROOT / "tests"), str(ROOT)]
 
 from saver_race import race  # noqa: E402
+
+BASELINE = "14fb650"
+"""The commit before this hardening: its export module is the export baseline."""
 
 
 def main() -> None:
@@ -47,12 +58,104 @@ def main() -> None:
             f"{r['saver_load_failures']} | {r['reader_load_failures']} of {r['reader_loads']} | "
             f"{'yes' if r['final_loads'] else 'NO'} | {r['seconds']:.1f} |"
         )
-    try:
-        from export_hazards import export_table
-    except ImportError:
-        return
     print()
     export_table(kills=args.kills)
+
+
+def baseline_export_module():
+    """The export module of commit 14fb650 (before ownership checks), loaded from git."""
+    source = subprocess.run(
+        ["git", "show", f"{BASELINE}:herdstudio/core/export/folder.py"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    module = types.ModuleType("baseline_export_folder")
+    sys.modules[module.__name__] = module  # dataclasses look their module up
+    exec(compile(source, "baseline folder.py", "exec"), module.__dict__)  # noqa: S102
+    return module
+
+
+def hazards(export, root: Path) -> tuple[int, int]:
+    """(foreign files overwritten or deleted, files written outside OUT) over 4 scenes."""
+    from dataclasses import replace
+
+    from export_synth import synthetic_project
+
+    project = synthetic_project(root / "photos", views=(("side", 5, "half"),))
+    damaged = written_outside = 0
+
+    def attempt(out: Path, p=project) -> None:
+        with contextlib.suppress(Exception):  # a refusal is the safe outcome
+            export(p, out)
+
+    for k, mine in enumerate(("player.html", "frames/side_00.png")):
+        out = root / f"own{k}"
+        (out / mine).parent.mkdir(parents=True)
+        (out / mine).write_bytes(b"mine")
+        attempt(out)
+        damaged += (out / mine).read_bytes() != b"mine"
+    out, elsewhere = root / "linked", root / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    (out / "frames").symlink_to(elsewhere)
+    attempt(out)
+    written_outside += len(list(elsewhere.iterdir()))
+    out, precious = root / "entry", root / "precious.png"
+    attempt(out)
+    precious.write_bytes(b"keep")
+    (out / "frames" / "side_04.png").unlink()
+    (out / "frames" / "side_04.png").symlink_to(precious)
+    cycle = project.cycles["side"]
+    attempt(out, replace(project, cycles={"side": replace(cycle, order=cycle.order[:3])}))
+    damaged += not precious.exists()
+    return damaged, written_outside
+
+
+def killed_exports(export, root: Path, kills: int) -> tuple[int, int]:
+    """(kills that left a temp folder, temp folders in OUT after the last export)."""
+    from export_synth import synthetic_project
+
+    project = synthetic_project(root / "photos", views=(("side", 5, "half"),))
+    out = root / "out"
+    started = time.perf_counter()
+    export(project, out)
+    seconds = time.perf_counter() - started
+    rng = np.random.default_rng(14)
+    after_kill = 0
+    for _ in range(kills):
+        pid = os.fork()
+        if pid == 0:
+            while True:
+                export(project, out)
+        time.sleep(rng.uniform(0, 2 * seconds))
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        after_kill += any(p.name.startswith(".herdtmp") for p in out.iterdir())
+        export(project, out)
+    left = sum(p.name.startswith(".herdtmp") for p in out.iterdir())
+    return after_kill, left
+
+
+def export_table(kills: int) -> None:
+    from herdstudio.core.export import folder
+
+    print("## Export safety\n")
+    print(
+        "| variant | user files overwritten/deleted (of 3) | files written outside OUT | "
+        f"kills leaving a temp folder (of {kills}) | temp folders in OUT after the last export |"
+    )
+    print("|---|---|---|---|---|")
+    for name, module in (
+        (f"baseline ({BASELINE})", baseline_export_module()),
+        ("herdstudio", folder),
+    ):
+        with tempfile.TemporaryDirectory() as scratch:
+            damaged, outside = hazards(module.export_project, Path(scratch))
+        with tempfile.TemporaryDirectory() as scratch:
+            left, remaining = killed_exports(module.export_project, Path(scratch), kills)
+        print(f"| {name} | {damaged} | {outside} | {left} | {remaining} |")
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-sys.path.insert(0, str(Path(__file__).parent / "core"))
+sys.path.append(str(Path(__file__).parent / "core"))  # project_samples, DAMAGES
 
 from export_synth import synthetic_project  # noqa: E402
 from project_samples import sample_project, write_photos  # noqa: E402
