@@ -696,3 +696,31 @@ def test_export_reference_project_is_exportable(scene):
 
     export_project(load_project(scene.anim), scene.tmp / "ok")
     assert (scene.tmp / "ok" / "sprites.png").is_file()
+
+
+def test_formats_comma_or_space_separated_as_the_help_says(scene, capsys):
+    out = scene.tmp / "o"
+    assert run_main(["export", scene.anim, out, "--formats", "gif,sheet", "player"]) == 0
+    assert {p.name for p in out.iterdir()} >= {"preview.gif", "sprites.png", "player.html"}
+    assert not (out / "preview.apng").exists()
+
+
+@pytest.mark.slow
+def test_a_save_while_the_folder_is_locked_waits_then_names_the_holder(scene):
+    from herdstudio.core.project.lock import folder_lock
+
+    out = scene.tmp / "n.herd"
+    out.mkdir()
+    with folder_lock(out):  # another saver holds the folder
+        done = run_process(["new", scene.photo, "--out", out])
+    pattern = rf"project is being written by process {os.getpid()} on .*waited 5 s"
+    assert_one_line_error(done.returncode, done.stderr, pattern)
+    assert [p.name for p in out.iterdir()] == [".herdstudio.lock"]
+
+
+def test_info_warns_about_a_truncated_photo(scene, capsys):
+    photo = scene.project / "images" / "side_photo.jpg"
+    photo.write_bytes(photo.read_bytes()[: photo.stat().st_size // 2])
+    assert run_main(["info", scene.project]) == 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "warning: view side: " in err and "truncated" in err, err

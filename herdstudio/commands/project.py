@@ -8,9 +8,10 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from herdstudio.core.errors import HerdstudioError, ProjectFileError
+from herdstudio.core.errors import HerdstudioError, ProjectFileError, printable
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
+from herdstudio.core.project.lock import LOCK_FILE
 from herdstudio.core.project.model import Project
 
 
@@ -59,7 +60,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_new(args: argparse.Namespace) -> int:
     """``herdstudio new``: build the project, refuse to overwrite, save it."""
     out: Path = args.out
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    if out.exists() and (not out.is_dir() or any(p.name != LOCK_FILE for p in out.iterdir())):
         raise ProjectFileError(
             "already exists and is not empty; choose another name", file=str(out)
         )
@@ -100,7 +101,25 @@ def run_info(args: argparse.Namespace) -> int:
     project = load_project(args.project)
     for line in summarize(project):
         print(line)
+    for warning in damaged_photos(project):
+        print(f"herdstudio info: warning: {printable(warning)}", file=sys.stderr)
     return 0
+
+
+def damaged_photos(project: Project) -> list[str]:
+    """Photos whose header reads but whose pixels do not decode (a truncated JPEG, say).
+
+    Loading checks headers only; ``info`` validates, so it decodes each photo too.
+    """
+    from herdstudio.core.project.imageio import load_image
+
+    found = []
+    for view in project.views.values():
+        try:
+            load_image(project.image_path(view.id))
+        except HerdstudioError as error:
+            found.append(f"view {view.id}: {error}; cutting and sprites will fail")
+    return found
 
 
 def summarize(project: Project) -> list[str]:
