@@ -13,6 +13,9 @@ Usage (from the repository root)::
    deleted that herdstudio did not write.
 3. ``herdstudio export`` SIGKILLed at random moments ``--kills`` times: temporary
    folders left after the next export.
+4. With ``--hostile``: every case of tests/test_hostile_cli.py run as a real
+   ``herdstudio`` process (timeout ``--timeout`` s), on this tree and on the baseline
+   commit (``git archive``): tracebacks, hangs, exit codes other than 2, multi-line errors.
 """
 
 from __future__ import annotations
@@ -43,6 +46,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rounds", type=int, default=100)
     parser.add_argument("--kills", type=int, default=20)
+    parser.add_argument("--hostile", action="store_true", help="also run the hostile suite")
+    parser.add_argument("--timeout", type=float, default=20.0)
     args = parser.parse_args()
     print("## Two concurrent savers and a reader\n")
     print(
@@ -60,6 +65,84 @@ def main() -> None:
         )
     print()
     export_table(kills=args.kills)
+    if args.hostile:
+        print()
+        hostile_table(args.timeout)
+
+
+def hostile_table(timeout: float) -> None:
+    """Outcomes of the hostile suite's cases as real processes, baseline against this tree."""
+    import test_hostile_cli as suite
+
+    cases = {**suite.CASES, **suite.PROCESS_CASES}
+    with tempfile.TemporaryDirectory() as scratch:
+        baseline = Path(scratch) / "baseline"
+        baseline.mkdir()
+        archive = subprocess.run(["git", "archive", BASELINE], cwd=ROOT, capture_output=True)
+        subprocess.run(["tar", "-x", "-C", str(baseline)], input=archive.stdout, check=True)
+        pristine = Path(scratch) / "pristine"
+        pristine.mkdir()
+        suite.pristine.__wrapped__(_Factory(pristine))
+        print(f"## Hostile suite as processes ({len(cases)} cases, timeout {timeout:g} s)\n")
+        print("| tree | tracebacks | hangs | exit code not 2 | more than one line | all good |")
+        print("|---|---|---|---|---|---|")
+        for name, tree in ((f"baseline ({BASELINE})", baseline), ("herdstudio", ROOT)):
+            counts = dict.fromkeys(("traceback", "hang", "code", "lines", "good"), 0)
+            for k, (case, (setup, _)) in enumerate(cases.items()):
+                if tree == baseline and case in BASELINE_SKIP:
+                    continue
+                scene = _scene(suite, pristine, Path(scratch) / f"{name[:4]}{k}")
+                outcome = _run_case(setup(scene), tree, timeout)
+                for key in outcome:
+                    counts[key] += 1
+            print(
+                f"| {name} | {counts['traceback']} | {counts['hang']} | {counts['code']} | "
+                f"{counts['lines']} | {counts['good']} |"
+            )
+        print(f"\nNot run on the baseline: {', '.join(BASELINE_SKIP)}.")
+
+
+BASELINE_SKIP = ("sparse 4 GB project.json",)
+"""Cases not run on the baseline: it would read 4 GB into memory on a shared machine."""
+
+
+class _Factory:
+    """Stands in for pytest's ``tmp_path_factory``."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+
+    def mktemp(self, name: str) -> Path:
+        return self.root
+
+
+def _scene(suite, pristine: Path, folder: Path):
+    folder.mkdir()
+    return suite.scene.__wrapped__(pristine, folder)
+
+
+def _run_case(argv: list, tree: Path, timeout: float) -> list[str]:
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "herdstudio", *map(str, argv)],
+            capture_output=True,
+            text=True,
+            errors="replace",
+            timeout=timeout,
+            env=env,
+            cwd=tree,
+        )
+    except subprocess.TimeoutExpired:
+        return ["hang"]
+    outcome = []
+    if "Traceback" in done.stderr:
+        outcome.append("traceback")
+    if done.returncode != 2:
+        outcome.append("code")
+    if done.stderr.count("\n") != 1:
+        outcome.append("lines")
+    return outcome or ["good"]
 
 
 def baseline_export_module():
