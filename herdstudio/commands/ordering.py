@@ -20,7 +20,7 @@ import numpy as np
 
 from herdstudio.commands.args import POINTS, SEED, check_output_file
 from herdstudio.core.cut.contours import MaskPiecesWarning
-from herdstudio.core.errors import OrderingError
+from herdstudio.core.errors import OrderingError, printable
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
 from herdstudio.core.order.ordering import compute_cycle
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
@@ -122,7 +122,8 @@ def _reported_warnings(command: str) -> Iterator[None]:
             yield
         finally:
             for warning in caught:
-                print(f"herdstudio {command}: warning: {warning.message}", file=sys.stderr)
+                message = printable(str(warning.message))
+                print(f"herdstudio {command}: warning: {message}", file=sys.stderr)
 
 
 def _progress(label: str) -> Progress | None:

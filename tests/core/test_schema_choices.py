@@ -1,0 +1,18 @@
+"""The project schema knows every method the stages offer (and nothing else)."""
+
+from __future__ import annotations
+
+from herdstudio.core.order import motion_path, shape_context
+from herdstudio.core.pose import fitting
+from herdstudio.core.project.schema import PARAMETER_CHOICES
+
+
+def test_parameter_choices_match_the_stages():
+    # A stage that adds a method must add it to PARAMETER_CHOICES too, or projects using
+    # it would be refused when loaded.
+    assert PARAMETER_CHOICES == {
+        "shape_method": shape_context.METHODS,
+        "shape_cost": shape_context.COSTS,
+        "optimizer": motion_path.METHODS,
+        "fit_method": fitting.METHODS,
+    }
