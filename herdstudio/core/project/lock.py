@@ -6,11 +6,14 @@ so that a refused writer can name it. The kernel drops the lock when its holder 
 a lock left by a killed process is broken by the next writer without any guessing from
 pids; the file itself is never deleted (deleting a lock file races with its next user)
 and is emptied on release, so an idle folder's contents do not change from save to save.
+On a file system that cannot lock at all (some network shares) writers go ahead unlocked,
+as before, rather than never saving.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import socket
@@ -24,6 +27,8 @@ LOCK_FILE = ".herdstudio.lock"
 DEFAULT_WAIT = 5.0
 """Seconds a writer waits for another writer of the same folder before refusing."""
 _POLL = 0.05
+_UNSUPPORTED = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS, errno.EINVAL}
+"""flock errors meaning the file system cannot lock (some network shares)."""
 
 try:  # POSIX
     import fcntl
@@ -33,10 +38,15 @@ try:  # POSIX
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             return False
+        except OSError as error:
+            if error.errno in _UNSUPPORTED:  # a file system without locks: write unlocked
+                return True
+            raise
         return True
 
     def _unlock(fd: int) -> None:
-        fcntl.flock(fd, fcntl.LOCK_UN)
+        with contextlib.suppress(OSError):
+            fcntl.flock(fd, fcntl.LOCK_UN)
 
 except ImportError:  # pragma: no cover - Windows
     import msvcrt
