@@ -12,6 +12,8 @@ The GUI is imported lazily, by the ``gui`` subcommand alone, so the rest never l
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import os
 import sys
 from collections.abc import Sequence
@@ -53,6 +55,7 @@ def os_error_message(error: OSError) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one subcommand; returns the process exit code."""
+    _tolerant_output()
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
@@ -75,6 +78,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"herdstudio {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+def _tolerant_output() -> None:
+    """Print names that are not valid text (a folder name in Latin-1) escaped, not crash."""
+    for stream in (sys.stdout, sys.stderr):
+        if getattr(stream, "errors", None) == "strict":
+            with contextlib.suppress(AttributeError, ValueError, io.UnsupportedOperation):
+                stream.reconfigure(errors="backslashreplace")
 
 
 def _fail(command: str, message: str) -> int:

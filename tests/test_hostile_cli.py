@@ -630,8 +630,9 @@ PROCESS_CASES: dict[str, tuple[Callable[[Scene], list], str]] = {
 }
 
 
-def run_process(argv: list, **kwargs) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent.parent)}
+def run_process(argv: list, env: dict | None = None, **kwargs) -> subprocess.CompletedProcess:
+    root = str(Path(__file__).resolve().parent.parent)
+    env = {**os.environ, **(env or {}), "PYTHONPATH": root}
     return subprocess.run(
         [sys.executable, "-m", "herdstudio", *map(str, argv)],
         capture_output=True,
@@ -683,6 +684,10 @@ def test_exports_of_odd_but_valid_input_succeed(scene):
     done = run_process(["export", odd, out, "--formats", "sheet", "player"])
     assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
     assert (out / "player.html").is_file() and (out / ".herdstudio-export.json").is_file()
+    strict = {"PYTHONIOENCODING": "utf-8:strict"}  # a UTF-8 desktop locale's stdout
+    done = run_process(["info", odd], env=strict)
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    assert "caf\\udce9.herd: 1 view(s)" in done.stdout
 
 
 def test_the_suite_is_big_enough():
