@@ -205,7 +205,7 @@ def _check_ownership(
         raise ExportError(
             f"{names}{more} in the export folder were not written by herdstudio (or were "
             "changed since); nothing was exported. Move them away, choose another folder, "
-            "or export with --overwrite to replace them"
+            "or allow replacing them (--overwrite on the command line)"
         )
 
 
