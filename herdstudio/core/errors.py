@@ -100,3 +100,7 @@ def printable(text: str) -> str:
             code = ord(char)
             out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}")
     return "".join(out)
+
+
+class ProjectChangedError(ProjectError):
+    """project.json was saved by another program after this project was loaded from it."""

@@ -7,12 +7,13 @@ import subprocess
 import sys
 import textwrap
 import time
+from dataclasses import replace
 
 import pytest
 from project_samples import sample_project, write_photos
 from saver_race import race
 
-from herdstudio.core.errors import ProjectLockedError
+from herdstudio.core.errors import ProjectChangedError, ProjectLockedError
 from herdstudio.core.project.io import load_project, save_project
 from herdstudio.core.project.lock import LOCK_FILE, folder_lock
 
@@ -83,3 +84,22 @@ def test_saving_an_idle_project_twice_leaves_the_lock_file_unchanged(saved):
     first = (saved.folder / LOCK_FILE).read_bytes()
     save_project(saved)
     assert (saved.folder / LOCK_FILE).read_bytes() == first == b""
+
+
+def test_a_loaded_project_is_not_saved_over_another_programs_save(saved):
+    mine = load_project(saved.folder)  # e.g. `herdstudio run` loads...
+    theirs = load_project(saved.folder)  # ...the GUI loads, edits and saves
+    theirs.parameters = replace(theirs.parameters, fps=5.0)
+    save_project(theirs)
+    after_theirs = (saved.folder / "project.json").read_bytes()
+    mine.parameters = replace(mine.parameters, points=90)
+    with pytest.raises(ProjectChangedError, match="changed by another program.*nothing was saved"):
+        save_project(mine)
+    assert (saved.folder / "project.json").read_bytes() == after_theirs
+    save_project(theirs)  # the other program keeps saving its own version: fine
+    save_project(mine, overwrite_changes=True)  # asked for explicitly
+    assert load_project(saved.folder).parameters.points == 90
+    mine.parameters = replace(mine.parameters, points=91)
+    save_project(mine)  # its own last save is what it knows now
+    elsewhere = save_project(theirs, saved.folder.parent / "copy.herd")  # another folder: ok
+    assert load_project(elsewhere).parameters.fps == 5.0

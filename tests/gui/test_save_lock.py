@@ -4,12 +4,13 @@ says who holds the folder and keeps the edits; autosave locks its recovery copy 
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import pytest
 from shell_helpers import write_photo
 from test_main_window import add_snapshot, make_window, new_project  # noqa: F401 - a fixture
 
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.io import load_project, save_project
 from herdstudio.core.project.lock import folder_lock
 from herdstudio.gui import document, recovery
 
@@ -52,3 +53,21 @@ def test_autosave_takes_the_recovery_copy_s_lock(qtbot, gui, tmp_path, monkeypat
         assert not window.document.autosave()  # refused, reported, nothing half-written
     assert window.document.autosave()
     assert "s01" in load_project(copy).snapshots
+
+
+def test_a_save_over_another_programs_newer_save_is_refused(qtbot, gui, tmp_path):
+    window = gui
+    new_project(qtbot, window, write_photo(tmp_path / "herd.png"))
+    folder = tmp_path / "herd.herd"
+    assert window.document.save_as(folder)
+    assert window.document.open_project(folder)
+    add_snapshot(window)
+    other = load_project(folder)  # `herdstudio run` saves results meanwhile
+    other.parameters = replace(other.parameters, fps=7.0)
+    save_project(other)
+    before = (folder / "project.json").read_bytes()
+    assert not window.document.save()
+    assert "changed by another program" in window.errors[-1][1]
+    assert window.isWindowModified() and (folder / "project.json").read_bytes() == before
+    assert window.document.save_as(tmp_path / "mine.herd")  # the edits are kept elsewhere
+    assert "s01" in load_project(tmp_path / "mine.herd").snapshots

@@ -18,6 +18,12 @@ Public functions, by module:
 - ``atomic.atomic_save_png``: Encode ``array`` as PNG in memory (see ``encode_png``) and write it
   atomically.
 - ``atomic.atomic_save_npy``: Save a numeric array as ``.npy`` (no pickle) atomically.
+- ``changes.remember``: Record that ``file`` holds ``data`` as far as ``project`` knows (after a
+  load or save).
+- ``changes.was_loaded``: Whether ``project`` came from (or was since saved to) a folder on disk
+  by this process.
+- ``changes.check_unchanged``: Raise ``ProjectChangedError`` if another program rewrote ``file``
+  since ``project`` read it.
 - ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
   template.
 - ``check.template_problem``: Why parsed template JSON is refused before fitting (too big, not

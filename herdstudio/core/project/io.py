@@ -44,9 +44,11 @@ from herdstudio.core.project.atomic import (
     TEMP_PREFIX,
     atomic_copy_file,
     atomic_save_npy,
-    atomic_write_json,
+    atomic_write_bytes,
+    dumps_json,
     fsync_folder,
 )
+from herdstudio.core.project.changes import check_unchanged, remember, was_loaded
 from herdstudio.core.project.check import is_template_path, parse_axis, template_problem
 from herdstudio.core.project.imageio import image_info, load_mask, save_mask
 from herdstudio.core.project.lock import DEFAULT_WAIT, folder_lock
@@ -106,6 +108,7 @@ def load_project(folder: str | os.PathLike[str]) -> Project:
                 continue  # project.json was replaced while we read: read the new one
             raise
         project.folder = folder
+        remember(project, file, raw)
         return project
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -305,7 +308,11 @@ def matrix_problem(matrix: np.ndarray) -> str | None:
 
 
 def save_project(
-    project: Project, folder: str | os.PathLike[str] | None = None, *, wait: float = DEFAULT_WAIT
+    project: Project,
+    folder: str | os.PathLike[str] | None = None,
+    *,
+    wait: float = DEFAULT_WAIT,
+    overwrite_changes: bool = False,
 ) -> Path:
     """Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 
@@ -313,7 +320,9 @@ def save_project(
     the copies; ``project.folder`` is set to the folder. Nothing is written when the
     project would not load back (the ``ProjectError`` says why). The folder's lock is
     held while writing; another saver holding it for over ``wait`` seconds gives a
-    ``ProjectLockedError`` naming it.
+    ``ProjectLockedError`` naming it. A project loaded from this folder is not saved over
+    a project.json another program wrote since (``ProjectChangedError``) unless
+    ``overwrite_changes``.
     """
     if folder is None and project.folder is None:
         raise ProjectFileError("the project was never saved: choose a folder to save it in")
@@ -335,9 +344,12 @@ def save_project(
     try:
         target.mkdir(parents=True, exist_ok=True)
         with folder_lock(target, wait=wait):
+            if not overwrite_changes:
+                check_unchanged(project, target / PROJECT_FILE)
+            text = dumps_json(document).encode("utf-8")
             try:
                 plan.write_files()
-                atomic_write_json(target / PROJECT_FILE, document)
+                atomic_write_bytes(target / PROJECT_FILE, text)
             except OSError:
                 plan.remove_created()  # a full disk leaves the folder as it was
                 raise
@@ -346,6 +358,8 @@ def save_project(
         raise ProjectFileError(f"cannot save: {_os_reason(error)}", file=str(target)) from None
     project.views.update(plan.moved_views)
     project.folder = target
+    if was_loaded(project):
+        remember(project, target / PROJECT_FILE, text)
     return target
 
 
