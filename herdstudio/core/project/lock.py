@@ -89,6 +89,9 @@ def folder_lock(
     ``OSError`` when the lock file cannot be opened (a read-only folder, say).
     """
     folder = Path(folder)
+    if name is None and os.name == "nt":  # pragma: no cover - folders cannot be opened there
+        yield folder
+        return
     path = folder / name if name is not None else folder
     nofollow = getattr(os, "O_NOFOLLOW", 0) if name is not None else 0
     flags = os.O_RDWR | os.O_CREAT if name is not None else os.O_RDONLY
