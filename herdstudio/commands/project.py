@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from herdstudio.core import pipeline
-from herdstudio.core.errors import ProjectFileError
+from herdstudio.core.errors import HerdstudioError, ProjectFileError, printable
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
+from herdstudio.core.project.lock import LOCK_FILE
 from herdstudio.core.project.model import Project
 
 
@@ -57,7 +59,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_new(args: argparse.Namespace) -> int:
     """``herdstudio new``: build the project, refuse to overwrite, save it."""
     out: Path = args.out
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+    if out.exists() and (not out.is_dir() or any(p.name != LOCK_FILE for p in out.iterdir())):
         raise ProjectFileError(
             "already exists and is not empty; choose another name", file=str(out)
         )
@@ -65,6 +67,7 @@ def run_new(args: argparse.Namespace) -> int:
     if templates is not None and len(templates) == 1:
         templates = templates[0]
     project = new_project(args.photos, axes=args.axis, templates=templates)
+    _warn_unknown_templates(project)
     save_project(project, out)
     print(f"created {out}")
     for view in project.views.values():
@@ -77,12 +80,45 @@ def run_new(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warn_unknown_templates(project: Project) -> None:
+    """A template name that is neither built in nor a file: fitting will fail until changed."""
+    from herdstudio.core.pose.skeleton import builtin_templates
+    from herdstudio.core.project.check import is_template_path
+
+    known = builtin_templates()
+    for view in project.views.values():
+        if not is_template_path(view.template) and view.template not in known:
+            print(
+                f"herdstudio new: warning: view {view.id}: template {view.template!r} is not "
+                f"built in ({', '.join(known)}) nor a .json file; fitting needs one of them",
+                file=sys.stderr,
+            )
+
+
 def run_info(args: argparse.Namespace) -> int:
     """``herdstudio info``: load (which validates) and print a summary."""
     project = load_project(args.project)
     for line in summarize(project):
         print(line)
+    for warning in damaged_photos(project):
+        print(f"herdstudio info: warning: {printable(warning)}", file=sys.stderr)
     return 0
+
+
+def damaged_photos(project: Project) -> list[str]:
+    """Photos whose header reads but whose pixels do not decode (a truncated JPEG, say).
+
+    Loading checks headers only; ``info`` validates, so it decodes each photo too.
+    """
+    from herdstudio.core.project.imageio import load_image
+
+    found = []
+    for view in project.views.values():
+        try:
+            load_image(project.image_path(view.id))
+        except HerdstudioError as error:
+            found.append(f"view {view.id}: {error}; cutting and sprites will fail")
+    return found
 
 
 def summarize(project: Project) -> list[str]:

@@ -72,3 +72,35 @@ class ProjectReferenceError(ProjectError):
 
 class ProjectFileError(ProjectError):
     """A referenced file is missing, unreadable, or lies outside the project folder."""
+
+
+class ProjectLockedError(ProjectError):
+    """Another process is writing the project (or export) folder; it holds the lock."""
+
+
+class InputFileError(HerdstudioError):
+    """A file herdstudio refuses to read: not a regular file, too large, too deeply nested."""
+
+
+def printable(text: str) -> str:
+    """``text`` with control characters, line breaks and lone surrogates escaped.
+
+    Error messages quote user-named files and names; escaping keeps each message on one
+    line that cannot forge another (``a\\nherdstudio: error: ...``) and always encodes.
+    """
+    if text.isprintable():
+        return text
+    out = []
+    for char in text:
+        if char.isprintable() or char == " ":
+            out.append(char)
+        elif char in "\n\t\r":
+            out.append({"\n": "\\n", "\t": "\\t", "\r": "\\r"}[char])
+        else:
+            code = ord(char)
+            out.append(f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}")
+    return "".join(out)
+
+
+class ProjectChangedError(ProjectError):
+    """project.json was saved by another program after this project was loaded from it."""

@@ -6,34 +6,26 @@ Formats (all by default): ``sheet`` (``sprites.png`` + ``sprites.json``), ``fram
 (``sprites.tres``) and ``bvh`` (``motion.bvh``, when the cycle frames have fits: see
 ``bvh``).
 
-Safety: every output is first written into a temporary folder inside ``out`` (same file
-system), then moved over its target with ``os.replace``, one file at a time, so no file
-is ever seen half-written; the old files are kept aside until all are in place, and put
-back if any move fails (a crash in the middle of the swap can leave a mix of old and new
-complete files, never a partial one). A manifest (``.herdstudio-export.json``, written last) lists
-what the export wrote; the next export into the folder removes only files listed there
-that it no longer produces (e.g. frames of a cycle that got shorter). Nothing else in
-``out`` is ever touched.
+Files are written into ``out`` by ``install.install_files``, which replaces an earlier
+export safely and never touches files herdstudio did not write (see there). An ``out``
+inside the project folder is refused (a save would delete or mix up its files).
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
-import shutil
-import tempfile
 import time
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from herdstudio import __version__
 from herdstudio.core.animate.inbetweens import with_inbetweens
 from herdstudio.core.animate.playback import Inbetween, Playback, PlayMode
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.bvh import bvh_files, bvh_notes
+from herdstudio.core.export.install import MANIFEST, install_files
 from herdstudio.core.export.media import (
     encode_apng,
     encode_gif,
@@ -45,11 +37,10 @@ from herdstudio.core.export.media import (
 )
 from herdstudio.core.export.player import player_html
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
-from herdstudio.core.project.atomic import TEMP_PREFIX, atomic_write_json, dumps_json, encode_png
+from herdstudio.core.project.atomic import dumps_json, encode_png
 from herdstudio.core.project.model import Progress, Project
 
 FORMATS = ("sheet", "frames", "gif", "apng", "player", "poses", "godot", "bvh")
-MANIFEST = ".herdstudio-export.json"
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,6 +84,7 @@ def export_project(
     mode: PlayMode = "auto",
     inbetween: Inbetween = "none",
     inbetweens: int = 1,
+    overwrite: bool = False,
 ) -> ExportResult:
     """Write the chosen formats of the project's animation into the folder ``out``.
 
@@ -101,7 +93,9 @@ def export_project(
     ``inbetween`` ("dissolve" or "morph") adds ``inbetweens`` frames per step and
     multiplies the frame rate to match (``export_inbetweens``).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
-    export or ``out`` cannot be written; ``Cancelled`` from ``progress`` likewise.
+    export or ``out`` cannot be written, lies inside the project folder, or holds files
+    herdstudio did not write where it would write (unless ``overwrite``); ``Cancelled``
+    from ``progress`` likewise.
 
     Parameters
     ----------
@@ -126,6 +120,8 @@ def export_project(
         Frames added between the cut-outs.
     inbetweens : int
         How many per step.
+    overwrite : bool
+        Replace files in ``out`` that herdstudio did not write (or that changed since).
 
     Returns
     -------
@@ -135,7 +131,8 @@ def export_project(
     Raises
     ------
     ExportError
-        Nothing to export, or ``out`` cannot be written; ``out`` is unchanged then.
+        Nothing to export, ``out`` cannot be written, lies inside the project folder or
+        holds files herdstudio did not write (unless ``overwrite``); ``out`` is unchanged then.
     Cancelled
         When ``progress`` cancels; ``out`` is unchanged.
     """
@@ -143,6 +140,7 @@ def export_project(
     chosen = parse_formats(formats)
     folder = Path(out)
     _check_folder(folder)
+    _check_outside_project(folder, project)
     playback = Playback.from_project(project, fps=fps, speed=speed, mode=mode)
     views = playback.views
     steps = len(views) + len(chosen) + 1
@@ -167,7 +165,7 @@ def export_project(
         for v in views
         if sets[v].source == "silhouette"
     ) + (bvh_notes(project) if "bvh" in chosen else ())
-    removed = _install(folder, files)
+    removed = install_files(folder, files, overwrite=overwrite)
     step()
     return ExportResult(
         folder, tuple(sorted(files)), removed, time.perf_counter() - started, views, notes
@@ -221,7 +219,23 @@ def _ordered_json(document: dict) -> bytes:
 
 def _title(project: Project) -> str:
     name = project.folder.name if project.folder is not None else ""
+    name = name.encode("utf-8", "replace").decode("utf-8")  # a folder name not in UTF-8
     return f"{name} — herdstudio" if name else "herdstudio sprite"
+
+
+def _check_outside_project(folder: Path, project: Project) -> None:
+    """Refuse an export folder inside the project (a save would delete or mix its files)."""
+    if project.folder is None:
+        return
+    try:
+        inside = folder.resolve().is_relative_to(Path(project.folder).resolve())
+    except (OSError, RuntimeError):
+        inside = False
+    if inside:
+        raise ExportError(
+            f"cannot export into {folder}: it is inside the project folder {project.folder}; "
+            "choose a folder outside it"
+        )
 
 
 def _check_folder(folder: Path) -> None:
@@ -232,99 +246,6 @@ def _check_folder(folder: Path) -> None:
             raise ExportError(
                 f"cannot export into {folder}: {folder / sub} is a file, not a folder"
             )
-
-
-def _install(folder: Path, files: Mapping[str, bytes]) -> tuple[str, ...]:
-    """Write ``files`` into a temporary folder in ``folder``, then swap each into place.
-
-    All or nothing: if any swap fails, the files already swapped are put back.
-    """
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        temp = Path(tempfile.mkdtemp(prefix=TEMP_PREFIX + "export-", dir=folder))
-    except OSError as error:
-        raise ExportError(f"cannot create the export folder {folder}: {error.strerror}") from None
-    try:
-        for rel, data in files.items():
-            _write_synced(temp / "new" / rel, data)
-        previous = _read_manifest(folder)
-        _swap_in(folder, temp, list(files))
-        removed = _remove_stale(folder, previous, set(files))
-        atomic_write_json(
-            folder / MANIFEST,
-            {"app": "herdstudio", "version": __version__, "files": sorted(files)},
-        )
-    except OSError as error:
-        raise ExportError(f"cannot write the export into {folder}: {error}") from None
-    finally:
-        shutil.rmtree(temp, ignore_errors=True)
-    return removed
-
-
-def _swap_in(folder: Path, temp: Path, names: list[str]) -> None:
-    """Move each new file over its target, keeping the old one aside to restore on failure."""
-    done: list[tuple[Path, Path | None]] = []
-    created: list[Path] = []
-    try:
-        for rel in names:
-            target = folder / rel
-            if target.is_dir() and not target.is_symlink():
-                raise IsADirectoryError(f"{target} is a folder")
-            if not target.parent.is_dir():
-                target.parent.mkdir(parents=True)
-                created.append(target.parent)
-            saved = None
-            if target.exists() or target.is_symlink():
-                saved = temp / "old" / rel
-                saved.parent.mkdir(parents=True, exist_ok=True)
-                os.replace(target, saved)
-            done.append((target, saved))
-            os.replace(temp / "new" / rel, target)
-    except OSError:
-        for target, saved in reversed(done):
-            with contextlib.suppress(OSError):
-                if saved is not None:
-                    os.replace(saved, target)
-                else:
-                    target.unlink(missing_ok=True)
-        for path in reversed(created):
-            with contextlib.suppress(OSError):
-                path.rmdir()
-        raise
-
-
-def _write_synced(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-
-
-def _read_manifest(folder: Path) -> list[str]:
-    """The files a previous export listed (an unreadable manifest lists none)."""
-    try:
-        data = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
-        files = data["files"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return []
-    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else []
-
-
-def _remove_stale(folder: Path, previous: list[str], current: set[str]) -> tuple[str, ...]:
-    """Delete files the previous export wrote and this one does not (only inside ``folder``)."""
-    removed = []
-    root = folder.resolve()
-    for rel in previous:
-        if rel in current:
-            continue
-        path = (folder / rel).resolve()
-        if root not in path.parents or not path.is_file():
-            continue  # never follow a manifest entry out of the export folder
-        with contextlib.suppress(OSError):
-            path.unlink()
-            removed.append(rel)
-    return tuple(removed)
 
 
 __all__ = ["FORMATS", "MANIFEST", "ExportResult", "export_project", "parse_formats"]

@@ -1,4 +1,5 @@
-"""The project in memory and on disk: model, edits, schema, checks, migrations, files, photos.
+"""The project in memory and on disk: model, edits, schema, checks, migrations, files, photos,
+locks and defensive file reads.
 
 Public functions, by module:
 
@@ -19,8 +20,16 @@ Public functions, by module:
 - ``atomic.atomic_save_npy``: Save a numeric array as ``.npy`` (no pickle) atomically.
 - ``edit.swap``: Put one value into a project field and return the old value and its position
   (``Edit`` applies and reverts lists of them).
+- ``changes.remember``: Record that ``file`` holds ``data`` as far as ``project`` knows (after a
+  load or save).
+- ``changes.was_loaded``: Whether ``project`` came from (or was since saved to) a folder on disk
+  by this process.
+- ``changes.check_unchanged``: Raise ``ProjectChangedError`` if another program rewrote ``file``
+  since ``project`` read it.
 - ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
   template.
+- ``check.template_problem``: Why parsed template JSON is refused before fitting (too big, not
+  an object), or None.
 - ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises
   ``ValueError``.
 - ``imageio.reduction_factor``: The smallest integer ``f`` with ``ceil(width/f) * ceil(height/f) <=
@@ -39,8 +48,13 @@ Public functions, by module:
 - ``io.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
 - ``io.resolve_inside``: The file a project-relative path names, refusing anything that leaves
   ``folder``.
+- ``io.matrix_problem``: Why a square distance matrix is unusable (negative or asymmetric
+  entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
+- ``lock.lock_holder``: Who holds (or last held) the lock of ``folder``, as text for a message.
+- ``lock.folder_lock``: Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s
+  for it.
 - ``migrate.document_version``: The schema version of a parsed project.json; raises for a missing
   or bad one.
 - ``migrate.migrate``: Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is
@@ -48,6 +62,17 @@ Public functions, by module:
 - ``model.as_rng``: A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
 - ``model.mask_digest``: A short content hash of a mask, for result fingerprints.
 - ``model.fingerprint``: A stable hash of JSON-able parts (strings, numbers, lists, dicts).
+- ``safefile.check_regular_file``: The ``stat`` of ``path`` if it is a regular file no larger
+  than ``limit``.
+- ``safefile.read_limited``: The bytes of a regular file of at most ``limit`` bytes (checked
+  before reading).
+- ``safefile.json_depth``: The deepest nesting of arrays/objects in JSON bytes (strings skipped).
+- ``safefile.load_json_file``: Parse a JSON file with its size and nesting bounded.
+- ``safefile.parse_json_bytes``: Strict JSON (UTF-8, no NaN, nesting bounded) from bytes.
+- ``safefile.json_failure``: A JSON parse failure in words (Python's integer-digits limit said
+  plainly).
+- ``safefile.load_npy``: One numeric array from an ``.npy`` file (no pickle), its header checked
+  first.
 - ``schema.decode_project``: A ``Project`` from a version-2 document; raises a ``ProjectError`` on
   any problem.
 - ``schema.encode_project``: The version-2 document of a project; the callbacks name (and plan)

@@ -21,6 +21,22 @@ def is_template_path(template: str) -> bool:
     return template.endswith(".json") or "/" in template or "\\" in template
 
 
+MAX_TEMPLATE_JOINTS = 256
+"""Most joints a skeleton template may have (the built-in ones have 20 to 30)."""
+
+
+def template_problem(data: Any) -> str | None:
+    """Why parsed template JSON is refused before fitting (too big, not an object), or None."""
+    if not isinstance(data, dict):
+        return "must hold a JSON object (a skeleton template)"
+    joints = data.get("joints")
+    if isinstance(joints, list) and len(joints) > MAX_TEMPLATE_JOINTS:
+        return (
+            f"has {len(joints)} joints; herdstudio fits templates of at most {MAX_TEMPLATE_JOINTS}"
+        )
+    return None
+
+
 def parse_axis(value: Any) -> ViewAxis:
     """A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises ``ValueError``."""
     if isinstance(value, str) and "," in value:
@@ -72,6 +88,8 @@ class Checker:
             self.fail(field, f"must be a string, got {_kind(value)}")
         if not empty and not value:
             self.fail(field, "must not be empty")
+        if not _valid_unicode(value):
+            self.fail(field, f"{value!r} is not valid Unicode text (a lone surrogate)")
         return value
 
     def as_id(self, value: Any, field: str) -> str:
@@ -122,6 +140,15 @@ class Checker:
             if value in seen:
                 self.fail(f"{field}[{i}]", f"duplicate id {value!r}", ProjectReferenceError)
             seen.add(value)
+
+
+def _valid_unicode(text: str) -> bool:
+    """Whether ``text`` can be written as UTF-8 (JSON allows lone surrogates; files do not)."""
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def _kind(value: Any) -> str:

@@ -12,12 +12,15 @@ Layout::
 ``load_project`` validates everything and never writes. ``save_project`` writes new
 files under new (content-addressed) names first, ``project.json`` last with
 ``os.replace``, then removes what the new project.json no longer refers to; a crash at
-any moment leaves a folder that loads as the old or the new project. One process saves
-a project at a time.
+any moment leaves a folder that loads as the old or the new project. Every saver holds
+the folder's lock (``lock.folder_lock``) while it writes, so saves never interleave; a
+load that races a save (its project.json replaced, old masks removed, while it reads)
+notices that project.json changed and starts over, so it never sees a half state.
 """
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
@@ -32,6 +35,7 @@ import numpy as np
 
 from herdstudio.core.errors import (
     HerdstudioError,
+    InputFileError,
     ProjectError,
     ProjectFileError,
     ProjectFormatError,
@@ -40,11 +44,14 @@ from herdstudio.core.project.atomic import (
     TEMP_PREFIX,
     atomic_copy_file,
     atomic_save_npy,
-    atomic_write_json,
+    atomic_write_bytes,
+    dumps_json,
     fsync_folder,
 )
-from herdstudio.core.project.check import is_template_path, parse_axis
+from herdstudio.core.project.changes import check_unchanged, remember, was_loaded
+from herdstudio.core.project.check import is_template_path, parse_axis, template_problem
 from herdstudio.core.project.imageio import image_info, load_mask, save_mask
+from herdstudio.core.project.lock import DEFAULT_WAIT, folder_lock
 from herdstudio.core.project.migrate import migrate
 from herdstudio.core.project.model import (
     Distances,
@@ -54,10 +61,23 @@ from herdstudio.core.project.model import (
     ViewAxis,
     mask_digest,
 )
+from herdstudio.core.project.safefile import (
+    MAX_JSON_DEPTH,
+    NOT_NPY,
+    json_depth,
+    json_failure,
+    load_json_file,
+    load_npy,
+    read_limited,
+)
 from herdstudio.core.project.schema import decode_project, encode_project
 
 PROJECT_FILE = "project.json"
 IMAGES, MASKS, RESULTS, TEMPLATES = "images", "masks", "results", "templates"
+MAX_PROJECT_BYTES = 256 << 20
+"""Largest project.json read (256 MB: about a million snapshots)."""
+LOAD_ATTEMPTS = 5
+"""Loads restarted when a concurrent save replaced project.json mid-read."""
 STALE_TEMP_SECONDS = 3600
 """Temp files older than this are leftovers of a crashed save and are removed."""
 
@@ -70,6 +90,9 @@ DEFAULT_AXES = ("side", "top", "front")
 
 def load_project(folder: str | os.PathLike[str]) -> Project:
     """Read and validate a project folder; raises a ``ProjectError`` naming file and field.
+
+    A save racing the load (another process replaced project.json and removed files
+    the old one named) is detected and the load starts over on the new project.json.
 
     Parameters
     ----------
@@ -94,16 +117,53 @@ def load_project(folder: str | os.PathLike[str]) -> Project:
     file = folder / PROJECT_FILE
     if not folder.is_dir():
         raise ProjectFileError("no such project folder", file=str(folder))
-    if not file.is_file():
+    for attempt in range(LOAD_ATTEMPTS):
+        raw, stamp = _read_project_file(folder, file)
+        try:
+            document = migrate(parse_json(raw, str(file)), str(file))
+            project = decode_project(document, _FolderFiles(folder), str(file))
+        except ProjectFileError:
+            if attempt + 1 < LOAD_ATTEMPTS and _stamp(file) != stamp:
+                continue  # project.json was replaced while we read: read the new one
+            raise
+        project.folder = folder
+        remember(project, file, raw)
+        return project
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _stamp(file: Path) -> tuple[int, int, int] | None:
+    """What changes when project.json is replaced (inode, size, mtime)."""
+    try:
+        info = file.stat()
+    except OSError:
+        return None
+    return info.st_ino, info.st_size, info.st_mtime_ns
+
+
+def _read_project_file(folder: Path, file: Path) -> tuple[bytes, tuple[int, int, int] | None]:
+    """project.json's bytes (a regular file inside the folder, size bounded) and its stamp."""
+    if not file.exists() and not file.is_symlink():
         raise ProjectFileError("not a herdstudio project (project.json is missing)", file=str(file))
     try:
-        raw = file.read_bytes()
-    except OSError as error:
-        raise ProjectFileError(f"cannot read: {error.strerror}", file=str(file)) from None
-    document = migrate(parse_json(raw, str(file)), str(file))
-    project = decode_project(document, _FolderFiles(folder), str(file))
-    project.folder = folder
-    return project
+        inside = file.resolve().parent == folder.resolve()
+    except (OSError, RuntimeError):
+        inside = False
+    if not inside:
+        message = "is a link to a file outside the project folder; herdstudio refuses it"
+        raise ProjectFileError(message, file=str(file))
+    stamp = _stamp(file)
+    try:
+        raw = read_limited(file, limit=MAX_PROJECT_BYTES, what="project file")
+    except InputFileError as error:
+        raise ProjectFileError(_reason(error, file), file=str(file)) from None
+    return raw, stamp
+
+
+def _reason(error: Exception, path: Path | str) -> str:
+    """An error's message without the leading ``PATH: `` (the caller names the file)."""
+    text, prefix = str(error), f"{path}: "
+    return text[len(prefix) :] if text.startswith(prefix) else text
 
 
 def parse_json(raw: bytes, file: str) -> dict[str, Any]:
@@ -112,6 +172,10 @@ def parse_json(raw: bytes, file: str) -> dict[str, Any]:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
         raise ProjectFormatError(f"not UTF-8 text (byte {error.start})", file=file) from None
+    depth = json_depth(raw)
+    if depth > MAX_JSON_DEPTH:
+        message = f"nested {depth} deep; herdstudio reads JSON nested at most {MAX_JSON_DEPTH} deep"
+        raise ProjectFormatError(message, file=file)
     try:
         document = json.loads(text, object_pairs_hook=_unique_keys, parse_constant=_no_constant)
     except json.JSONDecodeError as error:
@@ -119,7 +183,7 @@ def parse_json(raw: bytes, file: str) -> dict[str, Any]:
         message = f"not valid JSON, damaged or truncated? ({error.msg} at {where})"
         raise ProjectFormatError(message, file=file) from None
     except (ValueError, RecursionError) as error:
-        raise ProjectFormatError(f"not valid JSON ({error})", file=file) from None
+        raise ProjectFormatError(f"not valid JSON ({json_failure(error)})", file=file) from None
     if not isinstance(document, dict):
         raise ProjectFormatError("must hold a JSON object", file=file)
     return document
@@ -162,7 +226,8 @@ def resolve_inside(folder: Path, relative: str, *, file: str, field: str) -> Pat
         message = f"{relative!r} is a link to a file outside the project folder"
         raise ProjectFileError(message, file=file, field=field)
     if not path.is_file():
-        raise ProjectFileError(f"{relative!r} does not exist", file=file, field=field)
+        problem = "is not a regular file" if path.exists() else "does not exist"
+        raise ProjectFileError(f"{relative!r} {problem}", file=file, field=field)
     return path
 
 
@@ -172,6 +237,7 @@ class _FolderFiles:
     def __init__(self, folder: Path):
         self.folder = folder
         self.file = str(folder / PROJECT_FILE)
+        self._masks: dict[str, np.ndarray] = {}  # many snapshots may name one file
 
     def _path(self, relative: str, field: str) -> Path:
         return resolve_inside(self.folder, relative, file=self.file, field=field)
@@ -179,17 +245,16 @@ class _FolderFiles:
     def image_size(self, path: str, field: str) -> tuple[int, int]:
         try:
             info = image_info(self._path(path, field))
+        except ProjectError:
+            raise
         except HerdstudioError as error:
             raise ProjectFileError(str(error), file=self.file, field=field) from None
         return info.width, info.height
 
     def mask(self, path: str, field: str, shape: tuple[int, int]) -> np.ndarray:
-        try:
-            mask = load_mask(self._path(path, field), allow_empty=True)
-        except ProjectError:
-            raise
-        except HerdstudioError as error:
-            raise ProjectFileError(str(error), file=self.file, field=field) from None
+        mask = self._masks.get(path)
+        if mask is None:
+            mask = self._masks[path] = self._load_mask(path, field)
         if mask.shape != shape:
             message = (
                 f"{path} is {mask.shape[1]}x{mask.shape[0]} pixels but the snapshot's bbox "
@@ -198,17 +263,36 @@ class _FolderFiles:
             raise ProjectFileError(message, file=self.file, field=field)
         return mask
 
+    def _load_mask(self, path: str, field: str) -> np.ndarray:
+        try:
+            mask = load_mask(self._path(path, field), allow_empty=True)
+        except ProjectError:
+            raise
+        except HerdstudioError as error:
+            raise ProjectFileError(str(error), file=self.file, field=field) from None
+        mask.flags.writeable = False  # shared by every snapshot naming the file
+        return mask
+
     def matrix(self, path: str, field: str, size: int) -> np.ndarray:
         full = self._path(path, field)
         try:
-            matrix = np.load(full, allow_pickle=False)
-        except (OSError, ValueError, EOFError) as error:
-            message = f"{path} is not a readable .npy array ({error})"
+            matrix = load_npy(full)
+        except InputFileError as error:
+            reason = _reason(error, full).removeprefix(NOT_NPY + " (").removesuffix(")")
+            message = f"{path} is not a readable .npy array ({reason})"
             raise ProjectFileError(message, file=self.file, field=field) from None
         return _check_matrix(matrix, path, size, file=self.file, field=field)
 
     def template(self, path: str, field: str) -> None:
-        self._path(path, field)
+        """A project template file must be a bounded, well-formed JSON object."""
+        full = self._path(path, field)
+        try:
+            data = load_json_file(full, what="template file")
+        except InputFileError as error:
+            raise ProjectFileError(_reason(error, full), file=self.file, field=field) from None
+        problem = template_problem(data)
+        if problem:
+            raise ProjectFileError(f"{path} {problem}", file=self.file, field=field)
 
 
 def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -> np.ndarray:
@@ -221,18 +305,44 @@ def _check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -
         raise ProjectFileError(message, file=file, field=field)
     if np.isnan(matrix).any():
         raise ProjectFileError(f"{path} contains NaN", file=file, field=field)
+    problem = matrix_problem(matrix)
+    if problem:
+        raise ProjectFileError(f"{path} {problem}", file=file, field=field)
     return matrix.astype(np.float64, copy=False)
+
+
+def matrix_problem(matrix: np.ndarray) -> str | None:
+    """Why a square distance matrix is unusable (negative or asymmetric entries), or None."""
+    if (matrix < 0).any():
+        return "holds negative distances"
+    finite = np.where(np.isfinite(matrix), matrix, 0.0)
+    tolerance = 1e-6 * max(float(np.abs(finite).max(initial=0.0)), 1.0)
+    unequal = np.abs(finite - finite.T) > tolerance
+    if (unequal | (np.isinf(matrix) != np.isinf(matrix.T))).any():
+        return "is not symmetric (the distance i->j differs from j->i)"
+    return None
 
 
 # ---------------------------------------------------------------------------- saving
 
 
-def save_project(project: Project, folder: str | os.PathLike[str] | None = None) -> Path:
+def save_project(
+    project: Project,
+    folder: str | os.PathLike[str] | None = None,
+    *,
+    wait: float = DEFAULT_WAIT,
+    overwrite_changes: bool = False,
+) -> Path:
     """Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 
     Photos and templates given by absolute path are copied in and the views point at
     the copies; ``project.folder`` is set to the folder. Nothing is written when the
-    project would not load back (the ``ProjectError`` says why).
+    project would not load back (the ``ProjectError`` says why). The folder's lock is
+    held while writing; another saver holding it for over ``wait`` seconds gives a
+    ``ProjectLockedError`` naming it. A project loaded from this folder is not saved over
+    a project.json another program wrote since (``ProjectChangedError``) unless
+    ``overwrite_changes``.
+
 
     Parameters
     ----------
@@ -270,13 +380,24 @@ def save_project(project: Project, folder: str | os.PathLike[str] | None = None)
     except ProjectError as error:
         raise type(error)(f"nothing was saved: {error}") from None
     try:
-        plan.write_files()
-        atomic_write_json(target / PROJECT_FILE, document)
+        target.mkdir(parents=True, exist_ok=True)
+        with folder_lock(target, wait=wait):
+            if not overwrite_changes:
+                check_unchanged(project, target / PROJECT_FILE)
+            text = dumps_json(document).encode("utf-8")
+            try:
+                plan.write_files()
+                atomic_write_bytes(target / PROJECT_FILE, text)
+            except OSError:
+                plan.remove_created()  # a full disk leaves the folder as it was
+                raise
+            _remove_unreferenced(target, plan.referenced)
     except OSError as error:
-        raise ProjectFileError(f"cannot save: {error}", file=str(target)) from None
-    _remove_unreferenced(target, plan.referenced)
+        raise ProjectFileError(f"cannot save: {_os_reason(error)}", file=str(target)) from None
     project.views.update(plan.moved_views)
     project.folder = target
+    if was_loaded(project):
+        remember(project, target / PROJECT_FILE, text)
     return target
 
 
@@ -295,6 +416,7 @@ class _SavePlan:
         self.matrices: dict[str, np.ndarray] = {}
         self.referenced: set[str] = set()
         self.moved_views: dict[str, View] = {}
+        self.created: list[Path] = []
 
     # -- naming (called by encode_project)
     def name_image(self, view: View) -> str:
@@ -377,6 +499,17 @@ class _SavePlan:
         """Template files were checked to exist when they were named."""
 
     # -- writing
+    def _created(self, path: Path) -> None:
+        """Record ``path`` as new (to remove if the save fails) unless it exists already."""
+        if not (path.exists() or path.is_symlink()):
+            self.created.append(path)
+
+    def remove_created(self) -> None:
+        """Remove the files this save wrote that did not exist before (after a failure)."""
+        for path in reversed(self.created):
+            with contextlib.suppress(OSError):
+                path.unlink()
+
     def write_files(self) -> None:
         """Write every planned file that is not already in place (before project.json)."""
         for sub in {Path(r).parent for r in self.referenced}:
@@ -385,15 +518,24 @@ class _SavePlan:
         for relative, source in self.copies.items():
             existing = self.target / relative
             if existing.is_symlink() or not existing.is_file() or not _same_file(existing, source):
+                self._created(existing)
                 atomic_copy_file(source, existing, sync_folder=False)
         for relative, mask in self.masks.items():
             if not (self.target / relative).is_file():
+                self._created(self.target / relative)
                 save_mask(self.target / relative, mask, sync_folder=False)
         for relative, matrix in self.matrices.items():
             if not (self.target / relative).is_file():
+                self._created(self.target / relative)
                 atomic_save_npy(self.target / relative, matrix, sync_folder=False)
         for sub in {Path(r).parent for r in self.referenced}:
             fsync_folder(self.target / sub)  # the new names are durable before project.json
+
+
+def _os_reason(error: OSError) -> str:
+    """``strerror: path`` of an OSError, without Python's ``[Errno N]`` decoration."""
+    name = error.filename if error.filename is not None else ""
+    return f"{error.strerror or error}" + (f" ({name})" if name else "")
 
 
 def _file_digest(path: Path) -> str:

@@ -1,0 +1,245 @@
+"""Hardening targets of issue 14: projects lost to concurrent savers, export safety.
+
+Usage (from the repository root)::
+
+    nice python benchmarks/bench_hardening.py [--rounds 100] [--kills 20]
+
+1. Two processes save one project ``--rounds`` times each (their masks differ, so each
+   save removes the files the other's project.json named) while this process loads it
+   in a loop. A project is *lost* when a load fails. Baseline in the same run: the
+   same race with the lock and the reload-on-change switched off (herdstudio before).
+2. Export ownership: a user's own player.html and frames/side_00.png in OUT, a
+   symlinked OUT/frames, a manifest entry that is a symlink: files overwritten or
+   deleted that herdstudio did not write.
+3. ``herdstudio export`` SIGKILLed at random moments ``--kills`` times: temporary
+   folders left after the next export.
+4. With ``--hostile``: every case of tests/test_hostile_cli.py run as a real
+   ``herdstudio`` process (timeout ``--timeout`` s), on this tree and on the baseline
+   commit (``git archive``): tracebacks, hangs, exit codes other than 2, multi-line errors.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import types
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path[:0] = [str(ROOT / "tests" / "core"), str(ROOT / "tests"), str(ROOT)]
+
+from saver_race import race  # noqa: E402
+
+BASELINE = "14fb650"
+"""The commit before this hardening: its export module is the export baseline."""
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=100)
+    parser.add_argument("--kills", type=int, default=20)
+    parser.add_argument("--hostile", action="store_true", help="also run the hostile suite")
+    parser.add_argument("--timeout", type=float, default=20.0)
+    args = parser.parse_args()
+    print("## Two concurrent savers and a reader\n")
+    print(
+        "| variant | rounds | saves | refused | failed loads (savers) | failed loads "
+        "(reader, of loads) | final project loads | seconds |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for name, unlocked in (("baseline: no lock, no reload", True), ("herdstudio (lock)", False)):
+        with tempfile.TemporaryDirectory() as scratch:
+            r = race(Path(scratch), args.rounds, unlocked=unlocked)
+        print(
+            f"| {name} | {r['rounds']} | {r['saves']} | {r['refused']} | "
+            f"{r['saver_load_failures']} | {r['reader_load_failures']} of {r['reader_loads']} | "
+            f"{'yes' if r['final_loads'] else 'NO'} | {r['seconds']:.1f} |"
+        )
+    print()
+    export_table(kills=args.kills)
+    if args.hostile:
+        print()
+        hostile_table(args.timeout)
+
+
+def hostile_table(timeout: float) -> None:
+    """Outcomes of the hostile suite's cases as real processes, baseline against this tree."""
+    import test_hostile_cli as suite
+
+    cases = {**suite.CASES, **suite.PROCESS_CASES}
+    with tempfile.TemporaryDirectory() as scratch:
+        baseline = Path(scratch) / "baseline"
+        baseline.mkdir()
+        archive = subprocess.run(["git", "archive", BASELINE], cwd=ROOT, capture_output=True)
+        subprocess.run(["tar", "-x", "-C", str(baseline)], input=archive.stdout, check=True)
+        pristine = Path(scratch) / "pristine"
+        pristine.mkdir()
+        suite.pristine.__wrapped__(_Factory(pristine))
+        print(f"## Hostile suite as processes ({len(cases)} cases, timeout {timeout:g} s)\n")
+        print("| tree | tracebacks | hangs | exit code not 2 | more than one line | all good |")
+        print("|---|---|---|---|---|---|")
+        for name, tree in ((f"baseline ({BASELINE})", baseline), ("herdstudio", ROOT)):
+            counts = dict.fromkeys(("traceback", "hang", "code", "lines", "good"), 0)
+            for k, (case, (setup, _)) in enumerate(cases.items()):
+                if tree == baseline and case in BASELINE_SKIP:
+                    continue
+                scene = _scene(suite, pristine, Path(scratch) / f"{name[:4]}{k}")
+                outcome = _run_case(setup(scene), tree, timeout)
+                for key in outcome:
+                    counts[key] += 1
+            print(
+                f"| {name} | {counts['traceback']} | {counts['hang']} | {counts['code']} | "
+                f"{counts['lines']} | {counts['good']} |"
+            )
+        print(f"\nNot run on the baseline: {', '.join(BASELINE_SKIP)}.")
+
+
+BASELINE_SKIP = ("sparse 4 GB project.json",)
+"""Cases not run on the baseline: it would read 4 GB into memory on a shared machine."""
+
+
+class _Factory:
+    """Stands in for pytest's ``tmp_path_factory``."""
+
+    def __init__(self, root: Path) -> None:
+        self.root = root
+
+    def mktemp(self, name: str) -> Path:
+        return self.root
+
+
+def _scene(suite, pristine: Path, folder: Path):
+    folder.mkdir()
+    return suite.scene.__wrapped__(pristine, folder)
+
+
+def _run_case(argv: list, tree: Path, timeout: float) -> list[str]:
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "herdstudio", *map(str, argv)],
+            capture_output=True,
+            text=True,
+            errors="replace",
+            timeout=timeout,
+            env=env,
+            cwd=tree,
+        )
+    except subprocess.TimeoutExpired:
+        return ["hang"]
+    outcome = []
+    if "Traceback" in done.stderr:
+        outcome.append("traceback")
+    if done.returncode != 2:
+        outcome.append("code")
+    if done.stderr.count("\n") != 1:
+        outcome.append("lines")
+    return outcome or ["good"]
+
+
+def baseline_export_module():
+    """The export module of commit 14fb650 (before ownership checks), loaded from git."""
+    source = subprocess.run(
+        ["git", "show", f"{BASELINE}:herdstudio/core/export/folder.py"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    module = types.ModuleType("baseline_export_folder")
+    sys.modules[module.__name__] = module  # dataclasses look their module up
+    exec(compile(source, "baseline folder.py", "exec"), module.__dict__)  # noqa: S102
+    return module
+
+
+def hazards(export, root: Path) -> tuple[int, int]:
+    """(foreign files overwritten or deleted, files written outside OUT) over 4 scenes."""
+    from dataclasses import replace
+
+    from export_synth import synthetic_project
+
+    project = synthetic_project(root / "photos", views=(("side", 5, "half"),))
+    damaged = written_outside = 0
+
+    def attempt(out: Path, p=project) -> None:
+        with contextlib.suppress(Exception):  # a refusal is the safe outcome
+            export(p, out)
+
+    for k, mine in enumerate(("player.html", "frames/side_00.png")):
+        out = root / f"own{k}"
+        (out / mine).parent.mkdir(parents=True)
+        (out / mine).write_bytes(b"mine")
+        attempt(out)
+        damaged += (out / mine).read_bytes() != b"mine"
+    out, elsewhere = root / "linked", root / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    (out / "frames").symlink_to(elsewhere)
+    attempt(out)
+    written_outside += len(list(elsewhere.iterdir()))
+    out, precious = root / "entry", root / "precious.png"
+    attempt(out)
+    precious.write_bytes(b"keep")
+    (out / "frames" / "side_04.png").unlink()
+    (out / "frames" / "side_04.png").symlink_to(precious)
+    cycle = project.cycles["side"]
+    attempt(out, replace(project, cycles={"side": replace(cycle, order=cycle.order[:3])}))
+    damaged += not precious.exists()
+    return damaged, written_outside
+
+
+def killed_exports(export, root: Path, kills: int) -> tuple[int, int]:
+    """(kills that left a temp folder, temp folders in OUT after the last export)."""
+    from export_synth import synthetic_project
+
+    project = synthetic_project(root / "photos", views=(("side", 5, "half"),))
+    out = root / "out"
+    started = time.perf_counter()
+    export(project, out)
+    seconds = time.perf_counter() - started
+    rng = np.random.default_rng(14)
+    after_kill = 0
+    for _ in range(kills):
+        pid = os.fork()
+        if pid == 0:
+            while True:
+                export(project, out)
+        time.sleep(rng.uniform(0, 2 * seconds))
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        after_kill += any(p.name.startswith(".herdtmp") for p in out.iterdir())
+        export(project, out)
+    left = sum(p.name.startswith(".herdtmp") for p in out.iterdir())
+    return after_kill, left
+
+
+def export_table(kills: int) -> None:
+    from herdstudio.core.export import folder
+
+    print("## Export safety\n")
+    print(
+        "| variant | user files overwritten/deleted (of 3) | files written outside OUT | "
+        f"kills leaving a temp folder (of {kills}) | temp folders in OUT after the last export |"
+    )
+    print("|---|---|---|---|---|")
+    for name, module in (
+        (f"baseline ({BASELINE})", baseline_export_module()),
+        ("herdstudio", folder),
+    ):
+        with tempfile.TemporaryDirectory() as scratch:
+            damaged, outside = hazards(module.export_project, Path(scratch))
+        with tempfile.TemporaryDirectory() as scratch:
+            left, remaining = killed_exports(module.export_project, Path(scratch), kills)
+        print(f"| {name} | {damaged} | {outside} | {left} | {remaining} |")
+
+
+if __name__ == "__main__":
+    main()
