@@ -37,6 +37,7 @@ Public functions, by module:
 - ``path_local.patience``: Rounds without a new best after which the default local search stops.
 - ``path_local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
   descend.
+- ``path_moves.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
 - ``path_search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative
   order.
 - ``path_search.pinned_ok_batch``: ``pinned_ok`` for every row of a padded path batch.
@@ -51,6 +52,11 @@ Public functions, by module:
   plus the first.
 - ``path_search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
   the best seen.
+- ``path_sparse.rounds``: (most kick rounds, rounds without a new best before stopping) for a size.
+- ``path_sparse.sparse_descend``: Steepest descent over the candidate-list moves.
+- ``path_sparse.global_kick``: ``strength`` random valid moves anywhere on the path.
+- ``path_sparse.sparse_local_search``: Descend from the shortest path, then rounds of kick and
+  descent on candidate lists (the default above 60 snapshots).
 - ``shape_context.shape_context_counts``: Log-polar shape-context bin counts of one or many point
   sets.
 - ``shape_context.shape_contexts``: Normalized shape contexts: ``shape_context_counts / (n - 1)``,

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from herdstudio.core.errors import OrderingError
+from herdstudio.core.order import path_sparse
 from herdstudio.core.order.path_cost import LAMBDA1, LAMBDA2, path_cost, played_cost
 from herdstudio.core.order.path_local import iterated_local_search
 from herdstudio.core.order.path_search import (
@@ -52,7 +53,11 @@ from herdstudio.core.project.model import CycleKind, Progress, RngLike, as_rng
 
 CYCLES = ("auto", "half", "full")
 METHODS = ("default", "random", "annealing-xu", "exhaustive", "local")
-"""``default`` = exhaustive where there are at most EXHAUSTIVE_LIMIT paths, else ``local``."""
+"""``default`` = exhaustive where there are at most EXHAUSTIVE_LIMIT paths, else ``local``.
+
+``local`` is the full-neighbourhood search (``path_local``) up to
+``path_sparse.FULL_LIMIT`` kept snapshots and the candidate-list search
+(``path_sparse``) above, which keeps big flocks fast and small."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -291,6 +296,10 @@ def _search(
             )
         return exhaustive(problem, progress=progress)
     if method == "local":
+        if problem.size > path_sparse.FULL_LIMIT:
+            return path_sparse.sparse_local_search(
+                problem, rng=rng, kicks=budget, progress=progress
+            )
         return iterated_local_search(problem, rng=rng, kicks=budget, progress=progress)
     if method == "random":
         evaluations = budget or xu_evaluations(**XU_SCHEDULE)  # type: ignore[arg-type]

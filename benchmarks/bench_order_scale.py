@@ -1,0 +1,177 @@
+"""Ordering at flock scale: time, peak memory and cost of ``order_cycle`` from N=10 to 1000.
+
+Usage (from the repository root; the data lives in ../shared/data)::
+
+    nice python benchmarks/bench_order_scale.py [--sizes 10 30 60 100 300 1000]
+        [--families davis mpeg7] [--baseline-max 100]
+
+Snapshot graphs come from real masks: ``davis`` = every annotated frame of the DAVIS
+walking animals (bear, camel, dog, elephant: 312 frames), ``mpeg7`` = the 200 MPEG-7
+silhouettes (10 classes). N masks are drawn from the family with a fixed seed; past the
+family's size, jittered copies (rotation within 6 degrees, scale 0.9-1.1, a shear within
+0.08, then a 1-2 px erosion or dilation) make up the count, as the many near-identical
+birds of a flock photo. Distances are herdstudio's defaults (100 points, Euclidean) and
+are cached in ``$TMPDIR/herdstudio-bench-scale`` (not timed).
+
+Each row runs in its own subprocess (so peak RSS, ``ru_maxrss``, is the row's own, the
+interpreter and numpy included) and orders the matrix with ``cycle="auto"`` (both
+kinds, as ``herdstudio order`` does), seed 0. ``default`` is today's default optimizer
+(exhaustive up to 10 kept snapshots, the full-neighbourhood local search up to 60, the
+candidate-list search above); ``baseline`` is the full-neighbourhood local search of
+before this change (``method="local"``, forced at every size), run up to
+``--baseline-max`` snapshots (at 120 it took 28.5 s and 310 MB; at 300 it does not
+finish in reasonable time). ``cost`` is Eq. 5 of the chosen loop, ``L`` its length.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+DATA = REPO.parent / "shared" / "data"
+CACHE = Path(tempfile.gettempdir()) / "herdstudio-bench-scale"
+DAVIS = ("bear", "camel", "dog", "elephant")
+
+
+def family_masks(family: str) -> list[np.ndarray]:
+    """The real masks of a family, cropped to their bounding box and at most 240 px high."""
+    from PIL import Image
+
+    if family == "davis":
+        root = DATA / "davis-animals" / "Annotations" / "480p"
+        files = [p for s in DAVIS for p in sorted((root / s).glob("*.png"))]
+    else:
+        files = sorted((DATA / "mpeg7-dev" / "shapes").glob("*.gif"))
+    masks = []
+    for path in files:
+        with Image.open(path) as image:
+            mask = np.asarray(image.convert("L")) > 0
+        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+        mask = mask[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+        scale = min(1.0, 240 / mask.shape[0])
+        if scale < 1:
+            size = (max(1, round(mask.shape[1] * scale)), max(1, round(mask.shape[0] * scale)))
+            mask = cv2.resize(mask.astype(np.uint8), size, interpolation=cv2.INTER_AREA) > 0
+        masks.append(np.pad(mask, 8))
+    return masks
+
+
+def jittered(mask: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A slightly rotated, scaled, sheared, eroded or dilated copy of a mask."""
+    h, w = mask.shape
+    pad = max(h, w) // 4
+    image = np.pad(mask, pad).astype(np.uint8) * 255
+    center = (image.shape[1] / 2, image.shape[0] / 2)
+    matrix = cv2.getRotationMatrix2D(center, rng.uniform(-6, 6), rng.uniform(0.9, 1.1))
+    matrix[0, 1] += rng.uniform(-0.08, 0.08)
+    warped = cv2.warpAffine(image, matrix, image.shape[::-1], flags=cv2.INTER_LINEAR) > 127
+    kernel = np.ones((3, 3), np.uint8)
+    steps = int(rng.integers(1, 3))
+    op = cv2.erode if rng.random() < 0.5 else cv2.dilate
+    out = op(warped.astype(np.uint8), kernel, iterations=steps) > 0
+    return out if out.sum() > 0.5 * mask.sum() else warped
+
+
+def masks_for(family: str, n: int, seed: int = 0) -> list[np.ndarray]:
+    """N masks: a seeded draw of the family's masks, then jittered copies past its size."""
+    base = family_masks(family)
+    rng = np.random.default_rng(seed)
+    if n <= len(base):
+        return [base[i] for i in sorted(rng.choice(len(base), n, replace=False))]
+    extra = [jittered(base[int(rng.integers(len(base)))], rng) for _ in range(n - len(base))]
+    return base + extra
+
+
+def matrix_for(family: str, n: int) -> Path:
+    """The cached distance matrix file of N masks of a family (computed if missing)."""
+    from herdstudio.core.order.shape_context import distance_matrix
+
+    CACHE.mkdir(parents=True, exist_ok=True)
+    path = CACHE / f"{family}-{n}.npy"
+    if not path.exists():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # masks with specks: the largest piece is used
+            matrix = distance_matrix(masks_for(family, n))
+        np.save(path, matrix)
+    return path
+
+
+def child(path: str, method: str) -> None:
+    """One row, in this process: order the matrix and print a JSON line."""
+    from herdstudio.core.order.motion_path import order_cycle
+
+    matrix = np.load(path)
+    start = time.perf_counter()
+    result = order_cycle(matrix, method=method, rng=0)
+    seconds = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    row = {
+        "seconds": seconds,
+        "peak_mb": peak,
+        "cost": result.loop_costs[result.kind],
+        "kind": result.kind,
+        "length": len(result.order),
+        "outliers": len(result.outliers),
+    }
+    print(json.dumps(row))
+
+
+def run_row(path: Path, method: str, timeout: float) -> dict | None:
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    command = [sys.executable, __file__, "--child", str(path), method]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None
+    if done.returncode != 0:
+        raise RuntimeError(done.stderr)
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def cell(row: dict | None) -> str:
+    if row is None:
+        return "timed out | | |"
+    return (
+        f"{row['seconds']:.2f} | {row['peak_mb']:.0f} | {row['cost']:.4f} "
+        f"| {row['kind']} L={row['length']}"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 60, 100, 300, 1000])
+    parser.add_argument("--families", nargs="+", default=["davis", "mpeg7"])
+    parser.add_argument("--baseline-max", type=int, default=100)
+    parser.add_argument("--timeout", type=float, default=600)
+    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        child(*args.child)
+        return
+    print(
+        "| graph | N | default s | MB | cost | cycle | baseline s | MB | cost | cycle |\n"
+        "|---|---|---|---|---|---|---|---|---|---|"
+    )
+    for family in args.families:
+        for n in args.sizes:
+            path = matrix_for(family, n)
+            new = run_row(path, "default", args.timeout)
+            old = run_row(path, "local", args.timeout) if n <= args.baseline_max else None
+            old_cell = cell(old) if n <= args.baseline_max else "not run | | |"
+            print(f"| {family} | {n} | {cell(new)} | {old_cell} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
