@@ -37,6 +37,7 @@ Public functions, by module:
 - ``path_local.patience``: Rounds without a new best after which the default local search stops.
 - ``path_local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
   descend.
+- ``path_moves.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
 - ``path_moves.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
 - ``path_search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative
   order.
@@ -52,7 +53,9 @@ Public functions, by module:
   plus the first.
 - ``path_search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
   the best seen.
-- ``path_sparse.rounds``: (most kick rounds, rounds without a new best before stopping) for a size.
+- ``path_sparse.rounds``: (most kick rounds, rounds without a new best before stopping) of a chain.
+- ``path_sparse.chains``: Independent kick chains of a default run (4 up to 100 nodes, then 2).
+- ``path_sparse.changed_nodes``: Mask of the nodes of ``new`` whose neighbours on the path differ.
 - ``path_sparse.sparse_descend``: Steepest descent over the candidate-list moves.
 - ``path_sparse.global_kick``: ``strength`` random valid moves anywhere on the path.
 - ``path_sparse.sparse_local_search``: Descend from the shortest path, then rounds of kick and

@@ -46,6 +46,16 @@ def neighbour_lists(distances: np.ndarray, k: int) -> np.ndarray:
     return np.take_along_axis(nearest, order, axis=1)
 
 
+def carried_sums(d: np.ndarray, r: np.ndarray, old: list[int], new: list[int]) -> np.ndarray:
+    """``r`` (each node's summed distance to the path) of ``new``, from that of ``old``."""
+    on, was = np.zeros(len(r), dtype=bool), np.zeros(len(r), dtype=bool)
+    on[new], was[old] = True, True
+    added, gone = np.flatnonzero(on & ~was), np.flatnonzero(was & ~on)
+    if len(added) == 0 and len(gone) == 0:
+        return r
+    return r + d[:, added].sum(axis=1) - d[:, gone].sum(axis=1)
+
+
 @dataclass(frozen=True, slots=True)
 class Graph:
     """A problem with what every neighbourhood reuses: squared distances, candidate lists."""
@@ -79,7 +89,15 @@ class _Moves:
 class SparseNeighbourhood:
     """The candidate-list moves from one path, costed exactly and at once."""
 
-    def __init__(self, graph: Graph, path: list[int], r: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        graph: Graph,
+        path: list[int],
+        r: np.ndarray | None = None,
+        active: np.ndarray | None = None,
+    ) -> None:
+        """Moves from ``path``; ``r`` carried from the last step; only moves anchored at
+        ``active`` nodes (a bool mask over the nodes; None: every node) are costed."""
         problem = graph.problem
         self.graph, self.path = graph, path
         self.full = problem.kind == "full"
@@ -105,7 +123,12 @@ class SparseNeighbourhood:
         self.r = r  # r[v] = sum of distances from v to the path's nodes
         self.pairs = 0.5 * float(self.r[p].sum())
         self.movable = positions if self.full else positions[1:-1]
-        self.removable = self.movable[~graph.keep[p[self.movable]]]
+        near = np.ones(length, dtype=bool) if active is None else active[p]
+        self.anchors = self.movable[near[self.movable]]
+        self.removable = self.anchors[~graph.keep[p[self.anchors]]]
+        edges = np.arange(self.steps)
+        self.edges = edges[near[edges] | near[(edges + 1) % length]]
+        self._insert_cand = np.zeros((0, 2 * self.nn.shape[1]), dtype=np.intp)
         self.cost = self._aggregate(0.0, 0.0, 0, 0.0)
 
     def _aggregate(
@@ -129,29 +152,26 @@ class SparseNeighbourhood:
 
     def sums_after(self, path: list[int]) -> np.ndarray:
         """``r`` of another path, updated from this one's by the nodes that came and went."""
-        on = np.zeros(len(self.r), dtype=bool)
-        on[path] = True
-        was = self.pos_of >= 0
-        added, gone = np.flatnonzero(on & ~was), np.flatnonzero(was & ~on)
-        if len(added) == 0 and len(gone) == 0:
-            return self.r
-        return self.r + self.d[:, added].sum(axis=1) - self.d[:, gone].sum(axis=1)
+        return carried_sums(self.d, self.r, self.path, path)
 
     # --- moves that change the node set -------------------------------------------
 
     def _insert(self) -> _Moves | None:
-        a, b = self.edge_a[:, None], self.edge_b[:, None]
-        cand = np.hstack([self.nn[self.edge_a], self.nn[self.edge_b]])
+        edges = self.edges
+        a, b = self.edge_a[edges], self.edge_b[edges]
+        cand = np.hstack([self.nn[a], self.nn[b]])
+        self._insert_cand = cand
         valid = self.pos_of[cand] < 0
         if not valid.any():
             return None
-        ds1 = self.d[a, cand] + self.d[cand, b] - self.w[:, None]
-        ds2 = self.d2[a, cand] + self.d2[cand, b] - self.w2[:, None]
+        ds1 = self.d[a[:, None], cand] + self.d[cand, b[:, None]] - self.w[edges][:, None]
+        ds2 = self.d2[a[:, None], cand] + self.d2[cand, b[:, None]] - self.w2[edges][:, None]
         width = cand.shape[1]
 
         def build(flat: int) -> list[int]:
-            edge, col = divmod(flat, width)
-            return self.path[: edge + 1] + [int(cand[edge, col])] + self.path[edge + 1 :]
+            row, col = divmod(flat, width)
+            edge = int(edges[row])
+            return self.path[: edge + 1] + [int(cand[row, col])] + self.path[edge + 1 :]
 
         return _Moves(ds1, ds2, 1, self.r[cand], valid, build)
 
@@ -206,9 +226,8 @@ class SparseNeighbourhood:
         if len(top_i) == 0 or len(top_r) == 0:
             return None
         width = insert.valid.shape[1]
-        edge, col = np.divmod(top_i, width)
-        cand = np.hstack([self.nn[self.edge_a], self.nn[self.edge_b]])
-        v = cand[edge, col]
+        row, col = np.divmod(top_i, width)
+        v, edge = self._insert_cand[row, col], self.edges[row]
         pos = self.removable[top_r]
         u = self.p[pos]
         ds1 = remove.ds1[top_r][:, None] + insert.ds1.ravel()[top_i][None, :]
@@ -229,17 +248,22 @@ class SparseNeighbourhood:
     # --- moves that keep the node set --------------------------------------------
 
     def _or_opt(self, size: int) -> _Moves | None:
-        """Move path[i:i+size] next to a neighbour of its first or last node, either way."""
+        """Move path[i:i+size] so that its first or last node is next to one of its neighbours."""
         length, full = self.length, self.full
         if length - size < (3 if full else 2):
             return None
-        starts = self.movable[self.movable + size - 1 <= self.movable[-1]]
+        mov = self.movable
+        fits = mov[mov + size - 1 <= mov[-1]]
+        marked = np.zeros(length, dtype=bool)
+        marked[self.anchors] = True
+        starts = fits[marked[fits] | marked[fits + size - 1]]
         if len(starts) == 0:
             return None
         first, last = self.p[starts], self.p[starts + size - 1]
         a, b = self.prev_of[starts], self.p[(starts + size) % length]
         rd1 = self.d[a, b] - self.d[a, first] - self.d[last, b]
         rd2 = self.d2[a, b] - self.d2[a, first] - self.d2[last, b]
+        k = self.nn.shape[1]
         cand = np.hstack([self.nn[first], self.nn[last]])
         cpos = self.pos_of[cand]
         q = np.stack([cpos, cpos - 1], axis=2)  # edges (c, next c) and (prev c, c)
@@ -251,30 +275,31 @@ class SparseNeighbourhood:
         valid = on & ~touches & (q >= 0) & (q <= self.steps - 1)
         qs = np.clip(q, 0, self.steps - 1)
         x, y = self.edge_a[qs], self.edge_b[qs]
+        # the way round that puts the neighbour c next to the node it is a neighbour of
+        flip = np.zeros((1, 2 * k, 2), dtype=bool)
+        flip[0, :k, 1] = flip[0, k:, 0] = True
         f, t = first[:, None, None], last[:, None, None]
-        ds1 = np.stack([self.d[x, f] + self.d[t, y], self.d[x, t] + self.d[f, y]], axis=3)
-        ds2 = np.stack([self.d2[x, f] + self.d2[t, y], self.d2[x, t] + self.d2[f, y]], axis=3)
-        ds1 = ds1 - self.w[qs][..., None] + rd1[:, None, None, None]
-        ds2 = ds2 - self.w2[qs][..., None] + rd2[:, None, None, None]
-        valid = np.repeat(valid[..., None], 2, axis=3)
+        left, right = np.where(flip, t, f), np.where(flip, f, t)  # next to x, next to y
+        ds1 = self.d[x, left] + self.d[right, y] - self.w[qs] + rd1[:, None, None]
+        ds2 = self.d2[x, left] + self.d2[right, y] - self.w2[qs] + rd2[:, None, None]
         shape = ds1.shape
 
         def build(flat: int) -> list[int]:
-            row, col, which, flip = np.unravel_index(flat, shape)
+            row, col, which = np.unravel_index(flat, shape)
             i, edge = int(starts[row]), int(qs[row, col, which])
             segment = self.path[i : i + size]
             rest = self.path[:i] + self.path[i + size :]
             at = (edge if edge < i else edge - size) + 1
-            return rest[:at] + (segment[::-1] if flip else segment) + rest[at:]
+            return rest[:at] + (segment[::-1] if flip[0, col, which] else segment) + rest[at:]
 
         return _Moves(ds1, ds2, 0, 0.0, valid, build)
 
     def _two_opt(self) -> _Moves | None:
         """Reverse path[i..j] so that a node's neighbour becomes its new neighbour."""
-        mov = self.movable
-        if len(mov) < 2:
+        mov = self.anchors
+        if len(self.movable) < 2 or len(mov) == 0:
             return None
-        lo, hi = int(mov[0]), int(mov[-1])
+        lo, hi = int(self.movable[0]), int(self.movable[-1])
         # from i: c in nn[prev(i)] gives j; from j: b in nn[next(j)] gives i
         i1 = np.repeat(mov, self.nn.shape[1])
         j1 = self.pos_of[self.nn[self.prev_of[mov]]].ravel()
@@ -297,10 +322,10 @@ class SparseNeighbourhood:
 
     def _swap(self) -> _Moves | None:
         """Exchange two nodes that are not neighbours, one next to the other's neighbour."""
-        mov = self.movable
-        if len(mov) < 2:
+        mov = self.anchors
+        if len(self.movable) < 2 or len(mov) == 0:
             return None
-        lo, hi = int(mov[0]), int(mov[-1])
+        lo, hi = int(self.movable[0]), int(self.movable[-1])
         i = np.repeat(mov, 2 * self.nn.shape[1])
         j = self.pos_of[np.hstack([self.nn[self.prev_of[mov]], self.nn[self.next_of[mov]]])].ravel()
         gap = (j - i) % self.length if self.full else np.abs(j - i)

@@ -22,7 +22,7 @@ import numpy as np
 
 from herdstudio.core.order.path_cost import min_length
 from herdstudio.core.order.path_local import start_path
-from herdstudio.core.order.path_moves import Graph, SparseNeighbourhood
+from herdstudio.core.order.path_moves import Graph, SparseNeighbourhood, carried_sums
 from herdstudio.core.order.path_search import Problem, SearchResult
 from herdstudio.core.project.model import Progress
 
@@ -32,30 +32,71 @@ FULL_LIMIT = 60
 NEIGHBOURS = 10
 """Candidate-list length (nearest neighbours per node)."""
 
+
+def chains(size: int) -> int:
+    """Independent kick chains of a default run: 4 up to 100 nodes, 2 from 200 on."""
+    return max(2, min(4, 400 // size))
+
+
+REFRESH = 64
+"""Kick rounds between recomputations of the carried distance sums."""
+
 PROGRESS_EVERY = 10
 """Descent steps between progress reports (each one a chance for Stop)."""
 
 
 def rounds(size: int) -> tuple[int, int]:
-    """(most kick rounds, rounds without a new best before stopping) for ``size`` nodes."""
-    return 60 + size // 2, max(30, size // 6)
+    """(most kick rounds, rounds without a new best before stopping) of a chain."""
+    return 40 + size // 2, max(25, size // 8)
 
 
 def sparse_descend(
-    graph: Graph, path: list[int], progress: Progress | None = None
-) -> tuple[list[int], float, int]:
-    """Steepest descent over the candidate-list moves: (path, cost, steps taken)."""
-    steps, sums = 0, None
+    graph: Graph,
+    path: list[int],
+    progress: Progress | None = None,
+    active: np.ndarray | None = None,
+    sums: np.ndarray | None = None,
+) -> tuple[list[int], float, int, np.ndarray]:
+    """Steepest descent over the candidate-list moves: (path, cost, steps taken, its ``r``).
+
+    Don't-look bits, as in TSP local search: while ``active`` (a node mask) is set, only
+    moves anchored at active nodes are costed, and the nodes each move touches join
+    it; once none of those improves, the whole neighbourhood is checked, and the
+    descent ends only when that finds nothing either (a true local optimum). ``sums``
+    is the path's ``r`` if known (see ``path_moves.carried_sums``).
+    """
+    steps = 0
     while True:
-        hood = SparseNeighbourhood(graph, path, sums)
+        hood = SparseNeighbourhood(graph, path, sums, active)
         found = hood.best_move()
         if found is None:
-            return path, hood.cost, steps + 1
-        path = found[0]
-        sums = hood.sums_after(path)
+            if active is None:
+                return path, hood.cost, steps + 1, hood.r
+            active = None
+            continue
+        new = found[0]
+        sums = hood.sums_after(new)
+        touched = changed_nodes(path, new, graph.problem.size, graph.problem.kind == "full")
+        active = touched if active is None else active | touched
+        path = new
         steps += 1
         if progress is not None and steps % PROGRESS_EVERY == 0:
             progress(0, 1)
+
+
+def changed_nodes(old: list[int], new: list[int], size: int, full: bool) -> np.ndarray:
+    """Mask of the nodes of ``new`` whose neighbours on the path differ from ``old``."""
+    return _sides(new, size, full) != _sides(old, size, full)
+
+
+def _sides(path: list[int], size: int, full: bool) -> np.ndarray:
+    """Per node, a code of its unordered pair of path neighbours (-1: an end; off path: 0)."""
+    p = np.asarray(path, dtype=np.intp)
+    before = np.roll(p, 1) if full else np.concatenate([[-1], p[:-1]])
+    after = np.roll(p, -1) if full else np.concatenate([p[1:], [-1]])
+    codes = np.zeros(size, dtype=np.int64)
+    codes[p] = (np.minimum(before, after) + 2) * (size + 3) + np.maximum(before, after) + 2
+    return codes
 
 
 def global_kick(
@@ -117,38 +158,70 @@ def sparse_local_search(
     neighbours: int = NEIGHBOURS,
     progress: Progress | None = None,
 ) -> SearchResult:
-    """Descend from ``path_local.start_path``, then rounds of local kick and descent.
+    """Descend from ``path_local.start_path``, then chains of kick-and-descend rounds.
 
-    With ``kicks`` given, exactly that many rounds; by default at most ``rounds(size)[0]``
-    rounds, stopping after ``rounds(size)[1]`` in a row without a new best (the stop
-    depends only on the costs seen, so the run is deterministic per seed).
-    ``progress`` is called at least every ``PROGRESS_EVERY`` descent steps.
+    With ``kicks`` given, one chain of exactly that many rounds. By default ``chains(size)``
+    independent chains from the same first local optimum (on big graphs the basin a
+    chain ends in varies more than long chains improve), each of at most
+    ``rounds(size)[0]`` rounds, stopping after ``rounds(size)[1]`` in a row without a
+    new best (the stop depends only on the costs seen, so the run is deterministic per
+    seed). ``progress`` is called at least every ``PROGRESS_EVERY`` descent steps.
     """
     graph = Graph.of(problem, neighbours)
-    stop_early = kicks is None
-    most, wait = rounds(problem.size)
-    kicks = most if kicks is None else kicks
+    default = (chains(problem.size), rounds(problem.size))
+    runs, (most, wait) = default if kicks is None else (1, (kicks, 0))
+    done = [0]
 
     def tick(_done: int, _total: int) -> None:
         if progress is not None:
-            progress(round_, kicks)
+            progress(min(done[0], runs * most), runs * most)
 
-    round_ = 0
-    current, current_cost, evaluations = sparse_descend(graph, start_path(problem), tick)
-    best, best_cost, since_best = current, current_cost, 0
-    for round_ in range(kicks):
-        if stop_early and since_best >= wait:
+    start, cost, evaluations, sums = sparse_descend(graph, start_path(problem), tick)
+    best, best_cost = start, cost
+    for chain in range(runs):
+        done[0] = chain * most
+        path, path_cost, counted = _chain(
+            graph, (start, cost, sums), rng, most, wait, strength, tick, done
+        )
+        evaluations += counted
+        if path_cost < best_cost - 1e-12:
+            best, best_cost = path, path_cost
+    if progress is not None:
+        progress(runs * most, runs * most)
+    return SearchResult(tuple(best), problem.cost(best), evaluations)
+
+
+def _chain(
+    graph: Graph,
+    start: tuple[list[int], float, np.ndarray],
+    rng: np.random.Generator,
+    most: int,
+    wait: int,
+    strength: int,
+    tick: Progress,
+    done: list[int],
+) -> tuple[list[int], float, int]:
+    """Up to ``most`` rounds of kick and descent (stop after ``wait`` idle rounds if > 0).
+
+    A kicked path replaces the current one when it is no worse; the best is returned.
+    """
+    problem = graph.problem
+    current, current_cost, sums = start
+    best, best_cost, since_best, evaluations = current, current_cost, 0, 0
+    for round_ in range(most):
+        if wait and since_best >= wait:
             break
         since_best += 1
         kicked = global_kick(graph, current, rng, strength)
-        path, cost, counted = sparse_descend(graph, kicked, tick)
+        touched = changed_nodes(current, kicked, problem.size, problem.kind == "full")
+        fresh = round_ % REFRESH == 0  # carried sums drift by rounding: recompute now and then
+        carried = None if fresh else carried_sums(problem.distances, sums, current, kicked)
+        path, cost, counted, path_sums = sparse_descend(graph, kicked, tick, touched, carried)
         evaluations += counted
         if cost <= current_cost + 1e-12:
-            current, current_cost = path, cost
+            current, current_cost, sums = path, cost, path_sums
         if cost < best_cost - 1e-12:
             best, best_cost, since_best = path, cost, 0
-        if progress is not None:
-            progress(round_ + 1, kicks)
-    if progress is not None:
-        progress(kicks, kicks)
-    return SearchResult(tuple(best), problem.cost(best), evaluations)
+        done[0] += 1
+        tick(0, 1)
+    return best, best_cost, evaluations
