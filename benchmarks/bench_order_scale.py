@@ -4,6 +4,7 @@ Usage (from the repository root; the data lives in ../shared/data)::
 
     nice python benchmarks/bench_order_scale.py [--sizes 10 30 60 100 300 1000]
         [--families davis mpeg7] [--baseline-max 100]
+    nice python benchmarks/bench_order_scale.py --e2e 300
 
 Snapshot graphs come from real masks: ``davis`` = every annotated frame of the DAVIS
 walking animals (bear, camel, dog, elephant: 312 frames), ``mpeg7`` = the 200 MPEG-7
@@ -13,12 +14,16 @@ family's size, jittered copies (rotation within 6 degrees, scale 0.9-1.1, a shea
 birds of a flock photo. Distances are herdstudio's defaults (100 points, Euclidean) and
 are cached in ``$TMPDIR/herdstudio-bench-scale`` (not timed).
 
+``--e2e N`` instead builds a one-view project of N DAVIS cut-outs (80 px high, as the
+birds of a flock photo) on a mosaic photo in a temporary folder and times
+``herdstudio run PROJECT --export OUT`` on it; the run's log shows each step's time.
+
 Each row runs in its own subprocess (so peak RSS, ``ru_maxrss``, is the row's own, the
 interpreter and numpy included) and orders the matrix with ``cycle="auto"`` (both
 kinds, as ``herdstudio order`` does), seed 0. ``default`` is today's default optimizer
 (exhaustive up to 10 kept snapshots, the full-neighbourhood local search up to 60, the
-candidate-list search above); ``baseline`` is the full-neighbourhood local search of
-before this change (``method="local"``, forced at every size), run up to
+candidate-list search above); ``baseline`` is the default optimizer of before this
+change (the same, but with the full-neighbourhood search at every size), run up to
 ``--baseline-max`` snapshots (at 120 it took 28.5 s and 310 MB; at 300 it does not
 finish in reasonable time). ``cost`` is Eq. 5 of the chosen loop, ``L`` its length.
 """
@@ -110,8 +115,12 @@ def matrix_for(family: str, n: int) -> Path:
 
 def child(path: str, method: str) -> None:
     """One row, in this process: order the matrix and print a JSON line."""
+    from herdstudio.core.order import path_sparse
     from herdstudio.core.order.motion_path import order_cycle
 
+    if method == "baseline":  # the optimizer before candidate lists: full neighbourhood
+        path_sparse.FULL_LIMIT = 10**9
+        method = "default"
     matrix = np.load(path)
     start = time.perf_counter()
     result = order_cycle(matrix, method=method, rng=0)
@@ -149,6 +158,60 @@ def cell(row: dict | None) -> str:
     )
 
 
+def flock_project(n: int, folder: Path) -> Path:
+    """A one-view project of ``n`` DAVIS-animal cut-outs (80 px high) on a mosaic photo."""
+    from PIL import Image
+
+    from herdstudio.core.project.io import new_project, save_project
+    from herdstudio.core.project.model import Snapshot
+
+    rng = np.random.default_rng(1)
+    masks = []
+    for mask in masks_for("davis", n):
+        scale = 80 / mask.shape[0]
+        size = (max(8, round(mask.shape[1] * scale)), 80)
+        masks.append(cv2.resize(mask.astype(np.uint8), size, interpolation=cv2.INTER_AREA) > 0)
+    columns, cell_w, cell_h = 20, max(m.shape[1] for m in masks) + 10, 100
+    rows = -(-n // columns)
+    photo = np.zeros((rows * cell_h, columns * cell_w, 3), dtype=np.uint8)
+    photo[:] = (90, 120, 70)
+    photo = np.clip(photo + rng.normal(0, 12, photo.shape), 0, 255).astype(np.uint8)
+    places = []
+    for i, mask in enumerate(masks):
+        x, y = (i % columns) * cell_w + 5, (i // columns) * cell_h + 10
+        h, w = mask.shape
+        shade = np.linspace(60, 160, w)[None, :, None] + rng.normal(0, 10, (h, w, 3))
+        region = photo[y : y + h, x : x + w]
+        region[mask] = np.clip(shade, 0, 255).astype(np.uint8)[mask]
+        places.append((x, y, w, h))
+    folder.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(photo).save(folder / "flock.jpg", quality=92)
+    project = new_project([folder / "flock.jpg"], templates=["quadruped"])
+    view = next(iter(project.views))
+    for i, (mask, bbox) in enumerate(zip(masks, places, strict=True)):
+        sid = f"a{i + 1:04d}"
+        project.snapshots[sid] = Snapshot(sid, view, mask, bbox, name=f"animal {i + 1}")
+    return save_project(project, folder / "flock.herd")
+
+
+def end_to_end(n: int) -> None:
+    """Build an N-snapshot project and time ``herdstudio run --export`` on it."""
+    work = Path(tempfile.mkdtemp(prefix="herdstudio-e2e-"))
+    project = flock_project(n, work)
+    env = dict(os.environ, PYTHONPATH=str(REPO), QT_QPA_PLATFORM="offscreen")
+    command = [sys.executable, "-m", "herdstudio", "run", str(project), "--export"]
+    command.append(str(work / "out"))
+    start = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, env=env)
+    seconds = time.perf_counter() - start
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+    print(done.stdout + done.stderr)
+    print(
+        f"run --export on {n} snapshots: {seconds:.1f} s, exit {done.returncode}, "
+        f"peak RSS {peak:.0f} MB ({work})"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 30, 60, 100, 300, 1000])
@@ -156,9 +219,13 @@ def main() -> None:
     parser.add_argument("--baseline-max", type=int, default=100)
     parser.add_argument("--timeout", type=float, default=600)
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
+    parser.add_argument("--e2e", type=int, metavar="N", help="time run --export on N snapshots")
     args = parser.parse_args()
     if args.child:
         child(*args.child)
+        return
+    if args.e2e:
+        end_to_end(args.e2e)
         return
     print(
         "| graph | N | default s | MB | cost | cycle | baseline s | MB | cost | cycle |\n"
@@ -168,7 +235,7 @@ def main() -> None:
         for n in args.sizes:
             path = matrix_for(family, n)
             new = run_row(path, "default", args.timeout)
-            old = run_row(path, "local", args.timeout) if n <= args.baseline_max else None
+            old = run_row(path, "baseline", args.timeout) if n <= args.baseline_max else None
             old_cell = cell(old) if n <= args.baseline_max else "not run | | |"
             print(f"| {family} | {n} | {cell(new)} | {old_cell} |", flush=True)
 
