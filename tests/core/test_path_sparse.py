@@ -161,3 +161,21 @@ def test_a_1500_snapshot_matrix_is_ordered_in_bounded_memory():
     result = order_cycle(d, cycle="half", rng=0, budget=3, c=NO_OUTLIERS)
     assert len(result.order) >= 2
     assert result.order[0] in result.extremes and result.order[-1] in result.extremes
+
+
+@pytest.mark.parametrize("cycle", ["half", "full", "auto"])
+def test_order_cycle_above_sixty_keeps_every_constraint(cycle):
+    """Forced extremes, a pinned order and exclusions hold on a 90-snapshot graph."""
+    d = curve_graph(90, 11)
+    pinned, excluded = [12, 40, 77], [3, 50]
+    result = order_cycle(
+        d, cycle=cycle, rng=1, extremes=(5, 60), pinned=pinned, excluded=excluded, budget=20
+    )
+    order = list(result.order)
+    assert result.extremes == (5, 60)
+    assert {5, 60, *pinned} <= set(order)
+    assert not set(excluded) & set(order)
+    assert len(set(order)) == len(order)
+    if result.kind == "half":  # read with the pins forward, so either end may come first
+        assert {order[0], order[-1]} == {5, 60}
+    assert pinned_ok(order, pinned, result.kind)

@@ -130,6 +130,7 @@ class SparseNeighbourhood:
         self.edges = edges[near[edges] | near[(edges + 1) % length]]
         self._insert_cand = np.zeros((0, 2 * self.nn.shape[1]), dtype=np.intp)
         self.cost = self._aggregate(0.0, 0.0, 0, 0.0)
+        self.costed = 0  # moves costed by the last ``costs()``
 
     def _aggregate(
         self,
@@ -367,6 +368,7 @@ class SparseNeighbourhood:
             for m in self._made
         ]
         self._offsets = np.cumsum([0, *(len(c) for c in costs)])
+        self.costed = int(self._offsets[-1])
         return np.concatenate(costs)
 
     def build(self, index: int) -> list[int]:

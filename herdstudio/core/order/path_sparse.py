@@ -57,7 +57,7 @@ def sparse_descend(
     active: np.ndarray | None = None,
     sums: np.ndarray | None = None,
 ) -> tuple[list[int], float, int, np.ndarray]:
-    """Steepest descent over the candidate-list moves: (path, cost, steps taken, its ``r``).
+    """Steepest descent over the candidate-list moves: (path, cost, moves costed, its ``r``).
 
     Don't-look bits, as in TSP local search: while ``active`` (a node mask) is set, only
     moves anchored at active nodes are costed, and the nodes each move touches join
@@ -65,13 +65,14 @@ def sparse_descend(
     descent ends only when that finds nothing either (a true local optimum). ``sums``
     is the path's ``r`` if known (see ``path_moves.carried_sums``).
     """
-    steps = 0
+    steps, costed = 0, 0
     while True:
         hood = SparseNeighbourhood(graph, path, sums, active)
         found = hood.best_move()
+        costed += hood.costed
         if found is None:
             if active is None:
-                return path, hood.cost, steps + 1, hood.r
+                return path, hood.cost, costed, hood.r
             active = None
             continue
         new = found[0]
