@@ -136,6 +136,16 @@ def test_default_finds_the_brute_force_optimum(n, kind):
         assert result.cost == pytest.approx(brute_force(d, kind), abs=1e-12), (n, seed)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("kind", ["half", "full"])
+def test_default_is_exact_at_ten_snapshots(kind):
+    """The largest size the default enumerates (kept snapshots <= 10) against brute force."""
+    for seed in (0, 1) if kind == "half" else (0,):  # full: 4 s of brute force per graph
+        d = random_graph(10, seed)
+        result = order_cycle(d, cycle=kind, c=NO_OUTLIERS, rng=seed)
+        assert result.cost == pytest.approx(brute_force(d, kind), abs=1e-12), seed
+
+
 @pytest.mark.parametrize("kind", ["half", "full"])
 def test_local_search_alone_reaches_the_optimum_on_small_graphs(kind):
     hits = 0

@@ -126,6 +126,7 @@ def test_up_to_sixty_the_default_is_the_full_neighbourhood_search(n):
         assert result.cost == pytest.approx(old.cost, abs=1e-12)
 
 
+@pytest.mark.slow
 def test_candidate_search_is_close_to_the_full_one_above_sixty():
     """On 80-node graphs the candidate-list search is within 1% of the full search."""
     for seed in range(2):
