@@ -180,3 +180,14 @@ def test_order_cycle_above_sixty_keeps_every_constraint(cycle):
     if result.kind == "half":  # read with the pins forward, so either end may come first
         assert {order[0], order[-1]} == {5, 60}
     assert pinned_ok(order, pinned, result.kind)
+
+
+def test_no_active_node_means_no_move():
+    """Don't-look bits with nothing active (a kick that changed nothing): no move, no crash."""
+    p = problem(70, "half", 1)
+    graph = Graph.of(p, 6)
+    path = random_path(p, np.random.default_rng(0), 6)
+    nothing = np.zeros(p.size, dtype=bool)
+    assert SparseNeighbourhood(graph, path, active=nothing).best_move() is None
+    found, cost, _, _ = path_sparse.sparse_descend(graph, path, active=nothing)
+    assert cost <= p.cost(path) and p.allows(found)

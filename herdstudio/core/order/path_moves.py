@@ -369,7 +369,7 @@ class SparseNeighbourhood:
         ]
         self._offsets = np.cumsum([0, *(len(c) for c in costs)])
         self.costed = int(self._offsets[-1])
-        return np.concatenate(costs)
+        return np.concatenate(costs) if costs else np.zeros(0)
 
     def build(self, index: int) -> list[int]:
         """The path after move ``index`` of the last ``costs()`` (pinned order not checked)."""
@@ -379,6 +379,8 @@ class SparseNeighbourhood:
     def best_move(self) -> tuple[list[int], float] | None:
         """The best improving move that keeps the pinned order, or None at a local optimum."""
         flat = self.costs()
+        if len(flat) == 0:  # nothing anchored at the active nodes can move
+            return None
         limit = self.cost - IMPROVEMENT
         pinned, kind = self.graph.problem.pinned, self.graph.problem.kind
         first = int(np.argmin(flat))
