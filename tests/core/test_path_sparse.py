@@ -191,3 +191,25 @@ def test_no_active_node_means_no_move():
     assert SparseNeighbourhood(graph, path, active=nothing).best_move() is None
     found, cost, _, _ = path_sparse.sparse_descend(graph, path, active=nothing)
     assert cost <= p.cost(path) and p.allows(found)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_graphs_and_constraints_never_break_the_search(seed):
+    """Uniform random weights (no structure) and curve graphs, random pins, both kinds."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(61, 110))
+    if seed % 2:
+        a = rng.random((n, n))
+        d = a + a.T
+        np.fill_diagonal(d, 0)
+    else:
+        d = curve_graph(n, seed)
+    for kind in ("half", "full"):
+        pins = tuple(int(v) for v in rng.choice(n, size=int(rng.integers(0, 4)), replace=False))
+        i, j = np.unravel_index(int(np.argmax(d)), d.shape)
+        ends = (int(min(i, j)), int(max(i, j)))
+        pins = tuple(v for v in pins if v not in ends)
+        p = Problem(d / d.max(), kind, ends, pins)  # type: ignore[arg-type]
+        result = sparse_local_search(p, rng=rng, kicks=6)
+        assert p.allows(result.path)
+        assert result.cost == pytest.approx(p.cost(result.path))
