@@ -248,20 +248,25 @@ class SparseNeighbourhood:
 
     # --- moves that keep the node set --------------------------------------------
 
-    def _or_opt(self, size: int) -> _Moves | None:
-        """Move path[i:i+size] so that its first or last node is next to one of its neighbours."""
+    def _or_opt(self) -> _Moves | None:
+        """Move a segment of 1-3 nodes so that its first or last node is next to one of its
+        neighbours (every segment length in one grid)."""
         length, full = self.length, self.full
-        if length - size < (3 if full else 2):
-            return None
         mov = self.movable
-        fits = mov[mov + size - 1 <= mov[-1]]
         marked = np.zeros(length, dtype=bool)
         marked[self.anchors] = True
-        starts = fits[marked[fits] | marked[fits + size - 1]]
-        if len(starts) == 0:
+        rows = []
+        for size in SEGMENTS:
+            if length - size < (3 if full else 2):
+                continue
+            fits = mov[mov + size - 1 <= mov[-1]]
+            chosen = fits[marked[fits] | marked[fits + size - 1]]
+            rows.append(np.column_stack([chosen, np.full(len(chosen), size)]))
+        if not rows or sum(len(r) for r in rows) == 0:
             return None
-        first, last = self.p[starts], self.p[starts + size - 1]
-        a, b = self.prev_of[starts], self.p[(starts + size) % length]
+        starts, sizes = np.concatenate(rows).T
+        first, last = self.p[starts], self.p[starts + sizes - 1]
+        a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
         rd1 = self.d[a, b] - self.d[a, first] - self.d[last, b]
         rd2 = self.d2[a, b] - self.d2[a, first] - self.d2[last, b]
         k = self.nn.shape[1]
@@ -272,7 +277,7 @@ class SparseNeighbourhood:
             q = q % length
         on = (cpos >= 0)[:, :, None]
         rel = (q - (starts[:, None, None] - 1)) % length if full else q - starts[:, None, None] + 1
-        touches = (rel >= 0) & (rel <= size)
+        touches = (rel >= 0) & (rel <= sizes[:, None, None])
         valid = on & ~touches & (q >= 0) & (q <= self.steps - 1)
         qs = np.clip(q, 0, self.steps - 1)
         x, y = self.edge_a[qs], self.edge_b[qs]
@@ -287,7 +292,7 @@ class SparseNeighbourhood:
 
         def build(flat: int) -> list[int]:
             row, col, which = np.unravel_index(flat, shape)
-            i, edge = int(starts[row]), int(qs[row, col, which])
+            i, size, edge = int(starts[row]), int(sizes[row]), int(qs[row, col, which])
             segment = self.path[i : i + size]
             rest = self.path[:i] + self.path[i + size :]
             at = (edge if edge < i else edge - size) + 1
@@ -356,7 +361,7 @@ class SparseNeighbourhood:
     def _all(self) -> list[_Moves]:
         insert, remove = self._insert(), self._remove()
         moves = [insert, remove, self._replace(), self._exchange(insert, remove)]
-        moves += [self._or_opt(size) for size in SEGMENTS]
+        moves.append(self._or_opt())
         moves += [self._two_opt(), self._swap()]
         return [m for m in moves if m is not None]
 
