@@ -1,16 +1,18 @@
 """The default optimizer on large snapshot graphs: iterated local search on candidate lists.
 
 Used by ``motion_path`` above ``FULL_LIMIT`` kept snapshots, where ``path_local``'s
-full neighbourhood gets slow (O(N^3) numbers per step) and big. Three changes make it
-scale, each a standard trick of TSP heuristics:
+full neighbourhood gets slow (O(N^3) numbers per step) and big (the issue measured
+28.5 s and 310 MB at 120 snapshots). The standard tricks of TSP heuristics make it scale:
 
 - moves come from each node's ``NEIGHBOURS`` nearest neighbours (``path_moves``), so
   a descent step costs O(L * k) numbers instead of O(N^3);
+- don't-look bits: after a kick, only moves at the nodes it (and each later move)
+  touched are costed, until none improves; then the whole neighbourhood once more;
 - the sums ``r[v]`` (distance from v to the path's nodes, for Cd) are carried from one
-  descent step to the next and updated by the node that came or went, O(N) instead of
-  O(N L);
-- kicks (a few random moves anywhere, as ``path_local.kick``) keep membership in an
-  array, so a kick is O(L) instead of O(N L).
+  step to the next and updated by the nodes that came or went: O(N), not O(N L);
+- kicks (random moves anywhere, as ``path_local.kick``) keep membership in an array;
+- a few independent kick chains (``chains``): on big graphs the basin a chain ends in
+  varies more than a longer chain improves.
 
 As in ``path_local``, a kicked path replaces the current one when it is no worse, the
 best path seen is returned, and the run is deterministic for a given ``rng`` seed.
@@ -32,17 +34,16 @@ FULL_LIMIT = 60
 NEIGHBOURS = 10
 """Candidate-list length (nearest neighbours per node)."""
 
-
-def chains(size: int) -> int:
-    """Independent kick chains of a default run: 4 up to 100 nodes, 2 from 200 on."""
-    return max(2, min(4, 400 // size))
-
-
 REFRESH = 64
 """Kick rounds between recomputations of the carried distance sums."""
 
 PROGRESS_EVERY = 10
 """Descent steps between progress reports (each one a chance for Stop)."""
+
+
+def chains(size: int) -> int:
+    """Independent kick chains of a default run: 4 up to 100 nodes, 2 from 200 on."""
+    return max(2, min(4, 400 // size))
 
 
 def rounds(size: int) -> tuple[int, int]:
