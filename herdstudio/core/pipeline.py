@@ -1,11 +1,13 @@
 """The whole method headless: compute what is missing or stale, reuse the rest, save.
 
-Steps, in order, per view: shape ``distances``, the ``cycle``, a ``fit`` per snapshot of
-the cycle; then the ``link`` (only when exactly two views have a cycle) and the
-``sprites``. A result is reused when its ``inputs`` fingerprint equals what the step
-function (``ordering.*_inputs``, ``posing.*_inputs``) computes for the project now;
-otherwise it is recomputed, so a changed mask or parameter never leaves a stale result.
-Fits marked ``manual`` (a hand correction) are kept unless ``force``.
+Steps, in order, per view: the ``heading`` (which way each animal faces; snapshots
+facing away from the herd are flipped, see ``heading``), shape ``distances``, the
+``cycle``, a ``fit`` per snapshot of the cycle; then the ``link`` (only when exactly
+two views have a cycle) and the ``sprites``. A result is reused when its ``inputs``
+fingerprint equals what the step function (``ordering.*_inputs``, ``posing.*_inputs``)
+computes for the project now; otherwise it is recomputed, so a changed mask or
+parameter never leaves a stale result. Fits marked ``manual`` (a hand correction) are
+kept unless ``force``.
 
 The results go into the project (``project.distances``, ``.cycles``, ``.fits``,
 ``.link``) and the project is saved with ``project_io.save_project`` when it has a
@@ -24,7 +26,7 @@ from typing import Literal
 
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites
 from herdstudio.core.order import ordering
-from herdstudio.core.pose import posing
+from herdstudio.core.pose import heading, posing
 from herdstudio.core.project.io import save_project
 from herdstudio.core.project.model import Progress, Project
 
@@ -65,7 +67,7 @@ class PipelineReport:
     def summary(self) -> list[str]:
         """One line per step kind: how many were computed and reused, and the time."""
         lines = []
-        for step in ("distances", "cycle", "fit", "link", "sprites"):
+        for step in ("heading", "distances", "cycle", "fit", "link", "sprites"):
             records = [r for r in self.records if r.step == step]
             if not records:
                 continue
@@ -175,11 +177,30 @@ def stale_results(project: Project) -> list[str]:
 def _planned_steps(project: Project, views: list[str]) -> int:
     """How many steps a run has, for the progress total (refined once cycles are known)."""
     fits = sum(len(project.snapshots_of(v, include_excluded=False)) for v in views)
-    return 3 * len(views) + fits + 1
+    return 4 * len(views) + fits + 1
+
+
+def _heading(project: Project, view: str, runner: _Runner, force: bool) -> None:
+    """Estimate which way the view's animals face and flip those facing away (auto only)."""
+    if not project.parameters.auto_heading:
+        runner.record(StepRecord("heading", view, "skipped", note="auto heading is off"))
+        return
+    previous = project.headings.get(view)
+    fresh = not force and previous is not None
+    if fresh and previous.inputs == heading.heading_inputs(project, view):
+        runner.record(StepRecord("heading", view, "reused"))
+        return
+    started = time.perf_counter()
+    estimate = heading.compute_heading(project, view, progress=runner.inner)
+    flipped = heading.apply_heading(project, estimate, previous)
+    note = f"flipped {', '.join(flipped)} to face {estimate.facing}" if flipped else ""
+    seconds = time.perf_counter() - started
+    runner.record(StepRecord("heading", view, "computed", seconds, note))
 
 
 def _order_view(project: Project, view: str, runner: _Runner, force: bool) -> None:
-    """Distances and cycle of one view."""
+    """Heading, distances and cycle of one view."""
+    _heading(project, view, runner, force)
     current = ordering.distances_inputs(project, view)
     distances = project.distances.get(view)
     fresh = not force and distances is not None and distances.inputs == current

@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from herdstudio.core.pose.heading import snapshot_heading
 from herdstudio.gui import edits
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
@@ -112,8 +113,10 @@ class SnapshotList(QWidget):
             icon.addPixmap(self._thumbs.get(project, snapshot.id), QIcon.Mode.Selected)
             item = QListWidgetItem(icon, self._text(snapshot))
             item.setData(ID_ROLE, snapshot.id)
+            facing = snapshot_heading(project, snapshot.id)
             item.setToolTip(
                 f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
+                + (f"; faces {facing} (H flips it)" if facing else "")
             )
             if snapshot.excluded:
                 item.setForeground(QColor(130, 130, 130))

@@ -14,7 +14,15 @@ from export_synth import synthetic_project
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import Cancelled, OrderingError
-from herdstudio.core.project.model import Cycle, Distances, Fit, Link, fingerprint, mask_digest
+from herdstudio.core.project.model import (
+    Cycle,
+    Distances,
+    Fit,
+    Heading,
+    Link,
+    fingerprint,
+    mask_digest,
+)
 
 
 class FakeSteps:
@@ -31,12 +39,26 @@ class FakeSteps:
             monkeypatch.setattr(pipeline.ordering, name, getattr(self, name))
         for name in ("fit_inputs", "compute_fit", "link_inputs", "compute_link"):
             monkeypatch.setattr(pipeline.posing, name, getattr(self, name))
+        for name in ("heading_inputs", "compute_heading"):
+            monkeypatch.setattr(pipeline.heading, name, getattr(self, name))
         self.fail_on: str | None = None
 
     def _call(self, what: str, key: str) -> None:
         self.calls.append((what, key))
         if self.fail_on == f"{what}:{key}":
             raise OrderingError(f"cannot {what} {key}")
+
+    def heading_inputs(self, project, view):
+        return fingerprint("heading", [mask_digest(s.mask) for s in project.snapshots_of(view)])
+
+    def compute_heading(self, project, view, *, progress=None):
+        self._call("heading", view)
+        ids = [s.id for s in project.snapshots_of(view)]
+        facing = dict.fromkeys(ids, "right")
+        digests = {s.id: mask_digest(s.mask) for s in project.snapshots_of(view)}
+        confidence = dict.fromkeys(ids, 1.0)
+        inputs = self.heading_inputs(project, view)
+        return Heading(view, "right", facing, confidence, digests, inputs)
 
     def distances_inputs(self, project, view):
         return fingerprint([mask_digest(s.mask) for s in project.snapshots_of(view)])
@@ -108,7 +130,7 @@ def test_first_run_computes_everything_second_reuses(project, fake, tmp_path, mo
     fake.calls.clear()
     second = pipeline.run_pipeline(project)
     assert fake.calls == []
-    assert second.count("reused") == 2 + 2 + 7 + 1 and not second.changed
+    assert second.count("reused") == 2 + 2 + 2 + 7 + 1 and not second.changed
     assert len(saves) == 1 and second.saved is None  # nothing new: not saved again
     assert any("sprites" in line for line in second.summary())
 
@@ -121,7 +143,13 @@ def test_a_changed_mask_recomputes_only_what_depends_on_it(project, fake):
     mask[0, 0] = not mask[0, 0]
     project.snapshots["top01"] = dataclasses.replace(snap, mask=mask)
     pipeline.run_pipeline(project, save=False)
-    assert fake.calls == [("distances", "top"), ("cycle", "top"), ("fit", "top01"), ("link", "")]
+    assert fake.calls == [
+        ("heading", "top"),
+        ("distances", "top"),
+        ("cycle", "top"),
+        ("fit", "top01"),
+        ("link", ""),
+    ]
 
 
 def test_force_recomputes_and_manual_fits_are_kept(project, fake):
@@ -152,8 +180,9 @@ def test_progress_and_log_cover_the_run(project, fake):
     )
     assert seen[-1][0] == seen[-1][1]
     assert [d for d, _ in seen] == sorted(d for d, _ in seen)
-    assert lines[0].startswith("[1/") and "distances side: computed" in lines[0]
-    assert len(lines) == 2 + 2 + 7 + 1 + 2
+    assert lines[0].startswith("[1/") and "heading side: computed" in lines[0]
+    assert "distances side: computed" in lines[1]
+    assert len(lines) == 2 + 2 + 2 + 7 + 1 + 2
     lines.clear()
     pipeline.run_pipeline(project, save=False, log=lines.append)
     assert [line.split("] ")[1].split(" in ")[0] for line in lines] == [
@@ -178,7 +207,7 @@ def test_cancelling_stops_and_keeps_finished_work(project, fake, tmp_path, monke
     project.folder = tmp_path
 
     def cancel(done, total):
-        if done >= 5 * pipeline.STEP_UNITS:
+        if done >= 7 * pipeline.STEP_UNITS:  # headings, distances, cycles, a fit
             raise Cancelled("stop")
 
     with pytest.raises(Cancelled):

@@ -384,11 +384,18 @@ def feather_alpha(alpha: np.ndarray, feather: float) -> np.ndarray:
     return np.minimum(alpha, ramp.astype(np.float32))
 
 
+MATCH_TOLERANCE = 1.5
+"""Frames whose CIELAB mean is within this of the cycle's (and lightness spread within
+2%) are left untouched: matching only acts where the frames really differ in tone."""
+
+
 def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> list[Sprite]:
     """Shift each sprite's colour (CIELAB mean, lightness spread) toward the cycle's mean.
 
-    Different individuals then read as one animal; ``strength`` in [0, 1] blends between
-    the original (0) and the full match (1). Transparent pixels are left alone.
+    Different individuals then read as one animal and a cycle cut from frames of unlike
+    brightness does not flicker; ``strength`` in [0, 1] blends between the original (0)
+    and the full match (1). Transparent pixels and frames already in tone
+    (``MATCH_TOLERANCE``) are left alone.
     """
     stats = [_lab_stats(sprite.rgba) for sprite in sprites]
     valid = [s for s in stats if s is not None]
@@ -402,8 +409,11 @@ def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> l
             out.append(sprite)
             continue
         mean, std = stat
-        lab = cv2.cvtColor(sprite.rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)
         gain = target_std / std if std > 1e-3 else 1.0
+        if np.abs(mean - target_mean).max() < MATCH_TOLERANCE and abs(gain - 1.0) < 0.02:
+            out.append(sprite)
+            continue
+        lab = cv2.cvtColor(sprite.rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)
         matched = lab - mean
         matched[..., 0] *= gain
         matched += target_mean

@@ -24,6 +24,17 @@ Public functions, by module:
   ``axis``.
 - ``fitting.angles_pose``: The pose of in-plane angles (degrees, relative to rest; missing joints
   at rest).
+- ``heading.estimate_headings``: (herd facing, facing of each mask, confidence, evidence) for
+  the masks of one photo.
+- ``heading.relative_groups``: The mirror group (+1/-1) of each mask and how clearly it belongs
+  there.
+- ``heading.fit_vote``: IoU of a quick fit facing right minus one facing left.
+- ``heading.silhouette_vote``: Head/tail profile agreement with the template facing right minus
+  left.
+- ``heading.heading_inputs``: Fingerprint of what a view's heading estimate depends on.
+- ``heading.compute_heading``: The heading estimate of every snapshot of a view and the herd's.
+- ``heading.apply_heading``: Flip the snapshots facing away from the herd; the ids changed.
+- ``heading.snapshot_heading``: How a snapshot's heading reads for the user ("right (flipped)").
 - ``kinematics.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
 - ``kinematics.quat_about``: The unit quaternion turning by ``angle`` radians about the unit vector
   ``axis``.
@@ -73,6 +84,8 @@ Public functions, by module:
 - ``posing.mask_placement``: A placement in photo pixels expressed on the snapshot's oriented mask.
 - ``posing.fit_inputs``: Fingerprint of what a snapshot's fit depends on: mask, bbox, view,
   template, method.
+- ``posing.view_flip``: The one skeleton facing of a view's fits (True: facing left), None when
+  unknown.
 - ``posing.compute_fit``: Fit the view's template to a snapshot (the project's fit method and
   seed).
 - ``posing.refit``: Refit the unlocked joints of a fit from its current pose (its locked joints

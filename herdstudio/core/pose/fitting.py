@@ -92,6 +92,7 @@ def fit_pose(
     side: int = 224,
     rest_weight: float = 0.03,
     overlap_weight: float = 0.5,
+    flip: bool | None = None,
 ) -> FitResult:
     """Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
 
@@ -99,6 +100,8 @@ def fit_pose(
     ``init_placement`` (mask pixels) from a placement instead of bbox/moments; with
     ``init`` the search stays local (refinement, no coarse scans). ``locked`` joints
     keep their ``init`` rotation. ``budget`` caps the number of IoU evaluations.
+    ``flip`` fixes the skeleton's facing (True: facing left), as decided once for a
+    whole view; None tries both (a lone silhouette).
     """
     if method not in METHODS:
         raise FitError(f"unknown fit method {method!r}: use one of {', '.join(METHODS)}")
@@ -118,7 +121,7 @@ def fit_pose(
         overlap_weight=overlap_weight,
     )
     active = _active_joints(chain, locked)
-    starts = _start_placements(mask, template, axis, init, init_placement, canvas)
+    starts = _start_placements(mask, template, axis, init, init_placement, canvas, flip)
     try:
         if method == "random":
             search_random(objective, starts, active, as_rng(rng))
@@ -180,13 +183,18 @@ def _start_placements(
     init: Pose | None,
     init_placement: Placement | None,
     canvas: WorkingCanvas,
+    flip: bool | None,
 ) -> list[Placement]:
-    """Canvas placements to start from: the given one, or bbox/moments for both flips."""
+    """Canvas placements to start from: the given one, or bbox/moments for each flip
+    allowed (both when ``flip`` is None)."""
     if init_placement is not None:
-        return [canvas.to_canvas(init_placement)]
+        start = init_placement
+        if flip is not None and start.flip != flip:
+            start = Placement(start.tx, start.ty, start.scale, flip)
+        return [canvas.to_canvas(start)]
+    flips = (False, True) if flip is None else (bool(flip),)
     return [
-        canvas.to_canvas(initial_placement(mask, template, axis, flip=flip, pose=init))
-        for flip in (False, True)
+        canvas.to_canvas(initial_placement(mask, template, axis, flip=f, pose=init)) for f in flips
     ]
 
 

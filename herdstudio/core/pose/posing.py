@@ -95,6 +95,8 @@ def fit_inputs(project: Project, snapshot_id: str) -> str:
     snapshot = _snapshot(project, snapshot_id)
     view = _view(project, snapshot.view)
     axis = view.axis if isinstance(view.axis, str) else [float(c) for c in view.axis]
+    flip = view_flip(project, snapshot.view)
+    facing = () if flip is None else (flip,)  # fits made before headings stay fresh
     return fingerprint(
         "fit",
         mask_digest(snapshot.oriented_mask()),
@@ -105,7 +107,20 @@ def fit_inputs(project: Project, snapshot_id: str) -> str:
         project.parameters.fit_method,
         project.parameters.seed,
         fitting.DEFAULT_BUDGET,
+        *facing,
     )
+
+
+def view_flip(project: Project, view_id: str) -> bool | None:
+    """The one skeleton facing of a view's fits (True: facing left), None when unknown.
+
+    From the view's heading (``heading.compute_heading``): every oriented mask of the
+    view faces the herd, so every fit faces it too, never backwards.
+    """
+    heading = project.headings.get(view_id)
+    if heading is None or not project.parameters.auto_heading:
+        return None
+    return heading.facing == "left"
 
 
 def compute_fit(
@@ -140,6 +155,7 @@ def compute_fit(
         locked=locked,
         rng=project.parameters.seed,
         progress=progress,
+        flip=view_flip(project, snapshot.view),
     )
     return Fit(
         snapshot_id=snapshot_id,

@@ -176,6 +176,25 @@ class Link:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
+class Heading:
+    """Which way a view's animals face in the photo, estimated once per set of masks.
+
+    ``facing`` is the herd's heading (the majority, ``"left"`` or ``"right"``);
+    ``snapshots`` maps each snapshot id to its own estimated facing in the photo and
+    ``confidence`` to how sure that estimate is (0..1). ``digests`` are the mask digests
+    the estimate was made from: a snapshot whose digest is unchanged keeps the user's
+    flip when the estimate is refreshed. The fits of the view all face ``facing``.
+    """
+
+    view: str
+    facing: str
+    snapshots: Mapping[str, str]
+    confidence: Mapping[str, float]
+    digests: Mapping[str, str]
+    inputs: str
+
+
+@dataclass(frozen=True, slots=True, eq=False)
 class OrderingConstraints:
     """What the user fixed by hand for one view's ordering; the optimizer respects it.
 
@@ -204,7 +223,9 @@ class Parameters:
     fit_method: str = "default"
     fps: float = 12.0
     feather: float = 1.0
-    match_colors: bool = False
+    match_colors: bool = True
+    auto_heading: bool = True
+    normalize_size: bool = False
 
 
 @dataclass(eq=False)
@@ -222,6 +243,7 @@ class Project:
     distances: dict[str, Distances] = field(default_factory=dict)
     cycles: dict[str, Cycle] = field(default_factory=dict)
     fits: dict[str, Fit] = field(default_factory=dict)
+    headings: dict[str, Heading] = field(default_factory=dict)
     link: Link | None = None
     folder: Path | None = None
 

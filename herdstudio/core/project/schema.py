@@ -26,6 +26,7 @@ from herdstudio.core.project.model import (
     Cycle,
     Distances,
     Fit,
+    Heading,
     Link,
     OrderingConstraints,
     Parameters,
@@ -92,8 +93,11 @@ def decode_project(document: Document, files: ProjectFiles, file: str) -> Projec
     project.snapshots = _decode_snapshots(check, document["snapshots"], project, sizes, files)
     _decode_constraints(check, document.get("constraints", {}), project)
     results = check.as_obj(
-        document.get("results", {}), "results", optional=("distances", "cycles", "fits", "link")
+        document.get("results", {}),
+        "results",
+        optional=("distances", "cycles", "fits", "link", "headings"),
     )
+    _decode_headings(check, results.get("headings", {}), project)
     _decode_distances(check, results.get("distances", {}), project, files)
     _decode_cycles(check, results.get("cycles", {}), project)
     _decode_fits(check, results.get("fits", {}), project)
@@ -284,6 +288,32 @@ def _decode_fits(check: Checker, data: Any, project: Project) -> None:
         )
 
 
+def _decode_headings(check: Checker, data: Any, project: Project) -> None:
+    """``results.headings`` (optional; older projects have none and get it on the next run)."""
+    for view, item in check.as_map(data, "results.headings").items():
+        at = f"results.headings.{view}"
+        check.known(view, at, project.views, "view")
+        check.as_obj(item, at, required=("facing", "snapshots", "confidence", "digests", "inputs"))
+        maps = {}
+        for key in ("snapshots", "confidence", "digests"):
+            entries = check.as_map(item[key], f"{at}.{key}")
+            maps[key] = {k: v for k, v in entries.items() if k in project.snapshots}
+        facings = [item["facing"], *maps["snapshots"].values()]
+        if any(f not in ("left", "right") for f in facings):
+            check.fail(at, "facings must be 'left' or 'right'")
+        project.headings[view] = Heading(
+            view=view,
+            facing=item["facing"],
+            snapshots=maps["snapshots"],
+            confidence={
+                k: check.as_float(v, f"{at}.confidence.{k}", 0.0, 1.0)
+                for k, v in maps["confidence"].items()
+            },
+            digests={k: check.as_str(v, f"{at}.digests.{k}") for k, v in maps["digests"].items()},
+            inputs=check.as_str(item["inputs"], f"{at}.inputs"),
+        )
+
+
 def _quaternion(check: Checker, data: Any, field: str) -> tuple[float, float, float, float]:
     w, x, y, z = (check.as_float(v, field) for v in check.as_list(data, field, 4))
     if not all(math.isfinite(v) for v in (w, x, y, z)) or not any((w, x, y, z)):
@@ -360,6 +390,17 @@ def encode_project(
     fits = {sid: _encode_fit(f) for sid, f in project.fits.items() if sid in snapshots}
     link = project.link
     link_ok = link is not None and all(v in views for v in link.views)
+    results: dict[str, Any] = {
+        "distances": distances,
+        "cycles": cycles,
+        "fits": fits,
+        "link": _encode_link(link) if link_ok else None,
+    }
+    headings = {
+        view: _encode_heading(h, snapshots) for view, h in project.headings.items() if view in views
+    }
+    if headings:  # written only once estimated, so older files round-trip unchanged
+        results["headings"] = headings
     return {
         "schema_version": SCHEMA_VERSION,
         "herdstudio": __version__,
@@ -370,12 +411,7 @@ def encode_project(
         ],
         "snapshots": [_encode_snapshot(s, mask(s)) for s in snapshots.values()],
         "constraints": constraints,
-        "results": {
-            "distances": distances,
-            "cycles": cycles,
-            "fits": fits,
-            "link": _encode_link(link) if link_ok else None,
-        },
+        "results": results,
     }
 
 
@@ -418,6 +454,16 @@ def _encode_fit(f: Fit) -> dict:
         "inputs": f.inputs,
         "locked": list(f.locked),
         "manual": bool(f.manual),
+    }
+
+
+def _encode_heading(h: Heading, snapshots: dict[str, Snapshot]) -> dict:
+    return {
+        "facing": h.facing,
+        "snapshots": {k: v for k, v in h.snapshots.items() if k in snapshots},
+        "confidence": {k: v for k, v in h.confidence.items() if k in snapshots},
+        "digests": {k: v for k, v in h.digests.items() if k in snapshots},
+        "inputs": h.inputs,
     }
 
 
