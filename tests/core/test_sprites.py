@@ -47,17 +47,18 @@ def same_animal_project(sizes: list[float], *, fits: bool) -> tuple[Project, np.
     return project, photo
 
 
-@pytest.mark.parametrize("fits", [True, False])
-def test_one_canvas_common_scale_and_anchor_remove_jitter(fits):
+@pytest.mark.parametrize(("fits", "anchor"), [(True, "auto"), (False, "auto"), (False, "ground")])
+def test_one_canvas_common_scale_and_anchor_remove_jitter(fits, anchor):
     project, photo = same_animal_project([30, 40, 50], fits=fits)
-    sprites = build_sprites(project, "v", photo=photo)
-    assert sprites.anchor_source == ("fit" if fits else "ground")
+    sprites = build_sprites(project, "v", photo=photo, normalize_scale=True, anchor=anchor)
+    assert sprites.anchor_source == ("ground" if anchor == "ground" else "body")
+    assert not sprites.doubtful
     assert sprites.snapshot_ids == ("s0", "s1", "s2")
     assert len({s.rgba.shape for s in sprites.sprites}) == 1
     masks = [s.rgba[..., 3] > 127 for s in sprites.sprites]
     # three individuals of different sizes and places now overlay as one animal
     assert iou(masks[0], masks[1]) > 0.85 and iou(masks[1], masks[2]) > 0.85
-    if not fits:  # the feet stand on the anchor's ground line
+    if anchor == "ground":  # the feet stand on the anchor's ground line
         for mask in masks:
             assert abs(ground_anchor(mask)[1] - sprites.anchor_xy[1]) <= 1.0
 

@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 from synthetic_projects import two_view_project
@@ -122,10 +123,13 @@ def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
     outlines = panel.stages["side"].outlines
     joints = len(panel.stages["side"].joints)
     assert len(outlines) > 10 and joints == len(posing.view_template(project, "side").names)
-    # the root of the skeleton sits on the sprites' common anchor
+    # the skeleton's body (where the legs attach) sits on the sprites' common anchor
+    from herdstudio.core.animate.alignment import fit_body_centre
+
     anchor = panel.sets["side"].anchor_xy
-    root = panel.stages["side"].joints[0]
-    assert abs(root.x() - anchor[0]) < 1e-6 and abs(root.y() - anchor[1]) < 1e-6
+    joints_xy = np.array([[p.x(), p.y()] for p in panel.stages["side"].joints])
+    centre = fit_body_centre(posing.view_template(project, "side"), joints_xy)
+    assert abs(centre[0] - anchor[0]) < 0.5 and abs(centre[1] - anchor[1]) < 0.5
     qtbot.mouseClick(panel.controls.overlay, Qt.MouseButton.LeftButton)
     assert panel.stages["side"].outlines == []
 

@@ -2,6 +2,12 @@
 
 Public functions, by module:
 
+- ``alignment.silhouette_trunk``: The trunk of a silhouette: the largest piece left after opening
+  off the limbs.
+- ``alignment.body_anchors``: The alignment point of each frame: fitted root where good, trunk
+  otherwise.
+- ``alignment.fit_body_centre``: Mean of the joints the limbs hang from (hips and shoulders).
+- ``alignment.fit_root``: The fitted root in photo edge coordinates.
 - ``inbetweens.with_inbetweens``: Sprite sets with ``count`` in-betweens per step, and the matching
   playback.
 - ``morph.cross_dissolve``: ``(1 - t) * a + t * b`` on premultiplied RGBA; ``t`` in [0, 1].
@@ -19,6 +25,7 @@ Public functions, by module:
   project order.
 - ``sprites.sprites_inputs``: The fingerprint of what ``build_sprites`` would build for this view.
 - ``sprites.build_sprites``: The sprites of one view in cycle order (see the module docstring).
+- ``sprites.canvas_placement``: A fit's placement on a sprite's canvas, for the overlay.
 - ``sprites.ground_anchor``: The ground contact of a mask: its column centroid at the bottom edge
   of the mask.
 - ``sprites.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``

@@ -6,24 +6,33 @@ animal is scaled so that it has the cycle's median size: played in turn, the fra
 not jitter or breathe even though they come from different individuals at different
 depths (Xu et al.'s pose consistency).
 
-Anchor: the fitted skeleton's root (``project.fits[...].placement``, photo pixels) when
-every frame has a fit, otherwise the ground line: the bottom of the mask, at the mask's
-column centroid. Size: the fit's ``scale`` when every frame has a fit, otherwise the
-square root of the mask area. A view whose photo file is missing still gets sprites:
-flat-coloured silhouettes from the masks (``SpriteSet.source == "silhouette"``).
+Anchor (``anchor="auto"``, the same as ``"body"``): the body, not the bounding box
+(``alignment.body_anchors``): the fitted root where the fit is good, the silhouette's
+trunk (limbs opened away) shifted onto the root where it is not; frames whose
+alignment is doubtful are listed with a reason in ``SpriteSet.doubtful``.
+``"fit"`` anchors on the fitted root of every frame (the method before body alignment)
+and ``"ground"`` on the ground line (the bottom of the mask at its column centroid).
+
+Size: one scale for the whole cycle, so a calf stays a calf. With ``normalize_scale``
+(the project's ``normalize_size``) every animal is scaled to the cycle's median body
+length (``"fit"``: median fit scale; ``"ground"``: square root of the mask area). A view
+whose photo file is missing still gets sprites: flat-coloured silhouettes from the
+masks (``SpriteSet.source == "silhouette"``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
 import cv2
 import numpy as np
 
-from herdstudio.core.errors import ExportError
+from herdstudio.core.animate.alignment import body_anchors, fit_body_centre, fit_root
+from herdstudio.core.errors import ExportError, HerdstudioError
+from herdstudio.core.pose.posing import skeleton_xy, view_template
 from herdstudio.core.project.model import (
     CycleKind,
     Fit,
@@ -34,7 +43,7 @@ from herdstudio.core.project.model import (
     mask_digest,
 )
 
-AnchorMode = Literal["auto", "fit", "ground"]
+AnchorMode = Literal["auto", "body", "fit", "ground"]
 SILHOUETTE_RGB = (48, 44, 40)
 """Colour of silhouette sprites (a view without its photo)."""
 
@@ -44,12 +53,15 @@ class Sprite:
     """One frame: ``rgba`` is uint8 (H, W, 4) on the view's common canvas.
 
     An in-between made by ``morph`` has ``between = (from_id, to_id, t)`` and a
-    ``snapshot_id`` that names no snapshot.
+    ``snapshot_id`` that names no snapshot. ``transform`` maps photo pixels onto the
+    canvas: ``(scale, tx, ty, mirrored)`` with canvas x = ``tx + s * x`` (``s`` negative
+    when mirrored) and y = ``ty + scale * y``, in edge coordinates (None: in-betweens).
     """
 
     snapshot_id: str
     rgba: np.ndarray
     between: tuple[str, str, float] | None = None
+    transform: tuple[float, float, float, bool] | None = None
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -59,8 +71,9 @@ class SpriteSet:
     ``anchor_xy`` is the pivot in canvas pixels from the canvas' top-left corner (where
     the root or the feet are in every frame); ``scale`` is canvas pixels per photo pixel
     for an animal of median size;
-    ``anchor_source`` is ``"fit"`` or ``"ground"``; ``source`` is ``"photo"`` or
-    ``"silhouette"``; ``inputs`` fingerprints what the set was built from.
+    ``anchor_source`` is ``"body"``, ``"fit"`` or ``"ground"``; ``source`` is ``"photo"``
+    or ``"silhouette"``; ``inputs`` fingerprints what the set was built from;
+    ``doubtful`` maps the frames whose alignment is doubtful to the reason.
     """
 
     view: str
@@ -71,6 +84,7 @@ class SpriteSet:
     anchor_source: str
     source: str
     inputs: str
+    doubtful: Mapping[str, str] = field(default_factory=dict)
 
     @property
     def size(self) -> tuple[int, int]:
@@ -113,7 +127,7 @@ def sprites_inputs(
     *,
     feather: float | None = None,
     match_colors: bool | None = None,
-    normalize_scale: bool = True,
+    normalize_scale: bool | None = None,
     max_side: int | None = 1024,
     anchor: AnchorMode = "auto",
 ) -> str:
@@ -134,14 +148,14 @@ def sprites_inputs(
         [_fit_key(project.fits.get(s.id)) for s in snaps],
         params.feather if feather is None else feather,
         params.match_colors if match_colors is None else match_colors,
-        normalize_scale,
+        params.normalize_size if normalize_scale is None else normalize_scale,
         max_side,
         anchor,
     )
 
 
 def _fit_key(fit: Fit | None) -> object:
-    return None if fit is None else dict(fit.placement)
+    return None if fit is None else [dict(fit.placement), round(float(fit.iou), 6)]
 
 
 def build_sprites(
@@ -151,23 +165,26 @@ def build_sprites(
     photo: np.ndarray | None = None,
     feather: float | None = None,
     match_colors: bool | None = None,
-    normalize_scale: bool = True,
+    normalize_scale: bool | None = None,
     max_side: int | None = 1024,
     anchor: AnchorMode = "auto",
     progress: Progress | None = None,
 ) -> SpriteSet:
     """The sprites of one view in cycle order (see the module docstring).
 
-    ``photo`` overrides loading the view's image; ``feather`` (output pixels) and
-    ``match_colors`` default to the project parameters; ``max_side`` caps the canvas
-    (larger animals are scaled down, never up). Raises ``ExportError`` for a view
-    without frames and ``ImageError`` for a photo that exists but cannot be read.
+    ``photo`` overrides loading the view's image; ``feather`` (output pixels),
+    ``match_colors`` and ``normalize_scale`` default to the project parameters;
+    ``max_side`` caps the canvas (larger animals are scaled down, never up). Raises
+    ``ExportError`` for a view without frames and ``ImageError`` for a photo that exists
+    but cannot be read.
     """
     if view_id not in project.views:
         raise ExportError(f"no view {view_id!r} in the project")
     params = project.parameters
     feather = params.feather if feather is None else float(feather)
     match_colors = params.match_colors if match_colors is None else bool(match_colors)
+    if normalize_scale is None:
+        normalize_scale = params.normalize_size
     inputs = sprites_inputs(
         project,
         view_id,
@@ -180,19 +197,16 @@ def build_sprites(
     snapshots, kind = _frames(project, view_id)
     if photo is None:
         photo = _load_photo(project.image_path(view_id))
-    fits = _anchor_fits(project, view_id, snapshots, anchor)
-    use_fit = fits is not None
     margin = int(np.ceil(2 * feather)) + 2
-    cuts = [
-        _cut(photo, snap, fits[i] if fits is not None else None, margin)
-        for i, snap in enumerate(snapshots)
-    ]
+    cuts = [_cut(photo, snap, margin) for snap in snapshots]
+    cuts, source, doubtful = _anchored(project, view_id, snapshots, cuts, anchor, margin)
     scales = _scales(cuts, normalize_scale)
     base, canvas, anchor_xy = _layout(cuts, scales, pad=margin, max_side=max_side)
     sprites = []
     for i, (snap, cut) in enumerate(zip(snapshots, cuts, strict=True)):
-        rgba = _place(cut, base * scales[i], anchor_xy, canvas, feather)
-        sprites.append(Sprite(snap.id, rgba))
+        scale = base * scales[i]
+        rgba = _place(cut, scale, anchor_xy, canvas, feather)
+        sprites.append(Sprite(snap.id, rgba, transform=_transform(snap, cut, scale, anchor_xy)))
         if progress is not None:
             progress(i + 1, len(cuts))
     if match_colors and photo is not None:
@@ -203,9 +217,10 @@ def build_sprites(
         sprites=tuple(sprites),
         anchor_xy=anchor_xy,
         scale=base,
-        anchor_source="fit" if use_fit else "ground",
+        anchor_source=source,
         source="photo" if photo is not None else "silhouette",
         inputs=inputs,
+        doubtful=doubtful,
     )
 
 
@@ -220,15 +235,108 @@ def _frames(project: Project, view_id: str) -> tuple[list[Snapshot], CycleKind]:
     return [project.snapshots[sid] for sid in order], kind
 
 
-def _anchor_fits(
-    project: Project, view_id: str, snapshots: Sequence[Snapshot], anchor: AnchorMode
-) -> list[Fit] | None:
-    """The fits to anchor on (``"auto"``: when every frame has one), or None (ground line)."""
+def _anchored(
+    project: Project,
+    view_id: str,
+    snapshots: Sequence[Snapshot],
+    cuts: list[_Cut],
+    anchor: AnchorMode,
+    margin: int,
+) -> tuple[list[_Cut], str, dict[str, str]]:
+    """The cuts with their anchor and size set, the anchor source, the doubtful frames."""
     fits = [project.fits.get(s.id) for s in snapshots]
     complete = all(f is not None for f in fits)
     if anchor == "fit" and not complete:
         raise ExportError(f"view {view_id!r}: anchor='fit' needs a fit for every frame")
-    return fits if complete and anchor in ("auto", "fit") else None  # type: ignore[return-value]
+    if anchor == "ground" or (anchor == "fit" and not complete):
+        out = []
+        for snap, cut in zip(snapshots, cuts, strict=True):
+            ax, ay = ground_anchor(snap.oriented_mask())
+            size = float(np.sqrt(max(int(snap.mask.sum()), 1)))
+            out.append(replace(cut, anchor_xy=(ax + margin, ay + margin), size=size))
+        return out, "ground", {}
+    roots = [_oriented_root(s, f) for s, f in zip(snapshots, fits, strict=True)]
+    if anchor == "fit":
+        out = [
+            replace(
+                cut,
+                anchor_xy=(root[0] + margin, root[1] + margin),
+                size=float(fit.placement.get("scale", 0.0)) or float(np.sqrt(snap.mask.sum())),
+            )
+            for snap, cut, fit, root in zip(snapshots, cuts, fits, roots, strict=True)
+        ]
+        return out, "fit", {}
+    ious = [0.0 if f is None else float(f.iou) for f in fits]
+    centres = _fit_centres(project, view_id, snapshots, fits)
+    bodies = body_anchors([s.oriented_mask() for s in snapshots], centres, ious)
+    out = [
+        replace(cut, anchor_xy=(b.anchor[0] + margin, b.anchor[1] + margin), size=b.length)
+        for cut, b in zip(cuts, bodies, strict=True)
+    ]
+    doubtful = {s.id: b.doubtful for s, b in zip(snapshots, bodies, strict=True) if b.doubtful}
+    return out, "body", doubtful
+
+
+def _fit_centres(
+    project: Project, view_id: str, snapshots: Sequence[Snapshot], fits: Sequence[Fit | None]
+) -> list[tuple[float, float] | None]:
+    """Each fit's trunk centre (``alignment.fit_body_centre``) on its oriented mask."""
+    try:
+        template = view_template(project, view_id)
+    except HerdstudioError:
+        return [None] * len(snapshots)
+    out: list[tuple[float, float] | None] = []
+    for snap, fit in zip(snapshots, fits, strict=True):
+        try:
+            cx, cy = fit_body_centre(template, skeleton_xy(project, fit))  # type: ignore[arg-type]
+        except (HerdstudioError, AttributeError):  # no fit, or one of another template
+            out.append(None)
+            continue
+        out.append(_oriented_point(snap, (cx + 0.5, cy + 0.5)))
+    return out
+
+
+def _oriented_root(snap: Snapshot, fit: Fit | None) -> tuple[float, float] | None:
+    """The fitted root in the snapshot's oriented mask (edge coordinates), or None."""
+    root = fit_root(fit)
+    return None if root is None else _oriented_point(snap, root)
+
+
+def _oriented_point(snap: Snapshot, point: tuple[float, float]) -> tuple[float, float]:
+    """A photo point (edge coordinates) on the snapshot's oriented mask."""
+    root = point
+    x, y, w, _ = snap.bbox
+    rx, ry = root[0] - x, root[1] - y
+    return (w - rx, ry) if snap.flipped else (rx, ry)
+
+
+def _transform(
+    snap: Snapshot, cut: _Cut, scale: float, anchor_xy: tuple[float, float]
+) -> tuple[float, float, float, bool]:
+    """Photo edge coordinates -> canvas: the crop's offset, mirroring and scale folded in."""
+    x, y, w, _ = snap.bbox
+    crop_w = cut.alpha.shape[1]
+    margin = (crop_w - w) / 2.0
+    # crop x of photo x: (px - x + margin), mirrored: crop_w - that
+    ty = anchor_xy[1] + scale * (margin - y - cut.anchor_xy[1])
+    if snap.flipped:
+        tx = anchor_xy[0] + scale * (crop_w + x - margin - cut.anchor_xy[0])
+        return scale, tx, ty, True
+    tx = anchor_xy[0] + scale * (margin - x - cut.anchor_xy[0])
+    return scale, tx, ty, False
+
+
+def canvas_placement(sprite: Sprite, fit: Fit) -> tuple[float, float, float, bool] | None:
+    """A fit's placement on a sprite's canvas: (tx, ty, scale, flip) for the overlay, in
+    canvas edge coordinates (None for an in-between)."""
+    if sprite.transform is None:
+        return None
+    scale, tx, ty, mirrored = sprite.transform
+    rx, ry = fit_root(fit)  # type: ignore[misc]
+    x = tx + (-scale if mirrored else scale) * rx  # canvas edge coordinates, as Qt draws
+    y = ty + scale * ry
+    flip = bool(fit.placement.get("flip", 0.0)) ^ mirrored
+    return x, y, scale * float(fit.placement["scale"]), flip
 
 
 def _load_photo(path: Path) -> np.ndarray | None:
@@ -252,8 +360,10 @@ def ground_anchor(mask: np.ndarray) -> tuple[float, float]:
     return float(cols.mean()) + 0.5, float(rows.max()) + 1.0
 
 
-def _cut(photo: np.ndarray | None, snap: Snapshot, fit: Fit | None, margin: int) -> _Cut:
-    """Crop the photo around the snapshot with a margin; mask as alpha; mirror if flipped."""
+def _cut(photo: np.ndarray | None, snap: Snapshot, margin: int) -> _Cut:
+    """Crop the photo around the snapshot with a margin; mask as alpha; mirror if flipped.
+
+    The anchor and size are set afterwards (``_anchored``)."""
     x, y, w, h = snap.bbox
     mask = np.pad(snap.mask, margin).astype(np.float32)
     if photo is None:
@@ -263,16 +373,6 @@ def _cut(photo: np.ndarray | None, snap: Snapshot, fit: Fit | None, margin: int)
         rgb, photo_alpha = _crop(photo, x - margin, y - margin, w + 2 * margin, h + 2 * margin)
         if photo_alpha is not None:
             mask *= photo_alpha
-    if fit is not None:  # placements are in pixel-centre photo coordinates
-        ax, ay = (
-            float(fit.placement["tx"]) + 0.5 - (x - margin),
-            float(fit.placement["ty"]) + 0.5 - (y - margin),
-        )
-        size = float(fit.placement.get("scale", 0.0)) or float(np.sqrt(snap.mask.sum()))
-    else:
-        ax, ay = ground_anchor(snap.mask)
-        ax, ay = ax + margin, ay + margin
-        size = float(np.sqrt(max(int(snap.mask.sum()), 1)))
     rows, cols = np.nonzero(snap.mask)
     if rows.size == 0:
         box = (margin, margin, margin + w, margin + h)
@@ -286,14 +386,13 @@ def _cut(photo: np.ndarray | None, snap: Snapshot, fit: Fit | None, margin: int)
     width = mask.shape[1]
     if snap.flipped:
         rgb, mask = rgb[:, ::-1], mask[:, ::-1]
-        ax = width - ax
         box = (width - box[2], box[1], width - box[0], box[3])
     return _Cut(
         np.ascontiguousarray(rgb),
         np.ascontiguousarray(mask),
-        (ax, ay),
+        (0.0, 0.0),
         tuple(float(v) for v in box),
-        size,
+        1.0,
     )
 
 

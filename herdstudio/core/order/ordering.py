@@ -10,13 +10,17 @@ pipeline and the GUI can tell a fresh result from a stale one:
   lambda2, outlier c, cycle kind, optimizer, seed) and the view's constraints
   (forced extremes, pinned order).
 
-Excluded snapshots are left out of the distance matrix altogether; the cycle is
-searched over the matrix's snapshots (outliers are found among them).
+Excluded snapshots are left out of the distance matrix altogether, and so are partial
+cut-outs (``left_out``: an animal hidden behind another, a fragment) unless
+``Parameters.leave_out_partial`` is off or the user pinned them or forced them as an
+extreme; the cycle is searched over the matrix's snapshots (outliers are found among
+them). ``left_out_reasons`` says why each snapshot not in the cycle is not.
 """
 
 from __future__ import annotations
 
 from herdstudio.core.errors import OrderingError
+from herdstudio.core.order.left_out import left_out_reasons, view_partials
 from herdstudio.core.order.motion_path import order_cycle
 from herdstudio.core.order.shape_context import distance_matrix
 from herdstudio.core.project.model import (
@@ -30,11 +34,33 @@ from herdstudio.core.project.model import (
     mask_digest,
 )
 
+__all__ = [
+    "compute_cycle",
+    "compute_distances",
+    "cycle_inputs",
+    "distances_inputs",
+    "left_out_reasons",
+    "ordered_partials",
+]
+
 
 def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
     if view_id not in project.views:
         raise OrderingError(f"there is no view {view_id!r} in the project")
-    return project.snapshots_of(view_id, include_excluded=False)
+    left_out = ordered_partials(project, view_id)
+    return [
+        s for s in project.snapshots_of(view_id, include_excluded=False) if s.id not in left_out
+    ]
+
+
+def ordered_partials(project: Project, view_id: str) -> dict[str, str]:
+    """The partial snapshots the ordering leaves out (none when the option is off),
+    except those the user pinned or forced as an extreme."""
+    if not project.parameters.leave_out_partial:
+        return {}
+    constraints = _constraints(project, view_id)
+    chosen = set(constraints.pinned) | set(constraints.extremes or ())
+    return {k: v for k, v in view_partials(project, view_id).items() if k not in chosen}
 
 
 def distances_inputs(project: Project, view_id: str) -> str:

@@ -226,6 +226,7 @@ class Parameters:
     match_colors: bool = True
     auto_heading: bool = True
     normalize_size: bool = False
+    leave_out_partial: bool = True
 
 
 @dataclass(eq=False)

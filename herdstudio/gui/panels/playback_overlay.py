@@ -1,19 +1,18 @@
 """The fitted skeleton drawn over a playback sprite, in the sprite canvas's pixels.
 
-``core.sprites`` documents its geometry: when every frame has a fit, the skeleton root
-of every frame sits on ``anchor_xy`` and each animal is scaled to the cycle's median fit
-scale times ``SpriteSet.scale``; a flipped snapshot is mirrored. So the skeleton's
-placement on the canvas follows from those documented values, and the bone outlines
+Each sprite carries its photo-to-canvas transform (``core.sprites``:
+``Sprite.transform``, ``canvas_placement``), so the skeleton's placement on the canvas
+follows from the fit's placement in the photo, and the bone outlines
 come from the core's kinematics and rendering (``render.skeleton_polygons``).
 """
 
 from __future__ import annotations
 
-import numpy as np
 from PySide6.QtCore import QPointF
 from PySide6.QtGui import QPolygonF
 
 from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprites import canvas_placement as sprite_canvas_placement
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.posing import view_template
@@ -22,17 +21,13 @@ from herdstudio.core.project.model import Project
 
 
 def canvas_placement(project: Project, sprites: SpriteSet, snapshot_id: str) -> Placement | None:
-    """Where a frame's skeleton lies on its sprite canvas (None without fits)."""
+    """Where a frame's skeleton lies on its sprite canvas (None without a fit)."""
     fit = project.fits.get(snapshot_id)
-    if sprites.anchor_source != "fit" or fit is None:
+    frame = next((s for s in sprites.sprites if s.snapshot_id == snapshot_id), None)
+    if fit is None or frame is None or sprites.anchor_source == "ground":
         return None
-    scales = [
-        float(project.fits[s].placement["scale"]) for s in sprites.snapshot_ids if s in project.fits
-    ]
-    snapshot = project.snapshots.get(snapshot_id)
-    flip = bool(fit.placement.get("flip", 0.0)) ^ bool(snapshot is not None and snapshot.flipped)
-    x, y = sprites.anchor_xy
-    return Placement(x, y, sprites.scale * float(np.median(scales)), flip)
+    placed = sprite_canvas_placement(frame, fit)
+    return None if placed is None else Placement(*placed)
 
 
 def skeleton_outline(

@@ -1,0 +1,276 @@
+"""From a real herd photo to an exported animation, end to end, against today's method.
+
+Usage (from the repository root; the COCO photos live in ../shared/data/coco-herds)::
+
+    nice python benchmarks/bench_herd_animation.py [--photos 597 520] [--sheets benchmarks]
+
+For each COCO herd photo with one species side-on (597, 520, 143, 154, 312) a project is
+built from the COCO instance masks (pycocotools, one snapshot per animal), saved in a
+temporary folder, and run through ``herdstudio run PROJECT --export OUT`` (the CLI, as a
+user would). The gallop example (examples/muybridge-gallop) is run the same way.
+Baseline, in the same run, on a copy of each project: today's method before this work
+(no heading step, each fit choosing its own facing, sprites anchored on the fitted
+root, every animal scaled to the median fit scale, no tone matching).
+
+Per cycle, on the exported frames (RGBA PNG): the *centre spread* (range of the alpha
+centroid over the cycle, the larger of x and y, as a share of the sprite width), the
+*worst jump* (largest centroid move between consecutive frames, wrap-around included,
+share of the width), *heading agreement* (share of cycle frames whose fitted skeleton
+faces the way the animal faces in the photo: ground truth below, from looking at the
+photos), the median fit IoU, the cycle length, the left-out snapshots with reasons and
+the frames marked doubtful. A contact sheet of each cycle (baseline row above, new row
+below, doubtful frames framed red) is written to ``benchmarks/herd_<photo>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))
+
+from herdstudio.core.animate.sprites import build_sprites  # noqa: E402
+from herdstudio.core.order.ordering import left_out_reasons  # noqa: E402
+from herdstudio.core.pipeline import run_pipeline  # noqa: E402
+from herdstudio.core.project.io import load_project, save_project  # noqa: E402
+from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
+
+DATA = REPO.parent / "shared" / "data" / "coco-herds"
+GALLOP = REPO / "examples" / "muybridge-gallop"
+PHOTOS = {  # id: (template, true facing of the animals in the photo, by looking)
+    597: ("elephant", "right"),
+    520: ("goose", None),
+    143: ("goose", None),
+    154: ("horse", None),
+    312: ("elephant", None),
+}
+
+
+def coco_project(image_id: int, template: str) -> Project:
+    """A project with one snapshot per COCO instance of the photo's main species."""
+    from pycocotools.coco import COCO
+
+    with open(os.devnull, "w") as quiet:
+        stdout, sys.stdout = sys.stdout, quiet
+        try:
+            coco = COCO(str(DATA / "coco-instances" / "instances_train2017.json"))
+        finally:
+            sys.stdout = stdout
+    info = coco.loadImgs(image_id)[0]
+    anns = coco.loadAnns(coco.getAnnIds(imgIds=image_id, iscrowd=False))
+    cats = [a["category_id"] for a in anns]
+    main = max(set(cats), key=cats.count)
+    project = Project()
+    photo = DATA / "images" / "train2017" / info["file_name"]
+    project.views["side"] = View("side", str(photo), "side", template)
+    chosen = sorted((a for a in anns if a["category_id"] == main), key=lambda a: a["bbox"][0])
+    for i, ann in enumerate(chosen):
+        mask = coco.annToMask(ann).astype(bool)
+        ys, xs = np.nonzero(mask)
+        x0, y0, x1, y1 = int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
+        sid = f"a{i + 1:02d}"
+        project.snapshots[sid] = Snapshot(
+            sid, "side", mask[y0:y1, x0:x1], (x0, y0, x1 - x0, y1 - y0)
+        )
+    return project
+
+
+def run_new(folder: Path, out: Path) -> tuple[Project, list[np.ndarray], dict]:
+    """``herdstudio run PROJECT --export OUT`` in a subprocess; the frames it wrote."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    command = [sys.executable, "-m", "herdstudio", "run", str(folder), "--export", str(out)]
+    started = time.perf_counter()
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - started
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed:\n{done.stderr}")
+    project = load_project(folder)
+    frames = [
+        cv2.cvtColor(cv2.imread(str(p), cv2.IMREAD_UNCHANGED), cv2.COLOR_BGRA2RGBA)
+        for p in sorted((out / "frames").glob("side_*.png"))
+    ]
+    document = json.loads((out / "sprites.json").read_text())
+    return project, frames, {"seconds": seconds, "sheet": document["meta"]["size"]}
+
+
+def run_baseline(folder: Path) -> tuple[Project, list[np.ndarray], dict]:
+    """Today's method on a copy: no heading, fit-root anchor, median-scale, no tone match."""
+    project = load_project(folder)
+    project.parameters = replace(project.parameters, auto_heading=False, match_colors=False)
+    started = time.perf_counter()
+    run_pipeline(project, save=False)
+    sprites = build_sprites(project, "side", anchor="fit", normalize_scale=True)
+    seconds = time.perf_counter() - started
+    return project, [s.rgba for s in sprites.sprites], {"seconds": seconds, "doubtful": {}}
+
+
+def centre_stats(frames: list[np.ndarray], closed: bool) -> tuple[float, float]:
+    """(centre spread, worst jump) of the alpha centroids, as shares of the sprite width."""
+    width = frames[0].shape[1]
+    centres = []
+    for rgba in frames:
+        alpha = rgba[..., 3].astype(np.float64)
+        ys, xs = np.mgrid[0 : alpha.shape[0], 0 : alpha.shape[1]]
+        total = max(alpha.sum(), 1e-9)
+        centres.append(((alpha * xs).sum() / total, (alpha * ys).sum() / total))
+    c = np.array(centres)
+    spread = float(np.max(c.max(axis=0) - c.min(axis=0))) / width
+    steps = np.diff(np.vstack([c, c[:1]]) if closed else c, axis=0)
+    jump = float(np.max(np.hypot(steps[:, 0], steps[:, 1]))) / width if len(steps) else 0.0
+    return spread, jump
+
+
+def heading_agreement(project: Project, truth: str | None) -> float | None:
+    """Share of cycle frames whose fit faces the animal's true facing in the photo."""
+    order = project.cycles["side"].order
+    if truth is None:  # no ground truth: agreement with the view's majority instead
+        facings = [bool(project.fits[s].placement["flip"]) for s in order if s in project.fits]
+        if not facings:
+            return None
+        majority = sum(facings) * 2 > len(facings)
+        return sum(f == majority for f in facings) / len(facings)
+    want = truth == "left"
+    hits = [bool(project.fits[s].placement["flip"]) == want for s in order if s in project.fits]
+    return sum(hits) / len(hits) if hits else None
+
+
+def measure(name: str, project: Project, frames: list[np.ndarray], truth: str | None, extra: dict):
+    cycle = project.cycles["side"]
+    spread, jump = centre_stats(frames, closed=cycle.kind == "full")
+    ious = [project.fits[s].iou for s in cycle.order if s in project.fits]
+    return {
+        "method": name,
+        "frames": len(cycle.order),
+        "kind": cycle.kind,
+        "spread": spread,
+        "jump": jump,
+        "heading": heading_agreement(project, truth),
+        "iou": float(np.median(ious)) if ious else float("nan"),
+        "left_out": left_out_reasons(project, "side"),
+        "doubtful": extra.get("doubtful", {}),
+        "size": frames[0].shape[1::-1],
+        "seconds": extra["seconds"],
+    }
+
+
+def contact_sheet(rows: list[tuple[str, list[np.ndarray], dict]], path: Path) -> None:
+    """Rows of frames on a light checker, doubtful frames framed red, labels left."""
+    cell = max(max(f.shape[0], f.shape[1]) for _, frames, _ in rows for f in frames)
+    zoom = max(1, 160 // cell)
+    cell *= zoom
+    label_w, gap = 120, 6
+    n = max(len(frames) for _, frames, _ in rows)
+    sheet = np.full(((cell + gap) * len(rows) + gap, label_w + (cell + gap) * n, 3), 255, np.uint8)
+    for r, (label, frames, marks) in enumerate(rows):
+        y = gap + r * (cell + gap)
+        cv2.putText(sheet, label, (4, y + cell // 2), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
+        for i, rgba in enumerate(frames):
+            big = cv2.resize(rgba, None, fx=zoom, fy=zoom, interpolation=cv2.INTER_NEAREST)
+            h, w = big.shape[:2]
+            x = label_w + i * (cell + gap)
+            tile = np.full((cell, cell, 3), 235, np.uint8)
+            tile[(np.add.outer(np.arange(cell), np.arange(cell)) // 8) % 2 == 0] = 215
+            oy, ox = (cell - h) // 2, (cell - w) // 2
+            alpha = big[..., 3:].astype(np.float32) / 255
+            region = tile[oy : oy + h, ox : ox + w].astype(np.float32)
+            tile[oy : oy + h, ox : ox + w] = (big[..., :3] * alpha + region * (1 - alpha)).astype(
+                np.uint8
+            )
+            cv2.line(tile, (cell // 2, 0), (cell // 2, cell - 1), (0, 160, 255), 1)
+            if marks.get(i):
+                cv2.rectangle(tile, (0, 0), (cell - 1, cell - 1), (220, 0, 0), 3)
+            sheet[y : y + cell, x : x + cell] = tile
+    cv2.imwrite(str(path), cv2.cvtColor(sheet, cv2.COLOR_RGB2BGR))
+
+
+def bench_one(
+    label: str, source: Project | Path, truth: str | None, sheets: Path | None, tmp: Path
+):
+    folder_new, folder_old = tmp / f"{label}-new.herd", tmp / f"{label}-old.herd"
+    if isinstance(source, Path):
+        shutil.copytree(source, folder_new)
+        for name in ("results",):
+            shutil.rmtree(folder_new / name, ignore_errors=True)
+        doc = json.loads((folder_new / "project.json").read_text())
+        doc["results"] = {"distances": {}, "cycles": {}, "fits": {}, "link": None}
+        (folder_new / "project.json").write_text(json.dumps(doc))
+    else:
+        save_project(source, folder_new)
+    shutil.copytree(folder_new, folder_old)
+    old_project, old_frames, old_extra = run_baseline(folder_old)
+    new_project, new_frames, new_extra = run_new(folder_new, tmp / f"{label}-out")
+    sprites = build_sprites(new_project, "side")
+    new_extra["doubtful"] = dict(sprites.doubtful)
+    results = [
+        measure("baseline", old_project, old_frames, truth, old_extra),
+        measure("new", new_project, new_frames, truth, new_extra),
+    ]
+    if sheets is not None:
+        order = new_project.cycles["side"].order
+        marks = {i: True for i, s in enumerate(order) if s in sprites.doubtful}
+        contact_sheet(
+            [("baseline", old_frames, {}), ("new", new_frames, marks)], sheets / f"herd_{label}.png"
+        )
+    return results
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--photos", nargs="*", type=int, default=list(PHOTOS))
+    parser.add_argument("--no-gallop", action="store_true")
+    parser.add_argument("--sheets", type=Path, default=REPO / "benchmarks")
+    args = parser.parse_args()
+    if not DATA.is_dir():
+        print(f"COCO herds not found at {DATA}", file=sys.stderr)
+        return 1
+    cores, python = os.cpu_count(), platform.python_version()
+    print(f"machine: {platform.machine()}, {cores} cores (shared), python {python}")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        jobs = [(str(i), coco_project(i, PHOTOS[i][0]), PHOTOS[i][1]) for i in args.photos]
+        if not args.no_gallop:
+            jobs.append(("gallop", GALLOP, None))
+        for label, source, truth in jobs:
+            for result in bench_one(label, source, truth, args.sheets, Path(tmp)):
+                rows.append((label, result))
+                print_row(label, result, header=len(rows) == 1)
+    print()
+    for label, r in rows:
+        if r["method"] == "new":
+            reasons = "; ".join(f"{k}: {v}" for k, v in r["left_out"].items()) or "none"
+            doubtful = "; ".join(f"{k}: {v}" for k, v in r["doubtful"].items()) or "none"
+            print(f"- {label}: left out: {reasons}. Doubtful frames: {doubtful}.")
+    return 0
+
+
+def print_row(label: str, r: dict, *, header: bool) -> None:
+    if header:
+        print(
+            "| photo | method | frames | spread | worst jump | heading | median IoU "
+            "| left out | doubtful | sprite px | s |"
+        )
+        print("|---|---|---|---|---|---|---|---|---|---|---|")
+    heading = "-" if r["heading"] is None else f"{100 * r['heading']:.0f}%"
+    print(
+        f"| {label} | {r['method']} | {r['frames']} ({r['kind']}) | {100 * r['spread']:.1f}% "
+        f"| {100 * r['jump']:.1f}% | {heading} | {r['iou']:.3f} | {len(r['left_out'])} "
+        f"| {len(r['doubtful'])} | {r['size'][0]}x{r['size'][1]} | {r['seconds']:.0f} |",
+        flush=True,
+    )
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

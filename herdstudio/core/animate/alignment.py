@@ -1,0 +1,158 @@
+"""Where each frame's body is: the point sprites are aligned on, and the body's length.
+
+Sprites are aligned by the body, not by the bounding box (which moves with every leg,
+ear and trunk swing). Two measures of the body per frame:
+
+- the *silhouette trunk*: the mask opened with a disk of 60% of its largest inscribed
+  radius (legs, neck, tail and trunk are thinner than that and vanish), largest piece
+  kept; its centroid and its length along x (side views: the body's long axis);
+- the *fitted trunk*: the mean of the fitted joints where the limbs attach (hips and
+  shoulders; ``fit_body_centre``), where the fit is good. Not the root: a root at the
+  pelvis would pull every smaller animal's body off to one side.
+
+A good fit (IoU >= ``GOOD_FIT``) anchors on its fitted trunk. Every other frame anchors on its
+silhouette trunk, shifted by the herd's median offset from trunk centre to fitted root
+(in trunk lengths), so switching between the two measures does not make a jump. A
+frame is *doubtful* when its trunk is hard to find (a small share of the mask) or its
+fitted root is far from where the trunk puts it (the reasons, in words, are shown in
+the filmstrip).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.project.model import Fit
+
+GOOD_FIT = 0.7
+OPEN_SHARE = 0.6  # opening radius as a share of the largest inscribed radius
+MIN_TRUNK_SHARE = 0.25  # a trunk under this share of the mask's area is doubtful
+MAX_DISAGREEMENT = 0.3  # fit root this far (in trunk lengths) from the expected place
+
+
+@dataclass(frozen=True, slots=True)
+class Trunk:
+    """The silhouette trunk of one mask: centre (x, y) in mask edge coordinates, length
+    along x and height in pixels, and its share of the mask's area."""
+
+    centre: tuple[float, float]
+    length: float
+    height: float
+    share: float
+
+
+@dataclass(frozen=True, slots=True)
+class BodyAnchor:
+    """One frame's alignment point (mask edge coordinates, oriented as the mask given),
+    its body length (pixels), where the point came from, and why it is doubtful ("")."""
+
+    anchor: tuple[float, float]
+    length: float
+    source: str  # "fit" or "silhouette"
+    doubtful: str
+
+
+def silhouette_trunk(mask: np.ndarray) -> Trunk:
+    """The trunk of a silhouette: the largest piece left after opening off the limbs."""
+    mask = np.asarray(mask, bool)
+    area = int(mask.sum())
+    if area == 0:
+        h, w = mask.shape
+        return Trunk((w / 2.0, h / 2.0), float(w), float(h), 0.0)
+    padded = np.pad(mask, 2).astype(np.uint8)
+    radius = float(cv2.distanceTransform(padded, cv2.DIST_L2, 5).max())
+    k = max(1, int(round(OPEN_SHARE * radius)))
+    disk = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1))
+    opened = cv2.morphologyEx(padded, cv2.MORPH_OPEN, disk)
+    count, labels, stats, centroids = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    if count <= 1:
+        ys, xs = np.nonzero(mask)
+        return Trunk(
+            (float(xs.mean()) + 0.5, float(ys.mean()) + 0.5),
+            float(xs.max() - xs.min() + 1),
+            float(ys.max() - ys.min() + 1),
+            0.0,
+        )
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    cx, cy = centroids[best]
+    return Trunk(
+        (float(cx) - 2 + 0.5, float(cy) - 2 + 0.5),
+        float(stats[best, cv2.CC_STAT_WIDTH]),
+        float(stats[best, cv2.CC_STAT_HEIGHT]),
+        float(stats[best, cv2.CC_STAT_AREA]) / area,
+    )
+
+
+def body_anchors(
+    masks: Sequence[np.ndarray], roots: Sequence[tuple[float, float] | None], ious: Sequence[float]
+) -> list[BodyAnchor]:
+    """The alignment point of each frame (see the module docstring).
+
+    ``masks`` are oriented the way the frames are shown (all facing one way); ``roots``
+    the fitted trunk centre of each in the same mask edge coordinates (None without a fit) and
+    ``ious`` each fit's IoU (ignored without a root).
+    """
+    trunks = [silhouette_trunk(m) for m in masks]
+    lengths = [max(t.length, 1.0) for t in trunks]
+    good = [
+        r is not None and iou >= GOOD_FIT and t.share > 0
+        for r, iou, t in zip(roots, ious, trunks, strict=True)
+    ]
+    offsets = [
+        ((r[0] - t.centre[0]) / n, (r[1] - t.centre[1]) / n)
+        for r, t, n, g in zip(roots, trunks, lengths, good, strict=True)
+        if g and r is not None
+    ]
+    offset = tuple(np.median(offsets, axis=0)) if offsets else (0.0, 0.0)
+    out = []
+    for root, iou, trunk, length, is_good in zip(roots, ious, trunks, lengths, good, strict=True):
+        expected = (trunk.centre[0] + offset[0] * length, trunk.centre[1] + offset[1] * length)
+        far = (
+            root is not None
+            and float(np.hypot(root[0] - expected[0], root[1] - expected[1])) / length
+            > MAX_DISAGREEMENT
+        )
+        if is_good and root is not None and not far:
+            out.append(BodyAnchor((float(root[0]), float(root[1])), length, "fit", ""))
+            continue
+        reasons = []
+        if far:
+            reasons.append("the fit and the silhouette's trunk disagree")
+        if trunk.share < MIN_TRUNK_SHARE:
+            reasons.append("no clear trunk in the silhouette")
+        if reasons and root is not None and not is_good:
+            reasons.append(f"fit IoU {iou:.2f} < {GOOD_FIT}")
+        doubtful = "; ".join(reasons)
+        out.append(BodyAnchor(expected, length, "silhouette", doubtful))
+    return out
+
+
+def fit_body_centre(template: Template, joints_xy: np.ndarray) -> tuple[float, float]:
+    """Mean of the joints the limbs hang from (the parents of the outermost mirrored
+    joints), or of all unpaired joints when the template has no limbs; ``joints_xy``
+    (J, 2) as ``posing.skeleton_xy`` gives them."""
+    joints = template.joints
+    parents = template.parents
+    attach = sorted(
+        {
+            int(parents[j])
+            for j, joint in enumerate(joints)
+            if joint.mirror is not None and parents[j] >= 0 and joints[parents[j]].mirror is None
+        }
+    )
+    if not attach:
+        attach = [j for j, joint in enumerate(joints) if joint.mirror is None]
+    centre = np.asarray(joints_xy, float)[attach].mean(axis=0)
+    return float(centre[0]), float(centre[1])
+
+
+def fit_root(fit: Fit | None) -> tuple[float, float] | None:
+    """The fitted root in photo edge coordinates (placements are pixel-centre based)."""
+    if fit is None:
+        return None
+    return float(fit.placement["tx"]) + 0.5, float(fit.placement["ty"]) + 0.5

@@ -1,0 +1,159 @@
+"""Why a snapshot is not in its view's cycle, and which cut-outs are only part of an animal.
+
+A *partial* cut-out (an animal hidden behind another, one cut by the photo's edge, a
+fragment) spoils a cycle: it is unlike every full animal, so the optimizer tends to
+make it an extreme. It is recognised against the herd, not by absolute size (a calf is
+small but whole): its area and its shape (bounding-box aspect, how much of its box it
+fills) are compared with the median of the view's other snapshots:
+
+- area under ``FRAGMENT_AREA`` of the median: a fragment, whatever its shape;
+- area under ``PARTIAL_AREA`` of the median *and* an aspect ratio off by more than
+  ``ASPECT_FACTOR`` (half a body is about half as wide for its height);
+- cut by the photo's edge (the mask touches it) with an aspect off by ``ASPECT_FACTOR``.
+
+Partial snapshots are left out of the ordering by default (``Parameters.leave_out_partial``)
+unless the user pins them or forces them as an extreme. ``left_out_reasons`` gives a
+sentence for every snapshot of a view that is not in its cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from herdstudio.core.project.model import Project, Snapshot
+
+FRAGMENT_AREA = 0.2
+PARTIAL_AREA = 0.6
+ASPECT_FACTOR = 1.5
+
+
+def partial_reasons(
+    masks: Sequence[np.ndarray],
+    *,
+    edge_cut: Sequence[bool] | None = None,
+) -> list[str]:
+    """For each mask, why it looks like only part of an animal ("" when it looks whole).
+
+    ``edge_cut[i]`` says whether mask i touches the photo's border. Needs at least three
+    masks to know what the herd looks like (fewer: nothing is called partial).
+    """
+    n = len(masks)
+    if n < 3:
+        return [""] * n
+    areas = np.array([max(int(np.asarray(m, bool).sum()), 1) for m in masks], float)
+    aspects = np.array([_aspect(m) for m in masks])
+    cut = list(edge_cut) if edge_cut is not None else [False] * n
+    out = []
+    for i in range(n):
+        others = np.delete(np.arange(n), i)
+        area = areas[i] / float(np.median(areas[others]))
+        aspect = aspects[i] / float(np.median(aspects[others]))
+        off = abs(math.log(aspect)) > math.log(ASPECT_FACTOR)
+        if area < FRAGMENT_AREA:
+            out.append(f"partial: area {area:.0%} of the herd's median (a fragment)")
+        elif area < PARTIAL_AREA and off:
+            out.append(
+                f"partial: area {area:.0%} of the herd's median and a "
+                f"{aspect:.2f}x aspect ratio (part of the body hidden?)"
+            )
+        elif cut[i] and off:
+            out.append(f"partial: cut by the photo's edge ({aspect:.2f}x the herd's aspect ratio)")
+        else:
+            out.append("")
+    return out
+
+
+def _aspect(mask: np.ndarray) -> float:
+    rows, cols = np.nonzero(np.asarray(mask, bool))
+    if rows.size == 0:
+        return 1.0
+    return (cols.max() - cols.min() + 1) / (rows.max() - rows.min() + 1)
+
+
+def touches_edge(snapshot: Snapshot, photo_size: tuple[int, int] | None) -> bool:
+    """Whether the snapshot's mask reaches the border of its photo ((width, height))."""
+    x, y, w, h = snapshot.bbox
+    mask = snapshot.mask
+    if x <= 0 and mask[:, 0].any() or y <= 0 and mask[0].any():
+        return True
+    if photo_size is None:
+        return False
+    width, height = photo_size
+    return bool(x + w >= width and mask[:, -1].any() or y + h >= height and mask[-1].any())
+
+
+def photo_size(project: Project, view_id: str) -> tuple[int, int] | None:
+    """The (width, height) of a view's photo read from its header, None if unreadable."""
+    try:
+        from PIL import Image
+
+        with Image.open(project.image_path(view_id)) as image:
+            return image.size
+    except (OSError, ValueError):
+        return None
+
+
+def view_partials(project: Project, view_id: str) -> dict[str, str]:
+    """The view's partial snapshots (not excluded by hand) and why, by snapshot id."""
+    snapshots = project.snapshots_of(view_id, include_excluded=False)
+    size = photo_size(project, view_id)
+    reasons = partial_reasons(
+        [s.mask for s in snapshots], edge_cut=[touches_edge(s, size) for s in snapshots]
+    )
+    return {s.id: r for s, r in zip(snapshots, reasons, strict=True) if r}
+
+
+def left_out_reasons(
+    project: Project, view_id: str, *, partials: Mapping[str, str] | None = None
+) -> dict[str, str]:
+    """A readable reason for every snapshot of the view that is not in its cycle.
+
+    Reasons: ``"excluded by hand"``; ``"partial: ..."``; ``"outlier: ..."`` (its nearest
+    shape distance against the threshold mu + c sigma); ``"not chosen by the optimizer"``
+    (a cycle shorter than the snapshots left). Without a cycle yet, only the exclusions
+    and partials are known.
+    """
+    cycle = project.cycles.get(view_id)
+    partials = view_partials(project, view_id) if partials is None else partials
+    in_cycle = set(cycle.order) if cycle is not None else set()
+    out: dict[str, str] = {}
+    outliers = _outlier_texts(project, view_id)
+    for snapshot in project.snapshots_of(view_id):
+        sid = snapshot.id
+        if sid in in_cycle:
+            continue
+        if snapshot.excluded:
+            out[sid] = "excluded by hand"
+        elif sid in partials:
+            out[sid] = partials[sid]
+        elif cycle is None:
+            continue
+        elif sid in cycle.outliers:
+            out[sid] = outliers.get(sid, "outlier: unlike every other snapshot")
+        else:
+            out[sid] = "not chosen by the optimizer"
+    return out
+
+
+def _outlier_texts(project: Project, view_id: str) -> dict[str, str]:
+    """``outlier: nearest distance d > threshold t`` for the cycle's outliers."""
+    cycle, distances = project.cycles.get(view_id), project.distances.get(view_id)
+    if cycle is None or distances is None or not cycle.outliers:
+        return {}
+    ids = list(distances.snapshot_ids)
+    index = {sid: i for i, sid in enumerate(ids)}
+    matrix = np.asarray(distances.matrix, float) + np.diag(np.full(len(ids), np.inf))
+    nearest = matrix.min(axis=1)
+    c = project.parameters.outlier_c
+    threshold = nearest.mean() + c * nearest.std()
+    return {
+        sid: (
+            f"outlier: nearest shape distance {nearest[index[sid]]:.3f} > threshold "
+            f"{threshold:.3f} (mean + {c:g} sd)"
+        )
+        for sid in cycle.outliers
+        if sid in index
+    }
