@@ -22,7 +22,7 @@ import numpy as np
 from herdstudio.core.cut.contours import MaskPiecesWarning
 from herdstudio.core.errors import HerdstudioError, OrderingError
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
-from herdstudio.core.order.ordering import compute_cycle
+from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.project.atomic import atomic_save_npy
@@ -244,12 +244,15 @@ def _order_project(args: argparse.Namespace) -> int:
     for view in project.views:
         with _reported_warnings("order"):
             cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
+        project.cycles[view] = cycle
+        left_out = left_out_reasons(project, view)
         out[view] = {
             "order": list(cycle.order),
             "cycle": cycle.kind,
             "cost": cycle.cost,
             "outliers": list(cycle.outliers),
             "extremes": list(cycle.extremes),
+            "left_out": left_out,
         }
         if not args.json:
             constraints = project.constraints.get(view)
@@ -264,6 +267,8 @@ def _order_project(args: argparse.Namespace) -> int:
             )
             print("  order: " + " ".join(cycle.order))
             print("  outliers: " + (" ".join(cycle.outliers) or "none"))
+            for sid, why in left_out.items():
+                print(f"  left out {sid}: {why}")
     if args.json:
         print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0

@@ -8,6 +8,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from herdstudio.core.errors import HerdstudioError, ProjectFileError
+from herdstudio.core.order.ordering import left_out_reasons
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.model import Project
@@ -111,6 +112,15 @@ def summarize(project: Project) -> list[str]:
         lines.append(
             f"  cycle {view_id}: {cycle.kind}, {len(cycle.order)} frames, cost "
             f"{cycle.cost:.4g}, {fresh('cycle', view_id, cycle.inputs)}"
+        )
+        lines += [
+            f"    left out {s}: {why}" for s, why in left_out_reasons(project, view_id).items()
+        ]
+    for view_id, heading in project.headings.items():
+        flipped = [s.id for s in project.snapshots_of(view_id) if s.flipped]
+        lines.append(
+            f"  heading {view_id}: the herd faces {heading.facing}"
+            + (f"; flipped to match: {', '.join(flipped)}" if flipped else "")
         )
     if project.fits:
         states = [fresh("fit", sid, fit.inputs) for sid, fit in project.fits.items()]

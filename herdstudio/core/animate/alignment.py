@@ -10,12 +10,15 @@ ear and trunk swing). Two measures of the body per frame:
   shoulders; ``fit_body_centre``), where the fit is good. Not the root: a root at the
   pelvis would pull every smaller animal's body off to one side.
 
-A good fit (IoU >= ``GOOD_FIT``) anchors on its fitted trunk. Every other frame anchors on its
-silhouette trunk, shifted by the herd's median offset from trunk centre to fitted root
-(in trunk lengths), so switching between the two measures does not make a jump. A
-frame is *doubtful* when its trunk is hard to find (a small share of the mask) or its
-fitted root is far from where the trunk puts it (the reasons, in words, are shown in
-the filmstrip).
+The fits are trusted for a view when they are consistent: the offsets from silhouette
+trunk to fitted trunk (in trunk lengths) of the good fits (IoU >= ``GOOD_FIT``) agree
+within ``FIT_CONSISTENCY`` (median deviation). Then each good fit anchors on its fitted
+trunk and every other frame on its silhouette trunk shifted by the herd's median offset,
+so switching between the measures makes no jump. Otherwise (rough 50-pixel COCO
+polygons, birds) every frame anchors on its silhouette trunk. A frame is *doubtful*
+when its trunk is hard to find (a small share of the mask) or its fit is far
+(``MAX_DISAGREEMENT``) from where the trunk puts it; the reasons, in words, are shown
+in the filmstrip.
 """
 
 from __future__ import annotations
@@ -29,10 +32,12 @@ import numpy as np
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import Fit
 
-GOOD_FIT = 0.7
+GOOD_FIT = 0.6
 OPEN_SHARE = 0.6  # opening radius as a share of the largest inscribed radius
 MIN_TRUNK_SHARE = 0.25  # a trunk under this share of the mask's area is doubtful
-MAX_DISAGREEMENT = 0.3  # fit root this far (in trunk lengths) from the expected place
+FIT_CONSISTENCY = 0.03  # fits are used when their trunk-to-fit offsets agree this well
+MAX_DEV = 0.15  # a fit whose offset is this far (trunk lengths) from the herd's: fallback
+MAX_DISAGREEMENT = 0.3  # this far: the frame's alignment is doubtful
 
 
 @dataclass(frozen=True, slots=True)
@@ -94,41 +99,42 @@ def body_anchors(
     """The alignment point of each frame (see the module docstring).
 
     ``masks`` are oriented the way the frames are shown (all facing one way); ``roots``
-    the fitted trunk centre of each in the same mask edge coordinates (None without a fit) and
-    ``ious`` each fit's IoU (ignored without a root).
+    the fitted trunk centre of each in the same mask edge coordinates (None without a
+    fit) and ``ious`` each fit's IoU (ignored without a root).
     """
     trunks = [silhouette_trunk(m) for m in masks]
     lengths = [max(t.length, 1.0) for t in trunks]
-    good = [
-        r is not None and iou >= GOOD_FIT and t.share > 0
-        for r, iou, t in zip(roots, ious, trunks, strict=True)
-    ]
     offsets = [
-        ((r[0] - t.centre[0]) / n, (r[1] - t.centre[1]) / n)
-        for r, t, n, g in zip(roots, trunks, lengths, good, strict=True)
-        if g and r is not None
+        None if r is None else ((r[0] - t.centre[0]) / n, (r[1] - t.centre[1]) / n)
+        for r, t, n in zip(roots, trunks, lengths, strict=True)
     ]
-    offset = tuple(np.median(offsets, axis=0)) if offsets else (0.0, 0.0)
+    good = [
+        o is not None and iou >= GOOD_FIT and t.share > 0
+        for o, iou, t in zip(offsets, ious, trunks, strict=True)
+    ]
+    known = [o for o, g in zip(offsets, good, strict=True) if g and o is not None]
+    offset = np.median(known, axis=0) if known else np.zeros(2)
+    devs = [None if o is None else float(np.hypot(*(np.asarray(o) - offset))) for o in offsets]
+    good_devs = [d for d, g in zip(devs, good, strict=True) if g and d is not None]
+    consistent = len(good_devs) >= 2 and float(np.median(good_devs)) <= FIT_CONSISTENCY
+    if not consistent:
+        offset = np.zeros(2)  # every frame on its silhouette trunk: nothing to calibrate
     out = []
-    for root, iou, trunk, length, is_good in zip(roots, ious, trunks, lengths, good, strict=True):
-        expected = (trunk.centre[0] + offset[0] * length, trunk.centre[1] + offset[1] * length)
-        far = (
-            root is not None
-            and float(np.hypot(root[0] - expected[0], root[1] - expected[1])) / length
-            > MAX_DISAGREEMENT
-        )
-        if is_good and root is not None and not far:
+    for root, iou, trunk, length, is_good, dev in zip(
+        roots, ious, trunks, lengths, good, devs, strict=True
+    ):
+        if consistent and is_good and root is not None and dev is not None and dev <= MAX_DEV:
             out.append(BodyAnchor((float(root[0]), float(root[1])), length, "fit", ""))
             continue
+        expected = (trunk.centre[0] + offset[0] * length, trunk.centre[1] + offset[1] * length)
         reasons = []
-        if far:
+        if dev is not None and dev > MAX_DISAGREEMENT:
             reasons.append("the fit and the silhouette's trunk disagree")
         if trunk.share < MIN_TRUNK_SHARE:
             reasons.append("no clear trunk in the silhouette")
         if reasons and root is not None and not is_good:
             reasons.append(f"fit IoU {iou:.2f} < {GOOD_FIT}")
-        doubtful = "; ".join(reasons)
-        out.append(BodyAnchor(expected, length, "silhouette", doubtful))
+        out.append(BodyAnchor(expected, length, "silhouette", "; ".join(reasons)))
     return out
 
 

@@ -9,7 +9,8 @@ Public functions, by module:
 - ``left_out.touches_edge``: Whether the snapshot's mask reaches the border of its photo.
 - ``left_out.photo_size``: The (width, height) of a view's photo read from its header.
 - ``left_out.view_partials``: The view's partial snapshots (not excluded by hand) and why.
-- ``left_out.left_out_reasons``: A readable reason for every snapshot of the view not in its cycle.
+- ``left_out.not_in_cycle_reasons``: A readable reason for every snapshot of the view not in its
+  cycle.
 - ``motion_path.check_distances``: The matrix as float64 if it is square, finite, non-negative and
   symmetric.
 - ``motion_path.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu +
@@ -21,6 +22,7 @@ Public functions, by module:
 - ``ordering.distances_inputs``: Fingerprint of what the view's distance matrix is computed from.
 - ``ordering.compute_distances``: The shape-distance matrix of the view's snapshots that are not
   excluded.
+- ``ordering.left_out_reasons``: Why each snapshot of the view is not in its cycle, by id.
 - ``ordering.ordered_partials``: The partial snapshots the ordering leaves out (unless pinned).
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
 - ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else

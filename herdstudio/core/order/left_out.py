@@ -6,14 +6,17 @@ make it an extreme. It is recognised against the herd, not by absolute size (a c
 small but whole): its area and its shape (bounding-box aspect, how much of its box it
 fills) are compared with the median of the view's other snapshots:
 
-- area under ``FRAGMENT_AREA`` of the median: a fragment, whatever its shape;
 - area under ``PARTIAL_AREA`` of the median *and* an aspect ratio off by more than
   ``ASPECT_FACTOR`` (half a body is about half as wide for its height);
-- cut by the photo's edge (the mask touches it) with an aspect off by ``ASPECT_FACTOR``.
+- cut by the photo's edge (the mask touches it) with an aspect off by ``ASPECT_FACTOR``;
+- area under ``FRAGMENT_AREA`` of the median with an aspect off by ``FRAGMENT_ASPECT``.
+
+Area alone is never enough: a far or young animal is small but whole.
 
 Partial snapshots are left out of the ordering by default (``Parameters.leave_out_partial``)
-unless the user pins them or forces them as an extreme. ``left_out_reasons`` gives a
-sentence for every snapshot of a view that is not in its cycle.
+unless the user pins them or forces them as an extreme. ``not_in_cycle_reasons``
+(``ordering.left_out_reasons``) gives a sentence for every snapshot of a view that is
+not in its cycle.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ import numpy as np
 from herdstudio.core.project.model import Project, Snapshot
 
 FRAGMENT_AREA = 0.2
+FRAGMENT_ASPECT = 1.25
 PARTIAL_AREA = 0.6
 ASPECT_FACTOR = 1.5
 
@@ -52,8 +56,11 @@ def partial_reasons(
         area = areas[i] / float(np.median(areas[others]))
         aspect = aspects[i] / float(np.median(aspects[others]))
         off = abs(math.log(aspect)) > math.log(ASPECT_FACTOR)
-        if area < FRAGMENT_AREA:
-            out.append(f"partial: area {area:.0%} of the herd's median (a fragment)")
+        if area < FRAGMENT_AREA and abs(math.log(aspect)) > math.log(FRAGMENT_ASPECT):
+            out.append(
+                f"partial: area {area:.0%} of the herd's median and a {aspect:.2f}x "
+                "aspect ratio (a fragment)"
+            )
         elif area < PARTIAL_AREA and off:
             out.append(
                 f"partial: area {area:.0%} of the herd's median and a "
@@ -106,18 +113,18 @@ def view_partials(project: Project, view_id: str) -> dict[str, str]:
     return {s.id: r for s, r in zip(snapshots, reasons, strict=True) if r}
 
 
-def left_out_reasons(
-    project: Project, view_id: str, *, partials: Mapping[str, str] | None = None
+def not_in_cycle_reasons(
+    project: Project, view_id: str, *, partials: Mapping[str, str]
 ) -> dict[str, str]:
     """A readable reason for every snapshot of the view that is not in its cycle.
 
     Reasons: ``"excluded by hand"``; ``"partial: ..."``; ``"outlier: ..."`` (its nearest
     shape distance against the threshold mu + c sigma); ``"not chosen by the optimizer"``
-    (a cycle shorter than the snapshots left). Without a cycle yet, only the exclusions
-    and partials are known.
+    (a cycle shorter than the snapshots left). ``partials`` are those the ordering left
+    out (``ordering.ordered_partials``). Without a cycle yet, only the exclusions and
+    partials are known.
     """
     cycle = project.cycles.get(view_id)
-    partials = view_partials(project, view_id) if partials is None else partials
     in_cycle = set(cycle.order) if cycle is not None else set()
     out: dict[str, str] = {}
     outliers = _outlier_texts(project, view_id)

@@ -20,7 +20,7 @@ them). ``left_out_reasons`` says why each snapshot not in the cycle is not.
 from __future__ import annotations
 
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.order.left_out import left_out_reasons, view_partials
+from herdstudio.core.order.left_out import not_in_cycle_reasons, view_partials
 from herdstudio.core.order.motion_path import order_cycle
 from herdstudio.core.order.shape_context import distance_matrix
 from herdstudio.core.project.model import (
@@ -34,15 +34,6 @@ from herdstudio.core.project.model import (
     mask_digest,
 )
 
-__all__ = [
-    "compute_cycle",
-    "compute_distances",
-    "cycle_inputs",
-    "distances_inputs",
-    "left_out_reasons",
-    "ordered_partials",
-]
-
 
 def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
     if view_id not in project.views:
@@ -53,14 +44,23 @@ def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
     ]
 
 
+def left_out_reasons(project: Project, view_id: str) -> dict[str, str]:
+    """Why each snapshot of the view is not in its cycle, by id (``left_out``): excluded
+    by hand, partial, outlier, or not chosen by the optimizer."""
+    return not_in_cycle_reasons(project, view_id, partials=ordered_partials(project, view_id))
+
+
 def ordered_partials(project: Project, view_id: str) -> dict[str, str]:
-    """The partial snapshots the ordering leaves out (none when the option is off),
-    except those the user pinned or forced as an extreme."""
+    """The partial snapshots the ordering leaves out (none when the option is off, or
+    when fewer than 3 snapshots would be left), except those the user pinned or forced
+    as an extreme."""
     if not project.parameters.leave_out_partial:
         return {}
     constraints = _constraints(project, view_id)
     chosen = set(constraints.pinned) | set(constraints.extremes or ())
-    return {k: v for k, v in view_partials(project, view_id).items() if k not in chosen}
+    partials = {k: v for k, v in view_partials(project, view_id).items() if k not in chosen}
+    kept = len(project.snapshots_of(view_id, include_excluded=False)) - len(partials)
+    return partials if kept >= 3 else {}
 
 
 def distances_inputs(project: Project, view_id: str) -> str:

@@ -30,6 +30,7 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core.order import ordering
 from herdstudio.core.order.layout import classical_mds
+from herdstudio.core.order.ordering import left_out_reasons
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
@@ -201,19 +202,15 @@ class GraphPanel(QWidget):
     def _show_strips(self, project: Project, view, cycle) -> None:
         order = [s for s in (cycle.order if cycle else ()) if s in project.snapshots]
         self.strip.set_items([self._entry(project, sid, str(k + 1)) for k, sid in enumerate(order)])
-        outliers = set(cycle.outliers) if cycle else set()
+        reasons = left_out_reasons(project, view) if view else {}
         shelf = []
         for snapshot in project.snapshots_of(view) if view else []:
-            if snapshot.id in order or not (snapshot.excluded or cycle is not None):
+            if snapshot.id in order or snapshot.id not in reasons:
                 continue
-            why = (
-                "excluded"
-                if snapshot.excluded
-                else "outlier"
-                if snapshot.id in outliers
-                else "unused"
-            )
-            shelf.append(self._entry(project, snapshot.id, why))
+            why = reasons[snapshot.id]
+            short = {"excluded by hand": "excluded", "not chosen by the optimizer": "unused"}
+            entry = self._entry(project, snapshot.id, short.get(why, why.split(":")[0]))
+            shelf.append((*entry[:3], f"{entry[3]}: {why}"))
         self.shelf.set_items(shelf)
 
     def _entry(
