@@ -9,6 +9,7 @@ from pathlib import Path
 
 from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
+from herdstudio.core.export.media import RESAMPLES
 from herdstudio.core.project.io import load_project
 
 FORMAT_HELP = f"formats to write, comma- or space-separated: {', '.join(FORMATS)} (default: all)"
@@ -61,6 +62,36 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
         default=1,
         metavar="N",
         help="in-betweens per step with --inbetween (default 1)",
+    )
+    readable = parser.add_argument_group("readable output")
+    readable.add_argument(
+        "--scale", type=float, metavar="S", help="scale every frame by S (default: none)"
+    )
+    readable.add_argument(
+        "--resample",
+        choices=RESAMPLES,
+        default="nearest",
+        help="nearest (pixel art; use an integer --scale) or smooth (default nearest)",
+    )
+    readable.add_argument(
+        "--min-height",
+        type=int,
+        metavar="H",
+        help="scale small herds up so the frames are at least H px tall",
+    )
+    readable.add_argument(
+        "--padding", type=int, default=0, metavar="P", help="transparent pixels around frames"
+    )
+    readable.add_argument(
+        "--trim", action="store_true", help="crop the frames to the animals (one box per view)"
+    )
+    readable.add_argument(
+        "--no-match-colours",
+        "--no-match-colors",
+        dest="match_colours",
+        action="store_false",
+        default=None,
+        help="keep each frame's own tone (default: matched across the cycle where it differs)",
     )
 
 
@@ -125,12 +156,21 @@ def run_export(args: argparse.Namespace) -> int:
 
 
 def _timing(args: argparse.Namespace) -> dict:
+    readable = {
+        "scale": args.scale,
+        "resample": args.resample,
+        "min_height": args.min_height,
+        "padding": args.padding,
+        "trim": args.trim,
+    }
     return {
         "fps": args.fps,
         "speed": args.speed,
         "mode": args.mode,
         "inbetween": args.inbetween,
         "inbetweens": args.inbetweens,
+        "readable": readable,
+        "match_colors": args.match_colours,
     }
 
 

@@ -6,6 +6,8 @@ Public functions, by module:
   all).
 - ``folder.export_project``: Write the chosen formats of the project's animation into the folder
   ``out``.
+- ``media.readable_sprites``: One view's sprites trimmed, scaled and padded alike (the anchor
+  follows).
 - ``media.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
   ``_``).
 - ``media.frame_paths``: ``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two

@@ -40,6 +40,7 @@ from herdstudio.core.export.media import (
     godot_sprite_frames,
     poses_document,
     preview_frames,
+    readable_sprites,
 )
 from herdstudio.core.export.player import player_html
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
@@ -91,13 +92,17 @@ def export_project(
     mode: PlayMode = "auto",
     inbetween: Inbetween = "none",
     inbetweens: int = 1,
+    readable: Mapping[str, object] | None = None,
+    match_colors: bool | None = None,
 ) -> ExportResult:
     """Write the chosen formats of the project's animation into the folder ``out``.
 
     Every view with a cycle is exported, in sync through the project's link. ``fps``
     defaults to the project parameter; ``sprite_sets`` reuses sprites already built.
     ``inbetween`` ("dissolve" or "morph") adds ``inbetweens`` frames per step and
-    multiplies the frame rate to match (``export_inbetweens``).
+    multiplies the frame rate to match (``export_inbetweens``). ``readable`` holds the
+    options of ``media.readable_sprites`` (scale, resample, min_height, padding, trim);
+    ``match_colors`` overrides the project's tone matching (the sprites are rebuilt).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written; ``Cancelled`` from ``progress`` likewise.
     """
@@ -116,13 +121,15 @@ def export_project(
         if progress is not None:
             progress(done, steps)
 
-    sets = dict(sprite_sets or {})
+    sets = dict(sprite_sets or {}) if match_colors is None else {}
     for view in views:
         if view not in sets:
-            sets[view] = build_sprites(project, view)
+            sets[view] = build_sprites(project, view, match_colors=match_colors)
         step()
     if inbetween != "none":
         sets, playback = with_inbetweens(sets, playback, method=inbetween, count=inbetweens)
+    if readable:
+        sets = {v: readable_sprites(s, **readable) for v, s in sets.items()}  # type: ignore[arg-type]
     files = _render(project, sets, playback, chosen, step)
     notes = tuple(
         f"view {v!r}: no photo found, sprites are silhouettes of the masks"
