@@ -157,3 +157,20 @@ def test_clicking_a_frame_of_the_filmstrip_shows_it(qtbot, panel):
         pos=strip.visualItemRect(strip.item(4)).center(),
     )
     assert _index(panel) == 4 and strip.currentRow() == 4
+
+
+def test_doubtful_frames_are_marked_in_the_filmstrip(qtbot):
+    from PySide6.QtGui import QPixmap
+
+    from herdstudio.gui.panels.playback_frames import DOUBTFUL_COLOR, filmstrip_entries
+
+    def thumb(_sid: str) -> QPixmap:
+        pixmap = QPixmap(40, 30)
+        pixmap.fill()
+        return pixmap
+
+    entries = filmstrip_entries(("a", "b"), thumb, {"b": "no clear trunk in the silhouette"})
+    assert [e[1] for e in entries] == ["1", "2 !"]
+    assert "no clear trunk" in entries[1][3] and entries[0][3] == "a"
+    corner = entries[1][2].toImage().pixelColor(1, 1)
+    assert corner == DOUBTFUL_COLOR and entries[0][2].toImage().pixelColor(1, 1) != DOUBTFUL_COLOR

@@ -3,16 +3,17 @@
 The sprites come from ``core.sprites.build_sprites`` and the in-betweens from
 ``core.morph``; this module only caches them for painting. Cross-dissolves are cheap and
 made on demand; morphs are prepared ahead in a background job (``prepare_morphs``) at a
-few fixed blends, and until they are ready a dissolve stands in.
+few fixed blends, and until they are ready a dissolve stands in. ``filmstrip_entries``
+marks the frames whose alignment is doubtful (``SpriteSet.doubtful``) in the filmstrip.
 """
 
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
-from PySide6.QtGui import QImage
+from PySide6.QtGui import QColor, QImage, QPainter, QPen, QPixmap
 
 from herdstudio.core.animate.morph import Morph, cross_dissolve
 from herdstudio.core.animate.playback import Playback, ViewFrame
@@ -29,6 +30,30 @@ BLEND_CACHE = 192
 """In-between images kept (a few cycles' worth at playback size)."""
 
 MorphTable = dict[tuple[str, str, str, int], np.ndarray]
+DOUBTFUL_COLOR = QColor(214, 40, 40)
+"""Frame drawn around the thumbnail of a frame whose alignment is doubtful."""
+
+
+def filmstrip_entries(
+    frames: Sequence[str],
+    thumbnail: Callable[[str], QPixmap],
+    doubtful: Mapping[str, str],
+) -> list[tuple[str, str, QPixmap, str]]:
+    """``(id, caption, thumbnail, tooltip)`` per cycle frame; doubtful frames get a red
+    frame, a ``!`` after their number and the reason in the tooltip."""
+    entries = []
+    for k, sid in enumerate(frames):
+        pixmap, reason = thumbnail(sid), doubtful.get(sid, "")
+        if not reason:
+            entries.append((sid, str(k + 1), pixmap, sid))
+            continue
+        marked = QPixmap(pixmap)
+        painter = QPainter(marked)
+        painter.setPen(QPen(DOUBTFUL_COLOR, 3))
+        painter.drawRect(1, 1, marked.width() - 3, marked.height() - 3)
+        painter.end()
+        entries.append((sid, f"{k + 1} !", marked, f"{sid}: alignment doubtful: {reason}"))
+    return entries
 
 
 def morph_pairs(playback: Playback) -> list[tuple[str, str, str]]:

@@ -27,7 +27,7 @@ from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.playback_controls import SCRUB_STEPS, PlaybackControls
-from herdstudio.gui.panels.playback_frames import FrameImages, prepare_morphs
+from herdstudio.gui.panels.playback_frames import FrameImages, filmstrip_entries, prepare_morphs
 from herdstudio.gui.panels.playback_overlay import skeleton_outline
 from herdstudio.gui.panels.sprite_stage import SpriteStage, compose_aligned
 from herdstudio.gui.panels.thumbnails import Thumbnails
@@ -164,12 +164,10 @@ class PlaybackPanel(QWidget):
     def _fill_filmstrip(self) -> None:
         project = self.session.project
         frames = self.playback.tracks[0].frames if self.playback else ()
-        self.filmstrip.set_items(
-            [
-                (sid, str(k + 1), self.thumbnails.get(project, sid), sid)
-                for k, sid in enumerate(frames)
-            ]
-        )
+        sets = self.sets.get(self.playback.tracks[0].view) if self.playback else None
+        doubtful = sets.doubtful if sets is not None else {}
+        thumb = lambda sid: self.thumbnails.get(project, sid)  # noqa: E731
+        self.filmstrip.set_items(filmstrip_entries(frames, thumb, doubtful))
         self.filmstrip.setVisible(bool(frames))
 
     def _on_film_clicked(self, item) -> None:
