@@ -16,8 +16,8 @@ Per cycle, on the exported frames (RGBA PNG): the *centre spread* (range of the 
 centroid over the cycle, the larger of x and y, as a share of the sprite width), the
 *worst jump* (largest centroid move between consecutive frames, wrap-around included,
 share of the width), *heading agreement* (share of cycle frames whose fitted skeleton
-faces the way the animal faces in the photo: ground truth below, from looking at the
-photos), the median fit IoU, the cycle length, the left-out snapshots with reasons and
+faces the way the animal faces in the photo: ground truth in ``PHOTOS``, from looking
+at the photos), the median fit IoU, the cycle length, the left-out snapshots with reasons and
 the frames marked doubtful. A contact sheet of each cycle (baseline row above, new row
 below, doubtful frames framed red) is written to ``benchmarks/herd_<photo>.png``.
 """
@@ -42,6 +42,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
+from herdstudio.core.animate.alignment import silhouette_trunk  # noqa: E402
 from herdstudio.core.animate.sprites import build_sprites  # noqa: E402
 from herdstudio.core.order.ordering import left_out_reasons  # noqa: E402
 from herdstudio.core.pipeline import run_pipeline  # noqa: E402
@@ -50,13 +51,13 @@ from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
 
 DATA = REPO.parent / "shared" / "data" / "coco-herds"
 GALLOP = REPO / "examples" / "muybridge-gallop"
-PHOTOS = {  # id: (template, true facing of the animals in the photo, by looking)
+PHOTOS = {  # id: (template, true facing in the photo by looking: all, or per snapshot)
     597: ("elephant", "right"),
-    520: ("goose", None),
-    143: ("goose", None),
-    154: ("horse", None),
-    312: ("elephant", None),
-}
+    520: ("goose", None),  # 10-20 px birds in flight: facing not judged
+    143: ("goose", None),  # perched birds, mostly seen from behind or the front
+    154: ("horse", {"a01": "right", "a02": "right", "a03": "left"}),
+    312: ("elephant", {"a01": "left", "a03": "left", "a04": "left", "a05": "left", "a06": "left"}),
+}  # 312 a02 faces the camera: left out of the truth
 
 
 def coco_project(image_id: int, template: str) -> Project:
@@ -117,11 +118,17 @@ def run_baseline(folder: Path) -> tuple[Project, list[np.ndarray], dict]:
     return project, [s.rgba for s in sprites.sprites], {"seconds": seconds, "doubtful": {}}
 
 
-def centre_stats(frames: list[np.ndarray], closed: bool) -> tuple[float, float]:
-    """(centre spread, worst jump) of the alpha centroids, as shares of the sprite width."""
+def centre_stats(
+    frames: list[np.ndarray], closed: bool, *, body: bool = False
+) -> tuple[float, float]:
+    """(centre spread, worst jump) of the alpha centroids (``body``: of the silhouette
+    trunks, limbs opened away), as shares of the sprite width."""
     width = frames[0].shape[1]
     centres = []
     for rgba in frames:
+        if body:
+            centres.append(silhouette_trunk(rgba[..., 3] > 127).centre)
+            continue
         alpha = rgba[..., 3].astype(np.float64)
         ys, xs = np.mgrid[0 : alpha.shape[0], 0 : alpha.shape[1]]
         total = max(alpha.sum(), 1e-9)
@@ -133,23 +140,27 @@ def centre_stats(frames: list[np.ndarray], closed: bool) -> tuple[float, float]:
     return spread, jump
 
 
-def heading_agreement(project: Project, truth: str | None) -> float | None:
-    """Share of cycle frames whose fit faces the animal's true facing in the photo."""
+def heading_agreement(project: Project, truth: str | dict | None) -> float | None:
+    """Share of cycle frames (with a known true facing) whose fit faces the way the
+    animal faces in the photo."""
+    if truth is None:
+        return None
     order = project.cycles["side"].order
-    if truth is None:  # no ground truth: agreement with the view's majority instead
-        facings = [bool(project.fits[s].placement["flip"]) for s in order if s in project.fits]
-        if not facings:
-            return None
-        majority = sum(facings) * 2 > len(facings)
-        return sum(f == majority for f in facings) / len(facings)
-    want = truth == "left"
-    hits = [bool(project.fits[s].placement["flip"]) == want for s in order if s in project.fits]
+    facing = truth if isinstance(truth, dict) else dict.fromkeys(order, truth)
+    hits = [
+        bool(project.fits[s].placement["flip"]) == (facing[s] == "left")
+        for s in order
+        if s in project.fits and s in facing
+    ]
     return sum(hits) / len(hits) if hits else None
 
 
-def measure(name: str, project: Project, frames: list[np.ndarray], truth: str | None, extra: dict):
+def measure(
+    name: str, project: Project, frames: list[np.ndarray], truth: str | dict | None, extra: dict
+):
     cycle = project.cycles["side"]
     spread, jump = centre_stats(frames, closed=cycle.kind == "full")
+    body_spread, body_jump = centre_stats(frames, closed=cycle.kind == "full", body=True)
     ious = [project.fits[s].iou for s in cycle.order if s in project.fits]
     return {
         "method": name,
@@ -157,6 +168,9 @@ def measure(name: str, project: Project, frames: list[np.ndarray], truth: str | 
         "kind": cycle.kind,
         "spread": spread,
         "jump": jump,
+        "body_spread": body_spread,
+        "body_jump": body_jump,
+        "order": " ".join(cycle.order),
         "heading": heading_agreement(project, truth),
         "iou": float(np.median(ious)) if ious else float("nan"),
         "left_out": left_out_reasons(project, "side"),
@@ -197,7 +211,7 @@ def contact_sheet(rows: list[tuple[str, list[np.ndarray], dict]], path: Path) ->
 
 
 def bench_one(
-    label: str, source: Project | Path, truth: str | None, sheets: Path | None, tmp: Path
+    label: str, source: Project | Path, truth: str | dict | None, sheets: Path | None, tmp: Path
 ):
     folder_new, folder_old = tmp / f"{label}-new.herd", tmp / f"{label}-old.herd"
     if isinstance(source, Path):
@@ -252,21 +266,22 @@ def main() -> int:
         if r["method"] == "new":
             reasons = "; ".join(f"{k}: {v}" for k, v in r["left_out"].items()) or "none"
             doubtful = "; ".join(f"{k}: {v}" for k, v in r["doubtful"].items()) or "none"
-            print(f"- {label}: left out: {reasons}. Doubtful frames: {doubtful}.")
+            print(f"- {label}: cycle {r['order']}; left out: {reasons}; doubtful: {doubtful}.")
     return 0
 
 
 def print_row(label: str, r: dict, *, header: bool) -> None:
     if header:
         print(
-            "| photo | method | frames | spread | worst jump | heading | median IoU "
-            "| left out | doubtful | sprite px | s |"
+            "| photo | method | frames | spread | worst jump | body spread | body jump "
+            "| heading | median IoU | left out | doubtful | sprite px | s |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     heading = "-" if r["heading"] is None else f"{100 * r['heading']:.0f}%"
     print(
         f"| {label} | {r['method']} | {r['frames']} ({r['kind']}) | {100 * r['spread']:.1f}% "
-        f"| {100 * r['jump']:.1f}% | {heading} | {r['iou']:.3f} | {len(r['left_out'])} "
+        f"| {100 * r['jump']:.1f}% | {100 * r['body_spread']:.1f}% "
+        f"| {100 * r['body_jump']:.1f}% | {heading} | {r['iou']:.3f} | {len(r['left_out'])} "
         f"| {len(r['doubtful'])} | {r['size'][0]}x{r['size'][1]} | {r['seconds']:.0f} |",
         flush=True,
     )

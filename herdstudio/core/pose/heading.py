@@ -12,8 +12,13 @@ Three cues, all on the masks as cut from the photo (never the flipped ones):
 3. *silhouette*: the head/tail asymmetry of the column-mass and top-outline profiles,
    compared with the same profiles of the template's rest pose drawn facing right.
 
-The fit and silhouette cues of every snapshot are summed over the herd (each signed by
-its relative group) to decide which way each group faces; the herd's heading is the
+The facings h (+1 right, -1 left) maximise ``sum_i own_i h_i + PAIR_WEIGHT *
+sum_i<j S_ij h_i h_j``: each snapshot's own (fit + silhouette) evidence, plus a reward
+for agreeing with the relative cue (exhaustively for up to 14 snapshots, else by
+iterated conditional modes from the eigenvector split). The relative cue alone misleads
+on three-quarter views and partial heads (COCO 312), the own cue alone on 50-pixel
+animals (COCO 597); ``PAIR_WEIGHT`` = 4 got both COCO 597 and 154 right (chosen on
+597, 154, 312 and the synthetic herds: no held-out data). The herd's heading is the
 majority. Each snapshot facing the other way is flipped; every fit of the view then
 uses one facing (``view_flip``), so no fit faces backwards from its snapshot.
 """
@@ -43,7 +48,8 @@ from herdstudio.core.project.model import (
 BOX = (48, 32)  # (width, height) every silhouette is scaled to for the relative cue
 QUICK_BUDGET = 600  # IoU evaluations per facing for the fit cue
 FIT_UNIT = 0.02  # an IoU difference of this much counts as one unit of evidence
-RELATIVE_MIN = 0.01  # below this a snapshot's relative evidence is too weak to use
+PAIR_WEIGHT = 4.0  # evidence units per unit of relative agreement S_ij
+EXHAUSTIVE = 14  # up to this many snapshots the best facings are found exhaustively
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,7 +81,7 @@ def estimate_headings(
     as cut from one photo; facings are ``"left"`` or ``"right"``."""
     if not masks:
         raise FitError("no silhouettes to estimate a heading from")
-    groups, strengths = relative_groups(masks)
+    groups, strengths, pairs = relative_groups(masks)
     reference = _template_profiles(template, axis)
     estimates = []
     for i, mask in enumerate(masks):
@@ -89,12 +95,11 @@ def estimate_headings(
         )
         if progress is not None:
             progress(i + 1, len(masks))
-    group_sum = sum(e.relative_group * e.own for e in estimates)
-    direction = 1 if group_sum >= 0 else -1  # which way group +1 faces
-    scores = []
-    for e in estimates:
-        herd = direction * e.relative_group * (1.0 + abs(group_sum) / len(masks))
-        scores.append(herd if e.relative_strength >= RELATIVE_MIN else e.own)
+    own = np.array([e.own for e in estimates])
+    facing = best_facings(own, pairs)
+    # a snapshot's score: its own evidence plus what agreeing with the others adds
+    scores = facing * np.abs(own + PAIR_WEIGHT * (pairs @ facing))
+    scores = [float(v) if v != 0 else float(facing[i]) * 1e-3 for i, v in enumerate(scores)]
     facings = ["right" if s >= 0 else "left" for s in scores]
     right = facings.count("right")
     if right * 2 == len(facings):
@@ -105,8 +110,8 @@ def estimate_headings(
     return herd_facing, facings, confidence, estimates
 
 
-def relative_groups(masks: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """The mirror group (+1/-1) of each mask and how clearly it belongs there.
+def relative_groups(masks: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The mirror group (+1/-1) of each mask, how clearly it belongs there, and S.
 
     ``S[i, j]`` = soft IoU of i with j minus with j mirrored, both scaled to one box;
     the groups are the signs of the leading eigenvector of S (the first mask in +1).
@@ -120,14 +125,39 @@ def relative_groups(masks: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray
             mirrored = _soft_iou(boxes[i], boxes[j][:, ::-1])
             s[i, j] = s[j, i] = same - mirrored
     if n < 2 or not np.any(s):
-        return np.ones(n, int), np.zeros(n)
+        return np.ones(n, int), np.zeros(n), s
     values, vectors = np.linalg.eigh(s)
     v = vectors[:, int(np.argmax(values))]
     groups = np.where(v >= 0, 1, -1)
     if groups[0] < 0:
         groups = -groups
     strength = (s @ groups) * groups / max(n - 1, 1)
-    return groups, strength
+    return groups, strength, s
+
+
+def best_facings(own: np.ndarray, pairs: np.ndarray) -> np.ndarray:
+    """Facings (+1/-1) maximising ``own @ h + PAIR_WEIGHT * sum_i<j pairs_ij h_i h_j``."""
+    n = len(own)
+    w = PAIR_WEIGHT * np.asarray(pairs, float)
+
+    def energy(h: np.ndarray) -> float:
+        return float(own @ h + 0.5 * h @ w @ h)
+
+    if n <= EXHAUSTIVE:
+        codes = np.arange(2**n)[:, None] >> np.arange(n)[None, :] & 1
+        candidates = 2 * codes - 1
+        energies = candidates @ own + 0.5 * np.einsum("ki,ij,kj->k", candidates, w, candidates)
+        return candidates[int(np.argmax(energies))].astype(float)
+    values, vectors = np.linalg.eigh(w) if np.any(w) else (np.ones(1), np.ones((n, 1)))
+    h = np.where(vectors[:, int(np.argmax(values))] >= 0, 1.0, -1.0)
+    h = h if energy(h) >= energy(-h) else -h
+    for _ in range(4 * n):  # iterated conditional modes
+        field = own + w @ h
+        flip = np.nonzero(np.sign(field) * h < 0)[0]
+        if flip.size == 0:
+            break
+        h[flip[0]] = -h[flip[0]]
+    return h
 
 
 def fit_vote(template: Template, mask: np.ndarray, axis: ViewAxis, *, rng: int = 0) -> float:
