@@ -19,7 +19,9 @@ share of the width), *heading agreement* (share of cycle frames whose fitted ske
 faces the way the animal faces in the photo: ground truth in ``PHOTOS``, from looking
 at the photos), the median fit IoU, the cycle length, the left-out snapshots with reasons and
 the frames marked doubtful. A contact sheet of each cycle (baseline row above, new row
-below, doubtful frames framed red) is written to ``benchmarks/herd_<photo>.png``.
+below, doubtful frames framed red) is written to ``benchmarks/herd_<photo>.png``; the
+COCO ones are git-ignored (the photos' licences forbid redistribution and derivatives),
+only the gallop sheet (Muybridge, public domain) is committed.
 """
 
 from __future__ import annotations

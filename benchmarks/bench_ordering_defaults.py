@@ -13,7 +13,10 @@ Protocol (fixed before looking at any held-out number):
   top 40 within those 100 shapes) and the DAVIS walking windows of bear and camel
   (mean |Kendall tau|, windows as in bench_ordering_real.py);
 - the chosen default maximises the mean of the two tuning scores, among candidates
-  that keep the gallop example a perfect cycle (forward share 1.0);
+  that keep the gallop example a perfect cycle (forward share 1.0) and keep the
+  orientation (a herd shares one orientation, and a flipped or upside-down snapshot is
+  a cue the ordering needs: rotation invariance stays an option, not a default; this
+  eligibility rule was added after a first run, see RESULTS.md);
 - held out, only reported: MPEG-7 dev classes deer, dog, chicken, bat, lizzard and the
   DAVIS windows of elephant and dog. (The full MPEG-7 hold-out is measured separately.)
 """
@@ -75,7 +78,9 @@ def main() -> None:
         )
         tune = (retrieval(masks, labels, TUNE_CLASSES, options), walking(TUNE_SEQUENCES, options))
         rows[name] = (gallop, *tune, float(np.mean(tune)))
-    eligible = [n for n, r in rows.items() if r[0] == 1.0]
+    eligible = [
+        n for n, r in rows.items() if r[0] == 1.0 and not CANDIDATES[n].get("rotation_invariant")
+    ]
     chosen = max(eligible, key=lambda n: rows[n][3])
     print(
         "| candidate | gallop | tune bull's-eye | tune DAVIS tau | tune mean "

@@ -46,7 +46,7 @@ def test_distances_writes_a_symmetric_matrix(masks, tmp_path, capsys):
     matrix = np.load(out, allow_pickle=False)
     assert matrix.shape == (6, 6) and np.allclose(matrix, matrix.T)
     printed = capsys.readouterr().out
-    assert "6 x 6 distances (herdstudio, 60 points, euclidean)" in printed
+    assert "6 x 6 distances (herdstudio, 60 points, hellinger)" in printed
     assert printed.index("a.png") < printed.index("b.png")  # rows in name order
 
 

@@ -85,7 +85,9 @@ def _masks_argument(parser: argparse.ArgumentParser, *, required: bool) -> None:
 
 def _shape_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--points", type=_points, help="contour points per mask (100)")
-    parser.add_argument("--cost", choices=COSTS, help="per-point cost (euclidean)")
+    parser.add_argument(
+        "--cost", choices=COSTS, help=f"per-point cost (default {DEFAULTS.shape_cost})"
+    )
     parser.add_argument(
         "--rotation-invariant",
         action="store_true",

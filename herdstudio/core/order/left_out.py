@@ -7,7 +7,9 @@ small but whole): its area and its shape (bounding-box aspect, how much of its b
 fills) are compared with the median of the view's other snapshots:
 
 - area under ``PARTIAL_AREA`` of the median *and* an aspect ratio off by more than
-  ``ASPECT_FACTOR`` (half a body is about half as wide for its height);
+  ``ASPECT_FACTOR`` (half a body is about half as wide for its height), with no other
+  snapshot within ``NEAREST_ASPECT`` of its aspect (a smooth series of shapes, one
+  breathing or stretching, is not partial at its end);
 - cut by the photo's edge (the mask touches it) with an aspect off by ``ASPECT_FACTOR``;
 - area under ``FRAGMENT_AREA`` of the median with an aspect off by ``FRAGMENT_ASPECT``.
 
@@ -32,6 +34,7 @@ FRAGMENT_AREA = 0.2
 FRAGMENT_ASPECT = 1.25
 PARTIAL_AREA = 0.6
 ASPECT_FACTOR = 1.5
+NEAREST_ASPECT = 1.7
 
 
 def partial_reasons(
@@ -55,13 +58,15 @@ def partial_reasons(
         others = np.delete(np.arange(n), i)
         area = areas[i] / float(np.median(areas[others]))
         aspect = aspects[i] / float(np.median(aspects[others]))
+        nearest = float(np.min(np.abs(np.log(aspects[others] / aspects[i]))))
         off = abs(math.log(aspect)) > math.log(ASPECT_FACTOR)
+        alone = nearest > math.log(NEAREST_ASPECT)
         if area < FRAGMENT_AREA and abs(math.log(aspect)) > math.log(FRAGMENT_ASPECT):
             out.append(
                 f"partial: area {area:.0%} of the herd's median and a {aspect:.2f}x "
                 "aspect ratio (a fragment)"
             )
-        elif area < PARTIAL_AREA and off:
+        elif area < PARTIAL_AREA and off and alone:
             out.append(
                 f"partial: area {area:.0%} of the herd's median and a "
                 f"{aspect:.2f}x aspect ratio (part of the body hidden?)"

@@ -41,6 +41,10 @@ from herdstudio.core.project.model import Progress
 
 METHODS = ("herdstudio", "opencv")
 COSTS = ("euclidean", "chi-square", "hellinger")
+DEFAULT_COST = "hellinger"
+"""Chosen by a held-out protocol (benchmarks/bench_ordering_defaults.py, RESULTS.md):
+Euclidean between square-root histograms beat the plain Euclidean cost on the tuning
+shapes and walking windows, and held up on the sequences kept aside."""
 BLOCK_POINTS = 2048
 """Contour points per side of one block of the pairwise cost matrix (32 MB in float64)."""
 
@@ -135,7 +139,7 @@ def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.
     if cost == "chi-square":
         return _chi_square_costs(f, h)
     if cost == "hellinger":
-        return point_costs(np.sqrt(f), np.sqrt(h))
+        return point_costs(np.sqrt(f), np.sqrt(h), cost="euclidean")
     raise ValueError(f"unknown shape cost {cost!r}; use one of {COSTS}")
 
 
@@ -185,13 +189,15 @@ def _euclidean_terms(left: np.ndarray, right: np.ndarray) -> np.ndarray:
 
     One GEMM gives the squared distances of all point pairs (exact integers for
     counts in float32); the nearest-neighbour minima are taken on them, then
-    square-rooted in float64.
+    square-rooted in float64. Square-root counts (Hellinger) differ by at least
+    ``1 / (4 (k + 1))`` squared where they differ, so rounding residue below 1e-6 is 0.
     """
     na, n, e = left.shape
     nb = right.shape[0]
     squared = (left.reshape(na * n, e) @ right.reshape(nb * n, e).T).reshape(na, n, nb, n)
-    row = np.sqrt(np.maximum(squared.min(axis=3), 0).astype(np.float64))  # (na, n, nb)
-    col = np.sqrt(np.maximum(squared.min(axis=1), 0).astype(np.float64))  # (na, nb, n)
+    squared = np.where(squared < 1e-6, 0, squared)
+    row = np.sqrt(squared.min(axis=3).astype(np.float64))  # (na, n, nb)
+    col = np.sqrt(squared.min(axis=1).astype(np.float64))  # (na, nb, n)
     return row.mean(axis=1) + col.mean(axis=2)
 
 
@@ -260,7 +266,7 @@ def _run_blocks(
 def counts_matrix(
     counts: np.ndarray,
     *,
-    cost: str = "euclidean",
+    cost: str = DEFAULT_COST,
     workers: int | None = None,
     block_points: int = BLOCK_POINTS,
     progress: Progress | None = None,
@@ -359,7 +365,7 @@ def distance_matrix(
     *,
     n_points: int = 100,
     method: str = "herdstudio",
-    cost: str = "euclidean",
+    cost: str = DEFAULT_COST,
     rotation_invariant: bool = False,
     n_radial: int = 5,
     n_angular: int = 12,

@@ -212,7 +212,7 @@ class Parameters:
 
     points: int = 100
     shape_method: str = "herdstudio"
-    shape_cost: str = "euclidean"
+    shape_cost: str = "hellinger"  # chosen held-out: benchmarks/bench_ordering_defaults.py
     rotation_invariant: bool = False
     lambda1: float = 2.5
     lambda2: float = 0.5
