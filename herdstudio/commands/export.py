@@ -86,6 +86,13 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
         "--trim", action="store_true", help="crop the frames to the animals (one box per view)"
     )
     readable.add_argument(
+        "--normalize-size",
+        action="store_true",
+        default=None,
+        help="scale every animal to the cycle's median body length (default: one scale, "
+        "so a calf stays a calf)",
+    )
+    readable.add_argument(
         "--no-match-colours",
         "--no-match-colors",
         dest="match_colours",
@@ -171,6 +178,7 @@ def _timing(args: argparse.Namespace) -> dict:
         "inbetweens": args.inbetweens,
         "readable": readable,
         "match_colors": args.match_colours,
+        "normalize_size": args.normalize_size,
     }
 
 

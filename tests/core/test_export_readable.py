@@ -117,3 +117,14 @@ def test_frames_of_unlike_brightness_export_with_matched_tone(tmp_path):
     plain = build_sprites(load_project(saved), "side", match_colors=False)
     for frame, sprite in zip(raw, plain.sprites, strict=True):
         assert np.array_equal(frame, sprite.rgba)
+
+
+def test_normalize_size_scales_a_calf_to_the_herd(saved, tmp_path):
+    assert main(["export", str(saved), str(tmp_path / "one"), "--formats", "frames"]) == 0
+    assert main(["export", str(saved), str(tmp_path / "norm"), "--normalize-size"]) == 0
+
+    def areas(folder):
+        return [int((f[..., 3] > 127).sum()) for f in read_frames(folder)]
+
+    one, norm = areas(tmp_path / "one"), areas(tmp_path / "norm")
+    assert max(norm) / min(norm) < max(one) / min(one)

@@ -94,6 +94,7 @@ def export_project(
     inbetweens: int = 1,
     readable: Mapping[str, object] | None = None,
     match_colors: bool | None = None,
+    normalize_size: bool | None = None,
 ) -> ExportResult:
     """Write the chosen formats of the project's animation into the folder ``out``.
 
@@ -102,7 +103,8 @@ def export_project(
     ``inbetween`` ("dissolve" or "morph") adds ``inbetweens`` frames per step and
     multiplies the frame rate to match (``export_inbetweens``). ``readable`` holds the
     options of ``media.readable_sprites`` (scale, resample, min_height, padding, trim);
-    ``match_colors`` overrides the project's tone matching (the sprites are rebuilt).
+    ``match_colors`` and ``normalize_size`` override the project's tone matching and
+    size normalisation (the sprites are then rebuilt).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written; ``Cancelled`` from ``progress`` likewise.
     """
@@ -121,10 +123,13 @@ def export_project(
         if progress is not None:
             progress(done, steps)
 
-    sets = dict(sprite_sets or {}) if match_colors is None else {}
+    rebuild = match_colors is not None or normalize_size is not None
+    sets = {} if rebuild else dict(sprite_sets or {})
     for view in views:
         if view not in sets:
-            sets[view] = build_sprites(project, view, match_colors=match_colors)
+            sets[view] = build_sprites(
+                project, view, match_colors=match_colors, normalize_scale=normalize_size
+            )
         step()
     if inbetween != "none":
         sets, playback = with_inbetweens(sets, playback, method=inbetween, count=inbetweens)
