@@ -28,6 +28,8 @@ Public functions, by module:
   the masks of one photo.
 - ``heading.relative_groups``: The mirror group (+1/-1) of each mask and how clearly it belongs
   there.
+- ``heading.best_facings``: Facings (+1/-1) maximising own evidence plus pairwise mirror
+  agreement.
 - ``heading.fit_vote``: IoU of a quick fit facing right minus one facing left.
 - ``heading.silhouette_vote``: Head/tail profile agreement with the template facing right minus
   left.
