@@ -157,6 +157,53 @@ def heading_agreement(project: Project, truth: str | dict | None) -> float | Non
     return sum(hits) / len(hits) if hits else None
 
 
+def tucked_limbs(project: Project) -> int:
+    """Limbs (a mirrored joint under the trunk, with all below it) of the cycle's fits
+    that have under 30% of their drawn area outside the trunk: folded into the body."""
+    from herdstudio.core.pose.posing import bone_outlines, view_template
+
+    template = view_template(project, "side")
+    joints, parents = template.joints, template.parents
+    top = [
+        j
+        for j, joint in enumerate(joints)
+        if joint.mirror is not None and parents[j] >= 0 and joints[parents[j]].mirror is None
+    ]
+
+    def below(j: int) -> set[str]:
+        out, stack = set(), [j]
+        while stack:
+            k = stack.pop()
+            out.add(joints[k].name)
+            stack += [c for c in range(len(joints)) if parents[c] == k]
+        return out
+
+    limbs = [below(j) for j in top]
+    in_limb = set().union(*limbs) if limbs else set()
+    count = 0
+    for sid in project.cycles["side"].order:
+        fit = project.fits.get(sid)
+        if fit is None:
+            continue
+        outlines = bone_outlines(project, fit)
+        lo = np.floor(np.min([p.min(axis=0) for p in outlines.values()], axis=0)) - 2
+        hi = np.ceil(np.max([p.max(axis=0) for p in outlines.values()], axis=0)) + 2
+        shape = (4 * int(hi[1] - lo[1]) + 4, 4 * int(hi[0] - lo[0]) + 4)
+
+        def draw(names: set[str], shape=shape, lo=lo, outlines=outlines) -> np.ndarray:
+            canvas = np.zeros(shape, np.uint8)
+            for name in names & set(outlines):
+                cv2.fillPoly(canvas, [np.round((outlines[name] - lo) * 4).astype(np.int32)], 1)
+            return canvas > 0
+
+        trunk = draw(set(outlines) - in_limb)
+        for limb in limbs:
+            drawn = draw(limb)
+            if drawn.any() and (drawn & ~trunk).sum() < 0.3 * drawn.sum():
+                count += 1
+    return count
+
+
 def measure(
     name: str, project: Project, frames: list[np.ndarray], truth: str | dict | None, extra: dict
 ):
@@ -175,6 +222,7 @@ def measure(
         "order": " ".join(cycle.order),
         "heading": heading_agreement(project, truth),
         "iou": float(np.median(ious)) if ious else float("nan"),
+        "tucked": tucked_limbs(project),
         "left_out": left_out_reasons(project, "side"),
         "doubtful": extra.get("doubtful", {}),
         "size": frames[0].shape[1::-1],
@@ -276,14 +324,15 @@ def print_row(label: str, r: dict, *, header: bool) -> None:
     if header:
         print(
             "| photo | method | frames | spread | worst jump | body spread | body jump "
-            "| heading | median IoU | left out | doubtful | sprite px | s |"
+            "| heading | median IoU | tucked limbs | left out | doubtful | sprite px | s |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     heading = "-" if r["heading"] is None else f"{100 * r['heading']:.0f}%"
     print(
         f"| {label} | {r['method']} | {r['frames']} ({r['kind']}) | {100 * r['spread']:.1f}% "
         f"| {100 * r['jump']:.1f}% | {100 * r['body_spread']:.1f}% "
-        f"| {100 * r['body_jump']:.1f}% | {heading} | {r['iou']:.3f} | {len(r['left_out'])} "
+        f"| {100 * r['body_jump']:.1f}% | {heading} | {r['iou']:.3f} | {r['tucked']} "
+        f"| {len(r['left_out'])} "
         f"| {len(r['doubtful'])} | {r['size'][0]}x{r['size'][1]} | {r['seconds']:.0f} |",
         flush=True,
     )

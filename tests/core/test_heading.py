@@ -72,3 +72,13 @@ def test_a_users_flip_survives_a_refreshed_estimate():
     assert heading.apply_heading(project, again, estimate) == []
     assert project.snapshots[sid].flipped == user
     assert heading.snapshot_heading(project, sid).startswith(truth[sid])
+
+
+def test_best_facings_follow_the_pairs_for_large_herds_too():
+    truth = np.array([1, -1] * 10, float)  # 20 snapshots: the iterative path
+    pairs = 0.1 * np.outer(truth, truth)
+    np.fill_diagonal(pairs, 0.0)
+    own = 0.5 * truth
+    own[:3] = -own[:3]  # three whose own evidence is wrong
+    assert np.array_equal(heading.best_facings(own, pairs), truth)
+    assert np.array_equal(heading.best_facings(own[:8], pairs[:8, :8]), truth[:8])

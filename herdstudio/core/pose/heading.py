@@ -15,7 +15,7 @@ Three cues, all on the masks as cut from the photo (never the flipped ones):
 The facings h (+1 right, -1 left) maximise ``sum_i own_i h_i + PAIR_WEIGHT *
 sum_i<j S_ij h_i h_j``: each snapshot's own (fit + silhouette) evidence, plus a reward
 for agreeing with the relative cue (exhaustively for up to 14 snapshots, else by
-iterated conditional modes from the eigenvector split). The relative cue alone misleads
+iterated conditional modes from each snapshot's own evidence). The relative cue alone misleads
 on three-quarter views and partial heads (COCO 312), the own cue alone on 50-pixel
 animals (COCO 597); ``PAIR_WEIGHT`` = 4 got both COCO 597 and 154 right (chosen on
 597, 154, 312 and the synthetic herds: no held-out data). The herd's heading is the
@@ -140,18 +140,13 @@ def best_facings(own: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     n = len(own)
     w = PAIR_WEIGHT * np.asarray(pairs, float)
 
-    def energy(h: np.ndarray) -> float:
-        return float(own @ h + 0.5 * h @ w @ h)
-
     if n <= EXHAUSTIVE:
         codes = np.arange(2**n)[:, None] >> np.arange(n)[None, :] & 1
         candidates = 2 * codes - 1
         energies = candidates @ own + 0.5 * np.einsum("ki,ij,kj->k", candidates, w, candidates)
         return candidates[int(np.argmax(energies))].astype(float)
-    values, vectors = np.linalg.eigh(w) if np.any(w) else (np.ones(1), np.ones((n, 1)))
-    h = np.where(vectors[:, int(np.argmax(values))] >= 0, 1.0, -1.0)
-    h = h if energy(h) >= energy(-h) else -h
-    for _ in range(4 * n):  # iterated conditional modes
+    h = np.where(own >= 0, 1.0, -1.0)
+    for _ in range(4 * n):  # iterated conditional modes from each one's own evidence
         field = own + w @ h
         flip = np.nonzero(np.sign(field) * h < 0)[0]
         if flip.size == 0:
