@@ -158,17 +158,14 @@ def heading_agreement(project: Project, truth: str | dict | None) -> float | Non
 
 
 def tucked_limbs(project: Project) -> int:
-    """Limbs (a mirrored joint under the trunk, with all below it) of the cycle's fits
-    that have under 30% of their drawn area outside the trunk: folded into the body."""
+    """Legs (``alignment.leg_joints``, with all below them) of the cycle's fits that have
+    under 30% of their drawn area outside the trunk: folded into the body."""
+    from herdstudio.core.animate.alignment import leg_joints
     from herdstudio.core.pose.posing import bone_outlines, view_template
 
     template = view_template(project, "side")
     joints, parents = template.joints, template.parents
-    top = [
-        j
-        for j, joint in enumerate(joints)
-        if joint.mirror is not None and parents[j] >= 0 and joints[parents[j]].mirror is None
-    ]
+    top = leg_joints(template)
 
     def below(j: int) -> set[str]:
         out, stack = set(), [j]
@@ -324,7 +321,7 @@ def print_row(label: str, r: dict, *, header: bool) -> None:
     if header:
         print(
             "| photo | method | frames | spread | worst jump | body spread | body jump "
-            "| heading | median IoU | tucked limbs | left out | doubtful | sprite px | s |"
+            "| heading | median IoU | tucked legs | left out | doubtful | sprite px | s |"
         )
         print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     heading = "-" if r["heading"] is None else f"{100 * r['heading']:.0f}%"

@@ -6,6 +6,8 @@ Public functions, by module:
   off the limbs.
 - ``alignment.body_anchors``: The alignment point of each frame: fitted root where good, trunk
   otherwise.
+- ``alignment.leg_joints``: The top joints of the legs (mirrored, hanging from the trunk, three
+  joints or more).
 - ``alignment.fit_body_centre``: Mean of the joints the limbs hang from (hips and shoulders).
 - ``alignment.fit_root``: The fitted root in photo edge coordinates.
 - ``inbetweens.with_inbetweens``: Sprite sets with ``count`` in-betweens per step, and the matching

@@ -6,7 +6,7 @@ ear and trunk swing). Two measures of the body per frame:
 - the *silhouette trunk*: the mask opened with a disk of 60% of its largest inscribed
   radius (legs, neck, tail and trunk are thinner than that and vanish), largest piece
   kept; its centroid and its length along x (side views: the body's long axis);
-- the *fitted trunk*: the mean of the fitted joints where the limbs attach (hips and
+- the *fitted trunk*: the mean of the fitted joints where the legs attach (hips and
   shoulders; ``fit_body_centre``), where the fit is good. Not the root: a root at the
   pelvis would pull every smaller animal's body off to one side.
 
@@ -138,21 +138,32 @@ def body_anchors(
     return out
 
 
+def leg_joints(template: Template) -> list[int]:
+    """The top joints of the legs: mirrored joints hanging from the unpaired trunk with a
+    chain of at least three joints below them (ears and horns, shorter, are not legs)."""
+    joints, parents = template.joints, template.parents
+
+    def depth(j: int) -> int:
+        children = [c for c in range(len(joints)) if parents[c] == j]
+        return 1 + max((depth(c) for c in children), default=0)
+
+    return [
+        j
+        for j, joint in enumerate(joints)
+        if joint.mirror is not None
+        and parents[j] >= 0
+        and joints[parents[j]].mirror is None
+        and depth(j) >= 3
+    ]
+
+
 def fit_body_centre(template: Template, joints_xy: np.ndarray) -> tuple[float, float]:
-    """Mean of the joints the limbs hang from (the parents of the outermost mirrored
-    joints), or of all unpaired joints when the template has no limbs; ``joints_xy``
-    (J, 2) as ``posing.skeleton_xy`` gives them."""
-    joints = template.joints
-    parents = template.parents
-    attach = sorted(
-        {
-            int(parents[j])
-            for j, joint in enumerate(joints)
-            if joint.mirror is not None and parents[j] >= 0 and joints[parents[j]].mirror is None
-        }
-    )
+    """Mean of the joints the legs hang from (hips and shoulders), or of all unpaired
+    joints when the template has no legs; ``joints_xy`` (J, 2) as
+    ``posing.skeleton_xy`` gives them."""
+    attach = sorted({int(template.parents[j]) for j in leg_joints(template)})
     if not attach:
-        attach = [j for j, joint in enumerate(joints) if joint.mirror is None]
+        attach = [j for j, joint in enumerate(template.joints) if joint.mirror is None]
     centre = np.asarray(joints_xy, float)[attach].mean(axis=0)
     return float(centre[0]), float(centre[1])
 
