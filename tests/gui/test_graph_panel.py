@@ -137,3 +137,30 @@ def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
     assert len(panel.graph.path_points) == len(cycle.order) + (cycle.kind == "full")
     assert panel.strip.ids() == cycle.order
     assert all(not panel.thumbnails.get(session.project, s).isNull() for s in cycle.order)
+
+
+def test_ordering_a_half_mirrored_herd_flips_it_to_one_heading_undoably(qtbot, tmp_path):
+    import dataclasses
+
+    from synthetic_projects import horse_project
+
+    from herdstudio.core.pose import heading
+
+    project = horse_project(tmp_path / "horses", 4)
+    mirrored = project.snapshots["h02"]
+    project.snapshots["h02"] = dataclasses.replace(mirrored, mask=mirrored.mask[:, ::-1].copy())
+    session = Session(project)
+    runner = JobRunner()
+    panel = GraphPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.show()
+    with qtbot.waitSignal(runner.finished, timeout=60000):
+        qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    runner.wait(30000)
+    estimate = session.project.headings["side"]
+    assert estimate.facing == "right" and estimate.snapshots["h02"] == "left"
+    assert session.project.snapshots["h02"].flipped  # flipped to face the herd
+    assert not any(session.project.snapshots[s].flipped for s in ("h01", "h03", "h04"))
+    assert heading.snapshot_heading(session.project, "h02") == "left (flipped)"
+    session.undo_stack.undo()  # one step: the ordering and the flip it made
+    assert not session.project.snapshots["h02"].flipped

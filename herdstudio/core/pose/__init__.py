@@ -35,6 +35,8 @@ Public functions, by module:
   left.
 - ``heading.heading_inputs``: Fingerprint of what a view's heading estimate depends on.
 - ``heading.compute_heading``: The heading estimate of every snapshot of a view and the herd's.
+- ``heading.heading_flips``: The snapshots whose ``flipped`` flag the estimate changes, as new
+  values.
 - ``heading.apply_heading``: Flip the snapshots facing away from the herd; the ids changed.
 - ``heading.snapshot_heading``: How a snapshot's heading reads for the user ("right (flipped)").
 - ``kinematics.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.

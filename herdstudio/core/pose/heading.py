@@ -41,6 +41,7 @@ from herdstudio.core.project.model import (
     Heading,
     Progress,
     Project,
+    Snapshot,
     fingerprint,
     mask_digest,
 )
@@ -256,13 +257,15 @@ def compute_heading(project: Project, view_id: str, *, progress: Progress | None
     )
 
 
-def apply_heading(project: Project, heading: Heading, previous: Heading | None = None) -> list[str]:
-    """Flip the snapshots facing away from the herd; returns the ids whose flag changed.
+def heading_flips(
+    project: Project, heading: Heading, previous: Heading | None = None
+) -> dict[str, Snapshot]:
+    """The snapshots whose ``flipped`` flag the estimate changes, as new values.
 
     A snapshot whose mask and estimate are the same as in ``previous`` keeps its flag
     (the user may have overridden it with H); new or changed ones follow the estimate.
     """
-    changed = []
+    out = {}
     for sid, facing in heading.snapshots.items():
         snapshot = project.snapshots.get(sid)
         if snapshot is None:
@@ -276,10 +279,17 @@ def apply_heading(project: Project, heading: Heading, previous: Heading | None =
             continue
         flipped = facing != heading.facing
         if snapshot.flipped != flipped:
-            project.snapshots[sid] = replace(snapshot, flipped=flipped)
-            changed.append(sid)
+            out[sid] = replace(snapshot, flipped=flipped)
+    return out
+
+
+def apply_heading(project: Project, heading: Heading, previous: Heading | None = None) -> list[str]:
+    """Flip the snapshots facing away from the herd (``heading_flips``) and store the
+    estimate; returns the ids whose flag changed."""
+    flips = heading_flips(project, heading, previous)
+    project.snapshots.update(flips)
     project.headings[heading.view] = heading
-    return changed
+    return list(flips)
 
 
 def snapshot_heading(project: Project, snapshot_id: str) -> str:

@@ -18,9 +18,9 @@ from collections.abc import Callable
 from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.order import ordering
+from herdstudio.core.pose import heading
 from herdstudio.core.project.model import (
     Cycle,
-    Distances,
     OrderingConstraints,
     Progress,
     Project,
@@ -39,18 +39,32 @@ def job_name(view_id: str) -> str:
     return f"order {view_id}"
 
 
-def recompute_job(project: Project, view_id: str) -> Callable[[Progress], tuple[Distances, Cycle]]:
-    """A job: the view's distances (if stale) then its cycle, on a detached project."""
+def recompute_job(
+    project: Project, view_id: str, *, with_heading: bool = True
+) -> Callable[[Progress], tuple]:
+    """A job: the view's heading (``with_heading``) and distances (if stale) then its
+    cycle, on a detached project; also returns the heading estimate and the snapshots it
+    flips (or None, {})."""
 
-    def work(progress: Progress) -> tuple[Distances, Cycle]:
+    def work(progress: Progress) -> tuple:
+        estimate, flips = None, {}
+        previous = project.headings.get(view_id)
+        if (
+            with_heading
+            and project.parameters.auto_heading
+            and (previous is None or previous.inputs != heading.heading_inputs(project, view_id))
+        ):
+            estimate = heading.compute_heading(project, view_id, progress=stage(progress, 0, 300))
+            flips = heading.heading_flips(project, estimate, previous)
+            project.snapshots.update(flips)  # the detached copy's own dict
         distances = project.distances.get(view_id)
         if distances is None or distances.inputs != ordering.distances_inputs(project, view_id):
             distances = ordering.compute_distances(
-                project, view_id, progress=stage(progress, 0, 900)
+                project, view_id, progress=stage(progress, 300, 900)
             )
             project.distances[view_id] = distances
         cycle = ordering.compute_cycle(project, view_id, progress=stage(progress, 900, 1000))
-        return distances, cycle
+        return distances, cycle, estimate, flips
 
     return work
 
@@ -69,9 +83,11 @@ class CycleEditor(QObject):
         """Order the view in the background; the result is one undoable edit."""
         work = recompute_job(detached(self.session.project), view)
 
-        def done(result: tuple[Distances, Cycle]) -> None:
-            distances, cycle = result
-            changes = []
+        def done(result: tuple) -> None:
+            distances, cycle, estimate, flips = result
+            if estimate is not None:  # a derived result, like the fingerprints it matches
+                self.session.project.headings[view] = estimate
+            changes = [("snapshots", sid, snap) for sid, snap in flips.items()]
             if self.session.project.distances.get(view) is not distances:
                 changes.append(("distances", view, distances))
             changes.append(("cycles", view, cycle))
@@ -152,12 +168,12 @@ class CycleEditor(QObject):
     def _score(self, view: str, text: str, merge_id: int, changes: list) -> None:
         """Score the pinned order with the core; merge the result into the hand edit."""
         constraints = self.session.project.constraints[view]
-        work = recompute_job(detached(self.session.project), view)
+        work = recompute_job(detached(self.session.project), view, with_heading=False)
 
-        def done(result: tuple[Distances, Cycle]) -> None:
+        def done(result: tuple) -> None:
             if self.session.project.constraints.get(view) is not constraints:
                 return  # edited again meanwhile: that edit scores itself
-            distances, cycle = result
+            distances, cycle = result[:2]
             final = [c for c in changes if c[0] not in ("distances", "cycles")]
             final += [("distances", view, distances), ("cycles", view, cycle)]
             self.session.edit(text, final, merge_id=merge_id)
