@@ -135,8 +135,9 @@ def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
 
 
 def test_morph_inbetweens_are_prepared_in_the_background(qtbot, panel):
-    with qtbot.waitSignal(panel.runner.finished, timeout=30000):
-        panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("morph"))
+    panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("morph"))
+    # wait for the morphs themselves: another job (a view's sprites) may finish first
+    qtbot.waitUntil(lambda: bool(panel.images.morphs), timeout=30000)
     assert panel.images.morphs  # every step's in-betweens, from core.morph
     panel.seek_phase(0.5 / 6)
     frame = panel.current.views["side"]
