@@ -230,8 +230,8 @@ def measure(
 def contact_sheet(rows: list[tuple[str, list[np.ndarray], dict]], path: Path) -> None:
     """Rows of frames on a light checker, doubtful frames framed red, labels left."""
     cell = max(max(f.shape[0], f.shape[1]) for _, frames, _ in rows for f in frames)
-    zoom = max(1, 160 // cell)
-    cell *= zoom
+    zoom = max(1, 160 // cell) if cell <= 160 else 200 / cell  # small herds up, large down
+    cell = int(round(cell * zoom))
     label_w, gap = 120, 6
     n = max(len(frames) for _, frames, _ in rows)
     sheet = np.full(((cell + gap) * len(rows) + gap, label_w + (cell + gap) * n, 3), 255, np.uint8)
@@ -239,7 +239,9 @@ def contact_sheet(rows: list[tuple[str, list[np.ndarray], dict]], path: Path) ->
         y = gap + r * (cell + gap)
         cv2.putText(sheet, label, (4, y + cell // 2), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
         for i, rgba in enumerate(frames):
-            big = cv2.resize(rgba, None, fx=zoom, fy=zoom, interpolation=cv2.INTER_NEAREST)
+            method = cv2.INTER_NEAREST if zoom >= 1 else cv2.INTER_AREA
+            big = cv2.resize(rgba, None, fx=zoom, fy=zoom, interpolation=method)
+            big = big[:cell, :cell]
             h, w = big.shape[:2]
             x = label_w + i * (cell + gap)
             tile = np.full((cell, cell, 3), 235, np.uint8)
