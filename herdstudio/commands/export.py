@@ -7,10 +7,11 @@ import sys
 import time
 from pathlib import Path
 
-from herdstudio.commands.args import FPS, SPEED, int_in
+from herdstudio.commands.args import FPS, SPEED, float_in, int_in
 from herdstudio.core.animate.inbetweens import MAX_INBETWEENS
 from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
+from herdstudio.core.export.media import RESAMPLES
 from herdstudio.core.project.io import load_project
 
 FORMAT_HELP = (
@@ -71,6 +72,50 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
         "--overwrite",
         action="store_true",
         help="replace files in OUT that herdstudio did not write (default: refuse, naming them)",
+    )
+    readable = parser.add_argument_group("readable output")
+    readable.add_argument(
+        "--scale",
+        type=float_in(0.05, 64.0),
+        metavar="S",
+        help="scale every frame by S (default: none)",
+    )
+    readable.add_argument(
+        "--resample",
+        choices=RESAMPLES,
+        default="nearest",
+        help="nearest (pixel art; use an integer --scale) or smooth (default nearest)",
+    )
+    readable.add_argument(
+        "--min-height",
+        type=int_in(1, 16384),
+        metavar="H",
+        help="scale small herds up so the frames are at least H px tall",
+    )
+    readable.add_argument(
+        "--padding",
+        type=int_in(0, 4096),
+        default=0,
+        metavar="P",
+        help="transparent pixels around frames",
+    )
+    readable.add_argument(
+        "--trim", action="store_true", help="crop the frames to the animals (one box per view)"
+    )
+    readable.add_argument(
+        "--normalize-size",
+        action="store_true",
+        default=None,
+        help="scale every animal to the cycle's median body length (default: one scale, "
+        "so a calf stays a calf)",
+    )
+    readable.add_argument(
+        "--no-match-colours",
+        "--no-match-colors",
+        dest="match_colours",
+        action="store_false",
+        default=None,
+        help="keep each frame's own tone (default: matched across the cycle where it differs)",
     )
 
 
@@ -140,6 +185,13 @@ def _formats(args: argparse.Namespace) -> tuple[str, ...]:
 
 
 def _timing(args: argparse.Namespace) -> dict:
+    readable = {
+        "scale": args.scale,
+        "resample": args.resample,
+        "min_height": args.min_height,
+        "padding": args.padding,
+        "trim": args.trim,
+    }
     return {
         "fps": args.fps,
         "speed": args.speed,
@@ -147,6 +199,9 @@ def _timing(args: argparse.Namespace) -> dict:
         "inbetween": args.inbetween,
         "inbetweens": args.inbetweens,
         "overwrite": args.overwrite,
+        "readable": readable,
+        "match_colors": args.match_colours,
+        "normalize_size": args.normalize_size,
     }
 
 

@@ -22,7 +22,7 @@ from herdstudio.commands.args import POINTS, SEED, check_output_file
 from herdstudio.core.cut.contours import MaskPiecesWarning
 from herdstudio.core.errors import OrderingError, printable
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
-from herdstudio.core.order.ordering import compute_cycle
+from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.project.atomic import atomic_save_npy
@@ -86,7 +86,9 @@ def _masks_argument(parser: argparse.ArgumentParser, *, required: bool) -> None:
 
 def _shape_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--points", type=POINTS, help="contour points per mask (100)")
-    parser.add_argument("--cost", choices=COSTS, help="per-point cost (euclidean)")
+    parser.add_argument(
+        "--cost", choices=COSTS, help=f"per-point cost (default {DEFAULTS.shape_cost})"
+    )
     parser.add_argument(
         "--rotation-invariant",
         action="store_true",
@@ -247,12 +249,15 @@ def _order_project(args: argparse.Namespace) -> int:
     for view in project.views:
         with _reported_warnings("order"):
             cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
+        project.cycles[view] = cycle
+        left_out = left_out_reasons(project, view)
         out[view] = {
             "order": list(cycle.order),
             "cycle": cycle.kind,
             "cost": cycle.cost,
             "outliers": list(cycle.outliers),
             "extremes": list(cycle.extremes),
+            "left_out": left_out,
         }
         if not args.json:
             constraints = project.constraints.get(view)
@@ -267,6 +272,8 @@ def _order_project(args: argparse.Namespace) -> int:
             )
             print("  order: " + " ".join(cycle.order))
             print("  outliers: " + (" ".join(cycle.outliers) or "none"))
+            for sid, why in left_out.items():
+                print(f"  left out {sid}: {why}")
     if args.json:
         print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0

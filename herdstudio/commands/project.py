@@ -8,6 +8,7 @@ from pathlib import Path
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError, ProjectFileError, printable
+from herdstudio.core.order.ordering import left_out_reasons
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.lock import LOCK_FILE
@@ -146,6 +147,15 @@ def summarize(project: Project) -> list[str]:
         lines.append(
             f"  cycle {view_id}: {cycle.kind}, {len(cycle.order)} frames, cost "
             f"{cycle.cost:.4g}, {state['cycle', view_id]}"
+        )
+        lines += [
+            f"    left out {s}: {why}" for s, why in left_out_reasons(project, view_id).items()
+        ]
+    for view_id, heading in project.headings.items():
+        flipped = [s.id for s in project.snapshots_of(view_id) if s.flipped]
+        lines.append(
+            f"  heading {view_id}: the herd faces {heading.facing}"
+            + (f"; flipped to match: {', '.join(flipped)}" if flipped else "")
         )
     if project.fits:
         states = [state["fit", sid] for sid in project.fits]

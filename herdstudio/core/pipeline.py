@@ -1,15 +1,18 @@
 """The one freshness rule, and the whole method headless on top of it.
 
-Steps, in order, per view: shape ``distances``, the ``cycle``, a ``fit`` per snapshot of
+Steps, in order, per view: the ``heading`` (which way each animal faces; snapshots facing
+away from the herd are flipped, see ``pose.heading``; skipped when the project's
+``auto_heading`` is off), shape ``distances``, the ``cycle``, a ``fit`` per snapshot of
 the cycle; then the ``link`` (only when exactly two views have a cycle) and the
 ``sprites``. ``status`` says, per step and key, whether a result is ``missing``,
 ``stale``, ``hand-kept`` or ``up to date``: a result is up to date when its ``inputs``
-fingerprint equals what the step function (``ordering.*_inputs``, ``posing.*_inputs``)
-computes for the project now, so a changed mask or parameter never leaves a stale result
-unnoticed; a fit marked ``manual`` (a hand correction) is hand-kept. ``ensure`` computes
-what ``status`` calls missing or stale (everything with ``force``) and reuses the rest;
-the CLI (``run``, ``link``, ``info``, ``export``), the screenshot path and the GUI panels
-all ask these two functions, and no other module compares fingerprints.
+fingerprint equals what the step function (``heading.heading_inputs``,
+``ordering.*_inputs``, ``posing.*_inputs``) computes for the project now, so a changed
+mask or parameter never leaves a stale result unnoticed; a fit marked ``manual`` (a hand
+correction) is hand-kept. ``ensure`` computes what ``status`` calls missing or stale
+(everything with ``force``) and reuses the rest; the CLI (``run``, ``link``, ``info``,
+``export``), the screenshot path and the GUI panels all ask these two functions, and no
+other module compares fingerprints.
 
 The results go into the project (``project.distances``, ``.cycles``, ``.fits``,
 ``.link``) and the project is saved with ``project_io.save_project`` when it has a
@@ -29,16 +32,16 @@ from typing import Literal
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.order import ordering
-from herdstudio.core.pose import posing
+from herdstudio.core.pose import heading, posing
 from herdstudio.core.progress import span
 from herdstudio.core.project.io import save_project
 from herdstudio.core.project.model import Progress, Project
 
-Step = Literal["distances", "cycle", "fit", "link"]
+Step = Literal["heading", "distances", "cycle", "fit", "link"]
 State = Literal["missing", "stale", "hand-kept", "up to date"]
 Action = Literal["computed", "reused", "kept", "skipped"]
 Log = Callable[[str], None]
-STEPS: tuple[Step, ...] = ("distances", "cycle", "fit", "link")
+STEPS: tuple[Step, ...] = ("heading", "distances", "cycle", "fit", "link")
 """The steps whose results are saved in the project, in the order they depend on."""
 STEP_UNITS = 1000
 """Progress units per step (the inner progress of a long step is spread over them)."""
@@ -90,7 +93,7 @@ class PipelineReport:
     def summary(self) -> list[str]:
         """One line per step kind: how many were computed and reused, and the time."""
         lines = []
-        for step in ("distances", "cycle", "fit", "link", "sprites"):
+        for step in ("heading", "distances", "cycle", "fit", "link", "sprites"):
             records = [r for r in self.records if r.step == step]
             if not records:
                 continue
@@ -118,20 +121,21 @@ def status(
     ----------
     project : Project
         Read only.
-    steps : iterable of {"distances", "cycle", "fit", "link"}
+    steps : iterable of {"heading", "distances", "cycle", "fit", "link"}
         The steps to report, always in the order of ``STEPS``.
     views : iterable of str, optional
         Only these views (default: every view with a snapshot that is not excluded).
     keys : iterable of str, optional
-        Report exactly these keys for each step instead: view ids for ``distances`` and
-        ``cycle``, snapshot ids for ``fit`` (a snapshot outside any cycle too); ignored
-        for ``link``, whose key is the two views joined by ``+``.
+        Report exactly these keys for each step instead: view ids for ``heading``,
+        ``distances`` and ``cycle``, snapshot ids for ``fit`` (a snapshot outside any
+        cycle too); ignored for ``link``, whose key is the two views joined by ``+``.
 
     Returns
     -------
     list of Status
-        By default ``distances`` and ``cycle`` per view, ``fit`` per snapshot of each
-        view's current cycle, and ``link`` when two views have a cycle or a link exists.
+        By default ``heading`` (when ``auto_heading`` is on), ``distances`` and ``cycle``
+        per view, ``fit`` per snapshot of each view's current cycle, and ``link`` when two
+        views have a cycle or a link exists.
         A result downstream of a stale one is only called stale once its own inputs
         differ, so a run of the first stale step can make the list grow.
     """
@@ -143,6 +147,8 @@ def status(
             continue
         if step == "link":
             out += _link_status(project)
+            continue
+        if step == "heading" and not project.parameters.auto_heading:
             continue
         listed = list(keys) if keys is not None else _keys(project, step, chosen)
         out += [_state(project, step, key) for key in listed]
@@ -164,9 +170,10 @@ def ensure(
     Parameters
     ----------
     project : Project
-        Changed in place: ``distances``, ``cycles``, ``fits`` and ``link`` get the new
-        results; the rest is reused.
-    steps : iterable of {"distances", "cycle", "fit", "link"}
+        Changed in place: ``headings`` (and the flips of snapshots facing away),
+        ``distances``, ``cycles``, ``fits`` and ``link`` get the new results; the rest is
+        reused.
+    steps : iterable of {"heading", "distances", "cycle", "fit", "link"}
         Which steps to bring up to date (a step missing from it is neither computed nor
         checked, so e.g. ``("fit", "link")`` fits the current cycles as they are).
     views : iterable of str, optional
@@ -219,6 +226,7 @@ def run_pipeline(
 
 
 _STALE_LINES = {
+    "heading": "the heading of view {key!r} is stale",
     "distances": "the shape distances of view {key!r} are stale",
     "cycle": "the cycle of view {key!r} is stale",
     "fit": "the fit of snapshot {key!r} is stale",
@@ -239,12 +247,16 @@ def _views(project: Project, views: Iterable[str] | None) -> list[str]:
 
 def _keys(project: Project, step: Step, views: list[str]) -> list[str]:
     """Default keys of a step: the views, or the snapshots of their current cycles."""
+    if step == "heading":
+        return list(views) if project.parameters.auto_heading else []
     if step != "fit":
         return list(views)
     return [sid for v in views if v in project.cycles for sid in project.cycles[v].order]
 
 
 def _stored(project: Project, step: Step, key: str):
+    if step == "heading":
+        return project.headings.get(key)
     if step == "distances":
         return project.distances.get(key)
     if step == "cycle":
@@ -253,6 +265,8 @@ def _stored(project: Project, step: Step, key: str):
 
 
 def _current_inputs(project: Project, step: Step, key: str) -> str:
+    if step == "heading":
+        return heading.heading_inputs(project, key)
     if step == "distances":
         return ordering.distances_inputs(project, key)
     if step == "cycle":
@@ -287,6 +301,9 @@ def _link_status(project: Project) -> list[Status]:
     if set(link.views) - set(with_cycles):
         return [Status("link", key, "stale", "a linked view has no cycle")]
     return [_state(project, "link", key)]
+
+
+_HEADING_OFF = "auto heading is off"
 
 
 class _Runner:
@@ -327,6 +344,10 @@ class _Runner:
 
 def _compute(project: Project, entry: Status, progress: Progress | None) -> str:
     step, key = entry.step, entry.key
+    if step == "heading":
+        estimate = heading.compute_heading(project, key, progress=progress)
+        flipped = heading.apply_heading(project, estimate, project.headings.get(key))
+        return f"flipped {', '.join(flipped)} to face {estimate.facing}" if flipped else ""
     if step == "distances":
         project.distances[key] = ordering.compute_distances(project, key, progress=progress)
     elif step == "cycle":
@@ -351,11 +372,14 @@ def _run(
 ) -> PipelineReport:
     started = time.perf_counter()
     chosen = _views(project, views)
-    ordering_steps = [s for s in ("distances", "cycle") if s in steps]
+    ordering_steps = [s for s in ("heading", "distances", "cycle") if s in steps]
     runner = _Runner(_planned_steps(project, chosen, steps, sprites), progress, log)
     try:
         for view in chosen:
             for step in ordering_steps:  # each checked only now: the cycle reads the distances
+                if step == "heading" and not project.parameters.auto_heading:
+                    runner.record(StepRecord("heading", view, "skipped", note=_HEADING_OFF))
+                    continue
                 runner.bring_up_to_date(project, _state(project, step, view), force)
         if "fit" in steps:
             fits = _keys(project, "fit", chosen)
@@ -376,7 +400,7 @@ def _run(
 
 def _planned_steps(project: Project, views: list[str], steps: set[str], sprites: bool) -> int:
     """How many steps a run has, for the progress total (refined once cycles are known)."""
-    per_view = len(steps & {"distances", "cycle"}) + sprites
+    per_view = len(steps & {"heading", "distances", "cycle"}) + sprites
     fits = sum(len(project.snapshots_of(v, include_excluded=False)) for v in views)
     return per_view * len(views) + ("fit" in steps) * fits + ("link" in steps)
 

@@ -34,7 +34,7 @@ def project() -> Project:
 def test_the_field_lists_come_from_the_project_dataclass():
     names = {f.name for f in dataclasses.fields(Project)}
     assert set(TABLE_FIELDS) | set(VALUE_FIELDS) == names - {"folder"}
-    assert set(RESULT_FIELDS) == {"distances", "cycles", "fits", "link"}
+    assert set(RESULT_FIELDS) == {"distances", "cycles", "fits", "headings", "link"}
 
 
 def test_apply_revert_restores_values_and_positions(project):

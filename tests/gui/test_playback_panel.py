@@ -1,3 +1,4 @@
+import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 from synthetic_projects import two_view_project
@@ -122,17 +123,21 @@ def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
     outlines = panel.stages["side"].outlines
     joints = len(panel.stages["side"].joints)
     assert len(outlines) > 10 and joints == len(posing.view_template(project, "side").names)
-    # the root of the skeleton sits on the sprites' common anchor
+    # the skeleton's body (where the legs attach) sits on the sprites' common anchor
+    from herdstudio.core.animate.alignment import fit_body_centre
+
     anchor = panel.sets["side"].anchor_xy
-    root = panel.stages["side"].joints[0]
-    assert abs(root.x() - anchor[0]) < 1e-6 and abs(root.y() - anchor[1]) < 1e-6
+    joints_xy = np.array([[p.x(), p.y()] for p in panel.stages["side"].joints])
+    centre = fit_body_centre(posing.view_template(project, "side"), joints_xy)
+    assert abs(centre[0] - anchor[0]) < 0.5 and abs(centre[1] - anchor[1]) < 0.5
     qtbot.mouseClick(panel.controls.overlay, Qt.MouseButton.LeftButton)
     assert panel.stages["side"].outlines == []
 
 
 def test_morph_inbetweens_are_prepared_in_the_background(qtbot, panel):
-    with qtbot.waitSignal(panel.runner.finished, timeout=30000):
-        panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("morph"))
+    panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("morph"))
+    # wait for the morphs themselves: another job (a view's sprites) may finish first
+    qtbot.waitUntil(lambda: bool(panel.images.morphs), timeout=30000)
     assert panel.images.morphs  # every step's in-betweens, from core.morph
     panel.seek_phase(0.5 / 6)
     frame = panel.current.views["side"]
@@ -153,3 +158,20 @@ def test_clicking_a_frame_of_the_filmstrip_shows_it(qtbot, panel):
         pos=strip.visualItemRect(strip.item(4)).center(),
     )
     assert _index(panel) == 4 and strip.currentRow() == 4
+
+
+def test_doubtful_frames_are_marked_in_the_filmstrip(qtbot):
+    from PySide6.QtGui import QPixmap
+
+    from herdstudio.gui.panels.playback_frames import DOUBTFUL_COLOR, filmstrip_entries
+
+    def thumb(_sid: str) -> QPixmap:
+        pixmap = QPixmap(40, 30)
+        pixmap.fill()
+        return pixmap
+
+    entries = filmstrip_entries(("a", "b"), thumb, {"b": "no clear trunk in the silhouette"})
+    assert [e[1] for e in entries] == ["1", "2 !"]
+    assert "no clear trunk" in entries[1][3] and entries[0][3] == "a"
+    corner = entries[1][2].toImage().pixelColor(1, 1)
+    assert corner == DOUBTFUL_COLOR and entries[0][2].toImage().pixelColor(1, 1) != DOUBTFUL_COLOR

@@ -20,6 +20,8 @@ Public functions, by module:
   ``out``.
 - ``install.install_files``: Write ``files`` into a temporary folder in ``folder``, then swap
   each into place.
+- ``media.readable_sprites``: One view's sprites trimmed, scaled and padded alike (the anchor
+  follows).
 - ``media.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
   ``_``).
 - ``media.frame_paths``: ``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two

@@ -183,6 +183,25 @@ class Link:
 
 
 @dataclass(frozen=True, slots=True, eq=False)
+class Heading:
+    """Which way a view's animals face in the photo, estimated once per set of masks.
+
+    ``facing`` is the herd's heading (the majority, ``"left"`` or ``"right"``);
+    ``snapshots`` maps each snapshot id to its own estimated facing in the photo and
+    ``confidence`` to how sure that estimate is (0..1). ``digests`` are the mask digests
+    the estimate was made from: a snapshot whose digest is unchanged keeps the user's
+    flip when the estimate is refreshed. The fits of the view all face ``facing``.
+    """
+
+    view: str
+    facing: str
+    snapshots: Mapping[str, str]
+    confidence: Mapping[str, float]
+    digests: Mapping[str, str]
+    inputs: str
+
+
+@dataclass(frozen=True, slots=True, eq=False)
 class OrderingConstraints:
     """What the user fixed by hand for one view's ordering; the optimizer respects it.
 
@@ -210,7 +229,7 @@ class Parameters:
 
     points: int = SHAPE_POINTS
     shape_method: str = "herdstudio"
-    shape_cost: str = "euclidean"
+    shape_cost: str = "hellinger"  # chosen held-out: benchmarks/bench_ordering_defaults.py
     rotation_invariant: bool = False
     lambda1: float = LAMBDA1
     lambda2: float = LAMBDA2
@@ -221,7 +240,10 @@ class Parameters:
     fit_method: str = "default"
     fps: float = 12.0
     feather: float = 1.0
-    match_colors: bool = False
+    match_colors: bool = True
+    auto_heading: bool = True
+    normalize_size: bool = False
+    leave_out_partial: bool = True
 
 
 _TABLE = {"edit": "table"}
@@ -245,6 +267,7 @@ class Project:
     distances: dict[str, Distances] = field(default_factory=dict, metadata=_RESULT_TABLE)
     cycles: dict[str, Cycle] = field(default_factory=dict, metadata=_RESULT_TABLE)
     fits: dict[str, Fit] = field(default_factory=dict, metadata=_RESULT_TABLE)
+    headings: dict[str, Heading] = field(default_factory=dict, metadata=_RESULT_TABLE)
     link: Link | None = field(default=None, metadata=_RESULT_VALUE)
     folder: Path | None = None
 

@@ -18,11 +18,11 @@ from collections.abc import Callable
 from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.order import ordering
-from herdstudio.core.pipeline import ensure
+from herdstudio.core.pipeline import ensure, status
+from herdstudio.core.pose import heading
 from herdstudio.core.progress import span
 from herdstudio.core.project.model import (
     Cycle,
-    Distances,
     OrderingConstraints,
     Progress,
     Project,
@@ -41,13 +41,25 @@ def job_name(view_id: str) -> str:
     return f"order {view_id}"
 
 
-def recompute_job(project: Project, view_id: str) -> Callable[[Progress], tuple[Distances, Cycle]]:
-    """A job: the view's distances (if stale) then its cycle, on a detached project."""
+def recompute_job(
+    project: Project, view_id: str, *, with_heading: bool = True
+) -> Callable[[Progress], tuple]:
+    """A job: the view's heading (``with_heading``) and distances (if stale) then its
+    cycle, on a detached project; also returns the heading estimate and the snapshots it
+    flips (or None, {})."""
 
-    def work(progress: Progress) -> tuple[Distances, Cycle]:
-        ensure(project, ("distances",), views=[view_id], progress=span(progress, 0, 900, 1000))
+    def work(progress: Progress) -> tuple:
+        estimate, flips = None, {}
+        if with_heading and any(s.needed for s in status(project, ("heading",), keys=[view_id])):
+            previous = project.headings.get(view_id)
+            estimate = heading.compute_heading(
+                project, view_id, progress=span(progress, 0, 300, 1000)
+            )
+            flips = heading.heading_flips(project, estimate, previous)
+            project.snapshots.update(flips)  # the detached copy's own dict
+        ensure(project, ("distances",), views=[view_id], progress=span(progress, 300, 900, 1000))
         cycle = ordering.compute_cycle(project, view_id, progress=span(progress, 900, 1000, 1000))
-        return project.distances[view_id], cycle
+        return project.distances[view_id], cycle, estimate, flips
 
     return work
 
@@ -66,9 +78,11 @@ class CycleEditor(QObject):
         """Order the view in the background; the result is one undoable edit."""
         work = recompute_job(detached(self.session.project), view)
 
-        def done(result: tuple[Distances, Cycle]) -> None:
-            distances, cycle = result
-            changes = []
+        def done(result: tuple) -> None:
+            distances, cycle, estimate, flips = result
+            if estimate is not None:  # a derived result, like the fingerprints it matches
+                self.session.project.headings[view] = estimate
+            changes = [("snapshots", sid, snap) for sid, snap in flips.items()]
             if self.session.project.distances.get(view) is not distances:
                 changes.append(("distances", view, distances))
             changes.append(("cycles", view, cycle))
@@ -149,12 +163,12 @@ class CycleEditor(QObject):
     def _score(self, view: str, text: str, merge_id: int, changes: list) -> None:
         """Score the pinned order with the core; merge the result into the hand edit."""
         constraints = self.session.project.constraints[view]
-        work = recompute_job(detached(self.session.project), view)
+        work = recompute_job(detached(self.session.project), view, with_heading=False)
 
-        def done(result: tuple[Distances, Cycle]) -> None:
+        def done(result: tuple) -> None:
             if self.session.project.constraints.get(view) is not constraints:
                 return  # edited again meanwhile: that edit scores itself
-            distances, cycle = result
+            distances, cycle = result[:2]
             final = [c for c in changes if c[0] not in ("distances", "cycles")]
             final += [("distances", view, distances), ("cycles", view, cycle)]
             self.session.edit(text, final, merge_id=merge_id)
