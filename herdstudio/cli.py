@@ -14,10 +14,10 @@ import sys
 from collections.abc import Sequence
 
 from herdstudio import __version__
-from herdstudio.commands import cut, export, fitting, gui, ordering, project
+from herdstudio.commands import cut, export, fitting, gui, masks, ordering, project
 from herdstudio.core.errors import HerdstudioError
 
-COMMAND_MODULES = (project, cut, ordering, fitting, export, gui)
+COMMAND_MODULES = (project, cut, masks, ordering, fitting, export, gui)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,10 +1,16 @@
-"""Subcommand ``cut``: GrabCut one animal out of a photo from a rectangle and strokes."""
+"""Subcommand ``cut``: GrabCut one animal out of a photo, or into a project's view.
+
+With ``--project`` the cut is herd-aware (``core.cut.herd``: the view's accepted
+snapshots are background and prior) and becomes a snapshot through
+``core.cut.accept`` -- the code path of the cut panel's Accept -- saved atomically.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -58,7 +64,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "row) with radius R pixels and are applied in the order given, a later one "
         "painting over an earlier one.",
     )
-    cut.add_argument("image", type=Path, metavar="IMAGE", help="the photo")
+    cut.add_argument(
+        "image", type=Path, nargs="?", metavar="IMAGE", help="the photo (not with --project)"
+    )
+    cut.add_argument(
+        "--project",
+        type=Path,
+        metavar="PROJECT",
+        help="cut in a view's photo of this NAME.herd folder and add the cut as a snapshot "
+        "(herd-aware: accepted snapshots are background and prior); prints its id",
+    )
+    cut.add_argument("--view", metavar="VIEW", help="the view with --project (default: the first)")
+    cut.add_argument("--name", default="", metavar="NAME", help="the new snapshot's name")
+    cut.add_argument(
+        "--overlay", type=Path, metavar="OUT.png", help="also write the photo with the cut drawn"
+    )
     cut.add_argument(
         "--rect", required=True, metavar="X,Y,W,H", help="the box around the animal (pixels)"
     )
@@ -72,7 +92,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             metavar="X,Y,R",
             help=text,
         )
-    cut.add_argument("--out", required=True, type=Path, metavar="MASK.png", help="mask to write")
+    cut.add_argument(
+        "--out", type=Path, metavar="MASK.png", help="mask to write (needed without --project)"
+    )
     cut.add_argument(
         "--crop",
         action="store_true",
@@ -121,54 +143,143 @@ def parse_disc(text: str, option: str, label: str) -> Stroke:
     return Stroke(np.array([[x + 0.5, y + 0.5]]), radius, label)
 
 
-def run_cut(args: argparse.Namespace) -> int:
-    """``herdstudio cut``: load, cut, save, report."""
-    from herdstudio.core.cut.segmentation import DEFAULT_MAX_SIDE, grabcut
-    from herdstudio.core.project.imageio import load_image, save_mask
+def _check_args(args: argparse.Namespace) -> int:
+    """The working-resolution cap, after checking the options' combination."""
+    from herdstudio.core.cut.segmentation import DEFAULT_MAX_SIDE
 
-    rect = parse_rect(args.rect)
-    strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]
+    if args.project is None and (args.image is None or args.out is None):
+        raise MaskError("give IMAGE and --out MASK.png, or --project PROJECT")
+    if args.project is not None and args.image is not None:
+        raise MaskError("give either IMAGE or --project, not both (the project has the photo)")
     if args.iterations < 1:
         raise MaskError(f"--iterations {args.iterations}: use 1 or more")
     max_side = DEFAULT_MAX_SIDE if args.max_side is None else args.max_side
     if max_side < 16:
         raise MaskError(f"--max-side {max_side}: use 16 or more")
-    image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
+    return max_side
+
+
+def run_cut(args: argparse.Namespace) -> int:
+    """``herdstudio cut``: load, cut, save (a PNG or a snapshot), report."""
+    from herdstudio.core.cut.accept import cut_flags, members_of, new_snapshot
+    from herdstudio.core.cut.herd import herd_cut
+    from herdstudio.core.project.imageio import load_image, save_mask
+    from herdstudio.core.project.io import load_project, save_project
+
+    max_side = _check_args(args)
+    rect = parse_rect(args.rect)
+    strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]
+    project = view_id = None
+    members = []
+    if args.project is not None:
+        project = load_project(args.project)
+        view_id = pick_view(project, args.view)
+        image = load_image(project.image_path(view_id))  # the grid the GUI cuts on
+        members = members_of(project, view_id)
+        source = project.image_path(view_id)
+    else:
+        image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
+        source = args.image
     start = time.perf_counter()
-    result = grabcut(image, rect, strokes=strokes, iterations=args.iterations, max_side=max_side)
+    result = herd_cut(
+        image,
+        rect,
+        members=members,
+        strokes=strokes,
+        iterations=args.iterations,
+        max_side=max_side,
+    )
     seconds = time.perf_counter() - start
     if result.is_empty:
         raise MaskError(
-            f"{args.image}: GrabCut found no animal in the rectangle; add --fg discs on it "
+            f"{source}: GrabCut found no animal in the rectangle; add --fg discs on it "
             "or draw the rectangle closer around it"
         )
-    mask = result.mask if args.crop else result.full_mask()
+    flags = cut_flags(
+        result.mask, result.bbox, image.shape[:2], rect=result.state.rect, members=members
+    )
+    snapshot_id = None
     try:
-        save_mask(args.out, mask)
+        if args.out is not None:
+            save_mask(args.out, result.mask if args.crop else result.full_mask())
+        if args.overlay is not None:
+            save_overlay(args.overlay, image, result.full_mask())
     except OSError as error:
-        raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
-    _report(args, image, result, seconds)
+        raise ExportError(f"cannot write: {error.strerror or error}") from None
+    if project is not None:
+        snapshot = new_snapshot(project, view_id, result.mask, result.bbox, name=args.name)
+        project.snapshots[snapshot.id] = snapshot
+        save_project(project)
+        snapshot_id = snapshot.id
+    _report(args, image, result, seconds, flags, snapshot_id)
     return 0
 
 
-def _report(args: argparse.Namespace, image: np.ndarray, result: CutResult, seconds: float) -> None:
+def pick_view(project: Any, view: str | None) -> str:
+    """The view named by ``--view`` (default: the project's first), or a MaskError."""
+    if view is None:
+        if not project.views:
+            raise MaskError(f"{project.folder}: the project has no view")
+        return next(iter(project.views))
+    if view not in project.views:
+        raise MaskError(f"no view {view!r} in {project.folder} (views: {', '.join(project.views)})")
+    return view
+
+
+def save_overlay(path: Path, image: np.ndarray, mask: np.ndarray) -> None:
+    """The photo with the cut tinted and outlined, as an RGB PNG (atomically)."""
+    import cv2
+
+    from herdstudio.core.project.atomic import atomic_save_png
+
+    out = np.ascontiguousarray(image[:, :, :3]).copy()
+    tint = np.array([255, 64, 32], np.float32)
+    out[mask] = (0.55 * out[mask] + 0.45 * tint).astype(np.uint8)
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    cv2.drawContours(out, contours, -1, (255, 255, 0), max(1, round(max(out.shape) / 800)))
+    atomic_save_png(path, out)
+
+
+def _report(
+    args: argparse.Namespace,
+    image: np.ndarray,
+    result: CutResult,
+    seconds: float,
+    flags: tuple[str, ...],
+    snapshot_id: str | None,
+) -> None:
     """Print what was written (one line, or JSON with ``--json``)."""
+    from herdstudio.core.cut.accept import count_pieces, describe_flags
+
     height, width = image.shape[:2]
     summary = {
-        "image": str(args.image),
+        "image": str(args.image) if args.image is not None else None,
         "size": [width, height],
-        "out": str(args.out),
+        "out": str(args.out) if args.out is not None else None,
         "cropped": bool(args.crop),
         "bbox": list(result.bbox),
         "area": int(result.mask.sum()),
+        "pieces": count_pieces(result.mask),
+        "flags": list(flags),
         "seconds": round(seconds, 3),
     }
+    if snapshot_id is not None:
+        summary = {"id": snapshot_id, "project": str(args.project), **summary}
     if args.json:
         print(json.dumps(summary, indent=2))
         return
     x, y, w, h = result.bbox
+    warning = f" (check it: {describe_flags(flags)})" if flags else ""
+    if snapshot_id is not None:
+        print(snapshot_id)  # alone on stdout, for scripts: id=$(herdstudio cut ...)
+        print(
+            f"{args.project}: added {snapshot_id} at x={x} y={y} w={w} h={h}, "
+            f"{summary['area']} px, cut in {seconds:.2f} s{warning}",
+            file=sys.stderr,
+        )
+        return
     shape = f"{w}x{h} (the bbox)" if args.crop else f"{width}x{height}"
     print(
         f"{args.out}: {shape} mask, animal at x={x} y={y} w={w} h={h}, "
-        f"{summary['area']} px, cut in {seconds:.2f} s"
+        f"{summary['area']} px, cut in {seconds:.2f} s{warning}"
     )

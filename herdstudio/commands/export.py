@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
+from herdstudio.core.errors import OrderingError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
 from herdstudio.core.project.io import load_project
 
@@ -87,6 +88,11 @@ def run_run(args: argparse.Namespace) -> int:
 
     formats = parse_formats(args.formats) if args.export else None
     project = load_project(args.project)
+    if not project.snapshots:
+        raise OrderingError(
+            f"{args.project} has no snapshots: cut the animals out first (herdstudio gui, "
+            "herdstudio cut --project, herdstudio add or herdstudio import --coco)"
+        )
     progress = StderrProgress()
     report = run_pipeline(project, progress=progress, force=args.force, log=progress.line)
     print(f"pipeline: {args.project} in {report.seconds:.1f} s")

@@ -7,7 +7,7 @@ import importlib
 from collections.abc import Callable
 from pathlib import Path
 
-from herdstudio.core.errors import HerdstudioError, ProjectFileError
+from herdstudio.core.errors import HerdstudioError, MaskError, ProjectFileError
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.model import Project
@@ -65,6 +65,8 @@ def run_new(args: argparse.Namespace) -> int:
     templates = args.template
     if templates is not None and len(templates) == 1:
         templates = templates[0]
+    for photo in args.photos[1:]:
+        refuse_mask(Path(photo), args.photos[0])
     project = new_project(args.photos, axes=args.axis, templates=templates)
     save_project(project, out)
     print(f"created {out}")
@@ -76,6 +78,19 @@ def run_new(args: argparse.Namespace) -> int:
         )
     print(f"next: herdstudio gui {out}")
     return 0
+
+
+def refuse_mask(photo: Path, first: str) -> None:
+    """A ``MaskError`` when a later photo holds a mask (binary or alpha-only), not a view."""
+    from herdstudio.core.cut.accept import looks_like_mask
+    from herdstudio.core.project.imageio import load_image
+
+    if looks_like_mask(load_image(photo, max_pixels=4_000_000)):
+        raise MaskError(
+            f"{photo} looks like a mask (only two levels, or only alpha), not a photo of "
+            f"another view: create the project from {first}, then "
+            f"`herdstudio add PROJECT {photo}`"
+        )
 
 
 def run_info(args: argparse.Namespace) -> int:

@@ -1,7 +1,19 @@
-"""Cutting animals out of the photo: GrabCut segmentation, strokes, mask clean-up, contours.
+"""Cutting animals out of the photo: GrabCut segmentation, herd priors, strokes, clean-up.
 
 Public functions, by module:
 
+- ``accept.members_of``: The accepted cut-outs of a view (the herd prior of a new cut).
+- ``accept.count_pieces``: 8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask.
+- ``accept.cut_flags``: What to look at in a cut: several pieces, the border, too small.
+- ``accept.describe_flags``: The flags as words for a status line or the CLI.
+- ``accept.new_snapshot``: A new snapshot (fresh id, tight box) from a mask.
+- ``accept.looks_like_mask``: True for an image that is a mask rather than a photo.
+- ``hand_edits.clip_box``: A float box rounded outwards and clipped to the photo.
+- ``hand_edits.union_box``: The smallest box holding two boxes.
+- ``hand_edits.reframe``: A mask placed on a False canvas covering another box.
+- ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
+- ``herd.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
+- ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least
   ``keep_fraction`` of its area.
 - ``cleanup.fill_small_holes``: Fill holes of at most ``max_hole_fraction`` of the mask's area.

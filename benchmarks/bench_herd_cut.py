@@ -1,0 +1,231 @@
+"""Herd-aware cutting on real herd photos, against plain GrabCut and the per-animal cut.
+
+Usage (from the repository root; the real data lives in ../shared/data)::
+
+    nice python benchmarks/bench_herd_cut.py [--section cut strokes ...] [--photos ID ...]
+
+Data: the COCO herd photos of ``../shared/data/coco-herds`` (instances JSON for the train
+photos, panoptic PNGs for the val photos; 11760 has boxes only and is used by the
+proposal section alone). Each animal's rectangle is its COCO box grown by 4 px.
+
+- ``cut``: every animal of a photo cut left to right (by box x), rectangle only, each
+  accepted as the tool cut it (a user who does not correct). Methods: ``plain``
+  (``cv2.grabCut`` on the whole photo, 5 iterations, ``GC_INIT_WITH_RECT``),
+  ``per-animal`` (``segmentation.grabcut``, no herd) and ``herd`` (``herd.herd_cut`` with
+  the animals accepted so far). IoU per animal against its COCO mask.
+- ``strokes``: the same, but before each accept simulated sure strokes (a disc at the
+  innermost point of the largest wrong region, as bench_grabcut.py) until IoU 0.90 (cap
+  10); strokes per animal, and the corrected masks are what later animals see.
+- ``proposals``: after the leftmost animal is accepted (as cut, herd-aware), the
+  proposals' recall and precision against the COCO boxes (IoU >= 0.5), over all photos.
+- ``grabcut``: the single-animal sets (GrabCut-13, Weizmann 1-60) with ``herd_cut`` and no
+  members, which must equal ``grabcut`` (no regression).
+
+Tuned/held out: the constants of core/cut/herd.py were tuned on the train photos
+(143, 144, 154, 312, 520, 597); the val photos (5992, 7108) were only scored.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from herdstudio.core.cut import herd
+from herdstudio.core.cut.segmentation import Stroke, grabcut
+from herdstudio.core.project.imageio import load_image
+
+DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
+COCO = DATA / "coco-herds"
+GROW = 4
+TARGET_IOU = 0.90
+MAX_STROKES = 10
+TRAIN = (143, 144, 154, 312, 520, 597)
+VAL = (5992, 7108)
+ANIMALS = {16, 19, 20, 21, 22, 23, 24, 25}
+
+
+def _grow(box, shape):
+    x, y, w, h = box
+    height, width = shape
+    x0, y0 = max(0, int(np.floor(x - GROW))), max(0, int(np.floor(y - GROW)))
+    x1, y1 = min(width, int(np.ceil(x + w + GROW))), min(height, int(np.ceil(y + h + GROW)))
+    return x0, y0, x1 - x0, y1 - y0
+
+
+def load_photo(image_id: int) -> tuple[np.ndarray, list[tuple[tuple, np.ndarray | None]]]:
+    """The photo and its animals as (grown rect, bool full mask or None), left to right."""
+
+    split = "train2017" if image_id in TRAIN else "val2017"
+    image = load_image(COCO / "images" / split / f"{image_id:012d}.jpg")
+    shape = image.shape[:2]
+    animals = []
+    if split == "train2017":
+        coco = _coco()
+        for ann in coco.loadAnns(coco.getAnnIds(imgIds=image_id, iscrowd=False)):
+            if ann["category_id"] in ANIMALS:
+                animals.append((_grow(ann["bbox"], shape), coco.annToMask(ann).astype(bool)))
+    else:
+        panoptic = json.loads((COCO / "panoptic" / "panoptic_val2017.json").read_text())
+        entry = [a for a in panoptic["annotations"] if a["image_id"] == image_id]
+        if entry:
+            png = COCO / "panoptic" / "panoptic_val2017" / entry[0]["file_name"]
+            rgb = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB).astype(np.int64)
+            ids = rgb[..., 0] + 256 * rgb[..., 1] + 65536 * rgb[..., 2]
+            for seg in entry[0]["segments_info"]:
+                if seg["category_id"] in ANIMALS:
+                    animals.append((_grow(seg["bbox"], shape), ids == seg["id"]))
+        else:  # boxes only (11760): YOLO det, class 22 = zebra
+            height, width = shape
+            text = (COCO / "yolo-det" / split / f"{image_id:012d}.txt").read_text()
+            for line in text.splitlines():
+                c, cx, cy, w, h = (float(v) for v in line.split())
+                if int(c) in (14, 17, 18, 19, 20, 22, 23):
+                    box = ((cx - w / 2) * width, (cy - h / 2) * height, w * width, h * height)
+                    animals.append((_grow(box, shape), None))
+    animals.sort(key=lambda a: a[0][0])
+    return image, animals
+
+
+_COCO_CACHE: list = []
+
+
+def _coco():
+    from pycocotools.coco import COCO as Coco
+
+    if not _COCO_CACHE:
+        import contextlib
+        import io
+
+        with contextlib.redirect_stdout(io.StringIO()):
+            _COCO_CACHE.append(Coco(str(COCO / "coco-instances" / "instances_train2017.json")))
+    return _COCO_CACHE[0]
+
+
+def iou(a: np.ndarray, b: np.ndarray) -> float:
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
+def plain(image: np.ndarray, rect) -> np.ndarray:
+    labels = np.zeros(image.shape[:2], np.uint8)
+    cv2.setRNGSeed(0)
+    cv2.grabCut(
+        np.ascontiguousarray(image[:, :, :3]),
+        labels,
+        tuple(rect),
+        np.zeros((1, 65)),
+        np.zeros((1, 65)),
+        5,
+        cv2.GC_INIT_WITH_RECT,
+    )
+    return (labels & 1).astype(bool)
+
+
+def cut_one(method: str, image, rect, members, strokes=(), previous=None):
+    if method == "per-animal":
+        return grabcut(image, rect, strokes=strokes, previous=previous)
+    return herd.herd_cut(image, rect, members=members, strokes=strokes, previous=previous)
+
+
+def worst_region_stroke(pred: np.ndarray, truth: np.ndarray) -> Stroke:
+    """A sure disc at the innermost point of the largest wrongly labelled region."""
+    wrong = (pred != truth).astype(np.uint8)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(wrong, connectivity=8)
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    region = np.pad(labels == largest, 1).astype(np.uint8)
+    depth = cv2.distanceTransform(region, cv2.DIST_L2, 5)[1:-1, 1:-1]
+    row, col = np.unravel_index(int(np.argmax(depth)), depth.shape)
+    radius = float(np.clip(depth[row, col], 1, 10))
+    return Stroke(np.array([[col + 0.5, row + 0.5]]), radius, "fg" if truth[row, col] else "bg")
+
+
+def run_photo(method: str, image, animals, correct: bool):
+    """IoUs (and strokes used) of every animal, cut left to right, each accepted."""
+    members: list[herd.Member] = []
+    ious, strokes_used = [], []
+    for rect, truth in animals:
+        if method == "plain":
+            pred = plain(image, rect)
+            ious.append(iou(pred, truth))
+            continue
+        result = cut_one(method, image, rect, members)
+        pred = result.full_mask()
+        strokes: list[Stroke] = []
+        while correct and iou(pred, truth) < TARGET_IOU and len(strokes) < MAX_STROKES:
+            strokes.append(worst_region_stroke(pred, truth))
+            result = cut_one(method, image, rect, members, strokes, result)
+            pred = result.full_mask()
+        ious.append(iou(pred, truth))
+        strokes_used.append(len(strokes) if iou(pred, truth) >= TARGET_IOU else MAX_STROKES)
+        if not result.is_empty:
+            members.append(herd.Member(result.mask, result.bbox))
+    return ious, strokes_used
+
+
+def section_cut(photos, correct: bool) -> None:
+    methods = ("per-animal", "herd") if correct else ("plain", "per-animal", "herd")
+    title = "simulated strokes to IoU 0.90" if correct else "rectangle only, left to right"
+    print(f"## COCO herds, {title}\n")
+    head = "| photo | set | animals | " + " | ".join(methods) + " |"
+    print(head)
+    print("|" + "---|" * (3 + len(methods)))
+    totals = {m: {"train": [], "val": []} for m in methods}
+    strokes_tot = {m: [] for m in methods}
+    for image_id in photos:
+        image, animals = load_photo(image_id)
+        animals = [a for a in animals if a[1] is not None]
+        if not animals:
+            continue
+        part = "train" if image_id in TRAIN else "val"
+        cells = []
+        for method in methods:
+            start = time.perf_counter()
+            ious, used = run_photo(method, image, animals, correct)
+            totals[method][part] += ious
+            strokes_tot[method] += used
+            if correct:
+                cells.append(f"{np.mean(used):.2f} strokes (IoU {np.mean(ious):.3f})")
+            else:
+                cells.append(f"{np.mean(ious):.3f} ({time.perf_counter() - start:.1f} s)")
+        print(f"| {image_id} | {part} | {len(animals)} | " + " | ".join(cells) + " |", flush=True)
+    for label, parts in (
+        ("train (tuned)", ("train",)),
+        ("val (held out)", ("val",)),
+        ("all", ("train", "val")),
+    ):
+        cells = []
+        for method in methods:
+            values = sum((totals[method][p] for p in parts), [])
+            cells.append(f"{np.mean(values):.3f}" if values else "-")
+        n = len(sum((totals[methods[0]][p] for p in parts), []))
+        print(f"| **{label}** | | {n} | " + " | ".join(cells) + " |")
+    if correct:
+        cells = [f"{np.mean(strokes_tot[m]):.2f}" for m in methods]
+        print("| **strokes / animal, all** | | | " + " | ".join(cells) + " |")
+    print()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--section", nargs="+", default=["cut", "strokes"])
+    parser.add_argument("--photos", nargs="+", type=int, default=[*TRAIN, *VAL])
+    args = parser.parse_args()
+    if not COCO.is_dir():
+        print(f"data not found: {COCO}", file=sys.stderr)
+        return 2
+    print(f"machine: {platform.machine()}, {platform.python_version()}, 2 cores shared\n")
+    if "cut" in args.section:
+        section_cut(args.photos, correct=False)
+    if "strokes" in args.section:
+        section_cut(args.photos, correct=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

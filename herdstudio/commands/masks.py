@@ -1,0 +1,297 @@
+"""Subcommands ``add``, ``import --coco`` and ``export-masks``: masks in and out of a project.
+
+Masks cut elsewhere (photo-sized 8-bit or alpha PNGs), or a COCO instances file
+(polygons and RLE, decoded by pycocotools), become snapshots through
+``core.cut.accept.new_snapshot`` -- the cut panel's Accept path -- and the project is saved
+atomically once, after every input was checked, so a bad input leaves it byte-identical.
+``export-masks`` writes one photo-sized PNG per snapshot, or one COCO instances JSON
+(RLE) that pycocotools loads back to the same masks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import json
+import sys
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from herdstudio.commands.cut import pick_view
+from herdstudio.core.errors import ExportError, ImageError, MaskError
+
+COCO_CATEGORY = {"id": 1, "name": "animal", "supercategory": "animal"}
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``add``, ``import`` and ``export-masks`` to the CLI."""
+    add = subparsers.add_parser(
+        "add",
+        help="add masks cut elsewhere as snapshots",
+        description="Add each MASK (a PNG the size of the view's photo: 8-bit, white = "
+        "animal, or with alpha, opaque = animal) as a snapshot of the view. Nothing is "
+        "added unless every mask is usable.",
+    )
+    add.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    add.add_argument("masks", nargs="+", type=Path, metavar="MASK.png", help="mask files")
+    add.add_argument("--view", metavar="VIEW", help="the view (default: the first)")
+    add.add_argument(
+        "--name", action="append", metavar="NAME", help="snapshot name, one per mask, in order"
+    )
+    add.set_defaults(func=run_add)
+
+    imp = subparsers.add_parser(
+        "import",
+        help="import COCO instance masks of one image as snapshots",
+        description="Read a COCO instances JSON (polygons or RLE) and add the instances of "
+        "one image as snapshots of the view. The image is found by --image-id, else by "
+        "the file name of the view's photo.",
+    )
+    imp.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    imp.add_argument("--coco", required=True, type=Path, metavar="ANNOTATIONS.json")
+    imp.add_argument("--image-id", type=int, metavar="N", help="the COCO image id")
+    imp.add_argument("--category", metavar="NAME|ID", help="only this category")
+    imp.add_argument("--view", metavar="VIEW", help="the view (default: the first)")
+    imp.set_defaults(func=run_import)
+
+    export = subparsers.add_parser(
+        "export-masks",
+        help="write every snapshot's mask (PNGs or a COCO instances JSON)",
+        description="Write one photo-sized 8-bit PNG per snapshot (OUT/<view>_<id>.png), "
+        "or with --format coco one COCO instances JSON (RLE masks) at OUT.",
+    )
+    export.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    export.add_argument("out", type=Path, metavar="OUT", help="a folder (png) or a file (coco)")
+    export.add_argument("--format", choices=("png", "coco"), default="png")
+    export.set_defaults(func=run_export_masks)
+
+
+def _photo_size(project: Any, view_id: str) -> tuple[int, int]:
+    from herdstudio.core.project.imageio import image_info
+
+    info = image_info(project.image_path(view_id))
+    return info.width, info.height
+
+
+def _save(project: Any, snapshots: list[Any]) -> None:
+    from herdstudio.core.project.io import save_project
+
+    for snapshot in snapshots:
+        project.snapshots[snapshot.id] = snapshot
+    save_project(project)
+
+
+def _add_all(project: Any, view_id: str, masks: list[tuple[np.ndarray, str]]) -> list[Any]:
+    """New snapshots for ``masks`` (photo-sized bool, name), ids fresh one after another."""
+    from herdstudio.core.cut.accept import new_snapshot
+
+    made = []
+    for mask, name in masks:
+        snapshot = new_snapshot(project, view_id, mask, (0, 0, *mask.shape[::-1]), name=name)
+        project.snapshots[snapshot.id] = snapshot  # so the next id is fresh
+        made.append(snapshot)
+    for snapshot in made:  # nothing is kept unless all were made
+        del project.snapshots[snapshot.id]
+    return made
+
+
+def _print_added(project: Any, view_id: str, snapshots: list[Any]) -> None:
+    from herdstudio.core.cut.accept import cut_flags, describe_flags, members_of
+
+    shape = _photo_size(project, view_id)[::-1]
+    for snapshot in snapshots:
+        others = members_of(project, view_id, exclude=[snapshot.id])
+        flags = cut_flags(snapshot.mask, snapshot.bbox, shape, members=others)
+        x, y, w, h = snapshot.bbox
+        note = f" (check it: {describe_flags(flags)})" if flags else ""
+        label = f" {snapshot.name!r}" if snapshot.name else ""
+        print(f"{snapshot.id}{label}: x={x} y={y} w={w} h={h}, {int(snapshot.mask.sum())} px{note}")
+    print(
+        f"{project.folder}: {len(snapshots)} snapshot(s) added to view {view_id}", file=sys.stderr
+    )
+
+
+def run_add(args: argparse.Namespace) -> int:
+    """``herdstudio add``: check every mask, then add them all and save once."""
+    from herdstudio.core.project.imageio import load_mask
+    from herdstudio.core.project.io import load_project
+
+    project = load_project(args.project)
+    view_id = pick_view(project, args.view)
+    width, height = _photo_size(project, view_id)
+    names = args.name or []
+    if len(names) > len(args.masks):
+        raise MaskError(f"{len(names)} --name for {len(args.masks)} mask(s): give one per mask")
+    masks = []
+    for i, path in enumerate(args.masks):
+        mask = load_mask(path)
+        if mask.shape != (height, width):
+            raise MaskError(
+                f"{path}: the mask is {mask.shape[1]}x{mask.shape[0]} but the photo of view "
+                f"{view_id} is {width}x{height}; masks must be photo-sized"
+            )
+        masks.append((mask, names[i] if i < len(names) else ""))
+    snapshots = _add_all(project, view_id, masks)
+    _save(project, snapshots)
+    _print_added(project, view_id, snapshots)
+    return 0
+
+
+@contextlib.contextmanager
+def quiet_pycocotools() -> Iterator[None]:
+    """pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the masks are right."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "__array__ implementation", DeprecationWarning)
+        yield
+
+
+def _load_coco(path: Path) -> Any:
+    """A pycocotools COCO index of ``path`` (its progress chatter silenced)."""
+    from pycocotools.coco import COCO
+
+    try:
+        data = json.loads(path.read_bytes())
+    except OSError as error:
+        raise ImageError(f"{path}: cannot read: {error.strerror or error}") from None
+    except ValueError as error:
+        raise MaskError(f"{path}: not a JSON file ({error})") from None
+    if not isinstance(data, dict) or not all(
+        isinstance(data.get(k), list) for k in ("images", "annotations")
+    ):
+        raise MaskError(f"{path}: not a COCO instances file (needs images and annotations)")
+    data.setdefault("categories", [])
+    coco = COCO()
+    with contextlib.redirect_stdout(io.StringIO()):
+        coco.dataset = data
+        try:
+            coco.createIndex()
+        except (KeyError, TypeError) as error:
+            raise MaskError(f"{path}: malformed COCO entry (missing {error})") from None
+    return coco
+
+
+def _coco_image(coco: Any, path: Path, image_id: int | None, photo: Path) -> dict[str, Any]:
+    if image_id is not None:
+        if image_id not in coco.imgs:
+            raise MaskError(f"{path}: no image with id {image_id}")
+        return coco.imgs[image_id]
+    for entry in coco.imgs.values():
+        if Path(str(entry.get("file_name", ""))).name == photo.name:
+            return entry
+    raise MaskError(f"{path}: no image named {photo.name} (the view's photo); give --image-id N")
+
+
+def _category_ids(coco: Any, path: Path, category: str | None) -> set[int] | None:
+    if category is None:
+        return None
+    ids = {c["id"] for c in coco.cats.values() if str(c.get("name")) == category}
+    if category.isdigit() and int(category) in coco.cats:
+        ids.add(int(category))
+    if not ids:
+        names = ", ".join(sorted(str(c.get("name")) for c in coco.cats.values())) or "none"
+        raise MaskError(f"{path}: no category {category!r} (categories: {names})")
+    return ids
+
+
+def run_import(args: argparse.Namespace) -> int:
+    """``herdstudio import --coco``: one image's instances as snapshots, saved once."""
+    from herdstudio.core.project.io import load_project
+
+    project = load_project(args.project)
+    view_id = pick_view(project, args.view)
+    width, height = _photo_size(project, view_id)
+    coco = _load_coco(args.coco)
+    image = _coco_image(coco, args.coco, args.image_id, project.image_path(view_id))
+    if (image.get("width"), image.get("height")) != (width, height):
+        raise MaskError(
+            f"{args.coco}: image {image['id']} is {image.get('width')}x{image.get('height')} "
+            f"but the photo of view {view_id} is {width}x{height}"
+        )
+    wanted = _category_ids(coco, args.coco, args.category)
+    masks = []
+    for ann in coco.imgToAnns.get(image["id"], []):
+        if wanted is not None and ann.get("category_id") not in wanted:
+            continue
+        try:
+            with quiet_pycocotools():
+                mask = coco.annToMask(ann).astype(bool)
+        except (KeyError, TypeError, ValueError, IndexError) as error:
+            raise MaskError(
+                f"{args.coco}: annotation {ann.get('id')} is malformed ({error})"
+            ) from None
+        if mask.any():
+            name = coco.cats.get(ann.get("category_id"), {}).get("name", "")
+            masks.append((mask, f"{name} {ann.get('id')}".strip()))
+    if not masks:
+        raise MaskError(f"{args.coco}: image {image['id']} has no (matching) instance mask")
+    snapshots = _add_all(project, view_id, masks)
+    _save(project, snapshots)
+    _print_added(project, view_id, snapshots)
+    return 0
+
+
+def coco_document(project: Any) -> dict[str, Any]:
+    """A COCO instances document of every snapshot (RLE masks, one image per view)."""
+    from pycocotools import mask as rle
+
+    images, annotations = [], []
+    for number, view in enumerate(project.views.values(), start=1):
+        width, height = _photo_size(project, view.id)
+        images.append(
+            {"id": number, "file_name": Path(view.image).name, "width": width, "height": height}
+        )
+        for snapshot in project.snapshots_of(view.id):
+            full = np.zeros((height, width), np.uint8)
+            x, y, w, h = snapshot.bbox
+            full[y : y + h, x : x + w] = snapshot.mask
+            encoded = rle.encode(np.asfortranarray(full))
+            annotations.append(
+                {
+                    "id": len(annotations) + 1,
+                    "image_id": number,
+                    "category_id": COCO_CATEGORY["id"],
+                    "segmentation": {
+                        "size": [height, width],
+                        "counts": encoded["counts"].decode("ascii"),
+                    },
+                    "area": int(snapshot.mask.sum()),
+                    "bbox": [x, y, w, h],
+                    "iscrowd": 0,
+                    "herdstudio_snapshot": snapshot.id,
+                    "herdstudio_name": snapshot.name,
+                }
+            )
+    return {"images": images, "annotations": annotations, "categories": [COCO_CATEGORY]}
+
+
+def run_export_masks(args: argparse.Namespace) -> int:
+    """``herdstudio export-masks``: PNGs into a folder, or one COCO JSON file."""
+    from herdstudio.core.project.atomic import atomic_write_text
+    from herdstudio.core.project.imageio import save_mask
+    from herdstudio.core.project.io import load_project
+
+    project = load_project(args.project)
+    if not project.snapshots:
+        raise MaskError(f"{args.project}: the project has no snapshots to export")
+    try:
+        if args.format == "coco":
+            atomic_write_text(args.out, json.dumps(coco_document(project)))
+            print(f"{args.out}: {len(project.snapshots)} instance(s), COCO RLE")
+            return 0
+        args.out.mkdir(parents=True, exist_ok=True)
+        for view in project.views.values():
+            width, height = _photo_size(project, view.id)
+            for snapshot in project.snapshots_of(view.id):
+                full = np.zeros((height, width), bool)
+                x, y, w, h = snapshot.bbox
+                full[y : y + h, x : x + w] = snapshot.mask
+                save_mask(args.out / f"{view.id}_{snapshot.id}.png", full)
+    except OSError as error:
+        raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
+    print(f"{args.out}: {len(project.snapshots)} mask(s) written")
+    return 0

@@ -1,0 +1,382 @@
+"""Herd-aware cutting: the animals already cut in a photo are the prior for the next one.
+
+``herd_cut`` is ``segmentation.grabcut`` plus what the view's accepted cut-outs
+(``members``) bring (measured in benchmarks/bench_herd_cut.py):
+
+1. **Accepted pixels are sure background** (``avoid_accepted``): ``GC_BGD`` in the
+   working label map, and removed from the full-resolution mask, so a new cut never takes
+   an animal already cut. A user's stroke always wins: strokes are painted after the
+   exclusion, and pixels under a foreground stroke are never removed.
+2. **The herd's colours** (``colour``): a strip of the members' pixels (sorted by
+   lightness, so the strip is smooth and barely changes GrabCut's contrast term) is
+   appended below the working image as sure foreground, so GrabCut's foreground colour
+   model holds the herd's colours at every iteration.
+3. **A shape prior** (``shape``): every member's silhouette, and its mirror image, scaled
+   into the new rectangle; per member the orientation that correlates better with the
+   colour evidence, weighted by exp(correlation / ``AGREEMENT_TEMPERATURE``). It is used
+   when the colour cut fills much less of the rectangle than the herd fills its boxes, or
+   spans little of it -- how GrabCut fails on a herd (a leg, or nothing, where the
+   background has the animals' tones). The prior then sets the start labels (log-odds
+   plus colour) and a sure-foreground core where it is near 1, and of the candidates
+   (colour cut, prior cut, centre-seeded cut) the one agreeing best with it is kept. A
+   good colour cut is left alone, so no animal is bent towards another's pose.
+
+With no members and no ``initial`` it *is* ``grabcut`` (the first animal of a photo).
+``initial`` (a snapshot's own mask, for "edit again") replaces the rectangle's start
+labels. A refine (``previous``) continues from the stored label map, which holds the
+exclusion; the colour strip is not kept for refines (GrabCut refits to the cut itself).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from herdstudio.core.cut import initial as cut_init
+from herdstudio.core.cut import segmentation as seg
+from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
+from herdstudio.core.cut.strokes import Stroke, stroke_footprint
+from herdstudio.core.errors import MaskError
+from herdstudio.core.project.model import Progress, RngLike
+
+Box = tuple[int, int, int, int]
+
+STRIP_SHARE = 0.5
+"""Herd colour samples appended: at most this share of the crop's pixel count."""
+PRIOR_WEIGHT = 1.0
+"""Weight of the shape prior's log-odds against the colour log-likelihood ratio."""
+COLOUR_WEIGHT = 0.5
+PRIOR_CLIP = 0.05
+"""The prior is clipped to [PRIOR_CLIP, 1 - PRIOR_CLIP] before taking log-odds."""
+SHAPE_TRIGGER = 0.35
+"""The prior is tried when a cut fills less than this share of the herd's median fill
+(of their tight boxes; a rectangle is looser, hence the low share) ..."""
+SPAN_TRIGGER = 0.5
+"""... or when the cut's bounding box covers less than this share of the rectangle."""
+SURE_FG_PRIOR = 0.85
+"""Where the prior is at least this (eroded, colour agreeing), start as sure foreground."""
+CORE_EROSION = 0.1
+"""Erosion of that core, as a share of the box's shorter side."""
+AGREEMENT_TEMPERATURE = 0.1
+"""Softness of the member weights exp(correlation / T)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Member:
+    """An accepted cut-out of the same view: ``mask`` (bool) covering ``bbox`` (x, y, w, h)."""
+
+    mask: np.ndarray
+    bbox: Box
+
+
+@dataclass(frozen=True)
+class HerdOptions:
+    """Which herd priors a cut uses (all on by default; the cut panel has a toggle)."""
+
+    avoid_accepted: bool = True
+    colour: bool = True
+    shape: bool = True
+
+
+def _full(members: Sequence[Member], shape: tuple[int, int]) -> np.ndarray:
+    """Every member's pixels on a photo-sized canvas."""
+    out = np.zeros(shape, bool)
+    for member in members:
+        x, y, w, h = member.bbox
+        out[y : y + h, x : x + w] |= member.mask
+    return out
+
+
+def _working_mask(full: np.ndarray, work: seg._Work) -> np.ndarray:
+    """A photo-sized bool mask resampled onto the crop's working grid."""
+    x0, y0, x1, y1 = work.crop
+    h, w = work.pixels.shape[:2]
+    crop = full[y0:y1, x0:x1].astype(np.uint8) * 255
+    return cv2.resize(crop, (w, h), interpolation=cv2.INTER_AREA) > 127
+
+
+def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.random.Generator):
+    """Up to ``count`` Lab pixels from inside the members (as the working image), by L."""
+    samples = []
+    for member in members:
+        x, y, w, h = member.bbox
+        scale = min(1.0, seg.DEFAULT_MAX_SIDE / max(w, h))
+        size = (max(1, round(w * scale)), max(1, round(h * scale)))
+        lab = cut_init.working_image(image[y : y + h, x : x + w], size)
+        inside = cv2.resize(member.mask.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST)
+        inside = cv2.erode(inside, np.ones((3, 3), np.uint8)) > 0
+        samples.append(lab[inside])
+    pixels = np.concatenate(samples) if samples else np.zeros((0, 3), np.uint8)
+    if len(pixels) == 0:
+        return None
+    if len(pixels) > count:
+        pixels = pixels[rng.choice(len(pixels), count, replace=False)]
+    return pixels[np.argsort(pixels[:, 0], kind="stable")]
+
+
+def _silhouettes(members: Sequence[Member], size: tuple[int, int]) -> list[np.ndarray]:
+    """Each member's mask scaled into a (w, h) box (float32 in [0, 1]), then its mirror."""
+    out = []
+    for member in members:
+        mask, _ = crop_to_mask(member.mask)
+        scaled = cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA)
+        out += [scaled, scaled[:, ::-1].copy()]
+    return out
+
+
+def _correlation(silhouette: np.ndarray, evidence: np.ndarray) -> float:
+    a = silhouette - silhouette.mean()
+    b = evidence - evidence.mean()
+    denominator = math.sqrt(float((a * a).sum() * (b * b).sum()))
+    return float((a * b).sum() / denominator) if denominator > 0 else 0.0
+
+
+def shape_prior(
+    members: Sequence[Member], size: tuple[int, int], evidence: np.ndarray
+) -> np.ndarray:
+    """The members' weighted mean silhouette in a (w, h) box, float32 (h, w) in [0, 1].
+
+    ``evidence`` (h, w) is the colour log-likelihood ratio (animal vs background) in the
+    box; each member keeps the orientation that correlates better with it, and is
+    weighted by exp(correlation / ``AGREEMENT_TEMPERATURE``).
+    """
+    shapes = _silhouettes(members, size)
+    if not shapes:
+        raise MaskError("a shape prior needs at least one accepted cut-out")
+    scores = [_correlation(s, evidence) for s in shapes]
+    best = [i if scores[i] >= scores[i + 1] else i + 1 for i in range(0, len(shapes), 2)]
+    weights = np.exp((np.array([scores[i] for i in best]) - max(scores)) / AGREEMENT_TEMPERATURE)
+    stack = np.array([shapes[i] for i in best])
+    return np.tensordot(weights / weights.sum(), stack, axes=1).astype(np.float32)
+
+
+def _prior_labels(labels: np.ndarray, box: Box, prior: np.ndarray, evidence) -> np.ndarray:
+    """``labels`` with the inside of ``box`` set from the shape prior and the colour."""
+    x0, y0, x1, y1 = box
+    p = np.clip(prior, PRIOR_CLIP, 1 - PRIOR_CLIP)
+    score = PRIOR_WEIGHT * np.log(p / (1 - p)) + COLOUR_WEIGHT * np.clip(evidence, -10, 10)
+    region = np.where(score > 0, cv2.GC_PR_FGD, cv2.GC_PR_BGD).astype(np.uint8)
+    radius = max(1, round(CORE_EROSION * min(x1 - x0, y1 - y0)))
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+    core = cv2.erode((prior >= SURE_FG_PRIOR).astype(np.uint8), kernel) > 0
+    region[core & (evidence > 0)] = cv2.GC_FGD
+    out = labels.copy()
+    inside = out[y0:y1, x0:x1]
+    free = inside != cv2.GC_BGD  # accepted animals stay excluded
+    inside[free] = region[free]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """A herd-aware cut's working image, start labels and the herd colour strip below."""
+
+    work: seg._Work
+    box: Box
+    labels: np.ndarray
+    excluded: np.ndarray
+    augmented: seg._Work
+    extra: int
+
+    @classmethod
+    def of(cls, image, rect, members, initial, options, max_side, rng) -> _Setup:
+        shape = image.shape[:2]
+        work = seg._Work.of(image, seg._crop_box(rect, shape), max_side)
+        box = work.box(rect)
+        labels = cut_init.rect_labels(work.pixels.shape[:2], box)
+        if initial is not None:  # "edit again": start from the snapshot's own mask
+            labels[labels == cv2.GC_PR_FGD] = cv2.GC_PR_BGD
+            labels[_working_mask(initial, work) & (labels != cv2.GC_BGD)] = cv2.GC_PR_FGD
+        excluded = np.zeros(labels.shape, bool)
+        if options.avoid_accepted and members:
+            excluded = _working_mask(_full(members, shape), work)
+            labels[excluded] = cv2.GC_BGD
+        count = int(STRIP_SHARE * work.pixels.shape[0] * work.pixels.shape[1])
+        strip = _strip(image, members, count, rng) if options.colour else None
+        if strip is None:
+            return cls(work, box, labels, excluded, work, 0)
+        width = work.pixels.shape[1]
+        rows = math.ceil(len(strip) / width)
+        block = np.repeat(strip[-1:], rows * width, axis=0)
+        block[: len(strip)] = strip
+        pixels = np.concatenate([work.pixels, work.pixels[-1:], block.reshape(rows, width, 3)])
+        augmented = seg._Work(work.crop, work.scale_xy, np.ascontiguousarray(pixels))
+        return cls(work, box, labels, excluded, augmented, rows + 1)
+
+    def background_like(self, start: np.ndarray, strokes) -> np.ndarray:
+        """``start`` with the most background-like inside pixels as probable background
+        (``initial.mark_background_like``), judged by a background model that has not
+        learnt the accepted animals' colours (they are the new animal's colours too)."""
+        fit = start.copy()
+        fit[self.excluded & (fit == cv2.GC_BGD)] = cv2.GC_PR_FGD
+        background = seg._fit_models(self.augmented, self.padded(fit))[0]
+        free = ~self.work.footprint(strokes) & ~self.excluded
+        return cut_init.mark_background_like(start, self.work.pixels, background, free)
+
+    def padded(self, labels: np.ndarray) -> np.ndarray:
+        """``labels`` with the strip's rows below: one sure-background row, then sure fg."""
+        if not self.extra:
+            return labels
+        tail = np.full((self.extra, labels.shape[1]), cv2.GC_FGD, np.uint8)
+        tail[0] = cv2.GC_BGD
+        return np.concatenate([labels, tail])
+
+    def crop_rows(self, labels: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(labels[: self.work.pixels.shape[0]])
+
+    def run(self, start: np.ndarray, iterations: int, steps: seg._Steps) -> np.ndarray:
+        """GrabCut from ``start`` on the augmented image; the crop's final labels."""
+        labels = self.padded(start)
+        models = seg._fit_models(self.augmented, labels)
+        return self.crop_rows(seg._iterate(self.augmented, labels, models, iterations, steps))
+
+    def seeded(self, strokes, iterations: int, steps: seg._Steps) -> np.ndarray:
+        """GrabCut again with a sure-foreground core at the rectangle's centre."""
+        steps.total += iterations
+        start = self.work.paint(cut_init.core_labels(self.labels, self.box), strokes)
+        return self.run(start, iterations, steps)
+
+    def evidence(self) -> np.ndarray:
+        """The colour log-likelihood ratio (herd vs surroundings) inside the box."""
+        bgd, fgd = seg._fit_models(self.augmented, self.padded(self.labels.copy()))
+        x0, y0, x1, y1 = self.box
+        inside = self.work.pixels[y0:y1, x0:x1].reshape(-1, 3)
+        ratio = cut_init.gmm_log_likelihood(fgd, inside) - cut_init.gmm_log_likelihood(bgd, inside)
+        return ratio.reshape(y1 - y0, x1 - x0)
+
+    def found(self, labels: np.ndarray) -> float:
+        """The share of the rectangle that ``labels`` call foreground."""
+        x0, y0, x1, y1 = self.box
+        return float(np.count_nonzero(labels[y0:y1, x0:x1] & 1)) / ((x1 - x0) * (y1 - y0))
+
+    def spans(self, labels: np.ndarray) -> float:
+        """The share of the rectangle covered by the foreground's bounding box."""
+        x0, y0, x1, y1 = self.box
+        box = mask_to_bbox(labels[y0:y1, x0:x1] & 1)
+        return 0.0 if box is None else box[2] * box[3] / ((x1 - x0) * (y1 - y0))
+
+    def agreement(self, labels: np.ndarray, prior: np.ndarray) -> float:
+        """Soft IoU of the foreground inside the box with the shape prior."""
+        x0, y0, x1, y1 = self.box
+        fg = (labels[y0:y1, x0:x1] & 1).astype(np.float32)
+        return float(np.minimum(fg, prior).sum() / max(1e-6, np.maximum(fg, prior).sum()))
+
+
+def _median_fill(members: Sequence[Member]) -> float:
+    return float(np.median([m.mask.mean() for m in members])) if members else 0.0
+
+
+def _propose(image, rect, strokes, members, initial, options, iterations, max_side, steps, rng):
+    """A first herd-aware cut: the working image and its final labels (module docstring)."""
+    setup = _Setup.of(image, rect, members, initial, options, max_side, rng)
+    work, box = setup.work, setup.box
+    start = work.paint(setup.labels, strokes)
+    if initial is None:
+        start = setup.background_like(start, strokes)
+    labels = setup.run(start, iterations, steps)
+    seeded = setup.found(labels) < seg.COLLAPSE_FRACTION and not any(
+        s.label == "fg" for s in strokes
+    )
+    small = setup.found(labels) < SHAPE_TRIGGER * _median_fill(members)
+    if (options.shape and members and initial is None) and (
+        small or setup.spans(labels) < SPAN_TRIGGER
+    ):
+        steps.total += iterations
+        evidence = setup.evidence()
+        prior = shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
+        shaped = _prior_labels(setup.labels, box, prior, evidence)
+        candidates = [labels, setup.run(work.paint(shaped, strokes), iterations, steps)]
+        if seeded:
+            candidates.append(setup.seeded(strokes, iterations, steps))
+        return work, max(candidates, key=lambda c: setup.agreement(c, prior))
+    if seeded:  # found nothing: seed a core at the centre, as grabcut does
+        labels = setup.seeded(strokes, iterations, steps)
+    return work, labels
+
+
+def herd_cut(
+    image: np.ndarray,
+    rect: Sequence[float],
+    *,
+    members: Sequence[Member] = (),
+    strokes: Sequence[Stroke] = (),
+    previous: seg.CutResult | None = None,
+    initial: np.ndarray | None = None,
+    options: HerdOptions = HerdOptions(),  # noqa: B008 - frozen, so safe as a default
+    iterations: int = 5,
+    max_side: int = seg.DEFAULT_MAX_SIDE,
+    progress: Progress | None = None,
+    rng: RngLike = 0,
+) -> seg.CutResult:
+    """Cut the animal in ``rect`` (x, y, w, h) with the view's accepted ``members`` as prior.
+
+    Arguments as ``segmentation.grabcut``; ``initial`` is a photo-sized bool mask to start
+    from instead of the rectangle (a snapshot edited again; not among ``members``).
+    Without members and ``initial`` this is ``grabcut``. Raises as ``grabcut`` does.
+    """
+    members = tuple(m for m in members if m.mask.any())
+    if not members and initial is None:
+        return seg.grabcut(
+            image,
+            rect,
+            strokes=strokes,
+            previous=previous,
+            iterations=iterations,
+            max_side=max_side,
+            progress=progress,
+            rng=rng,
+        )
+    image = seg._check_image(image)
+    if iterations < 1 or max_side < 16:
+        raise ValueError(f"need iterations >= 1 and max_side >= 16, got {iterations}, {max_side}")
+    shape = image.shape[:2]
+    strokes = tuple(strokes)
+    if not all(isinstance(s, Stroke) for s in strokes):
+        raise MaskError("strokes must be segmentation.Stroke values")
+    rect = seg._grow_over_strokes(seg._check_rect(rect, shape), strokes, shape)
+    generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    seg._seed(rng)
+    steps = seg._Steps(iterations, progress)
+    new = None if previous is None else seg._new_strokes(previous.state, shape, rect, strokes)
+    if new is None:
+        work, labels = _propose(
+            image, rect, strokes, members, initial, options, iterations, max_side, steps, generator
+        )
+    else:
+        work = previous.state.work
+        labels = work.paint(previous.state.labels, new)
+        labels = seg._iterate(work, labels, seg._fit_models(work, labels), iterations, steps)
+    fg = seg._clean(labels)
+    state = seg.CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, strokes)
+    result = seg._to_photo(image, state, fg)
+    if options.avoid_accepted:
+        result = _without_members(result, members, strokes)
+    steps.step()
+    return result
+
+
+def _without_members(
+    result: seg.CutResult, members: Sequence[Member], strokes: Sequence[Stroke]
+) -> seg.CutResult:
+    """The result minus accepted pixels, except where a foreground stroke paints."""
+    if result.is_empty:
+        return result
+    x, y, w, h = result.bbox
+    taken = np.zeros((h, w), bool)
+    for member in members:
+        mx, my, mw, mh = member.bbox
+        ax0, ay0, ax1, ay1 = max(x, mx), max(y, my), min(x + w, mx + mw), min(y + h, my + mh)
+        if ax1 > ax0 and ay1 > ay0:
+            part = member.mask[ay0 - my : ay1 - my, ax0 - mx : ax1 - mx]
+            taken[ay0 - y : ay1 - y, ax0 - x : ax1 - x] |= part
+    adds = [s for s in strokes if s.adds]
+    if adds:
+        taken &= ~stroke_footprint((h, w), adds, offset=(x, y))
+    if not (taken & result.mask).any():
+        return result
+    mask, bbox = crop_to_mask(result.mask & ~taken, offset=(x, y))
+    return seg.CutResult(mask, bbox, result.state)
