@@ -211,9 +211,80 @@ def section_cut(photos, correct: bool) -> None:
     print()
 
 
+def section_proposals(photos) -> None:
+    """Recall and precision of the proposals after the leftmost animal is accepted."""
+    from herdstudio.core.cut.cleanup import mask_to_bbox
+    from herdstudio.core.cut.proposals import box_iou, propose_boxes
+
+    print("## Proposals after one accepted animal (IoU >= 0.5 with a COCO box)\n")
+    print("| photo | others | first cut as | proposed | found | recall | precision | s |")
+    print("|---|---|---|---|---|---|---|---|")
+    totals = {"as cut": [0, 0, 0], "COCO mask": [0, 0, 0]}
+    for image_id in photos:
+        image, animals = load_photo(image_id)
+        (rect, truth), others = animals[0], animals[1:]
+        boxes = [
+            mask_to_bbox(t)
+            if t is not None
+            else (r[0] + GROW, r[1] + GROW, r[2] - 2 * GROW, r[3] - 2 * GROW)
+            for r, t in others
+        ]
+        firsts = [("as cut", herd.herd_cut(image, rect))]
+        if truth is not None:
+            from herdstudio.core.cut.cleanup import crop_to_mask
+
+            mask, bbox = crop_to_mask(truth)
+            firsts.append(("COCO mask", herd.Member(mask, bbox)))
+        for label, first in firsts:
+            start = time.perf_counter()
+            found = propose_boxes(image, [herd.Member(first.mask, first.bbox)])
+            seconds = time.perf_counter() - start
+            matched = set()
+            for proposal in found:
+                ious = [box_iou(proposal.bbox, b) for b in boxes]
+                best = int(np.argmax(ious))
+                if ious[best] >= 0.5:
+                    matched.add(best)
+            good = sum(any(box_iou(p.bbox, b) >= 0.5 for b in boxes) for p in found)
+            total = totals[label]
+            total[0] += len(boxes)
+            total[1] += len(matched)
+            total[2] += len(found) - good
+            print(
+                f"| {image_id} | {len(boxes)} | {label} | {len(found)} | {len(matched)} | "
+                f"{len(matched) / len(boxes):.2f} | {good / max(1, len(found)):.2f} | "
+                f"{seconds:.2f} |",
+                flush=True,
+            )
+    for label, (count, hit, false) in totals.items():
+        print(
+            f"| **all** | {count} | {label} | | {hit} | {hit / count:.2f} | "
+            f"{hit / max(1, hit + false):.2f} (matched / (matched + false)) | |"
+        )
+    print()
+
+
+def section_grabcut() -> None:
+    """GrabCut-13 and Weizmann 1-60 with herd_cut and no members (must equal grabcut)."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    import bench_grabcut as single
+
+    print("## Single-animal sets through herd_cut (no members: the first animal of a photo)\n")
+    print("| data | per-animal (grabcut) | herd_cut, no members |")
+    print("|---|---|---|")
+    for name, samples in (
+        ("GrabCut-13", single.grabcut_samples()),
+        ("Weizmann 1-60", single.horse_samples(1, 60)),
+    ):
+        alone = [single.score(grabcut(s[1], s[4]).full_mask(), s)[0] for s in samples]
+        herded = [single.score(herd.herd_cut(s[1], s[4]).full_mask(), s)[0] for s in samples]
+        print(f"| {name} | {np.mean(alone):.3f} | {np.mean(herded):.3f} |", flush=True)
+    print()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--section", nargs="+", default=["cut", "strokes"])
+    parser.add_argument("--section", nargs="+", default=["cut", "strokes", "proposals", "grabcut"])
     parser.add_argument("--photos", nargs="+", type=int, default=[*TRAIN, *VAL])
     args = parser.parse_args()
     if not COCO.is_dir():
@@ -224,6 +295,10 @@ def main() -> int:
         section_cut(args.photos, correct=False)
     if "strokes" in args.section:
         section_cut(args.photos, correct=True)
+    if "proposals" in args.section:
+        section_proposals([*args.photos, 11760] if 11760 not in args.photos else args.photos)
+    if "grabcut" in args.section:
+        section_grabcut()
     return 0
 
 

@@ -204,3 +204,17 @@ def test_bad_inputs_exit_2_with_one_line_and_leave_the_project_alone(herd, tmp_p
         words="herdstudio add",
     )
     assert not (tmp_path / "x.herd").exists()
+
+
+def test_propose_after_one_cut(herd, capsys):
+    _, project, animals = herd
+    refused(capsys, ["propose", str(project)], folder=project, words="cut one animal first")
+    source = project.parent / "one.json"
+    coco_file(source, animals[:1], polygons=False)
+    assert main(["import", str(project), "--coco", str(source)]) == 0
+    capsys.readouterr()
+    assert main(["propose", str(project), "--json"]) == 0
+    found = json.loads(capsys.readouterr().out)["proposals"]
+    assert found and all(len(p["bbox"]) == 4 for p in found)
+    first = animals[0][0]
+    assert all(p["bbox"][0] > first[0] + first[2] // 2 for p in found)  # none over s01

@@ -70,6 +70,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export.add_argument("--format", choices=("png", "coco"), default="png")
     export.set_defaults(func=run_export_masks)
 
+    propose = subparsers.add_parser(
+        "propose",
+        help="propose boxes for the animals not cut yet",
+        description="Propose boxes where other animals like the view's accepted snapshots "
+        "stand (their colours and silhouettes matched at several scales; nothing over "
+        "existing snapshots). Cut one with `herdstudio cut --project P --rect X,Y,W,H`.",
+    )
+    propose.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
+    propose.add_argument("--view", metavar="VIEW", help="the view (default: the first)")
+    propose.add_argument("--json", action="store_true", help="print JSON")
+    propose.set_defaults(func=run_propose)
+
 
 def _photo_size(project: Any, view_id: str) -> tuple[int, int]:
     from herdstudio.core.project.imageio import image_info
@@ -294,4 +306,30 @@ def run_export_masks(args: argparse.Namespace) -> int:
     except OSError as error:
         raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
     print(f"{args.out}: {len(project.snapshots)} mask(s) written")
+    return 0
+
+
+def run_propose(args: argparse.Namespace) -> int:
+    """``herdstudio propose``: boxes for the rest of the herd, best first."""
+    from herdstudio.core.cut.accept import members_of
+    from herdstudio.core.cut.proposals import propose_boxes
+    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.io import load_project
+
+    project = load_project(args.project)
+    view_id = pick_view(project, args.view)
+    members = members_of(project, view_id)
+    if not members:
+        raise MaskError(
+            f"view {view_id} has no snapshot yet: cut one animal first (herdstudio cut "
+            "--project), then propose the others"
+        )
+    proposals = propose_boxes(load_image(project.image_path(view_id)), members)
+    rows = [{"bbox": list(p.bbox), "score": round(p.score, 3)} for p in proposals]
+    if args.json:
+        print(json.dumps({"view": view_id, "proposals": rows}, indent=2))
+        return 0
+    for row in rows:
+        print(",".join(str(v) for v in row["bbox"]), f"score {row['score']:.2f}")
+    print(f"{len(rows)} proposal(s) in view {view_id}", file=sys.stderr)
     return 0

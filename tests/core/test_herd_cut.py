@@ -90,3 +90,16 @@ def test_masks_are_told_from_photos():
     rgba[..., 3] = gray
     assert looks_like_mask(rgba)
     assert not looks_like_mask(np.full((20, 20, 3), 120, np.uint8))
+
+
+def test_proposals_find_the_other_animals_of_a_herd():
+    from herdstudio.core.cut.proposals import box_iou, propose_boxes
+
+    image, animals = herd_photo(np.random.default_rng(4), bush=(70, 110, 50))
+    rect, truth = animals[0]
+    x, y, w, h = rect
+    member = herd.Member(truth[y : y + h, x : x + w], rect)
+    found = propose_boxes(image, [member])
+    hits = [any(box_iou(p.bbox, r) >= 0.5 for p in found) for r, _ in animals[1:]]
+    assert sum(hits) >= 3
+    assert not any(box_iou(p.bbox, rect) >= 0.5 for p in found)

@@ -14,6 +14,8 @@ Public functions, by module:
 - ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
 - ``herd.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
 - ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
+- ``proposals.box_iou``: Intersection over union of two (x, y, w, h) boxes.
+- ``proposals.propose_boxes``: Boxes of other animals like the accepted ones, best first.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least
   ``keep_fraction`` of its area.
 - ``cleanup.fill_small_holes``: Fill holes of at most ``max_hole_fraction`` of the mask's area.
