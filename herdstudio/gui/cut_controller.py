@@ -1,7 +1,8 @@
 """What the cut panel's gestures do: each one is one undoable step on the draft or project.
 
 A rectangle or a GrabCut-label stroke pushes a pending draft and starts the core's
-``grabcut`` in the ``JobRunner``; its result completes that same undo step. Brush, eraser
+``herd_cut`` (the view's accepted snapshots are background and prior unless
+``herd_aware`` is off) in the ``JobRunner``; its result completes that same undo step. Brush, eraser
 and polygon edit the draft's mask at once (and are replayed over every later GrabCut
 result, so a refine never throws a hand correction away). Accept turns the draft into a
 snapshot — adding the snapshot and clearing the draft is one step, so undo brings the
@@ -17,9 +18,13 @@ from typing import Any
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from herdstudio.core.cut import segmentation as seg
+from herdstudio.core.cut.accept import cut_flags, describe_flags, members_of
+from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.hand_edits import apply_edit, clip_box
+from herdstudio.core.cut.herd import HerdOptions, Member, herd_cut
+from herdstudio.core.cut.proposals import box_iou, propose_boxes
 from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
-from herdstudio.gui.edits import add_snapshot, replace_mask, tight_crop
+from herdstudio.gui.edits import add_snapshot, replace_mask
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
@@ -28,61 +33,6 @@ log = logging.getLogger(__name__)
 JOB = "grabcut"
 EDIT_AGAIN_MARGIN = 0.10
 """A snapshot edited again is refined inside its bbox grown by this fraction per side."""
-
-
-def _clip_bbox(x0: float, y0: float, x1: float, y1: float, width: int, height: int) -> BBox:
-    ix0, iy0 = max(0, int(np.floor(x0))), max(0, int(np.floor(y0)))
-    ix1, iy1 = min(width, int(np.ceil(x1))), min(height, int(np.ceil(y1)))
-    return ix0, iy0, max(0, ix1 - ix0), max(0, iy1 - iy0)
-
-
-def _union(a: BBox | None, b: BBox) -> BBox:
-    if a is None or a[2] == 0 or a[3] == 0:
-        return b
-    x0, y0 = min(a[0], b[0]), min(a[1], b[1])
-    x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
-    return x0, y0, x1 - x0, y1 - y0
-
-
-def _reframe(mask: np.ndarray | None, bbox: BBox | None, frame: BBox) -> np.ndarray:
-    """``mask`` (covering ``bbox``) placed on a False canvas covering ``frame``."""
-    out = np.zeros((frame[3], frame[2]), bool)
-    if mask is not None and bbox is not None and mask.size:
-        dx, dy = bbox[0] - frame[0], bbox[1] - frame[1]
-        out[dy : dy + mask.shape[0], dx : dx + mask.shape[1]] = mask
-    return out
-
-
-def apply_edit(
-    mask: np.ndarray | None, bbox: BBox | None, edit: tuple[str, Any], size: tuple[int, int]
-) -> tuple[np.ndarray, BBox]:
-    """Apply one hand edit (``("stroke", Stroke)`` or ``("polygon", (points, subtract))``).
-
-    The mask's frame grows to hold what is painted; ``size`` is the photo's (W, H).
-    """
-    kind, payload = edit
-    width, height = size
-    if kind == "stroke":
-        pts, r = payload.points_xy, payload.radius
-        extent = (
-            pts[:, 0].min() - r,
-            pts[:, 1].min() - r,
-            pts[:, 0].max() + r,
-            pts[:, 1].max() + r,
-        )
-    else:
-        pts = payload[0]
-        extent = (pts[:, 0].min(), pts[:, 1].min(), pts[:, 0].max() + 1, pts[:, 1].max() + 1)
-    frame = _union(bbox, _clip_bbox(*extent, width, height))
-    canvas = _reframe(mask, bbox, frame)
-    offset = np.array([frame[0], frame[1]], np.float64)
-    if kind == "stroke":
-        local = seg.Stroke(payload.points_xy - offset, payload.radius, payload.label)
-        canvas = seg.paint_strokes(canvas, [local])
-    else:
-        region = seg.polygon_mask(payload[0] - offset, canvas.shape)
-        canvas = canvas & ~region if payload[1] else canvas | region
-    return canvas, frame
 
 
 class CutController(QObject):
@@ -94,6 +44,7 @@ class CutController(QObject):
 
     message = Signal(str)
     cut_finished = Signal()
+    proposals_changed = Signal()
 
     def __init__(
         self,
@@ -108,6 +59,10 @@ class CutController(QObject):
         self.drafts = DraftModel(self)
         self._image = image
         self.iterations = 5
+        self.herd_aware = True
+        self.proposals: list[BBox] = []
+        self.dismissed: list[BBox] = []
+        self.last_flags: tuple[str, ...] = ()
 
     @property
     def draft(self) -> Draft | None:
@@ -163,7 +118,10 @@ class CutController(QObject):
             return None
         x, y, w, h = bbox
         mx, my = w * EDIT_AGAIN_MARGIN, h * EDIT_AGAIN_MARGIN
-        return _clip_bbox(x - mx, y - my, x + w + mx, y + h + my, *self._size())
+        return clip_box(x - mx, y - my, x + w + mx, y + h + my, *self._size())
+
+    def _members(self, view_id: str, exclude: str | None) -> list[Member]:
+        return members_of(self.session.project, view_id, exclude=[exclude] if exclude else [])
 
     def _run(self, base: Draft) -> None:
         image = self._image()
@@ -173,21 +131,31 @@ class CutController(QObject):
         labels = [payload for kind, payload in base.strokes if kind in ("label", "stroke")]
         previous = base.result
         iterations = self.iterations
+        members = self._members(base.view, base.snapshot_id)
+        options = HerdOptions() if self.herd_aware else HerdOptions(False, False, False)
+        initial = None
+        if previous is None and base.snapshot_id and base.mask is not None:
+            initial = np.zeros(image.shape[:2], bool)  # "edit again" starts from its mask
+            x, y, w, h = base.bbox
+            initial[y : y + h, x : x + w] = base.mask
 
         def work(progress: Callable[[int, int], None]) -> Any:
-            return seg.grabcut(
+            return herd_cut(
                 image,
                 rect,
+                members=members if self.herd_aware else (),
                 strokes=labels,
                 previous=previous,
+                initial=initial,
+                options=options,
                 iterations=iterations,
                 progress=progress,
             )
 
         self.message.emit("GrabCut running…")
-        self.runner.run(JOB, work, lambda result: self._on_result(base, result))
+        self.runner.run(JOB, work, lambda result: self._on_result(base, result, members))
 
-    def _on_result(self, base: Draft, result: Any) -> None:
+    def _on_result(self, base: Draft, result: Any, members: list[Member]) -> None:
         if self.draft is not base:  # undone or superseded meanwhile: drop it
             return
         mask, bbox = np.asarray(result.mask, bool), tuple(int(v) for v in result.bbox)
@@ -200,7 +168,10 @@ class CutController(QObject):
             base.evolve(mask=mask, bbox=bbox, result=result, pending=False),
             base,
         )
-        self.message.emit("Proposal ready: refine with strokes, or press Enter to accept.")
+        shape = (size[1], size[0])
+        self.last_flags = cut_flags(mask, bbox, shape, rect=base.rect, members=members)
+        note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
+        self.message.emit(f"Proposal ready: refine with strokes, or press Enter to accept.{note}")
         self.cut_finished.emit()
 
     # -- hand edits --------------------------------------------------------------------
@@ -229,7 +200,7 @@ class CutController(QObject):
         if draft is None or not draft.has_mask:
             self.message.emit("Nothing to accept: the cut is empty.")
             return None
-        mask, bbox = tight_crop(draft.mask, draft.bbox)
+        mask, bbox = crop_to_mask(draft.mask, offset=draft.bbox[:2])
         stack = self.session.undo_stack
         stack.beginMacro("Accept cut")
         if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:
@@ -239,7 +210,9 @@ class CutController(QObject):
             snapshot_id = add_snapshot(self.session, draft.view, mask, bbox)
         self._push("Clear draft", None)
         stack.endMacro()
-        self.message.emit(f"Snapshot {snapshot_id} saved in the project.")
+        self._drop_proposals_over(bbox)
+        note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
+        self.message.emit(f"Snapshot {snapshot_id} saved in the project.{note}")
         return snapshot_id
 
     def discard(self) -> None:
@@ -257,3 +230,54 @@ class CutController(QObject):
             view=snapshot.view, mask=snapshot.mask, bbox=snapshot.bbox, snapshot_id=snapshot_id
         )
         self._push(f"Edit {snapshot.name or snapshot_id} again", draft)
+        self.message.emit(
+            f"Editing {snapshot.name or snapshot_id}: strokes refine from its own mask; "
+            "Enter saves it back."
+        )
+
+    # -- proposals ---------------------------------------------------------------------
+
+    def find_similar(self, view_id: str) -> bool:
+        """Propose boxes for the animals not cut yet (in the background); False if none cut."""
+        image = self._image()
+        members = self._members(view_id, None)
+        if image is None or not members:
+            self.message.emit("Cut and accept one animal first; Find similar then proposes more.")
+            return False
+        dismissed = list(self.dismissed)
+
+        def work(progress: Callable[[int, int], None]) -> Any:
+            return propose_boxes(image, members, dismissed=dismissed, progress=progress)
+
+        self.message.emit("Looking for similar animals…")
+        self.runner.run("propose", work, self._on_proposals)
+        return True
+
+    def _on_proposals(self, found: Any) -> None:
+        self.proposals = [p.bbox for p in found]
+        self.proposals_changed.emit()
+        self.message.emit(
+            f"{len(self.proposals)} proposal(s): click one (or Tab to it, Enter) to cut it, "
+            "Delete dismisses it."
+            if self.proposals
+            else "No similar animal found: drag rectangles around the others."
+        )
+
+    def cut_proposal(self, view_id: str, index: int) -> None:
+        """Cut the animal in proposal ``index`` (its box grown a little)."""
+        x, y, w, h = self.proposals.pop(index)
+        self.proposals_changed.emit()
+        mx, my = max(4, round(0.05 * w)), max(4, round(0.05 * h))
+        self.start_rect(view_id, clip_box(x - mx, y - my, x + w + mx, y + h + my, *self._size()))
+
+    def dismiss_proposal(self, index: int) -> None:
+        """Drop proposal ``index``; it is not proposed again in this session."""
+        self.dismissed.append(self.proposals.pop(index))
+        self.proposals_changed.emit()
+        self.message.emit(f"Proposal dismissed; {len(self.proposals)} left.")
+
+    def _drop_proposals_over(self, bbox: BBox) -> None:
+        kept = [p for p in self.proposals if box_iou(p, bbox) < 0.3]
+        if len(kept) != len(self.proposals):
+            self.proposals = kept
+            self.proposals_changed.emit()

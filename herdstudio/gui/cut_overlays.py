@@ -1,25 +1,73 @@
-"""Drawing the cut panel's state over the photo: the draft and the accepted snapshots."""
+"""Drawing the cut panel's state over the photo: the draft, the accepted snapshots, proposals.
+
+Each accepted cut-out has its own colour (``PALETTE``, by its place in the view) and its
+name at its box. Its tint is rendered once, at screen resolution (a mask of a 24 MP photo
+is reduced so the photo's longer side is ``OVERLAY_SIDE`` pixels and the item scaled back
+up), and cached per snapshot: selection, dimming and the draft only change an item's
+opacity and outline, so an Accept redraws one new pixmap, whatever the herd's size.
+Proposals are dashed boxes.
+"""
 
 from __future__ import annotations
 
-from PySide6.QtCore import QPointF, QRectF, Qt
-from PySide6.QtGui import QColor, QPainterPath, QPen
-from PySide6.QtWidgets import QGraphicsItemGroup, QGraphicsPathItem, QGraphicsRectItem
+import math
+from dataclasses import dataclass
 
-from herdstudio.core.project.model import Project
+import cv2
+import numpy as np
+from PySide6.QtCore import QPointF, QRectF, Qt
+from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
+from PySide6.QtWidgets import (
+    QGraphicsItem,
+    QGraphicsItemGroup,
+    QGraphicsPathItem,
+    QGraphicsPixmapItem,
+    QGraphicsRectItem,
+    QGraphicsSimpleTextItem,
+)
+
+from herdstudio.core.project.model import Project, Snapshot
 from herdstudio.gui.canvas import ImageCanvas, cosmetic_pen
 from herdstudio.gui.cut_draft import Draft
 from herdstudio.gui.cut_tools import STROKE_KINDS
-from herdstudio.gui.imaging import mask_overlay
+from herdstudio.gui.imaging import mask_overlay, to_qpixmap
 
 PROPOSAL_COLOR = QColor(64, 160, 255)
-SNAPSHOT_COLOR = QColor(80, 220, 140)
-SELECTED_COLOR = QColor(255, 200, 40)
+PALETTE = tuple(
+    QColor(c)
+    for c in (
+        "#50dc8c", "#ff8c42", "#c77dff", "#ffd23f", "#3bceac", "#ff5d8f",
+        "#7bdff2", "#b5e48c", "#f4a261", "#9d8df1", "#e9ff70", "#f15bb5",
+    )
+)  # fmt: skip
+"""One colour per cut-out, by its place among the view's snapshots."""
+OVERLAY_SIDE = 2560
+"""Snapshot tints are rendered so that the photo's longer side is at most this many pixels."""
+DIMMED = 0.3
+"""Opacity of the other cut-outs while a cut is in progress."""
 LABEL_KIND = {"bg": "bg", "fg": "fg", "probable_bg": "probable_bg", "probable_fg": "probable_fg"}
 
 
+def colour_of(index: int) -> QColor:
+    """The colour of the ``index``-th snapshot of a view."""
+    return PALETTE[index % len(PALETTE)]
+
+
+@dataclass
+class _Shown:
+    """The scene items of one snapshot and what they were rendered from."""
+
+    key: tuple[int, str]
+    tint: QGraphicsPixmapItem
+    frame: QGraphicsRectItem
+    label: QGraphicsSimpleTextItem
+
+
 class CutOverlays:
-    """Keeps the canvas overlays in step with the draft and the view's snapshots."""
+    """Keeps the canvas overlays in step with the draft, the snapshots and the proposals.
+
+    ``renders`` counts snapshot tints rendered (the cache's work), for tests and benchmarks.
+    """
 
     def __init__(self, canvas: ImageCanvas) -> None:
         self.canvas = canvas
@@ -29,19 +77,21 @@ class CutOverlays:
         canvas.add_item(self._rect, z=15)
         self._strokes = QGraphicsItemGroup()
         canvas.add_item(self._strokes, z=14)
-        self._snapshot_layers: set[str] = set()
+        self._shown: dict[str, _Shown] = {}
+        self.proposal_items: list[QGraphicsRectItem] = []
+        self.renders = 0
+        self.photo_side = 0
+
+    # -- the draft -------------------------------------------------------------------
 
     def show_draft(self, draft: Draft | None) -> None:
         """Draw the proposal mask, the rectangle and the strokes of ``draft``."""
-        if (
-            draft is not None
-            and draft.mask is not None
-            and draft.bbox is not None
-            and draft.mask.size
-        ):
-            self.canvas.set_layer(
-                "proposal", mask_overlay(draft.mask, PROPOSAL_COLOR, alpha=120), draft.bbox[:2], z=5
-            )
+        if draft is not None and draft.mask is not None and draft.bbox is not None:
+            if draft.mask.size:
+                layer = mask_overlay(draft.mask, PROPOSAL_COLOR, alpha=120)
+                self.canvas.set_layer("proposal", layer, draft.bbox[:2], z=5)
+            else:
+                self.canvas.set_layer("proposal", None)
         else:
             self.canvas.set_layer("proposal", None)
         if draft is not None and draft.rect is not None:
@@ -69,30 +119,103 @@ class CutOverlays:
         for x, y in points[1:]:
             path.lineTo(QPointF(x, y))
         item = QGraphicsPathItem(path)
-        pen = QPen(color, 2 * stroke.radius, Qt.PenStyle.SolidLine, Qt.PenCapStyle.RoundCap)  # type: ignore[attr-defined]
+        radius = stroke.radius  # type: ignore[attr-defined]
+        pen = QPen(color, 2 * radius, Qt.PenStyle.SolidLine, Qt.PenCapStyle.RoundCap)
         pen.setJoinStyle(Qt.PenJoinStyle.RoundJoin)
         item.setPen(pen)
         return item
 
+    # -- snapshots -------------------------------------------------------------------
+
+    def _factor(self) -> int:
+        """Photo pixels per overlay pixel (1 for photos under ``OVERLAY_SIDE``)."""
+        return max(1, math.ceil(self.photo_side / OVERLAY_SIDE))
+
+    def _render(self, snapshot: Snapshot, colour: QColor) -> QGraphicsPixmapItem:
+        """The snapshot's tint as a pixmap item at overlay resolution."""
+        self.renders += 1
+        factor = self._factor()
+        mask = snapshot.mask
+        if factor > 1:
+            size = (max(1, round(mask.shape[1] / factor)), max(1, round(mask.shape[0] / factor)))
+            mask = cv2.resize(mask.astype(np.uint8) * 255, size, interpolation=cv2.INTER_AREA) > 127
+        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, colour, alpha=70)))
+        item.setTransformationMode(Qt.TransformationMode.FastTransformation)
+        item.setScale(snapshot.mask.shape[1] / mask.shape[1] if mask.shape[1] else 1.0)
+        item.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
+        return item
+
+    def _items(self, snapshot: Snapshot, colour: QColor) -> _Shown:
+        key = (id(snapshot.mask), colour.name())
+        shown = self._shown.get(snapshot.id)
+        if shown is not None and shown.key == key:
+            return shown
+        if shown is not None:
+            self._drop(snapshot.id)
+        tint = self._render(snapshot, colour)
+        self.canvas.add_item(tint, z=2)
+        frame = QGraphicsRectItem(QRectF(*snapshot.bbox))
+        self.canvas.add_item(frame, z=3)
+        label = QGraphicsSimpleTextItem()
+        label.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
+        label.setBrush(QBrush(colour))
+        label.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
+        self.canvas.add_item(label, z=16)
+        shown = _Shown(key, tint, frame, label)
+        self._shown[snapshot.id] = shown
+        return shown
+
+    def _drop(self, snapshot_id: str) -> None:
+        shown = self._shown.pop(snapshot_id)
+        for item in (shown.tint, shown.frame, shown.label):
+            self.canvas.scene().removeItem(item)
+
     def show_snapshots(
-        self, project: Project, view_id: str | None, selected: str, hidden: str | None
+        self,
+        project: Project,
+        view_id: str | None,
+        selected: set[str],
+        hidden: str | None,
+        *,
+        cutting: bool = False,
+        flags: dict[str, tuple[str, ...]] | None = None,
     ) -> None:
-        """Tint the view's accepted snapshots; outline the selected one."""
-        shown = set()
-        for snapshot in project.snapshots_of(view_id) if view_id else []:
-            if snapshot.id == hidden:
-                continue
-            name = f"snapshot:{snapshot.id}"
-            is_selected = snapshot.id == selected
-            color = SELECTED_COLOR if is_selected else SNAPSHOT_COLOR
-            alpha = 60 if is_selected else (25 if snapshot.excluded else 45)
-            self.canvas.set_layer(
-                name,
-                mask_overlay(snapshot.mask, color, alpha=alpha),
-                snapshot.bbox[:2],
-                z=3 if is_selected else 2,
+        """Tint each of the view's snapshots in its own colour with its name at its box;
+        outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden``."""
+        snapshots = project.snapshots_of(view_id) if view_id else []
+        for gone in set(self._shown) - {s.id for s in snapshots}:
+            self._drop(gone)
+        for index, snapshot in enumerate(snapshots):
+            shown = self._items(snapshot, colour_of(index))
+            visible = snapshot.id != hidden
+            is_selected = snapshot.id in selected
+            opacity = DIMMED if cutting else (0.45 if snapshot.excluded else 1.0)
+            for item in (shown.tint, shown.frame, shown.label):
+                item.setVisible(visible)
+                item.setOpacity(opacity)
+            colour = QColor(colour_of(index))
+            shown.frame.setPen(
+                cosmetic_pen(colour, 2.5 if is_selected else 1.0, Qt.PenStyle.SolidLine)
+                if is_selected
+                else QPen(Qt.PenStyle.NoPen)
             )
-            shown.add(name)
-        for name in self._snapshot_layers - shown:
-            self.canvas.set_layer(name, None)
-        self._snapshot_layers = shown
+            marks = ", ".join((flags or {}).get(snapshot.id, ()))
+            name = snapshot.name or snapshot.id
+            shown.label.setText(f"{name} ⚠ {marks}" if marks else name)
+
+    def snapshot_items(self, snapshot_id: str) -> _Shown | None:
+        """The scene items of a snapshot (for tests and hit-testing)."""
+        return self._shown.get(snapshot_id)
+
+    # -- proposals -------------------------------------------------------------------
+
+    def show_proposals(self, boxes: list[tuple[int, int, int, int]], focused: int) -> None:
+        """Dashed boxes where other animals may be; the ``focused`` one drawn bolder."""
+        while len(self.proposal_items) > len(boxes):
+            self.canvas.scene().removeItem(self.proposal_items.pop())
+        while len(self.proposal_items) < len(boxes):
+            self.proposal_items.append(self.canvas.add_item(QGraphicsRectItem(), z=17))
+        for index, (item, box) in enumerate(zip(self.proposal_items, boxes, strict=True)):
+            item.setRect(QRectF(*box))
+            width = 2.5 if index == focused else 1.2
+            item.setPen(cosmetic_pen(QColor(120, 200, 255), width, Qt.PenStyle.DashLine))

@@ -12,28 +12,18 @@ from dataclasses import replace
 
 import numpy as np
 
+from herdstudio.core.cut.accept import new_snapshot
 from herdstudio.core.project.model import Snapshot, ViewAxis
 from herdstudio.gui.session import DELETE, Session
 
 BBox = tuple[int, int, int, int]
 
 
-def tight_crop(mask: np.ndarray, bbox: BBox) -> tuple[np.ndarray, BBox]:
-    """Crop a bbox-sized mask to the bounding box of its True pixels."""
-    rows = np.flatnonzero(mask.any(axis=1))
-    cols = np.flatnonzero(mask.any(axis=0))
-    if rows.size == 0:
-        return mask[:0, :0], (bbox[0], bbox[1], 0, 0)
-    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-    return mask[r0:r1, c0:c1], (bbox[0] + int(c0), bbox[1] + int(r0), int(c1 - c0), int(r1 - r0))
-
-
 def add_snapshot(session: Session, view_id: str, mask: np.ndarray, bbox: BBox) -> str:
-    """Add a new snapshot of ``view_id``; returns its id."""
-    snapshot_id = session.project.new_id("s")
-    snapshot = Snapshot(id=snapshot_id, view=view_id, mask=mask, bbox=bbox)
-    session.edit(f"Add snapshot {snapshot_id}", [("snapshots", snapshot_id, snapshot)])
-    return snapshot_id
+    """Add a new snapshot of ``view_id`` (as ``herdstudio cut --project`` does); its id."""
+    snapshot = new_snapshot(session.project, view_id, mask, bbox)
+    session.edit(f"Add snapshot {snapshot.id}", [("snapshots", snapshot.id, snapshot)])
+    return snapshot.id
 
 
 def replace_mask(session: Session, snapshot_id: str, mask: np.ndarray, bbox: BBox) -> None:

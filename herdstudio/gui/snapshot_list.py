@@ -1,13 +1,15 @@
 """The snapshot list of the cut panel: thumbnails of one view's cut-outs and their verbs.
 
 Select, rename (F2 or double-click the name), exclude from the ordering, flip to the
-herd's heading, delete, and edit again (Enter or double-click). Every verb is one
-undoable step through ``herdstudio.gui.edits``.
+herd's heading, delete (asking first when more than one is selected), and edit again
+(Enter or double-click). Every verb is one undoable step through ``herdstudio.gui.edits``
+and says what it did (``message``). A cut in several pieces, touching the photo's border
+or much smaller than the herd's others carries a badge (⚠) naming the flag.
 """
 
 from __future__ import annotations
 
-from PySide6.QtCore import QSize, Qt, Signal
+from PySide6.QtCore import QItemSelectionModel, QSize, Qt, Signal
 from PySide6.QtGui import QAction, QColor, QIcon, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
@@ -16,11 +18,14 @@ from PySide6.QtWidgets import (
     QLabel,
     QListWidget,
     QListWidgetItem,
+    QMessageBox,
     QToolButton,
     QVBoxLayout,
     QWidget,
 )
 
+from herdstudio.core.cut.accept import FLAG_TEXT, cut_flags, members_of
+from herdstudio.core.project.imageio import image_info
 from herdstudio.gui import edits
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
@@ -32,17 +37,22 @@ ID_ROLE = Qt.ItemDataRole.UserRole
 class SnapshotList(QWidget):
     """Thumbnails of the snapshots of one view, with select/rename/exclude/flip/delete.
 
-    Signals: ``selected(snapshot_id)`` ("" when nothing is selected),
-    ``edit_requested(snapshot_id)``.
+    Signals: ``selected(snapshot_id)`` (the first selected, "" when none),
+    ``selection(ids)`` (all selected), ``edit_requested(snapshot_id)``, ``message(text)``.
+    ``flags`` maps each shown snapshot to its ``cut_flags``.
     """
 
     selected = Signal(str)
+    selection = Signal(list)
     edit_requested = Signal(str)
+    message = Signal(str)
 
     def __init__(self, session: Session, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
         self.view_id: str | None = None
+        self.flags: dict[str, tuple[str, ...]] = {}
+        self._photo_shapes: dict[str, tuple[int, int]] = {}
         self._thumbs = Thumbnails(THUMB)
         self.title = QLabel("Snapshots")
         self.title.setObjectName("sectionTitle")
@@ -92,13 +102,23 @@ class SnapshotList(QWidget):
         return [item.data(ID_ROLE) for item in self.list.selectedItems()]
 
     def select(self, snapshot_id: str) -> None:
-        """Select one snapshot (and scroll to it)."""
+        """Select this one snapshot only (and scroll to it), as a file manager does."""
         for row in range(self.list.count()):
             item = self.list.item(row)
             if item.data(ID_ROLE) == snapshot_id:
-                self.list.setCurrentItem(item)
+                self.list.setCurrentItem(item, QItemSelectionModel.SelectionFlag.ClearAndSelect)
                 self.list.scrollToItem(item)
                 return
+
+    def _photo_shape(self, view_id: str) -> tuple[int, int]:
+        path = str(self.session.project.image_path(view_id))
+        if path not in self._photo_shapes:
+            try:
+                info = image_info(path)
+                self._photo_shapes[path] = (info.height, info.width)
+            except Exception:  # noqa: BLE001 - a missing photo only loses the border flag
+                self._photo_shapes[path] = (1 << 30, 1 << 30)
+        return self._photo_shapes[path]
 
     def refresh(self) -> None:
         """Rebuild the items from the project, keeping the selection."""
@@ -107,13 +127,23 @@ class SnapshotList(QWidget):
         self.list.blockSignals(True)
         self.list.clear()
         shown = project.snapshots_of(self.view_id) if self.view_id in project.views else []
+        shape = self._photo_shape(self.view_id) if shown else (0, 0)
+        self.flags = {
+            s.id: cut_flags(
+                s.mask, s.bbox, shape, members=members_of(project, s.view, exclude=[s.id])
+            )
+            for s in shown
+        }
         for snapshot in shown:
             icon = QIcon(self._thumbs.get(project, snapshot.id))
             icon.addPixmap(self._thumbs.get(project, snapshot.id), QIcon.Mode.Selected)
-            item = QListWidgetItem(icon, self._text(snapshot))
+            flags = self.flags[snapshot.id]
+            item = QListWidgetItem(icon, self._text(snapshot, flags))
             item.setData(ID_ROLE, snapshot.id)
+            warning = "".join(f"\n⚠ {FLAG_TEXT[f]}" for f in flags)
             item.setToolTip(
                 f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
+                + warning
             )
             if snapshot.excluded:
                 item.setForeground(QColor(130, 130, 130))
@@ -125,12 +155,13 @@ class SnapshotList(QWidget):
             self._on_selection()
 
     @staticmethod
-    def _text(snapshot: object) -> str:
+    def _text(snapshot: object, cut: tuple[str, ...] = ()) -> str:
         name = snapshot.name or snapshot.id  # type: ignore[attr-defined]
         flags = [
             f for f, on in (("flipped", snapshot.flipped), ("excluded", snapshot.excluded)) if on
         ]  # type: ignore[attr-defined]
-        return name + (f"\n({', '.join(flags)})" if flags else "")
+        badge = f" ⚠ {', '.join(cut)}" if cut else ""
+        return name + badge + (f"\n({', '.join(flags)})" if flags else "")
 
     def _on_changed(self, field: str, key: str) -> None:
         if field in ("snapshots", "views"):
@@ -139,6 +170,7 @@ class SnapshotList(QWidget):
     def _on_selection(self) -> None:
         ids = self.selected_ids()
         self.selected.emit(ids[0] if ids else "")
+        self.selection.emit(ids)
 
     # -- verbs -----------------------------------------------------------------------
 
@@ -157,14 +189,30 @@ class SnapshotList(QWidget):
         )
         if ok:
             edits.rename_snapshot(self.session, snapshot.id, name)
+            self.message.emit(f"Renamed {snapshot.id} to {name.strip() or snapshot.id}.")
 
     def toggle_selected(self, flag: str) -> None:
         ids = self.selected_ids()
         if ids:
             value = not getattr(self.session.project.snapshots[ids[0]], flag)
             edits.set_flag(self.session, ids, flag, value)
+            self.message.emit(f"{self.session.undo_stack.undoText()}.")
+
+    def confirm_delete(self, count: int) -> bool:
+        """Ask before deleting several snapshots (a single one is one Ctrl+Z away)."""
+        answer = QMessageBox.question(
+            self,
+            "Delete snapshots",
+            f"Delete {count} snapshots? (Ctrl+Z brings them back.)",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Cancel,
+        )
+        return answer == QMessageBox.StandardButton.Yes
 
     def delete_selected(self) -> None:
         ids = self.selected_ids()
-        if ids:
-            edits.delete_snapshots(self.session, ids)
+        if not ids or (len(ids) > 1 and not self.confirm_delete(len(ids))):
+            return
+        edits.delete_snapshots(self.session, ids)
+        names = ", ".join(ids) if len(ids) <= 3 else f"{len(ids)} snapshots"
+        self.message.emit(f"Deleted {names} (Ctrl+Z to undo).")

@@ -4,6 +4,10 @@ Drag a rectangle (R) around an animal; the proposal appears as a blue overlay. R
 with keys 0-3 (sure background, sure foreground, probable background, probable
 foreground, as in OpenCV's grabcut sample), paint with the brush (B) or eraser (E), add
 or cut away a polygon/lasso (P), re-run GrabCut (N) and accept (Enter) to make a snapshot.
+Cuts are herd-aware (toggle "Herd"): accepted animals are background and prior for the
+next. "Find similar" (S) proposes dashed boxes for the rest of the herd: click one (or Tab
+to it and press Enter) to cut it, Delete dismisses it. Every cut-out has its own colour
+and its name at its box; while a cut is in progress the others are dimmed.
 The panel is widgets and wiring only: ``CutController`` holds what each gesture does.
 """
 
@@ -13,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QEvent, QObject, QPointF, Qt, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QComboBox,
@@ -25,6 +29,7 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
+from shiboken6 import isValid
 
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.project.imageio import load_image
@@ -48,7 +53,8 @@ TOOLS = (
 )
 HINT = (
     "R rectangle · 0-3 GrabCut strokes · B brush · E eraser · P polygon · [ ] size · "
-    "N re-run · Enter accept · Esc discard · wheel zoom · Space/middle drag pan · F fit"
+    "N re-run · Enter accept · Esc discard · S find similar · wheel zoom · "
+    "Space/middle drag pan · F fit"
 )
 
 
@@ -67,6 +73,8 @@ class CutPanel(QWidget):
         self.view_id: str | None = None
         self.image: np.ndarray | None = None
         self.selected_id = ""
+        self.selected_ids: set[str] = set()
+        self.focused_proposal = 0
         self.canvas = ImageCanvas()
         self.controller = CutController(session, runner, lambda: self.image, self)
         self.overlays = CutOverlays(self.canvas)
@@ -92,7 +100,15 @@ class CutPanel(QWidget):
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
         self.controller.message.connect(self.status.setText)
+        self.controller.proposals_changed.connect(self._on_proposals)
+        self.snapshots.message.connect(self.status.setText)
         self.snapshots.selected.connect(self._on_selected)
+        self.snapshots.selection.connect(self._on_selection)
+        session.undo_stack.indexChanged.connect(self._on_undo_index)
+        self._undo_index = session.undo_stack.index()
+        self._undo_count = session.undo_stack.count()
+        self.canvas.viewport().installEventFilter(self)
+        self.canvas.installEventFilter(self)
         self.snapshots.edit_requested.connect(self.controller.edit_again)
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self._on_project)
@@ -141,7 +157,27 @@ class CutPanel(QWidget):
             "undo_point": self._action(
                 "", "Backspace", "Remove the last polygon vertex", self.tools["polygon"].undo_point
             ),  # type: ignore[attr-defined]
+            "similar": self._action(
+                "Find similar",
+                "S",
+                "Propose boxes for the animals not cut yet (S)",
+                self.find_similar,
+            ),
+            "herd": self._action(
+                "Herd",
+                "",
+                "Herd-aware cutting: accepted animals are sure background and their colours "
+                "and shapes guide the next cut (strokes always win)",
+                self._on_herd_toggled,
+            ),
+            "dismiss": self._action(
+                "", "Delete", "Dismiss the focused proposal (Delete)", self.dismiss_proposal
+            ),
         }
+        self.actions_by_name["herd"].setCheckable(True)
+        self.actions_by_name["herd"].setChecked(True)
+        self.actions_by_name["dismiss"].setShortcutContext(Qt.ShortcutContext.WidgetShortcut)
+        self.canvas.addAction(self.actions_by_name["dismiss"])
         self.actions_by_name["accept"].setShortcuts([QKeySequence("Return"), QKeySequence("Enter")])
         self.actions_by_name["accept"].setShortcutContext(Qt.ShortcutContext.WidgetShortcut)
         self.canvas.addAction(self.actions_by_name["accept"])
@@ -172,7 +208,7 @@ class CutPanel(QWidget):
         bar.addWidget(QLabel(" Size "))
         bar.addWidget(self.size_box)
         bar.addSeparator()
-        for name in ("rerun", "cancel", "accept", "discard", "fit"):
+        for name in ("rerun", "cancel", "accept", "discard", "similar", "herd", "fit"):
             bar.addAction(self.actions_by_name[name])
         self.actions_by_name["accept"].setObjectName("acceptAction")
         splitter = QSplitter(Qt.Orientation.Horizontal)
@@ -245,11 +281,82 @@ class CutPanel(QWidget):
         self.snapshots.select(snapshot_id)
 
     def accept(self) -> str | None:
-        """Accept the draft as a snapshot and select it."""
+        """Accept the draft as a snapshot and select it alone; with no cut in progress,
+        Enter cuts the focused proposal instead."""
+        draft = self.controller.draft
+        if (draft is None or not draft.has_mask) and self.controller.proposals:
+            self.cut_proposal(self.focused_proposal)
+            return None
         snapshot_id = self.controller.accept()
         if snapshot_id:
             self.snapshots.select(snapshot_id)
         return snapshot_id
+
+    # -- proposals -----------------------------------------------------------------------
+
+    def find_similar(self) -> None:
+        """Propose boxes for the rest of the herd (dashed boxes on the photo)."""
+        if self.view_id is not None:
+            self.controller.find_similar(self.view_id)
+
+    def cut_proposal(self, index: int) -> None:
+        """Cut the animal in proposal ``index``."""
+        if self.view_id is not None and 0 <= index < len(self.controller.proposals):
+            self.controller.cut_proposal(self.view_id, index)
+
+    def dismiss_proposal(self) -> None:
+        """Dismiss the focused proposal."""
+        if 0 <= self.focused_proposal < len(self.controller.proposals):
+            self.controller.dismiss_proposal(self.focused_proposal)
+
+    def _on_proposals(self) -> None:
+        count = len(self.controller.proposals)
+        self.focused_proposal = min(self.focused_proposal, max(0, count - 1))
+        self.overlays.show_proposals(self.controller.proposals, self.focused_proposal)
+
+    def _proposal_at(self, point: QPointF) -> int:
+        for index, (x, y, w, h) in enumerate(self.controller.proposals):
+            if x <= point.x() < x + w and y <= point.y() < y + h:
+                return index
+        return -1
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt API
+        """A click on a dashed proposal cuts it; Tab moves between proposals."""
+        proposals = self.controller.proposals
+        kind = event.type()
+        if proposals and kind == QEvent.Type.MouseButtonPress and self.tool_name == "rect":
+            position = event.position().toPoint()  # type: ignore[attr-defined]
+            index = self._proposal_at(self.canvas.mapToScene(position))
+            if index >= 0 and event.button() == Qt.MouseButton.LeftButton:  # type: ignore[attr-defined]
+                self.cut_proposal(index)
+                return True
+        tabs = (Qt.Key.Key_Tab, Qt.Key.Key_Backtab)
+        if proposals and kind == QEvent.Type.KeyPress and event.key() in tabs:  # type: ignore[attr-defined]
+            step = -1 if event.key() == Qt.Key.Key_Backtab else 1  # type: ignore[attr-defined]
+            self.focused_proposal = (self.focused_proposal + step) % len(proposals)
+            self._on_proposals()
+            return True
+        return super().eventFilter(watched, event)
+
+    def _on_herd_toggled(self, checked: bool) -> None:
+        self.controller.herd_aware = bool(checked)
+        self.status.setText(
+            "Herd-aware cutting on: accepted animals are background for new cuts."
+            if checked
+            else "Herd-aware cutting off: each animal is cut on its own."
+        )
+
+    def _on_undo_index(self, index: int) -> None:
+        """Undo and redo say what they did in the status line (a new step says it itself)."""
+        stack = self.session.undo_stack
+        if not isValid(stack) or not isValid(self.status):  # the window is closing
+            return
+        count, previous = stack.count(), self._undo_index
+        if index < previous:
+            self.status.setText(f"Undone: {stack.text(index)}.")
+        elif index > previous and count == self._undo_count:
+            self.status.setText(f"Redone: {stack.text(index - 1)}.")
+        self._undo_index, self._undo_count = index, count
 
     # -- views and rendering -----------------------------------------------------------
 
@@ -318,6 +425,9 @@ class CutPanel(QWidget):
 
     def _on_selected(self, snapshot_id: str) -> None:
         self.selected_id = snapshot_id
+
+    def _on_selection(self, ids: list[str]) -> None:
+        self.selected_ids = set(ids)
         self._render()
 
     def _render(self) -> None:
@@ -325,8 +435,16 @@ class CutPanel(QWidget):
         if draft is not None and draft.view != self.view_id:
             draft = None
         self.overlays.show_draft(draft)
+        self.overlays.photo_side = max(self.canvas.image_size())
         hidden = draft.snapshot_id if draft is not None else None
-        self.overlays.show_snapshots(self.session.project, self.view_id, self.selected_id, hidden)
+        self.overlays.show_snapshots(
+            self.session.project,
+            self.view_id,
+            self.selected_ids,
+            hidden,
+            cutting=draft is not None,
+            flags=self.snapshots.flags,
+        )
         self._update_actions()
 
     def _update_actions(self, *_: object) -> None:

@@ -1,0 +1,148 @@
+"""The cut panel with a herd: selection after Accept, careful Delete, status messages,
+cached overlays in each cut-out's colour, herd-aware cuts and proposals, driven as a
+user drives them."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QMessageBox
+from shell_helpers import click, drag, line, one_view_project, write_photo
+
+from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
+from herd_synth import herd_photo  # noqa: E402
+
+
+@pytest.fixture
+def herd(qtbot, tmp_path):
+    image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
+    photo = write_photo(tmp_path / "herd.png", image)
+    session = Session(one_view_project(photo))
+    runner = JobRunner()
+    panel = CutPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(1000, 600)
+    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
+        panel.show()
+    panel.canvas.fit_to_window()
+    panel.canvas.setFocus()
+    yield panel, animals
+    runner.wait(5000)
+
+
+def cut_and_accept(qtbot, panel, rect) -> str:
+    x, y, w, h = rect
+    panel.set_tool("rect")
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    return panel.snapshots.selected_ids()[0]
+
+
+def test_after_accept_only_the_new_snapshot_is_selected_everywhere(qtbot, herd):
+    panel, animals = herd
+    first = cut_and_accept(qtbot, panel, animals[0][0])
+    panel.snapshots.list.selectAll()
+    second = cut_and_accept(qtbot, panel, animals[1][0])
+    assert panel.snapshots.selected_ids() == [second]
+    assert panel.selected_ids == {second}  # the photo outlines the same one
+    frames = {sid: panel.overlays.snapshot_items(sid).frame for sid in (first, second)}
+    assert frames[second].pen().style() != Qt.PenStyle.NoPen
+    assert frames[first].pen().style() == Qt.PenStyle.NoPen
+    assert f"Snapshot {second} saved" in panel.status.text()
+    # every cut-out in its own colour, its name at its box
+    labels = {sid: panel.overlays.snapshot_items(sid).label for sid in (first, second)}
+    assert labels[first].text() == first and labels[second].text() == second
+    assert labels[first].brush().color() != labels[second].brush().color()
+    # herd-aware: the second cut took none of the first's pixels
+    project = panel.session.project
+    a, b = project.snapshots[first], project.snapshots[second]
+    canvas = np.zeros((200, 400), bool)
+    canvas[a.bbox[1] : a.bbox[1] + a.bbox[3], a.bbox[0] : a.bbox[0] + a.bbox[2]] = a.mask
+    assert not canvas[b.bbox[1] : b.bbox[1] + b.bbox[3], b.bbox[0] : b.bbox[0] + b.bbox[2]][
+        b.mask
+    ].any()
+
+
+def test_delete_of_several_asks_first_and_the_status_follows(qtbot, herd, monkeypatch):
+    panel, animals = herd
+    ids = [cut_and_accept(qtbot, panel, animals[i][0]) for i in range(2)]
+    asked = []
+
+    def answer(*args, **kwargs):
+        asked.append(args[2])
+        return (
+            QMessageBox.StandardButton.Cancel
+            if len(asked) == 1
+            else (QMessageBox.StandardButton.Yes)
+        )
+
+    monkeypatch.setattr(QMessageBox, "question", answer)
+    panel.snapshots.list.selectAll()
+    panel.snapshots.list.setFocus()
+    QTest.keyClick(panel.snapshots.list, Qt.Key.Key_Delete)
+    assert asked == ["Delete 2 snapshots? (Ctrl+Z brings them back.)"]
+    assert len(panel.session.project.snapshots) == 2  # cancelled: nothing deleted
+    QTest.keyClick(panel.snapshots.list, Qt.Key.Key_Delete)
+    assert not panel.session.project.snapshots
+    assert panel.status.text().startswith(f"Deleted {ids[0]}, {ids[1]}")
+    panel.session.undo_stack.undo()
+    assert len(panel.session.project.snapshots) == 2
+    assert panel.status.text().startswith("Undone: Delete 2 snapshots")
+    panel.snapshots.select(ids[0])
+    QTest.keyClick(panel.snapshots.list, Qt.Key.Key_Delete)  # one: no question
+    assert len(asked) == 2 and list(panel.session.project.snapshots) == [ids[1]]
+
+
+def test_overlays_are_rendered_once_per_snapshot_and_dimmed_during_a_cut(qtbot, herd):
+    panel, animals = herd
+    first = cut_and_accept(qtbot, panel, animals[0][0])
+    renders = panel.overlays.renders
+    cut_and_accept(qtbot, panel, animals[1][0])
+    assert panel.overlays.renders == renders + 1  # only the new one was drawn
+    panel.snapshots.select(first)
+    assert panel.overlays.renders == renders + 1  # selecting redraws nothing
+    x, y, w, h = animals[2][0]
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    assert panel.overlays.snapshot_items(first).tint.opacity() < 0.5  # others dimmed
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Escape)
+    assert panel.overlays.snapshot_items(first).tint.opacity() == 1.0
+
+
+def test_proposals_appear_a_click_cuts_one_and_delete_dismisses(qtbot, herd):
+    panel, animals = herd
+    cut_and_accept(qtbot, panel, animals[0][0])
+    with qtbot.waitSignal(panel.controller.proposals_changed, timeout=10000):
+        QTest.keyClick(panel.canvas, Qt.Key.Key_S)
+    boxes = list(panel.controller.proposals)
+    assert len(boxes) >= 2 and len(panel.overlays.proposal_items) == len(boxes)
+    assert all(item.pen().style() == Qt.PenStyle.DashLine for item in panel.overlays.proposal_items)
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Tab)
+    assert panel.focused_proposal == 1
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Delete)
+    assert len(panel.controller.proposals) == len(boxes) - 1
+    assert boxes[1] not in panel.controller.proposals
+    x, y, w, h = panel.controller.proposals[0]
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        click(panel.canvas, x + w / 2, y + h / 2)
+    draft = panel.controller.draft
+    assert draft is not None and draft.has_mask
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    assert len(panel.session.project.snapshots) == 2
+
+
+def test_herd_toggle_switches_the_exclusion_off(qtbot, herd):
+    panel, animals = herd
+    cut_and_accept(qtbot, panel, animals[0][0])
+    panel.actions_by_name["herd"].trigger()
+    assert not panel.controller.herd_aware and "off" in panel.status.text()
