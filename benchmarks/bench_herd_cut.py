@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import platform
 import sys
 import time
@@ -282,6 +283,66 @@ def section_grabcut() -> None:
     print()
 
 
+def section_accept(count: int = 30, side: int = 6000) -> None:
+    """GUI-thread time of each Accept in the real cut panel (offscreen), on a 24 MP photo
+    whose view fills with ``count`` snapshots: the draft is set directly (GrabCut runs in
+    a worker anyway), then Accept is timed up to the panel's redraw."""
+    import os
+    import tempfile
+
+    os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
+    from PIL import Image
+    from PySide6.QtWidgets import QApplication
+
+    from herdstudio.core.project.model import Project, View
+    from herdstudio.gui.cut_draft import Draft
+    from herdstudio.gui.panels.cut_panel import CutPanel
+    from herdstudio.gui.session import Session
+    from herdstudio.gui.workers import JobRunner
+
+    app = QApplication.instance() or QApplication([])
+    height = side * 2 // 3
+    rng = np.random.default_rng(0)
+    photo = rng.integers(0, 255, (height // 8, side // 8, 3), np.uint8)
+    photo = cv2.resize(photo, (side, height), interpolation=cv2.INTER_NEAREST)
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "big.png"
+        Image.fromarray(photo).save(path)
+        session = Session(Project(views={"side": View(id="side", image=str(path))}))
+        runner = JobRunner()
+        panel = CutPanel(session, runner)
+        panel.resize(1280, 800)
+        panel.show()
+        while panel.image is None:
+            app.processEvents()
+            time.sleep(0.01)
+        times = []
+        cols, w, h = 6, side // 6, height // 5
+        for i in range(count):
+            x, y = (i % cols) * w, (i // cols) * h
+            mask = np.zeros((h - 20, w - 20), bool)
+            cv2.ellipse(
+                mask.view(np.uint8), (w // 2 - 10, h // 2 - 10), (w // 3, h // 3), 0, 0, 360, 1, -1
+            )
+            panel.controller.drafts.draft = Draft(
+                view="side", mask=mask, bbox=(x + 10, y + 10, w - 20, h - 20)
+            )
+            app.processEvents()
+            start = time.perf_counter()
+            panel.accept()
+            app.processEvents()
+            times.append(time.perf_counter() - start)
+        runner.wait(5000)
+        panel.close()
+    print(f"## Accept in the cut panel, {side}x{height} photo ({side * height / 1e6:.0f} MP)\n")
+    print("| snapshots | Accept (GUI thread), median ms | worst ms |")
+    print("|---|---|---|")
+    for lo, hi in ((0, 10), (10, 20), (20, count))[: math.ceil(count / 10)]:
+        part = times[lo:hi]
+        print(f"| {lo + 1}-{hi} | {1000 * np.median(part):.0f} | {1000 * max(part):.0f} |")
+    print()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--section", nargs="+", default=["cut", "strokes", "proposals", "grabcut"])
@@ -299,6 +360,8 @@ def main() -> int:
         section_proposals([*args.photos, 11760] if 11760 not in args.photos else args.photos)
     if "grabcut" in args.section:
         section_grabcut()
+    if "accept" in args.section:
+        section_accept()
     return 0
 
 

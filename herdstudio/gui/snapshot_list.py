@@ -9,6 +9,7 @@ or much smaller than the herd's others carries a badge (⚠) naming the flag.
 
 from __future__ import annotations
 
+import numpy as np
 from PySide6.QtCore import QItemSelectionModel, QSize, Qt, Signal
 from PySide6.QtGui import QAction, QColor, QIcon, QKeySequence
 from PySide6.QtWidgets import (
@@ -24,8 +25,9 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.cut.accept import FLAG_TEXT, cut_flags, members_of
+from herdstudio.core.cut.accept import FLAG_TEXT, SMALL_SHARE, cut_flags
 from herdstudio.core.project.imageio import image_info
+from herdstudio.core.project.model import Snapshot
 from herdstudio.gui import edits
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
@@ -52,6 +54,7 @@ class SnapshotList(QWidget):
         self.session = session
         self.view_id: str | None = None
         self.flags: dict[str, tuple[str, ...]] = {}
+        self._intrinsic: dict[str, tuple[np.ndarray, tuple[str, ...], float]] = {}
         self._photo_shapes: dict[str, tuple[int, int]] = {}
         self._thumbs = Thumbnails(THUMB)
         self.title = QLabel("Snapshots")
@@ -110,6 +113,25 @@ class SnapshotList(QWidget):
                 self.list.scrollToItem(item)
                 return
 
+    def _flags(self, shown: list[Snapshot]) -> dict[str, tuple[str, ...]]:
+        """Each snapshot's ``cut_flags`` against the others' median fill; the per-mask
+        parts (pieces, border, fill) are computed once per mask value."""
+        if not shown:
+            return {}
+        shape = self._photo_shape(shown[0].view)
+        for gone in set(self._intrinsic) - set(self.session.project.snapshots):
+            del self._intrinsic[gone]
+        for s in shown:
+            if self._intrinsic.get(s.id, (None,))[0] is not s.mask:
+                self._intrinsic[s.id] = (s.mask, cut_flags(s.mask, s.bbox, shape), s.mask.mean())
+        out = {}
+        for s in shown:
+            others = [self._intrinsic[o.id][2] for o in shown if o.id != s.id]
+            herd = float(np.median(others)) if others else None
+            small = herd is not None and self._intrinsic[s.id][2] < SMALL_SHARE * herd
+            out[s.id] = self._intrinsic[s.id][1] + (("small",) if small else ())
+        return out
+
     def _photo_shape(self, view_id: str) -> tuple[int, int]:
         path = str(self.session.project.image_path(view_id))
         if path not in self._photo_shapes:
@@ -127,13 +149,7 @@ class SnapshotList(QWidget):
         self.list.blockSignals(True)
         self.list.clear()
         shown = project.snapshots_of(self.view_id) if self.view_id in project.views else []
-        shape = self._photo_shape(self.view_id) if shown else (0, 0)
-        self.flags = {
-            s.id: cut_flags(
-                s.mask, s.bbox, shape, members=members_of(project, s.view, exclude=[s.id])
-            )
-            for s in shown
-        }
+        self.flags = self._flags(shown)
         for snapshot in shown:
             icon = QIcon(self._thumbs.get(project, snapshot.id))
             icon.addPixmap(self._thumbs.get(project, snapshot.id), QIcon.Mode.Selected)

@@ -57,11 +57,14 @@ def cut_flags(
     *,
     rect: Box | None = None,
     members: Sequence[Member] = (),
+    herd_fill: float | None = None,
 ) -> tuple[str, ...]:
     """What to look at in a cut (keys of ``FLAG_TEXT``), in a fixed order.
 
     ``mask`` covers ``bbox`` (x, y, w, h); ``rect`` is the rectangle it was cut from (the
-    box whose fill is compared with the herd's), default the bbox.
+    box whose fill is compared with the herd's), default the bbox. ``herd_fill`` (the
+    median share of their boxes the herd's cut-outs fill) may be given instead of
+    ``members`` when it is already known.
     """
     flags = []
     if count_pieces(mask) > 1:
@@ -70,12 +73,13 @@ def cut_flags(
     height, width = image_shape
     if w and h and (x <= 0 or y <= 0 or x + w >= width or y + h >= height):
         flags.append("border")
-    fills = [m.mask.mean() for m in members if m.mask.size]
+    if herd_fill is None:
+        fills = [m.mask.mean() for m in members if m.mask.size]
+        herd_fill = float(np.median(fills)) if fills else None
     box = rect if rect is not None else bbox
-    if fills and box[2] * box[3] > 0:
-        fill = mask.sum() / (box[2] * box[3])
-        if fill < SMALL_SHARE * float(np.median(fills)):
-            flags.append("small")
+    area = box[2] * box[3]
+    if herd_fill is not None and area > 0 and mask.sum() / area < SMALL_SHARE * herd_fill:
+        flags.append("small")
     return tuple(flags)
 
 

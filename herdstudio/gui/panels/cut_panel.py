@@ -37,6 +37,7 @@ from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays
 from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, StrokeTool
+from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
 from herdstudio.gui.workers import JobRunner
@@ -400,6 +401,7 @@ class CutPanel(QWidget):
         if view_id != self.view_id:
             return
         self.image = image
+        remember_photo(self.session.project, view_id, image)
         self.canvas.set_image(image)
         self.canvas.fit_to_window()
         self.size_box.setValue(max(3.0, round(min(image.shape[:2]) / 80)))
