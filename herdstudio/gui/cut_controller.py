@@ -276,6 +276,13 @@ class CutController(QObject):
         self.proposals_changed.emit()
         self.message.emit(f"Proposal dismissed; {len(self.proposals)} left.")
 
+    def clear_proposals(self) -> None:
+        """Forget the proposals and dismissals (another view or photo)."""
+        self.dismissed = []
+        if self.proposals:
+            self.proposals = []
+            self.proposals_changed.emit()
+
     def _drop_proposals_over(self, bbox: BBox) -> None:
         kept = [p for p in self.proposals if box_iou(p, bbox) < 0.3]
         if len(kept) != len(self.proposals):

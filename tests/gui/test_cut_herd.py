@@ -146,3 +146,27 @@ def test_herd_toggle_switches_the_exclusion_off(qtbot, herd):
     cut_and_accept(qtbot, panel, animals[0][0])
     panel.actions_by_name["herd"].trigger()
     assert not panel.controller.herd_aware and "off" in panel.status.text()
+
+
+def test_edit_again_refines_from_the_snapshot_mask_and_flags_show(qtbot, herd):
+    panel, animals = herd
+    first = cut_and_accept(qtbot, panel, animals[0][0])
+    snapshot = panel.session.project.snapshots[first]
+    panel.snapshots.list.setFocus()
+    QTest.keyClick(panel.snapshots.list, Qt.Key.Key_Return)  # edit again
+    draft = panel.controller.draft
+    assert draft.snapshot_id == first and draft.mask is snapshot.mask
+    panel.canvas.setFocus()
+    QTest.keyClick(panel, Qt.Key.Key_3)
+    x, y, w, h = snapshot.bbox
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x + w / 2, y + h / 2), (x + w / 2 + 2, y + h / 2)))
+    again = panel.controller.draft.mask
+    assert abs(int(again.sum()) - int(snapshot.mask.sum())) < 0.25 * snapshot.mask.sum()
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    assert list(panel.session.project.snapshots) == [first]  # saved back, no new snapshot
+    # a cut touching the border gets a badge in the list
+    edge = (0, 0, 60, 60)
+    cut_and_accept(qtbot, panel, edge)
+    item = panel.snapshots.list.item(1)
+    assert "⚠" in item.text() and "border" in item.text()

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QEvent, QObject, QPointF, Qt, Signal
+from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QComboBox,
@@ -36,6 +36,7 @@ from herdstudio.core.project.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays
+from herdstudio.gui.cut_proposals import ProposalPicker
 from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, StrokeTool
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
@@ -75,7 +76,6 @@ class CutPanel(QWidget):
         self.image: np.ndarray | None = None
         self.selected_id = ""
         self.selected_ids: set[str] = set()
-        self.focused_proposal = 0
         self.canvas = ImageCanvas()
         self.controller = CutController(session, runner, lambda: self.image, self)
         self.overlays = CutOverlays(self.canvas)
@@ -101,15 +101,13 @@ class CutPanel(QWidget):
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
         self.controller.message.connect(self.status.setText)
-        self.controller.proposals_changed.connect(self._on_proposals)
         self.snapshots.message.connect(self.status.setText)
         self.snapshots.selected.connect(self._on_selected)
         self.snapshots.selection.connect(self._on_selection)
         session.undo_stack.indexChanged.connect(self._on_undo_index)
         self._undo_index = session.undo_stack.index()
         self._undo_count = session.undo_stack.count()
-        self.canvas.viewport().installEventFilter(self)
-        self.canvas.installEventFilter(self)
+        self.picker = ProposalPicker(self)
         self.snapshots.edit_requested.connect(self.controller.edit_again)
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self._on_project)
@@ -286,7 +284,7 @@ class CutPanel(QWidget):
         Enter cuts the focused proposal instead."""
         draft = self.controller.draft
         if (draft is None or not draft.has_mask) and self.controller.proposals:
-            self.cut_proposal(self.focused_proposal)
+            self.cut_proposal(self.picker.focused)
             return None
         snapshot_id = self.controller.accept()
         if snapshot_id:
@@ -300,6 +298,10 @@ class CutPanel(QWidget):
         if self.view_id is not None:
             self.controller.find_similar(self.view_id)
 
+    @property
+    def focused_proposal(self) -> int:
+        return self.picker.focused
+
     def cut_proposal(self, index: int) -> None:
         """Cut the animal in proposal ``index``."""
         if self.view_id is not None and 0 <= index < len(self.controller.proposals):
@@ -307,37 +309,8 @@ class CutPanel(QWidget):
 
     def dismiss_proposal(self) -> None:
         """Dismiss the focused proposal."""
-        if 0 <= self.focused_proposal < len(self.controller.proposals):
-            self.controller.dismiss_proposal(self.focused_proposal)
-
-    def _on_proposals(self) -> None:
-        count = len(self.controller.proposals)
-        self.focused_proposal = min(self.focused_proposal, max(0, count - 1))
-        self.overlays.show_proposals(self.controller.proposals, self.focused_proposal)
-
-    def _proposal_at(self, point: QPointF) -> int:
-        for index, (x, y, w, h) in enumerate(self.controller.proposals):
-            if x <= point.x() < x + w and y <= point.y() < y + h:
-                return index
-        return -1
-
-    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt API
-        """A click on a dashed proposal cuts it; Tab moves between proposals."""
-        proposals = self.controller.proposals
-        kind = event.type()
-        if proposals and kind == QEvent.Type.MouseButtonPress and self.tool_name == "rect":
-            position = event.position().toPoint()  # type: ignore[attr-defined]
-            index = self._proposal_at(self.canvas.mapToScene(position))
-            if index >= 0 and event.button() == Qt.MouseButton.LeftButton:  # type: ignore[attr-defined]
-                self.cut_proposal(index)
-                return True
-        tabs = (Qt.Key.Key_Tab, Qt.Key.Key_Backtab)
-        if proposals and kind == QEvent.Type.KeyPress and event.key() in tabs:  # type: ignore[attr-defined]
-            step = -1 if event.key() == Qt.Key.Key_Backtab else 1  # type: ignore[attr-defined]
-            self.focused_proposal = (self.focused_proposal + step) % len(proposals)
-            self._on_proposals()
-            return True
-        return super().eventFilter(watched, event)
+        if 0 <= self.picker.focused < len(self.controller.proposals):
+            self.controller.dismiss_proposal(self.picker.focused)
 
     def _on_herd_toggled(self, checked: bool) -> None:
         self.controller.herd_aware = bool(checked)
@@ -379,6 +352,7 @@ class CutPanel(QWidget):
     def show_view(self, view_id: str | None) -> None:
         """Load and show a view's photo (in the background) and its snapshots."""
         self.view_id = view_id
+        self.controller.clear_proposals()
         self.image = None
         self.canvas.set_image(None)
         self.snapshots.set_view(view_id)
