@@ -20,6 +20,10 @@
    plus colour) and a sure-foreground core where it is near 1, and of the candidates
    (colour cut, prior cut, centre-seeded cut) the one agreeing best with it is kept. A
    good colour cut is left alone, so no animal is bent towards another's pose.
+4. **Neighbours not cut yet**: where the cut runs along a side of the rectangle into
+   herd-coloured pixels just outside it (``SPILL_SHARE``), it has run into a neighbour
+   (an animal the user boxed ends inside its box); that side gets a band of probable
+   background (``SPILL_BAND``) and GrabCut runs again.
 
 With no members and no ``initial`` it *is* ``grabcut`` (the first animal of a photo).
 ``initial`` (a snapshot's own mask, for "edit again") replaces the rectangle's start
@@ -57,6 +61,12 @@ SHAPE_TRIGGER = 0.35
 (of their tight boxes; a rectangle is looser, hence the low share) ..."""
 SPAN_TRIGGER = 0.5
 """... or when the cut's bounding box covers less than this share of the rectangle."""
+SPILL_SHARE = 0.25
+"""A side where more than this share of the box's edge is cut into herd colour outside ..."""
+SPILL_BAND = 0.15
+"""... is cut again with a probable-background band of this share of the box inside it,"""
+SPILL_KEEP = 0.5
+"""... kept unless it loses more than half of the cut."""
 SURE_FG_PRIOR = 0.85
 """Where the prior is at least this (eroded, colour agreeing), start as sure foreground."""
 CORE_EROSION = 0.1
@@ -248,6 +258,43 @@ class _Setup:
         ratio = cut_init.gmm_log_likelihood(fgd, inside) - cut_init.gmm_log_likelihood(bgd, inside)
         return ratio.reshape(y1 - y0, x1 - x0)
 
+    def spill_sides(self, labels: np.ndarray) -> list[str]:
+        """The rectangle's sides where the cut runs into herd-coloured pixels outside it:
+        an animal the user boxed ends inside its box, a neighbour does not."""
+        bgd, fgd = seg._fit_models(self.augmented, self.padded(labels.copy()))
+        pixels = self.work.pixels.reshape(-1, 3)
+        ratio = cut_init.gmm_log_likelihood(fgd, pixels) - cut_init.gmm_log_likelihood(bgd, pixels)
+        animal = (ratio > 0).reshape(labels.shape[:2]) & ~self.excluded
+        fg = (labels & 1).astype(bool)
+        x0, y0, x1, y1 = self.box
+        h, w = labels.shape[:2]
+        sides = []
+        for side, inner, outer, length in (
+            ("left", fg[y0:y1, x0], animal[y0:y1, x0 - 1] if x0 > 0 else None, y1 - y0),
+            ("right", fg[y0:y1, x1 - 1], animal[y0:y1, x1] if x1 < w else None, y1 - y0),
+            ("top", fg[y0, x0:x1], animal[y0 - 1, x0:x1] if y0 > 0 else None, x1 - x0),
+            ("bottom", fg[y1 - 1, x0:x1], animal[y1, x0:x1] if y1 < h else None, x1 - x0),
+        ):
+            if outer is not None and np.count_nonzero(inner & outer) > SPILL_SHARE * length:
+                sides.append(side)
+        return sides
+
+    def banded(self, sides: list[str]) -> np.ndarray:
+        """The start labels with a probable-background band inside the given sides."""
+        labels = self.labels.copy()
+        x0, y0, x1, y1 = self.box
+        bx, by = max(2, round(SPILL_BAND * (x1 - x0))), max(2, round(SPILL_BAND * (y1 - y0)))
+        regions = {
+            "left": (slice(y0, y1), slice(x0, x0 + bx)),
+            "right": (slice(y0, y1), slice(x1 - bx, x1)),
+            "top": (slice(y0, y0 + by), slice(x0, x1)),
+            "bottom": (slice(y1 - by, y1), slice(x0, x1)),
+        }
+        for side in sides:
+            part = labels[regions[side]]
+            part[part == cv2.GC_PR_FGD] = cv2.GC_PR_BGD
+        return labels
+
     def found(self, labels: np.ndarray) -> float:
         """The share of the rectangle that ``labels`` call foreground."""
         x0, y0, x1, y1 = self.box
@@ -278,6 +325,12 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     if initial is None:
         start = setup.background_like(start, strokes)
     labels = setup.run(start, iterations, steps)
+    sides = setup.spill_sides(labels) if members and initial is None else []
+    if sides:  # it ran into a neighbour: start again with a band of background there
+        steps.total += iterations
+        trimmed = setup.run(work.paint(setup.banded(sides), strokes), iterations, steps)
+        if setup.found(trimmed) >= SPILL_KEEP * setup.found(labels):
+            labels = trimmed
     seeded = setup.found(labels) < seg.COLLAPSE_FRACTION and not any(
         s.label == "fg" for s in strokes
     )
