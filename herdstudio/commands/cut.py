@@ -55,14 +55,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``cut`` to the CLI."""
     cut = subparsers.add_parser(
         "cut",
-        help="cut one animal out of a photo with GrabCut",
+        help="cut one animal out of a photo with GrabCut (or into a project)",
         description="Cut the animal inside a rectangle out of a photo (GrabCut on a crop at "
         "a capped working resolution, edges refined at full resolution) and save the mask "
         "as an 8-bit PNG the size of the photo (255 = animal, 0 = background), so any "
         "image tool can use it. Coordinates are pixels of the upright photo (EXIF "
         "orientation applied) at its full size. Discs are centred on pixel X,Y (column, "
         "row) with radius R pixels and are applied in the order given, a later one "
-        "painting over an earlier one.",
+        "painting over an earlier one. With --project instead of IMAGE the cut is made in "
+        "the view's photo, herd-aware (the view's snapshots are background and prior), "
+        "and added to the project as a snapshot, exactly as the cut panel's Accept does.",
     )
     cut.add_argument(
         "image", type=Path, nargs="?", metavar="IMAGE", help="the photo (not with --project)"
