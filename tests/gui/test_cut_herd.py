@@ -170,3 +170,15 @@ def test_edit_again_refines_from_the_snapshot_mask_and_flags_show(qtbot, herd):
     cut_and_accept(qtbot, panel, edge)
     item = panel.snapshots.list.item(1)
     assert "⚠" in item.text() and "border" in item.text()
+
+
+def test_a_rectangle_dragged_from_inside_a_proposal_stays_a_rectangle(qtbot, herd):
+    panel, animals = herd
+    cut_and_accept(qtbot, panel, animals[0][0])
+    panel.controller.proposals = [(100, 10, 150, 140)]
+    panel.controller.proposals_changed.emit()
+    x, y, w, h = animals[2][0]
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    assert panel.controller.draft.rect == pytest.approx((x, y, w, h), abs=2)
+    assert panel.controller.proposals == [(100, 10, 150, 140)]  # not taken as a click
