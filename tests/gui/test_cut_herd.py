@@ -182,3 +182,35 @@ def test_a_rectangle_dragged_from_inside_a_proposal_stays_a_rectangle(qtbot, her
         drag(panel.canvas, line((x, y), (x + w, y + h)))
     assert panel.controller.draft.rect == pytest.approx((x, y, w, h), abs=2)
     assert panel.controller.proposals == [(100, 10, 150, 140)]  # not taken as a click
+
+
+def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
+    import shutil
+
+    from herdstudio.cli import main
+    from herdstudio.core.project.io import load_project
+
+    image, animals = herd_photo(np.random.default_rng(6), count=3)
+    photo = write_photo(tmp_path / "herd.png", image)
+    cli = tmp_path / "cli.herd"
+    assert main(["new", str(photo), "--out", str(cli)]) == 0
+    first = ",".join(map(str, animals[0][0]))
+    assert main(["cut", "--project", str(cli), "--rect", first]) == 0
+    gui = tmp_path / "gui.herd"
+    shutil.copytree(cli, gui)
+    second = animals[1][0]
+    assert main(["cut", "--project", str(cli), "--rect", ",".join(map(str, second))]) == 0
+    session = Session(load_project(gui))
+    runner = JobRunner()
+    panel = CutPanel(session, runner)
+    qtbot.addWidget(panel)
+    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
+        panel.show()
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        panel.controller.start_rect("side", second)
+    sid = panel.accept()
+    runner.wait(5000)
+    by_cli = load_project(cli).snapshots["s02"]
+    by_gui = session.project.snapshots[sid]
+    assert sid == "s02" and by_gui.bbox == by_cli.bbox
+    assert np.array_equal(by_gui.mask, by_cli.mask)
