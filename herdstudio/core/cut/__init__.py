@@ -12,8 +12,9 @@ Public functions, by module:
 - ``hand_edits.union_box``: The smallest box holding two boxes.
 - ``hand_edits.reframe``: A mask placed on a False canvas covering another box.
 - ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
-- ``herd.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
 - ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
+- ``shape_prior.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
+- ``shape_prior.prior_labels``: GrabCut start labels from the shape prior and the colour.
 - ``proposals.box_iou``: Intersection over union of two (x, y, w, h) boxes.
 - ``proposals.propose_boxes``: Boxes of other animals like the accepted ones, best first.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least

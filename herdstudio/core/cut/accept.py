@@ -15,7 +15,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut.cleanup import crop_to_mask
-from herdstudio.core.cut.herd import Member
+from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.errors import MaskError
 from herdstudio.core.project.model import Project, Snapshot
 

@@ -11,9 +11,9 @@
    lightness, so the strip is smooth and barely changes GrabCut's contrast term) is
    appended below the working image as sure foreground, so GrabCut's foreground colour
    model holds the herd's colours at every iteration.
-3. **A shape prior** (``shape``): every member's silhouette, and its mirror image, scaled
-   into the new rectangle; per member the orientation that correlates better with the
-   colour evidence, weighted by exp(correlation / ``AGREEMENT_TEMPERATURE``). It is used
+3. **A shape prior** (``shape``, see ``shape_prior``): every member's silhouette, and its
+   mirror image, scaled into the new rectangle; per member the orientation that
+   correlates better with the colour evidence, weighted by that agreement. It is used
    when the colour cut fills much less of the rectangle than the herd fills its boxes, or
    spans little of it -- how GrabCut fails on a herd (a leg, or nothing, where the
    background has the animals' tones). The prior then sets the start labels (log-odds
@@ -43,6 +43,7 @@ import numpy as np
 from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
+from herdstudio.core.cut.shape_prior import Member, prior_labels, shape_prior
 from herdstudio.core.cut.strokes import Stroke, stroke_footprint
 from herdstudio.core.errors import MaskError
 from herdstudio.core.project.model import Progress, RngLike
@@ -51,11 +52,6 @@ Box = tuple[int, int, int, int]
 
 STRIP_SHARE = 0.5
 """Herd colour samples appended: at most this share of the crop's pixel count."""
-PRIOR_WEIGHT = 1.0
-"""Weight of the shape prior's log-odds against the colour log-likelihood ratio."""
-COLOUR_WEIGHT = 0.5
-PRIOR_CLIP = 0.05
-"""The prior is clipped to [PRIOR_CLIP, 1 - PRIOR_CLIP] before taking log-odds."""
 SHAPE_TRIGGER = 0.35
 """The prior is tried when a cut fills less than this share of the herd's median fill
 (of their tight boxes; a rectangle is looser, hence the low share) ..."""
@@ -67,20 +63,6 @@ SPILL_BAND = 0.15
 """... is cut again with a probable-background band of this share of the box inside it,"""
 SPILL_KEEP = 0.5
 """... kept unless it loses more than half of the cut."""
-SURE_FG_PRIOR = 0.85
-"""Where the prior is at least this (eroded, colour agreeing), start as sure foreground."""
-CORE_EROSION = 0.1
-"""Erosion of that core, as a share of the box's shorter side."""
-AGREEMENT_TEMPERATURE = 0.1
-"""Softness of the member weights exp(correlation / T)."""
-
-
-@dataclass(frozen=True, eq=False)
-class Member:
-    """An accepted cut-out of the same view: ``mask`` (bool) covering ``bbox`` (x, y, w, h)."""
-
-    mask: np.ndarray
-    bbox: Box
 
 
 @dataclass(frozen=True)
@@ -126,59 +108,6 @@ def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.ran
     if len(pixels) > count:
         pixels = pixels[rng.choice(len(pixels), count, replace=False)]
     return pixels[np.argsort(pixels[:, 0], kind="stable")]
-
-
-def _silhouettes(members: Sequence[Member], size: tuple[int, int]) -> list[np.ndarray]:
-    """Each member's mask scaled into a (w, h) box (float32 in [0, 1]), then its mirror."""
-    out = []
-    for member in members:
-        mask, _ = crop_to_mask(member.mask)
-        scaled = cv2.resize(mask.astype(np.float32), size, interpolation=cv2.INTER_AREA)
-        out += [scaled, scaled[:, ::-1].copy()]
-    return out
-
-
-def _correlation(silhouette: np.ndarray, evidence: np.ndarray) -> float:
-    a = silhouette - silhouette.mean()
-    b = evidence - evidence.mean()
-    denominator = math.sqrt(float((a * a).sum() * (b * b).sum()))
-    return float((a * b).sum() / denominator) if denominator > 0 else 0.0
-
-
-def shape_prior(
-    members: Sequence[Member], size: tuple[int, int], evidence: np.ndarray
-) -> np.ndarray:
-    """The members' weighted mean silhouette in a (w, h) box, float32 (h, w) in [0, 1].
-
-    ``evidence`` (h, w) is the colour log-likelihood ratio (animal vs background) in the
-    box; each member keeps the orientation that correlates better with it, and is
-    weighted by exp(correlation / ``AGREEMENT_TEMPERATURE``).
-    """
-    shapes = _silhouettes(members, size)
-    if not shapes:
-        raise MaskError("a shape prior needs at least one accepted cut-out")
-    scores = [_correlation(s, evidence) for s in shapes]
-    best = [i if scores[i] >= scores[i + 1] else i + 1 for i in range(0, len(shapes), 2)]
-    weights = np.exp((np.array([scores[i] for i in best]) - max(scores)) / AGREEMENT_TEMPERATURE)
-    stack = np.array([shapes[i] for i in best])
-    return np.tensordot(weights / weights.sum(), stack, axes=1).astype(np.float32)
-
-
-def _prior_labels(labels: np.ndarray, box: Box, prior: np.ndarray, evidence) -> np.ndarray:
-    """``labels`` with the inside of ``box`` set from the shape prior and the colour."""
-    x0, y0, x1, y1 = box
-    p = np.clip(prior, PRIOR_CLIP, 1 - PRIOR_CLIP)
-    score = PRIOR_WEIGHT * np.log(p / (1 - p)) + COLOUR_WEIGHT * np.clip(evidence, -10, 10)
-    region = np.where(score > 0, cv2.GC_PR_FGD, cv2.GC_PR_BGD).astype(np.uint8)
-    radius = max(1, round(CORE_EROSION * min(x1 - x0, y1 - y0)))
-    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-    core = cv2.erode((prior >= SURE_FG_PRIOR).astype(np.uint8), kernel) > 0
-    region[core & (evidence > 0)] = cv2.GC_FGD
-    out = labels.copy()
-    inside = out[y0:y1, x0:x1]
-    free = inside != cv2.GC_BGD  # accepted animals stay excluded
-    inside[free] = region[free]
-    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -341,7 +270,7 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
         steps.total += iterations
         evidence = setup.evidence()
         prior = shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
-        shaped = _prior_labels(setup.labels, box, prior, evidence)
+        shaped = prior_labels(setup.labels, box, prior, evidence)
         candidates = [labels, setup.run(work.paint(shaped, strokes), iterations, steps)]
         if seeded:
             candidates.append(setup.seeded(strokes, iterations, steps))
