@@ -24,8 +24,7 @@ proposal section alone). Each animal's rectangle is its COCO box grown by 4 px.
   24 MP photo filling up with 30 snapshots.
 
 Tuned/held out: the constants of core/cut/herd.py and shape_prior.py were tuned on the train
-photos
-(143, 144, 154, 312, 520, 597); the val photos (5992, 7108) were only scored.
+photos (143, 144, 154, 312, 520, 597); the val photos (5992, 7108) were only scored.
 """
 
 from __future__ import annotations
