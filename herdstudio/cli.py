@@ -20,10 +20,10 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from herdstudio import __version__
-from herdstudio.commands import cut, export, fitting, gui, ordering, project
+from herdstudio.commands import cut, export, fitting, gui, masks, ordering, project
 from herdstudio.core.errors import HerdstudioError, printable
 
-COMMAND_MODULES = (project, cut, ordering, fitting, export, gui)
+COMMAND_MODULES = (project, cut, masks, ordering, fitting, export, gui)
 
 
 class OneLineParser(argparse.ArgumentParser):

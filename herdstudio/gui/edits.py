@@ -12,6 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from herdstudio.core.cut.accept import new_snapshot
 from herdstudio.core.project.model import Snapshot, ViewAxis
 from herdstudio.gui.session import DELETE, Session
 
@@ -19,11 +20,10 @@ BBox = tuple[int, int, int, int]
 
 
 def add_snapshot(session: Session, view_id: str, mask: np.ndarray, bbox: BBox) -> str:
-    """Add a new snapshot of ``view_id``; returns its id."""
-    snapshot_id = session.project.new_id("s")
-    snapshot = Snapshot(id=snapshot_id, view=view_id, mask=mask, bbox=bbox)
-    session.edit(f"Add snapshot {snapshot_id}", [("snapshots", snapshot_id, snapshot)])
-    return snapshot_id
+    """Add a new snapshot of ``view_id`` (as ``herdstudio cut --project`` does); its id."""
+    snapshot = new_snapshot(session.project, view_id, mask, bbox)
+    session.edit(f"Add snapshot {snapshot.id}", [("snapshots", snapshot.id, snapshot)])
+    return snapshot.id
 
 
 def replace_mask(session: Session, snapshot_id: str, mask: np.ndarray, bbox: BBox) -> None:

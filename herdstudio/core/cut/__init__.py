@@ -1,7 +1,22 @@
-"""Cutting animals out of the photo: GrabCut segmentation, strokes, mask clean-up, contours.
+"""Cutting animals out of the photo: GrabCut segmentation, herd priors, strokes, clean-up.
 
 Public functions, by module:
 
+- ``accept.members_of``: The accepted cut-outs of a view (the herd prior of a new cut).
+- ``accept.count_pieces``: 8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask.
+- ``accept.cut_flags``: What to look at in a cut: several pieces, the border, too small.
+- ``accept.describe_flags``: The flags as words for a status line or the CLI.
+- ``accept.new_snapshot``: A new snapshot (fresh id, tight box) from a mask.
+- ``accept.looks_like_mask``: True for an image that is a mask rather than a photo.
+- ``hand_edits.clip_box``: A float box rounded outwards and clipped to the photo.
+- ``hand_edits.union_box``: The smallest box holding two boxes.
+- ``hand_edits.reframe``: A mask placed on a False canvas covering another box.
+- ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
+- ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
+- ``shape_prior.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
+- ``shape_prior.prior_labels``: GrabCut start labels from the shape prior and the colour.
+- ``proposals.box_iou``: Intersection over union of two (x, y, w, h) boxes.
+- ``proposals.propose_boxes``: Boxes of other animals like the accepted ones, best first.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least
   ``keep_fraction`` of its area.
 - ``cleanup.fill_small_holes``: Fill holes of at most ``max_hole_fraction`` of the mask's area.
@@ -21,10 +36,6 @@ Public functions, by module:
   ``fg_box``
 - ``edges.full_resolution_mask``: The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the
   working mask ``fg``.
-- ``hand_edits.clip_box``: The integer box (x, y, w, h) covering [x0, x1) x [y0, y1), clipped to
-  the photo.
-- ``hand_edits.apply_hand_edit``: One hand correction of a cut (a stroke or a polygon), growing its
-  box to hold what is painted.
 - ``initial.working_image``: The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab.
 - ``initial.rect_labels``: Sure background outside ``box`` (x0, y0, x1, y1), a probable-background
   band
