@@ -38,6 +38,8 @@ Public functions, by module:
   forth.
 - ``path_cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
   ``lengths[b]``.
+- ``path_local.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
+  ``path``, or None where it cannot apply.
 - ``path_local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
 - ``path_local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order,
   one more if needed.

@@ -336,21 +336,28 @@ def kick(problem: Problem, path: list[int], rng: np.random.Generator, strength: 
     """``strength`` random moves (remove, insert, replace, reverse, relocate) that stay valid."""
     for _ in range(strength):
         for _attempt in range(20):
-            candidate = _random_move(problem, path, rng)
+            unused = np.ones(problem.size, bool)
+            unused[path] = False
+            candidate = random_move(problem, path, unused, rng)
             if candidate is not None and problem.allows(candidate):
                 path = candidate
                 break
     return path
 
 
-def _random_move(problem: Problem, path: list[int], rng: np.random.Generator) -> list[int] | None:
+def random_move(
+    problem: Problem, path: list[int], unused: np.ndarray, rng: np.random.Generator
+) -> list[int] | None:
+    """A kick: one random remove, insert, replace, reverse or relocate of ``path``, or
+    None where the drawn move cannot apply; ``unused`` (bool, one per node) marks the
+    nodes outside the path."""
     length = len(path)
     lo, hi = (0, length) if problem.kind == "full" else (1, length - 1)
-    outside = [v for v in range(problem.size) if v not in path]
     move = int(rng.integers(5))
     if move in (0, 2) and (hi - lo < 1 or (move == 0 and length <= min_length(problem.kind))):
         return None
-    if move in (1, 2) and not outside:
+    outside = np.flatnonzero(unused) if move in (1, 2) else None
+    if outside is not None and len(outside) == 0:
         return None
     if move == 0:  # remove
         i = int(rng.integers(lo, hi))
@@ -366,9 +373,8 @@ def _random_move(problem: Problem, path: list[int], rng: np.random.Generator) ->
     s, t = sorted(int(x) for x in rng.choice(np.arange(lo, hi), size=2, replace=False))
     if move == 3:  # reverse
         return path[:s] + path[s : t + 1][::-1] + path[t + 1 :]
-    node = path[s]  # relocate
-    rest = path[:s] + path[s + 1 :]
-    return rest[:t] + [node] + rest[t:]
+    rest = path[:s] + path[s + 1 :]  # relocate
+    return rest[:t] + [path[s]] + rest[t:]
 
 
 def patience(size: int) -> int:

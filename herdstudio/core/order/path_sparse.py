@@ -22,8 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from herdstudio.core.order.path_cost import min_length
-from herdstudio.core.order.path_local import start_path
+from herdstudio.core.order.path_local import random_move, start_path
 from herdstudio.core.order.path_moves import Graph, SparseNeighbourhood, carried_sums
 from herdstudio.core.order.path_search import Problem, SearchResult
 from herdstudio.core.project.model import Progress
@@ -113,42 +112,13 @@ def global_kick(
     unused[path] = False
     for _ in range(strength):
         for _attempt in range(20):
-            candidate = _random_move(problem, path, unused, rng)
+            candidate = random_move(problem, path, unused, rng)
             if candidate is not None and problem.allows(candidate):
                 unused[path] = True
                 unused[candidate] = False
                 path = candidate
                 break
     return path
-
-
-def _random_move(
-    problem: Problem, path: list[int], unused: np.ndarray, rng: np.random.Generator
-) -> list[int] | None:
-    length = len(path)
-    lo, hi = (0, length) if problem.kind == "full" else (1, length - 1)
-    move = int(rng.integers(5))
-    if move in (0, 2) and (hi - lo < 1 or (move == 0 and length <= min_length(problem.kind))):
-        return None
-    outside = np.flatnonzero(unused) if move in (1, 2) else None
-    if outside is not None and len(outside) == 0:
-        return None
-    if move == 0:  # remove
-        i = int(rng.integers(lo, hi))
-        return path[:i] + path[i + 1 :]
-    if move == 1:  # insert
-        at = int(rng.integers(1, length + (problem.kind == "full")))
-        return path[:at] + [int(rng.choice(outside))] + path[at:]
-    if move == 2:  # replace
-        i = int(rng.integers(lo, hi))
-        return path[:i] + [int(rng.choice(outside))] + path[i + 1 :]
-    if hi - lo < 2:
-        return None
-    s, t = sorted(int(x) for x in rng.choice(np.arange(lo, hi), size=2, replace=False))
-    if move == 3:  # reverse
-        return path[:s] + path[s : t + 1][::-1] + path[t + 1 :]
-    rest = path[:s] + path[s + 1 :]  # relocate
-    return rest[:t] + [path[s]] + rest[t:]
 
 
 def sparse_local_search(
