@@ -53,10 +53,9 @@ def test_dragging_a_thumbnail_reorders_and_undo_reverts(qtbot, ordered):
     before = session.project.cycles["side"]
     strip = panel.strip
     start, end = _item_center(strip, 0), _item_center(strip, 2) + QPoint(20, 0)
-    with qtbot.waitSignal(runner.finished, timeout=30000):  # the core scores the new order
-        _drag(strip.viewport(), start, end)
-        expected = (*before.order[1:3], before.order[0], *before.order[3:])
-        assert session.project.cycles["side"].order == expected  # shown at once
+    _drag(strip.viewport(), start, end)
+    expected = (*before.order[1:3], before.order[0], *before.order[3:])
+    assert not runner.is_running()  # scored exactly at once, no optimizer round trip
     cycle = session.project.cycles["side"]
     assert cycle.order == expected and cycle.cost > before.cost  # the optimum was better
     assert set(cycle.terms) == {"Cs", "Cu", "Cd"}

@@ -29,6 +29,12 @@ Public functions, by module:
   forth.
 - ``path_cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
   ``lengths[b]``.
+- ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become
+  its forced extremes.
+- ``pinned.current_distances``: The view's stored distances if they still hold every usable
+  snapshot's current mask.
+- ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms
+  and extremes.
 - ``path_local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
 - ``path_local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order,
   one more if needed.

@@ -210,11 +210,19 @@ def _optimize(
     budget: int | None,
     progress: Progress | None,
 ) -> dict[str, SearchResult]:
-    """Run the optimizer on each problem, each with its own seed drawn from ``rng``."""
+    """Run the optimizer on each problem, each with its own seed drawn from ``rng``.
+
+    Under ``cycle="auto"`` a kind the constraints rule out (a half cycle whose pinned
+    order puts an extreme in the middle) is skipped, so the other kind is chosen.
+    """
     seeds = rng.integers(2**63, size=len(problems))
+    errors = [_feasible_error(p) for p in problems]
+    if all(errors):
+        raise OrderingError(str(errors[0]))
     results: dict[str, SearchResult] = {}
     for index, problem in enumerate(problems):
-        _check_feasible(problem)
+        if errors[index]:
+            continue
         part = _scaled(progress, index, len(problems))
         generator = np.random.default_rng(seeds[index])
         results[problem.kind] = _search(problem, method, generator, budget, part)
@@ -258,18 +266,19 @@ def _select(
     return kept, outliers, ends, pins
 
 
-def _check_feasible(problem: Problem) -> None:
-    """A half path keeps its extremes at the ends: pinned extremes must be first or last."""
+def _feasible_error(problem: Problem) -> str | None:
+    """Why the constraints rule this problem out: a half path keeps its extremes at the ends."""
     if problem.kind != "half":
-        return
+        return None
     where = [i for i, v in enumerate(problem.pinned) if v in problem.extremes]
     if any(0 < i < len(problem.pinned) - 1 for i in where):
-        raise OrderingError(
+        return (
             "a half cycle starts and ends at its extremes, but the pinned order puts an "
             "extreme between other pinned snapshots"
         )
     if len(where) == 2 and problem.pinned[0] == problem.pinned[-1]:
-        raise OrderingError("the pinned order cannot hold both extremes at one end")
+        return "the pinned order cannot hold both extremes at one end"
+    return None
 
 
 def _search(

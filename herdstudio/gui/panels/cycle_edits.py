@@ -3,9 +3,12 @@
 ``recompute`` runs the core's ordering (``core.ordering``) in the JobRunner. A hand edit
 of the cycle strip — reorder, leave a snapshot out, bring one back in — pins the new
 order (``OrderingConstraints.pinned``, which the optimizer respects) and shows it at
-once; the core then scores the pinned order in the background (``compute_cycle`` under
-that pin), and its cycle, cost and terms replace the interim one *in the same undo step*
-(the two edits share a merge id), so one Ctrl+Z undoes the whole hand edit.
+once with its exact cost (``core.order.pinned.score_order``: Eq. 2-5 of that very order,
+no optimizer round trip), so moving an extreme never fails and the cycle is never left
+unsaveable. Only when the stored distances are out of date is the order shown as a stale
+cycle first and scored in the background, the result replacing the interim one *in the
+same undo step* (the two edits share a merge id), so one Ctrl+Z undoes the whole edit.
+A recompute that fails leaves the previous cycle in place.
 """
 
 from __future__ import annotations
@@ -17,11 +20,13 @@ from collections.abc import Callable
 
 from PySide6.QtCore import QObject, Signal
 
-from herdstudio.core.order import ordering
+from herdstudio.core.errors import OrderingError
+from herdstudio.core.order import ordering, pinned
+from herdstudio.core.order.path_cost import min_length
 from herdstudio.core.project.model import (
     Cycle,
+    CycleKind,
     Distances,
-    OrderingConstraints,
     Progress,
     Project,
     Snapshot,
@@ -32,6 +37,8 @@ from herdstudio.gui.workers import JobRunner
 
 MERGE_IDS = itertools.count(7500)
 """Each hand edit gets its own merge id, shared with the scoring that completes it."""
+STALE = "stale: not scored yet"
+"""The ``inputs`` of a hand-made cycle waiting for its distances: never fresh, saves fine."""
 
 
 def job_name(view_id: str) -> str:
@@ -121,50 +128,72 @@ class CycleEditor(QObject):
         snapshots: dict[str, Snapshot],
         text: str,
     ) -> None:
-        """Show the pinned order now (cost unknown), then let the core score it."""
-        minimum = 2 if cycle.kind == "half" else 3
+        """Pin ``order`` and score it exactly at once (``core.order.pinned``).
+
+        When the stored distances are out of date, the order is shown at once as a stale
+        cycle (saved as stale, never invalid) and scored in the background.
+        """
+        minimum = min_length(cycle.kind)
         if len(order) < minimum:
             self.message.emit(f"A {cycle.kind} cycle needs at least {minimum} snapshots.")
             return
         project = self.session.project
-        old = project.constraints.get(view) or OrderingConstraints()
-        extremes = (order[0], order[-1]) if cycle.kind == "half" else old.extremes
-        if extremes is not None and not set(extremes) <= set(order):
-            extremes = None
-        constraints = dataclasses.replace(old, pinned=order, extremes=extremes)
+        constraints = pinned.pinned_constraints(project.constraints.get(view), order, cycle.kind)
+        changes = [("snapshots", sid, snap) for sid, snap in snapshots.items()]
+        changes.append(("constraints", view, constraints))
+        probe = _applied(project, changes)
+        try:
+            scored = pinned.score_order(probe, view, order, cycle.kind)
+        except OrderingError:
+            scored = None
+        if scored is not None:
+            self.session.edit(text, [*changes, ("cycles", view, scored)])
+            return
+        changes.append(("distances", view, project.distances.get(view, DELETE)))
         interim = dataclasses.replace(
             cycle,
             order=order,
             cost=math.nan,
             terms={},
             outliers=tuple(s for s in cycle.outliers if s not in order),
-            extremes=extremes or cycle.extremes,
-            inputs="",
+            extremes=(order[0], order[-1]) if cycle.kind == "half" else cycle.extremes,
+            inputs=STALE,
         )
-        distances = project.distances.get(view, DELETE)
-        changes = [("snapshots", sid, snap) for sid, snap in snapshots.items()]
-        changes += [("constraints", view, constraints), ("distances", view, distances)]
-        changes.append(("cycles", view, interim))
         merge_id = next(MERGE_IDS)
-        self.session.edit(text, changes, merge_id=merge_id)
-        self._score(view, text, merge_id, changes)
+        self.session.edit(text, [*changes, ("cycles", view, interim)], merge_id=merge_id)
+        self._score(view, order, cycle.kind, text, merge_id, changes)
 
-    def _score(self, view: str, text: str, merge_id: int, changes: list) -> None:
-        """Score the pinned order with the core; merge the result into the hand edit."""
+    def _score(
+        self,
+        view: str,
+        order: tuple[str, ...],
+        kind: CycleKind,
+        text: str,
+        merge_id: int,
+        changes: list,
+    ) -> None:
+        """Compute the distances, score the order; merge the result into the hand edit."""
         constraints = self.session.project.constraints[view]
-        work = recompute_job(detached(self.session.project), view)
+        project = detached(self.session.project)
+
+        def work(progress: Progress) -> tuple[Distances, Cycle]:
+            distances = ordering.compute_distances(project, view, progress=progress)
+            project.distances[view] = distances
+            return distances, pinned.score_order(project, view, order, kind)
 
         def done(result: tuple[Distances, Cycle]) -> None:
             if self.session.project.constraints.get(view) is not constraints:
                 return  # edited again meanwhile: that edit scores itself
             distances, cycle = result
-            final = [c for c in changes if c[0] not in ("distances", "cycles")]
-            final += [("distances", view, distances), ("cycles", view, cycle)]
+            final = [*changes[:-1], ("distances", view, distances), ("cycles", view, cycle)]
             self.session.edit(text, final, merge_id=merge_id)
-            added = len(cycle.order) - len(constraints.pinned)
-            if added > 0:
-                self.message.emit(
-                    f"The optimizer put {added} more snapshot(s) between the pinned ones."
-                )
 
         self.runner.run(job_name(view), work, done)
+
+
+def _applied(project: Project, changes: list) -> Project:
+    """A detached copy of ``project`` with ``changes`` made (to score an edit before it)."""
+    probe = detached(project)
+    for field, key, value in changes:
+        getattr(probe, field)[key] = value
+    return probe

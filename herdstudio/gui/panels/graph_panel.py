@@ -231,7 +231,9 @@ class GraphPanel(QWidget):
         kind = "full cycle (loops)" if cycle.kind == "full" else "half cycle (back and forth)"
         summary = f"<p>{len(cycle.order)} frames, {kind}</p>"
         if math.isnan(cycle.cost):
-            self.cost_label.setText(f"<i>Scoring the new order…</i>{summary}")
+            scoring = self.runner.is_running(job_name(view))
+            note = "Scoring the new order…" if scoring else "Not scored: press Recompute"
+            self.cost_label.setText(f"<i>{note}</i>{summary}")
             return
         params = project.parameters
         cs, cu, cd = (cycle.terms.get(k, math.nan) for k in ("Cs", "Cu", "Cd"))
@@ -325,6 +327,8 @@ class GraphPanel(QWidget):
 
     def _on_failed(self, name: str, message: str) -> None:
         if self.view_id and name == job_name(self.view_id):
+            self.progress.hide()
+            self._refresh_view()  # the previous cycle stays; its cost no longer "scoring"
             first = message.splitlines()[0] if message else "failed"
             self.status.setText(f"<span style='color:#c03030'>{first}</span>")
 
