@@ -28,6 +28,7 @@ from herdstudio.core.pose.kinematics import Placement, Pose
 from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached, stage
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
 from herdstudio.gui.panels.thumbnails import Thumbnails, view_photo
@@ -107,6 +108,9 @@ class FitPage(QWidget):
         layout.addWidget(self.strip)
 
     def _connect(self) -> None:
+        self._deferred = DeferredRefresh(
+            self, lambda full: self.refresh() if full else self._refresh_view()
+        )
         self.session.changed.connect(self._on_changed)
         self.session.project_replaced.connect(self.refresh)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
@@ -348,10 +352,8 @@ class FitPage(QWidget):
             self.select_snapshot(item.data(Qt.ItemDataRole.UserRole))
 
     def _on_changed(self, field: str, key: str) -> None:
-        if field == "views":
-            self.refresh()
-        elif field in WATCHED:
-            self._refresh_view()
+        if field in WATCHED:
+            self._deferred.request(full=field == "views")
 
 
 def _button(text: str, tip: str) -> QPushButton:

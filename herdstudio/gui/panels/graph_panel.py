@@ -33,6 +33,7 @@ from herdstudio.core.order.layout import classical_mds
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
 from herdstudio.gui.panels.thumbnails import Thumbnails
@@ -79,6 +80,9 @@ class GraphPanel(QWidget):
             reorderable=False, icon=56, placeholder="Nothing left out; drag a frame here to drop it"
         )
         self.shelf.setToolTip("Left out: outliers and excluded snapshots; drag into the cycle")
+        self._deferred = DeferredRefresh(
+            self, lambda full: self.refresh() if full else self._refresh_view()
+        )
         self._build()
         self._connect()
         self.refresh()
@@ -287,10 +291,8 @@ class GraphPanel(QWidget):
     # -- signals ---------------------------------------------------------------------
 
     def _on_changed(self, field: str, _key: str) -> None:
-        if field == "views":
-            self.refresh()
-        elif field in WATCHED:
-            self._refresh_view()
+        if field in WATCHED:
+            self._deferred.request(full=field == "views")
 
     def _edit(self, verb: str, *args: object) -> None:
         """A hand edit of the current view's cycle (see ``cycle_edits.CycleEditor``)."""
