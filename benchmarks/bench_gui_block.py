@@ -202,8 +202,10 @@ def main() -> None:
             print(f"{label} failed:\n{out.stderr[-2000:]}", file=sys.stderr)
             continue
         table[label] = json.loads(out.stdout.strip().splitlines()[-1])
-    print(f"# GUI-thread blocks, 24 MP photo, {CUT} snapshots ({platform.node()}, "
-          f"{os.cpu_count()} cores)\n")
+    print(
+        f"# GUI-thread blocks, 24 MP photo, {CUT} snapshots ({platform.node()}, "
+        f"{os.cpu_count()} cores)\n"
+    )
     labels = list(table)
     print("| action | " + " | ".join(f"{lb}: worst ms (each run)" for lb in labels) + " |")
     print("|---" * (len(labels) + 1) + "|")

@@ -188,6 +188,9 @@ class MainWindow(QMainWindow):
         self.document.folder_changed.connect(self._update_title)
         self.document.folder_changed.connect(self._update_recent)
         self.document.message.connect(self._show_message)
+        fit_page = getattr(self.panels.get("skeleton"), "fit_page", None)
+        if fit_page is not None:
+            fit_page.message.connect(self._show_message)
         self.runner.failed.connect(self._on_job_failed)
 
     def _show_message(self, text: str) -> None:

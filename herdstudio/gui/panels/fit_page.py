@@ -11,13 +11,16 @@ from __future__ import annotations
 import dataclasses
 
 from PySide6.QtCore import Qt, QTimer, Signal
+from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QComboBox,
     QHBoxLayout,
     QLabel,
-    QPushButton,
+    QMenu,
+    QMessageBox,
     QSizePolicy,
     QSplitter,
+    QToolButton,
     QVBoxLayout,
     QWidget,
 )
@@ -44,6 +47,8 @@ class FitPage(QWidget):
     """Snapshot strip, the fit canvas with its tools, and the link plot."""
 
     snapshot_shown = Signal(str)
+    message = Signal(str)
+    """A status line for the window's status bar (also shown on the page)."""
 
     def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -56,13 +61,17 @@ class FitPage(QWidget):
         self.view_box = QComboBox()
         self.canvas = FitCanvas()
         self.strip = ThumbStrip(reorderable=False, icon=56)
-        self.fit_button = _button("Fit", "Fit the skeleton to this snapshot")
-        self.fit_all_button = _button("Fit all", "Fit every snapshot without an up-to-date fit")
-        self.lock_button = _button("Lock joint", "Keep the selected joint's angle in a refit (L)")
-        self.lock_button.setCheckable(True)
-        self.lock_button.setShortcut("L")
-        self.refit_button = _button("Refit unlocked", "Refit the unlocked joints from this pose")
-        self.link_button = _button("Link views", "Find the shift that plays two views in step")
+        self.actions_by_name: dict[str, QAction] = {}
+        self._make_actions()
+        self.fit_button = self._tool_button("fit")
+        self.fit_all_button = self._tool_button("fit_all")
+        menu = QMenu(self.fit_all_button)
+        menu.addAction(self.actions_by_name["fit_all_manual"])
+        self.fit_all_button.setMenu(menu)
+        self.fit_all_button.setPopupMode(QToolButton.ToolButtonPopupMode.MenuButtonPopup)
+        self.lock_button = self._tool_button("lock")
+        self.refit_button = self._tool_button("refit")
+        self.link_button = self._tool_button("link")
         self.iou_label = QLabel()
         self.iou_label.setStyleSheet("font-size: 16px; font-weight: bold;")
         self.status = QLabel()
@@ -93,7 +102,6 @@ class FitPage(QWidget):
         side = QVBoxLayout()
         side.addWidget(self.link_button)
         side.addWidget(self.link_plot, 1)
-        side.addWidget(self.status)
         side_widget = QWidget()
         side_widget.setLayout(side)
         self.link_side = side_widget
@@ -105,6 +113,7 @@ class FitPage(QWidget):
         layout = QVBoxLayout(self)
         layout.addLayout(bar)
         layout.addWidget(splitter, 1)
+        layout.addWidget(self.status)
         layout.addWidget(self.strip)
 
     def _connect(self) -> None:
@@ -115,14 +124,74 @@ class FitPage(QWidget):
         self.session.project_replaced.connect(self.refresh)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
         self.strip.currentItemChanged.connect(self._on_strip_current)
-        self.fit_button.clicked.connect(lambda: self.refit(from_current=False))
-        self.refit_button.clicked.connect(lambda: self.refit(from_current=True))
-        self.fit_all_button.clicked.connect(self.fit_all)
-        self.lock_button.clicked.connect(self.toggle_lock)
-        self.link_button.clicked.connect(self.link_views)
         self.canvas.pose_dragged.connect(self.set_pose)
+        self.canvas.drag_cancelled.connect(self._on_drag_cancelled)
         self.canvas.pose_previewed.connect(self._on_preview)
         self.canvas.joint_clicked.connect(self.select_joint)
+
+    def _make_actions(self) -> None:
+        """One QAction per command: buttons, shortcuts and menus share it (labels may change)."""
+        specs = (
+            ("fit", "Fit", "", "Fit the skeleton to this snapshot afresh", self._fit_clicked),
+            (
+                "fit_all",
+                "Fit all",
+                "",
+                "Fit every snapshot without an up-to-date fit; hand-corrected fits are kept",
+                lambda: self.fit_all(),
+            ),
+            (
+                "fit_all_manual",
+                "Refit hand-corrected too",
+                "",
+                "Fit every snapshot of the view, replacing hand-corrected fits too",
+                lambda: self.fit_all(manual_too=True),
+            ),
+            (
+                "lock",
+                "Lock joint",
+                "L",
+                "Keep the selected joint's angle in a refit",
+                self.toggle_lock,
+            ),
+            (
+                "refit",
+                "Refit unlocked",
+                "R",
+                "Refit the unlocked joints from this pose",
+                lambda: self.refit(from_current=True),
+            ),
+            (
+                "link",
+                "Link views",
+                "",
+                "Find the shift that plays two views in step",
+                self.link_views,
+            ),
+        )
+        for name, text, key, tip, slot in specs:
+            action = QAction(text, self)
+            if key:
+                action.setShortcut(QKeySequence(key))
+                tip = f"{tip} ({key})"
+            action.setToolTip(tip)
+            action.setStatusTip(tip)
+            action.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
+            action.triggered.connect(lambda _=False, f=slot: f())
+            self.addAction(action)
+            self.actions_by_name[name] = action
+        self.actions_by_name["lock"].setCheckable(True)
+
+    def _tool_button(self, name: str) -> QToolButton:
+        button = QToolButton()
+        button.setDefaultAction(self.actions_by_name[name])
+        button.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        return button
+
+    def _say(self, text: str) -> None:
+        """Show a status line on the page and in the window's status bar."""
+        self.status.setText(text)
+        self.message.emit(text)
 
     # -- reading the model ------------------------------------------------------------
 
@@ -160,9 +229,10 @@ class FitPage(QWidget):
         self._show_snapshot()
         self.link_plot.show_link(project.link)
         with_cycles = [v for v in project.views if v in project.cycles]
-        self.link_button.setEnabled(len(with_cycles) == 2)
+        self.actions_by_name["link"].setEnabled(len(with_cycles) == 2)
         self.link_side.setVisible(len(project.views) >= 2)
-        self.fit_all_button.setEnabled(bool(ids))
+        for name in ("fit_all", "fit_all_manual"):
+            self.actions_by_name[name].setEnabled(bool(ids))
 
     def _select_in_strip(self) -> None:
         self.strip.blockSignals(True)
@@ -175,8 +245,8 @@ class FitPage(QWidget):
         project, sid = self.session.project, self.snapshot_id
         snapshot = project.snapshots.get(sid) if sid else None
         has = snapshot is not None
-        for button in (self.fit_button, self.lock_button, self.refit_button):
-            button.setEnabled(has)
+        for name in ("fit", "lock", "refit"):
+            self.actions_by_name[name].setEnabled(has)
         if snapshot is None:
             self.canvas.show_crop(None, None, (0, 0))
             self.canvas.show_skeleton(None, "side", None, None)
@@ -202,8 +272,8 @@ class FitPage(QWidget):
 
     def _show_fit(self, fit: Fit | None) -> None:
         project = self.session.project
-        self.lock_button.setChecked(bool(fit and self.selected_joint in fit.locked))
-        self.refit_button.setEnabled(fit is not None)
+        self.actions_by_name["lock"].setChecked(bool(fit and self.selected_joint in fit.locked))
+        self.actions_by_name["refit"].setEnabled(fit is not None)
         if fit is None:
             self.canvas.show_skeleton(None, "side", None, None)
             self.iou_label.setText("not fitted")
@@ -211,7 +281,7 @@ class FitPage(QWidget):
         try:
             template = posing.view_template(project, self.view_id)
         except HerdstudioError as error:
-            self.status.setText(str(error))
+            self._say(str(error))
             return
         axis = project.views[self.view_id].axis
         placement = Placement.from_dict(fit.placement)
@@ -237,8 +307,10 @@ class FitPage(QWidget):
         """Make ``name`` the joint the Lock button acts on."""
         self.selected_joint = name
         fit = self.session.project.fits.get(self.snapshot_id or "")
-        self.lock_button.setChecked(bool(fit and name in fit.locked))
-        self.lock_button.setText(f"Lock {name}")
+        lock = self.actions_by_name["lock"]
+        lock.setChecked(bool(fit and name in fit.locked))
+        lock.setText(f"Lock {name}")  # the action keeps its shortcut (L)
+        lock.setToolTip(f"Keep {name}'s angle in a refit (L)")
         self._show_fit(fit)
 
     def set_pose(self, joint: str, pose: Pose) -> None:
@@ -257,13 +329,33 @@ class FitPage(QWidget):
         sid, joint = self.snapshot_id, self.selected_joint
         fit = self.session.project.fits.get(sid or "")
         if fit is None or joint is None:
-            self.lock_button.setChecked(False)
-            self.status.setText("Click a bone first to choose the joint to lock.")
+            self.actions_by_name["lock"].setChecked(False)
+            self._say("Click a bone first to choose the joint to lock.")
             return
         locked = set(fit.locked) ^ {joint}
         verb = "Lock" if joint in locked else "Unlock"
         new = dataclasses.replace(fit, locked=tuple(sorted(locked)))
         self.session.edit(f"{verb} {joint} of {sid}", [("fits", sid, new)])
+
+    def _fit_clicked(self) -> None:
+        """Fit afresh; a hand-corrected fit is replaced only if the user says so."""
+        fit = self.session.project.fits.get(self.snapshot_id or "")
+        if fit is not None and fit.manual and not self.ask_replace_manual(self.snapshot_id):
+            self._say(f"Kept the hand-corrected fit of {self.snapshot_id}.")
+            return
+        self.refit(from_current=False)
+
+    def ask_replace_manual(self, snapshot_id: str | None) -> bool:
+        """Whether to replace a hand-corrected fit by a fresh one (tests answer this)."""
+        answer = QMessageBox.question(
+            self,
+            "Replace the hand-corrected fit?",
+            f"The fit of {snapshot_id} was corrected by hand. Fit it afresh and drop the "
+            "corrections? (Refit unlocked keeps the locked joints instead.)",
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.Cancel,
+            QMessageBox.StandardButton.Cancel,
+        )
+        return answer == QMessageBox.StandardButton.Yes
 
     def refit(self, *, from_current: bool) -> None:
         """Fit the shown snapshot in the background.
@@ -287,25 +379,32 @@ class FitPage(QWidget):
         def done(new: Fit) -> None:
             verb = "Refit the unlocked joints of" if from_current else "Fit"
             self.session.edit(f"{verb} {sid}", [("fits", sid, new)])
-            self.status.setText(f"{sid}: IoU {new.iou:.3f}")
+            self._say(f"{sid}: IoU {new.iou:.3f}")
 
-        self.status.setText(f"Fitting {sid}…")
+        self._say(f"Fitting {sid}…")
         self.runner.run(f"fit {sid}", work, done)
 
-    def fit_all(self) -> None:
-        """Fit every snapshot of the view that has no up-to-date fit (hand fits are kept)."""
+    def fit_all(self, *, manual_too: bool = False) -> None:
+        """Fit every snapshot of the view without an up-to-date fit.
+
+        Hand-corrected fits are kept (as ``herdstudio run`` keeps them) unless
+        ``manual_too`` (the "Refit hand-corrected too" menu entry) asks to replace them.
+        """
         project = detached(self.session.project)
+        usable = [s for s in self.snapshot_order() if not project.snapshots[s].excluded]
+        manual = [s for s in usable if (f := project.fits.get(s)) is not None and f.manual]
         todo = [
             sid
-            for sid in self.snapshot_order()
-            if not project.snapshots[sid].excluded
-            and not (
+            for sid in usable
+            if (manual_too and sid in manual)
+            or not (
                 (fit := project.fits.get(sid)) is not None
                 and (fit.manual or fit.inputs == posing.fit_inputs(project, sid))
             )
         ]
+        kept = "" if manual_too or not manual else f" Kept {len(manual)} hand-corrected fit(s)."
         if not todo:
-            self.status.setText("Every snapshot already has an up-to-date fit.")
+            self._say(f"Every snapshot already has an up-to-date fit.{kept}")
             return
 
         def work(progress: Progress) -> dict[str, Fit]:
@@ -318,9 +417,13 @@ class FitPage(QWidget):
         def done(fits: dict[str, Fit]) -> None:
             changes = [("fits", sid, fit) for sid, fit in fits.items()]
             self.session.edit(f"Fit {len(changes)} snapshots", changes)
-            self.status.setText(f"Fitted {len(changes)} snapshots.")
+            replaced = sum(sid in manual for sid in fits)
+            note = (
+                f" Replaced {replaced} hand-corrected fit(s) (Ctrl+Z undoes)." if replaced else ""
+            )
+            self._say(f"Fitted {len(changes)} snapshots.{note}{kept}")
 
-        self.status.setText(f"Fitting {len(todo)} snapshots…")
+        self._say(f"Fitting {len(todo)} snapshots…")
         self.runner.run(FIT_ALL_JOB, work, done)
 
     def link_views(self) -> None:
@@ -347,6 +450,12 @@ class FitPage(QWidget):
         self.preview_iou = preview.iou
         self.iou_label.setText(f"IoU {self.preview_iou:.3f} (was {fit.iou:.3f})")
 
+    def _on_drag_cancelled(self) -> None:
+        """A drag back to where it started: no step; the IoU shows the fit's own again."""
+        self._iou_timer.stop()
+        self._pending_pose = None
+        self._show_fit(self.session.project.fits.get(self.snapshot_id or ""))
+
     def _on_strip_current(self, item, _old) -> None:
         if item is not None:
             self.select_snapshot(item.data(Qt.ItemDataRole.UserRole))
@@ -354,9 +463,3 @@ class FitPage(QWidget):
     def _on_changed(self, field: str, key: str) -> None:
         if field in WATCHED:
             self._deferred.request(full=field == "views")
-
-
-def _button(text: str, tip: str) -> QPushButton:
-    button = QPushButton(text)
-    button.setToolTip(tip)
-    return button

@@ -46,6 +46,8 @@ class FitCanvas(ImageCanvas):
     """The joint that was turned and the new pose (joint -> quaternion), on release."""
     pose_previewed = Signal(str, object)
     """The joint being turned and the pose during a drag (for a live IoU)."""
+    drag_cancelled = Signal()
+    """A bone drag released where it started: nothing changed."""
     joint_clicked = Signal(str)
 
     def __init__(self, parent: QWidget | None = None) -> None:
@@ -138,6 +140,10 @@ class FitCanvas(ImageCanvas):
         return QPointF(self.mapFromScene(QPointF(float(x), float(y))))
 
 
+STILL = math.radians(0.25)
+"""A drag released within this angle of where it started turns nothing (records no step)."""
+
+
 class BoneDragTool(QObject):
     """Press on a bone, drag to turn it about the joint it hangs from."""
 
@@ -173,15 +179,18 @@ class BoneDragTool(QObject):
         model_delta = image_delta if self.canvas.placement.flip else -image_delta
         theta = np.zeros(len(chain.template.names))
         theta[pivot] = float(np.clip(model_delta, chain.lo[pivot], chain.hi[pivot]))
-        self._pose = chain.pose(theta)
-        self.canvas.preview(self._pose)
-        self.canvas.pose_previewed.emit(chain.template.names[pivot], self._pose)
+        self._pose = chain.pose(theta) if abs(theta[pivot]) > STILL else None
+        self.canvas.preview(self._pose if self._pose is not None else self.canvas.pose)
+        if self._pose is not None:
+            self.canvas.pose_previewed.emit(chain.template.names[pivot], self._pose)
 
     def release(self, pos: QPointF, event: QMouseEvent) -> None:
         drag, pose = self._drag, self._pose
         self._drag, self._pose = None, None
         if drag is not None and pose is not None:
             self.canvas.pose_dragged.emit(self.canvas.template.names[drag[0]], pose)
+        elif drag is not None:
+            self.canvas.drag_cancelled.emit()
 
     def cursor_radius(self) -> float:
         return 0.0
