@@ -160,9 +160,9 @@ def run_child(repeats: int) -> dict[str, list[float]]:
     for k in range(CUT, CUT + repeats):
         mask, (x, y, w, h) = _ellipse(k)
         done: list[bool] = []
-        cut.controller.cut_finished.connect(lambda: done.append(True))
+        cut.controller.cut_finished.connect(lambda d=done: d.append(True))
         cut.controller.start_rect("side", (x - 25, y - 25, w + 50, h + 50))
-        _wait(lambda: bool(done) and not busy())
+        _wait(lambda d=done: bool(d) and not busy())
         cut.controller.cut_finished.disconnect()
         accept = cut.actions_by_name["accept"]
         results["accept"].append(monitor.measure(accept.trigger, settle=0.5, busy=busy))
