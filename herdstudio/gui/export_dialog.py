@@ -2,7 +2,10 @@
 
 The export runs in the JobRunner on a detached copy of the project, with progress and
 Cancel; the dialog then lists what was written. Nothing in the project changes, so an
-export is not an undo step.
+export is not an undo step. It starts from the playback panel's settings (speed, play
+mode, in-betweens: ``settings``), so what is exported is what was just watched; Export
+stays disabled, its tooltip saying why, until a view has a cycle. An export's error is
+shown once, in the dialog (the window does not pop a second one).
 """
 
 from __future__ import annotations
@@ -54,7 +57,14 @@ JOB = "export"
 class ExportDialog(QDialog):
     """Choose what to export and where; runs the export in the background."""
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QWidget | None = None) -> None:
+    def __init__(
+        self,
+        session: Session,
+        runner: JobRunner,
+        parent: QWidget | None = None,
+        *,
+        settings: dict[str, object] | None = None,
+    ) -> None:
         super().__init__(parent)
         self.setWindowTitle("Export animation")
         self.session = session
@@ -65,13 +75,15 @@ class ExportDialog(QDialog):
             "Existing files in this folder are kept; a previous export is replaced"
         )
         browse = QPushButton("Browse…")
+        browse.setAutoDefault(False)  # Enter exports (when it can), never opens a file dialog
         browse.clicked.connect(self._browse)
         self.checks = {fmt: QCheckBox(FORMAT_TEXT.get(fmt, (fmt, ""))[0]) for fmt in FORMATS}
         params = session.project.parameters
-        self.fps = _spin(1.0, 120.0, params.fps, " fps")
-        self.speed = _spin(0.1, 10.0, 1.0, "×")
-        self.mode = _combo(MODES)
-        self.inbetween = _combo(INBETWEENS)
+        settings = settings or {}
+        self.fps = _spin(1.0, 120.0, float(settings.get("fps", params.fps)), " fps")
+        self.speed = _spin(0.05, 10.0, float(settings.get("speed", 1.0)), "×")
+        self.mode = _combo(MODES, settings.get("mode"))
+        self.inbetween = _combo(INBETWEENS, settings.get("inbetween"))
         self.progress = QProgressBar()
         self.progress.setTextVisible(False)
         self.progress.hide()
@@ -189,8 +201,22 @@ class ExportDialog(QDialog):
             self.message.setText(f"Export failed: {message.splitlines()[0] if message else ''}")
 
     def _check_ready(self) -> None:
-        ready = bool(self.formats()) and bool(self.folder.text().strip())
-        self.export_button.setEnabled(ready and not self.runner.is_running(JOB))
+        why = self._not_ready()
+        self.export_button.setEnabled(why is None and not self.runner.is_running(JOB))
+        self.export_button.setToolTip(why or "Export the ticked formats into the folder")
+        if why is not None and why.startswith("No motion cycle"):
+            self.message.setText(why + ".")
+
+    def _not_ready(self) -> str | None:
+        """Why Export cannot run now, or None."""
+        project = self.session.project
+        if not any(v in project.cycles for v in project.views):
+            return "No motion cycle yet: order the snapshots on the Graph panel first (F5)"
+        if not self.formats():
+            return "Tick at least one format"
+        if not self.folder.text().strip():
+            return "Choose an output folder"
+        return None
 
     def _browse(self) -> None:
         folder = QFileDialog.getExistingDirectory(self, "Export into", self.folder.text())
@@ -215,8 +241,9 @@ def _spin(low: float, high: float, value: float, suffix: str) -> QDoubleSpinBox:
     return box
 
 
-def _combo(choices: tuple[tuple[str, str], ...]) -> QComboBox:
+def _combo(choices: tuple[tuple[str, str], ...], current: object = None) -> QComboBox:
     box = QComboBox()
     for value, text in choices:
         box.addItem(text, value)
+    box.setCurrentIndex(max(box.findData(current), 0))
     return box

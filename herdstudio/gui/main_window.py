@@ -35,6 +35,8 @@ from herdstudio.gui.workers import JobRunner
 
 log = logging.getLogger(__name__)
 AUTOSAVE_MS = 30_000
+SHOWN_BY_THEIR_PANEL = ("export", "order ")
+"""Jobs whose failure their own dialog or panel shows (in red): no second dialog."""
 PANELS = (
     ("cut", "Cut", None),
     ("graph", "Graph", ("herdstudio.gui.panels.graph_panel", "GraphPanel")),
@@ -197,6 +199,11 @@ class MainWindow(QMainWindow):
         self.statusBar().showMessage(text, 8000)
 
     def _on_job_failed(self, name: str, message: str) -> None:
+        """A dialog for a failed job, unless the panel that started it shows the error."""
+        if name.startswith(SHOWN_BY_THEIR_PANEL):
+            first = message.splitlines()[0] if message else ""
+            self._show_message(f"{name.capitalize()} failed: {first}")
+            return
         self.show_error(f"{name.capitalize()} failed", message)
 
     # -- prompts (one method each, so tests can answer them) ---------------------------
@@ -279,7 +286,9 @@ class MainWindow(QMainWindow):
         if isinstance(cls, str):
             self.show_error("Export", f"Export is {cls}.")
             return
-        cls(self.session, self.runner, self).exec()  # type: ignore[attr-defined]
+        playback = getattr(self.panels.get("playback"), "export_settings", None)
+        settings = playback() if callable(playback) else None
+        cls(self.session, self.runner, self, settings=settings).exec()  # type: ignore[call-arg]
 
     def edit_views(self) -> None:
         views = list(self.session.project.views.values())

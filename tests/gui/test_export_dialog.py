@@ -75,14 +75,51 @@ def test_unticking_formats_limits_the_export_and_none_disables_it(qtbot, tmp_pat
     assert not dialog.export_button.isEnabled()
 
 
-def test_export_without_a_cycle_reports_the_error(qtbot, tmp_path):
-    session = Session(ellipse_project(tmp_path / "proj", 4))
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
+def test_no_cycle_disables_export_and_says_why(qtbot, tmp_path):
+    session = Session(ellipse_project(tmp_path / "proj", 6))  # cut out, not ordered
+    dialog = ExportDialog(session, JobRunner())
     qtbot.addWidget(dialog)
-    dialog.folder.setText(str(tmp_path / "none"))
-    with qtbot.waitSignal(runner.finished, timeout=20000):
-        dialog.export_button.click()
-    assert dialog.result is None
-    assert "failed" in dialog.message.text().lower()
-    assert "cycle" in dialog.message.text().lower()
+    dialog.show()
+    assert not dialog.export_button.isEnabled()
+    assert "No motion cycle" in dialog.export_button.toolTip()
+    assert "Graph panel" in dialog.message.text()
+
+
+def test_export_from_the_window_starts_from_the_playback_settings(qtbot, tmp_path, monkeypatch):
+    from PySide6.QtCore import QSettings
+
+    from herdstudio.gui import export_dialog
+    from herdstudio.gui.main_window import MainWindow
+    from herdstudio.gui.recovery import RecoveryStore
+
+    settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
+    window = MainWindow(
+        _ordered_session(tmp_path), settings=settings, recovery=RecoveryStore(tmp_path / "r")
+    )
+    qtbot.addWidget(window)
+    errors = []
+    window.show_error = lambda title, message: errors.append(message)
+    window.show_panel("playback")
+    controls = window.panels["playback"].controls
+    controls.speed.setValue(2.5)
+    controls.inbetween.setCurrentIndex(controls.inbetween.findData("dissolve"))
+    controls.mode.setCurrentIndex(controls.mode.findData("pingpong"))
+    shown = []
+    monkeypatch.setattr(export_dialog.ExportDialog, "exec", lambda self: shown.append(self))
+    window.actions_by_name["export"].trigger()
+    (dialog,) = shown
+    assert dialog.speed.value() == 2.5
+    assert dialog.inbetween.currentData() == "dissolve"
+    assert dialog.mode.currentData() == "pingpong"
+    assert dialog.export_button.isEnabled()
+    # a failing export is reported once: in the dialog, not in a second window dialog
+    dialog.folder.setText(str(tmp_path / "proj" / "project.json" / "x"))
+    (tmp_path / "proj").mkdir(exist_ok=True)
+    (tmp_path / "proj" / "project.json").write_text("{}")
+    window.runner.wait(30000)
+    is_export = lambda name, *_: name == "export"  # noqa: E731
+    with qtbot.waitSignal(window.runner.failed, timeout=60000, check_params_cb=is_export):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+    assert dialog.message.text().startswith("Export failed")
+    assert errors == []
+    window.runner.wait(10000)

@@ -148,7 +148,8 @@ def test_a_failing_recompute_keeps_the_previous_cycle_and_saves(qtbot, gallop):
     assert window.session.project.cycles["side"] is kept
     assert "between other pinned" in panel.status.text()
     assert "Scoring" not in panel.cost_label.text()
-    window.errors.clear()  # the failure itself was reported once, as a dialog
+    assert not window.errors  # shown once, in the panel (and the status bar), no dialog
+    assert "between other pinned" in window.statusBar().currentMessage()
     QTest.keyClick(panel.strip, Qt.Key.Key_S, Qt.KeyboardModifier.ControlModifier)
     assert not window.errors and not window.isWindowModified()
     data = json.loads((folder / "project.json").read_text())

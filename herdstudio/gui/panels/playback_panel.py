@@ -250,6 +250,15 @@ class PlaybackPanel(QWidget):
     def playing(self) -> bool:
         return self.timer.isActive()
 
+    def export_settings(self) -> dict[str, object]:
+        """What the export dialog starts from: the speed, mode and in-betweens played here."""
+        c = self.controls
+        return {
+            "speed": c.speed.value(),
+            "mode": c.mode.currentData(),
+            "inbetween": c.inbetween.currentData(),
+        }
+
     def set_speed(self, speed: float) -> None:
         """Change the speed without a jump in the animation."""
         if self.playback is None:
