@@ -82,3 +82,33 @@ def test_stale_distances_and_bad_orders_are_refused(gallop):
     assert pinned.current_distances(project, "side") is None
     with pytest.raises(OrderingError, match="out of date"):
         pinned.score_order(project, "side", order, "full")
+
+
+def test_graph_layout_separates_nodes_that_mds_puts_on_top_of_each_other(gallop):
+    from herdstudio.core.order.layout import classical_mds, separate_nodes
+
+    matrix = gallop.distances["side"].matrix
+    coords = classical_mds(matrix)
+    fitted = coords / np.abs(coords).max()
+    gap = 0.24
+
+    def closest(xy):
+        d = np.linalg.norm(xy[:, None] - xy[None], axis=-1)
+        np.fill_diagonal(d, np.inf)
+        return d.min()
+
+    assert closest(fitted) < gap  # f01/f02 overlap in the plain MDS picture
+    spread = separate_nodes(coords, min_gap=gap)
+    assert closest(spread) >= gap * 0.99
+    assert np.abs(spread).max() == pytest.approx(1.0)
+    # far-apart nodes keep their MDS arrangement: the extremes stay the farthest pair
+    far = np.unravel_index(
+        np.argmax(np.linalg.norm(spread[:, None] - spread[None], axis=-1)), (12, 12)
+    )
+    assert set(far) == set(
+        np.unravel_index(
+            np.argmax(np.linalg.norm(fitted[:, None] - fitted[None], axis=-1)), (12, 12)
+        )
+    )
+    twins = separate_nodes(np.zeros((3, 2)), min_gap=0.5)
+    assert closest(twins) >= 0.499

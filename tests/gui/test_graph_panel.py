@@ -1,3 +1,5 @@
+import math
+
 import pytest
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
@@ -136,3 +138,28 @@ def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
     assert len(panel.graph.path_points) == len(cycle.order) + (cycle.kind == "full")
     assert panel.strip.ids() == cycle.order
     assert all(not panel.thumbnails.get(session.project, s).isNull() for s in cycle.order)
+
+
+def test_gallop_graph_nodes_do_not_overlap(qtbot):
+    from pathlib import Path
+
+    from herdstudio.core.project.io import load_project
+
+    folder = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
+    if not (folder / "project.json").is_file():
+        pytest.skip("examples/muybridge-gallop is not there")
+    session = Session(load_project(folder))
+    panel = GraphPanel(session, JobRunner())
+    qtbot.addWidget(panel)
+    panel.resize(1300, 850)
+    panel.show()
+    qtbot.waitExposed(panel)
+    view = panel.graph
+    centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
+    ids = sorted(centres)
+    gaps = [
+        math.hypot((centres[a] - centres[b]).x(), (centres[a] - centres[b]).y())
+        for i, a in enumerate(ids)
+        for b in ids[i + 1 :]
+    ]
+    assert min(gaps) >= view.node_size, min(gaps)  # f01 and f02 were 44 px apart (56 px nodes)

@@ -4,6 +4,8 @@ Public functions, by module:
 
 - ``layout.classical_mds``: Coordinates whose Euclidean distances best match ``distances``
   (Torgerson MDS).
+- ``layout.separate_nodes``: ``coords`` scaled to fit [-1, 1] and nudged apart until no two are
+  closer than ``min_gap``.
 - ``motion_path.check_distances``: The matrix as float64 if it is square, finite, non-negative and
   symmetric.
 - ``motion_path.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu +

@@ -66,3 +66,41 @@ def classical_mds(distances: np.ndarray, *, dims: int = 2) -> np.ndarray:
             column = -column
         coords[:, axis] = column
     return coords
+
+
+def separate_nodes(coords: np.ndarray, *, min_gap: float, iterations: int = 300) -> np.ndarray:
+    """``coords`` scaled to fit [-1, 1] and nudged apart until no two are closer than ``min_gap``.
+
+    MDS puts near-identical snapshots on top of each other (their thumbnails then hide
+    one another); a small, deterministic repulsion step pushes every too-close pair
+    apart along the line joining them (coincident points along a fixed per-pair
+    direction), so the picture stays the MDS one where nodes do not collide.
+    ``min_gap`` is in the units of the fitted layout (the span is 2).
+    """
+    xy = np.array(coords, dtype=np.float64)[:, :2]
+    n = len(xy)
+    if n < 2:
+        return xy
+    xy = _fitted(xy)
+    angles = np.arange(n * n, dtype=np.float64).reshape(n, n) * 2.399963  # golden angle
+    fallback = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    fallback = fallback - np.transpose(fallback, (1, 0, 2))  # antisymmetric directions
+    for _ in range(iterations):
+        delta = xy[:, None, :] - xy[None, :, :]
+        dist = np.linalg.norm(delta, axis=-1)
+        np.fill_diagonal(dist, np.inf)
+        if dist.min() >= min_gap * 0.999:
+            break
+        direction = np.where(
+            (dist > 1e-9)[..., None], delta / np.maximum(dist, 1e-9)[..., None], fallback
+        )
+        push = np.maximum(min_gap - dist, 0.0)
+        xy = _fitted(xy + 0.5 * (direction * push[..., None]).sum(axis=1))
+    return xy
+
+
+def _fitted(xy: np.ndarray) -> np.ndarray:
+    """Centred and scaled so the largest coordinate magnitude is 1."""
+    xy = xy - (xy.max(axis=0) + xy.min(axis=0)) / 2
+    span = float(np.abs(xy).max())
+    return xy / span if span > 0 else xy
