@@ -153,3 +153,22 @@ def test_clicking_a_frame_of_the_filmstrip_shows_it(qtbot, panel):
         pos=strip.visualItemRect(strip.item(4)).center(),
     )
     assert _index(panel) == 4 and strip.currentRow() == 4
+
+
+def test_onion_skin_shows_the_previous_and_next_frames_faintly(qtbot, panel):
+    stage = panel.stages["side"]
+    assert len(stage.layers) == 1
+    qtbot.mouseClick(panel.controls.onion, Qt.MouseButton.LeftButton)
+    assert panel.controls.onion.isChecked()
+    assert len(stage.layers) == 3  # previous, next, then the frame itself on top
+    assert [round(opacity, 2) for _image, opacity in stage.layers] == [0.28, 0.28, 1.0]
+    frames = panel.playback.tracks[0].frames
+    images = panel.images
+    current = panel.current.views["side"]
+    assert stage.layers[-1][0] is images.frame(current, "none")
+    # stepping on moves the ghosts with it
+    qtbot.keyClick(panel, Qt.Key.Key_Right)
+    assert panel.current.views["side"].index == 1 and len(frames) == 6
+    assert len(stage.layers) == 3
+    qtbot.mouseClick(panel.controls.onion, Qt.MouseButton.LeftButton)
+    assert len(stage.layers) == 1

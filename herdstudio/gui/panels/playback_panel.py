@@ -20,7 +20,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.animate.playback import FrameRef, Playback
+from herdstudio.core.animate.playback import FrameRef, Playback, ViewFrame
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites, sprites_inputs
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.project.model import Progress
@@ -37,6 +37,8 @@ from herdstudio.gui.workers import JobRunner
 PANEL_SPRITE_SIDE = 480
 """Sprites for the panel are built at most this large (exports use full size)."""
 TICK_MS = 15
+ONION_OPACITY = 0.28
+"""How strongly the previous and next frames show through with onion skin on."""
 WATCHED = ("views", "snapshots", "cycles", "fits", "link", "parameters")
 SPRITES_JOB, MORPH_JOB = "playback sprites", "playback in-betweens"
 
@@ -89,6 +91,7 @@ class PlaybackPanel(QWidget):
         c.mode.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
         c.inbetween.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
         c.overlay.toggled.connect(lambda _on: self._show())
+        c.onion.toggled.connect(lambda _on: self._show())
         c.angle.valueChanged.connect(lambda _v: self._show())
         for key, slot in (
             ("Space", c.play_button.toggle),
@@ -316,8 +319,9 @@ class PlaybackPanel(QWidget):
             shown[view] = image
             count = len(self.playback.tracks[self.playback.views.index(view)].frames)
             outlines, joints = self._overlay(view, frame.snapshot_id)
+            layers = [*self._onion_layers(view, frame), (image, 1.0)]
             self.stages[view].show_frame(
-                [(image, 1.0)], f"frame {frame.index + 1}/{count}", outlines, joints
+                layers, f"frame {frame.index + 1}/{count}", outlines, joints
             )
         self._show_blend(shown)
         first = ref.views[self.playback.views[0]]
@@ -330,6 +334,25 @@ class PlaybackPanel(QWidget):
         self.controls.scrub.blockSignals(False)
         period = self.playback.period
         self.controls.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
+
+    def _onion_layers(self, view: str, frame: ViewFrame) -> list[tuple[QImage, float]]:
+        """The previous and next frames of the cycle, faint, when onion skin is on."""
+        if not self.controls.onion.isChecked() or self.playback is None or self.images is None:
+            return []
+        frames = self.playback.tracks[self.playback.views.index(view)].frames
+        if len(frames) < 2:
+            return []
+        neighbours = {
+            frames[(frame.index - 1) % len(frames)],
+            frames[(frame.index + 1) % len(frames)],
+        }
+        neighbours.discard(frame.snapshot_id)
+        layers = []
+        for index, sid in enumerate(frames):
+            if sid in neighbours:
+                still = ViewFrame(view, index, index, 0.0, sid, sid, frame.step)
+                layers.append((self.images.frame(still, "none"), ONION_OPACITY))
+        return layers
 
     def _show_blend(self, shown: dict[str, QImage]) -> None:
         mix = self.playback.view_mix(self.controls.angle.value())
