@@ -1,9 +1,19 @@
-"""The template drawn at rest along a view axis, with joints the user drags.
+"""The template drawn at rest along one view axis (an orthographic view), joints draggable.
 
 Scene units are template units times ``SCALE`` (x right, y down, the root at 0, 0).
-A drag moves the joint in the picture plane (its depth along the view axis is kept);
-the canvas previews it live and reports the new rest offset on release, so one drag is
-one undo step. Bone outlines come from the core (``render.skeleton_polygons``).
+The editor shows three of these side by side (side, top, front), so every offset can be
+set by dragging. As in Blender's armature edit mode and Spine's bone tools:
+
+- drag a joint: move it in this view's plane (its depth is kept; its subtree follows);
+- Ctrl+drag a joint: move it alone (its children stay where they are);
+- Shift+drag from a joint, or drag on empty canvas: a new child bone of that (or the
+  selected) joint, ending where the mouse is released;
+- joints on top of each other (left and right in the side view): the selected one is
+  picked first, else the one nearest the root; clicking again cycles through them.
+
+The canvas previews live and reports on release, so one drag is one undo step. Edits
+never re-frame the view (the scene rect is fixed): a dropped joint stays under the
+cursor. Bone outlines come from the core (``render.skeleton_polygons``).
 """
 
 from __future__ import annotations
@@ -44,35 +54,50 @@ MIRRORED = QColor(200, 120, 255)
 HANDLE_RADIUS = 6.0
 
 
+SCENE_HALF = 1e5
+"""Half the fixed scene size: big enough for any template, so edits never scroll the view."""
+
+
 class TemplateCanvas(QGraphicsView):
-    """Draws a template at rest; joints are draggable handles."""
+    """Draws a template at rest along ``axis``; joints are draggable handles."""
 
     joint_selected = Signal(str)
     joint_moved = Signal(str, tuple)
     """A joint's name and its new rest offset (x, y, z), after a drag."""
+    joint_moved_alone = Signal(str, tuple)
+    """The same after a Ctrl+drag: the joint moves, its children stay in place."""
+    child_requested = Signal(str, tuple)
+    """A parent joint's name and the rest offset of a new child drawn from it."""
 
-    def __init__(self, parent: QWidget | None = None) -> None:
+    def __init__(self, parent: QWidget | None = None, *, axis: ViewAxis = "side") -> None:
         super().__init__(parent)
         self.setScene(QGraphicsScene(self))
+        self.scene().setSceneRect(-SCENE_HALF, -SCENE_HALF, 2 * SCENE_HALF, 2 * SCENE_HALF)
         self.setRenderHint(QPainter.RenderHint.Antialiasing)
         self.setBackgroundBrush(QBrush(QColor(38, 40, 44)))
         self.setTransformationAnchor(QGraphicsView.ViewportAnchor.AnchorUnderMouse)
         self.template: Template | None = None
-        self.axis: ViewAxis = "side"
+        self.axis: ViewAxis = axis
         self.selected: str | None = None
         self.handles: dict[str, QGraphicsEllipseItem] = {}
-        self._drag: tuple[str, QPointF, tuple[float, float, float]] | None = None
+        self._drag: tuple[str, QPointF, tuple[float, float, float], str] | None = None
         self._preview: Template | None = None
+        self._new_bone: tuple[str, QPointF] | None = None
+        self._moved = False
+        self._cycle: list[str] = []
         self._zoomed_by_user = False
 
-    def show_template(self, template: Template | None, axis: ViewAxis | None = None) -> None:
-        """Draw ``template`` (along ``axis`` if given) and frame it."""
+    def show_template(
+        self, template: Template | None, axis: ViewAxis | None = None, *, reframe: bool = True
+    ) -> None:
+        """Draw ``template`` (along ``axis`` if given); frame it only when ``reframe``."""
         self.template = template
         if axis is not None:
             self.axis = axis
         self._draw(template)
-        self._zoomed_by_user = False
-        self.fit()
+        if reframe:
+            self._zoomed_by_user = False
+            self.fit()
 
     def select(self, name: str | None) -> None:
         """Highlight one joint."""
@@ -140,51 +165,98 @@ class TemplateCanvas(QGraphicsView):
 
     # -- interaction ----------------------------------------------------------------------
 
-    def _joint_at(self, pos: QPointF) -> str | None:
-        for item in self.items(pos.toPoint()):
-            name = item.data(0)
-            if isinstance(name, str) and name in self.handles:
-                return name
-        return None
+    def joints_at(self, pos: QPointF) -> list[str]:
+        """The joints whose handles are under a viewport position, in picking order.
+
+        The selected joint first, then by depth in the tree (the root first), so that in
+        the side view a press on the pelvis gets the pelvis, not a hip drawn over it.
+        """
+        hits = {
+            item.data(0)
+            for item in self.items(QPointF(pos).toPoint())
+            if isinstance(item.data(0), str) and item.data(0) in self.handles
+        }
+        if self.template is None:
+            return []
+        order = {name: k for k, name in enumerate(self.template.names)}
+        return sorted(hits, key=lambda n: (n != self.selected, _depth(self.template, n), order[n]))
 
     def mousePressEvent(self, event: QMouseEvent) -> None:
-        name = self._joint_at(event.position())
-        if event.button() != Qt.MouseButton.LeftButton or name is None or self.template is None:
+        if event.button() != Qt.MouseButton.LeftButton or self.template is None:
             super().mousePressEvent(event)
             return
+        hits = self.joints_at(event.position())
+        mods = event.modifiers()
+        at = self.mapToScene(event.position().toPoint())
+        self._moved = False
+        if not hits or mods & Qt.KeyboardModifier.ShiftModifier:
+            parent = hits[0] if hits else self.selected
+            if parent is None:
+                super().mousePressEvent(event)
+                return
+            self._new_bone = (parent, self.handles[parent].pos())
+            event.accept()
+            return
+        name = hits[0]
+        alone = "alone" if mods & Qt.KeyboardModifier.ControlModifier else "subtree"
+        # a click (no drag) on an already selected joint of a stack selects the next one
+        base = sorted(hits, key=lambda n: (_depth(self.template, n), self.template.index(n)))
+        self._cycle = base if name == self.selected else []
         self.selected = name
         self.joint_selected.emit(name)
         joint = self.template.joints[self.template.index(name)]
-        self._drag = (name, self.mapToScene(event.position().toPoint()), joint.offset)
+        self._drag = (name, at, joint.offset, alone)
         self._draw(self.template)
         event.accept()
 
     def mouseMoveEvent(self, event: QMouseEvent) -> None:
+        at = self.mapToScene(event.position().toPoint())
+        if self._new_bone is not None:
+            self._moved = True
+            self._draw(self.template)
+            start = self._new_bone[1]
+            self.scene().addLine(start.x(), start.y(), at.x(), at.y(), _pen(SELECTED, 2.0))
+            event.accept()
+            return
         if self._drag is None or self.template is None:
             super().mouseMoveEvent(event)
             return
-        name, start, offset = self._drag
+        name, start, offset, alone = self._drag
+        self._moved = True
         if self.template.joints[self.template.index(name)].parent is None:
             return
-        delta = self.mapToScene(event.position().toPoint()) - start
-        new = self._moved_offset(offset, delta)
+        new = self._moved_offset(offset, at - start)
         try:
-            self._preview = set_offset(self.template, name, new)
+            self._preview = set_offset(self.template, name, new, keep_children=alone == "alone")
         except TemplateError:
             return
         self._draw(self._preview)
         event.accept()
 
     def mouseReleaseEvent(self, event: QMouseEvent) -> None:
-        drag, preview = self._drag, self._preview
-        self._drag, self._preview = None, None
+        drag, preview, bone = self._drag, self._preview, self._new_bone
+        self._drag, self._preview, self._new_bone = None, None, None
+        if bone is not None:
+            self._draw(self.template)
+            end = self.mapToScene(event.position().toPoint())
+            offset = self._moved_offset((0.0, 0.0, 0.0), end - bone[1])
+            if self._moved and sum(c * c for c in offset) > 1e-6:
+                self.child_requested.emit(bone[0], offset)
+            event.accept()
+            return
         if drag is None:
             super().mouseReleaseEvent(event)
             return
+        name = drag[0]
         if preview is not None:
-            name = drag[0]
-            self.joint_moved.emit(name, preview.joints[preview.index(name)].offset)
+            signal = self.joint_moved_alone if drag[3] == "alone" else self.joint_moved
+            signal.emit(name, preview.joints[preview.index(name)].offset)
         else:
+            stack = self._cycle
+            if not self._moved and len(stack) > 1:
+                following = stack[(stack.index(name) + 1) % len(stack)]
+                self.selected = following
+                self.joint_selected.emit(following)
             self._draw(self.template)
         event.accept()
 
@@ -204,6 +276,14 @@ class TemplateCanvas(QGraphicsView):
         basis = view_basis(self.axis)
         move = (delta.x() / SCALE) * basis.right - (delta.y() / SCALE) * basis.up
         return tuple(float(c) for c in np.asarray(offset) + move)
+
+
+def _depth(template: Template, name: str) -> int:
+    """How many bones lie between a joint and the root."""
+    depth, parent = 0, template.parents[template.index(name)]
+    while parent >= 0:
+        depth, parent = depth + 1, template.parents[parent]
+    return depth
 
 
 def _pen(color: QColor, width: float) -> QPen:

@@ -3,6 +3,11 @@
 The template being edited is a document of its own (it is not in the project until a
 view uses it), but its edits share the session's undo stack, so Ctrl+Z undoes a joint
 drag like any other edit. Each edit swaps one immutable ``Template`` for another.
+
+The skeleton is 3-D, so it is shown in three orthographic views side by side (side,
+top, front), each draggable in its own plane (see ``template_canvas``). Mirrored joints
+move together unless "Mirror edits" is off (a move then unpairs the joint). Edits keep
+every view's framing; only opening a template frames it.
 """
 
 from __future__ import annotations
@@ -13,12 +18,14 @@ from pathlib import Path
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QUndoCommand
 from PySide6.QtWidgets import (
+    QCheckBox,
     QComboBox,
     QFileDialog,
     QFrame,
     QHBoxLayout,
     QHeaderView,
     QLabel,
+    QLineEdit,
     QPushButton,
     QScrollArea,
     QSplitter,
@@ -75,9 +82,15 @@ class TemplateEditor(QWidget):
         self.source = QComboBox()
         self.source.addItems(builtin_templates())
         self.source.setToolTip("Start from a built-in template")
-        self.axis = QComboBox()
-        self.axis.addItems(NAMED_AXES)
-        self.axis.setToolTip("The view the template is drawn and edited in")
+        self.name_edit = QLineEdit()
+        self.name_edit.setToolTip("The template's name (also the default file name)")
+        self.description = QLineEdit()
+        self.description.setPlaceholderText("What this skeleton is for (saved with it)")
+        self.mirror_link = QCheckBox("Mirror edits")
+        self.mirror_link.setChecked(True)
+        self.mirror_link.setToolTip(
+            "Move a joint's left/right partner with it, mirrored; off: a move unpairs them"
+        )
         self.open_button = QPushButton("Open…")
         self.save_button = QPushButton("Save as…")
         self.tree = QTreeWidget()
@@ -88,7 +101,8 @@ class TemplateEditor(QWidget):
         self.tree.setEditTriggers(QTreeWidget.EditTrigger.DoubleClicked)
         self.add_button = QPushButton("Add child")
         self.remove_button = QPushButton("Remove")
-        self.canvas = TemplateCanvas()
+        self.canvases = {axis: TemplateCanvas(axis=axis) for axis in NAMED_AXES}
+        self.canvas = self.canvases["side"]
         self.form = JointForm()
         self.status = QLabel()
         self.status.setWordWrap(True)
@@ -103,9 +117,16 @@ class TemplateEditor(QWidget):
         bar.addWidget(self.source)
         bar.addWidget(self.open_button)
         bar.addWidget(self.save_button)
-        bar.addStretch(1)
-        bar.addWidget(QLabel("Drawn along"))
-        bar.addWidget(self.axis)
+        bar.addWidget(QLabel("Name"))
+        bar.addWidget(self.name_edit)
+        bar.addWidget(self.description, 1)
+        bar.addWidget(self.mirror_link)
+        hint = QLabel(
+            "Drag a joint to move it in that view · Ctrl+drag: without its children · "
+            "Shift+drag or drag on empty canvas: add a child bone · click again: next joint below"
+        )
+        hint.setObjectName("hint")
+        hint.setWordWrap(True)
         left = QVBoxLayout()
         left.addWidget(self.tree, 1)
         buttons = QHBoxLayout()
@@ -124,19 +145,31 @@ class TemplateEditor(QWidget):
         form_scroll.setWidgetResizable(True)
         form_scroll.setFrameShape(QFrame.Shape.NoFrame)
         form_scroll.setMinimumWidth(200)
+        views = QSplitter()
+        for axis, canvas in self.canvases.items():
+            pane = QWidget()
+            column = QVBoxLayout(pane)
+            column.setContentsMargins(0, 0, 0, 0)
+            column.addWidget(QLabel(f"{axis.capitalize()} view"))
+            column.addWidget(canvas, 1)
+            views.addWidget(pane)
         splitter = QSplitter()
-        for pane in (tree_pane, self.canvas, form_scroll):
+        for pane in (tree_pane, views, form_scroll):
             splitter.addWidget(pane)
         splitter.setStretchFactor(1, 1)
-        splitter.setSizes([220, 560, 400])
+        splitter.setSizes([200, 760, 320])
         main = QVBoxLayout(self)
         main.addLayout(bar)
+        main.addWidget(hint)
         main.addWidget(splitter, 1)
 
     def _connect(self) -> None:
         self.source.activated.connect(lambda _i: self.load(self.source.currentText()))
-        self.axis.currentTextChanged.connect(
-            lambda axis: self.canvas.show_template(self.template, axis)
+        self.name_edit.editingFinished.connect(
+            lambda: self._set_template_field("name", self.name_edit.text())
+        )
+        self.description.editingFinished.connect(
+            lambda: self._set_template_field("description", self.description.text())
         )
         self.open_button.clicked.connect(self._open_dialog)
         self.save_button.clicked.connect(self._save_dialog)
@@ -144,11 +177,15 @@ class TemplateEditor(QWidget):
         self.remove_button.clicked.connect(self.remove_selected)
         self.tree.currentItemChanged.connect(self._on_tree_current)
         self.tree.itemChanged.connect(self._on_tree_renamed)
-        self.canvas.joint_selected.connect(self.select)
-        self.canvas.joint_moved.connect(
-            lambda name, offset: self.apply(f"Move joint {name}", edits.set_offset, name, offset)
-        )
+        for canvas in self.canvases.values():
+            canvas.joint_selected.connect(self.select)
+            canvas.joint_moved.connect(lambda name, offset: self.move_joint(name, offset))
+            canvas.joint_moved_alone.connect(
+                lambda name, offset: self.move_joint(name, offset, keep_children=True)
+            )
+            canvas.child_requested.connect(self._add_child_at)
         self.form.changed.connect(self._on_form_changed)
+        self.form.refused.connect(self._show_error)
 
     # -- document ---------------------------------------------------------------------
 
@@ -167,6 +204,7 @@ class TemplateEditor(QWidget):
             self.session.undo_stack.push(TemplateEdit(self, text, self.template, template))
         else:
             self.set_template(template, keep_path=True)
+        self.frame_all()
         self.status.setText(f"Loaded {name_or_path}")
         return True
 
@@ -176,6 +214,7 @@ class TemplateEditor(QWidget):
         self.path = Path(source) if source.endswith(".json") else None
         self.selected = template.root
         self.set_template(template, keep_path=True)
+        self.frame_all()
         if source in builtin_templates():
             self.source.setCurrentText(source)
         self.status.setText(f"Editing {template.name} ({source or 'not saved'})")
@@ -200,7 +239,10 @@ class TemplateEditor(QWidget):
         if not keep_path:
             self.path = None
         self._fill_tree()
-        self.canvas.show_template(template, self.axis.currentText())
+        for canvas in self.canvases.values():
+            canvas.show_template(template, reframe=False)
+        self.name_edit.setText(template.name)
+        self.description.setText(template.description)
         if self.selected not in template.names:
             self.selected = template.root
         self.select(self.selected)
@@ -214,8 +256,8 @@ class TemplateEditor(QWidget):
         try:
             after = edit(self.template, *args, **kwargs)
         except HerdstudioError as error:
-            self.status.setText(f"<span style='color:#e06060'>{error}</span>")
-            self.canvas.show_template(self.template)
+            self._show_error(str(error))
+            self.set_template(self.template, keep_path=True)  # the widgets show it again
             return False
         if isinstance(after, tuple):
             after, self.selected = after
@@ -228,7 +270,8 @@ class TemplateEditor(QWidget):
     def select(self, name: str | None) -> None:
         """Make ``name`` the joint shown in the form, the tree and the canvas."""
         self.selected = name
-        self.canvas.select(name)
+        for canvas in self.canvases.values():
+            canvas.select(name)
         self.form.show_joint(self.template, name)
         item = self._items.get(name) if name else None
         if item is not None and self.tree.currentItem() is not item:
@@ -242,6 +285,30 @@ class TemplateEditor(QWidget):
         """Add a joint below the selected one."""
         if self.selected is not None:
             self.apply(f"Add a joint to {self.selected}", edits.add_joint, self.selected)
+
+    def frame_all(self) -> None:
+        """Frame the whole skeleton in every view (on open; edits never re-frame)."""
+        for canvas in self.canvases.values():
+            canvas.show_template(self.template, reframe=True)
+
+    def move_joint(self, name: str, offset: tuple, *, keep_children: bool = False) -> bool:
+        """Move a joint at rest (mirrored partner too, if linked), as one undo step."""
+        linked = self.mirror_link.isChecked()
+        text = f"Move joint {name}" + (" alone" if keep_children else "")
+        return self.apply(
+            text, edits.set_offset, name, offset, keep_children=keep_children, linked=linked
+        )
+
+    def _add_child_at(self, parent: str, offset: tuple) -> None:
+        self.apply(f"Add a bone to {parent}", edits.add_child, parent, offset)
+
+    def _set_template_field(self, field: str, value: str) -> None:
+        if self.template is not None and getattr(self.template, field) != value.strip():
+            label = "Rename the template" if field == "name" else "Describe the template"
+            self.apply(label, edits.set_template_fields, **{field: value.strip()})
+
+    def _show_error(self, message: str) -> None:
+        self.status.setText(f"<span style='color:#e06060'>{message}</span>")
 
     def remove_selected(self) -> None:
         """Remove the selected joint (its children move up to its parent)."""
@@ -291,8 +358,16 @@ class TemplateEditor(QWidget):
         if path:
             self.load(Path(path))
 
+    def save_folder(self) -> Path:
+        """Where Save as… starts: the project's ``templates/`` folder (else the home folder)."""
+        folder = self.session.project.folder
+        return Path(folder) / "templates" if folder is not None else Path.home()
+
     def _save_dialog(self) -> None:
-        start = str(self.path or Path.home() / f"{self.template.name}.json")
+        folder = self.save_folder()
+        if folder.parent.is_dir():
+            folder.mkdir(exist_ok=True)
+        start = str(self.path or folder / f"{self.template.name}.json")
         path, _ = QFileDialog.getSaveFileName(self, "Save template", start, "Templates (*.json)")
         if path:
             try:

@@ -36,16 +36,6 @@ def _mapped(template: Template, change: Callable[[Joint], Joint | None]) -> list
     return out
 
 
-def unique_name(template: Template, base: str) -> str:
-    """``base``, or ``base`` + a number, not used by any joint yet."""
-    if base not in template.names:
-        return base
-    k = 2
-    while f"{base}{k}" in template.names:
-        k += 1
-    return f"{base}{k}"
-
-
 def add_joint(template: Template, parent: str, name: str | None = None) -> tuple[Template, str]:
     """A new child of ``parent``, continuing the parent's bone at half its length."""
     template.index(parent)
@@ -54,10 +44,27 @@ def add_joint(template: Template, parent: str, name: str | None = None) -> tuple
     if np.linalg.norm(base) < 1e-9:
         lengths = [j.length for j in template.joints if j.parent is not None]
         base = np.array([2 * (np.median(lengths) if lengths else 0.5), 0.0, 0.0])
-    offset = tuple(float(c) for c in 0.5 * base)
-    new_name = unique_name(template, name or "joint")
-    joints = [*template.joints, Joint(new_name, parent, offset)]
+    return add_child(template, parent, tuple(float(c) for c in 0.5 * base), name)
+
+
+def add_child(
+    template: Template, parent: str, offset: Vector, name: str | None = None
+) -> tuple[Template, str]:
+    """A new child of ``parent`` at rest ``offset``, named after it (``neck_1``, ``neck_2``)."""
+    template.index(parent)
+    new_name = name or child_name(template, parent)
+    if new_name in template.names:
+        raise TemplateError(f"there is already a joint called {new_name!r}")
+    joints = [*template.joints, Joint(new_name, parent, tuple(float(c) for c in offset))]
     return rebuilt(template, joints), new_name
+
+
+def child_name(template: Template, parent: str) -> str:
+    """``parent_1``, or the next free number."""
+    k = 1
+    while f"{parent}_{k}" in template.names:
+        k += 1
+    return f"{parent}_{k}"
 
 
 def remove_joint(template: Template, name: str) -> Template:
@@ -110,22 +117,55 @@ def rename_joint(template: Template, old: str, new: str) -> Template:
     return rebuilt(template, _mapped(template, change))
 
 
-def set_offset(template: Template, name: str, offset: Vector) -> Template:
-    """Move a joint at rest (its subtree follows); its mirror partner moves mirrored."""
+def set_offset(
+    template: Template,
+    name: str,
+    offset: Vector,
+    *,
+    keep_children: bool = False,
+    linked: bool = True,
+) -> Template:
+    """Move a joint at rest; its mirror partner moves mirrored (unless not ``linked``).
+
+    The subtree follows, unless ``keep_children``: then the children's offsets take the
+    move back, so they stay where they are (Blender's and Spine's Ctrl-drag). Not
+    ``linked`` unpairs the joint from its partner, which stays put.
+    """
     joint = template.joints[template.index(name)]
     if joint.parent is None:
         raise TemplateError("the root joint sits at the origin; move its children instead")
     offset = tuple(float(c) for c in offset)
-    mirrored = (offset[0], offset[1], -offset[2])
+    delta = tuple(a - b for a, b in zip(offset, joint.offset, strict=True))
+    partner = joint.mirror if linked else None
+    moves = {name: delta}
+    if partner is not None:
+        moves[partner] = (delta[0], delta[1], -delta[2])
 
     def change(j: Joint) -> Joint:
-        if j.name == name:
-            return dataclasses.replace(j, offset=offset)
-        if j.name == joint.mirror:
-            return dataclasses.replace(j, offset=mirrored)
+        if j.name in moves:
+            step = moves[j.name]
+            j = dataclasses.replace(
+                j, offset=tuple(a + b for a, b in zip(j.offset, step, strict=True))
+            )
+        elif keep_children and j.parent in moves:
+            step = moves[j.parent]
+            j = dataclasses.replace(
+                j, offset=tuple(a - b for a, b in zip(j.offset, step, strict=True))
+            )
+        if not linked and j.name in (name, joint.mirror):
+            j = dataclasses.replace(j, mirror=None)
         return j
 
     return rebuilt(template, _mapped(template, change))
+
+
+def set_template_fields(template: Template, **fields: str) -> Template:
+    """Change the template's own ``name`` or ``description``."""
+    name = fields.get("name", template.name).strip()
+    if not name:
+        raise TemplateError("a template needs a name")
+    fields = {**fields, "name": name}
+    return rebuilt(template, list(template.joints), **fields)
 
 
 def set_joint_fields(template: Template, name: str, **fields: object) -> Template:

@@ -23,12 +23,15 @@ from PySide6.QtWidgets import (
 from herdstudio.core.pose.skeleton import LIMIT_VIEWS, Joint, Template
 
 NO_MIRROR = "(none)"
+BAD_ENTRY = "QDoubleSpinBox { border: 1px solid #e06060; }"
 
 
 class JointForm(QWidget):
     """Edits one joint; emits ``changed(joint, field, value)``."""
 
     changed = Signal(str, str, object)
+    refused = Signal(str)
+    """Why the form did not turn an entry into an edit (e.g. a lower limit above the upper)."""
 
     def __init__(self, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -40,8 +43,11 @@ class JointForm(QWidget):
         self.auto_width = QCheckBox("auto")
         self.auto_width.setToolTip("width_factor × length^1.5 (the template default)")
         self.limit_on = {v: QCheckBox(v) for v in LIMIT_VIEWS}
-        self.limit_lo = {v: _spin(-180, 0, 1) for v in LIMIT_VIEWS}
-        self.limit_hi = {v: _spin(0, 180, 1) for v in LIMIT_VIEWS}
+        self.limit_lo = {v: _spin(-180, 180, 1) for v in LIMIT_VIEWS}
+        self.limit_hi = {v: _spin(-180, 180, 1) for v in LIMIT_VIEWS}
+        for view in LIMIT_VIEWS:
+            self.limit_lo[view].setToolTip(f"Lowest {view}-view angle, degrees (≤ the upper)")
+            self.limit_hi[view].setToolTip(f"Highest {view}-view angle, degrees (≥ the lower)")
         self.mirror = QComboBox()
         self._build()
         self._connect()
@@ -130,6 +136,8 @@ class JointForm(QWidget):
             self.limit_hi[view].setValue(hi)
             self.limit_lo[view].setEnabled(limited)
             self.limit_hi[view].setEnabled(limited)
+            self.limit_lo[view].setStyleSheet("")
+            self.limit_hi[view].setStyleSheet("")
         self.mirror.clear()
         self.mirror.addItems([NO_MIRROR, *[n for n in template.names if n != name]])
         self.mirror.setCurrentText(joint.mirror or NO_MIRROR)
@@ -143,13 +151,25 @@ class JointForm(QWidget):
         self._emit("width", None if self.auto_width.isChecked() else self.width.value())
 
     def _emit_limits(self) -> None:
-        limits = {}
+        """Report the limits, unless a lower one is above its upper (then say so, in red)."""
+        limits, wrong = {}, []
         for view in LIMIT_VIEWS:
             on = self.limit_on[view].isChecked()
-            self.limit_lo[view].setEnabled(on)
-            self.limit_hi[view].setEnabled(on)
-            if on:
-                limits[view] = (self.limit_lo[view].value(), self.limit_hi[view].value())
+            lo, hi = self.limit_lo[view], self.limit_hi[view]
+            lo.setEnabled(on)
+            hi.setEnabled(on)
+            bad = on and lo.value() > hi.value()
+            for box in (lo, hi):
+                box.setStyleSheet(BAD_ENTRY if bad else "")
+            if bad:
+                wrong.append(f"{view}: {lo.value():g}° > {hi.value():g}°")
+            elif on:
+                limits[view] = (lo.value(), hi.value())
+        if wrong:
+            self.refused.emit(
+                f"The lower limit must not exceed the upper ({'; '.join(wrong)}); nothing changed."
+            )
+            return
         self._emit("limits", limits)
 
     def _emit_mirror(self) -> None:
