@@ -46,6 +46,39 @@ SHORTCUTS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
             ("Delete", "Delete"),
         ),
     ),
+    (
+        "Graph panel",
+        (
+            ("F5", "Recompute the distances and the cycle"),
+            ("Ctrl+← / Ctrl+→", "Move the selected frame in the cycle (scored at once)"),
+            ("Delete", "Leave the selected frame out of the cycle"),
+        ),
+    ),
+    (
+        "Fit page",
+        (
+            ("Drag a bone", "Turn it about its joint (released where it started: no change)"),
+            ("L", "Lock / unlock the picked joint"),
+            ("R", "Refit the unlocked joints from this pose"),
+        ),
+    ),
+    (
+        "Template editor (side, top, front views)",
+        (
+            ("Drag a joint", "Move it in that view's plane, its children with it"),
+            ("Ctrl+drag", "Move a joint without its children"),
+            ("Shift+drag, drag on empty canvas", "Add a child bone ending at the release point"),
+            ("Click again", "Pick the next joint under the cursor (left/right in the side view)"),
+        ),
+    ),
+    (
+        "Playback panel",
+        (
+            ("Space", "Play / pause"),
+            ("← / →", "Step a frame"),
+            ("O", "Onion skin: previous and next frame faint"),
+        ),
+    ),
 )
 
 
