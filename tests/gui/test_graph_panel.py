@@ -151,7 +151,7 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
     session = Session(load_project(folder))
     panel = GraphPanel(session, JobRunner())
     qtbot.addWidget(panel)
-    panel.resize(1300, 850)
+    panel.resize(900, 600)  # a small window: nodes were 26 px apart (56 px thumbnails)
     panel.show()
     qtbot.waitExposed(panel)
     view = panel.graph
@@ -162,4 +162,9 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
         for i, a in enumerate(ids)
         for b in ids[i + 1 :]
     ]
-    assert min(gaps) >= view.node_size, min(gaps)  # f01 and f02 were 44 px apart (56 px nodes)
+    assert min(gaps) >= view.node_size, min(gaps)
+    panel.resize(1300, 850)  # and bigger again: still apart
+    qtbot.wait(10)
+    centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
+    a, b = centres["f01"], centres["f02"]
+    assert math.hypot((a - b).x(), (a - b).y()) >= view.node_size

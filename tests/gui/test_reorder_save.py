@@ -85,6 +85,7 @@ def test_reorders_of_the_full_gallop_cycle_score_at_once_and_save(qtbot, gallop)
     moved = window.session.project.cycles["side"]
     assert moved.order == (*before.order[1:3], "f01", *before.order[3:])
     assert moved.kind == "full" and moved.cost > before.cost
+    assert window.document.autosave()  # the 30 s autosave used to fail in this state too
     _save_and_check(qtbot, window, folder)
     # Ctrl+Right moves it once more
     strip.setCurrentRow(strip.ids().index("f01"))

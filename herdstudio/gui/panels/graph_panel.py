@@ -29,7 +29,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.order import ordering
-from herdstudio.core.order.layout import classical_mds, separate_nodes
+from herdstudio.core.order.layout import classical_mds
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
@@ -41,8 +41,6 @@ from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
 
-NODE_GAP = 0.24
-"""Smallest distance between two node centres in the [-1, 1] layout: about a thumbnail."""
 WATCHED = ("views", "snapshots", "constraints", "distances", "cycles", "parameters")
 
 
@@ -175,9 +173,7 @@ class GraphPanel(QWidget):
 
     def _positions(self, distances: Distances) -> np.ndarray:
         if self._layout_cache is None or self._layout_cache[0] is not distances:
-            coords = classical_mds(distances.matrix)
-            gap = min(NODE_GAP, 1.5 / math.sqrt(max(len(coords), 1)))
-            self._layout_cache = (distances, separate_nodes(coords, min_gap=gap))
+            self._layout_cache = (distances, classical_mds(distances.matrix))
         return self._layout_cache[1]
 
     def _show_graph(self, project: Project, view, distances, cycle) -> None:

@@ -23,6 +23,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from herdstudio.core.order.layout import separate_nodes
+
 CYCLE_COLOR = QColor(37, 118, 232)
 EXTREME_COLOR = QColor(236, 152, 28)
 OUTLIER_COLOR = QColor(214, 60, 60)
@@ -76,6 +78,7 @@ class GraphView(pg.GraphicsLayoutWidget):
         self.viewbox.setAspectLocked(True)
         self.viewbox.setMenuEnabled(False)
         self.scene_data: GraphScene | None = None
+        self._gap = 0.0
         self.node_items: dict[str, QGraphicsPixmapItem] = {}
         self.path_points = np.zeros((0, 2))
         self._rings = pg.ScatterPlotItem(pxMode=True, hoverable=True, tip=self._tip)
@@ -94,7 +97,8 @@ class GraphView(pg.GraphicsLayoutWidget):
             self._placeholder.setPos(0, 0)
             self.viewbox.setRange(xRange=(-1, 1), yRange=(-1, 1))
             return
-        xy = self._normalised(scene.positions)
+        self._gap = self._node_gap()
+        xy = separate_nodes(self._normalised(scene.positions), min_gap=self._gap)
         self._draw_edges(scene, xy)
         self._draw_cycle(scene, xy)
         self._draw_nodes(scene, xy)
@@ -108,7 +112,16 @@ class GraphView(pg.GraphicsLayoutWidget):
     def resizeEvent(self, event) -> None:
         super().resizeEvent(event)
         if getattr(self, "scene_data", None) is not None:  # pyqtgraph calls this in __init__
-            self.frame_all()
+            if abs(self._node_gap() - self._gap) > 0.1 * self._gap:
+                self.show_graph(self.scene_data)  # smaller window: spread the nodes more
+            else:
+                self.frame_all()
+
+    def _node_gap(self) -> float:
+        """A node's diameter (plus a little air) in layout units at the current size."""
+        margin = 1.0 + 1.2 * self.node_size / max(min(self.width(), self.height()), 200)
+        pixels_per_unit = max(min(self.width(), self.height()), 200) / (2 * margin)
+        return 1.1 * self.node_size / pixels_per_unit
 
     def node_scene_pos(self, snapshot_id: str) -> QPointF:
         """Where a node's centre is, in the coordinates of the QGraphicsScene."""
