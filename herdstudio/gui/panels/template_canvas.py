@@ -52,6 +52,9 @@ HANDLE = QColor(240, 240, 240)
 SELECTED = QColor(255, 180, 40)
 MIRRORED = QColor(200, 120, 255)
 HANDLE_RADIUS = 6.0
+FAR_HANDLE = QColor(130, 134, 140)
+FAR_DEPTH = 0.01
+"""Joints this far behind the picture plane (template units) are drawn small and grey."""
 
 
 SCENE_HALF = 1e5
@@ -73,6 +76,8 @@ class TemplateCanvas(QGraphicsView):
         super().__init__(parent)
         self.setScene(QGraphicsScene(self))
         self.scene().setSceneRect(-SCENE_HALF, -SCENE_HALF, 2 * SCENE_HALF, 2 * SCENE_HALF)
+        self.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
+        self.setVerticalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
         self.setRenderHint(QPainter.RenderHint.Antialiasing)
         self.setBackgroundBrush(QBrush(QColor(38, 40, 44)))
         self.setTransformationAnchor(QGraphicsView.ViewportAnchor.AnchorUnderMouse)
@@ -142,16 +147,19 @@ class TemplateCanvas(QGraphicsView):
                 (x0, y0), (x1, y1) = points[parent], points[i]
                 scene.addLine(x0, y0, x1, y1, _pen(BONE_LINE, 2.0)).setZValue(1)
         mirror = self._mirror_of(template, self.selected)
-        for name, (x, y) in zip(template.names, points, strict=True):
+        depth = forward_kinematics(template) @ view_basis(self.axis).axis  # + toward us
+        far = depth < -FAR_DEPTH
+        for name, (x, y), behind in zip(template.names, points, far, strict=True):
             color = SELECTED if name == self.selected else MIRRORED if name == mirror else HANDLE
-            handle = QGraphicsEllipseItem(
-                -HANDLE_RADIUS, -HANDLE_RADIUS, 2 * HANDLE_RADIUS, 2 * HANDLE_RADIUS
-            )
+            if behind and name not in (self.selected, mirror):
+                color = FAR_HANDLE
+            radius = HANDLE_RADIUS * (0.7 if behind else 1.0)
+            handle = QGraphicsEllipseItem(-radius, -radius, 2 * radius, 2 * radius)
             handle.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
             handle.setBrush(color)
             handle.setPen(_pen(QColor(20, 20, 20), 1.0))
             handle.setPos(float(x), float(y))
-            handle.setZValue(3 if name == self.selected else 2)
+            handle.setZValue(4 if name == self.selected else 2 if behind else 3)
             handle.setToolTip(name)
             handle.setData(0, name)
             scene.addItem(handle)

@@ -144,7 +144,7 @@ class TemplateEditor(QWidget):
         form_scroll.setWidget(form_pane)
         form_scroll.setWidgetResizable(True)
         form_scroll.setFrameShape(QFrame.Shape.NoFrame)
-        form_scroll.setMinimumWidth(200)
+        form_scroll.setMinimumWidth(360)
         views = QSplitter()
         for axis, canvas in self.canvases.items():
             pane = QWidget()
@@ -157,7 +157,7 @@ class TemplateEditor(QWidget):
         for pane in (tree_pane, views, form_scroll):
             splitter.addWidget(pane)
         splitter.setStretchFactor(1, 1)
-        splitter.setSizes([200, 760, 320])
+        splitter.setSizes([180, 900, 420])
         main = QVBoxLayout(self)
         main.addLayout(bar)
         main.addWidget(hint)
@@ -205,6 +205,8 @@ class TemplateEditor(QWidget):
         else:
             self.set_template(template, keep_path=True)
         self.frame_all()
+        if not is_file and str(name_or_path) in builtin_templates():
+            self.source.setCurrentText(str(name_or_path))
         self.status.setText(f"Loaded {name_or_path}")
         return True
 
