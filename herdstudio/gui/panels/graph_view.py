@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPoint, QPointF, Qt, Signal
+from PySide6.QtCore import QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QPen, QPixmap
 from PySide6.QtWidgets import (
     QGraphicsEllipseItem,
@@ -79,6 +79,10 @@ class GraphView(pg.GraphicsLayoutWidget):
         self.viewbox.setMenuEnabled(False)
         self.scene_data: GraphScene | None = None
         self._gap = 0.0
+        self._respread = QTimer(self)
+        self._respread.setSingleShot(True)
+        self._respread.setInterval(0)
+        self._respread.timeout.connect(lambda: self.show_graph(self.scene_data))
         self.node_items: dict[str, QGraphicsPixmapItem] = {}
         self.path_points = np.zeros((0, 2))
         self._rings = pg.ScatterPlotItem(pxMode=True, hoverable=True, tip=self._tip)
@@ -87,6 +91,7 @@ class GraphView(pg.GraphicsLayoutWidget):
 
     def show_graph(self, scene: GraphScene | None, message: str = "") -> None:
         """Redraw from ``scene``; with None, show ``message`` instead of a graph."""
+        self._respread.stop()
         self.viewbox.clear()
         self.node_items = {}
         self.path_points = np.zeros((0, 2))
@@ -113,9 +118,8 @@ class GraphView(pg.GraphicsLayoutWidget):
         super().resizeEvent(event)
         if getattr(self, "scene_data", None) is not None:  # pyqtgraph calls this in __init__
             if abs(self._node_gap() - self._gap) > 0.1 * self._gap:
-                self.show_graph(self.scene_data)  # smaller window: spread the nodes more
-            else:
-                self.frame_all()
+                self._respread.start()  # spread the nodes for the new size, once resizing stops
+            self.frame_all()
 
     def _node_gap(self) -> float:
         """A node's diameter (plus a little air) in layout units at the current size."""
