@@ -4,7 +4,7 @@ Usage (from the repository root)::
 
     QT_QPA_PLATFORM=offscreen nice python benchmarks/bench_gui_block.py [--baseline /work/main]
 
-Builds a 24-megapixel photo (6000 x 4000) with 33 dark "animals", a project with 30 of
+Builds a 24-megapixel photo (6000 x 4000) with 44 dark "animals", a project with 30 of
 them cut out, their distances and cycle, opens it in the real ``MainWindow`` (offscreen)
 and drives it as a user would: three GrabCut cuts, each Accepted (Enter's action), then
 three undos and three redos (the Edit menu's actions), then a switch to each other tab.
@@ -12,7 +12,10 @@ A 2 ms timer on the GUI thread records every gap between its ticks; the worst ga
 during an action, less the timer period, is how long the GUI was frozen.
 
 Each code tree runs in its own process (``PYTHONPATH`` = the tree); ``--baseline``
-names the tree to compare with (default: ``/work/main`` when it exists).
+names the tree to compare with (default: ``/work/main`` when it exists). Two more,
+diagnostic columns (``--no-diagnostic`` drops them) run both trees with the cut panel's
+snapshot overlays stubbed out (``CutOverlays.show_snapshots`` a no-op): what the rest of
+the window costs once the overlays are cached (issue 13 gives that part to the cut panel).
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 WIDTH, HEIGHT = 6000, 4000
-COLUMNS, ROWS = 11, 3
+COLUMNS, ROWS = 11, 4
 CUT = 30
 TICK_MS = 2
 
@@ -128,12 +131,16 @@ def _wait(predicate, timeout: float = 120.0) -> None:
         time.sleep(0.002)
 
 
-def run_child(repeats: int) -> dict[str, list[float]]:
+def run_child(repeats: int, *, stub_overlays: bool = False) -> dict[str, list[float]]:
     """Drive the window of the tree on ``PYTHONPATH``; worst block per action, in ms."""
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
     app = QApplication.instance() or QApplication([])
+    if stub_overlays:
+        from herdstudio.gui.cut_overlays import CutOverlays
+
+        CutOverlays.show_snapshots = lambda *args, **kwargs: None
     from herdstudio.gui.main_window import MainWindow
     from herdstudio.gui.recovery import RecoveryStore
 
@@ -183,20 +190,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", type=Path, default=Path("/work/main"))
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--no-diagnostic", action="store_true", help="skip the stubbed run")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--stub-overlays", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if not 1 <= args.repeats <= len(_centres()) - CUT:
+        parser.error(f"--repeats must be 1..{len(_centres()) - CUT}")
     if args.child:
-        print(json.dumps(run_child(args.repeats)))
+        print(json.dumps(run_child(args.repeats, stub_overlays=args.stub_overlays)))
         return
     here = Path(__file__).resolve().parent.parent
-    trees = {"this tree": here}
+    trees = {"this tree": (here, False)}
     if args.baseline.is_dir() and args.baseline.resolve() != here:
-        trees[f"baseline {args.baseline}"] = args.baseline
+        trees[f"baseline {args.baseline}"] = (args.baseline, False)
+    if not args.no_diagnostic:
+        trees["this tree, overlays stubbed"] = (here, True)
+        if len(trees) == 3:
+            trees[f"baseline {args.baseline}, overlays stubbed"] = (args.baseline, True)
     table = {}
-    for label, tree in trees.items():
+    for label, (tree, stub) in trees.items():
         env = dict(os.environ, PYTHONPATH=str(tree), QT_QPA_PLATFORM="offscreen")
         command = [sys.executable, str(Path(__file__).resolve()), "--child"]
-        command += ["--repeats", str(args.repeats)]
+        command += ["--repeats", str(args.repeats)] + ["--stub-overlays"] * stub
         out = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
         if out.returncode != 0:
             print(f"{label} failed:\n{out.stderr[-2000:]}", file=sys.stderr)
