@@ -131,7 +131,10 @@ def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
 
 
 def test_morph_inbetweens_are_prepared_in_the_background(qtbot, panel):
-    with qtbot.waitSignal(panel.runner.finished, timeout=30000):
+    from herdstudio.gui.panels.playback_panel import MORPH_JOB
+
+    morphs = lambda name: name == MORPH_JOB  # noqa: E731 - not a sprite job finishing first
+    with qtbot.waitSignal(panel.runner.finished, timeout=30000, check_params_cb=morphs):
         panel.controls.inbetween.setCurrentIndex(panel.controls.inbetween.findData("morph"))
     assert panel.images.morphs  # every step's in-betweens, from core.morph
     panel.seek_phase(0.5 / 6)
