@@ -168,3 +168,38 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
     centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
     a, b = centres["f01"], centres["f02"]
     assert math.hypot((a - b).x(), (a - b).y()) >= view.node_size
+
+
+def test_bringing_in_a_snapshot_without_distances_saves_stale_then_scores(qtbot, tmp_path):
+    import dataclasses
+
+    from herdstudio.core.project.io import load_project, save_project
+
+    project = ellipse_project(tmp_path / "proj", 7)
+    late = list(project.snapshots)[2]
+    project.snapshots[late] = dataclasses.replace(project.snapshots[late], excluded=True)
+    session, runner = Session(project), JobRunner()
+    panel = GraphPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(1300, 850)
+    panel.show()
+    qtbot.waitExposed(panel)
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    assert late in panel.shelf.ids() and late not in session.project.distances["side"].snapshot_ids
+    steps = session.undo_stack.count()
+    row = panel.shelf.ids().index(late)
+    drop = panel.strip.viewport().mapToGlobal(_item_center(panel.strip, 1) - QPoint(30, 0))
+    shelf = panel.shelf.viewport()
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        _drag(shelf, _item_center(panel.shelf, row), shelf.mapFromGlobal(drop))
+        interim = session.project.cycles["side"]
+        assert interim.order[1] == late and "Scoring the new order" in panel.cost_label.text()
+        save_project(session.project, tmp_path / "proj")  # a stale cycle saves as stale
+        assert load_project(tmp_path / "proj").cycles["side"].order == interim.order
+    cycle = session.project.cycles["side"]
+    assert cycle.order == interim.order and cycle.inputs == ordering.cycle_inputs(
+        session.project, "side"
+    )
+    assert f"{cycle.cost:.4f}" in panel.cost_label.text()
+    assert session.undo_stack.count() == steps + 1  # the scoring merged into the hand edit

@@ -160,21 +160,24 @@ class CycleEditor(QObject):
             inputs=STALE,
         )
         merge_id = next(MERGE_IDS)
+        self._score(probe, view, order, cycle.kind, (text, merge_id, changes))  # "Scoring…"
         self.session.edit(text, [*changes, ("cycles", view, interim)], merge_id=merge_id)
-        self._score(view, order, cycle.kind, text, merge_id, changes)
 
     def _score(
         self,
+        project: Project,
         view: str,
         order: tuple[str, ...],
         kind: CycleKind,
-        text: str,
-        merge_id: int,
-        changes: list,
+        edit: tuple[str, int, list],
     ) -> None:
-        """Compute the distances, score the order; merge the result into the hand edit."""
-        constraints = self.session.project.constraints[view]
-        project = detached(self.session.project)
+        """Compute the distances, score the order; merge the result into the hand edit.
+
+        ``project`` is a detached copy with the edit made; ``edit`` is its text, merge id
+        and changes (the result replaces the interim cycle in the same undo step).
+        """
+        text, merge_id, changes = edit
+        constraints = project.constraints[view]
 
         def work(progress: Progress) -> tuple[Distances, Cycle]:
             distances = ordering.compute_distances(project, view, progress=progress)
