@@ -11,13 +11,12 @@ from __future__ import annotations
 import dataclasses
 
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import (
     QComboBox,
     QHBoxLayout,
     QLabel,
     QMenu,
-    QMessageBox,
     QSizePolicy,
     QSplitter,
     QToolButton,
@@ -32,6 +31,7 @@ from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached, stage
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.deferred import DeferredRefresh
+from herdstudio.gui.panels.fit_actions import ask_replace_hand_fit, make_actions, tool_button
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
 from herdstudio.gui.panels.thumbnails import Thumbnails, view_photo
@@ -130,63 +130,19 @@ class FitPage(QWidget):
         self.canvas.joint_clicked.connect(self.select_joint)
 
     def _make_actions(self) -> None:
-        """One QAction per command: buttons, shortcuts and menus share it (labels may change)."""
-        specs = (
-            ("fit", "Fit", "", "Fit the skeleton to this snapshot afresh", self._fit_clicked),
-            (
-                "fit_all",
-                "Fit all",
-                "",
-                "Fit every snapshot without an up-to-date fit; hand-corrected fits are kept",
-                lambda: self.fit_all(),
-            ),
-            (
-                "fit_all_manual",
-                "Refit hand-corrected too",
-                "",
-                "Fit every snapshot of the view, replacing hand-corrected fits too",
-                lambda: self.fit_all(manual_too=True),
-            ),
-            (
-                "lock",
-                "Lock joint",
-                "L",
-                "Keep the selected joint's angle in a refit",
-                self.toggle_lock,
-            ),
-            (
-                "refit",
-                "Refit unlocked",
-                "R",
-                "Refit the unlocked joints from this pose",
-                lambda: self.refit(from_current=True),
-            ),
-            (
-                "link",
-                "Link views",
-                "",
-                "Find the shift that plays two views in step",
-                self.link_views,
-            ),
-        )
-        for name, text, key, tip, slot in specs:
-            action = QAction(text, self)
-            if key:
-                action.setShortcut(QKeySequence(key))
-                tip = f"{tip} ({key})"
-            action.setToolTip(tip)
-            action.setStatusTip(tip)
-            action.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
-            action.triggered.connect(lambda _=False, f=slot: f())
-            self.addAction(action)
-            self.actions_by_name[name] = action
-        self.actions_by_name["lock"].setCheckable(True)
+        """One QAction per command (``fit_actions``): labels may change, shortcuts stay."""
+        slots = {
+            "fit": self._fit_clicked,
+            "fit_all": lambda: self.fit_all(),
+            "fit_all_manual": lambda: self.fit_all(manual_too=True),
+            "lock": self.toggle_lock,
+            "refit": lambda: self.refit(from_current=True),
+            "link": self.link_views,
+        }
+        self.actions_by_name = make_actions(self, slots)
 
     def _tool_button(self, name: str) -> QToolButton:
-        button = QToolButton()
-        button.setDefaultAction(self.actions_by_name[name])
-        button.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
-        return button
+        return tool_button(self.actions_by_name[name])
 
     def _say(self, text: str) -> None:
         """Show a status line on the page and in the window's status bar."""
@@ -347,15 +303,7 @@ class FitPage(QWidget):
 
     def ask_replace_manual(self, snapshot_id: str | None) -> bool:
         """Whether to replace a hand-corrected fit by a fresh one (tests answer this)."""
-        answer = QMessageBox.question(
-            self,
-            "Replace the hand-corrected fit?",
-            f"The fit of {snapshot_id} was corrected by hand. Fit it afresh and drop the "
-            "corrections? (Refit unlocked keeps the locked joints instead.)",
-            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.Cancel,
-            QMessageBox.StandardButton.Cancel,
-        )
-        return answer == QMessageBox.StandardButton.Yes
+        return ask_replace_hand_fit(self, snapshot_id)
 
     def refit(self, *, from_current: bool) -> None:
         """Fit the shown snapshot in the background.
