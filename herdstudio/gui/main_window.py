@@ -35,6 +35,8 @@ from herdstudio.gui.settings import make_settings, recent_projects, recovery_roo
 from herdstudio.gui.workers import JobRunner
 
 AUTOSAVE_MS = 30_000
+SHOWN_BY_THEIR_PANEL = ("export", "order ")
+"""Jobs whose failure their own dialog or panel shows (in red): no second dialog."""
 PANELS = (
     ("cut", "Cut", CutPanel),
     ("graph", "Graph", GraphPanel),
@@ -165,12 +167,20 @@ class MainWindow(QMainWindow):
         self.document.folder_changed.connect(self._update_title)
         self.document.folder_changed.connect(self._update_recent)
         self.document.message.connect(self._show_message)
+        fit_page = getattr(self.panels.get("skeleton"), "fit_page", None)
+        if fit_page is not None:
+            fit_page.message.connect(self._show_message)
         self.runner.failed.connect(self._on_job_failed)
 
     def _show_message(self, text: str) -> None:
         self.statusBar().showMessage(text, 8000)
 
     def _on_job_failed(self, name: str, message: str) -> None:
+        """A dialog for a failed job, unless the panel that started it shows the error."""
+        if name.startswith(SHOWN_BY_THEIR_PANEL):
+            first = message.splitlines()[0] if message else ""
+            self._show_message(f"{name.capitalize()} failed: {first}")
+            return
         self.show_error(f"{name.capitalize()} failed", message)
 
     # -- prompts (one method each, so tests can answer them) ---------------------------
@@ -249,7 +259,9 @@ class MainWindow(QMainWindow):
         HelpDialog(self).exec()
 
     def export(self) -> None:
-        ExportDialog(self.session, self.runner, self).exec()
+        playback = getattr(self.panels.get("playback"), "export_settings", None)
+        settings = playback() if callable(playback) else None
+        ExportDialog(self.session, self.runner, self, settings=settings).exec()
 
     def edit_views(self) -> None:
         views = list(self.session.project.views.values())

@@ -1,3 +1,5 @@
+import math
+
 import pytest
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
@@ -53,10 +55,9 @@ def test_dragging_a_thumbnail_reorders_and_undo_reverts(qtbot, ordered):
     before = session.project.cycles["side"]
     strip = panel.strip
     start, end = _item_center(strip, 0), _item_center(strip, 2) + QPoint(20, 0)
-    with qtbot.waitSignal(runner.finished, timeout=30000):  # the core scores the new order
-        _drag(strip.viewport(), start, end)
-        expected = (*before.order[1:3], before.order[0], *before.order[3:])
-        assert session.project.cycles["side"].order == expected  # shown at once
+    _drag(strip.viewport(), start, end)
+    expected = (*before.order[1:3], before.order[0], *before.order[3:])
+    assert not runner.is_running()  # scored exactly at once, no optimizer round trip
     cycle = session.project.cycles["side"]
     assert cycle.order == expected and cycle.cost > before.cost  # the optimum was better
     assert set(cycle.terms) == {"Cs", "Cu", "Cd"}
@@ -164,3 +165,68 @@ def test_ordering_a_half_mirrored_herd_flips_it_to_one_heading_undoably(qtbot, t
     assert heading.snapshot_heading(session.project, "h02") == "left (flipped)"
     session.undo_stack.undo()  # one step: the ordering and the flip it made
     assert not session.project.snapshots["h02"].flipped
+
+
+def test_gallop_graph_nodes_do_not_overlap(qtbot):
+    from pathlib import Path
+
+    from herdstudio.core.project.io import load_project
+
+    folder = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
+    if not (folder / "project.json").is_file():
+        pytest.skip("examples/muybridge-gallop is not there")
+    session = Session(load_project(folder))
+    panel = GraphPanel(session, JobRunner())
+    qtbot.addWidget(panel)
+    panel.resize(900, 600)  # a small window: nodes were 26 px apart (56 px thumbnails)
+    panel.show()
+    qtbot.waitExposed(panel)
+    view = panel.graph
+    centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
+    ids = sorted(centres)
+    gaps = [
+        math.hypot((centres[a] - centres[b]).x(), (centres[a] - centres[b]).y())
+        for i, a in enumerate(ids)
+        for b in ids[i + 1 :]
+    ]
+    assert min(gaps) >= view.node_size, min(gaps)
+    panel.resize(1300, 850)  # and bigger again: still apart
+    qtbot.wait(10)
+    centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
+    a, b = centres["f01"], centres["f02"]
+    assert math.hypot((a - b).x(), (a - b).y()) >= view.node_size
+
+
+def test_bringing_in_a_snapshot_without_distances_saves_stale_then_scores(qtbot, tmp_path):
+    import dataclasses
+
+    from herdstudio.core.project.io import load_project, save_project
+
+    project = ellipse_project(tmp_path / "proj", 7)
+    late = list(project.snapshots)[2]
+    project.snapshots[late] = dataclasses.replace(project.snapshots[late], excluded=True)
+    session, runner = Session(project), JobRunner()
+    panel = GraphPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(1300, 850)
+    panel.show()
+    qtbot.waitExposed(panel)
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    assert late in panel.shelf.ids() and late not in session.project.distances["side"].snapshot_ids
+    steps = session.undo_stack.count()
+    row = panel.shelf.ids().index(late)
+    drop = panel.strip.viewport().mapToGlobal(_item_center(panel.strip, 1) - QPoint(30, 0))
+    shelf = panel.shelf.viewport()
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        _drag(shelf, _item_center(panel.shelf, row), shelf.mapFromGlobal(drop))
+        interim = session.project.cycles["side"]
+        assert interim.order[1] == late and "Scoring the new order" in panel.cost_label.text()
+        save_project(session.project, tmp_path / "proj")  # a stale cycle saves as stale
+        assert load_project(tmp_path / "proj").cycles["side"].order == interim.order
+    cycle = session.project.cycles["side"]
+    assert cycle.order == interim.order and cycle.inputs == ordering.cycle_inputs(
+        session.project, "side"
+    )
+    assert f"{cycle.cost:.4f}" in panel.cost_label.text()
+    assert session.undo_stack.count() == steps + 1  # the scoring merged into the hand edit

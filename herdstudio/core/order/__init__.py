@@ -11,6 +11,8 @@ Public functions, by module:
 - ``left_out.view_partials``: The view's partial snapshots (not excluded by hand) and why.
 - ``left_out.not_in_cycle_reasons``: A readable reason for every snapshot of the view not in its
   cycle.
+- ``layout.separate_nodes``: ``coords`` scaled to fit [-1, 1] and nudged apart until no two are
+  closer than ``min_gap``.
 - ``motion_path.check_distances``: The matrix as float64 if it is square, finite, non-negative and
   symmetric.
 - ``motion_path.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu +
@@ -40,6 +42,12 @@ Public functions, by module:
   ``lengths[b]``.
 - ``path_local.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
   ``path``, or None where it cannot apply.
+- ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become
+  its forced extremes.
+- ``pinned.current_distances``: The view's stored distances if they still hold every usable
+  snapshot's current mask.
+- ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms
+  and extremes.
 - ``path_local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
 - ``path_local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order,
   one more if needed.

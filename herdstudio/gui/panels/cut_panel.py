@@ -207,8 +207,12 @@ class CutPanel(QWidget):
         bar.addWidget(QLabel(" Size "))
         bar.addWidget(self.size_box)
         bar.addSeparator()
-        for name in ("rerun", "cancel", "accept", "discard", "similar", "herd", "fit"):
+        for name in ("similar", "herd"):
             bar.addAction(self.actions_by_name[name])
+        commands = QToolBar("Cut commands")  # never hidden: narrow, the tools overflow into »
+        commands.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        for name in ("rerun", "cancel", "accept", "discard", "fit"):
+            commands.addAction(self.actions_by_name[name])
         self.actions_by_name["accept"].setObjectName("acceptAction")
         splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(self.canvas)
@@ -218,7 +222,10 @@ class CutPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
-        layout.addWidget(bar)
+        top = QHBoxLayout()
+        top.addWidget(bar, 1)
+        top.addWidget(commands)
+        layout.addLayout(top)
         layout.addWidget(splitter, 1)
         footer = QHBoxLayout()
         footer.setContentsMargins(8, 3, 8, 3)

@@ -34,6 +34,7 @@ from herdstudio.core.order.ordering import left_out_reasons
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
 from herdstudio.gui.panels.thumbnails import Thumbnails
@@ -80,6 +81,9 @@ class GraphPanel(QWidget):
             reorderable=False, icon=56, placeholder="Nothing left out; drag a frame here to drop it"
         )
         self.shelf.setToolTip("Left out: outliers and excluded snapshots; drag into the cycle")
+        self._deferred = DeferredRefresh(
+            self, lambda full: self.refresh() if full else self._refresh_view()
+        )
         self._build()
         self._connect()
         self.refresh()
@@ -228,7 +232,9 @@ class GraphPanel(QWidget):
         kind = "full cycle (loops)" if cycle.kind == "full" else "half cycle (back and forth)"
         summary = f"<p>{len(cycle.order)} frames, {kind}</p>"
         if math.isnan(cycle.cost):
-            self.cost_label.setText(f"<i>Scoring the new order…</i>{summary}")
+            scoring = self.runner.is_running(job_name(view))
+            note = "Scoring the new order…" if scoring else "Not scored: press Recompute"
+            self.cost_label.setText(f"<i>{note}</i>{summary}")
             return
         params = project.parameters
         cs, cu, cd = (cycle.terms.get(k, math.nan) for k in ("Cs", "Cu", "Cd"))
@@ -282,10 +288,8 @@ class GraphPanel(QWidget):
     # -- signals ---------------------------------------------------------------------
 
     def _on_changed(self, field: str, _key: str) -> None:
-        if field == "views":
-            self.refresh()
-        elif field in WATCHED:
-            self._refresh_view()
+        if field in WATCHED:
+            self._deferred.request(full=field == "views")
 
     def _edit(self, verb: str, *args: object) -> None:
         """A hand edit of the current view's cycle (see ``cycle_edits.CycleEditor``)."""
@@ -322,6 +326,8 @@ class GraphPanel(QWidget):
 
     def _on_failed(self, name: str, message: str) -> None:
         if self.view_id and name == job_name(self.view_id):
+            self.progress.hide()
+            self._refresh_view()  # the previous cycle stays; its cost no longer "scoring"
             first = message.splitlines()[0] if message else "failed"
             self.status.setText(f"<span style='color:#c03030'>{first}</span>")
 

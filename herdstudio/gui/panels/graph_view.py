@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pyqtgraph as pg
-from PySide6.QtCore import QPoint, QPointF, Qt, Signal
+from PySide6.QtCore import QPoint, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import QColor, QPen, QPixmap
 from PySide6.QtWidgets import (
     QGraphicsEllipseItem,
@@ -22,6 +22,8 @@ from PySide6.QtWidgets import (
     QGraphicsSimpleTextItem,
     QWidget,
 )
+
+from herdstudio.core.order.layout import separate_nodes
 
 CYCLE_COLOR = QColor(37, 118, 232)
 EXTREME_COLOR = QColor(236, 152, 28)
@@ -76,6 +78,11 @@ class GraphView(pg.GraphicsLayoutWidget):
         self.viewbox.setAspectLocked(True)
         self.viewbox.setMenuEnabled(False)
         self.scene_data: GraphScene | None = None
+        self._gap = 0.0
+        self._respread = QTimer(self)
+        self._respread.setSingleShot(True)
+        self._respread.setInterval(0)
+        self._respread.timeout.connect(lambda: self.show_graph(self.scene_data))
         self.node_items: dict[str, QGraphicsPixmapItem] = {}
         self.path_points = np.zeros((0, 2))
         self._rings = pg.ScatterPlotItem(pxMode=True, hoverable=True, tip=self._tip)
@@ -84,6 +91,7 @@ class GraphView(pg.GraphicsLayoutWidget):
 
     def show_graph(self, scene: GraphScene | None, message: str = "") -> None:
         """Redraw from ``scene``; with None, show ``message`` instead of a graph."""
+        self._respread.stop()
         self.viewbox.clear()
         self.node_items = {}
         self.path_points = np.zeros((0, 2))
@@ -94,7 +102,8 @@ class GraphView(pg.GraphicsLayoutWidget):
             self._placeholder.setPos(0, 0)
             self.viewbox.setRange(xRange=(-1, 1), yRange=(-1, 1))
             return
-        xy = self._normalised(scene.positions)
+        self._gap = self._node_gap()
+        xy = separate_nodes(self._normalised(scene.positions), min_gap=self._gap)
         self._draw_edges(scene, xy)
         self._draw_cycle(scene, xy)
         self._draw_nodes(scene, xy)
@@ -108,7 +117,15 @@ class GraphView(pg.GraphicsLayoutWidget):
     def resizeEvent(self, event) -> None:
         super().resizeEvent(event)
         if getattr(self, "scene_data", None) is not None:  # pyqtgraph calls this in __init__
+            if abs(self._node_gap() - self._gap) > 0.1 * self._gap:
+                self._respread.start()  # spread the nodes for the new size, once resizing stops
             self.frame_all()
+
+    def _node_gap(self) -> float:
+        """A node's diameter (plus a little air) in layout units at the current size."""
+        margin = 1.0 + 1.2 * self.node_size / max(min(self.width(), self.height()), 200)
+        pixels_per_unit = max(min(self.width(), self.height()), 200) / (2 * margin)
+        return 1.1 * self.node_size / pixels_per_unit
 
     def node_scene_pos(self, snapshot_id: str) -> QPointF:
         """Where a node's centre is, in the coordinates of the QGraphicsScene."""
