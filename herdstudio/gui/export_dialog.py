@@ -30,11 +30,13 @@ from PySide6.QtWidgets import (
     QLineEdit,
     QProgressBar,
     QPushButton,
+    QSpinBox,
     QVBoxLayout,
     QWidget,
 )
 
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
+from herdstudio.core.export.media import RESAMPLES
 from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
@@ -85,6 +87,7 @@ class ExportDialog(QDialog):
         self.speed = _spin(0.05, 10.0, float(settings.get("speed", 1.0)), "×")
         self.mode = _combo(MODES, settings.get("mode"))
         self.inbetween = _combo(INBETWEENS, settings.get("inbetween"))
+        self.output = OutputOptions(params.match_colors, params.normalize_size)
         self.progress = QProgressBar()
         self.progress.setTextVisible(False)
         self.progress.hide()
@@ -135,6 +138,7 @@ class ExportDialog(QDialog):
         layout.addLayout(where)
         layout.addWidget(formats)
         layout.addWidget(timing)
+        layout.addWidget(self.output)
         layout.addWidget(self.progress)
         layout.addWidget(self.message)
         layout.addWidget(self.buttons)
@@ -154,6 +158,7 @@ class ExportDialog(QDialog):
             "speed": self.speed.value(),
             "mode": self.mode.currentData(),
             "inbetween": self.inbetween.currentData(),
+            **self.output.options(),
         }
 
         def work(progress: Progress) -> ExportResult:
@@ -248,3 +253,55 @@ def _combo(choices: tuple[tuple[str, str], ...], current: object = None) -> QCom
         box.addItem(text, value)
     box.setCurrentIndex(max(box.findData(current), 0))
     return box
+
+
+class OutputOptions(QGroupBox):
+    """Size and look of the exported frames: ``export_project``'s readable-output options."""
+
+    def __init__(self, match_colors: bool, normalize_size: bool) -> None:
+        super().__init__("Output")
+        self.scale = _spin(0.05, 64.0, 1.0, "×")
+        self.scale.setToolTip("Scale every frame (an integer with Nearest keeps pixel art crisp)")
+        self.resample = QComboBox()
+        for name in RESAMPLES:
+            self.resample.addItem(name.capitalize(), name)
+        self.min_height = QSpinBox()
+        self.min_height.setRange(0, 16384)
+        self.min_height.setSpecialValueText("Off")
+        self.min_height.setSuffix(" px")
+        self.min_height.setToolTip("Scale a small herd up so every frame is at least this tall")
+        self.padding = QSpinBox()
+        self.padding.setRange(0, 4096)
+        self.padding.setSuffix(" px")
+        self.trim = QCheckBox("Trim the frames to the animals")
+        self.normalize = QCheckBox("Normalize size (every animal at the median body length)")
+        self.normalize.setChecked(normalize_size)
+        self.match = QCheckBox("Match tone across the cycle")
+        self.match.setChecked(match_colors)
+        self.overwrite = QCheckBox("Replace files herdstudio did not write")
+        self.overwrite.setToolTip(
+            "Off: the export refuses, naming the first file in the folder it did not write"
+        )
+        form = QFormLayout(self)
+        form.addRow("Scale", self.scale)
+        form.addRow("Resampling", self.resample)
+        form.addRow("Minimum height", self.min_height)
+        form.addRow("Padding", self.padding)
+        for box in (self.trim, self.normalize, self.match, self.overwrite):
+            form.addRow(box)
+
+    def options(self) -> dict[str, object]:
+        """The keyword arguments of ``export_project`` these controls set."""
+        scale = self.scale.value()
+        return {
+            "readable": {
+                "scale": None if abs(scale - 1.0) < 1e-9 else scale,
+                "resample": self.resample.currentData(),
+                "min_height": self.min_height.value() or None,
+                "padding": self.padding.value(),
+                "trim": self.trim.isChecked(),
+            },
+            "match_colors": self.match.isChecked(),
+            "normalize_size": self.normalize.isChecked(),
+            "overwrite": self.overwrite.isChecked(),
+        }

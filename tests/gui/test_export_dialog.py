@@ -123,3 +123,39 @@ def test_export_from_the_window_starts_from_the_playback_settings(qtbot, tmp_pat
     assert dialog.message.text().startswith("Export failed")
     assert errors == []
     window.runner.wait(10000)
+
+
+def _export_frames_only(qtbot, dialog, runner, out) -> None:
+    dialog.folder.setText(str(out))
+    for fmt, box in dialog.checks.items():
+        if box.isChecked() != (fmt == "frames"):
+            box.click()
+    with qtbot.waitSignal(runner.finished, timeout=60000):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+
+
+def test_output_options_scale_the_frames_and_a_foreign_file_needs_overwrite(qtbot, tmp_path):
+    from PIL import Image
+
+    session = _ordered_session(tmp_path)
+    runner = JobRunner()
+    dialog = ExportDialog(session, runner)
+    qtbot.addWidget(dialog)
+    _export_frames_only(qtbot, dialog, runner, tmp_path / "plain")
+    first = sorted((tmp_path / "plain" / "frames").iterdir())[0]
+    with Image.open(first) as image:
+        plain = image.size
+    dialog.output.scale.setValue(2.0)
+    dialog.output.resample.setCurrentIndex(dialog.output.resample.findData("nearest"))
+    out = tmp_path / "big"
+    (out / "frames").mkdir(parents=True)
+    (out / "frames" / first.name).write_bytes(b"my own retouched frame")
+    _export_frames_only(qtbot, dialog, runner, out)
+    assert dialog.result is None and first.name in dialog.message.text()  # refused, named
+    assert (out / "frames" / first.name).read_bytes() == b"my own retouched frame"
+    dialog.output.overwrite.click()  # "Replace files herdstudio did not write"
+    assert dialog.output.options()["overwrite"]
+    _export_frames_only(qtbot, dialog, runner, out)
+    assert dialog.result is not None, dialog.message.text()
+    with Image.open(out / "frames" / first.name) as big:
+        assert big.size == (2 * plain[0], 2 * plain[1])

@@ -205,7 +205,8 @@ def _check_ownership(
         raise ExportError(
             f"{names}{more} in the export folder were not written by herdstudio (or were "
             "changed since); nothing was exported. Move them away, choose another folder, "
-            "or allow replacing them (--overwrite on the command line)"
+            "or allow replacing them (--overwrite; in the export dialog: Replace files "
+            "herdstudio did not write)"
         )
 
 

@@ -22,8 +22,9 @@ from PIL import Image
 from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
 from herdstudio.core.animate.sprites import Sprite, SpriteSet
-from herdstudio.core.errors import ExportError
+from herdstudio.core.errors import ExportError, HerdstudioError
 from herdstudio.core.export.sheet import Sheet
+from herdstudio.core.pose.skeleton import load_template, template_to_json
 from herdstudio.core.project.atomic import encode_png
 from herdstudio.core.project.model import Fit, Link, Project
 
@@ -254,16 +255,12 @@ def _fit_json(fit: Fit) -> dict:
 
 def _template_json(project: Project, template: str) -> dict | None:
     """The template's joints and rest offsets, so the file stands alone (None if unreadable)."""
-    try:
-        from herdstudio.core.pose.skeleton import load_template, template_to_json
-    except ImportError:
-        return None
     path = template
     if project.folder is not None and (template.endswith(".json") or "/" in template):
         path = str(project.folder / template)
     try:
         return template_to_json(load_template(path))
-    except Exception:  # noqa: BLE001 - a missing template must not stop the export
+    except (HerdstudioError, OSError, ValueError):  # a missing template must not stop it
         return None
 
 
