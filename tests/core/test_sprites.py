@@ -143,6 +143,17 @@ def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
     assert np.all(matched[0].rgba[0, 0] == 0)
 
 
+def test_colour_matching_keeps_the_placement_for_overlays():
+    base = np.zeros((20, 20, 4), np.uint8)
+    base[5:15, 5:15] = (60, 60, 60, 255)
+    bright = base.copy()
+    bright[5:15, 5:15, :3] = 180
+    transform = (2.0, 3.0, 4.0, False)
+    matched = match_cycle_colors([Sprite("a", base, transform=transform), Sprite("b", bright)])
+    assert matched[0].transform == transform
+    assert not np.array_equal(matched[0].rgba, base)
+
+
 def test_inputs_fingerprint_follows_what_the_sprites_depend_on(tmp_path):
     project = synthetic_project(tmp_path, views=(("side", 3, "half"),))
     before = sprites_inputs(project, "side")

@@ -553,7 +553,7 @@ def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> l
         lab = lab + strength * (matched - lab)
         rgb = cv2.cvtColor(np.clip(np.round(lab), 0, 255).astype(np.uint8), cv2.COLOR_LAB2RGB)
         rgb = np.where(sprite.rgba[..., 3:] > 0, rgb, sprite.rgba[..., :3])
-        out.append(Sprite(sprite.snapshot_id, np.dstack([rgb, sprite.rgba[..., 3]])))
+        out.append(replace(sprite, rgba=np.dstack([rgb, sprite.rgba[..., 3]])))
     return out
 
 
