@@ -1,4 +1,4 @@
-"""From a real herd photo to an exported animation, end to end, against today's method.
+"""From a real herd photo to an exported animation, end to end, against the method before.
 
 Usage (from the repository root; the COCO photos live in ../shared/data/coco-herds)::
 
@@ -8,34 +8,44 @@ For each COCO herd photo with one species side-on (597, 520, 143, 154, 312) a pr
 built from the COCO instance masks (pycocotools, one snapshot per animal), saved in a
 temporary folder, and run through ``herdstudio run PROJECT --export OUT`` (the CLI, as a
 user would). The gallop example (examples/muybridge-gallop) is run the same way.
-Baseline, in the same run, on a copy of each project: today's method before this work
-(no heading step, each fit choosing its own facing, sprites anchored on the fitted
-root, every animal scaled to the median fit scale, no tone matching).
+Baseline, in the same run, on a copy of each project: the code before issue 11 (commit
+``BASELINE``, extracted with ``git archive`` into the temporary folder and run as
+``herdstudio run --export`` with that tree on PYTHONPATH; the project's parameters are
+those of that version: no heading step, each fit choosing its own facing, sprites
+anchored on the fitted root, every animal scaled to the median fit scale, Euclidean
+shape cost, no tone matching).
 
-Per cycle, on the exported frames (RGBA PNG): the *centre spread* (range of the alpha
-centroid over the cycle, the larger of x and y, as a share of the sprite width), the
-*worst jump* (largest centroid move between consecutive frames, wrap-around included,
-share of the width), *heading agreement* (share of cycle frames whose fitted skeleton
-faces the way the animal faces in the photo: ground truth in ``PHOTOS``, from looking
-at the photos), the median fit IoU, the cycle length, the left-out snapshots with reasons and
-the frames marked doubtful. A contact sheet of each cycle (baseline row above, new row
-below, doubtful frames framed red) is written to ``benchmarks/herd_<photo>.png``; the
-COCO ones are git-ignored (the photos' licences forbid redistribution and derivatives),
-only the gallop sheet (Muybridge, public domain) is committed.
+Per cycle, on the exported frames (RGBA PNG), for two centres of each frame: the *body*
+(centroid of the silhouette trunk, ``alignment.silhouette_trunk``: limbs opened away)
+and the *outline* (alpha centroid of the whole sprite, legs, head and rider included).
+For each: the *spread* (standard deviation over the cycle, the larger of x and y, as a
+share of the sprite width: the issue's measure, the gallop's "1%" before issue 11), the
+*range* (max - min, larger of x and y) and the *worst jump* (largest move between
+consecutive frames, wrap-around included). The body centre is what a player sees
+wobble; on a view anchored on the silhouette trunk it is near zero by construction, so
+the outline centre is the independent check there. Then *heading agreement* (share of
+cycle frames whose fitted skeleton faces the way the animal faces in the photo: ground
+truth in ``PHOTOS``, from looking at the photos), the median fit IoU, the cycle length,
+the left-out snapshots with reasons and the frames marked doubtful. A contact sheet of
+each cycle (baseline row above, new row below, doubtful frames framed red) is written to
+``benchmarks/herd_<photo>.png``; the COCO ones are git-ignored (the photos' licences
+forbid redistribution and derivatives), only the gallop sheet (Muybridge, public
+domain) is committed.
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import os
 import platform
 import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import cv2
@@ -47,10 +57,12 @@ sys.path.insert(0, str(REPO))
 from herdstudio.core.animate.alignment import silhouette_trunk  # noqa: E402
 from herdstudio.core.animate.sprites import build_sprites  # noqa: E402
 from herdstudio.core.order.ordering import left_out_reasons  # noqa: E402
-from herdstudio.core.pipeline import run_pipeline  # noqa: E402
 from herdstudio.core.project.io import load_project, save_project  # noqa: E402
 from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
 
+BASELINE = "14fb650"  # main before issue 11
+OLD_PARAMETERS = {"shape_cost": "euclidean", "match_colors": False}  # its defaults
+NEW_PARAMETERS = ("auto_heading", "leave_out_partial", "normalize_size")  # unknown to it
 DATA = REPO.parent / "shared" / "data" / "coco-herds"
 GALLOP = REPO / "examples" / "muybridge-gallop"
 PHOTOS = {  # id: (template, true facing in the photo by looking: all, or per snapshot)
@@ -91,12 +103,46 @@ def coco_project(image_id: int, template: str) -> Project:
     return project
 
 
-def run_new(folder: Path, out: Path) -> tuple[Project, list[np.ndarray], dict]:
-    """``herdstudio run PROJECT --export OUT`` in a subprocess; the frames it wrote."""
-    env = dict(os.environ, PYTHONPATH=str(REPO))
+def baseline_tree(tmp: Path) -> Path:
+    """The package and resources of commit ``BASELINE``, extracted under ``tmp``."""
+    tree = tmp / f"baseline-{BASELINE}"
+    if not tree.is_dir():
+        archive = subprocess.run(
+            [
+                "git",
+                "-C",
+                str(REPO),
+                "archive",
+                "--format=tar",
+                BASELINE,
+                "herdstudio",
+                "resources",
+            ],
+            capture_output=True,
+            check=True,
+        ).stdout
+        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+            tar.extractall(tree, filter="data")
+    return tree
+
+
+def as_baseline_project(folder: Path) -> None:
+    """Rewrite a saved project's parameters as the baseline version knows them."""
+    doc = json.loads((folder / "project.json").read_text())
+    for name in NEW_PARAMETERS:
+        doc["parameters"].pop(name, None)
+    doc["parameters"].update(OLD_PARAMETERS)
+    doc["results"].pop("headings", None)
+    (folder / "project.json").write_text(json.dumps(doc))
+
+
+def run_cli(folder: Path, out: Path, tree: Path) -> tuple[Project, list[np.ndarray], dict]:
+    """``herdstudio run PROJECT --export OUT`` with ``tree`` on PYTHONPATH; the frames."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
     command = [sys.executable, "-m", "herdstudio", "run", str(folder), "--export", str(out)]
     started = time.perf_counter()
-    done = subprocess.run(command, env=env, capture_output=True, text=True)
+    # cwd outside the repository: ``-m`` puts the cwd on sys.path before PYTHONPATH
+    done = subprocess.run(command, env=env, cwd=out.parent, capture_output=True, text=True)
     seconds = time.perf_counter() - started
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed:\n{done.stderr}")
@@ -105,26 +151,12 @@ def run_new(folder: Path, out: Path) -> tuple[Project, list[np.ndarray], dict]:
         cv2.cvtColor(cv2.imread(str(p), cv2.IMREAD_UNCHANGED), cv2.COLOR_BGRA2RGBA)
         for p in sorted((out / "frames").glob("side_*.png"))
     ]
-    document = json.loads((out / "sprites.json").read_text())
-    return project, frames, {"seconds": seconds, "sheet": document["meta"]["size"]}
+    return project, frames, {"seconds": seconds}
 
 
-def run_baseline(folder: Path) -> tuple[Project, list[np.ndarray], dict]:
-    """Today's method on a copy: no heading, fit-root anchor, median-scale, no tone match."""
-    project = load_project(folder)
-    project.parameters = replace(project.parameters, auto_heading=False, match_colors=False)
-    started = time.perf_counter()
-    run_pipeline(project, save=False)
-    sprites = build_sprites(project, "side", anchor="fit", normalize_scale=True)
-    seconds = time.perf_counter() - started
-    return project, [s.rgba for s in sprites.sprites], {"seconds": seconds, "doubtful": {}}
-
-
-def centre_stats(
-    frames: list[np.ndarray], closed: bool, *, body: bool = False
-) -> tuple[float, float]:
-    """(centre spread, worst jump) of the alpha centroids (``body``: of the silhouette
-    trunks, limbs opened away), as shares of the sprite width."""
+def centre_stats(frames: list[np.ndarray], closed: bool, *, body: bool) -> dict[str, float]:
+    """Spread (standard deviation), range and worst jump of each frame's centre (``body``:
+    the silhouette trunk's centroid; else the alpha centroid), as shares of the width."""
     width = frames[0].shape[1]
     centres = []
     for rgba in frames:
@@ -136,10 +168,13 @@ def centre_stats(
         total = max(alpha.sum(), 1e-9)
         centres.append(((alpha * xs).sum() / total, (alpha * ys).sum() / total))
     c = np.array(centres)
-    spread = float(np.max(c.max(axis=0) - c.min(axis=0))) / width
     steps = np.diff(np.vstack([c, c[:1]]) if closed else c, axis=0)
-    jump = float(np.max(np.hypot(steps[:, 0], steps[:, 1]))) / width if len(steps) else 0.0
-    return spread, jump
+    jump = float(np.max(np.hypot(steps[:, 0], steps[:, 1]))) if len(steps) else 0.0
+    return {
+        "spread": float(np.max(c.std(axis=0))) / width,
+        "range": float(np.max(c.max(axis=0) - c.min(axis=0))) / width,
+        "jump": jump / width,
+    }
 
 
 def heading_agreement(project: Project, truth: str | dict | None) -> float | None:
@@ -201,21 +236,47 @@ def tucked_limbs(project: Project) -> int:
     return count
 
 
+def iou_without_rider(project: Project) -> float:
+    """Median fit IoU of the cycle with the rider taken out of each mask: the pixels the
+    fit does not cover above the fitted back, between the tail head and the withers
+    (the gallop example's masks include the rider, whom a horse skeleton cannot cover)."""
+    from herdstudio.core.pose.kinematics import Placement
+    from herdstudio.core.pose.posing import skeleton_xy, view_template
+    from herdstudio.core.pose.render import iou, render_skeleton
+
+    template = view_template(project, "side")
+    names = [j.name for j in template.joints]
+    out = []
+    for sid in project.cycles["side"].order:
+        fit, snap = project.fits[sid], project.snapshots[sid]
+        x0, y0 = snap.bbox[:2]
+        place = dict(fit.placement, tx=fit.placement["tx"] - x0, ty=fit.placement["ty"] - y0)
+        drawn = render_skeleton(
+            template, fit.pose, "side", Placement.from_dict(place), snap.mask.shape
+        )
+        xy = skeleton_xy(project, fit) - (x0, y0)
+        lo, hi = sorted((xy[names.index("tailhead"), 0], xy[names.index("withers"), 0]))
+        cols = np.arange(snap.mask.shape[1])
+        top = np.where(drawn.any(axis=0), np.argmax(drawn, axis=0), snap.mask.shape[0])
+        above = np.arange(snap.mask.shape[0])[:, None] < top[None, :]
+        rider = snap.mask & ~drawn & above & ((cols >= lo) & (cols <= hi))[None, :]
+        out.append(iou(snap.mask & ~rider, drawn))
+    return float(np.median(out))
+
+
 def measure(
     name: str, project: Project, frames: list[np.ndarray], truth: str | dict | None, extra: dict
 ):
     cycle = project.cycles["side"]
-    spread, jump = centre_stats(frames, closed=cycle.kind == "full")
-    body_spread, body_jump = centre_stats(frames, closed=cycle.kind == "full", body=True)
+    closed = cycle.kind == "full"
     ious = [project.fits[s].iou for s in cycle.order if s in project.fits]
+    rider = extra.get("rider", False)
     return {
         "method": name,
         "frames": len(cycle.order),
         "kind": cycle.kind,
-        "spread": spread,
-        "jump": jump,
-        "body_spread": body_spread,
-        "body_jump": body_jump,
+        "body": centre_stats(frames, closed, body=True),
+        "outline": centre_stats(frames, closed, body=False),
         "order": " ".join(cycle.order),
         "heading": heading_agreement(project, truth),
         "iou": float(np.median(ious)) if ious else float("nan"),
@@ -224,6 +285,7 @@ def measure(
         "doubtful": extra.get("doubtful", {}),
         "size": frames[0].shape[1::-1],
         "seconds": extra["seconds"],
+        "iou_no_rider": iou_without_rider(project) if rider else None,
     }
 
 
@@ -273,10 +335,14 @@ def bench_one(
     else:
         save_project(source, folder_new)
     shutil.copytree(folder_new, folder_old)
-    old_project, old_frames, old_extra = run_baseline(folder_old)
-    new_project, new_frames, new_extra = run_new(folder_new, tmp / f"{label}-out")
+    as_baseline_project(folder_old)
+    old_project, old_frames, old_extra = run_cli(
+        folder_old, tmp / f"{label}-old", baseline_tree(tmp)
+    )
+    new_project, new_frames, new_extra = run_cli(folder_new, tmp / f"{label}-out", REPO)
     sprites = build_sprites(new_project, "side")
     new_extra["doubtful"] = dict(sprites.doubtful)
+    old_extra["rider"] = new_extra["rider"] = label == "gallop"
     results = [
         measure("baseline", old_project, old_frames, truth, old_extra),
         measure("new", new_project, new_frames, truth, new_extra),
@@ -316,21 +382,31 @@ def main() -> int:
             reasons = "; ".join(f"{k}: {v}" for k, v in r["left_out"].items()) or "none"
             doubtful = "; ".join(f"{k}: {v}" for k, v in r["doubtful"].items()) or "none"
             print(f"- {label}: cycle {r['order']}; left out: {reasons}; doubtful: {doubtful}.")
+    for label, r in rows:
+        if r["iou_no_rider"] is not None:
+            print(
+                f"- {label} {r['method']}: median fit IoU without the rider {r['iou_no_rider']:.3f}"
+            )
     return 0
 
 
 def print_row(label: str, r: dict, *, header: bool) -> None:
     if header:
         print(
-            "| photo | method | frames | spread | worst jump | body spread | body jump "
+            "| photo | method | frames | body spread | body range | body jump "
+            "| outline spread | outline range | outline jump "
             "| heading | median IoU | tucked legs | left out | doubtful | sprite px | s |"
         )
-        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     heading = "-" if r["heading"] is None else f"{100 * r['heading']:.0f}%"
+    centres = " | ".join(
+        f"{100 * r[part][key]:.1f}%"
+        for part in ("body", "outline")
+        for key in ("spread", "range", "jump")
+    )
     print(
-        f"| {label} | {r['method']} | {r['frames']} ({r['kind']}) | {100 * r['spread']:.1f}% "
-        f"| {100 * r['jump']:.1f}% | {100 * r['body_spread']:.1f}% "
-        f"| {100 * r['body_jump']:.1f}% | {heading} | {r['iou']:.3f} | {r['tucked']} "
+        f"| {label} | {r['method']} | {r['frames']} ({r['kind']}) | {centres} "
+        f"| {heading} | {r['iou']:.3f} | {r['tucked']} "
         f"| {len(r['left_out'])} "
         f"| {len(r['doubtful'])} | {r['size'][0]}x{r['size'][1]} | {r['seconds']:.0f} |",
         flush=True,
