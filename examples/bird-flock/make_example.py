@@ -66,7 +66,11 @@ def main() -> None:
         name = f"COCO annotation {bird['id']}"
         snap = Snapshot(id=f"bird{number}", view=view, mask=mask, bbox=bbox, name=name)
         project.snapshots[snap.id] = snap
-    project.parameters = replace(project.parameters, cycle="half")
+    # Gulls of 20-37 px seen from below: their head/tail cues are too weak for the automatic
+    # heading (it would flip bird3, bird5 and bird6 and spoil the wing-beat order), so it is off.
+    project.parameters = replace(
+        project.parameters, cycle="half", shape_cost="euclidean", auto_heading=False
+    )
     project.distances[view] = compute_distances(project, view)
     project.cycles[view] = compute_cycle(project, view)
     save_project(project, HERE)
