@@ -26,8 +26,9 @@ from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.project.atomic import atomic_save_npy
+from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
-from herdstudio.core.project.io import PROJECT_FILE, load_project, matrix_problem
+from herdstudio.core.project.io import PROJECT_FILE, load_project
 from herdstudio.core.project.model import Parameters, Progress
 from herdstudio.core.project.safefile import load_npy
 

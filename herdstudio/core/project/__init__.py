@@ -45,10 +45,12 @@ Public functions, by module:
 - ``imageio.save_mask``: Write a bool (H, W) mask as an 8-bit single-channel 0/255 PNG, atomically.
 - ``io.load_project``: Read and validate a project folder; raises a ``ProjectError`` naming file
   and field.
-- ``io.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
-- ``io.resolve_inside``: The file a project-relative path names, refusing anything that leaves
+- ``folder_files.message_without_path``: An error's message without the leading ``PATH: ``.
+- ``folder_files.check_matrix``: A (size, size) real matrix without NaN, as float64.
+- ``folder_files.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
+- ``folder_files.resolve_inside``: The file a project-relative path names, refusing anything that leaves
   ``folder``.
-- ``io.matrix_problem``: Why a square distance matrix is unusable (negative or asymmetric
+- ``folder_files.matrix_problem``: Why a square distance matrix is unusable (negative or asymmetric
   entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
