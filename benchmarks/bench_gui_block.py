@@ -2,7 +2,7 @@
 
 Usage (from the repository root)::
 
-    QT_QPA_PLATFORM=offscreen nice python benchmarks/bench_gui_block.py [--baseline /work/main]
+    QT_QPA_PLATFORM=offscreen nice python benchmarks/bench_gui_block.py [--baseline /tmp/base]
 
 Builds a 24-megapixel photo (6000 x 4000) with 44 dark "animals", a project with 30 of
 them cut out, their distances and cycle, opens it in the real ``MainWindow`` (offscreen)
@@ -12,7 +12,7 @@ A 2 ms timer on the GUI thread records every gap between its ticks; the worst ga
 during an action, less the timer period, is how long the GUI was frozen.
 
 Each code tree runs in its own process (``PYTHONPATH`` = the tree); ``--baseline``
-names the tree to compare with (default: ``/work/main`` when it exists). Two more,
+names the tree to compare with (e.g. ``git archive 14fb650 | tar -x -C /tmp/base``). Two more,
 diagnostic columns (``--no-diagnostic`` drops them) run both trees with the cut panel's
 snapshot overlays stubbed out (``CutOverlays.show_snapshots`` a no-op): what the rest of
 the window costs once the overlays are cached (issue 13 gives that part to the cut panel).
@@ -133,7 +133,6 @@ def _wait(predicate, timeout: float = 120.0) -> None:
 
 def run_child(repeats: int, *, stub_overlays: bool = False) -> dict[str, list[float]]:
     """Drive the window of the tree on ``PYTHONPATH``; worst block per action, in ms."""
-    from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
     app = QApplication.instance() or QApplication([])
@@ -141,10 +140,17 @@ def run_child(repeats: int, *, stub_overlays: bool = False) -> dict[str, list[fl
         from herdstudio.gui.cut_overlays import CutOverlays
 
         CutOverlays.show_snapshots = lambda *args, **kwargs: None
+    with tempfile.TemporaryDirectory(prefix="bench-gui-") as name:
+        return _drive(app, Path(name), repeats)
+
+
+def _drive(app: object, tmp: Path, repeats: int) -> dict[str, list[float]]:
+    """Open the benchmark project in a real ``MainWindow`` and time each action."""
+    from PySide6.QtCore import QSettings
+
     from herdstudio.gui.main_window import MainWindow
     from herdstudio.gui.recovery import RecoveryStore
 
-    tmp = Path(tempfile.mkdtemp(prefix="bench-gui-"))
     folder = tmp / "herd.herd"
     _project(folder)
     settings = QSettings(str(tmp / "settings.ini"), QSettings.Format.IniFormat)
@@ -182,13 +188,15 @@ def run_child(repeats: int, *, stub_overlays: bool = False) -> dict[str, list[fl
         show = lambda k=key: window.show_panel(k)  # noqa: E731
         results["show tab"].append(monitor.measure(show, settle=0.5, busy=busy))
     window.close()
-    app.processEvents()
+    app.processEvents()  # type: ignore[attr-defined]
     return results
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", type=Path, default=Path("/work/main"))
+    parser.add_argument(
+        "--baseline", type=Path, help="another code tree to compare with (e.g. a git archive)"
+    )
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--no-diagnostic", action="store_true", help="skip the stubbed run")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
@@ -201,7 +209,9 @@ def main() -> None:
         return
     here = Path(__file__).resolve().parent.parent
     trees = {"this tree": (here, False)}
-    if args.baseline.is_dir() and args.baseline.resolve() != here:
+    if args.baseline is not None and args.baseline.resolve() != here:
+        if not args.baseline.is_dir():
+            parser.error(f"--baseline {args.baseline}: not a folder")
         trees[f"baseline {args.baseline}"] = (args.baseline, False)
     if not args.no_diagnostic:
         trees["this tree, overlays stubbed"] = (here, True)
