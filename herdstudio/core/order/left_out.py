@@ -50,7 +50,7 @@ def partial_reasons(
     n = len(masks)
     if n < 3:
         return [""] * n
-    areas = np.array([max(int(np.asarray(m, bool).sum()), 1) for m in masks], float)
+    areas = np.array([max(int(np.count_nonzero(m)), 1) for m in masks], float)
     aspects = np.array([_aspect(m) for m in masks])
     cut = list(edge_cut) if edge_cut is not None else [False] * n
     out = []
@@ -79,10 +79,12 @@ def partial_reasons(
 
 
 def _aspect(mask: np.ndarray) -> float:
-    rows, cols = np.nonzero(np.asarray(mask, bool))
+    """Width over height of the mask's True pixels (1 for an empty mask)."""
+    mask = np.asarray(mask, bool)
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     if rows.size == 0:
         return 1.0
-    return (cols.max() - cols.min() + 1) / (rows.max() - rows.min() + 1)
+    return (cols[-1] - cols[0] + 1) / (rows[-1] - rows[0] + 1)
 
 
 def touches_edge(snapshot: Snapshot, photo_size: tuple[int, int] | None) -> bool:

@@ -47,9 +47,10 @@ Public functions, by module:
   and field.
 - ``folder_files.message_without_path``: An error's message without the leading ``PATH: ``.
 - ``folder_files.check_matrix``: A (size, size) real matrix without NaN, as float64.
-- ``folder_files.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
-- ``folder_files.resolve_inside``: The file a project-relative path names, refusing anything that leaves
-  ``folder``.
+- ``folder_files.parse_json``: Strict JSON: UTF-8, an object at the top, no duplicate keys, no
+  NaN/Infinity.
+- ``folder_files.resolve_inside``: The file a project-relative path names, refusing anything that
+  leaves ``folder``.
 - ``folder_files.matrix_problem``: Why a square distance matrix is unusable (negative or asymmetric
   entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
