@@ -13,9 +13,12 @@ proposal section alone). Each animal's rectangle is its COCO box grown by 4 px.
   (``cv2.grabCut`` on the whole photo, 5 iterations, ``GC_INIT_WITH_RECT``),
   ``per-animal`` (``segmentation.grabcut``, no herd) and ``herd`` (``herd.herd_cut`` with
   the animals accepted so far). IoU per animal against its COCO mask.
-- ``strokes``: the same, but before each accept simulated sure strokes (a disc at the
-  innermost point of the largest wrong region, as bench_grabcut.py) until IoU 0.90 (cap
-  10); strokes per animal, and the corrected masks are what later animals see.
+- ``strokes``: the same, but before each accept simulated sure strokes until IoU 0.90
+  (cap 10), each a refine; strokes per animal, and the corrected masks are what later
+  animals see. Stroke models (``--stroke-models``): ``drag`` (a user's drag along the
+  middle of the largest wrong region with a brush about as wide as it, ``drag_stroke``)
+  and ``disc`` (the first pass's: one click-sized disc at the region's innermost point,
+  radius its depth clipped to 1-10 px, as bench_grabcut.py).
 - ``proposals``: after the leftmost animal is accepted (as cut, herd-aware), the
   proposals' recall and precision against the COCO boxes (IoU >= 0.5), over all photos.
 - ``grabcut``: the single-animal sets (GrabCut-13, Weizmann 1-60) with ``herd_cut`` and no
@@ -136,19 +139,55 @@ def cut_one(method: str, image, rect, members, strokes=(), previous=None):
     return herd.herd_cut(image, rect, members=members, strokes=strokes, previous=previous)
 
 
-def worst_region_stroke(pred: np.ndarray, truth: np.ndarray) -> Stroke:
-    """A sure disc at the innermost point of the largest wrongly labelled region."""
+def _largest_wrong(pred: np.ndarray, truth: np.ndarray):
+    """The largest wrongly labelled region (bool, photo-sized) and its depth map."""
     wrong = (pred != truth).astype(np.uint8)
     _, labels, stats, _ = cv2.connectedComponentsWithStats(wrong, connectivity=8)
     largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    region = np.pad(labels == largest, 1).astype(np.uint8)
-    depth = cv2.distanceTransform(region, cv2.DIST_L2, 5)[1:-1, 1:-1]
+    region = labels == largest
+    depth = cv2.distanceTransform(np.pad(region, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
+    return region, depth
+
+
+def disc_stroke(pred: np.ndarray, truth: np.ndarray) -> Stroke:
+    """The first pass's stroke (bench_grabcut.py's): a sure disc at the innermost point of
+    the largest wrong region, radius its depth clipped to 1-10 px."""
+    _, depth = _largest_wrong(pred, truth)
     row, col = np.unravel_index(int(np.argmax(depth)), depth.shape)
     radius = float(np.clip(depth[row, col], 1, 10))
     return Stroke(np.array([[col + 0.5, row + 0.5]]), radius, "fg" if truth[row, col] else "bg")
 
 
-def run_photo(method: str, image, animals, correct: bool):
+def drag_stroke(pred: np.ndarray, truth: np.ndarray) -> Stroke:
+    """What a user does about the largest wrong region: one drag of a brush about as wide
+    as the region, along its middle, so it stays inside the region.
+
+    The brush radius is the median depth (distance transform) of the region's medial
+    ridge (its local depth maxima of at least half the deepest point's), at least 1 px;
+    the path is the ridge points at least that deep, ordered along the region's main
+    axis (a long thin band along an outline is fixed by one drag along it, as with a real
+    brush; a round blob gets a short drag through its centre)."""
+    region, depth = _largest_wrong(pred, truth)
+    deepest = float(depth.max())
+    ridge = region & (depth >= cv2.dilate(depth, np.ones((3, 3), np.uint8)) - 1e-3)
+    ridge &= depth >= 0.5 * deepest
+    radius = max(1.0, float(np.median(depth[ridge])))
+    rows, cols = np.nonzero(ridge & (depth >= min(radius, deepest)))
+    points = np.stack([cols, rows], axis=1).astype(np.float64) + 0.5
+    if len(points) > 1:
+        centred = points - points.mean(axis=0)
+        axis = np.linalg.svd(centred, full_matrices=False)[2][0]
+        points = points[np.argsort(centred @ axis)]
+        step = max(1, round(radius / 2))
+        points = np.concatenate([points[::step], points[-1:]])
+    row, col = int(rows[0]), int(cols[0])
+    return Stroke(points, radius, "fg" if truth[row, col] else "bg")
+
+
+STROKE_MODELS = {"drag": drag_stroke, "disc": disc_stroke}
+
+
+def run_photo(method: str, image, animals, correct: bool, model: str = "drag"):
     """IoUs (and strokes used) of every animal, cut left to right, each accepted."""
     members: list[herd.Member] = []
     ious, strokes_used = [], []
@@ -161,7 +200,7 @@ def run_photo(method: str, image, animals, correct: bool):
         pred = result.full_mask()
         strokes: list[Stroke] = []
         while correct and iou(pred, truth) < TARGET_IOU and len(strokes) < MAX_STROKES:
-            strokes.append(worst_region_stroke(pred, truth))
+            strokes.append(STROKE_MODELS[model](pred, truth))
             result = cut_one(method, image, rect, members, strokes, result)
             pred = result.full_mask()
         ious.append(iou(pred, truth))
@@ -171,8 +210,11 @@ def run_photo(method: str, image, animals, correct: bool):
     return ious, strokes_used
 
 
-def section_cut(photos, correct: bool) -> None:
-    methods = ("per-animal", "herd") if correct else ("plain", "per-animal", "herd")
+def section_cut(photos, correct: bool, models: tuple[str, ...] = ("drag",)) -> None:
+    if correct:  # a column per (method, stroke model)
+        methods = tuple(f"{m} {s}" for s in models for m in ("per-animal", "herd"))
+    else:
+        methods = ("plain", "per-animal", "herd")
     title = "simulated strokes to IoU 0.90" if correct else "rectangle only, left to right"
     print(f"## COCO herds, {title}\n")
     head = "| photo | set | animals | " + " | ".join(methods) + " |"
@@ -189,7 +231,8 @@ def section_cut(photos, correct: bool) -> None:
         cells = []
         for method in methods:
             start = time.perf_counter()
-            ious, used = run_photo(method, image, animals, correct)
+            name, _, model = method.partition(" ")
+            ious, used = run_photo(name, image, animals, correct, model or "drag")
             totals[method][part] += ious
             strokes_tot[method] += used
             if correct:
@@ -349,6 +392,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--section", nargs="+", default=["cut", "strokes", "proposals", "grabcut"])
     parser.add_argument("--photos", nargs="+", type=int, default=[*TRAIN, *VAL])
+    parser.add_argument(
+        "--stroke-models", nargs="+", choices=sorted(STROKE_MODELS), default=["drag", "disc"]
+    )
     args = parser.parse_args()
     if not COCO.is_dir():
         print(f"data not found: {COCO}", file=sys.stderr)
@@ -357,7 +403,7 @@ def main() -> int:
     if "cut" in args.section:
         section_cut(args.photos, correct=False)
     if "strokes" in args.section:
-        section_cut(args.photos, correct=True)
+        section_cut(args.photos, correct=True, models=tuple(args.stroke_models))
     if "proposals" in args.section:
         section_proposals([*args.photos, 11760] if 11760 not in args.photos else args.photos)
     if "grabcut" in args.section:

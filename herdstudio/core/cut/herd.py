@@ -190,6 +190,8 @@ class _Setup:
     def spill_sides(self, labels: np.ndarray) -> list[str]:
         """The rectangle's sides where the cut runs into herd-coloured pixels outside it:
         an animal the user boxed ends inside its box, a neighbour does not."""
+        if not self.extra and np.count_nonzero(labels & 1) < seg._MIN_SAMPLES:
+            return []  # nothing found and no herd colours: no colour model to judge by
         bgd, fgd = seg._fit_models(self.augmented, self.padded(labels.copy()))
         pixels = self.work.pixels.reshape(-1, 3)
         ratio = cut_init.gmm_log_likelihood(fgd, pixels) - cut_init.gmm_log_likelihood(bgd, pixels)

@@ -10,8 +10,9 @@ calls it from a worker thread, ``herdstudio cut`` from the command line):
    most background-like inside pixels as probable background, a smoothed Lab working
    image; then the strokes, painted at the working resolution.
 3. **Iterate** GrabCut ``iterations`` times, one at a time, calling ``progress`` between
-   them (it may raise ``Cancelled``, which propagates). If nothing is found, one retry
-   seeds a sure-foreground core at the rectangle's centre.
+   them (it may raise ``Cancelled``, which propagates). If nothing is found, or (without
+   strokes) the cut spans too little of the rectangle to be the boxed animal
+   (``PLAUSIBLE_SPAN``), one retry seeds a sure-foreground core at the rectangle's centre.
 4. **Clean** (``mask_cleanup``): stray pieces and pinholes go, written back into the label
    map so a refine starts from what the user sees.
 5. **Back to full resolution** (``cut_edges``): bilinear upsampling, and within a working
@@ -72,6 +73,11 @@ MIN_RECT_SIDE = 4
 MIN_WORK_SIDE = 32
 COLLAPSE_FRACTION = 0.1
 """A proposal covering less than this share of the rectangle counts as 'found nothing'."""
+PLAUSIBLE_SPAN = 0.5
+"""A rectangle-only cut whose bounding box covers less of the rectangle than this is
+implausible for a box drawn around one animal (GrabCut took another object in the box,
+e.g. a light sheep's back in a dark sheep's box): a cut seeded at the rectangle's centre
+is tried too, and the one spanning more of the rectangle kept."""
 _MIN_SAMPLES = 10
 
 Box = tuple[int, int, int, int]
@@ -315,12 +321,22 @@ def _propose(
     labels = _iterate(work, labels, models, iterations, steps)
     area = (box[2] - box[0]) * (box[3] - box[1])
     found = np.count_nonzero(labels & 1)
-    if found < COLLAPSE_FRACTION * area and not any(s.label == "fg" for s in strokes):
+    collapsed = found < COLLAPSE_FRACTION * area and not any(s.label == "fg" for s in strokes)
+    if collapsed or (not strokes and _span(labels, box) < PLAUSIBLE_SPAN):
         steps.total += iterations
-        seeded = work.paint(cut_init.core_labels(start, box), strokes)
-        labels, models = _initial_models(work, seeded, free)
-        labels = _iterate(work, labels, models, iterations, steps)
+        # seeded without the background-like marking, which is what misled the first cut
+        other = work.paint(cut_init.core_labels(start, box), strokes)
+        other = _iterate(work, other, _fit_models(work, other), iterations, steps)
+        if collapsed or _span(other, box) > _span(labels, box):
+            labels = other
     return work, labels
+
+
+def _span(labels: np.ndarray, box: Box) -> float:
+    """The share of ``box`` (x0, y0, x1, y1) covered by the foreground's bounding box."""
+    x0, y0, x1, y1 = box
+    found = mask_to_bbox(clean_mask((labels[y0:y1, x0:x1] & 1).astype(bool)))
+    return 0.0 if found is None else found[2] * found[3] / ((x1 - x0) * (y1 - y0))
 
 
 def _clean(labels: np.ndarray) -> np.ndarray:
