@@ -274,7 +274,7 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
         prior = shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
         shaped = prior_labels(setup.labels, box, prior, evidence)
         candidates = [labels, setup.run(work.paint(shaped, strokes), iterations, steps)]
-        if seeded:
+        if seeded or (not strokes and setup.spans(labels) < seg.PLAUSIBLE_SPAN):
             candidates.append(setup.seeded(strokes, iterations, steps))
         return work, max(candidates, key=lambda c: setup.agreement(c, prior))
     if seeded:  # found nothing: seed a core at the centre, as grabcut does
