@@ -26,8 +26,9 @@ proposal section alone). Each animal's rectangle is its COCO box grown by 4 px.
 - ``accept``: the GUI-thread time of each Accept in the real cut panel (offscreen) on a
   24 MP photo filling up with 30 snapshots.
 
-Tuned/held out: the constants of core/cut/herd.py and shape_prior.py were tuned on the train
-photos (143, 144, 154, 312, 520, 597); the val photos (5992, 7108) were only scored.
+Tuned/held out: the constants of core/cut/herd.py, shape_prior.py and
+``segmentation.PLAUSIBLE_SPAN`` were tuned on the train photos (143, 144, 154, 312, 520,
+597); the val photos (5992, 7108) were only scored (see RESULTS.md for the one exception).
 """
 
 from __future__ import annotations

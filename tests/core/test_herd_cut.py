@@ -103,3 +103,29 @@ def test_proposals_find_the_other_animals_of_a_herd():
     hits = [any(box_iou(p.bbox, r) >= 0.5 for p in found) for r, _ in animals[1:]]
     assert sum(hits) >= 3
     assert not any(box_iou(p.bbox, rect) >= 0.5 for p in found)
+
+
+@pytest.mark.filterwarnings("ignore:__array__ implementation:DeprecationWarning")
+def test_a_cut_that_spans_little_of_its_box_is_retried_from_the_centre(shared_data):
+    """COCO photo 312's leftmost elephant: the rectangle-only cut first takes a patch of its
+    belly (IoU 0.14); the cut seeded at the box's centre finds the elephant."""
+    coco_folder = shared_data / "coco-herds"
+    pytest.importorskip("pycocotools")
+    import contextlib
+    import io
+
+    from pycocotools.coco import COCO
+
+    from herdstudio.core.project.imageio import load_image
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        coco = COCO(str(coco_folder / "coco-instances" / "instances_train2017.json"))
+    image = load_image(coco_folder / "images" / "train2017" / "000000000312.jpg")
+    anns = [a for a in coco.loadAnns(coco.getAnnIds(imgIds=312)) if a["category_id"] == 22]
+    first = min(anns, key=lambda a: a["bbox"][0])
+    x, y, w, h = first["bbox"]
+    height, width = image.shape[:2]
+    x0, y0 = max(0, int(x) - 4), max(0, int(y) - 4)
+    rect = (x0, y0, min(width, int(x + w) + 5) - x0, min(height, int(y + h) + 5) - y0)
+    truth = coco.annToMask(first).astype(bool)
+    assert iou(grabcut(image, rect).full_mask(), truth) > 0.7
