@@ -239,10 +239,11 @@ def test_stop_cancels_a_running_grabcut(qtbot, panel, monkeypatch):
     monkeypatch.setattr(seg, "grabcut", slow)
     panel.controller.start_rect("side", animal_rect())
     assert panel.actions_by_name["cancel"].isEnabled()
-    with qtbot.waitSignal(panel.runner.finished, timeout=5000):
+    grabcut_ends = lambda name: name == "grabcut"  # noqa: E731 - not a thumbnail job ending
+    with qtbot.waitSignal(panel.runner.finished, timeout=3000, check_params_cb=grabcut_ends):
         qtbot.wait(50)
         panel.actions_by_name["cancel"].trigger()
-    assert not panel.runner.is_running()
+    assert not panel.runner.is_running("grabcut")  # ended well before its 4 s: cancelled
     assert panel.controller.draft.pending and panel.controller.draft.mask is None
     assert not panel.session.project.snapshots
 
