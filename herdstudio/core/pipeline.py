@@ -399,9 +399,18 @@ def _run(
 
 
 def _planned_steps(project: Project, views: list[str], steps: set[str], sprites: bool) -> int:
-    """How many steps a run has, for the progress total (refined once cycles are known)."""
+    """How many steps a run has, for the progress total (refined once cycles are known).
+
+    A view's fits are guessed as its stored cycle's length (what a re-run fits), else as
+    its usable snapshots, so the total seldom changes mid-run.
+    """
     per_view = len(steps & {"heading", "distances", "cycle"}) + sprites
-    fits = sum(len(project.snapshots_of(v, include_excluded=False)) for v in views)
+    fits = sum(
+        len(project.cycles[v].order)
+        if v in project.cycles
+        else len(project.snapshots_of(v, include_excluded=False))
+        for v in views
+    )
     return per_view * len(views) + ("fit" in steps) * fits + ("link" in steps)
 
 
