@@ -29,6 +29,8 @@ Public functions, by module:
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
 - ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else
   computed now).
+- ``path_cost.removal_deltas``: How the sums of steps and of squared steps change when each node
+  is cut out from between its neighbours.
 - ``path_cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
   one.
 - ``path_cost.aggregate_cost``: Eq. 5 from the path's sums (broadcasts over arrays).

@@ -164,3 +164,11 @@ def batch_costs(
     return aggregate_cost(
         step_sum, step_sq_sum, n_steps, pair_sum, lengths, lambda1=lambda1, lambda2=lambda2
     )
+
+
+def removal_deltas(
+    d: np.ndarray, d2: np.ndarray, a: np.ndarray, v: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """How the sums of steps (``d``) and of squared steps (``d2``) change when each node
+    ``v`` is cut out from between its neighbours ``a`` and ``b`` (arrays of node indices)."""
+    return d[a, b] - d[a, v] - d[v, b], d2[a, b] - d2[a, v] - d2[v, b]

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path_cost import aggregate_cost, min_length
+from herdstudio.core.order.path_cost import aggregate_cost, min_length, removal_deltas
 from herdstudio.core.order.path_search import Problem, SearchResult, pinned_ok
 from herdstudio.core.project.model import Progress
 
@@ -116,9 +116,7 @@ class _Neighbourhood:
 
     def _removal_deltas(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, a, b = self.p[positions], self.prev_of[positions], self.next_of[positions]
-        ds1 = self.d[a, b] - self.d[a, v] - self.d[v, b]
-        ds2 = self.d2[a, b] - self.d2[a, v] - self.d2[v, b]
-        return ds1, ds2
+        return removal_deltas(self.d, self.d2, a, v, b)
 
     def _remove(self) -> _Move | None:
         pos = self.removable

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path_cost import aggregate_cost, min_length
+from herdstudio.core.order.path_cost import aggregate_cost, min_length, removal_deltas
 from herdstudio.core.order.path_search import Problem, pinned_ok
 
 IMPROVEMENT = 1e-12
@@ -178,9 +178,7 @@ class SparseNeighbourhood:
 
     def _removal(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, a, b = self.p[pos], self.prev_of[pos], self.next_of[pos]
-        ds1 = self.d[a, b] - self.d[a, v] - self.d[v, b]
-        ds2 = self.d2[a, b] - self.d2[a, v] - self.d2[v, b]
-        return ds1, ds2
+        return removal_deltas(self.d, self.d2, a, v, b)
 
     def _remove(self) -> _Moves | None:
         pos = self.removable
