@@ -141,11 +141,20 @@ def cut_one(method: str, image, rect, members, strokes=(), previous=None):
 
 
 def _largest_wrong(pred: np.ndarray, truth: np.ndarray):
-    """The largest wrongly labelled region (bool, photo-sized) and its depth map."""
-    wrong = (pred != truth).astype(np.uint8)
-    _, labels, stats, _ = cv2.connectedComponentsWithStats(wrong, connectivity=8)
-    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    region = labels == largest
+    """The largest wrongly labelled region (bool, photo-sized) and its depth map.
+
+    Missing and extra pixels are separate regions (a user paints one or the other; where
+    the two touch, one region of both would get a stroke half of the wrong kind)."""
+    best = None
+    for wrong in (pred & ~truth, truth & ~pred):
+        count, labels, stats, _ = cv2.connectedComponentsWithStats(
+            wrong.astype(np.uint8), connectivity=8
+        )
+        if count > 1:
+            largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+            if best is None or stats[largest, cv2.CC_STAT_AREA] > best[0]:
+                best = (stats[largest, cv2.CC_STAT_AREA], labels == largest)
+    region = best[1]
     depth = cv2.distanceTransform(np.pad(region, 1).astype(np.uint8), cv2.DIST_L2, 5)[1:-1, 1:-1]
     return region, depth
 

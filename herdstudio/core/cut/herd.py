@@ -331,9 +331,7 @@ def herd_cut(
             image, rect, strokes, members, initial, options, iterations, max_side, steps, generator
         )
     else:
-        work = previous.state.work
-        labels = work.paint(previous.state.labels, new)
-        labels = seg._iterate(work, labels, seg._fit_models(work, labels), iterations, steps)
+        work, labels = seg.refine_labels(previous.state, new, iterations, steps)
     fg = seg._clean(labels)
     state = seg.CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, strokes)
     result = seg._to_photo(image, state, fg)

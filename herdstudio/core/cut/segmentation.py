@@ -24,6 +24,8 @@ the strokes the previous result already holds are recognised (by value) and only
 ones are painted into its label map; the colour models are refitted to that map
 (``GC_INIT_WITH_MASK``, as in OpenCV's grabcut sample) and GrabCut iterates again on the
 stored working image, so a refine skips the crop, the reduction and the initialisation.
+Of what the refine changes, only what lies within ``REACH`` brush radii of the new strokes
+is kept (``refine_labels``): a stroke fixes the region it is drawn in and nothing away from it.
 When ``previous`` does not fit (other photo or rectangle, strokes removed, a foreground
 stroke outside the rectangle) the cut starts afresh with all the strokes. GrabCut's k-means
 start is seeded (``rng``), so the same input gives the same mask.
@@ -79,6 +81,12 @@ implausible for a box drawn around one animal (GrabCut took another object in th
 e.g. a light sheep's back in a dark sheep's box): a cut seeded at the rectangle's centre
 is tried too, and the one spanning more of the rectangle kept."""
 _MIN_SAMPLES = 10
+CONVERGED = 0.001
+"""GrabCut stops iterating early once an iteration flips at most this share of the crop's
+pixels (the rest would change next to nothing and cost ~0.1 s each on a 300 px crop)."""
+REACH = 4.0
+"""A refine keeps the changes within this many brush radii of a new stroke (at least
+this many working pixels); see ``refine_labels``."""
 
 Box = tuple[int, int, int, int]
 
@@ -279,10 +287,16 @@ def _iterate(
     iterations: int,
     steps: _Steps,
 ) -> np.ndarray:
-    """Run GrabCut ``iterations`` times from ``labels`` and ``models`` (both updated)."""
-    for _ in range(iterations):
+    """Run GrabCut up to ``iterations`` times from ``labels`` and ``models`` (both updated),
+    fewer once it has converged (``CONVERGED``)."""
+    for done in range(iterations):
+        before = labels & 1
         cv2.grabCut(work.pixels, labels, None, *models, 1, cv2.GC_EVAL)
         steps.step()
+        if np.count_nonzero(before != (labels & 1)) <= CONVERGED * labels.size:
+            for _ in range(iterations - done - 1):  # converged: the bar still fills up
+                steps.step()
+            break
     return labels
 
 
@@ -329,6 +343,28 @@ def _propose(
         other = _iterate(work, other, _fit_models(work, other), iterations, steps)
         if collapsed or _span(other, box) > _span(labels, box):
             labels = other
+    return work, labels
+
+
+def refine_labels(
+    state: CutState, new: Sequence[Stroke], iterations: int, steps: _Steps
+) -> tuple[_Work, np.ndarray]:
+    """A refine: ``new`` strokes painted into the stored label map, GrabCut iterated again,
+    and of what changed only what lies near the strokes kept.
+
+    GrabCut refits its colour models to the whole crop after a stroke, so it may also flip
+    regions away from it (a wing or a leg the user was happy with); a user expects a stroke
+    to fix the region it is drawn in. So changes are kept within ``REACH`` brush radii of a
+    new stroke (at least ``REACH`` working pixels); every other pixel keeps its label.
+    """
+    work = state.work
+    before = state.labels
+    labels = work.paint(before, new)
+    labels = _iterate(work, labels, _fit_models(work, labels), iterations, steps)
+    min_radius = REACH / min(work.scale_xy)
+    wide = [Stroke(s.points_xy, max(min_radius, REACH * s.radius), s.label) for s in new]
+    revert = (((labels ^ before) & 1) > 0) & ~work.footprint(wide)
+    labels[revert] = np.where(before[revert] & 1, cv2.GC_PR_FGD, cv2.GC_PR_BGD)
     return work, labels
 
 
@@ -449,9 +485,7 @@ def grabcut(
     if new is None:
         work, labels = _propose(image, rect, strokes, iterations, max_side, steps)
     else:
-        work = previous.state.work
-        labels = work.paint(previous.state.labels, new)
-        labels = _iterate(work, labels, _fit_models(work, labels), iterations, steps)
+        work, labels = refine_labels(previous.state, new, iterations, steps)
     fg = _clean(labels)
     state = CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, strokes)
     result = _to_photo(image, state, fg)
