@@ -170,7 +170,7 @@ def _check_args(args: argparse.Namespace) -> int:
 
 def run_cut(args: argparse.Namespace) -> int:
     """``herdstudio cut``: load, cut, save (a PNG or a snapshot), report."""
-    from herdstudio.core.cut.accept import cut_flags, members_of, new_snapshot
+    from herdstudio.core.cut.accept import cut_flags, members_of, new_snapshot, snapshot_flags
     from herdstudio.core.cut.herd import herd_cut
     from herdstudio.core.project.imageio import load_image, save_mask
     from herdstudio.core.project.io import load_project, save_project
@@ -204,10 +204,15 @@ def run_cut(args: argparse.Namespace) -> int:
             f"{source}: GrabCut found no animal in the rectangle; add --fg discs on it "
             "or draw the rectangle closer around it"
         )
-    flags = cut_flags(
-        result.mask, result.bbox, image.shape[:2], rect=result.state.rect, members=members
-    )
-    snapshot_id = None
+    shape, rect = image.shape[:2], result.state.rect
+    snapshot = None
+    if project is not None:  # judged as the snapshot list judges it, against the view's herd
+        snapshot = new_snapshot(
+            project, view_id, result.mask, result.bbox, name=args.name, cut_rect=rect
+        )
+        flags = snapshot_flags(snapshot, shape, project.snapshots_of(view_id))
+    else:
+        flags = cut_flags(result.mask, result.bbox, shape, rect=rect)
     try:
         if args.out is not None:
             save_mask(args.out, result.mask if args.crop else result.full_mask())
@@ -215,12 +220,10 @@ def run_cut(args: argparse.Namespace) -> int:
             save_overlay(args.overlay, image, result.full_mask())
     except OSError as error:
         raise ExportError(f"cannot write: {error.strerror or error}") from None
-    if project is not None:
-        snapshot = new_snapshot(project, view_id, result.mask, result.bbox, name=args.name)
+    if snapshot is not None:
         project.snapshots[snapshot.id] = snapshot
         save_project(project)
-        snapshot_id = snapshot.id
-    _report(args, image, result, seconds, flags, snapshot_id)
+    _report(args, image, result, seconds, flags, None if snapshot is None else snapshot.id)
     return 0
 
 

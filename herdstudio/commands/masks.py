@@ -113,12 +113,12 @@ def _add_all(project: Any, view_id: str, masks: list[tuple[np.ndarray, str]]) ->
 
 
 def _print_added(project: Any, view_id: str, snapshots: list[Any]) -> None:
-    from herdstudio.core.cut.accept import cut_flags, describe_flags, members_of
+    from herdstudio.core.cut.accept import describe_flags, snapshot_flags
 
     shape = _photo_size(project, view_id)[::-1]
+    herd = project.snapshots_of(view_id)
     for snapshot in snapshots:
-        others = members_of(project, view_id, exclude=[snapshot.id])
-        flags = cut_flags(snapshot.mask, snapshot.bbox, shape, members=others)
+        flags = snapshot_flags(snapshot, shape, herd)
         x, y, w, h = snapshot.bbox
         note = f" (check it: {describe_flags(flags)})" if flags else ""
         label = f" {snapshot.name!r}" if snapshot.name else ""

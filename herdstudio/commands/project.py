@@ -12,7 +12,7 @@ from herdstudio.core.order.ordering import left_out_reasons
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.lock import LOCK_FILE
-from herdstudio.core.project.model import Project
+from herdstudio.core.project.model import Project, Snapshot
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -152,6 +152,7 @@ def summarize(project: Project) -> list[str]:
             f"{_axis(view.axis)}, template {view.template}, {len(snaps)} snapshot(s)"
             + (f" ({excluded} excluded)" if excluded else "")
         )
+        lines += _flag_lines(snaps, (info.height, info.width))
     state = _states(project)
     for view_id, distances in project.distances.items():
         lines.append(
@@ -188,6 +189,14 @@ def summarize(project: Project) -> list[str]:
     if not (project.distances or project.cycles or project.fits or project.link):
         lines.append("  no results computed yet")
     return lines
+
+
+def _flag_lines(snapshots: list[Snapshot], image_shape: tuple[int, int]) -> list[str]:
+    """``    check ID: why`` for each snapshot the cut panel's list badges (same rule)."""
+    from herdstudio.core.cut.accept import FlagMemo, describe_flags
+
+    flags = FlagMemo().flags(snapshots, image_shape)
+    return [f"    check {sid}: {describe_flags(f)}" for sid, f in flags.items() if f]
 
 
 def _states(project: Project) -> dict[tuple[str, str], str]:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from PySide6.QtCore import QObject, Signal
 
-from herdstudio.core.cut.accept import cut_flags, describe_flags, members_of
+from herdstudio.core.cut.accept import FlagMemo, cut_flags, describe_flags, members_of
 from herdstudio.core.cut.cleanup import crop_to_mask
 from herdstudio.core.cut.hand_edits import apply_edit, clip_box
 from herdstudio.core.cut.herd import HerdOptions, Member, herd_cut
@@ -40,6 +40,8 @@ class CutController(QObject):
 
     ``image`` is a callable returning the current view's photo (or None). Signals:
     ``message(text)`` for the status line, ``cut_finished()`` when a proposal arrives.
+    ``flag_memo`` judges the flags of the status line; the snapshot list shares it, so both
+    apply ``accept.snapshot_flags`` to the same values and never disagree.
     """
 
     message = Signal(str)
@@ -63,6 +65,7 @@ class CutController(QObject):
         self.proposals: list[BBox] = []
         self.dismissed: list[BBox] = []
         self.last_flags: tuple[str, ...] = ()
+        self.flag_memo = FlagMemo()
 
     @property
     def draft(self) -> Draft | None:
@@ -153,9 +156,9 @@ class CutController(QObject):
             )
 
         self.message.emit("GrabCut running…")
-        self.runner.run(JOB, work, lambda result: self._on_result(base, result, members))
+        self.runner.run(JOB, work, lambda result: self._on_result(base, result))
 
-    def _on_result(self, base: Draft, result: Any, members: list[Member]) -> None:
+    def _on_result(self, base: Draft, result: Any) -> None:
         if self.draft is not base:  # undone or superseded meanwhile: drop it
             return
         mask, bbox = np.asarray(result.mask, bool), tuple(int(v) for v in result.bbox)
@@ -169,7 +172,10 @@ class CutController(QObject):
             base,
         )
         shape = (size[1], size[0])
-        self.last_flags = cut_flags(mask, bbox, shape, rect=base.rect, members=members)
+        herd = [s for s in self.session.project.snapshots_of(base.view) if s.id != base.snapshot_id]
+        herd_fill = self.flag_memo.herd_fill(herd)
+        rect = result.state.rect  # the rectangle as cut, as Accept stores it
+        self.last_flags = cut_flags(mask, bbox, shape, rect=rect, herd_fill=herd_fill)
         note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
         self.message.emit(f"Proposal ready: refine with strokes, or press Enter to accept.{note}")
         self.cut_finished.emit()
@@ -201,19 +207,28 @@ class CutController(QObject):
             self.message.emit("Nothing to accept: the cut is empty.")
             return None
         mask, bbox = crop_to_mask(draft.mask, offset=draft.bbox[:2])
+        rect = None if draft.result is None else draft.result.state.rect  # None: by hand
         stack = self.session.undo_stack
         stack.beginMacro("Accept cut")
         if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:
             snapshot_id = draft.snapshot_id
-            replace_mask(self.session, snapshot_id, mask, bbox)
+            replace_mask(self.session, snapshot_id, mask, bbox, cut_rect=rect)
         else:
-            snapshot_id = add_snapshot(self.session, draft.view, mask, bbox)
+            snapshot_id = add_snapshot(self.session, draft.view, mask, bbox, cut_rect=rect)
         self._push("Clear draft", None)
         stack.endMacro()
         self._drop_proposals_over(bbox)
+        self.last_flags = self.snapshot_flags(snapshot_id)
         note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
         self.message.emit(f"Snapshot {snapshot_id} saved in the project.{note}")
         return snapshot_id
+
+    def snapshot_flags(self, snapshot_id: str) -> tuple[str, ...]:
+        """An accepted snapshot's flags, as the snapshot list shows them."""
+        project = self.session.project
+        view = project.snapshots[snapshot_id].view
+        height, width = self._size()[::-1]
+        return self.flag_memo.flags(project.snapshots_of(view), (height, width))[snapshot_id]
 
     def discard(self) -> None:
         """Drop the draft (undoable)."""

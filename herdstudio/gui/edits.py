@@ -19,17 +19,29 @@ from herdstudio.gui.session import DELETE, Session
 BBox = tuple[int, int, int, int]
 
 
-def add_snapshot(session: Session, view_id: str, mask: np.ndarray, bbox: BBox) -> str:
-    """Add a new snapshot of ``view_id`` (as ``herdstudio cut --project`` does); its id."""
-    snapshot = new_snapshot(session.project, view_id, mask, bbox)
+def add_snapshot(
+    session: Session, view_id: str, mask: np.ndarray, bbox: BBox, *, cut_rect: BBox | None = None
+) -> str:
+    """Add a new snapshot of ``view_id`` (as ``herdstudio cut --project`` does); its id.
+
+    ``cut_rect`` is the rectangle the animal was cut from (None: drawn by hand)."""
+    snapshot = new_snapshot(session.project, view_id, mask, bbox, cut_rect=cut_rect)
     session.edit(f"Add snapshot {snapshot.id}", [("snapshots", snapshot.id, snapshot)])
     return snapshot.id
 
 
-def replace_mask(session: Session, snapshot_id: str, mask: np.ndarray, bbox: BBox) -> None:
-    """Give a snapshot a new cut (keeps its id, name and flags)."""
+def replace_mask(
+    session: Session,
+    snapshot_id: str,
+    mask: np.ndarray,
+    bbox: BBox,
+    *,
+    cut_rect: BBox | None = None,
+) -> None:
+    """Give a snapshot a new cut (keeps its id, name and flags); ``cut_rect`` is the
+    rectangle of the new cut (None: edited by hand only, the old rectangle is kept)."""
     old = session.project.snapshots[snapshot_id]
-    new = replace(old, mask=mask, bbox=bbox)
+    new = replace(old, mask=mask, bbox=bbox, cut_rect=cut_rect or old.cut_rect)
     session.edit(f"Re-cut {_label(old)}", [("snapshots", snapshot_id, new)])
 
 

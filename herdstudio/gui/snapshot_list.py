@@ -9,7 +9,6 @@ or much smaller than the herd's others carries a badge (⚠) naming the flag.
 
 from __future__ import annotations
 
-import numpy as np
 from PySide6.QtCore import QItemSelectionModel, QSize, Qt, Signal
 from PySide6.QtGui import QAction, QColor, QIcon, QKeySequence
 from PySide6.QtWidgets import (
@@ -25,7 +24,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.cut.accept import FLAG_TEXT, SMALL_SHARE, cut_flags
+from herdstudio.core.cut.accept import FLAG_TEXT, FlagMemo
 from herdstudio.core.pose.heading import snapshot_heading
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.model import Snapshot
@@ -42,7 +41,8 @@ class SnapshotList(QWidget):
 
     Signals: ``selected(snapshot_id)`` (the first selected, "" when none),
     ``selection(ids)`` (all selected), ``edit_requested(snapshot_id)``, ``message(text)``.
-    ``flags`` maps each shown snapshot to its ``cut_flags``.
+    ``flags`` maps each shown snapshot to its ``accept.snapshot_flags``, judged by
+    ``flag_memo`` (pass the cut controller's, so the list and the status line share it).
     """
 
     selected = Signal(str)
@@ -50,12 +50,18 @@ class SnapshotList(QWidget):
     edit_requested = Signal(str)
     message = Signal(str)
 
-    def __init__(self, session: Session, parent: QWidget | None = None) -> None:
+    def __init__(
+        self,
+        session: Session,
+        parent: QWidget | None = None,
+        *,
+        flag_memo: FlagMemo | None = None,
+    ) -> None:
         super().__init__(parent)
         self.session = session
         self.view_id: str | None = None
         self.flags: dict[str, tuple[str, ...]] = {}
-        self._intrinsic: dict[str, tuple[np.ndarray, tuple[str, ...], float]] = {}
+        self.flag_memo = flag_memo if flag_memo is not None else FlagMemo()
         self._photo_shapes: dict[str, tuple[int, int]] = {}
         self._thumbs = Thumbnails(THUMB)
         self.title = QLabel("Snapshots")
@@ -115,23 +121,11 @@ class SnapshotList(QWidget):
                 return
 
     def _flags(self, shown: list[Snapshot]) -> dict[str, tuple[str, ...]]:
-        """Each snapshot's ``cut_flags`` against the others' median fill; the per-mask
-        parts (pieces, border, fill) are computed once per mask value."""
+        """Each snapshot's flags against the others shown (the per-mask parts memoized)."""
         if not shown:
             return {}
-        shape = self._photo_shape(shown[0].view)
-        for gone in set(self._intrinsic) - set(self.session.project.snapshots):
-            del self._intrinsic[gone]
-        for s in shown:
-            if self._intrinsic.get(s.id, (None,))[0] is not s.mask:
-                self._intrinsic[s.id] = (s.mask, cut_flags(s.mask, s.bbox, shape), s.mask.mean())
-        out = {}
-        for s in shown:
-            others = [self._intrinsic[o.id][2] for o in shown if o.id != s.id]
-            herd = float(np.median(others)) if others else None
-            small = herd is not None and self._intrinsic[s.id][2] < SMALL_SHARE * herd
-            out[s.id] = self._intrinsic[s.id][1] + (("small",) if small else ())
-        return out
+        self.flag_memo.forget(self.session.project.snapshots)
+        return self.flag_memo.flags(shown, self._photo_shape(shown[0].view))
 
     def _photo_shape(self, view_id: str) -> tuple[int, int]:
         path = str(self.session.project.image_path(view_id))

@@ -73,12 +73,11 @@ def test_edit_again_starts_from_the_snapshot_mask():
 
 def test_flags_name_pieces_border_and_small():
     mask = np.zeros((20, 40), bool)
-    mask[2:8, 2:10] = mask[12:18, 25:38] = True
+    mask[2:8, 0:10] = mask[12:18, 25:38] = True  # the left piece reaches x = 0
     assert cut_flags(mask, (0, 5, 40, 20), (100, 100)) == ("pieces", "border")
-    big = herd.Member(np.ones((20, 20), bool), (50, 50, 20, 20))
     tiny = np.zeros((20, 20), bool)
     tiny[5:8, 5:8] = True
-    assert cut_flags(tiny, (10, 10, 20, 20), (100, 100), members=[big]) == ("small",)
+    assert cut_flags(tiny, (10, 10, 20, 20), (100, 100), herd_fill=1.0) == ("small",)
 
 
 def test_masks_are_told_from_photos():

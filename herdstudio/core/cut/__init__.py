@@ -4,7 +4,12 @@ Public functions, by module:
 
 - ``accept.members_of``: The accepted cut-outs of a view (the herd prior of a new cut).
 - ``accept.count_pieces``: 8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask.
+- ``accept.shape_flags``: The flags a mask earns alone: several pieces, the photo's border.
+- ``accept.box_fill``: The share of a box that a number of animal pixels fill.
+- ``accept.median_fill``: The herd's fill: the median of its cut-outs' fills.
 - ``accept.cut_flags``: What to look at in a cut: several pieces, the border, too small.
+- ``accept.snapshot_flags``: A snapshot's flags against the view's other cut-outs (the one rule).
+- ``accept.FlagMemo``: ``snapshot_flags`` of a whole view, per-mask parts computed once.
 - ``accept.describe_flags``: The flags as words for a status line or the CLI.
 - ``accept.new_snapshot``: A new snapshot (fresh id, tight box) from a mask.
 - ``accept.looks_like_mask``: True for an image that is a mask rather than a photo.

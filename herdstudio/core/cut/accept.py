@@ -5,6 +5,11 @@ functions, so a snapshot made on the command line is the one the GUI would make:
 ``members_of`` gives the view's accepted cut-outs (the herd prior and the pixels a new cut
 avoids), ``cut_flags`` what a user should look at (several pieces, the photo's border, much
 smaller than the herd at that box size), ``new_snapshot`` the snapshot value with a fresh id.
+
+"Much smaller" compares fills: the share of its box a cut-out fills, the box being the
+rectangle it was cut from (``Snapshot.cut_rect``) where known, else its own bbox -- for the
+new cut and for the herd alike. ``snapshot_flags`` is the rule for a snapshot, and
+``FlagMemo`` the same rule with the per-mask parts kept, for a list shown on every edit.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from collections.abc import Iterable, Sequence
 import cv2
 import numpy as np
 
-from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.errors import MaskError
 from herdstudio.core.project.model import Project, Snapshot
@@ -22,7 +27,7 @@ from herdstudio.core.project.model import Project, Snapshot
 Box = tuple[int, int, int, int]
 
 SMALL_SHARE = 0.5
-"""A cut filling less than this share of the herd's median box fill is 'too small'."""
+"""A cut filling less than this share of the herd's median fill is 'too small'."""
 MIN_PIECE_SHARE = 0.02
 """Pieces under this share of the mask's area do not count as pieces for the flag."""
 FLAG_TEXT = {
@@ -50,37 +55,115 @@ def count_pieces(mask: np.ndarray) -> int:
     return int((areas >= MIN_PIECE_SHARE * max(1, areas.sum())).sum())
 
 
+def shape_flags(mask: np.ndarray, bbox: Box, image_shape: tuple[int, int]) -> tuple[str, ...]:
+    """The flags a mask earns alone: ``"pieces"``, ``"border"`` (judged on its tight box)."""
+    flags = []
+    if count_pieces(mask) > 1:
+        flags.append("pieces")
+    tight = mask_to_bbox(mask, offset=bbox[:2])
+    height, width = image_shape
+    if tight is not None:
+        x, y, w, h = tight
+        if x <= 0 or y <= 0 or x + w >= width or y + h >= height:
+            flags.append("border")
+    return tuple(flags)
+
+
+def box_fill(pixels: int, box: Box) -> float:
+    """The share of ``box`` (x, y, w, h) that ``pixels`` animal pixels fill."""
+    return pixels / max(1, box[2] * box[3])
+
+
+def _box(snapshot: Snapshot) -> Box:
+    """The box a snapshot's fill is measured in: its cut rectangle, else its bbox."""
+    return snapshot.cut_rect or snapshot.bbox
+
+
+def median_fill(fills: Iterable[float]) -> float | None:
+    """The herd's fill: the median of its cut-outs' fills (None for no cut-outs)."""
+    values = list(fills)
+    return float(np.median(values)) if values else None
+
+
 def cut_flags(
     mask: np.ndarray,
     bbox: Box,
     image_shape: tuple[int, int],
     *,
     rect: Box | None = None,
-    members: Sequence[Member] = (),
     herd_fill: float | None = None,
 ) -> tuple[str, ...]:
     """What to look at in a cut (keys of ``FLAG_TEXT``), in a fixed order.
 
-    ``mask`` covers ``bbox`` (x, y, w, h); ``rect`` is the rectangle it was cut from (the
-    box whose fill is compared with the herd's), default the bbox. ``herd_fill`` (the
-    median share of their boxes the herd's cut-outs fill) may be given instead of
-    ``members`` when it is already known.
+    ``mask`` covers ``bbox`` (x, y, w, h); ``rect`` is the rectangle it was cut from
+    (default: the bbox), whose fill is compared with ``herd_fill`` (``median_fill`` of the
+    other cut-outs' ``FlagMemo.fill``; None: no herd, no "small").
     """
-    flags = []
-    if count_pieces(mask) > 1:
-        flags.append("pieces")
-    x, y, w, h = bbox
-    height, width = image_shape
-    if w and h and (x <= 0 or y <= 0 or x + w >= width or y + h >= height):
-        flags.append("border")
-    if herd_fill is None:
-        fills = [m.mask.mean() for m in members if m.mask.size]
-        herd_fill = float(np.median(fills)) if fills else None
-    box = rect if rect is not None else bbox
-    area = box[2] * box[3]
-    if herd_fill is not None and area > 0 and mask.sum() / area < SMALL_SHARE * herd_fill:
-        flags.append("small")
-    return tuple(flags)
+    fill = box_fill(int(np.count_nonzero(mask)), rect or bbox)
+    return _with_small(shape_flags(mask, bbox, image_shape), fill, herd_fill)
+
+
+def _with_small(flags: tuple[str, ...], fill: float, herd_fill: float | None) -> tuple[str, ...]:
+    """``flags`` plus ``"small"`` when ``fill`` is under ``SMALL_SHARE`` of the herd's."""
+    small = herd_fill is not None and fill < SMALL_SHARE * herd_fill
+    return flags + (("small",) if small else ())
+
+
+def snapshot_flags(
+    snapshot: Snapshot, image_shape: tuple[int, int], others: Iterable[Snapshot]
+) -> tuple[str, ...]:
+    """A snapshot's flags, the herd being ``others`` (the snapshot itself is skipped).
+
+    The rule the snapshot list, the cut panel's status line and the CLI all apply (a
+    ``FlagMemo`` keeps its per-mask parts for a list shown on every edit).
+    """
+    return FlagMemo().flags_of(snapshot, image_shape, others)
+
+
+class FlagMemo:
+    """``snapshot_flags`` with the per-mask parts (pixel count; pieces and border) kept
+    per mask value, so a list refreshed on every edit only looks at masks that changed."""
+
+    def __init__(self) -> None:
+        self._pixels: dict[str, tuple[np.ndarray, int]] = {}
+        self._shapes: dict[str, tuple[np.ndarray, Box, tuple[int, int], tuple[str, ...]]] = {}
+
+    def forget(self, keep: Iterable[str]) -> None:
+        """Drop what is kept for snapshots not in ``keep`` (deleted ones)."""
+        keep = set(keep)
+        for memo in (self._pixels, self._shapes):
+            for gone in set(memo) - keep:
+                del memo[gone]
+
+    def fill(self, snapshot: Snapshot) -> float:
+        """The share of its cut rectangle (else its bbox) a snapshot's mask fills."""
+        known = self._pixels.get(snapshot.id)
+        if known is None or known[0] is not snapshot.mask:
+            known = (snapshot.mask, int(np.count_nonzero(snapshot.mask)))
+            self._pixels[snapshot.id] = known
+        return box_fill(known[1], _box(snapshot))
+
+    def herd_fill(self, herd: Iterable[Snapshot]) -> float | None:
+        """``median_fill`` of the snapshots of ``herd`` that hold an animal."""
+        return median_fill(f for f in (self.fill(s) for s in herd) if f > 0)
+
+    def flags_of(
+        self, snapshot: Snapshot, image_shape: tuple[int, int], others: Iterable[Snapshot]
+    ) -> tuple[str, ...]:
+        """``snapshot_flags``: the snapshot against the herd of ``others`` (itself skipped)."""
+        s = snapshot
+        known = self._shapes.get(s.id)
+        if known is None or known[0] is not s.mask or known[1:3] != (s.bbox, image_shape):
+            known = (s.mask, s.bbox, image_shape, shape_flags(s.mask, s.bbox, image_shape))
+            self._shapes[s.id] = known
+        herd_fill = self.herd_fill(o for o in others if o.id != s.id)
+        return _with_small(known[3], self.fill(s), herd_fill)
+
+    def flags(
+        self, snapshots: Sequence[Snapshot], image_shape: tuple[int, int]
+    ) -> dict[str, tuple[str, ...]]:
+        """Each snapshot's ``snapshot_flags``, the herd being the others of ``snapshots``."""
+        return {s.id: self.flags_of(s, image_shape, snapshots) for s in snapshots}
 
 
 def describe_flags(flags: Iterable[str]) -> str:
@@ -89,9 +172,16 @@ def describe_flags(flags: Iterable[str]) -> str:
 
 
 def new_snapshot(
-    project: Project, view_id: str, mask: np.ndarray, bbox: Box, *, name: str = ""
+    project: Project,
+    view_id: str,
+    mask: np.ndarray,
+    bbox: Box,
+    *,
+    name: str = "",
+    cut_rect: Box | None = None,
 ) -> Snapshot:
-    """A new snapshot of ``view_id`` (fresh id) from a mask covering ``bbox``, cropped tight.
+    """A new snapshot of ``view_id`` (fresh id) from a mask covering ``bbox``, cropped tight;
+    ``cut_rect`` is the rectangle it was cut from (None for a mask made elsewhere).
 
     Raises ``MaskError`` for an empty mask and for an unknown view.
     """
@@ -101,7 +191,8 @@ def new_snapshot(
     mask, tight = crop_to_mask(np.asarray(mask, bool), offset=bbox[:2])
     if mask.size == 0:
         raise MaskError("the cut is empty: nothing to add as a snapshot")
-    return Snapshot(id=project.new_id("s"), view=view_id, mask=mask, bbox=tight, name=name)
+    snapshot_id = project.new_id("s")
+    return Snapshot(snapshot_id, view_id, mask, tight, name=name, cut_rect=cut_rect)
 
 
 def looks_like_mask(image: np.ndarray) -> bool:

@@ -78,7 +78,9 @@ class Snapshot:
     ``mask`` covers exactly ``bbox`` (``mask.shape == (h, w)``), so a 24-megapixel photo
     with twenty animals does not keep twenty photo-sized masks. ``flipped`` mirrors the
     animal horizontally so it faces the herd's heading; ``excluded`` keeps it out of the
-    ordering without deleting it.
+    ordering without deleting it. ``cut_rect`` (x, y, w, h) is the rectangle the animal
+    was cut from (clipped to the photo), which the "much smaller than the herd" check
+    measures its fill in; None for masks added from files or imported (the bbox serves).
     """
 
     id: str
@@ -88,6 +90,7 @@ class Snapshot:
     flipped: bool = False
     excluded: bool = False
     name: str = ""
+    cut_rect: tuple[int, int, int, int] | None = None
 
     def __post_init__(self) -> None:
         mask = np.asarray(self.mask)
@@ -100,6 +103,13 @@ class Snapshot:
             )
         object.__setattr__(self, "bbox", (x, y, w, h))
         object.__setattr__(self, "mask", _frozen_array(mask))
+        if self.cut_rect is not None:
+            rect = tuple(int(v) for v in self.cut_rect)
+            if len(rect) != 4 or rect[2] < 1 or rect[3] < 1:
+                raise ValueError(
+                    f"snapshot {self.id!r}: cut_rect {self.cut_rect} is not x, y, w, h"
+                )
+            object.__setattr__(self, "cut_rect", rect)
 
     def oriented_mask(self) -> np.ndarray:
         """The mask as the method sees it: mirrored when ``flipped``."""

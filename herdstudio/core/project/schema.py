@@ -184,7 +184,7 @@ def _decode_snapshots(
             item,
             at,
             required=("id", "view", "mask", "bbox"),
-            optional=("flipped", "excluded", "name"),
+            optional=("flipped", "excluded", "name", "cut_rect"),
         )
         snapshot_id = check.as_id(item["id"], f"{at}.id")
         if snapshot_id in snapshots or snapshot_id in project.views:
@@ -193,12 +193,10 @@ def _decode_snapshots(
         view = check.known(
             check.as_str(item["view"], f"{at}.view"), f"{at}.view", project.views, "view"
         )
-        box = check.as_list(item["bbox"], f"{at}.bbox", 4)
-        x, y = (check.as_int(v, f"{at}.bbox", 0) for v in box[:2])
-        w, h = (check.as_int(v, f"{at}.bbox", 1) for v in box[2:])
-        width, height = sizes[view]
-        if x + w > width or y + h > height:
-            check.fail(f"{at}.bbox", f"{[x, y, w, h]} reaches outside the {width}x{height} photo")
+        x, y, w, h = _box_in_photo(check, item["bbox"], f"{at}.bbox", sizes[view])
+        rect = item.get("cut_rect")
+        if rect is not None:
+            rect = _box_in_photo(check, rect, f"{at}.cut_rect", sizes[view])
         mask = files.mask(check.as_str(item["mask"], f"{at}.mask"), f"{at}.mask", (h, w))
         snapshots[snapshot_id] = Snapshot(
             id=snapshot_id,
@@ -208,8 +206,22 @@ def _decode_snapshots(
             flipped=check.as_bool(item.get("flipped", False), f"{at}.flipped"),
             excluded=check.as_bool(item.get("excluded", False), f"{at}.excluded"),
             name=check.as_str(item.get("name", ""), f"{at}.name", empty=True),
+            cut_rect=rect,
         )
     return snapshots
+
+
+def _box_in_photo(
+    check: Checker, data: Any, field: str, size: tuple[int, int]
+) -> tuple[int, int, int, int]:
+    """An [x, y, w, h] box of whole pixels inside a (width, height) photo."""
+    box = check.as_list(data, field, 4)
+    x, y = (check.as_int(v, field, 0) for v in box[:2])
+    w, h = (check.as_int(v, field, 1) for v in box[2:])
+    width, height = size
+    if x + w > width or y + h > height:
+        check.fail(field, f"{[x, y, w, h]} reaches outside the {width}x{height} photo")
+    return x, y, w, h
 
 
 def _snapshot_ids(
@@ -481,7 +493,8 @@ def _encode_axis(axis: ViewAxis) -> str | list[float]:
 
 
 def _encode_snapshot(s: Snapshot, mask_path: str) -> dict:
-    return {
+    """A snapshot's entry; ``cut_rect`` only when known (masks from files have none)."""
+    entry = {
         "id": s.id,
         "view": s.view,
         "mask": mask_path,
@@ -490,6 +503,9 @@ def _encode_snapshot(s: Snapshot, mask_path: str) -> dict:
         "excluded": bool(s.excluded),
         "name": s.name,
     }
+    if s.cut_rect is not None:
+        entry["cut_rect"] = [int(v) for v in s.cut_rect]
+    return entry
 
 
 def _encode_cycle(c: Cycle) -> dict:

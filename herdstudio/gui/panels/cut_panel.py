@@ -79,7 +79,7 @@ class CutPanel(QWidget):
         self.canvas = ImageCanvas()
         self.controller = CutController(session, runner, lambda: self.image, self)
         self.overlays = CutOverlays(self.canvas)
-        self.snapshots = SnapshotList(session)
+        self.snapshots = SnapshotList(session, flag_memo=self.controller.flag_memo)
         self.status = QLabel(HINT)
         self.status.setObjectName("hint")
         self.status.setWordWrap(True)
