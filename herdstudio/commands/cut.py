@@ -270,6 +270,7 @@ def _report(
         "out": str(args.out) if args.out is not None else None,
         "cropped": bool(args.crop),
         "bbox": list(result.bbox),
+        "rect": list(result.state.rect),
         "area": int(result.mask.sum()),
         "pieces": count_pieces(result.mask),
         "flags": list(flags),

@@ -57,8 +57,9 @@ def sample_project(photos: list[Path], *, variant: int = 0, snapshots: int = 4) 
         sid = f"s{i + 1:02d}"
         bbox = (5 + 3 * i, 4 + 2 * i, 30 + i, 24 + (i % 3))
         mask = blob(bbox[3], bbox[2], seed=100 * variant + i)
+        rect = (bbox[0] - 3, bbox[1] - 3, bbox[2] + 6, bbox[3] + 6) if i % 2 == 0 else None
         project.snapshots[sid] = Snapshot(
-            sid, side, mask, bbox, flipped=i % 2 == 1, name=f"horse {i}"
+            sid, side, mask, bbox, flipped=i % 2 == 1, name=f"horse {i}", cut_rect=rect
         )
     for i in range(2):
         sid = f"t{i + 1:02d}"
@@ -111,7 +112,7 @@ def project_state(project: Project) -> dict:
             (v.id, image_hash(v.id), v.axis, Path(v.template).name) for v in project.views.values()
         ],
         "snapshots": [
-            (s.id, s.view, s.bbox, s.flipped, s.excluded, s.name, mask_digest(s.mask))
+            (s.id, s.view, s.bbox, s.flipped, s.excluded, s.name, s.cut_rect, mask_digest(s.mask))
             for s in project.snapshots.values()
         ],
         "parameters": asdict(project.parameters),

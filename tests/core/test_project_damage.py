@@ -182,6 +182,21 @@ DAMAGES = {
         ProjectFormatError,
         "outside the 200x120 photo",
     ),
+    "cut_rect outside photo": (
+        snapshot_field("cut_rect", [170, 0, 40, 30]),
+        ProjectFormatError,
+        r"snapshots\[0\]\.cut_rect: \[170, 0, 40, 30\] reaches outside the 200x120 photo",
+    ),
+    "cut_rect with 3 numbers": (
+        snapshot_field("cut_rect", [0, 0, 3]),
+        ProjectFormatError,
+        r"snapshots\[0\]\.cut_rect: must have 4 items",
+    ),
+    "empty cut_rect": (
+        snapshot_field("cut_rect", [0, 0, 0, 10]),
+        ProjectFormatError,
+        r"snapshots\[0\]\.cut_rect: 0 is out of range",
+    ),
     "flipped as text": (
         snapshot_field("flipped", "yes"),
         ProjectFormatError,

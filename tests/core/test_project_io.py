@@ -274,3 +274,31 @@ def test_project_json_holds_every_field_of_the_project(saved):
     results = set(document["results"])
     assert results == set(RESULT_FIELDS)
     assert set(TABLE_FIELDS) | set(VALUE_FIELDS) <= set(document) | results
+
+
+def test_cut_rect_is_saved_when_known_and_old_files_without_it_load(saved):
+    """``cut_rect`` is an optional snapshot field of version 2 (as ``name`` and the link's
+    later fields are): written only when known, absent in files saved before it existed."""
+    path = saved.folder / "project.json"
+    document = json.loads(path.read_text())
+    rects = {s["id"]: s.get("cut_rect") for s in document["snapshots"] if "cut_rect" in s}
+    assert rects == {"s01": [2, 1, 36, 30], "s03": [8, 5, 38, 32]}
+    assert "cut_rect" not in document["snapshots"][1]  # None: not written
+    assert document["schema_version"] == 2
+    for entry in document["snapshots"]:  # as an older herdstudio wrote it
+        entry.pop("cut_rect", None)
+    path.write_text(json.dumps(document))
+    loaded = load_project(saved.folder)
+    assert all(s.cut_rect is None for s in loaded.snapshots.values())
+    assert [s.bbox for s in loaded.snapshots.values()] == [s.bbox for s in saved.snapshots.values()]
+    document["schema_version"] = 3  # a newer herdstudio's file is still refused, clearly
+    path.write_text(json.dumps(document))
+    with pytest.raises(ProjectError, match="version 3 was written by a newer herdstudio"):
+        load_project(saved.folder)
+
+
+def test_a_snapshot_refuses_a_rect_that_is_not_a_box():
+    mask = np.ones((2, 3), bool)
+    assert Snapshot("s", "v", mask, (1, 1, 3, 2), cut_rect=(0.0, 0, 5, 4)).cut_rect == (0, 0, 5, 4)
+    with pytest.raises(ValueError, match="cut_rect"):
+        Snapshot("s", "v", mask, (1, 1, 3, 2), cut_rect=(0, 0, 0, 4))
