@@ -6,7 +6,9 @@ in-memory arrays when a save checks what it is about to write). Every problem ra
 ``ProjectError`` subclass naming the file and the field, e.g. ``snapshots[3].bbox``.
 
 Non-finite floats in results (an infinite cost) are written as the strings ``"inf"``,
-``"-inf"`` and ``"nan"``, since JSON has no such numbers.
+``"-inf"`` and ``"nan"``, since JSON has no such numbers. Fields added to version 2 later
+(``results.headings``, the link's quality fields, ``snapshots[].cut_rect``) are optional:
+files saved before them load with their defaults.
 """
 
 from __future__ import annotations
