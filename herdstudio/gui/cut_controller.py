@@ -5,8 +5,9 @@ A rectangle or a GrabCut-label stroke pushes a pending draft and starts the core
 ``herd_aware`` is off) in the ``JobRunner``; its result completes that same undo step. Brush, eraser
 and polygon edit the draft's mask at once (and are replayed over every later GrabCut
 result, so a refine never throws a hand correction away). Accept turns the draft into a
-snapshot — adding the snapshot and clearing the draft is one step, so undo brings the
-draft back.
+snapshot, with the rectangle its last GrabCut ran in (``Snapshot.cut_rect``; an "edit
+again" saved without a new cut keeps the old one) — adding the snapshot and clearing the
+draft is one step, so undo brings the draft back.
 """
 
 from __future__ import annotations
