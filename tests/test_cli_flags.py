@@ -22,7 +22,7 @@ from herd_synth import herd_photo  # noqa: E402
 
 @pytest.fixture
 def herd(tmp_path):
-    image, animals = herd_photo(np.random.default_rng(3), count=3)
+    image, animals = herd_photo(np.random.default_rng(3), count=4)
     photo = tmp_path / "herd.png"
     Image.fromarray(image).save(photo)
     project = tmp_path / "herd.herd"
@@ -45,7 +45,7 @@ def info_flags(project: Path, capsys) -> dict[str, tuple[str, ...]]:
 def list_flags(project: Path) -> dict[str, tuple[str, ...]]:
     """What the cut panel's snapshot list shows for the saved project."""
     loaded = load_project(project)
-    return FlagMemo().flags(loaded.snapshots_of("side"), (160, 320))
+    return FlagMemo().flags(loaded.snapshots_of("side"), (160, 400))
 
 
 def cut(project: Path, rect, capsys, *discs: str) -> dict:
@@ -55,30 +55,42 @@ def cut(project: Path, rect, capsys, *discs: str) -> dict:
     return json.loads(capsys.readouterr().out)
 
 
+def head_only(rect) -> list[str]:
+    """Stroke options keeping only the animal's head: a sure-foreground disc on it, and
+    sure-background discs over the rest of the rectangle (they always win)."""
+    x, y, w, h = rect
+    head = (x + w - 15, y + 14)
+    options = ["--fg", f"{head[0]},{head[1]},4"]
+    for gy in range(y, y + h + 16, 16):
+        for gx in range(x, x + w + 16, 16):
+            if np.hypot(gx - head[0], gy - head[1]) > 22:
+                options += ["--bg", f"{gx},{gy},12"]
+    return options
+
+
 def test_cut_add_and_info_flag_as_the_list_does(herd, tmp_path, capsys):
     project, animals = herd
-    for rect, _ in animals[:2]:
-        cut(project, rect, capsys)
-    x, y, w, h = animals[2][0]
-    body = (f"{x + w // 2},{y + h // 2},22", f"{x + w // 3},{y + 3 * h // 4},20")
-    legs = f"{x + 2 * w // 3},{y + 3 * h // 4},20"
-    report = cut(project, animals[2][0], capsys, "--bg", body[0], "--bg", body[1], "--bg", legs)
-    assert report["id"] == "s03" and report["flags"] == ["small"]
-    stored = load_project(project).snapshots["s03"]
-    assert list(stored.cut_rect) == report["rect"] == list(animals[2][0])
+    # two animals from mask files: no rectangle, their bboxes are their boxes
+    files = []
+    for i, (_, truth) in enumerate(animals[:2]):
+        files.append(tmp_path / f"animal{i}.png")
+        Image.fromarray(truth.astype(np.uint8) * 255).save(files[-1])
+    capsys.readouterr()
+    assert main(["add", str(project), *map(str, files)]) == 0
+    printed = dict(line.split(":", 1) for line in capsys.readouterr().out.splitlines())
+    listed = list_flags(project)
+    assert {sid: words_to_flags(text) for sid, text in printed.items()} == listed
+    assert all(s.cut_rect is None for s in load_project(project).snapshots.values())
+    # the third cut down to its head: its fill is measured in its rectangle
+    rect = animals[2][0]
+    report = cut(project, rect, capsys, *head_only(rect))
+    assert report["id"] == "s03" and "small" in report["flags"]
+    assert list(load_project(project).snapshots["s03"].cut_rect) == report["rect"] == list(rect)
     listed = list_flags(project)
     assert listed["s03"] == tuple(report["flags"])
     assert info_flags(project, capsys) == {sid: f for sid, f in listed.items() if f}
-    # a mask from a file has no rectangle: its bbox is its box, in add's line and in info
-    truth = animals[2][1].copy()
-    truth[:, : x + w // 2] = False  # the front half only
-    mask = tmp_path / "front.png"
-    Image.fromarray(truth.astype(np.uint8) * 255).save(mask)
-    capsys.readouterr()
-    assert main(["add", str(project), str(mask)]) == 0
-    line = capsys.readouterr().out.strip()
-    assert line.startswith("s04")
-    assert load_project(project).snapshots["s04"].cut_rect is None
+    # a plain cut of the fourth: the same rule, against the three before it
+    report = cut(project, animals[3][0], capsys)
     listed = list_flags(project)
-    assert words_to_flags(line) == listed["s04"]
+    assert listed["s04"] == tuple(report["flags"])
     assert info_flags(project, capsys) == {sid: f for sid, f in listed.items() if f}

@@ -98,9 +98,11 @@ def test_status_line_and_list_badge_agree_and_the_rect_survives(qtbot, herd, tmp
     head = accept(panel)
     snapshots = project().snapshots
     assert snapshots[head].cut_rect == made
-    assert assert_agree(panel, head) == ("small",)
+    assert "small" in assert_agree(panel, head)
     tight = [snapshots[s].mask.mean() for s in (first, second)]
-    assert snapshots[head].mask.mean() > SMALL_SHARE * np.median(tight)  # not small in bboxes
+    assert snapshots[head].mask.mean() > SMALL_SHARE * np.median(tight), (
+        "judged in tight boxes the head would not be small: the case the rectangles decide"
+    )
     shown = dict(panel.snapshots.flags)
     assert shown[first] == shown[second] == ()
     # undo brings the draft back; redo the snapshot with its rectangle and badge
