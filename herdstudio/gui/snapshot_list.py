@@ -153,8 +153,10 @@ class SnapshotList(QWidget):
             item.setData(ID_ROLE, snapshot.id)
             facing = snapshot_heading(project, snapshot.id)
             warning = "".join(f"\n⚠ {FLAG_TEXT[f]}" for f in flags)
+            rect = snapshot.cut_rect
             item.setToolTip(
                 f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
+                + (f", cut from a {rect[2]}x{rect[3]} px rectangle" if rect else "")
                 + (f"; faces {facing} (H flips it)" if facing else "")
                 + warning
             )

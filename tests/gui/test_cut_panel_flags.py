@@ -98,6 +98,7 @@ def test_status_line_and_list_badge_agree_and_the_rect_survives(qtbot, herd, tmp
     head = accept(panel)
     snapshots = project().snapshots
     assert snapshots[head].cut_rect == made
+    assert f"cut from a {made[2]}x{made[3]} px rectangle" in badge(panel, head)[2]
     assert "small" in assert_agree(panel, head)
     tight = [snapshots[s].mask.mean() for s in (first, second)]
     assert snapshots[head].mask.mean() > SMALL_SHARE * np.median(tight), (
@@ -118,7 +119,8 @@ def test_status_line_and_list_badge_agree_and_the_rect_survives(qtbot, herd, tmp
     assert {s.id: s.cut_rect for s in loaded.snapshots.values()} == {
         s.id: s.cut_rect for s in project().snapshots.values()
     }
-    panel.session.set_project(loaded)
+    with qtbot.waitSignal(panel.image_loaded, timeout=5000):  # the photo is read again
+        panel.session.set_project(loaded)
     assert panel.snapshots.flags == shown
 
 
