@@ -352,14 +352,14 @@ def test_benchmark_scribbles_refine_the_bush(shared_data):
 
 
 def test_a_refine_changes_only_what_lies_near_its_stroke(photo, monkeypatch):
-    """GrabCut may flip regions far from a stroke when it refits; the refine keeps them."""
+    """GrabCut may flip regions apart from a stroke when it refits; the refine keeps them."""
     image, _ = photo
     first = seg.grabcut(image, RECT)
     monkeypatch.setattr(cv2, "grabCut", finds_nothing)  # a refit that would erase everything
-    point = np.array([[RECT[0] + 5.0, RECT[1] + 5.0]])
+    point = np.array([[RECT[0] + RECT[2] - 5.0, RECT[1] + RECT[3] - 5.0]])  # off the animal
     stroke = seg.Stroke(point, 2, "probable_bg")
     refined = seg.grabcut(image, RECT, strokes=[stroke], previous=first)
     before, after = first.full_mask(), refined.full_mask()
     yy, xx = np.mgrid[: before.shape[0], : before.shape[1]]
-    far = np.hypot(xx - point[0, 0], yy - point[0, 1]) > 2 * seg.REACH * 2 + 2
+    far = np.hypot(xx - point[0, 0], yy - point[0, 1]) > 2 + seg.REACH + 1
     assert (before[far] == after[far]).mean() > 0.99 and after.any()

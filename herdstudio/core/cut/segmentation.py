@@ -24,8 +24,8 @@ the strokes the previous result already holds are recognised (by value) and only
 ones are painted into its label map; the colour models are refitted to that map
 (``GC_INIT_WITH_MASK``, as in OpenCV's grabcut sample) and GrabCut iterates again on the
 stored working image, so a refine skips the crop, the reduction and the initialisation.
-Of what the refine changes, only what lies within ``REACH`` brush radii of the new strokes
-is kept (``refine_labels``): a stroke fixes the region it is drawn in and nothing away from it.
+Of what the refine changes, only the regions that reach a new stroke are kept
+(``refine_labels``): a stroke fixes the region it is drawn in and nothing apart from it.
 When ``previous`` does not fit (other photo or rectangle, strokes removed, a foreground
 stroke outside the rectangle) the cut starts afresh with all the strokes. GrabCut's k-means
 start is seeded (``rng``), so the same input gives the same mask.
@@ -84,9 +84,9 @@ _MIN_SAMPLES = 10
 CONVERGED = 0.001
 """GrabCut stops iterating early once an iteration flips at most this share of the crop's
 pixels (the rest would change next to nothing and cost ~0.1 s each on a 300 px crop)."""
-REACH = 4.0
-"""A refine keeps the changes within this many brush radii of a new stroke (at least
-this many working pixels); see ``refine_labels``."""
+REACH = 2
+"""A refine keeps the changed regions that come within this many working pixels of a new
+stroke; see ``refine_labels``."""
 
 Box = tuple[int, int, int, int]
 
@@ -350,20 +350,27 @@ def refine_labels(
     state: CutState, new: Sequence[Stroke], iterations: int, steps: _Steps
 ) -> tuple[_Work, np.ndarray]:
     """A refine: ``new`` strokes painted into the stored label map, GrabCut iterated again,
-    and of what changed only what lies near the strokes kept.
+    and of what changed only the regions the strokes reach kept.
 
     GrabCut refits its colour models to the whole crop after a stroke, so it may also flip
     regions away from it (a wing or a leg the user was happy with); a user expects a stroke
-    to fix the region it is drawn in. So changes are kept within ``REACH`` brush radii of a
-    new stroke (at least ``REACH`` working pixels); every other pixel keeps its label.
+    to fix the region it is drawn in, however far that reaches. So a changed region is
+    kept when it comes within ``REACH`` working pixels of a new stroke; every other pixel
+    keeps its label.
     """
     work = state.work
     before = state.labels
     labels = work.paint(before, new)
     labels = _iterate(work, labels, _fit_models(work, labels), iterations, steps)
-    min_radius = REACH / min(work.scale_xy)
-    wide = [Stroke(s.points_xy, max(min_radius, REACH * s.radius), s.label) for s in new]
-    revert = (((labels ^ before) & 1) > 0) & ~work.footprint(wide)
+    changed = ((labels ^ before) & 1).astype(np.uint8)
+    if not changed.any():
+        return work, labels
+    size = 2 * REACH + 1
+    near = cv2.dilate(work.footprint(new).astype(np.uint8), np.ones((size, size), np.uint8)) > 0
+    count, regions = cv2.connectedComponents(changed, connectivity=8)
+    kept = np.zeros(count, bool)
+    kept[np.unique(regions[near & (changed > 0)])] = True
+    revert = (changed > 0) & ~kept[regions]
     labels[revert] = np.where(before[revert] & 1, cv2.GC_PR_FGD, cv2.GC_PR_BGD)
     return work, labels
 
