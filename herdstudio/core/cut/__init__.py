@@ -17,6 +17,7 @@ Public functions, by module:
 - ``shape_prior.prior_labels``: GrabCut start labels from the shape prior and the colour.
 - ``proposals.box_iou``: Intersection over union of two (x, y, w, h) boxes.
 - ``proposals.propose_boxes``: Boxes of other animals like the accepted ones, best first.
+- ``proposal_check.refine_box``: The box of the animal a cheap cut finds around a proposed box.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least
   ``keep_fraction`` of its area.
 - ``cleanup.fill_small_holes``: Fill holes of at most ``max_hole_fraction`` of the mask's area.

@@ -1,20 +1,28 @@
 """Proposing the rest of the herd: boxes where an animal like the accepted ones may stand.
 
-After one or more accepted cut-outs, ``propose_boxes`` scores boxes of the photo by how
-well they match the accepted animals, at several scales:
+After one or more accepted cut-outs, ``propose_boxes`` finds boxes of the photo that
+look like them, in three steps:
 
-- **appearance**: a colour histogram (Lab a/b and L, ``BINS``) of each accepted animal's
-  pixels back-projected onto the photo gives a per-pixel animal likelihood ratio against
+- **evidence**: a colour histogram (Lab, ``BINS``) of the accepted animals' pixels
+  back-projected onto the photo gives a per-pixel log likelihood ratio, animal against
   the photo's overall colours;
-- **silhouette**: each accepted mask (and its mirror image), scaled by ``SCALES``, is
-  correlated with that likelihood map (``cv2.matchTemplate``, normalised cross
-  correlation of the zero-mean silhouette), so a box scores high where animal-coloured
-  pixels take the animal's shape;
+- **matching**: each accepted silhouette (and its mirror image), at ``SCALES`` of its
+  size, is matched against that evidence as a zero-sum template: its mean evidence
+  minus that of the gaps of its box (``GAP_WEIGHT``) and of a surround ring (``RING``).
+  A box scores high where animal-coloured pixels take the animal's shape *and* stop at
+  its outline, so a box straddling two animals or cutting a piece out of a larger
+  animal-coloured region (a tree behind elephants, the pier under birds) scores low.
+  Scores are relative to the accepted animal's own score at its own place (1: as good
+  as the example), times a soft size prior (``SIZE_SIGMA``); templates are matched on the
+  evidence reduced so the template is ``MATCH_SIDE`` pixels, so every scale costs alike;
+- **checking**: the best boxes after non-maximum suppression (``NMS_IOU``) down to
+  ``RELATIVE_SCORE`` of the best one are each checked with a cheap cut
+  (``proposal_check.refine_box``) that snaps the box to the animal's outline.
 
-then non-maximum suppression (``NMS_IOU``) and nothing over existing snapshots (a box
-whose area is more than ``MAX_COVERED`` covered by accepted pixels is dropped). The work
-runs on the photo reduced so that its longer side is ``WORK_SIDE`` pixels, so a 24 MP
-photo costs what a small one does.
+Nothing is proposed over existing snapshots (a box more than ``MAX_COVERED`` covered by
+accepted pixels is dropped) or where the user dismissed a proposal. The work runs on the
+photo reduced so that its longer side is ``WORK_SIDE`` pixels, so a 24 MP photo costs
+what a small one does. Tuned on the COCO train herd photos (benchmarks/bench_herd_cut.py).
 """
 
 from __future__ import annotations
@@ -26,36 +34,63 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.proposal_check import refine_box
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.project.model import Progress
 
 WORK_SIDE = 640
 """Longest side of the reduced photo the matching runs on."""
-SCALES = (0.4, 0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5)
-"""Template scales relative to each accepted animal's own size."""
-SIZE_SIGMA = 0.4
-"""Spread of the size prior, in natural-log units of the scale factor."""
+SCALES = tuple(float(v) for v in np.geomspace(0.3, 3.0, 15))
+"""Template scales relative to each accepted animal's own size (animals further back are
+smaller, nearer ones larger)."""
+SIZE_SIGMA = 1.0
+"""Spread of the size prior exp(-ln(scale)^2 / (2 sigma^2)), in natural-log units."""
+MATCH_SIDE = 24
+"""Templates are matched on the evidence reduced so their shorter side is at most this."""
+RING = 0.25
+"""Width of a template's surround ring, as a share of its shorter side."""
+GAP_WEIGHT = 0.2
+"""Share of a template's negative weight on its box outside the silhouette (the rest is
+on the surround ring)."""
+OUTSIDE = 0.3
+"""How far (share of the template's size) a box may reach past the photo's border."""
 BINS = 16
 NMS_IOU = 0.3
 MAX_COVERED = 0.35
 """A box more covered than this by accepted animals' pixels is not proposed."""
-MIN_SCORE = 1.0
-"""Lowest normalised correlation a proposal may have."""
-RELATIVE_SCORE = 0.6
+MIN_SCORE = 0.25
+"""Lowest score (the match relative to the accepted animal's own) a proposal may have."""
+RELATIVE_SCORE = 0.75
 """Proposals scoring under this share of the best one are not shown."""
+AGREE = 0.4
+"""The checked box replaces the matched one when their IoU is at least this."""
 MAX_PROPOSALS = 30
 MIN_TEMPLATE = 6
 """Templates smaller than this (working pixels, shorter side) are skipped."""
+PEAKS_PER_TEMPLATE = 20
+CANDIDATES = 40
+"""Boxes kept after the first non-maximum suppression."""
 
 Box = tuple[int, int, int, int]
 
 
 @dataclass(frozen=True)
 class Proposal:
-    """A box (x, y, w, h) in photo pixels where an animal may be, and its score (0-1)."""
+    """A box (x, y, w, h) in photo pixels where an animal may be, and its score: the
+    match relative to the accepted animal's own (1: as good as the example)."""
 
     bbox: Box
     score: float
+
+
+@dataclass(frozen=True, eq=False)
+class _Example:
+    """An accepted animal's silhouette (float32 0/1, tight), its working-pixel box and
+    its own match score there."""
+
+    silhouette: np.ndarray
+    box: Box
+    own: float
 
 
 def _likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -70,16 +105,6 @@ def _likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
     return ratio[bins[:, 0], bins[:, 1], bins[:, 2]].reshape(lab.shape[:2])
 
 
-def _nms(boxes: list[tuple[float, Box]], limit: int) -> list[tuple[float, Box]]:
-    kept: list[tuple[float, Box]] = []
-    for score, box in sorted(boxes, key=lambda b: -b[0]):
-        if all(box_iou(box, other) < NMS_IOU for _, other in kept):
-            kept.append((score, box))
-            if len(kept) == limit:
-                break
-    return kept
-
-
 def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
     """Intersection over union of two (x, y, w, h) boxes."""
     ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
@@ -89,23 +114,142 @@ def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def _templates(members: Sequence[Member], scale: float) -> list[tuple[np.ndarray, float]]:
-    """Zero-mean float32 silhouettes of the members at every scale, and mirrored, each
-    with its size weight exp(-ln(factor)^2 / (2 SIZE_SIGMA^2)) (herds vary little)."""
+def _nms(items: list[tuple], limit: int) -> list[tuple]:
+    """Greedy non-maximum suppression of (score, box, ...) tuples, best first."""
+    kept: list[tuple] = []
+    for item in sorted(items, key=lambda b: -b[0]):
+        if all(box_iou(item[1], other[1]) < NMS_IOU for other in kept):
+            kept.append(item)
+            if len(kept) == limit:
+                break
+    return kept
+
+
+def _ringed(silhouette: np.ndarray) -> tuple[np.ndarray, int]:
+    """The zero-sum template of a silhouette (see the module docstring), and its ring width."""
+    h, w = silhouette.shape
+    pad = max(1, round(RING * min(h, w)))
+    inside = np.pad(silhouette, pad)
+    ring = np.pad(np.zeros_like(silhouette), pad, constant_values=1.0)
+    gaps = 1.0 - inside - ring
+    template = inside / max(1e-6, float(inside.sum()))
+    template -= GAP_WEIGHT * gaps / max(1e-6, float(gaps.sum()))
+    template -= (1 - GAP_WEIGHT) * ring / max(1e-6, float(ring.sum()))
+    return template.astype(np.float32), pad
+
+
+def _reduced(
+    evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray, int, float, float]:
+    """Evidence and ringed template reduced so the template (``size`` w, h working pixels)
+    is about ``MATCH_SIDE``: evidence, template, ring width, and the reduction (x, y)."""
+    tw, th = size
+    r = min(1.0, MATCH_SIDE / max(1, min(tw, th)))
+    mw, mh = max(3, round(tw * r)), max(3, round(th * r))
+    sx, sy = tw / mw, th / mh
+    eh, ew = evidence.shape
+    small = cv2.resize(
+        evidence, (max(1, round(ew / sx)), max(1, round(eh / sy))), interpolation=cv2.INTER_AREA
+    )
+    template, pad = _ringed(cv2.resize(silhouette, (mw, mh), interpolation=cv2.INTER_AREA))
+    return small, template, pad, sx, sy
+
+
+def _match(
+    evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
+) -> list[tuple[float, tuple[float, float]]]:
+    """The best local maxima of the template's score over the evidence, as (score, box
+    origin in working pixels); the box may reach ``OUTSIDE`` past the photo's border."""
+    small, template, pad, sx, sy = _reduced(evidence, silhouette, size)
+    mh, mw = template.shape[0] - 2 * pad, template.shape[1] - 2 * pad
+    bx, by = pad + round(OUTSIDE * mw), pad + round(OUTSIDE * mh)
+    padded = cv2.copyMakeBorder(small, by, by, bx, bx, cv2.BORDER_CONSTANT, value=0.0)
+    if template.shape[0] > padded.shape[0] or template.shape[1] > padded.shape[1]:
+        return []
+    response = cv2.matchTemplate(padded, template, cv2.TM_CCORR)
+    peaks = response == cv2.dilate(response, np.ones((3, 3), np.uint8))
+    ys, xs = np.nonzero(peaks & (response > 0))
+    values = response[ys, xs]
+    order = np.argsort(-values)[:PEAKS_PER_TEMPLATE]
+    return [(float(values[k]), ((xs[k] - bx + pad) * sx, (ys[k] - by + pad) * sy)) for k in order]
+
+
+def _score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) -> float:
+    """The template's score with the silhouette stretched over ``box`` (working pixels)."""
+    x, y, w, h = box
+    small, template, pad, sx, sy = _reduced(evidence, silhouette, (w, h))
+    margin = max(template.shape)
+    padded = cv2.copyMakeBorder(
+        small, margin, margin, margin, margin, cv2.BORDER_CONSTANT, value=0.0
+    )
+    x0, y0 = round(x / sx) - pad + margin, round(y / sy) - pad + margin
+    window = padded[y0 : y0 + template.shape[0], x0 : x0 + template.shape[1]]
+    return float((window * template).sum()) if window.shape == template.shape else 0.0
+
+
+def _examples(members: Sequence[Member], evidence: np.ndarray, scale: float) -> list[_Example]:
     out = []
     for member in members:
-        mask, _ = crop_to_mask(member.mask)
-        for factor in SCALES:
-            w = round(mask.shape[1] * scale * factor)
-            h = round(mask.shape[0] * scale * factor)
-            if min(w, h) < MIN_TEMPLATE:
-                continue
-            small = cv2.resize(mask.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
-            small -= small.mean()
-            small /= max(1e-6, float(np.abs(small).sum()) / 2)
-            weight = float(np.exp(-(np.log(factor) ** 2) / (2 * SIZE_SIGMA**2)))
-            out += [(small, weight), (small[:, ::-1].copy(), weight)]
+        mask, (x, y, w, h) = crop_to_mask(member.mask, offset=member.bbox[:2])
+        silhouette = mask.astype(np.float32)
+        box = (
+            round(x * scale),
+            round(y * scale),
+            max(1, round(w * scale)),
+            max(1, round(h * scale)),
+        )
+        out.append(_Example(silhouette, box, max(1e-3, _score_at(evidence, silhouette, box))))
     return out
+
+
+def _candidates(
+    evidence: np.ndarray,
+    taken: np.ndarray,
+    examples: Sequence[_Example],
+    progress: Progress | None,
+) -> list[tuple[float, Box, np.ndarray]]:
+    """Every template's peaks as (score, box in working pixels, silhouette as matched)."""
+    height, width = evidence.shape
+    integral = cv2.integral(taken.astype(np.uint8))
+    jobs = [(e, f, flip) for e in examples for f in SCALES for flip in (False, True)]
+    out: list[tuple[float, Box, np.ndarray]] = []
+    for done, (example, factor, flip) in enumerate(jobs, start=1):
+        if progress is not None:
+            progress(done, len(jobs))
+        tw, th = round(example.box[2] * factor), round(example.box[3] * factor)
+        if min(tw, th) < MIN_TEMPLATE or tw > 1.3 * width or th > 1.3 * height:
+            continue
+        weight = float(np.exp(-(np.log(factor) ** 2) / (2 * SIZE_SIGMA**2)))
+        shape = np.ascontiguousarray(example.silhouette[:, ::-1]) if flip else example.silhouette
+        for value, (x, y) in _match(evidence, shape, (tw, th)):
+            x0, y0 = max(0, round(x)), max(0, round(y))
+            x1, y1 = min(width, round(x + tw)), min(height, round(y + th))
+            if x1 - x0 < MIN_TEMPLATE or y1 - y0 < MIN_TEMPLATE:
+                continue
+            covered = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+            if covered <= MAX_COVERED * (x1 - x0) * (y1 - y0):
+                box = (x0, y0, x1 - x0, y1 - y0)
+                out.append((value / example.own * weight, box, shape))
+    return out
+
+
+def _checked(
+    small: np.ndarray, candidates: list[tuple[float, Box, np.ndarray]], min_score: float
+) -> list[tuple[float, Box]]:
+    """The strong candidates, each box snapped to the animal by ``refine_box``."""
+    kept = _nms(candidates, CANDIDATES)
+    floor = max(min_score, RELATIVE_SCORE * kept[0][0]) if kept else 0.0
+    out = []
+    for score, box, shape in kept:
+        if score < floor:
+            break
+        refined = refine_box(small, box, shape)
+        if refined is not None:
+            snapped = tuple(max(1, round(v)) if i > 1 else round(v) for i, v in enumerate(refined))
+            if box_iou(snapped, box) >= AGREE:
+                box = snapped
+        out.append((score, box))
+    return _nms(out, len(out))
 
 
 def propose_boxes(
@@ -136,35 +280,11 @@ def propose_boxes(
         taken[y : y + h, x : x + w] |= member.mask.astype(np.uint8)
     taken_small = cv2.resize(taken * 255, size, interpolation=cv2.INTER_AREA) > 127
     evidence = _likelihood(lab, taken_small)
+    examples = _examples(members, evidence, scale)
     evidence[taken_small] = -2.0  # an accepted animal is no place for another
-    integral = cv2.integral(taken_small.astype(np.uint8))
-    templates = _templates(members, scale)
-    candidates: list[tuple[float, Box]] = []
-    for done, (template, weight) in enumerate(templates, start=1):
-        th, tw = template.shape
-        if th >= size[1] or tw >= size[0]:
-            continue
-        response = cv2.matchTemplate(evidence, template, cv2.TM_CCORR)
-        response = np.nan_to_num(response, nan=-1.0) * weight
-        peaks = response == cv2.dilate(response, np.ones((5, 5), np.uint8))
-        ys, xs = np.nonzero(peaks & (response >= min_score))
-        for y, x in zip(ys, xs, strict=True):
-            covered = (
-                integral[y + th, x + tw]
-                - integral[y, x + tw]
-                - integral[y + th, x]
-                + integral[y, x]
-            )
-            if covered <= MAX_COVERED * th * tw:
-                candidates.append((float(response[y, x]), (int(x), int(y), tw, th)))
-        if progress is not None:
-            progress(done, len(templates))
+    candidates = _candidates(evidence, taken_small, examples, progress)
     out = []
-    kept = _nms(candidates, limit * 4)
-    floor = RELATIVE_SCORE * kept[0][0] if kept else 0.0
-    for score, (x, y, w, h) in kept:
-        if score < floor:
-            break
+    for score, (x, y, w, h) in _checked(small, candidates, min_score):
         box = (round(x / scale), round(y / scale), round(w / scale), round(h / scale))
         if any(box_iou(box, d) >= 0.5 for d in dismissed):
             continue

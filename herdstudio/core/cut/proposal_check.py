@@ -1,0 +1,86 @@
+"""Checking a proposed box with a cheap cut: where does the animal in it really end?
+
+``refine_box`` runs a small GrabCut (``CHECK_SIDE`` pixels) around a candidate box of
+``proposals.propose_boxes``, started from the matched silhouette (its inner core sure
+foreground, the rest of the box and a surround ring of ``GROW`` probable), and returns
+the box of the cut's largest piece. Template matching lands a scale step or a few pixels
+off; the cut snaps the box to the animal's outline, which is what a box's IoU needs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+GROW = 0.3
+"""The cut looks this share of the box's width/height past each side of it."""
+CHECK_SIDE = 64
+"""Longer side (pixels) of the crop the cheap cut runs on."""
+CORE = 0.6
+"""Silhouette pixels at least this share of its deepest inner distance start sure foreground."""
+ITERATIONS = 3
+
+FloatBox = tuple[float, float, float, float]
+
+
+def _crop(
+    small: np.ndarray, box: Sequence[float]
+) -> tuple[np.ndarray, tuple[int, int], tuple[float, float], tuple[int, int, int, int]] | None:
+    """The box grown by ``GROW``, cropped and reduced to ``CHECK_SIDE``: crop, its origin,
+    its scale (x, y), and the box inside it (x0, y0, x1, y1); None if too small."""
+    x, y, w, h = box
+    height, width = small.shape[:2]
+    x0, y0 = max(0, int(x - GROW * w)), max(0, int(y - GROW * h))
+    x1 = min(width, int(np.ceil(x + w + GROW * w)))
+    y1 = min(height, int(np.ceil(y + h + GROW * h)))
+    if x1 - x0 < 8 or y1 - y0 < 8:
+        return None
+    r = CHECK_SIDE / max(x1 - x0, y1 - y0)
+    cw, ch = max(8, round((x1 - x0) * r)), max(8, round((y1 - y0) * r))
+    crop = cv2.resize(small[y0:y1, x0:x1], (cw, ch), interpolation=cv2.INTER_AREA)
+    sx, sy = cw / (x1 - x0), ch / (y1 - y0)
+    inner = (
+        max(0, round((x - x0) * sx)),
+        max(0, round((y - y0) * sy)),
+        min(cw, round((x + w - x0) * sx)),
+        min(ch, round((y + h - y0) * sy)),
+    )
+    if inner[2] - inner[0] < 2 or inner[3] - inner[1] < 2:
+        return None
+    return crop, (x0, y0), (sx, sy), inner
+
+
+def refine_box(small: np.ndarray, box: Sequence[float], silhouette: np.ndarray) -> FloatBox | None:
+    """The box (x, y, w, h) of the animal a cheap cut finds around ``box`` in ``small``
+    (uint8 RGB), started from ``silhouette`` (float [0, 1]) stretched over the box; None
+    when the cut finds nothing."""
+    cropped = _crop(small, box)
+    if cropped is None:
+        return None
+    crop, (x0, y0), (sx, sy), (bx0, by0, bx1, by1) = cropped
+    inside = cv2.resize(silhouette, (bx1 - bx0, by1 - by0), interpolation=cv2.INTER_AREA) > 0.5
+    if not inside.any():
+        return None
+    labels = np.full(crop.shape[:2], cv2.GC_PR_BGD, np.uint8)
+    region = labels[by0:by1, bx0:bx1]
+    region[inside] = cv2.GC_PR_FGD
+    depth = cv2.distanceTransform(inside.astype(np.uint8), cv2.DIST_L2, 3)
+    region[depth >= CORE * depth.max()] = cv2.GC_FGD
+    labels[[0, -1], :] = cv2.GC_BGD
+    labels[:, [0, -1]] = cv2.GC_BGD
+    cv2.setRNGSeed(0)
+    models = np.zeros((1, 65)), np.zeros((1, 65))
+    try:
+        cv2.grabCut(crop, labels, None, *models, ITERATIONS, cv2.GC_INIT_WITH_MASK)
+    except cv2.error:  # a colour model with too few pixels: keep the matched box
+        return None
+    count, _, stats, _ = cv2.connectedComponentsWithStats(
+        (labels & 1).astype(np.uint8), connectivity=8
+    )
+    if count < 2:
+        return None
+    largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    px, py, pw, ph = (float(v) for v in stats[largest, :4])
+    return (x0 + px / sx, y0 + py / sy, pw / sx, ph / sy)
