@@ -259,14 +259,15 @@ def section_cut(photos, correct: bool, models: tuple[str, ...] = ("drag",)) -> N
 
 
 def section_proposals(photos) -> None:
-    """Recall and precision of the proposals after the leftmost animal is accepted."""
-    from herdstudio.core.cut.cleanup import mask_to_bbox
+    """Recall and precision of the proposals after the leftmost animal is accepted, per
+    photo and over the train (tuned) and val (held out) photos and all of them."""
+    from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
     from herdstudio.core.cut.proposals import box_iou, propose_boxes
 
     print("## Proposals after one accepted animal (IoU >= 0.5 with a COCO box)\n")
-    print("| photo | others | first cut as | proposed | found | recall | precision | s |")
-    print("|---|---|---|---|---|---|---|---|")
-    totals = {"as cut": [0, 0, 0], "COCO mask": [0, 0, 0]}
+    print("| photo | others | first cut as | proposed | found | false | recall | precision | s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    totals: dict[tuple[str, str], list[int]] = {}
     for image_id in photos:
         image, animals = load_photo(image_id)
         (rect, truth), others = animals[0], animals[1:]
@@ -278,37 +279,35 @@ def section_proposals(photos) -> None:
         ]
         firsts = [("as cut", herd.herd_cut(image, rect))]
         if truth is not None:
-            from herdstudio.core.cut.cleanup import crop_to_mask
-
             mask, bbox = crop_to_mask(truth)
             firsts.append(("COCO mask", herd.Member(mask, bbox)))
+        split = "train" if image_id in TRAIN else "val"
         for label, first in firsts:
             start = time.perf_counter()
             found = propose_boxes(image, [herd.Member(first.mask, first.bbox)])
             seconds = time.perf_counter() - start
-            matched = set()
-            for proposal in found:
-                ious = [box_iou(proposal.bbox, b) for b in boxes]
-                best = int(np.argmax(ious))
-                if ious[best] >= 0.5:
-                    matched.add(best)
-            good = sum(any(box_iou(p.bbox, b) >= 0.5 for b in boxes) for p in found)
-            total = totals[label]
-            total[0] += len(boxes)
-            total[1] += len(matched)
-            total[2] += len(found) - good
+            matched = {i for p in found for i, b in enumerate(boxes) if box_iou(p.bbox, b) >= 0.5}
+            false = sum(all(box_iou(p.bbox, b) < 0.5 for b in boxes) for p in found)
+            for key in ((split, label), ("all", label)):
+                total = totals.setdefault(key, [0, 0, 0])
+                total[0] += len(boxes)
+                total[1] += len(matched)
+                total[2] += false
             print(
-                f"| {image_id} | {len(boxes)} | {label} | {len(found)} | {len(matched)} | "
-                f"{len(matched) / len(boxes):.2f} | {good / max(1, len(found)):.2f} | "
-                f"{seconds:.2f} |",
+                f"| {image_id} ({split}) | {len(boxes)} | {label} | {len(found)} | "
+                f"{len(matched)} | {false} | {len(matched) / len(boxes):.2f} | "
+                f"{(len(found) - false) / max(1, len(found)):.2f} | {seconds:.2f} |",
                 flush=True,
             )
-    for label, (count, hit, false) in totals.items():
-        print(
-            f"| **all** | {count} | {label} | | {hit} | {hit / count:.2f} | "
-            f"{hit / max(1, hit + false):.2f} (matched / (matched + false)) | |"
-        )
-    print()
+    for split in ("train", "val", "all"):
+        for label in ("as cut", "COCO mask"):
+            if (split, label) in totals:
+                count, hit, false = totals[split, label]
+                print(
+                    f"| **{split}** | {count} | {label} | | {hit} | {false} | "
+                    f"{hit / count:.2f} | {hit / max(1, hit + false):.2f} | |"
+                )
+    print("\nprecision over a split: matched / (matched + false)\n")
 
 
 def section_grabcut() -> None:
