@@ -64,6 +64,9 @@ RELATIVE_SCORE = 0.75
 """Proposals scoring under this share of the best one are not shown."""
 AGREE = 0.4
 """The checked box replaces the matched one when their IoU is at least this."""
+CONTAIN = 0.5
+"""Of two boxes whose intersection covers this share of the smaller one, only the better
+is kept (one box per animal: no box over a part of a proposed animal)."""
 MAX_PROPOSALS = 30
 MIN_TEMPLATE = 6
 """Templates smaller than this (working pixels, shorter side) are skipped."""
@@ -114,11 +117,22 @@ def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def _nms(items: list[tuple], limit: int) -> list[tuple]:
-    """Greedy non-maximum suppression of (score, box, ...) tuples, best first."""
+def _overlap(a: Sequence[float], b: Sequence[float]) -> float:
+    """Intersection of two (x, y, w, h) boxes over the smaller one's area."""
+    ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
+    return ix * iy / max(1e-9, min(a[2] * a[3], b[2] * b[3]))
+
+
+def _nms(items: list[tuple], limit: int, contain: float = 1.1) -> list[tuple]:
+    """Greedy non-maximum suppression of (score, box, ...) tuples, best first: a box
+    overlapping a better one by ``NMS_IOU`` (IoU) or ``contain`` (``_overlap``) goes."""
     kept: list[tuple] = []
     for item in sorted(items, key=lambda b: -b[0]):
-        if all(box_iou(item[1], other[1]) < NMS_IOU for other in kept):
+        if all(
+            box_iou(item[1], other[1]) < NMS_IOU and _overlap(item[1], other[1]) < contain
+            for other in kept
+        ):
             kept.append(item)
             if len(kept) == limit:
                 break
@@ -236,7 +250,8 @@ def _candidates(
 def _checked(
     small: np.ndarray, candidates: list[tuple[float, Box, np.ndarray]], min_score: float
 ) -> list[tuple[float, Box]]:
-    """The strong candidates, each box snapped to the animal by ``refine_box``."""
+    """The candidates down to ``RELATIVE_SCORE`` of the best, each box snapped to the
+    animal by ``refine_box``, then one box per animal (``CONTAIN``)."""
     kept = _nms(candidates, CANDIDATES)
     floor = max(min_score, RELATIVE_SCORE * kept[0][0]) if kept else 0.0
     out = []
@@ -249,7 +264,7 @@ def _checked(
             if box_iou(snapped, box) >= AGREE:
                 box = snapped
         out.append((score, box))
-    return _nms(out, len(out))
+    return _nms(out, len(out), CONTAIN)
 
 
 def propose_boxes(
