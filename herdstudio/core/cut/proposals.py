@@ -17,7 +17,8 @@ look like them, in three steps:
   evidence reduced so the template is ``MATCH_SIDE`` pixels, so every scale costs alike;
 - **checking**: the best boxes after non-maximum suppression (``NMS_IOU``) down to
   ``RELATIVE_SCORE`` of the best one are each checked with a cheap cut
-  (``proposal_check.refine_box``) that snaps the box to the animal's outline.
+  (``proposal_check.refine_box``) that snaps the box to the animal's outline; then one
+  box per animal (``CONTAIN``: no box over a part of a better one).
 
 Nothing is proposed over existing snapshots (a box more than ``MAX_COVERED`` covered by
 accepted pixels is dropped) or where the user dismissed a proposal. The work runs on the
@@ -108,20 +109,22 @@ def _likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
     return ratio[bins[:, 0], bins[:, 1], bins[:, 2]].reshape(lab.shape[:2])
 
 
-def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
-    """Intersection over union of two (x, y, w, h) boxes."""
+def _intersection(a: Sequence[float], b: Sequence[float]) -> float:
     ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
     iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
-    inter = ix * iy
+    return ix * iy
+
+
+def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
+    """Intersection over union of two (x, y, w, h) boxes."""
+    inter = _intersection(a, b)
     union = a[2] * a[3] + b[2] * b[3] - inter
     return float(inter / union) if union > 0 else 0.0
 
 
 def _overlap(a: Sequence[float], b: Sequence[float]) -> float:
     """Intersection of two (x, y, w, h) boxes over the smaller one's area."""
-    ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
-    iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
-    return ix * iy / max(1e-9, min(a[2] * a[3], b[2] * b[3]))
+    return _intersection(a, b) / max(1e-9, min(a[2] * a[3], b[2] * b[3]))
 
 
 def _nms(items: list[tuple], limit: int, contain: float = 1.1) -> list[tuple]:
