@@ -125,3 +125,11 @@ def test_elephants_in_a_line_are_found_on_coco_597(shared_data):
     good = sum(any(box_iou(p.bbox, b) >= 0.5 for b in boxes) for p in found)
     assert len(hits) >= 5
     assert good / len(found) >= 0.5
+
+
+def test_a_flat_photo_gets_no_proposals():
+    mask = np.zeros((40, 50), bool)
+    mask[5:35, 5:45] = True
+    flat = np.full((120, 160, 3), 90, np.uint8)
+    assert propose_boxes(flat, [Member(mask, (10, 10, 50, 40))]) == []
+    assert propose_boxes(flat, []) == []

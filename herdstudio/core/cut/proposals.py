@@ -59,6 +59,9 @@ BINS = 16
 NMS_IOU = 0.3
 MAX_COVERED = 0.35
 """A box more covered than this by accepted animals' pixels is not proposed."""
+MIN_OWN = 0.1
+"""An accepted animal whose own score (its mean colour evidence over its surround's, log
+units) is under this does not stand out by colour, and is not matched (a flat photo)."""
 MIN_SCORE = 0.25
 """Lowest score (the match relative to the accepted animal's own) a proposal may have."""
 RELATIVE_SCORE = 0.75
@@ -205,6 +208,8 @@ def _score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) 
 
 
 def _examples(members: Sequence[Member], evidence: np.ndarray, scale: float) -> list[_Example]:
+    """The members that stand out from their surround by colour (own score at least
+    ``MIN_OWN``), as templates in working pixels."""
     out = []
     for member in members:
         mask, (x, y, w, h) = crop_to_mask(member.mask, offset=member.bbox[:2])
@@ -215,7 +220,9 @@ def _examples(members: Sequence[Member], evidence: np.ndarray, scale: float) -> 
             max(1, round(w * scale)),
             max(1, round(h * scale)),
         )
-        out.append(_Example(silhouette, box, max(1e-3, _score_at(evidence, silhouette, box))))
+        own = _score_at(evidence, silhouette, box)
+        if own >= MIN_OWN:
+            out.append(_Example(silhouette, box, own))
     return out
 
 
