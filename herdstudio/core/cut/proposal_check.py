@@ -1,5 +1,8 @@
-"""Checking a proposed box with a cheap cut: where does the animal in it really end?
+"""Checking a proposed box: does it look like the example, and where does the animal end?
 
+``edge_similarity`` compares the gradient orientations (HOG, ``HOG_SIDE`` pixels) of a box
+with those of the accepted animal's box, either way round: colour-blind evidence that
+the box holds the same kind of outline (legs, back, wings), not a bush or a post.
 ``refine_box`` runs a small GrabCut (``CHECK_SIDE`` pixels) around a candidate box of
 ``proposals.propose_boxes``, started from the matched silhouette (its inner core sure
 foreground, the rest of the box and a surround ring of ``GROW`` probable), and returns
@@ -21,6 +24,10 @@ CHECK_SIDE = 64
 CORE = 0.6
 """Silhouette pixels at least this share of its deepest inner distance start sure foreground."""
 ITERATIONS = 3
+HOG_SIDE = 48
+"""Longer side (pixels) of the window both boxes are reduced to for ``edge_similarity``."""
+HOG_MARGIN = 0.1
+"""Share of a box's width/height added on each side before its HOG is taken."""
 
 FloatBox = tuple[float, float, float, float]
 
@@ -84,3 +91,43 @@ def refine_box(small: np.ndarray, box: Sequence[float], silhouette: np.ndarray) 
     largest = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     px, py, pw, ph = (float(v) for v in stats[largest, :4])
     return (x0 + px / sx, y0 + py / sy, pw / sx, ph / sy)
+
+
+def hog_window(box: Sequence[float]) -> tuple[int, int]:
+    """The (w, h) HOG window for boxes like ``box``: its aspect, ``HOG_SIDE`` long, in cells."""
+    r = HOG_SIDE / max(1.0, box[2], box[3])
+    return max(16, round(box[2] * r / 8) * 8), max(16, round(box[3] * r / 8) * 8)
+
+
+def edge_descriptors(
+    gray: np.ndarray, box: Sequence[float], window: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Unit HOG vectors of ``box`` (grown by ``HOG_MARGIN``) in ``gray`` reduced to
+    ``window``, as seen and mirrored; None for a box off the photo."""
+    x, y, w, h = box
+    height, width = gray.shape
+    x0, y0 = int(max(0, x - HOG_MARGIN * w)), int(max(0, y - HOG_MARGIN * h))
+    x1 = int(min(width, x + w + HOG_MARGIN * w))
+    y1 = int(min(height, y + h + HOG_MARGIN * h))
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return None
+    crop = cv2.resize(gray[y0:y1, x0:x1], window, interpolation=cv2.INTER_AREA)
+    hog = cv2.HOGDescriptor(window, (16, 16), (8, 8), (8, 8), 9)
+    out = []
+    for view in (crop, np.ascontiguousarray(crop[:, ::-1])):
+        vector = hog.compute(view).ravel()
+        out.append(vector / (float(np.linalg.norm(vector)) + 1e-6))
+    return out[0], out[1]
+
+
+def edge_similarity(
+    gray: np.ndarray,
+    box: Sequence[float],
+    window: tuple[int, int],
+    reference: tuple[np.ndarray, np.ndarray],
+) -> float:
+    """Cosine similarity (0-1) of ``box``'s HOG with the reference's, the better facing."""
+    found = edge_descriptors(gray, box, window)
+    if found is None:
+        return 0.0
+    return max(0.0, float(found[0] @ reference[0]), float(found[0] @ reference[1]))

@@ -35,7 +35,12 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut.cleanup import crop_to_mask
-from herdstudio.core.cut.proposal_check import refine_box
+from herdstudio.core.cut.proposal_check import (
+    edge_descriptors,
+    edge_similarity,
+    hog_window,
+    refine_box,
+)
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.project.model import Progress
 
@@ -64,8 +69,10 @@ MIN_OWN = 0.1
 units) is under this does not stand out by colour, and is not matched (a flat photo)."""
 MIN_SCORE = 0.25
 """Lowest score (the match relative to the accepted animal's own) a proposal may have."""
-RELATIVE_SCORE = 0.75
-"""Proposals scoring under this share of the best one are not shown."""
+CHECK_SHARE = 0.5
+"""Candidates under this share of the best are not checked further."""
+RELATIVE_SCORE = 0.7
+"""Proposals scoring (after the edge check) under this share of the best are not shown."""
 AGREE = 0.4
 """The checked box replaces the matched one when their IoU is at least this."""
 CONTAIN = 0.5
@@ -92,12 +99,14 @@ class Proposal:
 
 @dataclass(frozen=True, eq=False)
 class _Example:
-    """An accepted animal's silhouette (float32 0/1, tight), its working-pixel box and
-    its own match score there."""
+    """An accepted animal's silhouette (float32 0/1, tight), its working-pixel box, its
+    own match score there, and its HOG window and descriptors (``edge_similarity``)."""
 
     silhouette: np.ndarray
     box: Box
     own: float
+    window: tuple[int, int]
+    edges: tuple[np.ndarray, np.ndarray] | None
 
 
 def _likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
@@ -207,7 +216,9 @@ def _score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) 
     return float((window * template).sum()) if window.shape == template.shape else 0.0
 
 
-def _examples(members: Sequence[Member], evidence: np.ndarray, scale: float) -> list[_Example]:
+def _examples(
+    members: Sequence[Member], evidence: np.ndarray, gray: np.ndarray, scale: float
+) -> list[_Example]:
     """The members that stand out from their surround by colour (own score at least
     ``MIN_OWN``), as templates in working pixels."""
     out = []
@@ -222,7 +233,8 @@ def _examples(members: Sequence[Member], evidence: np.ndarray, scale: float) -> 
         )
         own = _score_at(evidence, silhouette, box)
         if own >= MIN_OWN:
-            out.append(_Example(silhouette, box, own))
+            window = hog_window(box)
+            out.append(_Example(silhouette, box, own, window, edge_descriptors(gray, box, window)))
     return out
 
 
@@ -231,12 +243,13 @@ def _candidates(
     taken: np.ndarray,
     examples: Sequence[_Example],
     progress: Progress | None,
-) -> list[tuple[float, Box, np.ndarray]]:
-    """Every template's peaks as (score, box in working pixels, silhouette as matched)."""
+) -> list[tuple[float, Box, np.ndarray, _Example]]:
+    """Every template's peaks as (score, box in working pixels, silhouette as matched,
+    the example matched)."""
     height, width = evidence.shape
     integral = cv2.integral(taken.astype(np.uint8))
     jobs = [(e, f, flip) for e in examples for f in SCALES for flip in (False, True)]
-    out: list[tuple[float, Box, np.ndarray]] = []
+    out: list[tuple[float, Box, np.ndarray, _Example]] = []
     for done, (example, factor, flip) in enumerate(jobs, start=1):
         if progress is not None:
             progress(done, len(jobs))
@@ -253,20 +266,32 @@ def _candidates(
             covered = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
             if covered <= MAX_COVERED * (x1 - x0) * (y1 - y0):
                 box = (x0, y0, x1 - x0, y1 - y0)
-                out.append((value / example.own * weight, box, shape))
+                out.append((value / example.own * weight, box, shape, example))
     return out
 
 
 def _checked(
-    small: np.ndarray, candidates: list[tuple[float, Box, np.ndarray]], min_score: float
+    small: np.ndarray,
+    gray: np.ndarray,
+    candidates: list[tuple[float, Box, np.ndarray, _Example]],
+    min_score: float,
 ) -> list[tuple[float, Box]]:
-    """The candidates down to ``RELATIVE_SCORE`` of the best, each box snapped to the
-    animal by ``refine_box``, then one box per animal (``CONTAIN``)."""
+    """The candidates down to ``CHECK_SHARE`` of the best, each score times its edge
+    similarity to its example; those down to ``RELATIVE_SCORE`` of the best of these,
+    each box snapped to the animal by ``refine_box``; then one box per animal."""
     kept = _nms(candidates, CANDIDATES)
-    floor = max(min_score, RELATIVE_SCORE * kept[0][0]) if kept else 0.0
-    out = []
-    for score, box, shape in kept:
+    floor = max(min_score, CHECK_SHARE * kept[0][0]) if kept else 0.0
+    scored = []
+    for score, box, shape, example in kept:
         if score < floor:
+            break
+        if example.edges is not None:
+            score *= edge_similarity(gray, box, example.window, example.edges)
+        scored.append((score, box, shape))
+    scored.sort(key=lambda c: -c[0])
+    out = []
+    for score, box, shape in scored:
+        if score < RELATIVE_SCORE * scored[0][0]:
             break
         refined = refine_box(small, box, shape)
         if refined is not None:
@@ -305,11 +330,12 @@ def propose_boxes(
         taken[y : y + h, x : x + w] |= member.mask.astype(np.uint8)
     taken_small = cv2.resize(taken * 255, size, interpolation=cv2.INTER_AREA) > 127
     evidence = _likelihood(lab, taken_small)
-    examples = _examples(members, evidence, scale)
+    gray = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
+    examples = _examples(members, evidence, gray, scale)
     evidence[taken_small] = -2.0  # an accepted animal is no place for another
     candidates = _candidates(evidence, taken_small, examples, progress)
     out = []
-    for score, (x, y, w, h) in _checked(small, candidates, min_score):
+    for score, (x, y, w, h) in _checked(small, gray, candidates, min_score):
         box = (round(x / scale), round(y / scale), round(w / scale), round(h / scale))
         if any(box_iou(box, d) >= 0.5 for d in dismissed):
             continue
