@@ -13,7 +13,12 @@ import pytest
 from herd_synth import FUR, GRASS, animal
 
 from herdstudio.core.cut.cleanup import mask_to_bbox
-from herdstudio.core.cut.proposal_check import refine_box
+from herdstudio.core.cut.proposal_check import (
+    edge_descriptors,
+    edge_similarity,
+    hog_window,
+    refine_box,
+)
 from herdstudio.core.cut.proposals import box_iou, propose_boxes
 from herdstudio.core.cut.shape_prior import Member
 
@@ -84,6 +89,20 @@ def test_a_box_off_the_animal_snaps_to_it():
     snapped = refine_box(image, off, silhouette)
     assert snapped is not None
     assert box_iou(snapped, truth) > max(0.8, box_iou(off, truth))
+
+
+def test_edges_tell_the_herd_from_clutter_either_way_round():
+    image, masks = scene(np.random.default_rng(5))
+    gray = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    example = mask_to_bbox(masks[0])
+    window = hog_window(example)
+    reference = edge_descriptors(gray, example, window)
+    herd = [edge_similarity(gray, mask_to_bbox(m), window, reference) for m in masks[1:]]
+    clutter = [
+        edge_similarity(gray, box, window, reference)
+        for box in ((330, 140, 191, 19), (498, 18, 45, 45), (100, 100, 60, 60))
+    ]
+    assert min(herd) > max(clutter) + 0.05  # the mirrored ones (2 and 3) included
 
 
 def test_the_photo_size_does_not_change_the_proposals():
