@@ -15,8 +15,10 @@ look like them, in three steps:
   Scores are relative to the accepted animal's own score at its own place (1: as good
   as the example), times a soft size prior (``SIZE_SIGMA``); templates are matched on the
   evidence reduced so the template is ``MATCH_SIDE`` pixels, so every scale costs alike;
-- **checking**: the best boxes after non-maximum suppression (``NMS_IOU``) down to
-  ``RELATIVE_SCORE`` of the best one are each checked with a cheap cut
+- **checking**: the boxes left by non-maximum suppression (``NMS_IOU``) down to
+  ``CHECK_SHARE`` of the best are reweighed by the similarity of their gradient
+  orientations to the example's (``proposal_check.edge_similarity``, colour-blind); those
+  down to ``RELATIVE_SCORE`` of the best of these are each checked with a cheap cut
   (``proposal_check.refine_box``) that snaps the box to the animal's outline; then one
   box per animal (``CONTAIN``: no box over a part of a better one).
 
@@ -91,7 +93,8 @@ Box = tuple[int, int, int, int]
 @dataclass(frozen=True)
 class Proposal:
     """A box (x, y, w, h) in photo pixels where an animal may be, and its score: the
-    match relative to the accepted animal's own (1: as good as the example)."""
+    match relative to the accepted animal's own (1: as good as the example) times its
+    edge similarity to it (0-1)."""
 
     bbox: Box
     score: float
