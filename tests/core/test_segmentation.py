@@ -151,9 +151,7 @@ def test_a_refine_that_finds_nothing_is_an_empty_result(photo, monkeypatch):
     image, _ = photo
     first = seg.grabcut(image, RECT)
     monkeypatch.setattr(cv2, "grabCut", finds_nothing)
-    # a refine changes only what lies near its strokes, so this one reaches the whole cut
-    centre = [[RECT[0] + RECT[2] / 2, RECT[1] + RECT[3] / 2]]
-    stroke = seg.Stroke(np.array(centre), max(RECT[2:]) / 2, "probable_bg")
+    stroke = seg.Stroke(np.array([[40.0, 40.0]]), 2, "probable_bg")
     empty = seg.grabcut(image, RECT, strokes=[stroke], previous=first)
     assert empty.is_empty and empty.mask.shape == (0, 0) and empty.bbox[2:] == (0, 0)
     assert not empty.full_mask().any() and empty.full_mask().shape == image.shape[:2]
@@ -349,17 +347,3 @@ def test_benchmark_scribbles_refine_the_bush(shared_data):
     assert after > before + 0.03 and after > 0.9
     full = refined.full_mask()
     assert full[marks == 1].all() and not full[marks == 2].any()  # sure strokes are obeyed
-
-
-def test_a_refine_changes_only_what_lies_near_its_stroke(photo, monkeypatch):
-    """GrabCut may flip regions apart from a stroke when it refits; the refine keeps them."""
-    image, _ = photo
-    first = seg.grabcut(image, RECT)
-    monkeypatch.setattr(cv2, "grabCut", finds_nothing)  # a refit that would erase everything
-    point = np.array([[RECT[0] + RECT[2] - 5.0, RECT[1] + RECT[3] - 5.0]])  # off the animal
-    stroke = seg.Stroke(point, 2, "probable_bg")
-    refined = seg.grabcut(image, RECT, strokes=[stroke], previous=first)
-    before, after = first.full_mask(), refined.full_mask()
-    yy, xx = np.mgrid[: before.shape[0], : before.shape[1]]
-    far = np.hypot(xx - point[0, 0], yy - point[0, 1]) > 2 + seg.REACH + 1
-    assert (before[far] == after[far]).mean() > 0.99 and after.any()

@@ -56,8 +56,7 @@ Public functions, by module:
   probable-foreground
 - ``segmentation.grabcut``: Cut the animal in ``rect`` (x, y, w, h) out of ``image`` (uint8 RGB;
   alpha ignored).
-- ``segmentation.refine_labels``: A refine's label map: new strokes, GrabCut again, changes kept
-  near the strokes.
+- ``segmentation.refine_labels``: A refine's label map: new strokes painted, GrabCut iterated again.
 - ``strokes.paint_labels``: A copy of a GrabCut label map with each stroke painted in its label
   code, in order.
 - ``strokes.stroke_footprint``: Where any of the strokes paints, as a bool mask of ``shape`` (as

@@ -24,8 +24,6 @@ the strokes the previous result already holds are recognised (by value) and only
 ones are painted into its label map; the colour models are refitted to that map
 (``GC_INIT_WITH_MASK``, as in OpenCV's grabcut sample) and GrabCut iterates again on the
 stored working image, so a refine skips the crop, the reduction and the initialisation.
-Of what the refine changes, only the regions that reach a new stroke are kept
-(``refine_labels``): a stroke fixes the region it is drawn in and nothing apart from it.
 When ``previous`` does not fit (other photo or rectangle, strokes removed, a foreground
 stroke outside the rectangle) the cut starts afresh with all the strokes. GrabCut's k-means
 start is seeded (``rng``), so the same input gives the same mask.
@@ -84,9 +82,6 @@ _MIN_SAMPLES = 10
 CONVERGED = 0.001
 """GrabCut stops iterating early once an iteration flips at most this share of the crop's
 pixels (the rest would change next to nothing and cost ~0.1 s each on a 300 px crop)."""
-REACH = 2
-"""A refine keeps the changed regions that come within this many working pixels of a new
-stroke; see ``refine_labels``."""
 
 Box = tuple[int, int, int, int]
 
@@ -349,30 +344,11 @@ def _propose(
 def refine_labels(
     state: CutState, new: Sequence[Stroke], iterations: int, steps: _Steps
 ) -> tuple[_Work, np.ndarray]:
-    """A refine: ``new`` strokes painted into the stored label map, GrabCut iterated again,
-    and of what changed only the regions the strokes reach kept.
-
-    GrabCut refits its colour models to the whole crop after a stroke, so it may also flip
-    regions away from it (a wing or a leg the user was happy with); a user expects a stroke
-    to fix the region it is drawn in, however far that reaches. So a changed region is
-    kept when it comes within ``REACH`` working pixels of a new stroke; every other pixel
-    keeps its label.
-    """
+    """A refine: ``new`` strokes painted into the stored label map, the colour models
+    refitted to it and GrabCut iterated again on the stored working image."""
     work = state.work
-    before = state.labels
-    labels = work.paint(before, new)
-    labels = _iterate(work, labels, _fit_models(work, labels), iterations, steps)
-    changed = ((labels ^ before) & 1).astype(np.uint8)
-    if not changed.any():
-        return work, labels
-    size = 2 * REACH + 1
-    near = cv2.dilate(work.footprint(new).astype(np.uint8), np.ones((size, size), np.uint8)) > 0
-    count, regions = cv2.connectedComponents(changed, connectivity=8)
-    kept = np.zeros(count, bool)
-    kept[np.unique(regions[near & (changed > 0)])] = True
-    revert = (changed > 0) & ~kept[regions]
-    labels[revert] = np.where(before[revert] & 1, cv2.GC_PR_FGD, cv2.GC_PR_BGD)
-    return work, labels
+    labels = work.paint(state.labels, new)
+    return work, _iterate(work, labels, _fit_models(work, labels), iterations, steps)
 
 
 def _span(labels: np.ndarray, box: Box) -> float:
