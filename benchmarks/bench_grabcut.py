@@ -44,8 +44,8 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut import edges as cut_edges
+from herdstudio.core.cut import grabcut_steps, segmentation
 from herdstudio.core.cut import initial as cut_init
-from herdstudio.core.cut import segmentation
 from herdstudio.core.cut.segmentation import Stroke, grabcut, paint_labels
 from herdstudio.core.project.imageio import load_image
 
@@ -380,7 +380,10 @@ ABLATIONS: dict[str, list[tuple[object, str, object]]] = {
     "band 1 px instead of 5%": [(cut_init, "BAND_FRACTION", 1e-9)],
     "no bilateral smoothing": [(cut_init, "BILATERAL", (1, 0.0, 0.0))],
     "RGB instead of Lab": [(cut_init, "working_image", _without_lab)],
-    "no clean-up": [(segmentation, "clean_mask", lambda mask, **_: mask.copy())],
+    "no clean-up": [
+        (segmentation, "clean_mask", lambda mask, **_: mask.copy()),
+        (grabcut_steps, "clean_mask", lambda mask, **_: mask.copy()),
+    ],
     "no core retry": [(segmentation, "COLLAPSE_FRACTION", 0.0)],
     "bilinear edges, no guided filter": [(cut_edges, "full_resolution_mask", _bilinear_only)],
     "max_side 200": [(segmentation, "DEFAULT_MAX_SIDE", 200)],

@@ -40,12 +40,12 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from herdstudio.core.cut import grabcut_steps as cutting
 from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
 from herdstudio.core.cut.shape_prior import Member, prior_labels, shape_prior
 from herdstudio.core.cut.strokes import Stroke, stroke_footprint
-from herdstudio.core.errors import MaskError
 from herdstudio.core.project.model import Progress, RngLike
 
 Box = tuple[int, int, int, int]
@@ -83,7 +83,7 @@ def _full(members: Sequence[Member], shape: tuple[int, int]) -> np.ndarray:
     return out
 
 
-def _working_mask(full: np.ndarray, work: seg._Work) -> np.ndarray:
+def _working_mask(full: np.ndarray, work: cutting.Work) -> np.ndarray:
     """A photo-sized bool mask resampled onto the crop's working grid."""
     x0, y0, x1, y1 = work.crop
     h, w = work.pixels.shape[:2]
@@ -96,7 +96,7 @@ def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.ran
     samples = []
     for member in members:
         x, y, w, h = member.bbox
-        scale = min(1.0, seg.DEFAULT_MAX_SIDE / max(w, h))
+        scale = min(1.0, cutting.DEFAULT_MAX_SIDE / max(w, h))
         size = (max(1, round(w * scale)), max(1, round(h * scale)))
         lab = cut_init.working_image(image[y : y + h, x : x + w], size)
         inside = cv2.resize(member.mask.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST)
@@ -114,17 +114,17 @@ def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.ran
 class _Setup:
     """A herd-aware cut's working image, start labels and the herd colour strip below."""
 
-    work: seg._Work
+    work: cutting.Work
     box: Box
     labels: np.ndarray
     excluded: np.ndarray
-    augmented: seg._Work
+    augmented: cutting.Work
     extra: int
 
     @classmethod
     def of(cls, image, rect, members, initial, options, max_side, rng) -> _Setup:
         shape = image.shape[:2]
-        work = seg._Work.of(image, seg._crop_box(rect, shape), max_side)
+        work = cutting.Work.of(image, cutting.crop_box(rect, shape), max_side)
         box = work.box(rect)
         labels = cut_init.rect_labels(work.pixels.shape[:2], box)
         if initial is not None:  # "edit again": start from the snapshot's own mask
@@ -143,7 +143,7 @@ class _Setup:
         block = np.repeat(strip[-1:], rows * width, axis=0)
         block[: len(strip)] = strip
         pixels = np.concatenate([work.pixels, work.pixels[-1:], block.reshape(rows, width, 3)])
-        augmented = seg._Work(work.crop, work.scale_xy, np.ascontiguousarray(pixels))
+        augmented = cutting.Work(work.crop, work.scale_xy, np.ascontiguousarray(pixels))
         return cls(work, box, labels, excluded, augmented, rows + 1)
 
     def background_like(self, start: np.ndarray, strokes) -> np.ndarray:
@@ -152,7 +152,7 @@ class _Setup:
         learnt the accepted animals' colours (they are the new animal's colours too)."""
         fit = start.copy()
         fit[self.excluded & (fit == cv2.GC_BGD)] = cv2.GC_PR_FGD
-        background = seg._fit_models(self.augmented, self.padded(fit))[0]
+        background = cutting.fit_models(self.augmented, self.padded(fit))[0]
         free = ~self.work.footprint(strokes) & ~self.excluded
         return cut_init.mark_background_like(start, self.work.pixels, background, free)
 
@@ -167,13 +167,13 @@ class _Setup:
     def crop_rows(self, labels: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(labels[: self.work.pixels.shape[0]])
 
-    def run(self, start: np.ndarray, iterations: int, steps: seg._Steps) -> np.ndarray:
+    def run(self, start: np.ndarray, iterations: int, steps: cutting.Steps) -> np.ndarray:
         """GrabCut from ``start`` on the augmented image; the crop's final labels."""
         labels = self.padded(start)
-        models = seg._fit_models(self.augmented, labels)
-        return self.crop_rows(seg._iterate(self.augmented, labels, models, iterations, steps))
+        models = cutting.fit_models(self.augmented, labels)
+        return self.crop_rows(cutting.iterate(self.augmented, labels, models, iterations, steps))
 
-    def seeded(self, strokes, iterations: int, steps: seg._Steps) -> np.ndarray:
+    def seeded(self, strokes, iterations: int, steps: cutting.Steps) -> np.ndarray:
         """GrabCut again with a sure-foreground core at the rectangle's centre."""
         steps.total += iterations
         start = self.work.paint(cut_init.core_labels(self.labels, self.box), strokes)
@@ -181,7 +181,7 @@ class _Setup:
 
     def evidence(self) -> np.ndarray:
         """The colour log-likelihood ratio (herd vs surroundings) inside the box."""
-        bgd, fgd = seg._fit_models(self.augmented, self.padded(self.labels.copy()))
+        bgd, fgd = cutting.fit_models(self.augmented, self.padded(self.labels.copy()))
         x0, y0, x1, y1 = self.box
         inside = self.work.pixels[y0:y1, x0:x1].reshape(-1, 3)
         ratio = cut_init.gmm_log_likelihood(fgd, inside) - cut_init.gmm_log_likelihood(bgd, inside)
@@ -190,9 +190,9 @@ class _Setup:
     def spill_sides(self, labels: np.ndarray) -> list[str]:
         """The rectangle's sides where the cut runs into herd-coloured pixels outside it:
         an animal the user boxed ends inside its box, a neighbour does not."""
-        if not self.extra and np.count_nonzero(labels & 1) < seg._MIN_SAMPLES:
+        if not self.extra and np.count_nonzero(labels & 1) < cutting.MIN_SAMPLES:
             return []  # nothing found and no herd colours: no colour model to judge by
-        bgd, fgd = seg._fit_models(self.augmented, self.padded(labels.copy()))
+        bgd, fgd = cutting.fit_models(self.augmented, self.padded(labels.copy()))
         pixels = self.work.pixels.reshape(-1, 3)
         ratio = cut_init.gmm_log_likelihood(fgd, pixels) - cut_init.gmm_log_likelihood(bgd, pixels)
         animal = (ratio > 0).reshape(labels.shape[:2]) & ~self.excluded
@@ -288,14 +288,14 @@ def herd_cut(
     *,
     members: Sequence[Member] = (),
     strokes: Sequence[Stroke] = (),
-    previous: seg.CutResult | None = None,
+    previous: cutting.CutResult | None = None,
     initial: np.ndarray | None = None,
     options: HerdOptions = HerdOptions(),  # noqa: B008 - frozen, so safe as a default
     iterations: int = 5,
-    max_side: int = seg.DEFAULT_MAX_SIDE,
+    max_side: int = cutting.DEFAULT_MAX_SIDE,
     progress: Progress | None = None,
     rng: RngLike = 0,
-) -> seg.CutResult:
+) -> cutting.CutResult:
     """Cut the animal in ``rect`` (x, y, w, h) with the view's accepted ``members`` as prior.
 
     Arguments as ``segmentation.grabcut``; ``initial`` is a photo-sized bool mask to start
@@ -314,36 +314,32 @@ def herd_cut(
             progress=progress,
             rng=rng,
         )
-    image = seg._check_image(image)
-    if iterations < 1 or max_side < 16:
-        raise ValueError(f"need iterations >= 1 and max_side >= 16, got {iterations}, {max_side}")
-    shape = image.shape[:2]
-    strokes = tuple(strokes)
-    if not all(isinstance(s, Stroke) for s in strokes):
-        raise MaskError("strokes must be segmentation.Stroke values")
-    rect = seg._grow_over_strokes(seg._check_rect(rect, shape), strokes, shape)
+    start = cutting.start_cut(image, rect, strokes, previous, iterations, max_side, progress, rng)
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    seg._seed(rng)
-    steps = seg._Steps(iterations, progress)
-    new = None if previous is None else seg._new_strokes(previous.state, shape, rect, strokes)
-    if new is None:
+    if start.new is None:
         work, labels = _propose(
-            image, rect, strokes, members, initial, options, iterations, max_side, steps, generator
+            start.image,
+            start.rect,
+            start.strokes,
+            members,
+            initial,
+            options,
+            iterations,
+            max_side,
+            start.steps,
+            generator,
         )
     else:
-        work, labels = seg.refine_labels(previous.state, new, iterations, steps)
-    fg = seg._clean(labels)
-    state = seg.CutState(shape, rect, work.crop, work.scale_xy, work.pixels, labels, strokes)
-    result = seg._to_photo(image, state, fg)
+        work, labels = cutting.refine_labels(previous.state, start.new, iterations, start.steps)
+    result = cutting.finish_cut(start, work, labels)
     if options.avoid_accepted:
-        result = _without_members(result, members, strokes)
-    steps.step()
+        result = _without_members(result, members, start.strokes)
     return result
 
 
 def _without_members(
-    result: seg.CutResult, members: Sequence[Member], strokes: Sequence[Stroke]
-) -> seg.CutResult:
+    result: cutting.CutResult, members: Sequence[Member], strokes: Sequence[Stroke]
+) -> cutting.CutResult:
     """The result minus accepted pixels, except where a foreground stroke paints."""
     if result.is_empty:
         return result
@@ -361,4 +357,4 @@ def _without_members(
     if not (taken & result.mask).any():
         return result
     mask, bbox = crop_to_mask(result.mask & ~taken, offset=(x, y))
-    return seg.CutResult(mask, bbox, result.state)
+    return cutting.CutResult(mask, bbox, result.state)
