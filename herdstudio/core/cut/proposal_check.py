@@ -23,7 +23,7 @@ CHECK_SIDE = 64
 """Longer side (pixels) of the crop the cheap cut runs on."""
 CORE = 0.6
 """Silhouette pixels at least this share of its deepest inner distance start sure foreground."""
-ITERATIONS = 3
+ITERATIONS = 2
 HOG_SIDE = 48
 """Longer side (pixels) of the window both boxes are reduced to for ``edge_similarity``."""
 HOG_MARGIN = 0.1
@@ -102,8 +102,8 @@ def hog_window(box: Sequence[float]) -> tuple[int, int]:
 def edge_descriptors(
     gray: np.ndarray, box: Sequence[float], window: tuple[int, int]
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Unit HOG vectors of ``box`` (grown by ``HOG_MARGIN``) in ``gray`` reduced to
-    ``window``, as seen and mirrored; None for a box off the photo."""
+    """Unit centred HOG vectors of ``box`` (grown by ``HOG_MARGIN``) in ``gray`` reduced
+    to ``window``, as seen and mirrored; None for a box off the photo."""
     x, y, w, h = box
     height, width = gray.shape
     x0, y0 = int(max(0, x - HOG_MARGIN * w)), int(max(0, y - HOG_MARGIN * h))
@@ -116,6 +116,7 @@ def edge_descriptors(
     out = []
     for view in (crop, np.ascontiguousarray(crop[:, ::-1])):
         vector = hog.compute(view).ravel()
+        vector -= vector.mean()  # centred: any texture alike scores 0, not ~0.8
         out.append(vector / (float(np.linalg.norm(vector)) + 1e-6))
     return out[0], out[1]
 

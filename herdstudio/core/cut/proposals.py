@@ -15,12 +15,15 @@ look like them, in three steps:
   Scores are relative to the accepted animal's own score at its own place (1: as good
   as the example), times a soft size prior (``SIZE_SIGMA``); templates are matched on the
   evidence reduced so the template is ``MATCH_SIDE`` pixels, so every scale costs alike;
-- **checking**: the boxes left by non-maximum suppression (``NMS_IOU``) down to
-  ``CHECK_SHARE`` of the best are reweighed by the similarity of their gradient
-  orientations to the example's (``proposal_check.edge_similarity``, colour-blind); those
-  down to ``RELATIVE_SCORE`` of the best of these are each checked with a cheap cut
-  (``proposal_check.refine_box``) that snaps the box to the animal's outline; then one
-  box per animal (``CONTAIN``: no box over a part of a better one).
+- **checking**: the boxes left by a lenient non-maximum suppression (``NMS_IOU``: the
+  animals of a herd overlap, and an animal's best box is often a few pixels off) are
+  reweighed by the similarity of their gradient orientations to the example's
+  (``proposal_check.edge_similarity``, centred HOG, colour-blind, to ``EDGE_POWER``); the
+  best ``REFINED`` are each checked with a cheap cut (``proposal_check.refine_box``): a
+  box the cut agrees with (IoU ``AGREE``) snaps to the cut's box and is reweighed there;
+  one the cut spills past or shrinks inside (a pier, a shadow, part of a tree) goes;
+  then one box per animal (``FINAL_IOU``, ``CONTAIN``: no box over a part of a better
+  one), down to ``RELATIVE_SCORE`` of the best.
 
 Nothing is proposed over existing snapshots (a box more than ``MAX_COVERED`` covered by
 accepted pixels is dropped) or where the user dismissed a proposal. The work runs on the
@@ -63,7 +66,11 @@ on the surround ring)."""
 OUTSIDE = 0.3
 """How far (share of the template's size) a box may reach past the photo's border."""
 BINS = 16
-NMS_IOU = 0.3
+NMS_IOU = 0.6
+"""IoU over which the weaker of two matched boxes goes (lenient: the animals of a herd
+overlap, and the best-scoring box of an animal is often a few pixels off)."""
+FINAL_IOU = 0.5
+"""The same, for the checked (snapped) boxes."""
 MAX_COVERED = 0.35
 """A box more covered than this by accepted animals' pixels is not proposed."""
 MIN_OWN = 0.1
@@ -71,12 +78,16 @@ MIN_OWN = 0.1
 units) is under this does not stand out by colour, and is not matched (a flat photo)."""
 MIN_SCORE = 0.25
 """Lowest score (the match relative to the accepted animal's own) a proposal may have."""
-CHECK_SHARE = 0.5
-"""Candidates under this share of the best are not checked further."""
-RELATIVE_SCORE = 0.7
-"""Proposals scoring (after the edge check) under this share of the best are not shown."""
+REFINED = 15
+"""The best this many candidates (after the edge check) are checked with a cheap cut."""
+RELATIVE_SCORE = 0.3
+"""Proposals scoring (after both checks) under this share of the best are not shown."""
 AGREE = 0.4
-"""The checked box replaces the matched one when their IoU is at least this."""
+"""A candidate is kept, snapped to its cut's box, only when the two boxes' IoU is at least
+this: an animal's cut fits its box; a cut of a patch of animal colour (a pier, a shadow,
+part of a larger animal) spills past it or shrinks."""
+EDGE_POWER = 0.5
+"""A score is times the edge similarity to this power."""
 CONTAIN = 0.5
 """Of two boxes whose intersection covers this share of the smaller one, only the better
 is kept (one box per animal: no box over a part of a proposed animal)."""
@@ -84,7 +95,7 @@ MAX_PROPOSALS = 30
 MIN_TEMPLATE = 6
 """Templates smaller than this (working pixels, shorter side) are skipped."""
 PEAKS_PER_TEMPLATE = 20
-CANDIDATES = 40
+CANDIDATES = 80
 """Boxes kept after the first non-maximum suppression."""
 
 Box = tuple[int, int, int, int]
@@ -137,23 +148,29 @@ def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def _overlap(a: Sequence[float], b: Sequence[float]) -> float:
-    """Intersection of two (x, y, w, h) boxes over the smaller one's area."""
-    return _intersection(a, b) / max(1e-9, min(a[2] * a[3], b[2] * b[3]))
-
-
-def _nms(items: list[tuple], limit: int, contain: float = 1.1) -> list[tuple]:
+def _nms(items: list[tuple], limit: int, iou: float, contain: float = 1.1) -> list[tuple]:
     """Greedy non-maximum suppression of (score, box, ...) tuples, best first: a box
-    overlapping a better one by ``NMS_IOU`` (IoU) or ``contain`` (``_overlap``) goes."""
+    overlapping a better one by ``iou`` (IoU) or by ``contain`` of the smaller one's area
+    goes."""
+    ranked = sorted(items, key=lambda b: -b[0])
+    boxes = np.array([item[1] for item in ranked], np.float64).reshape(-1, 4)
+    x0, y0 = boxes[:, 0], boxes[:, 1]
+    x1, y1 = x0 + boxes[:, 2], y0 + boxes[:, 3]
+    area = boxes[:, 2] * boxes[:, 3]
+    alive = np.ones(len(ranked), bool)
     kept: list[tuple] = []
-    for item in sorted(items, key=lambda b: -b[0]):
-        if all(
-            box_iou(item[1], other[1]) < NMS_IOU and _overlap(item[1], other[1]) < contain
-            for other in kept
-        ):
-            kept.append(item)
-            if len(kept) == limit:
-                break
+    for k, item in enumerate(ranked):
+        if not alive[k]:
+            continue
+        kept.append(item)
+        if len(kept) == limit:
+            break
+        inter = np.clip(np.minimum(x1, x1[k]) - np.maximum(x0, x0[k]), 0, None) * np.clip(
+            np.minimum(y1, y1[k]) - np.maximum(y0, y0[k]), 0, None
+        )
+        union = area + area[k] - inter
+        smaller = np.maximum(1e-9, np.minimum(area, area[k]))
+        alive &= (inter < iou * union) & (inter < contain * smaller)
     return kept
 
 
@@ -273,36 +290,52 @@ def _candidates(
     return out
 
 
+def _covered(integral: np.ndarray, box: Box) -> float:
+    """The share of ``box`` (working pixels) that accepted animals' pixels cover."""
+    x0, y0 = max(0, box[0]), max(0, box[1])
+    x1 = min(integral.shape[1] - 1, box[0] + box[2])
+    y1 = min(integral.shape[0] - 1, box[1] + box[3])
+    if x1 <= x0 or y1 <= y0:
+        return 1.0
+    inside = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+    return float(inside) / ((x1 - x0) * (y1 - y0))
+
+
+def _edges(gray: np.ndarray, box: Box, example: _Example) -> float:
+    """``edge_similarity`` of ``box`` to the example's to ``EDGE_POWER`` (1 for an example
+    without one)."""
+    if example.edges is None:
+        return 1.0
+    return edge_similarity(gray, box, example.window, example.edges) ** EDGE_POWER
+
+
 def _checked(
     small: np.ndarray,
     gray: np.ndarray,
+    taken: np.ndarray,
     candidates: list[tuple[float, Box, np.ndarray, _Example]],
     min_score: float,
 ) -> list[tuple[float, Box]]:
-    """The candidates down to ``CHECK_SHARE`` of the best, each score times its edge
-    similarity to its example; those down to ``RELATIVE_SCORE`` of the best of these,
-    each box snapped to the animal by ``refine_box``; then one box per animal."""
-    kept = _nms(candidates, CANDIDATES)
-    floor = max(min_score, CHECK_SHARE * kept[0][0]) if kept else 0.0
+    """The candidates at least ``min_score``, each times its edge similarity to its
+    example; the best ``REFINED`` of these that a cheap cut agrees with, snapped to the
+    cut and reweighed there; then one box per animal, down to ``RELATIVE_SCORE`` of the
+    best (see the module docstring)."""
     scored = []
-    for score, box, shape, example in kept:
-        if score < floor:
-            break
-        if example.edges is not None:
-            score *= edge_similarity(gray, box, example.window, example.edges)
-        scored.append((score, box, shape))
+    for score, box, shape, example in _nms(candidates, CANDIDATES, NMS_IOU):
+        if score >= min_score:
+            scored.append((score * _edges(gray, box, example), score, box, shape, example))
     scored.sort(key=lambda c: -c[0])
+    integral = cv2.integral(taken.astype(np.uint8))
     out = []
-    for score, box, shape in scored:
-        if score < RELATIVE_SCORE * scored[0][0]:
-            break
+    for _, score, box, shape, example in scored[:REFINED]:
         refined = refine_box(small, box, shape)
-        if refined is not None:
-            snapped = tuple(max(1, round(v)) if i > 1 else round(v) for i, v in enumerate(refined))
-            if box_iou(snapped, box) >= AGREE:
-                box = snapped
-        out.append((score, box))
-    return _nms(out, len(out), CONTAIN)
+        if refined is None:
+            continue
+        snapped = tuple(max(1, round(v)) if i > 1 else round(v) for i, v in enumerate(refined))
+        if box_iou(snapped, box) >= AGREE and _covered(integral, snapped) <= MAX_COVERED:
+            out.append((score * _edges(gray, snapped, example), snapped))
+    out = _nms(out, len(out), FINAL_IOU, CONTAIN)
+    return [c for c in out if c[0] >= RELATIVE_SCORE * out[0][0]] if out else []
 
 
 def propose_boxes(
@@ -338,7 +371,7 @@ def propose_boxes(
     evidence[taken_small] = -2.0  # an accepted animal is no place for another
     candidates = _candidates(evidence, taken_small, examples, progress)
     out = []
-    for score, (x, y, w, h) in _checked(small, gray, candidates, min_score):
+    for score, (x, y, w, h) in _checked(small, gray, taken_small, candidates, min_score):
         box = (round(x / scale), round(y / scale), round(w / scale), round(h / scale))
         if any(box_iou(box, d) >= 0.5 for d in dismissed):
             continue
