@@ -152,3 +152,17 @@ def test_a_flat_photo_gets_no_proposals():
     flat = np.full((120, 160, 3), 90, np.uint8)
     assert propose_boxes(flat, [Member(mask, (10, 10, 50, 40))]) == []
     assert propose_boxes(flat, []) == []
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_an_animal_of_another_colour_but_the_same_shape_is_found(seed):
+    """A pale animal in a dark herd (a white sheep beside the black one that was cut): the
+    colour evidence does not see it, the accepted animal's outline does."""
+    rng = np.random.default_rng(seed)
+    image, masks = scene(rng)
+    pale = np.clip(np.array((215, 210, 200)) + 12 * rng.normal(0, 1, (*masks[2].shape, 3)), 0, 255)
+    image[masks[2]] = pale[masks[2]].astype(np.uint8)
+    found = propose_boxes(image, [member(masks[0])])
+    assert any(box_iou(p.bbox, mask_to_bbox(masks[2])) >= 0.5 for p in found), found
+    boxes = [mask_to_bbox(m) for m in masks]
+    assert all(any(box_iou(p.bbox, b) >= 0.5 for b in boxes) for p in found)

@@ -24,8 +24,10 @@ Public functions, by module:
 - ``proposals.propose_boxes``: Boxes of other animals like the accepted ones, best first.
 - ``proposal_check.refine_box``: The box of the animal a cheap cut finds around a proposed box.
 - ``proposal_check.hog_window``: The HOG window for boxes like a given one (its aspect).
-- ``proposal_check.edge_descriptors``: Unit HOG vectors of a box, as seen and mirrored.
+- ``proposal_check.edge_descriptors``: Unit centred HOG vectors of a box, as seen and mirrored.
 - ``proposal_check.edge_similarity``: Cosine similarity of a box's HOG with a reference's.
+- ``proposal_edges.orientation_channels``: Integral images of the gradient per orientation.
+- ``proposal_edges.edge_matches``: Where a box's gradient pattern recurs, at scales, mirrored.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least
   ``keep_fraction`` of its area.
 - ``cleanup.fill_small_holes``: Fill holes of at most ``max_hole_fraction`` of the mask's area.

@@ -46,6 +46,7 @@ from herdstudio.core.cut.proposal_check import (
     hog_window,
     refine_box,
 )
+from herdstudio.core.cut.proposal_edges import edge_matches, orientation_channels
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.project.model import Progress
 
@@ -80,7 +81,7 @@ MIN_SCORE = 0.25
 """Lowest score (the match relative to the accepted animal's own) a proposal may have."""
 REFINED = 15
 """The best this many candidates (after the edge check) are checked with a cheap cut."""
-RELATIVE_SCORE = 0.3
+RELATIVE_SCORE = 0.35
 """Proposals scoring (after both checks) under this share of the best are not shown."""
 AGREE = 0.4
 """A candidate is kept, snapped to its cut's box, only when the two boxes' IoU is at least
@@ -97,6 +98,8 @@ MIN_TEMPLATE = 6
 PEAKS_PER_TEMPLATE = 20
 CANDIDATES = 80
 """Boxes kept after the first non-maximum suppression."""
+EDGE_WEIGHT = 1.0
+"""Weight of a colour-blind candidate's score (``proposal_edges``) against a colour one's."""
 
 Box = tuple[int, int, int, int]
 
@@ -290,6 +293,24 @@ def _candidates(
     return out
 
 
+def _edge_candidates(
+    gray: np.ndarray, taken: np.ndarray, examples: Sequence[_Example]
+) -> list[tuple[float, Box, np.ndarray, _Example]]:
+    """Candidates from ``proposal_edges.edge_matches`` (colour-blind), in the form of
+    ``_candidates``: score ``EDGE_WEIGHT`` times the centred cosine times the size prior."""
+    channels = orientation_channels(gray)
+    integral = cv2.integral(taken.astype(np.uint8))
+    out = []
+    for example in examples:
+        mirror = np.ascontiguousarray(example.silhouette[:, ::-1])
+        for value, box, factor, flip in edge_matches(channels, example.box, SCALES):
+            if _covered(integral, box) <= MAX_COVERED:
+                weight = float(np.exp(-(np.log(factor) ** 2) / (2 * SIZE_SIGMA**2)))
+                shape = mirror if flip else example.silhouette
+                out.append((EDGE_WEIGHT * value * weight, box, shape, example))
+    return out
+
+
 def _covered(integral: np.ndarray, box: Box) -> float:
     """The share of ``box`` (working pixels) that accepted animals' pixels cover."""
     x0, y0 = max(0, box[0]), max(0, box[1])
@@ -370,6 +391,7 @@ def propose_boxes(
     examples = _examples(members, evidence, gray, scale)
     evidence[taken_small] = -2.0  # an accepted animal is no place for another
     candidates = _candidates(evidence, taken_small, examples, progress)
+    candidates += _edge_candidates(gray, taken_small, examples)
     out = []
     for score, (x, y, w, h) in _checked(small, gray, taken_small, candidates, min_score):
         box = (round(x / scale), round(y / scale), round(w / scale), round(h / scale))
