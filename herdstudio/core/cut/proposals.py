@@ -247,13 +247,15 @@ def _examples(
     out = []
     for member in members:
         mask, (x, y, w, h) = crop_to_mask(member.mask, offset=member.bbox[:2])
-        silhouette = mask.astype(np.float32)
         box = (
             round(x * scale),
             round(y * scale),
             max(1, round(w * scale)),
             max(1, round(h * scale)),
         )
+        # at most twice the working size: a 24 MP cut-out is not resized at every scale
+        side = (min(w, 2 * box[2]), min(h, 2 * box[3]))
+        silhouette = cv2.resize(mask.astype(np.float32), side, interpolation=cv2.INTER_AREA)
         own = _score_at(evidence, silhouette, box)
         if own >= MIN_OWN:
             window = hog_window(box)
@@ -359,6 +361,23 @@ def _checked(
     return [c for c in out if c[0] >= RELATIVE_SCORE * out[0][0]] if out else []
 
 
+def _taken(members: Sequence[Member], size: tuple[int, int], scale: float) -> np.ndarray:
+    """The accepted animals' pixels on the working photo of ``size`` (w, h), bool; each
+    mask is reduced alone, so a 24 MP photo costs no full-size canvas."""
+    taken = np.zeros((size[1], size[0]), bool)
+    for member in members:
+        x, y, w, h = member.bbox
+        x0, y0 = int(x * scale), int(y * scale)
+        x1 = min(size[0], max(x0 + 1, round((x + w) * scale)))
+        y1 = min(size[1], max(y0 + 1, round((y + h) * scale)))
+        if x1 <= x0 or y1 <= y0:
+            continue
+        mask = member.mask.astype(np.uint8) * 255
+        reduced = cv2.resize(mask, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA) > 127
+        taken[y0:y1, x0:x1] |= reduced
+    return taken
+
+
 def propose_boxes(
     image: np.ndarray,
     members: Sequence[Member],
@@ -381,11 +400,7 @@ def propose_boxes(
     size = (max(1, round(width * scale)), max(1, round(height * scale)))
     small = cv2.resize(np.ascontiguousarray(image[:, :, :3]), size, interpolation=cv2.INTER_AREA)
     lab = cv2.cvtColor(cv2.GaussianBlur(small, (3, 3), 0), cv2.COLOR_RGB2LAB)
-    taken = np.zeros((height, width), np.uint8)
-    for member in members:
-        x, y, w, h = member.bbox
-        taken[y : y + h, x : x + w] |= member.mask.astype(np.uint8)
-    taken_small = cv2.resize(taken * 255, size, interpolation=cv2.INTER_AREA) > 127
+    taken_small = _taken(members, size, scale)
     evidence = _likelihood(lab, taken_small)
     gray = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
     examples = _examples(members, evidence, gray, scale)
