@@ -277,6 +277,7 @@ def section_proposals(photos) -> None:
     print("| photo | others | first cut as | proposed | found | false | recall | precision | s |")
     print("|---|---|---|---|---|---|---|---|---|")
     totals: dict[tuple[str, str], list[int]] = {}
+    missed: list[str] = []
     for image_id in photos:
         image, animals = load_photo(image_id)
         (rect, truth), others = animals[0], animals[1:]
@@ -297,6 +298,14 @@ def section_proposals(photos) -> None:
             seconds = time.perf_counter() - start
             matched = {i for p in found for i, b in enumerate(boxes) if box_iou(p.bbox, b) >= 0.5}
             false = sum(all(box_iou(p.bbox, b) < 0.5 for b in boxes) for p in found)
+            size = math.sqrt(first.bbox[2] * first.bbox[3])
+            missed += [
+                f"{image_id} ({label}): box {b}, {math.sqrt(b[2] * b[3]) / size:.2f}x the first's "
+                f"size, aspect {b[2] / b[3]:.2f} (first {first.bbox[2] / first.bbox[3]:.2f}), "
+                f"best proposal IoU {max([box_iou(p.bbox, b) for p in found] or [0.0]):.2f}"
+                for i, b in enumerate(boxes)
+                if i not in matched
+            ]
             for key in ((split, label), ("all", label)):
                 total = totals.setdefault(key, [0, 0, 0])
                 total[0] += len(boxes)
@@ -317,6 +326,8 @@ def section_proposals(photos) -> None:
                     f"{hit / count:.2f} | {hit / max(1, hit + false):.2f} | |"
                 )
     print("\nprecision over a split: matched / (matched + false)\n")
+    print("Animals not proposed:\n")
+    print("\n".join(f"- {line}" for line in missed) + "\n")
 
 
 def section_grabcut() -> None:
