@@ -3,18 +3,17 @@
 After one or more accepted cut-outs, ``propose_boxes`` finds boxes of the photo that
 look like them, in three steps:
 
-- **evidence**: a colour histogram (Lab, ``BINS``) of the accepted animals' pixels
-  back-projected onto the photo gives a per-pixel log likelihood ratio, animal against
-  the photo's overall colours;
+- **evidence** (``proposal_colour.likelihood``): a colour histogram of the accepted
+  animals' pixels back-projected onto the photo, a per-pixel log likelihood ratio;
 - **matching**: each accepted silhouette (and its mirror image), at ``SCALES`` of its
-  size, is matched against that evidence as a zero-sum template: its mean evidence
-  minus that of the gaps of its box (``GAP_WEIGHT``) and of a surround ring (``RING``).
-  A box scores high where animal-coloured pixels take the animal's shape *and* stop at
-  its outline, so a box straddling two animals or cutting a piece out of a larger
-  animal-coloured region (a tree behind elephants, the pier under birds) scores low.
-  Scores are relative to the accepted animal's own score at its own place (1: as good
-  as the example), times a soft size prior (``SIZE_SIGMA``); templates are matched on the
-  evidence reduced so the template is ``MATCH_SIDE`` pixels, so every scale costs alike;
+  size, is matched against that evidence as a ringed zero-sum template
+  (``proposal_colour.match``): a box scores high where animal-coloured pixels take the
+  animal's shape *and* stop at its outline, so a box straddling two animals or cutting a
+  piece out of a larger animal-coloured region (a tree behind elephants) scores low.
+  Scores are relative to the accepted animal's own score at its own place (1: as good as
+  the example), times a soft size prior (``SIZE_SIGMA``). The accepted box's gradient
+  pattern is matched the same way (``proposal_edges.edge_matches``, colour-blind, weight
+  ``EDGE_WEIGHT``), so an animal coloured otherwise is a candidate too;
 - **checking**: the boxes left by a lenient non-maximum suppression (``NMS_IOU``: the
   animals of a herd overlap, and an animal's best box is often a few pixels off) are
   reweighed by the similarity of their gradient orientations to the example's
@@ -46,6 +45,7 @@ from herdstudio.core.cut.proposal_check import (
     hog_window,
     refine_box,
 )
+from herdstudio.core.cut.proposal_colour import likelihood, match, score_at
 from herdstudio.core.cut.proposal_edges import edge_matches, orientation_channels
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.project.model import Progress
@@ -57,16 +57,6 @@ SCALES = tuple(float(v) for v in np.geomspace(0.3, 3.0, 15))
 smaller, nearer ones larger)."""
 SIZE_SIGMA = 1.0
 """Spread of the size prior exp(-ln(scale)^2 / (2 sigma^2)), in natural-log units."""
-MATCH_SIDE = 24
-"""Templates are matched on the evidence reduced so their shorter side is at most this."""
-RING = 0.25
-"""Width of a template's surround ring, as a share of its shorter side."""
-GAP_WEIGHT = 0.2
-"""Share of a template's negative weight on its box outside the silhouette (the rest is
-on the surround ring)."""
-OUTSIDE = 0.3
-"""How far (share of the template's size) a box may reach past the photo's border."""
-BINS = 16
 NMS_IOU = 0.6
 """IoU over which the weaker of two matched boxes goes (lenient: the animals of a herd
 overlap, and the best-scoring box of an animal is often a few pixels off)."""
@@ -95,7 +85,6 @@ is kept (one box per animal: no box over a part of a proposed animal)."""
 MAX_PROPOSALS = 30
 MIN_TEMPLATE = 6
 """Templates smaller than this (working pixels, shorter side) are skipped."""
-PEAKS_PER_TEMPLATE = 20
 CANDIDATES = 80
 """Boxes kept after the first non-maximum suppression."""
 EDGE_WEIGHT = 1.0
@@ -124,18 +113,6 @@ class _Example:
     own: float
     window: tuple[int, int]
     edges: tuple[np.ndarray, np.ndarray] | None
-
-
-def _likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """log(p(colour | animal) / p(colour)) per pixel, float32, from Lab histograms."""
-    channels, sizes, ranges = [0, 1, 2], [BINS // 2, BINS, BINS], [0, 256, 0, 256, 0, 256]
-    animal = cv2.calcHist([lab], channels, inside.astype(np.uint8), sizes, ranges)
-    photo = cv2.calcHist([lab], channels, None, sizes, ranges)
-    animal /= max(1.0, float(animal.sum()))
-    photo /= max(1.0, float(photo.sum()))
-    ratio = np.log((animal + 1e-4) / (photo + 1e-4)).astype(np.float32)
-    bins = (lab.astype(np.int32) * np.array(sizes) // 256).reshape(-1, 3)
-    return ratio[bins[:, 0], bins[:, 1], bins[:, 2]].reshape(lab.shape[:2])
 
 
 def _intersection(a: Sequence[float], b: Sequence[float]) -> float:
@@ -177,68 +154,6 @@ def _nms(items: list[tuple], limit: int, iou: float, contain: float = 1.1) -> li
     return kept
 
 
-def _ringed(silhouette: np.ndarray) -> tuple[np.ndarray, int]:
-    """The zero-sum template of a silhouette (see the module docstring), and its ring width."""
-    h, w = silhouette.shape
-    pad = max(1, round(RING * min(h, w)))
-    inside = np.pad(silhouette, pad)
-    ring = np.pad(np.zeros_like(silhouette), pad, constant_values=1.0)
-    gaps = 1.0 - inside - ring
-    template = inside / max(1e-6, float(inside.sum()))
-    template -= GAP_WEIGHT * gaps / max(1e-6, float(gaps.sum()))
-    template -= (1 - GAP_WEIGHT) * ring / max(1e-6, float(ring.sum()))
-    return template.astype(np.float32), pad
-
-
-def _reduced(
-    evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
-) -> tuple[np.ndarray, np.ndarray, int, float, float]:
-    """Evidence and ringed template reduced so the template (``size`` w, h working pixels)
-    is about ``MATCH_SIDE``: evidence, template, ring width, and the reduction (x, y)."""
-    tw, th = size
-    r = min(1.0, MATCH_SIDE / max(1, min(tw, th)))
-    mw, mh = max(3, round(tw * r)), max(3, round(th * r))
-    sx, sy = tw / mw, th / mh
-    eh, ew = evidence.shape
-    small = cv2.resize(
-        evidence, (max(1, round(ew / sx)), max(1, round(eh / sy))), interpolation=cv2.INTER_AREA
-    )
-    template, pad = _ringed(cv2.resize(silhouette, (mw, mh), interpolation=cv2.INTER_AREA))
-    return small, template, pad, sx, sy
-
-
-def _match(
-    evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
-) -> list[tuple[float, tuple[float, float]]]:
-    """The best local maxima of the template's score over the evidence, as (score, box
-    origin in working pixels); the box may reach ``OUTSIDE`` past the photo's border."""
-    small, template, pad, sx, sy = _reduced(evidence, silhouette, size)
-    mh, mw = template.shape[0] - 2 * pad, template.shape[1] - 2 * pad
-    bx, by = pad + round(OUTSIDE * mw), pad + round(OUTSIDE * mh)
-    padded = cv2.copyMakeBorder(small, by, by, bx, bx, cv2.BORDER_CONSTANT, value=0.0)
-    if template.shape[0] > padded.shape[0] or template.shape[1] > padded.shape[1]:
-        return []
-    response = cv2.matchTemplate(padded, template, cv2.TM_CCORR)
-    peaks = response == cv2.dilate(response, np.ones((3, 3), np.uint8))
-    ys, xs = np.nonzero(peaks & (response > 0))
-    values = response[ys, xs]
-    order = np.argsort(-values)[:PEAKS_PER_TEMPLATE]
-    return [(float(values[k]), ((xs[k] - bx + pad) * sx, (ys[k] - by + pad) * sy)) for k in order]
-
-
-def _score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) -> float:
-    """The template's score with the silhouette stretched over ``box`` (working pixels)."""
-    x, y, w, h = box
-    small, template, pad, sx, sy = _reduced(evidence, silhouette, (w, h))
-    margin = max(template.shape)
-    padded = cv2.copyMakeBorder(
-        small, margin, margin, margin, margin, cv2.BORDER_CONSTANT, value=0.0
-    )
-    x0, y0 = round(x / sx) - pad + margin, round(y / sy) - pad + margin
-    window = padded[y0 : y0 + template.shape[0], x0 : x0 + template.shape[1]]
-    return float((window * template).sum()) if window.shape == template.shape else 0.0
-
-
 def _examples(
     members: Sequence[Member], evidence: np.ndarray, gray: np.ndarray, scale: float
 ) -> list[_Example]:
@@ -256,7 +171,7 @@ def _examples(
         # at most twice the working size: a 24 MP cut-out is not resized at every scale
         side = (min(w, 2 * box[2]), min(h, 2 * box[3]))
         silhouette = cv2.resize(mask.astype(np.float32), side, interpolation=cv2.INTER_AREA)
-        own = _score_at(evidence, silhouette, box)
+        own = score_at(evidence, silhouette, box)
         if own >= MIN_OWN:
             window = hog_window(box)
             out.append(_Example(silhouette, box, own, window, edge_descriptors(gray, box, window)))
@@ -283,7 +198,7 @@ def _candidates(
             continue
         weight = float(np.exp(-(np.log(factor) ** 2) / (2 * SIZE_SIGMA**2)))
         shape = np.ascontiguousarray(example.silhouette[:, ::-1]) if flip else example.silhouette
-        for value, (x, y) in _match(evidence, shape, (tw, th)):
+        for value, (x, y) in match(evidence, shape, (tw, th)):
             x0, y0 = max(0, round(x)), max(0, round(y))
             x1, y1 = min(width, round(x + tw)), min(height, round(y + th))
             if x1 - x0 < MIN_TEMPLATE or y1 - y0 < MIN_TEMPLATE:
@@ -401,7 +316,7 @@ def propose_boxes(
     small = cv2.resize(np.ascontiguousarray(image[:, :, :3]), size, interpolation=cv2.INTER_AREA)
     lab = cv2.cvtColor(cv2.GaussianBlur(small, (3, 3), 0), cv2.COLOR_RGB2LAB)
     taken_small = _taken(members, size, scale)
-    evidence = _likelihood(lab, taken_small)
+    evidence = likelihood(lab, taken_small)
     gray = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
     examples = _examples(members, evidence, gray, scale)
     evidence[taken_small] = -2.0  # an accepted animal is no place for another
