@@ -3,24 +3,26 @@
 After one or more accepted cut-outs, ``propose_boxes`` finds boxes of the photo that
 look like them, in three steps:
 
-- **evidence**: a colour histogram (Lab, ``BINS``) of the accepted animals' pixels
-  back-projected onto the photo gives a per-pixel log likelihood ratio, animal against
-  the photo's overall colours;
+- **evidence** (``proposal_colour.likelihood``): a colour histogram of the accepted
+  animals' pixels back-projected onto the photo, a per-pixel log likelihood ratio;
 - **matching**: each accepted silhouette (and its mirror image), at ``SCALES`` of its
-  size, is matched against that evidence as a zero-sum template: its mean evidence
-  minus that of the gaps of its box (``GAP_WEIGHT``) and of a surround ring (``RING``).
-  A box scores high where animal-coloured pixels take the animal's shape *and* stop at
-  its outline, so a box straddling two animals or cutting a piece out of a larger
-  animal-coloured region (a tree behind elephants, the pier under birds) scores low.
-  Scores are relative to the accepted animal's own score at its own place (1: as good
-  as the example), times a soft size prior (``SIZE_SIGMA``); templates are matched on the
-  evidence reduced so the template is ``MATCH_SIDE`` pixels, so every scale costs alike;
-- **checking**: the boxes left by non-maximum suppression (``NMS_IOU``) down to
-  ``CHECK_SHARE`` of the best are reweighed by the similarity of their gradient
-  orientations to the example's (``proposal_check.edge_similarity``, colour-blind); those
-  down to ``RELATIVE_SCORE`` of the best of these are each checked with a cheap cut
-  (``proposal_check.refine_box``) that snaps the box to the animal's outline; then one
-  box per animal (``CONTAIN``: no box over a part of a better one).
+  size, is matched against that evidence as a ringed zero-sum template
+  (``proposal_colour.match``): a box scores high where animal-coloured pixels take the
+  animal's shape *and* stop at its outline, so a box straddling two animals or cutting a
+  piece out of a larger animal-coloured region (a tree behind elephants) scores low.
+  Scores are relative to the accepted animal's own score at its own place (1: as good as
+  the example), times a soft size prior (``SIZE_SIGMA``). The accepted box's gradient
+  pattern is matched the same way (``proposal_edges.edge_matches``, colour-blind, weight
+  ``EDGE_WEIGHT``), so an animal coloured otherwise is a candidate too;
+- **checking**: the boxes left by a lenient non-maximum suppression (``NMS_IOU``: the
+  animals of a herd overlap, and an animal's best box is often a few pixels off) are
+  reweighed by the similarity of their gradient orientations to the example's
+  (``proposal_check.edge_similarity``, centred HOG, colour-blind, to ``EDGE_POWER``); the
+  best ``REFINED`` are each checked with a cheap cut (``proposal_check.refine_box``): a
+  box the cut agrees with (IoU ``AGREE``) snaps to the cut's box and is reweighed there;
+  one the cut spills past or shrinks inside (a pier, a shadow, part of a tree) goes;
+  then one box per animal (``FINAL_IOU``, ``CONTAIN``: no box over a part of a better
+  one), down to ``RELATIVE_SCORE`` of the best.
 
 Nothing is proposed over existing snapshots (a box more than ``MAX_COVERED`` covered by
 accepted pixels is dropped) or where the user dismissed a proposal. The work runs on the
@@ -43,6 +45,8 @@ from herdstudio.core.cut.proposal_check import (
     hog_window,
     refine_box,
 )
+from herdstudio.core.cut.proposal_colour import likelihood, match, score_at
+from herdstudio.core.cut.proposal_edges import edge_matches, orientation_channels
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.project.model import Progress
 
@@ -53,17 +57,11 @@ SCALES = tuple(float(v) for v in np.geomspace(0.3, 3.0, 15))
 smaller, nearer ones larger)."""
 SIZE_SIGMA = 1.0
 """Spread of the size prior exp(-ln(scale)^2 / (2 sigma^2)), in natural-log units."""
-MATCH_SIDE = 24
-"""Templates are matched on the evidence reduced so their shorter side is at most this."""
-RING = 0.25
-"""Width of a template's surround ring, as a share of its shorter side."""
-GAP_WEIGHT = 0.2
-"""Share of a template's negative weight on its box outside the silhouette (the rest is
-on the surround ring)."""
-OUTSIDE = 0.3
-"""How far (share of the template's size) a box may reach past the photo's border."""
-BINS = 16
-NMS_IOU = 0.3
+NMS_IOU = 0.6
+"""IoU over which the weaker of two matched boxes goes (lenient: the animals of a herd
+overlap, and the best-scoring box of an animal is often a few pixels off)."""
+FINAL_IOU = 0.5
+"""The same, for the checked (snapped) boxes."""
 MAX_COVERED = 0.35
 """A box more covered than this by accepted animals' pixels is not proposed."""
 MIN_OWN = 0.1
@@ -71,21 +69,26 @@ MIN_OWN = 0.1
 units) is under this does not stand out by colour, and is not matched (a flat photo)."""
 MIN_SCORE = 0.25
 """Lowest score (the match relative to the accepted animal's own) a proposal may have."""
-CHECK_SHARE = 0.5
-"""Candidates under this share of the best are not checked further."""
-RELATIVE_SCORE = 0.7
-"""Proposals scoring (after the edge check) under this share of the best are not shown."""
+REFINED = 15
+"""The best this many candidates (after the edge check) are checked with a cheap cut."""
+RELATIVE_SCORE = 0.35
+"""Proposals scoring (after both checks) under this share of the best are not shown."""
 AGREE = 0.4
-"""The checked box replaces the matched one when their IoU is at least this."""
+"""A candidate is kept, snapped to its cut's box, only when the two boxes' IoU is at least
+this: an animal's cut fits its box; a cut of a patch of animal colour (a pier, a shadow,
+part of a larger animal) spills past it or shrinks."""
+EDGE_POWER = 0.5
+"""A score is times the edge similarity to this power."""
 CONTAIN = 0.5
 """Of two boxes whose intersection covers this share of the smaller one, only the better
 is kept (one box per animal: no box over a part of a proposed animal)."""
 MAX_PROPOSALS = 30
 MIN_TEMPLATE = 6
 """Templates smaller than this (working pixels, shorter side) are skipped."""
-PEAKS_PER_TEMPLATE = 20
-CANDIDATES = 40
+CANDIDATES = 80
 """Boxes kept after the first non-maximum suppression."""
+EDGE_WEIGHT = 1.0
+"""Weight of a colour-blind candidate's score (``proposal_edges``) against a colour one's."""
 
 Box = tuple[int, int, int, int]
 
@@ -112,18 +115,6 @@ class _Example:
     edges: tuple[np.ndarray, np.ndarray] | None
 
 
-def _likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """log(p(colour | animal) / p(colour)) per pixel, float32, from Lab histograms."""
-    channels, sizes, ranges = [0, 1, 2], [BINS // 2, BINS, BINS], [0, 256, 0, 256, 0, 256]
-    animal = cv2.calcHist([lab], channels, inside.astype(np.uint8), sizes, ranges)
-    photo = cv2.calcHist([lab], channels, None, sizes, ranges)
-    animal /= max(1.0, float(animal.sum()))
-    photo /= max(1.0, float(photo.sum()))
-    ratio = np.log((animal + 1e-4) / (photo + 1e-4)).astype(np.float32)
-    bins = (lab.astype(np.int32) * np.array(sizes) // 256).reshape(-1, 3)
-    return ratio[bins[:, 0], bins[:, 1], bins[:, 2]].reshape(lab.shape[:2])
-
-
 def _intersection(a: Sequence[float], b: Sequence[float]) -> float:
     ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
     iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
@@ -137,86 +128,30 @@ def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
     return float(inter / union) if union > 0 else 0.0
 
 
-def _overlap(a: Sequence[float], b: Sequence[float]) -> float:
-    """Intersection of two (x, y, w, h) boxes over the smaller one's area."""
-    return _intersection(a, b) / max(1e-9, min(a[2] * a[3], b[2] * b[3]))
-
-
-def _nms(items: list[tuple], limit: int, contain: float = 1.1) -> list[tuple]:
+def _nms(items: list[tuple], limit: int, iou: float, contain: float = 1.1) -> list[tuple]:
     """Greedy non-maximum suppression of (score, box, ...) tuples, best first: a box
-    overlapping a better one by ``NMS_IOU`` (IoU) or ``contain`` (``_overlap``) goes."""
+    overlapping a better one by ``iou`` (IoU) or by ``contain`` of the smaller one's area
+    goes."""
+    ranked = sorted(items, key=lambda b: -b[0])
+    boxes = np.array([item[1] for item in ranked], np.float64).reshape(-1, 4)
+    x0, y0 = boxes[:, 0], boxes[:, 1]
+    x1, y1 = x0 + boxes[:, 2], y0 + boxes[:, 3]
+    area = boxes[:, 2] * boxes[:, 3]
+    alive = np.ones(len(ranked), bool)
     kept: list[tuple] = []
-    for item in sorted(items, key=lambda b: -b[0]):
-        if all(
-            box_iou(item[1], other[1]) < NMS_IOU and _overlap(item[1], other[1]) < contain
-            for other in kept
-        ):
-            kept.append(item)
-            if len(kept) == limit:
-                break
+    for k, item in enumerate(ranked):
+        if not alive[k]:
+            continue
+        kept.append(item)
+        if len(kept) == limit:
+            break
+        inter = np.clip(np.minimum(x1, x1[k]) - np.maximum(x0, x0[k]), 0, None) * np.clip(
+            np.minimum(y1, y1[k]) - np.maximum(y0, y0[k]), 0, None
+        )
+        union = area + area[k] - inter
+        smaller = np.maximum(1e-9, np.minimum(area, area[k]))
+        alive &= (inter < iou * union) & (inter < contain * smaller)
     return kept
-
-
-def _ringed(silhouette: np.ndarray) -> tuple[np.ndarray, int]:
-    """The zero-sum template of a silhouette (see the module docstring), and its ring width."""
-    h, w = silhouette.shape
-    pad = max(1, round(RING * min(h, w)))
-    inside = np.pad(silhouette, pad)
-    ring = np.pad(np.zeros_like(silhouette), pad, constant_values=1.0)
-    gaps = 1.0 - inside - ring
-    template = inside / max(1e-6, float(inside.sum()))
-    template -= GAP_WEIGHT * gaps / max(1e-6, float(gaps.sum()))
-    template -= (1 - GAP_WEIGHT) * ring / max(1e-6, float(ring.sum()))
-    return template.astype(np.float32), pad
-
-
-def _reduced(
-    evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
-) -> tuple[np.ndarray, np.ndarray, int, float, float]:
-    """Evidence and ringed template reduced so the template (``size`` w, h working pixels)
-    is about ``MATCH_SIDE``: evidence, template, ring width, and the reduction (x, y)."""
-    tw, th = size
-    r = min(1.0, MATCH_SIDE / max(1, min(tw, th)))
-    mw, mh = max(3, round(tw * r)), max(3, round(th * r))
-    sx, sy = tw / mw, th / mh
-    eh, ew = evidence.shape
-    small = cv2.resize(
-        evidence, (max(1, round(ew / sx)), max(1, round(eh / sy))), interpolation=cv2.INTER_AREA
-    )
-    template, pad = _ringed(cv2.resize(silhouette, (mw, mh), interpolation=cv2.INTER_AREA))
-    return small, template, pad, sx, sy
-
-
-def _match(
-    evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
-) -> list[tuple[float, tuple[float, float]]]:
-    """The best local maxima of the template's score over the evidence, as (score, box
-    origin in working pixels); the box may reach ``OUTSIDE`` past the photo's border."""
-    small, template, pad, sx, sy = _reduced(evidence, silhouette, size)
-    mh, mw = template.shape[0] - 2 * pad, template.shape[1] - 2 * pad
-    bx, by = pad + round(OUTSIDE * mw), pad + round(OUTSIDE * mh)
-    padded = cv2.copyMakeBorder(small, by, by, bx, bx, cv2.BORDER_CONSTANT, value=0.0)
-    if template.shape[0] > padded.shape[0] or template.shape[1] > padded.shape[1]:
-        return []
-    response = cv2.matchTemplate(padded, template, cv2.TM_CCORR)
-    peaks = response == cv2.dilate(response, np.ones((3, 3), np.uint8))
-    ys, xs = np.nonzero(peaks & (response > 0))
-    values = response[ys, xs]
-    order = np.argsort(-values)[:PEAKS_PER_TEMPLATE]
-    return [(float(values[k]), ((xs[k] - bx + pad) * sx, (ys[k] - by + pad) * sy)) for k in order]
-
-
-def _score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) -> float:
-    """The template's score with the silhouette stretched over ``box`` (working pixels)."""
-    x, y, w, h = box
-    small, template, pad, sx, sy = _reduced(evidence, silhouette, (w, h))
-    margin = max(template.shape)
-    padded = cv2.copyMakeBorder(
-        small, margin, margin, margin, margin, cv2.BORDER_CONSTANT, value=0.0
-    )
-    x0, y0 = round(x / sx) - pad + margin, round(y / sy) - pad + margin
-    window = padded[y0 : y0 + template.shape[0], x0 : x0 + template.shape[1]]
-    return float((window * template).sum()) if window.shape == template.shape else 0.0
 
 
 def _examples(
@@ -227,14 +162,16 @@ def _examples(
     out = []
     for member in members:
         mask, (x, y, w, h) = crop_to_mask(member.mask, offset=member.bbox[:2])
-        silhouette = mask.astype(np.float32)
         box = (
             round(x * scale),
             round(y * scale),
             max(1, round(w * scale)),
             max(1, round(h * scale)),
         )
-        own = _score_at(evidence, silhouette, box)
+        # at most twice the working size: a 24 MP cut-out is not resized at every scale
+        side = (min(w, 2 * box[2]), min(h, 2 * box[3]))
+        silhouette = cv2.resize(mask.astype(np.float32), side, interpolation=cv2.INTER_AREA)
+        own = score_at(evidence, silhouette, box)
         if own >= MIN_OWN:
             window = hog_window(box)
             out.append(_Example(silhouette, box, own, window, edge_descriptors(gray, box, window)))
@@ -261,7 +198,7 @@ def _candidates(
             continue
         weight = float(np.exp(-(np.log(factor) ** 2) / (2 * SIZE_SIGMA**2)))
         shape = np.ascontiguousarray(example.silhouette[:, ::-1]) if flip else example.silhouette
-        for value, (x, y) in _match(evidence, shape, (tw, th)):
+        for value, (x, y) in match(evidence, shape, (tw, th)):
             x0, y0 = max(0, round(x)), max(0, round(y))
             x1, y1 = min(width, round(x + tw)), min(height, round(y + th))
             if x1 - x0 < MIN_TEMPLATE or y1 - y0 < MIN_TEMPLATE:
@@ -273,36 +210,87 @@ def _candidates(
     return out
 
 
+def _edge_candidates(
+    gray: np.ndarray, taken: np.ndarray, examples: Sequence[_Example]
+) -> list[tuple[float, Box, np.ndarray, _Example]]:
+    """Candidates from ``proposal_edges.edge_matches`` (colour-blind), in the form of
+    ``_candidates``: score ``EDGE_WEIGHT`` times the centred cosine times the size prior."""
+    channels = orientation_channels(gray)
+    integral = cv2.integral(taken.astype(np.uint8))
+    out = []
+    for example in examples:
+        mirror = np.ascontiguousarray(example.silhouette[:, ::-1])
+        for value, box, factor, flip in edge_matches(channels, example.box, SCALES):
+            if _covered(integral, box) <= MAX_COVERED:
+                weight = float(np.exp(-(np.log(factor) ** 2) / (2 * SIZE_SIGMA**2)))
+                shape = mirror if flip else example.silhouette
+                out.append((EDGE_WEIGHT * value * weight, box, shape, example))
+    return out
+
+
+def _covered(integral: np.ndarray, box: Box) -> float:
+    """The share of ``box`` (working pixels) that accepted animals' pixels cover."""
+    x0, y0 = max(0, box[0]), max(0, box[1])
+    x1 = min(integral.shape[1] - 1, box[0] + box[2])
+    y1 = min(integral.shape[0] - 1, box[1] + box[3])
+    if x1 <= x0 or y1 <= y0:
+        return 1.0
+    inside = integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+    return float(inside) / ((x1 - x0) * (y1 - y0))
+
+
+def _edges(gray: np.ndarray, box: Box, example: _Example) -> float:
+    """``edge_similarity`` of ``box`` to the example's to ``EDGE_POWER`` (1 for an example
+    without one)."""
+    if example.edges is None:
+        return 1.0
+    return edge_similarity(gray, box, example.window, example.edges) ** EDGE_POWER
+
+
 def _checked(
     small: np.ndarray,
     gray: np.ndarray,
+    taken: np.ndarray,
     candidates: list[tuple[float, Box, np.ndarray, _Example]],
     min_score: float,
 ) -> list[tuple[float, Box]]:
-    """The candidates down to ``CHECK_SHARE`` of the best, each score times its edge
-    similarity to its example; those down to ``RELATIVE_SCORE`` of the best of these,
-    each box snapped to the animal by ``refine_box``; then one box per animal."""
-    kept = _nms(candidates, CANDIDATES)
-    floor = max(min_score, CHECK_SHARE * kept[0][0]) if kept else 0.0
+    """The candidates at least ``min_score``, each times its edge similarity to its
+    example; the best ``REFINED`` of these that a cheap cut agrees with, snapped to the
+    cut and reweighed there; then one box per animal, down to ``RELATIVE_SCORE`` of the
+    best (see the module docstring)."""
     scored = []
-    for score, box, shape, example in kept:
-        if score < floor:
-            break
-        if example.edges is not None:
-            score *= edge_similarity(gray, box, example.window, example.edges)
-        scored.append((score, box, shape))
+    for score, box, shape, example in _nms(candidates, CANDIDATES, NMS_IOU):
+        if score >= min_score:
+            scored.append((score * _edges(gray, box, example), score, box, shape, example))
     scored.sort(key=lambda c: -c[0])
+    integral = cv2.integral(taken.astype(np.uint8))
     out = []
-    for score, box, shape in scored:
-        if score < RELATIVE_SCORE * scored[0][0]:
-            break
+    for _, score, box, shape, example in scored[:REFINED]:
         refined = refine_box(small, box, shape)
-        if refined is not None:
-            snapped = tuple(max(1, round(v)) if i > 1 else round(v) for i, v in enumerate(refined))
-            if box_iou(snapped, box) >= AGREE:
-                box = snapped
-        out.append((score, box))
-    return _nms(out, len(out), CONTAIN)
+        if refined is None:
+            continue
+        snapped = tuple(max(1, round(v)) if i > 1 else round(v) for i, v in enumerate(refined))
+        if box_iou(snapped, box) >= AGREE and _covered(integral, snapped) <= MAX_COVERED:
+            out.append((score * _edges(gray, snapped, example), snapped))
+    out = _nms(out, len(out), FINAL_IOU, CONTAIN)
+    return [c for c in out if c[0] >= RELATIVE_SCORE * out[0][0]] if out else []
+
+
+def _taken(members: Sequence[Member], size: tuple[int, int], scale: float) -> np.ndarray:
+    """The accepted animals' pixels on the working photo of ``size`` (w, h), bool; each
+    mask is reduced alone, so a 24 MP photo costs no full-size canvas."""
+    taken = np.zeros((size[1], size[0]), bool)
+    for member in members:
+        x, y, w, h = member.bbox
+        x0, y0 = int(x * scale), int(y * scale)
+        x1 = min(size[0], max(x0 + 1, round((x + w) * scale)))
+        y1 = min(size[1], max(y0 + 1, round((y + h) * scale)))
+        if x1 <= x0 or y1 <= y0:
+            continue
+        mask = member.mask.astype(np.uint8) * 255
+        reduced = cv2.resize(mask, (x1 - x0, y1 - y0), interpolation=cv2.INTER_AREA) > 127
+        taken[y0:y1, x0:x1] |= reduced
+    return taken
 
 
 def propose_boxes(
@@ -327,18 +315,15 @@ def propose_boxes(
     size = (max(1, round(width * scale)), max(1, round(height * scale)))
     small = cv2.resize(np.ascontiguousarray(image[:, :, :3]), size, interpolation=cv2.INTER_AREA)
     lab = cv2.cvtColor(cv2.GaussianBlur(small, (3, 3), 0), cv2.COLOR_RGB2LAB)
-    taken = np.zeros((height, width), np.uint8)
-    for member in members:
-        x, y, w, h = member.bbox
-        taken[y : y + h, x : x + w] |= member.mask.astype(np.uint8)
-    taken_small = cv2.resize(taken * 255, size, interpolation=cv2.INTER_AREA) > 127
-    evidence = _likelihood(lab, taken_small)
+    taken_small = _taken(members, size, scale)
+    evidence = likelihood(lab, taken_small)
     gray = cv2.cvtColor(small, cv2.COLOR_RGB2GRAY)
     examples = _examples(members, evidence, gray, scale)
     evidence[taken_small] = -2.0  # an accepted animal is no place for another
     candidates = _candidates(evidence, taken_small, examples, progress)
+    candidates += _edge_candidates(gray, taken_small, examples)
     out = []
-    for score, (x, y, w, h) in _checked(small, gray, candidates, min_score):
+    for score, (x, y, w, h) in _checked(small, gray, taken_small, candidates, min_score):
         box = (round(x / scale), round(y / scale), round(w / scale), round(h / scale))
         if any(box_iou(box, d) >= 0.5 for d in dismissed):
             continue
