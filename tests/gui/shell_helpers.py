@@ -10,6 +10,9 @@ from PySide6.QtCore import QPointF, Qt
 from PySide6.QtTest import QTest
 
 from herdstudio.core.project.model import Project, View
+from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLE = REPO / "examples" / "muybridge-gallop"
@@ -42,6 +45,22 @@ def write_photo(path: Path, array: np.ndarray | None = None) -> Path:
 
 def one_view_project(photo: Path) -> Project:
     return Project(views={"side": View(id="side", image=str(photo), axis="side")})
+
+
+def shown_cut_panel(
+    qtbot, session: Session, size: tuple[int, int] = (1000, 600)
+) -> tuple[CutPanel, JobRunner]:
+    """A cut panel on ``session``, shown at ``size`` with its photo loaded, fitted and
+    focused, and its job runner (wait on it at teardown)."""
+    runner = JobRunner()
+    panel = CutPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(*size)
+    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
+        panel.show()
+    panel.canvas.fit_to_window()
+    panel.canvas.setFocus()
+    return panel, runner
 
 
 def drag(

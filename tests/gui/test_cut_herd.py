@@ -12,7 +12,7 @@ import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QMessageBox
-from shell_helpers import click, drag, line, one_view_project, write_photo
+from shell_helpers import click, drag, line, one_view_project, shown_cut_panel, write_photo
 
 from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.session import Session
@@ -27,14 +27,7 @@ def herd(qtbot, tmp_path):
     image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
     photo = write_photo(tmp_path / "herd.png", image)
     session = Session(one_view_project(photo))
-    runner = JobRunner()
-    panel = CutPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1000, 600)
-    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
-        panel.show()
-    panel.canvas.fit_to_window()
-    panel.canvas.setFocus()
+    panel, runner = shown_cut_panel(qtbot, session)
     yield panel, animals
     runner.wait(5000)
 

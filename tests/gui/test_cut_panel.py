@@ -5,7 +5,16 @@ import numpy as np
 import pytest
 from PySide6.QtCore import Qt, QTimer
 from PySide6.QtTest import QTest
-from shell_helpers import animal_rect, click, drag, herd_photo, line, one_view_project, write_photo
+from shell_helpers import (
+    animal_rect,
+    click,
+    drag,
+    herd_photo,
+    line,
+    one_view_project,
+    shown_cut_panel,
+    write_photo,
+)
 
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.errors import Cancelled
@@ -18,14 +27,7 @@ from herdstudio.gui.workers import JobRunner
 def panel(qtbot, tmp_path):
     photo = write_photo(tmp_path / "herd.png")
     session = Session(one_view_project(photo))
-    runner = JobRunner()
-    panel = CutPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(900, 600)
-    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
-        panel.show()
-    panel.canvas.fit_to_window()
-    panel.canvas.setFocus()
+    panel, runner = shown_cut_panel(qtbot, session, (900, 600))
     yield panel
     runner.wait(5000)
 

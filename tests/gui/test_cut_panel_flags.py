@@ -11,13 +11,11 @@ import numpy as np
 import pytest
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-from shell_helpers import drag, line, one_view_project, write_photo
+from shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
 
 from herdstudio.core.cut.accept import FLAG_TEXT, SMALL_SHARE
 from herdstudio.core.project.io import load_project, save_project
-from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.session import Session
-from herdstudio.gui.workers import JobRunner
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
 from herd_synth import herd_photo  # noqa: E402
@@ -27,14 +25,7 @@ from herd_synth import herd_photo  # noqa: E402
 def herd(qtbot, tmp_path):
     image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
     session = Session(one_view_project(write_photo(tmp_path / "herd.png", image)))
-    runner = JobRunner()
-    panel = CutPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1000, 600)
-    with qtbot.waitSignal(panel.image_loaded, timeout=5000):
-        panel.show()
-    panel.canvas.fit_to_window()
-    panel.canvas.setFocus()
+    panel, runner = shown_cut_panel(qtbot, session)
     yield panel, [rect for rect, _ in animals]
     runner.wait(5000)
 
