@@ -28,4 +28,6 @@ def test_stage_init_names_every_public_function(stage: str) -> None:
 
 def test_core_top_level_holds_only_errors_progress_and_pipeline() -> None:
     modules = sorted(p.name for p in CORE.glob("*.py"))
-    assert modules == ["__init__.py", "errors.py", "pipeline.py", "progress.py"]
+    assert modules == ["__init__.py", "errors.py", "progress.py"]
+    packages = sorted(p.parent.name for p in CORE.glob("*/__init__.py"))
+    assert packages == sorted((*STAGES, "pipeline"))

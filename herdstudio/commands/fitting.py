@@ -162,7 +162,7 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
 
 def run_link(args: argparse.Namespace) -> int:
     """``herdstudio link``: fit what is missing or stale, link, save."""
-    from herdstudio.core.pipeline import ensure
+    from herdstudio.core.pipeline import run_pipeline
     from herdstudio.core.pose import posing
     from herdstudio.core.project.io import load_project
 
@@ -171,7 +171,7 @@ def run_link(args: argparse.Namespace) -> int:
     if len(views) != 2:
         posing.compute_link(project)  # raises the LinkError that says what is missing
         raise LinkError("linking needs exactly two views with a motion cycle")
-    report = ensure(project, ("fit", "link"), views=views, save=True)
+    report = run_pipeline(project, ("fit", "link"), views=views, sprites=False)
     fitted = [r.key for r in report.records if r.step == "fit" and r.action == "computed"]
     _relink_by_method(project, views, args.method)
     link = project.link

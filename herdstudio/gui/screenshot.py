@@ -10,7 +10,7 @@ from pathlib import Path
 from PySide6.QtWidgets import QApplication
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.pipeline import ensure, run_pipeline
+from herdstudio.core.pipeline import run_pipeline
 from herdstudio.core.project.model import Project
 from herdstudio.gui.main_window import MainWindow
 
@@ -30,7 +30,12 @@ def compute_missing(project: Project, panel: str) -> None:
         orderable = [
             v for v in project.views if len(project.snapshots_of(v, include_excluded=False)) >= 3
         ]
-        steps = [lambda v=v: ensure(project, ("distances", "cycle"), views=[v]) for v in orderable]
+        steps = [
+            lambda v=v: run_pipeline(
+                project, ("distances", "cycle"), views=[v], sprites=False, save=False
+            )
+            for v in orderable
+        ]
     for step in steps:
         try:
             step()

@@ -9,7 +9,9 @@ it for Qt and turns each swap into a ``changed`` signal.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import itertools
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
@@ -35,6 +37,7 @@ class Session(QObject):
         self.project = project if project is not None else Project()
         self.undo_stack = QUndoStack(self)
         self.undo_stack.setUndoLimit(200)
+        self._merge_ids = itertools.count(1000)
 
     def set_project(self, project: Project) -> None:
         """Replace the whole project (open, new); the undo history starts afresh."""
@@ -52,6 +55,20 @@ class Session(QObject):
         changes = list(changes)
         if changes:
             self.undo_stack.push(ProjectEdit(self, Edit(text, changes, merge_id)))
+
+    def merge_id(self) -> int:
+        """A merge id no other edit of this session uses: the edits given it merge into one
+        undo step (a run of nudges of one control, a hand edit and the scoring that ends it)."""
+        return next(self._merge_ids)
+
+    @contextmanager
+    def macro(self, text: str) -> Iterator[None]:
+        """Group the edits made inside the ``with`` block into one undo step ``text``."""
+        self.undo_stack.beginMacro(text)
+        try:
+            yield
+        finally:
+            self.undo_stack.endMacro()
 
 
 class ProjectEdit(QUndoCommand):

@@ -14,6 +14,8 @@ from export_synth import synthetic_project
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import Cancelled, OrderingError, TemplateError
+from herdstudio.core.order import ordering
+from herdstudio.core.pose import heading, posing
 from herdstudio.core.project.model import (
     Cycle,
     Distances,
@@ -36,11 +38,11 @@ class FakeSteps:
             "cycle_inputs",
             "compute_cycle",
         ):
-            monkeypatch.setattr(pipeline.ordering, name, getattr(self, name))
+            monkeypatch.setattr(ordering, name, getattr(self, name))
         for name in ("fit_inputs", "compute_fit", "link_inputs", "compute_link"):
-            monkeypatch.setattr(pipeline.posing, name, getattr(self, name))
+            monkeypatch.setattr(posing, name, getattr(self, name))
         for name in ("heading_inputs", "compute_heading"):
-            monkeypatch.setattr(pipeline.heading, name, getattr(self, name))
+            monkeypatch.setattr(heading, name, getattr(self, name))
         self.fail_on: str | None = None
 
     def _call(self, what: str, key: str) -> None:
@@ -262,9 +264,11 @@ def test_status_names_each_result_missing_stale_hand_kept_or_up_to_date(project,
 def test_ensure_computes_only_the_steps_asked_for(project, fake):
     report = pipeline.ensure(project, ("distances", "cycle"), views=["top"])
     assert fake.calls == [("distances", "top"), ("cycle", "top")]
-    assert not report.sprites and report.saved is None and set(project.cycles) == {"top"}
+    assert not report.sprites and report.saved is None
+    pipeline.commit(project, report)
+    assert set(project.cycles) == {"top"}
     fake.calls.clear()
-    pipeline.ensure(project, ("distances", "cycle", "fit"))
+    pipeline.commit(project, pipeline.ensure(project, ("distances", "cycle", "fit")))
     assert fake.calls == [("distances", "side"), ("cycle", "side")] + [
         ("fit", sid) for sid in (*project.cycles["side"].order, *project.cycles["top"].order)
     ]
@@ -273,13 +277,52 @@ def test_ensure_computes_only_the_steps_asked_for(project, fake):
     assert fake.calls == [("link", "")] and report.count("reused", "fit") == 7
 
 
+def test_ensure_changes_nothing_and_returns_one_edit(project, fake):
+    before = {name: dict(getattr(project, name)) for name in ("snapshots", "distances", "fits")}
+    report = pipeline.ensure(project)
+    assert project.cycles == {} and project.headings == {} and project.link is None
+    assert {name: dict(getattr(project, name)) for name in before} == before
+    edit = report.edit
+    assert edit.text == "Compute 2 headings, 2 distances, 2 cycles, 7 fits, the link"
+    edit.apply(project)
+    assert set(project.cycles) == {"side", "top"} and project.link is not None
+    assert pipeline.stale_results(project) == [] and pipeline.is_current(project, "link")
+    edit.revert(project)
+    assert project.cycles == {} and project.link is None
+    fake.calls.clear()
+    again = pipeline.ensure(project, ("distances",), views=["side"])
+    assert again.edit is not None and [c[:2] for c in again.edit.changes] == [("distances", "side")]
+
+
+def test_ensure_keeps_the_finished_work_of_a_failed_run_in_its_report(project, fake):
+    fake.fail_on = "cycle:top"
+    report = pipeline.PipelineReport()
+    with pytest.raises(OrderingError):
+        pipeline.ensure(project, report=report)
+    assert project.distances == {}  # untouched
+    assert {c[:2] for c in report.edit.changes} >= {("distances", "side"), ("cycles", "side")}
+
+
+def test_ensure_forces_one_step_and_replaces_hand_kept_fits_on_request(project, fake):
+    pipeline.run_pipeline(project, save=False)
+    project.fits["side02"] = dataclasses.replace(project.fits["side02"], manual=True)
+    fake.calls.clear()
+    report = pipeline.ensure(project, ("distances", "cycle"), views=["side"], force={"cycle"})
+    assert fake.calls == [("cycle", "side")] and report.edit is not None
+    fake.calls.clear()
+    kept = pipeline.ensure(project, ("fit",), keys=["side02", "side03"])
+    assert fake.calls == [] and kept.edit is None and kept.count("kept") == 1
+    replaced = pipeline.ensure(project, ("fit",), keys=["side02", "side03"], hand_kept=True)
+    assert fake.calls == [("fit", "side02")] and replaced.edit.text == "Compute 1 fit"
+
+
 def test_a_fingerprint_that_cannot_be_computed_is_stale_with_the_reason(project, fake, monkeypatch):
     pipeline.run_pipeline(project, save=False)
 
     def broken(project, sid):
         raise TemplateError("template file 'legs.json' is missing")
 
-    monkeypatch.setattr(pipeline.posing, "fit_inputs", broken)
+    monkeypatch.setattr(posing, "fit_inputs", broken)
     entry = pipeline.status(project, ["fit"], keys=["side01"])[0]
     assert entry.state == "stale" and "legs.json" in entry.note
 

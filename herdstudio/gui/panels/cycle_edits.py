@@ -14,18 +14,15 @@ A recompute that fails leaves the previous cycle in place.
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from collections.abc import Callable
 
 from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.order import ordering, pinned
+from herdstudio.core.order import pinned
 from herdstudio.core.order.path_cost import min_length
-from herdstudio.core.pipeline import ensure, status
-from herdstudio.core.pose import heading
-from herdstudio.core.progress import span
+from herdstudio.core.pipeline import PipelineReport, Step, commit, ensure
 from herdstudio.core.project.model import (
     Cycle,
     CycleKind,
@@ -38,8 +35,6 @@ from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import DELETE, Session
 from herdstudio.gui.workers import JobRunner
 
-MERGE_IDS = itertools.count(7500)
-"""Each hand edit gets its own merge id, shared with the scoring that completes it."""
 STALE = "stale: not scored yet"
 """The ``inputs`` of a hand-made cycle waiting for its distances: never fresh, saves fine."""
 
@@ -51,23 +46,15 @@ def job_name(view_id: str) -> str:
 
 def recompute_job(
     project: Project, view_id: str, *, with_heading: bool = True
-) -> Callable[[Progress], tuple]:
-    """A job: the view's heading (``with_heading``) and distances (if stale) then its
-    cycle, on a detached project; also returns the heading estimate and the snapshots it
-    flips (or None, {})."""
+) -> Callable[[Progress], PipelineReport]:
+    """A job on a detached project: the view's heading (``with_heading``) and distances
+    where stale, then its cycle afresh, as one pipeline report whose edit is pushed."""
+    steps: tuple[Step, ...] = ("distances", "cycle")
+    if with_heading:
+        steps = ("heading", *steps)
 
-    def work(progress: Progress) -> tuple:
-        estimate, flips = None, {}
-        if with_heading and any(s.needed for s in status(project, ("heading",), keys=[view_id])):
-            previous = project.headings.get(view_id)
-            estimate = heading.compute_heading(
-                project, view_id, progress=span(progress, 0, 300, 1000)
-            )
-            flips = heading.heading_flips(project, estimate, previous)
-            project.snapshots.update(flips)  # the detached copy's own dict
-        ensure(project, ("distances",), views=[view_id], progress=span(progress, 300, 900, 1000))
-        cycle = ordering.compute_cycle(project, view_id, progress=span(progress, 900, 1000, 1000))
-        return project.distances[view_id], cycle, estimate, flips
+    def work(progress: Progress) -> PipelineReport:
+        return ensure(project, steps, views=[view_id], force={"cycle"}, progress=progress)
 
     return work
 
@@ -86,15 +73,9 @@ class CycleEditor(QObject):
         """Order the view in the background; the result is one undoable edit."""
         work = recompute_job(detached(self.session.project), view)
 
-        def done(result: tuple) -> None:
-            distances, cycle, estimate, flips = result
-            if estimate is not None:  # a derived result, like the fingerprints it matches
-                self.session.project.headings[view] = estimate
-            changes = [("snapshots", sid, snap) for sid, snap in flips.items()]
-            if self.session.project.distances.get(view) is not distances:
-                changes.append(("distances", view, distances))
-            changes.append(("cycles", view, cycle))
-            self.session.edit(f"Order the snapshots of {view}", changes)
+        def done(report: PipelineReport) -> None:
+            if report.edit is not None:
+                self.session.edit(f"Order the snapshots of {view}", report.edit.changes)
 
         self.runner.run(job_name(view), work, done)
 
@@ -171,7 +152,7 @@ class CycleEditor(QObject):
             extremes=(order[0], order[-1]) if cycle.kind == "half" else cycle.extremes,
             inputs=STALE,
         )
-        merge_id = next(MERGE_IDS)
+        merge_id = self.session.merge_id()
         self._score(probe, view, order, cycle.kind, (text, merge_id, changes))  # "Scoring…"
         self.session.edit(text, [*changes, ("cycles", view, interim)], merge_id=merge_id)
 
@@ -192,9 +173,8 @@ class CycleEditor(QObject):
         constraints = project.constraints[view]
 
         def work(progress: Progress) -> tuple[Distances, Cycle]:
-            distances = ordering.compute_distances(project, view, progress=progress)
-            project.distances[view] = distances
-            return distances, pinned.score_order(project, view, order, kind)
+            commit(project, ensure(project, ("distances",), views=[view], progress=progress))
+            return project.distances[view], pinned.score_order(project, view, order, kind)
 
         def done(result: tuple[Distances, Cycle]) -> None:
             if self.session.project.constraints.get(view) is not constraints:

@@ -26,10 +26,10 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.pipeline import PipelineReport
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import Placement, Pose
 from herdstudio.core.pose.linking import pick_shift
-from herdstudio.core.progress import span
 from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
@@ -356,21 +356,20 @@ class FitPage(QWidget):
             self._say(f"Every snapshot already has an up-to-date fit.{kept}")
             return
 
-        def work(progress: Progress) -> dict[str, Fit]:
-            fits = {}
-            for k, sid in enumerate(todo):
-                part = span(progress, k * 1000 // len(todo), (k + 1) * 1000 // len(todo), 1000)
-                fits[sid] = posing.compute_fit(project, sid, progress=part)
-            return fits
+        def work(progress: Progress) -> PipelineReport:
+            return pipeline.ensure(
+                project, ("fit",), keys=todo, hand_kept=manual_too, progress=progress
+            )
 
-        def done(fits: dict[str, Fit]) -> None:
-            changes = [("fits", sid, fit) for sid, fit in fits.items()]
-            self.session.edit(f"Fit {len(changes)} snapshots", changes)
-            replaced = sum(sid in manual for sid in fits)
+        def done(report: PipelineReport) -> None:
+            fitted = [r.key for r in report.records if r.action == "computed"]
+            if report.edit is not None:
+                self.session.edit(f"Fit {len(fitted)} snapshots", report.edit.changes)
+            replaced = sum(sid in manual for sid in fitted)
             note = (
                 f" Replaced {replaced} hand-corrected fit(s) (Ctrl+Z undoes)." if replaced else ""
             )
-            self._say(f"Fitted {len(changes)} snapshots.{note}{kept}")
+            self._say(f"Fitted {len(fitted)} snapshots.{note}{kept}")
 
         self._say(f"Fitting {len(todo)} snapshots…")
         self.runner.run(FIT_ALL_JOB, work, done)

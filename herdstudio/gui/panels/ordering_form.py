@@ -22,8 +22,6 @@ OPTIMIZER_CHOICES = (
     ("annealing-xu", "Annealing (Xu et al.)"),
     ("random", "Random search (report)"),
 )
-MERGE_BASE = 7100
-"""Undo merge ids of this form: MERGE_BASE + the field's index."""
 
 
 class OrderingForm(QWidget):
@@ -34,6 +32,7 @@ class OrderingForm(QWidget):
     def __init__(self, session: Session, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
+        self._merge_ids: dict[str, int] = {}  # one per field: its nudges merge
         self.lambda1 = self._double(0.0, 100.0, 0.1, "Weight of uneven steps (Cu)")
         self.lambda2 = self._double(0.0, 100.0, 0.1, "Weight of poor coverage (1 - Cd)")
         self.outlier_c = self._double(0.0, 10.0, 0.1, "Outlier threshold: mean + c x std")
@@ -50,8 +49,8 @@ class OrderingForm(QWidget):
         form.addRow("Optimizer", self.optimizer)
         form.addRow("Seed", self.seed)
         form.addRow("Points", self.points)
-        for index, name in enumerate(self.FIELDS):
-            self._connect(index, name)
+        for name in self.FIELDS:
+            self._connect(name)
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self.refresh)
         self.refresh()
@@ -73,7 +72,7 @@ class OrderingForm(QWidget):
                 widget.setValue(value)
             widget.blockSignals(False)
 
-    def _set(self, index: int, name: str, value: object) -> None:
+    def _set(self, name: str, value: object) -> None:
         params: Parameters = self.session.project.parameters
         if getattr(params, name) == value:
             return
@@ -81,17 +80,17 @@ class OrderingForm(QWidget):
         self.session.edit(
             f"Set {label} to {value}",
             [("parameters", "", dataclasses.replace(params, **{name: value}))],
-            merge_id=MERGE_BASE + index,
+            merge_id=self._merge_ids.setdefault(name, self.session.merge_id()),
         )
 
-    def _connect(self, index: int, name: str) -> None:
+    def _connect(self, name: str) -> None:
         widget = getattr(self, name)
         if isinstance(widget, QComboBox):
             widget.currentIndexChanged.connect(
-                lambda _i, w=widget: self._set(index, name, w.currentData())
+                lambda _i, w=widget: self._set(name, w.currentData())
             )
         else:
-            widget.valueChanged.connect(lambda value: self._set(index, name, value))
+            widget.valueChanged.connect(lambda value: self._set(name, value))
 
     def _on_changed(self, field: str, _key: str) -> None:
         if field == "parameters":

@@ -1,0 +1,102 @@
+"""What the pipeline says back: a result's state, one step's outcome, a run's report."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.project.edit import Edit
+
+Step = Literal["heading", "distances", "cycle", "fit", "link"]
+State = Literal["missing", "stale", "hand-kept", "up to date"]
+Action = Literal["computed", "reused", "kept", "skipped"]
+Log = Callable[[str], None]
+STEP_UNITS = 1000
+"""Progress units per step (the inner progress of a long step is spread over them)."""
+
+STEP_NAMES = ("heading", "distances", "cycle", "fit", "link")
+"""The saved steps, in the order they depend on (``steps.STEPS`` in table form)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Status:
+    """One saved result's state: ``step``, ``key`` (a view, a snapshot id, or ``a+b``)."""
+
+    step: Step
+    key: str
+    state: State
+    note: str = ""
+
+    @property
+    def needed(self) -> bool:
+        """Whether ``ensure`` computes it (without ``force``)."""
+        return self.state in ("missing", "stale")
+
+
+@dataclass(frozen=True, slots=True)
+class StepRecord:
+    """One step's outcome: ``step`` (distances, cycle, fit, link, sprites), ``key``."""
+
+    step: str
+    key: str
+    action: Action
+    seconds: float = 0.0
+    note: str = ""
+
+
+@dataclass
+class PipelineReport:
+    """What ``ensure`` did: one record per step and key, the new results as one ``edit``
+    (None while nothing changed), the sprites it built, where it was saved."""
+
+    records: list[StepRecord] = field(default_factory=list)
+    edit: Edit | None = None
+    sprites: dict[str, SpriteSet] = field(default_factory=dict)
+    saved: Path | None = None
+    seconds: float = 0.0
+
+    def count(self, action: Action, step: str | None = None) -> int:
+        return sum(1 for r in self.records if r.action == action and step in (None, r.step))
+
+    @property
+    def changed(self) -> bool:
+        """Whether any saved result was computed (sprites do not count)."""
+        return self.edit is not None
+
+    def summary(self) -> list[str]:
+        """One line per step kind: how many were computed and reused, and the time."""
+        lines = []
+        for step in (*STEP_NAMES, "sprites"):
+            records = [r for r in self.records if r.step == step]
+            if not records:
+                continue
+            parts = [
+                f"{n} {action}"
+                for action in ("computed", "reused", "kept", "skipped")
+                if (n := sum(1 for r in records if r.action == action))
+            ]
+            seconds = sum(r.seconds for r in records)
+            lines.append(f"{step:<9} {', '.join(parts)} ({seconds:.1f} s)")
+        lines += [f"note: {r.step} {r.key}: {r.note}" for r in self.records if r.note]
+        return lines
+
+    def headline(self) -> str:
+        """The edit's one-line summary for a status line, e.g. ``Computed 2 cycles, 7 fits``."""
+        return self.edit.text if self.edit is not None else "Everything was up to date"
+
+
+def edit_text(report: PipelineReport) -> str:
+    """``Compute 2 cycles, 7 fits`` from the computed records (the undo entry's label)."""
+    names = {"heading": "heading", "distances": "distances", "cycle": "cycle", "fit": "fit"}
+    parts = []
+    for step in STEP_NAMES:
+        n = report.count("computed", step)
+        if n and step == "link":
+            parts.append("the link")
+        elif n:
+            plural = "" if n == 1 or step == "distances" else "s"
+            parts.append(f"{n} {names[step]}{plural}")
+    return "Compute " + ", ".join(parts) if parts else "Update the results"

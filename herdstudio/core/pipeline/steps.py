@@ -1,0 +1,158 @@
+"""The steps as one table, and the freshness rule that reads it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.order import ordering
+from herdstudio.core.pipeline.report import Status, Step
+from herdstudio.core.pose import heading, posing
+from herdstudio.core.project.edit import DELETE, Change
+from herdstudio.core.project.model import TABLE_FIELDS, Progress, Project
+
+
+@dataclass(frozen=True, slots=True)
+class StepSpec:
+    """One saved step: where its result lives, what it depends on, how it is computed.
+
+    ``inputs(project, key)`` is the fingerprint a fresh result carries; ``compute(project,
+    key, progress)`` stores the new result into ``project`` (a detached copy) and returns a
+    note; ``stale`` is the line ``stale_results`` prints, with ``{key}``.
+    """
+
+    name: Step
+    field: str
+    inputs: Callable[[Project, str], str]
+    compute: Callable[[Project, str, Progress | None], str]
+    stale: str
+
+    def stored(self, project: Project, key: str) -> Any:
+        """The saved result for ``key`` (None when there is none)."""
+        value = getattr(project, self.field)
+        return value.get(key) if self.field in TABLE_FIELDS else value
+
+
+def _compute_heading(project: Project, key: str, progress: Progress | None) -> str:
+    estimate = heading.compute_heading(project, key, progress=progress)
+    flipped = heading.apply_heading(project, estimate, project.headings.get(key))
+    return f"flipped {', '.join(flipped)} to face {estimate.facing}" if flipped else ""
+
+
+def _compute_into(table: str, compute: Callable[..., Any]) -> Callable[..., str]:
+    """A step compute that stores ``compute(project, key, progress=...)`` under ``key``."""
+
+    def run(project: Project, key: str, progress: Progress | None) -> str:
+        getattr(project, table)[key] = compute()(project, key, progress=progress)
+        return ""
+
+    return run
+
+
+def _compute_link(project: Project, _key: str, _progress: Progress | None) -> str:
+    project.link = posing.compute_link(project)
+    return ""
+
+
+# the step functions are looked up when called, so a test can replace them on the module
+STEP_TABLE: dict[Step, StepSpec] = {
+    spec.name: spec
+    for spec in (
+        StepSpec(
+            "heading",
+            "headings",
+            lambda p, k: heading.heading_inputs(p, k),
+            _compute_heading,
+            "the heading of view {key!r} is stale",
+        ),
+        StepSpec(
+            "distances",
+            "distances",
+            lambda p, k: ordering.distances_inputs(p, k),
+            _compute_into("distances", lambda: ordering.compute_distances),
+            "the shape distances of view {key!r} are stale",
+        ),
+        StepSpec(
+            "cycle",
+            "cycles",
+            lambda p, k: ordering.cycle_inputs(p, k),
+            _compute_into("cycles", lambda: ordering.compute_cycle),
+            "the cycle of view {key!r} is stale",
+        ),
+        StepSpec(
+            "fit",
+            "fits",
+            lambda p, k: posing.fit_inputs(p, k),
+            _compute_into("fits", lambda: posing.compute_fit),
+            "the fit of snapshot {key!r} is stale",
+        ),
+        StepSpec(
+            "link",
+            "link",
+            lambda p, _k: posing.link_inputs(p),
+            _compute_link,
+            "the link of the two views is stale",
+        ),
+    )
+}
+STEPS: tuple[Step, ...] = tuple(STEP_TABLE)
+"""The steps whose results are saved in the project, in the order they depend on."""
+VIEW_STEPS: tuple[Step, ...] = ("heading", "distances", "cycle")
+"""The steps keyed by view, run view by view before the fits."""
+
+
+def views_of(project: Project, views: Iterable[str] | None) -> list[str]:
+    """The views a run works on: those with a snapshot that is not excluded."""
+    chosen = project.views if views is None else [v for v in views if v in project.views]
+    return [v for v in chosen if project.snapshots_of(v, include_excluded=False)]
+
+
+def keys_of(project: Project, step: Step, views: list[str]) -> list[str]:
+    """Default keys of a step: the views, or the snapshots of their current cycles."""
+    if step == "heading" and not project.parameters.auto_heading:
+        return []
+    if step != "fit":
+        return list(views)
+    return [sid for v in views if v in project.cycles for sid in project.cycles[v].order]
+
+
+def result_state(project: Project, step: Step, key: str) -> Status:
+    """The freshness rule itself, for one result."""
+    spec = STEP_TABLE[step]
+    result = spec.stored(project, key)
+    if result is None:
+        return Status(step, key, "missing")
+    try:
+        fresh, note = result.inputs == spec.inputs(project, key), ""
+    except HerdstudioError as error:  # e.g. its template file is gone: it cannot be current
+        fresh, note = False, str(error)
+    if step == "fit" and result.manual:
+        note = "" if fresh else "hand-corrected fit kept; its inputs changed"
+        return Status(step, key, "hand-kept", note)
+    return Status(step, key, "up to date" if fresh else "stale", note)
+
+
+def link_status(project: Project) -> list[Status]:
+    """The link's state: missing when two views have a cycle, stale when a view lost it."""
+    with_cycles = [v for v in project.views if v in project.cycles]
+    link = project.link
+    if link is None:
+        return [Status("link", "+".join(with_cycles), "missing")] if len(with_cycles) == 2 else []
+    key = "+".join(link.views)
+    if set(link.views) - set(with_cycles):
+        return [Status("link", key, "stale", "a linked view has no cycle")]
+    return [result_state(project, "link", key)]
+
+
+def changes_between(before: Project, after: Project) -> list[Change]:
+    """The swaps that turn ``before`` into ``after`` (a detached copy the steps ran on)."""
+    changes: list[Change] = []
+    for name in ("snapshots", *(s.field for s in STEP_TABLE.values() if s.field in TABLE_FIELDS)):
+        old, new = getattr(before, name), getattr(after, name)
+        changes += [(name, k, v) for k, v in new.items() if old.get(k) is not v]
+        changes += [(name, k, DELETE) for k in old if k not in new]
+    if after.link is not before.link:
+        changes.append(("link", "", DELETE if after.link is None else after.link))
+    return changes
