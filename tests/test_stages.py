@@ -16,13 +16,14 @@ def test_stage_init_names_every_public_function(stage: str) -> None:
     folder = CORE / stage
     listed = ast.get_docstring(ast.parse((folder / "__init__.py").read_text())) or ""
     missing = []
-    for module in sorted(folder.glob("*.py")):
+    for module in sorted(folder.rglob("*.py")):
         if module.name == "__init__.py":
             continue
+        name = ".".join(module.relative_to(folder).with_suffix("").parts)  # e.g. path.cost
         for node in ast.parse(module.read_text()).body:
             public = isinstance(node, ast.FunctionDef) and not node.name.startswith("_")
-            if public and f"``{module.stem}.{node.name}``" not in listed:
-                missing.append(f"{module.stem}.{node.name}")
+            if public and f"``{name}.{node.name}``" not in listed:
+                missing.append(f"{name}.{node.name}")
     assert not missing, f"herdstudio/core/{stage}/__init__.py does not name: {missing}"
 
 
