@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 from herdstudio.commands.args import FPS, SPEED, float_in, int_in
+from herdstudio.commands.ordering import reported_warnings
 from herdstudio.core.animate.inbetweens import MAX_INBETWEENS
 from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
 from herdstudio.core.errors import OrderingError
@@ -103,12 +104,20 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
     readable.add_argument(
         "--trim", action="store_true", help="crop the frames to the animals (one box per view)"
     )
-    readable.add_argument(
+    sizes = readable.add_mutually_exclusive_group()
+    sizes.add_argument(
         "--normalize-size",
         action="store_true",
         default=None,
-        help="scale every animal to the cycle's median body length (default: one scale, "
-        "so a calf stays a calf)",
+        help="scale every animal to the cycle's median body length, one individual's size "
+        "(the default of new projects)",
+    )
+    sizes.add_argument(
+        "--photo-sizes",
+        dest="normalize_size",
+        action="store_false",
+        help="keep the animals' relative sizes in the photo (a near animal stays bigger, "
+        "a calf stays a calf)",
     )
     readable.add_argument(
         "--no-match-colours",
@@ -149,20 +158,22 @@ def run_run(args: argparse.Namespace) -> int:
             "herdstudio cut --project, herdstudio add or herdstudio import --coco)"
         )
     progress = StderrProgress()
-    report = run_pipeline(project, progress=progress, force=args.force, log=progress.line)
+    with reported_warnings("run"):
+        report = run_pipeline(project, progress=progress, force=args.force, log=progress.line)
     print(f"pipeline: {args.project} in {report.seconds:.1f} s")
     for line in report.summary():
         print(f"  {line}")
     print(f"  saved: {report.saved}" if report.saved else "  nothing changed: not saved")
     if args.export:
-        result = export_project(
-            project,
-            args.export,
-            formats=formats,
-            progress=progress,
-            sprite_sets=report.sprites,
-            **_timing(args),
-        )
+        with reported_warnings("run"):
+            result = export_project(
+                project,
+                args.export,
+                formats=formats,
+                progress=progress,
+                sprite_sets=report.sprites,
+                **_timing(args),
+            )
         _print_export(result)
     return 0
 
@@ -178,9 +189,10 @@ def run_export(args: argparse.Namespace) -> int:
         print(f"herdstudio export: warning: {line}", file=sys.stderr)
     if stale:
         print("herdstudio export: run `herdstudio run PROJECT` to update them", file=sys.stderr)
-    result = export_project(
-        project, args.out, formats=formats, progress=StderrProgress(), **_timing(args)
-    )
+    with reported_warnings("export"):
+        result = export_project(
+            project, args.out, formats=formats, progress=StderrProgress(), **_timing(args)
+        )
     _print_export(result)
     return 0
 

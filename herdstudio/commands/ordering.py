@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.commands.args import POINTS, SEED, check_output_file
-from herdstudio.core.cut.contours import MaskPiecesWarning
 from herdstudio.core.errors import OrderingError, printable
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
 from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
@@ -117,15 +116,15 @@ def expand_masks(items: Sequence[Path]) -> list[Path]:
 
 
 @contextmanager
-def _reported_warnings(command: str) -> Iterator[None]:
-    """Print the core's mask warnings as one line each on stderr."""
+def reported_warnings(command: str) -> Iterator[None]:
+    """Print the warnings raised inside as one line each on stderr (no source path; each
+    message once)."""
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", MaskPiecesWarning)
+        warnings.simplefilter("always")
         try:
             yield
         finally:
-            for warning in caught:
-                message = printable(str(warning.message))
+            for message in dict.fromkeys(printable(str(w.message)) for w in caught):
                 print(f"herdstudio {command}: warning: {message}", file=sys.stderr)
 
 
@@ -145,7 +144,7 @@ def _matrix_of(
     files: list[Path], args: argparse.Namespace, method: str, command: str
 ) -> np.ndarray:
     masks = [load_mask(path) for path in files]
-    with _reported_warnings(command):
+    with reported_warnings(command):
         return distance_matrix(
             masks,
             n_points=args.points or DEFAULTS.points,
@@ -248,7 +247,7 @@ def _order_project(args: argparse.Namespace) -> int:
     project.parameters = replace(project.parameters, **changes)
     out: dict[str, dict] = {}
     for view in project.views:
-        with _reported_warnings("order"):
+        with reported_warnings("order"):
             cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
         project.cycles[view] = cycle
         left_out = left_out_reasons(project, view)

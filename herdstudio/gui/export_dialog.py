@@ -274,8 +274,12 @@ class OutputOptions(QGroupBox):
         self.padding.setRange(0, 4096)
         self.padding.setSuffix(" px")
         self.trim = QCheckBox("Trim the frames to the animals")
-        self.normalize = QCheckBox("Normalize size (every animal at the median body length)")
+        self.normalize = QCheckBox("One body size (off: keep the sizes in the photo)")
         self.normalize.setChecked(normalize_size)
+        self.normalize.setToolTip(
+            "Scale every frame to the cycle's median body length: a cycle is one animal's "
+            "motion, and a near animal is big only because it is near"
+        )
         self.match = QCheckBox("Match tone across the cycle")
         self.match.setChecked(match_colors)
         self.overwrite = QCheckBox("Replace files herdstudio did not write")

@@ -1,4 +1,4 @@
-"""Contours: the largest piece's outer boundary, resampled evenly by arc length."""
+"""Contours: the pieces' outer boundaries, resampled evenly by arc length."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ import pytest
 
 from herdstudio.core.cut.contours import (
     MIN_PIXELS,
-    MaskPiecesWarning,
     resample_closed,
     sample_contour,
 )
@@ -48,12 +47,26 @@ def test_holes_are_ignored():
     assert np.allclose(a, b)
 
 
-def test_other_pieces_warn_and_the_largest_is_used():
+def test_every_sizeable_piece_is_kept_for_the_shape_without_a_warning():
     mask = disk(radius=30, size=200, center=(60, 60))
-    mask |= disk(radius=5, size=200, center=(170, 170))
-    with pytest.warns(MaskPiecesWarning, match=r"snap\.png: the mask has 2 separate pieces"):
-        contour = sample_contour(mask, 50, name="snap.png")
-    assert contour.pieces == 2 and contour.dropped_pixels > 0
+    mask |= disk(radius=15, size=200, center=(160, 160))  # a split-off part: 20% of the mask
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        contour = sample_contour(mask, 60, name="snap.png")
+    assert contour.pieces == 2 and contour.dropped_pixels == 0
+    points = contour.points_xy
+    far = points[:, 0] > 100
+    assert 15 <= far.sum() <= 25  # points shared by outline length: 15 / 45 of 60
+    radii = np.hypot(points[far, 0] - 160, points[far, 1] - 160)
+    assert np.all(np.abs(radii - 15) < 1.5)
+    assert abs(contour.perimeter - 2 * np.pi * 45) < 0.1 * 2 * np.pi * 45
+
+
+def test_specks_are_left_out():
+    mask = disk(radius=30, size=200, center=(60, 60))
+    mask[180:182, 180:182] = True  # 4 pixels, far under MIN_PIECE_SHARE
+    contour = sample_contour(mask, 50)
+    assert contour.pieces == 2 and contour.dropped_pixels == 4
     assert contour.points_xy[:, 0].max() < 100
 
 

@@ -96,7 +96,7 @@ def _uneven_brightness(tmp_path):
     photo = cv2.imread(str(path)).astype(np.float32)
     for k, snap in enumerate(project.snapshots_of("side")):
         x, y, w, h = snap.bbox
-        gain = (0.55, 1.5, 0.8, 1.3, 0.65, 1.15)[k % 6]
+        gain = (1.25, 0.8, 1.15, 0.9, 1.05, 0.85)[k % 6]  # one coat, unlike light
         region = photo[y : y + h, x : x + w]
         region[snap.mask] = np.clip(region[snap.mask] * gain, 0, 255)
     cv2.imwrite(str(path), photo.astype(np.uint8))
@@ -119,9 +119,9 @@ def test_frames_of_unlike_brightness_export_with_matched_tone(tmp_path):
         assert np.array_equal(frame, sprite.rgba)
 
 
-def test_normalize_size_scales_a_calf_to_the_herd(saved, tmp_path):
-    assert main(["export", str(saved), str(tmp_path / "one"), "--formats", "frames"]) == 0
-    assert main(["export", str(saved), str(tmp_path / "norm"), "--normalize-size"]) == 0
+def test_one_body_size_by_default_photo_sizes_as_an_option(saved, tmp_path):
+    assert main(["export", str(saved), str(tmp_path / "one"), "--photo-sizes"]) == 0
+    assert main(["export", str(saved), str(tmp_path / "norm"), "--formats", "frames"]) == 0
 
     def areas(folder):
         return [int((f[..., 3] > 127).sum()) for f in read_frames(folder)]

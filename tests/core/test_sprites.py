@@ -13,9 +13,9 @@ from herdstudio.core.animate.sprites import (
     build_sprites,
     feather_alpha,
     ground_anchor,
-    match_cycle_colors,
     sprites_inputs,
 )
+from herdstudio.core.animate.tone import match_cycle_colors
 from herdstudio.core.errors import ExportError
 from herdstudio.core.project.model import Cycle, Fit, Parameters, Project, Snapshot, View
 
@@ -133,9 +133,9 @@ def test_max_side_caps_the_canvas():
 
 def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
     base = np.zeros((20, 20, 4), np.uint8)
-    base[5:15, 5:15] = (60, 60, 60, 255)
+    base[5:15, 5:15] = (100, 100, 100, 255)
     bright = base.copy()
-    bright[5:15, 5:15, :3] = 180
+    bright[5:15, 5:15, :3] = 135  # the same grey coat in brighter light
     matched = match_cycle_colors([Sprite("a", base), Sprite("b", bright)])
     means = [float(s.rgba[5:15, 5:15, :3].mean()) for s in matched]
     assert abs(means[0] - means[1]) < 5
@@ -145,9 +145,9 @@ def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
 
 def test_colour_matching_keeps_the_placement_for_overlays():
     base = np.zeros((20, 20, 4), np.uint8)
-    base[5:15, 5:15] = (60, 60, 60, 255)
+    base[5:15, 5:15] = (100, 100, 100, 255)
     bright = base.copy()
-    bright[5:15, 5:15, :3] = 180
+    bright[5:15, 5:15, :3] = 135
     transform = (2.0, 3.0, 4.0, False)
     matched = match_cycle_colors([Sprite("a", base, transform=transform), Sprite("b", bright)])
     assert matched[0].transform == transform

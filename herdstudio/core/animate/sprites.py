@@ -13,9 +13,12 @@ alignment is doubtful are listed with a reason in ``SpriteSet.doubtful``.
 ``"fit"`` anchors on the fitted root of every frame (the method before body alignment)
 and ``"ground"`` on the ground line (the bottom of the mask at its column centroid).
 
-Size: one scale for the whole cycle, so a calf stays a calf. With ``normalize_scale``
-(the project's ``normalize_size``) every animal is scaled to the cycle's median body
-length (``"fit"``: median fit scale; ``"ground"``: square root of the mask area). A view
+Size: a cycle is one individual's motion, so by default (``normalize_scale``, the
+project's ``normalize_size``) every animal is scaled to the cycle's median body length
+(``"body"``: the silhouette trunk's length; ``"fit"``: median fit scale; ``"ground"``:
+square root of the mask area): the near animal of a herd is big because it is near.
+Off, one scale serves the whole cycle and the photo's relative sizes are kept (a calf
+stays a calf). Colours: ``tone.match_cycle_colors``. A view
 whose photo file is missing still gets sprites: flat-coloured silhouettes from the
 masks (``SpriteSet.source == "silhouette"``).
 """
@@ -31,6 +34,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.animate.alignment import body_anchors, fit_body_centre, fit_root
+from herdstudio.core.animate.tone import match_cycle_colors
 from herdstudio.core.errors import ExportError, HerdstudioError
 from herdstudio.core.pose.posing import skeleton_xy, view_template
 from herdstudio.core.project.model import (
@@ -515,55 +519,6 @@ def feather_alpha(alpha: np.ndarray, feather: float) -> np.ndarray:
     distance = cv2.distanceTransform(inside, cv2.DIST_L2, 3)
     ramp = np.clip(distance / (2.0 * feather), 0.0, 1.0)
     return np.minimum(alpha, ramp.astype(np.float32))
-
-
-MATCH_TOLERANCE = 1.5
-"""Frames whose CIELAB mean is within this of the cycle's (and lightness spread within
-2%) are left untouched: matching only acts where the frames really differ in tone."""
-
-
-def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> list[Sprite]:
-    """Shift each sprite's colour (CIELAB mean, lightness spread) toward the cycle's mean.
-
-    Different individuals then read as one animal and a cycle cut from frames of unlike
-    brightness does not flicker; ``strength`` in [0, 1] blends between the original (0)
-    and the full match (1). Transparent pixels and frames already in tone
-    (``MATCH_TOLERANCE``) are left alone.
-    """
-    stats = [_lab_stats(sprite.rgba) for sprite in sprites]
-    valid = [s for s in stats if s is not None]
-    if not valid:
-        return list(sprites)
-    target_mean = np.mean([s[0] for s in valid], axis=0)
-    target_std = float(np.mean([s[1] for s in valid]))
-    out = []
-    for sprite, stat in zip(sprites, stats, strict=True):
-        if stat is None:
-            out.append(sprite)
-            continue
-        mean, std = stat
-        gain = target_std / std if std > 1e-3 else 1.0
-        if np.abs(mean - target_mean).max() < MATCH_TOLERANCE and abs(gain - 1.0) < 0.02:
-            out.append(sprite)
-            continue
-        lab = cv2.cvtColor(sprite.rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)
-        matched = lab - mean
-        matched[..., 0] *= gain
-        matched += target_mean
-        lab = lab + strength * (matched - lab)
-        rgb = cv2.cvtColor(np.clip(np.round(lab), 0, 255).astype(np.uint8), cv2.COLOR_LAB2RGB)
-        rgb = np.where(sprite.rgba[..., 3:] > 0, rgb, sprite.rgba[..., :3])
-        out.append(replace(sprite, rgba=np.dstack([rgb, sprite.rgba[..., 3]])))
-    return out
-
-
-def _lab_stats(rgba: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """Mean Lab colour and lightness standard deviation of the opaque pixels."""
-    opaque = rgba[..., 3] > 127
-    if opaque.sum() < 4:
-        return None
-    lab = cv2.cvtColor(rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)[opaque]
-    return lab.mean(axis=0), float(lab[:, 0].std())
 
 
 def build_all_sprites(

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
+from herdstudio.core.cut.contours import MIN_PIECE_SHARE
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.errors import MaskError
 from herdstudio.core.project.model import Project, Snapshot
@@ -28,8 +29,6 @@ Box = tuple[int, int, int, int]
 
 SMALL_SHARE = 0.5
 """A cut filling less than this share of the herd's median fill is 'too small'."""
-MIN_PIECE_SHARE = 0.02
-"""Pieces under this share of the mask's area do not count as pieces for the flag."""
 FLAG_TEXT = {
     "pieces": "in several pieces",
     "border": "touches the photo's border",

@@ -1,15 +1,17 @@
 """Silhouette contours: the outer boundary of a mask, resampled uniformly by arc length.
 
 The shape distance (``shape_context``) sees a snapshot as ``n`` points on the outer
-contour of the mask's largest piece, spaced evenly along the boundary (the report's
-"uniformly sampled" points, Fig. 4, done exactly rather than by a minimum spacing).
-Holes are ignored; other pieces are dropped with a ``MaskPiecesWarning`` so that a stray
-blob or a second animal in the mask never goes unnoticed.
+contour of its mask, spaced evenly along the boundary (the report's "uniformly sampled"
+points, Fig. 4, done exactly rather than by a minimum spacing). Holes are ignored. A
+mask in several pieces (an animal split by a branch or by another animal's leg) keeps
+every piece of at least ``MIN_PIECE_SHARE`` of its area for the shape: the points are
+shared among the pieces' outlines by length, so the shape compared is the one the
+sprite shows, not its largest half. Smaller specks are left out (``dropped_pixels``);
+the snapshot list flags a mask in pieces (``accept.shape_flags``).
 """
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import cv2
@@ -19,10 +21,9 @@ from herdstudio.core.errors import MaskError
 
 MIN_PIXELS = 16
 """Smallest largest-piece area (pixels) that still has a usable contour."""
-
-
-class MaskPiecesWarning(UserWarning):
-    """A mask had more than one piece; only the largest one is used."""
+MIN_PIECE_SHARE = 0.02
+"""Pieces under this share of the mask's area are specks: left out of the shape, and not
+counted as pieces by the snapshot flag."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,7 +31,7 @@ class Contour:
     """A resampled outer contour: ``points_xy`` (n, 2) float64 in (x, y), closed implicitly.
 
     ``pieces`` is the number of 8-connected pieces in the mask and ``dropped_pixels`` the
-    pixel count of all pieces but the largest.
+    pixel count of the pieces left out of the shape (specks under ``MIN_PIECE_SHARE``).
     """
 
     points_xy: np.ndarray
@@ -89,10 +90,11 @@ def resample_closed(points_xy: np.ndarray, n: int) -> tuple[np.ndarray, float]:
 
 
 def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask") -> Contour:
-    """``n_points`` points evenly spaced along the outer contour of the mask's largest piece.
+    """``n_points`` points evenly spaced along the outer contours of the mask's pieces.
 
-    Other pieces are dropped with a ``MaskPiecesWarning`` naming ``name``; an empty or too
-    small mask raises ``MaskError``.
+    Every piece of at least ``MIN_PIECE_SHARE`` of the mask gets points in proportion to
+    its outline's length; smaller specks are left out. An empty or too small mask raises
+    ``MaskError``.
 
     Parameters
     ----------
@@ -101,13 +103,14 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
     n_points : int
         How many points to sample.
     name : str
-        What to call the mask in warnings and errors.
+        What to call the mask in errors.
 
     Returns
     -------
     Contour
         ``points_xy`` (n_points, 2) float64 in (x, y) pixel coordinates, x right and y
-        down, evenly spaced by arc length; ``perimeter`` in pixels.
+        down, evenly spaced by arc length (piece after piece, largest first);
+        ``perimeter`` in pixels (all the pieces kept).
 
     Raises
     ------
@@ -128,17 +131,37 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
         raise MaskError(f"{name}: a mask must be 2-D, got shape {mask.shape}")
     outer = outer_boundaries(mask)
     if len(outer) == 1 and np.count_nonzero(mask) >= MIN_PIXELS:
-        boundary, pieces, dropped = outer[0], 1, 0  # the common case, without labelling
-    else:
-        piece, pieces, dropped = largest_piece(mask, name=name)
-        boundary = max(outer_boundaries(piece), key=len)
-    if pieces > 1:
-        share = 100.0 * dropped / np.count_nonzero(mask)
-        warnings.warn(
-            f"{name}: the mask has {pieces} separate pieces; only the largest is used "
-            f"({dropped} pixels, {share:.1f}% of the mask, left out)",
-            MaskPiecesWarning,
-            stacklevel=2,
-        )
-    points, perimeter = resample_closed(boundary, n_points)
+        points, perimeter = resample_closed(outer[0], n_points)  # the common case
+        return Contour(points, perimeter, 1, 0)
+    largest_piece(mask, name=name)  # refuses an empty or too small mask
+    boundaries, pieces, dropped = _kept_boundaries(mask)
+    points, perimeter = resample_pieces(boundaries, n_points)
     return Contour(points, perimeter, pieces, dropped)
+
+
+def _kept_boundaries(mask: np.ndarray) -> tuple[list[np.ndarray], int, int]:
+    """The outer boundary of each piece of at least ``MIN_PIECE_SHARE`` of the mask,
+    largest piece first; the number of pieces; the pixels of the specks left out."""
+    binary = np.ascontiguousarray(mask != 0, dtype=np.uint8)
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    keep = [int(i) for i in np.argsort(-areas, kind="stable")]
+    keep = [i for i in keep if areas[i] >= MIN_PIECE_SHARE * areas.sum()] or keep[:1]
+    boundaries = [max(outer_boundaries(labels == i + 1), key=len) for i in keep]
+    dropped = int(areas.sum() - areas[keep].sum())
+    return boundaries, int(count - 1), dropped
+
+
+def resample_pieces(boundaries: list[np.ndarray], n: int) -> tuple[np.ndarray, float]:
+    """``n`` points over several closed polylines, shared by length (each gets at least
+    one), evenly spaced along each; and the total length."""
+    lengths = np.array([resample_closed(b, 1)[1] for b in boundaries])
+    total = float(lengths.sum())
+    share = lengths / max(total, 1e-9) * n
+    counts = np.maximum(np.floor(share).astype(int), 1)
+    while counts.sum() > n:
+        counts[int(np.argmax(counts))] -= 1
+    for i in np.argsort(-(share - np.floor(share)), kind="stable")[: n - counts.sum()]:
+        counts[i] += 1
+    parts = [resample_closed(b, int(c))[0] for b, c in zip(boundaries, counts, strict=True)]
+    return np.vstack(parts), total

@@ -252,7 +252,7 @@ class Parameters:
     feather: float = 1.0
     match_colors: bool = True
     auto_heading: bool = True
-    normalize_size: bool = False
+    normalize_size: bool = True  # one body size per cycle; a saved False is kept
     leave_out_partial: bool = True
 
 
