@@ -32,8 +32,17 @@ Public functions, by module:
   of the mask.
 - ``sprites.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``
   pixels inside the edge.
-- ``sprites.match_cycle_colors``: Shift each sprite's colour (CIELAB mean, lightness spread) toward
-  the cycle's mean.
+- ``tone.opaque_lab``: CIELAB (L* 0-100, a*, b*) of a sprite's opaque pixels.
+- ``tone.coat_of``: A frame's colour quantiles (a*, b* at one lightness), mean and lightness
+  spread.
+- ``tone.exposure_free``: Lab with a* and b* brought to L* 50 (unchanged by the light on an
+  animal).
+- ``tone.coat_distances``: The largest chroma and lightness earth-mover's distance between two
+  coats.
+- ``tone.coats_alike``: True when no two frames' coats differ (then matching evens the light).
+- ``tone.match_cycle_colors``: Bring each sprite's lightness to the cycle's where the coats are
+  alike; hue kept.
+- ``tone.colour_change``: CIELAB ΔE of the mean colours and of the histograms of two sprites.
 - ``sprites.build_all_sprites``: ``build_sprites`` for every view that has frames, keyed by view
   id.
 """

@@ -15,8 +15,8 @@ and ``"ground"`` on the ground line (the bottom of the mask at its column centro
 
 Size: a cycle is one individual's motion, so by default (``normalize_scale``, the
 project's ``normalize_size``) every animal is scaled to the cycle's median body length
-(``"body"``: the silhouette trunk's length; ``"fit"``: median fit scale; ``"ground"``:
-square root of the mask area): the near animal of a herd is big because it is near.
+(``"body"`` and ``"ground"``: the square root of the mask's area; ``"fit"``: the fit's
+scale): the near animal of a herd is big because it is near.
 Off, one scale serves the whole cycle and the photo's relative sizes are kept (a calf
 stays a calf). Colours: ``tone.match_cycle_colors``. A view
 whose photo file is missing still gets sprites: flat-coloured silhouettes from the
@@ -290,8 +290,7 @@ def _anchored(
         out = []
         for snap, cut in zip(snapshots, cuts, strict=True):
             ax, ay = ground_anchor(snap.oriented_mask())
-            size = float(np.sqrt(max(int(snap.mask.sum()), 1)))
-            out.append(replace(cut, anchor_xy=(ax + margin, ay + margin), size=size))
+            out.append(replace(cut, anchor_xy=(ax + margin, ay + margin), size=_body_size(snap)))
         return out, "ground", {}
     roots = [_oriented_root(s, f) for s, f in zip(snapshots, fits, strict=True)]
     if anchor == "fit":
@@ -308,11 +307,20 @@ def _anchored(
     centres = _fit_centres(project, view_id, snapshots, fits)
     bodies = body_anchors([s.oriented_mask() for s in snapshots], centres, ious)
     out = [
-        replace(cut, anchor_xy=(b.anchor[0] + margin, b.anchor[1] + margin), size=b.length)
-        for cut, b in zip(cuts, bodies, strict=True)
+        replace(cut, anchor_xy=(b.anchor[0] + margin, b.anchor[1] + margin), size=_body_size(s))
+        for s, cut, b in zip(snapshots, cuts, bodies, strict=True)
     ]
     doubtful = {s.id: b.doubtful for s, b in zip(snapshots, bodies, strict=True) if b.doubtful}
     return out, "body", doubtful
+
+
+def _body_size(snap: Snapshot) -> float:
+    """An animal's size for one body size per cycle: the square root of its mask's area.
+
+    Steadier than the trunk's length, which jumps when a head or a tail joins or leaves
+    the opened trunk (bench_real_herds.py: COCO 154, three zebras at three distances,
+    outline spread 1.7% against 2.4%, worst jump 4.1% against 6.1%)."""
+    return float(np.sqrt(max(int(np.count_nonzero(snap.mask)), 1)))
 
 
 def _fit_centres(

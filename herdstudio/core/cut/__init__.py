@@ -44,8 +44,9 @@ Public functions, by module:
   2) float64 (x, y).
 - ``contours.resample_closed``: ``n`` points spaced evenly by arc length along a closed polyline,
   and its length.
-- ``contours.sample_contour``: ``n_points`` points evenly spaced along the outer contour of the
-  mask's largest piece.
+- ``contours.sample_contour``: ``n_points`` points evenly spaced along the outer contours of the
+  mask's pieces (specks left out).
+- ``contours.resample_pieces``: ``n`` points over several closed polylines, shared by length.
 - ``edges.refine_region``: The photo box (x0, y0, x1, y1) to rebuild: the working mask's box
   ``fg_box``
 - ``edges.full_resolution_mask``: The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the
