@@ -88,13 +88,30 @@ def test_gif_masks_and_single_files(tmp_path, capsys):
     assert len(result["order"]) + len(result["outliers"]) <= 4 and len(result["order"]) >= 3
 
 
-def test_mask_pieces_warning_goes_to_stderr(masks, capsys):
-    speck = ellipse(50, 20)
-    speck[:3, :3] = True
-    save_mask(masks / "g.png", speck)
+def test_a_mask_in_pieces_is_ordered_with_all_its_pieces_and_no_warning(masks, capsys):
+    split = ellipse(50, 20)
+    split[:, 60:63] = False  # an occluder's branch across the body: two big pieces
+    save_mask(masks / "g.png", split)
+    assert run("order", masks, "--json") == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["order"]
+    assert "warning" not in captured.err and ".py:" not in captured.err
+
+
+def test_a_core_warning_is_one_line_without_a_source_path(masks, capsys, monkeypatch):
+    import warnings
+
+    from herdstudio.commands import ordering
+
+    def warning_matrix(*args, **kwargs):
+        warnings.warn("g.png: something to look at", UserWarning, stacklevel=1)
+        return original(*args, **kwargs)
+
+    original = ordering.distance_matrix
+    monkeypatch.setattr(ordering, "distance_matrix", warning_matrix)
     assert run("order", masks, "--json") == 0
     err = capsys.readouterr().err
-    assert "herdstudio order: warning:" in err and "g.png: the mask has 2 separate pieces" in err
+    assert err.strip() == "herdstudio order: warning: g.png: something to look at"
 
 
 def test_order_a_project_folder(tmp_path, capsys):

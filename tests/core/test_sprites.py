@@ -207,3 +207,20 @@ def test_a_flipped_fit_lands_on_the_same_anchor_to_the_pixel():
     a, b = (s.rgba for s in sprites.sprites)
     assert np.array_equal(a[..., 3], b[..., 3])
     assert np.array_equal(a, b)
+
+
+def test_one_body_size_is_the_default_and_a_saved_choice_is_kept(tmp_path):
+    import json
+
+    from herdstudio.core.project.io import load_project, save_project
+
+    project = synthetic_project(tmp_path / "photos", views=(("side", 3, "half"),))
+    assert project.parameters.normalize_size
+    folder = save_project(project, tmp_path / "p.herd")
+    doc = json.loads((folder / "project.json").read_text())
+    doc["parameters"]["normalize_size"] = False  # saved by a version whose default was off
+    (folder / "project.json").write_text(json.dumps(doc))
+    assert load_project(folder).parameters.normalize_size is False
+    del doc["parameters"]["normalize_size"]  # older still: scaled to the median fit scale
+    (folder / "project.json").write_text(json.dumps(doc))
+    assert load_project(folder).parameters.normalize_size is True

@@ -159,3 +159,38 @@ def test_output_options_scale_the_frames_and_a_foreign_file_needs_overwrite(qtbo
     assert dialog.result is not None, dialog.message.text()
     with Image.open(out / "frames" / first.name) as big:
         assert big.size == (2 * plain[0], 2 * plain[1])
+
+
+def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_sizes(
+    qtbot, tmp_path
+):
+    import dataclasses
+
+    import numpy as np
+    from PIL import Image
+
+    session = _ordered_session(tmp_path)
+    project = session.project
+    first = project.snapshots[project.cycles["side"].order[0]]
+    big = np.kron(first.mask, np.ones((2, 2), bool))  # one animal twice as near
+    x, y, w, h = first.bbox
+    project.snapshots[first.id] = dataclasses.replace(first, mask=big, bbox=(x, y, 2 * w, 2 * h))
+    runner = JobRunner()
+    dialog = ExportDialog(session, runner)
+    qtbot.addWidget(dialog)
+    assert dialog.output.normalize.isChecked()
+    assert dialog.output.options()["normalize_size"] is True
+
+    def areas(folder) -> list[int]:
+        out = []
+        for path in sorted((folder / "frames").iterdir()):
+            with Image.open(path) as image:
+                out.append(int((np.asarray(image.convert("RGBA"))[..., 3] > 127).sum()))
+        return out
+
+    _export_frames_only(qtbot, dialog, runner, tmp_path / "one")
+    dialog.output.normalize.click()
+    assert dialog.output.options()["normalize_size"] is False
+    _export_frames_only(qtbot, dialog, runner, tmp_path / "photo")
+    one, photo = areas(tmp_path / "one"), areas(tmp_path / "photo")
+    assert max(photo) / min(photo) > 1.5 * max(one) / min(one)
