@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from export_synth import draw_animal, synthetic_project
 
+from herdstudio.core.animate.canvas import feather_alpha
 from herdstudio.core.animate.sprites import (
     Sprite,
     build_sprites,
-    feather_alpha,
     ground_anchor,
     sprites_inputs,
 )

@@ -10,6 +10,13 @@ Public functions, by module:
   joints or more).
 - ``alignment.fit_body_centre``: Mean of the joints the limbs hang from (hips and shoulders).
 - ``alignment.fit_root``: The fitted root in photo edge coordinates.
+- ``canvas.cut_out``: A snapshot's cut-out: the photo cropped around it with a margin, the mask
+  as alpha, mirrored if flipped.
+- ``canvas.size_factors``: Per-frame factors bringing each animal to the cycle's median size.
+- ``canvas.layout``: Overall scale, canvas (w, h) and common anchor so every scaled frame fits.
+- ``canvas.place``: Scale a cut-out about its anchor onto the canvas anchor; feather the alpha.
+- ``canvas.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``
+  pixels inside the edge.
 - ``inbetweens.with_inbetweens``: Sprite sets with ``count`` in-betweens per step, and the matching
   playback.
 - ``morph.cross_dissolve``: ``(1 - t) * a + t * b`` on premultiplied RGBA; ``t`` in [0, 1].
@@ -30,8 +37,6 @@ Public functions, by module:
 - ``sprites.canvas_placement``: A fit's placement on a sprite's canvas, for the overlay.
 - ``sprites.ground_anchor``: The ground contact of a mask: its column centroid at the bottom edge
   of the mask.
-- ``sprites.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``
-  pixels inside the edge.
 - ``tone.opaque_lab``: CIELAB (L* 0-100, a*, b*) of a sprite's opaque pixels.
 - ``tone.coat_of``: A frame's colour quantiles (a*, b* at one lightness), mean and lightness
   spread.
