@@ -161,9 +161,7 @@ def test_output_options_scale_the_frames_and_a_foreign_file_needs_overwrite(qtbo
         assert big.size == (2 * plain[0], 2 * plain[1])
 
 
-def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_sizes(
-    qtbot, tmp_path
-):
+def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_sizes(qtbot, tmp_path):
     import dataclasses
 
     import numpy as np
