@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 from export_synth import draw_animal, synthetic_project
 
+from herdstudio.core.animate.canvas import feather_alpha
 from herdstudio.core.animate.sprites import (
     Sprite,
     build_sprites,
-    feather_alpha,
     ground_anchor,
-    match_cycle_colors,
     sprites_inputs,
 )
+from herdstudio.core.animate.tone import match_cycle_colors
 from herdstudio.core.errors import ExportError
 from herdstudio.core.project.model import Cycle, Fit, Parameters, Project, Snapshot, View
 
@@ -133,9 +133,9 @@ def test_max_side_caps_the_canvas():
 
 def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
     base = np.zeros((20, 20, 4), np.uint8)
-    base[5:15, 5:15] = (60, 60, 60, 255)
+    base[5:15, 5:15] = (100, 100, 100, 255)
     bright = base.copy()
-    bright[5:15, 5:15, :3] = 180
+    bright[5:15, 5:15, :3] = 135  # the same grey coat in brighter light
     matched = match_cycle_colors([Sprite("a", base), Sprite("b", bright)])
     means = [float(s.rgba[5:15, 5:15, :3].mean()) for s in matched]
     assert abs(means[0] - means[1]) < 5
@@ -145,9 +145,9 @@ def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
 
 def test_colour_matching_keeps_the_placement_for_overlays():
     base = np.zeros((20, 20, 4), np.uint8)
-    base[5:15, 5:15] = (60, 60, 60, 255)
+    base[5:15, 5:15] = (100, 100, 100, 255)
     bright = base.copy()
-    bright[5:15, 5:15, :3] = 180
+    bright[5:15, 5:15, :3] = 135
     transform = (2.0, 3.0, 4.0, False)
     matched = match_cycle_colors([Sprite("a", base, transform=transform), Sprite("b", bright)])
     assert matched[0].transform == transform
@@ -207,3 +207,20 @@ def test_a_flipped_fit_lands_on_the_same_anchor_to_the_pixel():
     a, b = (s.rgba for s in sprites.sprites)
     assert np.array_equal(a[..., 3], b[..., 3])
     assert np.array_equal(a, b)
+
+
+def test_one_body_size_is_the_default_and_a_saved_choice_is_kept(tmp_path):
+    import json
+
+    from herdstudio.core.project.io import load_project, save_project
+
+    project = synthetic_project(tmp_path / "photos", views=(("side", 3, "half"),))
+    assert project.parameters.normalize_size
+    folder = save_project(project, tmp_path / "p.herd")
+    doc = json.loads((folder / "project.json").read_text())
+    doc["parameters"]["normalize_size"] = False  # saved by a version whose default was off
+    (folder / "project.json").write_text(json.dumps(doc))
+    assert load_project(folder).parameters.normalize_size is False
+    del doc["parameters"]["normalize_size"]  # older still: scaled to the median fit scale
+    (folder / "project.json").write_text(json.dumps(doc))
+    assert load_project(folder).parameters.normalize_size is True

@@ -10,6 +10,13 @@ Public functions, by module:
   joints or more).
 - ``alignment.fit_body_centre``: Mean of the joints the limbs hang from (hips and shoulders).
 - ``alignment.fit_root``: The fitted root in photo edge coordinates.
+- ``canvas.cut_out``: A snapshot's cut-out: the photo cropped around it with a margin, the mask
+  as alpha, mirrored if flipped.
+- ``canvas.size_factors``: Per-frame factors bringing each animal to the cycle's median size.
+- ``canvas.layout``: Overall scale, canvas (w, h) and common anchor so every scaled frame fits.
+- ``canvas.place``: Scale a cut-out about its anchor onto the canvas anchor; feather the alpha.
+- ``canvas.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``
+  pixels inside the edge.
 - ``inbetweens.with_inbetweens``: Sprite sets with ``count`` in-betweens per step, and the matching
   playback.
 - ``morph.cross_dissolve``: ``(1 - t) * a + t * b`` on premultiplied RGBA; ``t`` in [0, 1].
@@ -30,10 +37,17 @@ Public functions, by module:
 - ``sprites.canvas_placement``: A fit's placement on a sprite's canvas, for the overlay.
 - ``sprites.ground_anchor``: The ground contact of a mask: its column centroid at the bottom edge
   of the mask.
-- ``sprites.feather_alpha``: Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather``
-  pixels inside the edge.
-- ``sprites.match_cycle_colors``: Shift each sprite's colour (CIELAB mean, lightness spread) toward
-  the cycle's mean.
+- ``tone.opaque_lab``: CIELAB (L* 0-100, a*, b*) of a sprite's opaque pixels.
+- ``tone.coat_of``: A frame's colour quantiles (a*, b* at one lightness), mean and lightness
+  spread.
+- ``tone.exposure_free``: Lab with a* and b* brought to L* 50 (unchanged by the light on an
+  animal).
+- ``tone.coat_distances``: The largest chroma and lightness earth-mover's distance between two
+  coats.
+- ``tone.coats_alike``: True when no two frames' coats differ (then matching evens the light).
+- ``tone.match_cycle_colors``: Bring each sprite's lightness to the cycle's where the coats are
+  alike; hue kept.
+- ``tone.colour_change``: CIELAB ΔE of the mean colours and of the histograms of two sprites.
 - ``sprites.build_all_sprites``: ``build_sprites`` for every view that has frames, keyed by view
   id.
 """

@@ -13,9 +13,12 @@ alignment is doubtful are listed with a reason in ``SpriteSet.doubtful``.
 ``"fit"`` anchors on the fitted root of every frame (the method before body alignment)
 and ``"ground"`` on the ground line (the bottom of the mask at its column centroid).
 
-Size: one scale for the whole cycle, so a calf stays a calf. With ``normalize_scale``
-(the project's ``normalize_size``) every animal is scaled to the cycle's median body
-length (``"fit"``: median fit scale; ``"ground"``: square root of the mask area). A view
+Size: a cycle is one individual's motion, so by default (``normalize_scale``, the
+project's ``normalize_size``) every animal is scaled to the cycle's median body length
+(``"body"`` and ``"ground"``: the square root of the mask's area; ``"fit"``: the fit's
+scale): the near animal of a herd is big because it is near.
+Off, one scale serves the whole cycle and the photo's relative sizes are kept (a calf
+stays a calf). Colours: ``tone.match_cycle_colors``. A view
 whose photo file is missing still gets sprites: flat-coloured silhouettes from the
 masks (``SpriteSet.source == "silhouette"``).
 """
@@ -27,10 +30,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
-import cv2
 import numpy as np
 
 from herdstudio.core.animate.alignment import body_anchors, fit_body_centre, fit_root
+from herdstudio.core.animate.canvas import Cut, cut_out, layout, place, size_factors
+from herdstudio.core.animate.tone import match_cycle_colors
 from herdstudio.core.errors import ExportError, HerdstudioError
 from herdstudio.core.pose.posing import skeleton_xy, view_template
 from herdstudio.core.project.model import (
@@ -44,8 +48,6 @@ from herdstudio.core.project.model import (
 )
 
 AnchorMode = Literal["auto", "body", "fit", "ground"]
-SILHOUETTE_RGB = (48, 44, 40)
-"""Colour of silhouette sprites (a view without its photo)."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -95,21 +97,6 @@ class SpriteSet:
     @property
     def snapshot_ids(self) -> tuple[str, ...]:
         return tuple(sprite.snapshot_id for sprite in self.sprites)
-
-
-@dataclass(frozen=True, slots=True)
-class _Cut:
-    """A snapshot's cut-out before placement, in its own (oriented) crop pixels.
-
-    Points are in edge coordinates (pixel (i, j) covers [i, i+1] x [j, j+1]), in which
-    mirroring is ``x -> width - x`` and resizing is a plain scale.
-    """
-
-    rgb: np.ndarray  # uint8 (h, w, 3)
-    alpha: np.ndarray  # float32 (h, w) in [0, 1]
-    anchor_xy: tuple[float, float]
-    box: tuple[float, float, float, float]  # tight mask extent x0, y0, x1, y1 in crop pixels
-    size: float
 
 
 def view_order(project: Project, view_id: str) -> tuple[tuple[str, ...], CycleKind]:
@@ -232,14 +219,14 @@ def build_sprites(
     if photo is None:
         photo = _load_photo(project.image_path(view_id))
     margin = int(np.ceil(2 * feather)) + 2
-    cuts = [_cut(photo, snap, margin) for snap in snapshots]
+    cuts = [cut_out(photo, snap, margin) for snap in snapshots]
     cuts, source, doubtful = _anchored(project, view_id, snapshots, cuts, anchor, margin)
-    scales = _scales(cuts, normalize_scale)
-    base, canvas, anchor_xy = _layout(cuts, scales, pad=margin, max_side=max_side)
+    scales = size_factors(cuts, normalize_scale)
+    base, canvas, anchor_xy = layout(cuts, scales, pad=margin, max_side=max_side)
     sprites = []
     for i, (snap, cut) in enumerate(zip(snapshots, cuts, strict=True)):
         scale = base * scales[i]
-        rgba = _place(cut, scale, anchor_xy, canvas, feather)
+        rgba = place(cut, scale, anchor_xy, canvas, feather)
         sprites.append(Sprite(snap.id, rgba, transform=_transform(snap, cut, scale, anchor_xy)))
         if progress is not None:
             progress(i + 1, len(cuts))
@@ -273,10 +260,10 @@ def _anchored(
     project: Project,
     view_id: str,
     snapshots: Sequence[Snapshot],
-    cuts: list[_Cut],
+    cuts: list[Cut],
     anchor: AnchorMode,
     margin: int,
-) -> tuple[list[_Cut], str, dict[str, str]]:
+) -> tuple[list[Cut], str, dict[str, str]]:
     """The cuts with their anchor and size set, the anchor source, the doubtful frames."""
     fits = [project.fits.get(s.id) for s in snapshots]
     complete = all(f is not None for f in fits)
@@ -286,8 +273,7 @@ def _anchored(
         out = []
         for snap, cut in zip(snapshots, cuts, strict=True):
             ax, ay = ground_anchor(snap.oriented_mask())
-            size = float(np.sqrt(max(int(snap.mask.sum()), 1)))
-            out.append(replace(cut, anchor_xy=(ax + margin, ay + margin), size=size))
+            out.append(replace(cut, anchor_xy=(ax + margin, ay + margin), size=_body_size(snap)))
         return out, "ground", {}
     roots = [_oriented_root(s, f) for s, f in zip(snapshots, fits, strict=True)]
     if anchor == "fit":
@@ -304,11 +290,20 @@ def _anchored(
     centres = _fit_centres(project, view_id, snapshots, fits)
     bodies = body_anchors([s.oriented_mask() for s in snapshots], centres, ious)
     out = [
-        replace(cut, anchor_xy=(b.anchor[0] + margin, b.anchor[1] + margin), size=b.length)
-        for cut, b in zip(cuts, bodies, strict=True)
+        replace(cut, anchor_xy=(b.anchor[0] + margin, b.anchor[1] + margin), size=_body_size(s))
+        for s, cut, b in zip(snapshots, cuts, bodies, strict=True)
     ]
     doubtful = {s.id: b.doubtful for s, b in zip(snapshots, bodies, strict=True) if b.doubtful}
     return out, "body", doubtful
+
+
+def _body_size(snap: Snapshot) -> float:
+    """An animal's size for one body size per cycle: the square root of its mask's area.
+
+    Steadier than the trunk's length, which jumps when a head or a tail joins or leaves
+    the opened trunk (bench_real_herds.py: COCO 154, three zebras at three distances,
+    outline spread 1.7% against 2.4%, worst jump 4.1% against 6.1%)."""
+    return float(np.sqrt(max(int(np.count_nonzero(snap.mask)), 1)))
 
 
 def _fit_centres(
@@ -345,7 +340,7 @@ def _oriented_point(snap: Snapshot, point: tuple[float, float]) -> tuple[float, 
 
 
 def _transform(
-    snap: Snapshot, cut: _Cut, scale: float, anchor_xy: tuple[float, float]
+    snap: Snapshot, cut: Cut, scale: float, anchor_xy: tuple[float, float]
 ) -> tuple[float, float, float, bool]:
     """Photo edge coordinates -> canvas: the crop's offset, mirroring and scale folded in."""
     x, y, w, _ = snap.bbox
@@ -392,178 +387,6 @@ def ground_anchor(mask: np.ndarray) -> tuple[float, float]:
         h, w = mask.shape
         return w / 2.0, float(h)
     return float(cols.mean()) + 0.5, float(rows.max()) + 1.0
-
-
-def _cut(photo: np.ndarray | None, snap: Snapshot, margin: int) -> _Cut:
-    """Crop the photo around the snapshot with a margin; mask as alpha; mirror if flipped.
-
-    The anchor and size are set afterwards (``_anchored``)."""
-    x, y, w, h = snap.bbox
-    mask = np.pad(snap.mask, margin).astype(np.float32)
-    if photo is None:
-        rgb = np.empty(mask.shape + (3,), np.uint8)
-        rgb[:] = SILHOUETTE_RGB
-    else:
-        rgb, photo_alpha = _crop(photo, x - margin, y - margin, w + 2 * margin, h + 2 * margin)
-        if photo_alpha is not None:
-            mask *= photo_alpha
-    rows, cols = np.nonzero(snap.mask)
-    if rows.size == 0:
-        box = (margin, margin, margin + w, margin + h)
-    else:
-        box = (
-            cols.min() + margin,
-            rows.min() + margin,
-            cols.max() + 1 + margin,
-            rows.max() + 1 + margin,
-        )
-    width = mask.shape[1]
-    if snap.flipped:
-        rgb, mask = rgb[:, ::-1], mask[:, ::-1]
-        box = (width - box[2], box[1], width - box[0], box[3])
-    return _Cut(
-        np.ascontiguousarray(rgb),
-        np.ascontiguousarray(mask),
-        (0.0, 0.0),
-        tuple(float(v) for v in box),
-        1.0,
-    )
-
-
-def _crop(
-    photo: np.ndarray, x: int, y: int, w: int, h: int
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """The (h, w) window of the photo at (x, y), edge pixels repeated outside the photo."""
-    height, width = photo.shape[:2]
-    pad = ((max(0, -y), max(0, y + h - height)), (max(0, -x), max(0, x + w - width)), (0, 0))
-    x0, y0 = max(0, x), max(0, y)
-    window = photo[y0 : min(height, y + h), x0 : min(width, x + w)]
-    if window.size == 0:
-        raise ExportError(f"a snapshot's bbox {(x, y, w, h)} lies outside its photo")
-    window = np.pad(window, pad, mode="edge")
-    alpha = window[..., 3].astype(np.float32) / 255.0 if window.shape[2] == 4 else None
-    return np.ascontiguousarray(window[..., :3]), alpha
-
-
-def _scales(cuts: Sequence[_Cut], normalize: bool) -> np.ndarray:
-    """Per-frame factors bringing each animal to the cycle's median size."""
-    sizes = np.array([cut.size for cut in cuts], dtype=np.float64)
-    if not normalize or np.any(sizes <= 0):
-        return np.ones(len(cuts))
-    return float(np.median(sizes)) / sizes
-
-
-def _layout(
-    cuts: Sequence[_Cut], scales: np.ndarray, *, pad: int, max_side: int | None
-) -> tuple[float, tuple[int, int], tuple[float, float]]:
-    """Overall scale, canvas (w, h) and common anchor so every scaled frame fits."""
-    left = max((c.anchor_xy[0] - c.box[0]) * s for c, s in zip(cuts, scales, strict=True))
-    right = max((c.box[2] - c.anchor_xy[0]) * s for c, s in zip(cuts, scales, strict=True))
-    top = max((c.anchor_xy[1] - c.box[1]) * s for c, s in zip(cuts, scales, strict=True))
-    bottom = max((c.box[3] - c.anchor_xy[1]) * s for c, s in zip(cuts, scales, strict=True))
-    left, top = max(left, 0.0), max(top, 0.0)
-    right, bottom = max(right, 0.0), max(bottom, 0.0)
-    base = 1.0
-    extent = max(left + right, top + bottom, 1.0)
-    if max_side is not None and extent + 2 * pad > max_side:
-        base = max(max_side - 2 * pad, 1) / extent
-    width = int(np.ceil((left + right) * base)) + 2 * pad
-    height = int(np.ceil((top + bottom) * base)) + 2 * pad
-    anchor = (round(float(left * base + pad), 3), round(float(top * base + pad), 3))
-    return base, (width, height), anchor
-
-
-def _place(
-    cut: _Cut,
-    scale: float,
-    anchor_xy: tuple[float, float],
-    canvas: tuple[int, int],
-    feather: float,
-) -> np.ndarray:
-    """Scale the cut-out about its anchor onto the canvas anchor; feather the alpha inside."""
-    rgb, alpha, (ax, ay) = cut.rgb, cut.alpha, cut.anchor_xy
-    if scale < 0.5:  # area-average first so a strong reduction does not alias
-        pre = scale * 1.5
-        size = (max(1, round(rgb.shape[1] * pre)), max(1, round(rgb.shape[0] * pre)))
-        fx, fy = size[0] / rgb.shape[1], size[1] / rgb.shape[0]
-        rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_AREA)
-        alpha = cv2.resize(alpha, size, interpolation=cv2.INTER_AREA)
-        ax, ay, scale = ax * fx, ay * fy, scale / fx
-    # q = scale * (p - a) + anchor in edge coordinates; OpenCV samples at pixel centres
-    tx = scale * (0.5 - ax) + anchor_xy[0] - 0.5
-    ty = scale * (0.5 - ay) + anchor_xy[1] - 0.5
-    matrix = np.array([[scale, 0, tx], [0, scale, ty]])
-    out_rgb = cv2.warpAffine(
-        rgb, matrix, canvas, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    )
-    out_alpha = cv2.warpAffine(alpha, matrix, canvas, flags=cv2.INTER_LINEAR, borderValue=0.0)
-    out_alpha = feather_alpha(out_alpha, feather)
-    return np.dstack([out_rgb, np.round(np.clip(out_alpha, 0, 1) * 255).astype(np.uint8)])
-
-
-def feather_alpha(alpha: np.ndarray, feather: float) -> np.ndarray:
-    """Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather`` pixels inside the edge.
-
-    The ramp lies inside the mask, so no background colour from the photo bleeds into the
-    sprite's edge; ``feather <= 0`` returns the alpha unchanged.
-    """
-    if feather <= 0:
-        return alpha
-    inside = (alpha > 0.5).astype(np.uint8)
-    if not inside.any():
-        return alpha
-    distance = cv2.distanceTransform(inside, cv2.DIST_L2, 3)
-    ramp = np.clip(distance / (2.0 * feather), 0.0, 1.0)
-    return np.minimum(alpha, ramp.astype(np.float32))
-
-
-MATCH_TOLERANCE = 1.5
-"""Frames whose CIELAB mean is within this of the cycle's (and lightness spread within
-2%) are left untouched: matching only acts where the frames really differ in tone."""
-
-
-def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> list[Sprite]:
-    """Shift each sprite's colour (CIELAB mean, lightness spread) toward the cycle's mean.
-
-    Different individuals then read as one animal and a cycle cut from frames of unlike
-    brightness does not flicker; ``strength`` in [0, 1] blends between the original (0)
-    and the full match (1). Transparent pixels and frames already in tone
-    (``MATCH_TOLERANCE``) are left alone.
-    """
-    stats = [_lab_stats(sprite.rgba) for sprite in sprites]
-    valid = [s for s in stats if s is not None]
-    if not valid:
-        return list(sprites)
-    target_mean = np.mean([s[0] for s in valid], axis=0)
-    target_std = float(np.mean([s[1] for s in valid]))
-    out = []
-    for sprite, stat in zip(sprites, stats, strict=True):
-        if stat is None:
-            out.append(sprite)
-            continue
-        mean, std = stat
-        gain = target_std / std if std > 1e-3 else 1.0
-        if np.abs(mean - target_mean).max() < MATCH_TOLERANCE and abs(gain - 1.0) < 0.02:
-            out.append(sprite)
-            continue
-        lab = cv2.cvtColor(sprite.rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)
-        matched = lab - mean
-        matched[..., 0] *= gain
-        matched += target_mean
-        lab = lab + strength * (matched - lab)
-        rgb = cv2.cvtColor(np.clip(np.round(lab), 0, 255).astype(np.uint8), cv2.COLOR_LAB2RGB)
-        rgb = np.where(sprite.rgba[..., 3:] > 0, rgb, sprite.rgba[..., :3])
-        out.append(replace(sprite, rgba=np.dstack([rgb, sprite.rgba[..., 3]])))
-    return out
-
-
-def _lab_stats(rgba: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """Mean Lab colour and lightness standard deviation of the opaque pixels."""
-    opaque = rgba[..., 3] > 127
-    if opaque.sum() < 4:
-        return None
-    lab = cv2.cvtColor(rgba[..., :3], cv2.COLOR_RGB2LAB).astype(np.float32)[opaque]
-    return lab.mean(axis=0), float(lab[:, 0].std())
 
 
 def build_all_sprites(
