@@ -65,7 +65,7 @@ def test_pinning_a_partial_snapshot_keeps_it_and_the_option_turns_detection_off(
     assert "half" in ordering.compute_cycle(project, "v").order
     project.constraints.clear()
     project.parameters = dataclasses.replace(project.parameters, leave_out_partial=False)
-    assert ordering.ordered_partials(project, "v") == {}
+    assert ordering.ordered_left_out(project, "v") == {}
 
 
 def test_every_left_out_snapshot_has_a_reason():

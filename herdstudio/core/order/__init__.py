@@ -11,6 +11,19 @@ Public functions, by module:
 - ``left_out.view_partials``: The view's partial snapshots (not excluded by hand) and why.
 - ``left_out.not_in_cycle_reasons``: A readable reason for every snapshot of the view not in its
   cycle.
+- ``quality.cycle_quality``: The verdict of a cycle played in ``order`` ("smooth", "jerky", ...)
+  and its numbers.
+- ``quality.stored_quality``: The verdict of a stored cycle over its view's stored distances.
+- ``view_pose.silhouette_traits``: The aspect, mirror symmetry, leg gap and leg ratio of one mask.
+- ``view_pose.herd_reasons``: For each mask, why its view or pose does not belong to a side-on
+  cycle.
+- ``view_pose.reason_rank``: Where a ``herd_reasons`` reason stands in ``KINDS`` (surest first).
+- ``view_pose.calf_reasons``: For each mask, a flag when it is much smaller than the herd with
+  other proportions.
+- ``view_pose.view_reasons``: The view's snapshots whose view or pose does not belong, and why.
+- ``view_pose.view_calves``: Of the snapshots ``ids``, the ones flagged as a calf, and why.
+- ``view_pose.breaking_calves``: The flagged calves whose nearest shape distance is far beyond
+  the herd's.
 - ``layout.separate_nodes``: ``coords`` scaled to fit [-1, 1] and nudged apart until no two are
   closer than ``min_gap``.
 - ``motion_path.check_distances``: The matrix as float64 if it is square, finite, non-negative and
@@ -25,7 +38,10 @@ Public functions, by module:
 - ``ordering.compute_distances``: The shape-distance matrix of the view's snapshots that are not
   excluded.
 - ``ordering.left_out_reasons``: Why each snapshot of the view is not in its cycle, by id.
-- ``ordering.ordered_partials``: The partial snapshots the ordering leaves out (unless pinned).
+- ``ordering.ordered_left_out``: The snapshots the ordering leaves out before it starts (partial,
+  view or pose), and why.
+- ``ordering.flagged_reasons``: Snapshots the ordering keeps although a rule flags them, and why.
+- ``ordering.flagged_calves``: The ordered snapshots flagged as a calf, and why.
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
 - ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else
   computed now).

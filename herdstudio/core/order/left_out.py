@@ -16,7 +16,8 @@ fills) are compared with the median of the view's other snapshots:
 Area alone is never enough: a far or young animal is small but whole.
 
 Partial snapshots are left out of the ordering by default (``Parameters.leave_out_partial``)
-unless the user pins them or forces them as an extreme. ``not_in_cycle_reasons``
+unless the user pins them or forces them as an extreme (so are views and poses that do not
+belong, ``view_pose``). ``not_in_cycle_reasons``
 (``ordering.left_out_reasons``) gives a sentence for every snapshot of a view that is
 not in its cycle.
 """
@@ -121,15 +122,21 @@ def view_partials(project: Project, view_id: str) -> dict[str, str]:
 
 
 def not_in_cycle_reasons(
-    project: Project, view_id: str, *, partials: Mapping[str, str]
+    project: Project,
+    view_id: str,
+    *,
+    partials: Mapping[str, str],
+    calves: Mapping[str, str] | None = None,
 ) -> dict[str, str]:
     """A readable reason for every snapshot of the view that is not in its cycle.
 
     Reasons: ``"excluded by hand"``; ``"partial: ..."``; ``"outlier: ..."`` (its nearest
     shape distance against the threshold mu + c sigma); ``"not chosen by the optimizer"``
     (a cycle shorter than the snapshots left). ``partials`` are those the ordering left
-    out (``ordering.ordered_partials``). Without a cycle yet, only the exclusions and
-    partials are known.
+    out before it started, with their reasons (``ordering.ordered_left_out``: partial, or a
+    view or pose that does not belong); ``calves`` the snapshots flagged as a calf, whose
+    reason an outlier takes. Without a cycle yet, only the exclusions and those left out
+    before ordering are known.
     """
     cycle = project.cycles.get(view_id)
     in_cycle = set(cycle.order) if cycle is not None else set()
@@ -145,6 +152,8 @@ def not_in_cycle_reasons(
             out[sid] = partials[sid]
         elif cycle is None:
             continue
+        elif sid in cycle.outliers and calves and sid in calves:
+            out[sid] = f"{calves[sid]}, too unlike the others for the cycle"
         elif sid in cycle.outliers:
             out[sid] = outliers.get(sid, "outlier: unlike every other snapshot")
         else:

@@ -12,17 +12,28 @@ pipeline and the GUI can tell a fresh result from a stale one:
 
 Excluded snapshots are left out of the distance matrix altogether, and so are partial
 cut-outs (``left_out``: an animal hidden behind another, a fragment) unless
-``Parameters.leave_out_partial`` is off or the user pinned them or forced them as an
-extreme; the cycle is searched over the matrix's snapshots (outliers are found among
-them). ``left_out_reasons`` says why each snapshot not in the cycle is not.
+``Parameters.leave_out_partial`` is off, and those seen from the front or behind, lying
+down or only a piece (``view_pose``) unless ``Parameters.leave_out_view_pose`` is off,
+except where the user pinned them or forced them as an extreme; the cycle is searched
+over the matrix's snapshots (outliers are found among them), less the snapshots flagged
+as a calf that would break it (``view_pose.breaking_calves``, counted as outliers).
+``left_out_reasons`` says why each snapshot not in the cycle is not.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order.left_out import not_in_cycle_reasons, view_partials
 from herdstudio.core.order.motion_path import order_cycle
 from herdstudio.core.order.shape_context import distance_matrix
+from herdstudio.core.order.view_pose import (
+    breaking_calves,
+    reason_rank,
+    view_calves,
+    view_reasons,
+)
 from herdstudio.core.project.model import (
     Cycle,
     Distances,
@@ -38,7 +49,7 @@ from herdstudio.core.project.model import (
 def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
     if view_id not in project.views:
         raise OrderingError(f"there is no view {view_id!r} in the project")
-    left_out = ordered_partials(project, view_id)
+    left_out = ordered_left_out(project, view_id)
     return [
         s for s in project.snapshots_of(view_id, include_excluded=False) if s.id not in left_out
     ]
@@ -46,21 +57,65 @@ def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
 
 def left_out_reasons(project: Project, view_id: str) -> dict[str, str]:
     """Why each snapshot of the view is not in its cycle, by id (``left_out``): excluded
-    by hand, partial, outlier, or not chosen by the optimizer."""
-    return not_in_cycle_reasons(project, view_id, partials=ordered_partials(project, view_id))
+    by hand, partial, its view or pose, a calf, outlier, or not chosen by the optimizer."""
+    return not_in_cycle_reasons(
+        project,
+        view_id,
+        partials=ordered_left_out(project, view_id),
+        calves=flagged_calves(project, view_id),
+    )
 
 
-def ordered_partials(project: Project, view_id: str) -> dict[str, str]:
-    """The partial snapshots the ordering leaves out (none when the option is off, or
-    when fewer than 3 snapshots would be left), except those the user pinned or forced
-    as an extreme."""
-    if not project.parameters.leave_out_partial:
-        return {}
+def ordered_left_out(project: Project, view_id: str) -> dict[str, str]:
+    """The snapshots the ordering leaves out before it starts, and why: partial ones, then
+    those whose view or pose does not belong (each rule unless its option is off; pieces
+    first, then lying, then front or rear views), except those the user pinned or forced as
+    an extreme, while at least 3 snapshots are left (partial ones: all or none)."""
+    return _left_out_and_kept(project, view_id)[0]
+
+
+def flagged_reasons(project: Project, view_id: str) -> dict[str, str]:
+    """Snapshots the ordering keeps although a rule flags them, and why: a calf whose shape
+    fits the cycle, a view or pose kept by a pin or because fewer than 3 would be left."""
+    kept = _left_out_and_kept(project, view_id)[1]
+    cycle = project.cycles.get(view_id)
+    calves = flagged_calves(project, view_id)
+    if cycle is not None:
+        calves = {k: v for k, v in calves.items() if k in cycle.order}
+    return {**kept, **calves}
+
+
+def _left_out_and_kept(project: Project, view_id: str) -> tuple[dict[str, str], dict[str, str]]:
+    """(left out before ordering, flagged by the view/pose rule but kept), with reasons."""
+    params = project.parameters
     constraints = _constraints(project, view_id)
     chosen = set(constraints.pinned) | set(constraints.extremes or ())
-    partials = {k: v for k, v in view_partials(project, view_id).items() if k not in chosen}
-    kept = len(project.snapshots_of(view_id, include_excluded=False)) - len(partials)
-    return partials if kept >= 3 else {}
+    total = len(project.snapshots_of(view_id, include_excluded=False))
+    partials = view_partials(project, view_id) if params.leave_out_partial else {}
+    left = {k: v for k, v in partials.items() if k not in chosen}
+    if total - len(left) < 3:
+        left = {}
+    views = view_reasons(project, view_id) if params.leave_out_view_pose else {}
+    kept = {}
+    for sid, why in sorted(views.items(), key=lambda item: reason_rank(item[1])):
+        if sid in left:
+            continue
+        if sid in chosen:
+            kept[sid] = f"{why} (kept: pinned)"
+        elif total - len(left) <= 3:
+            kept[sid] = f"{why} (kept: fewer than 3 snapshots would be left)"
+        else:
+            left[sid] = why
+    return left, kept
+
+
+def flagged_calves(project: Project, view_id: str) -> dict[str, str]:
+    """The ordered snapshots of the view flagged as a calf (proportions unlike the herd's),
+    and why; none when ``Parameters.leave_out_view_pose`` is off."""
+    if not project.parameters.leave_out_view_pose or view_id not in project.views:
+        return {}
+    ids = [s.id for s in _ordered_snapshots(project, view_id)]
+    return view_calves(project, view_id, ids)
 
 
 def distances_inputs(project: Project, view_id: str) -> str:
@@ -144,6 +199,9 @@ def cycle_inputs(project: Project, view_id: str) -> str:
     ]
     extremes = list(constraints.extremes) if constraints.extremes else None
     chosen = [extremes, list(constraints.pinned)]
+    calves = sorted(flagged_calves(project, view_id))
+    if calves:  # only then: cycles saved before the calf rule stay fresh
+        chosen.append(calves)
     return fingerprint("cycle", distances_inputs(project, view_id), search, chosen)
 
 
@@ -192,9 +250,15 @@ def compute_cycle(project: Project, view_id: str, *, progress: Progress | None =
         first, second = constraints.extremes
         extremes = (position(first, "extreme"), position(second, "extreme"))
     pinned = [position(sid, "pinned") for sid in constraints.pinned]
+    calves = _breaking_calves(project, view_id, distances, extremes, pinned)
+    keep = [i for i, sid in enumerate(ids) if sid not in calves]
+    renumber = {old: new for new, old in enumerate(keep)}
+    extremes = None if extremes is None else (renumber[extremes[0]], renumber[extremes[1]])
+    pinned = [renumber[i] for i in pinned]
+    ids = [ids[i] for i in keep]
     params = project.parameters
     result = order_cycle(
-        distances.matrix,
+        distances.matrix[np.ix_(keep, keep)],
         cycle=params.cycle,
         method=params.optimizer,
         lambda1=params.lambda1,
@@ -211,7 +275,25 @@ def compute_cycle(project: Project, view_id: str, *, progress: Progress | None =
         kind=result.kind,
         cost=result.cost,
         terms=dict(result.terms),
-        outliers=tuple(ids[i] for i in result.outliers),
+        outliers=tuple(calves) + tuple(ids[i] for i in result.outliers),
         extremes=(ids[result.extremes[0]], ids[result.extremes[1]]),
         inputs=cycle_inputs(project, view_id),
     )
+
+
+def _breaking_calves(
+    project: Project,
+    view_id: str,
+    distances: Distances,
+    extremes: tuple[int, int] | None,
+    pinned: list[int],
+) -> list[str]:
+    """The flagged calves (not pinned, not a forced extreme) that would break the cycle,
+    unless leaving them out would leave fewer than 3 snapshots."""
+    ids = list(distances.snapshot_ids)
+    chosen = {ids[i] for i in (*pinned, *(extremes or ()))}
+    flagged = [s for s in flagged_calves(project, view_id) if s in ids and s not in chosen]
+    if not flagged:
+        return []
+    breaking = breaking_calves(distances.matrix, ids, flagged)
+    return list(breaking) if len(ids) - len(breaking) >= 3 else []

@@ -254,6 +254,7 @@ class Parameters:
     auto_heading: bool = True
     normalize_size: bool = False
     leave_out_partial: bool = True
+    leave_out_view_pose: bool = True  # front/rear views, lying, pieces and breaking calves
 
 
 _TABLE = {"edit": "table"}

@@ -1,0 +1,225 @@
+"""Which way each cut-out is seen and how it stands, from its silhouette against the herd's.
+
+A motion cycle is one animal's motion seen from one side. A cut-out seen from the front
+or from behind, one lying down, or only a piece of an animal does not belong to it, and
+the optimizer would make it an extreme. Each mask is measured on a copy scaled to
+``SIZE`` pixels (its long side), so the tests do not depend on the photo's resolution:
+
+- *aspect*: width over height of its box;
+- *symmetry*: the best overlap (IoU) of the silhouette with its own mirror image about a
+  vertical axis (a frontal animal is near-symmetric, a profile is not);
+- *leg gap*: the share of empty columns between the outer legs in the box's lowest quarter
+  (legs as columns with ground showing between them);
+- *leg ratio*: the share of the box's height below the body (rows under half as wide as
+  the widest row), a calf's legs being long for its body.
+
+Against the herd's medians, so it adapts to the species (``herd_reasons``):
+
+- *seen from the front or from behind*: narrow (aspect under ``NARROW``), symmetric
+  (``SYMMETRIC``), no leg gap, in a herd that is narrow too or ``NARROWER`` than its median;
+- *lying down*: ``LYING`` times flatter than the herd's median, with no leg gap in a herd
+  that shows its legs;
+- *only a piece*: under ``EDGE_PIECE`` of the median area and cut by the photo's edge.
+
+``calf_reasons`` flags a cut-out much smaller than the herd (``CALF_AREA``) whose
+proportions differ (aspect or leg ratio); ``ordering`` leaves a flagged one out only where
+it would break the cycle (its nearest shape distance ``CALF_BREAK`` times the herd's).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from herdstudio.core.order.left_out import photo_size, touches_edge
+from herdstudio.core.project.model import Project
+
+SIZE = 64
+NARROW = 0.9
+NARROWER = 0.75
+SYMMETRIC = 0.6
+LEG_GAP = 0.3
+LYING = 1.5
+LEGS_SHOWN = 0.25
+EDGE_PIECE = 0.35
+CALF_AREA = 0.5
+CALF_ASPECT = 1.2
+CALF_LEGS = 0.15
+CALF_BREAK = 1.6
+KINDS = ("only a piece", "lying down", "seen from the front or from behind")
+"""The view/pose reasons' openings, surest first."""
+
+
+@dataclass(frozen=True, slots=True)
+class Traits:
+    """What a silhouette looks like: see the module docstring for each measure."""
+
+    area: int
+    aspect: float
+    symmetry: float
+    leg_gap: float
+    leg_ratio: float
+
+
+def silhouette_traits(mask: np.ndarray) -> Traits:
+    """The aspect, mirror symmetry, leg gap and leg ratio of one mask (area in pixels)."""
+    mask = np.asarray(mask, bool)
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        return Traits(0, 1.0, 0.0, 0.0, 0.0)
+    crop = mask[rows[0] : rows[-1] + 1, cols[0] : cols[-1] + 1]
+    h, w = crop.shape
+    scale = SIZE / max(h, w)
+    size = (max(1, round(w * scale)), max(1, round(h * scale)))
+    small = cv2.resize(crop.astype(np.uint8), size, interpolation=cv2.INTER_AREA) > 0
+    if not small.any():
+        small = cv2.resize(crop.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST) > 0
+    return Traits(
+        int(np.count_nonzero(mask)), w / h, _symmetry(small), _leg_gap(small), _leg_ratio(small)
+    )
+
+
+def _symmetry(mask: np.ndarray) -> float:
+    """Best IoU of the mask with its mirror about a vertical axis in its middle 40%."""
+    w = mask.shape[1]
+    padded = np.pad(mask, ((0, 0), (w, w)))
+    mirror = padded[:, ::-1]
+    best = 0.0
+    for twice_axis in range(round(2 * (w + 0.3 * w)), round(2 * (w + 0.7 * w)) + 1):
+        shift = twice_axis - (padded.shape[1] - 1)
+        flipped = np.roll(mirror, shift, axis=1)
+        union = np.count_nonzero(padded | flipped)
+        best = max(best, np.count_nonzero(padded & flipped) / max(union, 1))
+    return float(best)
+
+
+def _leg_gap(mask: np.ndarray) -> float:
+    """Share of empty columns between the outer filled columns of the lowest quarter."""
+    low = mask[int(mask.shape[0] * 0.75) :].any(axis=0)
+    filled = np.flatnonzero(low)
+    if filled.size < 2:
+        return 0.0
+    return float(1.0 - low[filled[0] : filled[-1] + 1].mean())
+
+
+def _leg_ratio(mask: np.ndarray) -> float:
+    """Share of the height below the lowest row at least half as wide as the widest."""
+    widths = mask.sum(axis=1)
+    body = np.flatnonzero(widths >= 0.5 * widths.max())
+    return float((mask.shape[0] - 1 - body[-1]) / mask.shape[0])
+
+
+def herd_reasons(
+    masks: Sequence[np.ndarray], *, edge_cut: Sequence[bool] | None = None
+) -> list[str]:
+    """For each mask, why its view or pose does not belong to a side-on cycle ("" if it does).
+
+    Needs at least three masks to know what the herd looks like (fewer: no reasons).
+    """
+    traits = [silhouette_traits(m) for m in masks]
+    if len(traits) < 3:
+        return [""] * len(traits)
+    cut = list(edge_cut) if edge_cut is not None else [False] * len(traits)
+    return [_reason(t, _median_of(traits, i), cut[i]) for i, t in enumerate(traits)]
+
+
+def _median_of(traits: Sequence[Traits], skip: int) -> Traits:
+    """The median traits of the herd without snapshot ``skip``."""
+    others = [t for i, t in enumerate(traits) if i != skip]
+    return Traits(
+        *(
+            float(np.median([getattr(t, name) for t in others]))
+            for name in ("area", "aspect", "symmetry", "leg_gap", "leg_ratio")
+        )
+    )
+
+
+def _reason(t: Traits, herd: Traits, cut: bool) -> str:
+    """The reason one snapshot does not belong, against the herd's median traits."""
+    area = t.area / max(herd.area, 1.0)
+    if cut and area < EDGE_PIECE:
+        return f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
+    narrow_herd = herd.aspect < NARROW or t.aspect < NARROWER * herd.aspect
+    if t.aspect < NARROW and t.symmetry >= SYMMETRIC and t.leg_gap < LEG_GAP and narrow_herd:
+        return (
+            f"seen from the front or from behind: narrow (aspect {t.aspect:.2f}, herd "
+            f"{herd.aspect:.2f}) and symmetric ({t.symmetry:.2f})"
+        )
+    if t.aspect > LYING * herd.aspect and t.leg_gap < 0.1 and herd.leg_gap >= LEGS_SHOWN:
+        return (
+            f"lying down: {t.aspect / herd.aspect:.1f}x flatter than the herd, "
+            "no legs under the body"
+        )
+    return ""
+
+
+def reason_rank(reason: str) -> int:
+    """Where a ``herd_reasons`` reason stands in ``KINDS`` (surest first)."""
+    return next((i for i, kind in enumerate(KINDS) if reason.startswith(kind)), len(KINDS))
+
+
+def calf_reasons(masks: Sequence[np.ndarray]) -> list[str]:
+    """For each mask, a flag when it is much smaller than the herd with other proportions."""
+    traits = [silhouette_traits(m) for m in masks]
+    if len(traits) < 3:
+        return [""] * len(traits)
+    out = []
+    for i, t in enumerate(traits):
+        herd = _median_of(traits, i)
+        area = t.area / max(herd.area, 1.0)
+        aspect = t.aspect / herd.aspect
+        legs = t.leg_ratio - herd.leg_ratio
+        odd = abs(math.log(aspect)) > math.log(CALF_ASPECT) or abs(legs) > CALF_LEGS
+        out.append(
+            f"much smaller than the herd: a calf? (area {area:.0%} of the median, "
+            f"aspect {aspect:.2f}x, legs {t.leg_ratio:.0%} of the height against "
+            f"{herd.leg_ratio:.0%})"
+            if area < CALF_AREA and odd
+            else ""
+        )
+    return out
+
+
+def view_reasons(project: Project, view_id: str) -> dict[str, str]:
+    """The view's snapshots (not excluded) whose view or pose does not belong, and why.
+
+    Only for a side view (``View.axis`` "side"): the rules know what a profile looks like.
+    """
+    if project.views[view_id].axis != "side":
+        return {}
+    snapshots = project.snapshots_of(view_id, include_excluded=False)
+    size = photo_size(project, view_id)
+    reasons = herd_reasons(
+        [s.mask for s in snapshots], edge_cut=[touches_edge(s, size) for s in snapshots]
+    )
+    return {s.id: r for s, r in zip(snapshots, reasons, strict=True) if r}
+
+
+def view_calves(project: Project, view_id: str, ids: Sequence[str]) -> dict[str, str]:
+    """Of the snapshots ``ids`` (those ordered), the ones flagged as a calf, and why."""
+    reasons = calf_reasons([project.snapshots[sid].mask for sid in ids])
+    return {sid: r for sid, r in zip(ids, reasons, strict=True) if r}
+
+
+def breaking_calves(
+    matrix: np.ndarray, ids: Sequence[str], calves: Sequence[str]
+) -> dict[str, float]:
+    """The flagged ``calves`` whose nearest shape distance is ``CALF_BREAK`` times the herd's.
+
+    Values are that ratio (nearest distance over the median nearest distance of the others).
+    """
+    matrix = np.asarray(matrix, float) + np.diag(np.full(len(ids), np.inf))
+    nearest = matrix.min(axis=1)
+    index = {sid: i for i, sid in enumerate(ids)}
+    out = {}
+    for sid in calves:
+        i = index[sid]
+        herd = float(np.median(np.delete(nearest, i)))
+        ratio = nearest[i] / herd if herd > 0 else math.inf
+        if ratio > CALF_BREAK:
+            out[sid] = float(ratio)
+    return out
