@@ -22,9 +22,11 @@ from herdstudio.commands.args import POINTS, SEED, check_output_file
 from herdstudio.core.cut.contours import MaskPiecesWarning
 from herdstudio.core.errors import OrderingError, printable
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
-from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
+from herdstudio.core.order.ordering import compute_cycle, flagged_reasons, left_out_reasons
+from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
+from herdstudio.core.pipeline import ensure
 from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
@@ -249,9 +251,11 @@ def _order_project(args: argparse.Namespace) -> int:
     out: dict[str, dict] = {}
     for view in project.views:
         with _reported_warnings("order"):
+            ensure(project, ("distances",), views=[view], progress=_progress(f"view {view}"))
             cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
         project.cycles[view] = cycle
         left_out = left_out_reasons(project, view)
+        quality = stored_quality(cycle, project.distances.get(view))
         out[view] = {
             "order": list(cycle.order),
             "cycle": cycle.kind,
@@ -259,6 +263,8 @@ def _order_project(args: argparse.Namespace) -> int:
             "outliers": list(cycle.outliers),
             "extremes": list(cycle.extremes),
             "left_out": left_out,
+            "flagged": flagged_reasons(project, view),
+            "quality": quality.as_json() if quality else None,
         }
         if not args.json:
             constraints = project.constraints.get(view)
@@ -275,6 +281,10 @@ def _order_project(args: argparse.Namespace) -> int:
             print("  outliers: " + (" ".join(cycle.outliers) or "none"))
             for sid, why in left_out.items():
                 print(f"  left out {sid}: {why}")
+            for sid, why in out[view]["flagged"].items():
+                print(f"  flagged {sid}: {why}")
+            if quality is not None:
+                print(f"  quality: {quality.text}")
     if args.json:
         print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError, MaskError, ProjectFileError, printable
-from herdstudio.core.order.ordering import left_out_reasons
+from herdstudio.core.order.ordering import flagged_reasons, left_out_reasons
+from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.lock import LOCK_FILE
@@ -167,6 +168,9 @@ def summarize(project: Project) -> list[str]:
         lines += [
             f"    left out {s}: {why}" for s, why in left_out_reasons(project, view_id).items()
         ]
+        lines += [f"    flagged {s}: {why}" for s, why in flagged_reasons(project, view_id).items()]
+        quality = stored_quality(cycle, project.distances.get(view_id))
+        lines += [f"    quality: {quality.text}"] if quality is not None else []
     for view_id, heading in project.headings.items():
         flipped = [s.id for s in project.snapshots_of(view_id) if s.flipped]
         lines.append(

@@ -38,6 +38,7 @@ from herdstudio.core.export.media import (
 )
 from herdstudio.core.export.player import player_html
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
+from herdstudio.core.order.quality import quality_notes
 from herdstudio.core.project.atomic import dumps_json, encode_png
 from herdstudio.core.project.model import Progress, Project
 
@@ -172,11 +173,15 @@ def export_project(
     if readable:
         sets = {v: readable_sprites(s, **readable) for v, s in sets.items()}  # type: ignore[arg-type]
     files = _render(project, sets, playback, chosen, step)
-    notes = tuple(
-        f"view {v!r}: no photo found, sprites are silhouettes of the masks"
-        for v in views
-        if sets[v].source == "silhouette"
-    ) + (bvh_notes(project) if "bvh" in chosen else ())
+    notes = (
+        quality_notes(project, views)
+        + tuple(
+            f"view {v!r}: no photo found, sprites are silhouettes of the masks"
+            for v in views
+            if sets[v].source == "silhouette"
+        )
+        + (bvh_notes(project) if "bvh" in chosen else ())
+    )
     removed = install_files(folder, files, overwrite=overwrite)
     step()
     return ExportResult(
@@ -209,8 +214,9 @@ def _render(
             files[f"preview.{fmt}"] = encode(*previews)
         elif fmt == "player":
             title = _title(project)
+            notes = quality_notes(project, playback.views)
             files["player.html"] = player_html(
-                sheet_png, sheet, sets, playback, title=title
+                sheet_png, sheet, sets, playback, title=title, notes=notes
             ).encode()
         elif fmt == "poses":
             document = poses_document(project, sets, playback, sheet, stems)

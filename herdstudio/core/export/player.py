@@ -15,7 +15,7 @@ import base64
 import html
 import json
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
@@ -66,12 +66,15 @@ def player_html(
     playback: Playback,
     *,
     title: str = "herdstudio sprite",
+    notes: Sequence[str] = (),
 ) -> str:
-    """The complete page (UTF-8 text)."""
+    """The complete page (UTF-8 text); ``notes`` are shown under the title (the cycles'
+    verdicts)."""
     data = player_data(sheet, sprite_sets, playback)
     uri = "data:image/png;base64," + base64.b64encode(sheet_png).decode("ascii")
     values = {
         "TITLE": html.escape(title),
+        "NOTES": "".join(f'<p class="note">{html.escape(n)}</p>\n' for n in notes),
         "SHEET": html.escape(uri, quote=True),
         "DATA": _script_json(data),
         "ANGLE_MAX": f"{max(playback.axis_angle, 0.0):.3f}",
@@ -101,13 +104,14 @@ _TEMPLATE = """<!DOCTYPE html>
   #views { display: flex; gap: 1em; flex-wrap: wrap; }
   #views figure { margin: 0; text-align: center; }
   #views canvas { background: #fff; border: 1px solid #ddd; }
+  .note { margin: 0 0 .4em; color: #555; }
   #status { font-family: ui-monospace, monospace; }
   button { min-width: 5em; }
 </style>
 </head>
 <body data-phase="0" data-frames="">
 <h1>@TITLE@</h1>
-<canvas id="stage" width="10" height="10"></canvas>
+@NOTES@<canvas id="stage" width="10" height="10"></canvas>
 <div class="controls">
   <button id="play" type="button" title="Play / pause (space)">Pause</button>
   <button id="prev" type="button" title="Previous frame (left arrow)">&#9664;</button>

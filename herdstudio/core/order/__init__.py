@@ -14,6 +14,7 @@ Public functions, by module:
 - ``quality.cycle_quality``: The verdict of a cycle played in ``order`` ("smooth", "jerky", ...)
   and its numbers.
 - ``quality.stored_quality``: The verdict of a stored cycle over its view's stored distances.
+- ``quality.quality_notes``: A note with the verdict of each view's stored cycle.
 - ``view_pose.silhouette_traits``: The aspect, mirror symmetry, leg gap and leg ratio of one mask.
 - ``view_pose.herd_reasons``: For each mask, why its view or pose does not belong to a side-on
   cycle.

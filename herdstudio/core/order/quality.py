@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.project.model import Cycle, Distances
+from herdstudio.core.project.model import Cycle, Distances, Project
 
 MIN_FRAMES = 4
 SMOOTH_MEAN = 0.8
@@ -102,3 +102,13 @@ def stored_quality(cycle: Cycle | None, distances: Distances | None) -> Quality 
     if cycle is None or distances is None:
         return None
     return cycle_quality(cycle.order, distances, kind=cycle.kind)
+
+
+def quality_notes(project: Project, views: Sequence[str]) -> tuple[str, ...]:
+    """``cycle of view 'side': smooth: ...`` for each view with a stored cycle to judge."""
+    notes = []
+    for view in views:
+        quality = stored_quality(project.cycles.get(view), project.distances.get(view))
+        if quality is not None:
+            notes.append(f"cycle of view {view!r}: {quality.text}")
+    return tuple(notes)

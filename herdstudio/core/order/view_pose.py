@@ -16,14 +16,17 @@ the optimizer would make it an extreme. Each mask is measured on a copy scaled t
 Against the herd's medians, so it adapts to the species (``herd_reasons``):
 
 - *seen from the front or from behind*: narrow (aspect under ``NARROW``), symmetric
-  (``SYMMETRIC``), no leg gap, in a herd that is narrow too or ``NARROWER`` than its median;
+  (``SYMMETRIC``), no leg gap, in a herd that is narrow too, or ``NARROWER`` than the
+  median of a herd that shows its legs (median leg gap ``LEGS_SHOWN``: legless shapes, a
+  breathing series of ellipses or birds in flight, narrow and widen as they move);
 - *lying down*: ``LYING`` times flatter than the herd's median, with no leg gap in a herd
   that shows its legs;
 - *only a piece*: under ``EDGE_PIECE`` of the median area and cut by the photo's edge.
 
-``calf_reasons`` flags a cut-out much smaller than the herd (``CALF_AREA``) whose
-proportions differ (aspect or leg ratio); ``ordering`` leaves a flagged one out only where
-it would break the cycle (its nearest shape distance ``CALF_BREAK`` times the herd's).
+``calf_reasons`` flags a cut-out much smaller than a herd that shows its legs
+(``CALF_AREA``) whose proportions differ (aspect or leg ratio); ``ordering`` leaves a
+flagged one out only where it would break the cycle (its nearest shape distance
+``CALF_BREAK`` times the herd's).
 """
 
 from __future__ import annotations
@@ -143,13 +146,14 @@ def _reason(t: Traits, herd: Traits, cut: bool) -> str:
     area = t.area / max(herd.area, 1.0)
     if cut and area < EDGE_PIECE:
         return f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
-    narrow_herd = herd.aspect < NARROW or t.aspect < NARROWER * herd.aspect
+    legs_shown = herd.leg_gap >= LEGS_SHOWN
+    narrow_herd = herd.aspect < NARROW or legs_shown and t.aspect < NARROWER * herd.aspect
     if t.aspect < NARROW and t.symmetry >= SYMMETRIC and t.leg_gap < LEG_GAP and narrow_herd:
         return (
             f"seen from the front or from behind: narrow (aspect {t.aspect:.2f}, herd "
             f"{herd.aspect:.2f}) and symmetric ({t.symmetry:.2f})"
         )
-    if t.aspect > LYING * herd.aspect and t.leg_gap < 0.1 and herd.leg_gap >= LEGS_SHOWN:
+    if t.aspect > LYING * herd.aspect and t.leg_gap < 0.1 and legs_shown:
         return (
             f"lying down: {t.aspect / herd.aspect:.1f}x flatter than the herd, "
             "no legs under the body"
@@ -174,6 +178,7 @@ def calf_reasons(masks: Sequence[np.ndarray]) -> list[str]:
         aspect = t.aspect / herd.aspect
         legs = t.leg_ratio - herd.leg_ratio
         odd = abs(math.log(aspect)) > math.log(CALF_ASPECT) or abs(legs) > CALF_LEGS
+        odd = odd and herd.leg_gap >= LEGS_SHOWN
         out.append(
             f"much smaller than the herd: a calf? (area {area:.0%} of the median, "
             f"aspect {aspect:.2f}x, legs {t.leg_ratio:.0%} of the height against "

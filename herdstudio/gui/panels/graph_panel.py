@@ -30,7 +30,8 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core import pipeline
 from herdstudio.core.order.layout import classical_mds
-from herdstudio.core.order.ordering import left_out_reasons
+from herdstudio.core.order.ordering import flagged_reasons, left_out_reasons
+from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
@@ -80,7 +81,13 @@ class GraphPanel(QWidget):
         self.shelf = ThumbStrip(
             reorderable=False, icon=56, placeholder="Nothing left out; drag a frame here to drop it"
         )
-        self.shelf.setToolTip("Left out: outliers and excluded snapshots; drag into the cycle")
+        self.shelf.setToolTip(
+            "Left out, each with its reason (hover a frame): excluded, partial, seen from "
+            "the front or behind, lying, a piece, a calf, outlier; drag into the cycle to pin"
+        )
+        self.quality_label = QLabel()
+        self.quality_label.setWordWrap(True)
+        self.quality_label.setTextFormat(Qt.TextFormat.RichText)
         self._deferred = DeferredRefresh(
             self, lambda full: self.refresh() if full else self._refresh_view()
         )
@@ -103,6 +110,8 @@ class GraphPanel(QWidget):
         side.addWidget(self.progress)
         side.addWidget(_heading("Cost"))
         side.addWidget(self.cost_label)
+        side.addWidget(_heading("Quality"))
+        side.addWidget(self.quality_label)
         side.addWidget(_legend())
         side.addWidget(self.status)
         side.addStretch(1)
@@ -205,15 +214,21 @@ class GraphPanel(QWidget):
 
     def _show_strips(self, project: Project, view, cycle) -> None:
         order = [s for s in (cycle.order if cycle else ()) if s in project.snapshots]
-        self.strip.set_items([self._entry(project, sid, str(k + 1)) for k, sid in enumerate(order)])
+        flagged = flagged_reasons(project, view) if view else {}
+        strip = []
+        for k, sid in enumerate(order):
+            entry = self._entry(project, sid, str(k + 1))
+            strip.append(
+                (*entry[:3], f"{entry[3]}: flagged, {flagged[sid]}" if sid in flagged else entry[3])
+            )
+        self.strip.set_items(strip)
         reasons = left_out_reasons(project, view) if view else {}
         shelf = []
         for snapshot in project.snapshots_of(view) if view else []:
             if snapshot.id in order or snapshot.id not in reasons:
                 continue
             why = reasons[snapshot.id]
-            short = {"excluded by hand": "excluded", "not chosen by the optimizer": "unused"}
-            entry = self._entry(project, snapshot.id, short.get(why, why.split(":")[0]))
+            entry = self._entry(project, snapshot.id, _caption(why))
             shelf.append((*entry[:3], f"{entry[3]}: {why}"))
         self.shelf.set_items(shelf)
 
@@ -225,6 +240,7 @@ class GraphPanel(QWidget):
         return snapshot_id, caption, self.thumbnails.get(project, snapshot_id), label
 
     def _show_cost(self, project: Project, view, cycle: Cycle | None) -> None:
+        self._show_quality(project, view, cycle)
         if cycle is None:
             self.cost_label.setText("<i>No cycle yet</i>")
             self.status.setText("")
@@ -257,6 +273,21 @@ class GraphPanel(QWidget):
             if stale
             else ""
         )
+
+    def _show_quality(self, project: Project, view, cycle: Cycle | None) -> None:
+        """The cycle's verdict in words and the numbers behind it (``quality``)."""
+        quality = None
+        if cycle is not None and not math.isnan(cycle.cost):
+            quality = stored_quality(cycle, project.distances.get(view))
+        if quality is None:
+            self.quality_label.setText("<i>No verdict yet</i>")
+            return
+        self.quality_label.setText(
+            f"<b>{quality.verdict.capitalize()}</b>: {quality.frames} frames, mean step "
+            f"{quality.mean_step:.2f} and worst {quality.worst_step:.2f} of the herd's median "
+            "shape distance"
+        )
+        self.quality_label.setToolTip(quality.text)
 
     # -- edits -------------------------------------------------------------------------
 
@@ -330,6 +361,22 @@ class GraphPanel(QWidget):
             self._refresh_view()  # the previous cycle stays; its cost no longer "scoring"
             first = message.splitlines()[0] if message else "failed"
             self.status.setText(f"<span style='color:#c03030'>{first}</span>")
+
+
+_CAPTIONS = {
+    "excluded by hand": "excluded",
+    "not chosen by the optimizer": "unused",
+    "seen from the front or from behind": "front/rear",
+    "lying down": "lying",
+    "only a piece": "piece",
+    "much smaller than the herd": "calf?",
+}
+
+
+def _caption(why: str) -> str:
+    """A short caption for a left-out reason (the whole reason is the tooltip)."""
+    head = why.split(":")[0]
+    return _CAPTIONS.get(head, head)
 
 
 def _heading(text: str) -> QLabel:
