@@ -15,8 +15,8 @@ the optimizer would make it an extreme. Each mask is measured on a copy scaled t
 
 Against the herd's medians, so it adapts to the species (``herd_reasons``):
 
-- *seen from the front or from behind*: narrow (aspect under ``NARROW``), symmetric
-  (``SYMMETRIC``), no leg gap, in a herd that is narrow too, or ``NARROWER`` than the
+- *seen from the front or from behind*: narrow (aspect under ``NARROW``) and symmetric
+  (``SYMMETRIC``: legs, if any, as two columns either side of the middle), in a herd that is narrow too, or ``NARROWER`` than the
   median of a herd that shows its legs (median leg gap ``LEGS_SHOWN``: legless shapes, a
   breathing series of ellipses or birds in flight, narrow and widen as they move);
 - *lying down*: ``LYING`` times flatter than the herd's median, with no leg gap in a herd
@@ -45,7 +45,6 @@ SIZE = 64
 NARROW = 0.9
 NARROWER = 0.75
 SYMMETRIC = 0.6
-LEG_GAP = 0.3
 LYING = 1.5
 LEGS_SHOWN = 0.25
 EDGE_PIECE = 0.35
@@ -148,7 +147,7 @@ def _reason(t: Traits, herd: Traits, cut: bool) -> str:
         return f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
     legs_shown = herd.leg_gap >= LEGS_SHOWN
     narrow_herd = herd.aspect < NARROW or legs_shown and t.aspect < NARROWER * herd.aspect
-    if t.aspect < NARROW and t.symmetry >= SYMMETRIC and t.leg_gap < LEG_GAP and narrow_herd:
+    if t.aspect < NARROW and t.symmetry >= SYMMETRIC and narrow_herd:
         return (
             f"seen from the front or from behind: narrow (aspect {t.aspect:.2f}, herd "
             f"{herd.aspect:.2f}) and symmetric ({t.symmetry:.2f})"
