@@ -150,9 +150,9 @@ def test_order_json_and_info_carry_the_reasons_and_the_quality(tmp_path, capsys)
 
 
 def test_a_project_saved_before_the_rule_loads_with_it_on(tmp_path):
-    from herdstudio.core.project.io import load_project, save_project
-
     from PIL import Image
+
+    from herdstudio.core.project.io import load_project, save_project
 
     project = herd_project({})
     project.views["v"] = View("v", str(tmp_path / "photo.png"))

@@ -16,9 +16,10 @@ the optimizer would make it an extreme. Each mask is measured on a copy scaled t
 Against the herd's medians, so it adapts to the species (``herd_reasons``):
 
 - *seen from the front or from behind*: narrow (aspect under ``NARROW``) and symmetric
-  (``SYMMETRIC``: legs, if any, as two columns either side of the middle), in a herd that is narrow too, or ``NARROWER`` than the
-  median of a herd that shows its legs (median leg gap ``LEGS_SHOWN``: legless shapes, a
-  breathing series of ellipses or birds in flight, narrow and widen as they move);
+  (``SYMMETRIC``: legs, if any, as two columns either side of the middle), in a herd
+  that is narrow too, or ``NARROWER`` than the median of a herd that shows its legs
+  (median leg gap ``LEGS_SHOWN``: legless shapes, a breathing series of ellipses or birds
+  in flight, narrow and widen as they move);
 - *lying down*: ``LYING`` times flatter than the herd's median, with no leg gap in a herd
   that shows its legs;
 - *only a piece*: under ``EDGE_PIECE`` of the median area and cut by the photo's edge.
