@@ -14,6 +14,8 @@ view is ordered (``ordering.compute_cycle``). Every labelled animal then gets a 
   the share of them left out with a reason (any reason but "not chosen by the optimizer");
 - *negatives*: view side, visible whole, pose standing/walking/running/flying; *wrongly
   left out* is the share of them left out;
+- *flagged*: kept in the cycle but flagged with a reason (a calf whose shape fits, a view
+  kept because it is pinned or because fewer than 3 snapshots would be left);
 - *precision*: of the left-out animals, the share that are positives (strict) or are not
   negatives (lenient: oblique, cut, occluded and unclear ones count as right).
 
@@ -110,6 +112,7 @@ def left_out_rows(photo_id: int) -> list[dict]:
         project.distances["side"] = ordering.compute_distances(project, "side")
         project.cycles["side"] = ordering.compute_cycle(project, "side")
     reasons = ordering.left_out_reasons(project, "side")
+    flagged = getattr(ordering, "flagged_reasons", lambda p, v: {})(project, "side")
     return [
         {
             "photo": photo_id,
@@ -119,6 +122,7 @@ def left_out_rows(photo_id: int) -> list[dict]:
             "pose": row["pose"],
             "visible": row["visible"],
             "reason": reasons.get(sid, ""),
+            "flagged": flagged.get(sid, ""),
             "positive": _positive(row),
             "negative": _negative(row),
         }
@@ -151,7 +155,13 @@ def scores(rows: list[dict]) -> dict[str, str]:
     out = [r for r in rows if _left_out(r)]
     return {
         "recall (front/rear/lying/fragment left out)": share(sum(map(_left_out, pos)), len(pos)),
+        "... or flagged and kept (pinned, or 3 must stay)": share(
+            sum(_left_out(r) or bool(r["flagged"]) for r in pos), len(pos)
+        ),
         "side/whole/moving wrongly left out": share(sum(map(_left_out, neg)), len(neg)),
+        "... or wrongly flagged": share(
+            sum(_left_out(r) or bool(r["flagged"]) for r in neg), len(neg)
+        ),
         "precision, strict": share(sum(r["positive"] for r in out), len(out)),
         "precision, lenient": share(sum(not r["negative"] for r in out), len(out)),
     }
@@ -225,9 +235,10 @@ def main() -> None:
     print("| photo | snapshot | view | pose | visible | baseline reason | reason now |")
     print("|---|---|---|---|---|---|---|")
     for o, n in zip(old, new, strict=True):
+        now = n["reason"] or (f"in, flagged: {n['flagged']}" if n["flagged"] else "in")
         print(
             f"| {n['photo']} | {n['snapshot']} | {n['view']} | {n['pose']} | {n['visible']} "
-            f"| {o['reason'] or 'in'} | {n['reason'] or 'in'} |"
+            f"| {o['reason'] or 'in'} | {now} |"
         )
     print("\n| cycle | verdict |\n|---|---|")
     for name, text in verdicts(photos).items():

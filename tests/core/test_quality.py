@@ -18,7 +18,7 @@ def ring(n: int) -> Distances:
     return Distances(tuple(f"s{i}" for i in range(n)), matrix, "")
 
 
-def test_a_cycle_in_loop_order_is_smooth_and_a_shuffled_one_jerky():
+def test_a_cycle_in_loop_order_is_smooth_and_a_shuffled_one_jerky_or_unclear():
     distances = ring(12)
     smooth = cycle_quality([f"s{i}" for i in range(12)], distances)
     assert smooth.verdict == "smooth"
@@ -28,11 +28,15 @@ def test_a_cycle_in_loop_order_is_smooth_and_a_shuffled_one_jerky():
     jerky = cycle_quality(shuffled, distances)
     assert jerky.verdict == "jerky" and jerky.worst_step > 1.25
     assert "jerky: 12 frames" in jerky.text
+    noisy = Distances(distances.snapshot_ids, np.ones((12, 12)) - np.eye(12), "")
+    assert cycle_quality([f"s{i}" for i in range(12)], noisy).verdict == "no clear motion"
 
 
 def test_few_frames_are_too_few_for_a_loop_and_a_half_cycle_plays_back_and_forth():
     distances = ring(12)
     assert cycle_quality(["s0", "s1", "s2"], distances).verdict == "too few frames for a loop"
+    few = cycle_quality(["s0", "s1", "s2"], distances, kind="half")
+    assert few.verdict == "too few frames for a loop" and few.played_frames == 4
     half = cycle_quality(["s0", "s1", "s2", "s3"], distances, kind="half")
     assert half.played_frames == 6 and half.verdict == "smooth"
 
@@ -43,7 +47,6 @@ def test_a_cycle_the_distances_do_not_hold_has_no_verdict():
 
 def test_the_export_notes_and_the_player_say_the_verdict(tmp_path):
     from herdstudio.core.export.folder import export_project
-
     from herdstudio.core.order.ordering import compute_distances
 
     project = synthetic_project(tmp_path / "photos", views=(("side", 6, "full"),), link=False)

@@ -93,7 +93,7 @@ def test_order_json_and_info_carry_the_reasons_and_the_quality(tmp_path, capsys)
     assert main(["order", str(folder), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["left_out"]["front"].startswith("seen from the front")
-    assert result["quality"]["verdict"] in ("smooth", "uneven", "jerky")
+    assert result["quality"]["verdict"] in ("smooth", "uneven", "jerky", "no clear motion")
     assert result["quality"]["frames"] == len(result["order"])
     assert main(["run", str(folder)]) == 0
     capsys.readouterr()

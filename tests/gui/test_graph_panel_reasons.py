@@ -36,5 +36,5 @@ def test_the_shelf_gives_each_reason_and_the_panel_says_the_verdict(qtbot, tmp_p
     assert "seen from the front or from behind" in shelf["front"].toolTip()
     assert shelf["lying"].text() == "lying" and "lying down" in shelf["lying"].toolTip()
     text = panel.quality_label.text()
-    assert any(v in text for v in ("Smooth", "Uneven", "Jerky")), text
+    assert any(v in text for v in ("Smooth", "Uneven", "Jerky", "No clear motion")), text
     assert "frames" in text and "median" in text

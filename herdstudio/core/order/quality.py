@@ -7,11 +7,16 @@ does not depend on the species or the shape method. On the gallop example (a rea
 sequence) the mean step is 0.73 of that median and the worst 0.91; a random order comes
 near 1 and its worst step well above.
 
-- ``"too few frames for a loop"``: under ``MIN_FRAMES`` frames (a half cycle's count
-  doubled less its two turning frames);
-- ``"jerky"``: the worst step over ``JERKY_WORST`` or the mean over ``JERKY_MEAN``;
+- ``"too few frames for a loop"``: under ``MIN_FRAMES`` distinct frames;
+- ``"jerky"``: the worst step over ``JERKY_WORST`` (a jump bigger than between most pairs);
+- ``"no clear motion"``: the mean step over ``UNCLEAR_MEAN``: neighbours about as unlike
+  as any two snapshots, so the herd holds different animals or poses more than the
+  phases of one motion;
 - ``"smooth"``: the mean step at most ``SMOOTH_MEAN`` and the worst at most ``SMOOTH_WORST``;
 - ``"uneven"`` otherwise: mostly smooth with some jumps.
+
+An ideal loop of N evenly spaced phases has a mean step of about 0.56 of the median pair
+distance at N = 7 and 0.37 at N = 12; shape noise adds to it.
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ from herdstudio.core.project.model import Cycle, Distances, Project
 MIN_FRAMES = 4
 SMOOTH_MEAN = 0.8
 SMOOTH_WORST = 1.0
-JERKY_MEAN = 0.95
+UNCLEAR_MEAN = 0.9
 JERKY_WORST = 1.25
 
 
@@ -83,14 +88,16 @@ def cycle_quality(
     steps = np.array([matrix[a, b] for a, b in pairs]) / (median if median > 0 else 1.0)
     played = len(nodes) if kind == "full" else max(2 * len(nodes) - 2, len(nodes))
     mean, worst = float(steps.mean()), float(steps.max())
-    return Quality(_verdict(played, mean, worst), len(nodes), played, mean, worst, median)
+    return Quality(_verdict(len(nodes), mean, worst), len(nodes), played, mean, worst, median)
 
 
-def _verdict(played: int, mean: float, worst: float) -> str:
-    if played < MIN_FRAMES:
+def _verdict(frames: int, mean: float, worst: float) -> str:
+    if frames < MIN_FRAMES:
         return "too few frames for a loop"
-    if worst > JERKY_WORST or mean > JERKY_MEAN:
+    if worst > JERKY_WORST:
         return "jerky"
+    if mean > UNCLEAR_MEAN:
+        return "no clear motion"
     if mean <= SMOOTH_MEAN and worst <= SMOOTH_WORST:
         return "smooth"
     return "uneven"
