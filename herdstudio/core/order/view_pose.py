@@ -40,7 +40,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.order.left_out import photo_size, touches_edge
-from herdstudio.core.project.model import Project
+from herdstudio.core.project.model import Project, mask_digest
 
 SIZE = 64
 NARROW = 0.9
@@ -86,6 +86,21 @@ def silhouette_traits(mask: np.ndarray) -> Traits:
     )
 
 
+_MEMO: dict[str, Traits] = {}
+_MEMO_SIZE = 4096
+
+
+def _traits(mask: np.ndarray) -> Traits:
+    """``silhouette_traits`` remembered by mask digest: the pipeline's freshness checks ask
+    for the same masks' traits on every refresh."""
+    key = mask_digest(mask)
+    if key not in _MEMO:
+        if len(_MEMO) >= _MEMO_SIZE:
+            _MEMO.clear()
+        _MEMO[key] = silhouette_traits(mask)
+    return _MEMO[key]
+
+
 def _symmetry(mask: np.ndarray) -> float:
     """Best IoU of the mask with its mirror about a vertical axis in its middle 40%."""
     w = mask.shape[1]
@@ -123,22 +138,36 @@ def herd_reasons(
 
     Needs at least three masks to know what the herd looks like (fewer: no reasons).
     """
-    traits = [silhouette_traits(m) for m in masks]
+    traits = [_traits(m) for m in masks]
     if len(traits) < 3:
         return [""] * len(traits)
     cut = list(edge_cut) if edge_cut is not None else [False] * len(traits)
-    return [_reason(t, _median_of(traits, i), cut[i]) for i, t in enumerate(traits)]
+    herds = _herd_medians(traits)
+    return [_reason(t, herds[i], cut[i]) for i, t in enumerate(traits)]
 
 
-def _median_of(traits: Sequence[Traits], skip: int) -> Traits:
-    """The median traits of the herd without snapshot ``skip``."""
-    others = [t for i, t in enumerate(traits) if i != skip]
-    return Traits(
-        *(
-            float(np.median([getattr(t, name) for t in others]))
-            for name in ("area", "aspect", "symmetry", "leg_gap", "leg_ratio")
-        )
-    )
+_NAMES = ("area", "aspect", "symmetry", "leg_gap", "leg_ratio")
+
+
+def _herd_medians(traits: Sequence[Traits]) -> list[Traits]:
+    """For each snapshot, the median traits of the herd without it."""
+    table = np.array([[getattr(t, name) for name in _NAMES] for t in traits], float)
+    columns = [_medians_without_each(table[:, k]) for k in range(len(_NAMES))]
+    return [Traits(*(float(c[i]) for c in columns)) for i in range(len(traits))]
+
+
+def _medians_without_each(values: np.ndarray) -> np.ndarray:
+    """``out[i]`` = the median of ``values`` without ``values[i]`` (n >= 2)."""
+    order = np.argsort(values, kind="stable")
+    ranks = np.empty(len(values), int)
+    ranks[order] = np.arange(len(values))
+    ordered = values[order]
+    m = len(values) - 1  # values left
+
+    def at(position: int) -> np.ndarray:  # the position-th of the others, per element
+        return np.where(position < ranks, ordered[position], ordered[min(position + 1, m)])
+
+    return at(m // 2) if m % 2 else (at(m // 2 - 1) + at(m // 2)) / 2
 
 
 def _reason(t: Traits, herd: Traits, cut: bool) -> str:
@@ -168,12 +197,11 @@ def reason_rank(reason: str) -> int:
 
 def calf_reasons(masks: Sequence[np.ndarray]) -> list[str]:
     """For each mask, a flag when it is much smaller than the herd with other proportions."""
-    traits = [silhouette_traits(m) for m in masks]
+    traits = [_traits(m) for m in masks]
     if len(traits) < 3:
         return [""] * len(traits)
     out = []
-    for i, t in enumerate(traits):
-        herd = _median_of(traits, i)
+    for t, herd in zip(traits, _herd_medians(traits), strict=True):
         area = t.area / max(herd.area, 1.0)
         aspect = t.aspect / herd.aspect
         legs = t.leg_ratio - herd.leg_ratio
