@@ -23,7 +23,7 @@ from herdstudio.core.cut.contours import MaskPiecesWarning
 from herdstudio.core.errors import OrderingError, printable
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
 from herdstudio.core.order.ordering import compute_cycle, flagged_reasons, left_out_reasons
-from herdstudio.core.order.quality import stored_quality
+from herdstudio.core.order.quality import cycle_quality, stored_quality
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.pipeline import ensure
@@ -31,7 +31,7 @@ from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
 from herdstudio.core.project.io import PROJECT_FILE, load_project
-from herdstudio.core.project.model import Parameters, Progress
+from herdstudio.core.project.model import Distances, Parameters, Progress
 from herdstudio.core.project.safefile import load_npy
 
 MASK_SUFFIXES = (".png", ".gif")
@@ -227,10 +227,15 @@ def run_order(args: argparse.Namespace) -> int:
         rng=DEFAULTS.seed if args.seed is None else args.seed,
         progress=_progress("search"),
     )
+    ids = [str(i) for i in range(len(names))]
+    quality = cycle_quality(
+        [ids[i] for i in result.order], Distances(tuple(ids), matrix, ""), kind=result.kind
+    )
     if args.json:
-        print(json.dumps(as_json(result, names)))
+        print(json.dumps({**as_json(result, names), "quality": quality and quality.as_json()}))
     else:
         print("\n".join(describe(result, names)))
+        print(f"quality: {quality.text}" if quality else "quality: unknown")
     return 0
 
 

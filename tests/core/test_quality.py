@@ -58,3 +58,14 @@ def test_the_export_notes_and_the_player_say_the_verdict(tmp_path):
     page = (tmp_path / "out" / "player.html").read_text()
     verdict = notes[0].split(": ")[1]
     assert f'<p class="note">cycle of view &#x27;side&#x27;: {verdict}' in page
+
+
+def test_order_json_of_a_matrix_carries_the_quality(tmp_path, capsys):
+    import json
+
+    from herdstudio.cli import main
+
+    np.save(tmp_path / "d.npy", ring(10).matrix)
+    assert main(["order", "--distances", str(tmp_path / "d.npy"), "--json"]) == 0
+    quality = json.loads(capsys.readouterr().out)["quality"]
+    assert quality["verdict"] == "smooth" and quality["frames"] >= 4

@@ -185,3 +185,19 @@ class ThumbStrip(QListWidget):
             self._ghost.deleteLater()
         self._press, self._dragging, self._gap, self._ghost = None, False, None, None
         self.unsetCursor()
+
+
+_CAPTIONS = {
+    "excluded by hand": "excluded",
+    "not chosen by the optimizer": "unused",
+    "seen from the front or from behind": "front/rear",
+    "lying down": "lying",
+    "only a piece": "piece",
+    "much smaller than the herd": "calf?",
+}
+
+
+def shelf_caption(why: str) -> str:
+    """A short caption for a left-out reason (the whole reason is the tooltip)."""
+    head = why.split(":")[0]
+    return _CAPTIONS.get(head, head)

@@ -34,7 +34,7 @@ from herdstudio.core.order.ordering import flagged_reasons, left_out_reasons
 from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
-from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.cycle_strip import ThumbStrip, shelf_caption
 from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
@@ -228,7 +228,7 @@ class GraphPanel(QWidget):
             if snapshot.id in order or snapshot.id not in reasons:
                 continue
             why = reasons[snapshot.id]
-            entry = self._entry(project, snapshot.id, _caption(why))
+            entry = self._entry(project, snapshot.id, shelf_caption(why))
             shelf.append((*entry[:3], f"{entry[3]}: {why}"))
         self.shelf.set_items(shelf)
 
@@ -361,22 +361,6 @@ class GraphPanel(QWidget):
             self._refresh_view()  # the previous cycle stays; its cost no longer "scoring"
             first = message.splitlines()[0] if message else "failed"
             self.status.setText(f"<span style='color:#c03030'>{first}</span>")
-
-
-_CAPTIONS = {
-    "excluded by hand": "excluded",
-    "not chosen by the optimizer": "unused",
-    "seen from the front or from behind": "front/rear",
-    "lying down": "lying",
-    "only a piece": "piece",
-    "much smaller than the herd": "calf?",
-}
-
-
-def _caption(why: str) -> str:
-    """A short caption for a left-out reason (the whole reason is the tooltip)."""
-    head = why.split(":")[0]
-    return _CAPTIONS.get(head, head)
 
 
 def _heading(text: str) -> QLabel:
