@@ -62,7 +62,8 @@ from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
 
 BASELINE = "14fb650"  # main before issue 11
 OLD_PARAMETERS = {"shape_cost": "euclidean", "match_colors": False}  # its defaults
-NEW_PARAMETERS = ("auto_heading", "leave_out_partial", "normalize_size")  # unknown to it
+# unknown to the baseline version:
+NEW_PARAMETERS = ("auto_heading", "leave_out_partial", "normalize_size", "leave_out_view_pose")
 DATA = REPO.parent / "shared" / "data" / "coco-herds"
 GALLOP = REPO / "examples" / "muybridge-gallop"
 PHOTOS = {  # id: (template, true facing in the photo by looking: all, or per snapshot)
