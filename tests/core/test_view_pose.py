@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import warnings
 
 import cv2
 import numpy as np
+import pytest
 from export_synth import draw_animal
 from view_pose_synth import front_view, herd_project, lying
 
@@ -18,7 +20,7 @@ from herdstudio.core.order.view_pose import (
     herd_reasons,
     silhouette_traits,
 )
-from herdstudio.core.project.model import OrderingConstraints, View
+from herdstudio.core.project.model import OrderingConstraints, Project, Snapshot, View
 
 
 def test_front_and_lying_silhouettes_are_left_out_with_their_reason():
@@ -116,3 +118,45 @@ def test_a_project_saved_before_the_rule_loads_with_it_on(tmp_path):
     document["parameters"].pop("leave_out_view_pose")
     (folder / "project.json").write_text(json.dumps(document))
     assert load_project(folder).parameters.leave_out_view_pose is True
+
+
+def coco_project(data, image_id: int) -> Project:
+    """One side view, a snapshot per COCO instance of the photo (real masks)."""
+    import contextlib
+    import io
+
+    from pycocotools.coco import COCO
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        coco = COCO(str(data / "coco-herds" / "coco-instances" / "instances_train2017.json"))
+    photo = data / "coco-herds" / "images" / "train2017" / f"{image_id:012d}.jpg"
+    project = Project()
+    project.views["side"] = View("side", str(photo), "side")
+    for k, ann in enumerate(coco.loadAnns(coco.getAnnIds(imgIds=image_id, iscrowd=False))):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # pycocotools on NumPy 2
+            mask = coco.annToMask(ann) > 0
+        ys, xs = np.nonzero(mask)
+        box = (
+            int(xs.min()),
+            int(ys.min()),
+            int(xs.max() - xs.min() + 1),
+            int(ys.max() - ys.min() + 1),
+        )
+        crop = mask[box[1] : box[1] + box[3], box[0] : box[0] + box[2]]
+        project.snapshots[f"a{k}"] = Snapshot(f"a{k}", "side", crop, box, name=str(ann["id"]))
+    return project
+
+
+@pytest.mark.slow
+def test_real_herds_side_view_elephants_stay_and_birds_seen_from_behind_go(shared_data):
+    walkers = coco_project(shared_data, 597)  # seven elephants walking side-on, two calves
+    assert ordering.ordered_left_out(walkers, "side") == {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a few pixels of a mask in separate pieces
+        assert len(ordering.compute_cycle(walkers, "side").order) == 7
+    perched = coco_project(shared_data, 143)  # six of eight birds seen from behind
+    rear = {"271928", "42884", "42434", "41866", "40595", "1815195"}
+    left = ordering.ordered_left_out(perched, "side")
+    assert all(why.startswith("seen from the front or from behind") for why in left.values())
+    assert {perched.snapshots[s].name for s in left} <= rear and len(left) >= 4
