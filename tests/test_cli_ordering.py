@@ -53,7 +53,7 @@ def test_distances_writes_a_symmetric_matrix(masks, tmp_path, capsys):
 def test_order_json_names_the_files(masks, capsys):
     assert run("order", masks, "--json", "--cycle", "half") == 0
     result = json.loads(capsys.readouterr().out)
-    assert set(result) == {"order", "cycle", "cost", "outliers", "extremes"}
+    assert set(result) == {"order", "cycle", "cost", "outliers", "extremes", "quality"}
     assert result["cycle"] == "half" and isinstance(result["cost"], float)
     names = [Path(p).stem for p in result["order"]]
     assert names in (list("dbfaec"), list("ceafbd"))

@@ -26,6 +26,7 @@ from herdstudio.core.order.ordering import compute_cycle, flagged_reasons, left_
 from herdstudio.core.order.quality import cycle_quality, stored_quality
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
+from herdstudio.core.order.view_pose import view_poses
 from herdstudio.core.pipeline import ensure
 from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.folder_files import matrix_problem
@@ -269,6 +270,7 @@ def _order_project(args: argparse.Namespace) -> int:
             "extremes": list(cycle.extremes),
             "left_out": left_out,
             "flagged": flagged_reasons(project, view),
+            "view_pose": {s: [v.view, v.pose] for s, v in view_poses(project, view).items()},
             "quality": quality.as_json() if quality else None,
         }
         if not args.json:

@@ -18,6 +18,7 @@ from herdstudio.core.order.view_pose import (
     breaking_calves,
     calf_reasons,
     herd_reasons,
+    herd_view_poses,
     silhouette_traits,
 )
 from herdstudio.core.project.model import OrderingConstraints, Project, Snapshot, View
@@ -52,6 +53,12 @@ def test_changing_the_rule_makes_the_stored_cycle_stale():
     assert pipeline.status(project, ["cycle"], keys=["v"])[0].state == "up to date"
     project.parameters = dataclasses.replace(project.parameters, leave_out_view_pose=False)
     assert pipeline.status(project, ["cycle"], keys=["v"])[0].state == "stale"
+
+
+def test_each_snapshot_gets_a_view_and_a_pose():
+    masks = [draw_animal(i / 6, 22)[0] for i in range(6)] + [front_view(28), lying(22)]
+    found = [(v.view, v.pose) for v in herd_view_poses(masks)]
+    assert found == [("side", "")] * 6 + [("front or rear", ""), ("side", "lying")]
 
 
 def test_side_view_walkers_and_a_small_whole_one_are_not_left_out():
@@ -97,6 +104,8 @@ def test_order_json_and_info_carry_the_reasons_and_the_quality(tmp_path, capsys)
     assert result["left_out"]["front"].startswith("seen from the front")
     assert result["quality"]["verdict"] in ("smooth", "uneven", "jerky", "no clear motion")
     assert result["quality"]["frames"] == len(result["order"])
+    assert result["view_pose"]["front"] == ["front or rear", ""]
+    assert result["view_pose"]["s0"] == ["side", ""]
     assert main(["run", str(folder)]) == 0
     capsys.readouterr()
     assert main(["info", str(folder)]) == 0

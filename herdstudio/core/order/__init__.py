@@ -16,11 +16,13 @@ Public functions, by module:
 - ``quality.stored_quality``: The verdict of a stored cycle over its view's stored distances.
 - ``quality.quality_notes``: A note with the verdict of each view's stored cycle.
 - ``view_pose.silhouette_traits``: The aspect, mirror symmetry, leg gap and leg ratio of one mask.
+- ``view_pose.herd_view_poses``: Each mask's view and pose against the herd's medians.
 - ``view_pose.herd_reasons``: For each mask, why its view or pose does not belong to a side-on
   cycle.
 - ``view_pose.reason_rank``: Where a ``herd_reasons`` reason stands in ``KINDS`` (surest first).
 - ``view_pose.calf_reasons``: For each mask, a flag when it is much smaller than the herd with
   other proportions.
+- ``view_pose.view_poses``: Each snapshot's view and pose against the rest of the view's herd.
 - ``view_pose.view_reasons``: The view's snapshots whose view or pose does not belong, and why.
 - ``view_pose.view_calves``: Of the snapshots ``ids``, the ones flagged as a calf, and why.
 - ``view_pose.breaking_calves``: The flagged calves whose nearest shape distance is far beyond

@@ -131,19 +131,36 @@ def _leg_ratio(mask: np.ndarray) -> float:
     return float((mask.shape[0] - 1 - body[-1]) / mask.shape[0])
 
 
-def herd_reasons(
-    masks: Sequence[np.ndarray], *, edge_cut: Sequence[bool] | None = None
-) -> list[str]:
-    """For each mask, why its view or pose does not belong to a side-on cycle ("" if it does).
+@dataclass(frozen=True, slots=True)
+class ViewPose:
+    """One snapshot's view (``"side"``, ``"front or rear"``, ``"piece"``), its pose where the
+    silhouette tells (``"lying"``, else ``""``) and why it does not belong ("" if it does)."""
 
-    Needs at least three masks to know what the herd looks like (fewer: no reasons).
+    view: str
+    pose: str
+    reason: str
+
+
+def herd_view_poses(
+    masks: Sequence[np.ndarray], *, edge_cut: Sequence[bool] | None = None
+) -> list[ViewPose]:
+    """Each mask's view and pose against the herd's medians (the module docstring's rules).
+
+    Needs at least three masks to know what the herd looks like (fewer: all side-on).
     """
     traits = [_traits(m) for m in masks]
     if len(traits) < 3:
-        return [""] * len(traits)
+        return [ViewPose("side", "", "")] * len(traits)
     cut = list(edge_cut) if edge_cut is not None else [False] * len(traits)
     herds = _herd_medians(traits)
-    return [_reason(t, herds[i], cut[i]) for i, t in enumerate(traits)]
+    return [_view_pose(t, herds[i], cut[i]) for i, t in enumerate(traits)]
+
+
+def herd_reasons(
+    masks: Sequence[np.ndarray], *, edge_cut: Sequence[bool] | None = None
+) -> list[str]:
+    """For each mask, why its view or pose does not belong to a side-on cycle ("" if it does)."""
+    return [v.reason for v in herd_view_poses(masks, edge_cut=edge_cut)]
 
 
 _NAMES = ("area", "aspect", "symmetry", "leg_gap", "leg_ratio")
@@ -170,24 +187,27 @@ def _medians_without_each(values: np.ndarray) -> np.ndarray:
     return at(m // 2) if m % 2 else (at(m // 2 - 1) + at(m // 2)) / 2
 
 
-def _reason(t: Traits, herd: Traits, cut: bool) -> str:
-    """The reason one snapshot does not belong, against the herd's median traits."""
+def _view_pose(t: Traits, herd: Traits, cut: bool) -> ViewPose:
+    """One snapshot's view, pose and reason, against the herd's median traits."""
     area = t.area / max(herd.area, 1.0)
     if cut and area < EDGE_PIECE:
-        return f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
+        why = f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
+        return ViewPose("piece", "", why)
     legs_shown = herd.leg_gap >= LEGS_SHOWN
     narrow_herd = herd.aspect < NARROW or legs_shown and t.aspect < NARROWER * herd.aspect
     if t.aspect < NARROW and t.symmetry >= SYMMETRIC and narrow_herd:
-        return (
+        why = (
             f"seen from the front or from behind: narrow (aspect {t.aspect:.2f}, herd "
             f"{herd.aspect:.2f}) and symmetric ({t.symmetry:.2f})"
         )
+        return ViewPose("front or rear", "", why)
     if t.aspect > LYING * herd.aspect and t.leg_gap < 0.1 and legs_shown:
-        return (
+        why = (
             f"lying down: {t.aspect / herd.aspect:.1f}x flatter than the herd, "
             "no legs under the body"
         )
-    return ""
+        return ViewPose("side", "lying", why)
+    return ViewPose("side", "", "")
 
 
 def reason_rank(reason: str) -> int:
@@ -217,19 +237,25 @@ def calf_reasons(masks: Sequence[np.ndarray]) -> list[str]:
     return out
 
 
-def view_reasons(project: Project, view_id: str) -> dict[str, str]:
-    """The view's snapshots (not excluded) whose view or pose does not belong, and why.
+def view_poses(project: Project, view_id: str) -> dict[str, ViewPose]:
+    """Each snapshot's (not excluded) view and pose against the rest of the view's herd.
 
-    Only for a side view (``View.axis`` "side"): the rules know what a profile looks like.
+    Only for a side view (``View.axis`` "side"): the rules know what a profile looks like;
+    for any other view, nothing is known (an empty dict).
     """
     if project.views[view_id].axis != "side":
         return {}
     snapshots = project.snapshots_of(view_id, include_excluded=False)
     size = photo_size(project, view_id)
-    reasons = herd_reasons(
+    found = herd_view_poses(
         [s.mask for s in snapshots], edge_cut=[touches_edge(s, size) for s in snapshots]
     )
-    return {s.id: r for s, r in zip(snapshots, reasons, strict=True) if r}
+    return {s.id: v for s, v in zip(snapshots, found, strict=True)}
+
+
+def view_reasons(project: Project, view_id: str) -> dict[str, str]:
+    """The view's snapshots (not excluded) whose view or pose does not belong, and why."""
+    return {sid: v.reason for sid, v in view_poses(project, view_id).items() if v.reason}
 
 
 def view_calves(project: Project, view_id: str, ids: Sequence[str]) -> dict[str, str]:
