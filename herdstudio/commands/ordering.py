@@ -21,14 +21,17 @@ import numpy as np
 from herdstudio.commands.args import POINTS, SEED, check_output_file
 from herdstudio.core.errors import OrderingError, printable
 from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
-from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
+from herdstudio.core.order.ordering import compute_cycle, flagged_reasons, left_out_reasons
+from herdstudio.core.order.quality import cycle_quality, stored_quality
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
+from herdstudio.core.order.view_pose import view_poses
+from herdstudio.core.pipeline import commit, ensure
 from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
 from herdstudio.core.project.io import PROJECT_FILE, load_project
-from herdstudio.core.project.model import Parameters, Progress
+from herdstudio.core.project.model import Distances, Parameters, Progress
 from herdstudio.core.project.safefile import load_npy
 
 MASK_SUFFIXES = (".png", ".gif")
@@ -224,10 +227,15 @@ def run_order(args: argparse.Namespace) -> int:
         rng=DEFAULTS.seed if args.seed is None else args.seed,
         progress=_progress("search"),
     )
+    ids = [str(i) for i in range(len(names))]
+    quality = cycle_quality(
+        [ids[i] for i in result.order], Distances(tuple(ids), matrix, ""), kind=result.kind
+    )
     if args.json:
-        print(json.dumps(as_json(result, names)))
+        print(json.dumps({**as_json(result, names), "quality": quality and quality.as_json()}))
     else:
         print("\n".join(describe(result, names)))
+        print(f"quality: {quality.text}" if quality else "quality: unknown")
     return 0
 
 
@@ -248,9 +256,14 @@ def _order_project(args: argparse.Namespace) -> int:
     out: dict[str, dict] = {}
     for view in project.views:
         with reported_warnings("order"):
+            distances = ensure(
+                project, ("distances",), views=[view], progress=_progress(f"view {view}")
+            )
+            commit(project, distances)
             cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
         project.cycles[view] = cycle
         left_out = left_out_reasons(project, view)
+        quality = stored_quality(cycle, project.distances.get(view))
         out[view] = {
             "order": list(cycle.order),
             "cycle": cycle.kind,
@@ -258,6 +271,9 @@ def _order_project(args: argparse.Namespace) -> int:
             "outliers": list(cycle.outliers),
             "extremes": list(cycle.extremes),
             "left_out": left_out,
+            "flagged": flagged_reasons(project, view),
+            "view_pose": {s: [v.view, v.pose] for s, v in view_poses(project, view).items()},
+            "quality": quality.as_json() if quality else None,
         }
         if not args.json:
             constraints = project.constraints.get(view)
@@ -274,6 +290,10 @@ def _order_project(args: argparse.Namespace) -> int:
             print("  outliers: " + (" ".join(cycle.outliers) or "none"))
             for sid, why in left_out.items():
                 print(f"  left out {sid}: {why}")
+            for sid, why in out[view]["flagged"].items():
+                print(f"  flagged {sid}: {why}")
+            if quality is not None:
+                print(f"  quality: {quality.text}")
     if args.json:
         print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0
