@@ -49,7 +49,7 @@ def test_changing_the_rule_makes_the_stored_cycle_stale():
     from herdstudio.core import pipeline
 
     project = herd_project({"front": front_view(28)})
-    pipeline.ensure(project, ("distances", "cycle"))
+    pipeline.run_pipeline(project, ("distances", "cycle"), sprites=False, save=False)
     assert pipeline.status(project, ["cycle"], keys=["v"])[0].state == "up to date"
     project.parameters = dataclasses.replace(project.parameters, leave_out_view_pose=False)
     assert pipeline.status(project, ["cycle"], keys=["v"])[0].state == "stale"
