@@ -315,6 +315,12 @@ def summarise(rows: object) -> str:
     if isinstance(rows, dict):
         return ", ".join(f"{k} {_fmt(v)}" for k, v in rows.items())
     if isinstance(rows, list | tuple) and rows and isinstance(rows[0], dict):
+        if "positive" in rows[0] and "reason" in rows[0]:  # bench_left_out rows
+            pos = [r for r in rows if r["positive"]]
+            neg = [r for r in rows if r["negative"]]
+            hit = sum(bool(r["reason"]) for r in pos)
+            wrong = sum(bool(r["reason"]) for r in neg)
+            return f"left out {hit}/{len(pos)} front/rear/fragment, {wrong}/{len(neg)} side wrongly"
         for key in ("correct", "hit", "right"):
             if key in rows[0]:
                 hits = sum(bool(r[key]) for r in rows)
