@@ -36,8 +36,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--view",
         default="side",
         metavar="AXIS",
-        help="side, top, front, or x,y,z: the direction from the animal to the camera "
-        "(default: side)",
+        help="side, top, front, x,y,z or an angle in degrees about the vertical (0 side, "
+        "90 front, -90 rear): the direction from the animal to the camera (default: side)",
     )
     fit.add_argument("--method", choices=("default", "random"), default="default")
     fit.add_argument(
@@ -69,17 +69,35 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     link.set_defaults(func=run_link)
 
 
+def parse_degrees(text: str) -> float | None:
+    """``30``, ``-45deg`` or ``120°`` as degrees about the vertical; None if not an angle."""
+    stripped = text.strip().lower().removesuffix("deg").removesuffix("°").strip()
+    try:
+        value = float(stripped)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
 def parse_view(text: str) -> ViewAxis:
-    """``side``/``top``/``front`` or ``x,y,z`` as a view axis (FitError if malformed)."""
+    """``side``/``top``/``front``, ``x,y,z`` or an angle about the vertical (FitError if bad)."""
+    from herdstudio.core.pose.kinematics import axis_about_vertical
+
     if text in NAMED_AXES:
         return text
+    degrees = parse_degrees(text)
+    if degrees is not None:
+        return axis_about_vertical(degrees)
     parts = text.split(",")
     try:
         values = tuple(float(p) for p in parts)
     except ValueError:
         values = ()
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
-        raise FitError(f"--view {text!r}: use side, top, front or three numbers x,y,z")
+        raise FitError(
+            f"--view {text!r}: use side, top, front, three numbers x,y,z or an angle in "
+            "degrees about the vertical (0 side, 90 front, -90 rear)"
+        )
     return values  # type: ignore[return-value]
 
 

@@ -35,8 +35,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--axis",
         action="append",
         metavar="AXIS",
-        help="view axis of each photo, in order: side, top, front or x,y,z "
-        "(default: side, top, front)",
+        help="view axis of each photo, in order: side, top, front, x,y,z or an angle in "
+        "degrees about the vertical (0 side, 90 front, -90 rear, e.g. 45 for a front "
+        "three-quarter view; default: side, top, front)",
     )
     new.add_argument(
         "--template",
@@ -69,7 +70,8 @@ def run_new(args: argparse.Namespace) -> int:
         templates = templates[0]
     for photo in args.photos[1:]:
         refuse_mask(Path(photo), args.photos[0])
-    project = new_project(args.photos, axes=args.axis, templates=templates)
+    axes = args.axis and [angle_axis(a) for a in args.axis]
+    project = new_project(args.photos, axes=axes, templates=templates)
     _warn_unknown_templates(project)
     save_project(project, out)
     print(f"created {out}")
@@ -81,6 +83,15 @@ def run_new(args: argparse.Namespace) -> int:
         )
     print(f"next: herdstudio gui {out}")
     return 0
+
+
+def angle_axis(text: str) -> str | tuple[float, float, float]:
+    """An ``--axis`` angle (``45``, ``-45deg``) as its horizontal vector; other text as given."""
+    from herdstudio.commands.fitting import parse_degrees
+    from herdstudio.core.pose.kinematics import axis_about_vertical
+
+    degrees = parse_degrees(text)
+    return text if degrees is None else axis_about_vertical(degrees)
 
 
 def _warn_unknown_templates(project: Project) -> None:

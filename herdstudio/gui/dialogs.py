@@ -22,7 +22,12 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.pose.kinematics import Placement, skeleton_2d
+from herdstudio.core.pose.kinematics import (
+    Placement,
+    axis_about_vertical,
+    axis_degrees,
+    skeleton_2d,
+)
 from herdstudio.core.pose.render import draw_polygons, skeleton_polygons
 from herdstudio.core.pose.skeleton import builtin_templates, load_template
 from herdstudio.core.project.model import NAMED_AXES, ViewAxis
@@ -32,6 +37,7 @@ from herdstudio.gui.shortcuts import shortcuts_html
 log = logging.getLogger(__name__)
 PREVIEW_SIZE = 160
 DEFAULT_TEMPLATES = ("quadruped",)
+ANGLE = "angle about the vertical"
 
 
 class HelpDialog(QDialog):
@@ -82,12 +88,24 @@ def template_preview(template: str, axis: ViewAxis, size: int = PREVIEW_SIZE) ->
 
 
 class AxisEditor(QGroupBox):
-    """One view's axis (named or a custom direction) and template, with a preview."""
+    """One view's axis (named, an angle about the vertical or a direction) and template.
+
+    The preview shows the template's rest pose seen along the axis as it is set.
+    """
 
     def __init__(self, title: str, templates: list[str], parent: QWidget | None = None) -> None:
         super().__init__(title, parent)
         self.axis_box = QComboBox()
-        self.axis_box.addItems([*NAMED_AXES, "custom"])
+        self.axis_box.addItems([*NAMED_AXES, ANGLE, "custom"])
+        self.degrees = QDoubleSpinBox()
+        self.degrees.setRange(-180.0, 180.0)
+        self.degrees.setSingleStep(5.0)
+        self.degrees.setDecimals(1)
+        self.degrees.setSuffix("°")
+        self.degrees.setWrapping(True)
+        self.degrees.setValue(45.0)
+        self.degrees.setToolTip("0 side, 90 front, -90 rear; 45 a front three-quarter view")
+        self.degrees.valueChanged.connect(self._update)
         self.vector = [QDoubleSpinBox() for _ in range(3)]
         for spin, value in zip(self.vector, (1.0, 0.0, 0.0), strict=True):
             spin.setRange(-1.0, 1.0)
@@ -105,6 +123,7 @@ class AxisEditor(QGroupBox):
             vector_row.addWidget(spin)
         form = QFormLayout()
         form.addRow("Seen from", self.axis_box)
+        form.addRow("Angle from the side", self.degrees)
         form.addRow("Direction (x, y, z)", vector_row)
         form.addRow("Template", self.template_box)
         layout = QHBoxLayout(self)
@@ -116,6 +135,8 @@ class AxisEditor(QGroupBox):
 
     def axis(self) -> ViewAxis:
         name = self.axis_box.currentText()
+        if name == ANGLE:
+            return axis_about_vertical(self.degrees.value())
         if name != "custom":
             return name
         return tuple(float(spin.value()) for spin in self.vector)  # type: ignore[return-value]
@@ -123,6 +144,11 @@ class AxisEditor(QGroupBox):
     def set_axis(self, axis: ViewAxis) -> None:
         if isinstance(axis, str):
             self.axis_box.setCurrentText(axis)
+            return
+        degrees = axis_degrees(axis)
+        if degrees is not None:
+            self.degrees.setValue(round(degrees, 1))
+            self.axis_box.setCurrentText(ANGLE)
             return
         self.axis_box.setCurrentText("custom")
         for spin, value in zip(self.vector, axis, strict=True):
@@ -135,6 +161,7 @@ class AxisEditor(QGroupBox):
         custom = self.axis_box.currentText() == "custom"
         for spin in self.vector:
             spin.setEnabled(custom)
+        self.degrees.setEnabled(self.axis_box.currentText() == ANGLE)
         image = template_preview(self.template(), self.axis())
         if image is None:
             self.preview.setText("no preview")

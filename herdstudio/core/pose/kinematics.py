@@ -182,6 +182,26 @@ def view_axis_vector(axis: ViewAxis) -> np.ndarray:
     return vector / norm
 
 
+def axis_about_vertical(degrees: float) -> tuple[float, float, float]:
+    """The horizontal view axis turned ``degrees`` about the vertical from the side view.
+
+    0 is ``side`` (+z), 90 ``front`` (+x), -90 the rear (-x), 180 the other side: a
+    three-quarter view from the front is about 45, one from behind about -45.
+    """
+    if not math.isfinite(degrees):
+        raise FitError(f"a view angle must be a finite number of degrees, not {degrees}")
+    t = math.radians(degrees)
+    return (round(math.sin(t), 12) + 0.0, 0.0, round(math.cos(t), 12) + 0.0)
+
+
+def axis_degrees(axis: ViewAxis) -> float | None:
+    """The angle about the vertical of a (nearly) horizontal axis (see above), else None."""
+    a = view_axis_vector(axis)
+    if abs(a[1]) > 1e-6:
+        return None
+    return math.degrees(math.atan2(float(a[0]), float(a[2])))
+
+
 def view_basis(axis: ViewAxis) -> ViewBasis:
     """The picture plane (right, up) of a view axis (see the module table)."""
     a = view_axis_vector(axis)
