@@ -30,7 +30,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--template",
         required=True,
         metavar="NAME|FILE.json",
-        help="a built-in template (goose, elephant, horse, quadruped) or a template file",
+        help="a built-in template (dog, goose, elephant, horse, quadruped) or a template file",
     )
     fit.add_argument(
         "--view",
@@ -180,6 +180,7 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
 
 def run_link(args: argparse.Namespace) -> int:
     """``herdstudio link``: fit what is missing or stale, link, save."""
+    from herdstudio.core.export.media import poses_link
     from herdstudio.core.pipeline import ensure
     from herdstudio.core.pose import posing
     from herdstudio.core.project.io import load_project
@@ -203,6 +204,7 @@ def run_link(args: argparse.Namespace) -> int:
         "confidence": link.confidence,
         "ambiguous": link.ambiguous,
         "method": link.method,
+        "compared_along": poses_link(project)["compared_along"],
         "costs": {"forward": list(link.costs_forward), "reversed": list(link.costs_reversed)},
         "fitted": fitted,
         "iou": {

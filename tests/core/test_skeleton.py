@@ -25,11 +25,11 @@ def _chain_lengths(template, start: str) -> int:
     return best
 
 
-def test_builtins_are_the_four_templates():
-    assert builtin_templates() == ("elephant", "goose", "horse", "quadruped")
+def test_builtins_are_the_five_templates():
+    assert builtin_templates() == ("dog", "elephant", "goose", "horse", "quadruped")
 
 
-@pytest.mark.parametrize("name", ["elephant", "goose", "horse", "quadruped"])
+@pytest.mark.parametrize("name", ["dog", "elephant", "goose", "horse", "quadruped"])
 def test_builtin_is_valid_and_round_trips(name):
     template = load_template(name)
     assert template.root == "pelvis"
@@ -51,6 +51,7 @@ def test_builtin_is_valid_and_round_trips(name):
     [
         ("horse", ["hip_r", "hip_l", "shoulder_r", "shoulder_l"], 3),
         ("quadruped", ["hip_r", "hip_l", "shoulder_r", "shoulder_l"], 3),
+        ("dog", ["hip_r", "hip_l", "shoulder_r", "shoulder_l"], 3),
         ("elephant", ["hip_r", "hip_l", "shoulder_r", "shoulder_l"], 3),
         ("goose", ["shoulder_r", "shoulder_l"], 2),
         ("goose", ["hip_r", "hip_l"], 2),

@@ -210,7 +210,7 @@ def poses_document(
         "speed": playback.speed,
         "period_ms": round(playback.period * 1000.0, 3),
         "views": views,
-        "link": _link_json(project),
+        "link": poses_link(project),
     }
 
 
@@ -232,7 +232,7 @@ def _frame_json(project: Project, sprite: Sprite, index: int, file: str, keys: l
     return frame
 
 
-def _link_json(project: Project) -> dict | None:
+def poses_link(project: Project) -> dict | None:
     """The link: its frame pairs and how it was found (method, shift, direction, confidence).
 
     ``compared_along`` is the model direction both views see (the shared method's d), None
