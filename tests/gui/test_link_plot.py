@@ -137,3 +137,20 @@ def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot,
     assert "by hand" in page.link_plot.plotItem.titleLabel.text
     session.undo_stack.undo()
     assert session.project.link is computed
+
+
+def test_the_example_link_shows_its_method_shift_direction_and_that_it_is_ambiguous(qtbot):
+    from pathlib import Path
+
+    from herdstudio.core.project.io import load_project
+
+    example = Path(__file__).resolve().parents[2] / "examples" / "mastiff-two-views"
+    link = load_project(example).link
+    plot = LinkPlot()
+    qtbot.addWidget(plot)
+    plot.show_link(link)
+    title = plot.plotItem.titleLabel.text
+    direction = "backwards" if link.reversed else "forwards"
+    assert f"shift {link.shift} {direction}" in title and "what both views see" in title
+    assert f"confidence {link.confidence:.2f}" in title
+    assert link.ambiguous and "ambiguous link" in title and plot.warning
