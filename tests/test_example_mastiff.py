@@ -31,7 +31,7 @@ def test_the_example_holds_both_views_cut_fitted_and_linked(project):
         assert len(project.cycles[view.id].order) == 12
     assert len(project.snapshots) == len(project.fits) == 24
     assert project.link is not None and project.link.views == ("front", "rear")
-    states = {e.state for e in pipeline.status(project, ["fit", "link"])}
+    states = {e.state for e in pipeline.status(project)}  # nothing left for run or the GUI
     assert states == {"up to date"}
 
 

@@ -10,8 +10,10 @@ one photo of 6 x 2 cells, and everything after that is done by herdstudio's own
 commands, printed as they run: ``herdstudio new`` with each view's axis as an angle
 about the vertical, one ``herdstudio cut --project`` per frame (GrabCut in the cell,
 with the strokes of ``STROKES``; every cut has a background disc over the printed frame
-number), the order pinned to the plate's numbers, ``herdstudio link`` (fits and the
-link) and ``herdstudio export``. ``--check`` writes overlays of the cuts and strokes.
+number), the order pinned to the plate's numbers, each view's heading set to the right
+(the estimate is printed), ``herdstudio run`` (the fits, the link and the export) and
+``herdstudio link`` (which prints it).
+``--check`` writes overlays of the cuts and strokes.
 """
 
 from __future__ import annotations
@@ -221,6 +223,27 @@ def pin_plate_order(folder: Path) -> None:
     save_project(project)
 
 
+def face_right(folder: Path) -> None:
+    """Each view's heading, corrected by hand to what the plate shows: the dog faces right.
+
+    The estimate (``heading.compute_heading``) is made and printed first; on the front
+    view it takes six frames to face the other way (a three-quarter view with the head
+    lowered). The user's correction is what the H key does in the GUI, for every frame.
+    """
+    from herdstudio.core.pose.heading import apply_heading, compute_heading
+    from herdstudio.core.project.io import load_project, save_project
+
+    project = load_project(folder)
+    for view in project.views:
+        estimate = compute_heading(project, view)
+        other = [sid for sid, f in estimate.snapshots.items() if f != "right"]
+        print(f"heading {view}: estimated {estimate.facing}; facing left: {other or 'none'}")
+        right = dict.fromkeys(estimate.snapshots, "right")
+        corrected = replace(estimate, facing="right", snapshots=right)
+        apply_heading(project, corrected)
+    save_project(project)
+
+
 def check_overlay(folder: Path, view: str, out: Path) -> None:
     """The view's photo with every cut tinted and every stroke drawn, at twice the size."""
     from herdstudio.core.project.io import load_project
@@ -294,11 +317,14 @@ def main() -> None:
     if args.cuts_only:
         return
     pin_plate_order(project)
-    run(["link", str(project)])
+    face_right(project)
+    everything = ["run", str(project)]  # headings, fits and the link, then the export
     if not args.no_export:
         formats = ["player", "sheet", "bvh", "poses", "gif"]
         small = ["--scale", "0.6", "--resample", "smooth"]  # keeps the example small
-        run(["export", str(project), str(work / "export"), "--formats", *formats, *small])
+        everything += ["--export", str(work / "export"), "--formats", *formats, *small]
+    run(everything)
+    run(["link", str(project)])  # up to date by now: prints the link and its confidence
     _install(work, project, args.out)
 
 
