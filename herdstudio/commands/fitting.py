@@ -180,7 +180,7 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
 
 def run_link(args: argparse.Namespace) -> int:
     """``herdstudio link``: fit what is missing or stale, link, save."""
-    from herdstudio.core.export.media import poses_link
+    from herdstudio.core.export.link_json import poses_link
     from herdstudio.core.pipeline import ensure
     from herdstudio.core.pose import posing
     from herdstudio.core.project.io import load_project

@@ -20,6 +20,8 @@ Public functions, by module:
   ``out``.
 - ``install.install_files``: Write ``files`` into a temporary folder in ``folder``, then swap
   each into place.
+- ``link_json.poses_link``: The link: its frame pairs and how it was found (method, shift,
+  direction, confidence).
 - ``media.readable_sprites``: One view's sprites trimmed, scaled and padded alike (the anchor
   follows).
 - ``media.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
@@ -36,8 +38,6 @@ Public functions, by module:
 - ``media.encode_apng``: An endlessly looping APNG with full alpha (each frame replaces the last).
 - ``media.poses_document``: Per view and frame: each joint's quaternion (w, x, y, z), with template
   and axis.
-- ``media.poses_link``: The link: its frame pairs and how it was found (method, shift, direction,
-  confidence).
 - ``media.godot_string``: A Godot text-resource string literal (quotes, backslashes, control
   characters escaped).
 - ``media.godot_sprite_frames``: A Godot 4 ``SpriteFrames`` resource: one animation per view over

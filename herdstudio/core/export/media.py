@@ -23,8 +23,8 @@ from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
 from herdstudio.core.animate.sprites import Sprite, SpriteSet
 from herdstudio.core.errors import ExportError, HerdstudioError
+from herdstudio.core.export.link_json import poses_link
 from herdstudio.core.export.sheet import Sheet
-from herdstudio.core.pose.linking import shared_direction
 from herdstudio.core.pose.skeleton import load_template, template_to_json
 from herdstudio.core.project.atomic import encode_png
 from herdstudio.core.project.model import Fit, Project
@@ -230,36 +230,6 @@ def _frame_json(project: Project, sprite: Sprite, index: int, file: str, keys: l
         a, b, t = sprite.between
         frame["between"] = {"from": a, "to": b, "t": round(t, 6)}
     return frame
-
-
-def poses_link(project: Project) -> dict | None:
-    """The link: its frame pairs and how it was found (method, shift, direction, confidence).
-
-    ``compared_along`` is the model direction both views see (the shared method's d), None
-    for Eq. 8; ``confidence`` is None for a shift picked by hand.
-    """
-    link = project.link
-    if link is None:
-        return None
-    along = None
-    if link.method == "shared" and all(v in project.views for v in link.views):
-        axes = [project.views[v].axis for v in link.views]
-        d = shared_direction(axes[0], axes[1])
-        along = None if d is None else [round(float(c), 6) for c in d]
-    confidence = link.confidence
-    return {
-        "views": list(link.views),
-        "method": link.method,
-        "shift": link.shift,
-        "reversed": link.reversed,
-        "direction": "reversed" if link.reversed else "forward",
-        "confidence": None if confidence is None else round(float(confidence), 6),
-        "ambiguous": bool(link.ambiguous),
-        "picked_by_hand": confidence is None and bool(link.costs_forward),
-        "compared_along": along,
-        "cost": float(link.costs[link.shift]) if link.shift < len(link.costs) else None,
-        "pairs": [list(p) for p in link.pairs],
-    }
 
 
 def _fit_json(fit: Fit) -> dict:

@@ -58,9 +58,10 @@ Public functions, by module:
 - ``kinematics.slerp``: Spherical interpolation from a (t=0) to b (t=1) along the shorter arc.
 - ``kinematics.view_axis_vector``: The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a
   3-vector.
-- ``kinematics.axis_about_vertical``: The horizontal view axis turned ``degrees`` about the vertical
-  from the side view.
-- ``kinematics.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else None.
+- ``kinematics.axis_about_vertical``: The horizontal view axis turned ``degrees`` about the
+  vertical from the side view.
+- ``kinematics.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else
+  None.
 - ``kinematics.view_basis``: The picture plane (right, up) of a view axis (see the module table).
 - ``kinematics.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and
   its sign.

@@ -1,0 +1,40 @@
+"""The link as ``poses.json`` and ``herdstudio link --json`` write it.
+
+How the two views' cycles pair frame by frame, and how that was found: the method, the
+shift and its direction, the confidence and whether the link is ambiguous.
+"""
+
+from __future__ import annotations
+
+from herdstudio.core.pose.linking import shared_direction
+from herdstudio.core.project.model import Project
+
+
+def poses_link(project: Project) -> dict | None:
+    """The link: its frame pairs and how it was found (method, shift, direction, confidence).
+
+    ``compared_along`` is the model direction both views see (the shared method's d), None
+    for Eq. 8; ``confidence`` is None for a shift picked by hand.
+    """
+    link = project.link
+    if link is None:
+        return None
+    along = None
+    if link.method == "shared" and all(v in project.views for v in link.views):
+        axes = [project.views[v].axis for v in link.views]
+        d = shared_direction(axes[0], axes[1])
+        along = None if d is None else [round(float(c), 6) for c in d]
+    confidence = link.confidence
+    return {
+        "views": list(link.views),
+        "method": link.method,
+        "shift": link.shift,
+        "reversed": link.reversed,
+        "direction": "reversed" if link.reversed else "forward",
+        "confidence": None if confidence is None else round(float(confidence), 6),
+        "ambiguous": bool(link.ambiguous),
+        "picked_by_hand": confidence is None and bool(link.costs_forward),
+        "compared_along": along,
+        "cost": float(link.costs[link.shift]) if link.shift < len(link.costs) else None,
+        "pairs": [list(p) for p in link.pairs],
+    }
