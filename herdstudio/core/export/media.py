@@ -23,10 +23,11 @@ from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
 from herdstudio.core.animate.sprites import Sprite, SpriteSet
 from herdstudio.core.errors import ExportError, HerdstudioError
+from herdstudio.core.export.link_json import poses_link
 from herdstudio.core.export.sheet import Sheet
 from herdstudio.core.pose.skeleton import load_template, template_to_json
 from herdstudio.core.project.atomic import encode_png
-from herdstudio.core.project.model import Fit, Link, Project
+from herdstudio.core.project.model import Fit, Project
 
 Resample = Literal["nearest", "smooth"]
 RESAMPLES = ("nearest", "smooth")
@@ -209,7 +210,7 @@ def poses_document(
         "speed": playback.speed,
         "period_ms": round(playback.period * 1000.0, 3),
         "views": views,
-        "link": _link_json(project.link),
+        "link": poses_link(project),
     }
 
 
@@ -229,18 +230,6 @@ def _frame_json(project: Project, sprite: Sprite, index: int, file: str, keys: l
         a, b, t = sprite.between
         frame["between"] = {"from": a, "to": b, "t": round(t, 6)}
     return frame
-
-
-def _link_json(link: Link | None) -> dict | None:
-    if link is None:
-        return None
-    pairs = [list(p) for p in link.pairs]
-    return {
-        "views": list(link.views),
-        "shift": link.shift,
-        "reversed": link.reversed,
-        "pairs": pairs,
-    }
 
 
 def _fit_json(fit: Fit) -> dict:
