@@ -25,6 +25,7 @@ from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, orde
 from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
+from herdstudio.core.pose.facing_text import facing_lines, facing_report
 from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
@@ -259,6 +260,7 @@ def _order_project(args: argparse.Namespace) -> int:
             "outliers": list(cycle.outliers),
             "extremes": list(cycle.extremes),
             "left_out": left_out,
+            "facing": facing_report(project, view),
         }
         if not args.json:
             constraints = project.constraints.get(view)
@@ -275,6 +277,7 @@ def _order_project(args: argparse.Namespace) -> int:
             print("  outliers: " + (" ".join(cycle.outliers) or "none"))
             for sid, why in left_out.items():
                 print(f"  left out {sid}: {why}")
+            print("\n".join(f"  {line}" for line in facing_lines(project, view)))
     if args.json:
         print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0

@@ -9,6 +9,7 @@ from pathlib import Path
 from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError, MaskError, ProjectFileError, printable
 from herdstudio.core.order.ordering import left_out_reasons
+from herdstudio.core.pose.facing_text import facing_lines
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.io import load_project, new_project, save_project
 from herdstudio.core.project.lock import LOCK_FILE
@@ -173,6 +174,7 @@ def summarize(project: Project) -> list[str]:
             f"  heading {view_id}: the herd faces {heading.facing}"
             + (f"; flipped to match: {', '.join(flipped)}" if flipped else "")
         )
+        lines += [f"    {line}" for line in facing_lines(project, view_id)]
     if project.fits:
         states = [state["fit", sid] for sid in project.fits]
         counts = ", ".join(f"{states.count(s)} {s}" for s in sorted(set(states)))

@@ -24,6 +24,7 @@ from herdstudio.gui.dialogs import HelpDialog, ViewsDialog
 from herdstudio.gui.document import Document
 from herdstudio.gui.edits import set_views
 from herdstudio.gui.export_dialog import ExportDialog
+from herdstudio.gui.facing_review import FacingReview
 from herdstudio.gui.job_status import JobStatus
 from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.panels.graph_panel import GraphPanel
@@ -116,6 +117,7 @@ class MainWindow(QMainWindow):
         a("save_as", "Save &as…", ["Ctrl+Shift+S"], lambda: self.document.save_as())
         a("export", "&Export…", ["Ctrl+E"], self.export, "Export the animation")
         a("views", "&Views…", [], self.edit_views, "Set each view's axis and template")
+        a("facing", "Review &facing…", [], self.review_facing, "Check which way each animal faces")
         a("quit", "&Quit", ["Ctrl+Q"], self.close)
         a("help", "&Keyboard shortcuts", ["F1"], self.show_help)
         undo = self.session.undo_stack.createUndoAction(self, "&Undo")
@@ -149,6 +151,7 @@ class MainWindow(QMainWindow):
         edit_menu.addAction(acts["redo"])
         edit_menu.addSeparator()
         edit_menu.addAction(acts["views"])
+        edit_menu.addAction(acts["facing"])
         view_menu = self.menuBar().addMenu("&Panels")
         for key, *_ in PANELS:
             view_menu.addAction(acts[f"panel_{key}"])
@@ -262,6 +265,9 @@ class MainWindow(QMainWindow):
         playback = getattr(self.panels.get("playback"), "export_settings", None)
         settings = playback() if callable(playback) else None
         ExportDialog(self.session, self.runner, self, settings=settings).exec()
+
+    def review_facing(self) -> None:
+        FacingReview(self.session, self).exec()
 
     def edit_views(self) -> None:
         views = list(self.session.project.views.values())

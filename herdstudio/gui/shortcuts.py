@@ -44,7 +44,7 @@ SHORTCUTS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
         (
             ("Enter, double-click", "Edit the snapshot again"),
             ("F2", "Rename"),
-            ("H", "Flip to the herd's heading"),
+            ("H", "The animal faces the other way: fix its facing (also in Review facing)"),
             ("X", "Exclude from (or include in) the ordering"),
             ("Delete", "Delete"),
         ),

@@ -1,10 +1,11 @@
 """The snapshot list of the cut panel: thumbnails of one view's cut-outs and their verbs.
 
-Select, rename (F2 or double-click the name), exclude from the ordering, flip to the
-herd's heading, delete (asking first when more than one is selected), and edit again
-(Enter or double-click). Every verb is one undoable step through ``herdstudio.gui.edits``
-and says what it did (``message``). A cut in several pieces, touching the photo's border
-or much smaller than the herd's others carries a badge (⚠) naming the flag.
+Select, rename (F2 or double-click the name), exclude from the ordering, fix the facing
+(H: the animal faces the other way; ``facing_review.toggle_facing``), delete (asking first
+when more than one is selected), and edit again (Enter or double-click). Every verb is one
+undoable step through ``herdstudio.gui.edits`` and says what it did (``message``). A cut in
+several pieces, touching the photo's border or much smaller than the herd's others carries
+a badge (⚠) naming the flag; a facing that cannot be told or is unsure carries "⇄?".
 """
 
 from __future__ import annotations
@@ -25,14 +26,17 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.cut.accept import FLAG_TEXT, FlagMemo
+from herdstudio.core.pose.facing_text import is_uncertain
 from herdstudio.core.pose.heading import snapshot_heading
 from herdstudio.core.project.imageio import image_info
 from herdstudio.core.project.model import Snapshot
 from herdstudio.gui import edits
+from herdstudio.gui.facing_review import toggle_facing
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
 
 THUMB = 72
+UNSURE_TEXT = "facing uncertain: cannot tell, or the cues disagree"
 ID_ROLE = Qt.ItemDataRole.UserRole
 
 
@@ -81,7 +85,7 @@ class SnapshotList(QWidget):
         for name, text, key, slot in (
             ("edit", "Edit again", "Return", self.edit_selected),
             ("rename", "Rename", "F2", self.rename_selected),
-            ("flip", "Flip", "H", lambda: self.toggle_selected("flipped")),
+            ("flip", "Fix facing", "H", self.fix_facing_selected),
             ("exclude", "Exclude", "X", lambda: self.toggle_selected("excluded")),
             ("delete", "Delete", "Delete", self.delete_selected),
         ):
@@ -149,15 +153,18 @@ class SnapshotList(QWidget):
             icon = QIcon(self._thumbs.get(project, snapshot.id))
             icon.addPixmap(self._thumbs.get(project, snapshot.id), QIcon.Mode.Selected)
             flags = self.flags[snapshot.id]
-            item = QListWidgetItem(icon, self._text(snapshot, flags))
+            unsure = is_uncertain(project, snapshot.id)
+            item = QListWidgetItem(icon, self._text(snapshot, flags, unsure))
             item.setData(ID_ROLE, snapshot.id)
             facing = snapshot_heading(project, snapshot.id)
             warning = "".join(f"\n⚠ {FLAG_TEXT[f]}" for f in flags)
+            if unsure:
+                warning += f"\n⇄? {UNSURE_TEXT} (Edit > Review facing)"
             rect = snapshot.cut_rect
             item.setToolTip(
                 f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
                 + (f", cut from a {rect[2]}x{rect[3]} px rectangle" if rect else "")
-                + (f"; faces {facing} (H flips it)" if facing else "")
+                + (f"; faces {facing} (H: it faces the other way)" if facing else "")
                 + warning
             )
             if snapshot.excluded:
@@ -170,12 +177,13 @@ class SnapshotList(QWidget):
             self._on_selection()
 
     @staticmethod
-    def _text(snapshot: object, cut: tuple[str, ...] = ()) -> str:
+    def _text(snapshot: object, cut: tuple[str, ...] = (), unsure: bool = False) -> str:
         name = snapshot.name or snapshot.id  # type: ignore[attr-defined]
         flags = [
             f for f, on in (("flipped", snapshot.flipped), ("excluded", snapshot.excluded)) if on
         ]  # type: ignore[attr-defined]
         badge = f" ⚠ {', '.join(cut)}" if cut else ""
+        badge += " ⇄?" if unsure else ""
         return name + badge + (f"\n({', '.join(flags)})" if flags else "")
 
     def _on_changed(self, field: str, key: str) -> None:
@@ -212,6 +220,11 @@ class SnapshotList(QWidget):
             value = not getattr(self.session.project.snapshots[ids[0]], flag)
             edits.set_flag(self.session, ids, flag, value)
             self.message.emit(f"{self.session.undo_stack.undoText()}.")
+
+    def fix_facing_selected(self) -> None:
+        """H: the selected animals face the other way from how their skeleton shows it."""
+        for sid in self.selected_ids():
+            self.message.emit(toggle_facing(self.session, sid))
 
     def confirm_delete(self, count: int) -> bool:
         """Ask before deleting several snapshots (a single one is one Ctrl+Z away)."""

@@ -32,21 +32,40 @@ Public functions, by module:
   ``axis``.
 - ``fitting.angles_pose``: The pose of in-plane angles (degrees, relative to rest; missing joints
   at rest).
-- ``heading.estimate_headings``: (herd facing, facing of each mask, confidence, evidence) for
-  the masks of one photo.
+- ``facing_cues.fit_vote``: IoU of a quick fit facing right minus one facing left.
+- ``facing_cues.silhouette_vote``: Head/tail profile agreement with the template facing right
+  minus left.
+- ``facing_cues.body_lead``: How far the upper body's centroid lies right of the legs'.
+- ``facing_cues.mirror_symmetry``: Soft IoU of a silhouette with its own mirror, and its aspect.
+- ``facing_cues.cannot_tell``: Whether a tall, mirror-symmetric silhouette is seen front or back.
+- ``facing_cues.votes``: The three cues as votes in -1..1.
+- ``facing_cues.template_profiles``: The profiles of the template's rest pose facing right.
+- ``facing_cues.boxed_stack``: Every mask scaled to one box and blurred, flattened.
+- ``facing_cues.boxed``: The tight mask scaled to one box and blurred a little.
+- ``facing_cues.soft_iou``: Soft IoU of two equally sized float masks.
+- ``heading.estimate_headings``: The facing of each mask of one photo and of the herd, with
+  confidences.
+- ``heading.combine``: Facings, confidences and the herd's facing from the evidence and pairs.
+- ``heading.herd_facing``: The confidence-weighted majority and how far the snapshots agree.
 - ``heading.relative_groups``: The mirror group (+1/-1) of each mask and how clearly it belongs
   there.
 - ``heading.best_facings``: Facings (+1/-1) maximising own evidence plus pairwise mirror
   agreement.
-- ``heading.fit_vote``: IoU of a quick fit facing right minus one facing left.
-- ``heading.silhouette_vote``: Head/tail profile agreement with the template facing right minus
-  left.
 - ``heading.heading_inputs``: Fingerprint of what a view's heading estimate depends on.
 - ``heading.compute_heading``: The heading estimate of every snapshot of a view and the herd's.
+- ``heading.wants_flip``: Whether a snapshot must be mirrored to face the herd.
 - ``heading.heading_flips``: The snapshots whose ``flipped`` flag the estimate changes, as new
   values.
 - ``heading.apply_heading``: Flip the snapshots facing away from the herd; the ids changed.
+- ``heading.set_facing``: The heading with the user's facing of one snapshot, and its flip.
+- ``facing_text.facing_text``: A snapshot's facing in words ("cannot tell").
+- ``facing_text.is_uncertain``: Whether a snapshot's facing is "cannot tell" or of low confidence.
 - ``heading.snapshot_heading``: How a snapshot's heading reads for the user ("right (flipped)").
+- ``facing_text.facing_report``: The view's facings for ``order --json``.
+- ``facing_text.facing_lines``: ``info`` / ``order`` lines: the herd's confidence and snapshots
+  to check.
+- ``facing_text.photo_facing``: Which way the view's skeleton faces over a snapshot in the photo.
+- ``facing_text.head_point``: Where the skeleton's head lies on a snapshot's mask as cut.
 - ``kinematics.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
 - ``kinematics.quat_about``: The unit quaternion turning by ``angle`` radians about the unit vector
   ``axis``.

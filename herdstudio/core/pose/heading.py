@@ -1,26 +1,23 @@
 """Which way each animal faces: per-snapshot estimates, the herd's majority, auto-flip.
 
-Three cues, all on the masks as cut from the photo (never the flipped ones):
-
-1. *relative* (the strongest): every pair of silhouettes is compared as cut and with
-   one mirrored (both scaled to one box); ``S[i, j] = sim(i, j) - sim(i, mirror j)`` is
-   positive when the two face the same way. The signs of the leading eigenvector of S
-   split the herd into two groups facing opposite ways;
-2. *fit*: the template is fitted facing right and facing left with a small budget;
-   the IoU difference says which way the snapshot faces (a fit alone often picks the
-   wrong facing on a 50-pixel animal, the herd's sum rarely does);
-3. *silhouette*: the head/tail asymmetry of the column-mass and top-outline profiles,
-   compared with the same profiles of the template's rest pose drawn facing right.
-
+Each snapshot's *own* evidence is a weighted sum of three votes on its mask as cut
+(``facing_cues``: the quick template fits both ways, the head/tail profiles, and where
+the upper body sits over the legs). The *relative* cue compares every pair of
+silhouettes as cut and with one mirrored (both scaled to one box):
+``S[i, j] = sim(i, j) - sim(i, mirror j)`` is positive when the two face the same way.
 The facings h (+1 right, -1 left) maximise ``sum_i own_i h_i + PAIR_WEIGHT *
-sum_i<j S_ij h_i h_j``: each snapshot's own (fit + silhouette) evidence, plus a reward
-for agreeing with the relative cue (exhaustively for up to 14 snapshots, else by
-iterated conditional modes from each snapshot's own evidence). The relative cue alone misleads
-on three-quarter views and partial heads (COCO 312), the own cue alone on 50-pixel
-animals (COCO 597); ``PAIR_WEIGHT`` = 4 got both COCO 597 and 154 right (chosen on
-597, 154, 312 and the synthetic herds: no held-out data). The herd's heading is the
-majority. Each snapshot facing the other way is flipped; every fit of the view then
-uses one facing (``view_flip``), so no fit faces backwards from its snapshot.
+sum_i<j S_ij h_i h_j`` (exhaustively for up to 14 snapshots, else by iterated conditional
+modes from each snapshot's own evidence).
+
+A snapshot is "cannot tell" (``UNKNOWN``) when its silhouette is tall and nearly its own
+mirror image (seen from the front or behind), or when its evidence is weak and its cues
+disagree; it follows the herd's facing for fitting. Its confidence is low whenever its
+cues disagree (at most ``SPLIT_CAP``) or one of them is weak (at most ``WEAK_CAP``); only
+three clear, agreeing cues may exceed that (on the tuning photos and 80 Weizmann horses,
+animals with all cues agreeing were right 98.5% of the time, with a split 53-71%). The
+herd's heading is the confidence-weighted majority, and its confidence is the mean signed
+agreement with it: near 0 when the snapshots disagree or are unsure. Each snapshot facing
+the other way is flipped, so every fit of the view uses one facing (``view_flip``).
 """
 
 from __future__ import annotations
@@ -28,15 +25,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-import cv2
 import numpy as np
 
 from herdstudio.core.errors import FitError
+from herdstudio.core.pose import facing_cues as cues
 from herdstudio.core.pose import fitting
-from herdstudio.core.pose.kinematics import ViewAxis, initial_placement
+from herdstudio.core.pose.facing_cues import UNKNOWN
+from herdstudio.core.pose.facing_text import facing_text
+from herdstudio.core.pose.kinematics import ViewAxis
 from herdstudio.core.pose.posing import view_template
-from herdstudio.core.pose.render import render_skeleton
 from herdstudio.core.pose.skeleton import Template, template_to_json
+from herdstudio.core.progress import span
 from herdstudio.core.project.model import (
     Heading,
     Progress,
@@ -46,11 +45,13 @@ from herdstudio.core.project.model import (
     mask_digest,
 )
 
-BOX = (48, 32)  # (width, height) every silhouette is scaled to for the relative cue
-QUICK_BUDGET = 600  # IoU evaluations per facing for the fit cue
-FIT_UNIT = 0.02  # an IoU difference of this much counts as one unit of evidence
-PAIR_WEIGHT = 4.0  # evidence units per unit of relative agreement S_ij
+PAIR_WEIGHT = 2.0  # evidence units per unit of relative agreement S_ij
 EXHAUSTIVE = 14  # up to this many snapshots the best facings are found exhaustively
+CONFIDENCE_UNIT = 3.0  # a margin of this many evidence units gives confidence tanh(1)
+STRONG = 0.25  # a vote at least this clear counts as a strong cue
+WEAK_CAP = 0.85  # the most confidence when the cues agree but one is weak
+SPLIT_CAP = 0.6  # the most confidence when the cues disagree
+WEAK_MARGIN = 1.0  # below this margin, with cues split, the facing cannot be told
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,13 +62,35 @@ class Estimate:
     relative_strength: float  # how clearly it belongs there (mean S agreement)
     fit_vote: float  # IoU(facing right) - IoU(facing left) of the quick fits
     silhouette_vote: float  # profile agreement with the template facing right minus left
+    body_lead: float = 0.0  # upper body's centroid right of the legs', share of the width
+    symmetry: float = 0.0  # soft IoU with its own mirror image
+    aspect: float = 1.0  # width / height of the silhouette
+
+    @property
+    def votes(self) -> np.ndarray:
+        """The cues as votes in -1..1 (``facing_cues.CUES`` order)."""
+        return cues.votes(self.fit_vote, self.silhouette_vote, self.body_lead)
+
+    @property
+    def frontal(self) -> bool:
+        """Seen from the front or behind: no facing to tell."""
+        return cues.cannot_tell(self.symmetry, self.aspect)
 
     @property
     def own(self) -> float:
-        """The snapshot's own evidence (fit + silhouette), in units, positive = right."""
-        return float(
-            np.clip(self.fit_vote / FIT_UNIT, -3, 3) + np.clip(self.silhouette_vote, -1, 1)
-        )
+        """The snapshot's own evidence in units, positive = right (0 when frontal)."""
+        return 0.0 if self.frontal else float(cues.WEIGHTS @ self.votes)
+
+
+@dataclass(frozen=True, slots=True)
+class Facings:
+    """The result of ``estimate_headings``: the herd's facing and each snapshot's."""
+
+    herd: str  # "left" or "right"
+    herd_confidence: float  # 0..1, low when the snapshots disagree or are unsure
+    facings: list[str]  # "left", "right" or UNKNOWN, one per mask
+    confidence: list[float]  # 0..1, one per mask
+    estimates: list[Estimate]
 
 
 def estimate_headings(
@@ -77,54 +100,110 @@ def estimate_headings(
     *,
     rng: int = 0,
     progress: Progress | None = None,
-) -> tuple[str, list[str], list[float], list[Estimate]]:
-    """(herd facing, facing of each mask, confidence of each, the evidence) for masks
-    as cut from one photo; facings are ``"left"`` or ``"right"``."""
+) -> Facings:
+    """The facing of each mask as cut from one photo and of the herd, with confidences.
+
+    ``progress`` is called after every snapshot of each part (the pairwise comparison,
+    then the cues) and during each quick fit; it may raise ``Cancelled``.
+    """
     if not masks:
         raise FitError("no silhouettes to estimate a heading from")
-    groups, strengths, pairs = relative_groups(masks)
-    reference = _template_profiles(template, axis)
+    n = len(masks)
+    groups, strengths, pairs = relative_groups(masks, progress=span(progress, 0, n, 3 * n))
+    reference = cues.template_profiles(template, axis)
     estimates = []
     for i, mask in enumerate(masks):
-        estimates.append(
-            Estimate(
-                int(groups[i]),
-                float(strengths[i]),
-                fit_vote(template, mask, axis, rng=rng),
-                silhouette_vote(mask, reference),
-            )
-        )
-        if progress is not None:
-            progress(i + 1, len(masks))
+        part = span(progress, n + 2 * i, n + 2 * i + 2, 3 * n)
+        estimates.append(_estimate(mask, template, axis, reference, rng, part))
+        estimates[-1] = replace(estimates[-1], relative_group=int(groups[i]))
+        estimates[-1] = replace(estimates[-1], relative_strength=float(strengths[i]))
+    return combine(estimates, pairs)
+
+
+def _estimate(
+    mask: np.ndarray,
+    template: Template,
+    axis: ViewAxis,
+    reference: np.ndarray,
+    rng: int,
+    progress: Progress | None,
+) -> Estimate:
+    """One snapshot's cues (its relative group is filled in by the caller)."""
+    symmetry, aspect = cues.mirror_symmetry(mask)
+    right, left = (
+        fitting.fit_pose(
+            template,
+            mask,
+            axis=axis,
+            flip=flip,
+            budget=cues.QUICK_BUDGET,
+            rng=rng,
+            progress=span(progress, k, k + 1, 2),
+        ).iou
+        for k, flip in enumerate((False, True))
+    )
+    if progress is not None:
+        progress(1, 1)
+    silhouette = cues.silhouette_vote(mask, reference)
+    return Estimate(1, 0.0, float(right - left), silhouette, cues.body_lead(mask), symmetry, aspect)
+
+
+def combine(estimates: Sequence[Estimate], pairs: np.ndarray) -> Facings:
+    """Facings, confidences and the herd's facing from the evidence and the pairs."""
     own = np.array([e.own for e in estimates])
-    facing = best_facings(own, pairs)
-    # a snapshot's score: its own evidence plus what agreeing with the others adds
-    scores = facing * np.abs(own + PAIR_WEIGHT * (pairs @ facing))
-    scores = [float(v) if v != 0 else float(facing[i]) * 1e-3 for i, v in enumerate(scores)]
-    facings = ["right" if s >= 0 else "left" for s in scores]
-    right = facings.count("right")
-    if right * 2 == len(facings):
-        herd_facing = "right" if sum(scores) >= 0 else "left"
-    else:
-        herd_facing = "right" if right * 2 > len(facings) else "left"
-    confidence = [float(np.tanh(abs(s) / 2.0)) for s in scores]
-    return herd_facing, facings, confidence, estimates
+    frontal = np.array([e.frontal for e in estimates])
+    pairs = np.where(frontal[:, None] | frontal[None, :], 0.0, np.asarray(pairs, float))
+    h = best_facings(own, pairs)
+    margin = h * (own + PAIR_WEIGHT * (pairs @ h))
+    facings, confidence = [], []
+    for i, e in enumerate(estimates):
+        agreeing = e.votes * h[i]
+        value = float(np.tanh(max(margin[i], 0.0) / CONFIDENCE_UNIT))
+        split = bool(np.any(agreeing <= 0))
+        value = min(value, SPLIT_CAP if split else WEAK_CAP if np.any(agreeing < STRONG) else 1)
+        unknown = e.frontal or (split and margin[i] < WEAK_MARGIN)
+        facings.append(UNKNOWN if unknown else "right" if h[i] > 0 else "left")
+        confidence.append(0.0 if e.frontal else round(value, 4))
+    herd, herd_confidence = herd_facing(facings, confidence, float(margin @ h))
+    return Facings(herd, herd_confidence, facings, confidence, list(estimates))
 
 
-def relative_groups(masks: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def herd_facing(
+    facings: Sequence[str], confidence: Sequence[float], tie: float = 0.0
+) -> tuple[str, float]:
+    """The confidence-weighted majority of the snapshots that can be told, and how far
+    they agree on it: ``|sum of signed confidences| / number of snapshots``."""
+    pairs = zip(facings, confidence, strict=True)
+    signed = [c if f == "right" else -c for f, c in pairs if f != UNKNOWN]
+    total = sum(signed)
+    if total == 0:
+        told = [f for f in facings if f != UNKNOWN]
+        total = told.count("right") - told.count("left") or tie
+    herd = "left" if total < 0 else "right"
+    agreement = abs(sum(signed)) / max(len(facings), 1)
+    return herd, round(float(min(agreement, 1.0)), 4)
+
+
+def relative_groups(
+    masks: Sequence[np.ndarray], *, progress: Progress | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The mirror group (+1/-1) of each mask, how clearly it belongs there, and S.
 
     ``S[i, j]`` = soft IoU of i with j minus with j mirrored, both scaled to one box;
     the groups are the signs of the leading eigenvector of S (the first mask in +1).
+    One row of S per step, ``progress`` after each.
     """
-    boxes = [_boxed(m) for m in masks]
+    boxes = [cues.boxed(m) for m in masks]
     n = len(boxes)
+    flat = np.stack([b.ravel() for b in boxes]) if n else np.zeros((0, 1))
+    mirrored = np.stack([b[:, ::-1].ravel() for b in boxes]) if n else flat
     s = np.zeros((n, n))
     for i in range(n):
-        for j in range(i + 1, n):
-            same = _soft_iou(boxes[i], boxes[j])
-            mirrored = _soft_iou(boxes[i], boxes[j][:, ::-1])
-            s[i, j] = s[j, i] = same - mirrored
+        s[i] = _soft_ious(flat[i], flat) - _soft_ious(flat[i], mirrored)
+        if progress is not None:
+            progress(i + 1, n)
+    np.fill_diagonal(s, 0.0)
+    s = (s + s.T) / 2
     if n < 2 or not np.any(s):
         return np.ones(n, int), np.zeros(n), s
     values, vectors = np.linalg.eigh(s)
@@ -134,6 +213,13 @@ def relative_groups(masks: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray
         groups = -groups
     strength = (s @ groups) * groups / max(n - 1, 1)
     return groups, strength, s
+
+
+def _soft_ious(a: np.ndarray, many: np.ndarray) -> np.ndarray:
+    """Soft IoU of the flat box ``a`` with each row of ``many``."""
+    union = np.maximum(a, many).sum(axis=1)
+    inter = np.minimum(a, many).sum(axis=1)
+    return np.divide(inter, union, out=np.zeros_like(union), where=union > 0)
 
 
 def best_facings(own: np.ndarray, pairs: np.ndarray) -> np.ndarray:
@@ -156,74 +242,6 @@ def best_facings(own: np.ndarray, pairs: np.ndarray) -> np.ndarray:
     return h
 
 
-def fit_vote(template: Template, mask: np.ndarray, axis: ViewAxis, *, rng: int = 0) -> float:
-    """IoU of a quick fit facing right minus one facing left (positive: faces right)."""
-    right, left = (
-        fitting.fit_pose(template, mask, axis=axis, flip=flip, budget=QUICK_BUDGET, rng=rng).iou
-        for flip in (False, True)
-    )
-    return float(right - left)
-
-
-def silhouette_vote(mask: np.ndarray, reference: np.ndarray) -> float:
-    """Correlation of the mask's head/tail profiles with the template facing right,
-    minus with it facing left (the template's profiles mirrored)."""
-    profile = _profiles(np.asarray(mask, bool))
-    mirrored = _profiles(np.asarray(mask, bool)[:, ::-1])
-    return float(_corr(profile, reference) - _corr(mirrored, reference))
-
-
-def _template_profiles(template: Template, axis: ViewAxis) -> np.ndarray:
-    """The profiles of the template's rest pose drawn facing right."""
-    unit = np.zeros((64, 128), bool)
-    unit[8:56, 8:120] = True
-    placement = initial_placement(unit, template, axis, flip=False)
-    drawn = render_skeleton(template, None, axis, placement, unit.shape)
-    return _profiles(drawn) if drawn.any() else np.zeros(64)
-
-
-def _profiles(mask: np.ndarray) -> np.ndarray:
-    """Column mass and top outline over 32 columns of the tight box, each standardised."""
-    box = _tight(mask).astype(np.float32)
-    h, w = box.shape
-    scaled = cv2.resize(box, (32, max(8, round(32 * h / max(w, 1)))), interpolation=cv2.INTER_AREA)
-    mass = scaled.sum(axis=0)
-    filled = scaled > 0.5
-    top = np.where(filled.any(axis=0), np.argmax(filled, axis=0), scaled.shape[0]).astype(float)
-    height = scaled.shape[0] - top
-    return np.concatenate([_standard(mass), _standard(height)])
-
-
-def _standard(v: np.ndarray) -> np.ndarray:
-    v = np.asarray(v, float)
-    spread = v.std()
-    return (v - v.mean()) / spread if spread > 1e-9 else np.zeros_like(v)
-
-
-def _corr(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.dot(a, b) / len(a)) if len(a) else 0.0
-
-
-def _tight(mask: np.ndarray) -> np.ndarray:
-    rows, cols = np.nonzero(mask)
-    if rows.size == 0:
-        raise FitError("an empty silhouette has no heading")
-    return mask[rows.min() : rows.max() + 1, cols.min() : cols.max() + 1]
-
-
-def _boxed(mask: np.ndarray) -> np.ndarray:
-    """The tight mask scaled to ``BOX`` and blurred a little (soft, for a robust IoU)."""
-    box = cv2.resize(
-        _tight(np.asarray(mask, bool)).astype(np.float32), BOX, interpolation=cv2.INTER_AREA
-    )
-    return cv2.GaussianBlur(box, (5, 5), 1.0)
-
-
-def _soft_iou(a: np.ndarray, b: np.ndarray) -> float:
-    union = np.maximum(a, b).sum()
-    return float(np.minimum(a, b).sum() / union) if union > 0 else 0.0
-
-
 # --- project level ---------------------------------------------------------------------------
 
 
@@ -233,28 +251,55 @@ def heading_inputs(project: Project, view_id: str) -> str:
     axis = view.axis if isinstance(view.axis, str) else [float(c) for c in view.axis]
     masks = [[s.id, mask_digest(s.mask)] for s in project.snapshots_of(view_id)]
     template = template_to_json(view_template(project, view_id))
-    return fingerprint("heading", masks, axis, template, project.parameters.seed, QUICK_BUDGET)
+    # unchanged by issue 19's cues: a saved estimate stays fresh (facings mean the same)
+    return fingerprint("heading", masks, axis, template, project.parameters.seed, cues.QUICK_BUDGET)
 
 
 def compute_heading(project: Project, view_id: str, *, progress: Progress | None = None) -> Heading:
-    """The heading estimate of every snapshot of a view (excluded ones too) and the herd's."""
+    """The heading estimate of every snapshot of a view (excluded ones too) and the herd's.
+
+    A facing the user set (``Heading.manual``) is kept while its mask is unchanged.
+    """
     snapshots = project.snapshots_of(view_id)
     view = project.views[view_id]
-    herd, facings, confidence, _ = estimate_headings(
+    found = estimate_headings(
         [s.mask for s in snapshots],
         view_template(project, view_id),
         view.axis,
         rng=project.parameters.seed,
         progress=progress,
     )
+    facings = {s.id: f for s, f in zip(snapshots, found.facings, strict=True)}
+    confidence = {s.id: c for s, c in zip(snapshots, found.confidence, strict=True)}
+    digests = {s.id: mask_digest(s.mask) for s in snapshots}
+    previous = project.headings.get(view_id)
+    manual = tuple(
+        sid
+        for sid in (previous.manual if previous is not None else ())
+        if sid in digests and previous.digests.get(sid) == digests[sid]
+    )
+    for sid in manual:
+        facings[sid], confidence[sid] = previous.snapshots[sid], 1.0
+    herd, herd_confidence = found.herd, found.herd_confidence
+    if manual:  # the user's facings count, but never turn the herd round (no mass flips)
+        majority, agreement = herd_facing(list(facings.values()), list(confidence.values()))
+        herd_confidence = agreement if majority == herd else 0.0
     return Heading(
         view=view_id,
         facing=herd,
-        snapshots={s.id: f for s, f in zip(snapshots, facings, strict=True)},
-        confidence={s.id: round(c, 4) for s, c in zip(snapshots, confidence, strict=True)},
-        digests={s.id: mask_digest(s.mask) for s in snapshots},
+        snapshots=facings,
+        confidence=confidence,
+        digests=digests,
         inputs=heading_inputs(project, view_id),
+        herd_confidence=herd_confidence,
+        manual=manual,
     )
+
+
+def wants_flip(heading: Heading, snapshot_id: str) -> bool:
+    """Whether a snapshot must be mirrored to face the herd (never for "cannot tell")."""
+    facing = heading.snapshots.get(snapshot_id, UNKNOWN)
+    return facing != UNKNOWN and facing != heading.facing
 
 
 def heading_flips(
@@ -263,7 +308,7 @@ def heading_flips(
     """The snapshots whose ``flipped`` flag the estimate changes, as new values.
 
     A snapshot whose mask and estimate are the same as in ``previous`` keeps its flag
-    (the user may have overridden it with H); new or changed ones follow the estimate.
+    (the user may have overridden it); new or changed ones follow the estimate.
     """
     out = {}
     for sid, facing in heading.snapshots.items():
@@ -277,7 +322,7 @@ def heading_flips(
             and previous.facing == heading.facing
         ):
             continue
-        flipped = facing != heading.facing
+        flipped = wants_flip(heading, sid)
         if snapshot.flipped != flipped:
             out[sid] = replace(snapshot, flipped=flipped)
     return out
@@ -292,11 +337,27 @@ def apply_heading(project: Project, heading: Heading, previous: Heading | None =
     return list(flips)
 
 
-def snapshot_heading(project: Project, snapshot_id: str) -> str:
-    """How a snapshot reads for the user: ``"right"``/``"left"`` (estimated, in the photo),
-    with ``" (flipped)"`` when it is mirrored to face the herd; ``""`` if not estimated."""
+def set_facing(project: Project, snapshot_id: str, facing: str) -> tuple[Heading, Snapshot]:
+    """The view's heading with the user's facing of one snapshot (kept on refreshes,
+    confidence 1) and the snapshot flipped, or not, to face the herd."""
     snapshot = project.snapshots[snapshot_id]
-    heading = project.headings.get(snapshot.view)
-    if heading is None or snapshot_id not in heading.snapshots:
+    old = project.headings.get(snapshot.view)
+    if old is None:
+        raise FitError(f"view {snapshot.view!r} has no heading estimate yet: order it first")
+    facings = {**old.snapshots, snapshot_id: facing}
+    confidence = {**old.confidence, snapshot_id: 1.0}
+    manual = tuple(sorted({*old.manual, snapshot_id}))
+    new = replace(old, snapshots=facings, confidence=confidence, manual=manual)
+    return new, replace(snapshot, flipped=wants_flip(new, snapshot_id))
+
+
+def snapshot_heading(project: Project, snapshot_id: str) -> str:
+    """How a snapshot reads for the user: ``"right"``/``"left"``/``"cannot tell"``
+    (estimated, in the photo), with ``" (flipped)"`` when it is mirrored to face the herd
+    and ``", set by hand"`` for the user's; ``""`` if not estimated."""
+    text = facing_text(project, snapshot_id)
+    if not text:
         return ""
-    return heading.snapshots[snapshot_id] + (" (flipped)" if snapshot.flipped else "")
+    heading = project.headings[project.snapshots[snapshot_id].view]
+    manual = ", set by hand" if snapshot_id in heading.manual else ""
+    return text + (" (flipped)" if project.snapshots[snapshot_id].flipped else "") + manual

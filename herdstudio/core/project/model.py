@@ -201,6 +201,10 @@ class Heading:
     ``confidence`` to how sure that estimate is (0..1). ``digests`` are the mask digests
     the estimate was made from: a snapshot whose digest is unchanged keeps the user's
     flip when the estimate is refreshed. The fits of the view all face ``facing``.
+    A snapshot's facing may be ``"unknown"`` (cannot tell: seen from the front or behind,
+    or its cues disagree); it follows the herd's. ``herd_confidence`` (0..1, None in
+    files saved before it) is low when the snapshots disagree; ``manual`` lists the
+    snapshots whose facing the user set (kept while their mask is unchanged).
     """
 
     view: str
@@ -209,6 +213,8 @@ class Heading:
     confidence: Mapping[str, float]
     digests: Mapping[str, str]
     inputs: str
+    herd_confidence: float | None = None
+    manual: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, eq=False)

@@ -7,7 +7,8 @@ in-memory arrays when a save checks what it is about to write). Every problem ra
 
 Non-finite floats in results (an infinite cost) are written as the strings ``"inf"``,
 ``"-inf"`` and ``"nan"``, since JSON has no such numbers. Fields added to version 2 later
-(``results.headings``, the link's quality fields, ``snapshots[].cut_rect``) are optional:
+(``results.headings`` and its ``herd_confidence`` and ``manual``, the link's quality
+fields, ``snapshots[].cut_rect``) are optional:
 files saved before them load with their defaults.
 """
 
@@ -323,14 +324,22 @@ def _decode_headings(check: Checker, data: Any, project: Project) -> None:
     for view, item in check.as_map(data, "results.headings").items():
         at = f"results.headings.{view}"
         check.known(view, at, project.views, "view")
-        check.as_obj(item, at, required=("facing", "snapshots", "confidence", "digests", "inputs"))
+        check.as_obj(
+            item,
+            at,
+            required=("facing", "snapshots", "confidence", "digests", "inputs"),
+            optional=("herd_confidence", "manual"),
+        )
         maps = {}
         for key in ("snapshots", "confidence", "digests"):
             entries = check.as_map(item[key], f"{at}.{key}")
             maps[key] = {k: v for k, v in entries.items() if k in project.snapshots}
-        facings = [item["facing"], *maps["snapshots"].values()]
-        if any(f not in ("left", "right") for f in facings):
-            check.fail(at, "facings must be 'left' or 'right'")
+        if item["facing"] not in ("left", "right"):
+            check.fail(at, "the herd's facing must be 'left' or 'right'")
+        if any(f not in ("left", "right", "unknown") for f in maps["snapshots"].values()):
+            check.fail(at, "facings must be 'left', 'right' or 'unknown'")
+        herd_confidence = item.get("herd_confidence")
+        manual = check.as_list(item.get("manual", []), f"{at}.manual")
         project.headings[view] = Heading(
             view=view,
             facing=item["facing"],
@@ -341,6 +350,14 @@ def _decode_headings(check: Checker, data: Any, project: Project) -> None:
             },
             digests={k: check.as_str(v, f"{at}.digests.{k}") for k, v in maps["digests"].items()},
             inputs=check.as_str(item["inputs"], f"{at}.inputs"),
+            herd_confidence=None
+            if herd_confidence is None
+            else check.as_float(herd_confidence, f"{at}.herd_confidence", 0.0, 1.0),
+            manual=tuple(
+                sid
+                for i, v in enumerate(manual)
+                if (sid := check.as_str(v, f"{at}.manual[{i}]")) in maps["snapshots"]
+            ),
         )
 
 
@@ -543,6 +560,8 @@ def _encode_heading(h: Heading, snapshots: dict[str, Snapshot]) -> dict:
         "confidence": {k: v for k, v in h.confidence.items() if k in snapshots},
         "digests": {k: v for k, v in h.digests.items() if k in snapshots},
         "inputs": h.inputs,
+        "herd_confidence": h.herd_confidence,
+        "manual": [k for k in h.manual if k in snapshots],
     }
 
 

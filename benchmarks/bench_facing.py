@@ -1,0 +1,222 @@
+"""Facing per animal on the labelled COCO herd photos, this tree against a baseline tree.
+
+Usage (from the repository root; the photos live in ../shared/data/coco-herds)::
+
+    nice python benchmarks/bench_facing.py [--baseline 7b3400f] [--photos 597 312]
+
+Each photo becomes one project: one snapshot per labelled animal (its COCO instance
+polygons for the train photos, its panoptic segment for the val photos 5992 and 7108;
+11760 has boxes only and is skipped), the species' template, and the view's heading
+estimated as ``run`` does (``heading.compute_heading``, the whole herd at once). Against
+the hand labels (``labels-facing-view-pose.csv``): accuracy on the animals labelled left
+or right (a "cannot tell" counts as not right), how many wrong facings carry a confidence
+>= 0.9, and how many are called "cannot tell" (of those labelled left/right, and of those
+labelled toward / away / unclear). The photos tuned on and those kept aside are separate
+columns. The baseline runs the same code from ``git archive BASELINE`` in a subprocess.
+
+``facing_rows(photo_id)`` is importable (``bench_real_herds`` reuses it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import os
+import platform
+import subprocess
+import sys
+import tarfile
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+REPO = Path(__file__).resolve().parent.parent
+TREE = Path(os.environ.get("BENCH_FACING_TREE", str(REPO)))
+sys.path.insert(0, str(TREE))
+
+from herdstudio.core.pose import heading  # noqa: E402
+from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
+
+DATA = REPO.parent / "shared" / "data" / "coco-herds"
+BASELINE = "7b3400f"  # main before issue 19
+TUNED = (143, 312, 520, 597, 154)
+HELD_OUT = (5992, 7108, 144)
+SPLIT = {5992: "val2017", 7108: "val2017", 11760: "val2017"}
+TEMPLATES = {"elephant": "elephant", "bird": "goose", "zebra": "horse", "giraffe": "horse"}
+TEMPLATES["sheep"] = "quadruped"
+HIGH = 0.9
+
+
+def labels(photo_id: int) -> list[dict]:
+    """The hand-label rows of a photo, in file order."""
+    with open(DATA / "labels-facing-view-pose.csv", newline="") as f:
+        return [r for r in csv.DictReader(f) if int(r["image_id"]) == photo_id]
+
+
+def _coco_masks(photo_id: int, ids: list[str]) -> dict[str, np.ndarray]:
+    from pycocotools.coco import COCO
+
+    with open(os.devnull, "w") as quiet:
+        stdout, sys.stdout = sys.stdout, quiet
+        try:
+            coco = COCO(str(DATA / "coco-instances" / "instances_train2017.json"))
+        finally:
+            sys.stdout = stdout
+    return {a: coco.annToMask(coco.loadAnns(int(a))[0]).astype(bool) for a in ids}
+
+
+def _panoptic_masks(photo_id: int, ids: list[str]) -> dict[str, np.ndarray]:
+    png = DATA / "panoptic" / "panoptic_val2017" / f"{photo_id:012d}.png"
+    rgb = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB).astype(np.int64)
+    segment = rgb[..., 0] + 256 * rgb[..., 1] + 65536 * rgb[..., 2]
+    return {a: segment == int(a) for a in ids}
+
+
+def photo_project(photo_id: int) -> tuple[Project, dict[str, dict]]:
+    """The photo's project (snapshots a01.. left to right) and each snapshot's label row."""
+    rows = labels(photo_id)
+    ids = [r["annotation_id"] for r in rows]
+    split = SPLIT.get(photo_id, "train2017")
+    read = _coco_masks if split == "train2017" else _panoptic_masks
+    masks = read(photo_id, ids)
+    photo = DATA / "images" / split / f"{photo_id:012d}.jpg"
+    project = Project()
+    project.views["side"] = View("side", str(photo), "side", TEMPLATES[rows[0]["category"]])
+    by_x = sorted(rows, key=lambda r: float(r["bbox_x"]))
+    truth = {}
+    for i, row in enumerate(by_x):
+        mask = masks[row["annotation_id"]]
+        ys, xs = np.nonzero(mask)
+        x0, y0, x1, y1 = int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
+        sid = f"a{i + 1:02d}"
+        project.snapshots[sid] = Snapshot(
+            sid, "side", mask[y0:y1, x0:x1], (x0, y0, x1 - x0, y1 - y0)
+        )
+        truth[sid] = row
+    return project, truth
+
+
+def facing_rows(photo_id: int) -> list[dict]:
+    """One row per labelled animal of a photo: its label, the facing called and the
+    confidence, and the herd's facing (and confidence where the tree has one)."""
+    if photo_id == 11760:
+        return []  # boxes only: no masks to estimate a facing from
+    project, truth = photo_project(photo_id)
+    estimate = heading.compute_heading(project, "side")
+    herd_confidence = getattr(estimate, "herd_confidence", None)
+    return [
+        {
+            "photo": photo_id,
+            "snapshot": sid,
+            "annotation": row["annotation_id"],
+            "label": row["facing"],
+            "called": estimate.snapshots[sid],
+            "confidence": float(estimate.confidence[sid]),
+            "herd": estimate.facing,
+            "herd_confidence": herd_confidence,
+        }
+        for sid, row in truth.items()
+    ]
+
+
+def summary(rows: list[dict]) -> dict[str, float | int]:
+    """Accuracy on left/right labels, wrong at >= HIGH, cannot-tell counts."""
+    sided = [r for r in rows if r["label"] in ("left", "right")]
+    right = [r for r in sided if r["called"] == r["label"]]
+    unknown = [r for r in sided if r["called"] not in ("left", "right")]
+    wrong_high = [
+        r for r in sided if r["called"] in ("left", "right") and r["called"] != r["label"]
+    ]
+    wrong_high = [r for r in wrong_high if r["confidence"] >= HIGH]
+    others = [r for r in rows if r["label"] not in ("left", "right")]
+    return {
+        "sided": len(sided),
+        "right": len(right),
+        "accuracy": len(right) / len(sided) if sided else float("nan"),
+        "wrong_high": len(wrong_high),
+        "unknown_sided": len(unknown),
+        "others": len(others),
+        "unknown_others": sum(r["called"] not in ("left", "right") for r in others),
+    }
+
+
+def baseline_rows(photos: list[int], baseline: str, tmp: Path) -> list[dict]:
+    """``facing_rows`` of each photo with the tree of commit ``baseline``."""
+    tree = tmp / f"baseline-{baseline}"
+    archive = subprocess.run(
+        ["git", "-C", str(REPO), "archive", "--format=tar", baseline],
+        capture_output=True,
+        check=True,
+    ).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(tree, filter="data")
+    env = dict(os.environ, BENCH_FACING_TREE=str(tree), PYTHONPATH=str(tree))
+    command = [sys.executable, __file__, "--rows", *map(str, photos)]
+    done = subprocess.run(command, env=env, capture_output=True, text=True, cwd=tmp)
+    if done.returncode != 0:
+        raise RuntimeError(f"baseline run failed:\n{done.stderr}")
+    return json.loads(done.stdout)
+
+
+def _cell(s: dict) -> str:
+    if not s["sided"]:
+        return f"  -     hi- ?{s['unknown_others']}/{s['others']}"
+    return (
+        f"{s['right']:>2}/{s['sided']:<2} hi{s['wrong_high']} "
+        f"?{s['unknown_sided']} ?{s['unknown_others']}/{s['others']}"
+    )
+
+
+def table(new: list[dict], old: list[dict], photos: list[int]) -> None:
+    """Per photo and per column (tuned / held out): baseline and this tree."""
+    print("cell: right/labelled-left-or-right, hi = wrong at conf >= 0.9,")
+    print("      ?N = 'cannot tell' among left/right-labelled, ?M/K among toward/away/unclear")
+    print(f"{'photo':<12}{'set':<10}{'baseline ' + BASELINE:<28}{'this tree':<28}herd (this)")
+    for group, members in (("tuned", TUNED), ("held out", HELD_OUT)):
+        chosen = [p for p in photos if p in members]
+        for p in chosen:
+            n = [r for r in new if r["photo"] == p]
+            o = [r for r in old if r["photo"] == p]
+            herd = n[0]["herd"] + (
+                f" {n[0]['herd_confidence']:.2f}" if n[0]["herd_confidence"] is not None else ""
+            )
+            print(f"{p:<12}{group:<10}{_cell(summary(o)):<28}{_cell(summary(n)):<28}{herd}")
+        n = [r for r in new if r["photo"] in chosen]
+        o = [r for r in old if r["photo"] in chosen]
+        ns, os_ = summary(n), summary(o)
+        print(
+            f"{'all ' + group:<22}{_cell(os_):<28}{_cell(ns):<28}"
+            f"acc {os_['accuracy']:.0%} -> {ns['accuracy']:.0%}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--photos", type=int, nargs="*", default=[*TUNED, *HELD_OUT])
+    parser.add_argument("--baseline", default=BASELINE)
+    parser.add_argument("--rows", type=int, nargs="*", help=argparse.SUPPRESS)
+    parser.add_argument("--detail", action="store_true", help="print every animal's row")
+    args = parser.parse_args()
+    if args.rows is not None:  # the baseline subprocess: rows as JSON
+        print(json.dumps([r for p in args.rows for r in facing_rows(p)]))
+        return
+    print(f"python {platform.python_version()}, {os.cpu_count()} cores, {platform.machine()}")
+    new = [r for p in args.photos for r in facing_rows(p)]
+    with tempfile.TemporaryDirectory() as tmp:
+        old = baseline_rows(args.photos, args.baseline, Path(tmp))
+    if args.detail:
+        for n, o in zip(new, old, strict=True):
+            print(
+                f"{n['photo']:>6} {n['snapshot']} {n['label']:<8} "
+                f"old {o['called']:<6}{o['confidence']:.2f}  new {n['called']:<8}"
+                f"{n['confidence']:.2f}"
+            )
+    table(new, old, args.photos)
+
+
+if __name__ == "__main__":
+    main()
