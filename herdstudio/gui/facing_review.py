@@ -108,7 +108,7 @@ class FacingReview(QDialog):
         self.fix_action.setShortcut(QKeySequence("H"))
         self.fix_action.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
         self.fix_action.triggered.connect(self.fix_selected)
-        self.addAction(self.fix_action)
+        self.list.addAction(self.fix_action)
         fix = QPushButton("Fix facing (H)")
         fix.clicked.connect(self.fix_selected)
         buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Close)

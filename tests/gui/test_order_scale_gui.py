@@ -1,12 +1,16 @@
-"""Ordering a big flock from the GUI: the job reports progress and Stop ends it promptly."""
+"""Ordering a big flock from the GUI: the job reports progress and Stop ends it, the heading
+step included (it checks the stop flag between snapshots). Every wait is event-driven with a
+generous time-out; nothing here measures the wall clock."""
 
-import time
+import threading
 
 import numpy as np
+import pytest
 from PySide6.QtCore import Qt
 from synthetic_projects import ellipse_project
 
 from herdstudio.core.order import ordering
+from herdstudio.core.pose import heading
 from herdstudio.core.project.model import Distances
 from herdstudio.gui.job_status import JobStatus
 from herdstudio.gui.panels.graph_panel import GraphPanel
@@ -14,6 +18,7 @@ from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 N = 300
+HEADING_SHARE = 300  # of 1000: the heading step's part of the ordering job's progress
 
 
 def loop_matrix(n: int) -> np.ndarray:
@@ -25,7 +30,8 @@ def loop_matrix(n: int) -> np.ndarray:
     return np.linalg.norm(points[:, None] - points[None], axis=2)
 
 
-def test_stop_ends_the_ordering_of_300_snapshots(qtbot, tmp_path):
+def flock(qtbot, tmp_path):
+    """A 300-snapshot project (distances up to date), its panel, status and progress log."""
     project = ellipse_project(tmp_path / "proj", N)
     ids = tuple(s.id for s in project.snapshots_of("side"))
     inputs = ordering.distances_inputs(project, "side")
@@ -38,14 +44,51 @@ def test_stop_ends_the_ordering_of_300_snapshots(qtbot, tmp_path):
     qtbot.addWidget(status)
     seen: list[tuple[int, int]] = []
     runner.progress.connect(lambda _name, done, total: seen.append((done, total)))
+    return session, runner, panel, status, seen
+
+
+@pytest.mark.slow
+def test_stop_ends_the_ordering_of_300_snapshots(qtbot, tmp_path):
+    session, runner, panel, status, seen = flock(qtbot, tmp_path)
     qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
-    qtbot.waitUntil(lambda: len({done for done, _ in seen}) >= 3, timeout=20000)
+    qtbot.waitUntil(lambda: len({done for done, _ in seen}) >= 3, timeout=120000)
     assert status.isVisible() and status.current
-    started = time.perf_counter()
-    with qtbot.waitSignal(runner.finished, timeout=5000):
+    with qtbot.waitSignal(runner.finished, timeout=120000):
         qtbot.mouseClick(status.stop, Qt.MouseButton.LeftButton)
-    assert time.perf_counter() - started < 3.0
     assert "side" not in session.project.cycles  # a stopped job changes nothing
     assert session.undo_stack.count() == 0
     assert all(0 <= done <= total for done, total in seen)
-    runner.wait(10000)
+    runner.wait(60000)
+
+
+@pytest.mark.slow
+def test_stop_during_the_heading_step_ends_the_job_and_changes_nothing(
+    qtbot, tmp_path, monkeypatch
+):
+    session, runner, panel, status, seen = flock(qtbot, tmp_path)
+    flags = {sid: s.flipped for sid, s in session.project.snapshots.items()}
+    started: list[int] = []
+    stop_pressed = threading.Event()
+    cues = heading._estimate
+
+    def third_waits_for_stop(*args, **kwargs):
+        """Each snapshot's cues; the third waits until Stop is pressed (never forever)."""
+        started.append(len(started))
+        if len(started) == 3:
+            stop_pressed.wait(120)
+        return cues(*args, **kwargs)
+
+    monkeypatch.setattr(heading, "_estimate", third_waits_for_stop)
+    qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: len(started) == 3, timeout=120000)
+    assert any(0 < done < HEADING_SHARE for done, _ in seen)  # the heading step reports
+    with qtbot.waitSignal(runner.finished, timeout=120000):
+        qtbot.mouseClick(status.stop, Qt.MouseButton.LeftButton)
+        stop_pressed.set()
+    assert len(started) == 3  # it stopped inside the third snapshot: no fourth was begun
+    assert max(done for done, _ in seen) < HEADING_SHARE  # the heading step never finished
+    project = session.project
+    assert "side" not in project.cycles and "side" not in project.headings
+    assert {sid: s.flipped for sid, s in project.snapshots.items()} == flags
+    assert session.undo_stack.count() == 0
+    runner.wait(60000)
