@@ -67,7 +67,8 @@ def main() -> None:
         snap = Snapshot(id=f"bird{number}", view=view, mask=mask, bbox=bbox, name=name)
         project.snapshots[snap.id] = snap
     # Gulls of 20-37 px seen from below: their head/tail cues are too weak for the automatic
-    # heading (it would flip bird3, bird5 and bird6 and spoil the wing-beat order), so it is off.
+    # heading (it keeps the wing-beat order but calls the flock "left", at low confidence,
+    # where the gulls whose heads can be seen fly right), so it is off.
     project.parameters = replace(
         project.parameters, cycle="half", shape_cost="euclidean", auto_heading=False
     )

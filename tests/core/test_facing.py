@@ -190,3 +190,27 @@ def test_best_guess_is_unknown_when_the_cues_split():
     assert found.facings == [heading.UNKNOWN, "right"]
     assert found.confidence[0] <= heading.SPLIT_CAP and found.confidence[1] > 0.9
     assert dataclasses.replace(clear, symmetry=0.9, aspect=0.5).frontal
+
+
+def test_info_and_order_json_report_the_facing(tmp_path, capsys):
+    import json
+
+    from test_heading import mirrored_herd
+
+    from herdstudio.cli import main
+
+    project, _ = mirrored_herd(4)
+    project.snapshots["front"] = Snapshot("front", "side", frontal(), (520, 0, 40, 70))
+    heading.apply_heading(project, heading.compute_heading(project, "side"))
+    folder = saved(project, tmp_path).folder
+    assert main(["info", str(folder)]) == 0
+    out = capsys.readouterr().out
+    assert "facing: the herd faces" in out and "front (cannot tell, 0.00)" in out
+    assert main(["order", str(folder), "--json"]) == 0
+    facing = json.loads(capsys.readouterr().out)["facing"]
+    assert facing["snapshots"]["front"] == {
+        "side": "cannot tell",
+        "confidence": 0.0,
+        "by_hand": False,
+    }
+    assert set(facing["snapshots"]) == set(project.snapshots) and 0 <= facing["confidence"] <= 1

@@ -12,7 +12,8 @@ modes from each snapshot's own evidence).
 A snapshot is "cannot tell" (``UNKNOWN``) when its silhouette is tall and nearly its own
 mirror image (seen from the front or behind), or when its evidence is weak and its cues
 disagree; it follows the herd's facing for fitting. Its confidence is low whenever its
-cues disagree (at most ``SPLIT_CAP``) or one of them is weak (at most ``WEAK_CAP``); only
+cues disagree (at most ``SPLIT_CAP``), one of them is weak (at most ``WEAK_CAP``) or the
+animal is under ``SMALL`` pixels long (at most ``SMALL_CAP``); only
 three clear, agreeing cues may exceed that (on the tuning photos and 80 Weizmann horses,
 animals with all cues agreeing were right 98.5% of the time, with a split 53-71%). The
 herd's heading is the confidence-weighted majority, and its confidence is the mean signed
@@ -52,6 +53,8 @@ STRONG = 0.25  # a vote at least this clear counts as a strong cue
 WEAK_CAP = 0.85  # the most confidence when the cues agree but one is weak
 SPLIT_CAP = 0.6  # the most confidence when the cues disagree
 WEAK_MARGIN = 1.0  # below this margin, with cues split, the facing cannot be told
+SMALL = 40  # a silhouette shorter than this (pixels) has a head of a few pixels only...
+SMALL_CAP = 0.6  # ...and at most this confidence (COCO 520's 20-36 px gulls)
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +68,7 @@ class Estimate:
     body_lead: float = 0.0  # upper body's centroid right of the legs', share of the width
     symmetry: float = 0.0  # soft IoU with its own mirror image
     aspect: float = 1.0  # width / height of the silhouette
+    length: int = 1000  # the silhouette's longer side, in pixels
 
     @property
     def votes(self) -> np.ndarray:
@@ -145,7 +149,9 @@ def _estimate(
     if progress is not None:
         progress(1, 1)
     silhouette = cues.silhouette_vote(mask, reference)
-    return Estimate(1, 0.0, float(right - left), silhouette, cues.body_lead(mask), symmetry, aspect)
+    length = max(np.ptp(np.nonzero(mask), axis=1)) + 1
+    lead = cues.body_lead(mask)
+    return Estimate(1, 0.0, float(right - left), silhouette, lead, symmetry, aspect, int(length))
 
 
 def combine(estimates: Sequence[Estimate], pairs: np.ndarray) -> Facings:
@@ -161,6 +167,7 @@ def combine(estimates: Sequence[Estimate], pairs: np.ndarray) -> Facings:
         value = float(np.tanh(max(margin[i], 0.0) / CONFIDENCE_UNIT))
         split = bool(np.any(agreeing <= 0))
         value = min(value, SPLIT_CAP if split else WEAK_CAP if np.any(agreeing < STRONG) else 1)
+        value = min(value, SMALL_CAP) if e.length < SMALL else value
         unknown = e.frontal or (split and margin[i] < WEAK_MARGIN)
         facings.append(UNKNOWN if unknown else "right" if h[i] > 0 else "left")
         confidence.append(0.0 if e.frontal else round(value, 4))
