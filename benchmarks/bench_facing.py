@@ -42,6 +42,8 @@ from herdstudio.core.pose import heading  # noqa: E402
 from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
 
 DATA = REPO.parent / "shared" / "data" / "coco-herds"
+WEIZMANN = REPO.parent / "shared" / "data" / "weizmann-horse" / "figure_ground"
+HERDS = 10  # Weizmann herds of 8 horses (every 4th horse, 1..317), each mirrored at random
 BASELINE = "7b3400f"  # main before issue 19
 TUNED = (143, 312, 520, 597, 154)
 HELD_OUT = (5992, 7108, 144)
@@ -123,6 +125,48 @@ def facing_rows(photo_id: int) -> list[dict]:
     ]
 
 
+def weizmann_rows(herd: int) -> list[dict]:
+    """``facing_rows`` for herd ``herd`` of Weizmann horses (all photographed facing left;
+    each mirrored with probability 1/2, seeded): a held-out check on real silhouettes."""
+    rng = np.random.default_rng(100 + herd)
+    project = Project()
+    project.views["side"] = View("side", "missing.png", "side", "horse")
+    truth = {}
+    for k in range(8):
+        number = 1 + 4 * (8 * herd + k)
+        mask = cv2.imread(str(WEIZMANN / f"horse{number:03d}.jpg"), cv2.IMREAD_GRAYSCALE) > 128
+        half = (mask.shape[1] // 2, mask.shape[0] // 2)
+        mask = cv2.resize(mask.astype(np.uint8), half, interpolation=cv2.INTER_NEAREST) > 0
+        mirrored = bool(rng.random() < 0.5)
+        mask = mask[:, ::-1] if mirrored else mask
+        ys, xs = np.nonzero(mask)
+        crop = np.ascontiguousarray(mask[ys.min() : ys.max() + 1, xs.min() : xs.max() + 1])
+        sid = f"w{number:03d}"
+        project.snapshots[sid] = Snapshot(sid, "side", crop, (k * 300, 0, *crop.shape[::-1]))
+        truth[sid] = "right" if mirrored else "left"
+    estimate = heading.compute_heading(project, "side")
+    return [
+        {
+            "photo": f"weizmann-{herd}",
+            "snapshot": sid,
+            "annotation": sid,
+            "label": label,
+            "called": estimate.snapshots[sid],
+            "confidence": float(estimate.confidence[sid]),
+            "herd": estimate.facing,
+            "herd_confidence": getattr(estimate, "herd_confidence", None),
+        }
+        for sid, label in truth.items()
+    ]
+
+
+def rows_of(key: str) -> list[dict]:
+    """The rows of one photo id, or of ``weizmann-K``."""
+    if key.startswith("weizmann-"):
+        return weizmann_rows(int(key.split("-")[1]))
+    return facing_rows(int(key))
+
+
 def summary(rows: list[dict]) -> dict[str, float | int]:
     """Accuracy on left/right labels, wrong at >= HIGH, cannot-tell counts."""
     sided = [r for r in rows if r["label"] in ("left", "right")]
@@ -131,6 +175,7 @@ def summary(rows: list[dict]) -> dict[str, float | int]:
     wrong_high = [
         r for r in sided if r["called"] in ("left", "right") and r["called"] != r["label"]
     ]
+    worst = max((r["confidence"] for r in wrong_high), default=0.0)
     wrong_high = [r for r in wrong_high if r["confidence"] >= HIGH]
     others = [r for r in rows if r["label"] not in ("left", "right")]
     return {
@@ -138,13 +183,14 @@ def summary(rows: list[dict]) -> dict[str, float | int]:
         "right": len(right),
         "accuracy": len(right) / len(sided) if sided else float("nan"),
         "wrong_high": len(wrong_high),
+        "worst": worst,
         "unknown_sided": len(unknown),
         "others": len(others),
         "unknown_others": sum(r["called"] not in ("left", "right") for r in others),
     }
 
 
-def baseline_rows(photos: list[int], baseline: str, tmp: Path) -> list[dict]:
+def baseline_rows(photos: list[str], baseline: str, tmp: Path) -> list[dict]:
     """``facing_rows`` of each photo with the tree of commit ``baseline``."""
     tree = tmp / f"baseline-{baseline}"
     archive = subprocess.run(
@@ -155,7 +201,7 @@ def baseline_rows(photos: list[int], baseline: str, tmp: Path) -> list[dict]:
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(tree, filter="data")
     env = dict(os.environ, BENCH_FACING_TREE=str(tree), PYTHONPATH=str(tree))
-    command = [sys.executable, __file__, "--rows", *map(str, photos)]
+    command = [sys.executable, __file__, "--rows", *photos]
     done = subprocess.run(command, env=env, capture_output=True, text=True, cwd=tmp)
     if done.returncode != 0:
         raise RuntimeError(f"baseline run failed:\n{done.stderr}")
@@ -164,27 +210,31 @@ def baseline_rows(photos: list[int], baseline: str, tmp: Path) -> list[dict]:
 
 def _cell(s: dict) -> str:
     if not s["sided"]:
-        return f"  -     hi- ?{s['unknown_others']}/{s['others']}"
+        return f"  -      hi- ?{s['unknown_others']}/{s['others']}"
     return (
-        f"{s['right']:>2}/{s['sided']:<2} hi{s['wrong_high']} "
+        f"{s['right']:>2}/{s['sided']:<2} hi{s['wrong_high']} w{s['worst']:.2f} "
         f"?{s['unknown_sided']} ?{s['unknown_others']}/{s['others']}"
     )
 
 
 def table(new: list[dict], old: list[dict], photos: list[int]) -> None:
     """Per photo and per column (tuned / held out): baseline and this tree."""
-    print("cell: right/labelled-left-or-right, hi = wrong at conf >= 0.9,")
+    print("cell: right/labelled left or right, hi = wrong at conf >= 0.9,")
+    print("      w = the highest confidence of a wrong facing,")
     print("      ?N = 'cannot tell' among left/right-labelled, ?M/K among toward/away/unclear")
     print(f"{'photo':<12}{'set':<10}{'baseline ' + BASELINE:<28}{'this tree':<28}herd (this)")
-    for group, members in (("tuned", TUNED), ("held out", HELD_OUT)):
+    horses = tuple(p for p in photos if str(p).startswith("weizmann-"))
+    for group, members in (("tuned", TUNED), ("held out", HELD_OUT), ("weizmann", horses)):
         chosen = [p for p in photos if p in members]
-        for p in chosen:
+        if not chosen:
+            continue
+        for p in chosen if group != "weizmann" else ():
             n = [r for r in new if r["photo"] == p]
             o = [r for r in old if r["photo"] == p]
             herd = n[0]["herd"] + (
                 f" {n[0]['herd_confidence']:.2f}" if n[0]["herd_confidence"] is not None else ""
             )
-            print(f"{p:<12}{group:<10}{_cell(summary(o)):<28}{_cell(summary(n)):<28}{herd}")
+            print(f"{p!s:<12}{group:<10}{_cell(summary(o)):<28}{_cell(summary(n)):<28}{herd}")
         n = [r for r in new if r["photo"] in chosen]
         o = [r for r in old if r["photo"] in chosen]
         ns, os_ = summary(n), summary(o)
@@ -198,16 +248,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--photos", type=int, nargs="*", default=[*TUNED, *HELD_OUT])
     parser.add_argument("--baseline", default=BASELINE)
-    parser.add_argument("--rows", type=int, nargs="*", help=argparse.SUPPRESS)
+    parser.add_argument("--rows", nargs="*", help=argparse.SUPPRESS)
+    parser.add_argument("--herds", type=int, default=HERDS, help="Weizmann herds (0: none)")
     parser.add_argument("--detail", action="store_true", help="print every animal's row")
     args = parser.parse_args()
     if args.rows is not None:  # the baseline subprocess: rows as JSON
-        print(json.dumps([r for p in args.rows for r in facing_rows(p)]))
+        print(json.dumps([r for p in args.rows for r in rows_of(p)]))
         return
     print(f"python {platform.python_version()}, {os.cpu_count()} cores, {platform.machine()}")
-    new = [r for p in args.photos for r in facing_rows(p)]
+    keys = [str(p) for p in args.photos] + [f"weizmann-{k}" for k in range(args.herds)]
+    new = [r for p in keys for r in rows_of(p)]
     with tempfile.TemporaryDirectory() as tmp:
-        old = baseline_rows(args.photos, args.baseline, Path(tmp))
+        old = baseline_rows(keys, args.baseline, Path(tmp))
     if args.detail:
         for n, o in zip(new, old, strict=True):
             print(
@@ -215,7 +267,7 @@ def main() -> None:
                 f"old {o['called']:<6}{o['confidence']:.2f}  new {n['called']:<8}"
                 f"{n['confidence']:.2f}"
             )
-    table(new, old, args.photos)
+    table(new, old, [int(p) if p.isdigit() else p for p in keys])
 
 
 if __name__ == "__main__":

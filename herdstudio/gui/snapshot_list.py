@@ -164,7 +164,7 @@ class SnapshotList(QWidget):
             item.setToolTip(
                 f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
                 + (f", cut from a {rect[2]}x{rect[3]} px rectangle" if rect else "")
-                + (f"; faces {facing} (H: it faces the other way)" if facing else "")
+                + (f"; facing: {facing} (H: it faces the other way)" if facing else "")
                 + warning
             )
             if snapshot.excluded:
