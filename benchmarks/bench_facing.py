@@ -12,7 +12,10 @@ the hand labels (``labels-facing-view-pose.csv``): accuracy on the animals label
 or right (a "cannot tell" counts as not right), how many wrong facings carry a confidence
 >= 0.9, and how many are called "cannot tell" (of those labelled left/right, and of those
 labelled toward / away / unclear). The photos tuned on and those kept aside are separate
-columns. The baseline runs the same code from ``git archive BASELINE`` in a subprocess.
+columns; "as fitted" counts a "cannot tell" as the herd's facing, which its fit follows.
+Ten herds of eight Weizmann horses (all photographed facing left, each mirrored at
+random) are a third column. The baseline runs the same code from ``git archive
+BASELINE`` in a subprocess.
 
 ``facing_rows(photo_id)`` is importable (``bench_real_herds`` reuses it).
 """
@@ -178,10 +181,14 @@ def summary(rows: list[dict]) -> dict[str, float | int]:
     worst = max((r["confidence"] for r in wrong_high), default=0.0)
     wrong_high = [r for r in wrong_high if r["confidence"] >= HIGH]
     others = [r for r in rows if r["label"] not in ("left", "right")]
+    fitted = [
+        r for r in sided if (r["herd"] if r["called"] == "unknown" else r["called"]) == r["label"]
+    ]
     return {
         "sided": len(sided),
         "right": len(right),
         "accuracy": len(right) / len(sided) if sided else float("nan"),
+        "fitted": len(fitted) / len(sided) if sided else float("nan"),
         "wrong_high": len(wrong_high),
         "worst": worst,
         "unknown_sided": len(unknown),
@@ -240,7 +247,8 @@ def table(new: list[dict], old: list[dict], photos: list[int]) -> None:
         ns, os_ = summary(n), summary(o)
         print(
             f"{'all ' + group:<22}{_cell(os_):<28}{_cell(ns):<28}"
-            f"acc {os_['accuracy']:.0%} -> {ns['accuracy']:.0%}"
+            f"acc {os_['accuracy']:.0%} -> {ns['accuracy']:.0%}, "
+            f"as fitted {os_['fitted']:.0%} -> {ns['fitted']:.0%}"
         )
 
 

@@ -183,13 +183,19 @@ def test_stop_in_the_heading_step_changes_nothing():
     assert len(calls) == 50
 
 
-def test_best_guess_is_unknown_when_the_cues_split():
-    split = heading.Estimate(1, 0.0, fit_vote=0.01, silhouette_vote=-0.05, body_lead=0.005)
+def test_split_or_small_evidence_has_a_low_confidence():
+    split = heading.Estimate(1, 0.0, fit_vote=-0.08, silhouette_vote=0.5, body_lead=0.2)
     clear = heading.Estimate(1, 0.0, fit_vote=0.1, silhouette_vote=0.5, body_lead=0.2)
-    found = heading.combine([split, clear], np.zeros((2, 2)))
-    assert found.facings == [heading.UNKNOWN, "right"]
+    small = dataclasses.replace(clear, length=30)
+    found = heading.combine([split, clear, small], np.zeros((3, 3)))
+    assert found.facings == ["right", "right", "right"]
     assert found.confidence[0] <= heading.SPLIT_CAP and found.confidence[1] > 0.9
+    assert found.confidence[2] <= heading.SMALL_CAP
     assert dataclasses.replace(clear, symmetry=0.9, aspect=0.5).frontal
+    alone = heading.combine(
+        [dataclasses.replace(clear, symmetry=0.9, aspect=0.5)], np.zeros((1, 1))
+    )
+    assert alone.facings == [heading.UNKNOWN] and alone.herd_confidence == 0.0
 
 
 def test_info_and_order_json_report_the_facing(tmp_path, capsys):

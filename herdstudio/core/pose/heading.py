@@ -10,8 +10,10 @@ sum_i<j S_ij h_i h_j`` (exhaustively for up to 14 snapshots, else by iterated co
 modes from each snapshot's own evidence).
 
 A snapshot is "cannot tell" (``UNKNOWN``) when its silhouette is tall and nearly its own
-mirror image (seen from the front or behind), or when its evidence is weak and its cues
-disagree; it follows the herd's facing for fitting. Its confidence is low whenever its
+mirror image (seen from the front or behind); it follows the herd's facing for fitting.
+(Calling weak, split evidence "cannot tell" too was tried: it turned more right guesses
+than wrong ones into "cannot tell" on COCO and Weizmann; such a guess keeps its low
+confidence instead, and the GUI asks to check it.) Its confidence is low whenever its
 cues disagree (at most ``SPLIT_CAP``), one of them is weak (at most ``WEAK_CAP``) or the
 animal is under ``SMALL`` pixels long (at most ``SMALL_CAP``); only
 three clear, agreeing cues may exceed that (on the tuning photos and 80 Weizmann horses,
@@ -52,7 +54,6 @@ CONFIDENCE_UNIT = 3.0  # a margin of this many evidence units gives confidence t
 STRONG = 0.25  # a vote at least this clear counts as a strong cue
 WEAK_CAP = 0.85  # the most confidence when the cues agree but one is weak
 SPLIT_CAP = 0.6  # the most confidence when the cues disagree
-WEAK_MARGIN = 1.0  # below this margin, with cues split, the facing cannot be told
 SMALL = 40  # a silhouette shorter than this (pixels) has a head of a few pixels only...
 SMALL_CAP = 0.6  # ...and at most this confidence (COCO 520's 20-36 px gulls)
 
@@ -168,8 +169,7 @@ def combine(estimates: Sequence[Estimate], pairs: np.ndarray) -> Facings:
         split = bool(np.any(agreeing <= 0))
         value = min(value, SPLIT_CAP if split else WEAK_CAP if np.any(agreeing < STRONG) else 1)
         value = min(value, SMALL_CAP) if e.length < SMALL else value
-        unknown = e.frontal or (split and margin[i] < WEAK_MARGIN)
-        facings.append(UNKNOWN if unknown else "right" if h[i] > 0 else "left")
+        facings.append(UNKNOWN if e.frontal else "right" if h[i] > 0 else "left")
         confidence.append(0.0 if e.frontal else round(value, 4))
     herd, herd_confidence = herd_facing(facings, confidence, float(margin @ h))
     return Facings(herd, herd_confidence, facings, confidence, list(estimates))
