@@ -85,7 +85,7 @@ class SnapshotList(QWidget):
         for name, text, key, slot in (
             ("edit", "Edit again", "Return", self.edit_selected),
             ("rename", "Rename", "F2", self.rename_selected),
-            ("flip", "Fix facing", "H", self.fix_facing_selected),
+            ("flip", "Flip", "H", self.fix_facing_selected),
             ("exclude", "Exclude", "X", lambda: self.toggle_selected("excluded")),
             ("delete", "Delete", "Delete", self.delete_selected),
         ):
@@ -99,6 +99,9 @@ class SnapshotList(QWidget):
             button = QToolButton()
             button.setDefaultAction(action)
             buttons.addWidget(button)
+        self.actions_by_name["flip"].setToolTip(
+            "Flip (H): the animal faces the other way; sets its facing by hand"
+        )
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.title)
