@@ -94,3 +94,20 @@ def test_h_in_the_snapshot_list_fixes_the_facing_not_just_the_mirror(qtbot, sess
     estimate = session.project.headings["side"]
     assert estimate.snapshots["h02"] == "right" and "h02" in estimate.manual
     assert not session.project.snapshots["h02"].flipped
+
+
+def test_the_edit_menu_opens_the_review(qtbot, session, tmp_path, monkeypatch):
+    from PySide6.QtCore import QSettings
+
+    from herdstudio.gui.main_window import MainWindow
+    from herdstudio.gui.recovery import RecoveryStore
+
+    shown = []
+    monkeypatch.setattr(FacingReview, "exec", lambda self: shown.append(self.ids()) or 0)
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    window = MainWindow(session, settings=settings, recovery=RecoveryStore(tmp_path / "rec"))
+    qtbot.addWidget(window)
+    edit_menu = next(a.menu() for a in window.menuBar().actions() if a.text() == "&Edit")
+    assert window.actions_by_name["facing"] in edit_menu.actions()
+    window.actions_by_name["facing"].trigger()
+    assert shown and shown[0][0] == "front"
