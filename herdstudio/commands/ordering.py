@@ -27,6 +27,7 @@ from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.order.view_pose import view_poses
 from herdstudio.core.pipeline import commit, ensure
+from herdstudio.core.pose.facing_text import facing_lines, facing_report
 from herdstudio.core.project.atomic import atomic_save_npy
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
@@ -274,6 +275,7 @@ def _order_project(args: argparse.Namespace) -> int:
             "flagged": flagged_reasons(project, view),
             "view_pose": {s: [v.view, v.pose] for s, v in view_poses(project, view).items()},
             "quality": quality.as_json() if quality else None,
+            "facing": facing_report(project, view),
         }
         if not args.json:
             constraints = project.constraints.get(view)
@@ -294,6 +296,8 @@ def _order_project(args: argparse.Namespace) -> int:
                 print(f"  flagged {sid}: {why}")
             if quality is not None:
                 print(f"  quality: {quality.text}")
+
+            print("\n".join(f"  {line}" for line in facing_lines(project, view)))
     if args.json:
         print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
     return 0
