@@ -18,7 +18,7 @@ from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 N = 300
-HEADING_SHARE = 300  # of 1000: the heading step's part of the ordering job's progress
+HEADING_SHARE = 1 / 3  # the heading step's share of the ordering job (heading, distances, cycle)
 
 
 def loop_matrix(n: int) -> np.ndarray:
@@ -81,12 +81,12 @@ def test_stop_during_the_heading_step_ends_the_job_and_changes_nothing(
     monkeypatch.setattr(heading, "_estimate", third_waits_for_stop)
     qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
     qtbot.waitUntil(lambda: len(started) == 3, timeout=120000)
-    assert any(0 < done < HEADING_SHARE for done, _ in seen)  # the heading step reports
+    assert any(0 < done < HEADING_SHARE * total for done, total in seen)  # heading reports
     with qtbot.waitSignal(runner.finished, timeout=120000):
         qtbot.mouseClick(status.stop, Qt.MouseButton.LeftButton)
         stop_pressed.set()
     assert len(started) == 3  # it stopped inside the third snapshot: no fourth was begun
-    assert max(done for done, _ in seen) < HEADING_SHARE  # the heading step never finished
+    assert all(done < HEADING_SHARE * total for done, total in seen)  # heading never finished
     project = session.project
     assert "side" not in project.cycles and "side" not in project.headings
     assert {sid: s.flipped for sid, s in project.snapshots.items()} == flags
