@@ -311,8 +311,25 @@ class MainWindow(QMainWindow):
         self.settings.setValue("window/panel", self.tabs.currentIndex())
         self.settings.sync()
 
+    def ask_save_template(self, name: str) -> str:
+        answer = QMessageBox.question(
+            self,
+            "Unsaved template",
+            f"Save the changes to the template {name!r} before closing?",
+            QMessageBox.StandardButton.Save
+            | QMessageBox.StandardButton.Discard
+            | QMessageBox.StandardButton.Cancel,
+        )
+        return {
+            QMessageBox.StandardButton.Save: "save",
+            QMessageBox.StandardButton.Discard: "discard",
+        }.get(answer, "cancel")
+
     def closeEvent(self, event: QCloseEvent) -> None:
-        if not self.document.maybe_close():
+        editor = getattr(self.panels.get("skeleton"), "editor", None)
+        if not self.document.maybe_close() or not (
+            editor is None or editor.maybe_close(self.ask_save_template)
+        ):
             event.ignore()
             return
         self.save_layout()

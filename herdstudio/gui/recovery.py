@@ -22,6 +22,7 @@ from pathlib import Path
 
 from herdstudio.core.project import io as project_io
 from herdstudio.core.project.atomic import atomic_write_json
+from herdstudio.core.project.check import is_template_path
 from herdstudio.core.project.model import Project, View
 
 log = logging.getLogger(__name__)
@@ -154,11 +155,9 @@ class RecoveryStore:
             shutil.rmtree(folder, ignore_errors=True)
             shutil.move(str(entry.folder), str(folder))
         project = project_io.load_project(folder / PROJECT_DIR)
-        views = {}
-        for view_id, view in project.views.items():
-            inside = entry.original is not None and (entry.original / view.image).is_file()
-            views[view_id] = view if inside else _absolute_view(project, view)
-        project.views = views
+        project.views = {
+            k: _restored_view(project, v, entry.original) for k, v in project.views.items()
+        }
         project.folder = entry.original
         return project
 
@@ -168,5 +167,18 @@ class RecoveryStore:
 
 
 def _absolute_view(project: Project, view: View) -> View:
-    """The view with its photo path made absolute (so a copy saved elsewhere finds it)."""
-    return replace(view, image=str(project.image_path(view.id).resolve()))
+    """The view with its photo and template file paths made absolute against the project's
+    folder (so a copy saved elsewhere finds them; never against the working directory)."""
+    view = replace(view, image=str(project.image_path(view.id).resolve()))
+    relative = is_template_path(view.template) and not Path(view.template).is_absolute()
+    if relative and project.folder is not None:
+        view = replace(view, template=str((project.folder / view.template).resolve()))
+    return view
+
+
+def _restored_view(copy: Project, view: View, original: Path | None) -> View:
+    """A restored view: photo and template files relative to the original folder when they
+    are there, else absolute inside the recovery copy."""
+    files = [view.image] + ([view.template] if is_template_path(view.template) else [])
+    inside = original is not None and all((original / f).is_file() for f in files)
+    return view if inside else _absolute_view(copy, view)

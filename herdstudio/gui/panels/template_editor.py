@@ -16,7 +16,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QUndoCommand
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -47,23 +46,8 @@ from herdstudio.core.project.model import NAMED_AXES
 from herdstudio.gui.panels import template_edits as edits
 from herdstudio.gui.panels.template_canvas import TemplateCanvas
 from herdstudio.gui.panels.template_form import JointForm
+from herdstudio.gui.panels.template_undo import TemplateEdit
 from herdstudio.gui.session import Session
-
-
-class TemplateEdit(QUndoCommand):
-    """One template edit on the session's undo stack: swap the editor's template."""
-
-    def __init__(
-        self, editor: TemplateEditor, text: str, before: Template, after: Template
-    ) -> None:
-        super().__init__(text)
-        self._editor, self._before, self._after = editor, before, after
-
-    def redo(self) -> None:
-        self._editor.set_template(self._after, keep_path=True)
-
-    def undo(self) -> None:
-        self._editor.set_template(self._before, keep_path=True)
 
 
 class TemplateEditor(QWidget):
@@ -76,6 +60,8 @@ class TemplateEditor(QWidget):
         super().__init__(parent)
         self.session = session
         self.template: Template | None = None
+        self.saved: Template | None = None
+        """The template as last opened or saved: edits since then are unsaved."""
         self.path: Path | None = None
         self.selected: str | None = None
         self._items: dict[str, QTreeWidgetItem] = {}
@@ -197,18 +183,42 @@ class TemplateEditor(QWidget):
             self.status.setText(f"<span style='color:#e06060'>{error}</span>")
             return False
         is_file = isinstance(name_or_path, Path) or str(name_or_path).endswith(".json")
-        self.path = Path(name_or_path) if is_file else None
+        path = Path(name_or_path) if is_file else None
         self.selected = template.root
         if undoable and self.template is not None:
             text = f"Open template {Path(name_or_path).name if is_file else name_or_path}"
-            self.session.undo_stack.push(TemplateEdit(self, text, self.template, template))
+            opened = (self.path, path)
+            self.session.undo_stack.push(
+                TemplateEdit(self, text, self.template, template, opened=opened)
+            )
         else:
+            self.path = path
             self.set_template(template, keep_path=True)
-        self.frame_all()
-        if not is_file and str(name_or_path) in builtin_templates():
-            self.source.setCurrentText(str(name_or_path))
-        self.status.setText(f"Loaded {name_or_path}")
+            self.show_source(template)
+            self.frame_all()
+            self.status.setText(f"Loaded {name_or_path}")
+        self.saved = template
         return True
+
+    def show_source(self, template: Template) -> None:
+        """Show in the combo the built-in template ``template`` came from (blank if a file)."""
+        index = self.source.findText(template.source) if self.path is None else -1
+        self.source.setCurrentIndex(index)
+
+    @property
+    def modified(self) -> bool:
+        """Whether the template has edits not saved to a file (nor just opened)."""
+        return self.template is not None and self.template is not self.saved
+
+    def maybe_close(self, ask: Callable[[str], str]) -> bool:
+        """Ask to save unsaved template edits (``ask(name)`` answers "save", "discard" or
+        "cancel"); False if the user cancels closing."""
+        if not self.modified:
+            return True
+        answer = ask(self.template.name)
+        if answer == "save":
+            return self._save_dialog() if self.path is None else self._save_to(self.path)
+        return answer == "discard"
 
     def open_template(self, template: Template) -> None:
         """Start editing a loaded template (not an undo step); its file is its ``source``."""
@@ -216,9 +226,9 @@ class TemplateEditor(QWidget):
         self.path = Path(source) if source.endswith(".json") else None
         self.selected = template.root
         self.set_template(template, keep_path=True)
+        self.saved = template
         self.frame_all()
-        if source in builtin_templates():
-            self.source.setCurrentText(source)
+        self.show_source(template)
         self.status.setText(f"Editing {template.name} ({source or 'not saved'})")
 
     def save(self, path: str | Path) -> Path:
@@ -231,6 +241,7 @@ class TemplateEditor(QWidget):
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_json(path, template_to_json(self.template))
         self.path = path
+        self.saved = self.template
         self.status.setText(f"Saved {path}")
         self.template_saved.emit(str(path))
         return path
@@ -365,14 +376,18 @@ class TemplateEditor(QWidget):
         folder = self.session.project.folder
         return Path(folder) / "templates" if folder is not None else Path.home()
 
-    def _save_dialog(self) -> None:
+    def _save_dialog(self) -> bool:
         folder = self.save_folder()
         if folder.parent.is_dir():
             folder.mkdir(exist_ok=True)
         start = str(self.path or folder / f"{self.template.name}.json")
         path, _ = QFileDialog.getSaveFileName(self, "Save template", start, "Templates (*.json)")
-        if path:
-            try:
-                self.save(path)
-            except (HerdstudioError, OSError) as error:
-                self.status.setText(f"<span style='color:#e06060'>{error}</span>")
+        return bool(path) and self._save_to(Path(path))
+
+    def _save_to(self, path: Path) -> bool:
+        try:
+            self.save(path)
+        except (HerdstudioError, OSError) as error:
+            self._show_error(str(error))
+            return False
+        return True
