@@ -25,7 +25,6 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QSplitter,
-    QToolBar,
     QVBoxLayout,
     QWidget,
 )
@@ -41,6 +40,7 @@ from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, Stroke
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
+from herdstudio.gui.tool_panel import ToolPanel
 from herdstudio.gui.workers import JobRunner
 
 TOOLS = (
@@ -194,9 +194,7 @@ class CutPanel(QWidget):
         return action
 
     def _build_layout(self) -> None:
-        bar = QToolBar("Cut tools")
-        bar.setObjectName("cutTools")
-        bar.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        bar = ToolPanel("cutTools")  # wraps onto a second row: no tool is ever hidden
         bar.addWidget(QLabel(" View "))
         bar.addWidget(self.view_box)
         bar.addSeparator()
@@ -209,11 +207,11 @@ class CutPanel(QWidget):
         bar.addSeparator()
         for name in ("similar", "herd"):
             bar.addAction(self.actions_by_name[name])
-        commands = QToolBar("Cut commands")  # never hidden: narrow, the tools overflow into »
-        commands.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        bar.addSeparator()
         for name in ("rerun", "cancel", "accept", "discard", "fit"):
-            commands.addAction(self.actions_by_name[name])
+            bar.addAction(self.actions_by_name[name])
         self.actions_by_name["accept"].setObjectName("acceptAction")
+        self.tool_panel = bar
         splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(self.canvas)
         splitter.addWidget(self.snapshots)
@@ -222,10 +220,7 @@ class CutPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
-        top = QHBoxLayout()
-        top.addWidget(bar, 1)
-        top.addWidget(commands)
-        layout.addLayout(top)
+        layout.addWidget(bar)
         layout.addWidget(splitter, 1)
         footer = QHBoxLayout()
         footer.setContentsMargins(8, 3, 8, 3)
@@ -287,8 +282,9 @@ class CutPanel(QWidget):
         self.snapshots.select(snapshot_id)
 
     def accept(self) -> str | None:
-        """Accept the draft as a snapshot and select it alone; with no cut in progress,
-        Enter cuts the focused proposal instead."""
+        """Accept the draft as a snapshot, select it alone and go back to the Rectangle
+        tool (the next animal starts with a box, or a click on a proposal); with no cut
+        in progress, Enter cuts the focused proposal instead."""
         draft = self.controller.draft
         if (draft is None or not draft.has_mask) and self.controller.proposals:
             self.cut_proposal(self.picker.focused)
@@ -296,6 +292,7 @@ class CutPanel(QWidget):
         snapshot_id = self.controller.accept()
         if snapshot_id:
             self.snapshots.select(snapshot_id)
+            self.set_tool("rect")
         return snapshot_id
 
     # -- proposals -----------------------------------------------------------------------

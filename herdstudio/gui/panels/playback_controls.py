@@ -5,7 +5,7 @@ Widgets only: the playback panel connects them to its clock and its playback mod
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QEvent, QObject, Qt
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -41,6 +41,9 @@ class PlaybackControls(QWidget):
         self.speed.setValue(1.0)
         self.speed.setSuffix("×")
         self.speed.setToolTip("Playback speed")
+        self.speed.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        self._keys_through = ShortcutsThrough(self.speed)
+        self.speed.lineEdit().returnPressed.connect(self.play_button.setFocus)
         self.mode = _combo(MODES, "Loop a full cycle; play a half cycle back and forth")
         self.inbetween = _combo(INBETWEENS, "What to show between two frames")
         self.overlay = QCheckBox("Skeleton")
@@ -83,6 +86,27 @@ class PlaybackControls(QWidget):
         """Enable the transport and options (off when there is nothing to play)."""
         for widget in (self.play_button, self.scrub, self.speed, self.mode, self.inbetween):
             widget.setEnabled(on)
+
+
+class ShortcutsThrough(QObject):
+    """Lets the panel's shortcuts (Space, O) through a focused number box: keys that
+    cannot be part of a number are not typed into it."""
+
+    TYPED = frozenset("0123456789.,+-")
+
+    def __init__(self, box: QDoubleSpinBox) -> None:
+        super().__init__(box)
+        box.installEventFilter(self)
+        box.lineEdit().installEventFilter(self)
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt API
+        """A ShortcutOverride left unaccepted hands the key to the shortcut."""
+        if event.type() == QEvent.Type.ShortcutOverride:
+            text = event.text()  # type: ignore[attr-defined]
+            if text and text.isprintable() and not set(text) <= self.TYPED:
+                event.ignore()
+                return True
+        return super().eventFilter(watched, event)
 
 
 def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
