@@ -41,7 +41,11 @@ class LinkError(HerdstudioError):
 
 
 class ExportError(HerdstudioError):
-    """An export cannot be written."""
+    """An export cannot be written; ``files`` are the files it refused to replace (if any)."""
+
+    def __init__(self, message: str, *, files: tuple[str, ...] = ()):
+        self.files = files
+        super().__init__(message)
 
 
 class ProjectError(HerdstudioError):

@@ -1,22 +1,24 @@
 """Drawing the cut panel's state over the photo: the draft, the accepted snapshots, proposals.
 
-Each accepted cut-out has its own colour (``PALETTE``, by its place in the view) and its
-name at its box. Its tint is rendered once, at screen resolution (a mask of a 24 MP photo
-is reduced so the photo's longer side is ``OVERLAY_SIDE`` pixels and the item scaled back
-up), and cached per snapshot: selection, dimming and the draft only change an item's
-opacity and outline, so an Accept redraws one new pixmap, whatever the herd's size.
-Proposals are dashed boxes.
+Each accepted cut-out has its own colour (``PALETTE``, by its id, so it keeps it for
+life) and its name at its box, on a dark backdrop. Its tint is rendered once, at screen
+resolution (a mask of a 24 MP photo is reduced so the photo's longer side is
+``OVERLAY_SIDE`` pixels and the item scaled back up), and cached per snapshot: selection,
+dimming and the draft only change an item's opacity and outline, so an Accept redraws
+one new pixmap, whatever the herd's size. Proposals are dashed boxes.
 """
 
 from __future__ import annotations
 
 import math
+import re
+import zlib
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt
-from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
+from PySide6.QtGui import QBrush, QColor, QPainter, QPainterPath, QPen
 from PySide6.QtWidgets import (
     QGraphicsItem,
     QGraphicsItemGroup,
@@ -40,7 +42,7 @@ PALETTE = tuple(
         "#7bdff2", "#b5e48c", "#f4a261", "#9d8df1", "#e9ff70", "#f15bb5",
     )
 )  # fmt: skip
-"""One colour per cut-out, by its place among the view's snapshots."""
+"""One colour per cut-out, by the number in its id (``colour_of``)."""
 OVERLAY_SIDE = 2560
 """Snapshot tints are rendered so that the photo's longer side is at most this many pixels."""
 DIMMED = 0.3
@@ -48,9 +50,27 @@ DIMMED = 0.3
 LABEL_KIND = {"bg": "bg", "fg": "fg", "probable_bg": "probable_bg", "probable_fg": "probable_fg"}
 
 
-def colour_of(index: int) -> QColor:
-    """The colour of the ``index``-th snapshot of a view."""
-    return PALETTE[index % len(PALETTE)]
+def colour_of(snapshot_id: str) -> QColor:
+    """A snapshot's colour, from its id: the same for its whole life (a delete of another
+    snapshot never recolours it)."""
+    digits = re.search(r"(\d+)$", snapshot_id)
+    number = int(digits.group(1)) - 1 if digits else zlib.crc32(snapshot_id.encode())
+    return PALETTE[number % len(PALETTE)]
+
+
+class LabelItem(QGraphicsSimpleTextItem):
+    """A snapshot's name at its box, on a dark backdrop so it reads on any photo."""
+
+    BACKDROP = QColor(0, 0, 0, 170)
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 - Qt's name
+        return super().boundingRect().adjusted(-3, -1, 3, 1)
+
+    def paint(self, painter: QPainter, option: object, widget: object = None) -> None:
+        painter.setPen(Qt.PenStyle.NoPen)
+        painter.setBrush(self.BACKDROP)
+        painter.drawRoundedRect(self.boundingRect(), 3, 3)
+        super().paint(painter, option, widget)
 
 
 @dataclass
@@ -156,7 +176,7 @@ class CutOverlays:
         self.canvas.add_item(tint, z=2)
         frame = QGraphicsRectItem(QRectF(*snapshot.bbox))
         self.canvas.add_item(frame, z=3)
-        label = QGraphicsSimpleTextItem()
+        label = LabelItem()
         label.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
         label.setBrush(QBrush(colour))
         label.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
@@ -185,15 +205,15 @@ class CutOverlays:
         snapshots = project.snapshots_of(view_id) if view_id else []
         for gone in set(self._shown) - {s.id for s in snapshots}:
             self._drop(gone)
-        for index, snapshot in enumerate(snapshots):
-            shown = self._items(snapshot, colour_of(index))
+        for snapshot in snapshots:
+            shown = self._items(snapshot, colour_of(snapshot.id))
             visible = snapshot.id != hidden
             is_selected = snapshot.id in selected
             opacity = DIMMED if cutting else (0.45 if snapshot.excluded else 1.0)
             for item in (shown.tint, shown.frame, shown.label):
                 item.setVisible(visible)
                 item.setOpacity(opacity)
-            colour = QColor(colour_of(index))
+            colour = QColor(colour_of(snapshot.id))
             shown.frame.setPen(
                 cosmetic_pen(colour, 2.5 if is_selected else 1.0, Qt.PenStyle.SolidLine)
                 if is_selected

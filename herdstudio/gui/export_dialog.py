@@ -10,7 +10,9 @@ shown once, in the dialog (the window does not pop a second one).
 
 from __future__ import annotations
 
+import html
 import os
+from dataclasses import dataclass
 from pathlib import Path
 
 from PySide6.QtCore import Qt, QUrl
@@ -23,6 +25,7 @@ from PySide6.QtWidgets import (
     QDoubleSpinBox,
     QFileDialog,
     QFormLayout,
+    QFrame,
     QGridLayout,
     QGroupBox,
     QHBoxLayout,
@@ -30,11 +33,13 @@ from PySide6.QtWidgets import (
     QLineEdit,
     QProgressBar,
     QPushButton,
+    QScrollArea,
     QSpinBox,
     QVBoxLayout,
     QWidget,
 )
 
+from herdstudio.core.errors import ExportError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
 from herdstudio.core.export.media import RESAMPLES
 from herdstudio.core.project.model import Progress
@@ -55,6 +60,19 @@ FORMAT_TEXT = {
 MODES = (("auto", "Auto (ping-pong a half cycle)"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
 INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
 JOB = "export"
+MESSAGE_LINES = 6
+"""Lines of the message area (fixed, so the dialog keeps its size from run to run)."""
+MAX_LISTED = 8
+"""Files named in the "replace these files?" question (then "… and N more")."""
+ERROR_COLOUR = "#e06060"
+
+
+@dataclass(frozen=True)
+class Refused:
+    """An export that wrote nothing because it would replace files herdstudio did not write."""
+
+    folder: Path
+    files: tuple[str, ...]
 
 
 class ExportDialog(QDialog):
@@ -90,10 +108,19 @@ class ExportDialog(QDialog):
         self.output = OutputOptions(params.match_colors, params.normalize_size)
         self.progress = QProgressBar()
         self.progress.setTextVisible(False)
+        keep = self.progress.sizePolicy()
+        keep.setRetainSizeWhenHidden(True)  # showing it never resizes the dialog
+        self.progress.setSizePolicy(keep)
         self.progress.hide()
         self.message = QLabel()
         self.message.setWordWrap(True)
+        self.message.setAlignment(Qt.AlignmentFlag.AlignTop | Qt.AlignmentFlag.AlignLeft)
         self.message.setTextInteractionFlags(Qt.TextInteractionFlag.TextSelectableByMouse)
+        self.message_area = QScrollArea()  # a fixed height: a long message scrolls
+        self.message_area.setWidget(self.message)
+        self.message_area.setWidgetResizable(True)
+        self.message_area.setFrameShape(QFrame.Shape.NoFrame)
+        self.message_area.setFixedHeight(self.fontMetrics().lineSpacing() * MESSAGE_LINES + 8)
         self.buttons = QDialogButtonBox()
         self.export_button = self.buttons.addButton(
             "Export", QDialogButtonBox.ButtonRole.AcceptRole
@@ -101,6 +128,12 @@ class ExportDialog(QDialog):
         self.open_button = self.buttons.addButton(
             "Open folder", QDialogButtonBox.ButtonRole.ActionRole
         )
+        self.replace_button = self.buttons.addButton(
+            "Replace", QDialogButtonBox.ButtonRole.ActionRole
+        )
+        self.replace_button.setAutoDefault(False)
+        self.replace_button.hide()
+        self.replace_button.clicked.connect(lambda: self.start(overwrite=True))
         self.close_button = self.buttons.addButton(QDialogButtonBox.StandardButton.Close)
         self.open_button.setEnabled(False)
         self.export_button.setDefault(True)
@@ -140,7 +173,7 @@ class ExportDialog(QDialog):
         layout.addWidget(timing)
         layout.addWidget(self.output)
         layout.addWidget(self.progress)
-        layout.addWidget(self.message)
+        layout.addWidget(self.message_area)
         layout.addWidget(self.buttons)
         self.folder.textChanged.connect(self._check_ready)
 
@@ -148,8 +181,9 @@ class ExportDialog(QDialog):
         """The formats ticked, in the core's order."""
         return tuple(fmt for fmt in FORMATS if self.checks[fmt].isChecked())
 
-    def start(self) -> None:
-        """Run the export in the background."""
+    def start(self, *, overwrite: bool = False) -> None:
+        """Run the export in the background (``overwrite``: the user agreed to replace the
+        files it refused to replace)."""
         out = Path(self.folder.text().strip()).expanduser()
         project = detached(self.session.project)
         options = {
@@ -161,11 +195,20 @@ class ExportDialog(QDialog):
             **self.output.options(),
         }
 
-        def work(progress: Progress) -> ExportResult:
-            return export_project(project, out, progress=progress, **options)
+        if overwrite:
+            options["overwrite"] = True
+
+        def work(progress: Progress) -> ExportResult | Refused:
+            try:
+                return export_project(project, out, progress=progress, **options)
+            except ExportError as error:
+                if not error.files:
+                    raise
+                return Refused(out, error.files)
 
         self.result = None
-        self.message.setText(f"Exporting to {out}…")
+        self.replace_button.hide()
+        self._say(f"Exporting to {out}…")
         self.progress.setRange(0, 0)
         self.progress.show()
         self.export_button.setEnabled(False)
@@ -175,17 +218,20 @@ class ExportDialog(QDialog):
     def reject(self) -> None:
         if self.runner.is_running(JOB):
             self.runner.cancel(JOB)
-            self.message.setText("Cancelling…")
+            self._say("Cancelling…")
             return
         super().reject()
 
-    def _on_done(self, result: ExportResult) -> None:
+    def _on_done(self, result: ExportResult | Refused) -> None:
+        if isinstance(result, Refused):
+            self._ask_replace(result)
+            return
         self.result = result
         lines = [f"Wrote {len(result.files)} files to {result.folder} in {result.seconds:.1f} s."]
         lines += list(result.notes)
         if result.removed:
             lines.append(f"Removed {len(result.removed)} files of the previous export.")
-        self.message.setText("\n".join(lines))
+        self._say("\n".join(lines))
         self.open_button.setEnabled(True)
 
     def _on_progress(self, name: str, done: int, total: int) -> None:
@@ -200,18 +246,44 @@ class ExportDialog(QDialog):
         self.close_button.setText("Close")
         self._check_ready()
         if self.result is None and self.message.text().startswith(("Exporting", "Cancelling")):
-            self.message.setText("Export cancelled; nothing was changed.")
+            self._say("Export cancelled; nothing was changed.")
 
     def _on_failed(self, name: str, message: str) -> None:
         if name == JOB:
-            self.message.setText(f"Export failed: {message.splitlines()[0] if message else ''}")
+            self._show_error(f"Export failed: {message.splitlines()[0] if message else ''}")
+
+    def _show_error(self, text: str) -> None:
+        """An error, in red, in the dialog's message area."""
+        self._say(text, error=True)
+
+    def _say(self, text: str, *, error: bool = False) -> None:
+        """A line in the message area: plain text, red when it is an error."""
+        self.message.setTextFormat(Qt.TextFormat.PlainText)
+        self.message.setStyleSheet(f"color: {ERROR_COLOUR};" if error else "")
+        self.message.setText(text)
+
+    def _ask_replace(self, refused: Refused) -> None:
+        """Nothing was written: list the files the export would replace, offer Replace."""
+        shown = refused.files[:MAX_LISTED]
+        more = len(refused.files) - len(shown)
+        items = "".join(f"<li>{html.escape(f)}</li>" for f in shown)
+        items += f"<li>… and {more} more</li>" if more else ""
+        self.message.setTextFormat(Qt.TextFormat.RichText)
+        self.message.setStyleSheet("")
+        self.message.setText(
+            f"<span style='color:{ERROR_COLOUR}'>Nothing was exported: these files in "
+            f"{html.escape(str(refused.folder))} were not written by herdstudio (or were "
+            f"changed since):</span><ul>{items}</ul>Replace them?"
+        )
+        self.replace_button.setText(f"Replace {len(refused.files)} file(s)")
+        self.replace_button.show()
 
     def _check_ready(self) -> None:
         why = self._not_ready()
         self.export_button.setEnabled(why is None and not self.runner.is_running(JOB))
         self.export_button.setToolTip(why or "Export the ticked formats into the folder")
         if why is not None and why.startswith("No motion cycle"):
-            self.message.setText(why + ".")
+            self._say(why + ".")
 
     def _not_ready(self) -> str | None:
         """Why Export cannot run now, or None."""

@@ -20,10 +20,12 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.project.model import ViewAxis
+from herdstudio.gui import warning_relay
 from herdstudio.gui.dialogs import HelpDialog, ViewsDialog
 from herdstudio.gui.document import Document
 from herdstudio.gui.edits import set_views
 from herdstudio.gui.export_dialog import ExportDialog
+from herdstudio.gui.folder_dialog import ask_folder
 from herdstudio.gui.job_status import JobStatus
 from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.panels.graph_panel import GraphPanel
@@ -171,6 +173,7 @@ class MainWindow(QMainWindow):
         if fit_page is not None:
             fit_page.message.connect(self._show_message)
         self.runner.failed.connect(self._on_job_failed)
+        warning_relay.install().warned.connect(self._show_message)
 
     def _show_message(self, text: str) -> None:
         self.statusBar().showMessage(text, 8000)
@@ -210,8 +213,7 @@ class MainWindow(QMainWindow):
         return dialog.axes(), dialog.templates()
 
     def ask_save_folder(self) -> Path | None:
-        folder = QFileDialog.getExistingDirectory(self, "Save the project in a folder")
-        return Path(folder) if folder else None
+        return ask_folder(self, "Save the project in a folder (pick one, or type a new name)")
 
     def ask_save_changes(self) -> str:
         answer = QMessageBox.question(

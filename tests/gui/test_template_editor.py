@@ -143,12 +143,14 @@ def test_shift_drag_adds_a_child_bone_named_after_its_parent(editor):
     assert "joint" not in editor.template.names
 
 
-def test_limit_boxes_span_the_circle_and_refuse_lower_above_upper(qtbot, editor):
+def test_limit_boxes_take_only_what_the_model_allows(qtbot, editor):
+    """Issue 22 (7): the boxes' ranges are the model's (lower -180..0, upper 0..180), so a
+    value the model always refuses cannot be typed (they used to span the circle)."""
     editor.select("stifle_r")
     form = editor.form
     view = next(v for v in form.limit_on if form.limit_on[v].isChecked())
     lo, hi = form.limit_lo[view], form.limit_hi[view]
-    assert (lo.minimum(), lo.maximum(), hi.minimum(), hi.maximum()) == (-180, 180, -180, 180)
+    assert (lo.minimum(), lo.maximum(), hi.minimum(), hi.maximum()) == (-180, 0, 0, 180)
     hi.selectAll()
     qtbot.keyClicks(hi, "90")
     qtbot.keyClick(hi, Qt.Key.Key_Return)
@@ -157,18 +159,39 @@ def test_limit_boxes_span_the_circle_and_refuse_lower_above_upper(qtbot, editor)
     qtbot.keyClick(lo, Qt.Key.Key_Return)
     assert _joint(editor, "stifle_r").limits[view] == (-30.0, 90.0)
     steps = editor.session.undo_stack.count()
-    lo.selectAll()
-    qtbot.keyClicks(lo, "120")  # above the upper: the form refuses it, in words
-    qtbot.keyClick(lo, Qt.Key.Key_Return)
+    for typed in ("45", "75"):  # a lower limit that leaves out the rest pose (0)
+        lo.selectAll()
+        qtbot.keyClicks(lo, typed)
+        qtbot.keyClick(lo, Qt.Key.Key_Return)
+        assert _joint(editor, "stifle_r").limits[view] == (-30.0, 90.0)
+        assert lo.value() == -30.0 and editor.session.undo_stack.count() == steps
+    hi.selectAll()
+    qtbot.keyClicks(hi, "-25")  # an upper limit below the rest pose: refused as well
+    qtbot.keyClick(hi, Qt.Key.Key_Return)
     assert _joint(editor, "stifle_r").limits[view] == (-30.0, 90.0)
-    assert editor.session.undo_stack.count() == steps
-    assert "lower limit must not exceed" in editor.status.text()
-    assert "e06060" in lo.styleSheet()
-    lo.selectAll()
-    qtbot.keyClicks(lo, "50")  # used to become 0 silently; the rest pose (0) must stay allowed
-    qtbot.keyClick(lo, Qt.Key.Key_Return)
-    assert _joint(editor, "stifle_r").limits[view] == (-30.0, 90.0)
-    assert "rest pose" in editor.status.text() and lo.value() == -30.0
+
+
+def test_a_core_error_is_shown_whole(qtbot, editor, tmp_path, monkeypatch):
+    """Issue 22 (7): "…must satisfy -180 <= min <= 0 <= max <= 180" was cut at the "<"."""
+    import json
+
+    from PySide6.QtGui import QTextDocument
+    from PySide6.QtWidgets import QFileDialog
+
+    from herdstudio.core.pose.skeleton import template_to_json
+
+    data = template_to_json(load_template("quadruped"))
+    joint = next(j for j in data["joints"] if j["name"] == "stifle_r")
+    joint["limits"] = [20, 90]
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(data))
+    monkeypatch.setattr(
+        QFileDialog, "getOpenFileName", staticmethod(lambda *a, **k: (str(bad), ""))
+    )
+    qtbot.mouseClick(editor.open_button, Qt.MouseButton.LeftButton)
+    shown = QTextDocument()
+    shown.setHtml(editor.status.text())
+    assert "must satisfy -180 <= min <= 0 <= max <= 180" in shown.toPlainText()
 
 
 def test_a_refused_rename_puts_the_old_name_back(qtbot, editor):

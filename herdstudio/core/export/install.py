@@ -206,7 +206,8 @@ def _check_ownership(
             f"{names}{more} in the export folder were not written by herdstudio (or were "
             "changed since); nothing was exported. Move them away, choose another folder, "
             "or allow replacing them (--overwrite; in the export dialog: Replace files "
-            "herdstudio did not write)"
+            "herdstudio did not write)",
+            files=tuple(foreign),
         )
 
 

@@ -31,6 +31,10 @@ from herdstudio.core.errors import TemplateError
 
 FORMAT_VERSION = 1
 LIMIT_VIEWS = ("side", "top", "front")
+LIMIT_LOWER = (-180.0, 0.0)
+"""The range of a joint's lower limit, degrees (the rest pose, 0, must be allowed)."""
+LIMIT_UPPER = (0.0, 180.0)
+"""The range of a joint's upper limit, degrees."""
 _TEMPLATE_KEYS = {"version", "name", "description", "width_factor", "joints"}
 _JOINT_KEYS = {"name", "parent", "offset", "direction", "length", "width", "limits", "mirror"}
 
@@ -305,7 +309,7 @@ def _limit_pair(value: Any, where: str) -> tuple[float, float]:
     if not isinstance(value, list) or len(value) != 2:
         raise TemplateError(f"{where}: limits must be [min, max] in degrees")
     lo, hi = (_number(v, f"{where}: limits") for v in value)
-    if not -180 <= lo <= 0 <= hi <= 180:
+    if not (LIMIT_LOWER[0] <= lo <= LIMIT_LOWER[1] and LIMIT_UPPER[0] <= hi <= LIMIT_UPPER[1]):
         raise TemplateError(
             f"{where}: limits [{lo:g}, {hi:g}] must satisfy -180 <= min <= 0 <= max <= 180 "
             "(the rest pose, 0, must be allowed)"

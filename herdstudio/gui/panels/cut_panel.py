@@ -59,6 +59,8 @@ HINT = (
     "Space/middle drag pan · F fit"
 )
 
+NOT_ON_DISK = "added; the project is not on disk yet (Ctrl+S saves it to a folder)."
+
 
 class CutPanel(QWidget):
     """Cut animals out of a view's photo; accepted cuts become snapshots.
@@ -100,7 +102,7 @@ class CutPanel(QWidget):
         self._make_tools()
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
-        self.controller.message.connect(self.status.setText)
+        self.controller.message.connect(self._say)
         self.snapshots.message.connect(self.status.setText)
         self.snapshots.selected.connect(self._on_selected)
         self.snapshots.selection.connect(self._on_selection)
@@ -315,6 +317,13 @@ class CutPanel(QWidget):
         """Dismiss the focused proposal."""
         if 0 <= self.picker.focused < len(self.controller.proposals):
             self.controller.dismiss_proposal(self.picker.focused)
+
+    def _say(self, text: str) -> None:
+        """The controller's status line; on a project not on disk yet, an accepted cut is
+        not "saved in the project": say where it is."""
+        if self.session.project.folder is None:
+            text = text.replace(" saved in the project.", " " + NOT_ON_DISK)
+        self.status.setText(text)
 
     def _on_herd_toggled(self, checked: bool) -> None:
         self.controller.herd_aware = bool(checked)

@@ -81,6 +81,11 @@ class CycleEditor(QObject):
         super().__init__(parent)
         self.session = session
         self.runner = runner
+        self.own_pins = dict(session.project.constraints)
+        """The constraints the project came with (an example's pin): Unpin goes back to them."""
+        session.project_replaced.connect(
+            lambda: setattr(self, "own_pins", dict(session.project.constraints))
+        )
 
     def recompute(self, view: str) -> None:
         """Order the view in the background; the result is one undoable edit."""
@@ -128,9 +133,18 @@ class CycleEditor(QObject):
         )
 
     def unpin(self, view: str) -> None:
-        """Forget the hand-made order and forced extremes of the view."""
-        if view in self.session.project.constraints:
-            self.session.edit(f"Unpin the order of {view}", [("constraints", view, DELETE)])
+        """Forget the hand-made order and forced extremes of the view: back to the pins the
+        project came with (then, pressed again, to none)."""
+        current, own = self.session.project.constraints.get(view), self.own_pins.get(view)
+        if current is None:
+            return
+        back = own if own is not None and own != current else DELETE
+        self.session.edit(f"Unpin the order of {view}", [("constraints", view, back)])
+        if back is not DELETE:
+            self.message.emit(
+                f"Hand-made order of {view} unpinned; the project's own pin "
+                f"({', '.join(own.pinned) or 'extremes'}) stays. Unpin again to drop it too."
+            )
 
     def _set_order(
         self,

@@ -17,6 +17,27 @@ from PySide6.QtWidgets import QApplication, QLabel, QListView, QListWidget, QLis
 ID_ROLE = Qt.ItemDataRole.UserRole
 
 
+def square(pixmap: QPixmap, side: int) -> QPixmap:
+    """``pixmap`` centred on a transparent ``side``-pixel square, so that every caption of
+    a strip sits at the same height whatever the thumbnail's shape."""
+    if pixmap.isNull() or (pixmap.width() == side and pixmap.height() == side):
+        return pixmap
+    ratio = pixmap.devicePixelRatio()
+    scaled = pixmap.scaled(
+        QSize(side, side) * ratio,
+        Qt.AspectRatioMode.KeepAspectRatio,
+        Qt.TransformationMode.SmoothTransformation,
+    )
+    out = QPixmap(QSize(side, side) * ratio)
+    out.setDevicePixelRatio(ratio)
+    out.fill(Qt.GlobalColor.transparent)
+    painter = QPainter(out)
+    size = scaled.size() / ratio
+    painter.drawPixmap(QPoint((side - size.width()) // 2, (side - size.height()) // 2), scaled)
+    painter.end()
+    return out
+
+
 class ThumbStrip(QListWidget):
     """One row of thumbnails; ``reorderable`` strips show where a drop would land."""
 
@@ -63,7 +84,7 @@ class ThumbStrip(QListWidget):
         current = self.currentItem().data(ID_ROLE) if self.currentItem() else None
         self.clear()
         for snapshot_id, caption, pixmap, tooltip in entries:
-            item = QListWidgetItem(pixmap, caption)
+            item = QListWidgetItem(square(pixmap, self.iconSize().height()), caption)
             item.setData(ID_ROLE, snapshot_id)
             item.setToolTip(tooltip)
             item.setTextAlignment(Qt.AlignmentFlag.AlignHCenter)

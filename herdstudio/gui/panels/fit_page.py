@@ -46,6 +46,10 @@ WATCHED = ("views", "snapshots", "cycles", "fits", "link")
 FIT_ALL_JOB, LINK_JOB = "fit all", "link views"
 
 
+LOCKED_STYLE = "QToolButton:checked { background: #eb5050; color: white; font-weight: bold; }"
+"""A locked joint's Lock button stands out (pressed, red like its dot on the skeleton)."""
+
+
 class FitPage(QWidget):
     """Snapshot strip, the fit canvas with its tools, and the link plot."""
 
@@ -73,6 +77,7 @@ class FitPage(QWidget):
         self.fit_all_button.setMenu(menu)
         self.fit_all_button.setPopupMode(QToolButton.ToolButtonPopupMode.MenuButtonPopup)
         self.lock_button = self._tool_button("lock")
+        self.lock_button.setStyleSheet(LOCKED_STYLE)
         self.refit_button = self._tool_button("refit")
         self.link_button = self._tool_button("link")
         self.iou_label = QLabel()
@@ -232,7 +237,7 @@ class FitPage(QWidget):
 
     def _show_fit(self, fit: Fit | None) -> None:
         project = self.session.project
-        self.actions_by_name["lock"].setChecked(bool(fit and self.selected_joint in fit.locked))
+        self._show_lock(fit)
         self.actions_by_name["refit"].setEnabled(fit is not None)
         if fit is None:
             self.canvas.show_skeleton(None, "side", None, None)
@@ -266,12 +271,17 @@ class FitPage(QWidget):
     def select_joint(self, name: str) -> None:
         """Make ``name`` the joint the Lock button acts on."""
         self.selected_joint = name
-        fit = self.session.project.fits.get(self.snapshot_id or "")
-        lock = self.actions_by_name["lock"]
-        lock.setChecked(bool(fit and name in fit.locked))
-        lock.setText(f"Lock {name}")  # the action keeps its shortcut (L)
-        lock.setToolTip(f"Keep {name}'s angle in a refit (L)")
-        self._show_fit(fit)
+        self._show_fit(self.session.project.fits.get(self.snapshot_id or ""))
+
+    def _show_lock(self, fit: Fit | None) -> None:
+        """The Lock button says (and shows, pressed) whether the selected joint is locked."""
+        name, lock = self.selected_joint, self.actions_by_name["lock"]
+        locked = bool(fit and name in fit.locked)
+        lock.setChecked(locked)
+        if name is not None:  # the action keeps its shortcut (L)
+            lock.setText(f"🔒 {name} locked" if locked else f"Lock {name}")
+            verb = "Unlock" if locked else "Lock"
+            lock.setToolTip(f"{verb} {name}: locked joints keep their angle in a refit (L)")
 
     def set_pose(self, joint: str, pose: Pose) -> None:
         """Commit a hand-turned joint: the fit becomes manual, the joint locked, IoU new."""

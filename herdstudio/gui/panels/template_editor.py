@@ -12,6 +12,7 @@ every view's framing; only opening a template frames it.
 
 from __future__ import annotations
 
+import html
 from collections.abc import Callable
 from pathlib import Path
 
@@ -48,6 +49,10 @@ from herdstudio.gui.panels.template_canvas import TemplateCanvas
 from herdstudio.gui.panels.template_form import JointForm
 from herdstudio.gui.panels.template_undo import TemplateEdit
 from herdstudio.gui.session import Session
+
+
+MAX_TREE_WIDTH = 420
+"""The joint tree grows to show whole names, up to this width (then it scrolls)."""
 
 
 class TemplateEditor(QWidget):
@@ -180,7 +185,7 @@ class TemplateEditor(QWidget):
         try:
             template = load_template(name_or_path)
         except HerdstudioError as error:
-            self.status.setText(f"<span style='color:#e06060'>{error}</span>")
+            self._show_error(str(error))
             return False
         is_file = isinstance(name_or_path, Path) or str(name_or_path).endswith(".json")
         path = Path(name_or_path) if is_file else None
@@ -274,6 +279,8 @@ class TemplateEditor(QWidget):
             return False
         if isinstance(after, tuple):
             after, self.selected = after
+        if template_to_json(after) == template_to_json(self.template):
+            return False  # an entry confirmed unchanged is not an undo step
         self.session.undo_stack.push(TemplateEdit(self, text, self.template, after))
         self.status.setText("")
         return True
@@ -321,7 +328,7 @@ class TemplateEditor(QWidget):
             self.apply(label, edits.set_template_fields, **{field: value.strip()})
 
     def _show_error(self, message: str) -> None:
-        self.status.setText(f"<span style='color:#e06060'>{message}</span>")
+        self.status.setText(f"<span style='color:#e06060'>{html.escape(message)}</span>")
 
     def remove_selected(self) -> None:
         """Remove the selected joint (its children move up to its parent)."""
@@ -353,6 +360,14 @@ class TemplateEditor(QWidget):
             self._items[joint.name] = item
         self.tree.expandAll()
         self.tree.blockSignals(False)
+        self._fit_tree_width()
+
+    def _fit_tree_width(self) -> None:
+        """Make the joint tree wide enough for its deepest, longest name (never clipped)."""
+        self.tree.resizeColumnToContents(0)
+        scroll = self.tree.verticalScrollBar().sizeHint().width()
+        needed = self.tree.header().sectionSize(0) + 2 * self.tree.frameWidth() + scroll + 4
+        self.tree.setMinimumWidth(min(needed, MAX_TREE_WIDTH))
 
     def _on_tree_current(self, item: QTreeWidgetItem | None, _old: object) -> None:
         if item is not None:

@@ -20,7 +20,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.pose.skeleton import LIMIT_VIEWS, Joint, Template
+from herdstudio.core.pose.skeleton import LIMIT_LOWER, LIMIT_UPPER, LIMIT_VIEWS, Joint, Template
 
 NO_MIRROR = "(none)"
 BAD_ENTRY = "QDoubleSpinBox { border: 1px solid #e06060; }"
@@ -43,11 +43,15 @@ class JointForm(QWidget):
         self.auto_width = QCheckBox("auto")
         self.auto_width.setToolTip("width_factor × length^1.5 (the template default)")
         self.limit_on = {v: QCheckBox(v) for v in LIMIT_VIEWS}
-        self.limit_lo = {v: _spin(-180, 180, 1) for v in LIMIT_VIEWS}
-        self.limit_hi = {v: _spin(-180, 180, 1) for v in LIMIT_VIEWS}
+        self.limit_lo = {v: _spin(*LIMIT_LOWER, 1) for v in LIMIT_VIEWS}  # the model's ranges
+        self.limit_hi = {v: _spin(*LIMIT_UPPER, 1) for v in LIMIT_VIEWS}
         for view in LIMIT_VIEWS:
-            self.limit_lo[view].setToolTip(f"Lowest {view}-view angle, degrees (≤ the upper)")
-            self.limit_hi[view].setToolTip(f"Highest {view}-view angle, degrees (≥ the lower)")
+            self.limit_lo[view].setToolTip(
+                f"Lowest {view}-view angle, {LIMIT_LOWER[0]:g}° to {LIMIT_LOWER[1]:g}°"
+            )
+            self.limit_hi[view].setToolTip(
+                f"Highest {view}-view angle, {LIMIT_UPPER[0]:g}° to {LIMIT_UPPER[1]:g}°"
+            )
         self.mirror = QComboBox()
         self._build()
         self._connect()
@@ -130,7 +134,7 @@ class JointForm(QWidget):
         self.auto_width.setEnabled(not is_root)
         for view in LIMIT_VIEWS:
             limited = view in joint.limits
-            lo, hi = joint.limits.get(view, (-180.0, 180.0))
+            lo, hi = joint.limits.get(view, (LIMIT_LOWER[0], LIMIT_UPPER[1]))
             self.limit_on[view].setChecked(limited)
             self.limit_lo[view].setValue(lo)
             self.limit_hi[view].setValue(hi)
