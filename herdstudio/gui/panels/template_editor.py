@@ -50,7 +50,6 @@ from herdstudio.gui.panels.template_form import JointForm
 from herdstudio.gui.panels.template_undo import TemplateEdit
 from herdstudio.gui.session import Session
 
-
 MAX_TREE_WIDTH = 420
 """The joint tree grows to show whole names, up to this width (then it scrolls)."""
 
