@@ -81,6 +81,8 @@ class _Shown:
     tint: QGraphicsPixmapItem
     frame: QGraphicsRectItem
     label: QGraphicsSimpleTextItem
+    outline: QGraphicsPixmapItem | None = None
+    """The mask's outline alone (rendered the first time "outline only" is on)."""
 
 
 class CutOverlays:
@@ -101,6 +103,11 @@ class CutOverlays:
         self.proposal_items: list[QGraphicsRectItem] = []
         self.renders = 0
         self.photo_side = 0
+        self.opacity = 1.0
+        """How strongly the masks are drawn (the mask display controls' slider)."""
+        self.outline_only = False
+        self.hidden_ids: set[str] = set()
+        """Snapshots the user hid (their mask, box and name are not drawn)."""
 
     # -- the draft -------------------------------------------------------------------
 
@@ -151,15 +158,16 @@ class CutOverlays:
         """Photo pixels per overlay pixel (1 for photos under ``OVERLAY_SIDE``)."""
         return max(1, math.ceil(self.photo_side / OVERLAY_SIDE))
 
-    def _render(self, snapshot: Snapshot, colour: QColor) -> QGraphicsPixmapItem:
-        """The snapshot's tint as a pixmap item at overlay resolution."""
+    def _render(self, snapshot: Snapshot, colour: QColor, fill: int = 70) -> QGraphicsPixmapItem:
+        """The snapshot's tint (``fill`` alpha; 0: the outline only) as a pixmap item at
+        overlay resolution."""
         self.renders += 1
         factor = self._factor()
         mask = snapshot.mask
         if factor > 1:
             size = (max(1, round(mask.shape[1] / factor)), max(1, round(mask.shape[0] / factor)))
             mask = cv2.resize(mask.astype(np.uint8) * 255, size, interpolation=cv2.INTER_AREA) > 127
-        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, colour, alpha=70)))
+        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, colour, alpha=fill)))
         item.setTransformationMode(Qt.TransformationMode.FastTransformation)
         item.setScale(snapshot.mask.shape[1] / mask.shape[1] if mask.shape[1] else 1.0)
         item.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
@@ -187,8 +195,16 @@ class CutOverlays:
 
     def _drop(self, snapshot_id: str) -> None:
         shown = self._shown.pop(snapshot_id)
-        for item in (shown.tint, shown.frame, shown.label):
-            self.canvas.scene().removeItem(item)
+        for item in (shown.tint, shown.frame, shown.label, shown.outline):
+            if item is not None:
+                self.canvas.scene().removeItem(item)
+
+    def _outline(self, snapshot: Snapshot, shown: _Shown) -> QGraphicsPixmapItem:
+        """The snapshot's outline-only item, rendered once when first needed."""
+        if shown.outline is None:
+            shown.outline = self._render(snapshot, QColor(colour_of(snapshot.id)), fill=0)
+            self.canvas.add_item(shown.outline, z=2)
+        return shown.outline
 
     def show_snapshots(
         self,
@@ -201,18 +217,24 @@ class CutOverlays:
         flags: dict[str, tuple[str, ...]] | None = None,
     ) -> None:
         """Tint each of the view's snapshots in its own colour with its name at its box;
-        outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden``."""
+        outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden`` and the
+        ``hidden_ids``; ``opacity`` and ``outline_only`` say how the masks are drawn."""
         snapshots = project.snapshots_of(view_id) if view_id else []
         for gone in set(self._shown) - {s.id for s in snapshots}:
             self._drop(gone)
         for snapshot in snapshots:
             shown = self._items(snapshot, colour_of(snapshot.id))
-            visible = snapshot.id != hidden
+            visible = snapshot.id != hidden and snapshot.id not in self.hidden_ids
             is_selected = snapshot.id in selected
             opacity = DIMMED if cutting else (0.45 if snapshot.excluded else 1.0)
-            for item in (shown.tint, shown.frame, shown.label):
+            for item in (shown.frame, shown.label):
                 item.setVisible(visible)
                 item.setOpacity(opacity)
+            mask_item = self._outline(snapshot, shown) if self.outline_only else shown.tint
+            for item in (shown.tint, shown.outline):
+                if item is not None:
+                    item.setVisible(visible and item is mask_item)
+                    item.setOpacity(opacity * self.opacity)
             colour = QColor(colour_of(snapshot.id))
             shown.frame.setPen(
                 cosmetic_pen(colour, 2.5 if is_selected else 1.0, Qt.PenStyle.SolidLine)

@@ -51,7 +51,7 @@ def test_after_accept_only_the_new_snapshot_is_selected_everywhere(qtbot, herd):
     frames = {sid: panel.overlays.snapshot_items(sid).frame for sid in (first, second)}
     assert frames[second].pen().style() != Qt.PenStyle.NoPen
     assert frames[first].pen().style() == Qt.PenStyle.NoPen
-    assert f"Snapshot {second} saved" in panel.status.text()
+    assert f"Snapshot {second} added" in panel.status.text()  # issue 22: not "saved" (Untitled)
     # every cut-out in its own colour, its name at its box
     labels = {sid: panel.overlays.snapshot_items(sid).label for sid in (first, second)}
     assert labels[first].text() == first and labels[second].text() == second

@@ -37,6 +37,7 @@ from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays
 from herdstudio.gui.cut_proposals import ProposalPicker
 from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, StrokeTool
+from herdstudio.gui.mask_controls import MaskControls
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
@@ -99,6 +100,9 @@ class CutPanel(QWidget):
         self.size_box.setToolTip("Brush radius in photo pixels ([ and ])")
         self.size_box.setValue(8)
         self.size_box.valueChanged.connect(self._on_size)
+        self.mask_controls = MaskControls(self.overlays, lambda: set(self.selected_ids))
+        self.mask_controls.changed.connect(self._render)
+        self.addAction(self.mask_controls.hide_action)
         self._make_tools()
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
@@ -209,6 +213,8 @@ class CutPanel(QWidget):
         bar.addSeparator()
         for name in ("similar", "herd"):
             bar.addAction(self.actions_by_name[name])
+        bar.addSeparator()
+        bar.addWidget(self.mask_controls)
         bar.addSeparator()
         for name in ("rerun", "cancel", "accept", "discard", "fit"):
             bar.addAction(self.actions_by_name[name])
