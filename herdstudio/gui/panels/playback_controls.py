@@ -14,6 +14,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSlider,
+    QSpinBox,
     QVBoxLayout,
     QWidget,
 )
@@ -21,6 +22,7 @@ from PySide6.QtWidgets import (
 SCRUB_STEPS = 1000
 MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
 INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
+ZOOMS = ((0, "Fit"), (1, "1×"), (2, "2×"), (3, "3×"), (4, "4×"), (6, "6×"), (8, "8×"))
 
 
 class PlaybackControls(QWidget):
@@ -51,6 +53,13 @@ class PlaybackControls(QWidget):
         self.onion = QCheckBox("Onion skin")
         self.onion.setToolTip("Show the previous and next frames faintly behind this one (O)")
         self.onion.setShortcut("O")
+        self.onion_range = QSpinBox()
+        self.onion_range.setRange(1, 3)
+        self.onion_range.setValue(1)
+        self.onion_range.setPrefix("±")
+        self.onion_range.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        self.onion_range.setToolTip("Onion skin: how many frames before and after to show")
+        self.zoom = _combo(ZOOMS, "Zoom: fit, or whole pixels (nearest neighbour) as in Aseprite")
         self.angle = QSlider(Qt.Orientation.Horizontal)
         self.angle.setRange(0, 90)
         self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
@@ -68,6 +77,9 @@ class PlaybackControls(QWidget):
         options.addWidget(self.inbetween)
         options.addWidget(self.overlay)
         options.addWidget(self.onion)
+        options.addWidget(self.onion_range)
+        options.addWidget(QLabel("Zoom"))
+        options.addWidget(self.zoom)
         options.addStretch(1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)

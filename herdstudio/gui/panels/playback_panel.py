@@ -92,6 +92,8 @@ class PlaybackPanel(QWidget):
         c.inbetween.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
         c.overlay.toggled.connect(lambda _on: self._show())
         c.onion.toggled.connect(lambda _on: self._show())
+        c.onion_range.valueChanged.connect(lambda _v: self._show())
+        c.zoom.currentIndexChanged.connect(lambda _i: self._set_zoom(c.zoom.currentData()))
         c.angle.valueChanged.connect(lambda _v: self._show())
         for key, slot in (
             ("Space", c.play_button.toggle),
@@ -334,23 +336,29 @@ class PlaybackPanel(QWidget):
         self.controls.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
 
     def _onion_layers(self, view: str, frame: ViewFrame) -> list[tuple[QImage, float]]:
-        """The previous and next frames of the cycle, faint, when onion skin is on."""
+        """The ``onion_range`` frames before and after this one, fainter with distance
+        (Aseprite's onion skin), when onion skin is on; the farthest are drawn first."""
         if not self.controls.onion.isChecked() or self.playback is None or self.images is None:
             return []
         frames = self.playback.tracks[self.playback.views.index(view)].frames
-        if len(frames) < 2:
-            return []
-        neighbours = {
-            frames[(frame.index - 1) % len(frames)],
-            frames[(frame.index + 1) % len(frames)],
-        }
-        neighbours.discard(frame.snapshot_id)
-        layers = []
-        for index, sid in enumerate(frames):
-            if sid in neighbours:
+        layers, seen = [], {frame.index}
+        for distance in range(self.controls.onion_range.value(), 0, -1):
+            for index in (
+                (frame.index - distance) % len(frames),
+                (frame.index + distance) % len(frames),
+            ):
+                if index in seen:
+                    continue
+                seen.add(index)
+                sid = frames[index]
                 still = ViewFrame(view, index, index, 0.0, sid, sid, frame.step)
-                layers.append((self.images.frame(still, "none"), ONION_OPACITY))
+                layers.append((self.images.frame(still, "none"), ONION_OPACITY / distance))
         return layers
+
+    def _set_zoom(self, zoom: int) -> None:
+        """Every stage at this whole zoom (nearest-neighbour pixels; 0: fit the stage)."""
+        for stage in [*self.stages.values(), self.blend_stage]:
+            stage.set_zoom(zoom)
 
     def _show_blend(self, shown: dict[str, QImage]) -> None:
         mix = self.playback.view_mix(self.controls.angle.value())

@@ -2,7 +2,8 @@
 
 The stage only paints what it is given: the playback panel decides which sprites, with
 what opacity, and where the skeleton's bone outlines lie (in sprite-canvas pixels).
-Sprites are scaled to fit the widget, keeping their aspect ratio, on a neutral floor.
+Sprites are scaled to fit the widget, keeping their aspect ratio, or shown at a whole
+zoom with nearest-neighbour pixels (``set_zoom``), on a transparency checkerboard.
 """
 
 from __future__ import annotations
@@ -10,10 +11,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from PySide6.QtCore import QPointF, QRectF, QSize, Qt
-from PySide6.QtGui import QColor, QImage, QPainter, QPaintEvent, QPen, QPolygonF
+from PySide6.QtGui import QBrush, QColor, QImage, QPainter, QPaintEvent, QPen, QPixmap, QPolygonF
 from PySide6.QtWidgets import QSizePolicy, QWidget
 
-FLOOR = QColor(58, 61, 67)
+CHECKER = (QColor(58, 61, 67), QColor(78, 81, 88))
+"""The two greys of the transparency checkerboard behind the sprites."""
+CHECKER_SQUARE = 8
 MAX_ZOOM = 2.0
 """Sprites are enlarged at most this much (beyond it they only get blurry)."""
 SKELETON_COLOR = QColor(90, 200, 255)
@@ -31,6 +34,8 @@ class SpriteStage(QWidget):
         self.canvas_size = QSize(0, 0)
         self.outlines: list[QPolygonF] = []
         self.joints: list[QPointF] = []
+        self.zoom = 0
+        """Whole-pixel zoom (nearest neighbour, as in Aseprite); 0 fits the stage."""
         self.setMinimumSize(160, 160)
         self.setSizePolicy(QSizePolicy.Policy.Expanding, QSizePolicy.Policy.Expanding)
 
@@ -51,29 +56,38 @@ class SpriteStage(QWidget):
         self.joints = list(joints)
         self.update()
 
+    def set_zoom(self, zoom: int) -> None:
+        """Show the sprites at ``zoom`` whole pixels per sprite pixel (0: fit)."""
+        self.zoom = int(zoom)
+        self.update()
+
     def target_rect(self) -> QRectF:
         """Where the canvas is drawn in the widget (aspect kept, centred, with a margin)."""
         area = QRectF(self.rect()).adjusted(8, 26, -8, -8)
         width, height = self.canvas_size.width(), self.canvas_size.height()
         if width <= 0 or height <= 0 or area.width() <= 0 or area.height() <= 0:
             return area
-        scale = min(area.width() / width, area.height() / height, MAX_ZOOM)
+        scale = self.zoom or min(area.width() / width, area.height() / height, MAX_ZOOM)
         w, h = width * scale, height * scale
         return QRectF(area.center().x() - w / 2, area.center().y() - h / 2, w, h)
 
     def paintEvent(self, event: QPaintEvent) -> None:
         painter = QPainter(self)
         painter.setRenderHint(QPainter.RenderHint.Antialiasing)
-        painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform)
+        painter.setRenderHint(QPainter.RenderHint.SmoothPixmapTransform, not self.zoom)
         painter.fillRect(self.rect(), self.palette().base())
         target = self.target_rect()
-        painter.fillRect(target, FLOOR)
+        painter.save()
+        painter.setClipRect(self.rect().adjusted(0, 24, 0, 0))
+        painter.setBrushOrigin(target.topLeft())
+        painter.fillRect(target, checkerboard())
         for image, opacity in self.layers:
             painter.setOpacity(min(1.0, opacity))
             painter.drawImage(target, image)
         painter.setOpacity(1.0)
         if self.outlines or self.joints:
             self._paint_skeleton(painter, target)
+        painter.restore()
         painter.setPen(CAPTION_COLOR)
         font = painter.font()
         font.setBold(True)
@@ -101,6 +115,18 @@ class SpriteStage(QWidget):
         for point in self.joints:
             painter.drawEllipse(point, radius, radius)
         painter.restore()
+
+
+def checkerboard() -> QBrush:
+    """A brush of ``CHECKER_SQUARE``-pixel grey squares: transparency, as in Aseprite."""
+    side = CHECKER_SQUARE
+    tile = QPixmap(2 * side, 2 * side)
+    tile.fill(CHECKER[0])
+    painter = QPainter(tile)
+    painter.fillRect(side, 0, side, side, CHECKER[1])
+    painter.fillRect(0, side, side, side, CHECKER[1])
+    painter.end()
+    return QBrush(tile)
 
 
 def compose_aligned(layers: list[tuple[QImage, float, QPointF]]) -> QImage:
