@@ -21,7 +21,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.animate.playback import FrameRef, Playback, ViewFrame
-from herdstudio.core.animate.sprites import SpriteSet, build_sprites, sprites_inputs
+from herdstudio.core.animate.sprites import SpriteSet, sprites_inputs
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
@@ -32,6 +32,7 @@ from herdstudio.gui.panels.playback_overlay import skeleton_outline
 from herdstudio.gui.panels.sprite_stage import SpriteStage, compose_aligned
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
+from herdstudio.gui.sprite_cache import SpriteCache
 from herdstudio.gui.workers import JobRunner
 
 PANEL_SPRITE_SIDE = 480
@@ -141,13 +142,13 @@ class PlaybackPanel(QWidget):
         if not stale:
             self._set_sets({v: self.sets[v] for v in views})
             return
-        copy = detached(project)
+        copy, cache = detached(project), SpriteCache(project.folder)
 
         def work(progress: Progress) -> dict[str, SpriteSet]:
             built = {}
             for k, view in enumerate(views):
                 if view in stale:
-                    built[view] = build_sprites(copy, view, max_side=PANEL_SPRITE_SIDE)
+                    built[view] = cache.kept_or_built(copy, view, PANEL_SPRITE_SIDE)
                 progress(k + 1, len(views))
             return built
 

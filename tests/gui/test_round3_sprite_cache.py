@@ -1,0 +1,52 @@
+"""Issue 22 (8): the playback sprites are kept, so opening a project does not rebuild them."""
+
+import numpy as np
+from synthetic_projects import two_view_project
+
+from herdstudio.core.project import io as project_io
+from herdstudio.gui import sprite_cache
+from herdstudio.gui.panels.playback_panel import PlaybackPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+
+def _panel(qtbot, folder):
+    session = Session()
+    runner = JobRunner()
+    panel = PlaybackPanel(session, runner)
+    qtbot.addWidget(panel)
+    panel.resize(900, 600)
+    panel.show()
+    session.set_project(project_io.load_project(folder))
+    qtbot.waitUntil(lambda: panel.playback is not None, timeout=30000)
+    runner.wait(30000)
+    return panel
+
+
+def test_a_reopened_project_plays_from_the_kept_sprites(qtbot, tmp_path, monkeypatch):
+    folder = tmp_path / "proj"
+    project_io.save_project(two_view_project(folder, 6, 4), folder)
+    first = _panel(qtbot, folder)
+    assert (folder / sprite_cache.FOLDER / "sprites-side.npz").is_file()
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("sprites rebuilt although they were kept")
+
+    monkeypatch.setattr(sprite_cache, "build_sprites", no_build)
+    second = _panel(qtbot, folder)
+    for view in ("side", "top"):
+        a, b = first.sets[view], second.sets[view]
+        assert a.inputs == b.inputs and a.snapshot_ids == b.snapshot_ids
+        assert all(np.array_equal(x.rgba, y.rgba) for x, y in zip(a.sprites, b.sprites))
+        assert a.anchor_xy == b.anchor_xy
+
+
+def test_stale_kept_sprites_are_rebuilt(qtbot, tmp_path):
+    folder = tmp_path / "proj"
+    project_io.save_project(two_view_project(folder, 6, 4), folder)
+    _panel(qtbot, folder)
+    cache = sprite_cache.SpriteCache(folder)
+    assert cache.load("side", "another fingerprint") is None  # only its own inputs
+    (folder / sprite_cache.FOLDER / "sprites-top.npz").write_bytes(b"broken")
+    again = _panel(qtbot, folder)
+    assert again.sets["top"].sprites  # an unreadable file is built again
