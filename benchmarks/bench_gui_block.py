@@ -6,8 +6,9 @@ Usage (from the repository root)::
 
 Builds a 24-megapixel photo (6000 x 4000) with 44 dark "animals", a project with 30 of
 them cut out, their distances and cycle, opens it in the real ``MainWindow`` (offscreen)
-and drives it as a user would: three GrabCut cuts, each Accepted (Enter's action), then
-three undos and three redos (the Edit menu's actions), then a switch to each other tab.
+and drives it as a user would: opens it twice (the worst block, and the seconds until
+no background job runs, e.g. the playback sprites), three GrabCut cuts, each Accepted
+(Enter's action), then three undos and three redos (the Edit menu's actions), then a switch to each other tab.
 A 2 ms timer on the GUI thread records every gap between its ticks; the worst gap
 during an action, less the timer period, is how long the GUI was frozen.
 
@@ -36,6 +37,17 @@ WIDTH, HEIGHT = 6000, 4000
 COLUMNS, ROWS = 11, 4
 CUT = 30
 TICK_MS = 2
+ACTIONS = (
+    "open",
+    "open → idle (s)",
+    "reopen",
+    "reopen → idle (s)",
+    "accept",
+    "undo",
+    "redo",
+    "show tab",
+)
+"""Rows of the table: worst block in ms, or (s) seconds until no background job runs."""
 
 
 def _centres() -> list[tuple[int, int]]:
@@ -162,14 +174,19 @@ def _drive(app: object, tmp: Path, repeats: int) -> dict[str, list[float]]:
     cut = window.panels["cut"]
     loaded: list[str] = []
     cut.image_loaded.connect(loaded.append)
-    assert window.open_project(folder)
-    _wait(lambda: bool(loaded))
     monitor = Monitor()
 
     def busy() -> bool:
         return window.runner.is_running()
 
     results: dict[str, list[float]] = {"accept": [], "undo": [], "redo": [], "show tab": []}
+    for name in ("open", "reopen"):  # the second open may use sprites kept by the first
+        loaded.clear()
+        started = time.perf_counter()
+        opened = lambda: window.open_project(folder)  # noqa: E731
+        results[name] = [monitor.measure(opened, settle=0.5, busy=busy)]
+        results[f"{name} → idle (s)"] = [time.perf_counter() - started]
+    _wait(lambda: bool(loaded))
     for k in range(CUT, CUT + repeats):
         mask, (x, y, w, h) = _ellipse(k)
         done: list[bool] = []
@@ -234,11 +251,13 @@ def main() -> None:
     labels = list(table)
     print("| action | " + " | ".join(f"{lb}: worst ms (each run)" for lb in labels) + " |")
     print("|---" * (len(labels) + 1) + "|")
-    for action in ("accept", "undo", "redo", "show tab"):
+    for action in ACTIONS:
         cells = []
         for lb in labels:
             values = table[lb][action]
-            cells.append(f"**{max(values):.0f}** ({', '.join(f'{v:.0f}' for v in values)})")
+            digits = 1 if action.endswith("(s)") else 0
+            listed = ", ".join(f"{v:.{digits}f}" for v in values)
+            cells.append(f"**{max(values):.{digits}f}** ({listed})")
         print(f"| {action} | " + " | ".join(cells) + " |")
 
 
