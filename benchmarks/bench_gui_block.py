@@ -8,7 +8,8 @@ Builds a 24-megapixel photo (6000 x 4000) with 44 dark "animals", a project with
 them cut out, their distances and cycle, opens it in the real ``MainWindow`` (offscreen)
 and drives it as a user would: opens it twice (the worst block, and the seconds until
 no background job runs, e.g. the playback sprites), three GrabCut cuts, each Accepted
-(Enter's action), then three undos and three redos (the Edit menu's actions), then a switch to each other tab.
+(Enter's action), then three undos and three redos (the Edit menu's actions), then a
+switch to each other tab.
 A 2 ms timer on the GUI thread records every gap between its ticks; the worst gap
 during an action, less the timer period, is how long the GUI was frozen.
 
