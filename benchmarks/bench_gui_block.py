@@ -6,10 +6,10 @@ Usage (from the repository root)::
 
 Builds a 24-megapixel photo (6000 x 4000) with 44 dark "animals", a project with 30 of
 them cut out, their distances and cycle, opens it in the real ``MainWindow`` (offscreen)
-and drives it as a user would: opens it twice (the worst block, and the seconds until
-no background job runs, e.g. the playback sprites), three GrabCut cuts, each Accepted
-(Enter's action), then three undos and three redos (the Edit menu's actions), then a
-switch to each other tab.
+and drives it as a user would: opens it, then again in a new window (the worst block,
+and the seconds until no background job runs, e.g. the playback sprites), three GrabCut
+cuts, each Accepted (Enter's action), then three undos and three redos (the Edit menu's
+actions), then a switch to each other tab.
 A 2 ms timer on the GUI thread records every gap between its ticks; the worst gap
 during an action, less the timer period, is how long the GUI was frozen.
 
@@ -167,26 +167,25 @@ def _drive(app: object, tmp: Path, repeats: int) -> dict[str, list[float]]:
     folder = tmp / "herd.herd"
     _project(folder)
     settings = QSettings(str(tmp / "settings.ini"), QSettings.Format.IniFormat)
-    window = MainWindow(settings=settings, recovery=RecoveryStore(tmp / "recovery"))
-    window.show_error = lambda title, message: print(f"error: {title}: {message}", file=sys.stderr)
-    window.ask_save_changes = lambda: "discard"
-    window.resize(1600, 1000)
-    window.show()
-    cut = window.panels["cut"]
-    loaded: list[str] = []
-    cut.image_loaded.connect(loaded.append)
     monitor = Monitor()
-
-    def busy() -> bool:
-        return window.runner.is_running()
-
     results: dict[str, list[float]] = {"accept": [], "undo": [], "redo": [], "show tab": []}
-    for name in ("open", "reopen"):  # the second open may use sprites kept by the first
-        loaded.clear()
+    for name in ("open", "reopen"):  # a new window: sprites kept on disk may be used
+        window = MainWindow(settings=settings, recovery=RecoveryStore(tmp / "recovery"))
+        window.show_error = lambda t, m: print(f"error: {t}: {m}", file=sys.stderr)
+        window.ask_save_changes = lambda: "discard"
+        window.resize(1600, 1000)
+        window.show()
+        cut = window.panels["cut"]
+        loaded: list[str] = []
+        cut.image_loaded.connect(loaded.append)
+        busy = lambda w=window: w.runner.is_running()  # noqa: E731
         started = time.perf_counter()
-        opened = lambda: window.open_project(folder)  # noqa: E731
+        opened = lambda w=window: w.open_project(folder)  # noqa: E731
         results[name] = [monitor.measure(opened, settle=0.5, busy=busy)]
         results[f"{name} → idle (s)"] = [time.perf_counter() - started]
+        if name == "open":
+            window.close()
+            app.processEvents()  # type: ignore[attr-defined]
     _wait(lambda: bool(loaded))
     for k in range(CUT, CUT + repeats):
         mask, (x, y, w, h) = _ellipse(k)
