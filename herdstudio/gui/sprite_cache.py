@@ -1,51 +1,64 @@
 """The playback panel's sprites kept on disk, so opening a project does not rebuild them.
 
 Building a view's sprites from a 24 MP photo takes many seconds; their fingerprint
-(``sprites_inputs``) says exactly what they were built from. ``SpriteCache`` stores each
-view's set in the project folder (``.herdstudio-cache/sprites-<view>.npz``: the frames
-and a JSON header holding the fingerprint), and hands it back only while the
-fingerprint still matches. It is a cache: a missing, stale or unreadable file just means
-the sprites are built again, and a failed write is ignored.
+(``sprites_inputs``: the photo's path and date, the masks, fits, cycle and parameters)
+says exactly what they were built from. ``SpriteCache`` stores each set in the user's
+cache folder (``HERDSTUDIO_CACHE_DIR``, else the platform's cache location, ``sprites/``)
+under a name made from that fingerprint, so it is found again only while nothing it was
+built from has changed, and the project folder is never written to. It is a cache: a
+missing or unreadable file just means the sprites are built again, a failed write is
+ignored, and only the ``KEEP`` newest files are kept.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import logging
 import os
-import re
 import uuid
 import zipfile
 from pathlib import Path
 
 import numpy as np
+from PySide6.QtCore import QStandardPaths
 
 from herdstudio.core.animate.sprites import Sprite, SpriteSet, build_sprites, sprites_inputs
 from herdstudio.core.project.model import Project
 
 log = logging.getLogger(__name__)
-FOLDER = ".herdstudio-cache"
+CACHE_ENV = "HERDSTUDIO_CACHE_DIR"
+KEEP = 48
+"""Sprite sets kept (the least recently written beyond this are removed)."""
+
+
+def cache_root() -> Path:
+    """The folder of the kept sprites: ``HERDSTUDIO_CACHE_DIR``, else the user's cache."""
+    path = os.environ.get(CACHE_ENV)
+    if path:
+        return Path(path) / "sprites"
+    base = QStandardPaths.writableLocation(QStandardPaths.StandardLocation.GenericCacheLocation)
+    return Path(base or Path.home() / ".cache") / "herdstudio" / "sprites"
 
 
 class SpriteCache:
-    """Sprite sets of the project in ``folder`` (None: an unsaved project, no cache)."""
+    """Sprite sets by fingerprint, in ``folder`` (default: ``cache_root()``)."""
 
-    def __init__(self, folder: Path | None) -> None:
-        self.folder = Path(folder) / FOLDER if folder is not None else None
+    def __init__(self, folder: Path | None = None) -> None:
+        self.folder = Path(folder) if folder is not None else cache_root()
 
-    def path(self, view: str) -> Path | None:
-        safe = re.sub(r"[^\w.-]", "_", view)
-        return self.folder / f"sprites-{safe}.npz" if self.folder is not None else None
+    def path(self, inputs: str) -> Path:
+        return self.folder / f"{hashlib.sha1(inputs.encode()).hexdigest()[:24]}.npz"
 
     def load(self, view: str, inputs: str) -> SpriteSet | None:
-        """The cached set of ``view`` if it was built from ``inputs``, else None."""
-        path = self.path(view)
-        if path is None or not path.is_file():
+        """The kept set of ``view`` built from ``inputs``, else None."""
+        path = self.path(inputs)
+        if not path.is_file():
             return None
         try:
             with np.load(path, allow_pickle=False) as data:
                 header = json.loads(str(data["header"]))
-                if header["inputs"] != inputs:
+                if header["inputs"] != inputs or header["view"] != view:
                     return None
                 frames = data["frames"]
             return _from_header(header, frames)
@@ -64,20 +77,27 @@ class SpriteCache:
 
     def save(self, sprite_set: SpriteSet) -> None:
         """Keep ``sprite_set`` (written atomically; errors only logged)."""
-        path = self.path(sprite_set.view)
-        if path is None or not sprite_set.sprites:
+        if not sprite_set.sprites:
             return
+        path = self.path(sprite_set.inputs)
         temp = path.with_name(f".{path.stem}-{uuid.uuid4().hex[:8]}.npz")
         try:
-            path.parent.mkdir(exist_ok=True)
+            path.parent.mkdir(parents=True, exist_ok=True)
             frames = np.stack([s.rgba for s in sprite_set.sprites])
             header = json.dumps(_header(sprite_set))
             with open(temp, "wb") as file:
                 np.savez(file, frames=frames, header=np.array(header))
             os.replace(temp, path)
+            self._prune()
         except (OSError, ValueError) as error:
             log.info("sprite cache %s not written: %s", path, error)
             temp.unlink(missing_ok=True)
+
+    def _prune(self) -> None:
+        """Remove the oldest sets beyond ``KEEP``."""
+        kept = sorted(self.folder.glob("*.npz"), key=lambda p: p.stat().st_mtime, reverse=True)
+        for old in kept[KEEP:]:
+            old.unlink(missing_ok=True)
 
 
 def _header(sprite_set: SpriteSet) -> dict[str, object]:

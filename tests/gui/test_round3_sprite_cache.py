@@ -24,10 +24,13 @@ def _panel(qtbot, folder):
 
 
 def test_a_reopened_project_plays_from_the_kept_sprites(qtbot, tmp_path, monkeypatch):
+    monkeypatch.setenv(sprite_cache.CACHE_ENV, str(tmp_path / "cache"))
     folder = tmp_path / "proj"
     project_io.save_project(two_view_project(folder, 6, 4), folder)
+    before = sorted(p.relative_to(folder) for p in folder.rglob("*"))
     first = _panel(qtbot, folder)
-    assert (folder / sprite_cache.FOLDER / "sprites-side.npz").is_file()
+    assert len(list((tmp_path / "cache" / "sprites").glob("*.npz"))) == 2  # one per view
+    assert sorted(p.relative_to(folder) for p in folder.rglob("*")) == before  # untouched
 
     def no_build(*args, **kwargs):
         raise AssertionError("sprites rebuilt although they were kept")
@@ -41,12 +44,13 @@ def test_a_reopened_project_plays_from_the_kept_sprites(qtbot, tmp_path, monkeyp
         assert a.anchor_xy == b.anchor_xy
 
 
-def test_stale_kept_sprites_are_rebuilt(qtbot, tmp_path):
+def test_stale_or_broken_kept_sprites_are_rebuilt(qtbot, tmp_path, monkeypatch):
+    monkeypatch.setenv(sprite_cache.CACHE_ENV, str(tmp_path / "cache"))
     folder = tmp_path / "proj"
     project_io.save_project(two_view_project(folder, 6, 4), folder)
-    _panel(qtbot, folder)
-    cache = sprite_cache.SpriteCache(folder)
+    first = _panel(qtbot, folder)
+    cache = sprite_cache.SpriteCache()
     assert cache.load("side", "another fingerprint") is None  # only its own inputs
-    (folder / sprite_cache.FOLDER / "sprites-top.npz").write_bytes(b"broken")
+    cache.path(first.sets["top"].inputs).write_bytes(b"PK broken")
     again = _panel(qtbot, folder)
     assert again.sets["top"].sprites  # an unreadable file is built again

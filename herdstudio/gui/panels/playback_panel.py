@@ -142,7 +142,7 @@ class PlaybackPanel(QWidget):
         if not stale:
             self._set_sets({v: self.sets[v] for v in views})
             return
-        copy, cache = detached(project), SpriteCache(project.folder)
+        copy, cache = detached(project), SpriteCache()
 
         def work(progress: Progress) -> dict[str, SpriteSet]:
             built = {}
