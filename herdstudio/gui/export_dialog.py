@@ -43,6 +43,7 @@ from herdstudio.core.errors import ExportError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
 from herdstudio.core.export.media import RESAMPLES
 from herdstudio.core.project.model import Progress
+from herdstudio.gui.export_sheet import SheetOptions
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -106,6 +107,7 @@ class ExportDialog(QDialog):
         self.mode = _combo(MODES, settings.get("mode"))
         self.inbetween = _combo(INBETWEENS, settings.get("inbetween"))
         self.output = OutputOptions(params.match_colors, params.normalize_size)
+        self.sheet = SheetOptions(session.project, settings.get("sprites"))  # type: ignore[arg-type]
         self.progress = QProgressBar()
         self.progress.setTextVisible(False)
         keep = self.progress.sizePolicy()
@@ -171,7 +173,10 @@ class ExportDialog(QDialog):
         layout.addLayout(where)
         layout.addWidget(formats)
         layout.addWidget(timing)
-        layout.addWidget(self.output)
+        columns = QHBoxLayout()
+        columns.addWidget(self.output)
+        columns.addWidget(self.sheet)
+        layout.addLayout(columns)
         layout.addWidget(self.progress)
         layout.addWidget(self.message_area)
         layout.addWidget(self.buttons)
@@ -193,6 +198,7 @@ class ExportDialog(QDialog):
             "mode": self.mode.currentData(),
             "inbetween": self.inbetween.currentData(),
             **self.output.options(),
+            **self.sheet.options(),
         }
 
         if overwrite:

@@ -89,6 +89,7 @@ def export_project(
     readable: Mapping[str, object] | None = None,
     match_colors: bool | None = None,
     normalize_size: bool | None = None,
+    sheet_columns: int | None = None,
 ) -> ExportResult:
     """Write the chosen formats of the project's animation into the folder ``out``.
 
@@ -98,7 +99,8 @@ def export_project(
     multiplies the frame rate to match (``export_inbetweens``). ``readable`` holds the
     options of ``media.readable_sprites`` (scale, resample, min_height, padding, trim);
     ``match_colors`` and ``normalize_size`` override the project's tone matching and
-    size normalisation (the sprites are then rebuilt).
+    size normalisation (the sprites are then rebuilt). ``sheet_columns`` lays the sheet
+    out as a grid of that many columns instead of packing it (``sheet.pack_sheet``).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written, lies inside the project folder, or holds files
     herdstudio did not write where it would write (unless ``overwrite``); ``Cancelled``
@@ -129,6 +131,8 @@ def export_project(
         How many per step.
     overwrite : bool
         Replace files in ``out`` that herdstudio did not write (or that changed since).
+    sheet_columns : int, optional
+        The sprite sheet as a grid of this many columns (default: packed).
 
     Returns
     -------
@@ -171,7 +175,7 @@ def export_project(
         sets, playback = with_inbetweens(sets, playback, method=inbetween, count=inbetweens)
     if readable:
         sets = {v: readable_sprites(s, **readable) for v, s in sets.items()}  # type: ignore[arg-type]
-    files = _render(project, sets, playback, chosen, step)
+    files = _render(project, sets, playback, chosen, step, sheet_columns)
     notes = tuple(
         f"view {v!r}: no photo found, sprites are silhouettes of the masks"
         for v in views
@@ -190,10 +194,11 @@ def _render(
     playback: Playback,
     chosen: tuple[str, ...],
     step: Callable[[], None],
+    sheet_columns: int | None = None,
 ) -> dict[str, bytes]:
     """The bytes of every chosen output file, keyed by path relative to the export folder."""
     stems = file_stems(playback.views)
-    sheet = pack_sheet(sets, playback)
+    sheet = pack_sheet(sets, playback, columns=sheet_columns)
     sheet_png = encode_png(sheet.image)
     files: dict[str, bytes] = {}
     previews = None

@@ -108,8 +108,10 @@ def pack_sheet(
     trim: bool = True,
     padding: int = 2,
     max_width: int = MAX_SHEET_WIDTH,
+    columns: int | None = None,
 ) -> Sheet:
-    """Pack every view's sprites (shelf packing, one shelf run per view) into one sheet.
+    """Pack every view's sprites (shelf packing, one shelf run per view) into one sheet,
+    or, with ``columns``, into a grid of equal cells, ``columns`` to a row.
 
     Parameters
     ----------
@@ -123,6 +125,9 @@ def pack_sheet(
         Transparent pixels between sprites.
     max_width : int
         The sheet's widest row, in pixels.
+    columns : int, optional
+        A grid instead of packing: every cell as large as the largest frame, ``columns``
+        cells per row, each view starting a new row.
 
     Returns
     -------
@@ -138,7 +143,10 @@ def pack_sheet(
         for view in playback.views
         for i, s in enumerate(sprite_sets[view].sprites)
     }
-    placed = _shelves(playback.views, boxes, padding=padding, max_width=max_width)
+    if columns is not None:
+        placed = _grid(playback.views, boxes, padding=padding, columns=columns)
+    else:
+        placed = _shelves(playback.views, boxes, padding=padding, max_width=max_width)
     height = max(y + h for _, y, _, h in placed.values())
     width = max(x + w for x, _, w, _ in placed.values())
     image = np.zeros((height, width, 4), np.uint8)
@@ -185,6 +193,28 @@ def _shelves(
             placed[key] = (x, y, w, h)
             shelf_h = max(shelf_h, h)
             x += w + padding
+    return placed
+
+
+def _grid(
+    views: tuple[str, ...],
+    boxes: Mapping[tuple[str, int], tuple[int, int, int, int]],
+    *,
+    padding: int,
+    columns: int,
+) -> dict[tuple[str, int], tuple[int, int, int, int]]:
+    """Sheet rectangles in a grid of equal cells, ``columns`` per row, a new row per view."""
+    if columns < 1:
+        raise ExportError(f"a sheet grid needs at least 1 column, not {columns}")
+    cell_w = max(b[2] for b in boxes.values()) + padding
+    cell_h = max(b[3] for b in boxes.values()) + padding
+    placed, row = {}, 0
+    for view in views:
+        keys = [k for k in boxes if k[0] == view]
+        for n, key in enumerate(keys):
+            w, h = boxes[key][2:]
+            placed[key] = ((n % columns) * cell_w, (row + n // columns) * cell_h, w, h)
+        row += -(-len(keys) // columns)
     return placed
 
 

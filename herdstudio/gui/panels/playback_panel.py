@@ -255,12 +255,14 @@ class PlaybackPanel(QWidget):
         return self.timer.isActive()
 
     def export_settings(self) -> dict[str, object]:
-        """What the export dialog starts from: the speed, mode and in-betweens played here."""
+        """What the export dialog starts from: the speed, mode and in-betweens played here,
+        and the sprites shown (the sheet preview packs them)."""
         c = self.controls
         return {
             "speed": c.speed.value(),
             "mode": c.mode.currentData(),
             "inbetween": c.inbetween.currentData(),
+            "sprites": dict(self.sets),  # for the sheet preview
         }
 
     def set_speed(self, speed: float) -> None:

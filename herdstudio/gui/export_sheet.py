@@ -1,0 +1,87 @@
+"""The export dialog's sprite-sheet options: packed or a grid of N columns, with a preview.
+
+The preview packs the sprites the playback panel already shows (at its reduced size, so
+the layout is exact while the pixels are a preview) with the core's ``pack_sheet``; the
+export itself builds full-size sprites with the same layout.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QLabel, QSpinBox
+
+from herdstudio.core.animate.playback import Playback
+from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.export.sheet import pack_sheet
+from herdstudio.core.project.model import Project
+from herdstudio.gui.imaging import to_qpixmap
+
+PREVIEW_SIDE = 220
+"""The preview's longer side, in pixels."""
+
+
+class SheetOptions(QGroupBox):
+    """Layout (packed or grid), columns (rows follow), and a preview of the sheet."""
+
+    def __init__(self, project: Project, sprites: Mapping[str, SpriteSet] | None) -> None:
+        super().__init__("Sprite sheet")
+        self.project = project
+        self.sprites = dict(sprites or {})
+        self.layout_box = QComboBox()
+        self.layout_box.addItem("Packed (smallest sheet)", "packed")
+        self.layout_box.addItem("Grid: rows × columns", "grid")
+        self.columns = QSpinBox()
+        self.columns.setRange(1, 64)
+        self.columns.setValue(6)
+        self.columns.setSuffix(" columns")
+        self.rows = QLabel()
+        self.preview = QLabel()
+        self.preview.setAlignment(Qt.AlignmentFlag.AlignCenter)
+        self.preview.setFixedSize(PREVIEW_SIDE, PREVIEW_SIDE // 2)
+        self.preview.setObjectName("hint")
+        self.sheet_size = (0, 0)
+        """The previewed sheet's (width, height) in pixels."""
+        grid_row = QHBoxLayout()
+        grid_row.addWidget(self.columns)
+        grid_row.addWidget(self.rows, 1)
+        form = QFormLayout(self)
+        form.addRow("Layout", self.layout_box)
+        form.addRow("", grid_row)
+        form.addRow("Preview", self.preview)
+        self.layout_box.currentIndexChanged.connect(lambda _i: self.refresh())
+        self.columns.valueChanged.connect(lambda _v: self.refresh())
+        self.refresh()
+
+    def options(self) -> dict[str, object]:
+        """The keyword arguments of ``export_project`` these controls set."""
+        grid = self.layout_box.currentData() == "grid"
+        return {"sheet_columns": self.columns.value() if grid else None}
+
+    def refresh(self) -> None:
+        """Enable the columns for a grid and redraw the preview."""
+        grid = self.layout_box.currentData() == "grid"
+        self.columns.setEnabled(grid)
+        try:
+            playback = Playback.from_project(self.project)
+            sets = {v: self.sprites[v] for v in playback.views}
+        except (HerdstudioError, KeyError):
+            self.rows.setText("")
+            self.preview.setText("(no preview: open the Playback panel first)")
+            return
+        frames = max(len(s.sprites) for s in sets.values())
+        rows = sum(-(-len(s.sprites) // self.columns.value()) for s in sets.values())
+        self.rows.setText(f"= {rows} rows ({frames} frames a view)" if grid else "")
+        sheet = pack_sheet(sets, playback, columns=self.options()["sheet_columns"])
+        pixmap = to_qpixmap(sheet.image)
+        self.preview.setPixmap(
+            pixmap.scaled(
+                self.preview.size(),
+                Qt.AspectRatioMode.KeepAspectRatio,
+                Qt.TransformationMode.SmoothTransformation,
+            )
+        )
+        self.preview.setToolTip(f"The sheet: {sheet.image.shape[1]} × {sheet.image.shape[0]} px")
+        self.sheet_size = (sheet.image.shape[1], sheet.image.shape[0])

@@ -1,0 +1,48 @@
+"""Issue 22 (9): the export dialog's sheet layout (packed, or rows x columns) and preview."""
+
+import json
+
+from PySide6.QtCore import Qt
+from PySide6.QtTest import QTest
+from synthetic_projects import ellipse_project, true_phase
+
+from herdstudio.core.animate.sprites import build_sprites
+from herdstudio.core.project.model import Cycle
+from herdstudio.gui.export_dialog import ExportDialog
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
+
+
+def test_a_grid_sheet_from_the_dialog_with_its_preview(qtbot, tmp_path):
+    project = ellipse_project(tmp_path / "proj", 6)
+    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
+    terms = {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5}
+    project.cycles["side"] = Cycle("side", order, "full", 0.5, terms, (), (order[0], order[3]), "t")
+    sprites = {"side": build_sprites(project, "side", max_side=120)}
+    runner = JobRunner()
+    dialog = ExportDialog(Session(project), runner, settings={"sprites": sprites})
+    qtbot.addWidget(dialog)
+    dialog.show()
+    qtbot.waitExposed(dialog)
+    sheet = dialog.sheet
+    assert sheet.preview.pixmap() is not None and not sheet.preview.pixmap().isNull()
+    packed = sheet.sheet_size
+    assert not sheet.columns.isEnabled()
+    sheet.layout_box.setFocus()
+    QTest.keyClick(sheet.layout_box, Qt.Key.Key_Down)  # Grid
+    assert sheet.columns.isEnabled()
+    sheet.columns.selectAll()
+    QTest.keyClicks(sheet.columns, "3")  # (Enter would export: the dialog's default)
+    assert sheet.columns.value() == 3 and "2 rows" in sheet.rows.text()
+    assert sheet.sheet_size != packed
+    out = tmp_path / "out"
+    dialog.folder.setText(str(out))
+    assert not runner.is_running()
+    with qtbot.waitSignal(runner.finished, timeout=60000):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+    assert dialog.result is not None, dialog.message.text()
+    frames = json.loads((out / "sprites.json").read_text())["frames"]
+    xs = sorted({f["frame"]["x"] for f in frames.values()})
+    ys = sorted({f["frame"]["y"] for f in frames.values()})
+    assert len(xs) == 3 and len(ys) == 2  # 3 columns, 2 rows of equal cells
+    runner.wait(10000)
