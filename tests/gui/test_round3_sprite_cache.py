@@ -40,7 +40,9 @@ def test_a_reopened_project_plays_from_the_kept_sprites(qtbot, tmp_path, monkeyp
     for view in ("side", "top"):
         a, b = first.sets[view], second.sets[view]
         assert a.inputs == b.inputs and a.snapshot_ids == b.snapshot_ids
-        assert all(np.array_equal(x.rgba, y.rgba) for x, y in zip(a.sprites, b.sprites))
+        assert all(
+            np.array_equal(x.rgba, y.rgba) for x, y in zip(a.sprites, b.sprites, strict=True)
+        )
         assert a.anchor_xy == b.anchor_xy
 
 
