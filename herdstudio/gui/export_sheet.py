@@ -1,4 +1,5 @@
-"""The export dialog's sprite-sheet options: packed or a grid of N columns, with a preview.
+"""The export dialog's sprite-sheet options: packed or a grid of N columns, with a preview,
+and the file-name pattern of the frames (with the names it gives, or why it is wrong).
 
 The preview packs the sprites the playback panel already shows (at its reduced size, so
 the layout is exact while the pixels are a preview) with the core's ``pack_sheet``; the
@@ -10,15 +11,26 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QComboBox, QFormLayout, QGroupBox, QHBoxLayout, QLabel, QSpinBox
+from PySide6.QtWidgets import (
+    QComboBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QLineEdit,
+    QSpinBox,
+)
 
 from herdstudio.core.animate.playback import Playback
 from herdstudio.core.animate.sprites import SpriteSet
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.export.media import file_stems, frame_paths
 from herdstudio.core.export.sheet import pack_sheet
 from herdstudio.core.project.model import Project
 from herdstudio.gui.imaging import to_qpixmap
 
+DEFAULT_PATTERN = "{view}_{index:02d}"
+ERROR_COLOUR = "#e06060"
 PREVIEW_SIDE = 220
 """The preview's longer side, in pixels."""
 
@@ -38,6 +50,14 @@ class SheetOptions(QGroupBox):
         self.columns.setValue(6)
         self.columns.setSuffix(" columns")
         self.rows = QLabel()
+        self.pattern = QLineEdit()
+        self.pattern.setPlaceholderText(DEFAULT_PATTERN)
+        self.pattern.setToolTip(
+            "The frame files' names: {view}, {index} (from 0) and {frame} (from 1), with an "
+            "optional width such as {frame:03d}; .png is added"
+        )
+        self.example = QLabel()
+        self.example.setObjectName("hint")
         self.preview = QLabel()
         self.preview.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.preview.setFixedSize(PREVIEW_SIDE, PREVIEW_SIDE // 2)
@@ -51,14 +71,37 @@ class SheetOptions(QGroupBox):
         form.addRow("Layout", self.layout_box)
         form.addRow("", grid_row)
         form.addRow("Preview", self.preview)
+        form.addRow("Frame files", self.pattern)
+        form.addRow("", self.example)
         self.layout_box.currentIndexChanged.connect(lambda _i: self.refresh())
         self.columns.valueChanged.connect(lambda _v: self.refresh())
+        self.pattern.textChanged.connect(lambda _t: self._show_example())
         self.refresh()
+        self._show_example()
 
     def options(self) -> dict[str, object]:
         """The keyword arguments of ``export_project`` these controls set."""
         grid = self.layout_box.currentData() == "grid"
-        return {"sheet_columns": self.columns.value() if grid else None}
+        pattern = self.pattern.text().strip() or None
+        return {"sheet_columns": self.columns.value() if grid else None, "frame_pattern": pattern}
+
+    def _show_example(self) -> None:
+        """The first frames' file names under the pattern, or why the pattern is wrong."""
+        views = list(self.sprites) or ["side"]
+        stems = file_stems(views)
+        sets = self.sprites or {}
+        try:
+            if sets:
+                paths = frame_paths(sets, stems, self.options()["frame_pattern"])  # type: ignore[arg-type]
+                names = [p for view in views for p in paths[view][:2]]
+            else:
+                names = []
+        except HerdstudioError as error:
+            self.example.setStyleSheet(f"color: {ERROR_COLOUR};")
+            self.example.setText(str(error))
+            return
+        self.example.setStyleSheet("")
+        self.example.setText(", ".join(names) + (", …" if names else ""))
 
     def refresh(self) -> None:
         """Enable the columns for a grid and redraw the preview."""

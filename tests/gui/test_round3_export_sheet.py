@@ -46,3 +46,33 @@ def test_a_grid_sheet_from_the_dialog_with_its_preview(qtbot, tmp_path):
     ys = sorted({f["frame"]["y"] for f in frames.values()})
     assert len(xs) == 3 and len(ys) == 2  # 3 columns, 2 rows of equal cells
     runner.wait(10000)
+
+
+def test_the_frame_file_pattern_names_the_frames(qtbot, tmp_path):
+    project = ellipse_project(tmp_path / "proj", 6)
+    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
+    terms = {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5}
+    project.cycles["side"] = Cycle("side", order, "full", 0.5, terms, (), (order[0], order[3]), "t")
+    sprites = {"side": build_sprites(project, "side", max_side=120)}
+    runner = JobRunner()
+    dialog = ExportDialog(Session(project), runner, settings={"sprites": sprites})
+    qtbot.addWidget(dialog)
+    dialog.show()
+    qtbot.waitExposed(dialog)
+    field = dialog.sheet.pattern
+    qtbot.keyClicks(field, "{nope}")
+    assert "not valid" in dialog.sheet.example.text()
+    assert "e06060" in dialog.sheet.example.styleSheet()
+    field.clear()
+    qtbot.keyClicks(field, "{view}-{frame:03d}")
+    assert dialog.sheet.example.text().startswith("frames/side-001.png, frames/side-002.png")
+    out = tmp_path / "out"
+    dialog.folder.setText(str(out))
+    with qtbot.waitSignal(runner.finished, timeout=60000):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+    assert dialog.result is not None, dialog.message.text()
+    names = sorted(p.name for p in (out / "frames").iterdir())
+    assert names == [f"side-{k:03d}.png" for k in range(1, 7)]
+    poses = (out / "poses.json").read_text()
+    assert "frames/side-001.png" in poses
+    runner.wait(10000)

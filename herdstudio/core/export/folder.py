@@ -90,6 +90,7 @@ def export_project(
     match_colors: bool | None = None,
     normalize_size: bool | None = None,
     sheet_columns: int | None = None,
+    frame_pattern: str | None = None,
 ) -> ExportResult:
     """Write the chosen formats of the project's animation into the folder ``out``.
 
@@ -100,7 +101,8 @@ def export_project(
     options of ``media.readable_sprites`` (scale, resample, min_height, padding, trim);
     ``match_colors`` and ``normalize_size`` override the project's tone matching and
     size normalisation (the sprites are then rebuilt). ``sheet_columns`` lays the sheet
-    out as a grid of that many columns instead of packing it (``sheet.pack_sheet``).
+    out as a grid of that many columns instead of packing it (``sheet.pack_sheet``);
+    ``frame_pattern`` names the frame files (``media.frame_paths``).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written, lies inside the project folder, or holds files
     herdstudio did not write where it would write (unless ``overwrite``); ``Cancelled``
@@ -133,6 +135,8 @@ def export_project(
         Replace files in ``out`` that herdstudio did not write (or that changed since).
     sheet_columns : int, optional
         The sprite sheet as a grid of this many columns (default: packed).
+    frame_pattern : str, optional
+        The frame files' names, e.g. ``"{view}-{frame:03d}"`` (default ``{view}_{index:02d}``).
 
     Returns
     -------
@@ -175,7 +179,7 @@ def export_project(
         sets, playback = with_inbetweens(sets, playback, method=inbetween, count=inbetweens)
     if readable:
         sets = {v: readable_sprites(s, **readable) for v, s in sets.items()}  # type: ignore[arg-type]
-    files = _render(project, sets, playback, chosen, step, sheet_columns)
+    files = _render(project, sets, playback, chosen, step, (sheet_columns, frame_pattern))
     notes = tuple(
         f"view {v!r}: no photo found, sprites are silhouettes of the masks"
         for v in views
@@ -194,10 +198,11 @@ def _render(
     playback: Playback,
     chosen: tuple[str, ...],
     step: Callable[[], None],
-    sheet_columns: int | None = None,
+    layout: tuple[int | None, str | None] = (None, None),
 ) -> dict[str, bytes]:
     """The bytes of every chosen output file, keyed by path relative to the export folder."""
     stems = file_stems(playback.views)
+    sheet_columns, frame_pattern = layout  # the sheet's grid columns, the frames' names
     sheet = pack_sheet(sets, playback, columns=sheet_columns)
     sheet_png = encode_png(sheet.image)
     files: dict[str, bytes] = {}
@@ -207,7 +212,7 @@ def _render(
             files["sprites.png"] = sheet_png
             files["sprites.json"] = _ordered_json(sheet_json(sheet, sets))
         elif fmt == "frames":
-            files.update(frame_files(sets, stems))
+            files.update(frame_files(sets, stems, frame_pattern))
         elif fmt in ("gif", "apng"):
             previews = previews or preview_frames(sets, playback)
             encode = encode_gif if fmt == "gif" else encode_apng
@@ -218,7 +223,7 @@ def _render(
                 sheet_png, sheet, sets, playback, title=title
             ).encode()
         elif fmt == "poses":
-            document = poses_document(project, sets, playback, sheet, stems)
+            document = poses_document(project, sets, playback, sheet, stems, frame_pattern)
             files["poses.json"] = dumps_json(document).encode("utf-8")
         elif fmt == "godot":
             files["sprites.tres"] = godot_sprite_frames(sheet, playback).encode("utf-8")

@@ -53,21 +53,55 @@ def file_stems(views: Sequence[str]) -> dict[str, str]:
 
 
 def frame_paths(
-    sprite_sets: Mapping[str, SpriteSet], stems: Mapping[str, str]
+    sprite_sets: Mapping[str, SpriteSet],
+    stems: Mapping[str, str],
+    pattern: str | None = None,
 ) -> dict[str, list[str]]:
-    """``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two digits)."""
+    """``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two digits); or
+    ``frames/`` + ``pattern`` formatted with ``view`` (the stem), ``index`` (from 0) and
+    ``frame`` (from 1), e.g. ``"{view}-{frame:03d}"`` (".png" is added)."""
     out = {}
     for view, sprites in sprite_sets.items():
         digits = max(2, len(str(len(sprites.sprites) - 1)))
         out[view] = [
-            f"frames/{stems[view]}_{i:0{digits}d}.png" for i in range(len(sprites.sprites))
+            f"frames/{stems[view]}_{i:0{digits}d}.png"
+            if pattern is None
+            else _patterned(pattern, stems[view], i)
+            for i in range(len(sprites.sprites))
         ]
+    names = [name.lower() for paths in out.values() for name in paths]
+    if len(set(names)) != len(names):
+        raise ExportError(
+            f"the frame file pattern {pattern!r} gives two frames the same name; "
+            "use {index} or {frame} (and {view} with two views)"
+        )
     return out
 
 
-def frame_files(sprite_sets: Mapping[str, SpriteSet], stems: Mapping[str, str]) -> dict[str, bytes]:
-    """The PNG bytes of every frame, keyed by relative path."""
-    paths = frame_paths(sprite_sets, stems)
+def _patterned(pattern: str, stem: str, index: int) -> str:
+    """One frame's file name from a user's pattern; a bad pattern is an ``ExportError``."""
+    try:
+        name = pattern.format(view=stem, index=index, frame=index + 1)
+    except (KeyError, IndexError, ValueError) as error:
+        raise ExportError(
+            f"the frame file pattern {pattern!r} is not valid ({error}); use {{view}}, "
+            "{index} or {frame}, e.g. {view}_{index:02d}"
+        ) from None
+    if not re.fullmatch(r"[A-Za-z0-9_. -]+", name) or name.startswith("."):
+        raise ExportError(
+            f"the frame file pattern {pattern!r} gives the name {name!r}: use letters, "
+            "digits, '-', '_', '.' and spaces only"
+        )
+    return f"frames/{name}" + ("" if name.lower().endswith(".png") else ".png")
+
+
+def frame_files(
+    sprite_sets: Mapping[str, SpriteSet],
+    stems: Mapping[str, str],
+    pattern: str | None = None,
+) -> dict[str, bytes]:
+    """The PNG bytes of every frame, keyed by relative path (``frame_paths``)."""
+    paths = frame_paths(sprite_sets, stems, pattern)
     return {
         path: encode_png(sprite.rgba)
         for view, sprites in sprite_sets.items()
@@ -165,9 +199,11 @@ def poses_document(
     playback: Playback,
     sheet: Sheet,
     stems: Mapping[str, str],
+    pattern: str | None = None,
 ) -> dict:
-    """Per view and frame: each joint's quaternion (w, x, y, z), with template and axis."""
-    paths = frame_paths(sprite_sets, stems)
+    """Per view and frame: each joint's quaternion (w, x, y, z), with template and axis
+    (and the frame's file, named by ``pattern`` as in ``frame_paths``)."""
+    paths = frame_paths(sprite_sets, stems, pattern)
     keys: dict[tuple[str, int], list[str]] = {}
     for f in sheet.frames:
         keys.setdefault((f.view, f.index), []).append(f.key)
