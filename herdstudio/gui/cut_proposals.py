@@ -4,14 +4,17 @@
 tool; a press and release within ``CLICK_SLOP`` pixels, so a rectangle dragged from inside
 a box is still a rectangle) cuts it, Tab and Shift+Tab move the focus between boxes (the
 focused one is drawn bolder); the panel's Enter cuts the focused box and Delete dismisses
-it.
+it. ``ProposalList`` is the review list beside the photo (CVAT's automatic annotation):
+each box with its score, best first; Up/Down focus a box (drawn bolder on the photo),
+Enter cuts it, Delete rejects it, "Reject all" clears the list.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from PySide6.QtCore import QEvent, QObject, QPointF, Qt
+from PySide6.QtCore import QEvent, QObject, QPointF, Qt, Signal
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QListWidget, QPushButton, QVBoxLayout, QWidget
 
 if TYPE_CHECKING:
     from herdstudio.gui.panels.cut_panel import CutPanel
@@ -69,4 +72,98 @@ class ProposalPicker(QObject):
             self.focused = (self.focused + step) % len(proposals)
             self.redraw()
             return True
+        return super().eventFilter(watched, event)
+
+
+class ProposalList(QWidget):
+    """The proposals with their scores; ``focus_changed(index)`` as the user moves."""
+
+    focus_changed = Signal(int)
+
+    def __init__(self, panel: CutPanel) -> None:
+        super().__init__(panel)
+        self.panel = panel
+        self.scores: dict[tuple[int, int, int, int], float] = {}
+        self.title = QLabel()
+        self.title.setObjectName("sectionTitle")
+        self.list = QListWidget()
+        self.list.setToolTip("Up/Down: pick a box · Enter: cut it · Delete: reject it")
+        self.list.installEventFilter(self)
+        self.list.currentRowChanged.connect(self._on_row)
+        self.accept_button = QPushButton("Cut")
+        self.accept_button.setToolTip("Cut the chosen box (Enter)")
+        self.accept_button.clicked.connect(self.accept_current)
+        self.reject_button = QPushButton("Reject")
+        self.reject_button.setToolTip("Reject the chosen box (Delete)")
+        self.reject_button.clicked.connect(self.reject_current)
+        self.reject_all_button = QPushButton("Reject all")
+        self.reject_all_button.clicked.connect(self.reject_all)
+        buttons = QHBoxLayout()
+        for button in (self.accept_button, self.reject_button, self.reject_all_button):
+            button.setAutoDefault(False)
+            buttons.addWidget(button)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(0, 0, 0, 0)
+        layout.addWidget(self.title)
+        layout.addWidget(self.list, 1)
+        layout.addLayout(buttons)
+        panel.runner.started.connect(self._on_job_started)
+        panel.controller.proposals_changed.connect(self.refresh)
+        self.refresh()
+
+    def _on_job_started(self, name: str) -> None:
+        """Listen to the proposal job's result for the boxes' scores."""
+        job = self.panel.runner.jobs.get(name)
+        if name == "propose" and job is not None:
+            job.signals.done.connect(self._on_found)
+
+    def _on_found(self, found: Any) -> None:
+        self.scores = {tuple(p.bbox): float(p.score) for p in found}
+        self.refresh()
+
+    def refresh(self) -> None:
+        """One row per proposal, in the picker's order, with its score."""
+        boxes = self.panel.controller.proposals
+        self.list.blockSignals(True)
+        self.list.clear()
+        for n, (x, y, w, h) in enumerate(boxes, 1):
+            score = self.scores.get((x, y, w, h))
+            shown = f"score {score:.2f}" if score is not None else "score –"
+            self.list.addItem(f"{n}. {shown} · {w}×{h} at {x}, {y}")
+        if boxes:
+            self.list.setCurrentRow(min(self.panel.picker.focused, len(boxes) - 1))
+        self.list.blockSignals(False)
+        self.title.setText(f"Proposals ({len(boxes)})")
+        self.setVisible(bool(boxes))
+
+    def _on_row(self, row: int) -> None:
+        if row >= 0:
+            self.panel.picker.focused = row
+            self.panel.picker.redraw()
+
+    def accept_current(self) -> None:
+        row = self.list.currentRow()
+        if row >= 0:
+            self.panel.cut_proposal(row)
+
+    def reject_current(self) -> None:
+        row = self.list.currentRow()
+        if row >= 0:
+            self.panel.controller.dismiss_proposal(row)
+
+    def reject_all(self) -> None:
+        """Dismiss every proposal (none is proposed again in this session)."""
+        while self.panel.controller.proposals:
+            self.panel.controller.dismiss_proposal(0)
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt API
+        """Enter cuts the chosen box, Delete rejects it (keyboard review)."""
+        if watched is self.list and event.type() == QEvent.Type.KeyPress:
+            key = event.key()  # type: ignore[attr-defined]
+            if key in (Qt.Key.Key_Return, Qt.Key.Key_Enter):
+                self.accept_current()
+                return True
+            if key in (Qt.Key.Key_Delete, Qt.Key.Key_Backspace):
+                self.reject_current()
+                return True
         return super().eventFilter(watched, event)

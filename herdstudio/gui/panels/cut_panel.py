@@ -35,7 +35,7 @@ from herdstudio.core.project.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays
-from herdstudio.gui.cut_proposals import ProposalPicker
+from herdstudio.gui.cut_proposals import ProposalList, ProposalPicker
 from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, StrokeTool
 from herdstudio.gui.mask_controls import MaskControls
 from herdstudio.gui.panels.thumbnails import remember_photo
@@ -103,6 +103,8 @@ class CutPanel(QWidget):
         self.mask_controls = MaskControls(self.overlays, lambda: set(self.selected_ids))
         self.mask_controls.changed.connect(self._render)
         self.addAction(self.mask_controls.hide_action)
+        self.picker = ProposalPicker(self)
+        self.proposal_list = ProposalList(self)
         self._make_tools()
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
@@ -113,7 +115,6 @@ class CutPanel(QWidget):
         session.undo_stack.indexChanged.connect(self._on_undo_index)
         self._undo_index = session.undo_stack.index()
         self._undo_count = session.undo_stack.count()
-        self.picker = ProposalPicker(self)
         self.snapshots.edit_requested.connect(self.controller.edit_again)
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self._on_project)
@@ -222,7 +223,10 @@ class CutPanel(QWidget):
         self.tool_panel = bar
         splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(self.canvas)
-        splitter.addWidget(self.snapshots)
+        side = QSplitter(Qt.Orientation.Vertical)
+        side.addWidget(self.snapshots)
+        side.addWidget(self.proposal_list)
+        splitter.addWidget(side)
         splitter.setStretchFactor(0, 1)
         splitter.setSizes([900, 220])
         layout = QVBoxLayout(self)

@@ -1,0 +1,63 @@
+"""Issue 22 (9): the proposal review list: each box's score, cut one, reject one or all,
+keyboard driven (CVAT's automatic annotation review)."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtTest import QTest
+from shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
+
+from herdstudio.gui.session import Session
+
+sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
+from herd_synth import herd_photo  # noqa: E402
+
+
+@pytest.fixture
+def proposed(qtbot, tmp_path):
+    image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
+    session = Session(one_view_project(write_photo(tmp_path / "herd.png", image)))
+    panel, runner = shown_cut_panel(qtbot, session, size=(1300, 700))
+    x, y, w, h = animals[0][0]
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    with qtbot.waitSignal(panel.controller.proposals_changed, timeout=10000):
+        QTest.keyClick(panel.canvas, Qt.Key.Key_S)
+    qtbot.waitUntil(lambda: not runner.is_running(), timeout=10000)
+    yield panel
+    runner.wait(10000)
+
+
+def test_the_review_list_shows_scores_and_is_keyboard_driven(qtbot, proposed):
+    panel = proposed
+    review = panel.proposal_list
+    boxes = list(panel.controller.proposals)
+    assert len(boxes) >= 2 and review.isVisible() and review.list.count() == len(boxes)
+    assert all("score " in review.list.item(i).text() for i in range(len(boxes)))
+    assert "–" not in review.list.item(0).text()  # a real score
+    review.list.setFocus()
+    QTest.keyClick(review.list, Qt.Key.Key_Down)
+    assert panel.picker.focused == 1  # the box is drawn bolder on the photo
+    assert (
+        panel.overlays.proposal_items[1].pen().widthF()
+        > panel.overlays.proposal_items[0].pen().widthF()
+    )
+    QTest.keyClick(review.list, Qt.Key.Key_Delete)  # reject it
+    assert (
+        len(panel.controller.proposals) == len(boxes) - 1
+        and boxes[1] not in panel.controller.proposals
+    )
+    assert review.list.count() == len(boxes) - 1
+    review.list.setCurrentRow(0)
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        QTest.keyClick(review.list, Qt.Key.Key_Return)  # cut it
+    assert panel.controller.draft is not None and panel.controller.draft.has_mask
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Escape)
+    left = len(panel.controller.proposals)
+    qtbot.mouseClick(review.reject_all_button, Qt.MouseButton.LeftButton)
+    assert panel.controller.proposals == [] and not review.isVisible()
+    assert len(panel.controller.dismissed) >= left + 1
