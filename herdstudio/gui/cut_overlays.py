@@ -1,22 +1,24 @@
 """Drawing the cut panel's state over the photo: the draft, the accepted snapshots, proposals.
 
-Each accepted cut-out has its own colour (``PALETTE``, by its place in the view) and its
-name at its box. Its tint is rendered once, at screen resolution (a mask of a 24 MP photo
-is reduced so the photo's longer side is ``OVERLAY_SIDE`` pixels and the item scaled back
-up), and cached per snapshot: selection, dimming and the draft only change an item's
-opacity and outline, so an Accept redraws one new pixmap, whatever the herd's size.
-Proposals are dashed boxes.
+Each accepted cut-out has its own colour (``PALETTE``, by its id, so it keeps it for
+life) and its name at its box, on a dark backdrop. Its tint is rendered once, at screen
+resolution (a mask of a 24 MP photo is reduced so the photo's longer side is
+``OVERLAY_SIDE`` pixels and the item scaled back up), and cached per snapshot: selection,
+dimming and the draft only change an item's opacity and outline, so an Accept redraws
+one new pixmap, whatever the herd's size. Proposals are dashed boxes.
 """
 
 from __future__ import annotations
 
 import math
+import re
+import zlib
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 from PySide6.QtCore import QPointF, QRectF, Qt
-from PySide6.QtGui import QBrush, QColor, QPainterPath, QPen
+from PySide6.QtGui import QBrush, QColor, QPainter, QPainterPath, QPen
 from PySide6.QtWidgets import (
     QGraphicsItem,
     QGraphicsItemGroup,
@@ -40,7 +42,7 @@ PALETTE = tuple(
         "#7bdff2", "#b5e48c", "#f4a261", "#9d8df1", "#e9ff70", "#f15bb5",
     )
 )  # fmt: skip
-"""One colour per cut-out, by its place among the view's snapshots."""
+"""One colour per cut-out, by the number in its id (``colour_of``)."""
 OVERLAY_SIDE = 2560
 """Snapshot tints are rendered so that the photo's longer side is at most this many pixels."""
 DIMMED = 0.3
@@ -48,9 +50,27 @@ DIMMED = 0.3
 LABEL_KIND = {"bg": "bg", "fg": "fg", "probable_bg": "probable_bg", "probable_fg": "probable_fg"}
 
 
-def colour_of(index: int) -> QColor:
-    """The colour of the ``index``-th snapshot of a view."""
-    return PALETTE[index % len(PALETTE)]
+def colour_of(snapshot_id: str) -> QColor:
+    """A snapshot's colour, from its id: the same for its whole life (a delete of another
+    snapshot never recolours it)."""
+    digits = re.search(r"(\d+)$", snapshot_id)
+    number = int(digits.group(1)) - 1 if digits else zlib.crc32(snapshot_id.encode())
+    return PALETTE[number % len(PALETTE)]
+
+
+class LabelItem(QGraphicsSimpleTextItem):
+    """A snapshot's name at its box, on a dark backdrop so it reads on any photo."""
+
+    BACKDROP = QColor(0, 0, 0, 170)
+
+    def boundingRect(self) -> QRectF:  # noqa: N802 - Qt's name
+        return super().boundingRect().adjusted(-3, -1, 3, 1)
+
+    def paint(self, painter: QPainter, option: object, widget: object = None) -> None:
+        painter.setPen(Qt.PenStyle.NoPen)
+        painter.setBrush(self.BACKDROP)
+        painter.drawRoundedRect(self.boundingRect(), 3, 3)
+        super().paint(painter, option, widget)
 
 
 @dataclass
@@ -61,6 +81,8 @@ class _Shown:
     tint: QGraphicsPixmapItem
     frame: QGraphicsRectItem
     label: QGraphicsSimpleTextItem
+    outline: QGraphicsPixmapItem | None = None
+    """The mask's outline alone (rendered the first time "outline only" is on)."""
 
 
 class CutOverlays:
@@ -81,6 +103,11 @@ class CutOverlays:
         self.proposal_items: list[QGraphicsRectItem] = []
         self.renders = 0
         self.photo_side = 0
+        self.opacity = 1.0
+        """How strongly the masks are drawn (the mask display controls' slider)."""
+        self.outline_only = False
+        self.hidden_ids: set[str] = set()
+        """Snapshots the user hid (their mask, box and name are not drawn)."""
 
     # -- the draft -------------------------------------------------------------------
 
@@ -131,15 +158,16 @@ class CutOverlays:
         """Photo pixels per overlay pixel (1 for photos under ``OVERLAY_SIDE``)."""
         return max(1, math.ceil(self.photo_side / OVERLAY_SIDE))
 
-    def _render(self, snapshot: Snapshot, colour: QColor) -> QGraphicsPixmapItem:
-        """The snapshot's tint as a pixmap item at overlay resolution."""
+    def _render(self, snapshot: Snapshot, colour: QColor, fill: int = 70) -> QGraphicsPixmapItem:
+        """The snapshot's tint (``fill`` alpha; 0: the outline only) as a pixmap item at
+        overlay resolution."""
         self.renders += 1
         factor = self._factor()
         mask = snapshot.mask
         if factor > 1:
             size = (max(1, round(mask.shape[1] / factor)), max(1, round(mask.shape[0] / factor)))
             mask = cv2.resize(mask.astype(np.uint8) * 255, size, interpolation=cv2.INTER_AREA) > 127
-        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, colour, alpha=70)))
+        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, colour, alpha=fill)))
         item.setTransformationMode(Qt.TransformationMode.FastTransformation)
         item.setScale(snapshot.mask.shape[1] / mask.shape[1] if mask.shape[1] else 1.0)
         item.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
@@ -156,7 +184,7 @@ class CutOverlays:
         self.canvas.add_item(tint, z=2)
         frame = QGraphicsRectItem(QRectF(*snapshot.bbox))
         self.canvas.add_item(frame, z=3)
-        label = QGraphicsSimpleTextItem()
+        label = LabelItem()
         label.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
         label.setBrush(QBrush(colour))
         label.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
@@ -167,8 +195,16 @@ class CutOverlays:
 
     def _drop(self, snapshot_id: str) -> None:
         shown = self._shown.pop(snapshot_id)
-        for item in (shown.tint, shown.frame, shown.label):
-            self.canvas.scene().removeItem(item)
+        for item in (shown.tint, shown.frame, shown.label, shown.outline):
+            if item is not None:
+                self.canvas.scene().removeItem(item)
+
+    def _outline(self, snapshot: Snapshot, shown: _Shown) -> QGraphicsPixmapItem:
+        """The snapshot's outline-only item, rendered once when first needed."""
+        if shown.outline is None:
+            shown.outline = self._render(snapshot, QColor(colour_of(snapshot.id)), fill=0)
+            self.canvas.add_item(shown.outline, z=2)
+        return shown.outline
 
     def show_snapshots(
         self,
@@ -181,19 +217,25 @@ class CutOverlays:
         flags: dict[str, tuple[str, ...]] | None = None,
     ) -> None:
         """Tint each of the view's snapshots in its own colour with its name at its box;
-        outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden``."""
+        outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden`` and the
+        ``hidden_ids``; ``opacity`` and ``outline_only`` say how the masks are drawn."""
         snapshots = project.snapshots_of(view_id) if view_id else []
         for gone in set(self._shown) - {s.id for s in snapshots}:
             self._drop(gone)
-        for index, snapshot in enumerate(snapshots):
-            shown = self._items(snapshot, colour_of(index))
-            visible = snapshot.id != hidden
+        for snapshot in snapshots:
+            shown = self._items(snapshot, colour_of(snapshot.id))
+            visible = snapshot.id != hidden and snapshot.id not in self.hidden_ids
             is_selected = snapshot.id in selected
             opacity = DIMMED if cutting else (0.45 if snapshot.excluded else 1.0)
-            for item in (shown.tint, shown.frame, shown.label):
+            for item in (shown.frame, shown.label):
                 item.setVisible(visible)
                 item.setOpacity(opacity)
-            colour = QColor(colour_of(index))
+            mask_item = self._outline(snapshot, shown) if self.outline_only else shown.tint
+            for item in (shown.tint, shown.outline):
+                if item is not None:
+                    item.setVisible(visible and item is mask_item)
+                    item.setOpacity(opacity * self.opacity)
+            colour = QColor(colour_of(snapshot.id))
             shown.frame.setPen(
                 cosmetic_pen(colour, 2.5 if is_selected else 1.0, Qt.PenStyle.SolidLine)
                 if is_selected

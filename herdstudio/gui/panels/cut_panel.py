@@ -25,7 +25,6 @@ from PySide6.QtWidgets import (
     QHBoxLayout,
     QLabel,
     QSplitter,
-    QToolBar,
     QVBoxLayout,
     QWidget,
 )
@@ -36,11 +35,13 @@ from herdstudio.core.project.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays
-from herdstudio.gui.cut_proposals import ProposalPicker
+from herdstudio.gui.cut_proposals import ProposalList, ProposalPicker
 from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, StrokeTool
+from herdstudio.gui.mask_controls import MaskControls
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
+from herdstudio.gui.tool_panel import ToolPanel
 from herdstudio.gui.workers import JobRunner
 
 TOOLS = (
@@ -58,6 +59,8 @@ HINT = (
     "N re-run · Enter accept · Esc discard · S find similar · wheel zoom · "
     "Space/middle drag pan · F fit"
 )
+
+NOT_ON_DISK = "added; the project is not on disk yet (Ctrl+S saves it to a folder)."
 
 
 class CutPanel(QWidget):
@@ -97,17 +100,21 @@ class CutPanel(QWidget):
         self.size_box.setToolTip("Brush radius in photo pixels ([ and ])")
         self.size_box.setValue(8)
         self.size_box.valueChanged.connect(self._on_size)
+        self.mask_controls = MaskControls(self.overlays, lambda: set(self.selected_ids))
+        self.mask_controls.changed.connect(self._render)
+        self.addAction(self.mask_controls.hide_action)
+        self.picker = ProposalPicker(self)
+        self.proposal_list = ProposalList(self)
         self._make_tools()
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
-        self.controller.message.connect(self.status.setText)
+        self.controller.message.connect(self._say)
         self.snapshots.message.connect(self.status.setText)
         self.snapshots.selected.connect(self._on_selected)
         self.snapshots.selection.connect(self._on_selection)
         session.undo_stack.indexChanged.connect(self._on_undo_index)
         self._undo_index = session.undo_stack.index()
         self._undo_count = session.undo_stack.count()
-        self.picker = ProposalPicker(self)
         self.snapshots.edit_requested.connect(self.controller.edit_again)
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self._on_project)
@@ -194,9 +201,7 @@ class CutPanel(QWidget):
         return action
 
     def _build_layout(self) -> None:
-        bar = QToolBar("Cut tools")
-        bar.setObjectName("cutTools")
-        bar.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        bar = ToolPanel("cutTools")  # wraps onto a second row: no tool is ever hidden
         bar.addWidget(QLabel(" View "))
         bar.addWidget(self.view_box)
         bar.addSeparator()
@@ -209,23 +214,25 @@ class CutPanel(QWidget):
         bar.addSeparator()
         for name in ("similar", "herd"):
             bar.addAction(self.actions_by_name[name])
-        commands = QToolBar("Cut commands")  # never hidden: narrow, the tools overflow into »
-        commands.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
+        bar.addSeparator()
+        bar.addWidget(self.mask_controls)
+        bar.addSeparator()
         for name in ("rerun", "cancel", "accept", "discard", "fit"):
-            commands.addAction(self.actions_by_name[name])
+            bar.addAction(self.actions_by_name[name])
         self.actions_by_name["accept"].setObjectName("acceptAction")
+        self.tool_panel = bar
         splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(self.canvas)
-        splitter.addWidget(self.snapshots)
+        side = QSplitter(Qt.Orientation.Vertical)
+        side.addWidget(self.snapshots)
+        side.addWidget(self.proposal_list)
+        splitter.addWidget(side)
         splitter.setStretchFactor(0, 1)
         splitter.setSizes([900, 220])
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
         layout.setSpacing(0)
-        top = QHBoxLayout()
-        top.addWidget(bar, 1)
-        top.addWidget(commands)
-        layout.addLayout(top)
+        layout.addWidget(bar)
         layout.addWidget(splitter, 1)
         footer = QHBoxLayout()
         footer.setContentsMargins(8, 3, 8, 3)
@@ -287,8 +294,9 @@ class CutPanel(QWidget):
         self.snapshots.select(snapshot_id)
 
     def accept(self) -> str | None:
-        """Accept the draft as a snapshot and select it alone; with no cut in progress,
-        Enter cuts the focused proposal instead."""
+        """Accept the draft as a snapshot, select it alone and go back to the Rectangle
+        tool (the next animal starts with a box, or a click on a proposal); with no cut
+        in progress, Enter cuts the focused proposal instead."""
         draft = self.controller.draft
         if (draft is None or not draft.has_mask) and self.controller.proposals:
             self.cut_proposal(self.picker.focused)
@@ -296,6 +304,7 @@ class CutPanel(QWidget):
         snapshot_id = self.controller.accept()
         if snapshot_id:
             self.snapshots.select(snapshot_id)
+            self.set_tool("rect")
         return snapshot_id
 
     # -- proposals -----------------------------------------------------------------------
@@ -318,6 +327,13 @@ class CutPanel(QWidget):
         """Dismiss the focused proposal."""
         if 0 <= self.picker.focused < len(self.controller.proposals):
             self.controller.dismiss_proposal(self.picker.focused)
+
+    def _say(self, text: str) -> None:
+        """The controller's status line; on a project not on disk yet, an accepted cut is
+        not "saved in the project": say where it is."""
+        if self.session.project.folder is None:
+            text = text.replace(" saved in the project.", " " + NOT_ON_DISK)
+        self.status.setText(text)
 
     def _on_herd_toggled(self, checked: bool) -> None:
         self.controller.herd_aware = bool(checked)

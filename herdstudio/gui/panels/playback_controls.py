@@ -5,7 +5,7 @@ Widgets only: the playback panel connects them to its clock and its playback mod
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt
+from PySide6.QtCore import QEvent, QObject, Qt
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -14,6 +14,7 @@ from PySide6.QtWidgets import (
     QLabel,
     QPushButton,
     QSlider,
+    QSpinBox,
     QVBoxLayout,
     QWidget,
 )
@@ -21,6 +22,7 @@ from PySide6.QtWidgets import (
 SCRUB_STEPS = 1000
 MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
 INBETWEENS = (("none", "None"), ("dissolve", "Cross-dissolve"), ("morph", "Morph"))
+ZOOMS = ((0, "Fit"), (1, "1×"), (2, "2×"), (3, "3×"), (4, "4×"), (6, "6×"), (8, "8×"))
 
 
 class PlaybackControls(QWidget):
@@ -41,6 +43,9 @@ class PlaybackControls(QWidget):
         self.speed.setValue(1.0)
         self.speed.setSuffix("×")
         self.speed.setToolTip("Playback speed")
+        self.speed.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        self._keys_through = ShortcutsThrough(self.speed)
+        self.speed.lineEdit().returnPressed.connect(self.play_button.setFocus)
         self.mode = _combo(MODES, "Loop a full cycle; play a half cycle back and forth")
         self.inbetween = _combo(INBETWEENS, "What to show between two frames")
         self.overlay = QCheckBox("Skeleton")
@@ -48,6 +53,13 @@ class PlaybackControls(QWidget):
         self.onion = QCheckBox("Onion skin")
         self.onion.setToolTip("Show the previous and next frames faintly behind this one (O)")
         self.onion.setShortcut("O")
+        self.onion_range = QSpinBox()
+        self.onion_range.setRange(1, 3)
+        self.onion_range.setValue(1)
+        self.onion_range.setPrefix("±")
+        self.onion_range.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        self.onion_range.setToolTip("Onion skin: how many frames before and after to show")
+        self.zoom = _combo(ZOOMS, "Zoom: fit, or whole pixels (nearest neighbour) as in Aseprite")
         self.angle = QSlider(Qt.Orientation.Horizontal)
         self.angle.setRange(0, 90)
         self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
@@ -65,6 +77,9 @@ class PlaybackControls(QWidget):
         options.addWidget(self.inbetween)
         options.addWidget(self.overlay)
         options.addWidget(self.onion)
+        options.addWidget(self.onion_range)
+        options.addWidget(QLabel("Zoom"))
+        options.addWidget(self.zoom)
         options.addStretch(1)
         layout = QVBoxLayout(self)
         layout.setContentsMargins(0, 0, 0, 0)
@@ -83,6 +98,27 @@ class PlaybackControls(QWidget):
         """Enable the transport and options (off when there is nothing to play)."""
         for widget in (self.play_button, self.scrub, self.speed, self.mode, self.inbetween):
             widget.setEnabled(on)
+
+
+class ShortcutsThrough(QObject):
+    """Lets the panel's shortcuts (Space, O) through a focused number box: keys that
+    cannot be part of a number are not typed into it."""
+
+    TYPED = frozenset("0123456789.,+-")
+
+    def __init__(self, box: QDoubleSpinBox) -> None:
+        super().__init__(box)
+        box.installEventFilter(self)
+        box.lineEdit().installEventFilter(self)
+
+    def eventFilter(self, watched: QObject, event: QEvent) -> bool:  # noqa: N802 - Qt API
+        """A ShortcutOverride left unaccepted hands the key to the shortcut."""
+        if event.type() == QEvent.Type.ShortcutOverride:
+            text = event.text()  # type: ignore[attr-defined]
+            if text and text.isprintable() and not set(text) <= self.TYPED:
+                event.ignore()
+                return True
+        return super().eventFilter(watched, event)
 
 
 def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:

@@ -21,7 +21,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.animate.playback import FrameRef, Playback, ViewFrame
-from herdstudio.core.animate.sprites import SpriteSet, build_sprites, sprites_inputs
+from herdstudio.core.animate.sprites import SpriteSet, sprites_inputs
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
@@ -32,6 +32,7 @@ from herdstudio.gui.panels.playback_overlay import skeleton_outline
 from herdstudio.gui.panels.sprite_stage import SpriteStage, compose_aligned
 from herdstudio.gui.panels.thumbnails import Thumbnails
 from herdstudio.gui.session import Session
+from herdstudio.gui.sprite_cache import SpriteCache
 from herdstudio.gui.workers import JobRunner
 
 PANEL_SPRITE_SIDE = 480
@@ -92,6 +93,8 @@ class PlaybackPanel(QWidget):
         c.inbetween.currentIndexChanged.connect(lambda _i: self._rebuild_playback())
         c.overlay.toggled.connect(lambda _on: self._show())
         c.onion.toggled.connect(lambda _on: self._show())
+        c.onion_range.valueChanged.connect(lambda _v: self._show())
+        c.zoom.currentIndexChanged.connect(lambda _i: self._set_zoom(c.zoom.currentData()))
         c.angle.valueChanged.connect(lambda _v: self._show())
         for key, slot in (
             ("Space", c.play_button.toggle),
@@ -139,13 +142,13 @@ class PlaybackPanel(QWidget):
         if not stale:
             self._set_sets({v: self.sets[v] for v in views})
             return
-        copy = detached(project)
+        copy, cache = detached(project), SpriteCache()
 
         def work(progress: Progress) -> dict[str, SpriteSet]:
             built = {}
             for k, view in enumerate(views):
                 if view in stale:
-                    built[view] = build_sprites(copy, view, max_side=PANEL_SPRITE_SIDE)
+                    built[view] = cache.kept_or_built(copy, view, PANEL_SPRITE_SIDE)
                 progress(k + 1, len(views))
             return built
 
@@ -252,12 +255,14 @@ class PlaybackPanel(QWidget):
         return self.timer.isActive()
 
     def export_settings(self) -> dict[str, object]:
-        """What the export dialog starts from: the speed, mode and in-betweens played here."""
+        """What the export dialog starts from: the speed, mode and in-betweens played here,
+        and the sprites shown (the sheet preview packs them)."""
         c = self.controls
         return {
             "speed": c.speed.value(),
             "mode": c.mode.currentData(),
             "inbetween": c.inbetween.currentData(),
+            "sprites": dict(self.sets),  # for the sheet preview
         }
 
     def set_speed(self, speed: float) -> None:
@@ -334,23 +339,29 @@ class PlaybackPanel(QWidget):
         self.controls.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
 
     def _onion_layers(self, view: str, frame: ViewFrame) -> list[tuple[QImage, float]]:
-        """The previous and next frames of the cycle, faint, when onion skin is on."""
+        """The ``onion_range`` frames before and after this one, fainter with distance
+        (Aseprite's onion skin), when onion skin is on; the farthest are drawn first."""
         if not self.controls.onion.isChecked() or self.playback is None or self.images is None:
             return []
         frames = self.playback.tracks[self.playback.views.index(view)].frames
-        if len(frames) < 2:
-            return []
-        neighbours = {
-            frames[(frame.index - 1) % len(frames)],
-            frames[(frame.index + 1) % len(frames)],
-        }
-        neighbours.discard(frame.snapshot_id)
-        layers = []
-        for index, sid in enumerate(frames):
-            if sid in neighbours:
+        layers, seen = [], {frame.index}
+        for distance in range(self.controls.onion_range.value(), 0, -1):
+            for index in (
+                (frame.index - distance) % len(frames),
+                (frame.index + distance) % len(frames),
+            ):
+                if index in seen:
+                    continue
+                seen.add(index)
+                sid = frames[index]
                 still = ViewFrame(view, index, index, 0.0, sid, sid, frame.step)
-                layers.append((self.images.frame(still, "none"), ONION_OPACITY))
+                layers.append((self.images.frame(still, "none"), ONION_OPACITY / distance))
         return layers
+
+    def _set_zoom(self, zoom: int) -> None:
+        """Every stage at this whole zoom (nearest-neighbour pixels; 0: fit the stage)."""
+        for stage in [*self.stages.values(), self.blend_stage]:
+            stage.set_zoom(zoom)
 
     def _show_blend(self, shown: dict[str, QImage]) -> None:
         mix = self.playback.view_mix(self.controls.angle.value())
