@@ -12,6 +12,11 @@ class HerdstudioError(Exception):
     """Base of every error the user can act on."""
 
 
+class HerdstudioWarning(UserWarning):
+    """Something the user should read that does not stop the work: the CLI prints it as one
+    line, the GUI in the status line."""
+
+
 class Cancelled(HerdstudioError):
     """Raised from a ``progress`` callback to stop long work; nothing is changed."""
 

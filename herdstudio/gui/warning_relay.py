@@ -1,7 +1,7 @@
 """Warnings of the core (a mask in several pieces, say) shown in the status line.
 
-The core warns with ``warnings.warn`` (a ``MaskPiecesWarning`` when only a mask's largest
-piece is used); the CLI prints it, but in the GUI it went to stderr only. ``install``
+The core warns with ``warnings.warn`` and a ``HerdstudioWarning``; the CLI prints it as one
+line, and in the GUI it would go to stderr only. ``install``
 hooks ``warnings.showwarning`` (chaining to the previous hook, so stderr still gets it)
 and re-emits the core's warnings as ``relay.warned(text)``, from whatever thread warned:
 a queued connection brings it to the window's status line.
@@ -14,9 +14,9 @@ from typing import Any
 
 from PySide6.QtCore import QObject, Signal
 
-from herdstudio.core.cut.contours import MaskPiecesWarning
+from herdstudio.core.errors import HerdstudioWarning
 
-SHOWN = (MaskPiecesWarning,)
+SHOWN = (HerdstudioWarning,)
 """The warning categories the GUI shows."""
 
 

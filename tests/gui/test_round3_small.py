@@ -1,5 +1,7 @@
 """Issue 22 (7): the small defects a person met, each driven through the real widgets."""
 
+import warnings
+
 import numpy as np
 import pytest
 from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt, QTimer
@@ -18,7 +20,7 @@ from shell_helpers import (
 from synthetic_projects import ellipse_project, horse_project, true_phase
 
 from herdstudio.core.project import io as project_io
-from herdstudio.core.project.model import Cycle, Project, Snapshot
+from herdstudio.core.project.model import Cycle, Project
 from herdstudio.gui.edits import add_snapshot
 from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.main_window import MainWindow
@@ -226,17 +228,23 @@ def test_unpin_order_keeps_the_projects_own_pin(qtbot):
     runner.wait(30000)
 
 
-# -- the mask-pieces warning in the status line -----------------------------------------
+# -- a core warning in the status line -------------------------------------------------
 
 
-@pytest.mark.filterwarnings("always::herdstudio.core.cut.contours.MaskPiecesWarning")
-def test_a_mask_in_pieces_is_reported_in_the_status_line(qtbot, tmp_path):
+@pytest.mark.filterwarnings("always::herdstudio.core.errors.HerdstudioWarning")
+def test_a_core_warning_is_reported_in_the_status_line(qtbot, tmp_path, monkeypatch):
+    from herdstudio.core.errors import HerdstudioWarning
+    from herdstudio.core.order import ordering
+
     project = ellipse_project(tmp_path / "proj", 7)
-    old = project.snapshots["s03"]
-    mask = old.mask.copy()
-    mask[3:12, 3:12] = True  # a second, separate piece (off the photo border)
-    project.snapshots["s03"] = Snapshot(old.id, old.view, mask, old.bbox, name=old.name)
     project_io.save_project(project, tmp_path / "proj")
+    compute = ordering.compute_distances
+
+    def warning_compute(*args, **kwargs):
+        warnings.warn(HerdstudioWarning("s03: a core warning for the user"), stacklevel=1)
+        return compute(*args, **kwargs)
+
+    monkeypatch.setattr(ordering, "compute_distances", warning_compute)
     window = _window(qtbot, tmp_path)
     assert window.open_project(tmp_path / "proj")
     window.resize(1400, 860)
@@ -247,8 +255,8 @@ def test_a_mask_in_pieces_is_reported_in_the_status_line(qtbot, tmp_path):
     window.statusBar().messageChanged.connect(messages.append)
     qtbot.mouseClick(graph.recompute_button, LEFT)
     qtbot.waitUntil(lambda: "side" in window.session.project.cycles, timeout=60000)
-    qtbot.waitUntil(lambda: any("pieces" in m for m in messages), timeout=5000)
-    assert any("s03" in m and "pieces" in m for m in messages)
+    qtbot.waitUntil(lambda: any("core warning" in m for m in messages), timeout=5000)
+    assert any("s03" in m for m in messages)
     window.runner.wait(30000)
 
 
