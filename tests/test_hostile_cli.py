@@ -140,8 +140,9 @@ def digest(folder: Path) -> dict[str, object]:
     return found
 
 
-def snapshot(scene: Scene) -> tuple[dict, dict]:
-    return digest(scene.project), digest(scene.anim)
+def snapshot(scene: Scene) -> dict:
+    """Every file of the scene: the projects, their photos, the masks, the user's files."""
+    return digest(scene.tmp)
 
 
 def assert_one_line_error(code: int, err: str, match: str) -> None:
@@ -555,6 +556,132 @@ def _(scene):
     return ["export", scene.anim, scene.tmp / "o"]
 
 
+# -- round 3 (issue 23): no output over the project, its photos or the command's inputs
+def _anim_photo(scene: Scene) -> Path:
+    return scene.anim / json.loads((scene.anim / "project.json").read_text())["views"][0]["image"]
+
+
+def _first_mask(scene: Scene) -> Path:
+    return scene.project / scene.document()["snapshots"][0]["mask"]
+
+
+def _project_cut(scene: Scene, *more) -> list:
+    return ["cut", "--project", scene.project, "--rect", "2,2,20,20", *more]
+
+
+INSIDE = r"refusing to write .*inside the project folder"
+OUTPUT_CASES = {
+    "export-masks coco over project.json": (
+        lambda s: ["export-masks", s.project, s.project / "project.json", "--format", "coco"],
+        INSIDE,
+    ),
+    "export-masks coco over a mask": (
+        lambda s: ["export-masks", s.project, _first_mask(s), "--format", "coco"],
+        INSIDE,
+    ),
+    "export-masks coco over the photo": (
+        lambda s: ["export-masks", s.anim, _anim_photo(s), "--format", "coco"],
+        INSIDE,
+    ),
+    "export-masks into the project folder": (
+        lambda s: ["export-masks", s.project, s.project],
+        INSIDE,
+    ),
+    "export-masks into PROJECT/masks": (
+        lambda s: ["export-masks", s.project, s.project / "masks"],
+        INSIDE,
+    ),
+    "cut --overlay over the project's photo": (
+        lambda s: _project_cut(s, "--overlay", s.project / "images" / "top.png"),
+        INSIDE,
+    ),
+    "cut --out over the project's photo": (
+        lambda s: _project_cut(s, "--out", s.project / "images" / "top.png"),
+        INSIDE,
+    ),
+    "cut --overlay over a mask": (lambda s: _project_cut(s, "--overlay", _first_mask(s)), INSIDE),
+    "cut --overlay over project.json": (
+        lambda s: _project_cut(s, "--overlay", s.project / "project.json"),
+        INSIDE,
+    ),
+    "cut --out over its own photo": (
+        lambda s: ["cut", s.photo, "--rect", "2,2,20,20", "--out", s.photo],
+        r"it is an input of this command",
+    ),
+    "cut --overlay over its own photo": (
+        lambda s: [
+            "cut",
+            s.photo,
+            "--rect",
+            "2,2,20,20",
+            "--out",
+            s.tmp / "m.png",
+            "--overlay",
+            s.photo,
+        ],
+        r"--overlay .*top\.png: refusing .*an input of this command",
+    ),
+    "cut --overlay over the --out mask": (
+        lambda s: [
+            "cut",
+            s.photo,
+            "--rect",
+            "2,2,20,20",
+            "--out",
+            s.tmp / "m.png",
+            "--overlay",
+            s.tmp / "m.png",
+        ],
+        r"--overlay .*m\.png: refusing",
+    ),
+    "cut --overlay into a missing folder fails before the cut": (
+        lambda s: _project_cut(s, "--overlay", s.tmp / "nope" / "o.png"),
+        r"--overlay .*nope/o\.png: the folder .*nope does not exist",
+    ),
+    "fit --overlay over its own mask": (
+        lambda s: [
+            "fit",
+            s.masks / "m0.png",
+            "--template",
+            "horse",
+            "--overlay",
+            s.masks / "m0.png",
+        ],
+        r"an input of this command",
+    ),
+    "distances --out over a mask": (
+        lambda s: ["distances", s.masks, "--out", s.masks / "m1.png"],
+        r"an input of this command",
+    ),
+}
+for name, (setup, match) in OUTPUT_CASES.items():
+    case(name, match)(setup)
+
+
+def _anim_mask_names(scene: Scene) -> list[str]:
+    document = json.loads((scene.anim / "project.json").read_text())
+    return [f"{s['view']}_{s['id']}.png" for s in document["snapshots"]]
+
+
+@case("export-masks over a user's own PNG", r"side_\w+\.png .*not written by herdstudio")
+def _(scene):
+    scene.file(f"o/{_anim_mask_names(scene)[0]}", b"my own drawing")
+    return ["export-masks", scene.anim, scene.tmp / "o"]
+
+
+@case("export-masks coco over a user's JSON", r"o\.json was not written by herdstudio")
+def _(scene):
+    scene.file("o.json", '{"mine": true}')
+    return ["export-masks", scene.anim, scene.tmp / "o.json", "--format", "coco"]
+
+
+@case("export over a player.html a sha1-less manifest lists", r"player\.html .*not written by")
+def _(scene):
+    scene.file("o2/player.html", "<p>my edited page</p>")
+    scene.file("o2/.herdstudio-export.json", json.dumps({"files": ["player.html"]}))
+    return ["export", scene.anim, scene.tmp / "o2", "--formats", "player"]
+
+
 # ---------------------------------------------------------------------------- tests
 
 
@@ -729,3 +856,55 @@ def test_info_warns_about_a_truncated_photo(scene, capsys):
     assert run_main(["info", scene.project]) == 0
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "warning: view side: " in err and "truncated" in err, err
+
+
+# -- round 3 (issue 23): outputs that must succeed without touching the user's files
+
+
+def test_a_manifest_entry_without_sha1_is_never_deleted(scene, capsys):
+    out = scene.tmp / "o"
+    scene.file("o/notes.txt", "my notes")
+    scene.file("o/.herdstudio-export.json", json.dumps({"files": ["notes.txt"]}))
+    assert run_main(["export", scene.anim, out, "--formats", "player"]) == 0
+    assert (out / "notes.txt").read_text() == "my notes"
+    assert "removed old notes.txt" not in capsys.readouterr().out
+
+
+def test_export_masks_replaces_its_own_files_and_keeps_an_export_beside_it(scene, capsys):
+    out = scene.tmp / "o"
+    assert run_main(["export", scene.anim, out, "--formats", "player"]) == 0
+    assert run_main(["export-masks", scene.anim, out]) == 0
+    assert run_main(["export-masks", scene.anim, out]) == 0  # its own files: replaced
+    assert run_main(["export", scene.anim, out, "--formats", "player"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert "player.html" in names and set(_anim_mask_names(scene)) <= names
+    assert run_main(["export-masks", scene.anim, out / "m.json", "--format", "coco"]) == 0
+    assert run_main(["export-masks", scene.anim, out / "m.json", "--format", "coco"]) == 0
+
+
+def test_temporary_files_of_a_killed_run_are_swept(scene, capsys):
+    left = [scene.project / "masks" / ".herdtmp-abc.part", scene.project / ".herdtmp-x.part"]
+    for path in left:
+        path.write_bytes(b"half a mask")
+    out = scene.tmp / "o"
+    scene.file("o/.herdtmp-def.part", b"half a png")
+    from herdstudio.core.project.io import load_project
+
+    save_project(load_project(scene.project))
+    assert not [p for p in left if p.exists()]
+    assert run_main(["export-masks", scene.anim, out]) == 0
+    assert not (out / ".herdtmp-def.part").exists()
+
+
+def test_save_as_refuses_a_folder_with_files_or_inside_the_project(scene):
+    from herdstudio.core.errors import ExportError
+    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.outputs import check_save_folder
+
+    project = load_project(scene.project)
+    check_save_folder(scene.project, project)  # its own folder
+    check_save_folder(scene.tmp / "new.herd", project)
+    with pytest.raises(ExportError, match="not empty"):
+        check_save_folder(scene.photo.parent, project)  # the photos' folder
+    with pytest.raises(ExportError, match="inside the project folder"):
+        check_save_folder(scene.project / "masks", project)

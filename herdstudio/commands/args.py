@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.project.model import Project
+from herdstudio.core.project.outputs import check_output
 
 SEED_MAX = 2**63 - 1
 """Largest seed (numpy generators take any non-negative integer; JSON keeps 64 bits)."""
@@ -62,15 +63,12 @@ FPS = float_in(0.1, 1000.0)
 SPEED = float_in(0.01, 100.0)
 
 
-def check_output_file(path: Path, option: str) -> None:
-    """Refuse an output path that names a folder or lies in a missing or read-only folder.
+def check_output_file(
+    path: Path, option: str, *, inputs: Iterable[Path] = (), project: Project | None = None
+) -> None:
+    """Refuse an output file over the inputs or the project, a folder, or in a missing folder.
 
-    Checked before any work, so a long computation does not end in a write error.
+    Checked before any work, so a long computation does not end in a write error
+    (``outputs.check_output``: the one output rule).
     """
-    if path.is_dir():
-        raise HerdstudioError(f"{option} {path}: is a folder; give a file name")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise HerdstudioError(f"{option} {path}: the folder {parent} does not exist")
-    if not os.access(parent, os.W_OK | os.X_OK):
-        raise HerdstudioError(f"{option} {path}: the folder {parent} is not writable")
+    check_output(path, project=project, inputs=inputs, option=option, error=HerdstudioError)

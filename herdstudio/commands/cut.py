@@ -189,6 +189,7 @@ def run_cut(args: argparse.Namespace) -> int:
     else:
         image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
         source = args.image
+    check_cut_outputs(args, project)
     start = time.perf_counter()
     result = herd_cut(
         image,
@@ -225,6 +226,19 @@ def run_cut(args: argparse.Namespace) -> int:
         save_project(project)
     _report(args, image, result, seconds, flags, None if snapshot is None else snapshot.id)
     return 0
+
+
+def check_cut_outputs(args: argparse.Namespace, project: Any) -> None:
+    """``--out`` and ``--overlay`` checked before the cut: never the photo or the project."""
+    from herdstudio.core.project.outputs import check_output
+
+    inputs = [args.image] if args.image is not None else []
+    paths = [("--out", args.out), ("--overlay", args.overlay)]
+    for option, path in paths:
+        if path is not None:
+            check_output(path, project=project, inputs=inputs, option=option)
+    if args.out is not None and args.overlay is not None:
+        check_output(args.overlay, inputs=[args.out], option="--overlay")
 
 
 def pick_view(project: Any, view: str | None) -> str:

@@ -94,7 +94,8 @@ def run_fit(args: argparse.Namespace) -> int:
     axis = parse_view(args.view)
     view_axis_vector(axis)  # a zero vector fails here, before any file is read
     if args.overlay:
-        check_output_file(args.overlay, "--overlay")
+        inputs = [args.mask] + ([args.template] if is_template_path(args.template) else [])
+        check_output_file(args.overlay, "--overlay", inputs=inputs)
     if is_template_path(args.template):  # bounded, regular, well-nested before parsing
         problem = template_problem(
             load_json_file(args.template, what="template file", error=TemplateError)

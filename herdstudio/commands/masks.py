@@ -23,9 +23,14 @@ from typing import Any
 import numpy as np
 
 from herdstudio.commands.cut import pick_view
-from herdstudio.core.errors import ExportError, ImageError, MaskError
+from herdstudio.core.errors import ExportError, HerdstudioError, ImageError, MaskError
+from herdstudio.core.project.atomic import atomic_write_text
 
 COCO_CATEGORY = {"id": 1, "name": "animal", "supercategory": "animal"}
+COCO_INFO = {"description": "herdstudio export-masks"}
+"""Marks a COCO file as herdstudio's, so a later export-masks may replace it."""
+MASKS_MANIFEST = ".herdstudio-masks.json"
+"""What export-masks wrote into a folder (apart from ``export``'s manifest)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -68,6 +73,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
     export.add_argument("out", type=Path, metavar="OUT", help="a folder (png) or a file (coco)")
     export.add_argument("--format", choices=("png", "coco"), default="png")
+    export.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace files at OUT that herdstudio did not write (default: refuse, naming them)",
+    )
     export.set_defaults(func=run_export_masks)
 
     propose = subparsers.add_parser(
@@ -278,35 +288,65 @@ def coco_document(project: Any) -> dict[str, Any]:
                     "herdstudio_name": snapshot.name,
                 }
             )
-    return {"images": images, "annotations": annotations, "categories": [COCO_CATEGORY]}
+    return {
+        "info": COCO_INFO,
+        "images": images,
+        "annotations": annotations,
+        "categories": [COCO_CATEGORY],
+    }
 
 
 def run_export_masks(args: argparse.Namespace) -> int:
     """``herdstudio export-masks``: PNGs into a folder, or one COCO JSON file."""
-    from herdstudio.core.project.atomic import atomic_write_text
-    from herdstudio.core.project.imageio import save_mask
+    from herdstudio.core.export.install import install_files
+    from herdstudio.core.project.atomic import encode_png
     from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.outputs import check_output
 
     project = load_project(args.project)
     if not project.snapshots:
         raise MaskError(f"{args.project}: the project has no snapshots to export")
-    try:
-        if args.format == "coco":
-            atomic_write_text(args.out, json.dumps(coco_document(project)))
-            print(f"{args.out}: {len(project.snapshots)} instance(s), COCO RLE")
-            return 0
-        args.out.mkdir(parents=True, exist_ok=True)
-        for view in project.views.values():
-            width, height = _photo_size(project, view.id)
-            for snapshot in project.snapshots_of(view.id):
-                full = np.zeros((height, width), bool)
-                x, y, w, h = snapshot.bbox
-                full[y : y + h, x : x + w] = snapshot.mask
-                save_mask(args.out / f"{view.id}_{snapshot.id}.png", full)
-    except OSError as error:
-        raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
+    coco = args.format == "coco"
+    guard = check_output(args.out, project=project, folder=not coco)
+    if coco:
+        _check_coco_owner(args.out, args.overwrite)
+        text = json.dumps(coco_document(project))
+        try:
+            atomic_write_text(args.out, text)
+        except OSError as error:
+            raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
+        print(f"{args.out}: {len(project.snapshots)} instance(s), COCO RLE")
+        return 0
+    files = {}
+    for view in project.views.values():
+        width, height = _photo_size(project, view.id)
+        for snapshot in project.snapshots_of(view.id):
+            full = np.zeros((height, width), bool)
+            x, y, w, h = snapshot.bbox
+            full[y : y + h, x : x + w] = snapshot.mask
+            files[f"{view.id}_{snapshot.id}.png"] = encode_png(full)
+    install_files(
+        args.out, files, overwrite=args.overwrite, protected=guard, manifest=MASKS_MANIFEST
+    )
     print(f"{args.out}: {len(project.snapshots)} mask(s) written")
     return 0
+
+
+def _check_coco_owner(path: Path, overwrite: bool) -> None:
+    """Refuse to replace a file at ``path`` that is not a COCO file herdstudio wrote."""
+    from herdstudio.core.project.safefile import load_json_file
+
+    if overwrite or not (path.exists() or path.is_symlink()):
+        return
+    try:
+        owner = load_json_file(path).get("info", {}).get("description")
+    except (HerdstudioError, AttributeError):
+        owner = None
+    if path.is_symlink() or owner != COCO_INFO["description"]:
+        raise ExportError(
+            f"{path} was not written by herdstudio export-masks; nothing was exported. "
+            "Move it away, choose another file, or allow replacing it (--overwrite)"
+        )
 
 
 def run_propose(args: argparse.Namespace) -> int:

@@ -162,9 +162,9 @@ def run_distances(args: argparse.Namespace) -> int:
     files = expand_masks(args.masks)
     if len(files) < 2:
         raise OrderingError(f"a distance matrix needs at least 2 masks, got {len(files)}")
-    check_output_file(args.out, "--out")
+    check_output_file(args.out, "--out", inputs=files)
     matrix = _matrix_of(files, args, args.method, "distances")
-    check_output_file(args.out, "--out")
+    check_output_file(args.out, "--out", inputs=files)
     atomic_save_npy(args.out, matrix)
     print(
         f"wrote {args.out}: {len(files)} x {len(files)} distances ({args.method}, "

@@ -17,6 +17,7 @@ from PySide6.QtCore import QObject, QSettings, Signal
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.project import io as project_io
 from herdstudio.core.project.model import Project, ViewAxis
+from herdstudio.core.project.outputs import check_save_folder
 from herdstudio.gui.recovery import RecoveryEntry, RecoveryStore
 from herdstudio.gui.session import Session
 from herdstudio.gui.settings import add_recent_project
@@ -144,7 +145,14 @@ class Document(QObject):
     def save_as(self, folder: Path | None = None) -> bool:
         """Save to a new folder chosen by the user (or ``folder``)."""
         folder = folder or self.prompts.ask_save_folder()
-        return folder is not None and self._save_to(Path(folder))
+        if folder is None:
+            return False
+        try:
+            check_save_folder(folder, self.session.project)
+        except HerdstudioError as error:
+            self.prompts.show_error("Cannot save the project", str(error))
+            return False
+        return self._save_to(Path(folder))
 
     def _save_to(self, folder: Path) -> bool:
         old_key = self._recovery_key

@@ -40,6 +40,7 @@ from herdstudio.core.export.player import player_html
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
 from herdstudio.core.project.atomic import dumps_json, encode_png
 from herdstudio.core.project.model import Progress, Project
+from herdstudio.core.project.outputs import check_output
 
 FORMATS = ("sheet", "frames", "gif", "apng", "player", "poses", "godot", "bvh")
 
@@ -146,8 +147,8 @@ def export_project(
     started = time.perf_counter()
     chosen = parse_formats(formats)
     folder = Path(out)
+    guard = check_output(folder, project=project, folder=True)
     _check_folder(folder)
-    _check_outside_project(folder, project)
     playback = Playback.from_project(project, fps=fps, speed=speed, mode=mode)
     views = playback.views
     steps = len(views) + len(chosen) + 1
@@ -177,7 +178,7 @@ def export_project(
         for v in views
         if sets[v].source == "silhouette"
     ) + (bvh_notes(project) if "bvh" in chosen else ())
-    removed = install_files(folder, files, overwrite=overwrite)
+    removed = install_files(folder, files, overwrite=overwrite, protected=guard)
     step()
     return ExportResult(
         folder, tuple(sorted(files)), removed, time.perf_counter() - started, views, notes
@@ -235,24 +236,7 @@ def _title(project: Project) -> str:
     return f"{name} — herdstudio" if name else "herdstudio sprite"
 
 
-def _check_outside_project(folder: Path, project: Project) -> None:
-    """Refuse an export folder inside the project (a save would delete or mix its files)."""
-    if project.folder is None:
-        return
-    try:
-        inside = folder.resolve().is_relative_to(Path(project.folder).resolve())
-    except (OSError, RuntimeError):
-        inside = False
-    if inside:
-        raise ExportError(
-            f"cannot export into {folder}: it is inside the project folder {project.folder}; "
-            "choose a folder outside it"
-        )
-
-
 def _check_folder(folder: Path) -> None:
-    if folder.exists() and not folder.is_dir():
-        raise ExportError(f"cannot export into {folder}: it is a file, not a folder")
     for sub in ("frames",):
         if (folder / sub).exists() and not (folder / sub).is_dir():
             raise ExportError(

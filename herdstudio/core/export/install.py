@@ -9,9 +9,10 @@ leave a mix of old and new complete files, never a partial one). A manifest
 written before the swap listing the old and the new files (so an export killed mid-swap
 leaves files the next export knows as its own) and again after. The next export:
 
-- replaces only files the manifest names with their recorded content: any other file in
-  its way (the user's own ``player.html``, a file changed since) makes it refuse, naming
-  it, unless ``overwrite``;
+- replaces only files the manifest names with their recorded content (an entry without
+  a sha1 is not trusted): any other file in its way (the user's own ``player.html``, a
+  file changed since) makes it refuse, naming it, unless ``overwrite``; a protected file
+  (the project's photo, a command's input) is refused even then;
 - never writes or deletes through a link (a linked ``out/frames`` is refused);
 - removes only files listed there that it no longer produces (e.g. frames of a cycle
   that got shorter), and only if they still hold what it wrote;
@@ -36,6 +37,7 @@ from herdstudio import __version__
 from herdstudio.core.errors import ExportError, HerdstudioError
 from herdstudio.core.project.atomic import TEMP_PREFIX, atomic_write_json
 from herdstudio.core.project.lock import folder_lock
+from herdstudio.core.project.outputs import Protected
 from herdstudio.core.project.safefile import parse_json_bytes, read_limited
 
 MANIFEST = ".herdstudio-export.json"
@@ -46,47 +48,57 @@ EXPORT_LOCK_WAIT = 5.0
 
 
 def install_files(
-    folder: Path, files: Mapping[str, bytes], *, overwrite: bool = False
+    folder: Path,
+    files: Mapping[str, bytes],
+    *,
+    overwrite: bool = False,
+    protected: Protected | None = None,
+    manifest: str = MANIFEST,
 ) -> tuple[str, ...]:
     """Write ``files`` into a temporary folder in ``folder``, then swap each into place.
 
     All or nothing: if any swap fails, the files already swapped are put back. Only files
-    the manifest says herdstudio wrote are replaced (others only with ``overwrite``).
+    the manifest says herdstudio wrote (with their sha1) are replaced (others only with
+    ``overwrite``); a ``protected`` file (a photo, an input) never. ``manifest`` names
+    the manifest file (``export-masks`` keeps its own, so the two never delete each other's).
     """
+    guard = protected or Protected()
     if folder.is_dir():  # refuse before touching anything (checked again under the lock)
-        _check_ownership(folder, files, _read_manifest(folder), overwrite)
+        _check_ownership(folder, files, _read_manifest(folder / manifest), overwrite, guard)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise ExportError(f"cannot create the export folder {folder}: {error.strerror}") from None
     try:
         with folder_lock(folder, wait=EXPORT_LOCK_WAIT, name=EXPORT_LOCK, what="export folder"):
-            return _install_locked(folder, files, overwrite)
+            return _install_locked(folder, files, overwrite, guard, folder / manifest)
     except OSError as error:
         raise ExportError(f"cannot write the export into {folder}: {error}") from None
 
 
-def _install_locked(folder: Path, files: Mapping[str, bytes], overwrite: bool) -> tuple[str, ...]:
+def _install_locked(
+    folder: Path, files: Mapping[str, bytes], overwrite: bool, guard: Protected, manifest: Path
+) -> tuple[str, ...]:
     """``install_files`` with the export folder's lock held (no other export runs in it)."""
     _remove_leftovers(folder)
-    previous = _read_manifest(folder)
-    _check_ownership(folder, files, previous, overwrite)
+    previous = _read_manifest(manifest)
+    _check_ownership(folder, files, previous, overwrite, guard)
     temp = Path(tempfile.mkdtemp(prefix=TEMP_PREFIX + "export-", dir=folder))
     try:
         for rel, data in files.items():
             _write_synced(temp / "new" / rel, data)
         new = {rel: _digest(data) for rel, data in files.items()}
-        old_manifest = _keep_aside(folder / MANIFEST, temp / "old-manifest")
+        old_manifest = _keep_aside(manifest, temp / "old-manifest")
         # A journal first: an export killed mid-swap leaves files that are old or new,
         # and the next export must know both as its own.
-        _write_manifest(folder, _journal(previous, new))
+        _write_manifest(manifest, _journal(previous, new))
         try:
             _swap_in(folder, temp, list(files))
         except OSError:
-            _restore(old_manifest, folder / MANIFEST)
+            _restore(old_manifest, manifest)
             raise
-        removed = _remove_stale(folder, previous, set(files))
-        _write_manifest(folder, {rel: [digest] for rel, digest in new.items()})
+        removed = _remove_stale(folder, previous, set(files), guard)
+        _write_manifest(manifest, {rel: [digest] for rel, digest in new.items()})
     finally:
         _remove_tree(temp)
     return removed
@@ -117,11 +129,11 @@ def _file_digest(path: Path) -> str | None:
         return None
 
 
-def _write_manifest(folder: Path, digests: Mapping[str, list[str]]) -> None:
+def _write_manifest(path: Path, digests: Mapping[str, list[str]]) -> None:
     files = sorted(digests)
     document = {"app": "herdstudio", "version": __version__, "files": files}
     document["sha1"] = {rel: list(digests[rel]) for rel in files}
-    atomic_write_json(folder / MANIFEST, document)
+    atomic_write_json(path, document)
 
 
 def _keep_aside(path: Path, aside: Path) -> Path | None:
@@ -179,11 +191,19 @@ def _linked_parent(folder: Path, rel: str) -> Path | None:
 
 
 def _check_ownership(
-    folder: Path, files: Iterable[str], previous: Mapping[str, list[str] | None], overwrite: bool
+    folder: Path,
+    files: Iterable[str],
+    previous: Mapping[str, list[str] | None],
+    overwrite: bool,
+    guard: Protected,
 ) -> None:
-    """Refuse to write through links, over folders, or (unless ``overwrite``) over user files."""
+    """Refuse to write through links, over folders, guarded files, or (unless ``overwrite``)
+    over files the manifest does not record with the sha1 they hold (the user's)."""
     foreign = []
     for rel in files:
+        problem = guard.problem(folder / rel)
+        if problem is not None:
+            raise ExportError(f"cannot write {folder / rel}: {problem}; choose another folder")
         bad = _linked_parent(folder, rel)
         if bad is not None:
             kind = "a link" if bad.is_symlink() else "a file"
@@ -196,8 +216,7 @@ def _check_ownership(
             raise ExportError(f"cannot export into {folder}: {target} is a folder")
         if not (target.exists() or target.is_symlink()):
             continue
-        known = previous.get(rel, ())
-        if target.is_symlink() or (known is not None and _file_digest(target) not in known):
+        if target.is_symlink() or _file_digest(target) not in (previous.get(rel) or ()):
             foreign.append(rel)
     if foreign and not overwrite:
         names = ", ".join(str(folder / rel) for rel in foreign[:3])
@@ -253,12 +272,11 @@ def _manifest_entry(rel: object) -> bool:
     return not pure.is_absolute() and ".." not in pure.parts and "." not in rel.split("/")
 
 
-def _read_manifest(folder: Path) -> dict[str, list[str] | None]:
+def _read_manifest(path: Path) -> dict[str, list[str] | None]:
     """What a previous export wrote: path -> its sha1s (None: not recorded, an old manifest).
 
     An unreadable or damaged manifest lists nothing (so its files count as the user's).
     """
-    path = folder / MANIFEST
     if path.is_symlink():
         return {}
     try:
@@ -278,20 +296,20 @@ def _read_manifest(folder: Path) -> dict[str, list[str] | None]:
 
 
 def _remove_stale(
-    folder: Path, previous: Mapping[str, list[str] | None], current: set[str]
+    folder: Path, previous: Mapping[str, list[str] | None], current: set[str], guard: Protected
 ) -> tuple[str, ...]:
     """Delete files the previous export wrote and this one does not, as it wrote them.
 
-    Links are never followed (nor deleted), and a file changed since is the user's now.
+    Links are never followed (nor deleted); a file changed since is the user's now, and
+    an entry without a recorded sha1 is never trusted.
     """
     removed = []
     for rel in sorted(previous):
         if rel in current or _linked_parent(folder, rel) is not None:
             continue
         path = folder / rel
-        known = previous[rel]
         digest = _file_digest(path)
-        if digest is None or (known is not None and digest not in known):
+        if digest is None or digest not in (previous[rel] or ()) or guard.problem(path):
             continue
         with contextlib.suppress(OSError):
             path.unlink()

@@ -55,6 +55,12 @@ Public functions, by module:
   entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
+- ``outputs.protected``: What a command's outputs must never replace: the project's folder and
+  photos, the inputs.
+- ``outputs.check_output``: Refuse an output path over the project, its photos or the command's
+  inputs, or one that cannot be written.
+- ``outputs.check_save_folder``: Refuse a Save as folder that holds files or lies inside the
+  project's folder.
 - ``lock.lock_holder``: Who holds (or last held) the lock of ``folder``, as text for a message.
 - ``lock.folder_lock``: Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s
   for it.

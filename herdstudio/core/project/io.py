@@ -393,7 +393,7 @@ def _same_file(a: Path, b: Path) -> bool:
 
 
 def _remove_unreferenced(target: Path, referenced: set[str]) -> None:
-    """After a save: drop masks and matrices project.json no longer names, and old temp files.
+    """After a save: drop masks and matrices project.json no longer names, and killed saves' temps.
 
     Photos and templates are left alone (the user may have put them there). A file that
     cannot be removed is left: it is harmless and the next save tries again.
@@ -412,8 +412,10 @@ def _remove_unreferenced(target: Path, referenced: set[str]) -> None:
                     and path.suffix in (".png", ".npy")
                     and f"{sub}/{path.name}" not in referenced
                 )
-                age = now - path.stat().st_mtime
-                stale = path.name.startswith(TEMP_PREFIX) and age > STALE_TEMP_SECONDS
+                # The lock is held: a temp file of a save is a killed save's; a template's
+                # may be the template editor's, so only an old one is removed there.
+                old = sub != TEMPLATES or now - path.stat().st_mtime > STALE_TEMP_SECONDS
+                stale = path.name.startswith(TEMP_PREFIX) and old
                 if unused or stale:
                     path.unlink()
             except OSError:
