@@ -124,7 +124,7 @@ def decoded(path: Path) -> list[np.ndarray]:
 
     from pycocotools.coco import COCO
 
-    from herdstudio.commands.masks import quiet_pycocotools
+    from herdstudio.core.project.coco import quiet_pycocotools
 
     with contextlib.redirect_stdout(io.StringIO()), quiet_pycocotools():
         coco = COCO(str(path))

@@ -11,19 +11,16 @@ atomically once, after every input was checked, so a bad input leaves it byte-id
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import sys
-import warnings
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from herdstudio.commands.cut import pick_view
-from herdstudio.core.errors import ExportError, HerdstudioError, ImageError, MaskError
+from herdstudio.core.errors import ExportError, HerdstudioError, MaskError
+from herdstudio.core.project import coco
 from herdstudio.core.project.atomic import atomic_write_text
 
 COCO_CATEGORY = {"id": 1, "name": "animal", "supercategory": "animal"}
@@ -101,10 +98,15 @@ def _photo_size(project: Any, view_id: str) -> tuple[int, int]:
 
 
 def _save(project: Any, snapshots: list[Any]) -> None:
-    from herdstudio.core.project.io import save_project
-
     for snapshot in snapshots:
         project.snapshots[snapshot.id] = snapshot
+    save_project_now(project)
+
+
+def save_project_now(project: Any) -> None:
+    """Save the project (atomically: a refused save leaves the folder as it was)."""
+    from herdstudio.core.project.io import save_project
+
     save_project(project)
 
 
@@ -164,95 +166,26 @@ def run_add(args: argparse.Namespace) -> int:
     return 0
 
 
-@contextlib.contextmanager
-def quiet_pycocotools() -> Iterator[None]:
-    """pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the masks are right."""
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "__array__ implementation", DeprecationWarning)
-        yield
-
-
-def _load_coco(path: Path) -> Any:
-    """A pycocotools COCO index of ``path`` (its progress chatter silenced)."""
-    from pycocotools.coco import COCO
-
-    try:
-        data = json.loads(path.read_bytes())
-    except OSError as error:
-        raise ImageError(f"{path}: cannot read: {error.strerror or error}") from None
-    except ValueError as error:
-        raise MaskError(f"{path}: not a JSON file ({error})") from None
-    if not isinstance(data, dict) or not all(
-        isinstance(data.get(k), list) for k in ("images", "annotations")
-    ):
-        raise MaskError(f"{path}: not a COCO instances file (needs images and annotations)")
-    data.setdefault("categories", [])
-    coco = COCO()
-    with contextlib.redirect_stdout(io.StringIO()):
-        coco.dataset = data
-        try:
-            coco.createIndex()
-        except (KeyError, TypeError) as error:
-            raise MaskError(f"{path}: malformed COCO entry (missing {error})") from None
-    return coco
-
-
-def _coco_image(coco: Any, path: Path, image_id: int | None, photo: Path) -> dict[str, Any]:
-    if image_id is not None:
-        if image_id not in coco.imgs:
-            raise MaskError(f"{path}: no image with id {image_id}")
-        return coco.imgs[image_id]
-    for entry in coco.imgs.values():
-        if Path(str(entry.get("file_name", ""))).name == photo.name:
-            return entry
-    raise MaskError(f"{path}: no image named {photo.name} (the view's photo); give --image-id N")
-
-
-def _category_ids(coco: Any, path: Path, category: str | None) -> set[int] | None:
-    if category is None:
-        return None
-    ids = {c["id"] for c in coco.cats.values() if str(c.get("name")) == category}
-    if category.isdigit() and int(category) in coco.cats:
-        ids.add(int(category))
-    if not ids:
-        names = ", ".join(sorted(str(c.get("name")) for c in coco.cats.values())) or "none"
-        raise MaskError(f"{path}: no category {category!r} (categories: {names})")
-    return ids
-
-
 def run_import(args: argparse.Namespace) -> int:
     """``herdstudio import --coco``: one image's instances as snapshots, saved once."""
+    from herdstudio.core.cut.accept import new_snapshot
     from herdstudio.core.project.io import load_project
 
     project = load_project(args.project)
     view_id = pick_view(project, args.view)
-    width, height = _photo_size(project, view_id)
-    coco = _load_coco(args.coco)
-    image = _coco_image(coco, args.coco, args.image_id, project.image_path(view_id))
-    if (image.get("width"), image.get("height")) != (width, height):
-        raise MaskError(
-            f"{args.coco}: image {image['id']} is {image.get('width')}x{image.get('height')} "
-            f"but the photo of view {view_id} is {width}x{height}"
-        )
-    wanted = _category_ids(coco, args.coco, args.category)
-    masks = []
-    for ann in coco.imgToAnns.get(image["id"], []):
-        if wanted is not None and ann.get("category_id") not in wanted:
-            continue
-        try:
-            with quiet_pycocotools():
-                mask = coco.annToMask(ann).astype(bool)
-        except (KeyError, TypeError, ValueError, IndexError) as error:
-            raise MaskError(
-                f"{args.coco}: annotation {ann.get('id')} is malformed ({error})"
-            ) from None
-        if mask.any():
-            name = coco.cats.get(ann.get("category_id"), {}).get("name", "")
-            masks.append((mask, f"{name} {ann.get('id')}".strip()))
-    if not masks:
+    data = coco.read_coco(args.coco)
+    image = coco.find_image(data, args.coco, args.image_id, project.image_path(view_id))
+    coco.check_image_size(image, args.coco, _photo_size(project, view_id), view_id)
+    wanted = coco.category_ids(data, args.coco, args.category)
+    found = coco.instance_masks(data, args.coco, image, wanted)
+    if not found:
         raise MaskError(f"{args.coco}: image {image['id']} has no (matching) instance mask")
-    snapshots = _add_all(project, view_id, masks)
-    _save(project, snapshots)
+    snapshots = []
+    for mask, bbox, name in found:
+        snapshot = new_snapshot(project, view_id, mask, bbox, name=name)
+        project.snapshots[snapshot.id] = snapshot  # so the next id is fresh
+        snapshots.append(snapshot)
+    save_project_now(project)
     _print_added(project, view_id, snapshots)
     return 0
 

@@ -55,6 +55,21 @@ Public functions, by module:
   entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
+- ``coco.quiet_pycocotools``: pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the
+  masks are right.
+- ``coco.read_coco``: A COCO instances document (bounded read), with ``images`` and
+  ``annotations`` lists.
+- ``coco.find_image``: The image entry with ``image_id``, else the one whose file name is the
+  photo's.
+- ``coco.check_image_size``: The image entry's width and height must be whole numbers equal to
+  the photo's.
+- ``coco.categories``: Category id -> name (entries without a whole-number id are left out).
+- ``coco.category_ids``: The ids ``--category NAME|ID`` selects (None: all).
+- ``coco.instance_masks``: Every (matching) instance of ``image`` as (cropped mask, box, name).
+- ``coco.annotation_mask``: A photo-sized bool mask of one COCO segmentation, checked first.
+- ``coco.check_polygons``: Polygons as lists of floats: each 3+ points, finite, near the photo.
+- ``coco.check_rle``: The run lengths of an RLE, checked against the photo's size.
+- ``coco.compressed_counts``: The run lengths of COCO's compressed RLE string.
 - ``outputs.protected``: What a command's outputs must never replace: the project's folder and
   photos, the inputs.
 - ``outputs.check_output``: Refuse an output path over the project, its photos or the command's
