@@ -778,6 +778,94 @@ def _(scene):
     return coco_import(scene, raw="[" * 100000 + "]" * 100000)
 
 
+# -- round 3: every stored value checked on load, every output escaped for its format
+for name, value, match in (
+    ("link shift 99", 99, r"results\.link\.shift: 99 is out of range \[0, 1\]"),
+    ("link shift -100", -100, r"results\.link\.shift: -100 is out of range"),
+):
+    project_edit(name, match, setter("results", "link", "shift", value))
+project_edit(
+    "link with empty costs",
+    r"results\.link\.costs: is empty",
+    setter("results", "link", "costs", []),
+)
+project_edit(
+    "link with no pairs", r"results\.link\.pairs: is empty", setter("results", "link", "pairs", [])
+)
+project_edit(
+    "link pair index 99",
+    r"results\.link\.pairs\[0\]: 99 is out of range",
+    setter("results", "link", "pairs", [[99, 1], [1, 0]]),
+)
+project_edit(
+    "link confidence nan",
+    r"results\.link\.confidence: must be a finite",
+    setter("results", "link", "confidence", "nan"),
+)
+project_edit(
+    "link confidence 7",
+    r"results\.link\.confidence: 7\.0 is out of range",
+    setter("results", "link", "confidence", 7),
+)
+project_edit(
+    "heading confidence nan",
+    r"results\.headings\.side\.confidence\.s01: must be a finite",
+    setter(
+        "results",
+        "headings",
+        {
+            "side": {
+                "facing": "left",
+                "snapshots": {"s01": "left"},
+                "confidence": {"s01": "nan"},
+                "digests": {"s01": "x"},
+                "inputs": "h",
+            }
+        },
+    ),
+)
+
+
+def _weird_template(scene: Scene, joint_name: str) -> Path:
+    from herdstudio.core.pose.skeleton import load_template, template_to_json
+
+    data = template_to_json(load_template("horse"))
+    old = data["joints"][1]["name"]
+    for joint in data["joints"]:
+        joint["name"] = joint_name if joint["name"] == old else joint["name"]
+        if joint.get("parent") == old:
+            joint["parent"] = joint_name
+        if joint.get("mirror") == old:
+            joint["mirror"] = joint_name
+    return scene.file("weird.json", json.dumps(data))
+
+
+@case("fit a template whose joint name holds a newline", r"joint name .*holds a control char")
+def _(scene):
+    template = _weird_template(scene, "neck\nMOTION")
+    return ["fit", scene.masks / "m0.png", "--template", template]
+
+
+@case("project template whose joint name holds a newline", r"views\[0\]\.template: .*control")
+def _(scene):
+    template = _weird_template(scene, "neck\nMOTION")
+    (scene.project / "templates").mkdir(exist_ok=True)
+    shutil.copy(template, scene.project / "templates" / "weird.json")
+    scene.edit(lambda d: d["views"][0].update(template="templates/weird.json"))
+    return ["info", scene.project]
+
+
+@case("export --scale 64 that would not fit in memory", r"frames would be \d+x\d+ px.*need")
+def _(scene):
+    argv = ["export", scene.anim, scene.tmp / "o", "--formats", "sheet", "--scale", "64"]
+    return [*argv, "--padding", "4096"]  # the scene's sprites are small; a herd's are not
+
+
+@case("export --min-height 16384 that would not fit", r"frames would be \d+x\d+ px; 4 of them need")
+def _(scene):
+    return ["export", scene.anim, scene.tmp / "o", "--formats", "sheet", "--min-height", "16384"]
+
+
 # ---------------------------------------------------------------------------- tests
 
 
@@ -1008,3 +1096,35 @@ def test_save_as_refuses_a_folder_with_files_or_inside_the_project(scene):
         check_save_folder(scene.photo.parent, project)  # the photos' folder
     with pytest.raises(ExportError, match="inside the project folder"):
         check_save_folder(scene.project / "masks", project)
+
+
+@pytest.mark.parametrize("joint", ["neck bone", "neck{", "End Site", "End", "häls", "MOTION"])
+def test_bvh_joint_names_are_one_safe_token_each(scene, joint):
+    from herdstudio.core.export.bvh import bvh_text
+    from herdstudio.core.pose.skeleton import load_template
+
+    template = load_template(_weird_template(scene, joint))
+    frames = 2
+    rotations = np.tile([1.0, 0, 0, 0], (frames, len(template.names), 1))
+    text = bvh_text(template, rotations, np.zeros((frames, 3)), fps=24.0)
+    text.encode("ascii")  # no UnicodeEncodeError
+    lines = [line.split() for line in text.splitlines()]
+    declared = [words[1] for words in lines if words and words[0] in ("ROOT", "JOINT")]
+    assert all(len(words) == 2 for words in lines if words and words[0] in ("ROOT", "JOINT"))
+    assert len(set(declared)) == len(template.names) and "{" not in "".join(declared)
+    assert sum(words == ["MOTION"] for words in lines) == 1
+    assert not {"End", "Site", "MOTION"} & set(declared)
+
+
+def test_info_escapes_a_template_name_with_a_newline(scene, capsys):
+    scene.edit(lambda d: d["views"][0].update(template="horse\nforged: line"))
+    run_main(["info", scene.project])
+    out = capsys.readouterr().out
+    assert not any(line.startswith("forged") for line in out.splitlines()), out
+
+
+def test_json_output_holds_no_bare_nan():
+    from herdstudio.core.project.atomic import finite_json
+
+    text = finite_json({"cost": float("nan"), "costs": [float("inf"), 1.0]}, indent=2)
+    assert json.loads(text) == {"cost": "nan", "costs": ["inf", 1.0]}

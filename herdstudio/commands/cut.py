@@ -8,7 +8,6 @@ snapshots are background and prior) and becomes a snapshot through
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -19,6 +18,7 @@ import numpy as np
 
 from herdstudio.commands.args import COORD_MAX, int_in
 from herdstudio.core.errors import ExportError, MaskError
+from herdstudio.core.project.atomic import finite_json
 
 if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
     from herdstudio.core.cut.segmentation import CutResult
@@ -293,7 +293,7 @@ def _report(
     if snapshot_id is not None:
         summary = {"id": snapshot_id, "project": str(args.project), **summary}
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(finite_json(summary, indent=2))
         return
     x, y, w, h = result.bbox
     warning = f" (check it: {describe_flags(flags)})" if flags else ""

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 from herdstudio.commands.args import SEED, check_output_file, int_in
 from herdstudio.core.errors import FitError, LinkError, TemplateError
 from herdstudio.core.pose.linking import METHODS
+from herdstudio.core.project.atomic import finite_json
 from herdstudio.core.project.check import is_template_path, template_problem
 from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
 
@@ -128,7 +128,7 @@ def run_fit(args: argparse.Namespace) -> int:
         "evaluations": result.evaluations,
     }
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(finite_json(report, indent=2))
     else:
         bent = {n: a for n, a in result.angles.items() if abs(a) >= 1.0}
         print(f"{args.mask}: template {template.name}, view {args.view}, IoU {result.iou:.3f}")
@@ -193,7 +193,7 @@ def run_link(args: argparse.Namespace) -> int:
         },
     }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(finite_json(summary, indent=2))
     else:
         direction = "reversed" if link.reversed else "same direction"
         print(

@@ -21,7 +21,7 @@ import numpy as np
 from herdstudio.commands.cut import pick_view
 from herdstudio.core.errors import ExportError, HerdstudioError, MaskError
 from herdstudio.core.project import coco
-from herdstudio.core.project.atomic import atomic_write_text
+from herdstudio.core.project.atomic import atomic_write_text, finite_json
 
 COCO_CATEGORY = {"id": 1, "name": "animal", "supercategory": "animal"}
 COCO_INFO = {"description": "herdstudio export-masks"}
@@ -300,7 +300,7 @@ def run_propose(args: argparse.Namespace) -> int:
     proposals = propose_boxes(load_image(project.image_path(view_id)), members)
     rows = [{"bbox": list(p.bbox), "score": round(p.score, 3)} for p in proposals]
     if args.json:
-        print(json.dumps({"view": view_id, "proposals": rows}, indent=2))
+        print(finite_json({"view": view_id, "proposals": rows}, indent=2))
         return 0
     for row in rows:
         print(",".join(str(v) for v in row["bbox"]), f"score {row['score']:.2f}")

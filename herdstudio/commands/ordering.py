@@ -8,7 +8,6 @@ gray > 127 (``imageio.load_mask``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -25,7 +24,7 @@ from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, orde
 from herdstudio.core.order.ordering import compute_cycle, left_out_reasons
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
-from herdstudio.core.project.atomic import atomic_save_npy
+from herdstudio.core.project.atomic import atomic_save_npy, finite_json
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
 from herdstudio.core.project.io import PROJECT_FILE, load_project
@@ -226,7 +225,7 @@ def run_order(args: argparse.Namespace) -> int:
         progress=_progress("search"),
     )
     if args.json:
-        print(json.dumps(as_json(result, names)))
+        print(finite_json(as_json(result, names)))
     else:
         print("\n".join(describe(result, names)))
     return 0
@@ -276,7 +275,7 @@ def _order_project(args: argparse.Namespace) -> int:
             for sid, why in left_out.items():
                 print(f"  left out {sid}: {why}")
     if args.json:
-        print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
+        print(finite_json(next(iter(out.values())) if len(out) == 1 else out))
     return 0
 
 

@@ -115,7 +115,7 @@ def run_info(args: argparse.Namespace) -> int:
     """``herdstudio info``: load (which validates) and print a summary."""
     project = load_project(args.project)
     for line in summarize(project):
-        print(line)
+        print(printable(line))  # a name with a newline cannot forge a line
     for warning in damaged_photos(project):
         print(f"herdstudio info: warning: {printable(warning)}", file=sys.stderr)
     return 0

@@ -11,6 +11,7 @@ Public functions, by module:
 - ``bvh.root_path``: (L, 3) root positions in template units, from the anchor path (see the module
   doc).
 - ``bvh.project_bvh``: The project's BVH text and notes (which motion it holds).
+- ``bvh.bvh_names``: Joint names as BVH readers parse them: one safe ASCII token each, unique.
 - ``bvh.bvh_files``: ``{"motion.bvh": ...}`` for the export folder, or nothing when no view has
   fits.
 - ``bvh.bvh_notes``: What the exported BVH holds, or why there is none (for the export's notes).

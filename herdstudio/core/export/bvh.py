@@ -20,6 +20,8 @@ none (a view from above only) keeps the root at the origin.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -37,6 +39,8 @@ EULER_ORDER = "ZXY"  # scipy: upper case = intrinsic, matrix Rz @ Rx @ Ry
 END_SITE_SHARE = 0.25
 BVH_FILE = "motion.bvh"
 _NO_MOTION = (ExportError, FitError, LinkError, TemplateError)
+_BVH_UNSAFE = re.compile(r"[^A-Za-z0-9_.:-]")
+_BVH_KEYWORDS = {"HIERARCHY", "ROOT", "JOINT", "END", "SITE", "OFFSET", "CHANNELS", "MOTION"}
 
 
 def euler_zxy(quaternions: np.ndarray) -> np.ndarray:
@@ -68,7 +72,7 @@ def bvh_text(
         raise ExportError("BVH: the motion needs at least one frame and a positive frame rate")
     lines = ["HIERARCHY"]
     order: list[int] = []  # joints in the file's depth-first order, as the channels run
-    _write_joint(template, 0, 0, scale, lines, order)
+    _write_joint(template, 0, 0, (scale, bvh_names(template.names)), lines, order)
     lines += ["MOTION", f"Frames: {frames}", f"Frame Time: {1.0 / fps:.8f}"]
     angles = euler_zxy(rotations[:, order])
     for f in range(frames):
@@ -142,12 +146,28 @@ def _root_offset(project: Project, snapshot_id: str) -> np.ndarray:
     )
 
 
+def bvh_names(names: tuple[str, ...] | list[str]) -> list[str]:
+    """Joint names as BVH readers parse them: one token of ASCII letters, digits and
+    ``_ - . :`` (anything else becomes ``_``), never a keyword, each one unique."""
+    out: list[str] = []
+    for name in names:
+        token = _BVH_UNSAFE.sub("_", name.encode("ascii", "replace").decode("ascii")) or "joint"
+        if token.upper() in _BVH_KEYWORDS:
+            token = f"{token}_"
+        unique, n = token, 2
+        while unique in out:
+            unique, n = f"{token}_{n}", n + 1
+        out.append(unique)
+    return out
+
+
 def _write_joint(
-    template: Template, index: int, depth: int, scale: float, lines: list, order: list
+    template: Template, index: int, depth: int, scale_names: tuple, lines: list, order: list
 ) -> None:
     order.append(index)
     pad = "  " * depth
-    name = template.names[index]
+    scale, names = scale_names
+    name = names[index]
     offset = template.offsets[index] * scale if index else np.zeros(3)
     lines.append(f"{pad}{'ROOT' if index == 0 else 'JOINT'} {name}")
     lines.append(f"{pad}{{")
@@ -156,7 +176,7 @@ def _write_joint(
     lines.append(f"{pad}  CHANNELS {len(channels.split())} {channels}")
     children = [i for i, p in enumerate(template.parents) if p == index]
     for child in children:
-        _write_joint(template, child, depth + 1, scale, lines, order)
+        _write_joint(template, child, depth + 1, scale_names, lines, order)
     if not children:
         tip = template.offsets[index] * scale * END_SITE_SHARE
         lines.append(f"{pad}  End Site")

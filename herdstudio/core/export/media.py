@@ -324,6 +324,13 @@ def godot_sprite_frames(sheet: Sheet, playback: Playback, *, image: str = "sprit
 # -- readable output: trim, scale, padding ------------------------------------------------
 
 
+MAX_FRAMES_BYTES = 1 << 30
+"""Largest RGBA frames of one view a readable export makes (1 GB: the sheet, the previews
+and their encodings hold a few copies)."""
+MAX_FRAME_SIDE = 16384
+"""Longest side of an exported frame (OpenCV's PNG writer and browsers cap images)."""
+
+
 def readable_sprites(
     sprites: SpriteSet,
     *,
@@ -354,9 +361,23 @@ def readable_sprites(
         factor = min_height / height
         if resample == "nearest":
             factor = float(np.ceil(factor - 1e-9))
+    _check_readable_size(out, factor, padding)
     if factor != 1.0:
         out = _scaled(out, factor, resample)
     return _padded(out, padding) if padding else out
+
+
+def _check_readable_size(sprites: SpriteSet, factor: float, padding: int) -> None:
+    """Refuse, before any pixel is made, a scale or padding whose frames would not fit in
+    memory (or in a PNG OpenCV can encode), saying how much they would need."""
+    width, height = (int(np.ceil(side * factor)) + 2 * padding for side in sprites.size)
+    need = width * height * 4 * len(sprites.sprites)
+    if need > MAX_FRAMES_BYTES or max(width, height) > MAX_FRAME_SIDE:
+        raise ExportError(
+            f"the export's frames would be {width}x{height} px; {len(sprites.sprites)} of them "
+            f"need {need / 2**30:.1f} GB (at most {MAX_FRAMES_BYTES / 2**30:.0f} GB, "
+            f"{MAX_FRAME_SIDE} px a side): choose a smaller scale, minimum height or padding"
+        )
 
 
 def _shifted(sprites: SpriteSet, frames: list[np.ndarray], dx: float, dy: float, k: float):

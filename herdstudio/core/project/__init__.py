@@ -13,6 +13,7 @@ Public functions, by module:
   written as ``\n``).
 - ``atomic.dumps_json``: Readable, diff-friendly JSON: sorted keys, indent 2, trailing newline, no
   NaN.
+- ``atomic.finite_json``: ``json.dumps`` for printed output: NaN and infinities become strings.
 - ``atomic.atomic_write_json``: Write ``obj`` as JSON (see ``dumps_json``) to ``path`` atomically.
 - ``atomic.encode_png``: PNG bytes of a uint8 image: (H, W) gray, (H, W, 3) RGB or (H, W, 4) RGBA.
 - ``atomic.atomic_save_png``: Encode ``array`` as PNG in memory (see ``encode_png``) and write it
@@ -28,6 +29,7 @@ Public functions, by module:
   since ``project`` read it.
 - ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
   template.
+- ``check.name_problem``: Why a joint or template name is unusable in an output file, or None.
 - ``check.template_problem``: Why parsed template JSON is refused before fitting (too big, not
   an object), or None.
 - ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises

@@ -12,6 +12,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -112,6 +113,22 @@ def dumps_json(obj: Any) -> str:
     values (a bbox, a quaternion, a row of ids) stays on one line.
     """
     return _dump(obj, 0) + "\n"
+
+
+def finite_json(obj: Any, *, indent: int | None = None) -> str:
+    """``json.dumps`` for printed output: NaN and infinities become ``"nan"``, ``"inf"``,
+    ``"-inf"`` (as in project files), so the text is valid JSON any parser reads."""
+    return json.dumps(_finite(obj), indent=indent, allow_nan=False)
+
+
+def _finite(obj: Any) -> Any:
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return str(obj)
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
 
 
 _LINE = 100

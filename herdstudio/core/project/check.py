@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import re
+import unicodedata
 from collections.abc import Mapping
 from typing import Any, NoReturn
 
@@ -25,8 +26,25 @@ MAX_TEMPLATE_JOINTS = 256
 """Most joints a skeleton template may have (the built-in ones have 20 to 30)."""
 
 
+MAX_NAME_LENGTH = 64
+"""Longest joint or template name (names go into BVH, JSON, Godot and the player)."""
+
+
+def name_problem(name: Any) -> str | None:
+    """Why a joint or template name is unusable in an output file (empty, too long, control
+    characters such as a newline that would forge a line), or None."""
+    if not isinstance(name, str) or not name.strip():
+        return "must be a non-empty text"
+    if len(name) > MAX_NAME_LENGTH:
+        return f"is {len(name)} characters long, at most {MAX_NAME_LENGTH}"
+    if any(unicodedata.category(c) in ("Cc", "Cf", "Cs", "Zl", "Zp") for c in name):
+        return "holds a control character (a newline, a tab, ...)"
+    return None
+
+
 def template_problem(data: Any) -> str | None:
-    """Why parsed template JSON is refused before fitting (too big, not an object), or None."""
+    """Why parsed template JSON is refused before fitting (too big, not an object, a name no
+    output format can hold), or None."""
     if not isinstance(data, dict):
         return "must hold a JSON object (a skeleton template)"
     joints = data.get("joints")
@@ -34,6 +52,11 @@ def template_problem(data: Any) -> str | None:
         return (
             f"has {len(joints)} joints; herdstudio fits templates of at most {MAX_TEMPLATE_JOINTS}"
         )
+    if "name" in data and name_problem(data["name"]):
+        return f"has a name {data['name']!r} that {name_problem(data['name'])}"
+    for joint in joints if isinstance(joints, list) else ():
+        if isinstance(joint, dict) and "name" in joint and name_problem(joint["name"]):
+            return f"has a joint name {joint['name']!r} that {name_problem(joint['name'])}"
     return None
 
 

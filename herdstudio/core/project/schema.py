@@ -336,7 +336,7 @@ def _decode_headings(check: Checker, data: Any, project: Project) -> None:
             facing=item["facing"],
             snapshots=maps["snapshots"],
             confidence={
-                k: check.as_float(v, f"{at}.confidence.{k}", 0.0, 1.0)
+                k: _finite(check, v, f"{at}.confidence.{k}", 0.0, 1.0)
                 for k, v in maps["confidence"].items()
             },
             digests={k: check.as_str(v, f"{at}.digests.{k}") for k, v in maps["digests"].items()},
@@ -390,17 +390,23 @@ def _decode_link(check: Checker, data: Any, project: Project) -> Link:
     for i, view in enumerate(views):
         field = f"{at}.views[{i}]"
         check.known(check.as_str(view, field), field, project.views, "view")
+    listed = check.as_list(data["pairs"], f"{at}.pairs")
+    length = len(listed)
+    if not length:
+        check.fail(f"{at}.pairs", "is empty: a link pairs at least one frame")
     pairs = []
-    for i, pair in enumerate(check.as_list(data["pairs"], f"{at}.pairs")):
+    for i, pair in enumerate(listed):
         a, b = (
-            check.as_int(v, f"{at}.pairs[{i}]", 0)
+            check.as_int(v, f"{at}.pairs[{i}]", 0, length - 1)
             for v in check.as_list(pair, f"{at}.pairs[{i}]", 2)
         )
         pairs.append((a, b))
     costs = check.as_list(data["costs"], f"{at}.costs")
+    if not costs:
+        check.fail(f"{at}.costs", "is empty: a link has a cost per shift")
     return Link(
         views=(views[0], views[1]),
-        shift=check.as_int(data["shift"], f"{at}.shift"),
+        shift=check.as_int(data["shift"], f"{at}.shift", 0, min(length, len(costs)) - 1),
         reversed=check.as_bool(data["reversed"], f"{at}.reversed"),
         costs=tuple(check.as_float(v, f"{at}.costs[{i}]") for i, v in enumerate(costs)),
         pairs=tuple(pairs),
@@ -419,7 +425,7 @@ def _decode_link_quality(check: Checker, data: Any, at: str) -> dict[str, Any]:
             values = check.as_list(data[key], f"{at}.{key}")
             out[key] = tuple(check.as_float(v, f"{at}.{key}[{i}]") for i, v in enumerate(values))
     if data.get("confidence") is not None:
-        out["confidence"] = check.as_float(data["confidence"], f"{at}.confidence")
+        out["confidence"] = _finite(check, data["confidence"], f"{at}.confidence", 0.0, 1.0)
     if "ambiguous" in data:
         out["ambiguous"] = check.as_bool(data["ambiguous"], f"{at}.ambiguous")
     return out
