@@ -826,6 +826,13 @@ project_edit(
 )
 
 
+project_edit(
+    "points 5000 (more than the distance code runs)",
+    r"parameters\.points: 5000 is out of range \[4, 2000\]",
+    setter("parameters", "points", 5000),
+)
+
+
 def _weird_template(scene: Scene, joint_name: str) -> Path:
     from herdstudio.core.pose.skeleton import load_template, template_to_json
 

@@ -14,11 +14,9 @@ from collections.abc import Callable, Iterable
 from pathlib import Path
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.project.model import Project
+from herdstudio.core.project.model import PARAMETER_RANGES, Project
 from herdstudio.core.project.outputs import check_output
 
-SEED_MAX = 2**63 - 1
-"""Largest seed (numpy generators take any non-negative integer; JSON keeps 64 bits)."""
 COORD_MAX = 1_000_000.0
 """Largest pixel coordinate or radius accepted (no photo herdstudio opens is wider)."""
 
@@ -55,10 +53,10 @@ def float_in(low: float, high: float) -> Callable[[str], float]:
     return parse
 
 
-SEED = int_in(0, SEED_MAX)
-POINTS = int_in(4, 2000)
-"""Contour points per mask: the project's minimum (4) to a size that still runs."""
-FPS = float_in(0.1, 1000.0)
+SEED = int_in(*PARAMETER_RANGES["seed"])
+POINTS = int_in(*PARAMETER_RANGES["points"])
+"""Contour points per mask, as the project parameter allows (``model.PARAMETER_RANGES``)."""
+FPS = float_in(*PARAMETER_RANGES["fps"])
 """Frames per second, as the project parameter allows."""
 SPEED = float_in(0.01, 100.0)
 

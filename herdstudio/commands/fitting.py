@@ -13,7 +13,7 @@ from herdstudio.core.errors import FitError, LinkError, TemplateError
 from herdstudio.core.pose.linking import METHODS
 from herdstudio.core.project.atomic import finite_json
 from herdstudio.core.project.check import is_template_path, template_problem
-from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
+from herdstudio.core.project.model import NAMED_AXES, PARAMETER_CHOICES, Project, ViewAxis
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="side, top, front, or x,y,z: the direction from the animal to the camera "
         "(default: side)",
     )
-    fit.add_argument("--method", choices=("default", "random"), default="default")
+    fit.add_argument("--method", choices=PARAMETER_CHOICES["fit_method"], default="default")
     fit.add_argument(
         "--budget", type=int_in(10, 10_000_000), default=None, help="IoU evaluations (default 4000)"
     )

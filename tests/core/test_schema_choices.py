@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from herdstudio.core.order import motion_path, shape_context
 from herdstudio.core.pose import fitting
+from herdstudio.core.project.model import PARAMETER_RANGES
 from herdstudio.core.project.schema import PARAMETER_CHOICES
 
 
@@ -15,4 +16,10 @@ def test_parameter_choices_match_the_stages():
         "shape_cost": shape_context.COSTS,
         "optimizer": motion_path.METHODS,
         "fit_method": fitting.METHODS,
+        "cycle": motion_path.CYCLES,
     }
+
+
+def test_the_points_range_is_what_the_distance_code_runs():
+    # A project with more points than shape_context allows would load, then fail in `run`.
+    assert PARAMETER_RANGES["points"][1] == shape_context.MAX_POINTS

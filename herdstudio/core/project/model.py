@@ -256,6 +256,28 @@ class Parameters:
     leave_out_partial: bool = True
 
 
+PARAMETER_RANGES: dict[str, tuple[float, float]] = {
+    "points": (4, 2000),  # shape_context.MAX_POINTS (a test keeps them equal)
+    "lambda1": (0.0, 1000.0),
+    "lambda2": (0.0, 1000.0),
+    "outlier_c": (0.0, 100.0),
+    "seed": (0, 2**63 - 1),
+    "fps": (0.1, 1000.0),
+    "feather": (0.0, 1000.0),
+}
+"""The closed range of each numeric parameter: the schema, the CLI's argument types, the
+GUI's spin boxes and the stages all take it from here."""
+PARAMETER_CHOICES: dict[str, tuple[str, ...]] = {
+    "shape_method": ("herdstudio", "opencv"),
+    "shape_cost": ("euclidean", "chi-square", "hellinger"),
+    "optimizer": ("default", "random", "annealing-xu", "exhaustive", "local"),
+    "fit_method": ("default", "random"),
+    "cycle": ("auto", "half", "full"),
+}
+"""The values each text parameter may take (the stages' METHODS/COSTS/CYCLES; a test keeps
+them equal)."""
+
+
 _TABLE = {"edit": "table"}
 _VALUE = {"edit": "value"}
 _RESULT_TABLE = {"edit": "table", "result": True}

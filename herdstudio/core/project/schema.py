@@ -25,6 +25,8 @@ from herdstudio.core.errors import ProjectReferenceError
 from herdstudio.core.project.check import Checker, is_template_path, parse_axis
 from herdstudio.core.project.migrate import SCHEMA_VERSION
 from herdstudio.core.project.model import (
+    PARAMETER_CHOICES,
+    PARAMETER_RANGES,
     RESULT_FIELDS,
     Cycle,
     Distances,
@@ -41,23 +43,6 @@ from herdstudio.core.project.model import (
 
 Document = dict[str, Any]
 
-_PARAMETER_RANGES: dict[str, tuple[float, float]] = {
-    "points": (4, 10_000),
-    "lambda1": (0.0, math.inf),
-    "lambda2": (0.0, math.inf),
-    "outlier_c": (0.0, math.inf),
-    "seed": (0, 2**63 - 1),
-    "fps": (0.1, 1000.0),
-    "feather": (0.0, 1000.0),
-}
-_CYCLE_CHOICES = ("auto", "half", "full")
-PARAMETER_CHOICES: dict[str, tuple[str, ...]] = {
-    "shape_method": ("herdstudio", "opencv"),
-    "shape_cost": ("euclidean", "chi-square", "hellinger"),
-    "optimizer": ("default", "random", "annealing-xu", "exhaustive", "local"),
-    "fit_method": ("default", "random"),
-}
-"""The values each text parameter may take (the stages' METHODS/COSTS; a test keeps them equal)."""
 PLACEMENT_LIMIT = 1e7
 """Largest |tx|, |ty| and scale of a fit's placement (pixels): far beyond any photo."""
 QUATERNION_LIMIT = 1e6
@@ -122,7 +107,7 @@ def _decode_parameters(check: Checker, data: Any) -> Parameters:
     values = {}
     for name, value in data.items():
         field, default = f"parameters.{name}", getattr(defaults, name)
-        low, high = _PARAMETER_RANGES.get(name, (-math.inf, math.inf))
+        low, high = PARAMETER_RANGES.get(name, (-math.inf, math.inf))
         if isinstance(default, bool):
             values[name] = check.as_bool(value, field)
         elif isinstance(default, int):
@@ -133,8 +118,6 @@ def _decode_parameters(check: Checker, data: Any) -> Parameters:
                 check.fail(field, "must be finite")
         else:
             values[name] = check.as_str(value, field)
-    if values.get("cycle", "auto") not in _CYCLE_CHOICES:
-        check.fail("parameters.cycle", f"must be one of {', '.join(_CYCLE_CHOICES)}")
     _check_choices(check, values)
     return Parameters(**values)
 

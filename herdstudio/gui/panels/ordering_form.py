@@ -11,17 +11,39 @@ import dataclasses
 
 from PySide6.QtWidgets import QComboBox, QDoubleSpinBox, QFormLayout, QSpinBox, QWidget
 
-from herdstudio.core.project.model import Parameters
+from herdstudio.core.project.model import PARAMETER_CHOICES, PARAMETER_RANGES, Parameters
 from herdstudio.gui.session import Session
 
-CYCLE_CHOICES = (("auto", "Auto"), ("half", "Half (back and forth)"), ("full", "Full (loop)"))
-OPTIMIZER_CHOICES = (
-    ("default", "Default (exact when small)"),
-    ("local", "Local search"),
-    ("exhaustive", "Exhaustive (small sets)"),
-    ("annealing-xu", "Annealing (Xu et al.)"),
-    ("random", "Random search (report)"),
-)
+LABELS = {
+    "auto": "Auto",
+    "half": "Half (back and forth)",
+    "full": "Full (loop)",
+    "default": "Default (exact when small)",
+    "local": "Local search",
+    "exhaustive": "Exhaustive (small sets)",
+    "annealing-xu": "Annealing (Xu et al.)",
+    "random": "Random search (report)",
+}
+"""Menu text of each choice, in menu order (a choice without one shows its value)."""
+SPIN_MAX = 2**31 - 1
+"""A QSpinBox holds 32-bit integers: a larger seed is shown clamped."""
+
+
+def choices(name: str) -> tuple[tuple[str, str], ...]:
+    """(value, text) of each value ``PARAMETER_CHOICES[name]`` allows, in menu order."""
+    values = PARAMETER_CHOICES[name]
+    ordered = [v for v in LABELS if v in values] + [v for v in values if v not in LABELS]
+    return tuple((v, LABELS.get(v, v)) for v in ordered)
+
+
+def bounds(name: str) -> tuple[float, float]:
+    """The spin box range of a numeric parameter (``PARAMETER_RANGES``, within Qt's ints)."""
+    low, high = PARAMETER_RANGES[name]
+    return low, min(high, SPIN_MAX)
+
+
+CYCLE_CHOICES = choices("cycle")
+OPTIMIZER_CHOICES = choices("optimizer")
 MERGE_BASE = 7100
 """Undo merge ids of this form: MERGE_BASE + the field's index."""
 
@@ -34,13 +56,15 @@ class OrderingForm(QWidget):
     def __init__(self, session: Session, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.session = session
-        self.lambda1 = self._double(0.0, 100.0, 0.1, "Weight of uneven steps (Cu)")
-        self.lambda2 = self._double(0.0, 100.0, 0.1, "Weight of poor coverage (1 - Cd)")
-        self.outlier_c = self._double(0.0, 10.0, 0.1, "Outlier threshold: mean + c x std")
+        self.lambda1 = self._double(*bounds("lambda1"), 0.1, "Weight of uneven steps (Cu)")
+        self.lambda2 = self._double(*bounds("lambda2"), 0.1, "Weight of poor coverage (1 - Cd)")
+        self.outlier_c = self._double(
+            *bounds("outlier_c"), 0.1, "Outlier threshold: mean + c x std"
+        )
         self.cycle = self._combo(CYCLE_CHOICES, "Half: open path played back and forth")
         self.optimizer = self._combo(OPTIMIZER_CHOICES, "How the motion path is searched")
-        self.seed = self._int(0, 2**31 - 1, "Random seed (the same seed, the same cycle)")
-        self.points = self._int(10, 1000, "Contour points per silhouette")
+        self.seed = self._int(*bounds("seed"), "Random seed (the same seed, the same cycle)")
+        self.points = self._int(*bounds("points"), "Contour points per silhouette")
         form = QFormLayout(self)
         form.setContentsMargins(0, 0, 0, 0)
         form.addRow("λ1 (evenness)", self.lambda1)
