@@ -16,6 +16,10 @@ Usage (from the repository root)::
 4. With ``--hostile``: every case of tests/test_hostile_cli.py run as a real
    ``herdstudio`` process (timeout ``--timeout`` s), on this tree and on the baseline
    commit (``git archive``): tracebacks, hangs, exit codes other than 2, multi-line errors.
+5. With ``--info N [N ...]`` alone: ``herdstudio info`` on a project of N snapshots that
+   all name one small mask (issue 23: quadratic in N before), wall time and peak RSS, on
+   this tree and on ``--info-baseline`` (default: commit 7b3400f, before issue 23), each
+   run stopped after ``--info-timeout`` s.
 """
 
 from __future__ import annotations
@@ -48,7 +52,13 @@ def main() -> None:
     parser.add_argument("--kills", type=int, default=20)
     parser.add_argument("--hostile", action="store_true", help="also run the hostile suite")
     parser.add_argument("--timeout", type=float, default=20.0)
+    parser.add_argument("--info", type=int, nargs="+", metavar="N", help="only the info table")
+    parser.add_argument("--info-baseline", default="7b3400f")
+    parser.add_argument("--info-timeout", type=float, default=400.0)
     args = parser.parse_args()
+    if args.info:
+        info_table(args.info, args.info_baseline, args.info_timeout)
+        return
     print("## Two concurrent savers and a reader\n")
     print(
         "| variant | rounds | saves | refused | failed loads (savers) | failed loads "
@@ -239,6 +249,70 @@ def export_table(kills: int) -> None:
         with tempfile.TemporaryDirectory() as scratch:
             left, remaining = killed_exports(module.export_project, Path(scratch), kills)
         print(f"| {name} | {damaged} | {outside} | {left} | {remaining} |")
+
+
+def many_snapshot_project(root: Path, count: int) -> Path:
+    """A saved project whose ``count`` snapshots all name the one 3 KB mask of the first."""
+    import json
+
+    from project_samples import sample_project, write_photos
+
+    from herdstudio.core.project.io import save_project
+
+    folder = root / f"n{count}.herd"
+    save_project(sample_project(write_photos(root / "photos")), folder)
+    document = json.loads((folder / "project.json").read_text())
+    first = next(s for s in document["snapshots"] if s["view"] == "side")
+    document["snapshots"] = [{**first, "id": f"m{i:06d}", "name": ""} for i in range(count)]
+    document["constraints"] = {}
+    document["results"] = {"cycles": {}, "distances": {}, "fits": {}, "headings": {}, "link": None}
+    (folder / "project.json").write_text(json.dumps(document))
+    return folder
+
+
+def _timed_process(argv: list, tree: Path, timeout: float) -> tuple[float | None, float, int]:
+    """(seconds or None on timeout, peak RSS in MB, exit code) of a herdstudio process."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    started = time.perf_counter()
+    child = subprocess.Popen(
+        [sys.executable, "-m", "herdstudio", *map(str, argv)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+        cwd=tree,
+    )
+    deadline = started + timeout
+    while True:
+        pid, status, usage = os.wait4(child.pid, os.WNOHANG)
+        if pid:
+            break
+        if time.perf_counter() > deadline:
+            child.kill()
+            _, status, usage = os.wait4(child.pid, 0)
+            return None, usage.ru_maxrss / 1024, -9
+        time.sleep(0.05)
+    seconds = time.perf_counter() - started
+    return seconds, usage.ru_maxrss / 1024, os.waitstatus_to_exitcode(status)
+
+
+def info_table(counts: list[int], baseline_commit: str, timeout: float) -> None:
+    """``herdstudio info`` on N snapshots naming one mask: this tree against the baseline."""
+    with tempfile.TemporaryDirectory() as scratch:
+        baseline = Path(scratch) / "baseline"
+        baseline.mkdir()
+        archive = subprocess.run(
+            ["git", "archive", baseline_commit], cwd=ROOT, capture_output=True, check=True
+        )
+        subprocess.run(["tar", "-x", "-C", str(baseline)], input=archive.stdout, check=True)
+        print(f"## `herdstudio info` on N snapshots naming one mask (timeout {timeout:g} s)\n")
+        print("| N | tree | seconds | peak RSS MB | exit |")
+        print("|---|---|---|---|---|")
+        for count in counts:
+            folder = many_snapshot_project(Path(scratch) / f"p{count}", count)
+            for name, tree in ((f"baseline ({baseline_commit})", baseline), ("herdstudio", ROOT)):
+                seconds, rss, code = _timed_process(["info", folder], tree, timeout)
+                shown = f"> {timeout:g} (stopped)" if seconds is None else f"{seconds:.1f}"
+                print(f"| {count} | {name} | {shown} | {rss:.0f} | {code} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -1135,3 +1135,21 @@ def test_json_output_holds_no_bare_nan():
 
     text = finite_json({"cost": float("nan"), "costs": [float("inf"), 1.0]}, indent=2)
     assert json.loads(text) == {"cost": "nan", "costs": ["inf", 1.0]}
+
+
+def test_view_flags_read_the_herd_median_once_and_agree_with_one_by_one():
+    """``FlagMemo.flags`` (sorted once, O(N log N)) gives each snapshot's own flags."""
+    from herdstudio.core.cut.accept import FlagMemo, snapshot_flags
+    from herdstudio.core.project.model import Snapshot
+
+    rng = np.random.default_rng(3)
+    herd = []
+    for i in range(40):
+        h, w = rng.integers(3, 12, 2)
+        mask = rng.random((h, w)) < rng.choice([0.05, 0.6, 0.9])
+        mask[0, 0] = True
+        herd.append(Snapshot(f"s{i:02d}", "side", mask, (20 + i, 20, int(w), int(h))))
+    herd.append(herd[0].__class__("dup", "side", herd[1].mask, herd[1].bbox))  # a tie
+    together = FlagMemo().flags(herd, (200, 200))
+    assert together == {s.id: snapshot_flags(s, (200, 200), herd) for s in herd}
+    assert any("small" in f for f in together.values())

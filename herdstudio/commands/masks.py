@@ -125,12 +125,12 @@ def _add_all(project: Any, view_id: str, masks: list[tuple[np.ndarray, str]]) ->
 
 
 def _print_added(project: Any, view_id: str, snapshots: list[Any]) -> None:
-    from herdstudio.core.cut.accept import describe_flags, snapshot_flags
+    from herdstudio.core.cut.accept import FlagMemo, describe_flags
 
     shape = _photo_size(project, view_id)[::-1]
-    herd = project.snapshots_of(view_id)
+    every = FlagMemo().flags(project.snapshots_of(view_id), shape)  # the herd's fill once
     for snapshot in snapshots:
-        flags = snapshot_flags(snapshot, shape, herd)
+        flags = every[snapshot.id]
         x, y, w, h = snapshot.bbox
         note = f" (check it: {describe_flags(flags)})" if flags else ""
         label = f" {snapshot.name!r}" if snapshot.name else ""

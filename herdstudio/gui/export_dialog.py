@@ -37,7 +37,7 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
 from herdstudio.core.export.media import RESAMPLES
-from herdstudio.core.project.model import Progress
+from herdstudio.core.project.model import PARAMETER_RANGES, Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -83,7 +83,8 @@ class ExportDialog(QDialog):
         self.checks = {fmt: QCheckBox(FORMAT_TEXT.get(fmt, (fmt, ""))[0]) for fmt in FORMATS}
         params = session.project.parameters
         settings = settings or {}
-        self.fps = _spin(1.0, 120.0, float(settings.get("fps", params.fps)), " fps")
+        fps = float(settings.get("fps", params.fps))
+        self.fps = _spin(*PARAMETER_RANGES["fps"], fps, " fps")  # the project's range
         self.speed = _spin(0.05, 10.0, float(settings.get("speed", 1.0)), "×")
         self.mode = _combo(MODES, settings.get("mode"))
         self.inbetween = _combo(INBETWEENS, settings.get("inbetween"))

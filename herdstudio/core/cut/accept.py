@@ -127,6 +127,7 @@ class FlagMemo:
     def __init__(self) -> None:
         self._pixels: dict[str, tuple[np.ndarray, int]] = {}
         self._shapes: dict[str, tuple[np.ndarray, Box, tuple[int, int], tuple[str, ...]]] = {}
+        self._by_mask: dict[tuple, tuple[np.ndarray, tuple[str, ...]]] = {}
 
     def forget(self, keep: Iterable[str]) -> None:
         """Drop what is kept for snapshots not in ``keep`` (deleted ones)."""
@@ -134,6 +135,7 @@ class FlagMemo:
         for memo in (self._pixels, self._shapes):
             for gone in set(memo) - keep:
                 del memo[gone]
+        self._by_mask.clear()  # it only saves work within one refresh
 
     def fill(self, snapshot: Snapshot) -> float:
         """The share of its cut rectangle (else its bbox) a snapshot's mask fills."""
@@ -152,18 +154,52 @@ class FlagMemo:
     ) -> tuple[str, ...]:
         """``snapshot_flags``: the snapshot against the herd of ``others`` (itself skipped)."""
         s = snapshot
-        known = self._shapes.get(s.id)
-        if known is None or known[0] is not s.mask or known[1:3] != (s.bbox, image_shape):
-            known = (s.mask, s.bbox, image_shape, shape_flags(s.mask, s.bbox, image_shape))
-            self._shapes[s.id] = known
         herd_fill = self.herd_fill(o for o in others if o.id != s.id)
-        return _with_small(known[3], self.fill(s), herd_fill)
+        return _with_small(self._shape_flags(s, image_shape), self.fill(s), herd_fill)
 
     def flags(
         self, snapshots: Sequence[Snapshot], image_shape: tuple[int, int]
     ) -> dict[str, tuple[str, ...]]:
-        """Each snapshot's ``snapshot_flags``, the herd being the others of ``snapshots``."""
-        return {s.id: self.flags_of(s, image_shape, snapshots) for s in snapshots}
+        """Each snapshot's ``snapshot_flags``, the herd being the others of ``snapshots``.
+
+        The herd's fills are sorted once, and each snapshot's herd median (without itself)
+        read off them, so a view of N snapshots costs O(N log N), not O(N^2).
+        """
+        fills = {s.id: self.fill(s) for s in snapshots}
+        herd = np.sort(np.array([f for f in fills.values() if f > 0], float))
+        out = {}
+        for s in snapshots:
+            shape = self._shape_flags(s, image_shape)
+            out[s.id] = _with_small(shape, fills[s.id], _median_without(herd, fills[s.id]))
+        return out
+
+    def _shape_flags(self, s: Snapshot, image_shape: tuple[int, int]) -> tuple[str, ...]:
+        """``shape_flags`` kept per snapshot, and shared by snapshots of one mask array
+        (a project's snapshots naming one file share it) at the same place."""
+        known = self._shapes.get(s.id)
+        if known is None or known[0] is not s.mask or known[1:3] != (s.bbox, image_shape):
+            key = (id(s.mask), s.bbox, image_shape)
+            shared = self._by_mask.get(key)
+            if shared is None or shared[0] is not s.mask:
+                shared = self._by_mask[key] = (s.mask, shape_flags(s.mask, s.bbox, image_shape))
+            known = (s.mask, s.bbox, image_shape, shared[1])
+            self._shapes[s.id] = known
+        return known[3]
+
+
+def _median_without(herd: np.ndarray, fill: float) -> float | None:
+    """The median of sorted ``herd`` with one ``fill`` taken out (when it holds it)."""
+    i = int(np.searchsorted(herd, fill))
+    if fill <= 0 or i >= len(herd) or herd[i] != fill:
+        return median_fill(herd)
+    n = len(herd) - 1
+    if n == 0:
+        return None
+
+    def rest(k: int) -> float:  # the k-th value of the herd without index i
+        return float(herd[k] if k < i else herd[k + 1])
+
+    return rest(n // 2) if n % 2 else 0.5 * (rest(n // 2 - 1) + rest(n // 2))
 
 
 def describe_flags(flags: Iterable[str]) -> str:
