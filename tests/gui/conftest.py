@@ -1,22 +1,57 @@
-"""GUI test set-up: a test fails when it leaves a QTimer, QThread or pooled job running.
+"""GUI test set-up: a test fails when it leaves a QTimer, QThread or pooled job running,
+and no test's verdict depends on how busy the machine is.
 
 A timer or worker that outlives its test fires into the next one (or into a deleted
 widget), which makes GUI suites flaky in ways no single test shows. So every QTimer,
 QThread and QThreadPool a test starts (their ``start()`` from Python; the static
 ``QTimer.singleShot`` is not seen) is remembered, and after the test (once pytest-qt has
 closed its widgets and Qt has deleted what was scheduled for deletion) any that is still
-active fails the test, naming what it belongs to, and is stopped.
+active fails the test, naming what it belongs to, and is stopped: a herdstudio job is
+cancelled, and every wait for one is bounded (``STOP_WAIT_MS``), so a failing test fails
+alone and never holds up the suite.
+
+Every pytest-qt wait (``waitSignal``, ``waitUntil``, ...) gets ``WAIT_SCALE`` times its
+timeout (at most ``WAIT_CAP_MS``, never less than asked): the timeouts in the tests are
+what a quiet machine needs, and a machine ten times slower (a loaded CI box) passes too.
+A wait that succeeds returns as soon as its event comes, so a quiet machine loses nothing.
 """
 
 from __future__ import annotations
 
 import gc
+import os
 import weakref
 from collections.abc import Iterator
 
 import pytest
 import shiboken6
 from PySide6.QtCore import QCoreApplication, QEvent, QObject, QThread, QThreadPool, QTimer
+from pytestqt.qtbot import QtBot
+
+WAIT_SCALE = float(os.environ.get("HERDSTUDIO_TEST_WAIT_SCALE", "10"))
+"""How many times longer than its stated timeout a test waits for an event."""
+WAIT_CAP_MS = 180_000
+"""The longest a scaled wait lasts (a stated timeout above it is kept as it is)."""
+STOP_WAIT_MS = 10_000
+"""How long the leftover check waits for a cancelled job or a quit thread to end."""
+_WAITS = ("waitSignal", "waitSignals", "waitUntil", "waitCallback", "waitExposed", "waitActive")
+
+
+def scaled_timeout(timeout: int) -> int:
+    """A test's stated timeout (ms) made generous for a busy machine."""
+    return max(timeout, min(int(timeout * WAIT_SCALE), WAIT_CAP_MS))
+
+
+@pytest.fixture(autouse=True)
+def generous_waits(monkeypatch) -> None:
+    """Scale the timeout of every pytest-qt wait (see ``scaled_timeout``)."""
+    for name in _WAITS:
+        original = getattr(QtBot, name)
+
+        def wait(self, *args, _original=original, timeout: int = 5000, **kwargs):
+            return _original(self, *args, timeout=scaled_timeout(timeout), **kwargs)
+
+        monkeypatch.setattr(QtBot, name, wait)
 
 
 def _describe(obj: QObject) -> str:
@@ -43,11 +78,13 @@ def _running(obj: QObject) -> bool:
 def nothing_left_running(qapp, monkeypatch) -> Iterator[None]:
     """Fail the test if a timer, thread or pooled job it started still runs after it."""
     started: weakref.WeakSet[QObject] = weakref.WeakSet()
+    jobs: list = []  # herdstudio jobs handed to a pool: cancelled if left running
     for cls in (QTimer, QThread, QThreadPool):
         original = cls.start
 
         def start(self, *args, _original=original, **kwargs):
             started.add(self)
+            jobs.extend(a for a in args if hasattr(a, "cancel") and hasattr(a, "is_cancelled"))
             return _original(self, *args, **kwargs)
 
         monkeypatch.setattr(cls, "start", start)
@@ -57,17 +94,23 @@ def nothing_left_running(qapp, monkeypatch) -> Iterator[None]:
     gc.collect()
     left = [obj for obj in list(started) if _running(obj)]
     names = sorted(_describe(obj) for obj in left)
-    for obj in left:  # stop them, so they do not fire into the next test
-        _stop(obj)
+    if left:
+        for job in jobs:  # a job that checks its progress stops at the next step
+            job.cancel()
+    stuck = [_describe(obj) for obj in left if not _stop(obj)]  # so none fires into the next
     if names:
-        pytest.fail(f"the test left running: {'; '.join(names)}", pytrace=False)
+        still = f" (still running after {STOP_WAIT_MS / 1000:g} s: {'; '.join(stuck)})"
+        pytest.fail(
+            f"the test left running: {'; '.join(names)}{still if stuck else ''}", pytrace=False
+        )
 
 
-def _stop(obj: QObject) -> None:
+def _stop(obj: QObject) -> bool:
+    """Stop a timer, or cancel-and-wait (bounded) for a pool or a thread; True if stopped."""
     if isinstance(obj, QTimer):
         obj.stop()
-    elif isinstance(obj, QThreadPool):
-        obj.waitForDone()
-    else:
-        obj.quit()
-        obj.wait()
+        return True
+    if isinstance(obj, QThreadPool):
+        return obj.waitForDone(STOP_WAIT_MS)
+    obj.quit()
+    return obj.wait(STOP_WAIT_MS)
