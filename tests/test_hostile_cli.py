@@ -1153,3 +1153,20 @@ def test_view_flags_read_the_herd_median_once_and_agree_with_one_by_one():
     together = FlagMemo().flags(herd, (200, 200))
     assert together == {s.id: snapshot_flags(s, (200, 200), herd) for s in herd}
     assert any("small" in f for f in together.values())
+
+
+def test_a_template_is_never_saved_over_the_project_or_its_photos(scene):
+    from herdstudio.core.errors import ExportError
+    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.outputs import check_template_output
+
+    project = load_project(scene.project)
+    check_template_output(scene.project / "templates" / "mine.json", project)
+    check_template_output(scene.tmp / "mine.json", project)
+    for path, why in (
+        (scene.project / "project.json", "the project file"),
+        (scene.project / "images" / "top.png", "the photo of view"),
+        (_first_mask(scene), "inside the project's masks folder"),
+    ):
+        with pytest.raises(ExportError, match=why):
+            check_template_output(path, project)

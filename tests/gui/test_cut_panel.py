@@ -232,10 +232,13 @@ def test_grabcut_on_a_large_photo_runs_off_the_gui_thread(qtbot, tmp_path, monke
 
 
 def test_stop_cancels_a_running_grabcut(qtbot, panel, monkeypatch):
+    ran_out = []
+
     def slow(image, rect, *, progress=None, **kwargs):
         for i in range(400):
             progress(i, 400)
             time.sleep(0.01)
+        ran_out.append(True)  # not cancelled (whatever the machine's speed)
         raise AssertionError("not cancelled")
 
     monkeypatch.setattr(seg, "grabcut", slow)
@@ -245,7 +248,7 @@ def test_stop_cancels_a_running_grabcut(qtbot, panel, monkeypatch):
     with qtbot.waitSignal(panel.runner.finished, timeout=3000, check_params_cb=grabcut_ends):
         qtbot.wait(50)
         panel.actions_by_name["cancel"].trigger()
-    assert not panel.runner.is_running("grabcut")  # ended well before its 4 s: cancelled
+    assert not panel.runner.is_running("grabcut") and not ran_out  # cancelled
     assert panel.controller.draft.pending and panel.controller.draft.mask is None
     assert not panel.session.project.snapshots
 

@@ -186,10 +186,13 @@ def test_ctrl_z_undoes_through_the_menu_action(qtbot, window, tmp_path):
 def test_status_bar_shows_progress_and_stop_cancels(qtbot, window):
     import time
 
+    ran_out = []
+
     def slow(progress):
         for i in range(500):
             progress(i, 500)
             time.sleep(0.01)
+        ran_out.append(True)  # not stopped (whatever the machine's speed)
 
     window.show()
     window.runner.run("distances", slow)
@@ -197,7 +200,7 @@ def test_status_bar_shows_progress_and_stop_cancels(qtbot, window):
     assert window.job_status.isVisible() and "Distances" in window.job_status.label.text()
     with qtbot.waitSignal(window.runner.finished, timeout=5000):
         window.job_status.stop.click()
-    assert not window.job_status.isVisible()
+    assert not window.job_status.isVisible() and not ran_out
 
 
 @pytest.mark.skipif(not (EXAMPLE / "project.json").is_file(), reason=f"{EXAMPLE} not made yet")

@@ -30,6 +30,15 @@ def panel(qtbot, tmp_path):
     runner.wait(30000)
 
 
+def _tick(qtbot, panel) -> None:
+    """Let the play timer fire once (event-driven, not a fixed sleep: a busy machine may
+    run a 60 ms wait before the timer's first tick); a paused panel has none to wait for."""
+    if panel.timer.isActive():
+        with qtbot.waitSignal(panel.timer.timeout, timeout=5000):
+            pass
+    qtbot.wait(1)
+
+
 def _index(panel, view="side"):
     return panel.current.views[view].index
 
@@ -40,17 +49,17 @@ def test_play_advances_the_shown_frame_with_time(qtbot, panel):
     qtbot.mouseClick(panel.controls.play_button, Qt.MouseButton.LeftButton)
     assert panel.playing and panel.controls.play_button.text() == "Pause"
     panel.clock.now += 1.01 / fps
-    qtbot.wait(60)
+    _tick(qtbot, panel)
     assert _index(panel) == 1
     panel.clock.now += 2 / fps
-    qtbot.wait(60)
+    _tick(qtbot, panel)
     assert _index(panel) == 3
     assert panel.stages["side"].caption == "frame 4/6"
     # the top view (4 frames) covers its own cycle in the same period: in sync
     assert panel.current.views["top"].index == 2
     qtbot.mouseClick(panel.controls.play_button, Qt.MouseButton.LeftButton)
     panel.clock.now += 5 / fps
-    qtbot.wait(60)
+    _tick(qtbot, panel)
     assert _index(panel) == 3 and not panel.playing
 
 
@@ -59,15 +68,15 @@ def test_speed_changes_the_rate(qtbot, panel):
     panel.controls.speed.setValue(2.0)
     qtbot.mouseClick(panel.controls.play_button, Qt.MouseButton.LeftButton)
     panel.clock.now += 1.01 / fps
-    qtbot.wait(60)
+    _tick(qtbot, panel)
     assert _index(panel) == 2
     panel.controls.speed.setValue(0.5)  # no jump when the speed changes
     assert _index(panel) == 2
     panel.clock.now += 1.01 / fps
-    qtbot.wait(60)
+    _tick(qtbot, panel)
     assert _index(panel) == 2
     panel.clock.now += 1.01 / fps
-    qtbot.wait(60)
+    _tick(qtbot, panel)
     assert _index(panel) == 3
 
 

@@ -78,6 +78,8 @@ Public functions, by module:
   inputs, or one that cannot be written.
 - ``outputs.check_save_folder``: Refuse a Save as folder that holds files or lies inside the
   project's folder.
+- ``outputs.check_template_output``: Refuse a template file over ``project.json``, a photo, or
+  in ``masks/`` or ``results/``.
 - ``lock.lock_holder``: Who holds (or last held) the lock of ``folder``, as text for a message.
 - ``lock.folder_lock``: Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s
   for it.

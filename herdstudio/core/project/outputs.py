@@ -131,3 +131,20 @@ def check_save_folder(folder: PathLike, project: Project) -> None:
             f"cannot save into {folder}: the folder is not empty (its files could be "
             "replaced or removed); choose a new or empty folder"
         )
+
+
+def check_template_output(path: PathLike, project: Project) -> None:
+    """Refuse a template file over ``project.json``, a photo, or in ``masks/`` or ``results/``
+    (templates belong in ``templates/`` or anywhere outside the project)."""
+    path = Path(path)
+    guard = protected(project)
+    folder, guard.folder = guard.folder, None
+    problem = guard.problem(path)
+    if folder is not None and problem is None:
+        resolved = _resolved(path)
+        if resolved == folder / "project.json":
+            problem = "it is the project file"
+        elif any(resolved.is_relative_to(folder / sub) for sub in ("masks", "results")):
+            problem = f"it is inside the project's {resolved.relative_to(folder).parts[0]} folder"
+    if problem is not None:
+        raise ExportError(f"cannot save the template as {path}: {problem}; choose another file")

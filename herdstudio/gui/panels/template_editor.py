@@ -44,6 +44,7 @@ from herdstudio.core.pose.skeleton import (
 )
 from herdstudio.core.project.atomic import atomic_write_json
 from herdstudio.core.project.model import NAMED_AXES
+from herdstudio.core.project.outputs import check_template_output
 from herdstudio.gui.panels import template_edits as edits
 from herdstudio.gui.panels.template_canvas import TemplateCanvas
 from herdstudio.gui.panels.template_form import JointForm
@@ -228,6 +229,7 @@ class TemplateEditor(QWidget):
         path = Path(path)
         if path.suffix != ".json":
             path = path.with_suffix(".json")
+        check_template_output(path, self.session.project)
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_json(path, template_to_json(self.template))
         self.path = path
