@@ -587,6 +587,10 @@ OUTPUT_CASES = {
         lambda s: ["export-masks", s.project, s.project],
         INSIDE,
     ),
+    "run --export into the project, before the pipeline runs": (
+        lambda s: ["run", s.anim, "--export", s.anim / "out"],
+        INSIDE,
+    ),
     "export-masks into PROJECT/masks": (
         lambda s: ["export-masks", s.project, s.project / "masks"],
         INSIDE,

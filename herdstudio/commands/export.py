@@ -14,6 +14,7 @@ from herdstudio.core.errors import OrderingError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
 from herdstudio.core.export.media import RESAMPLES
 from herdstudio.core.project.io import load_project
+from herdstudio.core.project.outputs import check_output
 
 FORMAT_HELP = (
     f"formats to write, comma- or space-separated: {', '.join(FORMATS)} (default: all); "
@@ -148,6 +149,8 @@ def run_run(args: argparse.Namespace) -> int:
             f"{args.project} has no snapshots: cut the animals out first (herdstudio gui, "
             "herdstudio cut --project, herdstudio add or herdstudio import --coco)"
         )
+    if args.export:  # refused before the pipeline runs, not after
+        check_output(args.export, project=project, option="--export", folder=True)
     progress = StderrProgress()
     report = run_pipeline(project, progress=progress, force=args.force, log=progress.line)
     print(f"pipeline: {args.project} in {report.seconds:.1f} s")

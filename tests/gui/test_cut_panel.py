@@ -177,6 +177,7 @@ def test_edit_again_updates_the_same_snapshot(qtbot, panel):
     assert after.mask.sum() > before.mask.sum() and after.bbox != before.bbox
 
 
+@pytest.mark.slow
 def test_grabcut_on_a_large_photo_runs_off_the_gui_thread(qtbot, tmp_path, monkeypatch, request):
     big = np.kron(herd_photo(), np.ones((20, 20, 1), np.uint8))  # 6400 x 4400 = 28 MP
     photo = tmp_path / "big.jpg"

@@ -45,6 +45,7 @@ def fitted(qtbot, tmp_path):
     runner.wait(20000)
 
 
+@pytest.mark.slow
 def test_l_still_locks_after_a_joint_is_picked_and_the_button_renamed(qtbot, fitted):
     session, _runner, page = fitted
     canvas = page.canvas
@@ -83,6 +84,7 @@ def test_a_drag_released_where_it_started_records_nothing(qtbot, fitted):
     assert not before.locked and page.iou_label.text() == f"IoU {before.iou:.3f}"
 
 
+@pytest.mark.slow
 def test_fit_asks_before_replacing_a_hand_corrected_fit(qtbot, fitted):
     session, runner, page = fitted
     canvas = page.canvas
@@ -101,6 +103,7 @@ def test_fit_asks_before_replacing_a_hand_corrected_fit(qtbot, fitted):
     assert not session.project.fits["h01"].manual
 
 
+@pytest.mark.slow
 def test_fit_all_keeps_hand_fits_unless_asked_to_refit_them_too(qtbot, fitted):
     session, runner, page = fitted
     canvas = page.canvas

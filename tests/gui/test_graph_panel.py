@@ -37,6 +37,7 @@ def ordered(qtbot, tmp_path):
     runner.wait(30000)  # no job may outlive the test's widgets
 
 
+@pytest.mark.slow
 def test_recompute_draws_the_cycle(ordered):
     session, _runner, panel = ordered
     cycle = session.project.cycles["side"]
@@ -50,6 +51,7 @@ def test_recompute_draws_the_cycle(ordered):
     assert session.undo_stack.count() == 1
 
 
+@pytest.mark.slow
 def test_dragging_a_thumbnail_reorders_and_undo_reverts(qtbot, ordered):
     session, runner, panel = ordered
     before = session.project.cycles["side"]
@@ -72,6 +74,7 @@ def test_dragging_a_thumbnail_reorders_and_undo_reverts(qtbot, ordered):
     assert strip.ids() == before.order
 
 
+@pytest.mark.slow
 def test_a_pinned_order_survives_a_recompute(qtbot, ordered):
     session, runner, panel = ordered
     strip = panel.strip
@@ -85,6 +88,7 @@ def test_a_pinned_order_survives_a_recompute(qtbot, ordered):
     assert "side" not in session.project.constraints
 
 
+@pytest.mark.slow
 def test_drag_out_leaves_a_snapshot_out_and_back_in(qtbot, ordered):
     session, _runner, panel = ordered
     strip, shelf = panel.strip, panel.shelf
@@ -105,6 +109,7 @@ def test_drag_out_leaves_a_snapshot_out_and_back_in(qtbot, ordered):
     assert gone in session.project.cycles["side"].order
 
 
+@pytest.mark.slow
 def test_parameters_are_undoable_edits_and_mark_the_cycle_stale(qtbot, ordered):
     session, _runner, panel = ordered
     box = panel.form.lambda1
@@ -140,6 +145,7 @@ def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
     assert all(not panel.thumbnails.get(session.project, s).isNull() for s in cycle.order)
 
 
+@pytest.mark.slow
 def test_ordering_a_half_mirrored_herd_flips_it_to_one_heading_undoably(qtbot, tmp_path):
     import dataclasses
 
@@ -197,6 +203,7 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
     assert math.hypot((a - b).x(), (a - b).y()) >= view.node_size
 
 
+@pytest.mark.slow
 def test_bringing_in_a_snapshot_without_distances_saves_stale_then_scores(qtbot, tmp_path):
     import dataclasses
 

@@ -112,6 +112,7 @@ def test_dissolve_inbetweens_blend_toward_the_next_frame(qtbot, panel):
     assert not panel.stages["side"].layers[0][0].isNull()
 
 
+@pytest.mark.slow
 def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
     from synthetic_projects import horse_project
 

@@ -69,6 +69,7 @@ def test_clean_close_leaves_no_recovery(qtbot, make_window, saved_project):
     assert not list(window.document.recovery.root.glob("*/recovery.json"))
 
 
+@pytest.mark.slow
 def test_recovery_from_a_killed_app_is_offered_and_restores_the_edits(
     qtbot, make_window, saved_project, tmp_path
 ):

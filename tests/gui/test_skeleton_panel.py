@@ -103,6 +103,7 @@ def _bone_point(canvas, parent: str, child: str, t: float = 0.6) -> QPoint:
     return canvas.mapFromScene(scene)
 
 
+@pytest.mark.slow
 def test_fit_then_drag_a_bone_changes_pose_and_iou_and_undo_reverts(qtbot, tmp_path):
     session, runner, panel = _panel(qtbot, tmp_path)
     page = panel.fit_page
@@ -126,6 +127,7 @@ def test_fit_then_drag_a_bone_changes_pose_and_iou_and_undo_reverts(qtbot, tmp_p
     assert page.iou_label.text() == f"IoU {fitted.iou:.3f}"
 
 
+@pytest.mark.slow
 def test_lock_and_refit_keep_the_locked_joint(qtbot, tmp_path):
     session, runner, panel = _panel(qtbot, tmp_path)
     page = panel.fit_page
@@ -155,6 +157,7 @@ def test_lock_and_refit_keep_the_locked_joint(qtbot, tmp_path):
     assert session.project.fits["h01"] is turned
 
 
+@pytest.mark.slow
 def test_fit_all_fits_every_snapshot_in_one_step(qtbot, tmp_path):
     session, runner, panel = _panel(qtbot, tmp_path, n=3)
     page = panel.fit_page
