@@ -51,6 +51,8 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=100)
     parser.add_argument("--kills", type=int, default=20)
     parser.add_argument("--hostile", action="store_true", help="also run the hostile suite")
+    parser.add_argument("--hostile-only", action="store_true", help="only the hostile suite")
+    parser.add_argument("--hostile-baseline", default=BASELINE, metavar="COMMIT")
     parser.add_argument("--timeout", type=float, default=20.0)
     parser.add_argument("--info", type=int, nargs="+", metavar="N", help="only the info table")
     parser.add_argument("--info-baseline", default="7b3400f")
@@ -58,6 +60,9 @@ def main() -> None:
     args = parser.parse_args()
     if args.info:
         info_table(args.info, args.info_baseline, args.info_timeout)
+        return
+    if args.hostile_only:
+        hostile_table(args.timeout, args.hostile_baseline)
         return
     print("## Two concurrent savers and a reader\n")
     print(
@@ -77,10 +82,10 @@ def main() -> None:
     export_table(kills=args.kills)
     if args.hostile:
         print()
-        hostile_table(args.timeout)
+        hostile_table(args.timeout, args.hostile_baseline)
 
 
-def hostile_table(timeout: float) -> None:
+def hostile_table(timeout: float, commit: str = BASELINE) -> None:
     """Outcomes of the hostile suite's cases as real processes, baseline against this tree."""
     import test_hostile_cli as suite
 
@@ -88,7 +93,7 @@ def hostile_table(timeout: float) -> None:
     with tempfile.TemporaryDirectory() as scratch:
         baseline = Path(scratch) / "baseline"
         baseline.mkdir()
-        archive = subprocess.run(["git", "archive", BASELINE], cwd=ROOT, capture_output=True)
+        archive = subprocess.run(["git", "archive", commit], cwd=ROOT, capture_output=True)
         subprocess.run(["tar", "-x", "-C", str(baseline)], input=archive.stdout, check=True)
         pristine = Path(scratch) / "pristine"
         pristine.mkdir()
@@ -96,7 +101,7 @@ def hostile_table(timeout: float) -> None:
         print(f"## Hostile suite as processes ({len(cases)} cases, timeout {timeout:g} s)\n")
         print("| tree | tracebacks | hangs | exit code not 2 | more than one line | all good |")
         print("|---|---|---|---|---|---|")
-        for name, tree in ((f"baseline ({BASELINE})", baseline), ("herdstudio", ROOT)):
+        for name, tree in ((f"baseline ({commit})", baseline), ("herdstudio", ROOT)):
             counts = dict.fromkeys(("traceback", "hang", "code", "lines", "good"), 0)
             for k, (case, (setup, _)) in enumerate(cases.items()):
                 if tree == baseline and case in BASELINE_SKIP:
@@ -112,8 +117,23 @@ def hostile_table(timeout: float) -> None:
         print(f"\nNot run on the baseline: {', '.join(BASELINE_SKIP)}.")
 
 
-BASELINE_SKIP = ("sparse 4 GB project.json",)
-"""Cases not run on the baseline: it would read 4 GB into memory on a shared machine."""
+BASELINE_SKIP = (
+    "sparse 4 GB project.json",
+    "coco polygon with NaN",
+    "coco polygon with Infinity",
+    "coco polygon at 1e308",
+    "coco polygon at -1e308",
+    "coco polygon at 1e12",
+    "coco RLE 100000x100000",
+    "coco 3000 polygons",
+    "coco file /dev/zero",
+    "coco sparse 1 GB file",
+    "import a FIFO COCO file",
+    "export --scale 64 that would not fit in memory",
+    "export --min-height 16384 that would not fit",
+)
+"""Cases not run on the baseline: memory bombs there (4 GB read, pycocotools asking for
+tens of GB, OpenCV's resize), and a FIFO it would wait on until the timeout."""
 
 
 class _Factory:

@@ -784,7 +784,7 @@ def _(scene):
 
 # -- round 3: every stored value checked on load, every output escaped for its format
 for name, value, match in (
-    ("link shift 99", 99, r"results\.link\.shift: 99 is out of range \[0, 1\]"),
+    ("link shift 99", 99, r"results\.link\.shift: 99 is out of range \[0, 3\]"),
     ("link shift -100", -100, r"results\.link\.shift: -100 is out of range"),
 ):
     project_edit(name, match, setter("results", "link", "shift", value))
@@ -799,7 +799,7 @@ project_edit(
 project_edit(
     "link pair index 99",
     r"results\.link\.pairs\[0\]: 99 is out of range",
-    setter("results", "link", "pairs", [[99, 1], [1, 0]]),
+    setter("results", "link", "pairs", [[99, 1], [1, 0], [2, 3], [3, 2]]),
 )
 project_edit(
     "link confidence nan",

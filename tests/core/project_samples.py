@@ -96,7 +96,9 @@ def sample_project(photos: list[Path], *, variant: int = 0, snapshots: int = 4) 
         locked=("neck",),
         manual=True,
     )
-    project.link = Link((side, top), 1 + variant, True, (0.5, 0.25, 1.0), ((0, 1), (1, 0)), "l")
+    shift = (1 + variant) % 4  # a valid link of 4 frames (load checks shift and pairs)
+    pairs = tuple((i, (shift - i) % 4) for i in range(4))
+    project.link = Link((side, top), shift, True, (0.5, 0.25, 1.0, 0.75), pairs, "l")
     project.constraints[side] = OrderingConstraints(extremes=(ids[0], ids[2]), pinned=ids[:2])
     return project
 
