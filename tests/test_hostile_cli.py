@@ -759,6 +759,17 @@ for name, (counts, match) in RLE_CASES.items():
     )
 
 
+@case("coco instances covering 60 photos", r"cover over 50 times the photo's area")
+def _(scene):
+    h, w = _photo_hw(scene)
+    argv = coco_import(scene, {"size": [h, w], "counts": [0, h * w]})
+    document = json.loads(Path(argv[-1]).read_text())
+    annotation = document["annotations"][0]
+    document["annotations"] = [{**annotation, "id": i} for i in range(60)]
+    Path(argv[-1]).write_text(json.dumps(document))
+    return argv
+
+
 @case("coco width given as a string", r"has width '\d+', not a whole number of pixels")
 def _(scene):
     return coco_import(scene, [SQUARE], image={"width": str(_photo_hw(scene)[1])})

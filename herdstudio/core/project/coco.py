@@ -24,8 +24,11 @@ import numpy as np
 from herdstudio.core.errors import MaskError
 from herdstudio.core.project.safefile import load_json_file
 
-MAX_INSTANCES = 5000
+MAX_INSTANCES = 2000
 """Most instances imported from one image at once."""
+MAX_PHOTOS_OF_MASKS = 50
+"""The instances' boxes may cover at most this many times the photo's area in all (so the
+masks held in memory are bounded by the photo's size, whatever the file claims)."""
 MAX_POLYGONS = 1000
 """Most polygons in one instance's segmentation."""
 MAX_POINTS = 100_000
@@ -126,6 +129,7 @@ def instance_masks(
     width, height = image["width"], image["height"]
     names = categories(data)
     found = []
+    budget = MAX_PHOTOS_OF_MASKS * width * height
     for ann in data["annotations"]:
         if not isinstance(ann, dict) or ann.get("image_id") != image["id"]:
             continue
@@ -143,6 +147,12 @@ def instance_masks(
             label = names.get(category, "") if _is_int(category) else ""
             name = f"{label} {ann.get('id')}".strip()
             found.append((mask[y : y + h, x : x + w].copy(), (x, y, w, h), name))
+            budget -= w * h
+            if budget < 0:
+                raise MaskError(
+                    f"{path}: the instances of image {image['id']} cover over "
+                    f"{MAX_PHOTOS_OF_MASKS} times the photo's area; import fewer at once"
+                )
     return found
 
 
