@@ -64,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help(sys.stderr)
         return 2
     try:
-        with _terminate_as_exit():
+        with _terminate_as_exit(args.command != "gui"):  # Qt's loop keeps its own
             return int(args.func(args) or 0)
     except HerdstudioError as error:
         return _fail(args.command, str(error))
@@ -84,9 +84,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 @contextlib.contextmanager
-def _terminate_as_exit() -> Iterator[None]:
+def _terminate_as_exit(enabled: bool = True) -> Iterator[None]:
     """SIGTERM unwinds like Ctrl+C (temporary files are removed on the way), then exits 143."""
-    if threading.current_thread() is not threading.main_thread():
+    if not enabled or threading.current_thread() is not threading.main_thread():
         yield
         return
     previous = signal.getsignal(signal.SIGTERM)
