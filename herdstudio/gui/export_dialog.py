@@ -235,8 +235,10 @@ class ExportDialog(QDialog):
             QDesktopServices.openUrl(QUrl.fromLocalFile(os.fspath(self.result.folder)))
 
     def _default_folder(self) -> Path:
-        folder = self.session.project.folder
-        return (folder / "export") if folder is not None else Path.home() / "herdstudio-export"
+        folder = self.session.project.folder  # beside the project: never inside it
+        if folder is None:
+            return Path.home() / "herdstudio-export"
+        return Path(folder).parent / f"{Path(folder).stem}-export"
 
 
 def _spin(low: float, high: float, value: float, suffix: str) -> QDoubleSpinBox:
