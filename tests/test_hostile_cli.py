@@ -1185,14 +1185,3 @@ def test_a_template_is_never_saved_over_the_project_or_its_photos(scene):
     ):
         with pytest.raises(ExportError, match=why):
             check_template_output(path, project)
-
-
-def test_the_export_dialog_proposes_a_folder_beside_the_project(scene):
-    """Its default used to be PROJECT/export, which the output rule refuses."""
-    from herdstudio.core.project.io import load_project
-    from herdstudio.core.project.outputs import check_output
-
-    project = load_project(scene.anim)
-    with pytest.raises(Exception, match="inside the project folder"):
-        check_output(scene.anim / "export", project=project, folder=True)
-    check_output(scene.anim.parent / f"{scene.anim.stem}-export", project=project, folder=True)

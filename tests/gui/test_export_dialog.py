@@ -159,3 +159,19 @@ def test_output_options_scale_the_frames_and_a_foreign_file_needs_overwrite(qtbo
     assert dialog.result is not None, dialog.message.text()
     with Image.open(out / "frames" / first.name) as big:
         assert big.size == (2 * plain[0], 2 * plain[1])
+
+
+def test_the_default_folder_is_beside_the_saved_project_and_exports(qtbot, tmp_path):
+    """The output rule refuses a folder inside the project: the default lies beside it."""
+    from herdstudio.core.project.io import save_project
+
+    session = _ordered_session(tmp_path)
+    save_project(session.project, tmp_path / "herd.herd")
+    runner = JobRunner()
+    dialog = ExportDialog(session, runner)
+    qtbot.addWidget(dialog)
+    assert dialog.folder.text() == str(tmp_path / "herd-export")
+    with qtbot.waitSignal(runner.finished, timeout=60000):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+    assert dialog.result is not None, dialog.message.text()
+    assert (tmp_path / "herd-export" / "sprites.png").is_file()
