@@ -7,6 +7,7 @@ import dataclasses
 import json
 
 import numpy as np
+import pytest
 from export_synth import draw_animal
 
 from herdstudio.core.order import ordering
@@ -80,6 +81,7 @@ def test_every_left_out_snapshot_has_a_reason():
     assert set(reasons) == set(ids) - {"s0", "s2", "s3"} | {"s1"}
 
 
+@pytest.mark.slow
 def test_order_json_lists_left_out_snapshots_with_reasons(tmp_path, capsys):
     from PIL import Image
 
