@@ -140,8 +140,9 @@ def digest(folder: Path) -> dict[str, object]:
     return found
 
 
-def snapshot(scene: Scene) -> tuple[dict, dict]:
-    return digest(scene.project), digest(scene.anim)
+def snapshot(scene: Scene) -> dict:
+    """Every file of the scene: the projects, their photos, the masks, the user's files."""
+    return digest(scene.tmp)
 
 
 def assert_one_line_error(code: int, err: str, match: str) -> None:
@@ -555,6 +556,338 @@ def _(scene):
     return ["export", scene.anim, scene.tmp / "o"]
 
 
+# -- round 3 (issue 23): no output over the project, its photos or the command's inputs
+def _anim_photo(scene: Scene) -> Path:
+    return scene.anim / json.loads((scene.anim / "project.json").read_text())["views"][0]["image"]
+
+
+def _first_mask(scene: Scene) -> Path:
+    return scene.project / scene.document()["snapshots"][0]["mask"]
+
+
+def _project_cut(scene: Scene, *more) -> list:
+    return ["cut", "--project", scene.project, "--rect", "2,2,20,20", *more]
+
+
+INSIDE = r"refusing to write .*inside the project folder"
+OUTPUT_CASES = {
+    "export-masks coco over project.json": (
+        lambda s: ["export-masks", s.project, s.project / "project.json", "--format", "coco"],
+        INSIDE,
+    ),
+    "export-masks coco over a mask": (
+        lambda s: ["export-masks", s.project, _first_mask(s), "--format", "coco"],
+        INSIDE,
+    ),
+    "export-masks coco over the photo": (
+        lambda s: ["export-masks", s.anim, _anim_photo(s), "--format", "coco"],
+        INSIDE,
+    ),
+    "export-masks into the project folder": (
+        lambda s: ["export-masks", s.project, s.project],
+        INSIDE,
+    ),
+    "run --export into the project, before the pipeline runs": (
+        lambda s: ["run", s.anim, "--export", s.anim / "out"],
+        INSIDE,
+    ),
+    "export-masks into PROJECT/masks": (
+        lambda s: ["export-masks", s.project, s.project / "masks"],
+        INSIDE,
+    ),
+    "cut --overlay over the project's photo": (
+        lambda s: _project_cut(s, "--overlay", s.project / "images" / "top.png"),
+        INSIDE,
+    ),
+    "cut --out over the project's photo": (
+        lambda s: _project_cut(s, "--out", s.project / "images" / "top.png"),
+        INSIDE,
+    ),
+    "cut --overlay over a mask": (lambda s: _project_cut(s, "--overlay", _first_mask(s)), INSIDE),
+    "cut --overlay over project.json": (
+        lambda s: _project_cut(s, "--overlay", s.project / "project.json"),
+        INSIDE,
+    ),
+    "cut --out over its own photo": (
+        lambda s: ["cut", s.photo, "--rect", "2,2,20,20", "--out", s.photo],
+        r"it is an input of this command",
+    ),
+    "cut --overlay over its own photo": (
+        lambda s: [
+            "cut",
+            s.photo,
+            "--rect",
+            "2,2,20,20",
+            "--out",
+            s.tmp / "m.png",
+            "--overlay",
+            s.photo,
+        ],
+        r"--overlay .*top\.png: refusing .*an input of this command",
+    ),
+    "cut --overlay over the --out mask": (
+        lambda s: [
+            "cut",
+            s.photo,
+            "--rect",
+            "2,2,20,20",
+            "--out",
+            s.tmp / "m.png",
+            "--overlay",
+            s.tmp / "m.png",
+        ],
+        r"--overlay .*m\.png: refusing",
+    ),
+    "cut --overlay into a missing folder fails before the cut": (
+        lambda s: _project_cut(s, "--overlay", s.tmp / "nope" / "o.png"),
+        r"--overlay .*nope/o\.png: the folder .*nope does not exist",
+    ),
+    "fit --overlay over its own mask": (
+        lambda s: [
+            "fit",
+            s.masks / "m0.png",
+            "--template",
+            "horse",
+            "--overlay",
+            s.masks / "m0.png",
+        ],
+        r"an input of this command",
+    ),
+    "distances --out over a mask": (
+        lambda s: ["distances", s.masks, "--out", s.masks / "m1.png"],
+        r"an input of this command",
+    ),
+}
+for name, (setup, match) in OUTPUT_CASES.items():
+    case(name, match)(setup)
+
+
+def _anim_mask_names(scene: Scene) -> list[str]:
+    document = json.loads((scene.anim / "project.json").read_text())
+    return [f"{s['view']}_{s['id']}.png" for s in document["snapshots"]]
+
+
+@case("export-masks over a user's own PNG", r"side_\w+\.png .*not written by herdstudio")
+def _(scene):
+    scene.file(f"o/{_anim_mask_names(scene)[0]}", b"my own drawing")
+    return ["export-masks", scene.anim, scene.tmp / "o"]
+
+
+@case("export-masks coco over a user's JSON", r"o\.json was not written by herdstudio")
+def _(scene):
+    scene.file("o.json", '{"mine": true}')
+    return ["export-masks", scene.anim, scene.tmp / "o.json", "--format", "coco"]
+
+
+@case("export over a player.html a sha1-less manifest lists", r"player\.html .*not written by")
+def _(scene):
+    scene.file("o2/player.html", "<p>my edited page</p>")
+    scene.file("o2/.herdstudio-export.json", json.dumps({"files": ["player.html"]}))
+    return ["export", scene.anim, scene.tmp / "o2", "--formats", "player"]
+
+
+# -- round 3: import --coco, every polygon and RLE checked before pycocotools sees it
+def coco_import(scene: Scene, segmentation=None, *, image: dict | None = None, raw=None) -> list:
+    """``import --coco`` of one annotation on the sample project's first photo."""
+    from herdstudio.core.project.imageio import image_info
+
+    photo = scene.project / scene.document()["views"][0]["image"]
+    info = image_info(photo)
+    entry = {"id": 1, "file_name": photo.name, "width": info.width, "height": info.height}
+    entry.update(image or {})
+    annotation = {"id": 7, "image_id": 1, "category_id": 1, "segmentation": segmentation}
+    document = {"images": [entry], "annotations": [annotation], "categories": []}
+    text = raw if raw is not None else json.dumps(document)
+    return ["import", scene.project, "--coco", scene.file("in.json", text)]
+
+
+def _photo_hw(scene: Scene) -> tuple[int, int]:
+    from herdstudio.core.project.imageio import image_info
+
+    info = image_info(scene.project / scene.document()["views"][0]["image"])
+    return info.height, info.width
+
+
+SQUARE = [2, 2, 20, 2, 20, 20, 2, 20]
+COCO_CASES = {
+    "coco polygon with NaN": ([[float("nan"), *SQUARE[1:]]], r"NaN is not allowed"),
+    "coco polygon with Infinity": ([[float("inf"), *SQUARE[1:]]], r"Infinity is not allowed"),
+    "coco polygon at 1e308": ([[1e308, *SQUARE[1:]]], r"polygon 0 lies far outside"),
+    "coco polygon at -1e308": ([[-1e308, *SQUARE[1:]]], r"polygon 0 lies far outside"),
+    "coco polygon at 1e12": ([[*SQUARE[:3], 1e12, *SQUARE[4:]]], r"lies far outside"),
+    "coco empty polygon list": ([], r"has no polygon"),
+    "coco empty polygon": ([[]], r"polygon 0 has 0 numbers"),
+    "coco nested pairs": ([[[2, 2], [20, 2], [20, 20]]], r"not a flat list of numbers"),
+    "coco polygon of 3 numbers": ([[2, 2, 20]], r"has 3 numbers"),
+    "coco polygon of 4 numbers (a box?)": ([[2, 2, 20, 20]], r"has 4 numbers"),
+    "coco booleans as coordinates": ([[True, 2, 20, 2, 20, 20]], r"not a flat list of numbers"),
+    "coco polygon of strings": ([["2", 2, 20, 2, 20, 20]], r"not a flat list of numbers"),
+    "coco 3000 polygons": ([SQUARE] * 3000, r"3000 polygons, at most 1000"),
+    "coco RLE without size": ({"counts": [0, 10]}, r"needs a size \[height, width\]"),
+    "coco RLE 100000x100000": (
+        {"size": [100000, 100000], "counts": [0, 10]},
+        r"the RLE is 100000x100000 but the photo is",
+    ),
+    "coco RLE size -1": ({"size": [-1, 10], "counts": [0, 10]}, r"the RLE is 10x-1"),
+    "coco RLE 3-entry size": ({"size": [1, 2, 3], "counts": [0, 10]}, r"needs a size"),
+    "coco RLE boolean size": ({"size": [True, 10], "counts": [0, 10]}, r"needs a size"),
+    "coco RLE 10x10": ({"size": [10, 10], "counts": [0, 100]}, r"the RLE is 10x10 but"),
+    "coco segmentation a number": (5, r"the segmentation is int, not polygons or an RLE"),
+    "coco segmentation missing": (None, r"the segmentation is nothing"),
+}
+for name, (segmentation, match) in COCO_CASES.items():
+    case(name, match)(lambda scene, s=segmentation: coco_import(scene, s))
+
+
+def _rle(scene: Scene, counts) -> dict:
+    return {"size": list(_photo_hw(scene)), "counts": counts}
+
+
+RLE_CASES = {
+    "coco RLE counts 2**40": (lambda hw: [0, 2**40], r"counts sum to 1099511627776"),
+    "coco RLE negative counts": (lambda hw: [hw + 5, -5], r"negative or too many"),
+    "coco RLE counts short of h x w": (lambda hw: [0, 10], r"counts sum to 10, not"),
+    "coco RLE float counts": (lambda hw: [0.5, hw - 0.5], r"must be whole numbers"),
+    "coco RLE boolean counts": (lambda hw: [True, hw - 1], r"must be whole numbers"),
+    "coco RLE garbage string": (lambda hw: "not an RLE at all!", r"not COCO's compressed RLE"),
+    "coco RLE truncated string": (lambda hw: "0o", r"truncated"),
+    "coco RLE string short of h x w": (lambda hw: "52", r"counts sum to 7, not"),
+}
+for name, (counts, match) in RLE_CASES.items():
+    case(name, match)(
+        lambda scene, c=counts: coco_import(scene, _rle(scene, c(int(np.prod(_photo_hw(scene))))))
+    )
+
+
+@case("coco instances covering 60 photos", r"cover over 50 times the photo's area")
+def _(scene):
+    h, w = _photo_hw(scene)
+    argv = coco_import(scene, {"size": [h, w], "counts": [0, h * w]})
+    document = json.loads(Path(argv[-1]).read_text())
+    annotation = document["annotations"][0]
+    document["annotations"] = [{**annotation, "id": i} for i in range(60)]
+    Path(argv[-1]).write_text(json.dumps(document))
+    return argv
+
+
+@case("coco width given as a string", r"has width '\d+', not a whole number of pixels")
+def _(scene):
+    return coco_import(scene, [SQUARE], image={"width": str(_photo_hw(scene)[1])})
+
+
+@case("coco file /dev/zero", r"/dev/zero: is a device or socket")
+def _(scene):
+    return ["import", scene.project, "--coco", "/dev/zero"]
+
+
+@case("coco sparse 1 GB file", r"the COCO file is 1\.0 GB, over the 64\.0 MB limit")
+def _(scene):
+    path = scene.tmp / "sparse.json"
+    with open(path, "wb") as handle:
+        handle.truncate(1 << 30)
+    return ["import", scene.project, "--coco", path]
+
+
+@case("coco file nested 100000 deep", r"nested 100000 deep")
+def _(scene):
+    return coco_import(scene, raw="[" * 100000 + "]" * 100000)
+
+
+# -- round 3: every stored value checked on load, every output escaped for its format
+for name, value, match in (
+    ("link shift 99", 99, r"results\.link\.shift: 99 is out of range \[0, 3\]"),
+    ("link shift -100", -100, r"results\.link\.shift: -100 is out of range"),
+):
+    project_edit(name, match, setter("results", "link", "shift", value))
+project_edit(
+    "link with empty costs",
+    r"results\.link\.costs: is empty",
+    setter("results", "link", "costs", []),
+)
+project_edit(
+    "link with no pairs", r"results\.link\.pairs: is empty", setter("results", "link", "pairs", [])
+)
+project_edit(
+    "link pair index 99",
+    r"results\.link\.pairs\[0\]: 99 is out of range",
+    setter("results", "link", "pairs", [[99, 1], [1, 0], [2, 3], [3, 2]]),
+)
+project_edit(
+    "link confidence nan",
+    r"results\.link\.confidence: must be a finite",
+    setter("results", "link", "confidence", "nan"),
+)
+project_edit(
+    "link confidence 7",
+    r"results\.link\.confidence: 7\.0 is out of range",
+    setter("results", "link", "confidence", 7),
+)
+project_edit(
+    "heading confidence nan",
+    r"results\.headings\.side\.confidence\.s01: must be a finite",
+    setter(
+        "results",
+        "headings",
+        {
+            "side": {
+                "facing": "left",
+                "snapshots": {"s01": "left"},
+                "confidence": {"s01": "nan"},
+                "digests": {"s01": "x"},
+                "inputs": "h",
+            }
+        },
+    ),
+)
+
+
+project_edit(
+    "points 5000 (more than the distance code runs)",
+    r"parameters\.points: 5000 is out of range \[4, 2000\]",
+    setter("parameters", "points", 5000),
+)
+
+
+def _weird_template(scene: Scene, joint_name: str) -> Path:
+    from herdstudio.core.pose.skeleton import load_template, template_to_json
+
+    data = template_to_json(load_template("horse"))
+    old = data["joints"][1]["name"]
+    for joint in data["joints"]:
+        joint["name"] = joint_name if joint["name"] == old else joint["name"]
+        if joint.get("parent") == old:
+            joint["parent"] = joint_name
+        if joint.get("mirror") == old:
+            joint["mirror"] = joint_name
+    return scene.file("weird.json", json.dumps(data))
+
+
+@case("fit a template whose joint name holds a newline", r"joint name .*holds a control char")
+def _(scene):
+    template = _weird_template(scene, "neck\nMOTION")
+    return ["fit", scene.masks / "m0.png", "--template", template]
+
+
+@case("project template whose joint name holds a newline", r"views\[0\]\.template: .*control")
+def _(scene):
+    template = _weird_template(scene, "neck\nMOTION")
+    (scene.project / "templates").mkdir(exist_ok=True)
+    shutil.copy(template, scene.project / "templates" / "weird.json")
+    scene.edit(lambda d: d["views"][0].update(template="templates/weird.json"))
+    return ["info", scene.project]
+
+
+@case("export --scale 64 that would not fit in memory", r"frames would be \d+x\d+ px.*need")
+def _(scene):
+    argv = ["export", scene.anim, scene.tmp / "o", "--formats", "sheet", "--scale", "64"]
+    return [*argv, "--padding", "4096"]  # the scene's sprites are small; a herd's are not
+
+
+@case("export --min-height 16384 that would not fit", r"frames would be \d+x\d+ px; 4 of them need")
+def _(scene):
+    return ["export", scene.anim, scene.tmp / "o", "--formats", "sheet", "--min-height", "16384"]
+
+
 # ---------------------------------------------------------------------------- tests
 
 
@@ -619,6 +952,10 @@ PROCESS_CASES: dict[str, tuple[Callable[[Scene], list], str]] = {
     "info with a FIFO project.json": (
         lambda s: ["info", _replace_with_fifo(s.project / "project.json")],
         "no such project folder",
+    ),
+    "import a FIFO COCO file": (
+        lambda s: ["import", s.project, "--coco", fifo(s, "in.json")],
+        "FIFO",
     ),
     "info with a FIFO mask": (
         lambda s: [
@@ -729,3 +1066,122 @@ def test_info_warns_about_a_truncated_photo(scene, capsys):
     assert run_main(["info", scene.project]) == 0
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "warning: view side: " in err and "truncated" in err, err
+
+
+# -- round 3 (issue 23): outputs that must succeed without touching the user's files
+
+
+def test_a_manifest_entry_without_sha1_is_never_deleted(scene, capsys):
+    out = scene.tmp / "o"
+    scene.file("o/notes.txt", "my notes")
+    scene.file("o/.herdstudio-export.json", json.dumps({"files": ["notes.txt"]}))
+    assert run_main(["export", scene.anim, out, "--formats", "player"]) == 0
+    assert (out / "notes.txt").read_text() == "my notes"
+    assert "removed old notes.txt" not in capsys.readouterr().out
+
+
+def test_export_masks_replaces_its_own_files_and_keeps_an_export_beside_it(scene, capsys):
+    out = scene.tmp / "o"
+    assert run_main(["export", scene.anim, out, "--formats", "player"]) == 0
+    assert run_main(["export-masks", scene.anim, out]) == 0
+    assert run_main(["export-masks", scene.anim, out]) == 0  # its own files: replaced
+    assert run_main(["export", scene.anim, out, "--formats", "player"]) == 0
+    names = {p.name for p in out.iterdir()}
+    assert "player.html" in names and set(_anim_mask_names(scene)) <= names
+    assert run_main(["export-masks", scene.anim, out / "m.json", "--format", "coco"]) == 0
+    assert run_main(["export-masks", scene.anim, out / "m.json", "--format", "coco"]) == 0
+
+
+def test_temporary_files_of_a_killed_run_are_swept(scene, capsys):
+    left = [scene.project / "masks" / ".herdtmp-abc.part", scene.project / ".herdtmp-x.part"]
+    for path in left:
+        path.write_bytes(b"half a mask")
+    out = scene.tmp / "o"
+    scene.file("o/.herdtmp-def.part", b"half a png")
+    from herdstudio.core.project.io import load_project
+
+    save_project(load_project(scene.project))
+    assert not [p for p in left if p.exists()]
+    assert run_main(["export-masks", scene.anim, out]) == 0
+    assert not (out / ".herdtmp-def.part").exists()
+
+
+def test_save_as_refuses_a_folder_with_files_or_inside_the_project(scene):
+    from herdstudio.core.errors import ExportError
+    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.outputs import check_save_folder
+
+    project = load_project(scene.project)
+    check_save_folder(scene.project, project)  # its own folder
+    check_save_folder(scene.tmp / "new.herd", project)
+    with pytest.raises(ExportError, match="not empty"):
+        check_save_folder(scene.photo.parent, project)  # the photos' folder
+    with pytest.raises(ExportError, match="inside the project folder"):
+        check_save_folder(scene.project / "masks", project)
+
+
+@pytest.mark.parametrize("joint", ["neck bone", "neck{", "End Site", "End", "häls", "MOTION"])
+def test_bvh_joint_names_are_one_safe_token_each(scene, joint):
+    from herdstudio.core.export.bvh import bvh_text
+    from herdstudio.core.pose.skeleton import load_template
+
+    template = load_template(_weird_template(scene, joint))
+    frames = 2
+    rotations = np.tile([1.0, 0, 0, 0], (frames, len(template.names), 1))
+    text = bvh_text(template, rotations, np.zeros((frames, 3)), fps=24.0)
+    text.encode("ascii")  # no UnicodeEncodeError
+    lines = [line.split() for line in text.splitlines()]
+    declared = [words[1] for words in lines if words and words[0] in ("ROOT", "JOINT")]
+    assert all(len(words) == 2 for words in lines if words and words[0] in ("ROOT", "JOINT"))
+    assert len(set(declared)) == len(template.names) and "{" not in "".join(declared)
+    assert sum(words == ["MOTION"] for words in lines) == 1
+    assert not {"End", "Site", "MOTION"} & set(declared)
+
+
+def test_info_escapes_a_template_name_with_a_newline(scene, capsys):
+    scene.edit(lambda d: d["views"][0].update(template="horse\nforged: line"))
+    run_main(["info", scene.project])
+    out = capsys.readouterr().out
+    assert not any(line.startswith("forged") for line in out.splitlines()), out
+
+
+def test_json_output_holds_no_bare_nan():
+    from herdstudio.core.project.atomic import finite_json
+
+    text = finite_json({"cost": float("nan"), "costs": [float("inf"), 1.0]}, indent=2)
+    assert json.loads(text) == {"cost": "nan", "costs": ["inf", 1.0]}
+
+
+def test_view_flags_read_the_herd_median_once_and_agree_with_one_by_one():
+    """``FlagMemo.flags`` (sorted once, O(N log N)) gives each snapshot's own flags."""
+    from herdstudio.core.cut.accept import FlagMemo, snapshot_flags
+    from herdstudio.core.project.model import Snapshot
+
+    rng = np.random.default_rng(3)
+    herd = []
+    for i in range(40):
+        h, w = rng.integers(3, 12, 2)
+        mask = rng.random((h, w)) < rng.choice([0.05, 0.6, 0.9])
+        mask[0, 0] = True
+        herd.append(Snapshot(f"s{i:02d}", "side", mask, (20 + i, 20, int(w), int(h))))
+    herd.append(herd[0].__class__("dup", "side", herd[1].mask, herd[1].bbox))  # a tie
+    together = FlagMemo().flags(herd, (200, 200))
+    assert together == {s.id: snapshot_flags(s, (200, 200), herd) for s in herd}
+    assert any("small" in f for f in together.values())
+
+
+def test_a_template_is_never_saved_over_the_project_or_its_photos(scene):
+    from herdstudio.core.errors import ExportError
+    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.outputs import check_template_output
+
+    project = load_project(scene.project)
+    check_template_output(scene.project / "templates" / "mine.json", project)
+    check_template_output(scene.tmp / "mine.json", project)
+    for path, why in (
+        (scene.project / "project.json", "the project file"),
+        (scene.project / "images" / "top.png", "the photo of view"),
+        (_first_mask(scene), "inside the project's masks folder"),
+    ):
+        with pytest.raises(ExportError, match=why):
+            check_template_output(path, project)

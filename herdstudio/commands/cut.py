@@ -8,7 +8,6 @@ snapshots are background and prior) and becomes a snapshot through
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -19,6 +18,7 @@ import numpy as np
 
 from herdstudio.commands.args import COORD_MAX, int_in
 from herdstudio.core.errors import ExportError, MaskError
+from herdstudio.core.project.atomic import finite_json
 
 if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
     from herdstudio.core.cut.segmentation import CutResult
@@ -189,6 +189,7 @@ def run_cut(args: argparse.Namespace) -> int:
     else:
         image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
         source = args.image
+    check_cut_outputs(args, project)
     start = time.perf_counter()
     result = herd_cut(
         image,
@@ -225,6 +226,19 @@ def run_cut(args: argparse.Namespace) -> int:
         save_project(project)
     _report(args, image, result, seconds, flags, None if snapshot is None else snapshot.id)
     return 0
+
+
+def check_cut_outputs(args: argparse.Namespace, project: Any) -> None:
+    """``--out`` and ``--overlay`` checked before the cut: never the photo or the project."""
+    from herdstudio.core.project.outputs import check_output
+
+    inputs = [args.image] if args.image is not None else []
+    paths = [("--out", args.out), ("--overlay", args.overlay)]
+    for option, path in paths:
+        if path is not None:
+            check_output(path, project=project, inputs=inputs, option=option)
+    if args.out is not None and args.overlay is not None:
+        check_output(args.overlay, inputs=[args.out], option="--overlay")
 
 
 def pick_view(project: Any, view: str | None) -> str:
@@ -279,7 +293,7 @@ def _report(
     if snapshot_id is not None:
         summary = {"id": snapshot_id, "project": str(args.project), **summary}
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(finite_json(summary, indent=2))
         return
     x, y, w, h = result.bbox
     warning = f" (check it: {describe_flags(flags)})" if flags else ""

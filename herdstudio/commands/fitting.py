@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 
@@ -12,8 +11,9 @@ import numpy as np
 from herdstudio.commands.args import SEED, check_output_file, int_in
 from herdstudio.core.errors import FitError, LinkError, TemplateError
 from herdstudio.core.pose.linking import METHODS
+from herdstudio.core.project.atomic import finite_json
 from herdstudio.core.project.check import is_template_path, template_problem
-from herdstudio.core.project.model import NAMED_AXES, Project, ViewAxis
+from herdstudio.core.project.model import NAMED_AXES, PARAMETER_CHOICES, Project, ViewAxis
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -39,7 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="side, top, front, x,y,z or an angle in degrees about the vertical (0 side, "
         "90 front, -90 rear): the direction from the animal to the camera (default: side)",
     )
-    fit.add_argument("--method", choices=("default", "random"), default="default")
+    fit.add_argument("--method", choices=PARAMETER_CHOICES["fit_method"], default="default")
     fit.add_argument(
         "--budget", type=int_in(10, 10_000_000), default=None, help="IoU evaluations (default 4000)"
     )
@@ -112,7 +112,8 @@ def run_fit(args: argparse.Namespace) -> int:
     axis = parse_view(args.view)
     view_axis_vector(axis)  # a zero vector fails here, before any file is read
     if args.overlay:
-        check_output_file(args.overlay, "--overlay")
+        inputs = [args.mask] + ([args.template] if is_template_path(args.template) else [])
+        check_output_file(args.overlay, "--overlay", inputs=inputs)
     if is_template_path(args.template):  # bounded, regular, well-nested before parsing
         problem = template_problem(
             load_json_file(args.template, what="template file", error=TemplateError)
@@ -145,7 +146,7 @@ def run_fit(args: argparse.Namespace) -> int:
         "evaluations": result.evaluations,
     }
     if args.json:
-        print(json.dumps(report, indent=2))
+        print(finite_json(report, indent=2))
     else:
         bent = {n: a for n, a in result.angles.items() if abs(a) >= 1.0}
         print(f"{args.mask}: template {template.name}, view {args.view}, IoU {result.iou:.3f}")
@@ -212,7 +213,7 @@ def run_link(args: argparse.Namespace) -> int:
         },
     }
     if args.json:
-        print(json.dumps(summary, indent=2))
+        print(finite_json(summary, indent=2))
     else:
         direction = "reversed" if link.reversed else "same direction"
         print(

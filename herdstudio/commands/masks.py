@@ -11,21 +11,23 @@ atomically once, after every input was checked, so a bad input leaves it byte-id
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
 import json
 import sys
-import warnings
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from herdstudio.commands.cut import pick_view
-from herdstudio.core.errors import ExportError, ImageError, MaskError
+from herdstudio.core.errors import ExportError, HerdstudioError, MaskError
+from herdstudio.core.project import coco
+from herdstudio.core.project.atomic import atomic_write_text, finite_json
 
 COCO_CATEGORY = {"id": 1, "name": "animal", "supercategory": "animal"}
+COCO_INFO = {"description": "herdstudio export-masks"}
+"""Marks a COCO file as herdstudio's, so a later export-masks may replace it."""
+MASKS_MANIFEST = ".herdstudio-masks.json"
+"""What export-masks wrote into a folder (apart from ``export``'s manifest)."""
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -68,6 +70,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export.add_argument("project", type=Path, metavar="PROJECT", help="a NAME.herd folder")
     export.add_argument("out", type=Path, metavar="OUT", help="a folder (png) or a file (coco)")
     export.add_argument("--format", choices=("png", "coco"), default="png")
+    export.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace files at OUT that herdstudio did not write (default: refuse, naming them)",
+    )
     export.set_defaults(func=run_export_masks)
 
     propose = subparsers.add_parser(
@@ -91,10 +98,15 @@ def _photo_size(project: Any, view_id: str) -> tuple[int, int]:
 
 
 def _save(project: Any, snapshots: list[Any]) -> None:
-    from herdstudio.core.project.io import save_project
-
     for snapshot in snapshots:
         project.snapshots[snapshot.id] = snapshot
+    save_project_now(project)
+
+
+def save_project_now(project: Any) -> None:
+    """Save the project (atomically: a refused save leaves the folder as it was)."""
+    from herdstudio.core.project.io import save_project
+
     save_project(project)
 
 
@@ -113,12 +125,12 @@ def _add_all(project: Any, view_id: str, masks: list[tuple[np.ndarray, str]]) ->
 
 
 def _print_added(project: Any, view_id: str, snapshots: list[Any]) -> None:
-    from herdstudio.core.cut.accept import describe_flags, snapshot_flags
+    from herdstudio.core.cut.accept import FlagMemo, describe_flags
 
     shape = _photo_size(project, view_id)[::-1]
-    herd = project.snapshots_of(view_id)
+    every = FlagMemo().flags(project.snapshots_of(view_id), shape)  # the herd's fill once
     for snapshot in snapshots:
-        flags = snapshot_flags(snapshot, shape, herd)
+        flags = every[snapshot.id]
         x, y, w, h = snapshot.bbox
         note = f" (check it: {describe_flags(flags)})" if flags else ""
         label = f" {snapshot.name!r}" if snapshot.name else ""
@@ -154,95 +166,26 @@ def run_add(args: argparse.Namespace) -> int:
     return 0
 
 
-@contextlib.contextmanager
-def quiet_pycocotools() -> Iterator[None]:
-    """pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the masks are right."""
-    with warnings.catch_warnings():
-        warnings.filterwarnings("ignore", "__array__ implementation", DeprecationWarning)
-        yield
-
-
-def _load_coco(path: Path) -> Any:
-    """A pycocotools COCO index of ``path`` (its progress chatter silenced)."""
-    from pycocotools.coco import COCO
-
-    try:
-        data = json.loads(path.read_bytes())
-    except OSError as error:
-        raise ImageError(f"{path}: cannot read: {error.strerror or error}") from None
-    except ValueError as error:
-        raise MaskError(f"{path}: not a JSON file ({error})") from None
-    if not isinstance(data, dict) or not all(
-        isinstance(data.get(k), list) for k in ("images", "annotations")
-    ):
-        raise MaskError(f"{path}: not a COCO instances file (needs images and annotations)")
-    data.setdefault("categories", [])
-    coco = COCO()
-    with contextlib.redirect_stdout(io.StringIO()):
-        coco.dataset = data
-        try:
-            coco.createIndex()
-        except (KeyError, TypeError) as error:
-            raise MaskError(f"{path}: malformed COCO entry (missing {error})") from None
-    return coco
-
-
-def _coco_image(coco: Any, path: Path, image_id: int | None, photo: Path) -> dict[str, Any]:
-    if image_id is not None:
-        if image_id not in coco.imgs:
-            raise MaskError(f"{path}: no image with id {image_id}")
-        return coco.imgs[image_id]
-    for entry in coco.imgs.values():
-        if Path(str(entry.get("file_name", ""))).name == photo.name:
-            return entry
-    raise MaskError(f"{path}: no image named {photo.name} (the view's photo); give --image-id N")
-
-
-def _category_ids(coco: Any, path: Path, category: str | None) -> set[int] | None:
-    if category is None:
-        return None
-    ids = {c["id"] for c in coco.cats.values() if str(c.get("name")) == category}
-    if category.isdigit() and int(category) in coco.cats:
-        ids.add(int(category))
-    if not ids:
-        names = ", ".join(sorted(str(c.get("name")) for c in coco.cats.values())) or "none"
-        raise MaskError(f"{path}: no category {category!r} (categories: {names})")
-    return ids
-
-
 def run_import(args: argparse.Namespace) -> int:
     """``herdstudio import --coco``: one image's instances as snapshots, saved once."""
+    from herdstudio.core.cut.accept import new_snapshot
     from herdstudio.core.project.io import load_project
 
     project = load_project(args.project)
     view_id = pick_view(project, args.view)
-    width, height = _photo_size(project, view_id)
-    coco = _load_coco(args.coco)
-    image = _coco_image(coco, args.coco, args.image_id, project.image_path(view_id))
-    if (image.get("width"), image.get("height")) != (width, height):
-        raise MaskError(
-            f"{args.coco}: image {image['id']} is {image.get('width')}x{image.get('height')} "
-            f"but the photo of view {view_id} is {width}x{height}"
-        )
-    wanted = _category_ids(coco, args.coco, args.category)
-    masks = []
-    for ann in coco.imgToAnns.get(image["id"], []):
-        if wanted is not None and ann.get("category_id") not in wanted:
-            continue
-        try:
-            with quiet_pycocotools():
-                mask = coco.annToMask(ann).astype(bool)
-        except (KeyError, TypeError, ValueError, IndexError) as error:
-            raise MaskError(
-                f"{args.coco}: annotation {ann.get('id')} is malformed ({error})"
-            ) from None
-        if mask.any():
-            name = coco.cats.get(ann.get("category_id"), {}).get("name", "")
-            masks.append((mask, f"{name} {ann.get('id')}".strip()))
-    if not masks:
+    data = coco.read_coco(args.coco)
+    image = coco.find_image(data, args.coco, args.image_id, project.image_path(view_id))
+    coco.check_image_size(image, args.coco, _photo_size(project, view_id), view_id)
+    wanted = coco.category_ids(data, args.coco, args.category)
+    found = coco.instance_masks(data, args.coco, image, wanted)
+    if not found:
         raise MaskError(f"{args.coco}: image {image['id']} has no (matching) instance mask")
-    snapshots = _add_all(project, view_id, masks)
-    _save(project, snapshots)
+    snapshots = []
+    for mask, bbox, name in found:
+        snapshot = new_snapshot(project, view_id, mask, bbox, name=name)
+        project.snapshots[snapshot.id] = snapshot  # so the next id is fresh
+        snapshots.append(snapshot)
+    save_project_now(project)
     _print_added(project, view_id, snapshots)
     return 0
 
@@ -278,35 +221,65 @@ def coco_document(project: Any) -> dict[str, Any]:
                     "herdstudio_name": snapshot.name,
                 }
             )
-    return {"images": images, "annotations": annotations, "categories": [COCO_CATEGORY]}
+    return {
+        "info": COCO_INFO,
+        "images": images,
+        "annotations": annotations,
+        "categories": [COCO_CATEGORY],
+    }
 
 
 def run_export_masks(args: argparse.Namespace) -> int:
     """``herdstudio export-masks``: PNGs into a folder, or one COCO JSON file."""
-    from herdstudio.core.project.atomic import atomic_write_text
-    from herdstudio.core.project.imageio import save_mask
+    from herdstudio.core.export.install import install_files
+    from herdstudio.core.project.atomic import encode_png
     from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.outputs import check_output
 
     project = load_project(args.project)
     if not project.snapshots:
         raise MaskError(f"{args.project}: the project has no snapshots to export")
-    try:
-        if args.format == "coco":
-            atomic_write_text(args.out, json.dumps(coco_document(project)))
-            print(f"{args.out}: {len(project.snapshots)} instance(s), COCO RLE")
-            return 0
-        args.out.mkdir(parents=True, exist_ok=True)
-        for view in project.views.values():
-            width, height = _photo_size(project, view.id)
-            for snapshot in project.snapshots_of(view.id):
-                full = np.zeros((height, width), bool)
-                x, y, w, h = snapshot.bbox
-                full[y : y + h, x : x + w] = snapshot.mask
-                save_mask(args.out / f"{view.id}_{snapshot.id}.png", full)
-    except OSError as error:
-        raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
+    coco = args.format == "coco"
+    guard = check_output(args.out, project=project, folder=not coco)
+    if coco:
+        _check_coco_owner(args.out, args.overwrite)
+        text = json.dumps(coco_document(project))
+        try:
+            atomic_write_text(args.out, text)
+        except OSError as error:
+            raise ExportError(f"cannot write {args.out}: {error.strerror or error}") from None
+        print(f"{args.out}: {len(project.snapshots)} instance(s), COCO RLE")
+        return 0
+    files = {}
+    for view in project.views.values():
+        width, height = _photo_size(project, view.id)
+        for snapshot in project.snapshots_of(view.id):
+            full = np.zeros((height, width), bool)
+            x, y, w, h = snapshot.bbox
+            full[y : y + h, x : x + w] = snapshot.mask
+            files[f"{view.id}_{snapshot.id}.png"] = encode_png(full)
+    install_files(
+        args.out, files, overwrite=args.overwrite, protected=guard, manifest=MASKS_MANIFEST
+    )
     print(f"{args.out}: {len(project.snapshots)} mask(s) written")
     return 0
+
+
+def _check_coco_owner(path: Path, overwrite: bool) -> None:
+    """Refuse to replace a file at ``path`` that is not a COCO file herdstudio wrote."""
+    from herdstudio.core.project.safefile import load_json_file
+
+    if overwrite or not (path.exists() or path.is_symlink()):
+        return
+    try:
+        owner = load_json_file(path).get("info", {}).get("description")
+    except (HerdstudioError, AttributeError):
+        owner = None
+    if path.is_symlink() or owner != COCO_INFO["description"]:
+        raise ExportError(
+            f"{path} was not written by herdstudio export-masks; nothing was exported. "
+            "Move it away, choose another file, or allow replacing it (--overwrite)"
+        )
 
 
 def run_propose(args: argparse.Namespace) -> int:
@@ -327,7 +300,7 @@ def run_propose(args: argparse.Namespace) -> int:
     proposals = propose_boxes(load_image(project.image_path(view_id)), members)
     rows = [{"bbox": list(p.bbox), "score": round(p.score, 3)} for p in proposals]
     if args.json:
-        print(json.dumps({"view": view_id, "proposals": rows}, indent=2))
+        print(finite_json({"view": view_id, "proposals": rows}, indent=2))
         return 0
     for row in rows:
         print(",".join(str(v) for v in row["bbox"]), f"score {row['score']:.2f}")

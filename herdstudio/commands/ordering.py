@@ -8,7 +8,6 @@ gray > 127 (``imageio.load_mask``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import warnings
 from collections.abc import Iterator, Sequence
@@ -28,7 +27,7 @@ from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.order.view_pose import view_poses
 from herdstudio.core.pipeline import commit, ensure
 from herdstudio.core.pose.facing_text import facing_lines, facing_report
-from herdstudio.core.project.atomic import atomic_save_npy
+from herdstudio.core.project.atomic import atomic_save_npy, finite_json
 from herdstudio.core.project.folder_files import matrix_problem
 from herdstudio.core.project.imageio import load_mask
 from herdstudio.core.project.io import PROJECT_FILE, load_project
@@ -165,9 +164,9 @@ def run_distances(args: argparse.Namespace) -> int:
     files = expand_masks(args.masks)
     if len(files) < 2:
         raise OrderingError(f"a distance matrix needs at least 2 masks, got {len(files)}")
-    check_output_file(args.out, "--out")
+    check_output_file(args.out, "--out", inputs=files)
     matrix = _matrix_of(files, args, args.method, "distances")
-    check_output_file(args.out, "--out")
+    check_output_file(args.out, "--out", inputs=files)
     atomic_save_npy(args.out, matrix)
     print(
         f"wrote {args.out}: {len(files)} x {len(files)} distances ({args.method}, "
@@ -233,7 +232,7 @@ def run_order(args: argparse.Namespace) -> int:
         [ids[i] for i in result.order], Distances(tuple(ids), matrix, ""), kind=result.kind
     )
     if args.json:
-        print(json.dumps({**as_json(result, names), "quality": quality and quality.as_json()}))
+        print(finite_json({**as_json(result, names), "quality": quality and quality.as_json()}))
     else:
         print("\n".join(describe(result, names)))
         print(f"quality: {quality.text}" if quality else "quality: unknown")
@@ -299,7 +298,7 @@ def _order_project(args: argparse.Namespace) -> int:
 
             print("\n".join(f"  {line}" for line in facing_lines(project, view)))
     if args.json:
-        print(json.dumps(next(iter(out.values())) if len(out) == 1 else out))
+        print(finite_json(next(iter(out.values())) if len(out) == 1 else out))
     return 0
 
 

@@ -42,7 +42,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
 from herdstudio.core.export.media import RESAMPLES
-from herdstudio.core.project.model import Progress
+from herdstudio.core.project.model import PARAMETER_RANGES, Progress
 from herdstudio.gui.export_sheet import SheetOptions
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
@@ -102,7 +102,8 @@ class ExportDialog(QDialog):
         self.checks = {fmt: QCheckBox(FORMAT_TEXT.get(fmt, (fmt, ""))[0]) for fmt in FORMATS}
         params = session.project.parameters
         settings = settings or {}
-        self.fps = _spin(1.0, 120.0, float(settings.get("fps", params.fps)), " fps")
+        fps = float(settings.get("fps", params.fps))
+        self.fps = _spin(*PARAMETER_RANGES["fps"], fps, " fps")  # the project's range
         self.speed = _spin(0.05, 10.0, float(settings.get("speed", 1.0)), "×")
         self.mode = _combo(MODES, settings.get("mode"))
         self.inbetween = _combo(INBETWEENS, settings.get("inbetween"))
@@ -312,8 +313,10 @@ class ExportDialog(QDialog):
             QDesktopServices.openUrl(QUrl.fromLocalFile(os.fspath(self.result.folder)))
 
     def _default_folder(self) -> Path:
-        folder = self.session.project.folder
-        return (folder / "export") if folder is not None else Path.home() / "herdstudio-export"
+        folder = self.session.project.folder  # beside the project: never inside it
+        if folder is None:
+            return Path.home() / "herdstudio-export"
+        return Path(folder).parent / f"{Path(folder).stem}-export"
 
 
 def _spin(low: float, high: float, value: float, suffix: str) -> QDoubleSpinBox:

@@ -192,3 +192,19 @@ def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_siz
     _export_frames_only(qtbot, dialog, runner, tmp_path / "photo")
     one, photo = areas(tmp_path / "one"), areas(tmp_path / "photo")
     assert max(photo) / min(photo) > 1.5 * max(one) / min(one)
+
+
+def test_the_default_folder_is_beside_the_saved_project_and_exports(qtbot, tmp_path):
+    """The output rule refuses a folder inside the project: the default lies beside it."""
+    from herdstudio.core.project.io import save_project
+
+    session = _ordered_session(tmp_path)
+    save_project(session.project, tmp_path / "herd.herd")
+    runner = JobRunner()
+    dialog = ExportDialog(session, runner)
+    qtbot.addWidget(dialog)
+    assert dialog.folder.text() == str(tmp_path / "herd-export")
+    with qtbot.waitSignal(runner.finished, timeout=60000):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+    assert dialog.result is not None, dialog.message.text()
+    assert (tmp_path / "herd-export" / "sprites.png").is_file()

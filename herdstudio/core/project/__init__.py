@@ -13,6 +13,7 @@ Public functions, by module:
   written as ``\n``).
 - ``atomic.dumps_json``: Readable, diff-friendly JSON: sorted keys, indent 2, trailing newline, no
   NaN.
+- ``atomic.finite_json``: ``json.dumps`` for printed output: NaN and infinities become strings.
 - ``atomic.atomic_write_json``: Write ``obj`` as JSON (see ``dumps_json``) to ``path`` atomically.
 - ``atomic.encode_png``: PNG bytes of a uint8 image: (H, W) gray, (H, W, 3) RGB or (H, W, 4) RGBA.
 - ``atomic.atomic_save_png``: Encode ``array`` as PNG in memory (see ``encode_png``) and write it
@@ -28,6 +29,7 @@ Public functions, by module:
   since ``project`` read it.
 - ``check.is_template_path``: Whether a view's template names a JSON file rather than a built-in
   template.
+- ``check.name_problem``: Why a joint or template name is unusable in an output file, or None.
 - ``check.template_problem``: Why parsed template JSON is refused before fitting (too big, not
   an object), or None.
 - ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises
@@ -55,6 +57,29 @@ Public functions, by module:
   entries), or None.
 - ``io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``) atomically.
 - ``io.new_project``: A project with one view per photo, not yet saved (views hold absolute paths).
+- ``coco.quiet_pycocotools``: pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the
+  masks are right.
+- ``coco.read_coco``: A COCO instances document (bounded read), with ``images`` and
+  ``annotations`` lists.
+- ``coco.find_image``: The image entry with ``image_id``, else the one whose file name is the
+  photo's.
+- ``coco.check_image_size``: The image entry's width and height must be whole numbers equal to
+  the photo's.
+- ``coco.categories``: Category id -> name (entries without a whole-number id are left out).
+- ``coco.category_ids``: The ids ``--category NAME|ID`` selects (None: all).
+- ``coco.instance_masks``: Every (matching) instance of ``image`` as (cropped mask, box, name).
+- ``coco.annotation_mask``: A photo-sized bool mask of one COCO segmentation, checked first.
+- ``coco.check_polygons``: Polygons as lists of floats: each 3+ points, finite, near the photo.
+- ``coco.check_rle``: The run lengths of an RLE, checked against the photo's size.
+- ``coco.compressed_counts``: The run lengths of COCO's compressed RLE string.
+- ``outputs.protected``: What a command's outputs must never replace: the project's folder and
+  photos, the inputs.
+- ``outputs.check_output``: Refuse an output path over the project, its photos or the command's
+  inputs, or one that cannot be written.
+- ``outputs.check_save_folder``: Refuse a Save as folder that holds files or lies inside the
+  project's folder.
+- ``outputs.check_template_output``: Refuse a template file over ``project.json``, a photo, or
+  in ``masks/`` or ``results/``.
 - ``lock.lock_holder``: Who holds (or last held) the lock of ``folder``, as text for a message.
 - ``lock.folder_lock``: Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s
   for it.

@@ -26,6 +26,8 @@ from herdstudio.core.errors import ProjectReferenceError
 from herdstudio.core.project.check import Checker, is_template_path, parse_axis
 from herdstudio.core.project.migrate import SCHEMA_VERSION
 from herdstudio.core.project.model import (
+    PARAMETER_CHOICES,
+    PARAMETER_RANGES,
     RESULT_FIELDS,
     Cycle,
     Distances,
@@ -42,23 +44,6 @@ from herdstudio.core.project.model import (
 
 Document = dict[str, Any]
 
-_PARAMETER_RANGES: dict[str, tuple[float, float]] = {
-    "points": (4, 10_000),
-    "lambda1": (0.0, math.inf),
-    "lambda2": (0.0, math.inf),
-    "outlier_c": (0.0, math.inf),
-    "seed": (0, 2**63 - 1),
-    "fps": (0.1, 1000.0),
-    "feather": (0.0, 1000.0),
-}
-_CYCLE_CHOICES = ("auto", "half", "full")
-PARAMETER_CHOICES: dict[str, tuple[str, ...]] = {
-    "shape_method": ("herdstudio", "opencv"),
-    "shape_cost": ("euclidean", "chi-square", "hellinger"),
-    "optimizer": ("default", "random", "annealing-xu", "exhaustive", "local"),
-    "fit_method": ("default", "random"),
-}
-"""The values each text parameter may take (the stages' METHODS/COSTS; a test keeps them equal)."""
 PLACEMENT_LIMIT = 1e7
 """Largest |tx|, |ty| and scale of a fit's placement (pixels): far beyond any photo."""
 QUATERNION_LIMIT = 1e6
@@ -123,7 +108,7 @@ def _decode_parameters(check: Checker, data: Any) -> Parameters:
     values = {}
     for name, value in data.items():
         field, default = f"parameters.{name}", getattr(defaults, name)
-        low, high = _PARAMETER_RANGES.get(name, (-math.inf, math.inf))
+        low, high = PARAMETER_RANGES.get(name, (-math.inf, math.inf))
         if isinstance(default, bool):
             values[name] = check.as_bool(value, field)
         elif isinstance(default, int):
@@ -134,8 +119,6 @@ def _decode_parameters(check: Checker, data: Any) -> Parameters:
                 check.fail(field, "must be finite")
         else:
             values[name] = check.as_str(value, field)
-    if values.get("cycle", "auto") not in _CYCLE_CHOICES:
-        check.fail("parameters.cycle", f"must be one of {', '.join(_CYCLE_CHOICES)}")
     _check_choices(check, values)
     return Parameters(**values)
 
@@ -345,7 +328,7 @@ def _decode_headings(check: Checker, data: Any, project: Project) -> None:
             facing=item["facing"],
             snapshots=maps["snapshots"],
             confidence={
-                k: check.as_float(v, f"{at}.confidence.{k}", 0.0, 1.0)
+                k: _finite(check, v, f"{at}.confidence.{k}", 0.0, 1.0)
                 for k, v in maps["confidence"].items()
             },
             digests={k: check.as_str(v, f"{at}.digests.{k}") for k, v in maps["digests"].items()},
@@ -407,17 +390,23 @@ def _decode_link(check: Checker, data: Any, project: Project) -> Link:
     for i, view in enumerate(views):
         field = f"{at}.views[{i}]"
         check.known(check.as_str(view, field), field, project.views, "view")
+    listed = check.as_list(data["pairs"], f"{at}.pairs")
+    length = len(listed)
+    if not length:
+        check.fail(f"{at}.pairs", "is empty: a link pairs at least one frame")
     pairs = []
-    for i, pair in enumerate(check.as_list(data["pairs"], f"{at}.pairs")):
+    for i, pair in enumerate(listed):
         a, b = (
-            check.as_int(v, f"{at}.pairs[{i}]", 0)
+            check.as_int(v, f"{at}.pairs[{i}]", 0, length - 1)
             for v in check.as_list(pair, f"{at}.pairs[{i}]", 2)
         )
         pairs.append((a, b))
     costs = check.as_list(data["costs"], f"{at}.costs")
+    if not costs:
+        check.fail(f"{at}.costs", "is empty: a link has a cost per shift")
     return Link(
         views=(views[0], views[1]),
-        shift=check.as_int(data["shift"], f"{at}.shift"),
+        shift=check.as_int(data["shift"], f"{at}.shift", 0, min(length, len(costs)) - 1),
         reversed=check.as_bool(data["reversed"], f"{at}.reversed"),
         costs=tuple(check.as_float(v, f"{at}.costs[{i}]") for i, v in enumerate(costs)),
         pairs=tuple(pairs),
@@ -436,7 +425,7 @@ def _decode_link_quality(check: Checker, data: Any, at: str) -> dict[str, Any]:
             values = check.as_list(data[key], f"{at}.{key}")
             out[key] = tuple(check.as_float(v, f"{at}.{key}[{i}]") for i, v in enumerate(values))
     if data.get("confidence") is not None:
-        out["confidence"] = check.as_float(data["confidence"], f"{at}.confidence")
+        out["confidence"] = _finite(check, data["confidence"], f"{at}.confidence", 0.0, 1.0)
     if "ambiguous" in data:
         out["ambiguous"] = check.as_bool(data["ambiguous"], f"{at}.ambiguous")
     return out
