@@ -1,0 +1,129 @@
+"""Cutting several boxes of a herd, and a rectangle whose animal an earlier cut took.
+
+``cut_all`` is what "Cut all boxes" and ``herdstudio cut --rects/--all-proposals`` run:
+every box cut herd-aware left to right (``herd.herd_cut``, the animals cut so far are
+background and prior; a box left empty is cut again as if they were not), then ``joint.joint_cut`` with those cuts as start decides, where
+boxes overlap, which animal owns each pixel (the outline of the herd stays; the owners
+follow the edges between animals), and the view's unlocked cut-outs (``free``) may give
+back pixels they had taken from a new animal.
+
+``cut_one`` is a single rectangle: ``herd_cut``; only when that finds nothing while
+unlocked cut-outs overlap the rectangle (they took the animal, and their pixels were sure
+background) is it cut again as if they had not been cut, and ``joint_cut`` shares out the
+pixels both claim, so a drawn rectangle is not refused because an earlier cut took it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from herdstudio.core.cut import grabcut_steps as cutting
+from herdstudio.core.cut.herd import HerdOptions, herd_cut
+from herdstudio.core.cut.joint import JointResult, joint_cut
+from herdstudio.core.cut.shape_prior import Member
+from herdstudio.core.cut.strokes import Stroke
+from herdstudio.core.errors import MaskError
+from herdstudio.core.project.model import Progress, RngLike
+
+Box = tuple[int, int, int, int]
+ALL_TOO = HerdOptions(avoid_accepted=False)
+"""A cut that may take accepted pixels (the joint cut then shares them out)."""
+
+
+def _overlaps(a: Box, b: Box) -> bool:
+    return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
+
+
+def _piece(result: cutting.CutResult) -> Member | None:
+    return None if result.is_empty else Member(result.mask, result.bbox)
+
+
+def cut_all(
+    image: np.ndarray,
+    rects: Sequence[Sequence[float]],
+    *,
+    members: Sequence[Member] = (),
+    free: Sequence[int] = (),
+    iterations: int = 5,
+    max_side: int = cutting.DEFAULT_MAX_SIDE,
+    progress: Progress | None = None,
+    rng: RngLike = 0,
+) -> JointResult:
+    """Cut every rectangle (x, y, w, h) of ``rects`` (module docstring); ``members`` are
+    the view's accepted cut-outs, those at indices ``free`` may give pixels back."""
+    image = cutting.check_image(image)
+    if not rects:
+        raise MaskError("no box to cut: draw rectangles or find similar animals first")
+    shape = image.shape[:2]
+    boxes = [cutting.check_rect(r, shape) for r in rects]
+    order = sorted(range(len(boxes)), key=lambda i: boxes[i][0])
+    herd = list(members)
+    start: list[Member | None] = [None] * len(boxes)
+    total = len(boxes) + 1
+    kwargs = {"iterations": iterations, "max_side": max_side, "rng": rng}
+    for done, i in enumerate(order):
+        piece = _piece(herd_cut(image, boxes[i], members=herd, **kwargs))
+        if piece is None:  # the cuts so far took it: cut as if they had not
+            piece = _piece(herd_cut(image, boxes[i], members=herd, options=ALL_TOO, **kwargs))
+        if piece is not None:
+            herd.append(piece)
+            start[i] = piece
+        if progress is not None:
+            progress(done + 1, total)
+    result = joint_cut(image, boxes, members=members, free=free, start=start, iterations=2, rng=rng)
+    if progress is not None:
+        progress(total, total)
+    return result
+
+
+def cut_one(
+    image: np.ndarray,
+    rect: Sequence[float],
+    *,
+    members: Sequence[Member] = (),
+    free: Sequence[int] = (),
+    strokes: Sequence[Stroke] = (),
+    iterations: int = 5,
+    max_side: int = cutting.DEFAULT_MAX_SIDE,
+    progress: Progress | None = None,
+    rng: RngLike = 0,
+) -> tuple[cutting.CutResult, JointResult | None]:
+    """``herd_cut`` of one rectangle; when it is empty and free members overlap the
+    rectangle, also the cut taking their pixels back (module docstring), else None."""
+    first = herd_cut(
+        image,
+        rect,
+        members=members,
+        strokes=strokes,
+        iterations=iterations,
+        max_side=max_side,
+        progress=progress,
+        rng=rng,
+    )
+    box = first.state.rect
+    near = [i for i in free if _overlaps(members[i].bbox, box)]
+    if not first.is_empty or not near:
+        return first, None
+    again = herd_cut(
+        image,
+        box,
+        members=members,
+        strokes=strokes,
+        options=ALL_TOO,
+        iterations=iterations,
+        max_side=max_side,
+        rng=rng,
+    )
+    joint = joint_cut(
+        image,
+        [box],
+        members=members,
+        free=near,
+        strokes=[strokes],
+        start=[_piece(again)],
+        iterations=2,
+        rng=rng,
+    )
+    return first, joint
