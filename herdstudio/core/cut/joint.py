@@ -281,7 +281,7 @@ def joint_cut(
         raise MaskError("no rectangle to cut: draw or propose a box around each animal")
     shape = image.shape[:2]
     boxes = [cutting.check_rect(r, shape) for r in rects]
-    members = [m for m in members]
+    members = list(members)
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     cutting.seed_opencv(rng)
     problem = _setup(image, boxes, members, list(free), strokes, start, max_side)

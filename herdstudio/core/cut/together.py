@@ -2,10 +2,11 @@
 
 ``cut_all`` is what "Cut all boxes" and ``herdstudio cut --rects/--all-proposals`` run:
 every box cut herd-aware left to right (``herd.herd_cut``, the animals cut so far are
-background and prior; a box left empty is cut again as if they were not), then ``joint.joint_cut`` with those cuts as start decides, where
-boxes overlap, which animal owns each pixel (the outline of the herd stays; the owners
-follow the edges between animals), and the view's unlocked cut-outs (``free``) may give
-back pixels they had taken from a new animal.
+background and prior; a box left empty is cut again as if they were not), then
+``joint.joint_cut`` with those cuts as start decides, where boxes overlap, which animal
+owns each pixel (the outline of the herd stays; the owners follow the edges between
+animals; a box it leaves empty keeps its own cut), and the view's unlocked cut-outs
+(``free``) may give back pixels they had taken from a new animal.
 
 ``cut_one`` is a single rectangle: ``herd_cut``; only when that finds nothing while
 unlocked cut-outs overlap the rectangle (they took the animal, and their pixels were sure
