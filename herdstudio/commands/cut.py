@@ -83,8 +83,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     cut.add_argument(
         "--overlay", type=Path, metavar="OUT.png", help="also write the photo with the cut drawn"
     )
+    cut.add_argument("--rect", metavar="X,Y,W,H", help="the box around the animal (pixels)")
     cut.add_argument(
-        "--rect", required=True, metavar="X,Y,W,H", help="the box around the animal (pixels)"
+        "--rects",
+        type=Path,
+        metavar="FILE",
+        help="with --project: cut every box of FILE together (one X,Y,W,H a line, or a JSON "
+        "list of [x, y, w, h]); each pixel goes to one animal",
+    )
+    cut.add_argument(
+        "--all-proposals",
+        action="store_true",
+        help="with --project: cut together every box 'Find similar' proposes (needs one "
+        "accepted snapshot)",
     )
     for option, label, text in STROKE_OPTIONS:
         cut.add_argument(
@@ -157,7 +168,14 @@ def _check_args(args: argparse.Namespace) -> int:
         raise MaskError("give IMAGE and --out MASK.png, or --project PROJECT")
     if args.project is not None and args.image is not None:
         raise MaskError("give either IMAGE or --project, not both (the project has the photo)")
-    parse_rect(args.rect)  # checked before any photo is loaded
+    given = [o for o, v in (("--rect", args.rect), ("--rects", args.rects)) if v is not None]
+    given += ["--all-proposals"] if args.all_proposals else []
+    if len(given) != 1:
+        raise MaskError("give one of --rect X,Y,W,H, --rects FILE or --all-proposals")
+    if given[0] != "--rect" and (args.project is None or args.strokes or args.out):
+        raise MaskError(f"{given[0]} needs --project (and takes no discs or --out)")
+    if args.rect is not None:
+        parse_rect(args.rect)  # checked before any photo is loaded
     for option, label, text in args.strokes:
         parse_disc(text, option, label)
     if not 1 <= args.iterations <= MAX_ITERATIONS:
@@ -170,35 +188,44 @@ def _check_args(args: argparse.Namespace) -> int:
 
 def run_cut(args: argparse.Namespace) -> int:
     """``herdstudio cut``: load, cut, save (a PNG or a snapshot), report."""
-    from herdstudio.core.cut.accept import cut_flags, members_of, new_snapshot, snapshot_flags
-    from herdstudio.core.cut.herd import herd_cut
+    from herdstudio.core.cut.accept import cut_flags, new_snapshot, snapshot_flags
+    from herdstudio.core.cut.segmentation import CutResult
+    from herdstudio.core.cut.together import cut_one
     from herdstudio.core.project.imageio import load_image, save_mask
     from herdstudio.core.project.io import load_project, save_project
 
     max_side = _check_args(args)
+    if args.rect is None:
+        from herdstudio.commands.cut_batch import run_batch
+
+        return run_batch(args, max_side)
     rect = parse_rect(args.rect)
     strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]
     project = view_id = None
-    members = []
+    members, free = [], []
     if args.project is not None:
         project = load_project(args.project)
         view_id = pick_view(project, args.view)
         image = load_image(project.image_path(view_id))  # the grid the GUI cuts on
-        members = members_of(project, view_id)
+        members, free = herd_of(project, view_id)
         source = project.image_path(view_id)
     else:
         image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
         source = args.image
     start = time.perf_counter()
-    result = herd_cut(
+    result, joint = cut_one(
         image,
         rect,
         members=members,
+        free=free,
         strokes=strokes,
         iterations=args.iterations,
         max_side=max_side,
     )
     seconds = time.perf_counter() - start
+    if joint is not None and joint.animals[0] is not None:  # an earlier cut had taken it
+        piece = joint.animals[0]
+        result = CutResult(piece.mask, piece.bbox, result.state)
     if result.is_empty:
         raise MaskError(
             f"{source}: GrabCut found no animal in the rectangle; add --fg discs on it "
@@ -222,9 +249,36 @@ def run_cut(args: argparse.Namespace) -> int:
         raise ExportError(f"cannot write: {error.strerror or error}") from None
     if snapshot is not None:
         project.snapshots[snapshot.id] = snapshot
+        if joint is not None and joint.animals[0] is not None:
+            give_back(project, view_id, joint)
         save_project(project)
     _report(args, image, result, seconds, flags, None if snapshot is None else snapshot.id)
     return 0
+
+
+def herd_of(project: Any, view_id: str) -> tuple[list[Any], list[int]]:
+    """The view's accepted cut-outs as members, and the indices of the unlocked ones: cut
+    from a rectangle (``cut_rect``); masks added from files or drawn by hand are locked."""
+    from herdstudio.core.cut.shape_prior import Member
+
+    snapshots = [s for s in project.snapshots_of(view_id) if s.mask.any()]
+    free = [i for i, s in enumerate(snapshots) if s.cut_rect is not None]
+    return [Member(s.mask, s.bbox) for s in snapshots], free
+
+
+def give_back(project: Any, view_id: str, joint: Any) -> None:
+    """Apply a joint cut's take-backs to the view's snapshots, and say so on stderr."""
+    from dataclasses import replace
+
+    snapshots = [s for s in project.snapshots_of(view_id) if s.mask.any()]
+    for index, piece in joint.retaken.items():
+        old = snapshots[index]
+        project.snapshots[old.id] = replace(old, mask=piece.mask, bbox=piece.bbox)
+        print(
+            f"{old.id} gave back {joint.taken[index]} px to the new cut (it was cut from a "
+            "rectangle; snapshots from files or drawn by hand are never changed)",
+            file=sys.stderr,
+        )
 
 
 def pick_view(project: Any, view: str | None) -> str:

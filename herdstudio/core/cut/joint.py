@@ -41,7 +41,7 @@ JOINT_MAX_SIDE = 400
 """Longest side of the joint cut's working image (all the boxes together)."""
 OWN_WEIGHT = 0.5
 """Share of an animal's own colour model in its blend with the herd's."""
-CENTRE_WEIGHT = 1.0
+CENTRE_WEIGHT = 3.0
 """Cost per box unit of distance from an animal's box centre (breaks colour ties between
 animals of one colour: a pixel goes to the animal whose box it is more central in)."""
 SAMPLES = 20_000
@@ -51,11 +51,11 @@ SAMPLES = 20_000
 @dataclass(frozen=True)
 class JointResult:
     """``animals[i]`` is the cut of ``rects[i]`` (None: nothing found); ``retaken`` maps
-    the index of a free member that gave pixels back to its new cut (None: emptied)
-    and ``taken`` to the number of pixels it gave."""
+    the index of a free member that gave pixels back to its new, smaller cut (never an
+    empty one) and ``taken`` to the number of pixels it gave."""
 
     animals: tuple[Member | None, ...]
-    retaken: dict[int, Member | None] = field(default_factory=dict)
+    retaken: dict[int, Member] = field(default_factory=dict)
     taken: dict[int, int] = field(default_factory=dict)
 
 
@@ -336,7 +336,14 @@ def _results(image, problem, boxes, members, free, start) -> JointResult:
         member = members[index]
         x, y, w, h = member.bbox
         lost = member.mask & new[y : y + h, x : x + w]
-        if lost.any():
-            retaken[index] = _minus(member, new)
-            taken[index] = int(np.count_nonzero(lost))
+        if not lost.any():
+            continue
+        kept = _minus(member, new)
+        if kept is None:  # never take all of an earlier cut: it keeps its pixels
+            claimed = _full([member], shape)
+            animals = [a if a is None else _minus(a, claimed) for a in animals]
+            new &= ~claimed
+            continue
+        retaken[index] = kept
+        taken[index] = int(np.count_nonzero(lost))
     return JointResult(tuple(animals), retaken, taken)
