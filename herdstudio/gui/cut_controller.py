@@ -24,7 +24,9 @@ from herdstudio.core.cut.cleanup import crop_to_mask
 from herdstudio.core.cut.hand_edits import apply_edit, clip_box
 from herdstudio.core.cut.herd import HerdOptions, Member, herd_cut
 from herdstudio.core.cut.proposals import box_iou, propose_boxes
+from herdstudio.core.cut.together import ALL_TOO, cut_all, cut_one
 from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
+from herdstudio.gui.cut_herd import apply_cut_all, free_indices, take_back, without_locked
 from herdstudio.gui.edits import add_snapshot, replace_mask
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -67,6 +69,8 @@ class CutController(QObject):
         self.dismissed: list[BBox] = []
         self.last_flags: tuple[str, ...] = ()
         self.flag_memo = FlagMemo()
+        self.by_hand: set[str] = set()
+        """Snapshots accepted with brush/eraser/polygon edits in this session: locked."""
 
     @property
     def draft(self) -> Draft | None:
@@ -143,8 +147,24 @@ class CutController(QObject):
             x, y, w, h = base.bbox
             initial[y : y + h, x : x + w] = base.mask
 
+        if base.takes_back:
+            options = ALL_TOO
+        retake = self.herd_aware and previous is None and initial is None
+        project, by_hand = self.session.project, self.by_hand
+        free = free_indices(project, base.view, base.snapshot_id, by_hand) if retake else []
+
         def work(progress: Callable[[int, int], None]) -> Any:
-            return herd_cut(
+            if retake:
+                return cut_one(
+                    image,
+                    rect,
+                    members=members,
+                    free=free,
+                    strokes=labels,
+                    iterations=iterations,
+                    progress=progress,
+                )
+            cut = herd_cut(
                 image,
                 rect,
                 members=members if self.herd_aware else (),
@@ -155,21 +175,28 @@ class CutController(QObject):
                 iterations=iterations,
                 progress=progress,
             )
+            return cut, None
 
         self.message.emit("GrabCut running…")
-        self.runner.run(JOB, work, lambda result: self._on_result(base, result))
+        self.runner.run(JOB, work, lambda out: self._on_result(base, *out))
 
-    def _on_result(self, base: Draft, result: Any) -> None:
+    def _on_result(self, base: Draft, result: Any, joint: Any) -> None:
         if self.draft is not base:  # undone or superseded meanwhile: drop it
             return
         mask, bbox = np.asarray(result.mask, bool), tuple(int(v) for v in result.bbox)
+        takes_back = base.takes_back or (joint is not None and joint.animals[0] is not None)
+        if joint is not None and joint.animals[0] is not None:
+            mask, bbox = joint.animals[0].mask, joint.animals[0].bbox
+        elif base.takes_back:
+            project, exclude = self.session.project, base.snapshot_id
+            mask, bbox = without_locked(project, base.view, exclude, self.by_hand, mask, bbox)
         size = self._size()
         for kind, payload in base.strokes:  # replay the hand edits over the new proposal
             if kind != "label":
                 mask, bbox = apply_edit(mask, bbox, (kind, payload), size)
         self._push(
             "GrabCut proposal",
-            base.evolve(mask=mask, bbox=bbox, result=result, pending=False),
+            base.evolve(mask=mask, bbox=bbox, result=result, pending=False, takes_back=takes_back),
             base,
         )
         shape = (size[1], size[0])
@@ -178,6 +205,8 @@ class CutController(QObject):
         rect = result.state.rect  # the rectangle as cut, as Accept stores it
         self.last_flags = cut_flags(mask, bbox, shape, rect=rect, herd_fill=herd_fill)
         note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
+        if takes_back:
+            note += " Earlier cuts had taken this animal: Accept takes its pixels back."
         self.message.emit(f"Proposal ready: refine with strokes, or press Enter to accept.{note}")
         self.cut_finished.emit()
 
@@ -216,11 +245,16 @@ class CutController(QObject):
             replace_mask(self.session, snapshot_id, mask, bbox, cut_rect=rect)
         else:
             snapshot_id = add_snapshot(self.session, draft.view, mask, bbox, cut_rect=rect)
+        gave = take_back(self.session, draft.view, snapshot_id, (mask, bbox), self.by_hand)
         self._push("Clear draft", None)
         stack.endMacro()
+        if any(kind != "label" for kind, _ in draft.strokes):
+            self.by_hand.add(snapshot_id)
         self._drop_proposals_over(bbox)
         self.last_flags = self.snapshot_flags(snapshot_id)
         note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
+        if gave:
+            note += f" Taken back from {gave} (cut from a rectangle, not corrected by hand)."
         self.message.emit(f"Snapshot {snapshot_id} saved in the project.{note}")
         return snapshot_id
 
@@ -249,6 +283,64 @@ class CutController(QObject):
         self.message.emit(
             f"Editing {snapshot.name or snapshot_id}: strokes refine from its own mask; "
             "Enter saves it back."
+        )
+
+    # -- cut all boxes -----------------------------------------------------------------
+
+    def _boxes(self) -> list[BBox]:
+        """The proposals (grown as ``cut_proposal`` grows them) and the draft's rectangle."""
+        boxes = [self._proposal_rect(p) for p in self.proposals]
+        draft = self.draft
+        if draft is not None and draft.rect is not None and not draft.snapshot_id:
+            boxes.append(draft.rect)
+        return boxes
+
+    def cut_all_boxes(self, view_id: str) -> bool:
+        """Cut every known box together in the background (``together.cut_all``): each
+        animal becomes a snapshot, unlocked cuts give back what they took, one undo step."""
+        image, boxes = self._image(), self._boxes()
+        if image is None or not boxes:
+            self.message.emit("No boxes to cut: drag a rectangle or press Find similar first.")
+            return False
+        snapshots = [s for s in self.session.project.snapshots_of(view_id) if s.mask.any()]
+        members = [Member(s.mask, s.bbox) for s in snapshots]
+        free = free_indices(self.session.project, view_id, None, self.by_hand)
+        iterations = self.iterations
+
+        def work(progress: Callable[[int, int], None]) -> Any:
+            return cut_all(
+                image, boxes, members=members, free=free, iterations=iterations, progress=progress
+            )
+
+        self.message.emit(f"Cutting {len(boxes)} boxes together…")
+        self.runner.run(JOB, work, lambda joint: self._on_all(view_id, snapshots, boxes, joint))
+        return True
+
+    def _on_all(self, view_id: str, snapshots: list, boxes: list[BBox], joint: Any) -> None:
+        """Add the animals as snapshots and apply the take-backs, as one undo step."""
+        now = [s for s in self.session.project.snapshots_of(view_id) if s.mask.any()]
+        if [(s.id, s.mask) for s in now] != [(s.id, s.mask) for s in snapshots]:
+            self.message.emit("The view changed while cutting: press Cut all boxes again.")
+            return
+        found = [(b, p) for b, p in zip(boxes, joint.animals, strict=True) if p is not None]
+        if not found:
+            self.message.emit("No animal found in any box.")
+            return
+        stack = self.session.undo_stack
+        stack.beginMacro(f"Cut all boxes ({len(found)})")
+        apply_cut_all(self.session, view_id, snapshots, found, joint)
+        if self.draft is not None and not self.draft.snapshot_id:
+            self._push("Clear draft", None)
+        stack.endMacro()
+        self.proposals = []
+        self.proposals_changed.emit()
+        gave = ", ".join(f"{snapshots[i].id} gave back {n} px" for i, n in joint.taken.items())
+        missed = len(boxes) - len(found)
+        self.message.emit(
+            f"{len(found)} animal(s) cut together"
+            + (f"; {missed} box(es) held none" if missed else "")
+            + (f"; {gave} (cut from a rectangle, not corrected by hand)" if gave else "")
+            + "."
         )
 
     # -- proposals ---------------------------------------------------------------------
@@ -281,10 +373,15 @@ class CutController(QObject):
 
     def cut_proposal(self, view_id: str, index: int) -> None:
         """Cut the animal in proposal ``index`` (its box grown a little)."""
-        x, y, w, h = self.proposals.pop(index)
+        rect = self._proposal_rect(self.proposals.pop(index))
         self.proposals_changed.emit()
+        self.start_rect(view_id, rect)
+
+    def _proposal_rect(self, box: BBox) -> BBox:
+        """A proposal's box grown a little (5%, at least 4 px a side) and clipped."""
+        x, y, w, h = box
         mx, my = max(4, round(0.05 * w)), max(4, round(0.05 * h))
-        self.start_rect(view_id, clip_box(x - mx, y - my, x + w + mx, y + h + my, *self._size()))
+        return clip_box(x - mx, y - my, x + w + mx, y + h + my, *self._size())
 
     def dismiss_proposal(self, index: int) -> None:
         """Drop proposal ``index``; it is not proposed again in this session."""

@@ -31,7 +31,9 @@ class Draft:
 
     ``mask`` covers ``bbox`` (as in ``Snapshot``); ``result`` is the last ``CutResult``
     (its GrabCut ``state`` lets a refine start where the last run stopped);
-    ``snapshot_id`` is set when an accepted snapshot is being edited again.
+    ``snapshot_id`` is set when an accepted snapshot is being edited again;
+    ``takes_back`` when its animal had been taken by earlier unlocked cuts (its refines
+    may then take their pixels; Accept takes them back from those cuts).
     """
 
     view: str
@@ -42,6 +44,7 @@ class Draft:
     result: Any = None
     snapshot_id: str | None = None
     pending: bool = False
+    takes_back: bool = False
     token: int = field(default_factory=lambda: next(_tokens))
 
     def evolve(self, **changes: Any) -> Draft:

@@ -61,7 +61,7 @@ def test_accepted_second_the_calf_takes_its_pixels_back_from_an_unlocked_cut():
     first = herd_cut(image, LEFT_RECT)
     members = [Member(first.mask, first.bbox)]
     result, joint = cut_one(image, CALF_RECT, members=members, free=[0])
-    assert result.is_empty and joint is not None
+    assert joint is not None and not result.is_empty  # the cut as if the cow were not cut
     calf = full(joint.animals[0], truth.shape)
     cow = full(joint.retaken[0], truth.shape)
     assert iou(calf, truth == 2) > 0.9 and iou(cow, truth == 1) > 0.9

@@ -207,3 +207,75 @@ def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
     by_gui = session.project.snapshots[sid]
     assert sid == "s02" and by_gui.bbox == by_cli.bbox
     assert np.array_equal(by_gui.mask, by_cli.mask)
+
+
+@pytest.fixture
+def pair(qtbot, tmp_path):
+    from test_joint_cut import two_touching
+
+    image, truth = two_touching()
+    photo = write_photo(tmp_path / "pair.png", image)
+    session = Session(one_view_project(photo))
+    panel, runner = shown_cut_panel(qtbot, session)
+    yield panel, truth
+    runner.wait(5000)
+
+
+def photo_mask(snapshot, shape):
+    out = np.zeros(shape, bool)
+    x, y, w, h = snapshot.bbox
+    out[y : y + h, x : x + w] = snapshot.mask
+    return out
+
+
+def mask_iou(a, b):
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
+def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back(qtbot, pair):
+    from test_joint_cut import CALF_RECT, LEFT_RECT
+
+    panel, truth = pair
+    cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
+    project = panel.session.project
+    before = project.snapshots[cow_id]
+    assert mask_iou(photo_mask(before, truth.shape), truth > 0) > 0.95  # it took the calf
+    x, y, w, h = CALF_RECT
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    assert "takes its pixels back" in panel.status.text()
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    project = panel.session.project
+    calf_id = panel.snapshots.selected_ids()[0]
+    cow = photo_mask(project.snapshots[cow_id], truth.shape)
+    calf = photo_mask(project.snapshots[calf_id], truth.shape)
+    assert mask_iou(calf, truth == 2) > 0.9 and mask_iou(cow, truth == 1) > 0.9
+    assert not (cow & calf).any()
+    assert f"Taken back from {cow_id}" in panel.status.text()
+    panel.session.undo_stack.undo()  # one step: the calf goes, the cow is whole again
+    assert calf_id not in panel.session.project.snapshots
+    assert panel.session.project.snapshots[cow_id] is before
+
+
+def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step(qtbot, pair):
+    from test_joint_cut import CALF_RECT, LEFT_RECT
+
+    panel, truth = pair
+    x, y, w, h = LEFT_RECT
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    cx, cy, cw, ch = CALF_RECT  # as Find similar would propose it (grown 5% when cut)
+    panel.controller.proposals = [(cx + 4, cy + 4, cw - 8, ch - 8)]
+    panel.controller.proposals_changed.emit()
+    steps = panel.session.undo_stack.count()
+    with qtbot.waitSignal(panel.runner.finished, timeout=20000):
+        panel.actions_by_name["cut_all"].trigger()
+    qtbot.waitUntil(lambda: len(panel.session.project.snapshots) == 2, timeout=5000)
+    masks = [photo_mask(s, truth.shape) for s in panel.session.project.snapshots.values()]
+    cow, calf = sorted(masks, key=lambda m: np.nonzero(m)[1].mean())
+    assert mask_iou(cow, truth == 1) > 0.9 and mask_iou(calf, truth == 2) > 0.9
+    assert not (cow & calf).any() and panel.controller.draft is None
+    assert "2 animal(s) cut together" in panel.status.text()
+    assert panel.session.undo_stack.count() == steps + 1
+    panel.session.undo_stack.undo()
+    assert not panel.session.project.snapshots

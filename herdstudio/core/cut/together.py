@@ -91,8 +91,9 @@ def cut_one(
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> tuple[cutting.CutResult, JointResult | None]:
-    """``herd_cut`` of one rectangle; when it is empty and free members overlap the
-    rectangle, also the cut taking their pixels back (module docstring), else None."""
+    """``herd_cut`` of one rectangle and None; when that is empty and free members overlap
+    the rectangle, the cut made as if they had not been cut (a refine continues from it,
+    with ``ALL_TOO``) and the joint cut sharing out the pixels (module docstring)."""
     first = herd_cut(
         image,
         rect,
@@ -127,4 +128,4 @@ def cut_one(
         iterations=2,
         rng=rng,
     )
-    return first, joint
+    return again, joint

@@ -162,6 +162,13 @@ class CutPanel(QWidget):
                 "Propose boxes for the animals not cut yet (S)",
                 self.find_similar,
             ),
+            "cut_all": self._action(
+                "Cut all boxes",
+                "",
+                "Cut every proposed box and the rectangle together: each pixel goes to one "
+                "animal; earlier cuts not corrected by hand may give pixels back",
+                lambda: self.view_id is not None and self.controller.cut_all_boxes(self.view_id),
+            ),
             "herd": self._action(
                 "Herd",
                 "",
@@ -207,7 +214,7 @@ class CutPanel(QWidget):
         bar.addWidget(QLabel(" Size "))
         bar.addWidget(self.size_box)
         bar.addSeparator()
-        for name in ("similar", "herd"):
+        for name in ("similar", "cut_all", "herd"):
             bar.addAction(self.actions_by_name[name])
         commands = QToolBar("Cut commands")  # never hidden: narrow, the tools overflow into »
         commands.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
