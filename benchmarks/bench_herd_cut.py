@@ -44,7 +44,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from herdstudio.core.cut import herd
+from herdstudio.core.cut import herd, together
 from herdstudio.core.cut.segmentation import Stroke, grabcut
 from herdstudio.core.project.imageio import load_image
 
@@ -197,8 +197,51 @@ def drag_stroke(pred: np.ndarray, truth: np.ndarray) -> Stroke:
 STROKE_MODELS = {"drag": drag_stroke, "disc": disc_stroke}
 
 
+def _photo_mask(piece, shape) -> np.ndarray:
+    out = np.zeros(shape, bool)
+    if piece is not None:
+        x, y, w, h = piece.bbox
+        out[y : y + h, x : x + w] = piece.mask
+    return out
+
+
+def run_joint(image, animals) -> tuple[list[float], int]:
+    """IoUs of ``together.cut_all`` over every box at once, and the boxes left empty."""
+    result = together.cut_all(image, [rect for rect, _ in animals])
+    shape = image.shape[:2]
+    ious = [iou(_photo_mask(p, shape), t) for p, (_, t) in zip(result.animals, animals)]
+    return ious, sum(p is None for p in result.animals)
+
+
+def run_retake(image, animals) -> tuple[list[float], int]:
+    """Left to right with ``together.cut_one`` (every earlier cut unlocked), take-backs
+    applied: the IoUs of the final cuts and the rectangles refused."""
+    members: list[herd.Member] = []
+    owner: list[int] = []
+    refused = 0
+    for k, (rect, _) in enumerate(animals):
+        first, joint = together.cut_one(image, rect, members=members, free=range(len(members)))
+        piece = None if first.is_empty else herd.Member(first.mask, first.bbox)
+        if joint is not None:
+            piece = joint.animals[0]
+            for index, smaller in joint.retaken.items():
+                members[index] = smaller
+        if piece is None:
+            refused += 1
+            continue
+        members.append(piece)
+        owner.append(k)
+    ious = [0.0] * len(animals)
+    for piece, k in zip(members, owner):
+        ious[k] = iou(_photo_mask(piece, image.shape[:2]), animals[k][1])
+    return ious, refused
+
+
 def run_photo(method: str, image, animals, correct: bool, model: str = "drag"):
     """IoUs (and strokes used) of every animal, cut left to right, each accepted."""
+    if method in ("joint", "retake"):
+        ious, refused = (run_joint if method == "joint" else run_retake)(image, animals)
+        return ious, [refused]
     members: list[herd.Member] = []
     ious, strokes_used = [], []
     for rect, truth in animals:
@@ -217,6 +260,8 @@ def run_photo(method: str, image, animals, correct: bool, model: str = "drag"):
         strokes_used.append(len(strokes) if iou(pred, truth) >= TARGET_IOU else MAX_STROKES)
         if not result.is_empty:
             members.append(herd.Member(result.mask, result.bbox))
+        elif not correct:
+            strokes_used.append(-1)  # counted as refused below
     return ious, strokes_used
 
 
@@ -224,7 +269,7 @@ def section_cut(photos, correct: bool, models: tuple[str, ...] = ("drag",)) -> N
     if correct:  # a column per (method, stroke model)
         methods = tuple(f"{m} {s}" for s in models for m in ("per-animal", "herd"))
     else:
-        methods = ("plain", "per-animal", "herd")
+        methods = ("plain", "per-animal", "herd", "retake", "joint")
     title = "simulated strokes to IoU 0.90" if correct else "rectangle only, left to right"
     print(f"## COCO herds, {title}\n")
     head = "| photo | set | animals | " + " | ".join(methods) + " |"
@@ -232,6 +277,7 @@ def section_cut(photos, correct: bool, models: tuple[str, ...] = ("drag",)) -> N
     print("|" + "---|" * (3 + len(methods)))
     totals = {m: {"train": [], "val": []} for m in methods}
     strokes_tot = {m: [] for m in methods}
+    refused_tot = dict.fromkeys(methods, 0)
     for image_id in photos:
         image, animals = load_photo(image_id)
         animals = [a for a in animals if a[1] is not None]
@@ -248,7 +294,10 @@ def section_cut(photos, correct: bool, models: tuple[str, ...] = ("drag",)) -> N
             if correct:
                 cells.append(f"{np.mean(used):.2f} strokes (IoU {np.mean(ious):.3f})")
             else:
-                cells.append(f"{np.mean(ious):.3f} ({time.perf_counter() - start:.1f} s)")
+                refused = _refused(name, used)
+                refused_tot[method] += refused
+                note = f", {refused} refused" if refused else ""
+                cells.append(f"{np.mean(ious):.3f} ({time.perf_counter() - start:.1f} s{note})")
         print(f"| {image_id} | {part} | {len(animals)} | " + " | ".join(cells) + " |", flush=True)
     for label, parts in (
         ("train (tuned)", ("train",)),
@@ -264,7 +313,17 @@ def section_cut(photos, correct: bool, models: tuple[str, ...] = ("drag",)) -> N
     if correct:
         cells = [f"{np.mean(strokes_tot[m]):.2f}" for m in methods]
         print("| **strokes / animal, all** | | | " + " | ".join(cells) + " |")
+    else:
+        cells = [str(refused_tot[m]) for m in methods]
+        print("| **rectangles refused** | | | " + " | ".join(cells) + " |")
     print()
+
+
+def _refused(method: str, used: list[int]) -> int:
+    """Rectangles that got no cut: counted by run_photo (plain GrabCut never refuses)."""
+    if method in ("joint", "retake"):
+        return used[0]
+    return sum(1 for u in used if u == -1)
 
 
 def section_proposals(photos) -> None:

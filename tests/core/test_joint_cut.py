@@ -116,3 +116,13 @@ def test_each_expansion_move_is_the_best_of_its_kind():
         moved = labels.copy()
         expansion.expand(moved, costs, alpha, pairs, (0, 3, 0, 3))
         assert expansion.energy(moved, costs, pairs) == pytest.approx(best, rel=1e-6)
+
+
+def test_a_rectangle_inside_an_earlier_cut_gets_its_pixels_when_it_may_give_back():
+    image, _ = two_touching()
+    first = herd_cut(image, LEFT_RECT)
+    members = [Member(first.mask, first.bbox)]
+    inside = (160, 75, 30, 25)  # wholly inside the calf, which the cow's cut holds
+    assert herd_cut(image, inside, members=members).is_empty
+    _, joint = cut_one(image, inside, members=members, free=[0])
+    assert joint is not None and joint.animals[0] is not None

@@ -93,30 +93,25 @@ def cut_one(
 ) -> tuple[cutting.CutResult, JointResult | None]:
     """``herd_cut`` of one rectangle and None; when that is empty and free members overlap
     the rectangle, the cut made as if they had not been cut (a refine continues from it,
-    with ``ALL_TOO``) and the joint cut sharing out the pixels (module docstring)."""
-    first = herd_cut(
-        image,
-        rect,
-        members=members,
-        strokes=strokes,
-        iterations=iterations,
-        max_side=max_side,
-        progress=progress,
-        rng=rng,
-    )
-    box = first.state.rect
+    with ``ALL_TOO``) and the joint cut sharing out the pixels (module docstring).
+    A rectangle that accepted pixels fill entirely counts as empty, not as an error."""
+    box = cutting.check_rect(rect, cutting.check_image(image).shape[:2])
     near = [i for i in free if _overlaps(members[i].bbox, box)]
-    if not first.is_empty or not near:
+    kwargs = {"strokes": strokes, "iterations": iterations, "max_side": max_side, "rng": rng}
+    try:
+        first = herd_cut(image, rect, members=members, progress=progress, **kwargs)
+    except MaskError:
+        if not near:
+            raise
+        first = None
+    if first is not None and (not first.is_empty or not near):
         return first, None
     again = herd_cut(
         image,
-        box,
+        first.state.rect if first is not None else box,
         members=members,
-        strokes=strokes,
         options=ALL_TOO,
-        iterations=iterations,
-        max_side=max_side,
-        rng=rng,
+        **kwargs,
     )
     joint = joint_cut(
         image,
