@@ -116,6 +116,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="save only the mask's bounding box (its x,y,w,h is printed) instead of a "
         "photo-sized mask",
     )
+    cut.add_argument(
+        "--engine",
+        choices=("grabcut", "sam"),
+        default="grabcut",
+        help="what cuts: herd-aware GrabCut (default) or a Segment Anything model of yours "
+        "(needs --model and pip install 'herdstudio[sam]'; its accuracy on herds was not "
+        "measured here)",
+    )
+    cut.add_argument(
+        "--model",
+        metavar="PATH",
+        help="with --engine sam: the folder of the ONNX encoder and decoder (files with "
+        "'encoder' and 'decoder' in their names), or ENCODER.onnx,DECODER.onnx",
+    )
     cut.add_argument("--iterations", type=int, default=5, help="GrabCut iterations (default 5)")
     cut.add_argument(
         "--max-side",
@@ -174,6 +188,10 @@ def _check_args(args: argparse.Namespace) -> int:
         raise MaskError("give one of --rect X,Y,W,H, --rects FILE or --all-proposals")
     if given[0] != "--rect" and (args.project is None or args.strokes or args.out):
         raise MaskError(f"{given[0]} needs --project (and takes no discs or --out)")
+    if args.engine != "grabcut" and given[0] != "--rect":
+        raise MaskError(f"--engine {args.engine} cuts one --rect at a time")
+    if args.model is not None and args.engine == "grabcut":
+        raise MaskError("--model is for --engine sam (GrabCut needs no model file)")
     if args.rect is not None:
         parse_rect(args.rect)  # checked before any photo is loaded
     for option, label, text in args.strokes:
@@ -201,6 +219,11 @@ def run_cut(args: argparse.Namespace) -> int:
         return run_batch(args, max_side)
     rect = parse_rect(args.rect)
     strokes = [parse_disc(text, option, label) for option, label, text in args.strokes]
+    engine = None
+    if args.engine != "grabcut":  # the model is checked before the photo is loaded
+        from herdstudio.core.cut.engine import load_engine
+
+        engine = load_engine(args.engine, args.model)
     project = view_id = None
     members, free = [], []
     if args.project is not None:
@@ -213,23 +236,26 @@ def run_cut(args: argparse.Namespace) -> int:
         image = load_image(args.image, max_pixels=None)  # the file's own pixel grid
         source = args.image
     start = time.perf_counter()
-    result, joint = cut_one(
-        image,
-        rect,
-        members=members,
-        free=free,
-        strokes=strokes,
-        iterations=args.iterations,
-        max_side=max_side,
-    )
+    if engine is not None:
+        result, joint = engine.cut(image, rect, members=members, strokes=strokes), None
+    else:
+        result, joint = cut_one(
+            image,
+            rect,
+            members=members,
+            free=free,
+            strokes=strokes,
+            iterations=args.iterations,
+            max_side=max_side,
+        )
     seconds = time.perf_counter() - start
     if joint is not None and joint.animals[0] is not None:  # an earlier cut had taken it
         piece = joint.animals[0]
         result = CutResult(piece.mask, piece.bbox, result.state)
     if result.is_empty:
         raise MaskError(
-            f"{source}: GrabCut found no animal in the rectangle; add --fg discs on it "
-            "or draw the rectangle closer around it"
+            f"{source}: {'GrabCut' if engine is None else args.engine} found no animal in the "
+            "rectangle; add --fg discs on it or draw the rectangle closer around it"
         )
     shape, rect = image.shape[:2], result.state.rect
     snapshot = None
