@@ -151,7 +151,9 @@ def test_a_refine_that_finds_nothing_is_an_empty_result(photo, monkeypatch):
     image, _ = photo
     first = seg.grabcut(image, RECT)
     monkeypatch.setattr(cv2, "grabCut", finds_nothing)
-    stroke = seg.Stroke(np.array([[40.0, 40.0]]), 2, "probable_bg")
+    # a refine changes labels only near its strokes: this one reaches the whole crop
+    path = np.array([[0.0, 40.0], [160.0, 40.0], [160.0, 80.0], [0.0, 80.0]])
+    stroke = seg.Stroke(path, 2, "probable_bg")
     empty = seg.grabcut(image, RECT, strokes=[stroke], previous=first)
     assert empty.is_empty and empty.mask.shape == (0, 0) and empty.bbox[2:] == (0, 0)
     assert not empty.full_mask().any() and empty.full_mask().shape == image.shape[:2]

@@ -34,6 +34,9 @@ CONVERGED = 0.001
 """GrabCut stops iterating early once an iteration flips at most this share of the crop's
 pixels (the rest would change next to nothing and cost ~0.1 s each on a 300 px crop)."""
 
+REFINE_REACH = 0.25
+"""A refine changes labels only this far (share of the box's longer side) from its strokes."""
+
 Box = tuple[int, int, int, int]
 
 
@@ -258,10 +261,24 @@ def refine_labels(
     state: CutState, new: Sequence[Stroke], iterations: int, steps: Steps
 ) -> tuple[Work, np.ndarray]:
     """A refine: ``new`` strokes painted into the stored label map, the colour models
-    refitted to it and GrabCut iterated again on the stored working image."""
+    refitted to it and GrabCut iterated again on the stored working image; the labels
+    change only within ``REFINE_REACH`` of the new strokes (``near_strokes``), so a
+    stroke corrects where it is drawn and every earlier correction stays as it was."""
     work = state.work
     labels = work.paint(state.labels, new)
-    return work, iterate(work, labels, fit_models(work, labels), iterations, steps)
+    refined = iterate(work, labels.copy(), fit_models(work, labels), iterations, steps)
+    near = near_strokes(work, new, work.box(state.rect))
+    return work, np.where(near, refined, labels).astype(np.uint8)
+
+
+def near_strokes(work: Work, strokes: Sequence[Stroke], box: Box) -> np.ndarray:
+    """Working pixels within ``REFINE_REACH`` of the box's longer side from the strokes."""
+    footprint = work.footprint(strokes)
+    if not footprint.any():
+        return np.ones(footprint.shape, bool)
+    reach = REFINE_REACH * max(box[2] - box[0], box[3] - box[1])
+    distance = cv2.distanceTransform((~footprint).astype(np.uint8), cv2.DIST_L2, 3)
+    return distance <= reach
 
 
 def clean_labels(labels: np.ndarray) -> np.ndarray:

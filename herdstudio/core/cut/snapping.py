@@ -1,0 +1,135 @@
+"""Corrections that snap to the photo: an edge-following lasso and region strokes.
+
+- ``snap_lasso``: clicks along an outline joined by the cheapest path along the photo's
+  edges between them (OpenCV's ``IntelligentScissorsMB``, livewire), as a closed polygon
+  for ``strokes.polygon_mask`` / a ``("polygon", ...)`` hand edit.
+- ``snap_stroke``: a brush stroke grown to the photo's regions (compact SLIC superpixels
+  a few stroke widths across, of a crop around it): every region the stroke covers at
+  least ``COVER_SHARE`` of is claimed whole, so one stroke along a leg claims the leg, not a row of discs. Regions
+  much larger than the stroke are never claimed (a stroke spilling over the background).
+
+Both work on a crop around the input, reduced to at most ``max_side`` pixels, so they
+cost the same on a 24 MP photo as on a small one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+from skimage.segmentation import slic
+
+from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.strokes import Stroke, stroke_footprint
+from herdstudio.core.errors import MaskError
+
+Box = tuple[int, int, int, int]
+
+LASSO_MAX_SIDE = 800
+LASSO_MARGIN = 12
+"""Photo pixels around the clicks' box that the path may use."""
+STROKE_MAX_SIDE = 320
+COVER_SHARE = 0.3
+"""A region is claimed when the stroke covers at least this share of it ..."""
+AREA_CAP = 4.0
+"""... and it is at most this many times the stroke's own area."""
+REGION_SIDE = 8.0
+"""SLIC superpixels about this many stroke radii across (at least ``MIN_REGION`` px) ..."""
+MIN_REGION = 10
+COMPACTNESS = 20.0
+"""... this compact: they follow colour edges but stay small, so a leg joined to a body
+of its colour is split into pieces of the leg's own width."""
+
+
+def _crop(points: np.ndarray, pad: float, shape: tuple[int, int]) -> Box:
+    """The photo box (x0, y0, x1, y1) around ``points`` (N, 2) with ``pad`` pixels."""
+    height, width = shape
+    x0 = max(0, math.floor(points[:, 0].min() - pad))
+    y0 = max(0, math.floor(points[:, 1].min() - pad))
+    x1 = min(width, math.ceil(points[:, 0].max() + pad) + 1)
+    y1 = min(height, math.ceil(points[:, 1].max() + pad) + 1)
+    return x0, y0, x1, y1
+
+
+def _reduced(image: np.ndarray, crop: Box, max_side: int) -> tuple[np.ndarray, float]:
+    """The crop (RGB) at most ``max_side`` a side, and its scale (working per photo px)."""
+    x0, y0, x1, y1 = crop
+    scale = min(1.0, max_side / max(x1 - x0, y1 - y0))
+    part = np.ascontiguousarray(image[y0:y1, x0:x1, :3])
+    if scale < 1.0:
+        size = (max(1, round((x1 - x0) * scale)), max(1, round((y1 - y0) * scale)))
+        part = cv2.resize(part, size, interpolation=cv2.INTER_AREA)
+    return part, scale
+
+
+def snap_lasso(
+    image: np.ndarray,
+    clicks_xy: np.ndarray,
+    *,
+    closed: bool = True,
+    max_side: int = LASSO_MAX_SIDE,
+    margin: int = LASSO_MARGIN,
+) -> np.ndarray:
+    """The path (M, 2) photo x, y through the clicks (N, 2) along the photo's edges."""
+    clicks = np.asarray(clicks_xy, np.float64).reshape(-1, 2)
+    if len(clicks) < 2 or not np.isfinite(clicks).all():
+        raise MaskError("the lasso needs at least two clicks along the outline")
+    crop = _crop(clicks, margin, image.shape[:2])
+    part, scale = _reduced(image, crop, max_side)
+    tool = cv2.segmentation.IntelligentScissorsMB()
+    tool.setEdgeFeatureCannyParameters(16, 64)
+    tool.setGradientMagnitudeMaxLimit(200)
+    tool.applyImage(cv2.cvtColor(part, cv2.COLOR_RGB2BGR))
+    h, w = part.shape[:2]
+    local = (clicks - crop[:2]) * scale - 0.5  # pixel centres -> working pixel indices
+    points = [
+        (int(np.clip(round(x), 0, w - 1)), int(np.clip(round(y), 0, h - 1))) for x, y in local
+    ]
+    pairs = list(zip(points, points[1:] + points[:1] if closed else points[1:], strict=False))
+    path = []
+    for start, end in pairs:
+        tool.buildMap(start)
+        contour = tool.getContour(end).reshape(-1, 2)
+        path.append(contour[:-1] if len(contour) > 1 else contour)
+    joined = np.concatenate(path).astype(np.float64)
+    return (joined + 0.5) / scale + np.array(crop[:2], np.float64)  # at pixel centres
+
+
+def snap_stroke(
+    image: np.ndarray,
+    stroke: Stroke,
+    *,
+    max_side: int = STROKE_MAX_SIDE,
+    cover_share: float = COVER_SHARE,
+    area_cap: float = AREA_CAP,
+) -> tuple[np.ndarray, Box]:
+    """The stroke's footprint grown to the regions it covers: (mask, bbox x, y, w, h)."""
+    shape = image.shape[:2]
+    pad = 3 * stroke.radius + 8
+    crop = _crop(np.asarray(stroke.points_xy), pad, shape)
+    part, scale = _reduced(image, crop, max_side)
+    side = max(MIN_REGION, REGION_SIDE * stroke.radius * scale)
+    count = max(4, round(part.shape[0] * part.shape[1] / side**2))
+    regions = slic(part, n_segments=count, compactness=COMPACTNESS, sigma=0.5, start_label=0)
+    h, w = regions.shape
+    local = Stroke(
+        (np.asarray(stroke.points_xy) - crop[:2]) * scale,
+        max(0.5, stroke.radius * scale),
+        stroke.label,
+    )
+    footprint = stroke_footprint((h, w), [local])
+    count = int(regions.max()) + 1
+    area = np.bincount(regions.ravel(), minlength=count)
+    covered = np.bincount(regions[footprint], minlength=count)
+    cap = area_cap * max(1, int(footprint.sum()))
+    claimed = (covered >= cover_share * np.maximum(area, 1)) & (area <= cap)
+    grown = claimed[regions] | footprint
+    x0, y0, x1, y1 = crop
+    full = cv2.resize(grown.astype(np.uint8), (x1 - x0, y1 - y0), interpolation=cv2.INTER_NEAREST)
+    exact = stroke_footprint((y1 - y0, x1 - x0), [_shifted(stroke, crop)])
+    return crop_to_mask(full.astype(bool) | exact, offset=(x0, y0))
+
+
+def _shifted(stroke: Stroke, crop: Box) -> Stroke:
+    return Stroke(np.asarray(stroke.points_xy) - crop[:2], stroke.radius, stroke.label)
