@@ -24,6 +24,7 @@ from herdstudio.core.cut.cleanup import crop_to_mask
 from herdstudio.core.cut.hand_edits import apply_edit, clip_box
 from herdstudio.core.cut.herd import HerdOptions, Member, herd_cut
 from herdstudio.core.cut.proposals import box_iou, propose_boxes
+from herdstudio.core.cut.snapping import outline, snap_lasso, snap_stroke
 from herdstudio.core.cut.together import ALL_TOO, cut_all, cut_one
 from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
 from herdstudio.gui.cut_herd import apply_cut_all, free_indices, take_back, without_locked
@@ -69,6 +70,8 @@ class CutController(QObject):
         self.dismissed: list[BBox] = []
         self.last_flags: tuple[str, ...] = ()
         self.flag_memo = FlagMemo()
+        self.snap = False
+        """Brush and eraser strokes snap to the photo's regions."""
         self.by_hand: set[str] = set()
         """Snapshots accepted with brush/eraser/polygon edits in this session: locked."""
 
@@ -213,9 +216,27 @@ class CutController(QObject):
     # -- hand edits --------------------------------------------------------------------
 
     def paint(self, view_id: str, stroke: Any, text: str) -> None:
-        """A brush (label ``fg``) or eraser (``bg``) stroke: edits the mask at once."""
+        """A brush (label ``fg``) or eraser (``bg``) stroke: edits the mask at once; with
+        ``snap`` on, grown to the photo's regions it covers (``snapping.snap_stroke``)."""
         old = self.draft if self.draft is not None else Draft(view=view_id)
+        image = self._image()
+        if self.snap and image is not None:
+            points = outline(*snap_stroke(image, stroke))
+            if len(points) >= 3:
+                self._hand_edit(old, ("polygon", (points, stroke.label == "bg")), text)
+                return
         self._hand_edit(old, ("stroke", stroke), text)
+
+    def lasso(self, view_id: str, clicks_xy: np.ndarray, subtract: bool) -> None:
+        """The clicks joined along the photo's edges (in the background), then a polygon."""
+        image = self._image()
+        if image is None:
+            return
+
+        def work(progress: Callable[[int, int], None]) -> Any:
+            return snap_lasso(image, clicks_xy)
+
+        self.runner.run("lasso", work, lambda path: self.polygon(view_id, path, subtract))
 
     def polygon(self, view_id: str, points_xy: np.ndarray, subtract: bool) -> None:
         """Add (or subtract) a polygon/lasso region to the mask."""

@@ -230,3 +230,12 @@ class PolygonTool(QObject):
             for x, y in self._points[1:]:
                 path.lineTo(QPointF(x, y))
         self._item.setPath(path)
+
+
+class LassoTool(PolygonTool):
+    """``PolygonTool`` for the edge-snapping lasso: click along the outline; the
+    controller joins the clicks along the photo's edges (``snapping.snap_lasso``)."""
+
+    def __init__(self, canvas: ImageCanvas) -> None:
+        super().__init__(canvas)
+        self._item.setPen(cosmetic_pen(QColor(90, 220, 255), 1.5))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from herdstudio.core.cut import segmentation as seg
-from herdstudio.core.cut.snapping import snap_lasso, snap_stroke
+from herdstudio.core.cut.snapping import outline, snap_lasso, snap_stroke
 from herdstudio.core.cut.strokes import Stroke, polygon_mask, stroke_footprint
 
 
@@ -62,6 +62,8 @@ def test_a_region_stroke_along_a_thin_leg_claims_the_leg(seed):
     assert (claimed & leg_part).sum() > 0.9 * leg_part.sum()
     assert (disc & leg_part).sum() < 0.6 * leg_part.sum()  # the plain brush: a thin line
     assert (claimed & ~leg).sum() < 0.1 * leg.sum()  # and not the grass beside it
+    as_polygon = polygon_mask(outline(mask, (x, y, w, h)), leg.shape)  # the GUI's hand edit
+    assert np.array_equal(as_polygon, claimed) or iou(as_polygon, claimed) > 0.97
 
 
 def test_a_refine_never_undoes_an_earlier_strokes_region():

@@ -279,3 +279,47 @@ def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step
     assert panel.session.undo_stack.count() == steps + 1
     panel.session.undo_stack.undo()
     assert not panel.session.project.snapshots
+
+
+def _panel_on(qtbot, tmp_path, image):
+    photo = write_photo(tmp_path / "photo.png", image)
+    return shown_cut_panel(qtbot, Session(one_view_project(photo)))
+
+
+def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
+    from test_snapping import disc_photo
+
+    image, truth = disc_photo()
+    panel, runner = _panel_on(qtbot, tmp_path, image)
+    panel.set_tool("lasso")
+    angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    for a in angles:
+        click(panel.canvas, 80.5 + 41 * np.cos(a), 70.5 + 41 * np.sin(a))
+    click(panel.canvas, 80.5 + 41, 70.5)  # on the first point: closes it
+    qtbot.waitUntil(lambda: panel.controller.draft is not None, timeout=10000)
+    draft = panel.controller.draft
+    mask = np.zeros(truth.shape, bool)
+    x, y, w, h = draft.bbox
+    mask[y : y + h, x : x + w] = draft.mask
+    assert mask_iou(mask, truth) > 0.95
+    runner.wait(5000)
+
+
+def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
+    from test_snapping import leg_photo
+
+    image, leg = leg_photo()
+    panel, runner = _panel_on(qtbot, tmp_path, image)
+    panel.actions_by_name["snap"].trigger()
+    assert panel.controller.snap
+    panel.size_box.setValue(2)
+    panel.set_tool("brush")
+    drag(panel.canvas, line((60.5, 62.5), (60.5, 108.5)))
+    draft = panel.controller.draft
+    mask = np.zeros(leg.shape, bool)
+    x, y, w, h = draft.bbox
+    mask[y : y + h, x : x + w] = draft.mask
+    part = leg.copy()
+    part[:62], part[110:] = False, False
+    assert (mask & part).sum() > 0.85 * part.sum() and (mask & ~leg).sum() < 0.1 * leg.sum()
+    runner.wait(5000)

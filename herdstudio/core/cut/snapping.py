@@ -5,8 +5,9 @@
   for ``strokes.polygon_mask`` / a ``("polygon", ...)`` hand edit.
 - ``snap_stroke``: a brush stroke grown to the photo's regions (compact SLIC superpixels
   a few stroke widths across, of a crop around it): every region the stroke covers at
-  least ``COVER_SHARE`` of is claimed whole, so one stroke along a leg claims the leg, not a row of discs. Regions
-  much larger than the stroke are never claimed (a stroke spilling over the background).
+  least ``COVER_SHARE`` of is claimed whole, so one stroke along a leg claims the leg,
+  not a row of discs. Regions much larger than the stroke are never claimed (a stroke
+  spilling over the background).
 
 Both work on a crop around the input, reduced to at most ``max_side`` pixels, so they
 cost the same on a 24 MP photo as on a small one.
@@ -133,3 +134,13 @@ def snap_stroke(
 
 def _shifted(stroke: Stroke, crop: Box) -> Stroke:
     return Stroke(np.asarray(stroke.points_xy) - crop[:2], stroke.radius, stroke.label)
+
+
+def outline(mask: np.ndarray, bbox: Box) -> np.ndarray:
+    """The outer outline (N, 2) at photo pixel centres of ``mask``'s largest piece (for a
+    ``("polygon", ...)`` hand edit: ``polygon_mask`` of it gives the piece, holes filled)."""
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return np.zeros((0, 2), np.float64)
+    largest = max(contours, key=cv2.contourArea).reshape(-1, 2).astype(np.float64)
+    return largest + np.array(bbox[:2], np.float64) + 0.5

@@ -37,7 +37,7 @@ from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut_controller import CutController
 from herdstudio.gui.cut_overlays import CutOverlays
 from herdstudio.gui.cut_proposals import ProposalPicker
-from herdstudio.gui.cut_tools import STROKE_KINDS, PolygonTool, RectTool, StrokeTool
+from herdstudio.gui.cut_tools import STROKE_KINDS, LassoTool, PolygonTool, RectTool, StrokeTool
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
@@ -52,6 +52,7 @@ TOOLS = (
     ("brush", "Brush", "B", "Paint the mask directly"),
     ("eraser", "Eraser", "E", "Erase from the mask directly"),
     ("polygon", "Polygon", "P", "Click vertices or drag a lasso; Ctrl or right button cuts away"),
+    ("lasso", "Lasso", "L", "Click along the outline: the path snaps to the photo's edges"),
 )
 HINT = (
     "R rectangle · 0-3 GrabCut strokes · B brush · E eraser · P polygon · [ ] size · "
@@ -121,6 +122,7 @@ class CutPanel(QWidget):
         self.tools: dict[str, object] = {
             "rect": RectTool(self.canvas),
             "polygon": PolygonTool(self.canvas),
+            "lasso": LassoTool(self.canvas),
         }
         for name, kind in STROKE_KINDS.items():
             tool = StrokeTool(self.canvas, kind, self.size_box.value())
@@ -128,6 +130,7 @@ class CutPanel(QWidget):
             self.tools[name] = tool
         self.tools["rect"].finished.connect(self._on_rect)  # type: ignore[attr-defined]
         self.tools["polygon"].finished.connect(self._on_polygon)  # type: ignore[attr-defined]
+        self.tools["lasso"].finished.connect(self._on_lasso)  # type: ignore[attr-defined]
         self.tool_actions: dict[str, QAction] = {}
         group = QActionGroup(self)
         for name, text, key, tip in TOOLS:
@@ -162,6 +165,13 @@ class CutPanel(QWidget):
                 "Propose boxes for the animals not cut yet (S)",
                 self.find_similar,
             ),
+            "snap": self._action(
+                "Snap",
+                "",
+                "Brush and eraser strokes claim the photo regions they cover (a stroke along "
+                "a leg claims the leg)",
+                lambda checked=False: setattr(self.controller, "snap", bool(checked)),
+            ),
             "cut_all": self._action(
                 "Cut all boxes",
                 "",
@@ -180,6 +190,7 @@ class CutPanel(QWidget):
                 "", "Delete", "Dismiss the focused proposal (Delete)", self.dismiss_proposal
             ),
         }
+        self.actions_by_name["snap"].setCheckable(True)
         self.actions_by_name["herd"].setCheckable(True)
         self.actions_by_name["herd"].setChecked(True)
         self.actions_by_name["dismiss"].setShortcutContext(Qt.ShortcutContext.WidgetShortcut)
@@ -214,7 +225,7 @@ class CutPanel(QWidget):
         bar.addWidget(QLabel(" Size "))
         bar.addWidget(self.size_box)
         bar.addSeparator()
-        for name in ("similar", "cut_all", "herd"):
+        for name in ("snap", "similar", "cut_all", "herd"):
             bar.addAction(self.actions_by_name[name])
         commands = QToolBar("Cut commands")  # never hidden: narrow, the tools overflow into »
         commands.setToolButtonStyle(Qt.ToolButtonStyle.ToolButtonTextOnly)
@@ -281,6 +292,10 @@ class CutPanel(QWidget):
             self.controller.add_label_stroke(stroke)
         elif self.view_id is not None:
             self.controller.paint(self.view_id, stroke, f"{kind.title} stroke")
+
+    def _on_lasso(self, points: np.ndarray, subtract: bool) -> None:
+        if self.view_id is not None:
+            self.controller.lasso(self.view_id, points, subtract)
 
     def _on_polygon(self, points: np.ndarray, subtract: bool) -> None:
         if self.view_id is not None:
