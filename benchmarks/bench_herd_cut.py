@@ -209,7 +209,9 @@ def run_joint(image, animals) -> tuple[list[float], int]:
     """IoUs of ``together.cut_all`` over every box at once, and the boxes left empty."""
     result = together.cut_all(image, [rect for rect, _ in animals])
     shape = image.shape[:2]
-    ious = [iou(_photo_mask(p, shape), t) for p, (_, t) in zip(result.animals, animals)]
+    ious = [
+        iou(_photo_mask(p, shape), t) for p, (_, t) in zip(result.animals, animals, strict=True)
+    ]
     return ious, sum(p is None for p in result.animals)
 
 
@@ -232,7 +234,7 @@ def run_retake(image, animals) -> tuple[list[float], int]:
         members.append(piece)
         owner.append(k)
     ious = [0.0] * len(animals)
-    for piece, k in zip(members, owner):
+    for piece, k in zip(members, owner, strict=True):
         ious[k] = iou(_photo_mask(piece, image.shape[:2]), animals[k][1])
     return ious, refused
 

@@ -30,6 +30,9 @@ Box = tuple[int, int, int, int]
 LASSO_MAX_SIDE = 800
 LASSO_MARGIN = 12
 """Photo pixels around the clicks' box that the path may use."""
+DETOUR = 1.6
+DETOUR_SLACK = 4.0
+"""A snapped segment longer than DETOUR x the straight one (+ slack px) went astray."""
 STROKE_MAX_SIDE = 320
 COVER_SHARE = 0.3
 """A region is claimed when the stroke covers at least this share of it ..."""
@@ -92,9 +95,18 @@ def snap_lasso(
     for start, end in pairs:
         tool.buildMap(start)
         contour = tool.getContour(end).reshape(-1, 2)
+        if _wanders(contour, start, end):  # along texture, not the outline: go straight
+            contour = np.array([start, end])
         path.append(contour[:-1] if len(contour) > 1 else contour)
     joined = np.concatenate(path).astype(np.float64)
     return (joined + 0.5) / scale + np.array(crop[:2], np.float64)  # at pixel centres
+
+
+def _wanders(contour: np.ndarray, start: tuple[int, int], end: tuple[int, int]) -> bool:
+    """True when the snapped path is much longer than the straight line (``DETOUR``)."""
+    length = float(np.linalg.norm(np.diff(contour.astype(np.float64), axis=0), axis=1).sum())
+    straight = float(np.hypot(end[0] - start[0], end[1] - start[1]))
+    return length > DETOUR * straight + DETOUR_SLACK
 
 
 def snap_stroke(
