@@ -190,6 +190,66 @@ def section_lasso(photos) -> None:
     print()
 
 
+def section_speed(repeats: int = 3) -> None:
+    """Seconds (median of ``repeats``) of the joint cut of a synthetic 12-animal herd and,
+    on a 24 MP photo, of a rectangle an earlier cut took (the retake path), a snapped
+    stroke (GUI thread) and a 6-click lasso (a worker)."""
+    sys.path.insert(0, str(Path(__file__).parent.parent / "tests" / "core"))
+    from herd_synth import herd_photo
+    from test_joint_cut import CALF_RECT, LEFT_RECT, two_touching
+
+    from herdstudio.core.cut.joint import joint_cut
+    from herdstudio.core.cut.strokes import Stroke
+
+    def timed(fn):
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - start)
+        return float(np.median(times))
+
+    image, animals = herd_photo(np.random.default_rng(0), count=12)
+    rects = [a[0] for a in animals]
+    starts = together.cut_all(image, rects).animals
+    print("## Speed (median of %d runs, seconds)\n" % repeats)
+    print("| what | size | s |")
+    print("|---|---|---|")
+    size = f"{image.shape[1]}x{image.shape[0]}"
+    print(
+        f"| cut_all, 12 animals (herd cuts + joint) | {size} | {timed(lambda: together.cut_all(image, rects)):.2f} |"
+    )
+    print(
+        f"| joint_cut alone, 12 animals, from the herd cuts | {size} | {timed(lambda: joint_cut(image, rects, start=starts, iterations=2)):.2f} |"
+    )
+    print(
+        f"| joint_cut alone, 12 animals, from the boxes | {size} | {timed(lambda: joint_cut(image, rects)):.2f} |",
+        flush=True,
+    )
+    small, _ = two_touching()
+    factor = 23
+    big = cv2.resize(small, None, fx=factor, fy=factor, interpolation=cv2.INTER_LINEAR)
+    size = f"{big.shape[1]}x{big.shape[0]}"
+    scale = lambda r: tuple(v * factor for v in r)  # noqa: E731
+    cow = herd.herd_cut(big, scale(LEFT_RECT))
+    members = [herd.Member(cow.mask, cow.bbox)]
+    print(
+        f"| herd_cut, first animal | {size} | {timed(lambda: herd.herd_cut(big, scale(LEFT_RECT))):.2f} |"
+    )
+    retake = lambda: together.cut_one(big, scale(CALF_RECT), members=members, free=[0])  # noqa: E731
+    print(f"| cut_one, rectangle an earlier cut took (retake) | {size} | {timed(retake):.2f} |")
+    stroke = Stroke(
+        np.array([[150.0 * factor, 80.0 * factor], [160.0 * factor, 85.0 * factor]]), 40.0, "fg"
+    )
+    print(f"| snap_stroke (GUI thread) | {size} | {timed(lambda: snap_stroke(big, stroke)):.3f} |")
+    angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    clicks = np.stack([175 + 40 * np.cos(angles), 90 + 30 * np.sin(angles)], axis=1) * factor
+    print(
+        f"| snap_lasso, 6 clicks (worker) | {size} | {timed(lambda: snap_lasso(big, clicks)):.2f} |"
+    )
+    print()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--section", nargs="+", default=["strokes", "lasso"])
@@ -199,6 +259,8 @@ def main() -> int:
         print(f"data not found: {base.COCO}", file=sys.stderr)
         return 2
     print(f"machine: {platform.machine()}, {platform.python_version()}, 2 cores shared\n")
+    if "speed" in args.section:
+        section_speed()
     if "lasso" in args.section:
         section_lasso(args.photos)
     if "strokes" in args.section:

@@ -59,20 +59,25 @@ class JointResult:
     taken: dict[int, int] = field(default_factory=dict)
 
 
-def _full(members: Sequence[Member], shape: tuple[int, int]) -> np.ndarray:
-    out = np.zeros(shape, bool)
+def _full(members: Sequence[Member], frame: Box) -> np.ndarray:
+    """The members' pixels on a canvas covering ``frame`` (x0, y0, x1, y1 photo pixels):
+    the joint cut's crop, so a 24 MP photo costs no photo-sized arrays."""
+    fx0, fy0, fx1, fy1 = frame
+    out = np.zeros((fy1 - fy0, fx1 - fx0), bool)
     for m in members:
         x, y, w, h = m.bbox
-        out[y : y + h, x : x + w] |= m.mask
+        x0, y0, x1, y1 = max(x, fx0), max(y, fy0), min(x + w, fx1), min(y + h, fy1)
+        if x1 > x0 and y1 > y0:
+            out[y0 - fy0 : y1 - fy0, x0 - fx0 : x1 - fx0] |= m.mask[
+                y0 - y : y1 - y, x0 - x : x1 - x
+            ]
     return out
 
 
-def _on_grid(full: np.ndarray, work: cutting.Work) -> np.ndarray:
-    """A photo-sized bool mask resampled onto the working grid."""
-    x0, y0, x1, y1 = work.crop
+def _on_grid(canvas: np.ndarray, work: cutting.Work) -> np.ndarray:
+    """A bool canvas of the crop resampled onto the working grid."""
     h, w = work.pixels.shape[:2]
-    crop = full[y0:y1, x0:x1].astype(np.uint8) * 255
-    return cv2.resize(crop, (w, h), interpolation=cv2.INTER_AREA) > 127
+    return cv2.resize(canvas.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_AREA) > 127
 
 
 def _union(boxes: Sequence[Box]) -> Box:
@@ -111,7 +116,7 @@ def _setup(image, rects, members, free, strokes, start, max_side) -> _Problem:
     crop = cutting.crop_box(_union([*rects, *(m.bbox for m in free_members)]), shape)
     work = cutting.Work.of(image, crop, max_side)
     grid = work.pixels.shape[:2]
-    fixed = _on_grid(_full(locked, shape), work) if locked else np.zeros(grid, bool)
+    fixed = _on_grid(_full(locked, work.crop), work) if locked else np.zeros(grid, bool)
     allowed, centres = [np.ones(grid, bool)], []
     for i, rect in enumerate(rects):
         x0, y0, x1, y1 = work.box(rect)
@@ -122,7 +127,7 @@ def _setup(image, rects, members, free, strokes, start, max_side) -> _Problem:
         allowed.append(inside & ~fixed)
         centres.append(((x0 + x1) / 2, (y0 + y1) / 2, max(1, x1 - x0), max(1, y1 - y0)))
     for member in free_members:
-        own = _on_grid(_full([member], shape), work) & ~fixed
+        own = _on_grid(_full([member], work.crop), work) & ~fixed
         allowed.append(own)
         x0, y0, x1, y1 = work.box(member.bbox)
         centres.append(((x0 + x1) / 2, (y0 + y1) / 2, max(1, x1 - x0), max(1, y1 - y0)))
@@ -156,7 +161,7 @@ def _own_labels(allowed, start, count: int, shape, work: cutting.Work, centres) 
         labels[allowed[label]] = label
     for i, piece in enumerate(start):
         if piece is not None:
-            labels[_on_grid(_full([piece], shape), work) & allowed[i + 1]] = i + 1
+            labels[_on_grid(_full([piece], work.crop), work) & allowed[i + 1]] = i + 1
     union = labels > 0
     allowed[0] &= ~union
     for inside in allowed[1:]:
@@ -241,7 +246,7 @@ def _centre_cost(centre, window: expansion.Window) -> np.ndarray:
 
 
 def _to_photo(image, problem: _Problem, label: int, clip: np.ndarray) -> np.ndarray | None:
-    """The label's pixels at the photo's resolution, inside ``clip`` (photo-sized)."""
+    """The label's pixels at the photo's resolution on the crop's canvas, inside ``clip``."""
     work = problem.work
     fg = clean_mask(problem.labels == label)
     box = mask_to_bbox(fg)
@@ -250,8 +255,9 @@ def _to_photo(image, problem: _Problem, label: int, clip: np.ndarray) -> np.ndar
     x, y, w, h = box
     region = cut_edges.refine_region((x, y, x + w, y + h), work.crop, work.scale_xy)
     part = cut_edges.full_resolution_mask(image, fg, work.crop, work.scale_xy, region)
-    out = np.zeros(image.shape[:2], bool)
-    out[region[1] : region[3], region[0] : region[2]] = part
+    out = np.zeros(clip.shape, bool)
+    cx, cy = work.crop[:2]
+    out[region[1] - cy : region[3] - cy, region[0] - cx : region[2] - cx] = part
     return out & clip
 
 
@@ -299,49 +305,57 @@ def joint_cut(
     return result
 
 
-def _minus(piece: Member, canvas: np.ndarray) -> Member | None:
-    """``piece`` without the True pixels of the photo-sized ``canvas`` (None if emptied)."""
+def _minus(piece: Member, canvas: np.ndarray, frame: Box) -> Member | None:
+    """``piece`` without the True pixels of ``canvas`` (covering ``frame``); None if emptied."""
     x, y, w, h = piece.bbox
-    mask, bbox = crop_to_mask(piece.mask & ~canvas[y : y + h, x : x + w], offset=(x, y))
+    taken = np.zeros((h, w), bool)
+    fx0, fy0 = frame[:2]
+    x0, y0 = max(x, fx0), max(y, fy0)
+    x1, y1 = min(x + w, frame[2]), min(y + h, frame[3])
+    if x1 > x0 and y1 > y0:
+        taken[y0 - y : y1 - y, x0 - x : x1 - x] = canvas[y0 - fy0 : y1 - fy0, x0 - fx0 : x1 - fx0]
+    mask, bbox = crop_to_mask(piece.mask & ~taken, offset=(x, y))
     return Member(mask, bbox) if mask.size else None
+
+
+def _piece(canvas: np.ndarray, frame: Box) -> Member:
+    return Member(*crop_to_mask(canvas, offset=frame[:2]))
 
 
 def _results(image, problem, boxes, members, free, start) -> JointResult:
     """The photo-resolution cuts; free members lose exactly what the new animals took.
     A rectangle the joint cut left empty keeps its start cut (taken from the others)."""
-    shape = image.shape[:2]
-    locked = _full([m for i, m in enumerate(members) if i not in set(free)], shape)
+    frame = problem.work.crop
+    locked = _full([m for i, m in enumerate(members) if i not in set(free)], frame)
     given = locked.copy()
     animals: list[Member | None] = []
     for i, (x, y, w, h) in enumerate(boxes):
-        clip = np.zeros(shape, bool)
-        clip[y : y + h, x : x + w] = True
+        clip = _full([Member(np.ones((h, w), bool), (x, y, w, h))], frame)
         full = _to_photo(image, problem, i + 1, clip & ~given)
         if full is None or not full.any():
             animals.append(None)
             continue
         given |= full
-        animals.append(Member(*crop_to_mask(full)))
+        animals.append(_piece(full, frame))
     for i, piece in enumerate(animals):
         if piece is None and start is not None and start[i] is not None:
-            back = _minus(start[i], locked)
+            back = _minus(start[i], locked, frame)
             if back is not None:
-                claimed = _full([back], shape)
-                animals = [a if a is None else _minus(a, claimed) for a in animals]
+                claimed = _full([back], frame)
+                animals = [a if a is None else _minus(a, claimed, frame) for a in animals]
                 animals[i] = back
                 given |= claimed
     new = given & ~locked
     retaken, taken = {}, {}
     for index in free:
         member = members[index]
-        x, y, w, h = member.bbox
-        lost = member.mask & new[y : y + h, x : x + w]
+        lost = _full([member], frame) & new
         if not lost.any():
             continue
-        kept = _minus(member, new)
+        kept = _minus(member, new, frame)
         if kept is None:  # never take all of an earlier cut: it keeps its pixels
-            claimed = _full([member], shape)
-            animals = [a if a is None else _minus(a, claimed) for a in animals]
+            claimed = _full([member], frame)
+            animals = [a if a is None else _minus(a, claimed, frame) for a in animals]
             new &= ~claimed
             continue
         retaken[index] = kept

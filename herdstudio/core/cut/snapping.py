@@ -33,7 +33,8 @@ LASSO_MARGIN = 12
 DETOUR = 1.6
 DETOUR_SLACK = 4.0
 """A snapped segment longer than DETOUR x the straight one (+ slack px) went astray."""
-STROKE_MAX_SIDE = 320
+STROKE_MAX_SIDE = 200
+"""The crop a stroke is snapped on is reduced to this (GUI thread: ~0.05 s)."""
 COVER_SHARE = 0.3
 """A region is claimed when the stroke covers at least this share of it ..."""
 AREA_CAP = 4.0
