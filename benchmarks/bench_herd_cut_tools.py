@@ -212,41 +212,46 @@ def section_speed(repeats: int = 3) -> None:
     image, animals = herd_photo(np.random.default_rng(0), count=12)
     rects = [a[0] for a in animals]
     starts = together.cut_all(image, rects).animals
-    print("## Speed (median of %d runs, seconds)\n" % repeats)
-    print("| what | size | s |")
-    print("|---|---|---|")
-    size = f"{image.shape[1]}x{image.shape[0]}"
-    print(
-        f"| cut_all, 12 animals (herd cuts + joint) | {size} | {timed(lambda: together.cut_all(image, rects)):.2f} |"
-    )
-    print(
-        f"| joint_cut alone, 12 animals, from the herd cuts | {size} | {timed(lambda: joint_cut(image, rects, start=starts, iterations=2)):.2f} |"
-    )
-    print(
-        f"| joint_cut alone, 12 animals, from the boxes | {size} | {timed(lambda: joint_cut(image, rects)):.2f} |",
-        flush=True,
-    )
+    herd_size = f"{image.shape[1]}x{image.shape[0]}"
     small, _ = two_touching()
     factor = 23
     big = cv2.resize(small, None, fx=factor, fy=factor, interpolation=cv2.INTER_LINEAR)
     size = f"{big.shape[1]}x{big.shape[0]}"
-    scale = lambda r: tuple(v * factor for v in r)  # noqa: E731
+
+    def scale(rect):
+        return tuple(v * factor for v in rect)
+
     cow = herd.herd_cut(big, scale(LEFT_RECT))
     members = [herd.Member(cow.mask, cow.bbox)]
-    print(
-        f"| herd_cut, first animal | {size} | {timed(lambda: herd.herd_cut(big, scale(LEFT_RECT))):.2f} |"
-    )
-    retake = lambda: together.cut_one(big, scale(CALF_RECT), members=members, free=[0])  # noqa: E731
-    print(f"| cut_one, rectangle an earlier cut took (retake) | {size} | {timed(retake):.2f} |")
-    stroke = Stroke(
-        np.array([[150.0 * factor, 80.0 * factor], [160.0 * factor, 85.0 * factor]]), 40.0, "fg"
-    )
-    print(f"| snap_stroke (GUI thread) | {size} | {timed(lambda: snap_stroke(big, stroke)):.3f} |")
+    stroke = Stroke(np.array([[150.0, 80.0], [160.0, 85.0]]) * factor, 40.0, "fg")
     angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
     clicks = np.stack([175 + 40 * np.cos(angles), 90 + 30 * np.sin(angles)], axis=1) * factor
-    print(
-        f"| snap_lasso, 6 clicks (worker) | {size} | {timed(lambda: snap_lasso(big, clicks)):.2f} |"
-    )
+    rows = [
+        (
+            "cut_all, 12 animals (herd cuts + joint)",
+            herd_size,
+            lambda: together.cut_all(image, rects),
+        ),
+        (
+            "joint_cut, 12 animals, from the herd cuts",
+            herd_size,
+            lambda: joint_cut(image, rects, start=starts, iterations=2),
+        ),
+        ("joint_cut, 12 animals, from the boxes", herd_size, lambda: joint_cut(image, rects)),
+        ("herd_cut, first animal", size, lambda: herd.herd_cut(big, scale(LEFT_RECT))),
+        (
+            "cut_one, a rectangle an earlier cut took (retake)",
+            size,
+            lambda: together.cut_one(big, scale(CALF_RECT), members=members, free=[0]),
+        ),
+        ("snap_stroke (GUI thread)", size, lambda: snap_stroke(big, stroke)),
+        ("snap_lasso, 6 clicks (worker)", size, lambda: snap_lasso(big, clicks)),
+    ]
+    print(f"## Speed (median of {repeats} runs, seconds)\n")
+    print("| what | photo | s |")
+    print("|---|---|---|")
+    for what, where, fn in rows:
+        print(f"| {what} | {where} | {timed(fn):.3f} |", flush=True)
     print()
 
 

@@ -27,7 +27,13 @@ from herdstudio.core.cut.proposals import box_iou, propose_boxes
 from herdstudio.core.cut.snapping import outline, snap_lasso, snap_stroke
 from herdstudio.core.cut.together import ALL_TOO, cut_all, cut_one
 from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
-from herdstudio.gui.cut_herd import apply_cut_all, free_indices, take_back, without_locked
+from herdstudio.gui.cut_herd import (
+    apply_cut_all,
+    cut_all_words,
+    free_indices,
+    take_back,
+    without_locked,
+)
 from herdstudio.gui.edits import add_snapshot, replace_mask
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -340,7 +346,9 @@ class CutController(QObject):
     def _on_all(self, view_id: str, snapshots: list, boxes: list[BBox], joint: Any) -> None:
         """Add the animals as snapshots and apply the take-backs, as one undo step."""
         now = [s for s in self.session.project.snapshots_of(view_id) if s.mask.any()]
-        if [(s.id, s.mask) for s in now] != [(s.id, s.mask) for s in snapshots]:
+        if len(now) != len(snapshots) or any(
+            a is not b for a, b in zip(now, snapshots, strict=True)
+        ):
             self.message.emit("The view changed while cutting: press Cut all boxes again.")
             return
         found = [(b, p) for b, p in zip(boxes, joint.animals, strict=True) if p is not None]
@@ -355,14 +363,7 @@ class CutController(QObject):
         stack.endMacro()
         self.proposals = []
         self.proposals_changed.emit()
-        gave = ", ".join(f"{snapshots[i].id} gave back {n} px" for i, n in joint.taken.items())
-        missed = len(boxes) - len(found)
-        self.message.emit(
-            f"{len(found)} animal(s) cut together"
-            + (f"; {missed} box(es) held none" if missed else "")
-            + (f"; {gave} (cut from a rectangle, not corrected by hand)" if gave else "")
-            + "."
-        )
+        self.message.emit(cut_all_words(snapshots, len(boxes), len(found), joint))
 
     # -- proposals ---------------------------------------------------------------------
 

@@ -103,3 +103,15 @@ def apply_cut_all(
         replace_mask(session, snapshots[index].id, piece.mask, piece.bbox)
     for rect, piece in found:
         add_snapshot(session, view_id, piece.mask, piece.bbox, cut_rect=rect)
+
+
+def cut_all_words(snapshots: Sequence[Snapshot], boxes: int, found: int, joint: Any) -> str:
+    """The status line after "Cut all boxes": how many animals, boxes without, take-backs."""
+    gave = ", ".join(f"{snapshots[i].id} gave back {n} px" for i, n in joint.taken.items())
+    missed = boxes - found
+    return (
+        f"{found} animal(s) cut together"
+        + (f"; {missed} box(es) held none" if missed else "")
+        + (f"; {gave} (cut from a rectangle, not corrected by hand)" if gave else "")
+        + "."
+    )

@@ -323,3 +323,17 @@ def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
     part[:62], part[110:] = False, False
     assert (mask & part).sum() > 0.85 * part.sum() and (mask & ~leg).sum() < 0.1 * leg.sum()
     runner.wait(5000)
+
+
+def test_cut_all_boxes_is_dropped_when_the_view_changed_meanwhile(qtbot, pair):
+    from test_joint_cut import CALF_RECT, LEFT_RECT
+
+    panel, truth = pair
+    cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
+    panel.controller.proposals = [CALF_RECT]
+    with qtbot.waitSignal(panel.runner.finished, timeout=20000):
+        panel.actions_by_name["cut_all"].trigger()
+        panel.session.undo_stack.undo()  # the accept undone while the cut runs
+    assert cow_id not in panel.session.project.snapshots
+    assert not panel.session.project.snapshots
+    assert "changed while cutting" in panel.status.text()
