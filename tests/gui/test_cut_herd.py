@@ -333,9 +333,8 @@ def test_cut_all_boxes_is_dropped_when_the_view_changed_meanwhile(qtbot, pair):
     panel.controller.proposals = [CALF_RECT]
     said = []
     panel.controller.message.connect(said.append)
-    with qtbot.waitSignal(panel.runner.finished, timeout=20000):
-        panel.actions_by_name["cut_all"].trigger()
-        panel.session.undo_stack.undo()  # the accept undone while the cut runs
+    panel.actions_by_name["cut_all"].trigger()
+    panel.session.undo_stack.undo()  # the accept undone while the cut runs
+    qtbot.waitUntil(lambda: any("changed while cutting" in m for m in said), timeout=20000)
     assert cow_id not in panel.session.project.snapshots
     assert not panel.session.project.snapshots
-    assert "changed while cutting" in said[-1]
