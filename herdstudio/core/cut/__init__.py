@@ -18,6 +18,14 @@ Public functions, by module:
 - ``hand_edits.reframe``: A mask placed on a False canvas covering another box.
 - ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
 - ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
+- ``joint.joint_cut``: Cut several boxes together: each pixel to one animal or the background.
+- ``together.cut_all``: Herd cuts left to right, then ``joint_cut`` shares out what they claim.
+- ``together.cut_one``: ``herd_cut``; a rectangle an earlier unlocked cut took is cut anyway.
+- ``expansion.alpha_expansion``: Multi-label graph cut (Potts, contrast-sensitive) by max-flow.
+- ``engine.load_engine``: The cut engine by name: herd-aware GrabCut or a SAM ONNX model.
+- ``sam_model.SamModel``: A Segment Anything encoder and decoder as ONNX files.
+- ``snapping.snap_lasso``: Lasso clicks joined along the photo's edges (IntelligentScissorsMB).
+- ``snapping.snap_stroke``: A brush stroke grown to the superpixels it covers.
 - ``shape_prior.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
 - ``shape_prior.prior_labels``: GrabCut start labels from the shape prior and the colour.
 - ``proposals.box_iou``: Intersection over union of two (x, y, w, h) boxes.
