@@ -98,6 +98,8 @@ def test_a_bad_rects_file_is_one_line_and_exit_2(pair, tmp_path, capsys, content
         (["--rects", "missing.txt"], "cannot read"),
         (["--rect", "1,1,9,9", "--all-proposals"], "give one of"),
         ([], "give one of"),
+        (["--rects", "boxes.txt", "--overlay", "o.png"], "takes no discs, --out or --overlay"),
+        (["--rects", "boxes.txt", "--engine", "sam"], "one --rect at a time"),
     ],
 )
 def test_refusals(pair, capsys, args, words):

@@ -186,8 +186,10 @@ def _check_args(args: argparse.Namespace) -> int:
     given += ["--all-proposals"] if args.all_proposals else []
     if len(given) != 1:
         raise MaskError("give one of --rect X,Y,W,H, --rects FILE or --all-proposals")
-    if given[0] != "--rect" and (args.project is None or args.strokes or args.out):
-        raise MaskError(f"{given[0]} needs --project (and takes no discs or --out)")
+    if given[0] != "--rect" and (
+        args.project is None or args.strokes or args.out or args.overlay or args.crop
+    ):
+        raise MaskError(f"{given[0]} needs --project (and takes no discs, --out or --overlay)")
     if args.engine != "grabcut" and given[0] != "--rect":
         raise MaskError(f"--engine {args.engine} cuts one --rect at a time")
     if args.model is not None and args.engine == "grabcut":
