@@ -207,3 +207,134 @@ def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
     by_gui = session.project.snapshots[sid]
     assert sid == "s02" and by_gui.bbox == by_cli.bbox
     assert np.array_equal(by_gui.mask, by_cli.mask)
+
+
+@pytest.fixture
+def pair(qtbot, tmp_path):
+    from test_joint_cut import two_touching
+
+    image, truth = two_touching()
+    photo = write_photo(tmp_path / "pair.png", image)
+    session = Session(one_view_project(photo))
+    panel, runner = shown_cut_panel(qtbot, session)
+    yield panel, truth
+    runner.wait(5000)
+
+
+def photo_mask(snapshot, shape):
+    out = np.zeros(shape, bool)
+    x, y, w, h = snapshot.bbox
+    out[y : y + h, x : x + w] = snapshot.mask
+    return out
+
+
+def mask_iou(a, b):
+    return float((a & b).sum() / max(1, (a | b).sum()))
+
+
+def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back(qtbot, pair):
+    from test_joint_cut import CALF_RECT, LEFT_RECT
+
+    panel, truth = pair
+    cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
+    project = panel.session.project
+    before = project.snapshots[cow_id]
+    assert mask_iou(photo_mask(before, truth.shape), truth > 0) > 0.95  # it took the calf
+    x, y, w, h = CALF_RECT
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    assert "takes its pixels back" in panel.status.text()
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    project = panel.session.project
+    calf_id = panel.snapshots.selected_ids()[0]
+    cow = photo_mask(project.snapshots[cow_id], truth.shape)
+    calf = photo_mask(project.snapshots[calf_id], truth.shape)
+    assert mask_iou(calf, truth == 2) > 0.9 and mask_iou(cow, truth == 1) > 0.9
+    assert not (cow & calf).any()
+    assert f"Taken back from {cow_id}" in panel.status.text()
+    panel.session.undo_stack.undo()  # one step: the calf goes, the cow is whole again
+    assert calf_id not in panel.session.project.snapshots
+    assert panel.session.project.snapshots[cow_id] is before
+
+
+def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step(qtbot, pair):
+    from test_joint_cut import CALF_RECT, LEFT_RECT
+
+    panel, truth = pair
+    x, y, w, h = LEFT_RECT
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((x, y), (x + w, y + h)))
+    cx, cy, cw, ch = CALF_RECT  # as Find similar would propose it (grown 5% when cut)
+    panel.controller.proposals = [(cx + 4, cy + 4, cw - 8, ch - 8)]
+    panel.controller.proposals_changed.emit()
+    steps = panel.session.undo_stack.count()
+    with qtbot.waitSignal(panel.runner.finished, timeout=20000):
+        panel.actions_by_name["cut_all"].trigger()
+    qtbot.waitUntil(lambda: len(panel.session.project.snapshots) == 2, timeout=5000)
+    masks = [photo_mask(s, truth.shape) for s in panel.session.project.snapshots.values()]
+    cow, calf = sorted(masks, key=lambda m: np.nonzero(m)[1].mean())
+    assert mask_iou(cow, truth == 1) > 0.9 and mask_iou(calf, truth == 2) > 0.9
+    assert not (cow & calf).any() and panel.controller.draft is None
+    assert "2 animal(s) cut together" in panel.status.text()
+    assert panel.session.undo_stack.count() == steps + 1
+    panel.session.undo_stack.undo()
+    assert not panel.session.project.snapshots
+
+
+def _panel_on(qtbot, tmp_path, image):
+    photo = write_photo(tmp_path / "photo.png", image)
+    return shown_cut_panel(qtbot, Session(one_view_project(photo)))
+
+
+def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
+    from test_snapping import disc_photo
+
+    image, truth = disc_photo()
+    panel, runner = _panel_on(qtbot, tmp_path, image)
+    panel.set_tool("lasso")
+    angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    for a in angles:
+        click(panel.canvas, 80.5 + 41 * np.cos(a), 70.5 + 41 * np.sin(a))
+    click(panel.canvas, 80.5 + 41, 70.5)  # on the first point: closes it
+    qtbot.waitUntil(lambda: panel.controller.draft is not None, timeout=10000)
+    draft = panel.controller.draft
+    mask = np.zeros(truth.shape, bool)
+    x, y, w, h = draft.bbox
+    mask[y : y + h, x : x + w] = draft.mask
+    assert mask_iou(mask, truth) > 0.95
+    runner.wait(5000)
+
+
+def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
+    from test_snapping import leg_photo
+
+    image, leg = leg_photo()
+    panel, runner = _panel_on(qtbot, tmp_path, image)
+    panel.actions_by_name["snap"].trigger()
+    assert panel.controller.snap
+    panel.size_box.setValue(2)
+    panel.set_tool("brush")
+    drag(panel.canvas, line((60.5, 62.5), (60.5, 108.5)))
+    draft = panel.controller.draft
+    mask = np.zeros(leg.shape, bool)
+    x, y, w, h = draft.bbox
+    mask[y : y + h, x : x + w] = draft.mask
+    part = leg.copy()
+    part[:62], part[110:] = False, False
+    assert (mask & part).sum() > 0.85 * part.sum() and (mask & ~leg).sum() < 0.1 * leg.sum()
+    runner.wait(5000)
+
+
+def test_cut_all_boxes_is_dropped_when_the_view_changed_meanwhile(qtbot, pair):
+    from test_joint_cut import CALF_RECT, LEFT_RECT
+
+    panel, truth = pair
+    cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
+    panel.controller.proposals = [CALF_RECT]
+    said = []
+    panel.controller.message.connect(said.append)
+    panel.actions_by_name["cut_all"].trigger()
+    panel.session.undo_stack.undo()  # the accept undone while the cut runs
+    qtbot.waitUntil(lambda: any("changed while cutting" in m for m in said), timeout=20000)
+    assert cow_id not in panel.session.project.snapshots
+    assert not panel.session.project.snapshots
