@@ -26,6 +26,8 @@ SHORTCUTS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
             ("2 / 3", "Stroke: probable background / probable foreground"),
             ("B / E", "Brush / eraser: paint the mask directly"),
             ("P", "Polygon or lasso (Ctrl or right button cuts away)"),
+            ("L", "Lasso: click along the outline, the path snaps to the photo's edges"),
+            ("V", "Hide or show the selected snapshots' masks"),
             ("[ / ]", "Smaller / larger brush"),
             ("N", "Re-run GrabCut"),
             ("Enter", "Accept the cut as a snapshot"),
@@ -33,6 +35,7 @@ SHORTCUTS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
             ("Backspace", "Remove the last polygon vertex"),
             ("S", "Find similar: dashed boxes around the rest of the herd"),
             ("Click, Tab + Enter", "Cut a proposed box (Tab moves between them)"),
+            ("Up / Down, Enter (proposal list)", "Pick a proposed box, cut it"),
             ("Delete (on a proposal)", "Dismiss the proposed box"),
             ("F", "Fit the photo to the window"),
             ("Wheel", "Zoom at the cursor"),
@@ -79,7 +82,7 @@ SHORTCUTS: tuple[tuple[str, tuple[tuple[str, str], ...]], ...] = (
         (
             ("Space", "Play / pause"),
             ("← / →", "Step a frame"),
-            ("O", "Onion skin: previous and next frame faint"),
+            ("O", "Onion skin: 1–3 frames either side, fainter with distance"),
         ),
     ),
 )
