@@ -23,14 +23,11 @@ BASELINE`` in a subprocess.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import json
 import os
 import platform
 import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
@@ -41,68 +38,15 @@ REPO = Path(__file__).resolve().parent.parent
 TREE = Path(os.environ.get("BENCH_FACING_TREE", str(REPO)))
 sys.path.insert(0, str(TREE))
 
+from herd_data import HELD_OUT, TUNED, extract_tree, photo_project  # noqa: E402
+
 from herdstudio.core.pose import heading  # noqa: E402
 from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
 
-DATA = REPO.parent / "shared" / "data" / "coco-herds"
 WEIZMANN = REPO.parent / "shared" / "data" / "weizmann-horse" / "figure_ground"
 HERDS = 10  # Weizmann herds of 8 horses (every 4th horse, 1..317), each mirrored at random
 BASELINE = "7b3400f"  # main before issue 19
-TUNED = (143, 312, 520, 597, 154)
-HELD_OUT = (5992, 7108, 144)
-SPLIT = {5992: "val2017", 7108: "val2017", 11760: "val2017"}
-TEMPLATES = {"elephant": "elephant", "bird": "goose", "zebra": "horse", "giraffe": "horse"}
-TEMPLATES["sheep"] = "quadruped"
 HIGH = 0.9
-
-
-def labels(photo_id: int) -> list[dict]:
-    """The hand-label rows of a photo, in file order."""
-    with open(DATA / "labels-facing-view-pose.csv", newline="") as f:
-        return [r for r in csv.DictReader(f) if int(r["image_id"]) == photo_id]
-
-
-def _coco_masks(photo_id: int, ids: list[str]) -> dict[str, np.ndarray]:
-    from pycocotools.coco import COCO
-
-    with open(os.devnull, "w") as quiet:
-        stdout, sys.stdout = sys.stdout, quiet
-        try:
-            coco = COCO(str(DATA / "coco-instances" / "instances_train2017.json"))
-        finally:
-            sys.stdout = stdout
-    return {a: coco.annToMask(coco.loadAnns(int(a))[0]).astype(bool) for a in ids}
-
-
-def _panoptic_masks(photo_id: int, ids: list[str]) -> dict[str, np.ndarray]:
-    png = DATA / "panoptic" / "panoptic_val2017" / f"{photo_id:012d}.png"
-    rgb = cv2.cvtColor(cv2.imread(str(png)), cv2.COLOR_BGR2RGB).astype(np.int64)
-    segment = rgb[..., 0] + 256 * rgb[..., 1] + 65536 * rgb[..., 2]
-    return {a: segment == int(a) for a in ids}
-
-
-def photo_project(photo_id: int) -> tuple[Project, dict[str, dict]]:
-    """The photo's project (snapshots a01.. left to right) and each snapshot's label row."""
-    rows = labels(photo_id)
-    ids = [r["annotation_id"] for r in rows]
-    split = SPLIT.get(photo_id, "train2017")
-    read = _coco_masks if split == "train2017" else _panoptic_masks
-    masks = read(photo_id, ids)
-    photo = DATA / "images" / split / f"{photo_id:012d}.jpg"
-    project = Project()
-    project.views["side"] = View("side", str(photo), "side", TEMPLATES[rows[0]["category"]])
-    by_x = sorted(rows, key=lambda r: float(r["bbox_x"]))
-    truth = {}
-    for i, row in enumerate(by_x):
-        mask = masks[row["annotation_id"]]
-        ys, xs = np.nonzero(mask)
-        x0, y0, x1, y1 = int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
-        sid = f"a{i + 1:02d}"
-        project.snapshots[sid] = Snapshot(
-            sid, "side", mask[y0:y1, x0:x1], (x0, y0, x1 - x0, y1 - y0)
-        )
-        truth[sid] = row
-    return project, truth
 
 
 def facing_rows(photo_id: int) -> list[dict]:
@@ -199,14 +143,7 @@ def summary(rows: list[dict]) -> dict[str, float | int]:
 
 def baseline_rows(photos: list[str], baseline: str, tmp: Path) -> list[dict]:
     """``facing_rows`` of each photo with the tree of commit ``baseline``."""
-    tree = tmp / f"baseline-{baseline}"
-    archive = subprocess.run(
-        ["git", "-C", str(REPO), "archive", "--format=tar", baseline],
-        capture_output=True,
-        check=True,
-    ).stdout
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(tree, filter="data")
+    tree = extract_tree(baseline, tmp / f"baseline-{baseline}")
     env = dict(os.environ, BENCH_FACING_TREE=str(tree), PYTHONPATH=str(tree))
     command = [sys.executable, __file__, "--rows", *photos]
     done = subprocess.run(command, env=env, capture_output=True, text=True, cwd=tmp)

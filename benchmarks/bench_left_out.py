@@ -28,19 +28,13 @@ cycle verdict (``quality.cycle_quality``) of each photo and of the two examples.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import csv
-import io
 import json
 import platform
 import subprocess
 import sys
-import tarfile
 import tempfile
 import warnings
 from pathlib import Path
-
-import numpy as np
 
 REPO = Path(__file__).resolve().parent.parent
 if "--tree" in sys.argv:  # the baseline run: that tree first on the path
@@ -48,60 +42,12 @@ if "--tree" in sys.argv:  # the baseline run: that tree first on the path
 else:
     sys.path.insert(0, str(REPO))
 
-from herdstudio.core.order import ordering  # noqa: E402
-from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
+from herd_data import HELD_OUT, TUNED, extract_tree, photo_project  # noqa: E402
 
-DATA = REPO.parent / "shared" / "data" / "coco-herds"
-TUNED = (143, 312, 520, 597, 154)
-HELD_OUT = (5992, 7108, 144)
-TEMPLATES = {"elephant": "elephant", "bird": "goose", "zebra": "horse", "giraffe": "horse"}
+from herdstudio.core.order import ordering  # noqa: E402
+
 MOVING = {"standing", "walking", "running", "flying"}
 EXAMPLES = ("muybridge-gallop", "bird-flock")
-
-
-def labels(photo_id: int) -> list[dict]:
-    """The hand-label rows of one photo."""
-    with open(DATA / "labels-facing-view-pose.csv", newline="") as f:
-        return [r for r in csv.DictReader(f) if r["image_id"] == str(photo_id)]
-
-
-def photo_masks(photo_id: int) -> tuple[Path, list[tuple[dict, np.ndarray]]]:
-    """The photo's path and each labelled animal's photo-sized bool mask."""
-    rows = labels(photo_id)
-    if photo_id in (5992, 7108):
-        from PIL import Image
-
-        name = DATA / f"panoptic/panoptic_val2017/{photo_id:012d}.png"
-        png = np.asarray(Image.open(name)).astype(np.int64)
-        seg = png[..., 0] + 256 * png[..., 1] + 65536 * png[..., 2]
-        photo = DATA / f"images/val2017/{photo_id:012d}.jpg"
-        return photo, [(r, seg == int(r["annotation_id"])) for r in rows]
-    from pycocotools.coco import COCO
-
-    with contextlib.redirect_stdout(io.StringIO()):
-        coco = COCO(str(DATA / "coco-instances" / "instances_train2017.json"))
-    photo = DATA / f"images/train2017/{photo_id:012d}.jpg"
-    masks = [coco.annToMask(coco.loadAnns(int(r["annotation_id"]))[0]) > 0 for r in rows]
-    return photo, list(zip(rows, masks, strict=True))
-
-
-def photo_project(photo_id: int) -> tuple[Project, dict[str, dict]]:
-    """A project of the photo (one side view, a snapshot per labelled animal) and each
-    snapshot's label row by id."""
-    photo, animals = photo_masks(photo_id)
-    template = TEMPLATES.get(animals[0][0]["category"], "quadruped")
-    project = Project()
-    project.views["side"] = View("side", str(photo), "side", template)
-    by_id = {}
-    for k, (row, mask) in enumerate(sorted(animals, key=lambda a: np.nonzero(a[1])[1].min())):
-        ys, xs = np.nonzero(mask)
-        x0, y0, x1, y1 = int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1
-        sid = f"a{k + 1:02d}"
-        project.snapshots[sid] = Snapshot(
-            sid, "side", mask[y0:y1, x0:x1], (x0, y0, x1 - x0, y1 - y0)
-        )
-        by_id[sid] = row
-    return project, by_id
 
 
 def left_out_rows(photo_id: int) -> list[dict]:
@@ -192,13 +138,7 @@ def verdicts(photos: tuple[int, ...]) -> dict[str, str]:
 def baseline_rows(commit: str, photos: tuple[int, ...]) -> list[dict]:
     """``left_out_rows`` of every photo computed by the tree of ``commit``."""
     with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(
-            ["git", "-C", str(REPO), "archive", "--format=tar", commit, "herdstudio", "resources"],
-            capture_output=True,
-            check=True,
-        ).stdout
-        with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-            tar.extractall(tmp, filter="data")
+        extract_tree(commit, Path(tmp))
         command = [sys.executable, __file__, "--tree", tmp, "--rows", *map(str, photos)]
         done = subprocess.run(command, capture_output=True, text=True, check=True, cwd=tmp)
         return json.loads(done.stdout)

@@ -37,13 +37,11 @@ column groups.
 from __future__ import annotations
 
 import argparse
-import io
 import json
 import os
 import platform
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 import warnings
@@ -233,16 +231,9 @@ def worker(image_id: int, out: Path) -> None:
 
 def baseline_tree(folder: Path) -> Path:
     """The baseline package and resources, extracted under ``folder`` (kept if there)."""
-    if (folder / "herdstudio").is_dir():
-        return folder
-    archive = subprocess.run(
-        ["git", "-C", str(REPO), "archive", "--format=tar", BASELINE, "herdstudio", "resources"],
-        capture_output=True,
-        check=True,
-    ).stdout
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(folder, filter="data")
-    return folder
+    from herd_data import extract_tree
+
+    return extract_tree(BASELINE, folder)
 
 
 def run_worker(image_id: int, tree: Path, out: Path) -> tuple[dict, dict[str, list[np.ndarray]]]:
