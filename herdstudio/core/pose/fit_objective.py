@@ -48,14 +48,11 @@ class Objective:
         self.rest_weight, self.overlap_weight = rest_weight, overlap_weight
         template = chain.template
         n = len(template.names)
-        centres, axes, angles = bone_ellipses(template, chain.positions(np.zeros(n)))
+        _, axes, _ = bone_ellipses(template, chain.positions(np.zeros(n)))
         self.bones = np.flatnonzero(axes[:, 1] > 0)
         if self.bones.size == 0:
             raise FitError(f"template {template.name!r} draws nothing: every bone has width 0")
         self.bone_parents = template.parents[self.bones]
-        self.bone_angles0 = angles[self.bones]
-        self.local_polys = axes[self.bones, None, :] * UNIT_CIRCLE[None, :, :]
-        self.radii = np.linalg.norm(self.local_polys, axis=2)  # vertex to centre, model units
         self.bone_areas = np.pi * axes[self.bones, 0] * axes[self.bones, 1]
         self.is_limb = _limb_bones(template, self.bones)
         moved = chain.ancestors[self.bone_parents]  # (B, J): bone b moves with joint j
@@ -64,6 +61,7 @@ class Objective:
         # the pull towards rest is weighted by the share of the drawing each joint moves
         share = np.array([self.bone_areas[m].sum() for m in self.moved])
         self.rest_weights = rest_weight * share / self.bone_areas.sum()
+        self._set_geometry(chain)
         shape = canvas.target.shape
         # the smooth (anti-aliased) IoU compares coverages, not thresholded pixels
         self.coverage = canvas.coverage if canvas.coverage is not None else canvas.target
@@ -77,15 +75,37 @@ class Objective:
         self.evaluations = 0
         self.theta = np.zeros(n)
         self.placement = Placement(0.0, 0.0, 1.0)
-        self._inset_scale = -1.0
         self.polys = self.model_polygons(self.theta, 1.0)
         self.score = -np.inf
         self.best_score = self.best_iou = -np.inf
         self.best_theta = self.theta.copy()
         self.best_placement = self.placement
+        self.best_chain = chain
         self._overlap_unit = self._rest_overlap(template)
 
     # --- geometry ---------------------------------------------------------------------------
+
+    def _set_geometry(self, chain: PlanarChain) -> None:
+        """The bones' outlines at the chain's base pose (their projected lengths)."""
+        self.chain = chain
+        centres, axes, angles = bone_ellipses(
+            chain.template, chain.positions(np.zeros(len(chain.lo)))
+        )
+        self.bone_angles0 = angles[self.bones]
+        self.local_polys = axes[self.bones, None, :] * UNIT_CIRCLE[None, :, :]
+        self.radii = np.linalg.norm(self.local_polys, axis=2)  # vertex to centre, model units
+        self._inset_scale = -1.0
+        self.tilt_pull = float(self.rest_weights @ chain.tilts**2)
+
+    def use_chain(self, chain: PlanarChain, theta: np.ndarray | None = None) -> None:
+        """Go on from another base pose of the same template (a tilt, ``fit_tilt``).
+
+        ``theta`` (default: the base) becomes current, unscored until ``set_state``.
+        """
+        self._set_geometry(chain)
+        self.theta = np.zeros(len(chain.lo)) if theta is None else theta.copy()
+        self.polys = self.model_polygons(self.theta, self.placement.scale)
+        self.score = -np.inf
 
     def model_polygons(self, theta: np.ndarray, scale: float) -> np.ndarray:
         """(B, K, 2) model-2D polygons of the drawn bones for angles ``theta``.
@@ -190,7 +210,7 @@ class Objective:
         allowed = self._overlap_unit * placement.scale**2 + OVERLAP_TOLERANCE * area
         excess = max(0.0, overlap - allowed) / area
         angles = self.chain.base_angles + theta
-        pull = float(self.rest_weights @ (angles * angles))
+        pull = float(self.rest_weights @ (angles * angles)) + self.tilt_pull
         score = value - pull - self.overlap_weight * excess
         return score, value
 
@@ -200,6 +220,7 @@ class Objective:
         if key > best:
             self.best_score, self.best_iou = score, value
             self.best_theta, self.best_placement = theta.copy(), placement
+            self.best_chain = self.chain
 
     def evaluate(self, theta: np.ndarray, placement: Placement, *, by: str = "score") -> float:
         """Score (or IoU, ``by="iou"``) of a full pose; the best so far is remembered."""

@@ -21,9 +21,12 @@ from herdstudio.core.pose.fit_placement import (
     tip,
     two_link_ik,
 )
+from herdstudio.core.pose.fit_tilt import tilt_groups, tilt_joints, tilt_range, tilted_chain
 from herdstudio.core.pose.kinematics import Placement
 
 _KERNEL = np.ones((3, 3), np.uint8)
+TILT_STEPS = ((10.0, 20.0, 30.0, 45.0), (4.0, 8.0))  # degrees: a coarse pass, then a fine one
+TILT_SHARE = 0.25  # of the budget, kept for the tilts when some bone may tilt
 
 
 def search_random(
@@ -48,11 +51,13 @@ def search_default(
     rng: np.random.Generator,
     *,
     local: bool,
+    foreshorten: bool = True,
 ) -> None:
-    """Grown start hypotheses, the two best refined, sweeps, a joint polish, restarts.
+    """Grown start hypotheses, the two best refined, sweeps, a joint polish, tilts out
+    of the picture plane (``foreshorten``, bones leaning out of it only), restarts.
 
-    ``local`` (a refit from a given pose) skips the hypotheses, the growing and the
-    coarse scans: only shrinking steps around the given pose.
+    ``local`` (a refit from a given pose) skips the hypotheses, the growing, the coarse
+    scans and the tilts: only shrinking steps around the given pose.
     """
     tree = Tree.of(objective.chain, active, objective.bone_parents)
     if local:
@@ -63,10 +68,33 @@ def search_default(
             _sweep(objective, tree, step, reach=False)
         _polish(objective, tree, rng, evaluations=objective.budget)
         return
+    tilting = tilt_joints(objective.chain, active) if foreshorten else []
+    full = objective.budget
+    if tilting:  # the tilts get a share of the budget of their own
+        objective.budget = full - int(TILT_SHARE * full)
+    try:
+        _in_plane(objective, starts, tree, rng, polish=full // 8)
+    except BudgetExhausted:
+        if not tilting:
+            raise
+    objective.budget = full
+    if tilting:
+        objective.use_chain(objective.best_chain, objective.best_theta)
+        objective.set_state(objective.best_theta, objective.best_placement)
+        for steps in TILT_STEPS:
+            for group in tilt_groups(objective.chain, tilting):
+                _tilt_search(objective, tree, group, steps)
+            _sweep(objective, tree, 3.0, reach=False)
+    while True:
+        _restart_pair(objective, tree, rng)
+
+
+def _in_plane(objective: Objective, starts, tree: Tree, rng, *, polish: int) -> None:
+    """The in-plane search from the start hypotheses to the polish (see ``fitting``)."""
     finalists = []
     for score, theta, placement in _start_candidates(objective, starts, tree)[:2]:
         objective.set_state(theta, placement, score)
-        for j in active:
+        for j in tree.active:
             _coarse_scan(objective, tree, j)
         placement_search(objective, tree, coarse=False)
         _sweep(objective, tree, 6.0, reach=True)
@@ -74,9 +102,29 @@ def search_default(
     objective.set_state(*max(finalists, key=lambda c: c[0])[1:])
     for step in (3.0, 1.5):
         _sweep(objective, tree, step, reach=True)
-    _polish(objective, tree, rng, evaluations=objective.budget // 8)
-    while True:
-        _restart_pair(objective, tree, rng)
+    _polish(objective, tree, rng, evaluations=polish)
+
+
+def _tilt_search(objective: Objective, tree: Tree, group: dict[int, float], steps) -> None:
+    """Tilt a joint (or a mirror pair, as mirror images) out of the picture plane by
+    +-``steps`` degrees, the in-plane angles of it and its children refined after each;
+    the best is kept if it beats the current pose."""
+    chain, theta, placement = objective.chain, objective.theta.copy(), objective.placement
+    ranges = {j: tilt_range(chain, j) for j in group}
+    refine = [k for k in tree.active if k in group or chain.parents[k] in group]
+    best = (objective.score, chain, theta)
+    for step in (math.radians(s) * sign for s in steps for sign in (1.0, -1.0)):
+        deltas = {j: step * sign for j, sign in group.items()}
+        if any(not ranges[j][0] <= d <= ranges[j][1] for j, d in deltas.items()):
+            continue
+        objective.use_chain(tilted_chain(chain, theta, deltas))
+        objective.set_state(objective.theta, placement)
+        for k in refine:
+            _line_search(objective, k, first_step=4.0)
+        if objective.score > best[0]:
+            best = (objective.score, objective.chain, objective.theta.copy())
+    objective.use_chain(best[1], best[2])
+    objective.set_state(best[2], placement, best[0])
 
 
 def settle_limbs(objective: Objective, theta: np.ndarray, placement: Placement) -> np.ndarray:

@@ -38,7 +38,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -66,7 +66,8 @@ class FitResult:
     """A fitted pose: ``placement`` is in the mask's pixels; ``iou`` measured there.
 
     ``angles`` are the in-plane angles in degrees relative to the rest pose (the fit's
-    parameters); ``working_iou`` is the IoU on the working canvas the search ran on.
+    parameters); ``working_iou`` is the IoU on the working canvas the search ran on;
+    ``tilts`` how far each joint turned out of the picture plane (degrees, ``fit_tilt``).
     """
 
     pose: dict[str, tuple[float, float, float, float]]
@@ -75,6 +76,7 @@ class FitResult:
     evaluations: int
     angles: dict[str, float]
     working_iou: float
+    tilts: dict[str, float] = field(default_factory=dict)
 
 
 def fit_pose(
@@ -93,6 +95,7 @@ def fit_pose(
     rest_weight: float = 0.03,
     overlap_weight: float = 0.5,
     flip: bool | None = None,
+    foreshorten: bool = True,
 ) -> FitResult:
     """Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
 
@@ -131,6 +134,9 @@ def fit_pose(
         Penalties on leaving the rest pose and on limbs overlapping.
     flip : bool or None
         The skeleton's facing (True: facing left), decided once per view; None tries both.
+    foreshorten : bool
+        Let bones that lean out of the picture plane tilt out of it (shorter or longer in
+        the picture, ``fit_tilt``) as well as turn in it; the default method only.
 
     Returns
     -------
@@ -170,10 +176,19 @@ def fit_pose(
         if method == "random":
             search_random(objective, starts, active, as_rng(rng))
         else:
-            search_default(objective, starts, active, as_rng(rng), local=init is not None)
+            search_default(
+                objective,
+                starts,
+                active,
+                as_rng(rng),
+                local=init is not None,
+                foreshorten=foreshorten,
+            )
     except BudgetExhausted:
         pass
     theta, placement_canvas = objective.best_theta, objective.best_placement
+    objective.use_chain(objective.best_chain, theta)
+    chain = objective.chain
     if method == "default":
         theta = settle_limbs(objective, theta, placement_canvas)
     pose = chain.pose(theta)
@@ -188,6 +203,7 @@ def fit_pose(
             for n, a in zip(template.names, chain.total_angles(theta), strict=True)
         },
         working_iou=objective.best_iou,
+        tilts={n: math.degrees(t) for n, t in zip(template.names, chain.tilts, strict=True)},
     )
 
 

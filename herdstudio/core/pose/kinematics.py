@@ -433,16 +433,26 @@ class PlanarChain:
     the base pose (the rest pose by default). Positions in model 2-D are then
     ``A @ R(Theta[parent]) e`` with ``Theta = A @ theta`` (A: ancestors-or-self matrix)
     and ``e`` the projected base bone vectors, so evaluating a pose costs two small
-    matrix products.
+    matrix products. ``tilts`` (radians per joint) records how far the base pose turned
+    each joint out of the picture plane (``fit_tilt``), for the fit's pull towards rest.
     """
 
-    def __init__(self, template: Template, axis: ViewAxis, base: Pose | None = None):
+    def __init__(
+        self,
+        template: Template,
+        axis: ViewAxis,
+        base: Pose | None = None,
+        *,
+        tilts: np.ndarray | None = None,
+    ):
         self.template = template
         self.basis = view_basis(axis)
         self.base = pose_array(template, base)
         n = len(template.joints)
         parents = template.parents
         rotations = global_rotations(template, base)
+        self.rotations = rotations
+        self.tilts = np.zeros(n) if tilts is None else np.asarray(tilts, float).copy()
         self.parents = parents
         self.ancestors = np.zeros((n, n))
         for j in range(n):
