@@ -21,11 +21,18 @@ from herdstudio.core.pose.fit_placement import (
     tip,
     two_link_ik,
 )
-from herdstudio.core.pose.fit_tilt import tilt_groups, tilt_joints, tilt_range, tilted_chain
+from herdstudio.core.pose.fit_tilt import (
+    same_side,
+    tilt_groups,
+    tilt_joints,
+    tilt_range,
+    tilted_chain,
+)
 from herdstudio.core.pose.kinematics import Placement
 
 _KERNEL = np.ones((3, 3), np.uint8)
-TILT_STEPS = ((10.0, 20.0, 30.0, 45.0), (4.0, 8.0))  # degrees: a coarse pass, then a fine one
+# degrees, and whether to straighten the bones below: a coarse pass, then a fine one
+TILT_STEPS = (((15.0, 30.0, 45.0), True), ((5.0, 10.0), False))
 TILT_SHARE = 0.25  # of the budget, kept for the tilts when some bone may tilt
 
 
@@ -81,9 +88,9 @@ def search_default(
     if tilting:
         objective.use_chain(objective.best_chain, objective.best_theta)
         objective.set_state(objective.best_theta, objective.best_placement)
-        for steps in TILT_STEPS:
-            for group in tilt_groups(objective.chain, tilting):
-                _tilt_search(objective, tree, group, steps)
+        for steps, unturn in TILT_STEPS:
+            for group in tilt_groups(objective.chain, tilting, objective.theta):
+                _tilt_search(objective, tree, group, steps, unturn=unturn)
             _sweep(objective, tree, 3.0, reach=False)
     while True:
         _restart_pair(objective, tree, rng)
@@ -105,24 +112,37 @@ def _in_plane(objective: Objective, starts, tree: Tree, rng, *, polish: int) -> 
     _polish(objective, tree, rng, evaluations=polish)
 
 
-def _tilt_search(objective: Objective, tree: Tree, group: dict[int, float], steps) -> None:
+def _tilt_search(
+    objective: Objective, tree: Tree, group: dict[int, float], steps, *, unturn: bool
+) -> None:
     """Tilt a joint (or a mirror pair, as mirror images) out of the picture plane by
     +-``steps`` degrees, the in-plane angles of it and its children refined after each;
-    the best is kept if it beats the current pose."""
+    the best is kept if it beats the current pose. With ``unturn`` each tilt is tried
+    a second time with the bones below the group straightened (back to the base pose):
+    the in-plane fit may have folded them to stand in for the shortening."""
     chain, theta, placement = objective.chain, objective.theta.copy(), objective.placement
     ranges = {j: tilt_range(chain, j) for j in group}
     refine = [k for k in tree.active if k in group or chain.parents[k] in group]
+    below = np.zeros(len(theta), bool)
+    for j in group:
+        below |= (chain.ancestors[:, j] > 0) & (np.arange(len(theta)) != j)
+    straight = np.where(below, 0.0, theta)
+    starts = [theta, straight] if unturn and np.any(straight != theta) else [theta]
     best = (objective.score, chain, theta)
     for step in (math.radians(s) * sign for s in steps for sign in (1.0, -1.0)):
         deltas = {j: step * sign for j, sign in group.items()}
         if any(not ranges[j][0] <= d <= ranges[j][1] for j, d in deltas.items()):
             continue
-        objective.use_chain(tilted_chain(chain, theta, deltas))
-        objective.set_state(objective.theta, placement)
-        for k in refine:
-            _line_search(objective, k, first_step=4.0)
-        if objective.score > best[0]:
-            best = (objective.score, objective.chain, objective.theta.copy())
+        for start in starts:
+            tilted = tilted_chain(chain, start, deltas)
+            if not same_side(chain, tilted, group):
+                break
+            objective.use_chain(tilted)
+            objective.set_state(objective.theta, placement)
+            for k in refine:
+                _line_search(objective, k, first_step=4.0)
+            if objective.score > best[0]:
+                best = (objective.score, objective.chain, objective.theta.copy())
     objective.use_chain(best[1], best[2])
     objective.set_state(best[2], placement, best[0])
 

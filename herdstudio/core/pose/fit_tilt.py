@@ -79,7 +79,23 @@ def tilted_chain(chain: PlanarChain, theta: np.ndarray, deltas: dict[int, float]
     return PlanarChain(chain.template, chain.basis.axis, pose, tilts=tilts)
 
 
-def tilt_groups(chain: PlanarChain, joints: list[int]) -> list[dict[int, float]]:
+def same_side(before: PlanarChain, after: PlanarChain, joints) -> bool:
+    """Whether every joint's bones lean towards the same side of the picture plane in
+    both chains' base poses: a silhouette cannot tell a bone leaning towards the camera
+    from one leaning away, so a tilt may not carry a bone across (the fit keeps the
+    template's side)."""
+    view = before.basis.axis
+    for j in joints:
+        old = _bone_vector(before, j, before.rotations)
+        new = _bone_vector(after, j, after.rotations)
+        if old is None or new is None or float(old @ view) * float(new @ view) <= 0:
+            return False
+    return True
+
+
+def tilt_groups(
+    chain: PlanarChain, joints: list[int], theta: np.ndarray | None = None
+) -> list[dict[int, float]]:
     """The tilting joints as groups {joint: sign}: a mirror pair tilts together, as each
     other's mirror image (in a side view the two wings cover each other, so neither
     could shorten alone), a joint without a tilting partner alone."""
@@ -92,12 +108,12 @@ def tilt_groups(chain: PlanarChain, joints: list[int]) -> list[dict[int, float]]
         name = template.joints[j].mirror
         partner = template.index(name) if name is not None else None
         seen.update({j, partner})
-        if partner not in joints:
-            groups.append({j: 1.0})
+        axes = [_tilt_axis(chain, k, theta) for k in (j, partner)] if partner in joints else []
+        if not axes or any(a is None for a in axes):
+            groups += [{k: 1.0} for k in (j, partner) if k in joints]
             continue
-        # the mirror image of a turn about n is a turn about -M n
-        same = float(_tilt_axis(chain, partner) @ -(mirror @ _tilt_axis(chain, j)))
-        groups.append({j: 1.0, partner: 1.0 if same >= 0 else -1.0})
+        same = float(axes[1] @ -(mirror @ axes[0]))  # the mirror image of a turn about n
+        groups.append({j: 1.0, partner: 1.0 if same >= 0 else -1.0})  # turns about -M n
     return groups
 
 
