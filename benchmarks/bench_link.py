@@ -29,8 +29,16 @@ sys.path.insert(0, str(REPO / "tests"))
 
 from link_synth import fitted_views, goose, true_pose  # noqa: E402
 
-from herdstudio.core.pose.compose import compose_rotations  # noqa: E402
-from herdstudio.core.pose.kinematics import forward_kinematics, pose_array  # noqa: E402
+from herdstudio.core.pose.compose import (  # noqa: E402
+    combine_rotations,
+    compose_rotations,
+    tilt_weights,
+)
+from herdstudio.core.pose.kinematics import (  # noqa: E402
+    forward_kinematics,
+    pose_array,
+    view_axis_vector,
+)
 from herdstudio.core.pose.linking import body_length, link_views  # noqa: E402
 
 GRID = 24  # fitted phases: k / 24 covers every frame of 8- and 12-frame cycles at 12 shifts
@@ -123,20 +131,24 @@ def composition_errors(template, fits) -> None:
     rows = {"rest pose": [error(None, p) for p in phases]}
     rows["side fit alone"] = [error(fits["side"].poses[k], p) for k, p in enumerate(phases)]
     for second in ("top", "front"):
-        rows[f"side + {second} composed"] = [
-            error(
-                named(
-                    compose_rotations(
-                        pose_array(template, fits["side"].poses[k]),
-                        pose_array(template, fits[second].poses[k]),
-                    )
-                ),
-                p,
-            )
-            for k, p in enumerate(phases)
+        arrays = [
+            np.array([pose_array(template, fits[v].poses[k]) for k in range(GRID)])
+            for v in ("side", second)
         ]
+        axes = [view_axis_vector(v) for v in ("side", second)]
+        weights = np.array([tilt_weights(template, v) for v in ("side", second)])
+        rows[f"side + {second}, product (before)"] = _errors(
+            compose_rotations(*arrays), error, named, phases
+        )
+        rows[f"side + {second}, combined (default)"] = _errors(
+            combine_rotations(*arrays, axes, weights), error, named, phases
+        )
     for name, values in rows.items():
         print(f"| {name} | {np.mean(values):.4f} |")
+
+
+def _errors(rotations, error, named, phases) -> list[float]:
+    return [error(named(rotations[k]), p) for k, p in enumerate(phases)]
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from link_synth import goose, render_view  # noqa: E402
 
+from herdstudio.core.pose.compose import combine_rotations, compose_rotations  # noqa: E402
 from herdstudio.core.pose.fit_tilt import (  # noqa: E402
     _global_rotations,
     tilt_groups,
@@ -106,3 +107,23 @@ def test_a_foreshortened_bone_is_fitted_shorter_not_turned():
     wing = ("shoulder_r", "elbow_r", "wrist_r")
     assert max(abs(tilted.angles[n]) for n in wing) < 10 < max(abs(planar.angles[n]) for n in wing)
     assert tip_error(tilted) < 0.3 * tip_error(planar)
+
+
+def test_combining_two_views_counts_a_turn_both_see_once():
+    side, front = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])
+    in_plane = (quat_about(side, 0.2)[None], quat_about(front, -0.3)[None])
+    weights = np.array([[0.5], [0.5]])
+    # in-plane fits of joints that cannot tilt: the product, to first order
+    combined = combine_rotations(*in_plane, (side, front), np.zeros((2, 1)))
+    np.testing.assert_allclose(combined, compose_rotations(*in_plane), atol=0.02)
+    # a flap about x: the front sees it in its plane, the side as a tilt about x
+    flap = quat_about(front, 0.4)[None]
+    np.testing.assert_allclose(combine_rotations(flap, flap, (side, front), weights), flap)
+    # the top and the side both see it as a tilt: averaged, not doubled
+    top = np.array([0.0, 1.0, 0.0])
+    half = quat_about(front, 0.3)[None]
+    got = combine_rotations(flap, half, (side, top), weights)
+    np.testing.assert_allclose(got, quat_about(front, 0.35)[None], atol=1e-9)
+    # where no bone may tilt, each view gives only its own axis' turn
+    planar = combine_rotations(flap, in_plane[1], (side, front), np.zeros((2, 1)))
+    np.testing.assert_allclose(planar, in_plane[1], atol=1e-5)

@@ -6,20 +6,24 @@ over the full cycle (a half cycle mirrored: a..b..a, the ends not repeated).
 Two linked views (axes a1 of ``link.views[0]``, a2 of ``link.views[1]``): both full
 cycles are resampled (slerp) to the link's common length L and frame i of the first is
 paired with frame ``link.pairs[i][1]`` of the second. An in-plane fit turns each joint
-about its view axis in the parent joint's frame, so per joint and frame
+about its view axis in the parent joint's frame; a fit that foreshortens (``fit_tilt``)
+also tilts the bones that lean out of its picture plane. Per joint and frame the two
+rotation vectors are combined (``combine_rotations``): each view is trusted along its own
+axis (weight 1) and, where its bones may tilt, across it (weight ``TILT_WEIGHT``), so a turn
+seen by both views counts once. For in-plane fits along perpendicular axes this is, to
+first order, the product
 
     q = q1 * q2 = R(a1, t1) R(a2, t2)
 
-(quaternion product: the second view's rotation is applied first, then the first
-view's, both about axes fixed in the parent's frame). Assumptions, so a user knows what
-the 3-D motion can and cannot be: (1) both views use templates with the same joints (the
-first view's template is the skeleton; joints only it has keep the first view's
-rotation); (2) each view's fit is a true in-plane rotation about its own axis; (3) the
-two rotations are treated as independent, which is exact when one of them is zero and,
-for perpendicular axes, off by about t1*t2/2 radians otherwise (the order matters at
-second order only); (4) the turn about the third direction a1 x a2 is seen by neither
-view and stays zero; (5) foreshortening is not modelled: a view explains a limb swinging
-towards it by a turn about its own axis.
+(``compose_rotations``: the second view's rotation first, both about axes fixed in the
+parent's frame). Assumptions, so a user knows what the 3-D motion can and cannot be:
+(1) both views use templates with the same joints (the first view's template is the
+skeleton; joints only it has keep the first view's rotation); (2) the views' axes stand
+for the joints' parent frames (exact at rest and for turns about the axes themselves);
+(3) the combination is linear in the rotation vectors, off at second order in the
+angles; (4) a turn about a direction neither view sees (a1 x a2 when no bone tilts)
+stays zero; (5) a tilt's sign is the one that keeps a bone on the side of the picture
+plane it leans to in the template (a silhouette cannot tell the two apart).
 """
 
 from __future__ import annotations
@@ -30,7 +34,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.kinematics import pose_array, quat_multiply
+from herdstudio.core.pose.fit_tilt import tilt_joints
+from herdstudio.core.pose.kinematics import PlanarChain, pose_array, quat_multiply, view_axis_vector
 from herdstudio.core.pose.linking import full_cycle, resample_cycle, resample_positions
 from herdstudio.core.pose.posing import view_template
 from herdstudio.core.pose.skeleton import Template
@@ -61,6 +66,71 @@ def compose_rotations(first: np.ndarray, second: np.ndarray) -> np.ndarray:
     """Per joint and frame ``q1 * q2`` (the second view's rotation first), unit length."""
     q = quat_multiply(np.asarray(first, float), np.asarray(second, float))
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+TILT_WEIGHT = 0.5  # a view's out-of-plane turn (foreshortening) against its in-plane one
+_UNSEEN = 1e-6  # the weight of a turn a view cannot see (keeps the system solvable)
+
+
+def combine_rotations(
+    first: np.ndarray, second: np.ndarray, axes: Sequence[np.ndarray], tilting: np.ndarray
+) -> np.ndarray:
+    """Per joint and frame the rotation both views' fits agree on best, unit length.
+
+    Each view's rotation vector r_v is trusted along its own axis a_v (the in-plane turn)
+    with weight 1 and across it (the tilt out of the picture, ``fit_tilt``) with weight
+    ``tilting[v, j]`` (0 where joint j could not tilt in view v): r is the weighted least
+    squares ``sum_v M_v (r - r_v) = 0``, ``M_v = a a' + w (I - a a')``. A turn seen by
+    both views is counted once, not twice as ``compose_rotations`` would; for in-plane
+    fits along perpendicular axes it is ``t1 a1 + t2 a2``, that product to first order.
+
+    Parameters
+    ----------
+    first, second : (..., J, 4) float array_like
+        Local rotations of the two views' fits (w, x, y, z), the same joints.
+    axes : two (3,) unit vectors
+        The views' axes (towards each camera), in the parent joints' frames.
+    tilting : (2, J) float array_like
+        The out-of-plane weight of each view and joint.
+    """
+    rotations = [_log(np.asarray(q, float)) for q in (first, second)]
+    eye = np.eye(3)
+    system = np.zeros(np.shape(tilting)[1:] + (3, 3))
+    target = np.zeros(np.shape(rotations[0]))
+    for r, axis, weights in zip(rotations, axes, np.asarray(tilting, float), strict=True):
+        a = np.asarray(axis, float)
+        along = np.outer(a, a)
+        m = along + (weights[:, None, None] + _UNSEEN) * (eye - along)  # (J, 3, 3)
+        system = system + m
+        target = target + np.einsum("jab,...jb->...ja", m, r)
+    solved = np.einsum("jab,...jb->...ja", np.linalg.inv(system), target)
+    return _exp(solved)
+
+
+def tilt_weights(template: Template, axis) -> np.ndarray:
+    """(J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along ``axis``, else 0."""
+    chain = PlanarChain(template, axis)
+    active = [j for j in range(len(template.names)) if chain.has_children[j]]
+    out = np.zeros(len(template.names))
+    out[tilt_joints(chain, active)] = TILT_WEIGHT
+    return out
+
+
+def _log(q: np.ndarray) -> np.ndarray:
+    """Rotation vectors (..., 3) of unit quaternions (..., 4), the shorter way round."""
+    q = q * np.where(q[..., :1] < 0, -1.0, 1.0)
+    v = q[..., 1:]
+    sin = np.linalg.norm(v, axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(sin, q[..., :1])
+    return np.where(sin > 1e-12, v * angle / np.maximum(sin, 1e-12), 2.0 * v)
+
+
+def _exp(r: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) of rotation vectors (..., 3)."""
+    angle = np.linalg.norm(r, axis=-1, keepdims=True)
+    half = 0.5 * angle
+    scale = np.where(angle > 1e-12, np.sin(half) / np.maximum(angle, 1e-12), 0.5)
+    return np.concatenate([np.cos(half), r * scale], axis=-1)
 
 
 def frame_sources(order: Sequence[str], length: int) -> tuple[FrameSource, ...]:
@@ -97,13 +167,21 @@ def linked_motion(project: Project) -> Motion:
     ]
     partner = np.array([k for _, k in link.pairs])
     second_rotations = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (length, len(template.names), 1))
+    shared = np.array([name in other.names for name in template.names])
+    weights = np.zeros((2, len(template.names)))
+    weights[0] = tilt_weights(template, project.views[first].axis)
+    tilt_b = tilt_weights(other, project.views[second].axis)
     for j, name in enumerate(template.names):
-        if name in other.names:
+        if shared[j]:
             second_rotations[:, j] = arrays[1][partner, other.index(name)]
+            weights[1, j] = tilt_b[other.index(name)]
+    axes = [view_axis_vector(project.views[v].axis) for v in (first, second)]
+    rotations = combine_rotations(arrays[0], second_rotations, axes, weights)
+    rotations[:, ~shared] = arrays[0][:, ~shared]  # joints only the first view has
     sources_b = frame_sources(orders[1], length)
     return Motion(
         template,
-        compose_rotations(arrays[0], second_rotations),
+        rotations,
         (first, second),
         {
             first: frame_sources(orders[0], length),
