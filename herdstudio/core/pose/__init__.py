@@ -4,6 +4,10 @@ Public functions, by module:
 
 - ``compose.compose_rotations``: Per joint and frame ``q1 * q2`` (the second view's rotation
   first), unit length.
+- ``compose.combine_rotations``: Per joint and frame the rotation both views' fits agree on best,
+  unit length.
+- ``compose.tilt_weights``: (J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along
+  ``axis``, else 0.
 - ``compose.frame_sources``: Where each of ``length`` resampled frames falls between two snapshots
   of ``order``.
 - ``compose.view_motion``: The planar motion of one view's fitted cycle (full cycle, frames as
@@ -22,9 +26,16 @@ Public functions, by module:
 - ``fit_search.search_random``: The report's search: random angles for all joints at once; the best
   IoU is kept.
 - ``fit_search.search_default``: Grown start hypotheses, the two best refined, sweeps, a joint
-  polish, restarts.
+  polish, tilts out of the picture plane, restarts.
 - ``fit_search.settle_limbs``: Put back at rest every limb whose fitted pose the silhouette does
   not support.
+- ``fit_tilt.tilt_joints``: Active non-root joints whose bones lean out of the picture plane
+  (parent first).
+- ``fit_tilt.tilt_range``: (lo, hi) of the further tilt of joint j (radians), 0 inside.
+- ``fit_tilt.tilted_chain``: The chain whose base is the pose of ``theta`` with joints tilted.
+- ``fit_tilt.same_side``: Whether the joints' bones lean to the same side of the picture plane in
+  both chains.
+- ``fit_tilt.tilt_groups``: The tilting joints as groups {joint: sign}, mirror pairs together.
 - ``fitting.fit_pose``: Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
 - ``fitting.measure_iou``: IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels
   a side.

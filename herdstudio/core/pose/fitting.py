@@ -2,7 +2,8 @@
 
 The fit maximises IoU (Eq. 6) between the silhouette and the skeleton drawn as bone
 ellipses, over one in-plane angle per joint (report §3.2.1: rotations stay in the
-projection plane) and the placement (translation, scale, horizontal flip). It runs on a
+projection plane; bones leaning out of it may also tilt, see below) and the placement
+(translation, scale, horizontal flip). It runs on a
 working canvas (the silhouette's box, longer side ``side`` pixels) with anti-aliased
 drawing against the mask's pixel coverage, so the score changes smoothly with sub-pixel
 moves; the reported ``iou`` is then measured on the mask itself.
@@ -29,7 +30,14 @@ are refined (coarse scans of joint pairs, sweeps of picture-plane and local step
 the root to the leaves, inverse kinematics aiming limbs at uncovered blobs, placement
 moves that keep the feet planted) and the better one is swept twice more, polished by
 a (1+1) evolution strategy over all parameters, and the leftover budget goes to
-restarts of joint pairs. ``method="random"``: the report's search, random angles within
+restarts of joint pairs. With ``foreshorten`` (the default), bones that lean out of the
+picture plane in the template (a goose's wings seen from the side or above, not a
+horse's legs seen from the side) may also tilt out of it, shorter or longer in the
+picture, within the limits of the view that looks along the tilt axis (``fit_tilt``):
+a quarter of the budget is kept for it, used after the polish (mirror pairs tilt
+together, each tilt tried with the bones below straightened), and the tilt is pulled
+towards rest like the angles. Templates and views with no such bone fit as before.
+``method="random"``: the report's search, random angles within
 the limits for all joints at once, the best IoU kept. Both count every IoU evaluation
 against ``budget``.
 """
