@@ -9,11 +9,12 @@ the shared method on the silhouettes (the default), on the fitted joints, and Eq
 The observables are computed once per view and permuted (what ``link_views`` computes
 from the re-indexed cycle, without reading the masks 24 times).
 
-    nice python benchmarks/bench_link_plate.py
+    nice python benchmarks/bench_link_plate.py [--project FOLDER]
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
 from pathlib import Path
 
@@ -43,7 +44,9 @@ def truth(order: np.ndarray) -> tuple[int, bool]:
 
 
 def main() -> None:
-    project = load_project(EXAMPLE)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--project", type=Path, default=EXAMPLE, help="a copy of the example")
+    project = load_project(parser.parse_args().project)
     front, rear = _view_cycle(project, "front"), _view_cycle(project, "rear")
     joints = [n for n in front.template.names if n in set(rear.template.names)]
     direction = linking.shared_direction(front.axis, rear.axis)
