@@ -2,7 +2,8 @@
 
 The fit maximises IoU (Eq. 6) between the silhouette and the skeleton drawn as bone
 ellipses, over one in-plane angle per joint (report §3.2.1: rotations stay in the
-projection plane) and the placement (translation, scale, horizontal flip). It runs on a
+projection plane; bones leaning out of it may also tilt, see below) and the placement
+(translation, scale, horizontal flip). It runs on a
 working canvas (the silhouette's box, longer side ``side`` pixels) with anti-aliased
 drawing against the mask's pixel coverage, so the score changes smoothly with sub-pixel
 moves; the reported ``iou`` is then measured on the mask itself.
@@ -29,7 +30,14 @@ are refined (coarse scans of joint pairs, sweeps of picture-plane and local step
 the root to the leaves, inverse kinematics aiming limbs at uncovered blobs, placement
 moves that keep the feet planted) and the better one is swept twice more, polished by
 a (1+1) evolution strategy over all parameters, and the leftover budget goes to
-restarts of joint pairs. ``method="random"``: the report's search, random angles within
+restarts of joint pairs. With ``foreshorten`` (the default), bones that lean out of the
+picture plane in the template (a goose's wings seen from the side or above, not a
+horse's legs seen from the side) may also tilt out of it, shorter or longer in the
+picture, within the limits of the view that looks along the tilt axis (``fit_tilt``):
+a quarter of the budget is kept for it, used after the polish (mirror pairs tilt
+together, each tilt tried with the bones below straightened), and the tilt is pulled
+towards rest like the angles. Templates and views with no such bone fit as before.
+``method="random"``: the report's search, random angles within
 the limits for all joints at once, the best IoU kept. Both count every IoU evaluation
 against ``budget``.
 """
@@ -38,7 +46,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -66,7 +74,8 @@ class FitResult:
     """A fitted pose: ``placement`` is in the mask's pixels; ``iou`` measured there.
 
     ``angles`` are the in-plane angles in degrees relative to the rest pose (the fit's
-    parameters); ``working_iou`` is the IoU on the working canvas the search ran on.
+    parameters); ``working_iou`` is the IoU on the working canvas the search ran on;
+    ``tilts`` how far each joint turned out of the picture plane (degrees, ``fit_tilt``).
     """
 
     pose: dict[str, tuple[float, float, float, float]]
@@ -75,6 +84,7 @@ class FitResult:
     evaluations: int
     angles: dict[str, float]
     working_iou: float
+    tilts: dict[str, float] = field(default_factory=dict)
 
 
 def fit_pose(
@@ -93,6 +103,7 @@ def fit_pose(
     rest_weight: float = 0.03,
     overlap_weight: float = 0.5,
     flip: bool | None = None,
+    foreshorten: bool = True,
 ) -> FitResult:
     """Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
 
@@ -131,6 +142,9 @@ def fit_pose(
         Penalties on leaving the rest pose and on limbs overlapping.
     flip : bool or None
         The skeleton's facing (True: facing left), decided once per view; None tries both.
+    foreshorten : bool
+        Let bones that lean out of the picture plane tilt out of it (shorter or longer in
+        the picture, ``fit_tilt``) as well as turn in it; the default method only.
 
     Returns
     -------
@@ -170,10 +184,19 @@ def fit_pose(
         if method == "random":
             search_random(objective, starts, active, as_rng(rng))
         else:
-            search_default(objective, starts, active, as_rng(rng), local=init is not None)
+            search_default(
+                objective,
+                starts,
+                active,
+                as_rng(rng),
+                local=init is not None,
+                foreshorten=foreshorten,
+            )
     except BudgetExhausted:
         pass
     theta, placement_canvas = objective.best_theta, objective.best_placement
+    objective.use_chain(objective.best_chain, theta)
+    chain = objective.chain
     if method == "default":
         theta = settle_limbs(objective, theta, placement_canvas)
     pose = chain.pose(theta)
@@ -188,6 +211,7 @@ def fit_pose(
             for n, a in zip(template.names, chain.total_angles(theta), strict=True)
         },
         working_iou=objective.best_iou,
+        tilts={n: math.degrees(t) for n, t in zip(template.names, chain.tilts, strict=True)},
     )
 
 
