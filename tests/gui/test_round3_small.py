@@ -232,7 +232,7 @@ def test_unpin_order_keeps_the_projects_own_pin(qtbot):
 
 
 @pytest.mark.filterwarnings("always::herdstudio.core.errors.HerdstudioWarning")
-def test_a_core_warning_is_reported_in_the_status_line(qtbot, tmp_path, monkeypatch):
+def test_a_core_warning_is_reported_in_the_status_line(qtbot, tmp_path, monkeypatch, recwarn):
     from herdstudio.core.errors import HerdstudioWarning
     from herdstudio.core.order import ordering
 
@@ -257,6 +257,7 @@ def test_a_core_warning_is_reported_in_the_status_line(qtbot, tmp_path, monkeypa
     qtbot.waitUntil(lambda: "side" in window.session.project.cycles, timeout=60000)
     qtbot.waitUntil(lambda: any("core warning" in m for m in messages), timeout=5000)
     assert any("s03" in m for m in messages)
+    assert any(issubclass(w.category, HerdstudioWarning) for w in recwarn)  # and kept here
     window.runner.wait(30000)
 
 

@@ -91,4 +91,16 @@ Public functions, by module:
   removed, in order.
 - ``strokes.polygon_mask``: The filled polygon (lasso) through ``points_xy`` as a bool mask of
   ``shape`` (H, W).
+- ``engine.stroke_points``: Point prompts (N, 2) photo x, y and labels (1 animal, 0 not) from
+  strokes.
+- ``expansion.pair_weights``: GrabCut's contrast-sensitive Potts weights between 8-neighbours of
+  ``pixels``.
+- ``expansion.expand``: One expansion move of ``alpha`` inside ``window``: ``labels`` updated in
+  place; returns the number of pixels that changed. Pixels of the window's outer ring that ``alpha``
+  may not take keep the cut exact at the window's border.
+- ``expansion.energy``: The energy of a labelling (for tests: every move lowers it or keeps it).
+- ``grabcut_steps.near_strokes``: Working pixels within ``REFINE_REACH`` of the box's longer side
+  from the strokes.
+- ``snapping.outline``: The outer outline (N, 2) at photo pixel centres of ``mask``'s largest piece
+  (for a ``("polygon", ...)`` hand edit: ``polygon_mask`` of it gives the piece, holes filled).
 """
