@@ -96,10 +96,21 @@ class ProposalList(QWidget):
         self.reject_button = QPushButton("Reject")
         self.reject_button.setToolTip("Reject the chosen box (Delete)")
         self.reject_button.clicked.connect(self.reject_current)
+        self.accept_all_button = QPushButton("Cut all")
+        self.accept_all_button.setToolTip(
+            "Cut every proposed box together, one undo step (Cut all boxes)"
+        )
+        self.accept_all_button.clicked.connect(self.accept_all)
         self.reject_all_button = QPushButton("Reject all")
         self.reject_all_button.clicked.connect(self.reject_all)
         buttons = QHBoxLayout()
-        for button in (self.accept_button, self.reject_button, self.reject_all_button):
+        buttons_in_order = (
+            self.accept_button,
+            self.accept_all_button,
+            self.reject_button,
+            self.reject_all_button,
+        )
+        for button in buttons_in_order:
             button.setAutoDefault(False)
             buttons.addWidget(button)
         layout = QVBoxLayout(self)
@@ -150,6 +161,10 @@ class ProposalList(QWidget):
         row = self.list.currentRow()
         if row >= 0:
             self.panel.controller.dismiss_proposal(row)
+
+    def accept_all(self) -> None:
+        """Cut every proposal together (the panel's *Cut all boxes*: one undo step)."""
+        self.panel.actions_by_name["cut_all"].trigger()
 
     def reject_all(self) -> None:
         """Dismiss every proposal (none is proposed again in this session)."""

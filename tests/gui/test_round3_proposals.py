@@ -61,3 +61,17 @@ def test_the_review_list_shows_scores_and_is_keyboard_driven(qtbot, proposed):
     qtbot.mouseClick(review.reject_all_button, Qt.MouseButton.LeftButton)
     assert panel.controller.proposals == [] and not review.isVisible()
     assert len(panel.controller.dismissed) >= left + 1
+
+
+def test_cut_all_in_the_review_list_cuts_every_proposal_as_one_step(qtbot, proposed):
+    panel = proposed
+    boxes = list(panel.controller.proposals)
+    before = len(panel.session.project.snapshots)
+    steps = panel.session.undo_stack.count()
+    with qtbot.waitSignal(panel.runner.finished, timeout=60000):
+        qtbot.mouseClick(panel.proposal_list.accept_all_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: len(panel.session.project.snapshots) > before, timeout=10000)
+    assert len(panel.session.project.snapshots) == before + len(boxes)
+    assert panel.session.undo_stack.count() == steps + 1
+    panel.session.undo_stack.undo()
+    assert len(panel.session.project.snapshots) == before
