@@ -11,13 +11,34 @@ Enter cuts it, Delete rejects it, "Reject all" clears the list.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol, cast
 
 from PySide6.QtCore import QEvent, QObject, QPointF, Qt, Signal
+from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QListWidget, QPushButton, QVBoxLayout, QWidget
 
-if TYPE_CHECKING:
-    from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.canvas import ImageCanvas
+from herdstudio.gui.cut_controller import CutController
+from herdstudio.gui.cut_overlays import CutOverlays
+from herdstudio.gui.workers import JobRunner
+
+
+class ProposalHost(Protocol):
+    """What the proposals use of the cut panel (a protocol, so this module never imports
+    the panel that holds it)."""
+
+    canvas: ImageCanvas
+    controller: CutController
+    overlays: CutOverlays
+    runner: JobRunner
+    picker: ProposalPicker
+    actions_by_name: dict[str, QAction]
+
+    @property
+    def tool_name(self) -> str: ...
+
+    def cut_proposal(self, index: int) -> None: ...
+
 
 CLICK_SLOP = 4
 """Screen pixels a click may move and still be a click."""
@@ -26,8 +47,8 @@ CLICK_SLOP = 4
 class ProposalPicker(QObject):
     """Mouse and Tab handling of the proposals of ``panel``; ``focused`` is an index."""
 
-    def __init__(self, panel: CutPanel) -> None:
-        super().__init__(panel)
+    def __init__(self, panel: ProposalHost) -> None:
+        super().__init__(cast(QObject, panel))
         self.panel = panel
         self.focused = 0
         self._pressed: tuple[int, object] | None = None
@@ -80,8 +101,8 @@ class ProposalList(QWidget):
 
     focus_changed = Signal(int)
 
-    def __init__(self, panel: CutPanel) -> None:
-        super().__init__(panel)
+    def __init__(self, panel: ProposalHost) -> None:
+        super().__init__(cast(QWidget, panel))
         self.panel = panel
         self.scores: dict[tuple[int, int, int, int], float] = {}
         self.title = QLabel()
