@@ -54,12 +54,13 @@ def partial_reasons(
     areas = np.array([max(int(np.count_nonzero(m)), 1) for m in masks], float)
     aspects = np.array([_aspect(m) for m in masks])
     cut = list(edge_cut) if edge_cut is not None else [False] * n
+    herd_areas, herd_aspects = medians_without_each(areas), medians_without_each(aspects)
+    nearests = _nearest_log_ratios(aspects)
     out = []
     for i in range(n):
-        others = np.delete(np.arange(n), i)
-        area = areas[i] / float(np.median(areas[others]))
-        aspect = aspects[i] / float(np.median(aspects[others]))
-        nearest = float(np.min(np.abs(np.log(aspects[others] / aspects[i]))))
+        area = areas[i] / float(herd_areas[i])
+        aspect = aspects[i] / float(herd_aspects[i])
+        nearest = float(nearests[i])
         off = abs(math.log(aspect)) > math.log(ASPECT_FACTOR)
         alone = nearest > math.log(NEAREST_ASPECT)
         if area < FRAGMENT_AREA and abs(math.log(aspect)) > math.log(FRAGMENT_ASPECT):
@@ -76,6 +77,37 @@ def partial_reasons(
             out.append(f"partial: cut by the photo's edge ({aspect:.2f}x the herd's aspect ratio)")
         else:
             out.append("")
+    return out
+
+
+def medians_without_each(values: np.ndarray) -> np.ndarray:
+    """``out[i]`` = the median of ``values`` without ``values[i]`` (n >= 2): one sort, not n."""
+    order = np.argsort(values, kind="stable")
+    ranks = np.empty(len(values), int)
+    ranks[order] = np.arange(len(values))
+    ordered = values[order]
+    m = len(values) - 1  # values left
+
+    def at(position: int) -> np.ndarray:  # the position-th of the others, per element
+        return np.where(position < ranks, ordered[position], ordered[min(position + 1, m)])
+
+    return at(m // 2) if m % 2 else (at(m // 2 - 1) + at(m // 2)) / 2
+
+
+def _nearest_log_ratios(values: np.ndarray) -> np.ndarray:
+    """``out[i]`` = min over j != i of ``|log(values[j] / values[i])|`` (positive values).
+
+    The nearest ratio is that of a neighbour in sorted order, so one sort gives all (linear
+    in the herd after it, where comparing every pair was quadratic).
+    """
+    order = np.argsort(values, kind="stable")
+    ordered = values[order]
+    below = np.concatenate([[np.nan], ordered[:-1]])
+    above = np.concatenate([ordered[1:], [np.nan]])
+    with np.errstate(invalid="ignore"):
+        gaps = np.fmin(np.abs(np.log(below / ordered)), np.abs(np.log(above / ordered)))
+    out = np.empty_like(gaps)
+    out[order] = gaps
     return out
 
 

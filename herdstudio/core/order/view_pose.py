@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from herdstudio.core.order.left_out import photo_size, touches_edge
+from herdstudio.core.order.left_out import medians_without_each, photo_size, touches_edge
 from herdstudio.core.project.model import Project, mask_digest
 
 SIZE = 64
@@ -169,22 +169,8 @@ _NAMES = ("area", "aspect", "symmetry", "leg_gap", "leg_ratio")
 def _herd_medians(traits: Sequence[Traits]) -> list[Traits]:
     """For each snapshot, the median traits of the herd without it."""
     table = np.array([[getattr(t, name) for name in _NAMES] for t in traits], float)
-    columns = [_medians_without_each(table[:, k]) for k in range(len(_NAMES))]
+    columns = [medians_without_each(table[:, k]) for k in range(len(_NAMES))]
     return [Traits(*(float(c[i]) for c in columns)) for i in range(len(traits))]
-
-
-def _medians_without_each(values: np.ndarray) -> np.ndarray:
-    """``out[i]`` = the median of ``values`` without ``values[i]`` (n >= 2)."""
-    order = np.argsort(values, kind="stable")
-    ranks = np.empty(len(values), int)
-    ranks[order] = np.arange(len(values))
-    ordered = values[order]
-    m = len(values) - 1  # values left
-
-    def at(position: int) -> np.ndarray:  # the position-th of the others, per element
-        return np.where(position < ranks, ordered[position], ordered[min(position + 1, m)])
-
-    return at(m // 2) if m % 2 else (at(m // 2 - 1) + at(m // 2)) / 2
 
 
 def _view_pose(t: Traits, herd: Traits, cut: bool) -> ViewPose:
@@ -274,10 +260,11 @@ def breaking_calves(
     matrix = np.asarray(matrix, float) + np.diag(np.full(len(ids), np.inf))
     nearest = matrix.min(axis=1)
     index = {sid: i for i, sid in enumerate(ids)}
+    herds = medians_without_each(nearest) if len(ids) >= 2 else np.full(len(ids), np.nan)
     out = {}
     for sid in calves:
         i = index[sid]
-        herd = float(np.median(np.delete(nearest, i)))
+        herd = float(herds[i])
         ratio = nearest[i] / herd if herd > 0 else math.inf
         if ratio > CALF_BREAK:
             out[sid] = float(ratio)
