@@ -20,7 +20,8 @@ Speed: descriptors are computed once per snapshot; the point-to-point costs of m
 snapshot pairs at once come from one matrix product (``|f|^2 + |h|^2 - 2 f.h`` as a
 single GEMM on augmented vectors), so no Python loop runs per point pair. Pairs are
 processed in blocks of bounded size on a thread pool (BLAS and numpy's reductions
-release the GIL), which bounds memory at any N and uses every core. For the
+release the GIL), which bounds memory at any N and uses every core; BLAS runs one thread
+per worker meanwhile (its own threads on top of the pool's oversubscribe the cores). For the
 Euclidean cost the GEMM runs in float32 on integer counts, where it is exact.
 """
 
@@ -34,6 +35,7 @@ from typing import Any
 
 import cv2
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.errors import OrderingError
@@ -45,8 +47,8 @@ DEFAULT_COST = "hellinger"
 """Chosen by a held-out protocol (benchmarks/bench_ordering_defaults.py, RESULTS.md):
 Euclidean between square-root histograms beat the plain Euclidean cost on the tuning
 shapes and walking windows, and held up on the sequences kept aside."""
-BLOCK_POINTS = 2048
-"""Contour points per side of one block of the pairwise cost matrix (32 MB in float64)."""
+BLOCK_POINTS = 1024
+"""Contour points per side of one block of the pairwise cost matrix (8 MB in float64)."""
 
 
 MAX_POINTS = 2000
@@ -195,10 +197,19 @@ def _euclidean_terms(left: np.ndarray, right: np.ndarray) -> np.ndarray:
     na, n, e = left.shape
     nb = right.shape[0]
     squared = (left.reshape(na * n, e) @ right.reshape(nb * n, e).T).reshape(na, n, nb, n)
-    squared = np.where(squared < 1e-6, 0, squared)
-    row = np.sqrt(squared.min(axis=3).astype(np.float64))  # (na, n, nb)
-    col = np.sqrt(squared.min(axis=1).astype(np.float64))  # (na, nb, n)
+    row = _rooted(squared.min(axis=3))  # (na, n, nb)
+    col = _rooted(squared.min(axis=1))  # (na, nb, n)
     return row.mean(axis=1) + col.mean(axis=2)
+
+
+def _rooted(squared: np.ndarray) -> np.ndarray:
+    """The square roots of nearest squared distances, rounding residue below 1e-6 as 0.
+
+    Zeroing small values commutes with the minimum (it keeps their order), so it runs on
+    the minima, not on the whole block.
+    """
+    squared = np.where(squared < 1e-6, 0, squared).astype(np.float64)
+    return np.sqrt(squared, out=squared)
 
 
 def _chi_square_terms(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
@@ -304,7 +315,9 @@ def counts_matrix(
 
     total = count * (count - 1) // 2
     workers = workers or os.cpu_count() or 1
-    _run_blocks(_blocks(count, size), work, store, workers=workers, progress=progress, total=total)
+    with threadpool_limits(limits=1, user_api="blas"):  # one BLAS thread per worker
+        tasks = _blocks(count, size)
+        _run_blocks(tasks, work, store, workers=workers, progress=progress, total=total)
     np.fill_diagonal(matrix, 0.0)
     return (matrix + matrix.T) / (2.0 * scale)
 
