@@ -14,6 +14,7 @@ once with numpy; ``best_move`` returns the cheapest one that keeps the pinned or
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -160,13 +161,14 @@ class SparseNeighbourhood:
     def _insert(self) -> _Moves | None:
         edges = self.edges
         a, b = self.edge_a[edges], self.edge_b[edges]
-        cand = np.hstack([self.nn[a], self.nn[b]])
+        cand = np.concatenate([self.nn[a], self.nn[b]], axis=1)
         self._insert_cand = cand
         valid = self.pos_of[cand] < 0
         if not valid.any():
             return None
-        ds1 = self.d[a[:, None], cand] + self.d[cand, b[:, None]] - self.w[edges][:, None]
-        ds2 = self.d2[a[:, None], cand] + self.d2[cand, b[:, None]] - self.w2[edges][:, None]
+        to, back, w = self.d[a[:, None], cand], self.d[cand, b[:, None]], self.w[edges][:, None]
+        ds1 = to + back - w
+        ds2 = to * to + back * back - w * w
         width = cand.shape[1]
 
         def build(flat: int) -> list[int]:
@@ -198,10 +200,11 @@ class SparseNeighbourhood:
         if len(pos) == 0:
             return None
         u, a, b = self.p[pos][:, None], self.prev_of[pos][:, None], self.next_of[pos][:, None]
-        cand = np.hstack([self.nn[self.prev_of[pos]], self.nn[self.next_of[pos]]])
+        cand = np.concatenate([self.nn[self.prev_of[pos]], self.nn[self.next_of[pos]]], axis=1)
         valid = self.pos_of[cand] < 0
-        ds1 = self.d[a, cand] + self.d[cand, b] - self.d[a, u] - self.d[u, b]
-        ds2 = self.d2[a, cand] + self.d2[cand, b] - self.d2[a, u] - self.d2[u, b]
+        ac, cb, au, ub = self.d[a, cand], self.d[cand, b], self.d[a, u], self.d[u, b]
+        ds1 = ac + cb - au - ub
+        ds2 = ac * ac + cb * cb - au * au - ub * ub
         dpairs = self.r[cand] - self.d[u, cand] - self.r[u]
         width = cand.shape[1]
 
@@ -253,39 +256,41 @@ class SparseNeighbourhood:
         mov = self.movable
         marked = np.zeros(length, dtype=bool)
         marked[self.anchors] = True
-        rows = []
+        chosen, lengths = [], []
         for size in SEGMENTS:
             if length - size < (3 if full else 2):
                 continue
             fits = mov[mov + size - 1 <= mov[-1]]
-            chosen = fits[marked[fits] | marked[fits + size - 1]]
-            rows.append(np.column_stack([chosen, np.full(len(chosen), size)]))
-        if not rows or sum(len(r) for r in rows) == 0:
+            chosen.append(fits[marked[fits] | marked[fits + size - 1]])
+            lengths.append(np.full(len(chosen[-1]), size, dtype=np.intp))
+        if not chosen or sum(len(c) for c in chosen) == 0:
             return None
-        starts, sizes = np.concatenate(rows).T
+        starts, sizes = np.concatenate(chosen), np.concatenate(lengths)
         first, last = self.p[starts], self.p[starts + sizes - 1]
         a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
-        rd1 = self.d[a, b] - self.d[a, first] - self.d[last, b]
-        rd2 = self.d2[a, b] - self.d2[a, first] - self.d2[last, b]
+        ab, af, lb = self.d[a, b], self.d[a, first], self.d[last, b]
+        rd1 = ab - af - lb
+        rd2 = ab * ab - af * af - lb * lb
         k = self.nn.shape[1]
-        cand = np.hstack([self.nn[first], self.nn[last]])
+        cand = np.concatenate([self.nn[first], self.nn[last]], axis=1)
         cpos = self.pos_of[cand]
-        q = np.stack([cpos, cpos - 1], axis=2)  # edges (c, next c) and (prev c, c)
+        q = np.empty((*cpos.shape, 2), dtype=cpos.dtype)  # edges (c, next c), (prev c, c)
+        q[..., 0], q[..., 1] = cpos, cpos - 1
         if full:
             q = q % length
         on = (cpos >= 0)[:, :, None]
         rel = (q - (starts[:, None, None] - 1)) % length if full else q - starts[:, None, None] + 1
         touches = (rel >= 0) & (rel <= sizes[:, None, None])
         valid = on & ~touches & (q >= 0) & (q <= self.steps - 1)
-        qs = np.clip(q, 0, self.steps - 1)
+        qs = np.minimum(np.maximum(q, 0), self.steps - 1)
         x, y = self.edge_a[qs], self.edge_b[qs]
         # the way round that puts the neighbour c next to the node it is a neighbour of
-        flip = np.zeros((1, 2 * k, 2), dtype=bool)
-        flip[0, :k, 1] = flip[0, k:, 0] = True
+        flip = _flips(k)
         f, t = first[:, None, None], last[:, None, None]
         left, right = np.where(flip, t, f), np.where(flip, f, t)  # next to x, next to y
-        ds1 = self.d[x, left] + self.d[right, y] - self.w[qs] + rd1[:, None, None]
-        ds2 = self.d2[x, left] + self.d2[right, y] - self.w2[qs] + rd2[:, None, None]
+        xl, ry, wq = self.d[x, left], self.d[right, y], self.w[qs]
+        ds1 = xl + ry - wq + rd1[:, None, None]
+        ds2 = xl * xl + ry * ry - wq * wq + rd2[:, None, None]
         shape = ds1.shape
 
         def build(flat: int) -> list[int]:
@@ -315,8 +320,9 @@ class SparseNeighbourhood:
             valid &= ~((i == 0) & (j == self.length - 1))
         i, j = np.where(valid, i, lo), np.where(valid, j, hi)
         a, b, c, e = self.prev_of[i], self.p[i], self.p[j], self.next_of[j]
-        ds1 = self.d[a, c] + self.d[b, e] - self.d[a, b] - self.d[c, e]
-        ds2 = self.d2[a, c] + self.d2[b, e] - self.d2[a, b] - self.d2[c, e]
+        ac, be, ab, ce = self.d[a, c], self.d[b, e], self.d[a, b], self.d[c, e]
+        ds1 = ac + be - ab - ce
+        ds2 = ac * ac + be * be - ab * ab - ce * ce
 
         def build(flat: int) -> list[int]:
             s, t = int(i[flat]), int(j[flat])
@@ -331,7 +337,8 @@ class SparseNeighbourhood:
             return None
         lo, hi = int(self.movable[0]), int(self.movable[-1])
         i = np.repeat(mov, 2 * self.nn.shape[1])
-        j = self.pos_of[np.hstack([self.nn[self.prev_of[mov]], self.nn[self.next_of[mov]]])].ravel()
+        near = np.concatenate([self.nn[self.prev_of[mov]], self.nn[self.next_of[mov]]], axis=1)
+        j = self.pos_of[near].ravel()
         gap = (j - i) % self.length if self.full else np.abs(j - i)
         valid = (j >= lo) & (j <= hi) & (gap >= 2)
         if self.full:
@@ -339,11 +346,13 @@ class SparseNeighbourhood:
         j = np.where(valid, j, i)
         u, v = self.p[i], self.p[j]
         ua, ub, va, vb = self.prev_of[i], self.next_of[i], self.prev_of[j], self.next_of[j]
-        d, d2 = self.d, self.d2
-        ds1 = d[ua, v] + d[v, ub] + d[va, u] + d[u, vb] - d[ua, u] - d[u, ub] - d[va, v] - d[v, vb]
+        d = self.d
+        new = d[ua, v], d[v, ub], d[va, u], d[u, vb]
+        old = d[ua, u], d[u, ub], d[va, v], d[v, vb]
+        ds1 = new[0] + new[1] + new[2] + new[3] - old[0] - old[1] - old[2] - old[3]
         ds2 = (
-            d2[ua, v] + d2[v, ub] + d2[va, u] + d2[u, vb]
-            - d2[ua, u] - d2[u, ub] - d2[va, v] - d2[v, vb]
+            new[0] * new[0] + new[1] * new[1] + new[2] * new[2] + new[3] * new[3]
+            - old[0] * old[0] - old[1] * old[1] - old[2] * old[2] - old[3] * old[3]
         )  # fmt: skip
 
         def build(flat: int) -> list[int]:
@@ -397,6 +406,15 @@ class SparseNeighbourhood:
             if pinned_ok(path, pinned, kind):
                 return path, float(flat[index])
         return None
+
+
+@functools.cache
+def _flips(k: int) -> np.ndarray:
+    """Or-opt's way round per candidate column: True where the segment goes in reversed."""
+    flip = np.zeros((1, 2 * k, 2), dtype=bool)
+    flip[0, :k, 1] = flip[0, k:, 0] = True
+    flip.flags.writeable = False
+    return flip
 
 
 def _best(costs: np.ndarray, count: int) -> np.ndarray:

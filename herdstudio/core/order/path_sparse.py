@@ -93,8 +93,8 @@ def changed_nodes(old: list[int], new: list[int], size: int, full: bool) -> np.n
 def _sides(path: list[int], size: int, full: bool) -> np.ndarray:
     """Per node, a code of its unordered pair of path neighbours (-1: an end; off path: 0)."""
     p = np.asarray(path, dtype=np.intp)
-    before = np.roll(p, 1) if full else np.concatenate([[-1], p[:-1]])
-    after = np.roll(p, -1) if full else np.concatenate([p[1:], [-1]])
+    first, last = (p[-1:], p[:1]) if full else ([-1], [-1])
+    before, after = np.concatenate([first, p[:-1]]), np.concatenate([p[1:], last])
     codes = np.zeros(size, dtype=np.int64)
     codes[p] = (np.minimum(before, after) + 2) * (size + 3) + np.maximum(before, after) + 2
     return codes
