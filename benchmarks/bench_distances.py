@@ -2,7 +2,7 @@
 
 Usage (from the repository root; the data lives in ../shared/data)::
 
-    nice python benchmarks/bench_distances.py [--opencv-pairs 400]
+    nice python benchmarks/bench_distances.py [--opencv-pairs 400] [--baseline-tree DIR]
 
 MPEG-7 dev silhouettes (``../shared/data/mpeg7-dev``), 100 contour points each. For
 N = 60 and N = 200 it times the whole herdstudio matrix (2 worker threads and 1) and
@@ -11,13 +11,21 @@ two calls per pair, 2 worker threads) on the full matrix at N = 60 and on a rand
 sample of ``--opencv-pairs`` pairs at N = 200, and prints the time per pair and the
 speed-up. Then the N = 500 matrix (the 200 shapes, their mirror images and 100 of them
 turned by 90 degrees) with its wall time and peak traced memory (tracemalloc).
+
+``--baseline-tree DIR`` (an older checkout, e.g. ``git archive 7b3400f``) also times that
+tree's ``distance_matrix`` on the same masks, in a subprocess right after this tree's,
+and checks that both give the same matrix (largest difference printed).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
+import subprocess
+import sys
+import tempfile
 import time
 import tracemalloc
 import warnings
@@ -43,6 +51,30 @@ def herdstudio_time(masks: list[np.ndarray], workers: int) -> float:
     start = time.perf_counter()
     distance_matrix(masks, n_points=POINTS, workers=workers)
     return time.perf_counter() - start
+
+
+def subset_of(masks: list[np.ndarray], n: int) -> list[np.ndarray]:
+    return masks[:: len(masks) // n][:n] if n < len(masks) else masks
+
+
+def baseline_times(tree: str, n: int, out: str) -> tuple[float, float]:
+    """Seconds per pair of ``tree``'s distance matrix at N (2 threads, 1 thread), saved."""
+    env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve()))
+    command = [sys.executable, __file__, "--child", str(n), out]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+    row = json.loads(done.stdout.strip().splitlines()[-1])
+    return row["two"], row["one"]
+
+
+def child(n: int, out: str) -> None:
+    """In the tree on PYTHONPATH: per-pair times at N with 2 and 1 threads, matrix saved."""
+    warnings.simplefilter("ignore")
+    subset = subset_of(mpeg7_masks(), n)
+    pairs = n * (n - 1) // 2
+    two = herdstudio_time(subset, 2) / pairs
+    one = herdstudio_time(subset, 1) / pairs
+    np.save(out, distance_matrix(subset, n_points=POINTS, workers=2))
+    print(json.dumps({"two": two, "one": one}))
 
 
 def opencv_time(masks: list[np.ndarray], pairs: int | None, seed: int = 0) -> tuple[float, int]:
@@ -75,25 +107,47 @@ def five_hundred(masks: list[np.ndarray]) -> list[np.ndarray]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--opencv-pairs", type=int, default=400, help="sampled pairs at N=200")
+    parser.add_argument("--baseline-tree", help="an older tree to time in the same run")
+    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.child:
+        child(int(args.child[0]), args.child[1])
+        return
     warnings.simplefilter("ignore")  # a few MPEG-7 masks have specks: the largest piece is used
     masks = mpeg7_masks()
     print(f"machine: {os.cpu_count()} cores (shared with other work), {POINTS} points per mask")
+    print(f"load average at start: {os.getloadavg()[0]:.1f}")
     print()
+    base = " | baseline, 2 threads | baseline, 1 thread | baseline speed-up | max diff" * bool(
+        args.baseline_tree
+    )
     print(
         "| N | pairs | herdstudio, 2 threads | herdstudio, 1 thread | OpenCV (pairs timed) "
-        "| speed-up (2 threads) |"
+        f"| speed-up (2 threads){base} |"
     )
-    print("|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|" + "---|---|---|---|" * bool(args.baseline_tree))
     for n in (60, 200):
-        subset = masks[:: len(masks) // n][:n] if n < len(masks) else masks
+        subset = subset_of(masks, n)
         pairs = n * (n - 1) // 2
         two = herdstudio_time(subset, 2) / pairs
         one = herdstudio_time(subset, 1) / pairs
+        extra = ""
+        if args.baseline_tree:
+            with tempfile.TemporaryDirectory() as folder:
+                saved = os.path.join(folder, "matrix.npy")
+                old_two, old_one = baseline_times(args.baseline_tree, n, saved)
+                mine = distance_matrix(subset, n_points=POINTS, workers=2)
+                diff = float(np.abs(np.load(saved) - mine).max())
         per_pair, timed = opencv_time(subset, None if n <= 60 else args.opencv_pairs)
+        if args.baseline_tree:
+            extra = (
+                f" | {old_two * 1e6:.1f} µs | {old_one * 1e6:.1f} µs | "
+                f"{per_pair / old_two:.0f}x | {diff:.1e}"
+            )
         print(
             f"| {n} | {pairs} | {two * 1e6:.1f} µs | {one * 1e6:.1f} µs | "
-            f"{per_pair * 1e3:.2f} ms ({timed}) | {per_pair / two:.0f}x |"
+            f"{per_pair * 1e3:.2f} ms ({timed}) | {per_pair / two:.0f}x{extra} |",
+            flush=True,
         )
     big = five_hundred(masks)
     tracemalloc.start()

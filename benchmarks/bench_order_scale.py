@@ -3,7 +3,7 @@
 Usage (from the repository root; the data lives in ../shared/data)::
 
     nice python benchmarks/bench_order_scale.py [--sizes 10 30 60 100 300 1000]
-        [--families davis mpeg7] [--baseline-max 100]
+        [--families davis mpeg7] [--baseline-max 100] [--baseline-tree DIR]
     nice python benchmarks/bench_order_scale.py --e2e 300
 
 Snapshot graphs come from real masks: ``davis`` = every annotated frame of the DAVIS
@@ -26,6 +26,9 @@ candidate-list search above); ``baseline`` is the default optimizer of before th
 change (the same, but with the full-neighbourhood search at every size), run up to
 ``--baseline-max`` snapshots (at 120 it took 28.5 s and 310 MB; at 300 it does not
 finish in reasonable time). ``cost`` is Eq. 5 of the chosen loop, ``L`` its length.
+With ``--baseline-tree DIR`` (an older checkout, e.g. ``git archive 7b3400f``) the
+baseline is instead that tree's default optimizer, run at every size right after this
+tree's, and ``same`` says whether both found the same cycle (order and outliers).
 """
 
 from __future__ import annotations
@@ -133,12 +136,14 @@ def child(path: str, method: str) -> None:
         "kind": result.kind,
         "length": len(result.order),
         "outliers": len(result.outliers),
+        "order": [int(i) for i in result.order],
+        "outlier_ids": [int(i) for i in result.outliers],
     }
     print(json.dumps(row))
 
 
-def run_row(path: Path, method: str, timeout: float) -> dict | None:
-    env = dict(os.environ, PYTHONPATH=str(REPO))
+def run_row(path: Path, method: str, timeout: float, tree: Path = REPO) -> dict | None:
+    env = dict(os.environ, PYTHONPATH=str(tree))
     command = [sys.executable, __file__, "--child", str(path), method]
     try:
         done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=timeout)
@@ -218,6 +223,7 @@ def main() -> None:
     parser.add_argument("--families", nargs="+", default=["davis", "mpeg7"])
     parser.add_argument("--baseline-max", type=int, default=100)
     parser.add_argument("--timeout", type=float, default=600)
+    parser.add_argument("--baseline-tree", type=Path, help="an older tree as the baseline")
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--e2e", type=int, metavar="N", help="time run --export on N snapshots")
     args = parser.parse_args()
@@ -227,17 +233,29 @@ def main() -> None:
     if args.e2e:
         end_to_end(args.e2e)
         return
+    if args.baseline_tree:
+        print(f"baseline: {args.baseline_tree.resolve()}; load {os.getloadavg()[0]:.1f}")
     print(
-        "| graph | N | default s | MB | cost | cycle | baseline s | MB | cost | cycle |\n"
-        "|---|---|---|---|---|---|---|---|---|---|"
+        "| graph | N | default s | MB | cost | cycle | baseline s | MB | cost | cycle |"
+        + " same |" * bool(args.baseline_tree)
     )
+    print("|---|---|---|---|---|---|---|---|---|---|" + "---|" * bool(args.baseline_tree))
     for family in args.families:
         for n in args.sizes:
             path = matrix_for(family, n)
             new = run_row(path, "default", args.timeout)
+            if args.baseline_tree:
+                old = run_row(path, "default", args.timeout, args.baseline_tree.resolve())
+                same = old is not None and new is not None and _cycle(old) == _cycle(new)
+                print(f"| {family} | {n} | {cell(new)} | {cell(old)} | {same} |", flush=True)
+                continue
             old = run_row(path, "baseline", args.timeout) if n <= args.baseline_max else None
             old_cell = cell(old) if n <= args.baseline_max else "not run | | |"
             print(f"| {family} | {n} | {cell(new)} | {old_cell} |", flush=True)
+
+
+def _cycle(row: dict) -> tuple:
+    return row["kind"], row["order"], row["outlier_ids"]
 
 
 if __name__ == "__main__":

@@ -97,6 +97,8 @@ class SearchResult:
 
 def pinned_ok(path: Sequence[int], pinned: Sequence[int], kind: CycleKind) -> bool:
     """Whether every pinned node is on ``path``, in the pinned relative order."""
+    if not pinned:
+        return True
     index = {node: i for i, node in enumerate(path)}
     if any(node not in index for node in pinned):
         return False
