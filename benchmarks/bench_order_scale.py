@@ -18,7 +18,7 @@ are cached in ``$TMPDIR/herdstudio-bench-scale`` (not timed).
 birds of a flock photo) on a mosaic photo in a temporary folder and times
 ``herdstudio run PROJECT --export OUT`` on it; the run's log shows each step's time.
 
-Each row runs in its own subprocess (so peak RSS, ``ru_maxrss``, is the row's own, the
+Each row runs in its own subprocess (so peak RSS, ``VmHWM``, is the row's own, the
 interpreter and numpy included) and orders the matrix with ``cycle="auto"`` (both
 kinds, as ``herdstudio order`` does), seed 0. ``default`` is today's default optimizer
 (exhaustive up to 10 kept snapshots, the full-neighbourhood local search up to 60, the
@@ -128,10 +128,9 @@ def child(path: str, method: str) -> None:
     start = time.perf_counter()
     result = order_cycle(matrix, method=method, rng=0)
     seconds = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     row = {
         "seconds": seconds,
-        "peak_mb": peak,
+        "peak_mb": peak_rss_mb(),
         "cost": result.loop_costs[result.kind],
         "kind": result.kind,
         "length": len(result.order),
@@ -140,6 +139,18 @@ def child(path: str, method: str) -> None:
         "outlier_ids": [int(i) for i in result.outliers],
     }
     print(json.dumps(row))
+
+
+def peak_rss_mb() -> float:
+    """This process's peak RSS: ``VmHWM`` (of this program alone; ``ru_maxrss`` also
+    counts the parent's memory at the fork), ``ru_maxrss`` where /proc is missing."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def run_row(path: Path, method: str, timeout: float, tree: Path = REPO) -> dict | None:
