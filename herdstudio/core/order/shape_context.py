@@ -208,7 +208,7 @@ def _rooted(squared: np.ndarray) -> np.ndarray:
     Zeroing small values commutes with the minimum (it keeps their order), so it runs on
     the minima, not on the whole block.
     """
-    squared = np.where(squared < 1e-6, 0, squared).astype(np.float64)
+    squared = np.where(squared < 1e-6, 0, squared).astype(np.float64, copy=False)
     return np.sqrt(squared, out=squared)
 
 
@@ -373,6 +373,20 @@ def _opencv_matrix(
     return matrix
 
 
+def _contour_points(
+    masks: Sequence[np.ndarray], names: Sequence[str], n_points: int, workers: int
+) -> np.ndarray:
+    """Every mask's sampled contour (N, n_points, 2), on ``workers`` threads (OpenCV's
+    contour functions release the GIL); the first failing mask in order raises."""
+
+    def one(item: tuple[np.ndarray, str]) -> np.ndarray:
+        return sample_contour(item[0], n_points, name=item[1]).points_xy
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        points = list(pool.map(one, zip(masks, names, strict=True)))
+    return np.array(points).reshape(len(masks), n_points, 2)
+
+
 def distance_matrix(
     masks: Sequence[np.ndarray],
     *,
@@ -430,11 +444,8 @@ def distance_matrix(
     if method not in METHODS:
         raise ValueError(f"unknown shape method {method!r}; use one of {METHODS}")
     names = list(names) if names is not None else [f"mask {i}" for i in range(len(masks))]
-    points = np.array(
-        [sample_contour(m, n_points, name=nm).points_xy for m, nm in zip(masks, names, strict=True)]
-    )
-    points = points.reshape(len(masks), n_points, 2)
     workers = workers or os.cpu_count() or 1
+    points = _contour_points(masks, names, n_points, workers)
     if method == "opencv":
         return _opencv_matrix(
             points,
