@@ -5,7 +5,8 @@ Usage (from the repository root; the data lives in ../shared/data)::
     nice python benchmarks/bench_distances.py [--opencv-pairs 400] [--baseline-tree DIR]
 
 MPEG-7 dev silhouettes (``../shared/data/mpeg7-dev``), 100 contour points each. For
-N = 60 and N = 200 it times the whole herdstudio matrix (2 worker threads and 1) and
+N = 60 and N = 200 it times the whole herdstudio matrix (2 worker threads and 1; the
+best of 3 runs after an untimed warm-up on 4 masks) and
 OpenCV's ``ShapeContextDistanceExtractor`` (the ``method="opencv"`` path, symmetrized:
 two calls per pair, 2 worker threads) on the full matrix at N = 60 and on a random
 sample of ``--opencv-pairs`` pairs at N = 200, and prints the time per pair and the
@@ -47,10 +48,16 @@ def mpeg7_masks() -> list[np.ndarray]:
     return [load_mask(DATA / "shapes" / row["file"]) for row in rows]
 
 
-def herdstudio_time(masks: list[np.ndarray], workers: int) -> float:
-    start = time.perf_counter()
-    distance_matrix(masks, n_points=POINTS, workers=workers)
-    return time.perf_counter() - start
+def herdstudio_time(masks: list[np.ndarray], workers: int, repeats: int = 3) -> float:
+    """The best of ``repeats`` timed runs, after an untimed one on 4 masks (first calls of
+    the thread pool, OpenCV and BLAS in the process)."""
+    distance_matrix(masks[:4], n_points=POINTS, workers=workers)
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        distance_matrix(masks, n_points=POINTS, workers=workers)
+        best = min(best, time.perf_counter() - start)
+    return best
 
 
 def subset_of(masks: list[np.ndarray], n: int) -> list[np.ndarray]:
