@@ -112,4 +112,6 @@ Public functions, by module:
   counts (N, n, d).
 - ``shape_context.distance_matrix``: The (N, N) shape-distance matrix of N masks (Eq. 1), symmetric
   with zero diagonal.
+- ``left_out.medians_without_each``: ``out[i]`` = the median of ``values`` without ``values[i]`` (n
+  >= 2): one sort, not n.
 """
