@@ -36,7 +36,7 @@ import numpy as np
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.order.shape_context import _opencv_matrix, distance_matrix
-from herdstudio.core.project.imageio import load_mask
+from herdstudio.core.project.disk.imageio import load_mask
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "mpeg7-dev"
 POINTS = 100

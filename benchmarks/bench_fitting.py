@@ -34,7 +34,7 @@ from herdstudio.core.pose.fitting import DEFAULT_BUDGET, fit_pose
 from herdstudio.core.pose.kinematics import Placement, PlanarChain, skeleton_2d
 from herdstudio.core.pose.render import render_skeleton
 from herdstudio.core.pose.skeleton import load_template
-from herdstudio.core.project.imageio import load_mask
+from herdstudio.core.project.disk.imageio import load_mask
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
 
@@ -148,7 +148,7 @@ def _synthetic_case(template, rng) -> np.ndarray:
 
 def contact_sheet(path: Path, masks: list[np.ndarray], results: list) -> None:
     """A small grid of overlays, 4 columns, each tile 200 x 150."""
-    from herdstudio.core.project.atomic import atomic_save_png
+    from herdstudio.core.project.disk.atomic import atomic_save_png
 
     template = load_template("horse")
     tiles = []

@@ -19,7 +19,7 @@ import numpy as np
 
 LOADERS = {
     "herdstudio load_image": (
-        "from herdstudio.core.project.imageio import load_image; image = load_image(path)"
+        "from herdstudio.core.project.disk.imageio import load_image; image = load_image(path)"
     ),
     "baseline PIL full decode": (
         "from PIL import Image; Image.MAX_IMAGE_PIXELS = None\n"
@@ -78,9 +78,9 @@ def bench_photos(folder: Path) -> list[str]:
 
 def bench_project(folder: Path, snapshots: int) -> list[str]:
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "core"))
-    from project_samples import sample_project, write_photos
+    from factories.project_samples import sample_project, write_photos
 
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     photos = write_photos(folder / "photos")
     projects = [sample_project(photos, variant=v, snapshots=snapshots) for v in (0, 1)]

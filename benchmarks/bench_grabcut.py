@@ -47,7 +47,7 @@ from herdstudio.core.cut import edges as cut_edges
 from herdstudio.core.cut import grabcut_steps, segmentation
 from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut.segmentation import Stroke, grabcut, paint_labels
-from herdstudio.core.project.imageio import load_image
+from herdstudio.core.project.disk.imageio import load_image
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
 GRABCUT = DATA / "grabcut-benchmark"

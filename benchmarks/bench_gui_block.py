@@ -85,7 +85,7 @@ def _photo(path: Path) -> None:
 
 def _project(folder: Path) -> None:
     from herdstudio.core.order import ordering
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
     from herdstudio.core.project.model import Project, Snapshot, View
 
     photo = folder.parent / "herd.jpg"
@@ -150,7 +150,7 @@ def run_child(repeats: int, *, stub_overlays: bool = False) -> dict[str, list[fl
 
     app = QApplication.instance() or QApplication([])
     if stub_overlays:
-        from herdstudio.gui.cut_overlays import CutOverlays
+        from herdstudio.gui.cut.overlays import CutOverlays
 
         CutOverlays.show_snapshots = lambda *args, **kwargs: None
     with tempfile.TemporaryDirectory(prefix="bench-gui-") as name:

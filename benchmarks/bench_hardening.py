@@ -194,7 +194,7 @@ def hazards(export, root: Path) -> tuple[int, int]:
     """(foreign files overwritten or deleted, files written outside OUT) over 4 scenes."""
     from dataclasses import replace
 
-    from export_synth import synthetic_project
+    from factories.export_synth import synthetic_project
 
     project = synthetic_project(root / "photos", views=(("side", 5, "half"),))
     damaged = written_outside = 0
@@ -228,7 +228,7 @@ def hazards(export, root: Path) -> tuple[int, int]:
 
 def killed_exports(export, root: Path, kills: int) -> tuple[int, int]:
     """(kills that left a temp folder, temp folders in OUT after the last export)."""
-    from export_synth import synthetic_project
+    from factories.export_synth import synthetic_project
 
     project = synthetic_project(root / "photos", views=(("side", 5, "half"),))
     out = root / "out"
@@ -275,9 +275,9 @@ def many_snapshot_project(root: Path, count: int) -> Path:
     """A saved project whose ``count`` snapshots all name the one 3 KB mask of the first."""
     import json
 
-    from project_samples import sample_project, write_photos
+    from factories.project_samples import sample_project, write_photos
 
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     folder = root / f"n{count}.herd"
     save_project(sample_project(write_photos(root / "photos")), folder)

@@ -57,7 +57,7 @@ sys.path.insert(0, str(REPO))
 from herdstudio.core.animate.alignment import silhouette_trunk  # noqa: E402
 from herdstudio.core.animate.sprites import build_sprites  # noqa: E402
 from herdstudio.core.order.ordering import left_out_reasons  # noqa: E402
-from herdstudio.core.project.io import load_project, save_project  # noqa: E402
+from herdstudio.core.project.disk.io import load_project, save_project  # noqa: E402
 from herdstudio.core.project.model import Project, Snapshot, View  # noqa: E402
 
 BASELINE = "14fb650"  # main before issue 11

@@ -46,7 +46,7 @@ import numpy as np
 
 from herdstudio.core.cut import herd, together
 from herdstudio.core.cut.segmentation import Stroke, grabcut
-from herdstudio.core.project.imageio import load_image
+from herdstudio.core.project.disk.imageio import load_image
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"
 COCO = DATA / "coco-herds"
@@ -421,8 +421,8 @@ def section_accept(count: int = 30, side: int = 6000) -> None:
     from PySide6.QtWidgets import QApplication
 
     from herdstudio.core.project.model import Project, View
-    from herdstudio.gui.cut_draft import Draft
-    from herdstudio.gui.panels.cut_panel import CutPanel
+    from herdstudio.gui.cut.draft import Draft
+    from herdstudio.gui.cut.panel import CutPanel
     from herdstudio.gui.session import Session
     from herdstudio.gui.workers import JobRunner
 

@@ -195,7 +195,7 @@ def section_speed(repeats: int = 3) -> None:
     on a 24 MP photo, of a rectangle an earlier cut took (the retake path), a snapped
     stroke (GUI thread) and a 6-click lasso (a worker)."""
     sys.path.insert(0, str(Path(__file__).parent.parent / "tests" / "core"))
-    from herd_synth import herd_photo
+    from factories.herd_synth import herd_photo
     from test_joint_cut import CALF_RECT, LEFT_RECT, two_touching
 
     from herdstudio.core.cut.joint import joint_cut

@@ -116,7 +116,7 @@ def scores(rows: list[dict]) -> dict[str, str]:
 def verdicts(photos: tuple[int, ...]) -> dict[str, str]:
     """The cycle verdict of each photo and example (this tree only)."""
     from herdstudio.core.order.quality import stored_quality
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     out = {}
     for photo in photos:

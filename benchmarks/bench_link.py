@@ -27,7 +27,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
 
-from link_synth import fitted_views, goose, true_pose  # noqa: E402
+from factories.link_synth import fitted_views, goose, true_pose  # noqa: E402
 
 from herdstudio.core.pose.compose import (  # noqa: E402
     combine_rotations,

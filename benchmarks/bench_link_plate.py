@@ -25,7 +25,7 @@ sys.path.insert(0, str(REPO))
 
 from herdstudio.core.pose import linking  # noqa: E402
 from herdstudio.core.pose.posing import _view_cycle  # noqa: E402
-from herdstudio.core.project.io import load_project  # noqa: E402
+from herdstudio.core.project.disk.io import load_project  # noqa: E402
 
 EXAMPLE = REPO / "examples" / "mastiff-two-views"
 

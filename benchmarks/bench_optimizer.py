@@ -26,7 +26,7 @@ import time
 
 import numpy as np
 
-from herdstudio.core.order.motion_path import order_cycle
+from herdstudio.core.order.path.motion import order_cycle
 
 
 def graph(kind: str, n: int, seed: int) -> np.ndarray:

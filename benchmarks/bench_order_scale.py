@@ -118,8 +118,8 @@ def matrix_for(family: str, n: int) -> Path:
 
 def child(path: str, method: str) -> None:
     """One row, in this process: order the matrix and print a JSON line."""
-    from herdstudio.core.order import path_sparse
-    from herdstudio.core.order.motion_path import order_cycle
+    from herdstudio.core.order.path import sparse as path_sparse
+    from herdstudio.core.order.path.motion import order_cycle
 
     if method == "baseline":  # the optimizer before candidate lists: full neighbourhood
         path_sparse.FULL_LIMIT = 10**9
@@ -178,7 +178,7 @@ def flock_project(n: int, folder: Path) -> Path:
     """A one-view project of ``n`` DAVIS-animal cut-outs (80 px high) on a mosaic photo."""
     from PIL import Image
 
-    from herdstudio.core.project.io import new_project, save_project
+    from herdstudio.core.project.disk.io import new_project, save_project
     from herdstudio.core.project.model import Snapshot
 
     rng = np.random.default_rng(1)

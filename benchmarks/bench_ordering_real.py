@@ -28,10 +28,10 @@ from pathlib import Path
 import numpy as np
 from scipy.stats import kendalltau
 
-from herdstudio.core.order.motion_path import order_cycle
+from herdstudio.core.order.path.motion import order_cycle
 from herdstudio.core.order.shape_context import distance_matrix
-from herdstudio.core.project.imageio import load_mask
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.disk.imageio import load_mask
+from herdstudio.core.project.disk.io import load_project
 
 REPO = Path(__file__).resolve().parent.parent
 DATA = REPO.parent / "shared" / "data"

@@ -193,7 +193,7 @@ def worker(image_id: int, out: Path) -> None:
     from herdstudio.core.animate.sprites import build_sprites
     from herdstudio.core.order.ordering import left_out_reasons
     from herdstudio.core.pipeline import run_pipeline
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     project, names = build_project(image_id, out.parent)
     save_project(project, out.with_suffix(".herd"))

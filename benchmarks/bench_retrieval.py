@@ -26,7 +26,7 @@ import numpy as np
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.order.shape_context import counts_matrix, distance_matrix, shape_context_counts
-from herdstudio.core.project.imageio import load_mask
+from herdstudio.core.project.disk.imageio import load_mask
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "mpeg7-dev"
 

@@ -24,12 +24,12 @@ from PIL import Image
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO / "tests"))
 
-from export_synth import synthetic_project  # noqa: E402
+from factories.export_synth import synthetic_project  # noqa: E402
 
 from herdstudio.core.animate.playback import Playback  # noqa: E402
 from herdstudio.core.animate.sprites import build_sprites  # noqa: E402
 from herdstudio.core.export.folder import FORMATS, export_project  # noqa: E402
-from herdstudio.core.project.imageio import load_image  # noqa: E402
+from herdstudio.core.project.disk.imageio import load_image  # noqa: E402
 from herdstudio.core.project.model import Project  # noqa: E402
 
 
@@ -123,7 +123,7 @@ def main() -> int:
         example = REPO / "examples" / "muybridge-gallop"
         if (example / "project.json").is_file():
             from herdstudio.core.pipeline import run_pipeline
-            from herdstudio.core.project.io import load_project
+            from herdstudio.core.project.disk.io import load_project
 
             shutil.copytree(example, work / "gallop")
             gallop = load_project(work / "gallop")

@@ -12,7 +12,7 @@ from herdstudio.cli import main
 from herdstudio.commands.fitting import parse_view
 from herdstudio.core.errors import FitError
 from herdstudio.core.pose.kinematics import axis_about_vertical, axis_degrees, view_basis
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.disk.io import load_project
 
 
 def test_new_takes_angles_about_the_vertical(tmp_path):

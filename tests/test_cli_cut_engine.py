@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from herdstudio.cli import main
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.disk.io import load_project
 
 sys.path.insert(0, str(Path(__file__).parent / "core"))
 from sam_synth import bright_pair, write_models  # noqa: E402

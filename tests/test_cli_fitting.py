@@ -12,8 +12,8 @@ from herdstudio.cli import main
 from herdstudio.core.pose.kinematics import Placement, PlanarChain
 from herdstudio.core.pose.render import render_skeleton
 from herdstudio.core.pose.skeleton import load_template
-from herdstudio.core.project.atomic import atomic_save_png
-from herdstudio.core.project.imageio import save_mask
+from herdstudio.core.project.disk.atomic import atomic_save_png
+from herdstudio.core.project.disk.imageio import save_mask
 from herdstudio.core.project.model import Cycle, Snapshot
 
 
@@ -92,7 +92,7 @@ def test_an_empty_mask_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def _two_view_project(tmp_path):
-    from herdstudio.core.project.io import new_project, save_project
+    from herdstudio.core.project.disk.io import new_project, save_project
 
     photos = []
     for name in ("side", "top"):
@@ -116,7 +116,7 @@ def _two_view_project(tmp_path):
 
 
 def test_link_fits_what_is_missing_links_and_saves(tmp_path, capsys):
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     folder = _two_view_project(tmp_path)
     assert main(["link", str(folder), "--json"]) == 0
@@ -130,7 +130,7 @@ def test_link_fits_what_is_missing_links_and_saves(tmp_path, capsys):
 
 
 def test_link_without_two_cycles_is_one_line_and_exit_2(tmp_path, capsys):
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     folder = _two_view_project(tmp_path)
     project = load_project(folder)
@@ -142,7 +142,7 @@ def test_link_without_two_cycles_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_link_json_reports_shift_direction_confidence_method_and_both_costs(tmp_path, capsys):
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     folder = _two_view_project(tmp_path)
     assert main(["link", str(folder), "--json", "--method", "report"]) == 0

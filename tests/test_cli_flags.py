@@ -5,19 +5,16 @@ from __future__ import annotations
 
 import json
 import re
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.herd_synth import herd_photo
 from PIL import Image
 
 from herdstudio.cli import main
 from herdstudio.core.cut.accept import FLAG_TEXT, FlagMemo
-from herdstudio.core.project.io import load_project
-
-sys.path.insert(0, str(Path(__file__).parent / "core"))
-from herd_synth import herd_photo  # noqa: E402
+from herdstudio.core.project.disk.io import load_project
 
 
 @pytest.fixture

@@ -13,7 +13,7 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def make_project(tmp_path: Path) -> Path:
-    from herdstudio.core.project import io as project_io
+    from herdstudio.core.project.disk import io as project_io
     from herdstudio.core.project.model import Snapshot
 
     photo = tmp_path / "herd.png"
@@ -28,7 +28,7 @@ def make_project(tmp_path: Path) -> Path:
 
 def make_herd_project(tmp_path: Path, count: int = 3) -> Path:
     """A project with ``count`` cut-out ellipses of different shapes, no results yet."""
-    from herdstudio.core.project import io as project_io
+    from herdstudio.core.project.disk import io as project_io
     from herdstudio.core.project.model import Snapshot
 
     photo = tmp_path / "herd.png"

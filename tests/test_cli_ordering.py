@@ -15,8 +15,8 @@ import pytest
 from PIL import Image
 
 from herdstudio.cli import main
-from herdstudio.core.project.imageio import save_mask
-from herdstudio.core.project.io import new_project, save_project
+from herdstudio.core.project.disk.imageio import save_mask
+from herdstudio.core.project.disk.io import new_project, save_project
 from herdstudio.core.project.model import OrderingConstraints, Snapshot
 
 

@@ -11,7 +11,7 @@ import pytest
 from PIL import Image
 
 from herdstudio.cli import main
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.disk.io import load_project
 
 
 @pytest.fixture

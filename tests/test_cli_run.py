@@ -16,11 +16,11 @@ from pathlib import Path
 
 import pytest
 from export_checks import check_previews, check_sheet
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.cli import main
 from herdstudio.core.pipeline import run_pipeline
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 
 REPO = Path(__file__).resolve().parent.parent
 EXAMPLE = REPO / "examples" / "muybridge-gallop"

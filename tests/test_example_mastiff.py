@@ -14,7 +14,7 @@ import pytest
 
 from herdstudio.core import pipeline
 from herdstudio.core.pose.posing import compute_link
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.disk.io import load_project
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "mastiff-two-views"
 

@@ -26,8 +26,8 @@ from PIL import Image
 
 sys.path.append(str(Path(__file__).parent / "core"))  # project_samples, DAMAGES
 
-from export_synth import synthetic_project  # noqa: E402
-from project_samples import sample_project, write_photos  # noqa: E402
+from factories.export_synth import synthetic_project  # noqa: E402
+from factories.project_samples import sample_project, write_photos  # noqa: E402
 from test_project_damage import DAMAGES  # noqa: E402
 
 from herdstudio.cli import main  # noqa: E402
@@ -35,7 +35,7 @@ from herdstudio.core.export.folder import export_project  # noqa: E402
 from herdstudio.core.order import ordering  # noqa: E402
 from herdstudio.core.pipeline import stale_results  # noqa: E402
 from herdstudio.core.pose import posing  # noqa: E402
-from herdstudio.core.project.io import save_project  # noqa: E402
+from herdstudio.core.project.disk.io import save_project  # noqa: E402
 from herdstudio.core.project.model import Project  # noqa: E402
 
 TIMEOUT = 60
@@ -689,7 +689,7 @@ def _(scene):
 # -- round 3: import --coco, every polygon and RLE checked before pycocotools sees it
 def coco_import(scene: Scene, segmentation=None, *, image: dict | None = None, raw=None) -> list:
     """``import --coco`` of one annotation on the sample project's first photo."""
-    from herdstudio.core.project.imageio import image_info
+    from herdstudio.core.project.disk.imageio import image_info
 
     photo = scene.project / scene.document()["views"][0]["image"]
     info = image_info(photo)
@@ -702,7 +702,7 @@ def coco_import(scene: Scene, segmentation=None, *, image: dict | None = None, r
 
 
 def _photo_hw(scene: Scene) -> tuple[int, int]:
-    from herdstudio.core.project.imageio import image_info
+    from herdstudio.core.project.disk.imageio import image_info
 
     info = image_info(scene.project / scene.document()["views"][0]["image"])
     return info.height, info.width
@@ -1034,7 +1034,7 @@ def test_the_suite_is_big_enough():
 
 def test_export_reference_project_is_exportable(scene):
     """The scene's exportable project really exports (so refusals above are about OUT)."""
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     export_project(load_project(scene.anim), scene.tmp / "ok")
     assert (scene.tmp / "ok" / "sprites.png").is_file()
@@ -1049,7 +1049,7 @@ def test_formats_comma_or_space_separated_as_the_help_says(scene, capsys):
 
 @pytest.mark.slow
 def test_a_save_while_the_folder_is_locked_waits_then_names_the_holder(scene):
-    from herdstudio.core.project.lock import folder_lock
+    from herdstudio.core.project.disk.lock import folder_lock
 
     out = scene.tmp / "n.herd"
     out.mkdir()
@@ -1098,7 +1098,7 @@ def test_temporary_files_of_a_killed_run_are_swept(scene, capsys):
         path.write_bytes(b"half a mask")
     out = scene.tmp / "o"
     scene.file("o/.herdtmp-def.part", b"half a png")
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     save_project(load_project(scene.project))
     assert not [p for p in left if p.exists()]
@@ -1108,7 +1108,7 @@ def test_temporary_files_of_a_killed_run_are_swept(scene, capsys):
 
 def test_save_as_refuses_a_folder_with_files_or_inside_the_project(scene):
     from herdstudio.core.errors import ExportError
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
     from herdstudio.core.project.outputs import check_save_folder
 
     project = load_project(scene.project)
@@ -1146,7 +1146,7 @@ def test_info_escapes_a_template_name_with_a_newline(scene, capsys):
 
 
 def test_json_output_holds_no_bare_nan():
-    from herdstudio.core.project.atomic import finite_json
+    from herdstudio.core.project.disk.atomic import finite_json
 
     text = finite_json({"cost": float("nan"), "costs": [float("inf"), 1.0]}, indent=2)
     assert json.loads(text) == {"cost": "nan", "costs": ["inf", 1.0]}
@@ -1172,7 +1172,7 @@ def test_view_flags_read_the_herd_median_once_and_agree_with_one_by_one():
 
 def test_a_template_is_never_saved_over_the_project_or_its_photos(scene):
     from herdstudio.core.errors import ExportError
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
     from herdstudio.core.project.outputs import check_template_output
 
     project = load_project(scene.project)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from export_synth import draw_animal
+from factories.export_synth import draw_animal
 
 from herdstudio.core.project.model import Parameters, Project, Snapshot, View
 

@@ -22,7 +22,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.order.ordering import compute_cycle, compute_distances
-from herdstudio.core.project.io import new_project, save_project
+from herdstudio.core.project.disk.io import new_project, save_project
 from herdstudio.core.project.model import Snapshot
 
 HERE = Path(__file__).resolve().parent

@@ -211,7 +211,7 @@ def run(args: list[str]) -> None:
 def pin_plate_order(folder: Path) -> None:
     """Pin each view's cycle to the plate's numbers (as a user reads them) and order it."""
     from herdstudio.core.order.ordering import compute_cycle, compute_distances
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
     from herdstudio.core.project.model import OrderingConstraints
 
     project = load_project(folder)
@@ -231,7 +231,7 @@ def face_right(folder: Path) -> None:
     lowered). The user's correction is what the H key does in the GUI, for every frame.
     """
     from herdstudio.core.pose.heading import apply_heading, compute_heading
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     project = load_project(folder)
     for view in project.views:
@@ -246,7 +246,7 @@ def face_right(folder: Path) -> None:
 
 def check_overlay(folder: Path, view: str, out: Path) -> None:
     """The view's photo with every cut tinted and every stroke drawn, at twice the size."""
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     project = load_project(folder)
     image = cv2.imread(str(project.image_path(view)))
@@ -264,7 +264,7 @@ def check_overlay(folder: Path, view: str, out: Path) -> None:
 
 def frames_figure(folder: Path, out: Path) -> None:
     """Both views' photos with every cut outlined, at half size: the README's figure."""
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     project = load_project(folder)
     rows = []
@@ -330,7 +330,7 @@ def main() -> None:
 
 def _rename_views(folder: Path) -> None:
     """Name the views after their cameras (``new`` names custom axes view01, view02)."""
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     project = load_project(folder)
     names = dict(zip(project.views, VIEWS, strict=True))

@@ -24,9 +24,9 @@ import numpy as np
 from scipy import ndimage as ndi
 
 from herdstudio.core.order.ordering import compute_cycle, compute_distances
-from herdstudio.core.project.atomic import atomic_save_png
-from herdstudio.core.project.imageio import load_image
-from herdstudio.core.project.io import new_project, save_project
+from herdstudio.core.project.disk.atomic import atomic_save_png
+from herdstudio.core.project.disk.imageio import load_image
+from herdstudio.core.project.disk.io import new_project, save_project
 from herdstudio.core.project.model import OrderingConstraints, Snapshot
 
 HERE = Path(__file__).resolve().parent

@@ -18,7 +18,7 @@ import numpy as np
 
 from herdstudio.commands.args import COORD_MAX, int_in
 from herdstudio.core.errors import ExportError, MaskError
-from herdstudio.core.project.atomic import finite_json
+from herdstudio.core.project.disk.atomic import finite_json
 
 if TYPE_CHECKING:  # imported where used, so that `herdstudio --help` does not load OpenCV
     from herdstudio.core.cut.segmentation import CutResult
@@ -211,8 +211,8 @@ def run_cut(args: argparse.Namespace) -> int:
     from herdstudio.core.cut.accept import cut_flags, new_snapshot, snapshot_flags
     from herdstudio.core.cut.segmentation import CutResult
     from herdstudio.core.cut.together import cut_one
-    from herdstudio.core.project.imageio import load_image, save_mask
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.imageio import load_image, save_mask
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     max_side = _check_args(args)
     if args.rect is None:
@@ -338,7 +338,7 @@ def save_overlay(path: Path, image: np.ndarray, mask: np.ndarray) -> None:
     """The photo with the cut tinted and outlined, as an RGB PNG (atomically)."""
     import cv2
 
-    from herdstudio.core.project.atomic import atomic_save_png
+    from herdstudio.core.project.disk.atomic import atomic_save_png
 
     out = np.ascontiguousarray(image[:, :, :3]).copy()
     tint = np.array([255, 64, 32], np.float32)

@@ -70,8 +70,8 @@ def run_batch(args: argparse.Namespace, max_side: int) -> int:
     """Cut the boxes together, add a snapshot per animal found, save once, report."""
     from herdstudio.core.cut.accept import new_snapshot
     from herdstudio.core.cut.together import cut_all
-    from herdstudio.core.project.imageio import load_image
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.imageio import load_image
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     rects = read_rects(args.rects) if args.rects is not None else None
     project = load_project(args.project)

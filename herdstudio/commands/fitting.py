@@ -11,8 +11,8 @@ import numpy as np
 from herdstudio.commands.args import SEED, check_output_file, int_in
 from herdstudio.core.errors import FitError, LinkError, TemplateError
 from herdstudio.core.pose.linking import METHODS
-from herdstudio.core.project.atomic import finite_json
 from herdstudio.core.project.check import is_template_path, template_problem
+from herdstudio.core.project.disk.atomic import finite_json
 from herdstudio.core.project.model import NAMED_AXES, PARAMETER_CHOICES, Project, ViewAxis
 
 
@@ -106,8 +106,8 @@ def run_fit(args: argparse.Namespace) -> int:
     from herdstudio.core.pose.fitting import DEFAULT_BUDGET, fit_pose
     from herdstudio.core.pose.kinematics import view_axis_vector
     from herdstudio.core.pose.skeleton import load_template
-    from herdstudio.core.project.imageio import load_mask
-    from herdstudio.core.project.safefile import load_json_file
+    from herdstudio.core.project.disk.imageio import load_mask
+    from herdstudio.core.project.disk.safefile import load_json_file
 
     axis = parse_view(args.view)
     view_axis_vector(axis)  # a zero vector fails here, before any file is read
@@ -164,7 +164,7 @@ def _save_overlay(path: Path, template, mask: np.ndarray, axis: ViewAxis, result
 
     from herdstudio.core.pose.kinematics import skeleton_2d
     from herdstudio.core.pose.render import render_skeleton
-    from herdstudio.core.project.atomic import atomic_save_png
+    from herdstudio.core.project.disk.atomic import atomic_save_png
 
     drawn = render_skeleton(template, result.pose, axis, result.placement, mask.shape)
     image = np.zeros((*mask.shape, 3), np.uint8)
@@ -184,7 +184,7 @@ def run_link(args: argparse.Namespace) -> int:
     from herdstudio.core.export.link_json import poses_link
     from herdstudio.core.pipeline import run_pipeline
     from herdstudio.core.pose import posing
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     project = load_project(args.project)
     views = [v for v in project.views if v in project.cycles]
@@ -238,7 +238,7 @@ def _relink_by_method(project: Project, views: list[str], method: str) -> None:
     """
     from herdstudio.core.pose import posing
     from herdstudio.core.pose.linking import shared_direction
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     wanted = method
     if method == "auto":

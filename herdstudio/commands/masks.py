@@ -21,7 +21,7 @@ import numpy as np
 from herdstudio.commands.cut import pick_view
 from herdstudio.core.errors import ExportError, HerdstudioError, MaskError
 from herdstudio.core.project import coco
-from herdstudio.core.project.atomic import atomic_write_text, finite_json
+from herdstudio.core.project.disk.atomic import atomic_write_text, finite_json
 
 COCO_CATEGORY = {"id": 1, "name": "animal", "supercategory": "animal"}
 COCO_INFO = {"description": "herdstudio export-masks"}
@@ -91,7 +91,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _photo_size(project: Any, view_id: str) -> tuple[int, int]:
-    from herdstudio.core.project.imageio import image_info
+    from herdstudio.core.project.disk.imageio import image_info
 
     info = image_info(project.image_path(view_id))
     return info.width, info.height
@@ -105,7 +105,7 @@ def _save(project: Any, snapshots: list[Any]) -> None:
 
 def save_project_now(project: Any) -> None:
     """Save the project (atomically: a refused save leaves the folder as it was)."""
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     save_project(project)
 
@@ -142,8 +142,8 @@ def _print_added(project: Any, view_id: str, snapshots: list[Any]) -> None:
 
 def run_add(args: argparse.Namespace) -> int:
     """``herdstudio add``: check every mask, then add them all and save once."""
-    from herdstudio.core.project.imageio import load_mask
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.imageio import load_mask
+    from herdstudio.core.project.disk.io import load_project
 
     project = load_project(args.project)
     view_id = pick_view(project, args.view)
@@ -169,7 +169,7 @@ def run_add(args: argparse.Namespace) -> int:
 def run_import(args: argparse.Namespace) -> int:
     """``herdstudio import --coco``: one image's instances as snapshots, saved once."""
     from herdstudio.core.cut.accept import new_snapshot
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     project = load_project(args.project)
     view_id = pick_view(project, args.view)
@@ -232,8 +232,8 @@ def coco_document(project: Any) -> dict[str, Any]:
 def run_export_masks(args: argparse.Namespace) -> int:
     """``herdstudio export-masks``: PNGs into a folder, or one COCO JSON file."""
     from herdstudio.core.export.install import install_files
-    from herdstudio.core.project.atomic import encode_png
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.atomic import encode_png
+    from herdstudio.core.project.disk.io import load_project
     from herdstudio.core.project.outputs import check_output
 
     project = load_project(args.project)
@@ -267,7 +267,7 @@ def run_export_masks(args: argparse.Namespace) -> int:
 
 def _check_coco_owner(path: Path, overwrite: bool) -> None:
     """Refuse to replace a file at ``path`` that is not a COCO file herdstudio wrote."""
-    from herdstudio.core.project.safefile import load_json_file
+    from herdstudio.core.project.disk.safefile import load_json_file
 
     if overwrite or not (path.exists() or path.is_symlink()):
         return
@@ -286,8 +286,8 @@ def run_propose(args: argparse.Namespace) -> int:
     """``herdstudio propose``: boxes for the rest of the herd, best first."""
     from herdstudio.core.cut.accept import members_of
     from herdstudio.core.cut.proposals import propose_boxes
-    from herdstudio.core.project.imageio import load_image
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.imageio import load_image
+    from herdstudio.core.project.disk.io import load_project
 
     project = load_project(args.project)
     view_id = pick_view(project, args.view)

@@ -19,20 +19,20 @@ import numpy as np
 
 from herdstudio.commands.args import POINTS, SEED, check_output_file
 from herdstudio.core.errors import OrderingError, printable
-from herdstudio.core.order.motion_path import CYCLES, METHODS, OrderResult, order_cycle
 from herdstudio.core.order.ordering import compute_cycle, flagged_reasons, left_out_reasons
+from herdstudio.core.order.path.motion import CYCLES, METHODS, OrderResult, order_cycle
 from herdstudio.core.order.quality import cycle_quality, stored_quality
 from herdstudio.core.order.shape_context import COSTS, distance_matrix
 from herdstudio.core.order.shape_context import METHODS as SHAPE_METHODS
 from herdstudio.core.order.view_pose import view_poses
 from herdstudio.core.pipeline import commit, ensure
 from herdstudio.core.pose.facing_text import facing_lines, facing_report
-from herdstudio.core.project.atomic import atomic_save_npy, finite_json
-from herdstudio.core.project.folder_files import matrix_problem
-from herdstudio.core.project.imageio import load_mask
-from herdstudio.core.project.io import PROJECT_FILE, load_project
+from herdstudio.core.project.disk.atomic import atomic_save_npy, finite_json
+from herdstudio.core.project.disk.folder_files import matrix_problem
+from herdstudio.core.project.disk.imageio import load_mask
+from herdstudio.core.project.disk.io import PROJECT_FILE, load_project
+from herdstudio.core.project.disk.safefile import load_npy
 from herdstudio.core.project.model import Distances, Parameters, Progress
-from herdstudio.core.project.safefile import load_npy
 
 MASK_SUFFIXES = (".png", ".gif")
 DEFAULTS = Parameters()

@@ -11,9 +11,9 @@ from herdstudio.core.errors import HerdstudioError, MaskError, ProjectFileError,
 from herdstudio.core.order.ordering import flagged_reasons, left_out_reasons
 from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.pose.facing_text import facing_lines
-from herdstudio.core.project.imageio import image_info
-from herdstudio.core.project.io import load_project, new_project, save_project
-from herdstudio.core.project.lock import LOCK_FILE
+from herdstudio.core.project.disk.imageio import image_info
+from herdstudio.core.project.disk.io import load_project, new_project, save_project
+from herdstudio.core.project.disk.lock import LOCK_FILE
 from herdstudio.core.project.model import Project, Snapshot
 
 
@@ -114,7 +114,7 @@ def _warn_unknown_templates(project: Project) -> None:
 def refuse_mask(photo: Path, first: str) -> None:
     """A ``MaskError`` when a later photo holds a mask (binary or alpha-only), not a view."""
     from herdstudio.core.cut.accept import looks_like_mask
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     if looks_like_mask(load_image(photo, max_pixels=4_000_000)):
         raise MaskError(
@@ -139,7 +139,7 @@ def damaged_photos(project: Project) -> list[str]:
 
     Loading checks headers only; ``info`` validates, so it decodes each photo too.
     """
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     found = []
     for view in project.views.values():

@@ -15,7 +15,7 @@ from typing import Protocol
 from PySide6.QtCore import QObject, QSettings, Signal
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.project import io as project_io
+from herdstudio.core.project.disk import io as project_io
 from herdstudio.core.project.model import Project, ViewAxis
 from herdstudio.core.project.outputs import check_save_folder
 from herdstudio.gui.recovery import RecoveryEntry, RecoveryStore

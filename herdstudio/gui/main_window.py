@@ -21,6 +21,7 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core.project.model import ViewAxis
 from herdstudio.gui import warning_relay
+from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.dialogs import HelpDialog, ViewsDialog
 from herdstudio.gui.document import Document
 from herdstudio.gui.edits import set_views
@@ -28,7 +29,6 @@ from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.facing_review import FacingReview
 from herdstudio.gui.folder_dialog import ask_folder
 from herdstudio.gui.job_status import JobStatus
-from herdstudio.gui.panels.cut_panel import CutPanel
 from herdstudio.gui.panels.graph_panel import GraphPanel
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.panels.skeleton_panel import SkeletonPanel

@@ -20,9 +20,9 @@ import uuid
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from herdstudio.core.project import io as project_io
-from herdstudio.core.project.atomic import atomic_write_json
 from herdstudio.core.project.check import is_template_path
+from herdstudio.core.project.disk import io as project_io
+from herdstudio.core.project.disk.atomic import atomic_write_json
 from herdstudio.core.project.model import Project, View
 
 log = logging.getLogger(__name__)

@@ -28,7 +28,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core.cut.accept import FLAG_TEXT, FlagMemo
 from herdstudio.core.pose.facing_text import is_uncertain
 from herdstudio.core.pose.heading import snapshot_heading
-from herdstudio.core.project.imageio import image_info
+from herdstudio.core.project.disk.imageio import image_info
 from herdstudio.core.project.model import Snapshot
 from herdstudio.gui import edits
 from herdstudio.gui.facing_review import toggle_facing

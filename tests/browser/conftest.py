@@ -31,7 +31,7 @@ def phaser_js() -> Path:
 @pytest.fixture(scope="session")
 def synthetic_export(tmp_path_factory) -> Path:
     """A two-view synthetic project exported in every format, at 30 fps (fast to watch)."""
-    from export_synth import make_link, synthetic_project
+    from factories.export_synth import make_link, synthetic_project
 
     from herdstudio.core.export.folder import export_project
 

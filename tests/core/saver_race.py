@@ -15,22 +15,23 @@ import textwrap
 import time
 from pathlib import Path
 
-from project_samples import sample_project, write_photos
+from factories.project_samples import sample_project, write_photos
 
-import herdstudio.core.project.io as project_io
+import herdstudio.core.project.disk.io as project_io
 from herdstudio.core.errors import ProjectError
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 
 SAVER = textwrap.dedent(
     """
     import json, sys, time
-    sys.path.insert(0, sys.argv[1])
+    import os
+    sys.path[:0] = [sys.argv[1], os.path.dirname(sys.argv[1])]
     from pathlib import Path
     from dataclasses import replace
-    from project_samples import sample_project
+    from factories.project_samples import sample_project
     from herdstudio.core.errors import ProjectError, ProjectLockedError
-    import herdstudio.core.project.io as project_io
-    from herdstudio.core.project.io import load_project, save_project
+    import herdstudio.core.project.disk.io as project_io
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     if sys.argv[8] == "unlocked":  # the baseline: no lock, no reload on a racing save
         import contextlib

@@ -4,7 +4,7 @@ frames whose alignment is doubtful."""
 from __future__ import annotations
 
 import numpy as np
-from export_synth import draw_animal
+from factories.export_synth import draw_animal
 
 from herdstudio.core.animate.alignment import body_anchors, silhouette_trunk
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.project import atomic
-from herdstudio.core.project.atomic import (
+from herdstudio.core.project.disk import atomic
+from herdstudio.core.project.disk.atomic import (
     TEMP_PREFIX,
     atomic_copy_file,
     atomic_save_npy,
@@ -145,7 +145,7 @@ def test_copy_file(tmp_path):
 def test_written_files_get_the_usual_mode_not_private(tmp_path):
     import os
 
-    from herdstudio.core.project.atomic import atomic_write_text
+    from herdstudio.core.project.disk.atomic import atomic_write_text
 
     target = tmp_path / "a.txt"
     atomic_write_text(target, "x")

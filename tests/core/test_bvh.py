@@ -6,7 +6,6 @@ import json
 import math
 import shutil
 import subprocess
-import sys
 import warnings
 from pathlib import Path
 
@@ -16,6 +15,8 @@ import pytest
 with warnings.catch_warnings():  # bvhio 1.5 imports PyGLM as "glm", which PyGLM deprecates
     warnings.simplefilter("ignore", PendingDeprecationWarning)
     import bvhio
+
+from factories.link_synth import render_view, true_pose
 
 from herdstudio.core.errors import ExportError, LinkError
 from herdstudio.core.export.bvh import (
@@ -33,9 +34,6 @@ from herdstudio.core.pose.fitting import angles_pose
 from herdstudio.core.pose.kinematics import quat_about
 from herdstudio.core.pose.skeleton import load_template
 from herdstudio.core.project.model import Cycle, Fit, Project, Snapshot, View
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from link_synth import render_view, true_pose  # noqa: E402
 
 TEMPLATE = load_template("goose")
 

@@ -10,12 +10,12 @@ import time
 from dataclasses import replace
 
 import pytest
-from project_samples import sample_project, write_photos
+from factories.project_samples import sample_project, write_photos
 from saver_race import race
 
 from herdstudio.core.errors import ProjectChangedError, ProjectLockedError
-from herdstudio.core.project.io import load_project, save_project
-from herdstudio.core.project.lock import LOCK_FILE, folder_lock
+from herdstudio.core.project.disk.io import load_project, save_project
+from herdstudio.core.project.disk.lock import LOCK_FILE, folder_lock
 
 
 def test_two_savers_and_a_reader_lose_nothing(tmp_path):
@@ -48,7 +48,7 @@ def test_a_held_lock_makes_a_second_saver_wait_then_refuse_naming_the_holder(sav
 HOLDER = textwrap.dedent(
     """
     import sys, time
-    from herdstudio.core.project.lock import folder_lock
+    from herdstudio.core.project.disk.lock import folder_lock
     with folder_lock(sys.argv[1]):
         print("held", flush=True)
         time.sleep(60)

@@ -8,7 +8,7 @@ import os
 
 import pytest
 from export_checks import check_previews, check_sheet
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.core.errors import Cancelled, ExportError
 from herdstudio.core.export import folder as export_module

@@ -6,7 +6,7 @@ import json
 import re
 
 import pytest
-from export_synth import make_link, synthetic_project
+from factories.export_synth import make_link, synthetic_project
 from PIL import Image
 
 from herdstudio.core.export.folder import export_project

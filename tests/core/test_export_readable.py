@@ -5,13 +5,13 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.cli import main
 from herdstudio.core.animate.sprites import build_sprites
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.media import readable_sprites
-from herdstudio.core.project.io import save_project
+from herdstudio.core.project.disk.io import save_project
 
 TONE_BOUND = 3.0
 """Largest spread (max - min) of the frames' mean CIELAB lightness (0-255) once matched."""
@@ -112,7 +112,7 @@ def test_frames_of_unlike_brightness_export_with_matched_tone(tmp_path):
     assert lightness_spread(raw) > 30
     assert lightness_spread(matched) < TONE_BOUND
     # with the option off the frames are the cut-outs as they are in the photo
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     plain = build_sprites(load_project(saved), "side", match_colors=False)
     for frame, sprite in zip(raw, plain.sprites, strict=True):

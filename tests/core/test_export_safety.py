@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.folder import MANIFEST, export_project
-from herdstudio.core.project.atomic import TEMP_PREFIX
-from herdstudio.core.project.io import save_project
+from herdstudio.core.project.disk.atomic import TEMP_PREFIX
+from herdstudio.core.project.disk.io import save_project
 
 VIEWS = (("side", 5, "half"),)
 
@@ -152,7 +152,7 @@ EXPORTER = textwrap.dedent(
     import os, sys
     sys.path[:0] = [sys.argv[1], os.path.dirname(sys.argv[1])]
     from pathlib import Path
-    from export_synth import synthetic_project
+    from factories.export_synth import synthetic_project
     from herdstudio.core.export.folder import export_project
 
     photos, out, warm = Path(sys.argv[2]), Path(sys.argv[3]), Path(sys.argv[4])

@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from export_synth import make_link, synthetic_project
+from factories.export_synth import make_link, synthetic_project
 from PIL import Image
 
 from herdstudio.core.animate.playback import Playback, Track

@@ -13,7 +13,7 @@ from herdstudio.core.errors import Cancelled
 from herdstudio.core.pipeline import ensure
 from herdstudio.core.pose import heading
 from herdstudio.core.pose.facing_text import facing_report, head_point, is_uncertain
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.core.project.model import Project, Snapshot, View
 
 WEIZMANN = (1, 2, 3, 4, 5, 6)  # Weizmann horses, all photographed facing left

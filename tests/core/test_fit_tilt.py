@@ -1,4 +1,4 @@
-"""Foreshortening in the fit (``fit_tilt``): bones leaning out of the picture tilt out of it."""
+"""Foreshortening in the fit (``fit.tilt``): bones leaning out of the picture tilt out of it."""
 
 from __future__ import annotations
 
@@ -11,10 +11,10 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from link_synth import goose, render_view  # noqa: E402
+from factories.link_synth import goose, render_view  # noqa: E402
 
 from herdstudio.core.pose.compose import combine_rotations, compose_rotations  # noqa: E402
-from herdstudio.core.pose.fit_tilt import (  # noqa: E402
+from herdstudio.core.pose.fit.tilt import (  # noqa: E402
     _global_rotations,
     tilt_groups,
     tilt_joints,

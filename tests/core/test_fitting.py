@@ -124,7 +124,7 @@ def test_default_beats_random_at_equal_budget():
 
 
 def test_default_beats_random_on_a_real_gallop_silhouette(shared_data):
-    from herdstudio.core.project.imageio import load_mask
+    from herdstudio.core.project.disk.imageio import load_mask
 
     mask = load_mask(shared_data / "muybridge" / "gallop-horse-cutout" / "horse_07.png")
     template = load_template("horse")

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from herd_synth import GRASS, herd_photo
+from factories.herd_synth import GRASS, herd_photo
 
 from herdstudio.core.cut import herd
 

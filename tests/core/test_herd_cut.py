@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from herd_synth import herd_photo
+from factories.herd_synth import herd_photo
 
 from herdstudio.core.cut import herd
 from herdstudio.core.cut.accept import cut_flags, looks_like_mask
@@ -115,7 +115,7 @@ def test_a_cut_that_spans_little_of_its_box_is_retried_from_the_centre(shared_da
 
     from pycocotools.coco import COCO
 
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     with contextlib.redirect_stdout(io.StringIO()):
         coco = COCO(str(coco_folder / "coco-instances" / "instances_train2017.json"))

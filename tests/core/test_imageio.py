@@ -12,8 +12,8 @@ import pytest
 from PIL import Image
 
 from herdstudio.core.errors import ImageError, MaskError
-from herdstudio.core.project import imageio
-from herdstudio.core.project.imageio import (
+from herdstudio.core.project.disk import imageio
+from herdstudio.core.project.disk.imageio import (
     HARD_MAX_PIXELS,
     image_info,
     load_image,

@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 import pytest
-from export_synth import draw_animal
+from factories.export_synth import draw_animal
 
 from herdstudio.core.order import ordering
 from herdstudio.core.order.left_out import partial_reasons
@@ -86,7 +86,7 @@ def test_order_json_lists_left_out_snapshots_with_reasons(tmp_path, capsys):
     from PIL import Image
 
     from herdstudio.cli import main
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     project = herd()
     project.views["v"] = View("v", str(tmp_path / "photo.png"))

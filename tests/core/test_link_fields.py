@@ -6,7 +6,7 @@ import json
 from dataclasses import replace
 
 import pytest
-from export_synth import make_link, synthetic_project
+from factories.export_synth import make_link, synthetic_project
 
 from herdstudio.core.export.folder import export_project
 

@@ -22,7 +22,7 @@ from herdstudio.core.cut.segmentation import grabcut
 from herdstudio.core.export.bvh import project_bvh
 from herdstudio.core.pipeline import run_pipeline
 from herdstudio.core.pose.skeleton import load_template
-from herdstudio.core.project.imageio import load_image
+from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.core.project.model import Project, Snapshot, View
 
 ZEBRA = 24  # COCO category id

@@ -6,15 +6,10 @@ and 12 and every shift): 8 phases per view, a lower fit budget.
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import pytest
+from factories.link_synth import fitted_views, goose
 
 from herdstudio.core.pose.linking import link_views
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from link_synth import fitted_views, goose  # noqa: E402
 
 PHASES = 8
 

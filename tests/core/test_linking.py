@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from project_samples import sample_project, write_photos
+from factories.project_samples import sample_project, write_photos
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.pose import posing
@@ -30,7 +30,7 @@ from herdstudio.core.pose.linking import (
     shared_direction,
     shift_pairs,
 )
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
 Z = np.array([0.0, 0.0, 1.0])

@@ -12,9 +12,9 @@ import pytest
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import ordering
-from herdstudio.core.order.motion_path import find_extremes, find_outliers, order_cycle
-from herdstudio.core.order.path_cost import batch_costs, path_cost, played_cost
-from herdstudio.core.order.path_search import (
+from herdstudio.core.order.path.cost import batch_costs, path_cost, played_cost
+from herdstudio.core.order.path.motion import find_extremes, find_outliers, order_cycle
+from herdstudio.core.order.path.search import (
     Problem,
     annealing_xu,
     count_paths,
@@ -432,7 +432,7 @@ def forward_share(order: list[int], period: int) -> float:
 
 def test_muybridge_gallop_is_recovered_as_a_full_cycle(shared_data):
     from herdstudio.core.order.shape_context import distance_matrix
-    from herdstudio.core.project.imageio import load_mask
+    from herdstudio.core.project.disk.imageio import load_mask
 
     files = sorted((shared_data / "muybridge" / "gallop-horse-cutout").glob("horse_*.png"))
     shuffle = np.random.default_rng(0).permutation(len(files))

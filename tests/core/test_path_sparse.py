@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import Cancelled
-from herdstudio.core.order import path_sparse
-from herdstudio.core.order.motion_path import order_cycle
-from herdstudio.core.order.path_local import iterated_local_search
-from herdstudio.core.order.path_moves import Graph, SparseNeighbourhood, neighbour_lists
-from herdstudio.core.order.path_search import Problem, pinned_ok
-from herdstudio.core.order.path_sparse import global_kick, sparse_local_search
+from herdstudio.core.order.path import sparse as path_sparse
+from herdstudio.core.order.path.local import iterated_local_search
+from herdstudio.core.order.path.motion import order_cycle
+from herdstudio.core.order.path.moves import Graph, SparseNeighbourhood, neighbour_lists
+from herdstudio.core.order.path.search import Problem, pinned_ok
+from herdstudio.core.order.path.sparse import global_kick, sparse_local_search
 
 NO_OUTLIERS = 1e9
 

@@ -8,8 +8,8 @@ import pytest
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import ordering, pinned
-from herdstudio.core.order.path_cost import path_cost
-from herdstudio.core.project.io import load_project
+from herdstudio.core.order.path.cost import path_cost
+from herdstudio.core.project.disk.io import load_project
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
 

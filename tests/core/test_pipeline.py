@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 
 import pytest
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import Cancelled, OrderingError, TemplateError

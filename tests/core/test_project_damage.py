@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.project_samples import sample_project, tree_digest, write_photos
 from PIL import Image
-from project_samples import sample_project, tree_digest, write_photos
 
 from herdstudio.core.errors import (
     ProjectError,
@@ -19,7 +19,7 @@ from herdstudio.core.errors import (
     ProjectReferenceError,
     ProjectVersionError,
 )
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 
 
 @pytest.fixture(scope="module")

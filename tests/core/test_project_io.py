@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from project_samples import project_state, sample_project, tree_digest, write_photos
+from factories.project_samples import project_state, sample_project, tree_digest, write_photos
 
 from herdstudio.core.errors import (
     ImageError,
@@ -17,7 +17,7 @@ from herdstudio.core.errors import (
     ProjectFormatError,
     ProjectReferenceError,
 )
-from herdstudio.core.project.io import load_project, new_project, save_project
+from herdstudio.core.project.disk.io import load_project, new_project, save_project
 from herdstudio.core.project.model import (
     RESULT_FIELDS,
     TABLE_FIELDS,

@@ -10,7 +10,7 @@ import io
 import cv2
 import numpy as np
 import pytest
-from herd_synth import FUR, GRASS, animal
+from factories.herd_synth import FUR, GRASS, animal
 
 from herdstudio.core.cut.cleanup import mask_to_bbox
 from herdstudio.core.cut.proposal_check import (
@@ -130,7 +130,7 @@ def test_elephants_in_a_line_are_found_on_coco_597(shared_data):
     pytest.importorskip("pycocotools")
     from pycocotools.coco import COCO
 
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     folder = shared_data / "coco-herds"
     with contextlib.redirect_stdout(io.StringIO()):

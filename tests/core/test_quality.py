@@ -4,7 +4,7 @@ numbers behind the verdict, shown in the export's notes and in the player page."
 from __future__ import annotations
 
 import numpy as np
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.core.order.quality import cycle_quality, quality_notes
 from herdstudio.core.project.model import Distances

@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from project_samples import project_state, sample_project, write_photos
+from factories.project_samples import project_state, sample_project, write_photos
 
-from herdstudio.core.project.atomic import TEMP_PREFIX
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.atomic import TEMP_PREFIX
+from herdstudio.core.project.disk.io import load_project, save_project
 
 SNAPSHOTS = 8
 KILLS = 40
@@ -27,10 +27,11 @@ KILLS = 40
 FORKER = textwrap.dedent(
     """
     import os, sys
-    sys.path.insert(0, sys.argv[1])
+    import os
+    sys.path[:0] = [sys.argv[1], os.path.dirname(sys.argv[1])]
     from pathlib import Path
-    from project_samples import sample_project
-    from herdstudio.core.project.io import save_project
+    from factories.project_samples import sample_project
+    from herdstudio.core.project.disk.io import save_project
 
     photos, folder, n = [Path(p) for p in sys.argv[2:4]], Path(sys.argv[4]), int(sys.argv[5])
     save_project(sample_project(photos, snapshots=n), Path(sys.argv[6]))  # warm up imports

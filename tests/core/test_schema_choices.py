@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from herdstudio.core.order import motion_path, shape_context
+from herdstudio.core.order import shape_context
+from herdstudio.core.order.path import motion as motion_path
 from herdstudio.core.pose import fitting
 from herdstudio.core.project.model import PARAMETER_RANGES
 from herdstudio.core.project.schema import PARAMETER_CHOICES

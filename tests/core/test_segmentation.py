@@ -305,7 +305,7 @@ def test_mask_to_bbox_and_crop():
 
 
 def test_llama_of_the_grabcut_benchmark(shared_data):
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     folder = shared_data / "grabcut-benchmark"
     image = load_image(folder / "images" / "llama.jpg")
@@ -332,7 +332,7 @@ def scribble_strokes(marks):
 def test_benchmark_scribbles_refine_the_bush(shared_data):
     from PIL import Image
 
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     folder = shared_data / "grabcut-benchmark"
     image = load_image(folder / "images" / "bush.jpg")

@@ -12,7 +12,7 @@ import pytest
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.errors import Cancelled, MaskError, OrderingError
 from herdstudio.core.order import shape_context as sc
-from herdstudio.core.project.imageio import load_mask
+from herdstudio.core.project.disk.imageio import load_mask
 
 
 def ellipse(a: float, b: float, angle: float = 0.0, size: int = 120) -> np.ndarray:

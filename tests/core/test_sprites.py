@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from export_synth import draw_animal, synthetic_project
+from factories.export_synth import draw_animal, synthetic_project
 
 from herdstudio.core.animate.canvas import feather_alpha
 from herdstudio.core.animate.sprites import (
@@ -212,7 +212,7 @@ def test_a_flipped_fit_lands_on_the_same_anchor_to_the_pixel():
 def test_one_body_size_is_the_default_and_a_saved_choice_is_kept(tmp_path):
     import json
 
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     project = synthetic_project(tmp_path / "photos", views=(("side", 3, "half"),))
     assert project.parameters.normalize_size

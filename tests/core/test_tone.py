@@ -6,7 +6,7 @@ import json
 
 import cv2
 import numpy as np
-from export_synth import synthetic_project
+from factories.export_synth import synthetic_project
 
 from herdstudio.cli import main
 from herdstudio.core.animate.sprites import Sprite
@@ -17,7 +17,7 @@ from herdstudio.core.animate.tone import (
     match_cycle_colors,
     opaque_lab,
 )
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 
 WHITE, BROWN = (236, 232, 222), (132, 88, 56)
 

@@ -10,7 +10,7 @@ import warnings
 import cv2
 import numpy as np
 import pytest
-from export_synth import draw_animal
+from factories.export_synth import draw_animal
 from view_pose_synth import front_view, herd_project, lying
 
 from herdstudio.core.order import ordering
@@ -93,7 +93,7 @@ def test_order_json_and_info_carry_the_reasons_and_the_quality(tmp_path, capsys)
     from PIL import Image
 
     from herdstudio.cli import main
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     project = herd_project({"front": front_view(28)})
     project.views["v"] = View("v", str(tmp_path / "photo.png"))
@@ -117,7 +117,7 @@ def test_order_json_and_info_carry_the_reasons_and_the_quality(tmp_path, capsys)
 def test_a_project_saved_before_the_rule_loads_with_it_on(tmp_path):
     from PIL import Image
 
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     project = herd_project({})
     project.views["v"] = View("v", str(tmp_path / "photo.png"))

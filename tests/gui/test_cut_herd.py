@@ -4,22 +4,24 @@ user drives them."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from factories.herd_synth import herd_photo
+from factories.shell_helpers import (
+    click,
+    drag,
+    line,
+    one_view_project,
+    shown_cut_panel,
+    write_photo,
+)
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QMessageBox
-from shell_helpers import click, drag, line, one_view_project, shown_cut_panel, write_photo
 
-from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
-
-sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
-from herd_synth import herd_photo  # noqa: E402
 
 
 @pytest.fixture
@@ -181,7 +183,7 @@ def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
     import shutil
 
     from herdstudio.cli import main
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     image, animals = herd_photo(np.random.default_rng(6), count=3)
     photo = write_photo(tmp_path / "herd.png", image)

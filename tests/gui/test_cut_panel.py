@@ -3,9 +3,7 @@ import time
 
 import numpy as np
 import pytest
-from PySide6.QtCore import Qt, QTimer
-from PySide6.QtTest import QTest
-from shell_helpers import (
+from factories.shell_helpers import (
     animal_rect,
     click,
     drag,
@@ -15,10 +13,12 @@ from shell_helpers import (
     shown_cut_panel,
     write_photo,
 )
+from PySide6.QtCore import Qt, QTimer
+from PySide6.QtTest import QTest
 
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.errors import Cancelled
-from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
@@ -255,7 +255,7 @@ def test_stop_cancels_a_running_grabcut(qtbot, panel, monkeypatch):
 
 
 def test_cut_on_the_real_herd_photo(qtbot, shared_data):
-    from shell_helpers import EXAMPLE
+    from factories.shell_helpers import EXAMPLE
 
     photos = sorted((EXAMPLE / "images").glob("*")) if (EXAMPLE / "images").is_dir() else []
     photo = photos[0] if photos else shared_data / "herd-photos" / "horses.jpg"

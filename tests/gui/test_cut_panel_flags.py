@@ -4,21 +4,16 @@ herd's too), and that rectangle survives undo, redo, edit again and a save and l
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from factories.herd_synth import herd_photo
+from factories.shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-from shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
 
 from herdstudio.core.cut.accept import FLAG_TEXT, SMALL_SHARE
-from herdstudio.core.project.io import load_project, save_project
+from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.gui.session import Session
-
-sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
-from herd_synth import herd_photo  # noqa: E402
 
 
 @pytest.fixture

@@ -1,7 +1,7 @@
 import json
 
+from factories.synthetic_projects import ellipse_project, true_phase
 from PySide6.QtCore import Qt
-from synthetic_projects import ellipse_project, true_phase
 
 from herdstudio.core.project.model import Cycle
 from herdstudio.gui.export_dialog import ExportDialog
@@ -196,7 +196,7 @@ def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_siz
 
 def test_the_default_folder_is_beside_the_saved_project_and_exports(qtbot, tmp_path):
     """The output rule refuses a folder inside the project: the default lies beside it."""
-    from herdstudio.core.project.io import save_project
+    from herdstudio.core.project.disk.io import save_project
 
     session = _ordered_session(tmp_path)
     save_project(session.project, tmp_path / "herd.herd")

@@ -9,10 +9,10 @@ import dataclasses
 import cv2
 import numpy as np
 import pytest
+from factories.synthetic_projects import horse_project
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
-from synthetic_projects import horse_project
 
 from herdstudio.core.pose import heading
 from herdstudio.core.project.model import Snapshot

@@ -1,10 +1,10 @@
 """Issue 13 (4): the fit page's shortcuts, questions, status line and drags, driven by hand."""
 
 import pytest
+from factories.synthetic_projects import horse_project
 from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
-from synthetic_projects import horse_project
 
 from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
 from herdstudio.gui.session import Session

@@ -1,9 +1,9 @@
 import math
 
 import pytest
+from factories.synthetic_projects import ellipse_project
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
-from synthetic_projects import ellipse_project
 
 from herdstudio.core.order import ordering
 from herdstudio.gui.panels.graph_panel import GraphPanel
@@ -130,7 +130,7 @@ def test_parameters_are_undoable_edits_and_mark_the_cycle_stale(qtbot, ordered):
 def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
     from pathlib import Path
 
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     folder = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
     if not (folder / "project.json").is_file():
@@ -149,7 +149,7 @@ def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
 def test_ordering_a_half_mirrored_herd_flips_it_to_one_heading_undoably(qtbot, tmp_path):
     import dataclasses
 
-    from synthetic_projects import horse_project
+    from factories.synthetic_projects import horse_project
 
     from herdstudio.core.pose import heading
 
@@ -176,7 +176,7 @@ def test_ordering_a_half_mirrored_herd_flips_it_to_one_heading_undoably(qtbot, t
 def test_gallop_graph_nodes_do_not_overlap(qtbot):
     from pathlib import Path
 
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     folder = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
     if not (folder / "project.json").is_file():
@@ -207,7 +207,7 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
 def test_bringing_in_a_snapshot_without_distances_saves_stale_then_scores(qtbot, tmp_path):
     import dataclasses
 
-    from herdstudio.core.project.io import load_project, save_project
+    from herdstudio.core.project.disk.io import load_project, save_project
 
     project = ellipse_project(tmp_path / "proj", 7)
     late = list(project.snapshots)[2]

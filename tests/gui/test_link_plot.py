@@ -93,8 +93,8 @@ def test_clicking_a_bar_picks_that_shift_and_direction_by_hand(qtbot):
 
 
 def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot, tmp_path):
+    from factories.synthetic_projects import horse_project
     from PySide6.QtCore import Qt
-    from synthetic_projects import horse_project
 
     from herdstudio.core.pose.fitting import angles_pose
     from herdstudio.core.pose.skeleton import load_template
@@ -142,7 +142,7 @@ def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot,
 def test_the_example_link_shows_its_method_shift_direction_and_that_it_is_ambiguous(qtbot):
     from pathlib import Path
 
-    from herdstudio.core.project.io import load_project
+    from herdstudio.core.project.disk.io import load_project
 
     example = Path(__file__).resolve().parents[2] / "examples" / "mastiff-two-views"
     link = load_project(example).link

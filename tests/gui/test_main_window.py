@@ -2,11 +2,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.shell_helpers import EXAMPLE, animal_rect, write_photo
 from PySide6.QtCore import QSettings, Qt
 from PySide6.QtGui import QKeySequence
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
-from shell_helpers import EXAMPLE, animal_rect, write_photo
 
 from herdstudio.core.project.model import Snapshot
 from herdstudio.gui import dialogs

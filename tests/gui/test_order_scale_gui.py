@@ -6,8 +6,8 @@ import threading
 
 import numpy as np
 import pytest
+from factories.synthetic_projects import ellipse_project
 from PySide6.QtCore import Qt
-from synthetic_projects import ellipse_project
 
 from herdstudio.core.order import ordering
 from herdstudio.core.pose import heading

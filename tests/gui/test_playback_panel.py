@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
+from factories.synthetic_projects import two_view_project
 from PySide6.QtCore import Qt
-from synthetic_projects import two_view_project
 
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.session import Session
@@ -114,7 +114,7 @@ def test_dissolve_inbetweens_blend_toward_the_next_frame(qtbot, panel):
 
 @pytest.mark.slow
 def test_skeleton_overlay_follows_the_checkbox(qtbot, tmp_path):
-    from synthetic_projects import horse_project
+    from factories.synthetic_projects import horse_project
 
     from herdstudio.core.pose import posing
     from herdstudio.core.project.model import Cycle

@@ -7,10 +7,10 @@ import textwrap
 
 import numpy as np
 import pytest
+from factories.shell_helpers import REPO, one_view_project, write_photo
 from PySide6.QtCore import QSettings
-from shell_helpers import REPO, one_view_project, write_photo
 
-from herdstudio.core.project import io as project_io
+from herdstudio.core.project.disk import io as project_io
 from herdstudio.core.project.model import Snapshot
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.recovery import RecoveryStore

@@ -5,13 +5,13 @@ import math
 import shutil
 
 import pytest
+from factories.shell_helpers import EXAMPLE
 from PySide6.QtCore import QPoint, QSettings, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
-from shell_helpers import EXAMPLE
 
 from herdstudio.core.order import ordering
-from herdstudio.core.project.io import load_project
+from herdstudio.core.project.disk.io import load_project
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.recovery import RecoveryStore
 

@@ -5,13 +5,13 @@ import json
 
 import numpy as np
 import pytest
+from factories.shell_helpers import one_view_project, write_photo
 from PySide6.QtCore import QPoint, QSettings, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QFileDialog
-from shell_helpers import one_view_project, write_photo
 
 from herdstudio.core.pose.posing import view_template
-from herdstudio.core.project import io as project_io
+from herdstudio.core.project.disk import io as project_io
 from herdstudio.core.project.model import Project, Snapshot
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.panels.template_editor import TemplateEditor

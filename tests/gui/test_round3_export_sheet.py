@@ -2,9 +2,9 @@
 
 import json
 
+from factories.synthetic_projects import ellipse_project, true_phase
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-from synthetic_projects import ellipse_project, true_phase
 
 from herdstudio.core.animate.sprites import build_sprites
 from herdstudio.core.project.model import Cycle

@@ -1,10 +1,10 @@
 """Issue 22 (9): mask display controls on the cut panel: opacity, outline only, hide/show."""
 
 import numpy as np
+from factories.shell_helpers import one_view_project, shown_cut_panel, write_photo
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
-from shell_helpers import one_view_project, shown_cut_panel, write_photo
 
 from herdstudio.gui.edits import add_snapshot
 from herdstudio.gui.session import Session

@@ -2,10 +2,10 @@
 transparency checkerboard, and an onion skin of 1-3 frames either side."""
 
 import pytest
+from factories.synthetic_projects import two_view_project
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
 from PySide6.QtTest import QTest
-from synthetic_projects import two_view_project
 
 from herdstudio.gui.panels.playback_panel import ONION_OPACITY, PlaybackPanel
 from herdstudio.gui.panels.sprite_stage import CHECKER

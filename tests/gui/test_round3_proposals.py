@@ -6,14 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-from shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
 
 from herdstudio.gui.session import Session
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
-from herd_synth import herd_photo  # noqa: E402
+from factories.herd_synth import herd_photo  # noqa: E402
 
 
 @pytest.fixture

@@ -4,11 +4,7 @@ import warnings
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt, QTimer
-from PySide6.QtGui import QColor, QKeyEvent, QPixmap
-from PySide6.QtTest import QTest
-from PySide6.QtWidgets import QApplication, QFileDialog, QLineEdit, QToolButton
-from shell_helpers import (
+from factories.shell_helpers import (
     EXAMPLE,
     animal_rect,
     drag,
@@ -17,9 +13,13 @@ from shell_helpers import (
     shown_cut_panel,
     write_photo,
 )
-from synthetic_projects import ellipse_project, horse_project, true_phase
+from factories.synthetic_projects import ellipse_project, horse_project, true_phase
+from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt, QTimer
+from PySide6.QtGui import QColor, QKeyEvent, QPixmap
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QApplication, QFileDialog, QLineEdit, QToolButton
 
-from herdstudio.core.project import io as project_io
+from herdstudio.core.project.disk import io as project_io
 from herdstudio.core.project.model import Cycle, Project
 from herdstudio.gui.edits import add_snapshot
 from herdstudio.gui.export_dialog import ExportDialog

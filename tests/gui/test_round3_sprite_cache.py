@@ -1,9 +1,9 @@
 """Issue 22 (8): the playback sprites are kept, so opening a project does not rebuild them."""
 
 import numpy as np
-from synthetic_projects import two_view_project
+from factories.synthetic_projects import two_view_project
 
-from herdstudio.core.project import io as project_io
+from herdstudio.core.project.disk import io as project_io
 from herdstudio.gui import sprite_cache
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.session import Session

@@ -6,12 +6,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.shell_helpers import (
+    EXAMPLE,
+    click,
+    drag,
+    line,
+    one_view_project,
+    shown_cut_panel,
+    write_photo,
+)
+from factories.synthetic_projects import two_view_project
 from PySide6.QtCore import QPoint, QSettings, Qt
 from PySide6.QtGui import QFont
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QToolButton
-from shell_helpers import EXAMPLE, click, drag, line, one_view_project, shown_cut_panel, write_photo
-from synthetic_projects import two_view_project
 
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
@@ -20,7 +28,7 @@ from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
-from herd_synth import herd_photo  # noqa: E402
+from factories.herd_synth import herd_photo  # noqa: E402
 
 
 class FakeClock:

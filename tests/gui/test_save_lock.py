@@ -7,11 +7,11 @@ import os
 from dataclasses import replace
 
 import pytest
-from shell_helpers import write_photo
+from factories.shell_helpers import write_photo
 from test_main_window import add_snapshot, make_window, new_project  # noqa: F401 - a fixture
 
-from herdstudio.core.project.io import load_project, save_project
-from herdstudio.core.project.lock import folder_lock
+from herdstudio.core.project.disk.io import load_project, save_project
+from herdstudio.core.project.disk.lock import folder_lock
 from herdstudio.gui import document, recovery
 
 

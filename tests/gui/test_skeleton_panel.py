@@ -79,7 +79,7 @@ def test_rename_remove_and_mirror_keep_the_template_valid(qtbot):
 
 
 def _panel(qtbot, tmp_path, n=2):
-    from synthetic_projects import horse_project
+    from factories.synthetic_projects import horse_project
 
     from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
     from herdstudio.gui.workers import JobRunner
@@ -170,7 +170,7 @@ def test_fit_all_fits_every_snapshot_in_one_step(qtbot, tmp_path):
 
 
 def test_link_views_plots_the_cost_of_every_shift(qtbot, tmp_path):
-    from synthetic_projects import horse_project
+    from factories.synthetic_projects import horse_project
 
     from herdstudio.core.pose.fitting import angles_pose
     from herdstudio.core.project.model import Cycle, Fit, Snapshot, View

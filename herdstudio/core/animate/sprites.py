@@ -372,7 +372,7 @@ def _load_photo(path: Path) -> np.ndarray | None:
     """The view's photo, or None when the file is not there (silhouette sprites)."""
     if not path.is_file():
         return None
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     return load_image(path)
 

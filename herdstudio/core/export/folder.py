@@ -39,7 +39,7 @@ from herdstudio.core.export.media import (
 from herdstudio.core.export.player import player_html
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
 from herdstudio.core.order.quality import quality_notes
-from herdstudio.core.project.atomic import dumps_json, encode_png
+from herdstudio.core.project.disk.atomic import dumps_json, encode_png
 from herdstudio.core.project.model import Progress, Project
 from herdstudio.core.project.outputs import check_output
 

@@ -35,10 +35,10 @@ from pathlib import Path, PurePosixPath
 
 from herdstudio import __version__
 from herdstudio.core.errors import ExportError, HerdstudioError
-from herdstudio.core.project.atomic import TEMP_PREFIX, atomic_write_json
-from herdstudio.core.project.lock import folder_lock
+from herdstudio.core.project.disk.atomic import TEMP_PREFIX, atomic_write_json
+from herdstudio.core.project.disk.lock import folder_lock
+from herdstudio.core.project.disk.safefile import parse_json_bytes, read_limited
 from herdstudio.core.project.outputs import Protected
-from herdstudio.core.project.safefile import parse_json_bytes, read_limited
 
 MANIFEST = ".herdstudio-export.json"
 EXPORT_LOCK = None

@@ -26,7 +26,7 @@ from herdstudio.core.errors import ExportError, HerdstudioError
 from herdstudio.core.export.link_json import poses_link
 from herdstudio.core.export.sheet import Sheet
 from herdstudio.core.pose.skeleton import load_template, template_to_json
-from herdstudio.core.project.atomic import encode_png
+from herdstudio.core.project.disk.atomic import encode_png
 from herdstudio.core.project.model import Fit, Project
 
 Resample = Literal["nearest", "smooth"]

@@ -11,8 +11,8 @@ Public functions, by module:
 - ``left_out.view_partials``: The view's partial snapshots (not excluded by hand) and why.
 - ``left_out.not_in_cycle_reasons``: A readable reason for every snapshot of the view not in its
   cycle.
-- ``quality.cycle_quality``: The verdict of a cycle played in ``order`` ("smooth", "jerky", ...)
-  and its numbers.
+- ``quality.cycle_quality``: The verdict of a cycle played in ``order`` ("smooth", "jerky", ...) and
+  its numbers.
 - ``quality.stored_quality``: The verdict of a stored cycle over its view's stored distances.
 - ``quality.quality_notes``: A note with the verdict of each view's stored cycle.
 - ``view_pose.silhouette_traits``: The aspect, mirror symmetry, leg gap and leg ratio of one mask.
@@ -20,22 +20,22 @@ Public functions, by module:
 - ``view_pose.herd_reasons``: For each mask, why its view or pose does not belong to a side-on
   cycle.
 - ``view_pose.reason_rank``: Where a ``herd_reasons`` reason stands in ``KINDS`` (surest first).
-- ``view_pose.calf_reasons``: For each mask, a flag when it is much smaller than the herd with
-  other proportions.
+- ``view_pose.calf_reasons``: For each mask, a flag when it is much smaller than the herd with other
+  proportions.
 - ``view_pose.view_poses``: Each snapshot's view and pose against the rest of the view's herd.
 - ``view_pose.view_reasons``: The view's snapshots whose view or pose does not belong, and why.
 - ``view_pose.view_calves``: Of the snapshots ``ids``, the ones flagged as a calf, and why.
-- ``view_pose.breaking_calves``: The flagged calves whose nearest shape distance is far beyond
-  the herd's.
+- ``view_pose.breaking_calves``: The flagged calves whose nearest shape distance is far beyond the
+  herd's.
 - ``layout.separate_nodes``: ``coords`` scaled to fit [-1, 1] and nudged apart until no two are
   closer than ``min_gap``.
-- ``motion_path.check_distances``: The matrix as float64 if it is square, finite, non-negative and
+- ``path.motion.check_distances``: The matrix as float64 if it is square, finite, non-negative and
   symmetric.
-- ``motion_path.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu +
-  c * sigma of those.
-- ``motion_path.find_extremes``: The two of ``nodes`` farthest apart (ties: the first pair in input
+- ``path.motion.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu + c
+  * sigma of those.
+- ``path.motion.find_extremes``: The two of ``nodes`` farthest apart (ties: the first pair in input
   order).
-- ``motion_path.order_cycle``: Order the snapshots of a distance matrix into a motion cycle (see
+- ``path.motion.order_cycle``: Order the snapshots of a distance matrix into a motion cycle (see
   module docstring).
 - ``ordering.distances_inputs``: Fingerprint of what the view's distance matrix is computed from.
 - ``ordering.compute_distances``: The shape-distance matrix of the view's snapshots that are not
@@ -48,57 +48,56 @@ Public functions, by module:
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
 - ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else
   computed now).
-- ``path_cost.removal_deltas``: How the sums of steps and of squared steps change when each node
-  is cut out from between its neighbours.
-- ``path_cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
+- ``path.cost.removal_deltas``: How the sums of steps and of squared steps change when each node is
+  cut out from between its neighbours.
+- ``path.cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
   one.
-- ``path_cost.aggregate_cost``: Eq. 5 from the path's sums (broadcasts over arrays).
-- ``path_cost.path_steps``: The step distances of a path, with the closing step last for a full
+- ``path.cost.aggregate_cost``: Eq. 5 from the path's sums (broadcasts over arrays).
+- ``path.cost.path_steps``: The step distances of a path, with the closing step last for a full
   cycle.
-- ``path_cost.path_cost``: Eq. 2-5 for one path over a normalized distance matrix (the reference
+- ``path.cost.path_cost``: Eq. 2-5 for one path over a normalized distance matrix (the reference
   version).
-- ``path_cost.played_cost``: Eq. 5 of the loop as played: a full cycle as is, a half cycle back and
+- ``path.cost.played_cost``: Eq. 5 of the loop as played: a full cycle as is, a half cycle back and
   forth.
-- ``path_cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
+- ``path.cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
   ``lengths[b]``.
-- ``path_local.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
+- ``path.local.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
   ``path``, or None where it cannot apply.
-- ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become
-  its forced extremes.
+- ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become its
+  forced extremes.
 - ``pinned.current_distances``: The view's stored distances if they still hold every usable
   snapshot's current mask.
-- ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms
-  and extremes.
-- ``path_local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
-- ``path_local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order,
-  one more if needed.
-- ``path_local.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
+- ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms and
+  extremes.
+- ``path.local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
+- ``path.local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order, one
+  more if needed.
+- ``path.local.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
   stay valid.
-- ``path_local.patience``: Rounds without a new best after which the default local search stops.
-- ``path_local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
+- ``path.local.patience``: Rounds without a new best after which the default local search stops.
+- ``path.local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
   descend.
-- ``path_moves.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
-- ``path_moves.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
-- ``path_search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative
-  order.
-- ``path_search.pinned_ok_batch``: ``pinned_ok`` for every row of a padded path batch.
-- ``path_search.count_paths``: How many distinct paths (full cycles up to rotation and reflection)
+- ``path.moves.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
+- ``path.moves.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
+- ``path.search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative order.
+- ``path.search.pinned_ok_batch``: ``pinned_ok`` for every row of a padded path batch.
+- ``path.search.count_paths``: How many distinct paths (full cycles up to rotation and reflection)
   ``size`` nodes have.
-- ``path_search.exhaustive``: The exact optimum by enumerating every path (ties: the first
+- ``path.search.exhaustive``: The exact optimum by enumerating every path (ties: the first
   enumerated).
-- ``path_search.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
+- ``path.search.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
   their lengths.
-- ``path_search.random_search``: The best of ``evaluations`` random paths (the report's method).
-- ``path_search.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
+- ``path.search.random_search``: The best of ``evaluations`` random paths (the report's method).
+- ``path.search.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
   plus the first.
-- ``path_search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
+- ``path.search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
   the best seen.
-- ``path_sparse.rounds``: (most kick rounds, rounds without a new best before stopping) of a chain.
-- ``path_sparse.chains``: Independent kick chains of a default run (4 up to 100 nodes, then 2).
-- ``path_sparse.changed_nodes``: Mask of the nodes of ``new`` whose neighbours on the path differ.
-- ``path_sparse.sparse_descend``: Steepest descent over the candidate-list moves.
-- ``path_sparse.global_kick``: ``strength`` random valid moves anywhere on the path.
-- ``path_sparse.sparse_local_search``: Descend from the shortest path, then rounds of kick and
+- ``path.sparse.rounds``: (most kick rounds, rounds without a new best before stopping) of a chain.
+- ``path.sparse.chains``: Independent kick chains of a default run (4 up to 100 nodes, then 2).
+- ``path.sparse.changed_nodes``: Mask of the nodes of ``new`` whose neighbours on the path differ.
+- ``path.sparse.sparse_descend``: Steepest descent over the candidate-list moves.
+- ``path.sparse.global_kick``: ``strength`` random valid moves anywhere on the path.
+- ``path.sparse.sparse_local_search``: Descend from the shortest path, then rounds of kick and
   descent on candidate lists (the default above 60 snapshots).
 - ``shape_context.shape_context_counts``: Log-polar shape-context bin counts of one or many point
   sets.

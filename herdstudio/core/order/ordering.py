@@ -26,7 +26,7 @@ import numpy as np
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order.left_out import not_in_cycle_reasons, view_partials
-from herdstudio.core.order.motion_path import order_cycle
+from herdstudio.core.order.path.motion import order_cycle
 from herdstudio.core.order.shape_context import distance_matrix
 from herdstudio.core.order.view_pose import (
     breaking_calves,
@@ -229,7 +229,7 @@ def compute_cycle(project: Project, view_id: str, *, progress: Progress | None =
     ------
     OrderingError
         Constraints naming snapshots not in the view (or excluded), and what
-        ``motion_path.order_cycle`` refuses.
+        ``path.motion.order_cycle`` refuses.
     """
     distances = project.distances.get(view_id)
     if distances is None or distances.inputs != distances_inputs(project, view_id):

@@ -21,9 +21,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.order.motion_path import check_distances, find_extremes, find_outliers
 from herdstudio.core.order.ordering import cycle_inputs, distances_inputs
-from herdstudio.core.order.path_cost import min_length, path_cost
+from herdstudio.core.order.path.cost import min_length, path_cost
+from herdstudio.core.order.path.motion import check_distances, find_extremes, find_outliers
 from herdstudio.core.project.model import (
     Cycle,
     CycleKind,

@@ -52,8 +52,8 @@ from herdstudio.core.pipeline.steps import (
     result_state,
     views_of,
 )
+from herdstudio.core.project.disk.io import save_project
 from herdstudio.core.project.edit import Edit
-from herdstudio.core.project.io import save_project
 from herdstudio.core.project.model import Progress, Project
 
 __all__ = [

@@ -2,50 +2,50 @@
 
 Public functions, by module:
 
-- ``compose.compose_rotations``: Per joint and frame ``q1 * q2`` (the second view's rotation
-  first), unit length.
+- ``compose.compose_rotations``: Per joint and frame ``q1 * q2`` (the second view's rotation first),
+  unit length.
 - ``compose.combine_rotations``: Per joint and frame the rotation both views' fits agree on best,
   unit length.
-- ``compose.tilt_weights``: (J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along
-  ``axis``, else 0.
+- ``compose.tilt_weights``: (J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along ``axis``,
+  else 0.
 - ``compose.frame_sources``: Where each of ``length`` resampled frames falls between two snapshots
   of ``order``.
 - ``compose.view_motion``: The planar motion of one view's fitted cycle (full cycle, frames as
   fitted).
 - ``compose.linked_motion``: The 3-D motion composed from the project's two linked views (see the
   module doc).
-- ``fit_placement.angle_grid``: Deltas for joint j on a ``step``-degree grid over its range (at
-  most ``reach`` away).
-- ``fit_placement.tip``: The end of the single-child path below ``joint``.
-- ``fit_placement.scan_root``: The ``keep`` best whole-body tilts (10-degree grid, at most +-60, >=
+- ``fit.placement.angle_grid``: Deltas for joint j on a ``step``-degree grid over its range (at most
+  ``reach`` away).
+- ``fit.placement.tip``: The end of the single-child path below ``joint``.
+- ``fit.placement.scan_root``: The ``keep`` best whole-body tilts (10-degree grid, at most +-60, >=
   25 apart).
-- ``fit_placement.placement_search``: Pattern search over translation, log-scale and the body tilt,
+- ``fit.placement.placement_search``: Pattern search over translation, log-scale and the body tilt,
   shrinking steps.
-- ``fit_placement.two_link_ik``: Angle changes (dj, dc) of joints j and c putting the tip pe on
+- ``fit.placement.two_link_ik``: Angle changes (dj, dc) of joints j and c putting the tip pe on
   ``target``.
-- ``fit_search.search_random``: The report's search: random angles for all joints at once; the best
+- ``fit.search.search_random``: The report's search: random angles for all joints at once; the best
   IoU is kept.
-- ``fit_search.search_default``: Grown start hypotheses, the two best refined, sweeps, a joint
+- ``fit.search.search_default``: Grown start hypotheses, the two best refined, sweeps, a joint
   polish, tilts out of the picture plane, restarts.
-- ``fit_search.settle_limbs``: Put back at rest every limb whose fitted pose the silhouette does
-  not support.
-- ``fit_tilt.tilt_joints``: Active non-root joints whose bones lean out of the picture plane
-  (parent first).
-- ``fit_tilt.tilt_range``: (lo, hi) of the further tilt of joint j (radians), 0 inside.
-- ``fit_tilt.tilted_chain``: The chain whose base is the pose of ``theta`` with joints tilted.
-- ``fit_tilt.same_side``: Whether the joints' bones lean to the same side of the picture plane in
+- ``fit.search.settle_limbs``: Put back at rest every limb whose fitted pose the silhouette does not
+  support.
+- ``fit.tilt.tilt_joints``: Active non-root joints whose bones lean out of the picture plane (parent
+  first).
+- ``fit.tilt.tilt_range``: (lo, hi) of the further tilt of joint j (radians), 0 inside.
+- ``fit.tilt.tilted_chain``: The chain whose base is the pose of ``theta`` with joints tilted.
+- ``fit.tilt.same_side``: Whether the joints' bones lean to the same side of the picture plane in
   both chains.
-- ``fit_tilt.tilt_groups``: The tilting joints as groups {joint: sign}, mirror pairs together.
+- ``fit.tilt.tilt_groups``: The tilting joints as groups {joint: sign}, mirror pairs together.
 - ``fitting.fit_pose``: Fit ``template`` to the bool silhouette ``mask`` seen along ``axis``.
-- ``fitting.measure_iou``: IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels
-  a side.
+- ``fitting.measure_iou``: IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels a
+  side.
 - ``fitting.pose_angles``: In-plane angles (degrees, relative to rest) of an in-plane ``pose`` for
   ``axis``.
-- ``fitting.angles_pose``: The pose of in-plane angles (degrees, relative to rest; missing joints
-  at rest).
+- ``fitting.angles_pose``: The pose of in-plane angles (degrees, relative to rest; missing joints at
+  rest).
 - ``facing_cues.fit_vote``: IoU of a quick fit facing right minus one facing left.
-- ``facing_cues.silhouette_vote``: Head/tail profile agreement with the template facing right
-  minus left.
+- ``facing_cues.silhouette_vote``: Head/tail profile agreement with the template facing right minus
+  left.
 - ``facing_cues.body_lead``: How far the upper body's centroid lies right of the legs'.
 - ``facing_cues.mirror_symmetry``: Soft IoU of a silhouette with its own mirror, and its aspect.
 - ``facing_cues.cannot_tell``: Whether a tall, mirror-symmetric silhouette is seen front or back.
@@ -60,8 +60,7 @@ Public functions, by module:
 - ``heading.herd_facing``: The confidence-weighted majority and how far the snapshots agree.
 - ``heading.relative_groups``: The mirror group (+1/-1) of each mask and how clearly it belongs
   there.
-- ``heading.best_facings``: Facings (+1/-1) maximising own evidence plus pairwise mirror
-  agreement.
+- ``heading.best_facings``: Facings (+1/-1) maximising own evidence plus pairwise mirror agreement.
 - ``heading.heading_inputs``: Fingerprint of what a view's heading estimate depends on.
 - ``heading.compute_heading``: The heading estimate of every snapshot of a view and the herd's.
 - ``heading.wants_flip``: Whether a snapshot must be mirrored to face the herd.
@@ -73,8 +72,8 @@ Public functions, by module:
 - ``facing_text.is_uncertain``: Whether a snapshot's facing is "cannot tell" or of low confidence.
 - ``heading.snapshot_heading``: How a snapshot's heading reads for the user ("right (flipped)").
 - ``facing_text.facing_report``: The view's facings for ``order --json``.
-- ``facing_text.facing_lines``: ``info`` / ``order`` lines: the herd's confidence and snapshots
-  to check.
+- ``facing_text.facing_lines``: ``info`` / ``order`` lines: the herd's confidence and snapshots to
+  check.
 - ``facing_text.photo_facing``: Which way the view's skeleton faces over a snapshot in the photo.
 - ``facing_text.head_point``: Where the skeleton's head lies on a snapshot's mask as cut.
 - ``kinematics.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
@@ -88,17 +87,17 @@ Public functions, by module:
 - ``kinematics.slerp``: Spherical interpolation from a (t=0) to b (t=1) along the shorter arc.
 - ``kinematics.view_axis_vector``: The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a
   3-vector.
-- ``kinematics.axis_about_vertical``: The horizontal view axis turned ``degrees`` about the
-  vertical from the side view.
+- ``kinematics.axis_about_vertical``: The horizontal view axis turned ``degrees`` about the vertical
+  from the side view.
 - ``kinematics.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else
   None.
 - ``kinematics.view_basis``: The picture plane (right, up) of a view axis (see the module table).
-- ``kinematics.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and
-  its sign.
+- ``kinematics.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and its
+  sign.
 - ``kinematics.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
   unlimited).
-- ``kinematics.pose_array``: (J, 4) unit quaternions in template order; joints missing from
-  ``pose`` are at rest.
+- ``kinematics.pose_array``: (J, 4) unit quaternions in template order; joints missing from ``pose``
+  are at rest.
 - ``kinematics.global_rotations``: (J, 3, 3) global rotation of every joint (parent's global times
   local).
 - ``kinematics.forward_kinematics``: (J, 3) model positions of the joints; the root is at the
@@ -107,8 +106,8 @@ Public functions, by module:
   ``axis``.
 - ``kinematics.bone_ellipses``: Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected
   bone ellipses.
-- ``kinematics.initial_placement``: A first placement of the (rest) skeleton over a silhouette,
-  from bbox and moments.
+- ``kinematics.initial_placement``: A first placement of the (rest) skeleton over a silhouette, from
+  bbox and moments.
 - ``linking.mirror_half``: A half cycle a..b made full: a..b followed by the way back, ends not
   repeated.
 - ``linking.full_cycle``: The frames of a full cycle: mirrored when ``kind == "half"``, else
@@ -131,12 +130,12 @@ Public functions, by module:
   L reversed.
 - ``linking.pick_shift``: ``link`` set by hand to ``shift`` in a direction: pairs and costs follow,
   confidence None.
-- ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
-  (nearly) parallel axes.
+- ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for (nearly)
+  parallel axes.
 - ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of
   observables).
-- ``linking.observables``: (N, J) positions of ``joints`` along ``direction``, relative to the
-  root, in body lengths.
+- ``linking.observables``: (N, J) positions of ``joints`` along ``direction``, relative to the root,
+  in body lengths.
 - ``linking.bone_observables``: Per bone: the mean position along ``direction`` of the silhouette
   pixels it covers.
 - ``linking.link_cycles``: Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the
@@ -147,15 +146,13 @@ Public functions, by module:
   shared joints.
 - ``posing.view_template``: The template of a view: a built-in name, or a JSON path relative to the
   project.
-- ``posing.photo_placement``: A placement on the snapshot's oriented mask expressed in photo
-  pixels.
+- ``posing.photo_placement``: A placement on the snapshot's oriented mask expressed in photo pixels.
 - ``posing.mask_placement``: A placement in photo pixels expressed on the snapshot's oriented mask.
 - ``posing.fit_inputs``: Fingerprint of what a snapshot's fit depends on: mask, bbox, view,
   template, method.
 - ``posing.view_flip``: The one skeleton facing of a view's fits (True: facing left), None when
   unknown.
-- ``posing.compute_fit``: Fit the view's template to a snapshot (the project's fit method and
-  seed).
+- ``posing.compute_fit``: Fit the view's template to a snapshot (the project's fit method and seed).
 - ``posing.refit``: Refit the unlocked joints of a fit from its current pose (its locked joints
   kept).
 - ``posing.set_joint_rotation``: A copy of ``fit`` with one joint's local rotation replaced (a hand
@@ -175,13 +172,12 @@ Public functions, by module:
 - ``render.inset``: Ellipse polygons (pixels) pulled in by half a pixel towards their centres.
 - ``render.draw_polygons``: Fill each convex ellipse polygon ((N, K, 2) pixel coordinates) into a
   uint8 canvas.
-- ``render.skeleton_polygons``: Model-2D ellipse polygons of the drawn bones, and the joint index
-  of each.
+- ``render.skeleton_polygons``: Model-2D ellipse polygons of the drawn bones, and the joint index of
+  each.
 - ``render.render_skeleton``: The skeleton drawn as filled bone ellipses: a bool mask of ``shape``
   (H, W).
 - ``render.iou``: Intersection over union of two masks of one shape (Eq. 6); 0 if both are empty.
-- ``skeleton.builtin_templates``: Names of the templates shipped in ``resources/skeletons``,
-  sorted.
+- ``skeleton.builtin_templates``: Names of the templates shipped in ``resources/skeletons``, sorted.
 - ``skeleton.load_template``: A built-in template by name (``"horse"``) or a template JSON file by
   path.
 - ``skeleton.template_from_json``: Validate a template's JSON object and build the Template

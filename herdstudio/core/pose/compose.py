@@ -6,7 +6,7 @@ over the full cycle (a half cycle mirrored: a..b..a, the ends not repeated).
 Two linked views (axes a1 of ``link.views[0]``, a2 of ``link.views[1]``): both full
 cycles are resampled (slerp) to the link's common length L and frame i of the first is
 paired with frame ``link.pairs[i][1]`` of the second. An in-plane fit turns each joint
-about its view axis in the parent joint's frame; a fit that foreshortens (``fit_tilt``)
+about its view axis in the parent joint's frame; a fit that foreshortens (``fit.tilt``)
 also tilts the bones that lean out of its picture plane. Per joint and frame the two
 rotation vectors are combined (``combine_rotations``): each view is trusted along its own
 axis (weight 1) and, where its bones may tilt, across it (weight ``TILT_WEIGHT``), so a turn
@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.fit_tilt import tilt_joints
+from herdstudio.core.pose.fit.tilt import tilt_joints
 from herdstudio.core.pose.kinematics import PlanarChain, pose_array, quat_multiply, view_axis_vector
 from herdstudio.core.pose.linking import full_cycle, resample_cycle, resample_positions
 from herdstudio.core.pose.posing import view_template
@@ -78,7 +78,7 @@ def combine_rotations(
     """Per joint and frame the rotation both views' fits agree on best, unit length.
 
     Each view's rotation vector r_v is trusted along its own axis a_v (the in-plane turn)
-    with weight 1 and across it (the tilt out of the picture, ``fit_tilt``) with weight
+    with weight 1 and across it (the tilt out of the picture, ``fit.tilt``) with weight
     ``tilting[v, j]`` (0 where joint j could not tilt in view v): r is the weighted least
     squares ``sum_v M_v (r - r_v) = 0``, ``M_v = a a' + w (I - a a')``. A turn seen by
     both views is counted once, not twice as ``compose_rotations`` would; for in-plane

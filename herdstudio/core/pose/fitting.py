@@ -23,7 +23,7 @@ into the body to game the IoU must not win):
 4. a local search: it grows the pose from the root and then refines it in small steps,
    it does not hunt for a global optimum far from rest.
 
-``method="default"`` (``fit_search.search_default``): start hypotheses (both flips, the
+``method="default"`` (``fit.search.search_default``): start hypotheses (both flips, the
 two best whole-body tilts of each) are placed (pattern search from bbox and moments) and
 grown from the root (each joint scanned with the bones below it hidden); the two best
 are refined (coarse scans of joint pairs, sweeps of picture-plane and local steps from
@@ -33,7 +33,7 @@ a (1+1) evolution strategy over all parameters, and the leftover budget goes to
 restarts of joint pairs. With ``foreshorten`` (the default), bones that lean out of the
 picture plane in the template (a goose's wings seen from the side or above, not a
 horse's legs seen from the side) may also tilt out of it, shorter or longer in the
-picture, within the limits of the view that looks along the tilt axis (``fit_tilt``):
+picture, within the limits of the view that looks along the tilt axis (``fit.tilt``):
 a quarter of the budget is kept for it, used after the polish (mirror pairs tilt
 together, each tilt tried with the bones below straightened), and the tilt is pulled
 towards rest like the angles. Templates and views with no such bone fit as before.
@@ -51,8 +51,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from herdstudio.core.errors import FitError, MaskError
-from herdstudio.core.pose.fit_objective import BudgetExhausted, Objective
-from herdstudio.core.pose.fit_search import search_default, search_random, settle_limbs
+from herdstudio.core.pose.fit.objective import BudgetExhausted, Objective
+from herdstudio.core.pose.fit.search import search_default, search_random, settle_limbs
 from herdstudio.core.pose.kinematics import (
     Placement,
     PlanarChain,
@@ -75,7 +75,7 @@ class FitResult:
 
     ``angles`` are the in-plane angles in degrees relative to the rest pose (the fit's
     parameters); ``working_iou`` is the IoU on the working canvas the search ran on;
-    ``tilts`` how far each joint turned out of the picture plane (degrees, ``fit_tilt``).
+    ``tilts`` how far each joint turned out of the picture plane (degrees, ``fit.tilt``).
     """
 
     pose: dict[str, tuple[float, float, float, float]]
@@ -144,7 +144,7 @@ def fit_pose(
         The skeleton's facing (True: facing left), decided once per view; None tries both.
     foreshorten : bool
         Let bones that lean out of the picture plane tilt out of it (shorter or longer in
-        the picture, ``fit_tilt``) as well as turn in it; the default method only.
+        the picture, ``fit.tilt``) as well as turn in it; the default method only.
 
     Returns
     -------

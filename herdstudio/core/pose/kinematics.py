@@ -434,7 +434,7 @@ class PlanarChain:
     ``A @ R(Theta[parent]) e`` with ``Theta = A @ theta`` (A: ancestors-or-self matrix)
     and ``e`` the projected base bone vectors, so evaluating a pose costs two small
     matrix products. ``tilts`` (radians per joint) records how far the base pose turned
-    each joint out of the picture plane (``fit_tilt``), for the fit's pull towards rest.
+    each joint out of the picture plane (``fit.tilt``), for the fit's pull towards rest.
     """
 
     def __init__(

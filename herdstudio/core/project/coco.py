@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from herdstudio.core.errors import MaskError
-from herdstudio.core.project.safefile import load_json_file
+from herdstudio.core.project.disk.safefile import load_json_file
 
 MAX_INSTANCES = 2000
 """Most instances imported from one image at once."""

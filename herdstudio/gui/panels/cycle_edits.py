@@ -21,7 +21,7 @@ from PySide6.QtCore import QObject, Signal
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import pinned
-from herdstudio.core.order.path_cost import min_length
+from herdstudio.core.order.path.cost import min_length
 from herdstudio.core.pipeline import PipelineReport, Step, commit, ensure
 from herdstudio.core.project.model import (
     Cycle,

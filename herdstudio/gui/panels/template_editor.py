@@ -42,7 +42,7 @@ from herdstudio.core.pose.skeleton import (
     load_template,
     template_to_json,
 )
-from herdstudio.core.project.atomic import atomic_write_json
+from herdstudio.core.project.disk.atomic import atomic_write_json
 from herdstudio.core.project.model import NAMED_AXES
 from herdstudio.core.project.outputs import check_template_output
 from herdstudio.gui.panels import template_edits as edits

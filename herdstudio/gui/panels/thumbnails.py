@@ -57,7 +57,7 @@ def remember_photo(project: Project, view_id: str, photo: np.ndarray) -> None:
 
 def view_photo(project: Project, view_id: str) -> np.ndarray | None:
     """The view's photo as an RGB(A) array, or None if it cannot be read."""
-    from herdstudio.core.project.imageio import load_image
+    from herdstudio.core.project.disk.imageio import load_image
 
     key = _key(project, view_id)
     if key is None:

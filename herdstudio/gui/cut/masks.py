@@ -13,7 +13,7 @@ from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QCheckBox, QHBoxLayout, QLabel, QSlider, QToolButton, QWidget
 
-from herdstudio.gui.cut_overlays import CutOverlays
+from herdstudio.gui.cut.overlays import CutOverlays
 
 
 class MaskControls(QWidget):

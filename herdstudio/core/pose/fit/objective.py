@@ -98,7 +98,7 @@ class Objective:
         self.tilt_pull = float(self.rest_weights @ chain.tilts**2)
 
     def use_chain(self, chain: PlanarChain, theta: np.ndarray | None = None) -> None:
-        """Go on from another base pose of the same template (a tilt, ``fit_tilt``).
+        """Go on from another base pose of the same template (a tilt, ``fit.tilt``).
 
         ``theta`` (default: the base) becomes current, unscored until ``set_state``.
         """

@@ -39,7 +39,9 @@ from herdstudio.core.errors import (
     ProjectFileError,
     ProjectFormatError,
 )
-from herdstudio.core.project.atomic import (
+from herdstudio.core.project.changes import check_unchanged, remember, was_loaded
+from herdstudio.core.project.check import is_template_path, parse_axis
+from herdstudio.core.project.disk.atomic import (
     TEMP_PREFIX,
     atomic_copy_file,
     atomic_save_npy,
@@ -47,17 +49,18 @@ from herdstudio.core.project.atomic import (
     dumps_json,
     fsync_folder,
 )
-from herdstudio.core.project.changes import check_unchanged, remember, was_loaded
-from herdstudio.core.project.check import is_template_path, parse_axis
-from herdstudio.core.project.folder_files import (
+from herdstudio.core.project.disk.folder_files import (
     PROJECT_FILE,
     FolderFiles,
     check_matrix,
     message_without_path,
     parse_json,
 )
-from herdstudio.core.project.imageio import image_info, save_mask
-from herdstudio.core.project.lock import DEFAULT_WAIT, folder_lock
+from herdstudio.core.project.disk.imageio import image_info, save_mask
+from herdstudio.core.project.disk.lock import DEFAULT_WAIT, folder_lock
+from herdstudio.core.project.disk.safefile import (
+    read_limited,
+)
 from herdstudio.core.project.migrate import migrate
 from herdstudio.core.project.model import (
     Distances,
@@ -66,9 +69,6 @@ from herdstudio.core.project.model import (
     View,
     ViewAxis,
     mask_digest,
-)
-from herdstudio.core.project.safefile import (
-    read_limited,
 )
 from herdstudio.core.project.schema import decode_project, encode_project
 

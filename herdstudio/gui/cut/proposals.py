@@ -18,8 +18,8 @@ from PySide6.QtGui import QAction
 from PySide6.QtWidgets import QHBoxLayout, QLabel, QListWidget, QPushButton, QVBoxLayout, QWidget
 
 from herdstudio.gui.canvas import ImageCanvas
-from herdstudio.gui.cut_controller import CutController
-from herdstudio.gui.cut_overlays import CutOverlays
+from herdstudio.gui.cut.controller import CutController
+from herdstudio.gui.cut.overlays import CutOverlays
 from herdstudio.gui.workers import JobRunner
 
 

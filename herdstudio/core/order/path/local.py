@@ -3,7 +3,7 @@
 A path is improved by the best of all neighbourhood moves (steepest descent):
 insert an unused node into a step, remove a node, replace a node by an unused one,
 relocate a node to another step, swap two nodes, reverse a segment (2-opt). The cost
-(Eq. 5) depends on a path only through five sums (``path_cost.aggregate_cost``), and
+(Eq. 5) depends on a path only through five sums (``path.cost.aggregate_cost``), and
 each move changes them by a few table look-ups, so every move of every kind is costed
 at once with numpy, exactly. A local optimum is then kicked (a few random moves) and
 descended again; the kicked path replaces the current one when it is no worse, and the
@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path_cost import aggregate_cost, min_length, removal_deltas
-from herdstudio.core.order.path_search import Problem, SearchResult, pinned_ok
+from herdstudio.core.order.path.cost import aggregate_cost, min_length, removal_deltas
+from herdstudio.core.order.path.search import Problem, SearchResult, pinned_ok
 from herdstudio.core.project.model import Progress
 
 IMPROVEMENT = 1e-12

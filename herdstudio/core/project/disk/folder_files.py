@@ -18,8 +18,8 @@ from herdstudio.core.errors import (
     ProjectFormatError,
 )
 from herdstudio.core.project.check import template_problem
-from herdstudio.core.project.imageio import image_info, load_mask
-from herdstudio.core.project.safefile import (
+from herdstudio.core.project.disk.imageio import image_info, load_mask
+from herdstudio.core.project.disk.safefile import (
     MAX_JSON_DEPTH,
     NOT_NPY,
     json_depth,

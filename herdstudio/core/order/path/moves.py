@@ -1,6 +1,6 @@
-"""Candidate-list moves of a motion path, for large snapshot graphs (``path_sparse``).
+"""Candidate-list moves of a motion path, for large snapshot graphs (``path.sparse``).
 
-The full neighbourhood of ``path_local`` costs every insertion, exchange and 2-opt move:
+The full neighbourhood of ``path.local`` costs every insertion, exchange and 2-opt move:
 O(N^2) to O(N^3) numbers per descent step. Here, as in the standard TSP heuristics,
 a move must create a step to one of a node's ``k`` nearest neighbours (its candidate
 list), which leaves O(L * k) moves per step (L = path length): insert an unused node
@@ -8,7 +8,7 @@ next to one of its neighbours, remove a node, replace a node by an unused neighb
 its neighbours, exchange (one of the best removals with one of the best insertions),
 move a segment of 1-3 nodes next to a neighbour (Or-opt, either way round), reverse a
 segment so that a neighbour becomes adjacent (2-opt), swap two nodes. Every move is
-costed exactly (Eq. 5 from the path's five sums, ``path_cost.aggregate_cost``), all at
+costed exactly (Eq. 5 from the path's five sums, ``path.cost.aggregate_cost``), all at
 once with numpy; ``best_move`` returns the cheapest one that keeps the pinned order.
 """
 
@@ -20,11 +20,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path_cost import aggregate_cost, min_length, removal_deltas
-from herdstudio.core.order.path_search import Problem, pinned_ok
+from herdstudio.core.order.path.cost import aggregate_cost, min_length, removal_deltas
+from herdstudio.core.order.path.search import Problem, pinned_ok
 
 IMPROVEMENT = 1e-12
-"""A move must lower the cost by more than this to count (as in ``path_local``)."""
+"""A move must lower the cost by more than this to count (as in ``path.local``)."""
 
 EXCHANGE_TOP = 40
 """Removals and insertions (each the best by its own cost) combined into exchanges."""

@@ -43,8 +43,8 @@ import numpy as np
 from PIL import ExifTags, Image
 
 from herdstudio.core.errors import ImageError, MaskError
-from herdstudio.core.project.atomic import atomic_save_png
-from herdstudio.core.project.safefile import check_regular_file
+from herdstudio.core.project.disk.atomic import atomic_save_png
+from herdstudio.core.project.disk.safefile import check_regular_file
 
 DEFAULT_MAX_PIXELS = 64_000_000
 """Soft cap: larger photos are reduced by an integer factor on load."""

@@ -30,8 +30,8 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core.project.model import Project, Snapshot
 from herdstudio.gui.canvas import ImageCanvas, cosmetic_pen
-from herdstudio.gui.cut_draft import Draft
-from herdstudio.gui.cut_tools import STROKE_KINDS
+from herdstudio.gui.cut.draft import Draft
+from herdstudio.gui.cut.tools import STROKE_KINDS
 from herdstudio.gui.imaging import mask_overlay, to_qpixmap
 
 PROPOSAL_COLOR = QColor(64, 160, 255)

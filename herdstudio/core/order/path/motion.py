@@ -11,7 +11,7 @@ in playing order:
    path minimizing Eq. 5 (``path_cost``) is searched for, as a half cycle (an open path
    from one extreme to the other) or a full cycle (a closed path through both).
 4. ``cycle="auto"`` optimizes both and compares them as they will be played
-   (``path_cost.played_cost``): a full cycle loops as it is; a half cycle plays back
+   (``path.cost.played_cost``): a full cycle loops as it is; a half cycle plays back
    and forth, e1..e2..e1, with the same steps (so the same Cs and Cu) but every inner
    frame shown twice, which lowers its Cd. The lower Eq. 5 cost of the two loops wins
    (ties: half). On a loop in shape space (a gallop, a walk: the way back differs from
@@ -35,10 +35,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.order import path_sparse
-from herdstudio.core.order.path_cost import LAMBDA1, LAMBDA2, path_cost, played_cost
-from herdstudio.core.order.path_local import iterated_local_search
-from herdstudio.core.order.path_search import (
+from herdstudio.core.order.path import sparse as path_sparse
+from herdstudio.core.order.path.cost import LAMBDA1, LAMBDA2, path_cost, played_cost
+from herdstudio.core.order.path.local import iterated_local_search
+from herdstudio.core.order.path.search import (
     EXHAUSTIVE_LIMIT,
     XU_SCHEDULE,
     Problem,
@@ -56,9 +56,9 @@ CYCLES = ("auto", "half", "full")
 METHODS = ("default", "random", "annealing-xu", "exhaustive", "local")
 """``default`` = exhaustive where there are at most EXHAUSTIVE_LIMIT paths, else ``local``.
 
-``local`` is the full-neighbourhood search (``path_local``) up to
-``path_sparse.FULL_LIMIT`` kept snapshots and the candidate-list search
-(``path_sparse``) above, which keeps big flocks fast and small."""
+``local`` is the full-neighbourhood search (``path.local``) up to
+``path.sparse.FULL_LIMIT`` kept snapshots and the candidate-list search
+(``path.sparse``) above, which keeps big flocks fast and small."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,7 +67,7 @@ class OrderResult:
 
     ``terms`` holds ``Cs``, ``Cu``, ``Cd``; ``alternatives`` the best cost found for each
     kind tried (both for ``cycle="auto"``) and ``loop_costs`` the cost of each as played
-    (``path_cost.played_cost``); ``evaluations`` counts the paths costed.
+    (``path.cost.played_cost``); ``evaluations`` counts the paths costed.
     """
 
     order: tuple[int, ...]

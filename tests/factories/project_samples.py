@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from herdstudio.core.project.io import new_project
+from herdstudio.core.project.disk.io import new_project
 from herdstudio.core.project.model import (
     Cycle,
     Distances,

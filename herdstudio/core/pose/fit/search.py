@@ -12,8 +12,8 @@ import math
 import cv2
 import numpy as np
 
-from herdstudio.core.pose.fit_objective import BudgetExhausted, Objective
-from herdstudio.core.pose.fit_placement import (
+from herdstudio.core.pose.fit.objective import BudgetExhausted, Objective
+from herdstudio.core.pose.fit.placement import (
     Tree,
     angle_grid,
     placement_search,
@@ -21,7 +21,7 @@ from herdstudio.core.pose.fit_placement import (
     tip,
     two_link_ik,
 )
-from herdstudio.core.pose.fit_tilt import (
+from herdstudio.core.pose.fit.tilt import (
     same_side,
     tilt_groups,
     tilt_joints,

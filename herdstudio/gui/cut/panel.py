@@ -31,13 +31,13 @@ from PySide6.QtWidgets import (
 from shiboken6 import isValid
 
 from herdstudio.core.cut import segmentation as seg
-from herdstudio.core.project.imageio import load_image
+from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
-from herdstudio.gui.cut_controller import CutController
-from herdstudio.gui.cut_overlays import CutOverlays
-from herdstudio.gui.cut_proposals import ProposalList, ProposalPicker
-from herdstudio.gui.cut_tools import STROKE_KINDS, LassoTool, PolygonTool, RectTool, StrokeTool
-from herdstudio.gui.mask_controls import MaskControls
+from herdstudio.gui.cut.controller import CutController
+from herdstudio.gui.cut.masks import MaskControls
+from herdstudio.gui.cut.overlays import CutOverlays
+from herdstudio.gui.cut.proposals import ProposalList, ProposalPicker
+from herdstudio.gui.cut.tools import STROKE_KINDS, LassoTool, PolygonTool, RectTool, StrokeTool
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList

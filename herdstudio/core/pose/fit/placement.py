@@ -1,6 +1,6 @@
 """Placement moves of the fit: body tilt hypotheses, pattern search with planted feet.
 
-Shared with ``fit_search``: ``Tree`` (how the free joints chain into limbs, neck and
+Shared with ``fit.search``: ``Tree`` (how the free joints chain into limbs, neck and
 tail) and ``two_link_ik`` (turn two joints so a chain's tip lands on a point).
 """
 
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.pose.fit_objective import Objective
+from herdstudio.core.pose.fit.objective import Objective
 from herdstudio.core.pose.kinematics import Placement, PlanarChain
 
 

@@ -26,8 +26,8 @@ from herdstudio.core.cut.herd import HerdOptions, Member, herd_cut
 from herdstudio.core.cut.proposals import box_iou, propose_boxes
 from herdstudio.core.cut.snapping import outline, snap_lasso, snap_stroke
 from herdstudio.core.cut.together import ALL_TOO, cut_all, cut_one
-from herdstudio.gui.cut_draft import BBox, Draft, DraftEdit, DraftModel
-from herdstudio.gui.cut_herd import (
+from herdstudio.gui.cut.draft import BBox, Draft, DraftEdit, DraftModel
+from herdstudio.gui.cut.herd import (
     apply_cut_all,
     cut_all_words,
     free_indices,

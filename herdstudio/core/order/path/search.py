@@ -1,6 +1,6 @@
 """Motion-path optimizers over a normalized snapshot graph (report §2.2.2, Appendix A).
 
-Three searches behind ``motion_path.order_cycle(method=...)``:
+Three searches behind ``path.motion.order_cycle(method=...)``:
 
 - ``exhaustive``: every path, exact; used by the default where the count is small
   (<= ``EXHAUSTIVE_LIMIT`` paths: up to 10 kept snapshots for either kind).
@@ -14,7 +14,7 @@ Three searches behind ``motion_path.order_cycle(method=...)``:
   (a worse path is accepted with probability exp(-dC / T)), keeping the best path seen.
   Its candidates do not depend on the current path, so they are costed in batches.
 
-The default optimizer (iterated local search) is in ``path_local``. Paths are node
+The default optimizer (iterated local search) is in ``path.local``. Paths are node
 indices of the problem's matrix; a half path runs extremes[0] -> extremes[1].
 """
 
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path_cost import LAMBDA1, LAMBDA2, batch_costs, min_length, path_cost
+from herdstudio.core.order.path.cost import LAMBDA1, LAMBDA2, batch_costs, min_length, path_cost
 from herdstudio.core.project.model import CycleKind, Progress
 
 EXHAUSTIVE_LIMIT = 500_000

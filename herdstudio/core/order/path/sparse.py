@@ -1,20 +1,20 @@
 """The default optimizer on large snapshot graphs: iterated local search on candidate lists.
 
-Used by ``motion_path`` above ``FULL_LIMIT`` kept snapshots, where ``path_local``'s
+Used by ``path.motion`` above ``FULL_LIMIT`` kept snapshots, where ``path.local``'s
 full neighbourhood gets slow (O(N^3) numbers per step) and big (the issue measured
 28.5 s and 310 MB at 120 snapshots). The standard tricks of TSP heuristics make it scale:
 
-- moves come from each node's ``NEIGHBOURS`` nearest neighbours (``path_moves``), so
+- moves come from each node's ``NEIGHBOURS`` nearest neighbours (``path.moves``), so
   a descent step costs O(L * k) numbers instead of O(N^3);
 - don't-look bits: after a kick, only moves at the nodes it (and each later move)
   touched are costed, until none improves; then the whole neighbourhood once more;
 - the sums ``r[v]`` (distance from v to the path's nodes, for Cd) are carried from one
   step to the next and updated by the nodes that came or went: O(N), not O(N L);
-- kicks (random moves anywhere, as ``path_local.kick``) keep membership in an array;
+- kicks (random moves anywhere, as ``path.local.kick``) keep membership in an array;
 - a few independent kick chains (``chains``): on big graphs the basin a chain ends in
   varies more than a longer chain improves.
 
-As in ``path_local``, a kicked path replaces the current one when it is no worse, the
+As in ``path.local``, a kicked path replaces the current one when it is no worse, the
 best path seen is returned, and the run is deterministic for a given ``rng`` seed.
 """
 
@@ -22,13 +22,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from herdstudio.core.order.path_local import random_move, start_path
-from herdstudio.core.order.path_moves import Graph, SparseNeighbourhood, carried_sums
-from herdstudio.core.order.path_search import Problem, SearchResult
+from herdstudio.core.order.path.local import random_move, start_path
+from herdstudio.core.order.path.moves import Graph, SparseNeighbourhood, carried_sums
+from herdstudio.core.order.path.search import Problem, SearchResult
 from herdstudio.core.project.model import Progress
 
 FULL_LIMIT = 60
-"""Up to this many nodes the default runs ``path_local`` (full neighbourhood) unchanged."""
+"""Up to this many nodes the default runs ``path.local`` (full neighbourhood) unchanged."""
 
 NEIGHBOURS = 10
 """Candidate-list length (nearest neighbours per node)."""
@@ -63,7 +63,7 @@ def sparse_descend(
     moves anchored at active nodes are costed, and the nodes each move touches join
     it; once none of those improves, the whole neighbourhood is checked, and the
     descent ends only when that finds nothing either (a true local optimum). ``sums``
-    is the path's ``r`` if known (see ``path_moves.carried_sums``).
+    is the path's ``r`` if known (see ``path.moves.carried_sums``).
     """
     steps, costed = 0, 0
     while True:
@@ -105,7 +105,7 @@ def global_kick(
 ) -> list[int]:
     """``strength`` random valid moves anywhere (remove, insert, replace, reverse, relocate).
 
-    As ``path_local.kick``, with membership kept in an array so a move is O(L), not O(N L).
+    As ``path.local.kick``, with membership kept in an array so a move is O(L), not O(N L).
     """
     problem = graph.problem
     unused = np.ones(problem.size, dtype=bool)
@@ -130,7 +130,7 @@ def sparse_local_search(
     neighbours: int = NEIGHBOURS,
     progress: Progress | None = None,
 ) -> SearchResult:
-    """Descend from ``path_local.start_path``, then chains of kick-and-descend rounds.
+    """Descend from ``path.local.start_path``, then chains of kick-and-descend rounds.
 
     With ``kicks`` given, one chain of exactly that many rounds. By default ``chains(size)``
     independent chains from the same first local optimum (on big graphs the basin a

@@ -16,7 +16,7 @@ import numpy as np
 
 from herdstudio.core.cut.cleanup import crop_to_mask
 from herdstudio.core.project.model import Project, Snapshot
-from herdstudio.gui.cut_draft import BBox
+from herdstudio.gui.cut.draft import BBox
 from herdstudio.gui.edits import add_snapshot, replace_mask
 from herdstudio.gui.session import Session
 

@@ -10,7 +10,7 @@ from PySide6.QtCore import QPointF, Qt
 from PySide6.QtTest import QTest
 
 from herdstudio.core.project.model import Project, View
-from herdstudio.gui.panels.cut_panel import CutPanel
+from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
