@@ -30,7 +30,9 @@ the best shift of the same direction outside the chosen shift's neighbours (+-1 
 for cycles of at least ``NEIGHBOURS_FROM`` frames) and the best shift of the other
 direction (left out when a cycle is a mirrored half cycle, which plays the same both
 ways). A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``: two clearly
-different alignments explain the views about equally well (within 10%).
+different alignments explain the views about equally well (within 10%). A cycle of fewer
+than ``quality.MIN_FRAMES`` frames shows no gait to sync (three standing animals, say): its
+link has confidence 0 and is ambiguous, whatever the costs say.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from typing import TypeVar
 import numpy as np
 
 from herdstudio.core.errors import LinkError
+from herdstudio.core.order.quality import MIN_FRAMES
 from herdstudio.core.pose.kinematics import (
     Placement,
     Pose,
@@ -347,7 +350,8 @@ def link_cycles(
     full_a, full_b, length = _full_pair(poses_a, poses_b, kind_a, kind_b, length)
     a, b = resample_cycle(full_a, length), resample_cycle(full_b, length)
     forward, backward = shift_costs(pose_distances(a, b))
-    return _result(forward, backward, "report", "half" in (kind_a, kind_b), None)
+    frames = min(len(poses_a), len(poses_b))
+    return _result(forward, backward, "report", "half" in (kind_a, kind_b), None, frames)
 
 
 def link_observables(
@@ -377,7 +381,8 @@ def link_observables(
     forward, backward = shift_costs(position_distances(a, b))
     forward, backward = np.sqrt(forward / length), np.sqrt(backward / length)
     d = None if direction is None else tuple(float(c) for c in direction)
-    return _result(forward, backward, "shared", "half" in (kind_a, kind_b), d)
+    frames = min(len(values_a), len(values_b))
+    return _result(forward, backward, "shared", "half" in (kind_a, kind_b), d, frames)
 
 
 def link_views(
@@ -448,14 +453,17 @@ def _full_pair(a, b, kind_a, kind_b, length):
     return full_a, full_b, length or max(len(full_a), len(full_b))
 
 
-def _result(forward, backward, method, half, direction) -> LinkResult:
-    """The cheapest shift and direction, its confidence and frame pairs."""
+def _result(forward, backward, method, half, direction, frames: int) -> LinkResult:
+    """The cheapest shift and direction, its confidence and frame pairs; ``frames`` is the
+    shorter cycle's length before mirroring (under ``MIN_FRAMES``: no confidence)."""
     length = len(forward)
     best_f, best_b = int(np.argmin(forward)), int(np.argmin(backward))
     tolerance = 1e-9 * max(1.0, float(np.max(forward)))
     is_reversed = bool(backward[best_b] < forward[best_f] - tolerance)
     shift = best_b if is_reversed else best_f
     confidence = link_confidence(forward, backward, shift, is_reversed, direction_matters=not half)
+    if frames < MIN_FRAMES:
+        confidence = 0.0
     return LinkResult(
         shift=shift,
         reversed=is_reversed,
