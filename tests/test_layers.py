@@ -38,6 +38,17 @@ def test_lint_imports_fails_when_a_core_module_imports_the_gui(tmp_path):
     assert "herdstudio.core.cut.edges -> herdstudio.gui.session" in broken.stdout
 
 
+@pytest.mark.skipif(LINT_IMPORTS is None, reason="import-linter is not installed")
+def test_lint_imports_fails_when_a_panel_imports_another(tmp_path):
+    shutil.copytree(REPO / "herdstudio", tmp_path / "herdstudio")
+    shutil.copy(REPO / "pyproject.toml", tmp_path)
+    module = tmp_path / "herdstudio" / "gui" / "panels" / "playback_panel.py"
+    module.write_text(module.read_text() + "\nimport herdstudio.gui.cut.panel  # noqa: E402\n")
+    broken = _lint(tmp_path)
+    assert broken.returncode != 0
+    assert "The panels never import each other" in broken.stdout and "BROKEN" in broken.stdout
+
+
 def test_the_core_imports_with_qt_blocked():
     code = (
         "import pkgutil, importlib, tests.qtfree, herdstudio.core as core\n"
