@@ -56,7 +56,7 @@ TOOLS = (
     ("lasso", "Lasso", "L", "Click along the outline: the path snaps to the photo's edges"),
 )
 HINT = (
-    "R rectangle · 0-3 GrabCut strokes · B brush · E eraser · P polygon · [ ] size · "
+    "R rectangle · 0-3 GrabCut strokes · B brush · E eraser · P polygon · L lasso · [ ] size · "
     "N re-run · Enter accept · Esc discard · S find similar · wheel zoom · "
     "Space/middle drag pan · F fit"
 )
