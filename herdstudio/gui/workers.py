@@ -34,6 +34,8 @@ class Job(QRunnable):
         self.signals = _Signals()
         self._fn = fn
         self._cancel = threading.Event()
+        self.ended = threading.Event()
+        """Set when ``run`` has handed over its outcome (the pool thread is returning)."""
         self.setAutoDelete(False)
 
     def cancel(self) -> None:
@@ -51,6 +53,12 @@ class Job(QRunnable):
 
     @Slot()
     def run(self) -> None:
+        try:
+            self._run()
+        finally:
+            self.ended.set()
+
+    def _run(self) -> None:
         try:
             result = self._fn(self._progress)
         except Cancelled:

@@ -64,12 +64,17 @@ def _describe(obj: QObject) -> str:
     return f"{type(obj).__name__}{where}"
 
 
-def _running(obj: QObject) -> bool:
+def _running(obj: QObject, jobs: list) -> bool:
+    """Whether ``obj`` still runs; a pool whose herdstudio jobs have all handed over their
+    outcome is only returning its thread (on a busy machine that can take a moment)."""
     if not shiboken6.isValid(obj):
         return False  # deleted with its widget
     if isinstance(obj, QTimer):
         return obj.isActive()
     if isinstance(obj, QThreadPool):
+        ours = [job for pool, job in jobs if pool is obj]
+        if ours and all(job.ended.is_set() for job in ours):
+            return not obj.waitForDone(STOP_WAIT_MS)
         return obj.activeThreadCount() > 0
     return obj.isRunning()
 
@@ -78,13 +83,13 @@ def _running(obj: QObject) -> bool:
 def nothing_left_running(qapp, monkeypatch) -> Iterator[None]:
     """Fail the test if a timer, thread or pooled job it started still runs after it."""
     started: weakref.WeakSet[QObject] = weakref.WeakSet()
-    jobs: list = []  # herdstudio jobs handed to a pool: cancelled if left running
+    jobs: list = []  # (pool, herdstudio job) handed to it: cancelled if left running
     for cls in (QTimer, QThread, QThreadPool):
         original = cls.start
 
         def start(self, *args, _original=original, **kwargs):
             started.add(self)
-            jobs.extend(a for a in args if hasattr(a, "cancel") and hasattr(a, "is_cancelled"))
+            jobs.extend((self, a) for a in args if hasattr(a, "ended") and hasattr(a, "cancel"))
             return _original(self, *args, **kwargs)
 
         monkeypatch.setattr(cls, "start", start)
@@ -92,10 +97,10 @@ def nothing_left_running(qapp, monkeypatch) -> Iterator[None]:
     QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
     qapp.processEvents()
     gc.collect()
-    left = [obj for obj in list(started) if _running(obj)]
+    left = [obj for obj in list(started) if _running(obj, jobs)]
     names = sorted(_describe(obj) for obj in left)
     if left:
-        for job in jobs:  # a job that checks its progress stops at the next step
+        for _pool, job in jobs:  # a job that checks its progress stops at the next step
             job.cancel()
     stuck = [_describe(obj) for obj in left if not _stop(obj)]  # so none fires into the next
     if names:

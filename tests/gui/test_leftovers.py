@@ -32,6 +32,20 @@ def test_a_widget_timer_goes_with_its_widget(qtbot):
     qtbot.addWidget(widget)
     QTimer(widget).start(1000)
 
+def test_leaves_a_herdstudio_job():
+    from herdstudio.gui.workers import JobRunner
+
+    test_leaves_a_herdstudio_job.runner = runner = JobRunner()
+    runner.run("slow", lambda progress: time.sleep(1.0))
+
+def test_a_herdstudio_job_that_handed_over_its_result_is_fine(qtbot):
+    from herdstudio.gui.workers import JobRunner
+
+    runner = JobRunner()
+    with qtbot.waitSignal(runner.finished, timeout=5000):
+        runner.run("quick", lambda progress: "done")
+    test_a_herdstudio_job_that_handed_over_its_result_is_fine.runner = runner
+
 def test_a_stopped_timer_is_fine(qtbot):
     timer = QTimer()
     timer.start(1000)
@@ -52,10 +66,12 @@ def test_a_test_that_leaves_a_timer_a_thread_or_a_job_running_fails(tmp_path):
         text=True,
     )
     out = result.stdout
-    assert "5 passed, 3 errors" in out, out  # a teardown error each for the three leaky tests
+    assert "7 passed, 4 errors" in out, out  # a teardown error each for the four leaky tests
     assert "ERROR at teardown of test_leaves_a_timer" in out
     assert "the test left running: QTimer (every 1000 ms)" in out
     assert "ERROR at teardown of test_leaves_a_job" in out
     assert "the test left running: QThreadPool (1 job(s) running)" in out
+    assert "ERROR at teardown of test_leaves_a_herdstudio_job" in out
+    assert "ERROR at teardown of test_a_herdstudio_job_that" not in out  # its thread returns
     assert "ERROR at teardown of test_leaves_a_thread" in out
     assert "the test left running: QThread\n" in out
