@@ -26,3 +26,10 @@ def rng():
     import numpy as np
 
     return np.random.default_rng(12345)
+
+
+@pytest.fixture(autouse=True)
+def own_sprite_cache(monkeypatch, tmp_path_factory) -> None:
+    """Playback sprites are kept in a folder of the test run, never in the user's cache."""
+    if "HERDSTUDIO_CACHE_DIR" not in os.environ:
+        monkeypatch.setenv("HERDSTUDIO_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cache"))
