@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -137,22 +135,21 @@ def test_candidate_search_is_close_to_the_full_one_above_sixty():
 
 
 def test_progress_reports_often_and_cancel_stops_at_scale():
-    """At 300 snapshots Stop (Cancelled from progress) ends the search within a second."""
+    """At 300 snapshots the search reports progress as it goes and Stop (Cancelled from
+    progress) ends it at once (how often in seconds: benchmarks/bench_order_scale.py)."""
     d = curve_graph(300, 0)
-    calls: list[float] = []
+    calls: list[tuple[int, int]] = []
 
     def progress(done: int, total: int) -> None:
-        calls.append(time.perf_counter())
+        calls.append((done, total))
         assert 0 <= done <= total
         if len(calls) == 5:
             raise Cancelled("stop")
 
-    start = time.perf_counter()
     with pytest.raises(Cancelled):
         order_cycle(d, rng=0, progress=progress)
-    assert time.perf_counter() - start < 10
-    gaps = np.diff([start, *calls])
-    assert gaps.max() < 2.0, gaps
+    assert len(calls) == 5  # nothing ran on after the Stop
+    assert [done for done, _ in calls] == sorted(done for done, _ in calls)
 
 
 @pytest.mark.slow
