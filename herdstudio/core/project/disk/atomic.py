@@ -39,7 +39,13 @@ _NEW_FILE_MODE = _default_file_mode()
 
 
 def fsync_folder(folder: str | os.PathLike[str]) -> None:
-    """Make a rename inside ``folder`` durable (a no-op where folders cannot be opened)."""
+    """Make a rename inside ``folder`` durable (a no-op where folders cannot be opened).
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The folder whose entries were just renamed.
+    """
     try:
         fd = os.open(folder, os.O_RDONLY)
     except OSError:
@@ -87,8 +93,15 @@ def atomic_write_bytes(
 ) -> None:
     """Write ``data`` to ``path`` atomically (temp file in the same folder, fsync, replace).
 
-    ``sync_folder=False`` skips the folder fsync, for a caller that writes many files
-    and calls ``fsync_folder`` once before the write that depends on them.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write; its folder must exist.
+    data : bytes
+        The whole new content.
+    sync_folder : bool
+        False skips the folder fsync, for a caller that writes many files and calls
+        ``fsync_folder`` once before the write that depends on them.
     """
     _atomic_write(path, lambda handle: handle.write(data), sync_folder)
 
@@ -96,13 +109,31 @@ def atomic_write_bytes(
 def atomic_copy_file(
     source: str | os.PathLike[str], path: str | os.PathLike[str], *, sync_folder: bool = True
 ) -> None:
-    """Copy the file ``source`` to ``path`` atomically, without holding it all in memory."""
+    """Copy the file ``source`` to ``path`` atomically, without holding it all in memory.
+
+    Parameters
+    ----------
+    source : str or os.PathLike
+        The file to copy.
+    path : str or os.PathLike
+        Where the copy goes; replaced only once the copy is complete.
+    sync_folder : bool
+        As in ``atomic_write_bytes``.
+    """
     with open(source, "rb") as src:
         _atomic_write(path, lambda handle: shutil.copyfileobj(src, handle, 1 << 20), sync_folder)
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
-    """Write ``text`` as UTF-8 to ``path`` atomically (newlines are written as ``\\n``)."""
+    """Write ``text`` as UTF-8 to ``path`` atomically (newlines are written as ``\\n``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    text : str
+        The whole new content.
+    """
     atomic_write_bytes(path, text.encode("utf-8"))
 
 
@@ -111,13 +142,58 @@ def dumps_json(obj: Any) -> str:
 
     Like ``json.dumps(obj, sort_keys=True, indent=2)``, except that a short list of plain
     values (a bbox, a quaternion, a row of ids) stays on one line.
+
+    Parameters
+    ----------
+    obj : JSON-able value
+        Dicts, lists, tuples, str, int, float, bool and None.
+
+    Returns
+    -------
+    str
+        The JSON text, ending with a newline.
+
+    Raises
+    ------
+    ValueError
+        For NaN or an infinity anywhere in ``obj``.
+
+    Examples
+    --------
+    >>> print(dumps_json({"b": [1, 2], "a": {"x": None}}), end="")
+    {
+      "a": {
+        "x": null
+      },
+      "b": [1, 2]
+    }
     """
     return _dump(obj, 0) + "\n"
 
 
 def finite_json(obj: Any, *, indent: int | None = None) -> str:
-    """``json.dumps`` for printed output: NaN and infinities become ``"nan"``, ``"inf"``,
-    ``"-inf"`` (as in project files), so the text is valid JSON any parser reads."""
+    """``json.dumps`` for printed output, with NaN and infinities as strings.
+
+    They become ``"nan"``, ``"inf"`` and ``"-inf"`` (as in project files), so the text is
+    valid JSON that any parser reads.
+
+    Parameters
+    ----------
+    obj : JSON-able value
+        As for ``json.dumps``; floats may be non-finite.
+    indent : int, optional
+        As for ``json.dumps``.
+
+    Returns
+    -------
+    str
+        Strict JSON text.
+
+    Examples
+    --------
+    >>> finite_json({"cost": float("nan"), "shift": 3})
+    '{"cost": "nan", "shift": 3}'
+    """
     return json.dumps(_finite(obj), indent=indent, allow_nan=False)
 
 
@@ -171,16 +247,40 @@ def _key(key: Any) -> str:
 def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> None:
     """Write ``obj`` as JSON (see ``dumps_json``) to ``path`` atomically.
 
-    Raises ``ValueError`` for NaN/inf and ``TypeError`` for non-JSON values before
-    anything is written.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    obj : JSON-able value
+        The document.
+
+    Raises
+    ------
+    ValueError
+        For NaN or infinities, before anything is written.
+    TypeError
+        For values JSON cannot hold, before anything is written.
     """
     atomic_write_text(path, dumps_json(obj))
 
 
 def encode_png(array: np.ndarray) -> bytes:
-    """PNG bytes of a uint8 image: (H, W) gray, (H, W, 3) RGB or (H, W, 4) RGBA.
+    """PNG bytes of a uint8 image; a bool array is written as 0/255 gray.
 
-    A bool array is written as 0/255 gray. Raises ``HerdstudioError`` for other shapes.
+    Parameters
+    ----------
+    array : (H, W) or (H, W, 3) or (H, W, 4) uint8 or (H, W) bool ndarray
+        Gray, RGB or RGBA.
+
+    Returns
+    -------
+    bytes
+        The encoded PNG.
+
+    Raises
+    ------
+    HerdstudioError
+        For another dtype or shape, or an empty image.
     """
     import cv2
 
@@ -206,14 +306,39 @@ def encode_png(array: np.ndarray) -> bytes:
 def atomic_save_png(
     path: str | os.PathLike[str], array: np.ndarray, *, sync_folder: bool = True
 ) -> None:
-    """Encode ``array`` as PNG in memory (see ``encode_png``) and write it atomically."""
+    """Encode ``array`` as PNG in memory (see ``encode_png``) and write it atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    array : (H, W), (H, W, 3) or (H, W, 4) uint8 or (H, W) bool ndarray
+        The image.
+    sync_folder : bool
+        As in ``atomic_write_bytes``.
+    """
     atomic_write_bytes(path, encode_png(array), sync_folder=sync_folder)
 
 
 def atomic_save_npy(
     path: str | os.PathLike[str], array: np.ndarray, *, sync_folder: bool = True
 ) -> None:
-    """Save a numeric array as ``.npy`` (no pickle) atomically."""
+    """Save a numeric array as ``.npy`` (no pickle) atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write.
+    array : ndarray
+        Any numeric dtype and shape.
+    sync_folder : bool
+        As in ``atomic_write_bytes``.
+
+    Raises
+    ------
+    HerdstudioError
+        For an object array (it would need pickle).
+    """
     array = np.asarray(array)
     if array.dtype == object:
         raise HerdstudioError("object arrays cannot be saved (no pickle in herdstudio files)")

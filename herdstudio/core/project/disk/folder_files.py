@@ -32,13 +32,43 @@ PROJECT_FILE = "project.json"
 
 
 def message_without_path(error: Exception, path: Path | str) -> str:
-    """An error's message without the leading ``PATH: `` (the caller names the file)."""
+    """An error's message without the leading ``PATH: `` (the caller names the file).
+
+    Parameters
+    ----------
+    error : Exception
+        The error whose message is wanted.
+    path : Path or str
+        The path the message may start with.
+
+    Returns
+    -------
+    str
+    """
     text, prefix = str(error), f"{path}: "
     return text[len(prefix) :] if text.startswith(prefix) else text
 
 
 def parse_json(raw: bytes, file: str) -> dict[str, Any]:
-    """Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity."""
+    """Strict JSON: UTF-8, an object at the top, no duplicate keys, no NaN/Infinity.
+
+    Parameters
+    ----------
+    raw : bytes
+        The content of ``project.json``.
+    file : str
+        Its path, for the message.
+
+    Returns
+    -------
+    dict
+        The top-level object.
+
+    Raises
+    ------
+    ProjectFormatError
+        For anything else, naming the file.
+    """
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -76,8 +106,25 @@ def _no_constant(name: str) -> None:
 def resolve_inside(folder: Path, relative: str, *, file: str, field: str) -> Path:
     """The file a project-relative path names, refusing anything that leaves ``folder``.
 
-    Absolute paths, ``..``, backslashes and symlinks that lead outside are errors, as is
-    a missing file.
+    Parameters
+    ----------
+    folder : Path
+        The project folder.
+    relative : str
+        A path as stored in ``project.json`` (forward slashes).
+    file, field : str
+        Where the path was read, for the message.
+
+    Returns
+    -------
+    Path
+        The resolved file, inside ``folder``.
+
+    Raises
+    ------
+    ProjectFileError
+        For an absolute path, ``..``, a backslash, a symlink leading outside, or a missing
+        file.
     """
     if not relative or "\x00" in relative or "\\" in relative:
         raise ProjectFileError(f"{relative!r} is not a valid relative path", file=file, field=field)
@@ -103,7 +150,14 @@ def resolve_inside(folder: Path, relative: str, *, file: str, field: str) -> Pat
 
 
 class FolderFiles:
-    """``ProjectFiles`` over a project folder, for loading."""
+    """``ProjectFiles`` over a project folder, for loading.
+
+    Parameters
+    ----------
+    folder : Path
+        The project folder; masks are read from it once each, however many snapshots name
+        them.
+    """
 
     def __init__(self, folder: Path):
         self.folder = folder
@@ -171,7 +225,28 @@ class FolderFiles:
 
 
 def check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) -> np.ndarray:
-    """A (size, size) real matrix without NaN, as float64."""
+    """A (size, size) real matrix without NaN, as float64.
+
+    Parameters
+    ----------
+    matrix : ndarray
+        The stored matrix, as loaded.
+    path : str
+        Its file, for the message.
+    size : int
+        The number of snapshots it must cover.
+    file, field : str
+        Where it was referenced, for the message.
+
+    Returns
+    -------
+    (size, size) float64 ndarray
+
+    Raises
+    ------
+    ProjectFileError
+        For a non-float array, another shape, NaN, or negative or asymmetric entries.
+    """
     if not isinstance(matrix, np.ndarray) or not np.issubdtype(matrix.dtype, np.floating):
         kind = getattr(matrix, "dtype", type(matrix).__name__)
         raise ProjectFileError(f"{path} holds {kind}, not a float array", file=file, field=field)
@@ -187,7 +262,17 @@ def check_matrix(matrix: Any, path: str, size: int, *, file: str, field: str) ->
 
 
 def matrix_problem(matrix: np.ndarray) -> str | None:
-    """Why a square distance matrix is unusable (negative or asymmetric entries), or None."""
+    """Why a square distance matrix is unusable (negative or asymmetric entries), or None.
+
+    Parameters
+    ----------
+    matrix : (N, N) float ndarray
+
+    Returns
+    -------
+    str or None
+        The problem in words, or None when the matrix is usable.
+    """
     if (matrix < 0).any():
         return "holds negative distances"
     finite = np.where(np.isfinite(matrix), matrix, 0.0)

@@ -83,8 +83,25 @@ class ImageInfo:
     """What ``load_image`` will return for a file, read from its header only.
 
     ``width``/``height`` are the loaded (upright, possibly reduced) size; the full-size
-    photo is ``original_width`` x ``original_height`` = loaded size * ``factor``
-    (up to the rounding of ``ceil``).
+    photo is ``original_width`` x ``original_height`` = loaded size * ``factor`` (up to the
+    rounding of ``ceil``).
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    width, height : int
+        The loaded size, upright.
+    original_width, original_height : int
+        The file's own size, upright.
+    factor : int
+        The integer reduction (1 for none).
+    orientation : int
+        The EXIF orientation tag (1 when absent).
+    has_alpha : bool
+        Whether ``load_image`` returns RGBA.
+    mode, format : str
+        Pillow's mode and format names, for messages.
     """
 
     path: Path
@@ -110,7 +127,25 @@ class ImageInfo:
 
 
 def reduction_factor(width: int, height: int, max_pixels: int | None) -> int:
-    """The smallest integer ``f`` with ``ceil(width/f) * ceil(height/f) <= max_pixels``."""
+    """The smallest integer ``f`` with ``ceil(width/f) * ceil(height/f) <= max_pixels``.
+
+    Parameters
+    ----------
+    width, height : int
+        The full size.
+    max_pixels : int or None
+        The budget; None means no reduction.
+
+    Returns
+    -------
+    int
+        1 or more.
+
+    Examples
+    --------
+    >>> reduction_factor(6000, 4000, 12_000_000)
+    2
+    """
     if max_pixels is None or width * height <= max_pixels:
         return 1
     if max_pixels < 1:
@@ -200,7 +235,24 @@ def _info(path: Path, image: Image.Image, max_pixels: int | None) -> ImageInfo:
 def image_info(
     path: str | os.PathLike[str], *, max_pixels: int | None = DEFAULT_MAX_PIXELS
 ) -> ImageInfo:
-    """What ``load_image(path, max_pixels=...)`` returns, from the file header alone."""
+    """What ``load_image(path, max_pixels=...)`` returns, from the file header alone.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The photo.
+    max_pixels : int or None
+        As for ``load_image``.
+
+    Returns
+    -------
+    ImageInfo
+
+    Raises
+    ------
+    ImageError
+        A missing, unreadable or too large file, naming it.
+    """
     path = Path(path)
     with _opened(path) as image:
         return _info(path, image, max_pixels)
@@ -242,7 +294,21 @@ def _decode(image: Image.Image, info: ImageInfo, mode: str) -> Image.Image:
 def load_image_with_info(
     path: str | os.PathLike[str], *, max_pixels: int | None = DEFAULT_MAX_PIXELS
 ) -> tuple[np.ndarray, ImageInfo]:
-    """``load_image`` and the ``ImageInfo`` that maps its pixels back to the file's."""
+    """``load_image`` and the ``ImageInfo`` that maps its pixels back to the file's.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The photo.
+    max_pixels : int or None
+        As for ``load_image``.
+
+    Returns
+    -------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        RGB or RGBA, upright.
+    info : ImageInfo
+    """
     path = Path(path)
     with _opened(path) as image:
         info = _info(path, image, max_pixels)
@@ -322,7 +388,17 @@ def load_mask(path: str | os.PathLike[str], *, allow_empty: bool = False) -> np.
 
 
 def save_mask(path: str | os.PathLike[str], mask: np.ndarray, *, sync_folder: bool = True) -> None:
-    """Write a bool (H, W) mask as an 8-bit single-channel 0/255 PNG, atomically."""
+    """Write a bool (H, W) mask as an 8-bit single-channel 0/255 PNG, atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The PNG file.
+    mask : (H, W) bool ndarray
+        True where the animal is.
+    sync_folder : bool
+        As in ``atomic.atomic_write_bytes``.
+    """
     mask = np.asarray(mask)
     if mask.dtype != bool or mask.ndim != 2:
         raise MaskError(

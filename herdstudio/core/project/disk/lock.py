@@ -65,7 +65,20 @@ except ImportError:  # pragma: no cover - Windows
 
 
 def lock_holder(folder: str | os.PathLike[str], name: str = LOCK_FILE) -> str:
-    """Who holds (or last held) the lock of ``folder``, as text for a message."""
+    """Who holds (or last held) the lock of ``folder``, as text for a message.
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The locked folder.
+    name : str
+        The lock file's name inside it.
+
+    Returns
+    -------
+    str
+        "process PID on HOST (since TIME)" from the lock file, else "another process".
+    """
     try:
         with open(Path(folder) / name, "rb") as handle:
             info = json.loads(handle.read(4096).decode("utf-8"))
@@ -84,9 +97,29 @@ def folder_lock(
 ) -> Iterator[Path]:
     """Hold the advisory lock of an existing ``folder``; wait up to ``wait`` s for it.
 
-    ``name=None`` locks the folder itself (POSIX), leaving no file in it but naming no
-    holder. Raises ``ProjectLockedError`` naming the holder when it stays taken, and
-    ``OSError`` when the lock file cannot be opened (a read-only folder, say).
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The project or export folder.
+    wait : float
+        Seconds to wait for another holder to let go.
+    name : str or None
+        The lock file's name; None locks the folder itself (POSIX), leaving no file in it
+        but naming no holder.
+    what : str
+        What the folder is, for the message.
+
+    Yields
+    ------
+    Path
+        The lock file (or the folder).
+
+    Raises
+    ------
+    ProjectLockedError
+        Naming the holder when the lock stays taken.
+    OSError
+        When the lock file cannot be opened (a read-only folder, say).
     """
     folder = Path(folder)
     if name is None and os.name == "nt":  # pragma: no cover - folders cannot be opened there

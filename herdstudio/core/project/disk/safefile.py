@@ -48,7 +48,27 @@ def check_regular_file(
 ) -> os.stat_result:
     """The ``stat`` of ``path`` if it is a regular file (links followed) no larger than ``limit``.
 
-    A missing file, a folder, a FIFO, a socket or a device raises ``error`` naming it.
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to check.
+    limit : int, optional
+        The largest size accepted, in bytes; None accepts any size.
+    what : str
+        What the file is, for the message ("COCO file", "template"...).
+    error : type of HerdstudioError
+        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+
+    Returns
+    -------
+    os.stat_result
+        The file's stat, so the caller need not stat it again.
+
+    Raises
+    ------
+    HerdstudioError
+        Of class ``error``, naming the file: missing, a folder, a FIFO, a socket, a device, or
+        larger than ``limit``.
     """
     try:
         info = os.stat(path)
@@ -74,7 +94,24 @@ def read_limited(
     what: str = "file",
     error: type[HerdstudioError] = InputFileError,
 ) -> bytes:
-    """The bytes of a regular file of at most ``limit`` bytes (checked before reading)."""
+    """The bytes of a regular file of at most ``limit`` bytes (checked before reading).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to read.
+    limit : int
+        The largest size accepted, in bytes.
+    what : str
+        What the file is, for the message.
+    error : type of HerdstudioError
+        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+
+    Returns
+    -------
+    bytes
+        The whole file.
+    """
     check_regular_file(path, limit=limit, what=what, error=error)
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
     try:
@@ -91,7 +128,23 @@ def read_limited(
 
 
 def json_depth(raw: bytes) -> int:
-    """The deepest nesting of arrays/objects in JSON bytes (strings skipped), cheaply."""
+    """The deepest nesting of arrays/objects in JSON bytes (strings skipped), cheaply.
+
+    Parameters
+    ----------
+    raw : bytes
+        JSON text, valid or not.
+
+    Returns
+    -------
+    int
+        0 for a scalar, 1 for a flat list or object, and so on.
+
+    Examples
+    --------
+    >>> json_depth(b'{"a": [1, [2]], "b": "[[["}')
+    3
+    """
     depth = deepest = 0
     for match in _BRACKETS.finditer(_STRINGS.sub(b"", raw)):
         if match.group() in (b"[", b"{"):
@@ -109,7 +162,24 @@ def load_json_file(
     what: str = "JSON file",
     error: type[HerdstudioError] = InputFileError,
 ) -> Any:
-    """Parse a JSON file with its size and nesting bounded (``error`` for any failure)."""
+    """Parse a JSON file with its size and nesting bounded (``error`` for any failure).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to read.
+    limit : int
+        The largest size accepted, in bytes.
+    what : str
+        What the file is, for the message.
+    error : type of HerdstudioError
+        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+
+    Returns
+    -------
+    Any
+        The parsed document.
+    """
     raw = read_limited(path, limit=limit, what=what, error=error)
     return parse_json_bytes(raw, str(path), what=what, error=error)
 
@@ -117,7 +187,24 @@ def load_json_file(
 def parse_json_bytes(
     raw: bytes, name: str, *, what: str = "JSON file", error: type[HerdstudioError] = InputFileError
 ) -> Any:
-    """Strict JSON (UTF-8, no NaN, nesting at most ``MAX_JSON_DEPTH``) from bytes."""
+    """Strict JSON (UTF-8, no NaN, nesting at most ``MAX_JSON_DEPTH``) from bytes.
+
+    Parameters
+    ----------
+    raw : bytes
+        The JSON text.
+    name : str
+        The file's name, for the message.
+    what : str
+        What the file is, for the message.
+    error : type of HerdstudioError
+        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+
+    Returns
+    -------
+    Any
+        The parsed document.
+    """
     depth = json_depth(raw)
     if depth > MAX_JSON_DEPTH:
         raise error(f"{name}: the {what} is nested {depth} deep (at most {MAX_JSON_DEPTH})")
@@ -130,7 +217,18 @@ def parse_json_bytes(
 
 
 def json_failure(failure: Exception) -> str:
-    """A JSON parse failure in words (Python's integer-digits limit said plainly)."""
+    """A JSON parse failure in words (Python's integer-digits limit said plainly).
+
+    Parameters
+    ----------
+    failure : Exception
+        What ``json.loads`` raised.
+
+    Returns
+    -------
+    str
+        One line for a message.
+    """
     text = str(failure)
     if "integer string conversion" in text:
         return "a number has more than 4300 digits"
@@ -150,8 +248,24 @@ def load_npy(
 ) -> np.ndarray:
     """One numeric array from an ``.npy`` file (no pickle), its header checked first.
 
-    The shape the header claims must fit in the file and in ``limit`` bytes, so a
-    forged header cannot make numpy allocate more than the file could hold.
+    The shape the header claims must fit in the file and in ``limit`` bytes, so a forged
+    header cannot make numpy allocate more than the file could hold.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``.npy`` file.
+    limit : int
+        The largest size accepted, in bytes.
+    what : str
+        What the file is, for the message.
+    error : type of HerdstudioError
+        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+
+    Returns
+    -------
+    ndarray
+        The array, of the dtype and shape in its header.
     """
     info = check_regular_file(path, what=what, error=error)
     try:
