@@ -26,20 +26,51 @@ def _digest(data: bytes) -> str:
 
 
 def remember(project: Project, file: Path, data: bytes) -> None:
-    """Record that ``file`` holds ``data`` as far as ``project`` knows (after a load or save)."""
+    """Record that ``file`` holds ``data`` as far as ``project`` knows (after a load or save).
+
+    Parameters
+    ----------
+    project : Project
+        The project just loaded or saved.
+    file : Path
+        Its ``project.json``.
+    data : bytes
+        The bytes read or written.
+    """
     _KNOWN[project] = (str(Path(file).resolve()), _digest(data))
 
 
 def was_loaded(project: Project) -> bool:
-    """Whether ``project`` came from (or was since saved to) a folder on disk by this process."""
+    """Whether ``project`` came from (or was since saved to) a folder on disk by this process.
+
+    Parameters
+    ----------
+    project : Project
+
+    Returns
+    -------
+    bool
+    """
     return project in _KNOWN
 
 
 def check_unchanged(project: Project, file: Path) -> None:
-    """Raise ``ProjectChangedError`` if another program rewrote ``file`` since ``project`` read it.
+    """Raise if another program rewrote ``file`` since ``project`` read it.
 
     Only a loaded project saved back to the file it came from is checked; a missing file
     counts as unchanged (there is nothing to lose).
+
+    Parameters
+    ----------
+    project : Project
+        The project about to be saved.
+    file : Path
+        The ``project.json`` it is saved to.
+
+    Raises
+    ------
+    ProjectChangedError
+        When the file's bytes differ from those last read or written.
     """
     known = _KNOWN.get(project)
     if known is None or known[0] != str(Path(file).resolve()):

@@ -18,7 +18,22 @@ ID_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
 
 
 def is_template_path(template: str) -> bool:
-    """Whether a view's template names a JSON file rather than a built-in template."""
+    """Whether a view's template names a JSON file rather than a built-in template.
+
+    Parameters
+    ----------
+    template : str
+        A view's ``template`` value.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> is_template_path("quadruped"), is_template_path("templates/horse_ear.json")
+    (False, True)
+    """
     return template.endswith(".json") or "/" in template or "\\" in template
 
 
@@ -31,8 +46,26 @@ MAX_NAME_LENGTH = 64
 
 
 def name_problem(name: Any) -> str | None:
-    """Why a joint or template name is unusable in an output file (empty, too long, control
-    characters such as a newline that would forge a line), or None."""
+    """Why a joint or template name is unusable in an output file, or None.
+
+    Unusable: empty, too long, or holding control characters such as a newline that would
+    forge a line.
+
+    Parameters
+    ----------
+    name : Any
+        The stored name (anything but a non-empty str is refused).
+
+    Returns
+    -------
+    str or None
+        The problem, worded to follow "name X ...", or None.
+
+    Examples
+    --------
+    >>> name_problem("left knee") is None, name_problem("knee\\nMOTION")
+    (True, 'holds a control character (a newline, a tab, ...)')
+    """
     if not isinstance(name, str) or not name.strip():
         return "must be a non-empty text"
     if len(name) > MAX_NAME_LENGTH:
@@ -43,8 +76,20 @@ def name_problem(name: Any) -> str | None:
 
 
 def template_problem(data: Any) -> str | None:
-    """Why parsed template JSON is refused before fitting (too big, not an object, a name no
-    output format can hold), or None."""
+    """Why parsed template JSON is refused before fitting, or None.
+
+    Refused: not an object, too many joints, a name no output format can hold.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed template file.
+
+    Returns
+    -------
+    str or None
+        The problem, worded to follow "the template ...", or None.
+    """
     if not isinstance(data, dict):
         return "must hold a JSON object (a skeleton template)"
     joints = data.get("joints")
@@ -61,7 +106,28 @@ def template_problem(data: Any) -> str | None:
 
 
 def parse_axis(value: Any) -> ViewAxis:
-    """A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises ``ValueError``."""
+    """A view axis from a name, a 3-sequence or an ``"x,y,z"`` string.
+
+    Parameters
+    ----------
+    value : str or sequence of 3 numbers
+        ``"side"``, ``"top"``... (``NAMED_AXES``), ``"0,0,1"`` or ``(0, 0, 1)``.
+
+    Returns
+    -------
+    ViewAxis
+        The name, or a tuple of 3 finite floats, not all zero.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name, a wrong count, booleans, non-finite or all-zero numbers.
+
+    Examples
+    --------
+    >>> parse_axis("1, 0, 0")
+    (1.0, 0.0, 0.0)
+    """
     if isinstance(value, str) and "," in value:
         value = value.split(",")
     if isinstance(value, str):
@@ -80,7 +146,13 @@ def parse_axis(value: Any) -> ViewAxis:
 
 
 class Checker:
-    """Typed reads from a parsed document; each failure names the file and the field."""
+    """Typed reads from a parsed document; each failure names the file and the field.
+
+    Parameters
+    ----------
+    file : str
+        The document's path, for messages.
+    """
 
     def __init__(self, file: str):
         self.file = file

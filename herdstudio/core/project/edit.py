@@ -96,9 +96,18 @@ def swap(project: Project, field: str, key: str, value: Any, index: int = -1) ->
 class Edit:
     """One undoable step labelled ``text``: ``changes`` applied in order, reverted in reverse.
 
-    Edits with the same ``merge_id`` (>= 0) on the same ``(field, key)`` list merge into
-    one step, e.g. a run of keyboard nudges of a joint: ``merge`` keeps this edit's old
-    values and takes the other's new ones, so one revert undoes them all.
+    Edits with the same ``merge_id`` (>= 0) on the same ``(field, key)`` list merge into one
+    step, e.g. a run of keyboard nudges of a joint: ``merge`` keeps this edit's old values and
+    takes the other's new ones, so one revert undoes them all.
+
+    Attributes
+    ----------
+    text : str
+        The step's name in the Edit menu and the status line.
+    changes : list of (field, key, value)
+        What to swap in (``value`` may be ``DELETE``); see ``swap``.
+    merge_id : int
+        -1 for a step of its own; a ``Session.merge_id()`` to merge a run of edits.
     """
 
     text: str

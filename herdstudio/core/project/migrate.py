@@ -26,7 +26,27 @@ Document = dict[str, Any]
 
 
 def document_version(document: Document, file: str) -> int:
-    """The schema version of a parsed project.json; raises for a missing or bad one."""
+    """The schema version of a parsed project.json.
+
+    Parameters
+    ----------
+    document : dict
+        The parsed file.
+    file : str
+        Its path, for the message.
+
+    Returns
+    -------
+    int
+        Between ``OLDEST_VERSION`` and ``SCHEMA_VERSION``.
+
+    Raises
+    ------
+    ProjectVersionError
+        No version, a version newer than this herdstudio reads, or an unknown older one.
+    ProjectFormatError
+        A version that is not an integer.
+    """
     if "schema_version" in document:
         version, field = document["schema_version"], "schema_version"
     elif "version" in document:
@@ -94,7 +114,20 @@ _MIGRATIONS: dict[int, Callable[[Document, str], Document]] = {1: _v1_to_v2}
 
 
 def migrate(document: Document, file: str) -> Document:
-    """Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is kept)."""
+    """Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is kept).
+
+    Parameters
+    ----------
+    document : dict
+        The parsed file, of any version this herdstudio reads.
+    file : str
+        Its path, for messages.
+
+    Returns
+    -------
+    dict
+        The document at ``SCHEMA_VERSION``.
+    """
     version = document_version(document, file)
     while version < SCHEMA_VERSION:
         document = _MIGRATIONS[version](document, file)

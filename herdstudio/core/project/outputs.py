@@ -39,7 +39,17 @@ def _identity(path: Path) -> tuple[int, int] | None:
 
 @dataclass
 class Protected:
-    """Files no output may replace (each with what it is) and a folder none may enter."""
+    """Files no output may replace (each with what it is) and a folder none may enter.
+
+    Attributes
+    ----------
+    files : dict of Path to str
+        Resolved paths and what each is ("the photo of view side").
+    identities : dict of (device, inode) to str
+        The same files by inode, so a hard link to one is caught.
+    folder : Path or None
+        The resolved project folder, or None.
+    """
 
     files: dict[Path, str] = field(default_factory=dict)
     identities: dict[tuple[int, int], str] = field(default_factory=dict)
@@ -67,7 +77,19 @@ class Protected:
 
 
 def protected(project: Project | None = None, inputs: Iterable[PathLike] = ()) -> Protected:
-    """What a command's outputs must never replace: ``project``'s folder and photos, ``inputs``."""
+    """What a command's outputs must never replace.
+
+    Parameters
+    ----------
+    project : Project, optional
+        Its folder and its views' photos are guarded.
+    inputs : iterable of path-like
+        The command's own input files.
+
+    Returns
+    -------
+    Protected
+    """
     guard = Protected()
     if project is not None:
         if project.folder is not None:
@@ -91,8 +113,33 @@ def check_output(
     """Refuse an output ``path`` (a file, or with ``folder`` a folder) that cannot be written.
 
     Refused: the project's folder or anything inside it, its photos, the command's own
-    ``inputs``, a folder where a file is meant (or a file where a folder is), a missing
-    or read-only parent folder. Returns the ``Protected`` set, for per-file checks.
+    ``inputs``, a folder where a file is meant (or a file where a folder is), a missing or
+    read-only parent folder.
+
+    Parameters
+    ----------
+    path : path-like
+        The output.
+    project : Project, optional
+        The project whose files are guarded.
+    inputs : iterable of path-like
+        The command's own inputs.
+    option : str
+        The option that named ``path`` (``"--overlay"``), for the message.
+    folder : bool
+        ``path`` is a folder to write into, not a file.
+    error : type of Exception
+        The error raised.
+
+    Returns
+    -------
+    Protected
+        The guarded set, for per-file checks inside an output folder.
+
+    Raises
+    ------
+    Exception
+        Of type ``error``, saying why and what to do.
     """
     path = Path(path)
     name = f"cannot write {option} {path}".replace("  ", " ")
@@ -116,8 +163,23 @@ def check_output(
 
 
 def check_save_folder(folder: PathLike, project: Project) -> None:
-    """Refuse a Save as folder that holds anything (a photo, another project) or lies inside
-    the project's own folder; the project's own folder, a new or an empty one are fine."""
+    """Refuse a Save as folder that holds anything or lies inside the project's own folder.
+
+    The project's own folder, a new or an empty one are fine.
+
+    Parameters
+    ----------
+    folder : path-like
+        The chosen folder.
+    project : Project
+        The project being saved.
+
+    Raises
+    ------
+    ExportError
+        For a folder that holds files (a photo, another project) or lies inside the
+        project's folder.
+    """
     folder = Path(folder)
     resolved = _resolved(folder)
     own = None if project.folder is None else _resolved(Path(project.folder))
@@ -134,8 +196,23 @@ def check_save_folder(folder: PathLike, project: Project) -> None:
 
 
 def check_template_output(path: PathLike, project: Project) -> None:
-    """Refuse a template file over ``project.json``, a photo, or in ``masks/`` or ``results/``
-    (templates belong in ``templates/`` or anywhere outside the project)."""
+    """Refuse a template file over the project's own files.
+
+    Refused: ``project.json``, a photo, or a file in ``masks/`` or ``results/``; templates
+    belong in ``templates/`` or anywhere outside the project.
+
+    Parameters
+    ----------
+    path : path-like
+        The template file to write.
+    project : Project
+        The open project.
+
+    Raises
+    ------
+    ExportError
+        Saying which file it would replace.
+    """
     path = Path(path)
     guard = protected(project)
     folder, guard.folder = guard.folder, None
