@@ -41,7 +41,13 @@ Box = tuple[int, int, int, int]
 
 @contextlib.contextmanager
 def quiet_pycocotools() -> Iterator[None]:
-    """pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the masks are right."""
+    """pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the masks are right.
+
+    Yields
+    ------
+    None
+        Inside the block that warning is silenced.
+    """
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "__array__ implementation", DeprecationWarning)
         yield
@@ -56,7 +62,23 @@ def _is_number(value: Any) -> bool:
 
 
 def read_coco(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """A COCO instances document (bounded read), with ``images`` and ``annotations`` lists."""
+    """A COCO instances document (bounded read), with ``images`` and ``annotations`` lists.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The COCO JSON file.
+
+    Returns
+    -------
+    dict
+        The document.
+
+    Raises
+    ------
+    MaskError
+        Not a regular file, too large or deep, not JSON, or without the two lists.
+    """
     data = load_json_file(path, what="COCO file", error=MaskError)
     if not isinstance(data, dict) or not all(
         isinstance(data.get(k), list) for k in ("images", "annotations")
@@ -70,7 +92,29 @@ def read_coco(path: str | os.PathLike[str]) -> dict[str, Any]:
 def find_image(
     data: dict[str, Any], path: Path, image_id: int | None, photo: Path
 ) -> dict[str, Any]:
-    """The image entry with ``image_id``, else the one whose file name is the photo's."""
+    """The image entry with ``image_id``, else the one whose file name is the photo's.
+
+    Parameters
+    ----------
+    data : dict
+        The COCO document.
+    path : Path
+        Its file, for messages.
+    image_id : int or None
+        The ``--image-id`` given, if any.
+    photo : Path
+        The view's photo.
+
+    Returns
+    -------
+    dict
+        The ``images`` entry.
+
+    Raises
+    ------
+    MaskError
+        When no entry matches.
+    """
     images = [e for e in data["images"] if isinstance(e, dict) and _is_int(e.get("id"))]
     for entry in images:
         if image_id is not None and entry["id"] == image_id:
@@ -84,7 +128,24 @@ def find_image(
 
 
 def check_image_size(image: dict[str, Any], path: Path, size: tuple[int, int], view: str) -> None:
-    """The image entry's width and height must be whole numbers equal to the photo's."""
+    """The image entry's width and height must be whole numbers equal to the photo's.
+
+    Parameters
+    ----------
+    image : dict
+        The ``images`` entry.
+    path : Path
+        The COCO file, for messages.
+    size : (int, int)
+        The photo's (width, height).
+    view : str
+        The view's id, for messages.
+
+    Raises
+    ------
+    MaskError
+        For a missing, non-integer or different size.
+    """
     width, height = size
     for key in ("width", "height"):
         if not _is_int(image.get(key)):
@@ -100,7 +161,17 @@ def check_image_size(image: dict[str, Any], path: Path, size: tuple[int, int], v
 
 
 def categories(data: dict[str, Any]) -> dict[int, str]:
-    """Category id -> name (entries without a whole-number id are left out)."""
+    """Category id -> name (entries without a whole-number id are left out).
+
+    Parameters
+    ----------
+    data : dict
+        The COCO document.
+
+    Returns
+    -------
+    dict of int to str
+    """
     found = {}
     for entry in data.get("categories", []):
         if isinstance(entry, dict) and _is_int(entry.get("id")):
@@ -109,7 +180,27 @@ def categories(data: dict[str, Any]) -> dict[int, str]:
 
 
 def category_ids(data: dict[str, Any], path: Path, category: str | None) -> set[int] | None:
-    """The ids ``--category NAME|ID`` selects (None: all), or a MaskError listing the names."""
+    """The ids ``--category NAME|ID`` selects.
+
+    Parameters
+    ----------
+    data : dict
+        The COCO document.
+    path : Path
+        Its file, for messages.
+    category : str or None
+        A category name or id; None selects all.
+
+    Returns
+    -------
+    set of int or None
+        None for all categories.
+
+    Raises
+    ------
+    MaskError
+        Listing the document's category names, when none matches.
+    """
     if category is None:
         return None
     names = categories(data)
@@ -125,7 +216,27 @@ def category_ids(data: dict[str, Any], path: Path, category: str | None) -> set[
 def instance_masks(
     data: dict[str, Any], path: Path, image: dict[str, Any], wanted: set[int] | None
 ) -> list[tuple[np.ndarray, Box, str]]:
-    """Every (matching) instance of ``image`` as (mask cropped to its box, box, name)."""
+    """Every (matching) instance of ``image`` as (mask cropped to its box, box, name).
+
+    Memory is bounded by the photo's size: at most ``MAX_INSTANCES`` instances, covering at
+    most ``MAX_PHOTOS_OF_MASKS`` times the photo's area, whatever the annotations claim.
+
+    Parameters
+    ----------
+    data : dict
+        The COCO document.
+    path : Path
+        Its file, for messages.
+    image : dict
+        The ``images`` entry, its size already checked.
+    wanted : set of int or None
+        The category ids to import; None for all.
+
+    Returns
+    -------
+    list of ((h, w) bool ndarray, (x, y, w, h), str)
+        Each non-empty instance's cropped mask, its box in the photo, and "CATEGORY ID".
+    """
     width, height = image["width"], image["height"]
     names = categories(data)
     found = []
@@ -157,7 +268,26 @@ def instance_masks(
 
 
 def annotation_mask(segmentation: Any, width: int, height: int, where: str) -> np.ndarray:
-    """A photo-sized bool mask of one COCO segmentation (polygons or RLE), checked first."""
+    """A photo-sized bool mask of one COCO segmentation (polygons or RLE), checked first.
+
+    Parameters
+    ----------
+    segmentation : Any
+        The annotation's ``segmentation``: a list of polygons or an RLE dict.
+    width, height : int
+        The photo's size.
+    where : str
+        "FILE: annotation ID", to start each message.
+
+    Returns
+    -------
+    (height, width) bool ndarray
+
+    Raises
+    ------
+    MaskError
+        For anything ``check_polygons`` or ``check_rle`` refuses, or another kind.
+    """
     if isinstance(segmentation, list):
         polygons = check_polygons(segmentation, width, height, where)
         from pycocotools import mask as coco_mask
@@ -177,7 +307,28 @@ def annotation_mask(segmentation: Any, width: int, height: int, where: str) -> n
 
 
 def check_polygons(segmentation: list, width: int, height: int, where: str) -> list[list[float]]:
-    """Polygons as lists of floats: each 3+ (x, y) points, finite, near the photo, capped."""
+    """Polygons as lists of floats: each 3+ (x, y) points, finite, near the photo, capped.
+
+    Parameters
+    ----------
+    segmentation : list
+        The annotation's polygons, as stored.
+    width, height : int
+        The photo's size; points may lie at most ``MARGIN`` of it outside.
+    where : str
+        "FILE: annotation ID", to start each message.
+
+    Returns
+    -------
+    list of list of float
+        Safe to give to pycocotools.
+
+    Raises
+    ------
+    MaskError
+        For no polygon, too many polygons or points, a nested or odd-length list,
+        non-numbers (booleans included), non-finite numbers, or points far outside.
+    """
     if not segmentation:
         raise MaskError(f"{where}: the segmentation has no polygon")
     if len(segmentation) > MAX_POLYGONS:
@@ -203,8 +354,29 @@ def check_polygons(segmentation: list, width: int, height: int, where: str) -> l
 
 
 def check_rle(rle: dict, width: int, height: int, where: str) -> list[int]:
-    """The run lengths of an RLE (counts a list or COCO's compressed string), checked:
-    its size is the photo's and its counts are whole, non-negative and sum to h x w."""
+    """The run lengths of an RLE (counts a list or COCO's compressed string), checked.
+
+    Its size must be the photo's and its counts whole, non-negative and sum to h x w.
+
+    Parameters
+    ----------
+    rle : dict
+        The annotation's ``segmentation``, with ``size`` [h, w] and ``counts``.
+    width, height : int
+        The photo's size.
+    where : str
+        "FILE: annotation ID", to start each message.
+
+    Returns
+    -------
+    list of int
+        The run lengths, down the columns, starting with background.
+
+    Raises
+    ------
+    MaskError
+        For any other size or counts.
+    """
     size = rle.get("size")
     if not (isinstance(size, list) and len(size) == 2 and all(_is_int(v) for v in size)):
         raise MaskError(f"{where}: the RLE needs a size [height, width], got {size!r}")
@@ -226,7 +398,30 @@ def check_rle(rle: dict, width: int, height: int, where: str) -> list[int]:
 
 
 def compressed_counts(text: str, where: str) -> list[int]:
-    """The run lengths of COCO's compressed RLE string (pycocotools' ``rleFrString``)."""
+    """The run lengths of COCO's compressed RLE string (pycocotools' ``rleFrString``).
+
+    Parameters
+    ----------
+    text : str
+        The ``counts`` string.
+    where : str
+        "FILE: annotation ID", to start each message.
+
+    Returns
+    -------
+    list of int
+        Not yet checked against the photo (``check_rle`` does).
+
+    Raises
+    ------
+    MaskError
+        For a character outside COCO's alphabet, an overlong or truncated number.
+
+    Examples
+    --------
+    >>> compressed_counts("12112", "demo")  # pycocotools.mask.encode of 0110111000
+    [1, 2, 1, 3, 3]
+    """
     counts: list[int] = []
     value = shift = 0
     for char in text:
