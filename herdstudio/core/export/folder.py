@@ -48,7 +48,22 @@ FORMATS = ("sheet", "frames", "gif", "apng", "player", "poses", "godot", "bvh")
 
 @dataclass(frozen=True, slots=True)
 class ExportResult:
-    """What an export wrote (paths relative to ``folder``) and removed, and how long it took."""
+    """What an export wrote and removed, and how long it took.
+
+    Attributes
+    ----------
+    folder : Path
+        The export folder.
+    files : tuple of str
+        The files written, relative to ``folder``.
+    removed : tuple of str
+        Files of an earlier export that were removed.
+    seconds : float
+    views : tuple of str
+        The views exported.
+    notes : tuple of str
+        Lines for the user: the cycle verdicts, and what the BVH holds.
+    """
 
     folder: Path
     files: tuple[str, ...]
@@ -59,7 +74,27 @@ class ExportResult:
 
 
 def parse_formats(formats: Iterable[str] | str | None) -> tuple[str, ...]:
-    """Validated format names, in ``FORMATS`` order (``None`` or ``"all"`` = all)."""
+    """Validated format names, in ``FORMATS`` order (``None`` or ``"all"`` = all).
+
+    Parameters
+    ----------
+    formats : iterable of str, str or None
+        Names, or one string of names separated by commas or spaces.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    ExportError
+        For an unknown name, or none.
+
+    Examples
+    --------
+    >>> parse_formats("gif, bvh")
+    ('gif', 'bvh')
+    """
     if formats is None:
         return FORMATS
     if isinstance(formats, str):

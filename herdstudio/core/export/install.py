@@ -57,10 +57,33 @@ def install_files(
 ) -> tuple[str, ...]:
     """Write ``files`` into a temporary folder in ``folder``, then swap each into place.
 
-    All or nothing: if any swap fails, the files already swapped are put back. Only files
-    the manifest says herdstudio wrote (with their sha1) are replaced (others only with
-    ``overwrite``); a ``protected`` file (a photo, an input) never. ``manifest`` names
-    the manifest file (``export-masks`` keeps its own, so the two never delete each other's).
+    All or nothing: if any swap fails, the files already swapped are put back. Only files the
+    manifest says herdstudio wrote (with their sha1) are replaced (others only with
+    ``overwrite``); a ``protected`` file (a photo, an input) never.
+
+    Parameters
+    ----------
+    folder : Path
+        The output folder (created if missing).
+    files : mapping of str to bytes
+        Relative file name to content.
+    overwrite : bool
+        Replace files herdstudio did not write.
+    protected : Protected, optional
+        Files never to replace.
+    manifest : str
+        The manifest file's name (``export-masks`` keeps its own, so the two never delete
+        each other's files).
+
+    Returns
+    -------
+    tuple of str
+        Files of the previous export that were removed.
+
+    Raises
+    ------
+    ExportError
+        Naming the files it refuses to replace, or why the folder cannot be written.
     """
     guard = protected or Protected()
     if folder.is_dir():  # refuse before touching anything (checked again under the lock)

@@ -11,10 +11,19 @@ from herdstudio.core.project.model import Project
 
 
 def poses_link(project: Project) -> dict | None:
-    """The link: its frame pairs and how it was found (method, shift, direction, confidence).
+    """The link as written to ``poses.json``: its frame pairs and how it was found.
 
-    ``compared_along`` is the model direction both views see (the shared method's d), None
-    for Eq. 8; ``confidence`` is None for a shift picked by hand.
+    Parameters
+    ----------
+    project : Project
+
+    Returns
+    -------
+    dict or None
+        None without a link. Keys: ``views``, ``method``, ``shift``, ``reversed``,
+        ``direction``, ``confidence`` (None for a shift picked by hand), ``ambiguous``,
+        ``picked_by_hand``, ``compared_along`` (the model direction both views see for the
+        shared method, None for Eq. 8), ``cost`` and ``pairs``.
     """
     link = project.link
     if link is None:

@@ -27,7 +27,22 @@ UNIT_CIRCLE = _AREA_FIX * np.stack([np.cos(_PHI), np.sin(_PHI)], axis=1)
 
 
 def ellipse_polygons(centres: np.ndarray, axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(N, 16, 2) polygon vertices of N ellipses (centre, (half-length, half-width), angle)."""
+    """Polygon vertices of N ellipses given by centre, half-axes and angle.
+
+    Parameters
+    ----------
+    centres : (N, 2) float ndarray
+        Ellipse centres.
+    axes : (N, 2) float ndarray
+        (half-length, half-width) of each.
+    angles : (N,) float ndarray
+        Rotation of the long axis, radians.
+
+    Returns
+    -------
+    (N, 16, 2) float ndarray
+        16 vertices per ellipse.
+    """
     c, s = np.cos(angles)[:, None], np.sin(angles)[:, None]
     a = axes[:, 0:1] * UNIT_CIRCLE[None, :, 0]
     b = axes[:, 1:2] * UNIT_CIRCLE[None, :, 1]
@@ -39,10 +54,20 @@ def ellipse_polygons(centres: np.ndarray, axes: np.ndarray, angles: np.ndarray) 
 def inset(polygons: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """Ellipse polygons (pixels) pulled in by half a pixel towards their centres.
 
-    ``cv2.fillConvexPoly`` also sets the pixels its outline crosses, which fattens every
-    bone by about half a pixel each side (a third of a thin leg on a small canvas); the
-    inset makes the drawn area match the ellipse's. ``radii`` (N, K) are the vertices'
-    distances from their centres, in pixels.
+    ``cv2.fillConvexPoly`` also sets the pixels its outline crosses, which fattens every bone
+    by about half a pixel each side (a third of a thin leg on a small canvas); the inset makes
+    the drawn area match the ellipse's.
+
+    Parameters
+    ----------
+    polygons : (N, K, 2) float ndarray
+        Vertices in pixels.
+    radii : (N, K) float ndarray
+        The vertices' distances from their centres, in pixels.
+
+    Returns
+    -------
+    (N, K, 2) float ndarray
     """
     centres = polygons.mean(axis=1, keepdims=True)
     factor = np.clip(1.0 - 0.5 / np.maximum(radii, 1e-9), 0.0, 1.0)
@@ -50,7 +75,15 @@ def inset(polygons: np.ndarray, radii: np.ndarray) -> np.ndarray:
 
 
 def draw_polygons(canvas: np.ndarray, polygons: np.ndarray) -> None:
-    """Fill each convex ellipse polygon ((N, K, 2) pixel coordinates) into a uint8 canvas."""
+    """Fill each convex ellipse polygon into a uint8 canvas (in place, value 255).
+
+    Parameters
+    ----------
+    canvas : (H, W) uint8 ndarray
+        Drawn into.
+    polygons : (N, K, 2) float ndarray
+        Pixel coordinates (sub-pixel precision is kept).
+    """
     centres = polygons.mean(axis=1, keepdims=True)
     polygons = inset(polygons, np.linalg.norm(polygons - centres, axis=2))
     fixed = np.rint(polygons * (1 << SHIFT)).astype(np.int32)
@@ -59,7 +92,21 @@ def draw_polygons(canvas: np.ndarray, polygons: np.ndarray) -> None:
 
 
 def skeleton_polygons(template: Template, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Model-2D ellipse polygons of the drawn bones, and the joint index of each."""
+    """Model-2D ellipse polygons of the drawn bones, and the joint index of each.
+
+    Parameters
+    ----------
+    template : Template
+    uv : (J, 2) float ndarray
+        The joints projected to the view's picture plane.
+
+    Returns
+    -------
+    polygons : (B, 16, 2) float ndarray
+        One per bone of non-zero width.
+    joints : (B,) int ndarray
+        The joint each bone ends at.
+    """
     centres, axes, angles = bone_ellipses(template, uv)
     drawn = np.flatnonzero(axes[:, 1] > 0)
     return ellipse_polygons(centres[drawn], axes[drawn], angles[drawn]), drawn
@@ -72,7 +119,24 @@ def render_skeleton(
     placement: Placement,
     shape: tuple[int, int],
 ) -> np.ndarray:
-    """The skeleton drawn as filled bone ellipses: a bool mask of ``shape`` (H, W)."""
+    """The skeleton drawn as filled bone ellipses: a bool mask of ``shape`` (H, W).
+
+    Parameters
+    ----------
+    template : Template
+    pose : Pose or None
+        None draws the rest pose.
+    axis : ViewAxis
+        The view's axis.
+    placement : Placement
+        Model-2D to pixel mapping.
+    shape : (int, int)
+        (H, W) of the mask.
+
+    Returns
+    -------
+    (H, W) bool ndarray
+    """
     polygons, _ = skeleton_polygons(template, skeleton_2d(template, pose, axis))
     canvas = np.zeros(shape, np.uint8)
     draw_polygons(canvas, placement.apply(polygons))
@@ -80,7 +144,23 @@ def render_skeleton(
 
 
 def iou(a: np.ndarray, b: np.ndarray) -> float:
-    """Intersection over union of two masks of one shape (Eq. 6); 0 if both are empty."""
+    """Intersection over union of two masks of one shape (Eq. 6); 0 if both are empty.
+
+    Parameters
+    ----------
+    a, b : (H, W) bool ndarray
+
+    Returns
+    -------
+    float
+        In [0, 1].
+
+    Examples
+    --------
+    >>> a = np.zeros((2, 4), bool); a[:, :2] = True
+    >>> iou(a, np.ones((2, 4), bool))
+    0.5
+    """
     a, b = np.asarray(a, bool), np.asarray(b, bool)
     union = np.count_nonzero(a | b)
     return float(np.count_nonzero(a & b) / union) if union else 0.0
@@ -94,9 +174,21 @@ FIT_SIDE = 224
 class WorkingCanvas:
     """A silhouette cropped around its bounding box (plus a margin) and scaled down.
 
-    A canvas point p maps to the mask pixel ``p / factor + origin``. ``target`` is uint8
-    0/255; ``area`` its number of set pixels; ``coverage`` (uint8 0-255) is the share of
-    each canvas pixel the mask covers, for the fit's anti-aliased (smooth) IoU.
+    A canvas point p maps to the mask pixel ``p / factor + origin``.
+
+    Attributes
+    ----------
+    target : (S, S) uint8 ndarray
+        The scaled silhouette, 0/255.
+    origin : (float, float)
+        The crop's top-left corner in mask pixels.
+    factor : float
+        Canvas pixels per mask pixel.
+    area : int
+        The number of set pixels of ``target``.
+    coverage : (S, S) uint8 ndarray or None
+        The share (0-255) of each canvas pixel the mask covers, for the fit's anti-aliased
+        (smooth) IoU.
     """
 
     target: np.ndarray

@@ -43,8 +43,21 @@ _JOINT_KEYS = {"name", "parent", "offset", "direction", "length", "width", "limi
 class Joint:
     """One joint of a template and the bone from its parent to it.
 
-    ``width`` None means the template default (``width_factor * length**1.5``).
-    ``limits`` maps a view name to (min, max) degrees; a view not listed is unlimited.
+    Attributes
+    ----------
+    name : str
+    parent : str or None
+        None for the root.
+    offset : (float, float, float)
+        The rest offset from the parent, model coordinates (x forward, y up, z towards the
+        side camera), metres.
+    width : float or None
+        The drawn bone width; None means the template default
+        (``width_factor * length**1.5``).
+    limits : mapping of str to (float, float)
+        Per view name, (min, max) degrees; a view not listed is unlimited.
+    mirror : str or None
+        The joint's left/right partner.
     """
 
     name: str
@@ -64,8 +77,22 @@ class Joint:
 class Template:
     """A validated template: joints ordered parents-first, the root first.
 
-    ``parents[i]`` is the index of joint i's parent (-1 for the root); ``widths[i]`` the
-    drawn width of the bone ending at joint i (0 for the root and for helper bones).
+    Attributes
+    ----------
+    name : str
+    joints : tuple of Joint
+    width_factor : float
+        Scales the default bone widths.
+    description, source : str
+        Free text, and where it was loaded from.
+    names : tuple of str
+        The joints' names, in order.
+    parents : (J,) int ndarray
+        The index of joint i's parent, -1 for the root.
+    offsets : (J, 3) float ndarray
+        The rest offsets.
+    widths : (J,) float ndarray
+        The drawn width of the bone ending at joint i (0 for the root and helper bones).
     """
 
     name: str
@@ -116,7 +143,12 @@ class Template:
 
 
 def builtin_templates() -> tuple[str, ...]:
-    """Names of the templates shipped in ``resources/skeletons``, sorted."""
+    """Names of the templates shipped in ``resources/skeletons``, sorted.
+
+    Returns
+    -------
+    tuple of str
+    """
     folder = herdstudio.resources_dir() / "skeletons"
     return tuple(sorted(p.stem for p in folder.glob("*.json")))
 
@@ -166,7 +198,27 @@ def load_template(name_or_path: str | Path) -> Template:
 
 
 def template_from_json(data: Any, *, default_name: str = "template", source: str = "") -> Template:
-    """Validate a template's JSON object and build the Template (TemplateError if bad)."""
+    """Validate a template's JSON object and build the ``Template``.
+
+    Parameters
+    ----------
+    data : Any
+        The parsed template file.
+    default_name : str
+        The name used when the file has none (and in messages).
+    source : str
+        Where it came from, kept on the template.
+
+    Returns
+    -------
+    Template
+
+    Raises
+    ------
+    TemplateError
+        For unknown keys, a bad name, version or width factor, no joints, a cycle, a
+        missing parent, a zero-length bone or bad mirrors.
+    """
     if not isinstance(data, dict):
         raise TemplateError(f"template {default_name!r}: expected a JSON object at the top")
     _reject_unknown_keys(data, _TEMPLATE_KEYS, f"template {default_name!r}")
@@ -192,7 +244,16 @@ def template_from_json(data: Any, *, default_name: str = "template", source: str
 
 
 def template_to_json(template: Template) -> dict[str, Any]:
-    """The JSON object of a template (``load_template`` reads it back unchanged)."""
+    """The JSON object of a template (``load_template`` reads it back unchanged).
+
+    Parameters
+    ----------
+    template : Template
+
+    Returns
+    -------
+    dict
+    """
     joints = []
     for joint in template.joints:
         item: dict[str, Any] = {"name": joint.name}
