@@ -42,8 +42,17 @@ MAX_DISAGREEMENT = 0.3  # this far: the frame's alignment is doubtful
 
 @dataclass(frozen=True, slots=True)
 class Trunk:
-    """The silhouette trunk of one mask: centre (x, y) in mask edge coordinates, length
-    along x and height in pixels, and its share of the mask's area."""
+    """The silhouette trunk of one mask.
+
+    Attributes
+    ----------
+    centre : (float, float)
+        (x, y) in mask edge coordinates.
+    length, height : float
+        Its extent along x and y, pixels.
+    share : float
+        Its share of the mask's area (0 when no trunk was found).
+    """
 
     centre: tuple[float, float]
     length: float
@@ -53,8 +62,19 @@ class Trunk:
 
 @dataclass(frozen=True, slots=True)
 class BodyAnchor:
-    """One frame's alignment point (mask edge coordinates, oriented as the mask given),
-    its body length (pixels), where the point came from, and why it is doubtful ("")."""
+    """One frame's alignment point and where it came from.
+
+    Attributes
+    ----------
+    anchor : (float, float)
+        Mask edge coordinates, oriented as the mask given.
+    length : float
+        The body length, pixels.
+    source : str
+        ``"fit"`` or ``"silhouette"``.
+    doubtful : str
+        Why the point is doubtful, in words; "" when it is not.
+    """
 
     anchor: tuple[float, float]
     length: float
@@ -63,7 +83,18 @@ class BodyAnchor:
 
 
 def silhouette_trunk(mask: np.ndarray) -> Trunk:
-    """The trunk of a silhouette: the largest piece left after opening off the limbs."""
+    """The trunk of a silhouette: the largest piece left after opening off the limbs.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+
+    Returns
+    -------
+    Trunk
+        The whole mask's extent (share 0) when opening leaves nothing; the mask's centre
+        for an empty mask.
+    """
     mask = np.asarray(mask, bool)
     area = int(mask.sum())
     if area == 0:
@@ -98,9 +129,21 @@ def body_anchors(
 ) -> list[BodyAnchor]:
     """The alignment point of each frame (see the module docstring).
 
-    ``masks`` are oriented the way the frames are shown (all facing one way); ``roots``
-    the fitted trunk centre of each in the same mask edge coordinates (None without a
-    fit) and ``ious`` each fit's IoU (ignored without a root).
+    Parameters
+    ----------
+    masks : sequence of (H_i, W_i) bool ndarray
+        Oriented the way the frames are shown (all facing one way).
+    roots : sequence of (float, float) or None
+        The fitted trunk centre of each, in the same mask edge coordinates; None without a
+        fit.
+    ious : sequence of float
+        Each fit's IoU (ignored without a root).
+
+    Returns
+    -------
+    list of BodyAnchor
+        One per mask: the fitted root where the fits agree with the silhouettes, else the
+        trunk moved by the herd's median fit offset.
     """
     trunks = [silhouette_trunk(m) for m in masks]
     lengths = [max(t.length, 1.0) for t in trunks]
@@ -139,8 +182,20 @@ def body_anchors(
 
 
 def leg_joints(template: Template) -> list[int]:
-    """The top joints of the legs: mirrored joints hanging from the unpaired trunk with a
-    chain of at least three joints below them (ears and horns, shorter, are not legs)."""
+    """The top joints of the legs.
+
+    Legs are mirrored joints hanging from the unpaired trunk with a chain of at least three
+    joints below them (ears and horns, shorter, are not legs).
+
+    Parameters
+    ----------
+    template : Template
+
+    Returns
+    -------
+    list of int
+        Joint indices.
+    """
     joints, parents = template.joints, template.parents
 
     def depth(j: int) -> int:
@@ -158,9 +213,20 @@ def leg_joints(template: Template) -> list[int]:
 
 
 def fit_body_centre(template: Template, joints_xy: np.ndarray) -> tuple[float, float]:
-    """Mean of the joints the legs hang from (hips and shoulders), or of all unpaired
-    joints when the template has no legs; ``joints_xy`` (J, 2) as
-    ``posing.skeleton_xy`` gives them."""
+    """Mean of the joints the legs hang from (hips and shoulders).
+
+    Falls back to all unpaired joints when the template has no legs.
+
+    Parameters
+    ----------
+    template : Template
+    joints_xy : (J, 2) float ndarray
+        The joints as ``posing.skeleton_xy`` gives them.
+
+    Returns
+    -------
+    (float, float)
+    """
     attach = sorted({int(template.parents[j]) for j in leg_joints(template)})
     if not attach:
         attach = [j for j, joint in enumerate(template.joints) if joint.mirror is None]
@@ -169,7 +235,17 @@ def fit_body_centre(template: Template, joints_xy: np.ndarray) -> tuple[float, f
 
 
 def fit_root(fit: Fit | None) -> tuple[float, float] | None:
-    """The fitted root in photo edge coordinates (placements are pixel-centre based)."""
+    """The fitted root in photo edge coordinates (placements are pixel-centre based).
+
+    Parameters
+    ----------
+    fit : Fit or None
+
+    Returns
+    -------
+    (float, float) or None
+        None without a fit.
+    """
     if fit is None:
         return None
     return float(fit.placement["tx"]) + 0.5, float(fit.placement["ty"]) + 0.5

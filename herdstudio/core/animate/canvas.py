@@ -27,6 +27,18 @@ class Cut:
 
     Points are in edge coordinates (pixel (i, j) covers [i, i+1] x [j, j+1]), in which
     mirroring is ``x -> width - x`` and resizing is a plain scale.
+
+    Attributes
+    ----------
+    rgb : (h, w, 3) uint8 ndarray
+    alpha : (h, w) float32 ndarray
+        In [0, 1].
+    anchor_xy : (float, float)
+        The alignment point (set by ``sprites``).
+    box : (float, float, float, float)
+        The tight mask extent x0, y0, x1, y1 in crop pixels.
+    size : float
+        The body size used to bring frames to one size (set by ``sprites``).
     """
 
     rgb: np.ndarray  # uint8 (h, w, 3)
@@ -39,7 +51,20 @@ class Cut:
 def cut_out(photo: np.ndarray | None, snap: Snapshot, margin: int) -> Cut:
     """Crop the photo around the snapshot with a margin; mask as alpha; mirror if flipped.
 
-    The anchor and size are set afterwards (``sprites``)."""
+    Parameters
+    ----------
+    photo : (H, W, 3) or (H, W, 4) uint8 ndarray or None
+        The view's photo; None gives a flat silhouette colour. A photo's own alpha
+        multiplies the mask.
+    snap : Snapshot
+    margin : int
+        Pixels added on every side.
+
+    Returns
+    -------
+    Cut
+        With anchor (0, 0) and size 1, set afterwards by ``sprites``.
+    """
     x, y, w, h = snap.bbox
     mask = np.pad(snap.mask, margin).astype(np.float32)
     if photo is None:
@@ -88,7 +113,18 @@ def _crop(
 
 
 def size_factors(cuts: Sequence[Cut], normalize: bool) -> np.ndarray:
-    """Per-frame factors bringing each animal to the cycle's median size."""
+    """Per-frame factors bringing each animal to the cycle's median size.
+
+    Parameters
+    ----------
+    cuts : sequence of Cut
+    normalize : bool
+        False (or any size <= 0) gives all ones: the photo's sizes are kept.
+
+    Returns
+    -------
+    (N,) float ndarray
+    """
     sizes = np.array([cut.size for cut in cuts], dtype=np.float64)
     if not normalize or np.any(sizes <= 0):
         return np.ones(len(cuts))
@@ -98,7 +134,27 @@ def size_factors(cuts: Sequence[Cut], normalize: bool) -> np.ndarray:
 def layout(
     cuts: Sequence[Cut], scales: np.ndarray, *, pad: int, max_side: int | None
 ) -> tuple[float, tuple[int, int], tuple[float, float]]:
-    """Overall scale, canvas (w, h) and common anchor so every scaled frame fits."""
+    """Overall scale, canvas size and common anchor so every scaled frame fits.
+
+    Parameters
+    ----------
+    cuts : sequence of Cut
+    scales : (N,) float ndarray
+        Each frame's scale (``size_factors``).
+    pad : int
+        Transparent pixels around the frames.
+    max_side : int or None
+        The longest canvas side allowed; the overall scale shrinks to fit it.
+
+    Returns
+    -------
+    base : float
+        The overall scale.
+    canvas : (int, int)
+        (w, h).
+    anchor : (float, float)
+        Where every frame's anchor lands, canvas edge coordinates.
+    """
     left = max((c.anchor_xy[0] - c.box[0]) * s for c, s in zip(cuts, scales, strict=True))
     right = max((c.box[2] - c.anchor_xy[0]) * s for c, s in zip(cuts, scales, strict=True))
     top = max((c.anchor_xy[1] - c.box[1]) * s for c, s in zip(cuts, scales, strict=True))
@@ -122,7 +178,24 @@ def place(
     canvas: tuple[int, int],
     feather: float,
 ) -> np.ndarray:
-    """Scale the cut-out about its anchor onto the canvas anchor; feather the alpha inside."""
+    """Scale the cut-out about its anchor onto the canvas anchor; feather the alpha inside.
+
+    Parameters
+    ----------
+    cut : Cut
+    scale : float
+    anchor_xy : (float, float)
+        The canvas anchor.
+    canvas : (int, int)
+        (w, h).
+    feather : float
+        Pixels of the inward alpha ramp (``feather_alpha``).
+
+    Returns
+    -------
+    (h, w, 4) uint8 ndarray
+        RGBA, the photo's edge pixels replicated under alpha 0.
+    """
     rgb, alpha, (ax, ay) = cut.rgb, cut.alpha, cut.anchor_xy
     if scale < 0.5:  # area-average first so a strong reduction does not alias
         pre = scale * 1.5
@@ -147,7 +220,17 @@ def feather_alpha(alpha: np.ndarray, feather: float) -> np.ndarray:
     """Soften a [0, 1] alpha inward: a linear ramp over ``2 * feather`` pixels inside the edge.
 
     The ramp lies inside the mask, so no background colour from the photo bleeds into the
-    sprite's edge; ``feather <= 0`` returns the alpha unchanged.
+    sprite's edge.
+
+    Parameters
+    ----------
+    alpha : (H, W) float32 ndarray
+    feather : float
+        ``<= 0`` returns ``alpha`` unchanged.
+
+    Returns
+    -------
+    (H, W) float32 ndarray
     """
     if feather <= 0:
         return alpha

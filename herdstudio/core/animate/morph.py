@@ -26,7 +26,19 @@ MorphMethod = Literal["dissolve", "morph"]
 
 
 def cross_dissolve(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
-    """``(1 - t) * a + t * b`` on premultiplied RGBA; ``t`` in [0, 1]."""
+    """``(1 - t) * a + t * b`` on premultiplied RGBA.
+
+    Parameters
+    ----------
+    a, b : (H, W, 4) uint8 ndarray
+        Sprites of one canvas size.
+    t : float
+        Clipped to [0, 1].
+
+    Returns
+    -------
+    (H, W, 4) uint8 ndarray
+    """
     _check_pair(a, b)
     t = float(np.clip(t, 0.0, 1.0))
     fa, fb = a.astype(np.float32) / 255.0, b.astype(np.float32) / 255.0
@@ -47,8 +59,28 @@ def _check_pair(a: np.ndarray, b: np.ndarray) -> None:
 def align_cyclic(points_a: np.ndarray, points_b: np.ndarray) -> np.ndarray:
     """``points_b`` rolled so that point i matches point i of ``points_a`` best.
 
-    Both are closed outlines of n points in the same winding order; the shift minimises
-    the summed squared distance after centring each outline on its centroid.
+    The shift minimises the summed squared distance after centring each outline on its
+    centroid.
+
+    Parameters
+    ----------
+    points_a, points_b : (n, 2) float ndarray
+        Closed outlines in the same winding order.
+
+    Returns
+    -------
+    (n, 2) float ndarray
+
+    Raises
+    ------
+    ValueError
+        For outlines of different lengths.
+
+    Examples
+    --------
+    >>> square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
+    >>> align_cyclic(square, np.roll(square, 1, axis=0)).tolist() == square.tolist()
+    True
     """
     if points_a.shape != points_b.shape:
         raise ValueError("outlines must have the same number of points")
@@ -62,10 +94,19 @@ def align_cyclic(points_a: np.ndarray, points_b: np.ndarray) -> np.ndarray:
 class Morph:
     """A thin-plate-spline morph between two sprites, set up once, evaluated at any t.
 
-    ``n_points`` outline points drive the warp; the canvas border is pinned so the far
-    background stays still; ``grid`` is the spacing (pixels) at which the spline is
-    evaluated before the warp maps are interpolated to full size; ``smoothing`` relaxes
-    the spline so that unlike outlines do not fold it.
+    The canvas border is pinned so the far background stays still.
+
+    Parameters
+    ----------
+    a, b : (H, W, 4) uint8 ndarray
+        Sprites of one canvas size.
+    n_points : int
+        The outline points that drive the warp.
+    grid : int
+        The spacing (pixels) at which the spline is evaluated before the warp maps are
+        interpolated to full size.
+    smoothing : float
+        Relaxes the spline so that unlike outlines do not fold it.
     """
 
     def __init__(
@@ -177,8 +218,26 @@ def _unpremultiply(f: np.ndarray) -> np.ndarray:
 def inbetween(
     a: np.ndarray, b: np.ndarray, t: float, *, method: MorphMethod = "dissolve"
 ) -> np.ndarray:
-    """One in-between of two sprites by ``"dissolve"`` or ``"morph"`` (set up each call;
-    keep a ``Morph`` to evaluate many t for one pair)."""
+    """One in-between of two sprites by ``"dissolve"`` or ``"morph"``.
+
+    Set up each call; keep a ``Morph`` to evaluate many t for one pair.
+
+    Parameters
+    ----------
+    a, b : (H, W, 4) uint8 ndarray
+    t : float
+        In [0, 1].
+    method : {"dissolve", "morph"}
+
+    Returns
+    -------
+    (H, W, 4) uint8 ndarray
+
+    Raises
+    ------
+    HerdstudioError
+        For another method.
+    """
     if method == "dissolve":
         return cross_dissolve(a, b, t)
     if method == "morph":

@@ -43,8 +43,17 @@ MAX_SAMPLES = 20_000
 
 @dataclass(frozen=True, slots=True)
 class Coat:
-    """One frame's opaque colours: quantiles (3, q) of L*, and of a*, b* at L* 50
-    (``exposure_free``); the mean CIELAB (L* 0-100) and the standard deviation of L*."""
+    """One frame's opaque colours.
+
+    Attributes
+    ----------
+    quantiles : (3, q) float ndarray
+        Quantiles of L*, and of a*, b* at L* 50 (``exposure_free``).
+    mean : (3,) float ndarray
+        The mean CIELAB (L* 0-100).
+    lightness_std : float
+        The standard deviation of L*.
+    """
 
     quantiles: np.ndarray
     mean: np.ndarray
@@ -52,14 +61,33 @@ class Coat:
 
 
 def opaque_lab(rgba: np.ndarray) -> np.ndarray:
-    """CIELAB (L* 0-100, a*, b*) of the opaque pixels (alpha > 127), (n, 3) float32."""
+    """CIELAB (L* 0-100, a*, b*) of a sprite's opaque pixels (alpha > 127).
+
+    Parameters
+    ----------
+    rgba : (H, W, 4) uint8 ndarray
+
+    Returns
+    -------
+    (n, 3) float32 ndarray
+    """
     opaque = rgba[..., 3] > 127
     rgb = np.ascontiguousarray(rgba[..., :3]).astype(np.float32) / 255.0
     return cv2.cvtColor(rgb, cv2.COLOR_RGB2LAB)[opaque]
 
 
 def coat_of(rgba: np.ndarray) -> Coat | None:
-    """The frame's ``Coat``, or None for fewer than 4 opaque pixels."""
+    """The frame's ``Coat``.
+
+    Parameters
+    ----------
+    rgba : (H, W, 4) uint8 ndarray
+
+    Returns
+    -------
+    Coat or None
+        None for fewer than 4 opaque pixels.
+    """
     lab = opaque_lab(rgba)
     if len(lab) < 4:
         return None
@@ -68,8 +96,20 @@ def coat_of(rgba: np.ndarray) -> Coat | None:
 
 
 def exposure_free(lab: np.ndarray) -> np.ndarray:
-    """``lab`` with a* and b* brought to L* 50: a* / (L* + 16) and b* / (L* + 16) do not
-    change when the light on an animal does (XYZ scaled), so a coat keeps its values."""
+    """``lab`` with a* and b* brought to L* 50.
+
+    a* / (L* + 16) and b* / (L* + 16) do not change when the light on an animal does (XYZ
+    scaled), so a coat keeps its values.
+
+    Parameters
+    ----------
+    lab : (..., 3) float ndarray
+
+    Returns
+    -------
+    (..., 3) float32 ndarray
+        A copy.
+    """
     out = np.array(lab, np.float32, copy=True)
     out[..., 1:] *= 66.0 / np.maximum(out[..., :1] + 16.0, 1.0)
     return out
@@ -80,6 +120,14 @@ def coat_distances(coats: Sequence[Coat]) -> tuple[float, float]:
 
     Per channel the 1-D distance is the mean absolute difference of the quantiles; the
     chroma distance adds a* and b* (at L* 50, ``exposure_free``).
+
+    Parameters
+    ----------
+    coats : sequence of Coat
+
+    Returns
+    -------
+    chroma, lightness : float
     """
     quantiles = np.stack([c.quantiles for c in coats])  # (n, 3, q)
     diff = np.abs(quantiles[:, None] - quantiles[None, :]).mean(axis=3)  # (n, n, 3)
@@ -87,18 +135,38 @@ def coat_distances(coats: Sequence[Coat]) -> tuple[float, float]:
 
 
 def coats_alike(coats: Sequence[Coat]) -> bool:
-    """True when no two frames' coats differ (``COAT_CHROMA``, ``COAT_LIGHTNESS``): then
-    a lightness match evens out the light, it does not recolour an animal."""
+    """True when no two frames' coats differ (``COAT_CHROMA``, ``COAT_LIGHTNESS``).
+
+    Then a lightness match evens out the light; it does not recolour an animal.
+
+    Parameters
+    ----------
+    coats : sequence of Coat
+
+    Returns
+    -------
+    bool
+    """
     chroma, lightness = coat_distances(coats)
     return chroma <= COAT_CHROMA and lightness <= COAT_LIGHTNESS
 
 
 def match_cycle_colors(sprites: Sequence[Sprite], *, strength: float = 1.0) -> list[Sprite]:
-    """Bring each sprite's lightness (CIELAB L mean and spread) to the cycle's, where the
-    coats are alike; hue and chroma are kept, and a herd of unlike coats is left as it is.
+    """Bring each sprite's lightness (L* mean and spread) to the cycle's where coats are alike.
 
-    ``strength`` in [0, 1] blends between the original (0) and the full match (1).
-    Transparent pixels and frames already in tone (``MATCH_TOLERANCE``) are left alone.
+    Hue and chroma are kept, and a herd of unlike coats is left as it is. Transparent pixels
+    and frames already in tone (``MATCH_TOLERANCE``) are left alone.
+
+    Parameters
+    ----------
+    sprites : sequence of Sprite
+    strength : float
+        In [0, 1]: blends between the original (0) and the full match (1).
+
+    Returns
+    -------
+    list of Sprite
+        New sprites where changed, the same objects elsewhere.
     """
     coats = [coat_of(sprite.rgba) for sprite in sprites]
     valid = [c for c in coats if c is not None]
@@ -139,9 +207,21 @@ def _lightness_matched(
 
 
 def colour_change(before: np.ndarray, after: np.ndarray) -> tuple[float, float]:
-    """How far ``after``'s opaque colours moved from ``before``'s: CIELAB ΔE of the mean
-    colours, and of the histograms (the per-channel earth-mover's distances, combined
-    as a ΔE)."""
+    """How far ``after``'s opaque colours moved from ``before``'s.
+
+    Parameters
+    ----------
+    before, after : (H, W, 4) uint8 ndarray
+        A cut-out and its sprite.
+
+    Returns
+    -------
+    mean : float
+        CIELAB ΔE of the mean colours.
+    histogram : float
+        The per-channel earth-mover's distances of the histograms, combined as a ΔE.
+        Both are 0 when either has fewer than 4 opaque pixels.
+    """
     a, b = opaque_lab(before), opaque_lab(after)
     if len(a) < 4 or len(b) < 4:
         return 0.0, 0.0
