@@ -46,7 +46,15 @@ class LinkError(HerdstudioError):
 
 
 class ExportError(HerdstudioError):
-    """An export cannot be written; ``files`` are the files it refused to replace (if any)."""
+    """An export cannot be written.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what to do.
+    files : tuple of str
+        The files it refused to replace (if any), for a dialog that lists them.
+    """
 
     def __init__(self, message: str, *, files: tuple[str, ...] = ()):
         self.files = files
@@ -56,8 +64,16 @@ class ExportError(HerdstudioError):
 class ProjectError(HerdstudioError):
     """A project folder that cannot be loaded or saved.
 
-    ``file`` is the path of the offending file and ``field`` the JSON path inside it
-    (e.g. ``snapshots[3].mask``); both appear in the message.
+    Both ``file`` and ``field`` appear in the message.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what to do.
+    file : str, optional
+        The path of the offending file.
+    field : str, optional
+        The JSON path inside it (e.g. ``snapshots[3].mask``).
     """
 
     def __init__(self, message: str, *, file: str | None = None, field: str | None = None):
@@ -94,8 +110,21 @@ class InputFileError(HerdstudioError):
 def printable(text: str) -> str:
     """``text`` with control characters, line breaks and lone surrogates escaped.
 
-    Error messages quote user-named files and names; escaping keeps each message on one
-    line that cannot forge another (``a\\nherdstudio: error: ...``) and always encodes.
+    Error messages quote user-named files and names; escaping keeps each message on one line
+    that cannot forge another and always encodes.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> print(printable("a\\nherdstudio: error: x"))
+    a\\nherdstudio: error: x
     """
     if text.isprintable():
         return text

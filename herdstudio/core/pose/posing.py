@@ -51,7 +51,24 @@ Quaternion = tuple[float, float, float, float]
 
 
 def view_template(project: Project, view_id: str) -> Template:
-    """The template of a view: a built-in name, or a JSON path relative to the project."""
+    """The template of a view: a built-in name, or a JSON path relative to the project.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    Template
+
+    Raises
+    ------
+    FitError
+        For an unknown view.
+    TemplateError
+        For a name that is neither built in nor a ``.json`` file, or a bad file.
+    """
     view = _view(project, view_id)
     name = view.template
     if name in builtin_templates():
@@ -68,7 +85,19 @@ def view_template(project: Project, view_id: str) -> Template:
 
 
 def photo_placement(snapshot: Snapshot, placement: Placement) -> Placement:
-    """A placement on the snapshot's oriented mask expressed in photo pixels."""
+    """A placement on the snapshot's oriented mask expressed in photo pixels.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    placement : Placement
+        In the pixels of ``snapshot.oriented_mask()``.
+
+    Returns
+    -------
+    Placement
+        The inverse of ``mask_placement``.
+    """
     x, y, w, _ = snapshot.bbox
     if snapshot.flipped:
         return Placement(
@@ -78,7 +107,19 @@ def photo_placement(snapshot: Snapshot, placement: Placement) -> Placement:
 
 
 def mask_placement(snapshot: Snapshot, placement: Placement) -> Placement:
-    """A placement in photo pixels expressed on the snapshot's oriented mask."""
+    """A placement in photo pixels expressed on the snapshot's oriented mask.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    placement : Placement
+        In photo pixels.
+
+    Returns
+    -------
+    Placement
+        The inverse of ``photo_placement``.
+    """
     x, y, w, _ = snapshot.bbox
     if snapshot.flipped:
         return Placement(
@@ -112,10 +153,20 @@ def fit_inputs(project: Project, snapshot_id: str) -> str:
 
 
 def view_flip(project: Project, view_id: str) -> bool | None:
-    """The one skeleton facing of a view's fits (True: facing left), None when unknown.
+    """The one skeleton facing of a view's fits, None when unknown.
 
-    From the view's heading (``heading.compute_heading``): every oriented mask of the
-    view faces the herd, so every fit faces it too, never backwards.
+    From the view's heading (``heading.compute_heading``): every oriented mask of the view
+    faces the herd, so every fit faces it too, never backwards.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    bool or None
+        True for facing left; None without a heading or with ``auto_heading`` off.
     """
     heading = project.headings.get(view_id)
     if heading is None or not project.parameters.auto_heading:
@@ -196,7 +247,21 @@ def compute_fit(
 
 
 def refit(project: Project, fit: Fit, *, progress: Progress | None = None) -> Fit:
-    """Refit the unlocked joints of a fit from its current pose (its locked joints kept)."""
+    """Refit the unlocked joints of a fit from its current pose (its locked joints kept).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    fit : Fit
+        The fit to refine; its ``manual`` flag is kept.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    Fit
+    """
     new = compute_fit(project, fit.snapshot_id, init=fit, locked=fit.locked, progress=progress)
     return replace(new, manual=fit.manual)
 
@@ -209,7 +274,30 @@ def set_joint_rotation(
 ) -> Fit:
     """A copy of ``fit`` with one joint's local rotation replaced (a hand edit).
 
-    The IoU is recomputed; ``lock`` adds the joint to ``locked`` so a refit keeps it.
+    The IoU is recomputed and the fit is marked ``manual``.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    fit : Fit
+    joint : str
+        The joint's name.
+    rotation : sequence of 4 floats
+        A quaternion (w, x, y, z); normalised here.
+    lock : bool
+        Add the joint to ``locked`` so a refit keeps it.
+
+    Returns
+    -------
+    Fit
+
+    Raises
+    ------
+    FitError
+        For a zero or non-finite quaternion, or an unknown snapshot.
+    TemplateError
+        For an unknown joint.
     """
     snapshot = _snapshot(project, fit.snapshot_id)
     template = view_template(project, snapshot.view)
@@ -234,8 +322,27 @@ def set_joint_rotation(
 def drag_joint(project: Project, fit: Fit, joint: str, xy: Sequence[float]) -> Fit:
     """Turn the parent of ``joint`` in the picture plane so that ``joint`` points at ``xy``.
 
-    ``xy`` is in photo pixels (where the user dropped the joint's handle); the parent's
-    rotation is the one edited (and locked), as when dragging a bone's tip.
+    The parent's rotation is the one edited (and locked), as when dragging a bone's tip.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    fit : Fit
+    joint : str
+        The joint whose handle was dropped.
+    xy : sequence of 2 floats
+        Where it was dropped, photo pixels.
+
+    Returns
+    -------
+    Fit
+        ``fit`` itself when the drop leaves the bone's direction undefined.
+
+    Raises
+    ------
+    FitError
+        For the root (move the placement instead).
     """
     snapshot = _snapshot(project, fit.snapshot_id)
     view = _view(project, snapshot.view)
@@ -260,7 +367,17 @@ def drag_joint(project: Project, fit: Fit, joint: str, xy: Sequence[float]) -> F
 
 
 def skeleton_xy(project: Project, fit: Fit) -> np.ndarray:
-    """(J, 2) photo-pixel positions of a fit's joints, in template order (for overlays)."""
+    """Photo-pixel positions of a fit's joints, in template order (for overlays).
+
+    Parameters
+    ----------
+    project : Project
+    fit : Fit
+
+    Returns
+    -------
+    (J, 2) float ndarray
+    """
     snapshot = _snapshot(project, fit.snapshot_id)
     template = view_template(project, snapshot.view)
     uv = skeleton_2d(template, fit.pose, _view(project, snapshot.view).axis)
@@ -268,7 +385,17 @@ def skeleton_xy(project: Project, fit: Fit) -> np.ndarray:
 
 
 def bone_outlines(project: Project, fit: Fit) -> dict[str, np.ndarray]:
-    """Photo-pixel outline (16, 2) of every drawn bone ellipse, keyed by its joint."""
+    """Photo-pixel outline of every drawn bone ellipse, keyed by its joint.
+
+    Parameters
+    ----------
+    project : Project
+    fit : Fit
+
+    Returns
+    -------
+    dict of str to (16, 2) float ndarray
+    """
     snapshot = _snapshot(project, fit.snapshot_id)
     template = view_template(project, snapshot.view)
     uv = skeleton_2d(template, fit.pose, _view(project, snapshot.view).axis)
