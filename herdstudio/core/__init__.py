@@ -2,5 +2,6 @@
 
 Stages, each importing only those before it: ``project`` (data, files, edits), ``cut``,
 ``order``, ``pose``, ``animate``, ``export``; then ``pipeline`` (``status`` and ``ensure``:
-the one freshness rule). ``errors`` and ``progress`` sit below them all.
+the one freshness rule). ``errors``, ``progress`` and ``catalog`` (each stage's ``__all__``,
+read from the catalog its docstring keeps) sit below them all.
 """

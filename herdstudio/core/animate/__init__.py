@@ -51,3 +51,7 @@ Public functions, by module:
 - ``sprites.build_all_sprites``: ``build_sprites`` for every view that has frames, keyed by view
   id.
 """
+
+from herdstudio.core.catalog import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, __doc__)

@@ -104,3 +104,7 @@ Public functions, by module:
 - ``snapping.outline``: The outer outline (N, 2) at photo pixel centres of ``mask``'s largest piece
   (for a ``("polygon", ...)`` hand edit: ``polygon_mask`` of it gives the piece, holes filled).
 """
+
+from herdstudio.core.catalog import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, __doc__)

@@ -55,3 +55,7 @@ Public functions, by module:
 - ``sheet.sheet_json``: The Aseprite json-hash document of a packed sheet (see the module
   docstring).
 """
+
+from herdstudio.core.catalog import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, __doc__)

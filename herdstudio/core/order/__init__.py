@@ -114,3 +114,7 @@ Public functions, by module:
 - ``left_out.medians_without_each``: ``out[i]`` = the median of ``values`` without ``values[i]`` (n
   >= 2): one sort, not n.
 """
+
+from herdstudio.core.catalog import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, __doc__)

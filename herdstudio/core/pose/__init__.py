@@ -185,3 +185,7 @@ Public functions, by module:
 - ``skeleton.template_to_json``: The JSON object of a template (``load_template`` reads it back
   unchanged).
 """
+
+from herdstudio.core.catalog import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, __doc__)

@@ -112,3 +112,7 @@ Public functions, by module:
 - ``schema.encode_project``: The version-2 document of a project; the callbacks name (and plan) each
   file.
 """
+
+from herdstudio.core.catalog import exports
+
+__getattr__, __dir__, __all__ = exports(__name__, __doc__)
