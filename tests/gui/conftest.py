@@ -10,9 +10,10 @@ active fails the test, naming what it belongs to, and is stopped: a herdstudio j
 cancelled, and every wait for one is bounded (``STOP_WAIT_MS``), so a failing test fails
 alone and never holds up the suite.
 
-Every pytest-qt wait (``waitSignal``, ``waitUntil``, ...) gets ``WAIT_SCALE`` times its
-timeout (at most ``WAIT_CAP_MS``, never less than asked): the timeouts in the tests are
-what a quiet machine needs, and a machine ten times slower (a loaded CI box) passes too.
+Every pytest-qt wait (``waitSignal``, ``waitUntil``, ...) and every ``JobRunner.wait``
+gets ``WAIT_SCALE`` times its timeout (at most ``WAIT_CAP_MS``, never less than asked):
+the timeouts in the tests are what a quiet machine needs, and a machine ten times slower
+(a loaded CI box) passes too.
 A wait that succeeds returns as soon as its event comes, so a quiet machine loses nothing.
 """
 
@@ -44,7 +45,7 @@ def scaled_timeout(timeout: int) -> int:
 
 @pytest.fixture(autouse=True)
 def generous_waits(monkeypatch) -> None:
-    """Scale the timeout of every pytest-qt wait (see ``scaled_timeout``)."""
+    """Scale the timeout of every pytest-qt and job-runner wait (see ``scaled_timeout``)."""
     for name in _WAITS:
         original = getattr(QtBot, name)
 
@@ -52,6 +53,12 @@ def generous_waits(monkeypatch) -> None:
             return _original(self, *args, timeout=scaled_timeout(timeout), **kwargs)
 
         monkeypatch.setattr(QtBot, name, wait)
+    from herdstudio.gui.workers import JobRunner
+
+    def wait_for_jobs(self, msecs: int = -1, _original=JobRunner.wait) -> bool:
+        return _original(self, scaled_timeout(msecs) if msecs > 0 else msecs)
+
+    monkeypatch.setattr(JobRunner, "wait", wait_for_jobs)
 
 
 def _describe(obj: QObject) -> str:
