@@ -13,7 +13,7 @@ Usage (from the repository root)::
    deleted that herdstudio did not write.
 3. ``herdstudio export`` SIGKILLed at random moments ``--kills`` times: temporary
    folders left after the next export.
-4. With ``--hostile``: every case of tests/test_hostile_cli.py run as a real
+4. With ``--hostile``: every case of tests/hostile/ run as a real
    ``herdstudio`` process (timeout ``--timeout`` s), on this tree and on the baseline
    commit (``git archive``): tracebacks, hangs, exit codes other than 2, multi-line errors.
 5. With ``--info N [N ...]`` alone: ``herdstudio info`` on a project of N snapshots that
@@ -87,9 +87,9 @@ def main() -> None:
 
 def hostile_table(timeout: float, commit: str = BASELINE) -> None:
     """Outcomes of the hostile suite's cases as real processes, baseline against this tree."""
-    import test_hostile_cli as suite
+    from factories.hostile import build_pristine, make_scene
 
-    cases = {**suite.CASES, **suite.PROCESS_CASES}
+    cases = hostile_cases()
     with tempfile.TemporaryDirectory() as scratch:
         baseline = Path(scratch) / "baseline"
         baseline.mkdir()
@@ -97,7 +97,7 @@ def hostile_table(timeout: float, commit: str = BASELINE) -> None:
         subprocess.run(["tar", "-x", "-C", str(baseline)], input=archive.stdout, check=True)
         pristine = Path(scratch) / "pristine"
         pristine.mkdir()
-        suite.pristine.__wrapped__(_Factory(pristine))
+        build_pristine(pristine)
         print(f"## Hostile suite as processes ({len(cases)} cases, timeout {timeout:g} s)\n")
         print("| tree | tracebacks | hangs | exit code not 2 | more than one line | all good |")
         print("|---|---|---|---|---|---|")
@@ -106,7 +106,9 @@ def hostile_table(timeout: float, commit: str = BASELINE) -> None:
             for k, (case, (setup, _)) in enumerate(cases.items()):
                 if tree == baseline and case in BASELINE_SKIP:
                     continue
-                scene = _scene(suite, pristine, Path(scratch) / f"{name[:4]}{k}")
+                folder = Path(scratch) / f"{name[:4]}{k}"
+                folder.mkdir()
+                scene = make_scene(pristine, folder)
                 outcome = _run_case(setup(scene), tree, timeout)
                 for key in outcome:
                     counts[key] += 1
@@ -136,19 +138,17 @@ BASELINE_SKIP = (
 tens of GB, OpenCV's resize), and a FIFO it would wait on until the timeout."""
 
 
-class _Factory:
-    """Stands in for pytest's ``tmp_path_factory``."""
+def hostile_cases() -> dict:
+    """Every case of the hostile suite's modules (tests/hostile/), by name."""
+    import importlib
 
-    def __init__(self, root: Path) -> None:
-        self.root = root
-
-    def mktemp(self, name: str) -> Path:
-        return self.root
-
-
-def _scene(suite, pristine: Path, folder: Path):
-    folder.mkdir()
-    return suite.scene.__wrapped__(pristine, folder)
+    sys.path.insert(0, str(ROOT / "tests" / "hostile"))
+    cases: dict = {}
+    for name in ("files", "arguments", "outputs", "coco", "processes"):
+        module = importlib.import_module(f"test_hostile_{name}")
+        cases.update(getattr(module, "cases", {}))
+        cases.update(getattr(module, "PROCESS_CASES", {}))
+    return cases
 
 
 def _run_case(argv: list, tree: Path, timeout: float) -> list[str]:
