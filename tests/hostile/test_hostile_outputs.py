@@ -32,6 +32,10 @@ def _project_cut(scene: Scene, *more) -> list:
     return ["cut", "--project", scene.project, "--rect", "2,2,20,20", *more]
 
 
+def _plain_cut(scene: Scene, *more) -> list:
+    return ["cut", scene.photo, "--rect", "2,2,20,20", "--out", scene.tmp / "m.png", *more]
+
+
 INSIDE = r"refusing to write .*inside the project folder"
 OUTPUT_CASES = {
     "export-masks coco over project.json": (
@@ -76,29 +80,11 @@ OUTPUT_CASES = {
         r"it is an input of this command",
     ),
     "cut --overlay over its own photo": (
-        lambda s: [
-            "cut",
-            s.photo,
-            "--rect",
-            "2,2,20,20",
-            "--out",
-            s.tmp / "m.png",
-            "--overlay",
-            s.photo,
-        ],
+        lambda s: _plain_cut(s, "--overlay", s.photo),
         r"--overlay .*top\.png: refusing .*an input of this command",
     ),
     "cut --overlay over the --out mask": (
-        lambda s: [
-            "cut",
-            s.photo,
-            "--rect",
-            "2,2,20,20",
-            "--out",
-            s.tmp / "m.png",
-            "--overlay",
-            s.tmp / "m.png",
-        ],
+        lambda s: _plain_cut(s, "--overlay", s.tmp / "m.png"),
         r"--overlay .*m\.png: refusing",
     ),
     "cut --overlay into a missing folder fails before the cut": (

@@ -158,15 +158,11 @@ def view_flip(project: Project, view_id: str) -> bool | None:
     From the view's heading (``heading.compute_heading``): every oriented mask of the view
     faces the herd, so every fit faces it too, never backwards.
 
-    Parameters
-    ----------
-    project : Project
-    view_id : str
-
     Returns
     -------
     bool or None
-        True for facing left; None without a heading or with ``auto_heading`` off.
+        True for facing left; None without a heading or with ``auto_heading`` off (the
+        project and the view's id are all it reads).
     """
     heading = project.headings.get(view_id)
     if heading is None or not project.parameters.auto_heading:

@@ -313,10 +313,8 @@ def check_polygons(segmentation: list, width: int, height: int, where: str) -> l
     ----------
     segmentation : list
         The annotation's polygons, as stored.
-    width, height : int
-        The photo's size; points may lie at most ``MARGIN`` of it outside.
-    where : str
-        "FILE: annotation ID", to start each message.
+    width, height, where
+        As for ``annotation_mask``; points may lie at most ``MARGIN`` of the size outside.
 
     Returns
     -------
@@ -362,10 +360,8 @@ def check_rle(rle: dict, width: int, height: int, where: str) -> list[int]:
     ----------
     rle : dict
         The annotation's ``segmentation``, with ``size`` [h, w] and ``counts``.
-    width, height : int
-        The photo's size.
-    where : str
-        "FILE: annotation ID", to start each message.
+    width, height, where
+        As for ``annotation_mask``.
 
     Returns
     -------
@@ -404,8 +400,8 @@ def compressed_counts(text: str, where: str) -> list[int]:
     ----------
     text : str
         The ``counts`` string.
-    where : str
-        "FILE: annotation ID", to start each message.
+    where
+        As for ``annotation_mask``.
 
     Returns
     -------

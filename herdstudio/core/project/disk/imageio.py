@@ -239,9 +239,7 @@ def image_info(
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The photo.
-    max_pixels : int or None
+    path, max_pixels
         As for ``load_image``.
 
     Returns
@@ -298,9 +296,7 @@ def load_image_with_info(
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The photo.
-    max_pixels : int or None
+    path, max_pixels
         As for ``load_image``.
 
     Returns

@@ -98,14 +98,8 @@ def read_limited(
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The file to read.
-    limit : int
-        The largest size accepted, in bytes.
-    what : str
-        What the file is, for the message.
-    error : type of HerdstudioError
-        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+    path, limit, what, error
+        As for ``check_regular_file``.
 
     Returns
     -------
@@ -166,14 +160,8 @@ def load_json_file(
 
     Parameters
     ----------
-    path : str or os.PathLike
-        The file to read.
-    limit : int
-        The largest size accepted, in bytes.
-    what : str
-        What the file is, for the message.
-    error : type of HerdstudioError
-        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+    path, limit, what, error
+        As for ``check_regular_file``.
 
     Returns
     -------
@@ -195,10 +183,8 @@ def parse_json_bytes(
         The JSON text.
     name : str
         The file's name, for the message.
-    what : str
-        What the file is, for the message.
-    error : type of HerdstudioError
-        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+    what, error
+        As for ``check_regular_file``.
 
     Returns
     -------
@@ -255,12 +241,8 @@ def load_npy(
     ----------
     path : str or os.PathLike
         The ``.npy`` file.
-    limit : int
-        The largest size accepted, in bytes.
-    what : str
-        What the file is, for the message.
-    error : type of HerdstudioError
-        The error class raised, so a caller gets its own kind (``ProjectFileError``...).
+    limit, what, error
+        As for ``check_regular_file``.
 
     Returns
     -------
