@@ -13,7 +13,7 @@ from herdstudio.core.animate.inbetweens import MAX_INBETWEENS
 from herdstudio.core.animate.playback import INBETWEENS, PLAY_MODES
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project, parse_formats
-from herdstudio.core.export.media import RESAMPLES
+from herdstudio.core.export.readable import RESAMPLES
 from herdstudio.core.project.disk.io import load_project
 from herdstudio.core.project.outputs import check_output
 

@@ -41,7 +41,7 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
-from herdstudio.core.export.media import RESAMPLES
+from herdstudio.core.export.readable import RESAMPLES
 from herdstudio.core.project.model import PARAMETER_RANGES, Progress
 from herdstudio.gui.export_sheet import SheetOptions
 from herdstudio.gui.panels.background import detached

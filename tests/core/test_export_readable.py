@@ -10,7 +10,7 @@ from factories.export_synth import synthetic_project
 from herdstudio.cli import main
 from herdstudio.core.animate.sprites import build_sprites
 from herdstudio.core.errors import ExportError
-from herdstudio.core.export.media import readable_sprites
+from herdstudio.core.export.readable import readable_sprites
 from herdstudio.core.project.disk.io import save_project
 
 TONE_BOUND = 3.0

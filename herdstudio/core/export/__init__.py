@@ -23,7 +23,7 @@ Public functions, by module:
   each into place.
 - ``link_json.poses_link``: The link: its frame pairs and how it was found (method, shift,
   direction, confidence).
-- ``media.readable_sprites``: One view's sprites trimmed, scaled and padded alike (the anchor
+- ``readable.readable_sprites``: One view's sprites trimmed, scaled and padded alike (the anchor
   follows).
 - ``media.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
   ``_``).

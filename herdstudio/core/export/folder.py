@@ -34,9 +34,9 @@ from herdstudio.core.export.media import (
     godot_sprite_frames,
     poses_document,
     preview_frames,
-    readable_sprites,
 )
 from herdstudio.core.export.player import player_html
+from herdstudio.core.export.readable import readable_sprites
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
 from herdstudio.core.order.quality import quality_notes
 from herdstudio.core.project.disk.atomic import dumps_json, encode_png
@@ -100,7 +100,7 @@ def export_project(
     defaults to the project parameter; ``sprite_sets`` reuses sprites already built.
     ``inbetween`` ("dissolve" or "morph") adds ``inbetweens`` frames per step and
     multiplies the frame rate to match (``export_inbetweens``). ``readable`` holds the
-    options of ``media.readable_sprites`` (scale, resample, min_height, padding, trim);
+    options of ``readable.readable_sprites`` (scale, resample, min_height, padding, trim);
     ``match_colors`` and ``normalize_size`` override the project's tone matching and
     size normalisation (the sprites are then rebuilt). ``sheet_columns`` lays the sheet
     out as a grid of that many columns instead of packing it (``sheet.pack_sheet``);
