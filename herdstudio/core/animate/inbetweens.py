@@ -6,6 +6,9 @@ is multiplied by ``count + 1``, so the period and the sync between views are unc
 A ping-pong view gains in-betweens between neighbours only (played back and forth, they
 serve both directions); a looping view also gains the step from its last frame back to
 its first.
+
+A held frame (``Track.holds``) keeps its length: it stands still for all but its last
+step, and that step is shared with the in-betweens after it, as in ``Playback``.
 """
 
 from __future__ import annotations
@@ -67,7 +70,8 @@ def with_inbetweens(
         looping = len(track.sequence(playback.mode)) == len(track.frames)
         sets[track.view] = _expand(sprite_sets[track.view], method, count, wrap=looping)
         kind = "full" if looping else "half"
-        tracks.append(Track(track.view, sets[track.view].snapshot_ids, kind))
+        holds = dense_holds(track, count, wrap=looping) if track.holds else ()
+        tracks.append(Track(track.view, sets[track.view].snapshot_ids, kind, holds))
         if progress is not None:
             progress(i + 1, len(playback.tracks))
     # position k of a loop or a ping-pong sequence becomes k * factor in the denser one
@@ -83,6 +87,41 @@ def with_inbetweens(
         crossfade=playback.crossfade,
     )
     return sets, dense
+
+
+def dense_holds(track: Track, count: int, *, wrap: bool) -> tuple[float, ...]:
+    """The holds of a track's frames once ``count`` in-betweens follow each frame.
+
+    In steps of the denser playback (``count + 1`` to an original step): a frame held
+    ``h`` steps moves toward the next frame during its last ``m = min(h, 1)`` steps, which
+    the frame and its in-betweens share; it stands still for the rest. (A ping-pong
+    plays the in-betweens both ways, so there a hold under 1 step at either end shifts
+    the period by a fraction of a step.)
+
+    Parameters
+    ----------
+    track : Track
+        The original frames and their holds.
+    count : int
+        In-betweens after each frame.
+    wrap : bool
+        Whether the last frame is followed by in-betweens toward the first (a loop).
+
+    Returns
+    -------
+    tuple of float
+        One hold per frame of the denser track, in its order.
+    """
+    factor = count + 1
+    frames = len(track.frames)
+    pairs = frames if wrap and frames > 1 else frames - 1
+    holds: list[float] = []
+    for k in range(frames):
+        hold = track.hold(k)
+        moving = min(hold, 1.0)
+        holds.append((hold - moving) * factor + moving)
+        holds += [moving] * (count if k < pairs else 0)
+    return tuple(holds)
 
 
 def _expand(sprites: SpriteSet, method: MorphMethod, count: int, *, wrap: bool) -> SpriteSet:

@@ -8,6 +8,12 @@ view's sequence at ``fps * speed`` frames per second, and every other view cover
 sequence in the same time, so views of different lengths stay in sync. A ``Link``
 shifts (and may reverse) the second view; its shift is snapped to a whole frame.
 
+Frames may be *held* (Aseprite's per-frame duration): a track's ``holds`` give each
+frame's length in frame steps (2 shows it twice as long). A view's period is then a
+cumulative timeline of its played steps; the reference view's holds add up to the
+period, and every other view spreads its own timeline over the same period. A held
+frame stands still first and blends toward the next frame only in its last step.
+
 The 2.5D view: for a viewing angle between the two views' axes, ``view_mix`` says which
 view's sprite to show, or how much of each to cross-fade. The GUI's playback panel and
 the exported player only ask this model; nothing here draws.
@@ -19,6 +25,8 @@ the exported player only ask this model; nothing here draws.
 
 from __future__ import annotations
 
+import bisect
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -28,6 +36,7 @@ import numpy as np
 
 from herdstudio.core.errors import ExportError
 from herdstudio.core.pose.kinematics import view_axis_vector
+from herdstudio.core.project.holds import frame_holds
 from herdstudio.core.project.model import CycleKind, Link, Project, ViewAxis
 
 PlayMode = Literal["auto", "loop", "pingpong"]
@@ -38,11 +47,19 @@ INBETWEENS = ("none", "dissolve", "morph")
 
 @dataclass(frozen=True, slots=True)
 class Track:
-    """One view's frames (snapshot ids in cycle order) and its cycle kind."""
+    """One view's frames (snapshot ids in cycle order), its cycle kind and frame holds.
+
+    ``holds`` gives each frame's length in frame steps, in cycle order (empty: all 1).
+    """
 
     view: str
     frames: tuple[str, ...]
     kind: CycleKind = "full"
+    holds: tuple[float, ...] = ()
+
+    def hold(self, index: int) -> float:
+        """The length of frame ``index`` (cycle order) in frame steps."""
+        return self.holds[index] if self.holds else 1.0
 
     def sequence(self, mode: PlayMode = "auto") -> tuple[int, ...]:
         """Frame indices of one period: loop ``0..n-1``; ping-pong ``0..n-1..1``."""
@@ -136,6 +153,8 @@ class Playback:
             raise ExportError(f"play mode must be one of {PLAY_MODES}, got {mode!r}")
         if inbetween not in INBETWEENS:
             raise ExportError(f"in-between must be one of {INBETWEENS}, got {inbetween!r}")
+        for track in tracks:
+            _check_holds(track)
         self.tracks = tuple(tracks)
         self.fps, self.speed, self.mode, self.inbetween = float(fps), float(speed), mode, inbetween
         self.sync = {t.view: (sync or {}).get(t.view, Sync()) for t in self.tracks}
@@ -143,6 +162,13 @@ class Playback:
         self.crossfade = float(crossfade)
         self.t0, self.phase0 = float(t0), float(phase0)
         self._sequences = {t.view: t.sequence(mode) for t in self.tracks}
+        self._played = {
+            t.view: _played(self._sequences[t.view], self.sync[t.view]) for t in self.tracks
+        }
+        self._starts = {
+            t.view: tuple(itertools.accumulate(map(t.hold, self._played[t.view]), initial=0.0))
+            for t in self.tracks
+        }
 
     @classmethod
     def from_project(
@@ -156,13 +182,35 @@ class Playback:
         inbetween: Inbetween = "none",
         crossfade: float = 30.0,
     ) -> Playback:
-        """Tracks from the project's cycles (in ``project.views`` order), synced by its link."""
+        """Tracks from the project's cycles (in ``project.views`` order), synced by its link.
+
+        Parameters
+        ----------
+        project : Project
+            Read only: its cycles, frame holds (``project.holds``), link and view axes.
+        views : sequence of str, optional
+            The views to play, the first the reference (default: every view with a cycle).
+        fps : float, optional
+            Frame steps per second (default: the project's ``fps`` parameter).
+        speed, mode, inbetween, crossfade
+            As for ``Playback``.
+
+        Returns
+        -------
+        Playback
+
+        Raises
+        ------
+        ExportError
+            A view without a cycle, or no cycle at all.
+        """
         tracks = []
         for view_id in views or [v for v in project.views if v in project.cycles]:
             cycle = project.cycles.get(view_id)
             if cycle is None:
                 raise ExportError(f"view {view_id!r} has no cycle yet: order it first")
-            tracks.append(Track(view_id, tuple(cycle.order), cycle.kind))
+            order = tuple(cycle.order)
+            tracks.append(Track(view_id, order, cycle.kind, frame_holds(project, order)))
         if not tracks:
             raise ExportError("the project has no ordered cycle to play")
         sync = sync_from_link(project.link, tracks, mode) if project.link else None
@@ -185,14 +233,34 @@ class Playback:
 
     def sequence(self, view: str) -> tuple[int, ...]:
         """The frame indices one period of ``view`` plays, from phase 0 on."""
-        seq, sync = self._sequences[view], self.sync[view]
-        p = len(seq)
-        return tuple(seq[(sync.start + sync.direction * k) % p] for k in range(p))
+        return self._played[view]
+
+    def length(self, view: str) -> float:
+        """The frame steps one period of ``view`` plays: its played frames' holds added up."""
+        return self._starts[view][-1]
+
+    def step_start(self, view: str, step: int) -> float:
+        """The phase in [0, 1) at which step ``step`` of ``view``'s played sequence begins.
+
+        Parameters
+        ----------
+        view : str
+            A view id of the playback.
+        step : int
+            A position in ``sequence(view)`` (taken modulo its length).
+
+        Returns
+        -------
+        float
+            The phase where that step is first shown.
+        """
+        starts = self._starts[view]
+        return starts[step % (len(starts) - 1)] / starts[-1]
 
     @property
     def period(self) -> float:
-        """Seconds of one period (the reference view's sequence at fps * speed)."""
-        return len(self._sequences[self.tracks[0].view]) / (self.fps * self.speed)
+        """Seconds of one period: the reference view's frame steps at ``fps * speed``."""
+        return self.length(self.tracks[0].view) / (self.fps * self.speed)
 
     def phase_at(self, t: float) -> float:
         """The shared phase in [0, 1) at time ``t`` (seconds)."""
@@ -205,19 +273,20 @@ class Playback:
         return FrameRef(float(t), phase, frames)
 
     def _view_frame(self, track: Track, phase: float) -> ViewFrame:
-        seq = self._sequences[track.view]
-        p, sync = len(seq), self.sync[track.view]
-        u = (sync.start + sync.direction * phase * p) % p
-        if sync.direction > 0:
-            step = int(math.floor(u + 1e-9)) % p
-            nxt, blend = (step + 1) % p, u - math.floor(u + 1e-9)
-        else:
-            step = int(math.ceil(u - 1e-9)) % p
-            nxt, blend = (step - 1) % p, math.ceil(u - 1e-9) - u
-        blend = min(max(blend, 0.0), 1.0)
+        """The played step of ``track`` at ``phase`` on its cumulative timeline."""
+        played, starts = self.sequence(track.view), self._starts[track.view]
+        p = len(played)
+        u = phase * starts[-1]
+        step = bisect.bisect_right(starts, u + 1e-9) - 1
+        if step >= p:  # the very end of the period is its start
+            step, u = 0, 0.0
+        hold = starts[step + 1] - starts[step]
+        moving = min(hold, 1.0)  # a held frame blends only in its last step
+        blend = min(max((u - starts[step] - (hold - moving)) / moving, 0.0), 1.0)
+        nxt = (step + 1) % p
         if self.inbetween == "none" or p == 1:
             nxt, blend = step, 0.0
-        index, next_index = seq[step], seq[nxt]
+        index, next_index = played[step], played[nxt]
         return ViewFrame(
             track.view,
             index,
@@ -225,25 +294,42 @@ class Playback:
             float(blend),
             track.frames[index],
             track.frames[next_index],
-            (step - sync.start) * sync.direction % p,
+            step,
         )
 
     def frame_durations_ms(self, view: str) -> list[int]:
-        """Whole-millisecond durations of one period's steps; they add up to the period.
+        """Whole-millisecond durations of one period's steps of ``view``, in played order.
 
-        Rounding is cumulative, so views of different lengths never drift apart.
+        Each step lasts its frame's hold; rounding is cumulative, so the durations add up
+        to the period and views of different lengths never drift apart.
+
+        Parameters
+        ----------
+        view : str
+            A view id of the playback.
+
+        Returns
+        -------
+        list of int
+            One duration per step of ``sequence(view)``.
         """
-        p = len(self._sequences[view])
+        starts = self._starts[view]
         total = self.period * 1000.0
-        edges = [round(total * k / p) for k in range(p + 1)]
+        edges = [round(total * start / starts[-1]) for start in starts]
         return [b - a for a, b in zip(edges, edges[1:], strict=False)]
 
     def change_times(self) -> list[float]:
-        """Times in [0, period) at which any view's shown frame changes (GIF timing)."""
+        """Times in [0, period) at which any view's shown frame changes (GIF timing).
+
+        Returns
+        -------
+        list of float
+            Sorted seconds from the period's start, 0 first.
+        """
         times = set()
         for track in self.tracks:
-            p = len(self._sequences[track.view])
-            times.update(round(k * self.period / p, 9) for k in range(p))
+            starts = self._starts[track.view]
+            times.update(round(self.period * a / starts[-1], 9) for a in starts[:-1])
         return sorted(times)
 
     def with_speed(self, speed: float, *, at: float = 0.0) -> Playback:
@@ -342,6 +428,22 @@ def sync_from_link(link: Link, tracks: Sequence[Track], mode: PlayMode = "auto")
     start_fraction = (there[0] - direction * here[0]) / length
     p = len(by_view[other].sequence(mode))
     return {ref: Sync(), other: Sync(int(round(start_fraction * p)) % p, direction)}
+
+
+def _played(sequence: tuple[int, ...], sync: Sync) -> tuple[int, ...]:
+    """A sequence as a synced view plays it: from ``sync.start``, in ``sync.direction``."""
+    p = len(sequence)
+    return tuple(sequence[(sync.start + sync.direction * k) % p] for k in range(p))
+
+
+def _check_holds(track: Track) -> None:
+    """A track's holds: one positive, finite number of frame steps per frame (or none)."""
+    if track.holds and len(track.holds) != len(track.frames):
+        raise ExportError(
+            f"view {track.view!r} has {len(track.holds)} frame holds for {len(track.frames)} frames"
+        )
+    if not all(math.isfinite(h) and h > 0 for h in track.holds):
+        raise ExportError(f"view {track.view!r}: a frame hold must be a positive number of steps")
 
 
 def replace_sync(playback: Playback, view: str, sync: Sync) -> Playback:

@@ -296,6 +296,7 @@ def godot_sprite_frames(sheet: Sheet, playback: Playback, *, image: str = "sprit
     """A Godot 4 ``SpriteFrames`` resource: one animation per view over ``sprites.png``.
 
     Godot has no ping-pong animations, so a ping-pong tag is unrolled over one period.
+    Each frame's relative ``duration`` is its hold (1 unless held) at the view's step rate.
     Trimmed frames keep their place in the canvas through ``AtlasTexture.margin``; the
     pivot is in ``poses.json`` (``AnimatedSprite2D.offset = (w/2 - x, h/2 - y)`` puts it
     at the node's origin).
@@ -305,7 +306,7 @@ def godot_sprite_frames(sheet: Sheet, playback: Playback, *, image: str = "sprit
     lines = []
     animations = []
     for tag in sheet.tags:
-        fps = len(playback.sequence(tag.view)) / playback.period
+        fps = playback.length(tag.view) / playback.period  # frame steps a second
         entries = []
         for index, duration in zip(tag.period_frames(), tag.period_durations(), strict=True):
             if (tag.view, index) not in subs:

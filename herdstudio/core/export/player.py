@@ -4,7 +4,8 @@ The sheet is inlined as a data URI and the frame table as JSON in a
 ``<script type="application/json">`` block (``<``, ``>`` and ``&`` escaped, so no project
 name can close it); a Content-Security-Policy forbids every network request. The page
 runs the same timing as ``playback.Playback``: one shared phase, each view stepping
-through its synced sequence, and the view-angle slider cross-fading the two views with
+through its synced sequence on a timeline of its frames' holds (``steps``: the length of
+each played step in frame steps), and the view-angle slider cross-fading the two views with
 ``playback.mix_weight``'s smoothstep. It shows its state in ``#status`` (and in
 ``data-*`` attributes of ``<body>``), which the browser tests read.
 """
@@ -24,11 +25,27 @@ from herdstudio.core.export.sheet import Sheet
 
 
 def player_data(sheet: Sheet, sprite_sets: Mapping[str, SpriteSet], playback: Playback) -> dict:
-    """What the page needs: per view its canvas, anchor, frame rects and synced sequence."""
+    """What the page needs: per view its canvas, anchor, frame rects and synced sequence.
+
+    Parameters
+    ----------
+    sheet : Sheet
+        The packed sheet the page draws from.
+    sprite_sets : mapping of str to SpriteSet
+        Each view's sprites (their canvas size and anchor).
+    playback : Playback
+        The timing: each view's played sequence and its steps' holds.
+
+    Returns
+    -------
+    dict
+        JSON-able: ``period`` (seconds at speed 1), ``fps``, the 2.5D settings and per
+        view ``frames`` ([x, y, w, h, dx, dy] or None), ``sequence`` and ``steps``.
+    """
     rects = {(f.view, f.index): f for f in sheet.frames}
     views = []
-    for view in playback.views:
-        sprites = sprite_sets[view]
+    for track in playback.tracks:
+        view, sprites = track.view, sprite_sets[track.view]
         frames = []
         for index in range(len(sprites.sprites)):
             f = rects.get((view, index))
@@ -40,6 +57,7 @@ def player_data(sheet: Sheet, sprite_sets: Mapping[str, SpriteSet], playback: Pl
                 "anchor": list(sprites.anchor_xy),
                 "frames": frames,
                 "sequence": list(playback.sequence(view)),
+                "steps": [track.hold(i) for i in playback.sequence(view)],
                 "snapshots": list(sprites.snapshot_ids),
             }
         )
@@ -163,10 +181,18 @@ _TEMPLATE = """<!DOCTYPE html>
     return x * x * (3 - 2 * x);
   }
 
+  for (const v of data.views) {  // each step's start on the view's timeline of holds
+    v.starts = [0];
+    for (const hold of v.steps) v.starts.push(v.starts[v.starts.length - 1] + hold);
+  }
+
   function viewFrame(v) {  // playback.Playback.frame_at for one view
-    const p = v.sequence.length, u = state.phase * p;
-    const step = Math.min(Math.floor(u + 1e-9), p - 1);
-    const blend = state.blend && p > 1 ? Math.max(u - step, 0) : 0;
+    const p = v.sequence.length, u = state.phase * v.starts[p];
+    let step = 0;
+    while (step < p - 1 && v.starts[step + 1] <= u + 1e-9) step++;
+    const hold = v.steps[step], moving = Math.min(hold, 1);
+    const into = (u - v.starts[step] - (hold - moving)) / moving;
+    const blend = state.blend && p > 1 ? Math.min(Math.max(into, 0), 1) : 0;
     return { step, index: v.sequence[step], next: v.sequence[(step + 1) % p], blend };
   }
 
@@ -211,9 +237,9 @@ _TEMPLATE = """<!DOCTYPE html>
 
   function stepBy(delta) {
     state.playing = false; $("play").textContent = "Play";
-    const p = data.views[0].sequence.length;
-    const step = Math.round(state.phase * p) + delta;
-    state.phase = (((step % p) + p) % p) / p;
+    const v = data.views[0], p = v.sequence.length;
+    const step = viewFrame(v).step + delta;
+    state.phase = v.starts[((step % p) + p) % p] / v.starts[p];
     render();
   }
 

@@ -296,6 +296,7 @@ class Project:
     """The one mutable container: views, snapshots, parameters and computed results.
 
     ``folder`` is where the project was loaded from or last saved to (None if never).
+    ``holds`` maps a snapshot id to how many frame steps it is shown (``core.project.holds``).
     Dicts keep insertion order, which is the order snapshots are shown in.
     """
 
@@ -303,6 +304,7 @@ class Project:
     snapshots: dict[str, Snapshot] = field(default_factory=dict, metadata=_TABLE)
     parameters: Parameters = field(default_factory=Parameters, metadata=_VALUE)
     constraints: dict[str, OrderingConstraints] = field(default_factory=dict, metadata=_TABLE)
+    holds: dict[str, float] = field(default_factory=dict, metadata=_TABLE)
     distances: dict[str, Distances] = field(default_factory=dict, metadata=_RESULT_TABLE)
     cycles: dict[str, Cycle] = field(default_factory=dict, metadata=_RESULT_TABLE)
     fits: dict[str, Fit] = field(default_factory=dict, metadata=_RESULT_TABLE)

@@ -8,7 +8,7 @@ in-memory arrays when a save checks what it is about to write). Every problem ra
 Non-finite floats in results (an infinite cost) are written as the strings ``"inf"``,
 ``"-inf"`` and ``"nan"``, since JSON has no such numbers. Fields added to version 2 later
 (``results.headings`` and its ``herd_confidence`` and ``manual``, the link's quality
-fields, ``snapshots[].cut_rect``) are optional:
+fields, ``snapshots[].cut_rect``, ``holds``) are optional:
 files saved before them load with their defaults.
 """
 
@@ -24,6 +24,7 @@ import numpy as np
 from herdstudio import __version__
 from herdstudio.core.errors import ProjectReferenceError
 from herdstudio.core.project.check import Checker, is_template_path, parse_axis
+from herdstudio.core.project.holds import decode_holds, encode_holds
 from herdstudio.core.project.migrate import SCHEMA_VERSION
 from herdstudio.core.project.model import (
     PARAMETER_CHOICES,
@@ -81,7 +82,7 @@ def decode_project(document: Document, files: ProjectFiles, file: str) -> Projec
         document,
         "",
         required=("schema_version", "views", "snapshots"),
-        optional=("parameters", "constraints", "results", "herdstudio"),
+        optional=("parameters", "constraints", "holds", "results", "herdstudio"),
     )
     if document["schema_version"] != SCHEMA_VERSION:
         check.fail("schema_version", f"expected {SCHEMA_VERSION}")
@@ -91,6 +92,7 @@ def decode_project(document: Document, files: ProjectFiles, file: str) -> Projec
     project.views, sizes = _decode_views(check, document["views"], files)
     project.snapshots = _decode_snapshots(check, document["snapshots"], project, sizes, files)
     _decode_constraints(check, document.get("constraints", {}), project)
+    project.holds = decode_holds(check, document.get("holds", {}), project)
     results = check.as_obj(document.get("results", {}), "results", optional=RESULT_FIELDS)
     _decode_headings(check, results.get("headings", {}), project)
     _decode_distances(check, results.get("distances", {}), project, files)
@@ -492,6 +494,7 @@ def encode_project(
         ],
         "snapshots": [_encode_snapshot(s, mask(s)) for s in snapshots.values()],
         "constraints": constraints,
+        "holds": encode_holds(project),
         "results": results,
     }
 

@@ -1,4 +1,4 @@
-"""The playback panel's controls: transport (play, scrub, time), options, view angle.
+"""The playback panel's controls: transport (play, scrub, time), frame hold, options, view angle.
 
 Widgets only: the playback panel connects them to its clock and its playback model.
 """
@@ -18,6 +18,8 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
+
+from herdstudio.core.project.holds import HOLD_RANGE
 
 SCRUB_STEPS = 1000
 MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
@@ -65,10 +67,12 @@ class PlaybackControls(QWidget):
         self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
         self.angle_label = QLabel("0°")
         self.angle_label.setMinimumWidth(36)
+        self._build_hold()
         transport = QHBoxLayout()
         transport.addWidget(self.play_button)
         transport.addWidget(self.scrub, 1)
         transport.addWidget(self.time_label)
+        transport.addLayout(self.hold_row())
         options = QHBoxLayout()
         for text, widget in (("Speed", self.speed), ("Mode", self.mode)):
             options.addWidget(QLabel(text))
@@ -92,6 +96,36 @@ class PlaybackControls(QWidget):
         row.addWidget(QLabel("View angle"))
         row.addWidget(self.angle, 1)
         row.addWidget(self.angle_label)
+        return row
+
+    def _build_hold(self) -> None:
+        """The shown frame's hold (Aseprite's frame duration), its ms and the view it edits."""
+        self.hold = QDoubleSpinBox()
+        self.hold.setRange(*HOLD_RANGE)
+        self.hold.setDecimals(2)
+        self.hold.setSingleStep(0.5)
+        self.hold.setValue(1.0)
+        self.hold.setSuffix("×")
+        self.hold.setKeyboardTracking(False)  # one edit per typed value, not per digit
+        self.hold.setToolTip(
+            "Hold the shown frame: how many frame steps it stays on screen (pause to edit)"
+        )
+        self.hold.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
+        self._hold_keys_through = ShortcutsThrough(self.hold)
+        self.hold.lineEdit().returnPressed.connect(self.play_button.setFocus)
+        self.hold_ms = QLabel("")
+        self.hold_ms.setMinimumWidth(56)
+        self.hold_ms.setToolTip("How long the shown frame lasts at this speed")
+        self.hold_view = QComboBox()
+        self.hold_view.setToolTip("The view whose frame the hold sets")
+
+    def hold_row(self) -> QHBoxLayout:
+        """Hold [×] and its duration in ms (with the view chooser when there are two views)."""
+        row = QHBoxLayout()
+        row.addWidget(QLabel("Hold"))
+        row.addWidget(self.hold)
+        row.addWidget(self.hold_ms)
+        row.addWidget(self.hold_view)
         return row
 
     def set_enabled(self, on: bool) -> None:

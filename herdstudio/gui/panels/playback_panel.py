@@ -26,8 +26,10 @@ from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
+from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.playback_controls import SCRUB_STEPS, PlaybackControls
 from herdstudio.gui.panels.playback_frames import FrameImages, filmstrip_entries, prepare_morphs
+from herdstudio.gui.panels.playback_hold import HoldEditor
 from herdstudio.gui.panels.playback_overlay import skeleton_outline
 from herdstudio.gui.panels.sprite_stage import SpriteStage, compose_aligned
 from herdstudio.gui.panels.thumbnails import Thumbnails
@@ -41,6 +43,7 @@ TICK_MS = 15
 ONION_OPACITY = 0.28
 """How strongly the previous and next frames show through with onion skin on."""
 WATCHED = ("views", "snapshots", "cycles", "fits", "link", "parameters")
+"""Fields whose change rebuilds the sprites; a change of ``holds`` only retimes the playback."""
 SPRITES_JOB, MORPH_JOB = "playback sprites", "playback in-betweens"
 
 
@@ -59,7 +62,6 @@ class PlaybackPanel(QWidget):
         self.position = 0.0
         self._started_at: float | None = None
         self._resume_after_scrub = False
-        self._reload_pending = False
         self.timer = QTimer(self)
         self.timer.setInterval(TICK_MS)
         self.timer.timeout.connect(self._tick)
@@ -74,6 +76,8 @@ class PlaybackPanel(QWidget):
         self.message.setObjectName("placeholder")
         self.message.setAlignment(Qt.AlignmentFlag.AlignCenter)
         self.controls = PlaybackControls()
+        self.holds = HoldEditor(session, self.controls)
+        self._deferred = DeferredRefresh(self, self._refresh, coalesce=True)
         self._connect_controls()
         self._build()
         session.changed.connect(self._on_changed)
@@ -96,6 +100,7 @@ class PlaybackPanel(QWidget):
         c.onion_range.valueChanged.connect(lambda _v: self._show())
         c.zoom.currentIndexChanged.connect(lambda _i: self._set_zoom(c.zoom.currentData()))
         c.angle.valueChanged.connect(lambda _v: self._show())
+        c.hold_view.currentIndexChanged.connect(lambda _i: self._show())
         for key, slot in (
             ("Space", c.play_button.toggle),
             ("Right", lambda: self.step(1)),
@@ -181,9 +186,9 @@ class PlaybackPanel(QWidget):
             return
         track = self.playback.tracks[0]
         index = track.frames.index(item.data(Qt.ItemDataRole.UserRole))
-        sequence = self.playback.sequence(track.view)
+        step = self.playback.sequence(track.view).index(index)
         self.set_playing(False)
-        self.seek_phase((sequence.index(index) + 0.001) / len(sequence))
+        self.seek_phase(self.playback.step_start(track.view, step))
 
     def _make_stages(self) -> None:
         for stage in self.stages.values():
@@ -194,9 +199,11 @@ class PlaybackPanel(QWidget):
             self.stages[view] = stage
             self.stage_row.addWidget(stage, 1)
 
-    def _rebuild_playback(self) -> None:
-        """A new playback model from the project, continuing at the same phase."""
+    def _rebuild_playback(self, keep_frame: bool = False) -> None:
+        """A new playback model from the project, continuing at the same phase (or, paused
+        with ``keep_frame``, on the same step of the hold's view: a hold retimes the cycle)."""
         phase = self.playback.phase_at(self.position) if self.playback else 0.0
+        kept = self.current.views.get(self.holds.view) if keep_frame and self.current else None
         if not self.sets:
             self.playback, self.current = None, None
             self._fill_filmstrip()
@@ -218,7 +225,10 @@ class PlaybackPanel(QWidget):
             self._enable(False)
             return
         self.playback = playback
+        self.holds.set_views(playback.views)
         self._fill_filmstrip()
+        if kept is not None and not self.playing and kept.view in playback.views:
+            phase = playback.step_start(kept.view, kept.step)
         self._restart_clock(phase * playback.period)
         span = round(playback.axis_angle)
         self.blend_box.setVisible(len(playback.tracks) > 1)
@@ -249,6 +259,7 @@ class PlaybackPanel(QWidget):
             self._sync_position()
             self._started_at = None
             self.timer.stop()
+        self.holds.show(self.playback, self.current, self.playing)
 
     @property
     def playing(self) -> bool:
@@ -278,10 +289,9 @@ class PlaybackPanel(QWidget):
         if self.playback is None:
             return
         self.set_playing(False)
-        count = len(self.playback.sequence(self.playback.views[0]))
-        phase = self.playback.phase_at(self.position)
-        index = round(phase * count) + frames
-        self.seek_phase((index % count) / count)
+        view = self.playback.views[0]
+        step = self.playback.frame_at(self.position).views[view].step + frames
+        self.seek_phase(self.playback.step_start(view, step))
 
     def seek_phase(self, phase: float) -> None:
         """Show the cycle at ``phase`` in [0, 1)."""
@@ -312,6 +322,7 @@ class PlaybackPanel(QWidget):
     def _show(self) -> None:
         if self.playback is None or self.images is None:
             self.current = None
+            self.holds.show(None, None, False)
             return
         ref = self.playback.frame_at(self.position)
         self.current = ref
@@ -337,6 +348,7 @@ class PlaybackPanel(QWidget):
         self.controls.scrub.blockSignals(False)
         period = self.playback.period
         self.controls.time_label.setText(f"{ref.phase * period:.2f} / {period:.2f} s")
+        self.holds.show(self.playback, ref, self.playing)
 
     def _onion_layers(self, view: str, frame: ViewFrame) -> list[tuple[QImage, float]]:
         """The ``onion_range`` frames before and after this one, fainter with distance
@@ -407,19 +419,15 @@ class PlaybackPanel(QWidget):
         self.runner.run(MORPH_JOB, lambda progress: prepare_morphs(sets, playback, progress), done)
 
     def _on_changed(self, field: str, _key: str) -> None:
-        if field in WATCHED and not self._reload_pending:
-            self._reload_pending = True
-            if self.isVisible():
-                QTimer.singleShot(0, self._reload_if_pending)
+        if field in WATCHED or field == "holds":
+            self._deferred.request(full=field in WATCHED)
 
-    def _reload_if_pending(self) -> None:
-        if self._reload_pending:
-            self._reload_pending = False
+    def _refresh(self, full: bool) -> None:
+        """Rebuild the sprites after a change of what they show; else only retime."""
+        if full:
             self.reload()
-
-    def showEvent(self, event) -> None:
-        super().showEvent(event)
-        self._reload_if_pending()
+        else:
+            self._rebuild_playback(keep_frame=True)
 
     def hideEvent(self, event) -> None:
         self.set_playing(False)
