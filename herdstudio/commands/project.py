@@ -14,6 +14,7 @@ from herdstudio.core.pose.facing_text import facing_lines
 from herdstudio.core.project.disk.imageio import image_info
 from herdstudio.core.project.disk.io import load_project, new_project, save_project
 from herdstudio.core.project.disk.lock import LOCK_FILE
+from herdstudio.core.project.holds import DEFAULT_HOLD, frame_holds
 from herdstudio.core.project.model import Project, Snapshot
 
 
@@ -183,6 +184,7 @@ def summarize(project: Project) -> list[str]:
         lines += [f"    flagged {s}: {why}" for s, why in flagged_reasons(project, view_id).items()]
         quality = stored_quality(cycle, project.distances.get(view_id))
         lines += [f"    quality: {quality.text}"] if quality is not None else []
+        lines += _hold_lines(project, cycle.order)
     for view_id, heading in project.headings.items():
         flipped = [s.id for s in project.snapshots_of(view_id) if s.flipped]
         lines.append(
@@ -224,6 +226,17 @@ def _states(project: Project) -> dict[tuple[str, str], str]:
     ]
     entries += pipeline.status(project, ["link"])
     return {(e.step, e.key): e.state for e in entries}
+
+
+def _hold_lines(project: Project, order: tuple[str, ...]) -> list[str]:
+    """The cycle's held frames (a hold other than 1 frame step), with their ms at the fps."""
+    step_ms = 1000.0 / project.parameters.fps
+    held = [
+        f"{sid} ×{hold:g} ({hold * step_ms:.0f} ms)"
+        for sid, hold in zip(order, frame_holds(project, order), strict=True)
+        if hold != DEFAULT_HOLD
+    ]
+    return [f"    held: {', '.join(held)}"] if held else []
 
 
 def _axis(axis: str | tuple[float, float, float]) -> str:

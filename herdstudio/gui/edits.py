@@ -70,11 +70,12 @@ def set_flag(session: Session, snapshot_ids: Iterable[str], flag: str, value: bo
 
 
 def delete_snapshots(session: Session, snapshot_ids: Iterable[str]) -> None:
-    """Delete snapshots (and their fits) in one step."""
+    """Delete snapshots (and their fits and frame holds) in one step."""
     project = session.project
     ids = [sid for sid in snapshot_ids if sid in project.snapshots]
     changes = [("snapshots", sid, DELETE) for sid in ids]
     changes += [("fits", sid, DELETE) for sid in ids if sid in project.fits]
+    changes += [("holds", sid, DELETE) for sid in ids if sid in project.holds]
     session.edit(f"Delete {_count(ids)}", changes)
 
 

@@ -19,6 +19,8 @@ Public functions, by module:
   pixels inside the edge.
 - ``inbetweens.with_inbetweens``: Sprite sets with ``count`` in-betweens per step, and the matching
   playback.
+- ``inbetweens.dense_holds``: The holds of a track's frames once ``count`` in-betweens follow each
+  frame.
 - ``morph.cross_dissolve``: ``(1 - t) * a + t * b`` on premultiplied RGBA; ``t`` in [0, 1].
 - ``morph.align_cyclic``: ``points_b`` rolled so that point i matches point i of ``points_a`` best.
 - ``morph.inbetween``: One in-between of two sprites by ``"dissolve"`` or ``"morph"`` (set up each

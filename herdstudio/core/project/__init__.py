@@ -36,6 +36,10 @@ Public functions, by module:
   object), or None.
 - ``check.parse_axis``: A view axis from a name, a 3-sequence or an ``"x,y,z"`` string; raises
   ``ValueError``.
+- ``holds.frame_holds``: The hold of each frame of a cycle, in frame steps (1 where none is set).
+- ``holds.hold_problem``: Why a value cannot be a frame hold, or None.
+- ``holds.decode_holds``: The ``holds`` object of project.json, checked against the snapshots.
+- ``holds.encode_holds``: The ``holds`` object to save: the holds that differ from 1.
 - ``disk.imageio.reduction_factor``: The smallest integer ``f`` with ``ceil(width/f) *
   ceil(height/f) <= max_pixels``.
 - ``disk.imageio.image_info``: What ``load_image(path, max_pixels=...)`` returns, from the file
