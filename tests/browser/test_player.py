@@ -37,3 +37,24 @@ def test_player_controls_pause_step_and_cross_fade(browser, synthetic_export):
     assert alphas[0] > 0 and alphas[2] > 0
     assert len(set(alphas)) == 3  # side alone, a cross-fade, top alone
     assert browser.problems(session) == []
+
+
+def test_player_steps_along_the_timeline_of_held_frames(browser, tmp_path):
+    """A frame held 2 steps takes 2/5 of a 4-frame loop: stepping lands on each step's start."""
+    from factories.export_synth import synthetic_project
+
+    from herdstudio.core.export.folder import export_project
+
+    project = synthetic_project(tmp_path / "p", views=(("side", 4, "full"),))
+    project.holds[project.cycles["side"].order[1]] = 2.0
+    export_project(project, tmp_path / "out", formats="player", fps=30)
+    session = open_player(browser, tmp_path / "out")
+    browser.evaluate(session, "document.getElementById('play').click()")
+    phases = set()
+    for _ in range(4):
+        browser.evaluate(session, "document.getElementById('next').click()")
+        phases.add(browser.evaluate(session, "document.body.dataset.phase"))
+    assert phases == {"0.0000", "0.2000", "0.6000", "0.8000"}
+    frames = browser.evaluate(session, "document.body.dataset.frames")
+    assert frames in {"0", "1", "2", "3"}
+    assert browser.problems(session) == []

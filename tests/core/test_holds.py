@@ -195,3 +195,15 @@ def test_a_hold_of_a_missing_snapshot_or_not_an_object_is_refused(saved):
     path.write_text(json.dumps(document))
     with pytest.raises(ProjectFormatError, match="field holds.*must be an object"):
         load_project(saved.folder)
+
+
+def test_the_cli_export_honours_the_saved_holds(saved, tmp_path):
+    order = saved.cycles["side"].order
+    saved.holds = {order[1]: 3.0}
+    save_project(saved)
+    out = tmp_path / "cli-out"
+    assert main(["export", str(saved.folder), str(out), "--formats", "sheet", "--fps", "10"]) == 0
+    sheet = json.loads((out / "sprites.json").read_text())
+    tag = next(t for t in sheet["meta"]["frameTags"] if t["name"] == "side")
+    durations = [sheet["frames"][str(i)]["duration"] for i in range(tag["from"], tag["to"] + 1)]
+    assert durations[:2] == [100, 300] and set(durations[2:]) == {100}

@@ -72,6 +72,7 @@ def test_hold_frame_two_undo_redo_and_export(qtbot, panel, tmp_path):
     assert panel.playback.period == pytest.approx(7 / 12)
     assert panel.current.views["side"].snapshot_id == held  # still on the held frame
     assert controls.hold.value() == 2.0 and controls.hold_ms.text() == "167 ms"
+    assert panel.filmstrip.item(1).text() == "2 ×2"  # the filmstrip shows the hold
 
     session.undo_stack.undo()
     assert session.project.holds == {}

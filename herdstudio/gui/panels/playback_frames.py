@@ -38,21 +38,25 @@ def filmstrip_entries(
     frames: Sequence[str],
     thumbnail: Callable[[str], QPixmap],
     doubtful: Mapping[str, str],
+    holds: Sequence[float] = (),
 ) -> list[tuple[str, str, QPixmap, str]]:
-    """``(id, caption, thumbnail, tooltip)`` per cycle frame; doubtful frames get a red
-    frame, a ``!`` after their number and the reason in the tooltip."""
+    """``(id, caption, thumbnail, tooltip)`` per cycle frame; a held frame's caption shows
+    its hold (``2 ×3``); doubtful frames get a red frame, a ``!`` after their number and
+    the reason in the tooltip."""
     entries = []
     for k, sid in enumerate(frames):
         pixmap, reason = thumbnail(sid), doubtful.get(sid, "")
+        hold = holds[k] if holds else 1.0
+        number = str(k + 1) if hold == 1.0 else f"{k + 1} ×{hold:g}"
         if not reason:
-            entries.append((sid, str(k + 1), pixmap, sid))
+            entries.append((sid, number, pixmap, sid))
             continue
         marked = QPixmap(pixmap)
         painter = QPainter(marked)
         painter.setPen(QPen(DOUBTFUL_COLOR, 3))
         painter.drawRect(1, 1, marked.width() - 3, marked.height() - 3)
         painter.end()
-        entries.append((sid, f"{k + 1} !", marked, f"{sid}: alignment doubtful: {reason}"))
+        entries.append((sid, f"{number} !", marked, f"{sid}: alignment doubtful: {reason}"))
     return entries
 
 

@@ -175,10 +175,11 @@ class PlaybackPanel(QWidget):
     def _fill_filmstrip(self) -> None:
         project = self.session.project
         frames = self.playback.tracks[0].frames if self.playback else ()
+        holds = self.playback.tracks[0].holds if self.playback else ()
         sets = self.sets.get(self.playback.tracks[0].view) if self.playback else None
         doubtful = sets.doubtful if sets is not None else {}
         thumb = lambda sid: self.thumbnails.get(project, sid)  # noqa: E731
-        self.filmstrip.set_items(filmstrip_entries(frames, thumb, doubtful))
+        self.filmstrip.set_items(filmstrip_entries(frames, thumb, doubtful, holds))
         self.filmstrip.setVisible(bool(frames))
 
     def _on_film_clicked(self, item) -> None:
