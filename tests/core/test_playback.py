@@ -6,7 +6,8 @@ import math
 
 import pytest
 
-from herdstudio.core.animate.playback import Playback, Sync, Track, mix_weight, sync_from_link
+from herdstudio.core.animate.playback import Playback, Sync, Track, sync_from_link
+from herdstudio.core.animate.viewmix import mix_weight
 from herdstudio.core.errors import ExportError
 from herdstudio.core.project.model import Cycle, Link, Project, View
 

@@ -25,11 +25,19 @@ Public functions, by module:
 - ``morph.align_cyclic``: ``points_b`` rolled so that point i matches point i of ``points_a`` best.
 - ``morph.inbetween``: One in-between of two sprites by ``"dissolve"`` or ``"morph"`` (set up each
   call;
-- ``playback.mix_weight``: Weight of the second view: 0 near the first axis, 1 near the second,
+- ``viewmix.mix_weight``: Weight of the second view: 0 near the first axis, 1 near the second,
   smoothstep between.
-- ``playback.axis_vector``: Unit animal-to-camera direction of a named or custom axis
+- ``viewmix.axis_vector``: Unit animal-to-camera direction of a named or custom axis
   (``kinematics``' convention).
-- ``playback.sync_from_link``: Per-view ``Sync`` from a link between two views (others start at 0).
+- ``viewmix.axis_angle``: Degrees between the first two axes (0 with fewer than two).
+- ``viewmix.view_mix``: Weights of the first two views at an angle from the first view's axis.
+- ``tracks.sync_from_link``: Per-view ``Sync`` from a link between two views (others start at 0).
+- ``tracks.played_sequence``: A sequence as a synced view plays it, from its start and direction.
+- ``tracks.check_holds``: Refuse a track whose holds are not one positive number per frame.
+- ``timeline.timeline``: Where each played step starts, in frame steps, with the period's length
+  last.
+- ``timeline.step_at``: The step shown some frame steps into the period, and its blend.
+- ``timeline.step_durations_ms``: Whole-millisecond durations of the steps, rounded cumulatively.
 - ``playback.replace_sync``: A copy of ``playback`` with one view's sync changed (e.g. a manual
   phase nudge).
 - ``sprites.view_order``: The frames of a view: its cycle's order and kind, else its snapshots in

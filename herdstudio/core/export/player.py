@@ -6,7 +6,7 @@ name can close it); a Content-Security-Policy forbids every network request. The
 runs the same timing as ``playback.Playback``: one shared phase, each view stepping
 through its synced sequence on a timeline of its frames' holds (``steps``: the length of
 each played step in frame steps), and the view-angle slider cross-fading the two views with
-``playback.mix_weight``'s smoothstep. It shows its state in ``#status`` (and in
+``viewmix.mix_weight``'s smoothstep. It shows its state in ``#status`` (and in
 ``data-*`` attributes of ``<body>``), which the browser tests read.
 """
 
@@ -174,7 +174,7 @@ _TEMPLATE = """<!DOCTYPE html>
     return canvas.getContext("2d");
   });
 
-  function mixWeight(angle, span, crossfade) {  // playback.mix_weight
+  function mixWeight(angle, span, crossfade) {  // viewmix.mix_weight
     const width = Math.min(Math.max(crossfade, 0), span), mid = span / 2;
     if (width <= 0) return angle < mid ? 0 : 1;
     const x = Math.min(Math.max((angle - (mid - width / 2)) / width, 0), 1);
