@@ -24,7 +24,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core.animate.playback import Playback
 from herdstudio.core.animate.sprites import SpriteSet
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.export.media import file_stems, frame_paths
+from herdstudio.core.export.frames import file_stems, frame_paths
 from herdstudio.core.export.sheet import pack_sheet
 from herdstudio.core.project.model import Project
 from herdstudio.gui.imaging import to_qpixmap

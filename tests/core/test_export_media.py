@@ -10,7 +10,8 @@ from factories.export_synth import make_link, synthetic_project
 from PIL import Image
 
 from herdstudio.core.export.folder import export_project
-from herdstudio.core.export.media import file_stems, godot_string, rounded_durations
+from herdstudio.core.export.frames import file_stems
+from herdstudio.core.export.media import godot_string, rounded_durations
 
 
 def durations(path) -> list[int]:

@@ -25,11 +25,11 @@ Public functions, by module:
   direction, confidence).
 - ``readable.readable_sprites``: One view's sprites trimmed, scaled and padded alike (the anchor
   follows).
-- ``media.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
+- ``frames.file_stems``: A safe, unique file-name stem per view id (letters, digits, ``-`` and
   ``_``).
-- ``media.frame_paths``: ``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two
+- ``frames.frame_paths``: ``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two
   digits).
-- ``media.frame_files``: The PNG bytes of every frame, keyed by relative path.
+- ``frames.frame_files``: The PNG bytes of every frame, keyed by relative path.
 - ``media.preview_frames``: One period of all views side by side: an RGBA image at each change, its
   ms.
 - ``media.rounded_durations``: Durations rounded to multiples of ``unit`` ms, cumulatively (the
@@ -37,7 +37,7 @@ Public functions, by module:
 - ``media.encode_gif``: An endlessly looping GIF (frames composited on ``GIF_BACKGROUND``, 10 ms
   units).
 - ``media.encode_apng``: An endlessly looping APNG with full alpha (each frame replaces the last).
-- ``media.poses_document``: Per view and frame: each joint's quaternion (w, x, y, z), with template
+- ``poses.poses_document``: Per view and frame: each joint's quaternion (w, x, y, z), with template
   and axis.
 - ``media.godot_string``: A Godot text-resource string literal (quotes, backslashes, control
   characters escaped).

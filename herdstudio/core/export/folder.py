@@ -25,17 +25,16 @@ from herdstudio.core.animate.playback import Inbetween, Playback, PlayMode
 from herdstudio.core.animate.sprites import SpriteSet, build_sprites
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.bvh import bvh_files, bvh_notes
+from herdstudio.core.export.frames import file_stems, frame_files
 from herdstudio.core.export.install import MANIFEST, install_files
 from herdstudio.core.export.media import (
     encode_apng,
     encode_gif,
-    file_stems,
-    frame_files,
     godot_sprite_frames,
-    poses_document,
     preview_frames,
 )
 from herdstudio.core.export.player import player_html
+from herdstudio.core.export.poses import poses_document
 from herdstudio.core.export.readable import readable_sprites
 from herdstudio.core.export.sheet import pack_sheet, sheet_json
 from herdstudio.core.order.quality import quality_notes
@@ -104,7 +103,7 @@ def export_project(
     ``match_colors`` and ``normalize_size`` override the project's tone matching and
     size normalisation (the sprites are then rebuilt). ``sheet_columns`` lays the sheet
     out as a grid of that many columns instead of packing it (``sheet.pack_sheet``);
-    ``frame_pattern`` names the frame files (``media.frame_paths``).
+    ``frame_pattern`` names the frame files (``frames.frame_paths``).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written, lies inside the project folder, or holds files
     herdstudio did not write where it would write (unless ``overwrite``); ``Cancelled``

@@ -1,30 +1,22 @@
-"""Frame files, animated previews, poses and the Godot resource of an export.
+"""The animated previews (GIF, APNG) and the Godot ``SpriteFrames`` resource of an export.
 
-Each function returns the bytes or text of one output file (or, for the frames, a
-mapping of relative paths to bytes); ``export.export_project`` writes them. Views reach
-file names only through ``file_stems`` (safe characters, unique), and every other name
-from the project goes through ``json`` or ``godot_string``.
+Each function returns the bytes or text of one output file; ``export.export_project``
+writes them. Every name from the project in the Godot resource goes through
+``godot_string``.
 """
 
 from __future__ import annotations
 
 import io
 import json
-import re
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 from PIL import Image
 
-from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
-from herdstudio.core.animate.sprites import Sprite, SpriteSet
-from herdstudio.core.errors import ExportError, HerdstudioError
-from herdstudio.core.export.link_json import poses_link
+from herdstudio.core.animate.sprites import SpriteSet
 from herdstudio.core.export.sheet import Sheet
-from herdstudio.core.pose.skeleton import load_template, template_to_json
-from herdstudio.core.project.disk.atomic import encode_png
-from herdstudio.core.project.model import Fit, Project
 
 PREVIEW_GAP = 8
 """Pixels between views side by side in the previews."""
@@ -34,84 +26,28 @@ GIF_PALETTE_SAMPLE = 120_000
 """Pixels sampled (evenly, from all frames) to choose the GIF's shared palette."""
 
 
-def file_stems(views: Sequence[str]) -> dict[str, str]:
-    """A safe, unique file-name stem per view id (letters, digits, ``-`` and ``_``)."""
-    stems: dict[str, str] = {}
-    used: set[str] = set()
-    for view in views:
-        stem = re.sub(r"[^A-Za-z0-9_-]+", "_", view).strip("_") or "view"
-        candidate, n = stem, 2
-        while candidate.lower() in used:
-            candidate, n = f"{stem}-{n}", n + 1
-        used.add(candidate.lower())
-        stems[view] = candidate
-    return stems
-
-
-def frame_paths(
-    sprite_sets: Mapping[str, SpriteSet],
-    stems: Mapping[str, str],
-    pattern: str | None = None,
-) -> dict[str, list[str]]:
-    """``frames/<stem>_<NN>.png`` per view, NN the cycle index (at least two digits); or
-    ``frames/`` + ``pattern`` formatted with ``view`` (the stem), ``index`` (from 0) and
-    ``frame`` (from 1), e.g. ``"{view}-{frame:03d}"`` (".png" is added)."""
-    out = {}
-    for view, sprites in sprite_sets.items():
-        digits = max(2, len(str(len(sprites.sprites) - 1)))
-        out[view] = [
-            f"frames/{stems[view]}_{i:0{digits}d}.png"
-            if pattern is None
-            else _patterned(pattern, stems[view], i)
-            for i in range(len(sprites.sprites))
-        ]
-    names = [name.lower() for paths in out.values() for name in paths]
-    if len(set(names)) != len(names):
-        raise ExportError(
-            f"the frame file pattern {pattern!r} gives two frames the same name; "
-            "use {index} or {frame} (and {view} with two views)"
-        )
-    return out
-
-
-def _patterned(pattern: str, stem: str, index: int) -> str:
-    """One frame's file name from a user's pattern; a bad pattern is an ``ExportError``."""
-    try:
-        name = pattern.format(view=stem, index=index, frame=index + 1)
-    except (KeyError, IndexError, ValueError) as error:
-        raise ExportError(
-            f"the frame file pattern {pattern!r} is not valid ({error}); use {{view}}, "
-            "{index} or {frame}, e.g. {view}_{index:02d}"
-        ) from None
-    if not re.fullmatch(r"[A-Za-z0-9_. -]+", name) or name.startswith("."):
-        raise ExportError(
-            f"the frame file pattern {pattern!r} gives the name {name!r}: use letters, "
-            "digits, '-', '_', '.' and spaces only"
-        )
-    return f"frames/{name}" + ("" if name.lower().endswith(".png") else ".png")
-
-
-def frame_files(
-    sprite_sets: Mapping[str, SpriteSet],
-    stems: Mapping[str, str],
-    pattern: str | None = None,
-) -> dict[str, bytes]:
-    """The PNG bytes of every frame, keyed by relative path (``frame_paths``)."""
-    paths = frame_paths(sprite_sets, stems, pattern)
-    return {
-        path: encode_png(sprite.rgba)
-        for view, sprites in sprite_sets.items()
-        for path, sprite in zip(paths[view], sprites.sprites, strict=True)
-    }
-
-
 # -- previews ----------------------------------------------------------------------------
 
 
 def preview_frames(
     sprite_sets: Mapping[str, SpriteSet], playback: Playback
 ) -> tuple[list[np.ndarray], list[float]]:
-    """One period of all views side by side: an RGBA image at each change, its ms."""
+    """One period of all views side by side: an image at each change of any view's frame.
+
+    Parameters
+    ----------
+    sprite_sets : mapping of str to SpriteSet
+        Each view's sprites in cycle order.
+    playback : Playback
+        The timing (held frames last their holds).
+
+    Returns
+    -------
+    images : list of (H, W, 4) uint8 ndarray
+        RGBA, the views left to right ``PREVIEW_GAP`` apart.
+    durations : list of float
+        Each image's milliseconds; they add up to the period.
+    """
     views = playback.views
     sizes = [sprite_sets[v].size for v in views]
     width = sum(w for w, _ in sizes) + PREVIEW_GAP * (len(views) - 1)
@@ -132,7 +68,22 @@ def preview_frames(
 
 
 def rounded_durations(durations_ms: Sequence[float], unit: int) -> list[int]:
-    """Durations rounded to multiples of ``unit`` ms, cumulatively (the total is kept)."""
+    """Durations rounded to multiples of ``unit`` ms, cumulatively (the total is kept).
+
+    >>> rounded_durations([33.3, 33.3, 33.4], 10)
+    [30, 40, 30]
+
+    Parameters
+    ----------
+    durations_ms : sequence of float
+    unit : int
+        The format's time unit (10 ms for GIF, 1 for APNG).
+
+    Returns
+    -------
+    list of int
+        Each at least ``unit``.
+    """
     edges = np.concatenate([[0.0], np.cumsum(durations_ms)])
     rounded = [unit * round(e / unit) for e in edges]
     return [max(unit, b - a) for a, b in zip(rounded, rounded[1:], strict=False)]
@@ -143,6 +94,17 @@ def encode_gif(images: Sequence[np.ndarray], durations_ms: Sequence[float]) -> b
 
     All frames share one 255-colour palette (median cut over a sample of every frame), so
     colours do not flicker from frame to frame; frames are then dithered onto it.
+
+    Parameters
+    ----------
+    images : sequence of (H, W, 4) uint8 ndarray
+        RGBA frames, all one size.
+    durations_ms : sequence of float
+        Each frame's milliseconds (``rounded_durations`` to 10 ms).
+
+    Returns
+    -------
+    bytes
     """
     rgbs = []
     for rgba in images:
@@ -170,7 +132,17 @@ def encode_gif(images: Sequence[np.ndarray], durations_ms: Sequence[float]) -> b
 
 
 def encode_apng(images: Sequence[np.ndarray], durations_ms: Sequence[float]) -> bytes:
-    """An endlessly looping APNG with full alpha (each frame replaces the last)."""
+    """An endlessly looping APNG with full alpha (each frame replaces the last).
+
+    Parameters
+    ----------
+    images, durations_ms
+        As for ``encode_gif`` (whole milliseconds).
+
+    Returns
+    -------
+    bytes
+    """
     frames = [Image.fromarray(rgba, mode="RGBA") for rgba in images]
     buffer = io.BytesIO()
     frames[0].save(
@@ -186,109 +158,20 @@ def encode_apng(images: Sequence[np.ndarray], durations_ms: Sequence[float]) -> 
     return buffer.getvalue()
 
 
-# -- poses.json --------------------------------------------------------------------------
-
-
-def poses_document(
-    project: Project,
-    sprite_sets: Mapping[str, SpriteSet],
-    playback: Playback,
-    sheet: Sheet,
-    stems: Mapping[str, str],
-    pattern: str | None = None,
-) -> dict:
-    """Per view and frame: each joint's quaternion (w, x, y, z), with template and axis
-    (and the frame's file, named by ``pattern`` as in ``frame_paths``)."""
-    paths = frame_paths(sprite_sets, stems, pattern)
-    keys: dict[tuple[str, int], list[str]] = {}
-    for f in sheet.frames:
-        keys.setdefault((f.view, f.index), []).append(f.key)
-    views = []
-    for tag in sheet.tags:
-        view = project.views[tag.view]
-        sprites = sprite_sets[tag.view]
-        frames = [
-            _frame_json(
-                project, sprite, index, paths[tag.view][index], keys.get((tag.view, index), [])
-            )
-            for index, sprite in enumerate(sprites.sprites)
-        ]
-        views.append(
-            {
-                "id": tag.view,
-                "axis": view.axis if isinstance(view.axis, str) else list(view.axis),
-                "template": view.template,
-                "skeleton": _template_json(project, view.template),
-                "kind": sprites.kind,
-                "canvas": {"w": sprites.size[0], "h": sprites.size[1]},
-                "anchor": {
-                    "x": sprites.anchor_xy[0],
-                    "y": sprites.anchor_xy[1],
-                    "source": sprites.anchor_source,
-                },
-                "sprite_source": sprites.source,
-                "sequence": list(playback.sequence(tag.view)),
-                "step_ms": playback.frame_durations_ms(tag.view),
-                "frames": frames,
-            }
-        )
-    return {
-        "format": "herdstudio-poses",
-        "version": 1,
-        "app": f"herdstudio {__version__}",
-        "quaternion_order": "wxyz",
-        "fps": playback.fps,
-        "speed": playback.speed,
-        "period_ms": round(playback.period * 1000.0, 3),
-        "views": views,
-        "link": poses_link(project),
-    }
-
-
-def _frame_json(project: Project, sprite: Sprite, index: int, file: str, keys: list[str]) -> dict:
-    """One frame of poses.json: its snapshot, files, fit; or what an in-between blends."""
-    fit = None if sprite.between else project.fits.get(sprite.snapshot_id)
-    snapshot = project.snapshots.get(sprite.snapshot_id)
-    frame = {
-        "index": index,
-        "snapshot": None if sprite.between else sprite.snapshot_id,
-        "name": snapshot.name if snapshot is not None else "",
-        "file": file,
-        "sheet_frames": keys,
-        "fit": None if fit is None else _fit_json(fit),
-    }
-    if sprite.between:
-        a, b, t = sprite.between
-        frame["between"] = {"from": a, "to": b, "t": round(t, 6)}
-    return frame
-
-
-def _fit_json(fit: Fit) -> dict:
-    return {
-        "template": fit.template,
-        "joints": {name: [round(float(c), 8) for c in q] for name, q in fit.pose.items()},
-        "placement": {k: float(v) for k, v in fit.placement.items()},
-        "iou": float(fit.iou),
-        "manual": bool(fit.manual),
-    }
-
-
-def _template_json(project: Project, template: str) -> dict | None:
-    """The template's joints and rest offsets, so the file stands alone (None if unreadable)."""
-    path = template
-    if project.folder is not None and (template.endswith(".json") or "/" in template):
-        path = str(project.folder / template)
-    try:
-        return template_to_json(load_template(path))
-    except (HerdstudioError, OSError, ValueError):  # a missing template must not stop it
-        return None
-
-
 # -- Godot -------------------------------------------------------------------------------
 
 
 def godot_string(text: str) -> str:
-    """A Godot text-resource string literal (quotes, backslashes, control characters escaped)."""
+    """A Godot text-resource string literal (quotes, backslashes, control characters escaped).
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    str
+    """
     return json.dumps(text, ensure_ascii=False)
 
 
@@ -300,6 +183,20 @@ def godot_sprite_frames(sheet: Sheet, playback: Playback, *, image: str = "sprit
     Trimmed frames keep their place in the canvas through ``AtlasTexture.margin``; the
     pivot is in ``poses.json`` (``AnimatedSprite2D.offset = (w/2 - x, h/2 - y)`` puts it
     at the node's origin).
+
+    Parameters
+    ----------
+    sheet : Sheet
+        The packed sheet and its tags.
+    playback : Playback
+        Each view's step rate (the animation's ``speed``) and period.
+    image : str
+        The sheet's path in the resource.
+
+    Returns
+    -------
+    str
+        The ``.tres`` text.
     """
     rects = {(f.view, f.index): f for f in sheet.frames}
     subs: dict[tuple[str, int], str] = {}

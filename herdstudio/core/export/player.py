@@ -86,8 +86,27 @@ def player_html(
     title: str = "herdstudio sprite",
     notes: Sequence[str] = (),
 ) -> str:
-    """The complete page (UTF-8 text); ``notes`` are shown under the title (the cycles'
-    verdicts)."""
+    """The complete page (UTF-8 text).
+
+    Parameters
+    ----------
+    sheet_png : bytes
+        The sheet's PNG, inlined as a data URI.
+    sheet : Sheet
+        Its frame rectangles.
+    sprite_sets : mapping of str to SpriteSet
+        Each view's canvas and anchor.
+    playback : Playback
+        The timing the page runs (``player_data``).
+    title : str
+        The page's title and heading.
+    notes : sequence of str
+        Shown under the title (the cycles' verdicts).
+
+    Returns
+    -------
+    str
+    """
     data = player_data(sheet, sprite_sets, playback)
     uri = "data:image/png;base64," + base64.b64encode(sheet_png).decode("ascii")
     values = {

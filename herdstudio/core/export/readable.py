@@ -42,6 +42,30 @@ def readable_sprites(
     square; ``"smooth"``: a premultiplied cubic or area resampling); ``min_height``
     scales a small herd up until the frames are at least that tall (rounded up to an
     integer factor with ``"nearest"``); ``padding`` adds transparent pixels around.
+
+    Parameters
+    ----------
+    sprites : SpriteSet
+        One view's sprites, RGBA (h, w, 4) uint8 on one canvas.
+    scale : float, optional
+        Above 0, at most 64.
+    resample : {"nearest", "smooth"}
+    min_height : int, optional
+        At least 1 pixel.
+    padding : int
+        Pixels on every side, 0 or more.
+    trim : bool
+
+    Returns
+    -------
+    SpriteSet
+        The new frames, with the anchor, scale and fit transforms moved to match.
+
+    Raises
+    ------
+    ExportError
+        An unknown resampling, a bad scale, padding or height, or frames that would not
+        fit in ``MAX_FRAMES_BYTES`` or ``MAX_FRAME_SIDE``.
     """
     if resample not in RESAMPLES:
         raise ExportError(f"unknown resampling {resample!r}; use one of {', '.join(RESAMPLES)}")

@@ -35,7 +35,19 @@ MAX_SHEET_WIDTH = 4096
 
 @dataclass(frozen=True, slots=True)
 class TagPlan:
-    """What one view's tag plays: frame indices (cycle order) in tag order, per-entry ms."""
+    """What one view's tag plays.
+
+    Parameters
+    ----------
+    view : str
+        The view id (the tag's name).
+    frames : tuple of int
+        Frame indices (cycle order) in tag order.
+    durations_ms : tuple of int
+        Each entry's duration, its frame's hold included.
+    direction : {"pingpong", "forward"}
+        Aseprite's tag direction.
+    """
 
     view: str
     frames: tuple[int, ...]
@@ -49,13 +61,26 @@ class TagPlan:
         return self.frames
 
     def period_durations(self) -> tuple[int, ...]:
+        """The ms of each entry of ``period_frames``."""
         if self.direction == "pingpong" and len(self.frames) >= 3:
             return self.durations_ms + self.durations_ms[-2:0:-1]
         return self.durations_ms
 
 
 def plan_tag(playback: Playback, view: str) -> TagPlan:
-    """The tag of ``view``: a plain ping-pong where the synced sequence allows, else explicit."""
+    """The tag of ``view``: a plain ping-pong where the synced sequence allows, else explicit.
+
+    Parameters
+    ----------
+    playback : Playback
+        Its synced sequence and step durations (holds included) for ``view``.
+    view : str
+        A view id of the playback.
+
+    Returns
+    -------
+    TagPlan
+    """
     seq = playback.sequence(view)
     durations = playback.frame_durations_ms(view)
     track = next(t for t in playback.tracks if t.view == view)
@@ -72,7 +97,25 @@ def plan_tag(playback: Playback, view: str) -> TagPlan:
 
 @dataclass(frozen=True, slots=True)
 class SheetFrame:
-    """One frame entry: ``key`` in the JSON, its view and cycle index, where it is."""
+    """One frame entry of the sheet.
+
+    Parameters
+    ----------
+    key : str
+        Its key in the JSON (``"0"``, ``"1"``, ...).
+    view : str
+        The view id.
+    index : int
+        The frame's cycle index.
+    rect : (x, y, w, h) tuple of int
+        Where it is in the sheet.
+    offset : (x, y) tuple of int
+        Where the trimmed frame sits on the view's canvas.
+    source_size : (w, h) tuple of int
+        The view's canvas.
+    duration_ms : int
+        How long the entry shows.
+    """
 
     key: str
     view: str
@@ -85,7 +128,19 @@ class SheetFrame:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Sheet:
-    """The packed sheet image (uint8 RGBA), its frame entries and the tag plans."""
+    """The packed sheet and what it holds.
+
+    Parameters
+    ----------
+    image : (H, W, 4) uint8 ndarray
+        The sheet, RGBA.
+    frames : tuple of SheetFrame
+        The entries, in JSON order.
+    tags : tuple of TagPlan
+        One per view.
+    pivots : mapping of str to (float, float)
+        Each view's anchor as a fraction of its canvas.
+    """
 
     image: np.ndarray
     frames: tuple[SheetFrame, ...]
@@ -94,7 +149,16 @@ class Sheet:
 
 
 def trim_box(rgba: np.ndarray) -> tuple[int, int, int, int]:
-    """(x, y, w, h) of the pixels with alpha > 0; a 1x1 box for a fully transparent image."""
+    """The box of the pixels with alpha > 0; a 1x1 box for a fully transparent image.
+
+    Parameters
+    ----------
+    rgba : (h, w, 4) uint8 ndarray
+
+    Returns
+    -------
+    (x, y, w, h) tuple of int
+    """
     ys, xs = np.nonzero(rgba[..., 3])
     if xs.size == 0:
         return 0, 0, 1, 1
@@ -221,7 +285,22 @@ def _grid(
 def sheet_json(
     sheet: Sheet, sprite_sets: Mapping[str, SpriteSet], *, image_name: str = "sprites.png"
 ) -> dict:
-    """The Aseprite json-hash document of a packed sheet (see the module docstring)."""
+    """The Aseprite json-hash document of a packed sheet (see the module docstring).
+
+    Parameters
+    ----------
+    sheet : Sheet
+        From ``pack_sheet``; each entry's ``duration`` is its ``duration_ms``.
+    sprite_sets : mapping of str to SpriteSet
+        Each view's canvas size and anchor (the pivot slices).
+    image_name : str
+        The sheet's file name in ``meta.image``.
+
+    Returns
+    -------
+    dict
+        ``{"frames": {...}, "meta": {...}}``, JSON-able.
+    """
     frames = {}
     for f in sheet.frames:
         x, y, w, h = f.rect
