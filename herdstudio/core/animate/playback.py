@@ -182,14 +182,37 @@ class Playback:
 
     @property
     def views(self) -> tuple[str, ...]:
+        """The view ids, the reference first."""
         return tuple(track.view for track in self.tracks)
 
     def sequence(self, view: str) -> tuple[int, ...]:
-        """The frame indices one period of ``view`` plays, from phase 0 on."""
+        """The frame indices one period of ``view`` plays, from phase 0 on.
+
+        Parameters
+        ----------
+        view : str
+            A view id of the playback.
+
+        Returns
+        -------
+        tuple of int
+            Cycle indices, synced (``tracks.played_sequence``).
+        """
         return self._played[view]
 
     def length(self, view: str) -> float:
-        """The frame steps one period of ``view`` plays: its played frames' holds added up."""
+        """The frame steps one period of ``view`` plays: its played frames' holds added up.
+
+        Parameters
+        ----------
+        view : str
+            A view id of the playback.
+
+        Returns
+        -------
+        float
+            The sequence's length when nothing is held.
+        """
         return self._starts[view][-1]
 
     def step_start(self, view: str, step: int) -> float:
@@ -216,11 +239,31 @@ class Playback:
         return self.length(self.tracks[0].view) / (self.fps * self.speed)
 
     def phase_at(self, t: float) -> float:
-        """The shared phase in [0, 1) at time ``t`` (seconds)."""
+        """The shared phase in [0, 1) at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Seconds.
+
+        Returns
+        -------
+        float
+        """
         return (self.phase0 + (t - self.t0) / self.period) % 1.0
 
     def frame_at(self, t: float) -> FrameRef:
-        """Every view's frame and in-between blend at time ``t``."""
+        """Every view's frame and in-between blend at time ``t``.
+
+        Parameters
+        ----------
+        t : float
+            Seconds.
+
+        Returns
+        -------
+        FrameRef
+        """
         phase = self.phase_at(t)
         frames = {track.view: self._view_frame(track, phase) for track in self.tracks}
         return FrameRef(float(t), phase, frames)
@@ -276,13 +319,27 @@ class Playback:
         return sorted(times)
 
     def with_speed(self, speed: float, *, at: float = 0.0) -> Playback:
-        """The same playback at a new speed, continuous at time ``at`` (no jump)."""
+        """The same playback at a new speed, continuous at time ``at`` (no jump).
+
+        Parameters
+        ----------
+        speed : float
+            The new speed factor, above 0.
+        at : float
+            The time (seconds) whose phase the new playback keeps.
+
+        Returns
+        -------
+        Playback
+        """
         return self._replace(speed=speed, t0=at, phase0=self.phase_at(at))
 
     def with_mode(self, mode: PlayMode) -> Playback:
+        """The same playback in another mode (``"auto"``, ``"loop"`` or ``"pingpong"``)."""
         return self._replace(mode=mode)
 
     def with_inbetween(self, inbetween: Inbetween) -> Playback:
+        """The same playback with other in-betweens (``"none"``, ``"dissolve"``, ``"morph"``)."""
         return self._replace(inbetween=inbetween)
 
     def _replace(self, **changes: object) -> Playback:

@@ -78,8 +78,18 @@ class Sync:
 class ViewFrame:
     """What one view shows: frame ``index`` blended toward ``next_index`` by ``blend``.
 
-    Indices are into the track's frames (cycle order); ``step`` is the position in the
-    played sequence. With in-betweens off, ``blend`` is 0 and ``next_index == index``.
+    Parameters
+    ----------
+    view : str
+        The view id.
+    index, next_index : int
+        Frames of the track (cycle order); equal with in-betweens off.
+    blend : float
+        In [0, 1]; 0 with in-betweens off and while a held frame stands still.
+    snapshot_id, next_snapshot_id : str
+        The two frames' snapshot ids.
+    step : int
+        The position in the played sequence (``Playback.sequence``).
     """
 
     view: str
@@ -93,7 +103,17 @@ class ViewFrame:
 
 @dataclass(frozen=True, slots=True)
 class FrameRef:
-    """All views at one instant: ``views[view_id]`` and the shared ``phase`` in [0, 1)."""
+    """All views at one instant.
+
+    Parameters
+    ----------
+    t : float
+        The time asked for, in seconds.
+    phase : float
+        The shared phase in [0, 1).
+    views : mapping of str to ViewFrame
+        What each view shows, the reference view first.
+    """
 
     t: float
     phase: float
