@@ -13,7 +13,8 @@ from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QWidget
 
-from herdstudio.core.export.folder import export_project
+from herdstudio.gui.edits import delete_snapshots
+from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.session import Session
@@ -86,8 +87,13 @@ def test_hold_frame_two_undo_redo_and_export(qtbot, panel, tmp_path):
     assert panel.current.views["side"].index == 2 and controls.hold.value() == 1.0
 
     out = tmp_path / "out"
-    settings = {k: v for k, v in panel.export_settings().items() if k != "sprites"}
-    export_project(session.project, out, formats="sheet gif player", **settings)
+    dialog = ExportDialog(session, panel.runner, settings=panel.export_settings())
+    qtbot.addWidget(dialog)
+    dialog.folder.clear()
+    qtbot.keyClicks(dialog.folder, str(out))
+    with qtbot.waitSignal(panel.runner.finished, timeout=60000):
+        qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)
+    assert dialog.result is not None, dialog.message.text()
     sheet = json.loads((out / "sprites.json").read_text())
     side = [f["duration"] for f in sheet["frames"].values()][:6]
     assert side == cumulative([STEP_MS * c for c in (0, 1, 3, 4, 5, 6, 7)], 1)
@@ -124,6 +130,16 @@ def test_the_hold_box_is_for_a_paused_frame_and_for_the_chosen_view(qtbot, panel
     qtbot.waitUntil(lambda: panel.playback.tracks[1].holds == (1, 1, 1.5, 1))
     assert panel.playback.period == pytest.approx(6 / 12)  # only the first view sets it
     assert panel.current.views["top"].index == 2
+
+
+def test_deleting_a_held_snapshot_drops_its_hold_and_undo_brings_it_back(qtbot, panel):
+    session = panel.session
+    sid = panel.playback.tracks[0].frames[2]
+    session.edit("Hold", [("holds", sid, 2.0)])
+    delete_snapshots(session, [sid])
+    assert sid not in session.project.holds
+    session.undo_stack.undo()
+    assert session.project.holds == {sid: 2.0}
 
 
 def test_a_hidden_panel_retimes_once_when_shown(qtbot, panel):
