@@ -149,7 +149,7 @@ class StderrProgress:
 
 def run_run(args: argparse.Namespace) -> int:
     """``herdstudio run``: the pipeline with progress on stderr, a summary on stdout."""
-    from herdstudio.core.pipeline import run_pipeline
+    from herdstudio.core.pipeline import is_current, run_pipeline
 
     formats = _formats(args) if args.export else None
     project = load_project(args.project)
@@ -175,6 +175,7 @@ def run_run(args: argparse.Namespace) -> int:
                 formats=formats,
                 progress=progress,
                 sprite_sets=report.sprites,
+                link_current=is_current(project, "link"),
                 **_timing(args),
             )
         _print_export(result)
@@ -183,7 +184,7 @@ def run_run(args: argparse.Namespace) -> int:
 
 def run_export(args: argparse.Namespace) -> int:
     """``herdstudio export``: export the project as it is (stale results are named)."""
-    from herdstudio.core.pipeline import stale_results
+    from herdstudio.core.pipeline import is_current, stale_results
 
     formats = _formats(args)
     project = load_project(args.project)
@@ -194,7 +195,12 @@ def run_export(args: argparse.Namespace) -> int:
         print("herdstudio export: run `herdstudio run PROJECT` to update them", file=sys.stderr)
     with reported_warnings("export"):
         result = export_project(
-            project, args.out, formats=formats, progress=StderrProgress(), **_timing(args)
+            project,
+            args.out,
+            formats=formats,
+            progress=StderrProgress(),
+            link_current=is_current(project, "link"),
+            **_timing(args),
         )
     _print_export(result)
     return 0

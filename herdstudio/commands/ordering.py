@@ -260,7 +260,12 @@ def _order_project(args: argparse.Namespace) -> int:
                 project, ("distances",), views=[view], progress=_progress(f"view {view}")
             )
             commit(project, distances)
-            cycle = compute_cycle(project, view, progress=_progress(f"view {view}"))
+            cycle = compute_cycle(
+                project,
+                view,
+                distances=project.distances[view],
+                progress=_progress(f"view {view}"),
+            )
         project.cycles[view] = cycle
         left_out = left_out_reasons(project, view)
         quality = stored_quality(cycle, project.distances.get(view))

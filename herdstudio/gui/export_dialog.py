@@ -42,6 +42,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.folder import FORMATS, ExportResult, export_project
 from herdstudio.core.export.media import RESAMPLES
+from herdstudio.core.pipeline import is_current
 from herdstudio.core.project.model import PARAMETER_RANGES, Progress
 from herdstudio.gui.export_sheet import SheetOptions
 from herdstudio.gui.panels.background import detached
@@ -207,7 +208,10 @@ class ExportDialog(QDialog):
 
         def work(progress: Progress) -> ExportResult | Refused:
             try:
-                return export_project(project, out, progress=progress, **options)
+                current = is_current(project, "link")  # the BVH composes a current link only
+                return export_project(
+                    project, out, progress=progress, link_current=current, **options
+                )
             except ExportError as error:
                 if not error.files:
                     raise

@@ -28,6 +28,7 @@ from herdstudio.core.export.bvh import (
     root_path,
 )
 from herdstudio.core.export.folder import export_project
+from herdstudio.core.pipeline import is_current
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.compose import compose_rotations, linked_motion, view_motion
 from herdstudio.core.pose.fitting import angles_pose
@@ -112,7 +113,7 @@ def test_euler_zxy_is_rz_rx_ry():
 
 def test_one_view_bvh_holds_the_planar_motion(tmp_path):
     project = _project({"side": 8})
-    text, notes = project_bvh(project)
+    text, notes = project_bvh(project, link_current=is_current(project, "link"))
     assert "planar motion of side, 8 frames" in notes[-1]
     assert text.startswith("HIERARCHY\nROOT pelvis\n")
     assert "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation" in text
@@ -128,12 +129,12 @@ def test_two_linked_views_give_the_composed_3d_motion(tmp_path):
     project = _project({"side": 12, "top": 8})
     project.link = posing.compute_link(project)
     assert project.link.method == "shared" and len(project.link.pairs) == 12
-    motion, notes = project_motion(project)
+    motion, notes = project_motion(project, link_current=is_current(project, "link"))
     assert motion.views == ("side", "top") and motion.frames == 12
     wing = TEMPLATE.index("shoulder_r")
     axes = [np.abs(motion.rotations[:, wing, 1:]).max(axis=0) > 1e-3]
     assert axes[0][1] and axes[0][2]  # turns about y (top view) and z (side view)
-    text, notes = project_bvh(project)
+    text, notes = project_bvh(project, link_current=is_current(project, "link"))
     assert "composed 3-D motion of side + top, 12 frames" in notes[-1]
     _check_round_trip(_read(text, tmp_path), motion, root_path(project, motion))
 
@@ -144,7 +145,7 @@ def test_a_stale_link_exports_one_view_and_says_so():
     sid = "top00"
     fit = project.fits[sid]
     project.fits[sid] = Fit(sid, "goose", {}, fit.placement, 0.9, "in")  # a hand edit
-    motion, notes = project_motion(project)
+    motion, notes = project_motion(project, link_current=is_current(project, "link"))
     assert motion.views == ("side",) and "out of date" in notes[0]
     project.link = None
     with pytest.raises(LinkError, match="no link"):
@@ -153,7 +154,7 @@ def test_a_stale_link_exports_one_view_and_says_so():
 
 def test_export_folder_writes_motion_bvh_and_notes(tmp_path):
     project = _project({"side": 6})
-    result = export_project(project, tmp_path / "out", formats="bvh")
+    result = export_project(project, tmp_path / "out", formats="bvh", link_current=False)
     assert result.files == ("motion.bvh",)
     assert any("planar motion of side" in note for note in result.notes)
     bvh = bvhio.readAsBvh(str(tmp_path / "out" / "motion.bvh"))
@@ -164,7 +165,7 @@ def test_export_folder_writes_motion_bvh_and_notes(tmp_path):
     empty.views["side"] = View("side", "/nowhere.png", axis="side", template="goose")
     result = export_project(project, tmp_path / "again", formats=["bvh", "poses"])
     assert "motion.bvh" in result.files
-    assert bvh_notes(empty) == (
+    assert bvh_notes(empty, link_current=False) == (
         "no motion.bvh: BVH needs a view whose cycle frames all have a fitted skeleton",
     )
 
@@ -191,7 +192,7 @@ def test_blender_imports_the_bvh_with_every_joint_and_frame(tmp_path):
     project = _project({"side": 12, "top": 8})
     project.link = posing.compute_link(project)
     path = tmp_path / "motion.bvh"
-    path.write_text(project_bvh(project)[0])
+    path.write_text(project_bvh(project, link_current=is_current(project, "link"))[0])
     script = tmp_path / "check.py"
     script.write_text(BLENDER_SCRIPT)
     run = subprocess.run(

@@ -20,7 +20,7 @@ with warnings.catch_warnings():  # bvhio 1.5 imports PyGLM as "glm", which PyGLM
 
 from herdstudio.core.cut.segmentation import grabcut
 from herdstudio.core.export.bvh import project_bvh
-from herdstudio.core.pipeline import run_pipeline
+from herdstudio.core.pipeline import is_current, run_pipeline
 from herdstudio.core.pose.skeleton import load_template
 from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.core.project.model import Project, Snapshot, View
@@ -67,7 +67,7 @@ def test_zebras_side_and_front_link_through_what_both_see(shared_data, tmp_path)
     assert link is not None and link.views == ("side", "front") and link.method == "shared"
     assert len(link.costs_forward) == len(link.costs_reversed) == len(link.pairs)
     assert link.ambiguous and link.confidence < 0.1  # three standing zebras: no gait to sync
-    text, notes = project_bvh(project)
+    text, notes = project_bvh(project, link_current=is_current(project, "link"))
     assert "composed 3-D motion of side + front" in notes[-1]
     path = tmp_path / "zebras.bvh"
     path.write_text(text)

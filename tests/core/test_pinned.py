@@ -9,6 +9,7 @@ import pytest
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import ordering, pinned
 from herdstudio.core.order.path.cost import path_cost
+from herdstudio.core.pipeline import usable_distances
 from herdstudio.core.project.disk.io import load_project
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "muybridge-gallop"
@@ -32,10 +33,16 @@ def _apply(project, order, kind, excluded=()):
     return project
 
 
+def _score(project, order, kind):
+    """The order scored on the distances the pipeline calls usable."""
+    distances = usable_distances(project, "side")
+    return pinned.score_order(project, "side", order, kind, distances=distances)
+
+
 def test_the_optimizers_own_order_scores_its_own_cost(gallop):
     cycle = gallop.cycles["side"]
     project = _apply(gallop, cycle.order, cycle.kind)
-    scored = pinned.score_order(project, "side", cycle.order, cycle.kind)
+    scored = _score(project, cycle.order, cycle.kind)
     assert scored.cost == pytest.approx(cycle.cost, abs=1e-12)
     assert scored.terms == pytest.approx(cycle.terms)
     assert scored.inputs == ordering.cycle_inputs(project, "side")
@@ -45,14 +52,14 @@ def test_moving_an_extreme_of_a_full_cycle_scores_it(gallop):
     order = gallop.cycles["side"].order
     moved = (*order[1:3], order[0], *order[3:])
     project = _apply(gallop, moved, "full")
-    scored = pinned.score_order(project, "side", moved, "full")
+    scored = _score(project, moved, "full")
     d = project.distances["side"]
     index = [d.snapshot_ids.index(s) for s in moved]
     expected = path_cost(d.matrix / d.matrix.max(), index, "full").cost
     assert scored.order == moved and scored.cost == pytest.approx(expected)
     assert set(scored.extremes) <= set(moved)
     # and the optimizer, asked again under these pins, picks a full cycle rather than failing
-    recomputed = ordering.compute_cycle(project, "side")
+    recomputed = ordering.compute_cycle(project, "side", distances=project.distances["side"])
     assert recomputed.kind == "full"
 
 
@@ -60,12 +67,12 @@ def test_a_half_cycle_takes_its_ends_as_extremes_and_leaving_one_out_works(gallo
     order = gallop.cycles["side"].order[:6]
     moved = (order[2], order[0], order[1], *order[3:])
     project = _apply(gallop, moved, "half")
-    scored = pinned.score_order(project, "side", moved, "half")
+    scored = _score(project, moved, "half")
     assert scored.extremes == (moved[0], moved[-1])
     shorter = moved[:-1]
     project = _apply(project, shorter, "half", excluded=[moved[-1]])
-    assert pinned.current_distances(project, "side") is project.distances["side"]
-    scored = pinned.score_order(project, "side", shorter, "half")
+    assert usable_distances(project, "side") is project.distances["side"]
+    scored = _score(project, shorter, "half")
     assert scored.extremes == (shorter[0], shorter[-1]) and np.isfinite(scored.cost)
     assert ordering.compute_cycle(project, "side").extremes == scored.extremes
 
@@ -74,14 +81,14 @@ def test_stale_distances_and_bad_orders_are_refused(gallop):
     order = gallop.cycles["side"].order
     project = _apply(gallop, order, "full")
     with pytest.raises(OrderingError, match="at least 3"):
-        pinned.score_order(project, "side", order[:2], "full")
+        _score(project, order[:2], "full")
     with pytest.raises(OrderingError, match="twice"):
-        pinned.score_order(project, "side", (*order, order[0]), "full")
+        _score(project, (*order, order[0]), "full")
     flipped = dataclasses.replace(project.snapshots[order[0]], flipped=True)
     project.snapshots[order[0]] = flipped
-    assert pinned.current_distances(project, "side") is None
+    assert usable_distances(project, "side") is None
     with pytest.raises(OrderingError, match="out of date"):
-        pinned.score_order(project, "side", order, "full")
+        _score(project, order, "full")
 
 
 def test_graph_layout_separates_nodes_that_mds_puts_on_top_of_each_other(gallop):

@@ -75,7 +75,7 @@ class FakeSteps:
     def cycle_inputs(self, project, view):
         return fingerprint(project.distances[view].inputs, "cycle")
 
-    def compute_cycle(self, project, view, *, progress=None):
+    def compute_cycle(self, project, view, *, distances=None, progress=None):
         self._call("cycle", view)
         order = tuple(s.id for s in project.snapshots_of(view, include_excluded=False))
         kind = "half"

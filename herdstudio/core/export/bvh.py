@@ -29,7 +29,6 @@ from herdstudio.core.animate.sprites import ground_anchor
 from herdstudio.core.errors import ExportError, FitError, LinkError, TemplateError
 from herdstudio.core.pose.compose import Motion, linked_motion, view_motion
 from herdstudio.core.pose.kinematics import view_basis
-from herdstudio.core.pose.posing import link_inputs
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import Project
 
@@ -81,11 +80,15 @@ def bvh_text(
     return "\n".join(lines) + "\n"
 
 
-def project_motion(project: Project) -> tuple[Motion, list[str]]:
-    """The motion to export and notes: two linked views composed, else the first fitted view."""
+def project_motion(project: Project, *, link_current: bool) -> tuple[Motion, list[str]]:
+    """The motion to export and notes: two linked views composed, else the first fitted view.
+
+    ``link_current`` is the pipeline's answer (``pipeline.is_current(project, "link")``):
+    a link that is not current is left out, with a note.
+    """
     notes: list[str] = []
     link = project.link
-    if link is not None and link.inputs == link_inputs(project):
+    if link is not None and link_current:
         return linked_motion(project), notes
     if link is not None:
         notes.append("BVH: the link is out of date, so the BVH holds one view's planar motion")
@@ -116,10 +119,10 @@ def root_path(project: Project, motion: Motion) -> np.ndarray:
 
 
 def project_bvh(
-    project: Project, *, fps: float | None = None, scale: float = 1.0
+    project: Project, *, link_current: bool, fps: float | None = None, scale: float = 1.0
 ) -> tuple[str, list[str]]:
-    """The project's BVH text and notes (which motion it holds)."""
-    motion, notes = project_motion(project)
+    """The project's BVH text and notes (which motion it holds); see ``project_motion``."""
+    motion, notes = project_motion(project, link_current=link_current)
     text = bvh_text(
         motion.template,
         motion.rotations,
@@ -186,18 +189,18 @@ def _write_joint(
     lines.append(f"{pad}}}")
 
 
-def bvh_files(project: Project) -> dict[str, bytes]:
+def bvh_files(project: Project, *, link_current: bool) -> dict[str, bytes]:
     """``{"motion.bvh": ...}`` for the export folder, or nothing when no view has fits."""
     try:
-        text, _ = project_bvh(project)
+        text, _ = project_bvh(project, link_current=link_current)
     except _NO_MOTION:
         return {}
     return {BVH_FILE: text.encode("ascii")}
 
 
-def bvh_notes(project: Project) -> tuple[str, ...]:
+def bvh_notes(project: Project, *, link_current: bool) -> tuple[str, ...]:
     """What the exported BVH holds, or why there is none (for the export's notes)."""
     try:
-        return tuple(project_bvh(project)[1])
+        return tuple(project_bvh(project, link_current=link_current)[1])
     except _NO_MOTION as error:
         return (f"no {BVH_FILE}: {error}",)

@@ -93,6 +93,7 @@ def export_project(
     normalize_size: bool | None = None,
     sheet_columns: int | None = None,
     frame_pattern: str | None = None,
+    link_current: bool = False,
 ) -> ExportResult:
     """Write the chosen formats of the project's animation into the folder ``out``.
 
@@ -104,7 +105,8 @@ def export_project(
     ``match_colors`` and ``normalize_size`` override the project's tone matching and
     size normalisation (the sprites are then rebuilt). ``sheet_columns`` lays the sheet
     out as a grid of that many columns instead of packing it (``sheet.pack_sheet``);
-    ``frame_pattern`` names the frame files (``media.frame_paths``).
+    ``frame_pattern`` names the frame files (``media.frame_paths``). The BVH composes
+    the two views only when ``link_current`` (``pipeline.is_current(project, "link")``).
     Raises ``ExportError`` (nothing is changed in ``out``) when there is nothing to
     export or ``out`` cannot be written, lies inside the project folder, or holds files
     herdstudio did not write where it would write (unless ``overwrite``); ``Cancelled``
@@ -139,6 +141,8 @@ def export_project(
         The sprite sheet as a grid of this many columns (default: packed).
     frame_pattern : str, optional
         The frame files' names, e.g. ``"{view}-{frame:03d}"`` (default ``{view}_{index:02d}``).
+    link_current : bool
+        Whether the project's link is current: the BVH then holds the composed motion.
 
     Returns
     -------
@@ -181,7 +185,8 @@ def export_project(
         sets, playback = with_inbetweens(sets, playback, method=inbetween, count=inbetweens)
     if readable:
         sets = {v: readable_sprites(s, **readable) for v, s in sets.items()}  # type: ignore[arg-type]
-    files = _render(project, sets, playback, chosen, step, (sheet_columns, frame_pattern))
+    layout = (sheet_columns, frame_pattern)
+    files = _render(project, sets, playback, chosen, step, layout, link_current=link_current)
     notes = (
         quality_notes(project, views)
         + tuple(
@@ -189,7 +194,7 @@ def export_project(
             for v in views
             if sets[v].source == "silhouette"
         )
-        + (bvh_notes(project) if "bvh" in chosen else ())
+        + (bvh_notes(project, link_current=link_current) if "bvh" in chosen else ())
     )
     removed = install_files(folder, files, overwrite=overwrite, protected=guard)
     step()
@@ -205,6 +210,8 @@ def _render(
     chosen: tuple[str, ...],
     step: Callable[[], None],
     layout: tuple[int | None, str | None] = (None, None),
+    *,
+    link_current: bool = False,
 ) -> dict[str, bytes]:
     """The bytes of every chosen output file, keyed by path relative to the export folder."""
     stems = file_stems(playback.views)
@@ -236,7 +243,7 @@ def _render(
             files["sprites.tres"] = godot_sprite_frames(sheet, playback).encode("utf-8")
             files.setdefault("sprites.png", sheet_png)
         elif fmt == "bvh":
-            files.update(bvh_files(project))
+            files.update(bvh_files(project, link_current=link_current))
         step()
     return files
 

@@ -46,8 +46,8 @@ Public functions, by module:
 - ``ordering.flagged_reasons``: Snapshots the ordering keeps although a rule flags them, and why.
 - ``ordering.flagged_calves``: The ordered snapshots flagged as a calf, and why.
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
-- ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else
-  computed now).
+- ``ordering.compute_cycle``: The view's motion cycle, from ``distances`` when given (else computed
+  now).
 - ``path.cost.removal_deltas``: How the sums of steps and of squared steps change when each node is
   cut out from between its neighbours.
 - ``path.cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
@@ -65,8 +65,6 @@ Public functions, by module:
   ``path``, or None where it cannot apply.
 - ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become its
   forced extremes.
-- ``pinned.current_distances``: The view's stored distances if they still hold every usable
-  snapshot's current mask.
 - ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms and
   extremes.
 - ``path.local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).

@@ -205,8 +205,17 @@ def cycle_inputs(project: Project, view_id: str) -> str:
     return fingerprint("cycle", distances_inputs(project, view_id), search, chosen)
 
 
-def compute_cycle(project: Project, view_id: str, *, progress: Progress | None = None) -> Cycle:
-    """The view's motion cycle, from its stored distances when fresh (else computed now).
+def compute_cycle(
+    project: Project,
+    view_id: str,
+    *,
+    distances: Distances | None = None,
+    progress: Progress | None = None,
+) -> Cycle:
+    """The view's motion cycle, from ``distances`` when given (else computed now).
+
+    Whether stored distances are current is the pipeline's question
+    (``pipeline.is_fresh``): its cycle step passes them in when they are.
 
     Raises ``OrderingError`` when the constraints name snapshots that are not in the
     view or are excluded, and for the cases ``order_cycle`` refuses.
@@ -217,6 +226,9 @@ def compute_cycle(project: Project, view_id: str, *, progress: Progress | None =
         Read only; its ``parameters`` and the view's ``constraints`` steer the search.
     view_id : str
         The view to order.
+    distances : Distances, optional
+        The view's current distances (``compute_distances`` of this project); computed
+        now when not given.
     progress : callable ``(done, total) -> None``, optional
         May raise ``Cancelled``.
 
@@ -231,8 +243,7 @@ def compute_cycle(project: Project, view_id: str, *, progress: Progress | None =
         Constraints naming snapshots not in the view (or excluded), and what
         ``path.motion.order_cycle`` refuses.
     """
-    distances = project.distances.get(view_id)
-    if distances is None or distances.inputs != distances_inputs(project, view_id):
+    if distances is None:
         distances = compute_distances(project, view_id, progress=progress)
     ids = list(distances.snapshot_ids)
     index = {sid: i for i, sid in enumerate(ids)}

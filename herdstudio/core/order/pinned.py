@@ -5,8 +5,10 @@ order *is* the cycle: the GUI pins it (``pinned_constraints``) and scores it her
 ``path_cost`` over the stored distance matrix, normalized exactly as ``order_cycle``
 normalizes it (by the largest distance among the kept snapshots: not excluded, and not
 an outlier unless the order holds it), so the cost matches what the optimizer would
-report for the same path. The result's ``inputs`` is the project's ``cycle_inputs``,
-so the hand-made cycle is fresh and saved as such.
+report for the same path. Which stored distances are still usable is the pipeline's
+question (``pipeline.usable_distances``): the caller passes them in. The result's
+``inputs`` is the project's ``cycle_inputs``, so the hand-made cycle is fresh and saved
+as such.
 
 Moving an extreme never fails: a half cycle's extremes are the ends of its order (the
 snapshot the user moved to an end becomes the new extreme); a full cycle has no ends,
@@ -21,7 +23,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from herdstudio.core.errors import OrderingError
-from herdstudio.core.order.ordering import cycle_inputs, distances_inputs
+from herdstudio.core.order.ordering import cycle_inputs
 from herdstudio.core.order.path.cost import min_length, path_cost
 from herdstudio.core.order.path.motion import check_distances, find_extremes, find_outliers
 from herdstudio.core.project.model import (
@@ -51,37 +53,41 @@ def pinned_constraints(
     return dataclasses.replace(old, pinned=order, extremes=extremes)
 
 
-def current_distances(project: Project, view_id: str) -> Distances | None:
-    """The view's stored distances if they still hold every usable snapshot's current mask.
-
-    Rows of snapshots excluded since are fine (a distance depends on its two masks only,
-    so leaving a snapshot out just drops its row); a new, changed or re-included snapshot
-    without a current row makes the matrix unusable (``None``).
-    """
-    distances = project.distances.get(view_id)
-    if distances is None:
-        return None
-    known = set(distances.snapshot_ids)
-    view = project.snapshots_of(view_id)
-    if any(not s.excluded and s.id not in known for s in view):
-        return None
-    probe = dataclasses.replace(
-        project,
-        snapshots={
-            sid: (dataclasses.replace(s, excluded=sid not in known) if s.view == view_id else s)
-            for sid, s in project.snapshots.items()
-        },
-    )
-    return distances if distances_inputs(probe, view_id) == distances.inputs else None
-
-
-def score_order(project: Project, view_id: str, order: Sequence[str], kind: CycleKind) -> Cycle:
+def score_order(
+    project: Project,
+    view_id: str,
+    order: Sequence[str],
+    kind: CycleKind,
+    *,
+    distances: Distances | None,
+) -> Cycle:
     """The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms and extremes.
 
-    ``project`` already holds the edit (constraints, excluded flags). Raises
-    ``OrderingError`` when the order is too short, repeats or names a snapshot that is
-    excluded or not in the view, or when the stored distances are missing or out of
-    date (compute them first; see ``current_distances``).
+    Parameters
+    ----------
+    project : Project
+        Read only; it already holds the edit (constraints, excluded flags).
+    view_id : str
+        The view whose cycle is scored.
+    order : sequence of str
+        Snapshot ids in playing order.
+    kind : {"half", "full"}
+        The cycle's kind.
+    distances : Distances or None
+        The view's stored distances when they still hold every usable snapshot
+        (``pipeline.usable_distances``); None when they are missing or out of date.
+
+    Returns
+    -------
+    Cycle
+        The order with its cost, terms, outliers and extremes; its ``inputs`` are the
+        project's ``cycle_inputs``, so it is fresh.
+
+    Raises
+    ------
+    OrderingError
+        The order is too short, repeats or names a snapshot that is excluded or not in
+        the view, or ``distances`` is None (compute them first).
     """
     order = tuple(order)
     if len(order) < min_length(kind):
@@ -93,7 +99,6 @@ def score_order(project: Project, view_id: str, order: Sequence[str], kind: Cycl
         if snapshot is None or snapshot.view != view_id or snapshot.excluded:
             why = "is excluded from" if snapshot is not None and snapshot.excluded else "is not in"
             raise OrderingError(f"snapshot {sid!r} {why} view {view_id!r}")
-    distances = current_distances(project, view_id)
     if distances is None:
         raise OrderingError(f"the shape distances of view {view_id!r} are missing or out of date")
     ids = list(distances.snapshot_ids)

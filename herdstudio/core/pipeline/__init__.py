@@ -17,6 +17,10 @@ GUI pushes it as one undo step, the CLI applies it and saves (``commit``). The C
 (``run``, ``link``, ``info``, ``export``), the screenshot path and the GUI panels all ask
 these functions, and no other module compares fingerprints.
 
+``is_fresh`` asks the rule for one stored result (a hand-kept fit too); ``usable_distances``
+(the distances a hand-made order is scored on) and ``sprites_current`` (the playback's
+sprites, derived and never saved) ask it for what is not a step of the table.
+
 ``run_pipeline`` is the headless whole: ``ensure`` of every step plus the sprites,
 committed into the project and saved when it has a folder and anything changed, also when
 a later step fails or is cancelled, so finished work is never lost. Sprites are derived
@@ -29,6 +33,7 @@ import time
 from collections.abc import Collection, Iterable
 from pathlib import Path
 
+from herdstudio.core.pipeline.fresh import sprites_current, usable_distances
 from herdstudio.core.pipeline.report import (
     STEP_UNITS,
     Action,
@@ -47,6 +52,7 @@ from herdstudio.core.pipeline.steps import (
     VIEW_STEPS,
     StepSpec,
     changes_between,
+    is_fresh,
     keys_of,
     link_status,
     result_state,
@@ -71,9 +77,12 @@ __all__ = [
     "commit",
     "ensure",
     "is_current",
+    "is_fresh",
     "run_pipeline",
+    "sprites_current",
     "stale_results",
     "status",
+    "usable_distances",
 ]
 
 

@@ -51,6 +51,15 @@ def _compute_into(table: str, compute: Callable[..., Any]) -> Callable[..., str]
     return run
 
 
+def _compute_cycle(project: Project, key: str, progress: Progress | None) -> str:
+    """The cycle, from the stored distances when they are current (else computed now)."""
+    distances = project.distances.get(key) if is_fresh(project, "distances", key) else None
+    project.cycles[key] = ordering.compute_cycle(
+        project, key, distances=distances, progress=progress
+    )
+    return ""
+
+
 def _compute_link(project: Project, _key: str, _progress: Progress | None) -> str:
     project.link = posing.compute_link(project)
     return ""
@@ -78,7 +87,7 @@ STEP_TABLE: dict[Step, StepSpec] = {
             "cycle",
             "cycles",
             lambda p, k: ordering.cycle_inputs(p, k),
-            _compute_into("cycles", lambda: ordering.compute_cycle),
+            _compute_cycle,
             "the cycle of view {key!r} is stale",
         ),
         StepSpec(
@@ -124,14 +133,28 @@ def result_state(project: Project, step: Step, key: str) -> Status:
     result = spec.stored(project, key)
     if result is None:
         return Status(step, key, "missing")
-    try:
-        fresh, note = result.inputs == spec.inputs(project, key), ""
-    except HerdstudioError as error:  # e.g. its template file is gone: it cannot be current
-        fresh, note = False, str(error)
+    fresh, note = same_inputs(result, lambda: spec.inputs(project, key))
     if step == "fit" and result.manual:
         note = "" if fresh else "hand-corrected fit kept; its inputs changed"
         return Status(step, key, "hand-kept", note)
     return Status(step, key, "up to date" if fresh else "stale", note)
+
+
+def same_inputs(result: Any, fingerprint: Callable[[], str]) -> tuple[bool, str]:
+    """The one comparison of fingerprints: whether ``result.inputs`` is ``fingerprint()``,
+    and why not when the fingerprint cannot be made (e.g. a template file is gone)."""
+    try:
+        return result.inputs == fingerprint(), ""
+    except HerdstudioError as error:  # what it was computed from is gone: it cannot be current
+        return False, str(error)
+
+
+def is_fresh(project: Project, step: Step, key: str) -> bool:
+    """Whether ``key``'s stored result of ``step`` matches the project now (manual or not)."""
+    result = STEP_TABLE[step].stored(project, key)
+    return (
+        result is not None and same_inputs(result, lambda: STEP_TABLE[step].inputs(project, key))[0]
+    )
 
 
 def link_status(project: Project) -> list[Status]:

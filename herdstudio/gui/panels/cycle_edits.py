@@ -22,7 +22,7 @@ from PySide6.QtCore import QObject, Signal
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import pinned
 from herdstudio.core.order.path.cost import min_length
-from herdstudio.core.pipeline import PipelineReport, Step, commit, ensure
+from herdstudio.core.pipeline import PipelineReport, Step, commit, ensure, usable_distances
 from herdstudio.core.project.model import (
     Cycle,
     CycleKind,
@@ -150,7 +150,8 @@ class CycleEditor(QObject):
         changes.append(("constraints", view, constraints))
         probe = _applied(project, changes)
         try:
-            scored = pinned.score_order(probe, view, order, cycle.kind)
+            distances = usable_distances(probe, view)
+            scored = pinned.score_order(probe, view, order, cycle.kind, distances=distances)
         except OrderingError:
             scored = None
         if scored is not None:
@@ -188,7 +189,8 @@ class CycleEditor(QObject):
 
         def work(progress: Progress) -> tuple[Distances, Cycle]:
             commit(project, ensure(project, ("distances",), views=[view], progress=progress))
-            return project.distances[view], pinned.score_order(project, view, order, kind)
+            distances = project.distances[view]
+            return distances, pinned.score_order(project, view, order, kind, distances=distances)
 
         def done(result: tuple[Distances, Cycle]) -> None:
             if self.session.project.constraints.get(view) is not constraints:

@@ -21,8 +21,9 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.animate.playback import FrameRef, Playback, ViewFrame
-from herdstudio.core.animate.sprites import SpriteSet, sprites_inputs
+from herdstudio.core.animate.sprites import SpriteSet
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.pipeline import sprites_current
 from herdstudio.core.project.model import Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
@@ -133,11 +134,11 @@ class PlaybackPanel(QWidget):
         if not views:
             self._set_sets({}, "Order the snapshots on the Graph panel to see them play")
             return
+        sets, side = self.sets, PANEL_SPRITE_SIDE
         stale = [
             v
             for v in views
-            if v not in self.sets
-            or self.sets[v].inputs != sprites_inputs(project, v, max_side=PANEL_SPRITE_SIDE)
+            if v not in sets or not sprites_current(project, sets[v], max_side=side)
         ]
         if not stale:
             self._set_sets({v: self.sets[v] for v in views})
