@@ -26,9 +26,9 @@ from __future__ import annotations
 import hashlib
 import json
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args, get_type_hints
 
 import numpy as np
 
@@ -116,13 +116,23 @@ class Snapshot:
         return self.mask[:, ::-1] if self.flipped else self.mask
 
 
+def saved(kind: str, default: Any = MISSING, **options: Any) -> Any:
+    """A result field, with how project.json holds it: ``kind`` names the codec in
+    ``project.result_codec.CODECS`` and ``options`` tune it (choices, a length...).
+
+    The schema reads and writes each result from these fields alone, so a result's fields
+    are declared once, here; ``"key"`` marks the field that is the result's table key.
+    """
+    return field(default=default, metadata={"saved": kind, **options})
+
+
 @dataclass(frozen=True, slots=True, eq=False)
 class Distances:
     """The shape-distance matrix of a view's snapshots, rows in ``snapshot_ids`` order."""
 
-    snapshot_ids: tuple[str, ...]
-    matrix: np.ndarray
-    inputs: str
+    snapshot_ids: tuple[str, ...] = saved("ids")
+    matrix: np.ndarray = saved("matrix")
+    inputs: str = saved("text")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "snapshot_ids", tuple(self.snapshot_ids))
@@ -138,14 +148,14 @@ class Cycle:
     ``terms`` holds the cost's parts ``{"Cs", "Cu", "Cd"}``.
     """
 
-    view: str
-    order: tuple[str, ...]
-    kind: CycleKind
-    cost: float
-    terms: Mapping[str, float]
-    outliers: tuple[str, ...]
-    extremes: tuple[str, str]
-    inputs: str
+    view: str = saved("key")
+    order: tuple[str, ...] = saved("ids")
+    kind: CycleKind = saved("choice", choices=("half", "full"))
+    cost: float = saved("number")
+    terms: Mapping[str, float] = saved("named_numbers")
+    outliers: tuple[str, ...] = saved("ids")
+    extremes: tuple[str, str] = saved("ids", length=2, unique=False)
+    inputs: str = saved("text")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -157,14 +167,14 @@ class Fit:
     joints keep their rotation when the rest is refitted; ``manual`` marks a hand edit.
     """
 
-    snapshot_id: str
-    template: str
-    pose: Mapping[str, tuple[float, float, float, float]]
-    placement: Mapping[str, float]
-    iou: float
-    inputs: str
-    locked: tuple[str, ...] = ()
-    manual: bool = False
+    snapshot_id: str = saved("key")
+    template: str = saved("text")
+    pose: Mapping[str, tuple[float, float, float, float]] = saved("pose")
+    placement: Mapping[str, float] = saved("placement")
+    iou: float = saved("fraction")
+    inputs: str = saved("text")
+    locked: tuple[str, ...] = saved("texts", ())
+    manual: bool = saved("flag", False)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -179,17 +189,17 @@ class Link:
     how clearly the best shift wins (None: not measured) and ``ambiguous`` flags a guess.
     """
 
-    views: tuple[str, str]
-    shift: int
-    reversed: bool
-    costs: tuple[float, ...]
-    pairs: tuple[tuple[int, int], ...]
-    inputs: str
-    method: str = "report"
-    costs_forward: tuple[float, ...] = ()
-    costs_reversed: tuple[float, ...] = ()
-    confidence: float | None = None
-    ambiguous: bool = False
+    views: tuple[str, str] = saved("views")
+    shift: int = saved("shift", after=("pairs", "costs"))
+    reversed: bool = saved("flag")
+    costs: tuple[float, ...] = saved("numbers", empty="a link has a cost per shift")
+    pairs: tuple[tuple[int, int], ...] = saved("pairs")
+    inputs: str = saved("text")
+    method: str = saved("text", "report")
+    costs_forward: tuple[float, ...] = saved("numbers", ())
+    costs_reversed: tuple[float, ...] = saved("numbers", ())
+    confidence: float | None = saved("fraction", None)
+    ambiguous: bool = saved("flag", False)
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -207,14 +217,16 @@ class Heading:
     snapshots whose facing the user set (kept while their mask is unchanged).
     """
 
-    view: str
-    facing: str
-    snapshots: Mapping[str, str]
-    confidence: Mapping[str, float]
-    digests: Mapping[str, str]
-    inputs: str
-    herd_confidence: float | None = None
-    manual: tuple[str, ...] = ()
+    view: str = saved("key")
+    facing: str = saved("choice", choices=("left", "right"))
+    snapshots: Mapping[str, str] = saved(
+        "by_snapshot", each="choice", choices=("left", "right", "unknown")
+    )
+    confidence: Mapping[str, float] = saved("by_snapshot", each="fraction")
+    digests: Mapping[str, str] = saved("by_snapshot", each="text")
+    inputs: str = saved("text")
+    herd_confidence: float | None = saved("fraction", None)
+    manual: tuple[str, ...] = saved("ids_among", (), among="snapshots")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -348,6 +360,12 @@ VALUE_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("edit") =
 """The ``Project`` fields that hold one frozen value (an edit swaps the whole value)."""
 RESULT_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("result"))
 """The computed results, each carrying its ``inputs`` fingerprint (saved under ``results``)."""
+RESULT_TYPES: dict[str, type] = {
+    name: next(a for a in get_args(hint) if a not in (str, type(None)))  # dict[str, X], X | None
+    for name, hint in get_type_hints(Project).items()
+    if name in RESULT_FIELDS
+}
+"""The type of each result field's values (``cycles``: ``Cycle``, ``link``: ``Link``)."""
 
 
 def mask_digest(mask: np.ndarray) -> str:
