@@ -280,16 +280,7 @@ def compute_cycle(
         pinned=pinned,
         progress=progress,
     )
-    return Cycle(
-        view=view_id,
-        order=tuple(ids[i] for i in result.order),
-        kind=result.kind,
-        cost=result.cost,
-        terms=dict(result.terms),
-        outliers=tuple(calves) + tuple(ids[i] for i in result.outliers),
-        extremes=(ids[result.extremes[0]], ids[result.extremes[1]]),
-        inputs=cycle_inputs(project, view_id),
-    )
+    return result.as_cycle(view_id, ids, cycle_inputs(project, view_id), outliers=calves)
 
 
 def _breaking_calves(

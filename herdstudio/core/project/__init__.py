@@ -95,6 +95,14 @@ Public functions, by module:
 - ``model.as_rng``: A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
 - ``model.mask_digest``: A short content hash of a mask, for result fingerprints.
 - ``model.fingerprint``: A stable hash of JSON-able parts (strings, numbers, lists, dicts).
+- ``model.saved``: A result field, with how project.json holds it (a codec kind of
+  ``result_codec.CODECS`` and its options).
+- ``result_codec.snapshot_ids``: A list of snapshot ids, all of ``view`` (and distinct when
+  ``unique``).
+- ``result_codec.result_ids``: The snapshot ids a result's ``ids`` fields hold.
+- ``result_codec.decode_result``: One result of type ``cls`` from its document entry, checked field
+  by field.
+- ``result_codec.encode_result``: The document entry of one result: every field but its key.
 - ``disk.safefile.check_regular_file``: The ``stat`` of ``path`` if it is a regular file no larger
   than ``limit``.
 - ``disk.safefile.read_limited``: The bytes of a regular file of at most ``limit`` bytes (checked

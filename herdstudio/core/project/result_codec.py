@@ -64,13 +64,13 @@ class Entry:
         return self.project.snapshots
 
 
-def number_out(value: float) -> float | str:
+def _number_out(value: float) -> float | str:
     """A float for JSON: non-finite values become ``"inf"``, ``"-inf"`` or ``"nan"``."""
     value = float(value)
     return value if math.isfinite(value) else str(value)
 
 
-def finite(check: Checker, value: Any, field: str, low: float, high: float) -> float:
+def _finite(check: Checker, value: Any, field: str, low: float, high: float) -> float:
     """A number in [low, high], NaN and infinities refused."""
     number = check.as_float(value, field, low, high)
     if not math.isfinite(number):
@@ -117,7 +117,7 @@ def _choice(entry: Entry, value: Any, at: str, options: Mapping) -> str:
 def _fraction(entry: Entry, value: Any, at: str, options: Mapping) -> float | None:
     if value is None and options.get("default", MISSING) is None:
         return None
-    return finite(entry.check, value, at, 0.0, 1.0)
+    return _finite(entry.check, value, at, 0.0, 1.0)
 
 
 def _numbers(entry: Entry, value: Any, at: str, options: Mapping) -> tuple[float, ...]:
@@ -168,9 +168,9 @@ def _placement(entry: Entry, value: Any, at: str, _options: Mapping) -> dict[str
     check, limit = entry.check, PLACEMENT_LIMIT
     data = check.as_obj(value, at, required=("tx", "ty", "scale"), optional=("flip",))
     placement: dict[str, float | bool] = {
-        "tx": finite(check, data["tx"], f"{at}.tx", -limit, limit),
-        "ty": finite(check, data["ty"], f"{at}.ty", -limit, limit),
-        "scale": finite(check, data["scale"], f"{at}.scale", 0.0, limit),
+        "tx": _finite(check, data["tx"], f"{at}.tx", -limit, limit),
+        "ty": _finite(check, data["ty"], f"{at}.ty", -limit, limit),
+        "scale": _finite(check, data["scale"], f"{at}.scale", 0.0, limit),
     }
     if "flip" in data:
         flip = data["flip"]
@@ -223,7 +223,7 @@ def _kept(entry: Entry, value: Mapping | tuple, _options: Mapping) -> Any:
 
 
 def _fraction_out(_entry: Entry, value: float | None, _options: Mapping) -> float | str | None:
-    return None if value is None else number_out(value)
+    return None if value is None else _number_out(value)
 
 
 CODECS: dict[str, tuple[Callable[..., Any], Callable[..., Any]]] = {
@@ -231,17 +231,17 @@ CODECS: dict[str, tuple[Callable[..., Any], Callable[..., Any]]] = {
     "text": (lambda e, v, at, _o: e.check.as_str(v, at), _same),
     "choice": (_choice, _same),
     "flag": (lambda e, v, at, _o: e.check.as_bool(v, at), lambda _e, v, _o: bool(v)),
-    "number": (lambda e, v, at, _o: e.check.as_float(v, at), lambda _e, v, _o: number_out(v)),
+    "number": (lambda e, v, at, _o: e.check.as_float(v, at), lambda _e, v, _o: _number_out(v)),
     "fraction": (_fraction, _fraction_out),
-    "numbers": (_numbers, lambda _e, v, _o: [number_out(x) for x in v]),
-    "named_numbers": (_named_numbers, lambda _e, v, _o: {k: number_out(x) for k, x in v.items()}),
+    "numbers": (_numbers, lambda _e, v, _o: [_number_out(x) for x in v]),
+    "named_numbers": (_named_numbers, lambda _e, v, _o: {k: _number_out(x) for k, x in v.items()}),
     "texts": (_texts, lambda _e, v, _o: list(v)),
     "by_snapshot": (_by_snapshot, _kept),
     "ids_among": (_ids_among, _kept),
-    "pose": (_pose, lambda _e, v, _o: {j: [number_out(x) for x in q] for j, q in v.items()}),
+    "pose": (_pose, lambda _e, v, _o: {j: [_number_out(x) for x in q] for j, q in v.items()}),
     "placement": (
         _placement,
-        lambda _e, v, _o: {k: x if isinstance(x, bool) else number_out(x) for k, x in v.items()},
+        lambda _e, v, _o: {k: x if isinstance(x, bool) else _number_out(x) for k, x in v.items()},
     ),
     "matrix": (_matrix, lambda e, _v, _o: e.matrix(e.key, e.result)),
     "views": (_views, lambda _e, v, _o: list(v)),

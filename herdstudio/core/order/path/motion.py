@@ -30,7 +30,7 @@ order reads the pinned ones forward (a full cycle then starts at pinned[0]).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -50,7 +50,7 @@ from herdstudio.core.order.path.search import (
     xu_evaluations,
 )
 from herdstudio.core.progress import span
-from herdstudio.core.project.model import CycleKind, Progress, RngLike, as_rng
+from herdstudio.core.project.model import Cycle, CycleKind, Progress, RngLike, as_rng
 
 CYCLES = ("auto", "half", "full")
 METHODS = ("default", "random", "annealing-xu", "exhaustive", "local")
@@ -63,7 +63,8 @@ METHODS = ("default", "random", "annealing-xu", "exhaustive", "local")
 
 @dataclass(frozen=True, slots=True)
 class OrderResult:
-    """A motion cycle as indices into the input matrix.
+    """A motion cycle as indices into the input matrix: the fields it shares with ``Cycle``
+    (order, kind, cost, terms, outliers, extremes), which ``as_cycle`` names by id.
 
     ``terms`` holds ``Cs``, ``Cu``, ``Cd``; ``alternatives`` the best cost found for each
     kind tried (both for ``cycle="auto"``) and ``loop_costs`` the cost of each as played
@@ -80,6 +81,36 @@ class OrderResult:
     evaluations: int
     alternatives: dict[str, float] = field(default_factory=dict)
     loop_costs: dict[str, float] = field(default_factory=dict)
+
+    def as_cycle(
+        self, view: str, ids: Sequence[str], inputs: str, *, outliers: Sequence[str] = ()
+    ) -> Cycle:
+        """The project's ``Cycle`` of this result: each index field named by ``ids``.
+
+        Parameters
+        ----------
+        view : str
+            The view the cycle orders.
+        ids : sequence of str
+            The snapshot id of each row of the matrix that was ordered.
+        inputs : str
+            The cycle's fingerprint (``ordering.cycle_inputs``).
+        outliers : sequence of str
+            Snapshots left out before the search, listed first among the outliers.
+
+        Returns
+        -------
+        Cycle
+            Built from the fields ``Cycle`` declares: its ``"ids"`` fields from indices.
+        """
+        values: dict = {"view": view, "inputs": inputs}
+        for f in fields(Cycle):
+            if f.name not in values:
+                value = getattr(self, f.name)
+                ids_field = f.metadata.get("saved") == "ids"
+                values[f.name] = tuple(ids[i] for i in value) if ids_field else value
+        values["outliers"] = (*outliers, *values["outliers"])
+        return Cycle(**{**values, "terms": dict(self.terms)})
 
 
 def check_distances(distances: np.ndarray) -> np.ndarray:
