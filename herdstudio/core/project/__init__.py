@@ -60,6 +60,8 @@ Public functions, by module:
   asymmetric entries), or None.
 - ``disk.io.save_project``: Write ``project`` into ``folder`` (default: ``project.folder``)
   atomically.
+- ``disk.save_plan.remove_unreferenced``: After a save: drop masks and matrices project.json no
+  longer names, and killed saves' temps.
 - ``disk.io.new_project``: A project with one view per photo, not yet saved (views hold absolute
   paths).
 - ``coco.quiet_pycocotools``: pycocotools' decoder warns about NumPy 2's ``copy`` keyword; the masks
