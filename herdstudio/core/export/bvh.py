@@ -83,8 +83,22 @@ def bvh_text(
 def project_motion(project: Project, *, link_current: bool) -> tuple[Motion, list[str]]:
     """The motion to export and notes: two linked views composed, else the first fitted view.
 
-    ``link_current`` is the pipeline's answer (``pipeline.is_current(project, "link")``):
-    a link that is not current is left out, with a note.
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    link_current : bool
+        The pipeline's answer, ``pipeline.is_current(project, "link")``: a link that is
+        not current is left out, with a note.
+
+    Returns
+    -------
+    tuple of (Motion, list of str)
+
+    Raises
+    ------
+    ExportError
+        No view whose cycle frames all have a fitted skeleton.
     """
     notes: list[str] = []
     link = project.link
@@ -121,7 +135,29 @@ def root_path(project: Project, motion: Motion) -> np.ndarray:
 def project_bvh(
     project: Project, *, link_current: bool, fps: float | None = None, scale: float = 1.0
 ) -> tuple[str, list[str]]:
-    """The project's BVH text and notes (which motion it holds); see ``project_motion``."""
+    """The project's BVH text and notes (which motion it holds).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    link_current : bool
+        The pipeline's answer, ``pipeline.is_current(project, "link")``: a link that is
+        not current is left out, with a note.
+    fps : float, optional
+        Frames per second (default: the project's).
+    scale : float
+        Template units to BVH units.
+
+    Returns
+    -------
+    tuple of (str, list of str)
+
+    Raises
+    ------
+    ExportError
+        No fitted view (as ``project_motion``), or a motion that does not fit its template.
+    """
     motion, notes = project_motion(project, link_current=link_current)
     text = bvh_text(
         motion.template,
@@ -190,7 +226,20 @@ def _write_joint(
 
 
 def bvh_files(project: Project, *, link_current: bool) -> dict[str, bytes]:
-    """``{"motion.bvh": ...}`` for the export folder, or nothing when no view has fits."""
+    """``{"motion.bvh": ...}`` for the export folder, or nothing when no view has fits.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    link_current : bool
+        The pipeline's answer, ``pipeline.is_current(project, "link")``: a link that is
+        not current is left out, with a note.
+
+    Returns
+    -------
+    dict of str to bytes
+    """
     try:
         text, _ = project_bvh(project, link_current=link_current)
     except _NO_MOTION:
@@ -199,7 +248,20 @@ def bvh_files(project: Project, *, link_current: bool) -> dict[str, bytes]:
 
 
 def bvh_notes(project: Project, *, link_current: bool) -> tuple[str, ...]:
-    """What the exported BVH holds, or why there is none (for the export's notes)."""
+    """What the exported BVH holds, or why there is none (for the export's notes).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    link_current : bool
+        The pipeline's answer, ``pipeline.is_current(project, "link")``: a link that is
+        not current is left out, with a note.
+
+    Returns
+    -------
+    tuple of str
+    """
     try:
         return tuple(project_bvh(project, link_current=link_current)[1])
     except _NO_MOTION as error:

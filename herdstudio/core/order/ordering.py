@@ -56,8 +56,21 @@ def _ordered_snapshots(project: Project, view_id: str) -> list[Snapshot]:
 
 
 def left_out_reasons(project: Project, view_id: str) -> dict[str, str]:
-    """Why each snapshot of the view is not in its cycle, by id (``left_out``): excluded
-    by hand, partial, its view or pose, a calf, outlier, or not chosen by the optimizer."""
+    """Why each snapshot of the view is not in its cycle, by id (``left_out``).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    dict of str to str
+        Excluded by hand, partial, its view or pose, a calf, outlier, or not chosen by the
+        optimizer.
+    """
     return not_in_cycle_reasons(
         project,
         view_id,
@@ -67,16 +80,46 @@ def left_out_reasons(project: Project, view_id: str) -> dict[str, str]:
 
 
 def ordered_left_out(project: Project, view_id: str) -> dict[str, str]:
-    """The snapshots the ordering leaves out before it starts, and why: partial ones, then
-    those whose view or pose does not belong (each rule unless its option is off; pieces
-    first, then lying, then front or rear views), except those the user pinned or forced as
-    an extreme, while at least 3 snapshots are left (partial ones: all or none)."""
+    """The snapshots the ordering leaves out before it starts, and why.
+
+    Partial ones, then those whose view or pose does not belong (each rule unless its
+    option is off; pieces first, then lying, then front or rear views), except those the
+    user pinned or forced as an extreme, while at least 3 snapshots are left (partial
+    ones: all or none).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    dict of str to str
+        The reason by snapshot id.
+    """
     return _left_out_and_kept(project, view_id)[0]
 
 
 def flagged_reasons(project: Project, view_id: str) -> dict[str, str]:
-    """Snapshots the ordering keeps although a rule flags them, and why: a calf whose shape
-    fits the cycle, a view or pose kept by a pin or because fewer than 3 would be left."""
+    """Snapshots the ordering keeps although a rule flags them, and why.
+
+    A calf whose shape fits the cycle, a view or pose kept by a pin or because fewer than
+    3 would be left.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    dict of str to str
+        The reason by snapshot id.
+    """
     kept = _left_out_and_kept(project, view_id)[1]
     cycle = project.cycles.get(view_id)
     calves = flagged_calves(project, view_id)
@@ -110,8 +153,20 @@ def _left_out_and_kept(project: Project, view_id: str) -> tuple[dict[str, str], 
 
 
 def flagged_calves(project: Project, view_id: str) -> dict[str, str]:
-    """The ordered snapshots of the view flagged as a calf (proportions unlike the herd's),
-    and why; none when ``Parameters.leave_out_view_pose`` is off."""
+    """The ordered snapshots of the view flagged as a calf (proportions unlike the herd's).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    dict of str to str
+        Why, by snapshot id; empty when ``Parameters.leave_out_view_pose`` is off.
+    """
     if not project.parameters.leave_out_view_pose or view_id not in project.views:
         return {}
     ids = [s.id for s in _ordered_snapshots(project, view_id)]
@@ -119,7 +174,20 @@ def flagged_calves(project: Project, view_id: str) -> dict[str, str]:
 
 
 def distances_inputs(project: Project, view_id: str) -> str:
-    """Fingerprint of what the view's distance matrix is computed from."""
+    """Fingerprint of what the view's distance matrix is computed from.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    str
+        The ``inputs`` a current ``Distances`` of the view carries.
+    """
     params = project.parameters
     snapshots = [
         [s.id, mask_digest(s.oriented_mask()), s.flipped]
@@ -133,9 +201,6 @@ def compute_distances(
     project: Project, view_id: str, *, progress: Progress | None = None
 ) -> Distances:
     """The shape-distance matrix of the view's snapshots that are not excluded.
-
-    Raises ``OrderingError`` with fewer than 3 such snapshots and ``MaskError`` (naming
-    the snapshot) for an empty or too small mask.
 
     Parameters
     ----------
@@ -186,7 +251,21 @@ def _constraints(project: Project, view_id: str) -> OrderingConstraints:
 
 
 def cycle_inputs(project: Project, view_id: str) -> str:
-    """Fingerprint of what the view's motion cycle is computed from."""
+    """Fingerprint of what the view's motion cycle is computed from.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    str
+        The ``inputs`` a current ``Cycle`` of the view carries (it includes the
+        distances' fingerprint).
+    """
     params = project.parameters
     constraints = _constraints(project, view_id)
     search = [
@@ -216,9 +295,6 @@ def compute_cycle(
 
     Whether stored distances are current is the pipeline's question
     (``pipeline.is_fresh``): its cycle step passes them in when they are.
-
-    Raises ``OrderingError`` when the constraints name snapshots that are not in the
-    view or are excluded, and for the cases ``order_cycle`` refuses.
 
     Parameters
     ----------

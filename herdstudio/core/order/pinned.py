@@ -41,6 +41,19 @@ def pinned_constraints(
     """The constraints that pin ``order``: a half cycle's ends become its forced extremes.
 
     A full cycle keeps forced extremes that are still in the order and drops the others.
+
+    Parameters
+    ----------
+    old : OrderingConstraints or None
+        The view's constraints before the edit.
+    order : sequence of str
+        The snapshot ids in their new playing order.
+    kind : {"half", "full"}
+        The cycle's kind.
+
+    Returns
+    -------
+    OrderingConstraints
     """
     order = tuple(order)
     old = old or OrderingConstraints()

@@ -132,7 +132,23 @@ def status(
 
 
 def is_current(project: Project, step: Step, key: str = "") -> bool:
-    """Whether the saved result of one step and key is up to date (hand-kept counts)."""
+    """Whether the saved result of one step and key is up to date (hand-kept counts).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    step : {"heading", "distances", "cycle", "fit", "link"}
+        The step.
+    key : str
+        The view id, or the snapshot id of a fit; ignored for ``link``.
+
+    Returns
+    -------
+    bool
+        False when the result is missing or stale (a link also when a linked view lost
+        its cycle).
+    """
     if step == "link":
         entries = link_status(project)
         return bool(entries) and entries[0].state == "up to date"
@@ -140,7 +156,18 @@ def is_current(project: Project, step: Step, key: str = "") -> bool:
 
 
 def stale_results(project: Project) -> list[str]:
-    """One line for each result ``status`` calls stale (missing ones are not listed)."""
+    """One line for each result ``status`` calls stale (missing ones are not listed).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+
+    Returns
+    -------
+    list of str
+        The steps' stale lines, e.g. ``"the cycle of view 'side' is stale"``.
+    """
     return [
         STEP_TABLE[s.step].stale.format(key=s.key) for s in status(project) if s.state == "stale"
     ]
@@ -214,8 +241,22 @@ def ensure(
 
 
 def commit(project: Project, report: PipelineReport, *, save: bool = False) -> Path | None:
-    """Apply ``report.edit`` to ``project`` and, with ``save``, save it when it has a folder
-    and anything changed; returns (and records in the report) where it was saved."""
+    """Apply ``report.edit`` to ``project`` and, with ``save``, save it.
+
+    Parameters
+    ----------
+    project : Project
+        Changed in place.
+    report : PipelineReport
+        What ``ensure`` computed (nothing happens when its ``edit`` is None).
+    save : bool
+        Save when the project has a folder and anything changed.
+
+    Returns
+    -------
+    pathlib.Path or None
+        Where it was saved (also recorded in ``report.saved``).
+    """
     if report.edit is None:
         return None
     report.edit.apply(project)
@@ -237,10 +278,24 @@ def run_pipeline(
 ) -> PipelineReport:
     """``ensure`` committed into ``project`` and saved: the headless whole, for the CLI.
 
-    By default every step and each view's sprites (rebuilt every run, returned in
-    ``PipelineReport.sprites``, never saved); the other arguments are those of ``ensure``.
     The finished steps are committed and saved also when a later one fails or is
     cancelled, so finished work is never lost.
+
+    Parameters
+    ----------
+    project : Project
+        Changed in place: the new results are applied to it.
+    steps, views, progress, force, log
+        As in ``ensure``.
+    sprites : bool
+        Also build each view's sprites (rebuilt every run, returned in
+        ``PipelineReport.sprites``, never saved).
+    save : bool
+        Save the project when it has a folder and anything changed.
+
+    Returns
+    -------
+    PipelineReport
 
     Raises
     ------

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 from herdstudio.core.animate.sprites import SpriteSet
 from herdstudio.core.project.edit import Edit
@@ -17,13 +17,25 @@ Log = Callable[[str], None]
 STEP_UNITS = 1000
 """Progress units per step (the inner progress of a long step is spread over them)."""
 
-STEP_NAMES = ("heading", "distances", "cycle", "fit", "link")
-"""The saved steps, in the order they depend on (``steps.STEPS`` in table form)."""
+STEP_NAMES: tuple[Step, ...] = get_args(Step)
+"""The saved steps, in the order they depend on (``steps.STEP_TABLE`` has one row each)."""
 
 
 @dataclass(frozen=True, slots=True)
 class Status:
-    """One saved result's state: ``step``, ``key`` (a view, a snapshot id, or ``a+b``)."""
+    """One saved result's state, as ``pipeline.status`` reports it.
+
+    Attributes
+    ----------
+    step : {"heading", "distances", "cycle", "fit", "link"}
+        The step.
+    key : str
+        A view, a snapshot id (fits) or the two views joined by ``+`` (the link).
+    state : {"missing", "stale", "hand-kept", "up to date"}
+        What the freshness rule says.
+    note : str
+        Why, when there is more to say (a fingerprint that could not be made).
+    """
 
     step: Step
     key: str
@@ -38,7 +50,21 @@ class Status:
 
 @dataclass(frozen=True, slots=True)
 class StepRecord:
-    """One step's outcome: ``step`` (distances, cycle, fit, link, sprites), ``key``."""
+    """One step's outcome in a run.
+
+    Attributes
+    ----------
+    step : str
+        A step of ``STEP_NAMES``, or ``"sprites"``.
+    key : str
+        Its view or snapshot id.
+    action : {"computed", "reused", "kept", "skipped"}
+        What the run did with it.
+    seconds : float
+        Time spent computing it.
+    note : str
+        A line for the user (a heading's flips, a missing photo).
+    """
 
     step: str
     key: str
@@ -49,8 +75,21 @@ class StepRecord:
 
 @dataclass
 class PipelineReport:
-    """What ``ensure`` did: one record per step and key, the new results as one ``edit``
-    (None while nothing changed), the sprites it built, where it was saved."""
+    """What ``ensure`` did, filled as the steps finish.
+
+    Attributes
+    ----------
+    records : list of StepRecord
+        One per step and key.
+    edit : Edit or None
+        The new results (and the heading's flips) as one edit; None while nothing changed.
+    sprites : dict of str to SpriteSet
+        The sprites built, by view.
+    saved : pathlib.Path or None
+        Where ``commit`` saved the project.
+    seconds : float
+        The run's time.
+    """
 
     records: list[StepRecord] = field(default_factory=list)
     edit: Edit | None = None
@@ -59,6 +98,7 @@ class PipelineReport:
     seconds: float = 0.0
 
     def count(self, action: Action, step: str | None = None) -> int:
+        """How many records have ``action`` (of ``step`` only, when given)."""
         return sum(1 for r in self.records if r.action == action and step in (None, r.step))
 
     @property
@@ -90,7 +130,6 @@ class PipelineReport:
 
 def edit_text(report: PipelineReport) -> str:
     """``Compute 2 cycles, 7 fits`` from the computed records (the undo entry's label)."""
-    names = {"heading": "heading", "distances": "distances", "cycle": "cycle", "fit": "fit"}
     parts = []
     for step in STEP_NAMES:
         n = report.count("computed", step)
@@ -98,5 +137,5 @@ def edit_text(report: PipelineReport) -> str:
             parts.append("the link")
         elif n:
             plural = "" if n == 1 or step == "distances" else "s"
-            parts.append(f"{n} {names[step]}{plural}")
+            parts.append(f"{n} {step}{plural}")
     return "Compute " + ", ".join(parts) if parts else "Update the results"

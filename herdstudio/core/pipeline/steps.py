@@ -18,9 +18,18 @@ from herdstudio.core.project.model import TABLE_FIELDS, Progress, Project
 class StepSpec:
     """One saved step: where its result lives, what it depends on, how it is computed.
 
-    ``inputs(project, key)`` is the fingerprint a fresh result carries; ``compute(project,
-    key, progress)`` stores the new result into ``project`` (a detached copy) and returns a
-    note; ``stale`` is the line ``stale_results`` prints, with ``{key}``.
+    Attributes
+    ----------
+    name : {"heading", "distances", "cycle", "fit", "link"}
+        The step.
+    field : str
+        The ``Project`` field its results live in.
+    inputs : callable ``(project, key) -> str``
+        The fingerprint a current result carries.
+    compute : callable ``(project, key, progress) -> str``
+        Stores the new result into ``project`` (a detached copy) and returns a note.
+    stale : str
+        The line ``stale_results`` prints, with ``{key}``.
     """
 
     name: Step
@@ -113,13 +122,40 @@ VIEW_STEPS: tuple[Step, ...] = ("heading", "distances", "cycle")
 
 
 def views_of(project: Project, views: Iterable[str] | None) -> list[str]:
-    """The views a run works on: those with a snapshot that is not excluded."""
+    """The views a run works on: those with a snapshot that is not excluded.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    views : iterable of str or None
+        Only these (unknown ids are dropped); None: every view.
+
+    Returns
+    -------
+    list of str
+    """
     chosen = project.views if views is None else [v for v in views if v in project.views]
     return [v for v in chosen if project.snapshots_of(v, include_excluded=False)]
 
 
 def keys_of(project: Project, step: Step, views: list[str]) -> list[str]:
-    """Default keys of a step: the views, or the snapshots of their current cycles."""
+    """Default keys of a step: the views, or the snapshots of their current cycles.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    step : str
+        A step of ``STEP_TABLE``.
+    views : list of str
+        The views of the run.
+
+    Returns
+    -------
+    list of str
+        Empty for ``heading`` while ``auto_heading`` is off.
+    """
     if step == "heading" and not project.parameters.auto_heading:
         return []
     if step != "fit":
@@ -128,7 +164,23 @@ def keys_of(project: Project, step: Step, views: list[str]) -> list[str]:
 
 
 def result_state(project: Project, step: Step, key: str) -> Status:
-    """The freshness rule itself, for one result."""
+    """The freshness rule itself, for one result.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    step : str
+        A step of ``STEP_TABLE``.
+    key : str
+        Its key (view or snapshot id).
+
+    Returns
+    -------
+    Status
+        ``missing``, ``stale``, ``hand-kept`` (a fit marked manual) or ``up to date``,
+        with a note when the fingerprint could not be made.
+    """
     spec = STEP_TABLE[step]
     result = spec.stored(project, key)
     if result is None:
@@ -141,8 +193,21 @@ def result_state(project: Project, step: Step, key: str) -> Status:
 
 
 def same_inputs(result: Any, fingerprint: Callable[[], str]) -> tuple[bool, str]:
-    """The one comparison of fingerprints: whether ``result.inputs`` is ``fingerprint()``,
-    and why not when the fingerprint cannot be made (e.g. a template file is gone)."""
+    """The one comparison of fingerprints: whether ``result.inputs`` is ``fingerprint()``.
+
+    Parameters
+    ----------
+    result : object with ``inputs``
+        A saved result or a sprite set.
+    fingerprint : callable ``() -> str``
+        Its step's fingerprint of the project now.
+
+    Returns
+    -------
+    tuple of (bool, str)
+        Whether it is current, and why not when the fingerprint cannot be made (e.g. a
+        template file is gone: it cannot be current then).
+    """
     try:
         return result.inputs == fingerprint(), ""
     except HerdstudioError as error:  # what it was computed from is gone: it cannot be current
@@ -150,7 +215,22 @@ def same_inputs(result: Any, fingerprint: Callable[[], str]) -> tuple[bool, str]
 
 
 def is_fresh(project: Project, step: Step, key: str) -> bool:
-    """Whether ``key``'s stored result of ``step`` matches the project now (manual or not)."""
+    """Whether ``key``'s stored result of ``step`` matches the project now (manual or not).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    step : str
+        A step of ``STEP_TABLE``.
+    key : str
+        Its key (view or snapshot id).
+
+    Returns
+    -------
+    bool
+        False when there is none.
+    """
     result = STEP_TABLE[step].stored(project, key)
     return (
         result is not None and same_inputs(result, lambda: STEP_TABLE[step].inputs(project, key))[0]
@@ -158,7 +238,18 @@ def is_fresh(project: Project, step: Step, key: str) -> bool:
 
 
 def link_status(project: Project) -> list[Status]:
-    """The link's state: missing when two views have a cycle, stale when a view lost it."""
+    """The link's state: missing when two views have a cycle, stale when a view lost it.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+
+    Returns
+    -------
+    list of Status
+        Empty when there is no link and fewer or more than two views have a cycle.
+    """
     with_cycles = [v for v in project.views if v in project.cycles]
     link = project.link
     if link is None:
@@ -170,7 +261,18 @@ def link_status(project: Project) -> list[Status]:
 
 
 def changes_between(before: Project, after: Project) -> list[Change]:
-    """The swaps that turn ``before`` into ``after`` (a detached copy the steps ran on)."""
+    """The swaps that turn ``before`` into ``after`` (a detached copy the steps ran on).
+
+    Parameters
+    ----------
+    before, after : Project
+        The project and its detached copy; only the snapshots and the results differ.
+
+    Returns
+    -------
+    list of (field, key, value)
+        ``DELETE`` as the value of what ``after`` no longer holds.
+    """
     changes: list[Change] = []
     for name in ("snapshots", *(s.field for s in STEP_TABLE.values() if s.field in TABLE_FIELDS)):
         old, new = getattr(before, name), getattr(after, name)

@@ -44,7 +44,17 @@ CycleKind = Literal["half", "full"]
 
 
 def as_rng(rng: RngLike) -> np.random.Generator:
-    """A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy)."""
+    """A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator, int or None
+        Returned as is when a generator.
+
+    Returns
+    -------
+    numpy.random.Generator
+    """
     return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
 
 
@@ -117,11 +127,24 @@ class Snapshot:
 
 
 def saved(kind: str, default: Any = MISSING, **options: Any) -> Any:
-    """A result field, with how project.json holds it: ``kind`` names the codec in
-    ``project.result_codec.CODECS`` and ``options`` tune it (choices, a length...).
+    """A result field, with how project.json holds it.
 
     The schema reads and writes each result from these fields alone, so a result's fields
     are declared once, here; ``"key"`` marks the field that is the result's table key.
+
+    Parameters
+    ----------
+    kind : str
+        A codec of ``project.result_codec.CODECS`` (``"ids"``, ``"fraction"``...) or
+        ``"key"``.
+    default : Any, optional
+        The field's default; a field with one is optional in the document.
+    **options
+        Tune the codec: ``choices``, ``length``, ``unique``, ``each``, ``empty``, ``after``.
+
+    Returns
+    -------
+    dataclasses.Field
     """
     return field(default=default, metadata={"saved": kind, **options})
 
@@ -369,7 +392,18 @@ RESULT_TYPES: dict[str, type] = {
 
 
 def mask_digest(mask: np.ndarray) -> str:
-    """A short content hash of a mask, for result fingerprints."""
+    """A short content hash of a mask, for result fingerprints.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        Other dtypes are read as bool.
+
+    Returns
+    -------
+    str
+        16 hex digits of the packed bits and the shape.
+    """
     mask = np.ascontiguousarray(mask, dtype=bool)
     digest = hashlib.sha1(np.packbits(mask).tobytes())
     digest.update(repr(mask.shape).encode())
@@ -377,6 +411,24 @@ def mask_digest(mask: np.ndarray) -> str:
 
 
 def fingerprint(*parts: Any) -> str:
-    """A stable hash of JSON-able parts (strings, numbers, lists, dicts)."""
+    """A stable hash of JSON-able parts (strings, numbers, lists, dicts).
+
+    Parameters
+    ----------
+    *parts : JSON-able
+        Anything else is hashed by its ``str``.
+
+    Returns
+    -------
+    str
+        16 hex digits, the same in every run and on every machine.
+
+    Examples
+    --------
+    >>> fingerprint("cycle", [1, 2]) == fingerprint("cycle", [1, 2])
+    True
+    >>> fingerprint("cycle", [1, 2]) == fingerprint("cycle", [2, 1])
+    False
+    """
     text = json.dumps(parts, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]

@@ -81,7 +81,34 @@ def _finite(check: Checker, value: Any, field: str, low: float, high: float) -> 
 def snapshot_ids(
     check: Checker, data: Any, field: str, project: Project, view: str, *, unique: bool = True
 ) -> tuple[str, ...]:
-    """A list of snapshot ids, all of ``view`` (and distinct when ``unique``)."""
+    """A list of snapshot ids, all of ``view`` (and distinct when ``unique``).
+
+    Parameters
+    ----------
+    check : Checker
+        Fails with the file and field.
+    data : Any
+        The parsed list.
+    field : str
+        Its place in the document.
+    project : Project
+        The snapshots decoded so far.
+    view : str
+        The view every id must belong to.
+    unique : bool
+        Refuse an id listed twice.
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    ProjectFormatError
+        Not a list of strings, or a duplicate.
+    ProjectReferenceError
+        An id of no snapshot, or of one of another view.
+    """
     ids = [check.as_str(v, f"{field}[{i}]") for i, v in enumerate(check.as_list(data, field))]
     if unique:
         check.unique(ids, field)
@@ -252,7 +279,18 @@ CODECS: dict[str, tuple[Callable[..., Any], Callable[..., Any]]] = {
 
 
 def result_ids(result: Any) -> list[str]:
-    """The snapshot ids a result's ``ids`` fields hold (a cycle's order, outliers...)."""
+    """The snapshot ids a result's ``"ids"`` fields hold (a cycle's order, outliers...).
+
+    Parameters
+    ----------
+    result : object
+        A result dataclass of ``model``.
+
+    Returns
+    -------
+    list of str
+        Empty for a result without such fields (a fit, a heading, the link).
+    """
     fields_ = _saved_fields(type(result))
     return [i for f in fields_ if f.metadata["saved"] == "ids" for i in getattr(result, f.name)]
 

@@ -55,7 +55,28 @@ Document = dict[str, Any]
 
 
 def decode_project(document: Document, files: ProjectFiles, file: str) -> Project:
-    """A ``Project`` from a version-2 document; raises a ``ProjectError`` on any problem."""
+    """A ``Project`` from a version-2 document, every field checked.
+
+    Parameters
+    ----------
+    document : dict
+        The parsed (and migrated) project.json.
+    files : ProjectFiles
+        The files it refers to: the folder when loading, the arrays when a save checks.
+    file : str
+        The file's name, for messages.
+
+    Returns
+    -------
+    Project
+        Without a ``folder`` (the caller sets it).
+
+    Raises
+    ------
+    ProjectError
+        A ``ProjectFormatError``, ``ProjectReferenceError`` or ``ProjectFileError`` naming
+        the file and the field, e.g. ``results.cycles.side.order[1]``.
+    """
     check = Checker(file)
     check.as_obj(
         document,
@@ -229,6 +250,22 @@ def encode_project(
 
     Results and constraints that refer to deleted snapshots or views are left out: they
     are stale by definition and would make the file fail its own validation.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    image, template : callable ``(View) -> str``
+        The project-relative name of a view's photo and template.
+    mask : callable ``(Snapshot) -> str``
+        The name of a snapshot's mask file.
+    matrix : callable ``(view_id, Distances) -> str``
+        The name of a view's distance matrix file.
+
+    Returns
+    -------
+    dict
+        JSON-able; ``dumps_json`` writes it.
     """
     views, snapshots = project.views, project.snapshots
 

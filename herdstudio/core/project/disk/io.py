@@ -230,19 +230,17 @@ def new_project(
 ) -> Project:
     """A project with one view per photo, not yet saved (views hold absolute paths).
 
-    ``axes`` gives each photo's view axis (default: side, top, front, then side);
-    ``templates`` one template name or JSON path for all photos, or one per photo
-    (default ``quadruped``). Raises ``ImageError`` for a photo that cannot be read.
-
     Parameters
     ----------
     photos : sequence of str or os.PathLike
         One photo per view, in view order.
     axes : sequence of str or (x, y, z), optional
         Each view's direction from the animal to the camera: ``"side"``, ``"top"``,
-        ``"front"`` or a 3-vector (x right, y up, z towards the side camera).
+        ``"front"`` or a 3-vector (x right, y up, z towards the side camera); default
+        ``DEFAULT_AXES``, then side.
     templates : str or sequence of str, optional
-        A built-in template name or a JSON file, for all views or one per view.
+        A built-in template name or a JSON file, for all views or one per view (default
+        ``quadruped``).
 
     Returns
     -------

@@ -189,6 +189,13 @@ def remove_unreferenced(target: Path, referenced: set[str]) -> None:
 
     Photos and templates are left alone (the user may have put them there). A file that
     cannot be removed is left: it is harmless and the next save tries again.
+
+    Parameters
+    ----------
+    target : pathlib.Path
+        The project folder, its lock held.
+    referenced : set of str
+        The folder-relative names the new project.json refers to.
     """
     now = time.time()
     for sub in ("", IMAGES, MASKS, RESULTS, TEMPLATES):
