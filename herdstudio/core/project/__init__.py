@@ -97,8 +97,10 @@ Public functions, by module:
 - ``model.as_rng``: A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
 - ``model.mask_digest``: A short content hash of a mask, for result fingerprints.
 - ``model.fingerprint``: A stable hash of JSON-able parts (strings, numbers, lists, dicts).
-- ``model.saved``: A result field, with how project.json holds it (a codec kind of
+- ``results.saved``: A result field, with how project.json holds it (a codec kind of
   ``result_codec.CODECS`` and its options).
+- ``results.frozen_array``: A read-only array: ``array`` itself when already read only, else a
+  copy.
 - ``result_codec.snapshot_ids``: A list of snapshot ids, all of ``view`` (and distinct when
   ``unique``).
 - ``result_codec.result_ids``: The snapshot ids a result's ``ids`` fields hold.

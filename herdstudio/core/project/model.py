@@ -19,28 +19,37 @@ Values (``View``, ``Snapshot``, results) are frozen: an edit builds a new value 
 ``dataclasses.replace`` and swaps it in, which makes undo a swap of references. ``Project``
 is the one mutable container. Every computed result carries ``inputs``, a fingerprint of
 what it was computed from, so that a stale result is recomputed, never silently reused.
+The results' types live in ``project.results`` (each field declared once, with how
+project.json holds it); they are imported from here like every other project type.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
-from dataclasses import MISSING, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Literal, get_args, get_type_hints
+from typing import Any, get_args, get_type_hints
 
 import numpy as np
 
 from herdstudio.core.progress import Progress as Progress  # every stage imports it from here
+from herdstudio.core.project.results import (  # the saved results, imported from here too
+    Cycle,
+    Distances,
+    Fit,
+    Heading,
+    Link,
+    frozen_array,
+)
+from herdstudio.core.project.results import CycleKind as CycleKind
+from herdstudio.core.project.results import saved as saved
 
 RngLike = np.random.Generator | int | None
 
 NAMED_AXES = ("side", "top", "front")
 ViewAxis = str | tuple[float, float, float]
 """One of ``NAMED_AXES`` or a custom viewing direction as a 3-vector."""
-
-CycleKind = Literal["half", "full"]
 
 
 def as_rng(rng: RngLike) -> np.random.Generator:
@@ -56,14 +65,6 @@ def as_rng(rng: RngLike) -> np.random.Generator:
     numpy.random.Generator
     """
     return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-
-
-def _frozen_array(array: np.ndarray) -> np.ndarray:
-    array = np.asarray(array)
-    if array.flags.writeable:
-        array = array.copy()
-        array.flags.writeable = False
-    return array
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -112,7 +113,7 @@ class Snapshot:
                 f"snapshot {self.id!r}: mask shape {mask.shape} does not match bbox {w}x{h}"
             )
         object.__setattr__(self, "bbox", (x, y, w, h))
-        object.__setattr__(self, "mask", _frozen_array(mask))
+        object.__setattr__(self, "mask", frozen_array(mask))
         if self.cut_rect is not None:
             rect = tuple(int(v) for v in self.cut_rect)
             if len(rect) != 4 or rect[2] < 1 or rect[3] < 1:
@@ -124,132 +125,6 @@ class Snapshot:
     def oriented_mask(self) -> np.ndarray:
         """The mask as the method sees it: mirrored when ``flipped``."""
         return self.mask[:, ::-1] if self.flipped else self.mask
-
-
-def saved(kind: str, default: Any = MISSING, **options: Any) -> Any:
-    """A result field, with how project.json holds it.
-
-    The schema reads and writes each result from these fields alone, so a result's fields
-    are declared once, here; ``"key"`` marks the field that is the result's table key.
-
-    Parameters
-    ----------
-    kind : str
-        A codec of ``project.result_codec.CODECS`` (``"ids"``, ``"fraction"``...) or
-        ``"key"``.
-    default : Any, optional
-        The field's default; a field with one is optional in the document.
-    **options
-        Tune the codec: ``choices``, ``length``, ``unique``, ``each``, ``empty``, ``after``.
-
-    Returns
-    -------
-    dataclasses.Field
-    """
-    return field(default=default, metadata={"saved": kind, **options})
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Distances:
-    """The shape-distance matrix of a view's snapshots, rows in ``snapshot_ids`` order."""
-
-    snapshot_ids: tuple[str, ...] = saved("ids")
-    matrix: np.ndarray = saved("matrix")
-    inputs: str = saved("text")
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "snapshot_ids", tuple(self.snapshot_ids))
-        object.__setattr__(self, "matrix", _frozen_array(np.asarray(self.matrix, np.float64)))
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Cycle:
-    """A view's motion cycle: snapshot ids in playing order.
-
-    A ``"half"`` cycle is an open path from one extreme to the other (played back and
-    forth); a ``"full"`` cycle is closed (the last frame is followed by the first).
-    ``terms`` holds the cost's parts ``{"Cs", "Cu", "Cd"}``.
-    """
-
-    view: str = saved("key")
-    order: tuple[str, ...] = saved("ids")
-    kind: CycleKind = saved("choice", choices=("half", "full"))
-    cost: float = saved("number")
-    terms: Mapping[str, float] = saved("named_numbers")
-    outliers: tuple[str, ...] = saved("ids")
-    extremes: tuple[str, str] = saved("ids", length=2, unique=False)
-    inputs: str = saved("text")
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Fit:
-    """A template skeleton fitted to one snapshot.
-
-    ``pose`` maps each joint name to its local rotation (w, x, y, z); ``placement`` holds
-    the 2-D mapping onto the photo (``tx``, ``ty``, ``scale``, ``flip``). ``locked``
-    joints keep their rotation when the rest is refitted; ``manual`` marks a hand edit.
-    """
-
-    snapshot_id: str = saved("key")
-    template: str = saved("text")
-    pose: Mapping[str, tuple[float, float, float, float]] = saved("pose")
-    placement: Mapping[str, float] = saved("placement")
-    iou: float = saved("fraction")
-    inputs: str = saved("text")
-    locked: tuple[str, ...] = saved("texts", ())
-    manual: bool = saved("flag", False)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Link:
-    """How the cycles of two views play in sync (report §4.1).
-
-    Frame ``i`` of view ``views[0]`` pairs with frame ``pairs[i][1]`` of ``views[1]``
-    after both cycles are made full and resampled to a common length; ``costs[s]`` is
-    Eq. 7 for shift ``s`` (in the chosen direction). ``method`` is ``"shared"`` (joint
-    positions both views see) or ``"report"`` (Eq. 8); ``costs_forward``/``costs_reversed``
-    hold both directions (empty in projects saved before they existed), ``confidence``
-    how clearly the best shift wins (None: not measured) and ``ambiguous`` flags a guess.
-    """
-
-    views: tuple[str, str] = saved("views")
-    shift: int = saved("shift", after=("pairs", "costs"))
-    reversed: bool = saved("flag")
-    costs: tuple[float, ...] = saved("numbers", empty="a link has a cost per shift")
-    pairs: tuple[tuple[int, int], ...] = saved("pairs")
-    inputs: str = saved("text")
-    method: str = saved("text", "report")
-    costs_forward: tuple[float, ...] = saved("numbers", ())
-    costs_reversed: tuple[float, ...] = saved("numbers", ())
-    confidence: float | None = saved("fraction", None)
-    ambiguous: bool = saved("flag", False)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Heading:
-    """Which way a view's animals face in the photo, estimated once per set of masks.
-
-    ``facing`` is the herd's heading (the majority, ``"left"`` or ``"right"``);
-    ``snapshots`` maps each snapshot id to its own estimated facing in the photo and
-    ``confidence`` to how sure that estimate is (0..1). ``digests`` are the mask digests
-    the estimate was made from: a snapshot whose digest is unchanged keeps the user's
-    flip when the estimate is refreshed. The fits of the view all face ``facing``.
-    A snapshot's facing may be ``"unknown"`` (cannot tell: seen from the front or behind,
-    or its cues disagree); it follows the herd's. ``herd_confidence`` (0..1, None in
-    files saved before it) is low when the snapshots disagree; ``manual`` lists the
-    snapshots whose facing the user set (kept while their mask is unchanged).
-    """
-
-    view: str = saved("key")
-    facing: str = saved("choice", choices=("left", "right"))
-    snapshots: Mapping[str, str] = saved(
-        "by_snapshot", each="choice", choices=("left", "right", "unknown")
-    )
-    confidence: Mapping[str, float] = saved("by_snapshot", each="fraction")
-    digests: Mapping[str, str] = saved("by_snapshot", each="text")
-    inputs: str = saved("text")
-    herd_confidence: float | None = saved("fraction", None)
-    manual: tuple[str, ...] = saved("ids_among", (), among="snapshots")
 
 
 @dataclass(frozen=True, slots=True, eq=False)
