@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import MISSING, Field, dataclass, field, fields
+from functools import cache
 from typing import Any, Protocol
 
 import numpy as np
@@ -291,16 +292,37 @@ def result_ids(result: Any) -> list[str]:
     list of str
         Empty for a result without such fields (a fit, a heading, the link).
     """
-    fields_ = _saved_fields(type(result))
-    return [i for f in fields_ if f.metadata["saved"] == "ids" for i in getattr(result, f.name)]
+    listed = _saved_fields(type(result))
+    return [i for f in listed if f.kind == "ids" for i in getattr(result, f.name)]
 
 
-def _saved_fields(cls: type) -> list[Field]:
-    return [f for f in fields(cls) if f.metadata.get("saved") != "key"]
+@dataclass(frozen=True)
+class _Saved:
+    """One saved field of a result type, with its codec and options looked up once."""
+
+    name: str
+    kind: str
+    options: Mapping[str, Any]
+    required: bool
+
+    @property
+    def codec(self) -> tuple[Callable[..., Any], Callable[..., Any]]:
+        return CODECS[self.kind]
 
 
-def _options(f: Field) -> dict[str, Any]:
-    return {**f.metadata, "default": f.default}
+@cache
+def _saved_fields(cls: type) -> tuple[_Saved, ...]:
+    """The fields of ``cls`` the document holds, in decoding order (``after`` ones last)."""
+    listed = [
+        _Saved(f.name, f.metadata["saved"], {**f.metadata, "default": f.default}, _no_default(f))
+        for f in fields(cls)
+        if f.metadata.get("saved") != "key"
+    ]
+    return tuple(sorted(listed, key=lambda f: "after" in f.options))
+
+
+def _no_default(f: Field) -> bool:
+    return f.default is MISSING and f.default_factory is MISSING
 
 
 def decode_result(cls: type, item: Any, at: str, entry: Entry) -> Any:
@@ -328,14 +350,13 @@ def decode_result(cls: type, item: Any, at: str, entry: Entry) -> Any:
         A ``ProjectFormatError`` or ``ProjectReferenceError`` naming the field.
     """
     saved = _saved_fields(cls)
-    required = tuple(f.name for f in saved if f.default is MISSING)
-    optional = tuple(f.name for f in saved if f.default is not MISSING)
+    required = tuple(f.name for f in saved if f.required)
+    optional = tuple(f.name for f in saved if not f.required)
     entry.check.as_obj(item, at, required=required, optional=optional)
     entry.done = {f.name: entry.key for f in fields(cls) if f.metadata.get("saved") == "key"}
-    for f in sorted(saved, key=lambda f: "after" in f.metadata):  # the fields it needs first
+    for f in saved:  # in order: a field decoded ``after`` others finds them in ``done``
         if f.name in item:
-            decode = CODECS[f.metadata["saved"]][0]
-            entry.done[f.name] = decode(entry, item[f.name], f"{at}.{f.name}", _options(f))
+            entry.done[f.name] = f.codec[0](entry, item[f.name], f"{at}.{f.name}", f.options)
     return cls(**entry.done)
 
 
@@ -356,6 +377,6 @@ def encode_result(result: Any, entry: Entry) -> dict[str, Any]:
     """
     entry.result = result
     return {
-        f.name: CODECS[f.metadata["saved"]][1](entry, getattr(result, f.name), _options(f))
+        f.name: f.codec[1](entry, getattr(result, f.name), f.options)
         for f in _saved_fields(type(result))
     }
