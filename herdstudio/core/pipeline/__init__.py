@@ -17,6 +17,10 @@ GUI pushes it as one undo step, the CLI applies it and saves (``commit``). The C
 (``run``, ``link``, ``info``, ``export``), the screenshot path and the GUI panels all ask
 these functions, and no other module compares fingerprints.
 
+``is_fresh`` asks the rule for one stored result (a hand-kept fit too); ``usable_distances``
+(the distances a hand-made order is scored on) and ``sprites_current`` (the playback's
+sprites, derived and never saved) ask it for what is not a step of the table.
+
 ``run_pipeline`` is the headless whole: ``ensure`` of every step plus the sprites,
 committed into the project and saved when it has a folder and anything changed, also when
 a later step fails or is cancelled, so finished work is never lost. Sprites are derived
@@ -29,6 +33,7 @@ import time
 from collections.abc import Collection, Iterable
 from pathlib import Path
 
+from herdstudio.core.pipeline.fresh import sprites_current, usable_distances
 from herdstudio.core.pipeline.report import (
     STEP_UNITS,
     Action,
@@ -47,6 +52,7 @@ from herdstudio.core.pipeline.steps import (
     VIEW_STEPS,
     StepSpec,
     changes_between,
+    is_fresh,
     keys_of,
     link_status,
     result_state,
@@ -71,9 +77,12 @@ __all__ = [
     "commit",
     "ensure",
     "is_current",
+    "is_fresh",
     "run_pipeline",
+    "sprites_current",
     "stale_results",
     "status",
+    "usable_distances",
 ]
 
 
@@ -123,7 +132,23 @@ def status(
 
 
 def is_current(project: Project, step: Step, key: str = "") -> bool:
-    """Whether the saved result of one step and key is up to date (hand-kept counts)."""
+    """Whether the saved result of one step and key is up to date (hand-kept counts).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    step : {"heading", "distances", "cycle", "fit", "link"}
+        The step.
+    key : str
+        The view id, or the snapshot id of a fit; ignored for ``link``.
+
+    Returns
+    -------
+    bool
+        False when the result is missing or stale (a link also when a linked view lost
+        its cycle).
+    """
     if step == "link":
         entries = link_status(project)
         return bool(entries) and entries[0].state == "up to date"
@@ -131,7 +156,18 @@ def is_current(project: Project, step: Step, key: str = "") -> bool:
 
 
 def stale_results(project: Project) -> list[str]:
-    """One line for each result ``status`` calls stale (missing ones are not listed)."""
+    """One line for each result ``status`` calls stale (missing ones are not listed).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+
+    Returns
+    -------
+    list of str
+        The steps' stale lines, e.g. ``"the cycle of view 'side' is stale"``.
+    """
     return [
         STEP_TABLE[s.step].stale.format(key=s.key) for s in status(project) if s.state == "stale"
     ]
@@ -205,8 +241,22 @@ def ensure(
 
 
 def commit(project: Project, report: PipelineReport, *, save: bool = False) -> Path | None:
-    """Apply ``report.edit`` to ``project`` and, with ``save``, save it when it has a folder
-    and anything changed; returns (and records in the report) where it was saved."""
+    """Apply ``report.edit`` to ``project`` and, with ``save``, save it.
+
+    Parameters
+    ----------
+    project : Project
+        Changed in place.
+    report : PipelineReport
+        What ``ensure`` computed (nothing happens when its ``edit`` is None).
+    save : bool
+        Save when the project has a folder and anything changed.
+
+    Returns
+    -------
+    pathlib.Path or None
+        Where it was saved (also recorded in ``report.saved``).
+    """
     if report.edit is None:
         return None
     report.edit.apply(project)
@@ -228,10 +278,24 @@ def run_pipeline(
 ) -> PipelineReport:
     """``ensure`` committed into ``project`` and saved: the headless whole, for the CLI.
 
-    By default every step and each view's sprites (rebuilt every run, returned in
-    ``PipelineReport.sprites``, never saved); the other arguments are those of ``ensure``.
     The finished steps are committed and saved also when a later one fails or is
     cancelled, so finished work is never lost.
+
+    Parameters
+    ----------
+    project : Project
+        Changed in place: the new results are applied to it.
+    steps, views, progress, force, log
+        As in ``ensure``.
+    sprites : bool
+        Also build each view's sprites (rebuilt every run, returned in
+        ``PipelineReport.sprites``, never saved).
+    save : bool
+        Save the project when it has a folder and anything changed.
+
+    Returns
+    -------
+    PipelineReport
 
     Raises
     ------

@@ -19,20 +19,31 @@ Values (``View``, ``Snapshot``, results) are frozen: an edit builds a new value 
 ``dataclasses.replace`` and swaps it in, which makes undo a swap of references. ``Project``
 is the one mutable container. Every computed result carries ``inputs``, a fingerprint of
 what it was computed from, so that a stale result is recomputed, never silently reused.
+The results' types live in ``project.results`` (each field declared once, with how
+project.json holds it); they are imported from here like every other project type.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, get_args, get_type_hints
 
 import numpy as np
 
 from herdstudio.core.progress import Progress as Progress  # every stage imports it from here
+from herdstudio.core.project.results import (  # the saved results, imported from here too
+    Cycle,
+    Distances,
+    Fit,
+    Heading,
+    Link,
+    frozen_array,
+)
+from herdstudio.core.project.results import CycleKind as CycleKind
+from herdstudio.core.project.results import saved as saved
 
 RngLike = np.random.Generator | int | None
 
@@ -40,20 +51,20 @@ NAMED_AXES = ("side", "top", "front")
 ViewAxis = str | tuple[float, float, float]
 """One of ``NAMED_AXES`` or a custom viewing direction as a 3-vector."""
 
-CycleKind = Literal["half", "full"]
-
 
 def as_rng(rng: RngLike) -> np.random.Generator:
-    """A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy)."""
+    """A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator, int or None
+        Returned as is when a generator.
+
+    Returns
+    -------
+    numpy.random.Generator
+    """
     return rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-
-
-def _frozen_array(array: np.ndarray) -> np.ndarray:
-    array = np.asarray(array)
-    if array.flags.writeable:
-        array = array.copy()
-        array.flags.writeable = False
-    return array
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -102,7 +113,7 @@ class Snapshot:
                 f"snapshot {self.id!r}: mask shape {mask.shape} does not match bbox {w}x{h}"
             )
         object.__setattr__(self, "bbox", (x, y, w, h))
-        object.__setattr__(self, "mask", _frozen_array(mask))
+        object.__setattr__(self, "mask", frozen_array(mask))
         if self.cut_rect is not None:
             rect = tuple(int(v) for v in self.cut_rect)
             if len(rect) != 4 or rect[2] < 1 or rect[3] < 1:
@@ -114,107 +125,6 @@ class Snapshot:
     def oriented_mask(self) -> np.ndarray:
         """The mask as the method sees it: mirrored when ``flipped``."""
         return self.mask[:, ::-1] if self.flipped else self.mask
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Distances:
-    """The shape-distance matrix of a view's snapshots, rows in ``snapshot_ids`` order."""
-
-    snapshot_ids: tuple[str, ...]
-    matrix: np.ndarray
-    inputs: str
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "snapshot_ids", tuple(self.snapshot_ids))
-        object.__setattr__(self, "matrix", _frozen_array(np.asarray(self.matrix, np.float64)))
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Cycle:
-    """A view's motion cycle: snapshot ids in playing order.
-
-    A ``"half"`` cycle is an open path from one extreme to the other (played back and
-    forth); a ``"full"`` cycle is closed (the last frame is followed by the first).
-    ``terms`` holds the cost's parts ``{"Cs", "Cu", "Cd"}``.
-    """
-
-    view: str
-    order: tuple[str, ...]
-    kind: CycleKind
-    cost: float
-    terms: Mapping[str, float]
-    outliers: tuple[str, ...]
-    extremes: tuple[str, str]
-    inputs: str
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Fit:
-    """A template skeleton fitted to one snapshot.
-
-    ``pose`` maps each joint name to its local rotation (w, x, y, z); ``placement`` holds
-    the 2-D mapping onto the photo (``tx``, ``ty``, ``scale``, ``flip``). ``locked``
-    joints keep their rotation when the rest is refitted; ``manual`` marks a hand edit.
-    """
-
-    snapshot_id: str
-    template: str
-    pose: Mapping[str, tuple[float, float, float, float]]
-    placement: Mapping[str, float]
-    iou: float
-    inputs: str
-    locked: tuple[str, ...] = ()
-    manual: bool = False
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Link:
-    """How the cycles of two views play in sync (report §4.1).
-
-    Frame ``i`` of view ``views[0]`` pairs with frame ``pairs[i][1]`` of ``views[1]``
-    after both cycles are made full and resampled to a common length; ``costs[s]`` is
-    Eq. 7 for shift ``s`` (in the chosen direction). ``method`` is ``"shared"`` (joint
-    positions both views see) or ``"report"`` (Eq. 8); ``costs_forward``/``costs_reversed``
-    hold both directions (empty in projects saved before they existed), ``confidence``
-    how clearly the best shift wins (None: not measured) and ``ambiguous`` flags a guess.
-    """
-
-    views: tuple[str, str]
-    shift: int
-    reversed: bool
-    costs: tuple[float, ...]
-    pairs: tuple[tuple[int, int], ...]
-    inputs: str
-    method: str = "report"
-    costs_forward: tuple[float, ...] = ()
-    costs_reversed: tuple[float, ...] = ()
-    confidence: float | None = None
-    ambiguous: bool = False
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class Heading:
-    """Which way a view's animals face in the photo, estimated once per set of masks.
-
-    ``facing`` is the herd's heading (the majority, ``"left"`` or ``"right"``);
-    ``snapshots`` maps each snapshot id to its own estimated facing in the photo and
-    ``confidence`` to how sure that estimate is (0..1). ``digests`` are the mask digests
-    the estimate was made from: a snapshot whose digest is unchanged keeps the user's
-    flip when the estimate is refreshed. The fits of the view all face ``facing``.
-    A snapshot's facing may be ``"unknown"`` (cannot tell: seen from the front or behind,
-    or its cues disagree); it follows the herd's. ``herd_confidence`` (0..1, None in
-    files saved before it) is low when the snapshots disagree; ``manual`` lists the
-    snapshots whose facing the user set (kept while their mask is unchanged).
-    """
-
-    view: str
-    facing: str
-    snapshots: Mapping[str, str]
-    confidence: Mapping[str, float]
-    digests: Mapping[str, str]
-    inputs: str
-    herd_confidence: float | None = None
-    manual: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -350,10 +260,27 @@ VALUE_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("edit") =
 """The ``Project`` fields that hold one frozen value (an edit swaps the whole value)."""
 RESULT_FIELDS = tuple(f.name for f in fields(Project) if f.metadata.get("result"))
 """The computed results, each carrying its ``inputs`` fingerprint (saved under ``results``)."""
+RESULT_TYPES: dict[str, type] = {
+    name: next(a for a in get_args(hint) if a not in (str, type(None)))  # dict[str, X], X | None
+    for name, hint in get_type_hints(Project).items()
+    if name in RESULT_FIELDS
+}
+"""The type of each result field's values (``cycles``: ``Cycle``, ``link``: ``Link``)."""
 
 
 def mask_digest(mask: np.ndarray) -> str:
-    """A short content hash of a mask, for result fingerprints."""
+    """A short content hash of a mask, for result fingerprints.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        Other dtypes are read as bool.
+
+    Returns
+    -------
+    str
+        16 hex digits of the packed bits and the shape.
+    """
     mask = np.ascontiguousarray(mask, dtype=bool)
     digest = hashlib.sha1(np.packbits(mask).tobytes())
     digest.update(repr(mask.shape).encode())
@@ -361,6 +288,24 @@ def mask_digest(mask: np.ndarray) -> str:
 
 
 def fingerprint(*parts: Any) -> str:
-    """A stable hash of JSON-able parts (strings, numbers, lists, dicts)."""
+    """A stable hash of JSON-able parts (strings, numbers, lists, dicts).
+
+    Parameters
+    ----------
+    *parts : JSON-able
+        Anything else is hashed by its ``str``.
+
+    Returns
+    -------
+    str
+        16 hex digits, the same in every run and on every machine.
+
+    Examples
+    --------
+    >>> fingerprint("cycle", [1, 2]) == fingerprint("cycle", [1, 2])
+    True
+    >>> fingerprint("cycle", [1, 2]) == fingerprint("cycle", [2, 1])
+    False
+    """
     text = json.dumps(parts, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
