@@ -34,7 +34,7 @@ Public functions, by module:
 - ``tracks.sync_from_link``: Per-view ``Sync`` from a link between two views (others start at 0).
 - ``tracks.played_sequence``: A sequence as a synced view plays it, from its start and direction.
 - ``tracks.check_holds``: Refuse a track whose holds are not one positive number per frame.
-- ``timeline.timeline``: Where each played step starts, in frame steps, with the period's length
+- ``timeline.step_starts``: Where each played step starts, in frame steps, with the period's length
   last.
 - ``timeline.step_at``: The step shown some frame steps into the period, and its blend.
 - ``timeline.step_durations_ms``: Whole-millisecond durations of the steps, rounded cumulatively.

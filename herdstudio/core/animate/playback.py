@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from herdstudio.core.animate.timeline import step_at, step_durations_ms, timeline
+from herdstudio.core.animate.timeline import step_at, step_durations_ms, step_starts
 from herdstudio.core.animate.tracks import (
     INBETWEENS,
     PLAY_MODES,
@@ -121,7 +121,7 @@ class Playback:
         self._played = {
             t.view: played_sequence(self._sequences[t.view], self.sync[t.view]) for t in self.tracks
         }
-        self._starts = {t.view: timeline(map(t.hold, self._played[t.view])) for t in self.tracks}
+        self._starts = {t.view: step_starts(map(t.hold, self._played[t.view])) for t in self.tracks}
 
     @classmethod
     def from_project(

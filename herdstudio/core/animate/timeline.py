@@ -4,7 +4,7 @@ Without holds every step is one frame step long and the timeline is ``0, 1, ...,
 frame held ``h`` steps stands still for ``h - min(h, 1)`` steps and blends toward the next
 frame in the rest, so a held frame's motion keeps the speed of the others.
 
->>> starts = timeline([1.0, 2.0, 1.0])
+>>> starts = step_starts([1.0, 2.0, 1.0])
 >>> starts
 (0.0, 1.0, 3.0, 4.0)
 >>> step_at(starts, 1.5), step_at(starts, 2.5)
@@ -20,7 +20,7 @@ import itertools
 from collections.abc import Iterable, Sequence
 
 
-def timeline(holds: Iterable[float]) -> tuple[float, ...]:
+def step_starts(holds: Iterable[float]) -> tuple[float, ...]:
     """Where each played step starts, in frame steps, with the period's length last.
 
     Parameters
@@ -42,7 +42,7 @@ def step_at(starts: Sequence[float], u: float) -> tuple[int, float]:
     Parameters
     ----------
     starts : sequence of float
-        A ``timeline``.
+        Step starts (``step_starts``).
     u : float
         Frame steps from the period's start, in [0, ``starts[-1]``].
 
@@ -71,7 +71,7 @@ def step_durations_ms(starts: Sequence[float], period_ms: float) -> list[int]:
     Parameters
     ----------
     starts : sequence of float
-        A ``timeline``.
+        Step starts (``step_starts``).
     period_ms : float
         The period's length in milliseconds.
 

@@ -96,8 +96,8 @@ Public functions, by module:
   for it.
 - ``migrate.document_version``: The schema version of a parsed project.json; raises for a missing or
   bad one.
-- ``migrate.migrate``: Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is
-  kept).
+- ``migrate.migrate_document``: Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict;
+  the input is kept).
 - ``model.as_rng``: A ``numpy.random.Generator`` from a seed, a generator, or None (fresh entropy).
 - ``model.mask_digest``: A short content hash of a mask, for result fingerprints.
 - ``model.fingerprint``: A stable hash of JSON-able parts (strings, numbers, lists, dicts).

@@ -113,7 +113,7 @@ _MIGRATIONS: dict[int, Callable[[Document, str], Document]] = {1: _v1_to_v2}
 """``_MIGRATIONS[n]`` turns a version-n document into a version n+1 one."""
 
 
-def migrate(document: Document, file: str) -> Document:
+def migrate_document(document: Document, file: str) -> Document:
     """Bring a parsed project.json to ``SCHEMA_VERSION`` (a new dict; the input is kept).
 
     Parameters

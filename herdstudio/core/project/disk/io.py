@@ -49,7 +49,7 @@ from herdstudio.core.project.disk.safefile import (
     read_limited,
 )
 from herdstudio.core.project.disk.save_plan import SavePlan, remove_unreferenced
-from herdstudio.core.project.migrate import migrate
+from herdstudio.core.project.migrate import migrate_document
 from herdstudio.core.project.model import (
     Project,
     View,
@@ -101,7 +101,7 @@ def load_project(folder: str | os.PathLike[str]) -> Project:
     for attempt in range(LOAD_ATTEMPTS):
         raw, stamp = _read_project_file(folder, file)
         try:
-            document = migrate(parse_json(raw, str(file)), str(file))
+            document = migrate_document(parse_json(raw, str(file)), str(file))
             project = decode_project(document, FolderFiles(folder), str(file))
         except ProjectFileError:
             if attempt + 1 < LOAD_ATTEMPTS and _stamp(file) != stamp:
