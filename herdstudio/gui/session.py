@@ -5,13 +5,18 @@ Panels read ``session.project`` and never assign into it. Every user edit goes t
 itself is the core's ``core.project.edit.Edit`` (a list of ``(field, key, value)`` swaps
 of immutable values, so undo is a swap of references back); ``ProjectEdit`` only wraps
 it for Qt and turns each swap into a ``changed`` signal.
+
+Values kept outside the project but undone with it (the cut in progress, the template
+being edited) go through ``Session.edit_outside``: one frozen value swapped for another.
+This module is the only one that makes undo commands; merge ids come from ``merge_id``.
 """
 
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from contextlib import contextmanager
+from typing import Any
 
 from PySide6.QtCore import QObject, Signal
 from PySide6.QtGui import QUndoCommand, QUndoStack
@@ -19,7 +24,7 @@ from PySide6.QtGui import QUndoCommand, QUndoStack
 from herdstudio.core.project.edit import DELETE, Change, Edit
 from herdstudio.core.project.model import Project
 
-__all__ = ["DELETE", "Change", "ProjectEdit", "Session"]
+__all__ = ["DELETE", "Change", "OutsideEdit", "ProjectEdit", "Session"]
 
 
 class Session(QObject):
@@ -56,6 +61,23 @@ class Session(QObject):
         if changes:
             self.undo_stack.push(ProjectEdit(self, Edit(text, changes, merge_id)))
 
+    def edit_outside(
+        self,
+        text: str,
+        show: Callable[[Any], None],
+        before: Any,
+        after: Any,
+        *,
+        merge_id: int = -1,
+    ) -> None:
+        """Swap a frozen value kept outside the project as one undoable step ``text``:
+        ``show(after)`` now and on redo, ``show(before)`` on undo.
+
+        A step with the same ``merge_id`` (>= 0) and ``show`` that starts from this one's
+        ``after`` merges into it (a GrabCut stroke and the proposal that completes it).
+        """
+        self.undo_stack.push(OutsideEdit(text, show, before, after, merge_id))
+
     def merge_id(self) -> int:
         """A merge id no other edit of this session uses: the edits given it merge into one
         undo step (a run of nudges of one control, a hand edit and the scoring that ends it)."""
@@ -90,3 +112,32 @@ class ProjectEdit(QUndoCommand):
 
     def mergeWith(self, other: QUndoCommand) -> bool:  # noqa: N802 - Qt's name
         return isinstance(other, ProjectEdit) and self.edit.merge(other.edit)
+
+
+class OutsideEdit(QUndoCommand):
+    """The ``QUndoCommand`` of ``Session.edit_outside``: show one value or the other."""
+
+    def __init__(
+        self, text: str, show: Callable[[Any], None], before: Any, after: Any, merge_id: int
+    ) -> None:
+        super().__init__(text)
+        self.show, self.before, self.after, self.merge_id = show, before, after, merge_id
+
+    def id(self) -> int:  # noqa: A003 - Qt's name
+        return self.merge_id
+
+    def redo(self) -> None:
+        self.show(self.after)
+
+    def undo(self) -> None:
+        self.show(self.before)
+
+    def mergeWith(self, other: QUndoCommand) -> bool:  # noqa: N802 - Qt's name
+        if not isinstance(other, OutsideEdit) or self.merge_id < 0:
+            return False
+        if other.merge_id != self.merge_id or other.show != self.show:
+            return False
+        if other.before is not self.after:
+            return False
+        self.after = other.after
+        return True

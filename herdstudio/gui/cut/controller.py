@@ -26,7 +26,7 @@ from herdstudio.core.cut.herd import HerdOptions, Member, herd_cut
 from herdstudio.core.cut.proposals import box_iou, propose_boxes
 from herdstudio.core.cut.snapping import outline, snap_lasso, snap_stroke
 from herdstudio.core.cut.together import ALL_TOO, cut_all, cut_one
-from herdstudio.gui.cut.draft import BBox, Draft, DraftEdit, DraftModel
+from herdstudio.gui.cut.draft import BBox, Draft, DraftModel
 from herdstudio.gui.cut.herd import (
     apply_cut_all,
     cut_all_words,
@@ -85,8 +85,16 @@ class CutController(QObject):
     def draft(self) -> Draft | None:
         return self.drafts.draft
 
-    def _push(self, text: str, new: Draft | None, completes: Draft | None = None) -> None:
-        self.session.undo_stack.push(DraftEdit(self.drafts, text, new, completes=completes))
+    def _push(self, text: str, new: Draft | None, merge_id: int = -1) -> None:
+        """Make ``new`` the draft as one undo step; a job's result and the step that started
+        it share ``merge_id``, so they are one step."""
+        self.session.edit_outside(text, self.drafts.show, self.draft, new, merge_id=merge_id)
+
+    def _push_job(self, text: str, new: Draft) -> None:
+        """Push ``new`` (pending) and start GrabCut on it; its proposal completes this step."""
+        merge_id = self.session.merge_id()
+        self._push(text, new, merge_id)
+        self._run(new, merge_id)
 
     def _size(self) -> tuple[int, int]:
         image = self._image()
@@ -101,8 +109,7 @@ class CutController(QObject):
         draft = Draft(
             view=view_id, rect=tuple(int(v) for v in rect), snapshot_id=keep, pending=True
         )
-        self._push("Cut rectangle", draft)
-        self._run(draft)
+        self._push_job("Cut rectangle", draft)
 
     def add_label_stroke(self, stroke: Any) -> bool:
         """Add a GrabCut hint stroke (sure/probable fg/bg) and refine; False if no cut."""
@@ -112,8 +119,7 @@ class CutController(QObject):
             return False
         rect = old.rect or self._grown(old.bbox)
         new = old.evolve(rect=rect, strokes=(*old.strokes, ("label", stroke)), pending=True)
-        self._push(f"Stroke: {stroke.label.replace('_', ' ')}", new)
-        self._run(new)
+        self._push_job(f"Stroke: {stroke.label.replace('_', ' ')}", new)
         return True
 
     def rerun(self) -> None:
@@ -123,8 +129,7 @@ class CutController(QObject):
             self.message.emit("Nothing to re-run: drag a rectangle first.")
             return
         new = old.evolve(rect=old.rect or self._grown(old.bbox), pending=True)
-        self._push("Re-run GrabCut", new)
-        self._run(new)
+        self._push_job("Re-run GrabCut", new)
 
     def cancel(self) -> None:
         """Stop a running GrabCut; the draft keeps its last proposal."""
@@ -140,7 +145,7 @@ class CutController(QObject):
     def _members(self, view_id: str, exclude: str | None) -> list[Member]:
         return members_of(self.session.project, view_id, exclude=[exclude] if exclude else [])
 
-    def _run(self, base: Draft) -> None:
+    def _run(self, base: Draft, merge_id: int) -> None:
         image = self._image()
         if image is None or base.rect is None:
             return
@@ -187,9 +192,9 @@ class CutController(QObject):
             return cut, None
 
         self.message.emit("GrabCut running…")
-        self.runner.run(JOB, work, lambda out: self._on_result(base, *out))
+        self.runner.run(JOB, work, lambda out: self._on_result(base, merge_id, *out))
 
-    def _on_result(self, base: Draft, result: Any, joint: Any) -> None:
+    def _on_result(self, base: Draft, merge_id: int, result: Any, joint: Any) -> None:
         if self.draft is not base:  # undone or superseded meanwhile: drop it
             return
         mask, bbox = np.asarray(result.mask, bool), tuple(int(v) for v in result.bbox)
@@ -206,7 +211,7 @@ class CutController(QObject):
         self._push(
             "GrabCut proposal",
             base.evolve(mask=mask, bbox=bbox, result=result, pending=False, takes_back=takes_back),
-            base,
+            merge_id,
         )
         shape = (size[1], size[0])
         herd = [s for s in self.session.project.snapshots_of(base.view) if s.id != base.snapshot_id]
@@ -265,16 +270,14 @@ class CutController(QObject):
             return None
         mask, bbox = crop_to_mask(draft.mask, offset=draft.bbox[:2])
         rect = None if draft.result is None else draft.result.state.rect  # None: by hand
-        stack = self.session.undo_stack
-        stack.beginMacro("Accept cut")
-        if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:
-            snapshot_id = draft.snapshot_id
-            replace_mask(self.session, snapshot_id, mask, bbox, cut_rect=rect)
-        else:
-            snapshot_id = add_snapshot(self.session, draft.view, mask, bbox, cut_rect=rect)
-        gave = take_back(self.session, draft.view, snapshot_id, (mask, bbox), self.by_hand)
-        self._push("Clear draft", None)
-        stack.endMacro()
+        with self.session.macro("Accept cut"):
+            if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:
+                snapshot_id = draft.snapshot_id
+                replace_mask(self.session, snapshot_id, mask, bbox, cut_rect=rect)
+            else:
+                snapshot_id = add_snapshot(self.session, draft.view, mask, bbox, cut_rect=rect)
+            gave = take_back(self.session, draft.view, snapshot_id, (mask, bbox), self.by_hand)
+            self._push("Clear draft", None)
         if any(kind != "label" for kind, _ in draft.strokes):
             self.by_hand.add(snapshot_id)
         self._drop_proposals_over(bbox)
@@ -355,12 +358,10 @@ class CutController(QObject):
         if not found:
             self.message.emit("No animal found in any box.")
             return
-        stack = self.session.undo_stack
-        stack.beginMacro(f"Cut all boxes ({len(found)})")
-        apply_cut_all(self.session, view_id, snapshots, found, joint)
-        if self.draft is not None and not self.draft.snapshot_id:
-            self._push("Clear draft", None)
-        stack.endMacro()
+        with self.session.macro(f"Cut all boxes ({len(found)})"):
+            apply_cut_all(self.session, view_id, snapshots, found, joint)
+            if self.draft is not None and not self.draft.snapshot_id:
+                self._push("Clear draft", None)
         self.proposals = []
         self.proposals_changed.emit()
         self.message.emit(cut_all_words(snapshots, len(boxes), len(found), joint))

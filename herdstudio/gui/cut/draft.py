@@ -1,12 +1,12 @@
-"""The in-progress cut ("draft") of the cut panel, and the undo command that swaps it.
+"""The in-progress cut ("draft") of the cut panel, and the model that shows it.
 
 The draft — rectangle, GrabCut strokes, the proposal mask and the GrabCut state to refine
 from — is not part of the project until Accept turns it into a snapshot. Still, every
-state of it is undoable: each change is a ``DraftEdit`` pushed onto the *session's* undo
-stack, which swaps one frozen ``Draft`` for another (undo is a swap of references, as for
-project edits). So Ctrl+Z walks back through strokes, proposals and accepted snapshots in
-one history. A background GrabCut result *completes* the step that started it (the step
-"Rectangle" or "Stroke" merges with its proposal), so one stroke stays one undo step.
+state of it is undoable: each change goes through ``Session.edit_outside``, which swaps one
+frozen ``Draft`` for another (undo is a swap of references, as for project edits). So
+Ctrl+Z walks back through strokes, proposals and accepted snapshots in one history. A
+background GrabCut result *completes* the step that started it (the step "Rectangle" or
+"Stroke" and its proposal share a merge id), so one stroke stays one undo step.
 """
 
 from __future__ import annotations
@@ -17,9 +17,7 @@ from typing import Any
 
 import numpy as np
 from PySide6.QtCore import QObject, Signal
-from PySide6.QtGui import QUndoCommand
 
-DRAFT_MERGE_ID = 0x6A_D0
 _tokens = itertools.count(1)
 
 BBox = tuple[int, int, int, int]
@@ -65,38 +63,7 @@ class DraftModel(QObject):
         super().__init__(parent)
         self.draft: Draft | None = None
 
-    def swap(self, draft: Draft | None) -> Draft | None:
-        """Set the draft and return the old one; used by ``DraftEdit`` only."""
-        old, self.draft = self.draft, draft
+    def show(self, draft: Draft | None) -> None:
+        """Make ``draft`` the current one (the ``show`` of the session's draft edits)."""
+        self.draft = draft
         self.changed.emit()
-        return old
-
-
-class DraftEdit(QUndoCommand):
-    """One undoable change of the draft; ``completes`` merges a job's result into its step."""
-
-    def __init__(
-        self, model: DraftModel, text: str, new: Draft | None, *, completes: Draft | None = None
-    ) -> None:
-        super().__init__(text)
-        self._model = model
-        self._new = new
-        self._old: Draft | None = model.draft
-        self._completes = completes
-
-    def id(self) -> int:  # noqa: A003 - Qt's name
-        return DRAFT_MERGE_ID
-
-    def redo(self) -> None:
-        self._old = self._model.swap(self._new)
-
-    def undo(self) -> None:
-        self._model.swap(self._old)
-
-    def mergeWith(self, other: QUndoCommand) -> bool:  # noqa: N802 - Qt's name
-        if not isinstance(other, DraftEdit) or other._completes is None:
-            return False
-        if other._completes is not self._new:
-            return False
-        self._new = other._new
-        return True

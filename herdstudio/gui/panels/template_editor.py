@@ -1,8 +1,9 @@
 """The template editor: start from a built-in template or a file, edit it, save it as JSON.
 
 The template being edited is a document of its own (it is not in the project until a
-view uses it), but its edits share the session's undo stack, so Ctrl+Z undoes a joint
-drag like any other edit. Each edit swaps one immutable ``Template`` for another.
+view uses it), but its edits go through ``Session.edit_outside``, so Ctrl+Z undoes a
+joint drag like any other edit. Each edit swaps one immutable ``Template`` for another;
+an open swaps an ``Opened`` (the template, its file, the status line) to show it as it was.
 
 The skeleton is 3-D, so it is shown in three orthographic views side by side (side,
 top, front), each draggable in its own plane (see ``template_canvas``). Mirrored joints
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import html
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 from PySide6.QtCore import Qt, Signal
@@ -48,11 +50,19 @@ from herdstudio.core.project.outputs import check_template_output
 from herdstudio.gui.panels import template_edits as edits
 from herdstudio.gui.panels.template_canvas import TemplateCanvas
 from herdstudio.gui.panels.template_form import JointForm
-from herdstudio.gui.panels.template_undo import TemplateEdit
 from herdstudio.gui.session import Session
 
 MAX_TREE_WIDTH = 420
 """The joint tree grows to show whole names, up to this width (then it scrolls)."""
+
+
+@dataclass(frozen=True)
+class Opened:
+    """What an open shows, and its undo shows again: the template, its file, the status."""
+
+    template: Template
+    path: Path | None
+    status: str
 
 
 class TemplateEditor(QWidget):
@@ -192,18 +202,22 @@ class TemplateEditor(QWidget):
         self.selected = template.root
         if undoable and self.template is not None:
             text = f"Open template {Path(name_or_path).name if is_file else name_or_path}"
-            opened = (self.path, path)
-            self.session.undo_stack.push(
-                TemplateEdit(self, text, self.template, template, opened=opened)
-            )
+            back = f"Undone: {text}; back to {self.template.name}."
+            before = Opened(self.template, self.path, back)
+            after = Opened(template, path, f"Loaded {template.source or template.name}")
+            self.session.edit_outside(text, self.show_opened, before, after)
         else:
-            self.path = path
-            self.set_template(template, keep_path=True)
-            self.show_source(template)
-            self.frame_all()
-            self.status.setText(f"Loaded {name_or_path}")
+            self.show_opened(Opened(template, path, f"Loaded {name_or_path}"))
         self.saved = template
         return True
+
+    def show_opened(self, opened: Opened) -> None:
+        """Show an opened template with its file, framed, and its status line."""
+        self.path = opened.path
+        self.set_template(opened.template)
+        self.show_source(opened.template)
+        self.frame_all()
+        self.status.setText(opened.status)
 
     def show_source(self, template: Template) -> None:
         """Show in the combo the built-in template ``template`` came from (blank if a file)."""
@@ -230,7 +244,7 @@ class TemplateEditor(QWidget):
         source = template.source
         self.path = Path(source) if source.endswith(".json") else None
         self.selected = template.root
-        self.set_template(template, keep_path=True)
+        self.set_template(template)
         self.saved = template
         self.frame_all()
         self.show_source(template)
@@ -252,11 +266,9 @@ class TemplateEditor(QWidget):
         self.template_saved.emit(str(path))
         return path
 
-    def set_template(self, template: Template, *, keep_path: bool = False) -> None:
-        """Show ``template`` (used by load, undo and redo)."""
+    def set_template(self, template: Template) -> None:
+        """Show ``template`` (used by load, undo and redo; its file stays ``path``)."""
         self.template = template
-        if not keep_path:
-            self.path = None
         self._fill_tree()
         for canvas in self.canvases.values():
             canvas.show_template(template, reframe=False)
@@ -276,13 +288,13 @@ class TemplateEditor(QWidget):
             after = edit(self.template, *args, **kwargs)
         except HerdstudioError as error:
             self._show_error(str(error))
-            self.set_template(self.template, keep_path=True)  # the widgets show it again
+            self.set_template(self.template)  # the widgets show it again
             return False
         if isinstance(after, tuple):
             after, self.selected = after
         if template_to_json(after) == template_to_json(self.template):
             return False  # an entry confirmed unchanged is not an undo step
-        self.session.undo_stack.push(TemplateEdit(self, text, self.template, after))
+        self.session.edit_outside(text, self.set_template, self.template, after)
         self.status.setText("")
         return True
 
