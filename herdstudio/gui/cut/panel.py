@@ -13,12 +13,10 @@ The panel is widgets and wiring only: ``CutController`` holds what each gesture 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QAction, QActionGroup, QKeySequence
 from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
@@ -33,33 +31,16 @@ from shiboken6 import isValid
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
+from herdstudio.gui.cut import actions
 from herdstudio.gui.cut.controller import CutController
 from herdstudio.gui.cut.masks import MaskControls
 from herdstudio.gui.cut.overlays import CutOverlays
 from herdstudio.gui.cut.proposals import ProposalList, ProposalPicker
-from herdstudio.gui.cut.tools import STROKE_KINDS, LassoTool, PolygonTool, RectTool, StrokeTool
+from herdstudio.gui.cut.tools import STROKE_KINDS, StrokeTool
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
-from herdstudio.gui.tool_panel import ToolPanel
 from herdstudio.gui.workers import JobRunner
-
-TOOLS = (
-    ("rect", "Rectangle", "R", "Drag a rectangle around an animal: GrabCut proposes a cut"),
-    ("bg", "0 Sure BG", "0", "Stroke: sure background (key 0)"),
-    ("fg", "1 Sure FG", "1", "Stroke: sure foreground (key 1)"),
-    ("probable_bg", "2 Prob. BG", "2", "Stroke: probable background (key 2)"),
-    ("probable_fg", "3 Prob. FG", "3", "Stroke: probable foreground (key 3)"),
-    ("brush", "Brush", "B", "Paint the mask directly"),
-    ("eraser", "Eraser", "E", "Erase from the mask directly"),
-    ("polygon", "Polygon", "P", "Click vertices or drag a lasso; Ctrl or right button cuts away"),
-    ("lasso", "Lasso", "L", "Click along the outline: the path snaps to the photo's edges"),
-)
-HINT = (
-    "R rectangle · 0-3 GrabCut strokes · B brush · E eraser · P polygon · L lasso · [ ] size · "
-    "N re-run · Enter accept · Esc discard · S find similar · wheel zoom · "
-    "Space/middle drag pan · F fit"
-)
 
 NOT_ON_DISK = "added; the project is not on disk yet (Ctrl+S saves it to a folder)."
 
@@ -84,7 +65,7 @@ class CutPanel(QWidget):
         self.controller = CutController(session, runner, lambda: self.image, self)
         self.overlays = CutOverlays(self.canvas)
         self.snapshots = SnapshotList(session, flag_memo=self.controller.flag_memo)
-        self.status = QLabel(HINT)
+        self.status = QLabel(actions.HINT)
         self.status.setObjectName("hint")
         self.status.setWordWrap(True)
         self.position = QLabel()
@@ -126,119 +107,13 @@ class CutPanel(QWidget):
     # -- construction ----------------------------------------------------------------
 
     def _make_tools(self) -> None:
-        self.tools: dict[str, object] = {
-            "rect": RectTool(self.canvas),
-            "polygon": PolygonTool(self.canvas),
-            "lasso": LassoTool(self.canvas),
-        }
-        for name, kind in STROKE_KINDS.items():
-            tool = StrokeTool(self.canvas, kind, self.size_box.value())
-            tool.finished.connect(lambda points, k=kind: self._on_stroke(k.name, points))
-            self.tools[name] = tool
-        self.tools["rect"].finished.connect(self._on_rect)  # type: ignore[attr-defined]
-        self.tools["polygon"].finished.connect(self._on_polygon)  # type: ignore[attr-defined]
-        self.tools["lasso"].finished.connect(self._on_lasso)  # type: ignore[attr-defined]
-        self.tool_actions: dict[str, QAction] = {}
-        group = QActionGroup(self)
-        for name, text, key, tip in TOOLS:
-            action = self._action(text, key, tip, lambda _=False, n=name: self.set_tool(n))
-            action.setCheckable(True)
-            group.addAction(action)
-            self.tool_actions[name] = action
-        self.actions_by_name = {
-            "rerun": self._action("Re-run", "N", "Run GrabCut again (N)", self.controller.rerun),
-            "accept": self._action(
-                "Accept", "Return", "Make the cut a snapshot (Enter)", self.accept
-            ),
-            "discard": self._action(
-                "Discard", "Escape", "Drop the cut in progress (Esc)", self._escape
-            ),
-            "cancel": self._action("Stop", "", "Stop the running GrabCut", self.controller.cancel),
-            "fit": self._action(
-                "Fit", "F", "Fit the photo to the window (F)", self.canvas.fit_to_window
-            ),
-            "smaller": self._action(
-                "Smaller", "[", "Smaller brush ([)", lambda: self._scale_size(1 / 1.25)
-            ),
-            "larger": self._action(
-                "Larger", "]", "Larger brush (])", lambda: self._scale_size(1.25)
-            ),
-            "undo_point": self._action(
-                "", "Backspace", "Remove the last polygon vertex", self.tools["polygon"].undo_point
-            ),  # type: ignore[attr-defined]
-            "similar": self._action(
-                "Find similar",
-                "S",
-                "Propose boxes for the animals not cut yet (S)",
-                self.find_similar,
-            ),
-            "snap": self._action(
-                "Snap",
-                "",
-                "Brush and eraser strokes claim the photo regions they cover (a stroke along "
-                "a leg claims the leg)",
-                lambda checked=False: setattr(self.controller, "snap", bool(checked)),
-            ),
-            "cut_all": self._action(
-                "Cut all boxes",
-                "",
-                "Cut every proposed box and the rectangle together: each pixel goes to one "
-                "animal; earlier cuts not corrected by hand may give pixels back",
-                lambda: self.view_id is not None and self.controller.cut_all_boxes(self.view_id),
-            ),
-            "herd": self._action(
-                "Herd",
-                "",
-                "Herd-aware cutting: accepted animals are sure background and their colours "
-                "and shapes guide the next cut (strokes always win)",
-                self._on_herd_toggled,
-            ),
-            "dismiss": self._action(
-                "", "Delete", "Dismiss the focused proposal (Delete)", self.dismiss_proposal
-            ),
-        }
-        self.actions_by_name["snap"].setCheckable(True)
-        self.actions_by_name["herd"].setCheckable(True)
-        self.actions_by_name["herd"].setChecked(True)
-        self.actions_by_name["dismiss"].setShortcutContext(Qt.ShortcutContext.WidgetShortcut)
-        self.canvas.addAction(self.actions_by_name["dismiss"])
-        self.actions_by_name["accept"].setShortcuts([QKeySequence("Return"), QKeySequence("Enter")])
-        self.actions_by_name["accept"].setShortcutContext(Qt.ShortcutContext.WidgetShortcut)
-        self.canvas.addAction(self.actions_by_name["accept"])
+        self.tools = actions.make_tools(self)
+        self.tool_actions = actions.make_tool_actions(self)
+        self.actions_by_name = actions.make_commands(self)
         self.set_tool("rect")
 
-    def _action(self, text: str, key: str, tip: str, slot: Callable[..., object]) -> QAction:
-        action = QAction(text, self)
-        if key:
-            action.setShortcut(QKeySequence(key))
-            tip = tip if f"({key}" in tip else f"{tip} ({key})"
-        action.setToolTip(tip)
-        action.setShortcutContext(Qt.ShortcutContext.WidgetWithChildrenShortcut)
-        action.triggered.connect(slot)
-        self.addAction(action)
-        return action
-
     def _build_layout(self) -> None:
-        bar = ToolPanel("cutTools")  # wraps onto a second row: no tool is ever hidden
-        bar.addWidget(QLabel(" View "))
-        bar.addWidget(self.view_box)
-        bar.addSeparator()
-        for name, *_ in TOOLS:
-            bar.addAction(self.tool_actions[name])
-            if name in ("rect", "probable_fg", "eraser"):
-                bar.addSeparator()
-        bar.addWidget(QLabel(" Size "))
-        bar.addWidget(self.size_box)
-        bar.addSeparator()
-        for name in ("snap", "similar", "cut_all", "herd"):
-            bar.addAction(self.actions_by_name[name])
-        bar.addSeparator()
-        bar.addWidget(self.mask_controls)
-        bar.addSeparator()
-        for name in ("rerun", "cancel", "accept", "discard", "fit"):
-            bar.addAction(self.actions_by_name[name])
-        self.actions_by_name["accept"].setObjectName("acceptAction")
-        self.tool_panel = bar
+        self.tool_panel = bar = actions.build_toolbar(self)
         splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(self.canvas)
         side = QSplitter(Qt.Orientation.Vertical)
@@ -261,7 +136,7 @@ class CutPanel(QWidget):
     # -- tools -------------------------------------------------------------------------
 
     def set_tool(self, name: str) -> None:
-        """Make ``name`` (a key of ``TOOLS``) the active canvas tool."""
+        """Make ``name`` (a key of ``actions.TOOLS``) the active canvas tool."""
         self.canvas.tool = self.tools[name]  # type: ignore[assignment]
         self.tool_actions[name].setChecked(True)
         self.canvas.refresh_size_cursor()
@@ -276,10 +151,12 @@ class CutPanel(QWidget):
                 tool.radius = float(value)
         self.canvas.refresh_size_cursor()
 
-    def _scale_size(self, factor: float) -> None:
+    def scale_size(self, factor: float) -> None:
+        """Grow or shrink the brush by ``factor`` ([ and ])."""
         self.size_box.setValue(max(1.0, round(self.size_box.value() * factor)))
 
-    def _escape(self) -> None:
+    def escape(self) -> None:
+        """Esc: drop the polygon being drawn, else the cut in progress."""
         polygon = self.tools["polygon"]
         if polygon.points:  # type: ignore[attr-defined]
             polygon.cancel()  # type: ignore[attr-defined]
@@ -288,11 +165,13 @@ class CutPanel(QWidget):
 
     # -- gestures ------------------------------------------------------------------------
 
-    def _on_rect(self, rect: tuple[int, int, int, int]) -> None:
+    def on_rect(self, rect: tuple[int, int, int, int]) -> None:
+        """A rectangle drawn: cut in it."""
         if self.view_id is not None:
             self.controller.start_rect(self.view_id, rect)
 
-    def _on_stroke(self, kind_name: str, points: np.ndarray) -> None:
+    def on_stroke(self, kind_name: str, points: np.ndarray) -> None:
+        """A stroke drawn: a GrabCut hint, or a brush/eraser edit of the mask."""
         kind = STROKE_KINDS[kind_name]
         stroke = seg.Stroke(points, float(self.size_box.value()), kind.label)
         if kind.refines:
@@ -300,11 +179,13 @@ class CutPanel(QWidget):
         elif self.view_id is not None:
             self.controller.paint(self.view_id, stroke, f"{kind.title} stroke")
 
-    def _on_lasso(self, points: np.ndarray, subtract: bool) -> None:
+    def on_lasso(self, points: np.ndarray, subtract: bool) -> None:
+        """Lasso clicks made: snap them to the photo's edges, then a polygon."""
         if self.view_id is not None:
             self.controller.lasso(self.view_id, points, subtract)
 
-    def _on_polygon(self, points: np.ndarray, subtract: bool) -> None:
+    def on_polygon(self, points: np.ndarray, subtract: bool) -> None:
+        """A polygon closed: add it to the mask, or cut it away."""
         if self.view_id is not None:
             self.controller.polygon(self.view_id, points, subtract)
 
@@ -357,7 +238,8 @@ class CutPanel(QWidget):
             text = text.replace(" saved in the project.", " " + NOT_ON_DISK)
         self.status.setText(text)
 
-    def _on_herd_toggled(self, checked: bool) -> None:
+    def on_herd_toggled(self, checked: bool) -> None:
+        """Herd-aware cutting on or off (said in the status line)."""
         self.controller.herd_aware = bool(checked)
         self.status.setText(
             "Herd-aware cutting on: accepted animals are background for new cuts."
