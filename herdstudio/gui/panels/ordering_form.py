@@ -12,6 +12,7 @@ import dataclasses
 from PySide6.QtWidgets import QComboBox, QDoubleSpinBox, QFormLayout, QSpinBox, QWidget
 
 from herdstudio.core.project.model import PARAMETER_CHOICES, PARAMETER_RANGES, Parameters
+from herdstudio.gui.forms import choice_combo
 from herdstudio.gui.session import Session
 
 LABELS = {
@@ -60,8 +61,8 @@ class OrderingForm(QWidget):
         self.outlier_c = self._double(
             *bounds("outlier_c"), 0.1, "Outlier threshold: mean + c x std"
         )
-        self.cycle = self._combo(CYCLE_CHOICES, "Half: open path played back and forth")
-        self.optimizer = self._combo(OPTIMIZER_CHOICES, "How the motion path is searched")
+        self.cycle = choice_combo(CYCLE_CHOICES, "Half: open path played back and forth")
+        self.optimizer = choice_combo(OPTIMIZER_CHOICES, "How the motion path is searched")
         self.seed = self._int(*bounds("seed"), "Random seed (the same seed, the same cycle)")
         self.points = self._int(*bounds("points"), "Contour points per silhouette")
         form = QFormLayout(self)
@@ -133,13 +134,5 @@ class OrderingForm(QWidget):
     def _int(low: int, high: int, tip: str) -> QSpinBox:
         box = QSpinBox()
         box.setRange(low, high)
-        box.setToolTip(tip)
-        return box
-
-    @staticmethod
-    def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
-        box = QComboBox()
-        for value, text in choices:
-            box.addItem(text, value)
         box.setToolTip(tip)
         return box

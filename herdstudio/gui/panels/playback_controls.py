@@ -8,7 +8,6 @@ from __future__ import annotations
 from PySide6.QtCore import QEvent, QObject, Qt
 from PySide6.QtWidgets import (
     QCheckBox,
-    QComboBox,
     QDoubleSpinBox,
     QHBoxLayout,
     QLabel,
@@ -18,6 +17,8 @@ from PySide6.QtWidgets import (
     QVBoxLayout,
     QWidget,
 )
+
+from herdstudio.gui.forms import choice_combo
 
 SCRUB_STEPS = 1000
 MODES = (("auto", "Auto"), ("loop", "Loop"), ("pingpong", "Ping-pong"))
@@ -46,8 +47,8 @@ class PlaybackControls(QWidget):
         self.speed.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
         self._keys_through = ShortcutsThrough(self.speed)
         self.speed.lineEdit().returnPressed.connect(self.play_button.setFocus)
-        self.mode = _combo(MODES, "Loop a full cycle; play a half cycle back and forth")
-        self.inbetween = _combo(INBETWEENS, "What to show between two frames")
+        self.mode = choice_combo(MODES, "Loop a full cycle; play a half cycle back and forth")
+        self.inbetween = choice_combo(INBETWEENS, "What to show between two frames")
         self.overlay = QCheckBox("Skeleton")
         self.overlay.setToolTip("Draw the fitted skeleton over the sprites")
         self.onion = QCheckBox("Onion skin")
@@ -59,7 +60,9 @@ class PlaybackControls(QWidget):
         self.onion_range.setPrefix("±")
         self.onion_range.setFocusPolicy(Qt.FocusPolicy.ClickFocus)
         self.onion_range.setToolTip("Onion skin: how many frames before and after to show")
-        self.zoom = _combo(ZOOMS, "Zoom: fit, or whole pixels (nearest neighbour) as in Aseprite")
+        self.zoom = choice_combo(
+            ZOOMS, "Zoom: fit, or whole pixels (nearest neighbour) as in Aseprite"
+        )
         self.angle = QSlider(Qt.Orientation.Horizontal)
         self.angle.setRange(0, 90)
         self.angle.setToolTip("Viewing direction between the first view's axis and the second's")
@@ -119,11 +122,3 @@ class ShortcutsThrough(QObject):
                 event.ignore()
                 return True
         return super().eventFilter(watched, event)
-
-
-def _combo(choices: tuple[tuple[str, str], ...], tip: str) -> QComboBox:
-    box = QComboBox()
-    for value, text in choices:
-        box.addItem(text, value)
-    box.setToolTip(tip)
-    return box
