@@ -18,6 +18,7 @@ from PySide6.QtTest import QTest
 
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.errors import Cancelled
+from herdstudio.gui.cut import controller as controller_module
 from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -91,6 +92,63 @@ def test_accept_adds_a_snapshot_and_undo_brings_the_draft_back(qtbot, panel):
     assert panel.snapshots.selected_ids() == [snapshot.id]
     panel.session.undo_stack.undo()
     assert not project.snapshots and panel.controller.draft is draft
+
+
+def test_undo_and_redo_actions_walk_a_stroke_and_its_proposal_as_one_step(qtbot, panel):
+    stack = panel.session.undo_stack
+    undo, redo = stack.createUndoAction(panel), stack.createRedoAction(panel)
+    first = cut_rectangle(qtbot, panel)
+    QTest.keyClick(panel, Qt.Key.Key_1)
+    with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
+        drag(panel.canvas, line((90, 100), (100, 120)))
+    second = panel.controller.draft
+    assert not second.pending and second.strokes[-1][1].label == "fg"
+    assert stack.count() == 2 and undo.text() == "Undo Stroke: fg"
+    undo.trigger()
+    assert panel.controller.draft is first and not first.pending
+    assert panel.actions_by_name["accept"].isEnabled()  # the panel shows the draft it has
+    redo.trigger()
+    assert panel.controller.draft is second
+    assert np.array_equal(full_mask(panel.controller.draft), full_mask(second))
+
+
+def test_a_proposal_arriving_after_its_stroke_was_undone_is_dropped(qtbot, panel, monkeypatch):
+    first = cut_rectangle(qtbot, panel)
+    release, real = threading.Event(), controller_module.herd_cut
+
+    def held(*args, **kwargs):
+        release.wait(60)  # bounded: a failing test never hangs
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(controller_module, "herd_cut", held)
+    QTest.keyClick(panel, Qt.Key.Key_0)
+    drag(panel.canvas, line((80, 110), (110, 110)))
+    assert panel.controller.draft.pending
+    stack = panel.session.undo_stack
+    stack.undo()
+    assert panel.controller.draft is first
+    with qtbot.waitSignal(panel.runner.finished, timeout=10000):
+        release.set()
+    assert panel.controller.draft is first  # the late proposal changed nothing
+    assert (stack.count(), stack.index()) == (2, 1)
+
+
+def test_accept_is_one_step_and_redo_accepts_again(qtbot, panel):
+    draft = cut_rectangle(qtbot, panel)
+    stack, project = panel.session.undo_stack, panel.session.project
+    QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
+    (sid,) = project.snapshots
+    accepted = project.snapshots[sid]
+    assert stack.count() == 2 and stack.undoText() == "Accept cut"
+    stack.undo()
+    assert not project.snapshots and panel.controller.draft is draft
+    assert panel.snapshots.list.count() == 0 and panel.overlays.snapshot_items(sid) is None
+    stack.redo()
+    assert project.snapshots == {sid: accepted} and panel.controller.draft is None
+    assert panel.snapshots.list.count() == 1
+    stack.undo()
+    stack.undo()
+    assert panel.controller.draft is None and not project.snapshots
 
 
 def test_brush_and_eraser_strokes_are_one_undo_step_each(qtbot, panel):

@@ -231,3 +231,24 @@ def test_name_description_and_save_as_in_the_projects_templates(qtbot, editor, m
     editor.session.undo_stack.undo()
     editor.session.undo_stack.undo()
     assert editor.template.name == "quadruped" and editor.name_edit.text() == "quadruped"
+
+
+def test_a_joint_drag_is_one_undo_step_and_undo_redo_swap_the_template(editor):
+    stack = editor.session.undo_stack
+    undo, redo = stack.createUndoAction(editor), stack.createRedoAction(editor)
+    loaded, steps = editor.template, stack.count()
+    canvas = editor.canvas
+    start = canvas.handle_view_pos("stifle_r").toPoint()
+    _drag(canvas.viewport(), start, start + QPoint(25, 15))
+    moved = editor.template
+    assert moved is not loaded
+    assert _joint(editor, "stifle_r").offset != loaded.joints[loaded.index("stifle_r")].offset
+    assert stack.count() == steps + 1 and undo.text() == "Undo Move joint stifle_r"
+    undo.trigger()
+    assert editor.template is loaded
+    assert (canvas.handle_view_pos("stifle_r").toPoint() - start).manhattanLength() <= 1
+    offset = loaded.joints[loaded.index("stifle_r")].offset
+    assert editor.selected == "stifle_r"
+    assert [box.value() for box in editor.form.offset] == pytest.approx(offset, abs=1e-3)
+    redo.trigger()
+    assert editor.template is moved and editor.modified
