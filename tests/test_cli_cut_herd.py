@@ -4,18 +4,14 @@ rectangle whose animal an earlier cut took, through cli.main as a user runs them
 from __future__ import annotations
 
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.herd_synth import CALF_RECT, LEFT_RECT, two_touching
 from PIL import Image
 
 from herdstudio.cli import main
 from herdstudio.core.project.disk.io import load_project
-
-sys.path.insert(0, str(Path(__file__).parent / "core"))
-from test_joint_cut import CALF_RECT, LEFT_RECT, two_touching  # noqa: E402
 
 
 def text(rect) -> str:

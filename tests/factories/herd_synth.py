@@ -13,6 +13,10 @@ import numpy as np
 
 FUR = (85, 80, 78)
 GRASS = (150, 130, 80)
+LEFT_RECT = (26, 36, 205, 90)
+"""A loose box around the cow of ``two_touching``: it holds most of the calf beside it."""
+CALF_RECT = (130, 56, 90, 68)
+"""A box around the calf of ``two_touching``."""
 
 
 def animal(canvas: np.ndarray, x: float, y: float, scale: float, value: int) -> None:
@@ -68,3 +72,17 @@ def herd_photo(
         x1, y1 = min(width, xs.max() + 5), min(height, ys.max() + 5)
         animals.append(((int(x0), int(y0), int(x1 - x0), int(y1 - y0)), truth))
     return image, animals
+
+
+def two_touching(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A cow and a calf of one colour, touching (a darker rim where they meet), on grass."""
+    rng = np.random.default_rng(seed)
+    labels = np.zeros((160, 260), np.uint8)
+    cv2.ellipse(labels, (90, 80), (60, 40), 0, 0, 360, 1, -1)
+    cv2.ellipse(labels, (175, 90), (40, 30), 0, 0, 360, 2, -1)
+    image = np.zeros((160, 260, 3)) + np.array([70, 140, 60])
+    image[labels > 0] = (150, 100, 60)
+    rim = cv2.morphologyEx((labels == 2).astype(np.uint8), cv2.MORPH_GRADIENT, np.ones((3, 3)))
+    image[(rim > 0) & (labels > 0)] = (110, 70, 40)
+    image += rng.normal(0, 6, image.shape)
+    return np.clip(image, 0, 255).astype(np.uint8), labels

@@ -1,4 +1,5 @@
-"""Helpers of the shell's GUI tests: photos to cut, projects, mouse gestures on a canvas."""
+"""Helpers of the shell's GUI tests: photos to cut, projects, widgets shown on screen,
+mouse gestures on a canvas, a clock the test moves."""
 
 from __future__ import annotations
 
@@ -8,9 +9,13 @@ import numpy as np
 from PIL import Image
 from PySide6.QtCore import QPointF, Qt
 from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QApplication, QWidget
 
+from factories import herd_synth
+from factories.synthetic_projects import ellipse_project, ordered_cycle
 from herdstudio.core.project.model import Project, View
 from herdstudio.gui.cut.panel import CutPanel
+from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
@@ -47,6 +52,50 @@ def one_view_project(photo: Path) -> Project:
     return Project(views={"side": View(id="side", image=str(photo), axis="side")})
 
 
+def ordered_session(folder: Path, n: int = 6) -> Session:
+    """A session on ``n`` ellipse snapshots of one view, ordered in their true cycle."""
+    project = ellipse_project(folder, n)
+    project.cycles["side"] = ordered_cycle(project, "side")
+    return Session(project)
+
+
+def shown(qtbot, widget: QWidget, size: tuple[int, int] | None = None, *, active: bool = False):
+    """``widget`` handed to qtbot (closed after the test), resized, shown and exposed; with
+    ``active``, also the active window (so its keyboard shortcuts reach it)."""
+    qtbot.addWidget(widget)
+    if size is not None:
+        widget.resize(*size)
+    widget.show()
+    qtbot.waitExposed(widget)
+    if active:
+        widget.activateWindow()
+        qtbot.waitUntil(lambda: QApplication.activeWindow() is widget, timeout=3000)
+    return widget
+
+
+class FakeClock:
+    """A clock the test moves by hand (``now`` in seconds): playback never reads the time."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def shown_playback_panel(
+    qtbot, session: Session, size: tuple[int, int] = (1000, 600), *, active: bool = False
+) -> tuple[PlaybackPanel, JobRunner]:
+    """A playback panel on ``session`` with a ``FakeClock``, shown once its playback is
+    built, and its job runner (wait on it at teardown)."""
+    runner = JobRunner()
+    panel = PlaybackPanel(session, runner)
+    panel.clock = FakeClock()
+    shown(qtbot, panel, size, active=active)
+    qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
+    return panel, runner
+
+
 def shown_cut_panel(
     qtbot, session: Session, size: tuple[int, int] = (1000, 600)
 ) -> tuple[CutPanel, JobRunner]:
@@ -61,6 +110,17 @@ def shown_cut_panel(
     panel.canvas.fit_to_window()
     panel.canvas.setFocus()
     return panel, runner
+
+
+def shown_herd(
+    qtbot, folder: Path, size: tuple[int, int] = (1000, 600)
+) -> tuple[CutPanel, JobRunner, list]:
+    """A cut panel shown on a photo (written into ``folder``) of four animals in a bush, its
+    runner, and the animals' ``(box, truth mask)`` (``herd_synth.herd_photo``)."""
+    image, animals = herd_synth.herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
+    session = Session(one_view_project(write_photo(folder / "herd.png", image)))
+    panel, runner = shown_cut_panel(qtbot, session, size)
+    return panel, runner, animals
 
 
 def drag(

@@ -14,6 +14,9 @@ Every pytest-qt wait (``waitSignal``, ``waitUntil``, ...) gets ``WAIT_SCALE`` ti
 timeout (at most ``WAIT_CAP_MS``, never less than asked): the timeouts in the tests are
 what a quiet machine needs, and a machine ten times slower (a loaded CI box) passes too.
 A wait that succeeds returns as soon as its event comes, so a quiet machine loses nothing.
+
+It also holds the fixtures several GUI test files share (``desktop_font``, ``herd``); the
+helpers they build on are in ``factories.shell_helpers``.
 """
 
 from __future__ import annotations
@@ -25,7 +28,9 @@ from collections.abc import Iterator
 
 import pytest
 import shiboken6
+from factories.shell_helpers import shown_herd
 from PySide6.QtCore import QCoreApplication, QEvent, QObject, QThread, QThreadPool, QTimer
+from PySide6.QtGui import QFont
 from pytestqt.qtbot import QtBot
 
 WAIT_SCALE = float(os.environ.get("HERDSTUDIO_TEST_WAIT_SCALE", "10"))
@@ -119,3 +124,23 @@ def _stop(obj: QObject) -> bool:
         return obj.waitForDone(STOP_WAIT_MS)
     obj.quit()
     return obj.wait(STOP_WAIT_MS)
+
+
+@pytest.fixture
+def desktop_font(qapp) -> Iterator[None]:
+    """A 12 pt UI font, as on a typical desktop (offscreen Qt defaults to 9 pt)."""
+    old = qapp.font()
+    font = QFont(old)
+    font.setPointSizeF(12.0)
+    qapp.setFont(font)
+    yield
+    qapp.setFont(old)
+
+
+@pytest.fixture
+def herd(qtbot, tmp_path):
+    """A cut panel shown on a photo of four animals in a bush, and the animals' boxes and
+    masks (``shell_helpers.shown_herd``)."""
+    panel, runner, animals = shown_herd(qtbot, tmp_path)
+    yield panel, animals
+    runner.wait(5000)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from factories.herd_synth import herd_photo
+from factories.herd_synth import herd_photo, two_touching
 from factories.shell_helpers import (
     click,
     drag,
@@ -22,16 +22,6 @@ from PySide6.QtWidgets import QMessageBox
 from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
-
-
-@pytest.fixture
-def herd(qtbot, tmp_path):
-    image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
-    photo = write_photo(tmp_path / "herd.png", image)
-    session = Session(one_view_project(photo))
-    panel, runner = shown_cut_panel(qtbot, session)
-    yield panel, animals
-    runner.wait(5000)
 
 
 def cut_and_accept(qtbot, panel, rect) -> str:
@@ -213,8 +203,6 @@ def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
 
 @pytest.fixture
 def pair(qtbot, tmp_path):
-    from test_joint_cut import two_touching
-
     image, truth = two_touching()
     photo = write_photo(tmp_path / "pair.png", image)
     session = Session(one_view_project(photo))

@@ -1,32 +1,16 @@
 import json
 
-from factories.synthetic_projects import ellipse_project, true_phase
+from factories.shell_helpers import ordered_session
+from factories.synthetic_projects import ellipse_project
 from PySide6.QtCore import Qt
 
-from herdstudio.core.project.model import Cycle
 from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 
-def _ordered_session(tmp_path) -> Session:
-    project = ellipse_project(tmp_path / "proj", 6)
-    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
-    project.cycles["side"] = Cycle(
-        "side",
-        order,
-        "full",
-        0.5,
-        {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5},
-        (),
-        (order[0], order[3]),
-        "test",
-    )
-    return Session(project)
-
-
 def test_export_from_the_dialog_writes_every_format(qtbot, tmp_path):
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     runner = JobRunner()
     dialog = ExportDialog(session, runner)
     qtbot.addWidget(dialog)
@@ -58,7 +42,7 @@ def test_export_from_the_dialog_writes_every_format(qtbot, tmp_path):
 
 
 def test_unticking_formats_limits_the_export_and_none_disables_it(qtbot, tmp_path):
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     runner = JobRunner()
     dialog = ExportDialog(session, runner)
     qtbot.addWidget(dialog)
@@ -94,7 +78,9 @@ def test_export_from_the_window_starts_from_the_playback_settings(qtbot, tmp_pat
 
     settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
     window = MainWindow(
-        _ordered_session(tmp_path), settings=settings, recovery=RecoveryStore(tmp_path / "r")
+        ordered_session(tmp_path / "proj"),
+        settings=settings,
+        recovery=RecoveryStore(tmp_path / "r"),
     )
     qtbot.addWidget(window)
     errors = []
@@ -137,7 +123,7 @@ def _export_frames_only(qtbot, dialog, runner, out) -> None:
 def test_output_options_scale_the_frames_and_a_foreign_file_needs_overwrite(qtbot, tmp_path):
     from PIL import Image
 
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     runner = JobRunner()
     dialog = ExportDialog(session, runner)
     qtbot.addWidget(dialog)
@@ -167,7 +153,7 @@ def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_siz
     import numpy as np
     from PIL import Image
 
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     project = session.project
     first = project.snapshots[project.cycles["side"].order[0]]
     big = np.kron(first.mask, np.ones((2, 2), bool))  # one animal twice as near
@@ -198,7 +184,7 @@ def test_the_default_folder_is_beside_the_saved_project_and_exports(qtbot, tmp_p
     """The output rule refuses a folder inside the project: the default lies beside it."""
     from herdstudio.core.project.disk.io import save_project
 
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     save_project(session.project, tmp_path / "herd.herd")
     runner = JobRunner()
     dialog = ExportDialog(session, runner)

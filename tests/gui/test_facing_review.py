@@ -9,6 +9,7 @@ import dataclasses
 import cv2
 import numpy as np
 import pytest
+from factories.shell_helpers import shown
 from factories.synthetic_projects import horse_project
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
@@ -53,10 +54,7 @@ def test_uncertain_facing_carries_a_badge_in_the_snapshot_list(qtbot, session):
 def test_review_lists_the_unsure_first_and_h_fixes_one(qtbot, session):
     project = session.project
     assert project.headings["side"].facing == "right"
-    review = FacingReview(session)
-    qtbot.addWidget(review)
-    review.show()
-    qtbot.waitExposed(review)
+    review = shown(qtbot, FacingReview(session))
     review.activateWindow()
     qtbot.waitUntil(lambda: QApplication.activeWindow() is review, timeout=5000)
     assert review.ids()[0] == "front" and set(review.ids()) == set(project.snapshots)

@@ -1,10 +1,10 @@
 """Issue 13 (4): the fit page's shortcuts, questions, status line and drags, driven by hand."""
 
 import pytest
+from factories.shell_helpers import shown
 from factories.synthetic_projects import horse_project
 from PySide6.QtCore import QPoint, QPointF, Qt
 from PySide6.QtTest import QTest
-from PySide6.QtWidgets import QApplication
 
 from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
 from herdstudio.gui.session import Session
@@ -31,13 +31,7 @@ def fitted(qtbot, tmp_path):
     """A one-view project, its skeleton panel active on screen, h01 fitted with Fit."""
     session = Session(horse_project(tmp_path / "proj", 3))
     runner = JobRunner()
-    panel = SkeletonPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1200, 800)
-    panel.show()
-    qtbot.waitExposed(panel)
-    panel.activateWindow()
-    qtbot.waitUntil(lambda: QApplication.activeWindow() is panel, timeout=3000)
+    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)
     page = panel.fit_page
     with qtbot.waitSignal(runner.finished, timeout=20000):
         qtbot.mouseClick(page.fit_button, Qt.MouseButton.LeftButton)

@@ -1,6 +1,7 @@
 import math
 
 import pytest
+from factories.shell_helpers import shown
 from factories.synthetic_projects import ellipse_project
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
@@ -26,11 +27,7 @@ def _item_center(strip, row: int) -> QPoint:
 def ordered(qtbot, tmp_path):
     session = Session(ellipse_project(tmp_path / "proj", 8))
     runner = JobRunner()
-    panel = GraphPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1300, 850)
-    panel.show()
-    qtbot.waitExposed(panel)
+    panel = shown(qtbot, GraphPanel(session, runner), (1300, 850))
     with qtbot.waitSignal(runner.finished, timeout=30000):
         qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
     yield session, runner, panel
@@ -213,11 +210,7 @@ def test_bringing_in_a_snapshot_without_distances_saves_stale_then_scores(qtbot,
     late = list(project.snapshots)[2]
     project.snapshots[late] = dataclasses.replace(project.snapshots[late], excluded=True)
     session, runner = Session(project), JobRunner()
-    panel = GraphPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1300, 850)
-    panel.show()
-    qtbot.waitExposed(panel)
+    panel = shown(qtbot, GraphPanel(session, runner), (1300, 850))
     with qtbot.waitSignal(runner.finished, timeout=30000):
         qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
     assert late in panel.shelf.ids() and late not in session.project.distances["side"].snapshot_ids

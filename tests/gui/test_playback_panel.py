@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from factories.shell_helpers import shown_playback_panel
 from factories.synthetic_projects import two_view_project
 from PySide6.QtCore import Qt
 
@@ -8,24 +9,10 @@ from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
 @pytest.fixture
 def panel(qtbot, tmp_path):
     session = Session(two_view_project(tmp_path / "proj", 6, 4))
-    runner = JobRunner()
-    panel = PlaybackPanel(session, runner)
-    panel.clock = FakeClock()
-    qtbot.addWidget(panel)
-    panel.resize(1000, 600)
-    panel.show()
-    qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
+    panel, runner = shown_playback_panel(qtbot, session)
     yield panel
     runner.wait(30000)
 

@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from factories.shell_helpers import one_view_project, write_photo
+from factories.shell_helpers import one_view_project, shown, write_photo
 from PySide6.QtCore import QPoint, QSettings, Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QFileDialog
@@ -158,11 +158,7 @@ def _framing(editor) -> tuple:
 
 
 def test_undo_of_open_template_restores_combo_framing_and_status(qtbot, tmp_path):
-    editor = TemplateEditor(Session(Project()))
-    qtbot.addWidget(editor)
-    editor.resize(1500, 800)
-    editor.show()
-    qtbot.waitExposed(editor)
+    editor = shown(qtbot, TemplateEditor(Session(Project())), (1500, 800))
     editor.load("horse", undoable=False)
     horse = editor.template
     before = _framing(editor)

@@ -2,28 +2,29 @@
 
 import json
 
-from factories.synthetic_projects import ellipse_project, true_phase
+import pytest
+from factories.shell_helpers import ordered_session, shown
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
 from herdstudio.core.animate.sprites import build_sprites
-from herdstudio.core.project.model import Cycle
 from herdstudio.gui.export_dialog import ExportDialog
-from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
 
-def test_a_grid_sheet_from_the_dialog_with_its_preview(qtbot, tmp_path):
-    project = ellipse_project(tmp_path / "proj", 6)
-    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
-    terms = {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5}
-    project.cycles["side"] = Cycle("side", order, "full", 0.5, terms, (), (order[0], order[3]), "t")
-    sprites = {"side": build_sprites(project, "side", max_side=120)}
+@pytest.fixture
+def exporting(qtbot, tmp_path):
+    """The export dialog shown on an ordered project with its sprites built, its runner."""
+    session = ordered_session(tmp_path / "proj")
+    sprites = {"side": build_sprites(session.project, "side", max_side=120)}
     runner = JobRunner()
-    dialog = ExportDialog(Session(project), runner, settings={"sprites": sprites})
-    qtbot.addWidget(dialog)
-    dialog.show()
-    qtbot.waitExposed(dialog)
+    dialog = shown(qtbot, ExportDialog(session, runner, settings={"sprites": sprites}))
+    yield dialog, runner
+    runner.wait(10000)
+
+
+def test_a_grid_sheet_from_the_dialog_with_its_preview(qtbot, tmp_path, exporting):
+    dialog, runner = exporting
     sheet = dialog.sheet
     assert sheet.preview.pixmap() is not None and not sheet.preview.pixmap().isNull()
     packed = sheet.sheet_size
@@ -45,20 +46,10 @@ def test_a_grid_sheet_from_the_dialog_with_its_preview(qtbot, tmp_path):
     xs = sorted({f["frame"]["x"] for f in frames.values()})
     ys = sorted({f["frame"]["y"] for f in frames.values()})
     assert len(xs) == 3 and len(ys) == 2  # 3 columns, 2 rows of equal cells
-    runner.wait(10000)
 
 
-def test_the_frame_file_pattern_names_the_frames(qtbot, tmp_path):
-    project = ellipse_project(tmp_path / "proj", 6)
-    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
-    terms = {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5}
-    project.cycles["side"] = Cycle("side", order, "full", 0.5, terms, (), (order[0], order[3]), "t")
-    sprites = {"side": build_sprites(project, "side", max_side=120)}
-    runner = JobRunner()
-    dialog = ExportDialog(Session(project), runner, settings={"sprites": sprites})
-    qtbot.addWidget(dialog)
-    dialog.show()
-    qtbot.waitExposed(dialog)
+def test_the_frame_file_pattern_names_the_frames(qtbot, tmp_path, exporting):
+    dialog, runner = exporting
     field = dialog.sheet.pattern
     qtbot.keyClicks(field, "{nope}")
     assert "not valid" in dialog.sheet.example.text()
@@ -75,4 +66,3 @@ def test_the_frame_file_pattern_names_the_frames(qtbot, tmp_path):
     assert names == [f"side-{k:03d}.png" for k in range(1, 7)]
     poses = (out / "poses.json").read_text()
     assert "frames/side-001.png" in poses
-    runner.wait(10000)

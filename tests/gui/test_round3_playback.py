@@ -2,26 +2,21 @@
 transparency checkerboard, and an onion skin of 1-3 frames either side."""
 
 import pytest
+from factories.shell_helpers import shown_playback_panel
 from factories.synthetic_projects import two_view_project
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QColor
 from PySide6.QtTest import QTest
 
-from herdstudio.gui.panels.playback_panel import ONION_OPACITY, PlaybackPanel
+from herdstudio.gui.panels.playback_panel import ONION_OPACITY
 from herdstudio.gui.panels.sprite_stage import CHECKER
 from herdstudio.gui.session import Session
-from herdstudio.gui.workers import JobRunner
 
 
 @pytest.fixture
 def panel(qtbot, tmp_path):
     session = Session(two_view_project(tmp_path / "proj", 6, 4))
-    runner = JobRunner()
-    panel = PlaybackPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1200, 700)
-    panel.show()
-    qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
+    panel, runner = shown_playback_panel(qtbot, session, (1200, 700))
     yield panel
     runner.wait(30000)
 

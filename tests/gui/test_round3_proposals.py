@@ -1,26 +1,15 @@
 """Issue 22 (9): the proposal review list: each box's score, cut one, reject one or all,
 keyboard driven (CVAT's automatic annotation review)."""
 
-import sys
-from pathlib import Path
-
-import numpy as np
 import pytest
-from factories.shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
+from factories.shell_helpers import drag, line, shown_herd
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
-
-from herdstudio.gui.session import Session
-
-sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
-from factories.herd_synth import herd_photo  # noqa: E402
 
 
 @pytest.fixture
 def proposed(qtbot, tmp_path):
-    image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
-    session = Session(one_view_project(write_photo(tmp_path / "herd.png", image)))
-    panel, runner = shown_cut_panel(qtbot, session, size=(1300, 700))
+    panel, runner, animals = shown_herd(qtbot, tmp_path, (1300, 700))
     x, y, w, h = animals[0][0]
     with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
         drag(panel.canvas, line((x, y), (x + w, y + h)))

@@ -10,17 +10,19 @@ from factories.shell_helpers import (
     drag,
     line,
     one_view_project,
+    ordered_session,
+    shown,
     shown_cut_panel,
     write_photo,
 )
-from factories.synthetic_projects import ellipse_project, horse_project, true_phase
+from factories.synthetic_projects import ellipse_project, horse_project
 from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt, QTimer
 from PySide6.QtGui import QColor, QKeyEvent, QPixmap
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QFileDialog, QLineEdit, QToolButton
 
 from herdstudio.core.project.disk import io as project_io
-from herdstudio.core.project.model import Cycle, Project
+from herdstudio.core.project.model import Project
 from herdstudio.gui.edits import add_snapshot
 from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.main_window import MainWindow
@@ -59,10 +61,7 @@ def _activate(qtbot, widget) -> None:
 def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, tmp_path):
     session = Session(horse_project(tmp_path / "proj", 2))
     runner = JobRunner()
-    panel = SkeletonPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1200, 800)
-    _activate(qtbot, panel)
+    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)
     page = panel.fit_page
     with qtbot.waitSignal(runner.finished, timeout=20000):
         qtbot.mouseClick(page.fit_button, LEFT)
@@ -206,11 +205,7 @@ def test_unpin_order_keeps_the_projects_own_pin(qtbot):
     assert project.constraints["side"].pinned == ("f07",)
     session = Session(project)
     runner = JobRunner()
-    panel = GraphPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1300, 850)
-    panel.show()
-    qtbot.waitExposed(panel)
+    panel = shown(qtbot, GraphPanel(session, runner), (1300, 850))
     strip = panel.strip
     qtbot.waitUntil(lambda: strip.count() >= 6, timeout=20000)
     start = strip.visualItemRect(strip.item(0)).center()
@@ -264,26 +259,15 @@ def test_a_core_warning_is_reported_in_the_status_line(qtbot, tmp_path, monkeypa
 # -- the export dialog ------------------------------------------------------------------
 
 
-def _ordered_session(tmp_path) -> Session:
-    project = ellipse_project(tmp_path / "proj", 6)
-    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
-    terms = {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5}
-    project.cycles["side"] = Cycle("side", order, "full", 0.5, terms, (), (order[0], order[3]), "t")
-    return Session(project)
-
-
 def _export(qtbot, dialog, runner, button=None) -> None:
     with qtbot.waitSignal(runner.finished, timeout=60000):
         qtbot.mouseClick(button or dialog.export_button, LEFT)
 
 
 def test_export_refusal_lists_the_files_and_replaces_them_when_asked(qtbot, tmp_path):
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
-    dialog.show()
-    qtbot.waitExposed(dialog)
+    dialog = shown(qtbot, ExportDialog(session, runner))
     out = tmp_path / "out"
     (out / "frames").mkdir(parents=True)
     mine = out / "sprites.png"
@@ -306,7 +290,7 @@ def test_export_refusal_lists_the_files_and_replaces_them_when_asked(qtbot, tmp_
 
 
 def test_an_export_failure_is_shown_as_an_error(qtbot, tmp_path):
-    session = _ordered_session(tmp_path)
+    session = ordered_session(tmp_path / "proj")
     runner = JobRunner()
     dialog = ExportDialog(session, runner)
     qtbot.addWidget(dialog)
@@ -340,11 +324,7 @@ def test_strip_captions_sit_at_one_height(qtbot):
 
 
 def test_joint_names_are_not_clipped_in_the_template_tree(qtbot, tmp_path):
-    editor = TemplateEditor(Session(Project()))
-    qtbot.addWidget(editor)
-    editor.resize(1400, 800)
-    editor.show()
-    qtbot.waitExposed(editor)
+    editor = shown(qtbot, TemplateEditor(Session(Project())), (1400, 800))
     for name in ("horse", "quadruped", "goose", "elephant"):
         editor.load(name, undoable=False)
         qtbot.wait(10)

@@ -1,53 +1,22 @@
 """Issue 22 (4-6): every cut tool on screen at 1400x860, Rectangle again after Accept so a
 proposal click cuts, and the playback keys not eaten by a focused Speed box."""
 
-import sys
-from pathlib import Path
-
-import numpy as np
 import pytest
 from factories.shell_helpers import (
     EXAMPLE,
     click,
     drag,
     line,
-    one_view_project,
-    shown_cut_panel,
-    write_photo,
+    shown_playback_panel,
 )
 from factories.synthetic_projects import two_view_project
 from PySide6.QtCore import QPoint, QSettings, Qt
-from PySide6.QtGui import QFont
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QToolButton
 
 from herdstudio.gui.main_window import MainWindow
-from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.recovery import RecoveryStore
 from herdstudio.gui.session import Session
-from herdstudio.gui.workers import JobRunner
-
-sys.path.insert(0, str(Path(__file__).parent.parent / "core"))
-from factories.herd_synth import herd_photo  # noqa: E402
-
-
-class FakeClock:
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-@pytest.fixture
-def desktop_font(qapp):
-    """A 12 pt UI font, as on a typical desktop (offscreen Qt defaults to 9 pt)."""
-    old = qapp.font()
-    font = QFont(old)
-    font.setPointSizeF(12.0)
-    qapp.setFont(font)
-    yield
-    qapp.setFont(old)
 
 
 def _on_screen(widget, window) -> bool:
@@ -93,15 +62,6 @@ def test_every_cut_tool_is_on_screen(qtbot, tmp_path, desktop_font, width):
     window.runner.wait(20000)
 
 
-@pytest.fixture
-def herd(qtbot, tmp_path):
-    image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
-    session = Session(one_view_project(write_photo(tmp_path / "herd.png", image)))
-    panel, runner = shown_cut_panel(qtbot, session)
-    yield panel, animals
-    runner.wait(5000)
-
-
 def test_after_accept_the_rectangle_tool_is_back_and_a_proposal_click_cuts(qtbot, herd):
     panel, animals = herd
     x, y, w, h = animals[0][0]
@@ -126,16 +86,7 @@ def test_after_accept_the_rectangle_tool_is_back_and_a_proposal_click_cuts(qtbot
 @pytest.fixture
 def playback(qtbot, tmp_path):
     session = Session(two_view_project(tmp_path / "proj", 6, 4))
-    runner = JobRunner()
-    panel = PlaybackPanel(session, runner)
-    panel.clock = FakeClock()
-    qtbot.addWidget(panel)
-    panel.resize(1000, 600)
-    panel.show()
-    qtbot.waitExposed(panel)
-    panel.activateWindow()
-    qtbot.waitUntil(lambda: QApplication.activeWindow() is panel, timeout=3000)
-    qtbot.waitUntil(lambda: panel.playback is not None, timeout=20000)
+    panel, runner = shown_playback_panel(qtbot, session, active=True)
     yield panel
     runner.wait(30000)
 

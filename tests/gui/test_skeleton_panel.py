@@ -1,4 +1,5 @@
 import pytest
+from factories.shell_helpers import shown
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
@@ -18,11 +19,7 @@ def _drag(widget, start: QPoint, end: QPoint, steps: int = 5) -> None:
 
 def test_template_editor_add_drag_save_reload(qtbot, tmp_path):
     session = Session(Project())
-    editor = TemplateEditor(session)
-    qtbot.addWidget(editor)
-    editor.resize(1100, 700)
-    editor.show()
-    qtbot.waitExposed(editor)
+    editor = shown(qtbot, TemplateEditor(session), (1100, 700))
     editor.load("horse")
     editor.select("poll")
     qtbot.mouseClick(editor.add_button, Qt.MouseButton.LeftButton)
@@ -86,11 +83,7 @@ def _panel(qtbot, tmp_path, n=2):
 
     session = Session(horse_project(tmp_path / "proj", n))
     runner = JobRunner()
-    panel = SkeletonPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1200, 800)
-    panel.show()
-    qtbot.waitExposed(panel)
+    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800))
     return session, runner, panel
 
 

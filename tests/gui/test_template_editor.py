@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from factories.shell_helpers import shown
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
@@ -30,11 +31,7 @@ def editor(qtbot, tmp_path):
     project = Project()
     project.folder = tmp_path / "herd.herd"
     project.folder.mkdir()
-    editor = TemplateEditor(Session(project))
-    qtbot.addWidget(editor)
-    editor.resize(1500, 800)
-    editor.show()
-    qtbot.waitExposed(editor)
+    editor = shown(qtbot, TemplateEditor(Session(project)), (1500, 800))
     editor.load("quadruped")
     return editor
 
