@@ -5,28 +5,17 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
-from factories.herd_synth import CALF_RECT, LEFT_RECT, two_touching
+from factories.herd_synth import CALF_RECT, LEFT_RECT, in_photo, two_touching
 from PIL import Image
 
 from herdstudio.cli import main
+from herdstudio.core.pose.render import iou
 from herdstudio.core.project.disk.io import load_project
 
 
 def text(rect) -> str:
     return ",".join(str(v) for v in rect)
-
-
-def full(snapshot, shape):
-    out = np.zeros(shape, bool)
-    x, y, w, h = snapshot.bbox
-    out[y : y + h, x : x + w] = snapshot.mask
-    return out
-
-
-def iou(a, b):
-    return float((a & b).sum() / max(1, (a | b).sum()))
 
 
 @pytest.fixture
@@ -42,14 +31,14 @@ def pair(tmp_path):
 def test_a_rectangle_whose_animal_an_earlier_cut_took_is_not_refused(pair, capsys):
     project, truth = pair
     assert main(["cut", "--project", str(project), "--rect", text(LEFT_RECT)]) == 0
-    before = full(load_project(project).snapshots["s01"], truth.shape)
+    before = in_photo(load_project(project).snapshots["s01"], truth.shape)
     assert iou(before, truth > 0) > 0.95  # the cow's cut took the calf
     capsys.readouterr()
     assert main(["cut", "--project", str(project), "--rect", text(CALF_RECT)]) == 0
     out = capsys.readouterr()
     assert out.out.strip() == "s02" and "s01 gave back" in out.err
     snapshots = load_project(project).snapshots
-    cow, calf = full(snapshots["s01"], truth.shape), full(snapshots["s02"], truth.shape)
+    cow, calf = in_photo(snapshots["s01"], truth.shape), in_photo(snapshots["s02"], truth.shape)
     assert iou(cow, truth == 1) > 0.9 and iou(calf, truth == 2) > 0.9
 
 
@@ -62,7 +51,7 @@ def test_rects_file_cuts_every_box_together(pair, tmp_path, capsys):
     report = json.loads(capsys.readouterr().out)
     assert [row["id"] for row in report["added"]] == ["s01", "s02"]
     snapshots = load_project(project).snapshots
-    cow, calf = full(snapshots["s01"], truth.shape), full(snapshots["s02"], truth.shape)
+    cow, calf = in_photo(snapshots["s01"], truth.shape), in_photo(snapshots["s02"], truth.shape)
     assert iou(cow, truth == 1) > 0.9 and iou(calf, truth == 2) > 0.9
     assert not (cow & calf).any()
     assert snapshots["s01"].cut_rect == LEFT_RECT

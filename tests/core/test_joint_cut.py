@@ -6,25 +6,14 @@ import itertools
 
 import numpy as np
 import pytest
-from factories.herd_synth import CALF_RECT, LEFT_RECT, two_touching
+from factories.herd_synth import CALF_RECT, LEFT_RECT, in_photo, two_touching
 
 from herdstudio.core.cut import expansion
 from herdstudio.core.cut.herd import Member, herd_cut
 from herdstudio.core.cut.joint import joint_cut
 from herdstudio.core.cut.together import cut_all, cut_one
 from herdstudio.core.errors import MaskError
-
-
-def full(piece: Member | None, shape: tuple[int, int]) -> np.ndarray:
-    out = np.zeros(shape, bool)
-    if piece is not None:
-        x, y, w, h = piece.bbox
-        out[y : y + h, x : x + w] = piece.mask
-    return out
-
-
-def iou(a: np.ndarray, b: np.ndarray) -> float:
-    return float((a & b).sum() / max(1, (a | b).sum()))
+from herdstudio.core.pose.render import iou
 
 
 def test_one_by_one_the_calf_is_lost_and_together_both_get_their_own_pixels():
@@ -34,7 +23,7 @@ def test_one_by_one_the_calf_is_lost_and_together_both_get_their_own_pixels():
     second = herd_cut(image, CALF_RECT, members=[Member(first.mask, first.bbox)])
     assert second.is_empty  # today: "GrabCut found no animal in the rectangle"
     together = cut_all(image, [LEFT_RECT, CALF_RECT])
-    cow, calf = (full(p, truth.shape) for p in together.animals)
+    cow, calf = (in_photo(p, truth.shape) for p in together.animals)
     assert iou(cow, truth == 1) > 0.9 and iou(calf, truth == 2) > 0.9
     assert not (cow & calf).any()
 
@@ -45,8 +34,8 @@ def test_accepted_second_the_calf_takes_its_pixels_back_from_an_unlocked_cut():
     members = [Member(first.mask, first.bbox)]
     result, joint = cut_one(image, CALF_RECT, members=members, free=[0])
     assert joint is not None and not result.is_empty  # the cut as if the cow were not cut
-    calf = full(joint.animals[0], truth.shape)
-    cow = full(joint.retaken[0], truth.shape)
+    calf = in_photo(joint.animals[0], truth.shape)
+    cow = in_photo(joint.retaken[0], truth.shape)
     assert iou(calf, truth == 2) > 0.9 and iou(cow, truth == 1) > 0.9
     assert joint.taken[0] == int((first.full_mask() & calf).sum()) > 0
     assert not (cow & ~first.full_mask()).any()  # an earlier cut only ever shrinks
@@ -60,7 +49,7 @@ def test_a_locked_cut_is_never_changed():
     assert result.is_empty and joint is None
     together = joint_cut(image, [CALF_RECT], members=members)
     assert together.retaken == {} and together.taken == {}
-    calf = full(together.animals[0], truth.shape)
+    calf = in_photo(together.animals[0], truth.shape)
     assert not (calf & first.full_mask()).any()
 
 
@@ -82,7 +71,7 @@ def test_a_foreground_stroke_fixes_its_pixels_to_its_animal():
     image, truth = two_touching()
     stroke = Stroke(np.array([[150.5, 80.5]]), 4.0, "fg")  # on the cow, inside both boxes
     result = joint_cut(image, [LEFT_RECT, CALF_RECT], strokes=[[], [stroke]])
-    assert full(result.animals[1], truth.shape)[80, 150]
+    assert in_photo(result.animals[1], truth.shape)[80, 150]
 
 
 def test_each_expansion_move_is_the_best_of_its_kind():

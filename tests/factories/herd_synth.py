@@ -86,3 +86,13 @@ def two_touching(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     image[(rim > 0) & (labels > 0)] = (110, 70, 40)
     image += rng.normal(0, 6, image.shape)
     return np.clip(image, 0, 255).astype(np.uint8), labels
+
+
+def in_photo(piece, shape: tuple[int, int]) -> np.ndarray:
+    """A cut-out's mask (``mask`` over its ``bbox``, as a snapshot, member or draft holds
+    it) in the photo's frame of ``shape``; all False for None."""
+    out = np.zeros(shape, bool)
+    if piece is not None:
+        x, y, w, h = piece.bbox
+        out[y : y + h, x : x + w] = piece.mask
+    return out

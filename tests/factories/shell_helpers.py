@@ -15,6 +15,7 @@ from factories import herd_synth
 from factories.synthetic_projects import ellipse_project, ordered_cycle
 from herdstudio.core.project.model import Project, View
 from herdstudio.gui.cut.panel import CutPanel
+from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -112,6 +113,14 @@ def shown_cut_panel(
     return panel, runner
 
 
+def export_dialog(qtbot, session: Session, **kwargs) -> tuple[ExportDialog, JobRunner]:
+    """The export dialog on ``session`` (handed to qtbot, not shown) and its job runner."""
+    runner = JobRunner()
+    dialog = ExportDialog(session, runner, **kwargs)
+    qtbot.addWidget(dialog)
+    return dialog, runner
+
+
 def shown_herd(
     qtbot, folder: Path, size: tuple[int, int] = (1000, 600)
 ) -> tuple[CutPanel, JobRunner, list]:
@@ -144,3 +153,10 @@ def click(canvas, x, y, button=Qt.MouseButton.LeftButton):
 
 def line(a, b, n=8):
     return [(a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t) for t in np.linspace(0, 1, n)]
+
+
+def bone_point(canvas, parent: str, child: str, t: float = 0.6):
+    """Where on a fit canvas's viewport the bone ``parent``-``child`` lies, ``t`` along it."""
+    a = canvas.joint_points[canvas.template.index(parent)]
+    b = canvas.joint_points[canvas.template.index(child)]
+    return canvas.mapFromScene(QPointF(*(a + t * (b - a))))

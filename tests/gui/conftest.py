@@ -15,7 +15,8 @@ timeout (at most ``WAIT_CAP_MS``, never less than asked): the timeouts in the te
 what a quiet machine needs, and a machine ten times slower (a loaded CI box) passes too.
 A wait that succeeds returns as soon as its event comes, so a quiet machine loses nothing.
 
-It also holds the fixtures several GUI test files share (``desktop_font``, ``herd``); the
+It also holds the fixtures several GUI test files share (``desktop_font``, ``herd``,
+``fitted``); the
 helpers they build on are in ``factories.shell_helpers``.
 """
 
@@ -28,10 +29,15 @@ from collections.abc import Iterator
 
 import pytest
 import shiboken6
-from factories.shell_helpers import shown_herd
-from PySide6.QtCore import QCoreApplication, QEvent, QObject, QThread, QThreadPool, QTimer
+from factories.shell_helpers import shown, shown_herd
+from factories.synthetic_projects import horse_project
+from PySide6.QtCore import QCoreApplication, QEvent, QObject, Qt, QThread, QThreadPool, QTimer
 from PySide6.QtGui import QFont
 from pytestqt.qtbot import QtBot
+
+from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
+from herdstudio.gui.session import Session
+from herdstudio.gui.workers import JobRunner
 
 WAIT_SCALE = float(os.environ.get("HERDSTUDIO_TEST_WAIT_SCALE", "10"))
 """How many times longer than its stated timeout a test waits for an event."""
@@ -144,3 +150,17 @@ def herd(qtbot, tmp_path):
     panel, runner, animals = shown_herd(qtbot, tmp_path)
     yield panel, animals
     runner.wait(5000)
+
+
+@pytest.fixture
+def fitted(qtbot, tmp_path):
+    """A one-view project, its skeleton panel active on screen, h01 fitted with Fit: the
+    session, the runner and the fit page."""
+    session = Session(horse_project(tmp_path / "proj", 3))
+    runner = JobRunner()
+    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)
+    page = panel.fit_page
+    with qtbot.waitSignal(runner.finished, timeout=20000):
+        qtbot.mouseClick(page.fit_button, Qt.MouseButton.LeftButton)
+    yield session, runner, page
+    runner.wait(20000)

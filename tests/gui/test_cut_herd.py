@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from factories.herd_synth import herd_photo, two_touching
+from factories.herd_synth import herd_photo, in_photo, two_touching
 from factories.shell_helpers import (
     click,
     drag,
@@ -19,6 +19,7 @@ from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QMessageBox
 
+from herdstudio.core.pose.render import iou
 from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -211,17 +212,6 @@ def pair(qtbot, tmp_path):
     runner.wait(5000)
 
 
-def photo_mask(snapshot, shape):
-    out = np.zeros(shape, bool)
-    x, y, w, h = snapshot.bbox
-    out[y : y + h, x : x + w] = snapshot.mask
-    return out
-
-
-def mask_iou(a, b):
-    return float((a & b).sum() / max(1, (a | b).sum()))
-
-
 def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back(qtbot, pair):
     from test_joint_cut import CALF_RECT, LEFT_RECT
 
@@ -229,7 +219,7 @@ def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back
     cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
     project = panel.session.project
     before = project.snapshots[cow_id]
-    assert mask_iou(photo_mask(before, truth.shape), truth > 0) > 0.95  # it took the calf
+    assert iou(in_photo(before, truth.shape), truth > 0) > 0.95  # it took the calf
     x, y, w, h = CALF_RECT
     with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
         drag(panel.canvas, line((x, y), (x + w, y + h)))
@@ -237,9 +227,9 @@ def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back
     QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
     project = panel.session.project
     calf_id = panel.snapshots.selected_ids()[0]
-    cow = photo_mask(project.snapshots[cow_id], truth.shape)
-    calf = photo_mask(project.snapshots[calf_id], truth.shape)
-    assert mask_iou(calf, truth == 2) > 0.9 and mask_iou(cow, truth == 1) > 0.9
+    cow = in_photo(project.snapshots[cow_id], truth.shape)
+    calf = in_photo(project.snapshots[calf_id], truth.shape)
+    assert iou(calf, truth == 2) > 0.9 and iou(cow, truth == 1) > 0.9
     assert not (cow & calf).any()
     assert f"Taken back from {cow_id}" in panel.status.text()
     panel.session.undo_stack.undo()  # one step: the calf goes, the cow is whole again
@@ -261,9 +251,9 @@ def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step
     with qtbot.waitSignal(panel.runner.finished, timeout=20000):
         panel.actions_by_name["cut_all"].trigger()
     qtbot.waitUntil(lambda: len(panel.session.project.snapshots) == 2, timeout=5000)
-    masks = [photo_mask(s, truth.shape) for s in panel.session.project.snapshots.values()]
+    masks = [in_photo(s, truth.shape) for s in panel.session.project.snapshots.values()]
     cow, calf = sorted(masks, key=lambda m: np.nonzero(m)[1].mean())
-    assert mask_iou(cow, truth == 1) > 0.9 and mask_iou(calf, truth == 2) > 0.9
+    assert iou(cow, truth == 1) > 0.9 and iou(calf, truth == 2) > 0.9
     assert not (cow & calf).any() and panel.controller.draft is None
     assert "2 animal(s) cut together" in panel.status.text()
     assert panel.session.undo_stack.count() == steps + 1
@@ -291,7 +281,7 @@ def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
     mask = np.zeros(truth.shape, bool)
     x, y, w, h = draft.bbox
     mask[y : y + h, x : x + w] = draft.mask
-    assert mask_iou(mask, truth) > 0.95
+    assert iou(mask, truth) > 0.95
     runner.wait(5000)
 
 

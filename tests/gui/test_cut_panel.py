@@ -3,6 +3,7 @@ import time
 
 import numpy as np
 import pytest
+from factories.herd_synth import in_photo
 from factories.shell_helpers import (
     animal_rect,
     click,
@@ -42,10 +43,7 @@ def cut_rectangle(qtbot, panel, rect=None):
 
 
 def full_mask(draft, shape=(220, 320)):
-    out = np.zeros(shape, bool)
-    x, y, w, h = draft.bbox
-    out[y : y + h, x : x + w] = draft.mask
-    return out
+    return in_photo(draft, shape)
 
 
 def test_rectangle_drag_shows_a_proposal_on_the_animal(qtbot, panel):

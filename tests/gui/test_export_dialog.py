@@ -1,6 +1,6 @@
 import json
 
-from factories.shell_helpers import ordered_session
+from factories.shell_helpers import export_dialog, ordered_session
 from factories.synthetic_projects import ellipse_project
 from PySide6.QtCore import Qt
 
@@ -11,9 +11,7 @@ from herdstudio.gui.workers import JobRunner
 
 def test_export_from_the_dialog_writes_every_format(qtbot, tmp_path):
     session = ordered_session(tmp_path / "proj")
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    dialog, runner = export_dialog(qtbot, session)
     out = tmp_path / "out"
     (out).mkdir()
     (out / "keep.txt").write_text("mine")
@@ -43,9 +41,7 @@ def test_export_from_the_dialog_writes_every_format(qtbot, tmp_path):
 
 def test_unticking_formats_limits_the_export_and_none_disables_it(qtbot, tmp_path):
     session = ordered_session(tmp_path / "proj")
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    dialog, runner = export_dialog(qtbot, session)
     dialog.folder.setText(str(tmp_path / "gifonly"))
     for fmt, box in dialog.checks.items():
         if fmt != "gif":
@@ -124,9 +120,7 @@ def test_output_options_scale_the_frames_and_a_foreign_file_needs_overwrite(qtbo
     from PIL import Image
 
     session = ordered_session(tmp_path / "proj")
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    dialog, runner = export_dialog(qtbot, session)
     _export_frames_only(qtbot, dialog, runner, tmp_path / "plain")
     first = sorted((tmp_path / "plain" / "frames").iterdir())[0]
     with Image.open(first) as image:
@@ -159,9 +153,7 @@ def test_one_body_size_is_ticked_for_a_new_project_and_unticking_keeps_photo_siz
     big = np.kron(first.mask, np.ones((2, 2), bool))  # one animal twice as near
     x, y, w, h = first.bbox
     project.snapshots[first.id] = dataclasses.replace(first, mask=big, bbox=(x, y, 2 * w, 2 * h))
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    dialog, runner = export_dialog(qtbot, session)
     assert dialog.output.normalize.isChecked()
     assert dialog.output.options()["normalize_size"] is True
 
@@ -186,9 +178,7 @@ def test_the_default_folder_is_beside_the_saved_project_and_exports(qtbot, tmp_p
 
     session = ordered_session(tmp_path / "proj")
     save_project(session.project, tmp_path / "herd.herd")
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    dialog, runner = export_dialog(qtbot, session)
     assert dialog.folder.text() == str(tmp_path / "herd-export")
     with qtbot.waitSignal(runner.finished, timeout=60000):
         qtbot.mouseClick(dialog.export_button, Qt.MouseButton.LeftButton)

@@ -1,14 +1,9 @@
 """Issue 13 (4): the fit page's shortcuts, questions, status line and drags, driven by hand."""
 
 import pytest
-from factories.shell_helpers import shown
-from factories.synthetic_projects import horse_project
-from PySide6.QtCore import QPoint, QPointF, Qt
+from factories.shell_helpers import bone_point
+from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
-
-from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
-from herdstudio.gui.session import Session
-from herdstudio.gui.workers import JobRunner
 
 
 def _drag(widget, points) -> None:
@@ -20,30 +15,10 @@ def _drag(widget, points) -> None:
     )
 
 
-def _bone_point(canvas, parent: str, child: str, t: float = 0.6) -> QPoint:
-    a = canvas.joint_points[canvas.template.index(parent)]
-    b = canvas.joint_points[canvas.template.index(child)]
-    return canvas.mapFromScene(QPointF(*(a + t * (b - a))))
-
-
-@pytest.fixture
-def fitted(qtbot, tmp_path):
-    """A one-view project, its skeleton panel active on screen, h01 fitted with Fit."""
-    session = Session(horse_project(tmp_path / "proj", 3))
-    runner = JobRunner()
-    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)
-    page = panel.fit_page
-    with qtbot.waitSignal(runner.finished, timeout=20000):
-        qtbot.mouseClick(page.fit_button, Qt.MouseButton.LeftButton)
-    yield session, runner, page
-    runner.wait(20000)
-
-
-@pytest.mark.slow
 def test_l_still_locks_after_a_joint_is_picked_and_the_button_renamed(qtbot, fitted):
     session, _runner, page = fitted
     canvas = page.canvas
-    point = _bone_point(canvas, "hip_r", "stifle_r")
+    point = bone_point(canvas, "hip_r", "stifle_r")
     QTest.mouseClick(
         canvas.viewport(), Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, point
     )
@@ -70,7 +45,7 @@ def test_a_drag_released_where_it_started_records_nothing(qtbot, fitted):
     session, _runner, page = fitted
     before, steps = session.project.fits["h01"], session.undo_stack.count()
     canvas = page.canvas
-    start = _bone_point(canvas, "elbow_r", "knee_r")
+    start = bone_point(canvas, "elbow_r", "knee_r")
     out = [start + QPoint(8 * k, 0) for k in range(1, 6)]
     _drag(canvas.viewport(), [start, *out, *reversed(out), start])
     assert session.project.fits["h01"] is before
@@ -82,7 +57,7 @@ def test_a_drag_released_where_it_started_records_nothing(qtbot, fitted):
 def test_fit_asks_before_replacing_a_hand_corrected_fit(qtbot, fitted):
     session, runner, page = fitted
     canvas = page.canvas
-    start = _bone_point(canvas, "elbow_r", "knee_r")
+    start = bone_point(canvas, "elbow_r", "knee_r")
     _drag(canvas.viewport(), [start + QPoint(7 * k, 0) for k in range(6)])
     manual = session.project.fits["h01"]
     assert manual.manual
@@ -101,7 +76,7 @@ def test_fit_asks_before_replacing_a_hand_corrected_fit(qtbot, fitted):
 def test_fit_all_keeps_hand_fits_unless_asked_to_refit_them_too(qtbot, fitted):
     session, runner, page = fitted
     canvas = page.canvas
-    start = _bone_point(canvas, "elbow_r", "knee_r")
+    start = bone_point(canvas, "elbow_r", "knee_r")
     _drag(canvas.viewport(), [start + QPoint(7 * k, 0) for k in range(6)])
     manual = session.project.fits["h01"]
     with qtbot.waitSignal(runner.finished, timeout=30000):

@@ -3,13 +3,11 @@
 import json
 
 import pytest
-from factories.shell_helpers import ordered_session, shown
+from factories.shell_helpers import export_dialog, ordered_session
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
 from herdstudio.core.animate.sprites import build_sprites
-from herdstudio.gui.export_dialog import ExportDialog
-from herdstudio.gui.workers import JobRunner
 
 
 @pytest.fixture
@@ -17,8 +15,9 @@ def exporting(qtbot, tmp_path):
     """The export dialog shown on an ordered project with its sprites built, its runner."""
     session = ordered_session(tmp_path / "proj")
     sprites = {"side": build_sprites(session.project, "side", max_side=120)}
-    runner = JobRunner()
-    dialog = shown(qtbot, ExportDialog(session, runner, settings={"sprites": sprites}))
+    dialog, runner = export_dialog(qtbot, session, settings={"sprites": sprites})
+    dialog.show()
+    qtbot.waitExposed(dialog)
     yield dialog, runner
     runner.wait(10000)
 

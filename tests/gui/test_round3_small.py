@@ -7,7 +7,9 @@ import pytest
 from factories.shell_helpers import (
     EXAMPLE,
     animal_rect,
+    bone_point,
     drag,
+    export_dialog,
     line,
     one_view_project,
     ordered_session,
@@ -15,8 +17,8 @@ from factories.shell_helpers import (
     shown_cut_panel,
     write_photo,
 )
-from factories.synthetic_projects import ellipse_project, horse_project
-from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt, QTimer
+from factories.synthetic_projects import ellipse_project
+from PySide6.QtCore import QEvent, QPoint, QSettings, Qt, QTimer
 from PySide6.QtGui import QColor, QKeyEvent, QPixmap
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QFileDialog, QLineEdit, QToolButton
@@ -24,11 +26,9 @@ from PySide6.QtWidgets import QApplication, QFileDialog, QLineEdit, QToolButton
 from herdstudio.core.project.disk import io as project_io
 from herdstudio.core.project.model import Project
 from herdstudio.gui.edits import add_snapshot
-from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.graph_panel import GraphPanel
-from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.recovery import RecoveryStore
 from herdstudio.gui.session import Session
@@ -58,20 +58,12 @@ def _activate(qtbot, widget) -> None:
 # -- the fit page's Lock button ---------------------------------------------------------
 
 
-def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, tmp_path):
-    session = Session(horse_project(tmp_path / "proj", 2))
-    runner = JobRunner()
-    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)
-    page = panel.fit_page
-    with qtbot.waitSignal(runner.finished, timeout=20000):
-        qtbot.mouseClick(page.fit_button, LEFT)
+def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, fitted):
+    session, _runner, page = fitted
     canvas = page.canvas
 
     def click_bone(parent, child):
-        a = canvas.joint_points[canvas.template.index(parent)]
-        b = canvas.joint_points[canvas.template.index(child)]
-        point = canvas.mapFromScene(QPointF(*(a + 0.6 * (b - a))))
-        QTest.mouseClick(canvas.viewport(), LEFT, NONE, point)
+        QTest.mouseClick(canvas.viewport(), LEFT, NONE, bone_point(canvas, parent, child))
 
     click_bone("hip_r", "stifle_r")
     unlocked = page.lock_button.text()
@@ -84,7 +76,6 @@ def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, tmp_path):
     assert "locked" not in page.lock_button.text() and not page.lock_button.isChecked()
     click_bone("hip_r", "stifle_r")
     assert "locked" in page.lock_button.text() and page.lock_button.isChecked()
-    runner.wait(20000)
 
 
 # -- the cut panel: colours, labels, the Untitled message -------------------------------
@@ -266,8 +257,9 @@ def _export(qtbot, dialog, runner, button=None) -> None:
 
 def test_export_refusal_lists_the_files_and_replaces_them_when_asked(qtbot, tmp_path):
     session = ordered_session(tmp_path / "proj")
-    runner = JobRunner()
-    dialog = shown(qtbot, ExportDialog(session, runner))
+    dialog, runner = export_dialog(qtbot, session)
+    dialog.show()
+    qtbot.waitExposed(dialog)
     out = tmp_path / "out"
     (out / "frames").mkdir(parents=True)
     mine = out / "sprites.png"
@@ -291,9 +283,7 @@ def test_export_refusal_lists_the_files_and_replaces_them_when_asked(qtbot, tmp_
 
 def test_an_export_failure_is_shown_as_an_error(qtbot, tmp_path):
     session = ordered_session(tmp_path / "proj")
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    dialog, runner = export_dialog(qtbot, session)
     blocker = tmp_path / "file"
     blocker.write_text("x")
     dialog.folder.setText(str(blocker / "out"))

@@ -1,5 +1,5 @@
 import pytest
-from factories.shell_helpers import shown
+from factories.shell_helpers import bone_point, shown
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
@@ -87,15 +87,6 @@ def _panel(qtbot, tmp_path, n=2):
     return session, runner, panel
 
 
-def _bone_point(canvas, parent: str, child: str, t: float = 0.6) -> QPoint:
-    a = canvas.joint_points[canvas.template.index(parent)]
-    b = canvas.joint_points[canvas.template.index(child)]
-    from PySide6.QtCore import QPointF
-
-    scene = QPointF(*(a + t * (b - a)))
-    return canvas.mapFromScene(scene)
-
-
 @pytest.mark.slow
 def test_fit_then_drag_a_bone_changes_pose_and_iou_and_undo_reverts(qtbot, tmp_path):
     session, runner, panel = _panel(qtbot, tmp_path)
@@ -107,7 +98,7 @@ def test_fit_then_drag_a_bone_changes_pose_and_iou_and_undo_reverts(qtbot, tmp_p
     assert fitted.iou > 0.85 and not fitted.manual
     assert page.iou_label.text().startswith("IoU")
     canvas = page.canvas
-    start = _bone_point(canvas, "elbow_r", "knee_r")
+    start = bone_point(canvas, "elbow_r", "knee_r")
     _drag(canvas.viewport(), start, start + QPoint(35, 0), steps=6)
     dragged = session.project.fits["h01"]
     assert dragged is not fitted and dragged.manual
@@ -128,7 +119,7 @@ def test_lock_and_refit_keep_the_locked_joint(qtbot, tmp_path):
         page.fit_button.click()
     canvas = page.canvas
     # click (no drag) on the upper hind leg selects the joint that turns it
-    point = _bone_point(canvas, "hip_r", "stifle_r")
+    point = bone_point(canvas, "hip_r", "stifle_r")
     QTest.mouseClick(
         canvas.viewport(), Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier, point
     )
@@ -136,7 +127,7 @@ def test_lock_and_refit_keep_the_locked_joint(qtbot, tmp_path):
     qtbot.mouseClick(page.lock_button, Qt.MouseButton.LeftButton)
     locked = session.project.fits["h01"]
     assert locked.locked == ("hip_r",)
-    start = _bone_point(canvas, "stifle_r", "hock_r")
+    start = bone_point(canvas, "stifle_r", "hock_r")
     _drag(canvas.viewport(), start, start + QPoint(0, -30))
     turned = session.project.fits["h01"]
     with qtbot.waitSignal(runner.finished, timeout=20000):
