@@ -42,7 +42,7 @@ class Session(QObject):
         self.project = project if project is not None else Project()
         self.undo_stack = QUndoStack(self)
         self.undo_stack.setUndoLimit(200)
-        self._merge_ids = itertools.count(1000)
+        self._merge_ids = itertools.count()
 
     def set_project(self, project: Project) -> None:
         """Replace the whole project (open, new); the undo history starts afresh."""
