@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
+from factories.cut_photos import disc_photo, leg_photo
 
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.cut.snapping import outline, snap_lasso, snap_stroke
@@ -13,15 +13,6 @@ from herdstudio.core.cut.strokes import Stroke, polygon_mask, stroke_footprint
 
 def iou(a, b):
     return float((a & b).sum() / max(1, (a | b).sum()))
-
-
-def disc_photo(seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """A dark disc (radius 40) on a light, noisy ground: a clear edge to follow."""
-    rng = np.random.default_rng(seed)
-    truth = np.zeros((140, 160), np.uint8)
-    cv2.circle(truth, (80, 70), 40, 1, -1)
-    image = np.where(truth[..., None] > 0, 60.0, 190.0) + rng.normal(0, 4, (140, 160, 3))
-    return np.clip(image, 0, 255).astype(np.uint8), truth.astype(bool)
 
 
 def test_the_lasso_follows_the_edge_between_few_clicks():
@@ -35,17 +26,6 @@ def test_the_lasso_follows_the_edge_between_few_clicks():
     centre = np.array([80.5, 70.5])
     radii = np.linalg.norm(path - centre, axis=1)  # the path runs along the disc's rim
     assert np.abs(radii - 40).max() < 3
-
-
-def leg_photo(seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """A brown body with a thin leg (7 px wide, 60 px long) on a green, noisy ground."""
-    rng = np.random.default_rng(seed)
-    labels = np.zeros((140, 120), np.uint8)
-    cv2.ellipse(labels, (60, 35), (40, 20), 0, 0, 360, 1, -1)
-    labels[50:115, 57:64] = 2  # the leg
-    colours = np.array([(70, 140, 60), (140, 90, 50), (140, 90, 50)], np.float64)
-    image = colours[labels] + rng.normal(0, 5, (140, 120, 3))
-    return np.clip(image, 0, 255).astype(np.uint8), labels == 2
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -16,8 +16,8 @@ what a quiet machine needs, and a machine ten times slower (a loaded CI box) pas
 A wait that succeeds returns as soon as its event comes, so a quiet machine loses nothing.
 
 It also holds the fixtures several GUI test files share (``desktop_font``, ``herd``,
-``fitted``); the
-helpers they build on are in ``factories.shell_helpers``.
+``fitted``), built on ``factories.shell_helpers``; they import it when used, so this file
+also works alone (``test_leftovers`` runs its guard in a folder of its own).
 """
 
 from __future__ import annotations
@@ -29,15 +29,9 @@ from collections.abc import Iterator
 
 import pytest
 import shiboken6
-from factories.shell_helpers import shown, shown_herd
-from factories.synthetic_projects import horse_project
 from PySide6.QtCore import QCoreApplication, QEvent, QObject, Qt, QThread, QThreadPool, QTimer
 from PySide6.QtGui import QFont
 from pytestqt.qtbot import QtBot
-
-from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
-from herdstudio.gui.session import Session
-from herdstudio.gui.workers import JobRunner
 
 WAIT_SCALE = float(os.environ.get("HERDSTUDIO_TEST_WAIT_SCALE", "10"))
 """How many times longer than its stated timeout a test waits for an event."""
@@ -147,6 +141,8 @@ def desktop_font(qapp) -> Iterator[None]:
 def herd(qtbot, tmp_path):
     """A cut panel shown on a photo of four animals in a bush, and the animals' boxes and
     masks (``shell_helpers.shown_herd``)."""
+    from factories.shell_helpers import shown_herd
+
     panel, runner, animals = shown_herd(qtbot, tmp_path)
     yield panel, animals
     runner.wait(5000)
@@ -156,6 +152,13 @@ def herd(qtbot, tmp_path):
 def fitted(qtbot, tmp_path):
     """A one-view project, its skeleton panel active on screen, h01 fitted with Fit: the
     session, the runner and the fit page."""
+    from factories.shell_helpers import shown
+    from factories.synthetic_projects import horse_project
+
+    from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
+    from herdstudio.gui.session import Session
+    from herdstudio.gui.workers import JobRunner
+
     session = Session(horse_project(tmp_path / "proj", 3))
     runner = JobRunner()
     panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)

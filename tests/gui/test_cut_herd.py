@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from factories.herd_synth import herd_photo, in_photo, two_touching
+from factories.cut_photos import disc_photo, leg_photo
+from factories.herd_synth import CALF_RECT, LEFT_RECT, herd_photo, in_photo, two_touching
 from factories.shell_helpers import (
     click,
     drag,
@@ -213,8 +214,6 @@ def pair(qtbot, tmp_path):
 
 
 def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back(qtbot, pair):
-    from test_joint_cut import CALF_RECT, LEFT_RECT
-
     panel, truth = pair
     cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
     project = panel.session.project
@@ -238,8 +237,6 @@ def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back
 
 
 def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step(qtbot, pair):
-    from test_joint_cut import CALF_RECT, LEFT_RECT
-
     panel, truth = pair
     x, y, w, h = LEFT_RECT
     with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
@@ -267,8 +264,6 @@ def _panel_on(qtbot, tmp_path, image):
 
 
 def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
-    from test_snapping import disc_photo
-
     image, truth = disc_photo()
     panel, runner = _panel_on(qtbot, tmp_path, image)
     panel.set_tool("lasso")
@@ -286,8 +281,6 @@ def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
 
 
 def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
-    from test_snapping import leg_photo
-
     image, leg = leg_photo()
     panel, runner = _panel_on(qtbot, tmp_path, image)
     panel.actions_by_name["snap"].trigger()
@@ -306,8 +299,6 @@ def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
 
 
 def test_cut_all_boxes_is_dropped_when_the_view_changed_meanwhile(qtbot, pair):
-    from test_joint_cut import CALF_RECT, LEFT_RECT
-
     panel, truth = pair
     cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
     panel.controller.proposals = [CALF_RECT]
