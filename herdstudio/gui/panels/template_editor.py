@@ -241,14 +241,12 @@ class TemplateEditor(QWidget):
 
     def open_template(self, template: Template) -> None:
         """Start editing a loaded template (not an undo step); its file is its ``source``."""
-        source = template.source
-        self.path = Path(source) if source.endswith(".json") else None
-        self.selected = template.root
-        self.set_template(template)
+        source, self.selected = template.source, template.root
+        path = Path(source) if source.endswith(".json") else None
+        self.show_opened(
+            Opened(template, path, f"Editing {template.name} ({source or 'not saved'})")
+        )
         self.saved = template
-        self.frame_all()
-        self.show_source(template)
-        self.status.setText(f"Editing {template.name} ({source or 'not saved'})")
 
     def save(self, path: str | Path) -> Path:
         """Write the template as JSON (atomically); later saves default to this file."""
