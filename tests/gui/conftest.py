@@ -15,6 +15,10 @@ gets ``WAIT_SCALE`` times its timeout (at most ``WAIT_CAP_MS``, never less than 
 the timeouts in the tests are what a quiet machine needs, and a machine ten times slower
 (a loaded CI box) passes too.
 A wait that succeeds returns as soon as its event comes, so a quiet machine loses nothing.
+
+It also holds the fixtures several GUI test files share (``desktop_font``, ``herd``,
+``fitted``), built on ``factories.shell_helpers``; they import it when used, so this file
+also works alone (``test_leftovers`` runs its guard in a folder of its own).
 """
 
 from __future__ import annotations
@@ -26,7 +30,8 @@ from collections.abc import Iterator
 
 import pytest
 import shiboken6
-from PySide6.QtCore import QCoreApplication, QEvent, QObject, QThread, QThreadPool, QTimer
+from PySide6.QtCore import QCoreApplication, QEvent, QObject, Qt, QThread, QThreadPool, QTimer
+from PySide6.QtGui import QFont
 from pytestqt.qtbot import QtBot
 
 WAIT_SCALE = float(os.environ.get("HERDSTUDIO_TEST_WAIT_SCALE", "10"))
@@ -126,3 +131,46 @@ def _stop(obj: QObject) -> bool:
         return obj.waitForDone(STOP_WAIT_MS)
     obj.quit()
     return obj.wait(STOP_WAIT_MS)
+
+
+@pytest.fixture
+def desktop_font(qapp) -> Iterator[None]:
+    """A 12 pt UI font, as on a typical desktop (offscreen Qt defaults to 9 pt)."""
+    old = qapp.font()
+    font = QFont(old)
+    font.setPointSizeF(12.0)
+    qapp.setFont(font)
+    yield
+    qapp.setFont(old)
+
+
+@pytest.fixture
+def herd(qtbot, tmp_path):
+    """A cut panel shown on a photo of four animals in a bush, and the animals' boxes and
+    masks (``shell_helpers.shown_herd``)."""
+    from factories.shell_helpers import shown_herd
+
+    panel, runner, animals = shown_herd(qtbot, tmp_path)
+    yield panel, animals
+    runner.wait(5000)
+
+
+@pytest.fixture
+def fitted(qtbot, tmp_path):
+    """A one-view project, its skeleton panel active on screen, h01 fitted with Fit: the
+    session, the runner and the fit page."""
+    from factories.shell_helpers import shown
+    from factories.synthetic_projects import horse_project
+
+    from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
+    from herdstudio.gui.session import Session
+    from herdstudio.gui.workers import JobRunner
+
+    session = Session(horse_project(tmp_path / "proj", 3))
+    runner = JobRunner()
+    panel = shown(qtbot, SkeletonPanel(session, runner), (1200, 800), active=True)
+    page = panel.fit_page
+    with qtbot.waitSignal(runner.finished, timeout=20000):
+        qtbot.mouseClick(page.fit_button, Qt.MouseButton.LeftButton)
+    yield session, runner, page
+    runner.wait(20000)

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from factories.herd_synth import herd_photo
+from factories.cut_photos import disc_photo, leg_photo
+from factories.herd_synth import CALF_RECT, LEFT_RECT, herd_photo, in_photo, two_touching
 from factories.shell_helpers import (
     click,
     drag,
@@ -19,19 +20,10 @@ from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QMessageBox
 
+from herdstudio.core.pose.render import iou
 from herdstudio.gui.cut.panel import CutPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
-
-
-@pytest.fixture
-def herd(qtbot, tmp_path):
-    image, animals = herd_photo(np.random.default_rng(5), count=4, bush=(70, 110, 50))
-    photo = write_photo(tmp_path / "herd.png", image)
-    session = Session(one_view_project(photo))
-    panel, runner = shown_cut_panel(qtbot, session)
-    yield panel, animals
-    runner.wait(5000)
 
 
 def cut_and_accept(qtbot, panel, rect) -> str:
@@ -213,8 +205,6 @@ def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
 
 @pytest.fixture
 def pair(qtbot, tmp_path):
-    from test_joint_cut import two_touching
-
     image, truth = two_touching()
     photo = write_photo(tmp_path / "pair.png", image)
     session = Session(one_view_project(photo))
@@ -223,25 +213,12 @@ def pair(qtbot, tmp_path):
     runner.wait(5000)
 
 
-def photo_mask(snapshot, shape):
-    out = np.zeros(shape, bool)
-    x, y, w, h = snapshot.bbox
-    out[y : y + h, x : x + w] = snapshot.mask
-    return out
-
-
-def mask_iou(a, b):
-    return float((a & b).sum() / max(1, (a | b).sum()))
-
-
 def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back(qtbot, pair):
-    from test_joint_cut import CALF_RECT, LEFT_RECT
-
     panel, truth = pair
     cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
     project = panel.session.project
     before = project.snapshots[cow_id]
-    assert mask_iou(photo_mask(before, truth.shape), truth > 0) > 0.95  # it took the calf
+    assert iou(in_photo(before, truth.shape), truth > 0) > 0.95  # it took the calf
     x, y, w, h = CALF_RECT
     with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
         drag(panel.canvas, line((x, y), (x + w, y + h)))
@@ -249,9 +226,9 @@ def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back
     QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
     project = panel.session.project
     calf_id = panel.snapshots.selected_ids()[0]
-    cow = photo_mask(project.snapshots[cow_id], truth.shape)
-    calf = photo_mask(project.snapshots[calf_id], truth.shape)
-    assert mask_iou(calf, truth == 2) > 0.9 and mask_iou(cow, truth == 1) > 0.9
+    cow = in_photo(project.snapshots[cow_id], truth.shape)
+    calf = in_photo(project.snapshots[calf_id], truth.shape)
+    assert iou(calf, truth == 2) > 0.9 and iou(cow, truth == 1) > 0.9
     assert not (cow & calf).any()
     assert f"Taken back from {cow_id}" in panel.status.text()
     panel.session.undo_stack.undo()  # one step: the calf goes, the cow is whole again
@@ -260,8 +237,6 @@ def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back
 
 
 def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step(qtbot, pair):
-    from test_joint_cut import CALF_RECT, LEFT_RECT
-
     panel, truth = pair
     x, y, w, h = LEFT_RECT
     with qtbot.waitSignal(panel.controller.cut_finished, timeout=10000):
@@ -273,9 +248,9 @@ def test_cut_all_boxes_cuts_the_rectangle_and_the_proposals_together_as_one_step
     with qtbot.waitSignal(panel.runner.finished, timeout=20000):
         panel.actions_by_name["cut_all"].trigger()
     qtbot.waitUntil(lambda: len(panel.session.project.snapshots) == 2, timeout=5000)
-    masks = [photo_mask(s, truth.shape) for s in panel.session.project.snapshots.values()]
+    masks = [in_photo(s, truth.shape) for s in panel.session.project.snapshots.values()]
     cow, calf = sorted(masks, key=lambda m: np.nonzero(m)[1].mean())
-    assert mask_iou(cow, truth == 1) > 0.9 and mask_iou(calf, truth == 2) > 0.9
+    assert iou(cow, truth == 1) > 0.9 and iou(calf, truth == 2) > 0.9
     assert not (cow & calf).any() and panel.controller.draft is None
     assert "2 animal(s) cut together" in panel.status.text()
     assert panel.session.undo_stack.count() == steps + 1
@@ -289,8 +264,6 @@ def _panel_on(qtbot, tmp_path, image):
 
 
 def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
-    from test_snapping import disc_photo
-
     image, truth = disc_photo()
     panel, runner = _panel_on(qtbot, tmp_path, image)
     panel.set_tool("lasso")
@@ -303,13 +276,11 @@ def test_the_lasso_tool_follows_the_edge_between_clicks(qtbot, tmp_path):
     mask = np.zeros(truth.shape, bool)
     x, y, w, h = draft.bbox
     mask[y : y + h, x : x + w] = draft.mask
-    assert mask_iou(mask, truth) > 0.95
+    assert iou(mask, truth) > 0.95
     runner.wait(5000)
 
 
 def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
-    from test_snapping import leg_photo
-
     image, leg = leg_photo()
     panel, runner = _panel_on(qtbot, tmp_path, image)
     panel.actions_by_name["snap"].trigger()
@@ -328,8 +299,6 @@ def test_a_snapped_brush_stroke_along_a_leg_claims_the_leg(qtbot, tmp_path):
 
 
 def test_cut_all_boxes_is_dropped_when_the_view_changed_meanwhile(qtbot, pair):
-    from test_joint_cut import CALF_RECT, LEFT_RECT
-
     panel, truth = pair
     cow_id = cut_and_accept(qtbot, panel, LEFT_RECT)
     panel.controller.proposals = [CALF_RECT]

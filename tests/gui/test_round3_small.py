@@ -7,26 +7,28 @@ import pytest
 from factories.shell_helpers import (
     EXAMPLE,
     animal_rect,
+    bone_point,
     drag,
+    export_dialog,
     line,
     one_view_project,
+    ordered_session,
+    shown,
     shown_cut_panel,
     write_photo,
 )
-from factories.synthetic_projects import ellipse_project, horse_project, true_phase
-from PySide6.QtCore import QEvent, QPoint, QPointF, QSettings, Qt, QTimer
+from factories.synthetic_projects import ellipse_project
+from PySide6.QtCore import QEvent, QPoint, QSettings, Qt, QTimer
 from PySide6.QtGui import QColor, QKeyEvent, QPixmap
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication, QFileDialog, QLineEdit, QToolButton
 
 from herdstudio.core.project.disk import io as project_io
-from herdstudio.core.project.model import Cycle, Project
+from herdstudio.core.project.model import Project
 from herdstudio.gui.edits import add_snapshot
-from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.main_window import MainWindow
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.graph_panel import GraphPanel
-from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.recovery import RecoveryStore
 from herdstudio.gui.session import Session
@@ -56,23 +58,12 @@ def _activate(qtbot, widget) -> None:
 # -- the fit page's Lock button ---------------------------------------------------------
 
 
-def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, tmp_path):
-    session = Session(horse_project(tmp_path / "proj", 2))
-    runner = JobRunner()
-    panel = SkeletonPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1200, 800)
-    _activate(qtbot, panel)
-    page = panel.fit_page
-    with qtbot.waitSignal(runner.finished, timeout=20000):
-        qtbot.mouseClick(page.fit_button, LEFT)
+def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, fitted):
+    session, _runner, page = fitted
     canvas = page.canvas
 
     def click_bone(parent, child):
-        a = canvas.joint_points[canvas.template.index(parent)]
-        b = canvas.joint_points[canvas.template.index(child)]
-        point = canvas.mapFromScene(QPointF(*(a + 0.6 * (b - a))))
-        QTest.mouseClick(canvas.viewport(), LEFT, NONE, point)
+        QTest.mouseClick(canvas.viewport(), LEFT, NONE, bone_point(canvas, parent, child))
 
     click_bone("hip_r", "stifle_r")
     unlocked = page.lock_button.text()
@@ -85,7 +76,6 @@ def test_the_lock_state_of_a_joint_shows_on_its_button(qtbot, tmp_path):
     assert "locked" not in page.lock_button.text() and not page.lock_button.isChecked()
     click_bone("hip_r", "stifle_r")
     assert "locked" in page.lock_button.text() and page.lock_button.isChecked()
-    runner.wait(20000)
 
 
 # -- the cut panel: colours, labels, the Untitled message -------------------------------
@@ -206,11 +196,7 @@ def test_unpin_order_keeps_the_projects_own_pin(qtbot):
     assert project.constraints["side"].pinned == ("f07",)
     session = Session(project)
     runner = JobRunner()
-    panel = GraphPanel(session, runner)
-    qtbot.addWidget(panel)
-    panel.resize(1300, 850)
-    panel.show()
-    qtbot.waitExposed(panel)
+    panel = shown(qtbot, GraphPanel(session, runner), (1300, 850))
     strip = panel.strip
     qtbot.waitUntil(lambda: strip.count() >= 6, timeout=20000)
     start = strip.visualItemRect(strip.item(0)).center()
@@ -264,24 +250,14 @@ def test_a_core_warning_is_reported_in_the_status_line(qtbot, tmp_path, monkeypa
 # -- the export dialog ------------------------------------------------------------------
 
 
-def _ordered_session(tmp_path) -> Session:
-    project = ellipse_project(tmp_path / "proj", 6)
-    order = tuple(sorted(project.snapshots, key=lambda s: true_phase(project, s)))
-    terms = {"Cs": 0.1, "Cu": 0.0, "Cd": 0.5}
-    project.cycles["side"] = Cycle("side", order, "full", 0.5, terms, (), (order[0], order[3]), "t")
-    return Session(project)
-
-
 def _export(qtbot, dialog, runner, button=None) -> None:
     with qtbot.waitSignal(runner.finished, timeout=60000):
         qtbot.mouseClick(button or dialog.export_button, LEFT)
 
 
 def test_export_refusal_lists_the_files_and_replaces_them_when_asked(qtbot, tmp_path):
-    session = _ordered_session(tmp_path)
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    session = ordered_session(tmp_path / "proj")
+    dialog, runner = export_dialog(qtbot, session)
     dialog.show()
     qtbot.waitExposed(dialog)
     out = tmp_path / "out"
@@ -306,10 +282,8 @@ def test_export_refusal_lists_the_files_and_replaces_them_when_asked(qtbot, tmp_
 
 
 def test_an_export_failure_is_shown_as_an_error(qtbot, tmp_path):
-    session = _ordered_session(tmp_path)
-    runner = JobRunner()
-    dialog = ExportDialog(session, runner)
-    qtbot.addWidget(dialog)
+    session = ordered_session(tmp_path / "proj")
+    dialog, runner = export_dialog(qtbot, session)
     blocker = tmp_path / "file"
     blocker.write_text("x")
     dialog.folder.setText(str(blocker / "out"))
@@ -340,11 +314,7 @@ def test_strip_captions_sit_at_one_height(qtbot):
 
 
 def test_joint_names_are_not_clipped_in_the_template_tree(qtbot, tmp_path):
-    editor = TemplateEditor(Session(Project()))
-    qtbot.addWidget(editor)
-    editor.resize(1400, 800)
-    editor.show()
-    qtbot.waitExposed(editor)
+    editor = shown(qtbot, TemplateEditor(Session(Project())), (1400, 800))
     for name in ("horse", "quadruped", "goose", "elephant"):
         editor.load(name, undoable=False)
         qtbot.wait(10)
