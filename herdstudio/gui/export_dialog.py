@@ -45,6 +45,7 @@ from herdstudio.core.export.readable import RESAMPLES
 from herdstudio.core.pipeline import is_current
 from herdstudio.core.project.model import PARAMETER_RANGES, Progress
 from herdstudio.gui.export_sheet import SheetOptions
+from herdstudio.gui.forms import choice_combo
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
@@ -106,8 +107,8 @@ class ExportDialog(QDialog):
         fps = float(settings.get("fps", params.fps))
         self.fps = _spin(*PARAMETER_RANGES["fps"], fps, " fps")  # the project's range
         self.speed = _spin(0.05, 10.0, float(settings.get("speed", 1.0)), "×")
-        self.mode = _combo(MODES, settings.get("mode"))
-        self.inbetween = _combo(INBETWEENS, settings.get("inbetween"))
+        self.mode = choice_combo(MODES, current=settings.get("mode"))
+        self.inbetween = choice_combo(INBETWEENS, current=settings.get("inbetween"))
         self.output = OutputOptions(params.match_colors, params.normalize_size)
         self.sheet = SheetOptions(session.project, settings.get("sprites"))  # type: ignore[arg-type]
         self.progress = QProgressBar()
@@ -329,14 +330,6 @@ def _spin(low: float, high: float, value: float, suffix: str) -> QDoubleSpinBox:
     box.setDecimals(2)
     box.setValue(value)
     box.setSuffix(suffix)
-    return box
-
-
-def _combo(choices: tuple[tuple[str, str], ...], current: object = None) -> QComboBox:
-    box = QComboBox()
-    for value, text in choices:
-        box.addItem(text, value)
-    box.setCurrentIndex(max(box.findData(current), 0))
     return box
 
 

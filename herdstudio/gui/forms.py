@@ -7,10 +7,17 @@ from collections.abc import Iterable
 from PySide6.QtWidgets import QComboBox
 
 
-def choice_combo(choices: Iterable[tuple[object, str]], tip: str) -> QComboBox:
-    """A combo box showing each choice's text and holding its value as the item data."""
+def choice_combo(
+    choices: Iterable[tuple[object, str]], tip: str = "", current: object = None
+) -> QComboBox:
+    """A combo box showing each choice's text and holding its value as the item data.
+
+    ``current`` selects the choice of that value (the first when none has it).
+    """
     box = QComboBox()
     for value, text in choices:
         box.addItem(text, value)
-    box.setToolTip(tip)
+    box.setCurrentIndex(max(box.findData(current), 0))
+    if tip:
+        box.setToolTip(tip)
     return box
