@@ -50,7 +50,7 @@ def same_animal_project(sizes: list[float], *, fits: bool) -> tuple[Project, np.
 @pytest.mark.parametrize(("fits", "anchor"), [(True, "auto"), (False, "auto"), (False, "ground")])
 def test_one_canvas_common_scale_and_anchor_remove_jitter(fits, anchor):
     project, photo = same_animal_project([30, 40, 50], fits=fits)
-    sprites = build_sprites(project, "v", photo=photo, normalize_scale=True, anchor=anchor)
+    sprites = build_sprites(project, "v", photo=photo, normalize_size=True, anchor=anchor)
     assert sprites.anchor_source == ("ground" if anchor == "ground" else "body")
     assert not sprites.doubtful
     assert sprites.snapshot_ids == ("s0", "s1", "s2")
@@ -65,7 +65,7 @@ def test_one_canvas_common_scale_and_anchor_remove_jitter(fits, anchor):
 
 def test_without_scale_normalisation_sizes_are_kept():
     project, photo = same_animal_project([14, 28], fits=True)
-    sprites = build_sprites(project, "v", photo=photo, normalize_scale=False)
+    sprites = build_sprites(project, "v", photo=photo, normalize_size=False)
     areas = [int((s.rgba[..., 3] > 127).sum()) for s in sprites.sprites]
     assert areas[1] / areas[0] == pytest.approx(4.0, rel=0.1)
 

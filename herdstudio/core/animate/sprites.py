@@ -13,8 +13,8 @@ alignment is doubtful are listed with a reason in ``SpriteSet.doubtful``.
 ``"fit"`` anchors on the fitted root of every frame (the method before body alignment)
 and ``"ground"`` on the ground line (the bottom of the mask at its column centroid).
 
-Size: a cycle is one individual's motion, so by default (``normalize_scale``, the
-project's ``normalize_size``) every animal is scaled to the cycle's median body length
+Size: a cycle is one individual's motion, so by default (``normalize_size``, the
+project parameter of that name) every animal is scaled to the cycle's median body length
 (``"body"`` and ``"ground"``: the square root of the mask's area; ``"fit"``: the fit's
 scale): the near animal of a herd is big because it is near.
 Off, one scale serves the whole cycle and the photo's relative sizes are kept (a calf
@@ -52,12 +52,19 @@ AnchorMode = Literal["auto", "body", "fit", "ground"]
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Sprite:
-    """One frame: ``rgba`` is uint8 (H, W, 4) on the view's common canvas.
+    """One frame on the view's common canvas.
 
-    An in-between made by ``morph`` has ``between = (from_id, to_id, t)`` and a
-    ``snapshot_id`` that names no snapshot. ``transform`` maps photo pixels onto the
-    canvas: ``(scale, tx, ty, mirrored)`` with canvas x = ``tx + s * x`` (``s`` negative
-    when mirrored) and y = ``ty + scale * y``, in edge coordinates (None: in-betweens).
+    Attributes
+    ----------
+    snapshot_id : str
+        The snapshot shown; an in-between's names no snapshot.
+    rgba : (H, W, 4) uint8 ndarray
+    between : (str, str, float) or None
+        ``(from_id, to_id, t)`` for an in-between made by ``morph``.
+    transform : (float, float, float, bool) or None
+        ``(scale, tx, ty, mirrored)`` mapping photo pixels onto the canvas: canvas x =
+        ``tx + s * x`` (``s`` negative when mirrored) and y = ``ty + scale * y``, in edge
+        coordinates; None for in-betweens.
     """
 
     snapshot_id: str
@@ -70,12 +77,23 @@ class Sprite:
 class SpriteSet:
     """The sprites of one view, in cycle order, on one canvas with one anchor.
 
-    ``anchor_xy`` is the pivot in canvas pixels from the canvas' top-left corner (where
-    the root or the feet are in every frame); ``scale`` is canvas pixels per photo pixel
-    for an animal of median size;
-    ``anchor_source`` is ``"body"``, ``"fit"`` or ``"ground"``; ``source`` is ``"photo"``
-    or ``"silhouette"``; ``inputs`` fingerprints what the set was built from;
-    ``doubtful`` maps the frames whose alignment is doubtful to the reason.
+    Attributes
+    ----------
+    view : str
+    kind : {"full", "half"}
+        The cycle's kind.
+    sprites : tuple of Sprite
+    anchor_xy : (float, float)
+        The pivot in canvas pixels from the canvas' top-left corner (where the root or the
+        feet are in every frame).
+    scale : float
+        Canvas pixels per photo pixel for an animal of median size.
+    anchor_source : {"body", "fit", "ground"}
+    source : {"photo", "silhouette"}
+    inputs : str
+        The fingerprint of what the set was built from (``sprites_inputs``).
+    doubtful : mapping of str to str
+        The frames whose alignment is doubtful, and why.
     """
 
     view: str
@@ -100,7 +118,20 @@ class SpriteSet:
 
 
 def view_order(project: Project, view_id: str) -> tuple[tuple[str, ...], CycleKind]:
-    """The frames of a view: its cycle's order and kind, else its snapshots in project order."""
+    """The frames of a view: its cycle's order and kind, else its snapshots in project order.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    order : tuple of str
+        Snapshot ids (excluded snapshots left out when there is no cycle).
+    kind : {"full", "half"}
+        ``"full"`` without a cycle.
+    """
     cycle = project.cycles.get(view_id)
     if cycle is not None and cycle.order:
         return tuple(cycle.order), cycle.kind
@@ -114,11 +145,25 @@ def sprites_inputs(
     *,
     feather: float | None = None,
     match_colors: bool | None = None,
-    normalize_scale: bool | None = None,
+    normalize_size: bool | None = None,
     max_side: int | None = 1024,
     anchor: AnchorMode = "auto",
 ) -> str:
-    """The fingerprint of what ``build_sprites`` would build for this view."""
+    """The fingerprint of what ``build_sprites`` would build for this view.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+    feather, match_colors, normalize_size, max_side, anchor
+        As for ``build_sprites``.
+
+    Returns
+    -------
+    str
+        Changes with the frames, their masks, boxes and fits, the photo file (size and
+        modification time) and every option.
+    """
     params = project.parameters
     order, kind = view_order(project, view_id)
     photo = project.image_path(view_id)
@@ -135,7 +180,7 @@ def sprites_inputs(
         [_fit_key(project.fits.get(s.id)) for s in snaps],
         params.feather if feather is None else feather,
         params.match_colors if match_colors is None else match_colors,
-        params.normalize_size if normalize_scale is None else normalize_scale,
+        params.normalize_size if normalize_size is None else normalize_size,
         max_side,
         anchor,
     )
@@ -152,7 +197,7 @@ def build_sprites(
     photo: np.ndarray | None = None,
     feather: float | None = None,
     match_colors: bool | None = None,
-    normalize_scale: bool | None = None,
+    normalize_size: bool | None = None,
     max_side: int | None = 1024,
     anchor: AnchorMode = "auto",
     progress: Progress | None = None,
@@ -160,7 +205,7 @@ def build_sprites(
     """The sprites of one view in cycle order (see the module docstring).
 
     ``photo`` overrides loading the view's image; ``feather`` (output pixels),
-    ``match_colors`` and ``normalize_scale`` default to the project parameters;
+    ``match_colors`` and ``normalize_size`` default to the project parameters;
     ``max_side`` caps the canvas (larger animals are scaled down, never up). Raises
     ``ExportError`` for a view without frames and ``ImageError`` for a photo that exists
     but cannot be read.
@@ -177,7 +222,7 @@ def build_sprites(
         The alpha ramp inside the edge, in output pixels.
     match_colors : bool, optional
         Even out the sprites' colours across the cycle.
-    normalize_scale : bool
+    normalize_size : bool
         Scale every animal to the median size.
     max_side : int or None
         The canvas's longest side in pixels.
@@ -204,14 +249,14 @@ def build_sprites(
     params = project.parameters
     feather = params.feather if feather is None else float(feather)
     match_colors = params.match_colors if match_colors is None else bool(match_colors)
-    if normalize_scale is None:
-        normalize_scale = params.normalize_size
+    if normalize_size is None:
+        normalize_size = params.normalize_size
     inputs = sprites_inputs(
         project,
         view_id,
         feather=feather,
         match_colors=match_colors,
-        normalize_scale=normalize_scale,
+        normalize_size=normalize_size,
         max_side=max_side,
         anchor=anchor,
     )
@@ -221,7 +266,7 @@ def build_sprites(
     margin = int(np.ceil(2 * feather)) + 2
     cuts = [cut_out(photo, snap, margin) for snap in snapshots]
     cuts, source, doubtful = _anchored(project, view_id, snapshots, cuts, anchor, margin)
-    scales = size_factors(cuts, normalize_scale)
+    scales = size_factors(cuts, normalize_size)
     base, canvas, anchor_xy = layout(cuts, scales, pad=margin, max_side=max_side)
     sprites = []
     for i, (snap, cut) in enumerate(zip(snapshots, cuts, strict=True)):
@@ -356,8 +401,19 @@ def _transform(
 
 
 def canvas_placement(sprite: Sprite, fit: Fit) -> tuple[float, float, float, bool] | None:
-    """A fit's placement on a sprite's canvas: (tx, ty, scale, flip) for the overlay, in
-    canvas edge coordinates (None for an in-between)."""
+    """A fit's placement on a sprite's canvas, for the skeleton overlay.
+
+    Parameters
+    ----------
+    sprite : Sprite
+    fit : Fit
+        The fit of ``sprite.snapshot_id``.
+
+    Returns
+    -------
+    (float, float, float, bool) or None
+        (tx, ty, scale, flip) in canvas edge coordinates; None for an in-between.
+    """
     if sprite.transform is None:
         return None
     scale, tx, ty, mirrored = sprite.transform
@@ -380,7 +436,21 @@ def _load_photo(path: Path) -> np.ndarray | None:
 def ground_anchor(mask: np.ndarray) -> tuple[float, float]:
     """The ground contact of a mask: its column centroid at the bottom edge of the mask.
 
-    In pixels from the mask's top-left corner (the bottom edge of the lowest row).
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+
+    Returns
+    -------
+    (float, float)
+        In pixels from the mask's top-left corner (the bottom edge of the lowest row); the
+        bottom centre for an empty mask.
+
+    Examples
+    --------
+    >>> mask = np.zeros((4, 6), bool); mask[1:3, 2:4] = True
+    >>> ground_anchor(mask)
+    (3.0, 3.0)
     """
     rows, cols = np.nonzero(mask)
     if rows.size == 0:
@@ -392,7 +462,21 @@ def ground_anchor(mask: np.ndarray) -> tuple[float, float]:
 def build_all_sprites(
     project: Project, *, progress: Progress | None = None, **options: object
 ) -> dict[str, SpriteSet]:
-    """``build_sprites`` for every view that has frames, keyed by view id."""
+    """``build_sprites`` for every view that has frames, keyed by view id.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    progress : callable ``(done, total) -> None``, optional
+        Over all views; may raise ``Cancelled``.
+    **options
+        Passed to ``build_sprites``.
+
+    Returns
+    -------
+    dict of str to SpriteSet
+    """
     views = [v for v in project.views if view_order(project, v)[0]]
     out = {}
     for i, view_id in enumerate(views):

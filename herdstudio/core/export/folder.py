@@ -212,7 +212,7 @@ def export_project(
     for view in views:
         if view not in sets:
             sets[view] = build_sprites(
-                project, view, match_colors=match_colors, normalize_scale=normalize_size
+                project, view, match_colors=match_colors, normalize_size=normalize_size
             )
         step()
     if inbetween != "none":
