@@ -8,7 +8,9 @@ Public functions, by module:
   root path.
 - ``bvh.project_motion``: The motion to export and notes: two linked views composed, else the first
   fitted view.
-- ``bvh.root_path``: (L, 3) root positions in template units, from the anchor path (see the module
+- ``bvh.root_path``: (L, 3) root positions in template units: the anchor path and the travel
+  (module doc).
+- ``bvh.anchor_path``: (L, 3) root positions in place, from the sprites' anchor path (see the module
   doc).
 - ``bvh.project_bvh``: The project's BVH text and notes (which motion it holds).
 - ``bvh.bvh_names``: Joint names as BVH readers parse them: one safe ASCII token each, unique.

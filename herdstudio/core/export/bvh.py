@@ -13,9 +13,11 @@ for one view, the planar motion; ``compose.linked_motion`` for two linked views,
 composed 3-D motion). The root's translation follows the sprite anchor path: the sprites
 pin the root (the fit's placement) in every frame, so the root moves where the fit puts
 it relative to the ground contact of its silhouette (the mask's bottom, at its column
-centroid), in template units: it bobs and sways over the feet, in place, as the sprites
-do. It is taken from the first view whose picture plane holds the vertical; a motion with
-none (a view from above only) keeps the root at the origin.
+centroid), in template units: it bobs and sways over the feet, as the sprites do. It is
+taken from the first view whose picture plane holds the vertical; a motion with none (a
+view from above only) has no bob. On top of that the root walks on: ``compose_travel``
+moves it forward along its heading by the speed its feet show in contact (or a stride of
+the template's size per cycle), so an importer sees the animal travel, not tread in place.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from scipy.spatial.transform import Rotation
 from herdstudio.core.animate.sprites import ground_anchor
 from herdstudio.core.errors import ExportError, FitError, LinkError, TemplateError
 from herdstudio.core.pose.compose import Motion, linked_motion, view_motion
+from herdstudio.core.pose.compose_travel import travel
 from herdstudio.core.pose.kinematics import view_basis
 from herdstudio.core.pose.posing import link_inputs
 from herdstudio.core.pose.skeleton import Template
@@ -98,7 +101,12 @@ def project_motion(project: Project) -> tuple[Motion, list[str]]:
 
 
 def root_path(project: Project, motion: Motion) -> np.ndarray:
-    """(L, 3) root positions in template units, from the anchor path (see the module doc)."""
+    """(L, 3) root positions in template units: the anchor path and the travel (module doc)."""
+    return anchor_path(project, motion) + travel(motion.template, motion.rotations)
+
+
+def anchor_path(project: Project, motion: Motion) -> np.ndarray:
+    """(L, 3) root positions in place, from the sprites' anchor path (see the module doc)."""
     for view_id in motion.views:
         basis = view_basis(project.views[view_id].axis)
         if abs(float(basis.up[1])) < 0.9:

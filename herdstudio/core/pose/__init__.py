@@ -14,6 +14,15 @@ Public functions, by module:
   fitted).
 - ``compose.linked_motion``: The 3-D motion composed from the project's two linked views (see the
   module doc).
+- ``compose_travel.foot_joints``: The template's feet: leaf joints within ``FOOT_SHARE`` of the
+  lowest at rest.
+- ``compose_travel.leg_length``: How high the root stands above its feet at rest.
+- ``compose_travel.forward_speed``: The body's forward speed over a closed cycle, in template units
+  per frame.
+- ``compose_travel.heading_direction``: (3,) unit direction on the ground of the root's mean forward
+  axis.
+- ``compose_travel.travel``: (L, 3) root displacement of each frame: the forward speed along the
+  heading.
 - ``fit.placement.angle_grid``: Deltas for joint j on a ``step``-degree grid over its range (at most
   ``reach`` away).
 - ``fit.placement.tip``: The end of the single-child path below ``joint``.
