@@ -23,7 +23,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from herdstudio.core.pose import linking  # noqa: E402
+from herdstudio.core.pose import linking, linking_shared  # noqa: E402
 from herdstudio.core.pose.posing import _view_cycle  # noqa: E402
 from herdstudio.core.project.disk.io import load_project  # noqa: E402
 
@@ -49,14 +49,15 @@ def main() -> None:
     project = load_project(parser.parse_args().project)
     front, rear = _view_cycle(project, "front"), _view_cycle(project, "rear")
     joints = [n for n in front.template.names if n in set(rear.template.names)]
-    direction = linking.shared_direction(front.axis, rear.axis)
+    direction = linking_shared.compared_direction(front.axis, rear.axis)
     bones = [n for n in joints if linking._drawn(front.template, n)]
     values = {
         "shared, silhouettes (default)": [
             linking._silhouette_values(v, direction, bones) for v in (front, rear)
         ],
         "shared, fitted joints": [
-            linking.observables(v.template, v.poses, direction, joints) for v in (front, rear)
+            linking_shared.observables(v.template, v.poses, direction, joints, v.axis)
+            for v in (front, rear)
         ],
     }
     quats = [linking._quaternions(v, joints) for v in (front, rear)]

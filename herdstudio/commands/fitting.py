@@ -237,7 +237,7 @@ def _relink_by_method(project: Project, views: list[str], method: str) -> None:
     line (``auto`` resolves to ``shared`` unless the two views' axes are nearly parallel).
     """
     from herdstudio.core.pose import posing
-    from herdstudio.core.pose.linking import shared_direction
+    from herdstudio.core.pose.linking_shared import shared_direction
     from herdstudio.core.project.disk.io import save_project
 
     wanted = method

@@ -12,24 +12,29 @@ from factories.project_samples import sample_project, write_photos
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.pose import posing
-from herdstudio.core.pose.kinematics import quat_about
+from herdstudio.core.pose.kinematics import forward_kinematics, quat_about, view_basis
 from herdstudio.core.pose.linking import (
     ViewCycle,
-    bone_observables,
     full_cycle,
     link_confidence,
     link_cycles,
     link_observables,
     link_views,
     mirror_half,
-    observables,
     pick_shift,
     pose_distances,
     resample_cycle,
     resample_positions,
-    shared_direction,
     shift_pairs,
 )
+from herdstudio.core.pose.linking_shared import (
+    body_length,
+    bone_observables,
+    compared_direction,
+    observables,
+    shared_direction,
+)
+from herdstudio.core.pose.skeleton import load_template
 from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
@@ -189,7 +194,6 @@ def test_compute_link_says_what_is_missing():
 def _goose_cycle(axis, sign=1.0, length=12, *, start=0.0, backwards=False, lag=1.2):
     """In-plane poses of a right-wing beat: shoulder and (lagging) wrist swing by sin(phase)."""
     from herdstudio.core.pose.fitting import angles_pose
-    from herdstudio.core.pose.skeleton import load_template
 
     template = load_template("goose")
     poses = []
@@ -314,11 +318,41 @@ def test_pick_shift_sets_pairs_and_costs_of_the_chosen_direction():
     assert pick_shift(old, 1, link.reversed).costs == link.costs
 
 
+def test_two_level_views_that_both_see_the_body_length_compare_along_it():
+    np.testing.assert_allclose(compared_direction("side", "top"), [-1.0, 0.0, 0.0])
+    np.testing.assert_allclose(compared_direction("side", "front"), [0.0, 1.0, 0.0])
+    front_three_quarter = (math.sin(math.radians(45)), 0.0, math.cos(math.radians(45)))
+    rear_three_quarter = (-math.sin(math.radians(60)), 0.0, math.cos(math.radians(60)))
+    np.testing.assert_allclose(
+        shared_direction(front_three_quarter, rear_three_quarter), [0, -1, 0]
+    )
+    np.testing.assert_allclose(
+        compared_direction(front_three_quarter, rear_three_quarter), [1.0, 0.0, 0.0]
+    )
+    assert compared_direction("side", (0.1, 0.0, 1.0)) is None
+    # a view 80 degrees round from the side sees too little of the body's length
+    nearly_front = (math.sin(math.radians(80)), 0.0, math.cos(math.radians(80)))
+    np.testing.assert_allclose(compared_direction("side", nearly_front), [0.0, 1.0, 0.0], atol=1e-9)
+
+
+def test_a_direction_leaning_out_of_the_picture_is_read_from_its_foreshortening():
+    goose = load_template("goose")
+    oblique = (math.sin(math.radians(60)), 0.0, math.cos(math.radians(60)))
+    x = np.array([1.0, 0.0, 0.0])
+    joints = ["wing_tip_r", "toe_l"]
+    seen = observables(goose, [{}], x, joints, oblique)[0]
+    truth = observables(goose, [{}], x, joints, "side")[0]
+    lateral = forward_kinematics(goose)[[goose.index(n) for n in joints], 2]
+    right_z = view_basis(oblique).right[2]
+    # u = x cos + z (right . z): read back as x plus the lateral leak z (right . z) / cos
+    leak = lateral * right_z / 0.5 / body_length(goose)
+    np.testing.assert_allclose(seen, truth + leak, atol=1e-9)
+
+
 def test_bone_observables_read_where_the_silhouette_is_not_where_the_fit_put_the_bone():
     from herdstudio.core.pose.fitting import angles_pose
     from herdstudio.core.pose.kinematics import Placement
     from herdstudio.core.pose.render import render_skeleton
-    from herdstudio.core.pose.skeleton import load_template
 
     goose = load_template("goose")
     placement = Placement(200.0, 220.0, 300.0)
@@ -328,7 +362,7 @@ def test_bone_observables_read_where_the_silhouette_is_not_where_the_fit_put_the
     wing = [goose.index(n) for n in ("elbow_r", "wrist_r", "wing_tip_r")]
     truth = bone_observables(goose, swung, placement, mask, "side", x, wing)
     at_rest = bone_observables(goose, {}, placement, mask, "side", x, wing)
-    fitted_rest = observables(goose, [{}], x, ["elbow_r", "wrist_r", "wing_tip_r"])[0]
+    fitted_rest = observables(goose, [{}], x, ["elbow_r", "wrist_r", "wing_tip_r"], "side")[0]
     np.testing.assert_allclose(at_rest, truth, atol=0.03)  # the pixels, not the bone
     assert np.abs(truth - fitted_rest).max() > 0.1  # where the rest-pose bones would put them
     empty = bone_observables(goose, {}, placement, np.zeros((4, 4), bool), "side", x, wing)

@@ -6,15 +6,16 @@ shift and its direction, the confidence and whether the link is ambiguous.
 
 from __future__ import annotations
 
-from herdstudio.core.pose.linking import shared_direction
+from herdstudio.core.pose.linking_shared import compared_direction
 from herdstudio.core.project.model import Project
 
 
 def poses_link(project: Project) -> dict | None:
     """The link: its frame pairs and how it was found (method, shift, direction, confidence).
 
-    ``compared_along`` is the model direction both views see (the shared method's d), None
-    for Eq. 8; ``confidence`` is None for a shift picked by hand.
+    ``compared_along`` is the model direction the shared method compared along
+    (``linking_shared.compared_direction``), None for Eq. 8; ``confidence`` is None for
+    a shift picked by hand.
     """
     link = project.link
     if link is None:
@@ -22,7 +23,7 @@ def poses_link(project: Project) -> dict | None:
     along = None
     if link.method == "shared" and all(v in project.views for v in link.views):
         axes = [project.views[v].axis for v in link.views]
-        d = shared_direction(axes[0], axes[1])
+        d = compared_direction(axes[0], axes[1])
         along = None if d is None else [round(float(c), 6) for c in d]
     confidence = link.confidence
     return {

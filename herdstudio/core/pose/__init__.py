@@ -139,14 +139,17 @@ Public functions, by module:
   L reversed.
 - ``linking.pick_shift``: ``link`` set by hand to ``shift`` in a direction: pairs and costs follow,
   confidence None.
-- ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for (nearly)
+- ``linking_shared.compared_direction``: The direction the shared link compares along; None for
   parallel axes.
-- ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of
-  observables).
-- ``linking.observables``: (N, J) positions of ``joints`` along ``direction``, relative to the root,
-  in body lengths.
-- ``linking.bone_observables``: Per bone: the mean position along ``direction`` of the silhouette
-  pixels it covers.
+- ``linking_shared.seen_share``: How much of a unit ``direction`` the view's picture plane shows.
+- ``linking_shared.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
+  (nearly) parallel axes.
+- ``linking_shared.body_length``: The largest extent of the rest skeleton along x, y or z (the unit
+  of observables).
+- ``linking_shared.observables``: (N, J) positions of ``joints`` along ``direction`` as the view
+  reads them, relative to the root, in body lengths.
+- ``linking_shared.bone_observables``: Per bone: the mean position along ``direction`` of the
+  silhouette pixels it covers.
 - ``linking.link_cycles``: Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the
   same J joints.
 - ``linking.link_observables``: The shared-observable link (``method="shared"``) of two cycles of

@@ -228,14 +228,41 @@ def limit_view(axis: ViewAxis) -> tuple[str, float]:
 
 
 def joint_limits(template: Template, axis: ViewAxis) -> tuple[np.ndarray, np.ndarray]:
-    """Per-joint (min, max) in-plane angles in radians for a view (+-inf: unlimited)."""
-    view, sign = limit_view(axis)
+    """Per-joint (min, max) in-plane angles in radians for a view (+-inf: unlimited).
+
+    A named view's limits apply as they are. An oblique axis ``a`` sees each named view
+    ``n``'s turn t foreshortened to the in-plane angle ``atan2(sin t |a . n|, cos t)``, so a
+    joint may turn as far as any of those projections reaches (their union; a view whose
+    limits the joint does not give leaves it unlimited when that view is the nearest).
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton and its per-view limits (degrees).
+    axis : {"side", "top", "front"} or (x, y, z)
+        The view axis.
+
+    Returns
+    -------
+    lo, hi : (J,) float64 ndarray
+        Radians, -inf / +inf where a joint is not limited.
+    """
+    a = view_axis_vector(axis)
+    nearest, _ = limit_view(axis)
     lo = np.full(len(template.joints), -np.inf)
     hi = np.full(len(template.joints), np.inf)
     for i, joint in enumerate(template.joints):
-        if view in joint.limits:
-            a, b = (math.radians(v) for v in joint.limits[view])
-            lo[i], hi[i] = (a, b) if sign > 0 else (-b, -a)
+        if nearest not in joint.limits:
+            continue
+        ranges = []
+        for view, (first, last) in joint.limits.items():
+            dot = float(np.dot(a, _NAMED_VECTORS[view]))
+            if abs(dot) < 1e-6:
+                continue
+            ends = (math.radians(first), math.radians(last))
+            ends = ends if dot > 0 else (-ends[1], -ends[0])
+            ranges.append([math.atan2(math.sin(t) * abs(dot), math.cos(t)) for t in ends])
+        lo[i], hi[i] = min(r[0] for r in ranges), max(r[1] for r in ranges)
     return lo, hi
 
 

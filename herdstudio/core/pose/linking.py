@@ -6,17 +6,17 @@ cyclic shift s, in both directions, is scored, and the cheapest wins. The forwar
 direction pairs frame i of the first cycle with frame (i + s) mod L of the second, the
 reversed one with (s - i) mod L. Two scores (``method``):
 
-``"shared"`` (the default where it applies): two orthographic views with axes a1 and a2
-both see positions along ``d = a1 x a2`` (side and top: the forward axis x; side and
-front: the vertical y). With the silhouettes (``ViewCycle.masks``, as the project has
-them), each drawn bone's observable is the mean position along d of the silhouette
-pixels nearest to it (``bone_observables``): what the photo shows of that limb, so a
-bone the in-plane fit turned the wrong way to stand in for foreshortening still reports
-where its limb is. Without silhouettes it is each joint's fitted position
-(``observables``). Both are relative to the root and in body lengths (the largest extent
-of the rest skeleton); each is resampled linearly, its mean over the cycle taken out,
-and the cost of a shift is the root mean square of the differences over frames and
-bones. It sees which way a joint bends, not only how far.
+``"shared"`` (the default where it applies): both views' positions along the direction
+they both see (``linking_shared.compared_direction``: ``d = a1 x a2``, or the body's
+forward axis for two level views that both see it). With the silhouettes
+(``ViewCycle.masks``, as the project has them), each drawn bone's observable is the mean
+position along it of the silhouette pixels nearest to it (``bone_observables``): what the
+photo shows of that limb, so a bone the in-plane fit turned the wrong way to stand in for
+foreshortening still reports where its limb is. Without silhouettes it is each joint's
+fitted position (``observables``). Both are relative to the root and in body lengths (the
+largest extent of the rest skeleton); each is resampled linearly, its mean over the cycle
+taken out, and the cost of a shift is the root mean square of the differences over frames
+and bones. It sees which way a joint bends, not only how far.
 
 ``"report"``: Eq. 7 over the fits' quaternions,
 ``C(s) = sum_i sum_joints d(A_i, B_(i+s) mod L)``, ``d(q, q') = 1 - <q, q'>^2`` (Eq. 8),
@@ -37,7 +37,6 @@ link has confidence 0 and is ambiguous, whatever the costs say.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import TypeVar
@@ -46,25 +45,20 @@ import numpy as np
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.order.quality import MIN_FRAMES
-from herdstudio.core.pose.kinematics import (
-    Placement,
-    Pose,
-    forward_kinematics,
-    pose_array,
-    skeleton_2d,
-    slerp,
-    view_axis_vector,
-    view_basis,
+from herdstudio.core.pose.kinematics import Placement, Pose, pose_array, slerp
+from herdstudio.core.pose.linking_shared import (
+    PARALLEL_DEGREES,
+    bone_observables,
+    compared_direction,
+    observables,
 )
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import CycleKind, Link, ViewAxis
 
 T = TypeVar("T")
 METHODS = ("auto", "shared", "report")
-PARALLEL_DEGREES = 20.0
 AMBIGUOUS_BELOW = 0.1
 NEIGHBOURS_FROM = 6
-MAX_PIXELS = 20000  # silhouette pixels read per frame (evenly subsampled beyond)
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,7 +68,7 @@ class LinkResult:
     ``costs`` are those of the chosen direction (``costs_forward``/``costs_reversed``
     both are kept for plotting); ``pairs[i] = (i, k)`` pairs frame i of the first
     resampled full cycle with frame k of the second; ``length`` is L; ``method`` is
-    ``"shared"`` or ``"report"``; ``direction`` the shared direction d (None for Eq. 8).
+    ``"shared"`` or ``"report"``; ``direction`` the one compared along (None for Eq. 8).
     """
 
     shift: int
@@ -233,83 +227,6 @@ def pick_shift(link: Link, shift: int, is_reversed: bool) -> Link:
     )
 
 
-def shared_direction(
-    axis_a: ViewAxis, axis_b: ViewAxis, *, parallel_degrees: float = PARALLEL_DEGREES
-) -> np.ndarray | None:
-    """The unit direction ``a1 x a2`` both views see, or None for (nearly) parallel axes."""
-    cross = np.cross(view_axis_vector(axis_a), view_axis_vector(axis_b))
-    norm = float(np.linalg.norm(cross))
-    if norm < math.sin(math.radians(parallel_degrees)):
-        return None
-    return cross / norm
-
-
-def body_length(template: Template) -> float:
-    """The largest extent of the rest skeleton along x, y or z (the unit of observables)."""
-    rest = forward_kinematics(template)
-    extent = float(np.max(rest.max(axis=0) - rest.min(axis=0)))
-    return extent if extent > 1e-9 else 1.0
-
-
-def observables(
-    template: Template, poses: Sequence[Pose], direction: np.ndarray, joints: Sequence[str]
-) -> np.ndarray:
-    """(N, J) positions of ``joints`` along ``direction``, relative to the root, in body lengths."""
-    index = [template.index(name) for name in joints]
-    d = np.asarray(direction, float)
-    scale = body_length(template)
-    rows = []
-    for pose in poses:
-        positions = forward_kinematics(template, pose)
-        rows.append((positions[index] - positions[0]) @ d / scale)
-    return np.array(rows, float).reshape(len(rows), len(index))
-
-
-def bone_observables(
-    template: Template,
-    pose: Pose,
-    placement: Placement,
-    mask: np.ndarray,
-    axis: ViewAxis,
-    direction: np.ndarray,
-    bones: Sequence[int],
-) -> np.ndarray:
-    """Per bone: the mean position along ``direction`` of the silhouette pixels it covers.
-
-    Each pixel of ``mask`` goes to the nearest fitted bone ``bones[k]`` (joint indices;
-    distance to the bone's segment less half its width), relative to the root, in body
-    lengths. A bone the fit turned the wrong way (to stand in for foreshortening) still
-    gets the pixels of the limb it explains, and their position is what both views see.
-    A bone with no pixel gets its fitted midpoint.
-    """
-    basis = view_basis(axis)
-    d = np.array([float(np.dot(direction, basis.right)), float(np.dot(direction, basis.up))])
-    rows, cols = np.nonzero(mask)
-    step = max(1, len(rows) // MAX_PIXELS)
-    rows, cols = rows[::step], cols[::step]
-    facing = -1.0 if placement.flip else 1.0
-    pixels = np.stack(
-        [facing * (cols - placement.tx) / placement.scale, (placement.ty - rows) / placement.scale],
-        axis=1,
-    )
-    uv = skeleton_2d(template, pose, axis)
-    bones = np.asarray(bones, int)
-    start, end = uv[template.parents[bones]], uv[bones]
-    along = end - start
-    share = ((pixels[:, None] - start[None]) * along[None]).sum(axis=2)
-    share = np.clip(share / np.maximum((along**2).sum(axis=1), 1e-12)[None], 0.0, 1.0)
-    nearest = start[None] + share[..., None] * along[None]
-    gap = np.linalg.norm(pixels[:, None] - nearest, axis=2) - 0.5 * template.widths[bones][None]
-    owner = np.argmin(gap, axis=1) if len(pixels) else np.zeros(0, int)
-    coordinate = pixels @ d
-    out = 0.5 * (start + end) @ d
-    counts = np.bincount(owner, minlength=len(bones))
-    sums = np.bincount(owner, weights=coordinate, minlength=len(bones))
-    covered = counts >= 3
-    out[covered] = sums[covered] / counts[covered]
-    return out / body_length(template)
-
-
 def link_cycles(
     poses_a: np.ndarray,
     poses_b: np.ndarray,
@@ -402,7 +319,7 @@ def link_views(
         joints = [n for n in a.template.names if n in names_b]
     if not joints:
         raise LinkError("the two views' templates have no joint in common")
-    direction = shared_direction(a.axis, b.axis, parallel_degrees=parallel_degrees)
+    direction = compared_direction(a.axis, b.axis, parallel_degrees=parallel_degrees)
     kinds = {"kind_a": a.kind, "kind_b": b.kind, "length": length}
     if method == "shared" and direction is None:
         raise LinkError(
@@ -415,7 +332,7 @@ def link_views(
     if bones and all(v.masks is not None and v.placements is not None for v in (a, b)):
         values = [_silhouette_values(v, direction, bones) for v in (a, b)]
     else:
-        values = [observables(v.template, v.poses, direction, joints) for v in (a, b)]
+        values = [observables(v.template, v.poses, direction, joints, v.axis) for v in (a, b)]
     return link_observables(values[0], values[1], direction=direction, **kinds)
 
 
