@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from herdstudio.cli import main
-from herdstudio.core.pose.kinematics import Placement, PlanarChain
+from herdstudio.core.pose.kinematics import Placement
+from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import render_skeleton
 from herdstudio.core.pose.skeleton import load_template
 from herdstudio.core.project.disk.atomic import atomic_save_png

@@ -9,7 +9,8 @@ import pytest
 
 from herdstudio.core.errors import Cancelled, FitError, MaskError
 from herdstudio.core.pose.fitting import fit_pose, measure_iou
-from herdstudio.core.pose.kinematics import Placement, PlanarChain, skeleton_2d
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
+from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import render_skeleton, skeleton_polygons
 from herdstudio.core.pose.skeleton import load_template
 

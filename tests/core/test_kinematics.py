@@ -10,9 +10,6 @@ import pytest
 from herdstudio.core.errors import FitError
 from herdstudio.core.pose.kinematics import (
     Placement,
-    PlanarChain,
-    initial_placement,
-    joint_limits,
     quat_about,
     quat_multiply,
     quat_to_matrix,
@@ -21,6 +18,8 @@ from herdstudio.core.pose.kinematics import (
     twist_angle,
     view_basis,
 )
+from herdstudio.core.pose.outline import initial_placement
+from herdstudio.core.pose.planar import PlanarChain, joint_limits
 from herdstudio.core.pose.render import render_skeleton
 from herdstudio.core.pose.skeleton import load_template
 

@@ -101,9 +101,9 @@ Public functions, by module:
 - ``kinematics.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else
   None.
 - ``kinematics.view_basis``: The picture plane (right, up) of a view axis (see the module table).
-- ``kinematics.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and its
+- ``planar.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and its
   sign.
-- ``kinematics.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
+- ``planar.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
   unlimited).
 - ``kinematics.pose_array``: (J, 4) unit quaternions in template order; joints missing from ``pose``
   are at rest.
@@ -113,9 +113,9 @@ Public functions, by module:
   origin.
 - ``kinematics.skeleton_2d``: (J, 2) model-2D joint positions: forward kinematics projected along
   ``axis``.
-- ``kinematics.bone_ellipses``: Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected
+- ``outline.bone_ellipses``: Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected
   bone ellipses.
-- ``kinematics.initial_placement``: A first placement of the (rest) skeleton over a silhouette, from
+- ``outline.initial_placement``: A first placement of the (rest) skeleton over a silhouette, from
   bbox and moments.
 - ``linking.mirror_half``: A half cycle a..b made full: a..b followed by the way back, ends not
   repeated.

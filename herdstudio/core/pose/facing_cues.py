@@ -24,7 +24,8 @@ import numpy as np
 
 from herdstudio.core.errors import FitError
 from herdstudio.core.pose import fitting
-from herdstudio.core.pose.kinematics import ViewAxis, initial_placement
+from herdstudio.core.pose.kinematics import ViewAxis
+from herdstudio.core.pose.outline import initial_placement
 from herdstudio.core.pose.render import render_skeleton
 from herdstudio.core.pose.skeleton import Template
 

@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from herdstudio.core.pose.facing_cues import UNKNOWN
-from herdstudio.core.pose.kinematics import forward_kinematics, initial_placement, skeleton_2d
+from herdstudio.core.pose.kinematics import forward_kinematics, skeleton_2d
+from herdstudio.core.pose.outline import initial_placement
 from herdstudio.core.pose.posing import skeleton_xy, view_template
 from herdstudio.core.project.model import Project
 

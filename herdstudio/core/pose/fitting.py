@@ -53,13 +53,9 @@ import numpy as np
 from herdstudio.core.errors import FitError, MaskError
 from herdstudio.core.pose.fit.objective import BudgetExhausted, Objective
 from herdstudio.core.pose.fit.search import search_default, search_random, settle_limbs
-from herdstudio.core.pose.kinematics import (
-    Placement,
-    PlanarChain,
-    Pose,
-    ViewAxis,
-    initial_placement,
-)
+from herdstudio.core.pose.kinematics import Placement, Pose, ViewAxis
+from herdstudio.core.pose.outline import initial_placement
+from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import FIT_SIDE, WorkingCanvas, iou, render_skeleton
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import Progress, RngLike, as_rng

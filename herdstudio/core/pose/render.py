@@ -15,7 +15,8 @@ import cv2
 import numpy as np
 
 from herdstudio.core.errors import MaskError
-from herdstudio.core.pose.kinematics import Placement, Pose, ViewAxis, bone_ellipses, skeleton_2d
+from herdstudio.core.pose.kinematics import Placement, Pose, ViewAxis, skeleton_2d
+from herdstudio.core.pose.outline import bone_ellipses
 from herdstudio.core.pose.skeleton import Template
 
 N_VERTICES = 16

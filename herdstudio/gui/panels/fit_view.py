@@ -22,7 +22,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.pose.kinematics import Placement, PlanarChain, Pose
+from herdstudio.core.pose.kinematics import Placement, Pose
+from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import skeleton_polygons
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.gui.canvas import ImageCanvas, cosmetic_pen

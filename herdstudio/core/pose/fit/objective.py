@@ -12,7 +12,9 @@ import cv2
 import numpy as np
 
 from herdstudio.core.errors import FitError
-from herdstudio.core.pose.kinematics import Placement, PlanarChain, bone_ellipses
+from herdstudio.core.pose.kinematics import Placement
+from herdstudio.core.pose.outline import bone_ellipses
+from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import SHIFT, UNIT_CIRCLE, WorkingCanvas, ellipse_polygons
 from herdstudio.core.project.model import Progress
 

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from herdstudio.core.pose.fit.objective import Objective
-from herdstudio.core.pose.kinematics import Placement, PlanarChain
+from herdstudio.core.pose.kinematics import Placement
+from herdstudio.core.pose.planar import PlanarChain
 
 
 @dataclass(frozen=True)
