@@ -5,7 +5,9 @@ link of the stored cycles is shift 0, forward. For each of the 12 shifts k and b
 directions the rear cycle is re-indexed (started k frames later, and played backwards
 for the reversed direction) and linked to the front one from the stored fits: a link is
 right when it gives back the shift and direction that pair equal instants. Counted for
-the shared method on the silhouettes (the default), on the fitted joints, and Eq. 8.
+the shared method on the silhouettes (the default), on the fitted joints, and Eq. 8. The
+shared method compares along ``linking_shared.compared_direction``: for these two level
+oblique views, the body's forward axis (the limbs' stride), not the vertical.
 The observables are computed once per view and permuted (what ``link_views`` computes
 from the re-indexed cycle, without reading the masks 24 times).
 
@@ -61,7 +63,7 @@ def main() -> None:
         ],
     }
     quats = [linking._quaternions(v, joints) for v in (front, rear)]
-    print(f"plate 704, axes {front.axis} / {rear.axis}, shared direction {direction.round(3)}")
+    print(f"plate 704, axes {front.axis} / {rear.axis}, compared along {direction.round(3)}")
     print(
         f"{'method':32s} {'right':>6s} {'ambiguous':>9s} {'stored cycles: shift, dir, conf':>34s}"
     )

@@ -1,8 +1,9 @@
 """The shipped two-view example (Muybridge's plate 704): it loads, and its link is honest.
 
 The plate's two rows of each frame number are the same instant, so the true link is
-shift 0, forward. The link found on the stored fits is checked against what
-``compute_link`` gives, and re-indexing one view's cycle must move the link with it.
+shift 0, forward: the stored link must be that, not ambiguous; it is checked against what
+``compute_link`` gives, and re-indexing one view's cycle (by every shift, both ways) must
+move the link with it.
 """
 
 from __future__ import annotations
@@ -10,10 +11,18 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from herdstudio.core import pipeline
-from herdstudio.core.pose.posing import compute_link
+from herdstudio.core.pose.linking import (
+    AMBIGUOUS_BELOW,
+    _drawn,
+    _silhouette_values,
+    link_observables,
+)
+from herdstudio.core.pose.linking_shared import compared_direction
+from herdstudio.core.pose.posing import _view_cycle, compute_link
 from herdstudio.core.project.disk.io import load_project
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "mastiff-two-views"
@@ -58,11 +67,28 @@ def test_re_indexing_one_view_moves_the_link_with_it(project):
     assert flipped.reversed != stored.reversed
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="plate 704's two oblique views share only the vertical; the link does not yet "
-    "find the true shift 0 forward (see examples/mastiff-two-views/README.md)",
-)
 def test_the_link_finds_the_true_pairing(project):
     link = project.link
     assert (link.shift, link.reversed, link.ambiguous) == (0, False, False)
+    assert link.method == "shared" and link.confidence >= AMBIGUOUS_BELOW
+
+
+def test_every_re_indexing_of_the_rear_view_links_back_to_the_same_instants(project):
+    """The rear cycle started k frames later, forwards and backwards: 24 links, all true.
+
+    The observables are read once per view and permuted, as ``link_views`` would read
+    them from the re-indexed cycle (the stored masks are not read 24 times).
+    """
+    front, rear = _view_cycle(project, "front"), _view_cycle(project, "rear")
+    direction = compared_direction(front.axis, rear.axis)
+    bones = [n for n in front.template.names if _drawn(front.template, n)]
+    a, b = (_silhouette_values(v, direction, bones) for v in (front, rear))
+    right = 0
+    for k in range(12):
+        for backwards in (False, True):
+            order = np.roll(np.arange(12), -k)[:: -1 if backwards else 1]
+            result = link_observables(a, b[order], direction=direction)
+            where = np.argsort(order)  # where[i]: the position of instant i in the rear cycle
+            truth = (int(where[0]), backwards)
+            right += (result.shift, result.reversed) == truth and not result.ambiguous
+    assert right == 24

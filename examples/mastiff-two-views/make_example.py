@@ -209,12 +209,18 @@ def run(args: list[str]) -> None:
 
 
 def pin_plate_order(folder: Path) -> None:
-    """Pin each view's cycle to the plate's numbers (as a user reads them) and order it."""
+    """Pin each view's cycle to the plate's numbers (as a user reads them) and order it.
+
+    The 12 frames are one continuous stride, so the cycle is full (``cycle = "full"``, the
+    Graph panel's choice): left to itself, the size-normalised shape distances take the
+    front view for a half cycle played back and forth.
+    """
     from herdstudio.core.order.ordering import compute_cycle, compute_distances
     from herdstudio.core.project.disk.io import load_project, save_project
     from herdstudio.core.project.model import OrderingConstraints
 
     project = load_project(folder)
+    project.parameters = replace(project.parameters, cycle="full")
     for view in project.views:
         snaps = sorted(project.snapshots_of(view), key=lambda s: s.name)
         project.constraints[view] = OrderingConstraints(pinned=tuple(s.id for s in snaps))

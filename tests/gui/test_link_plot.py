@@ -139,7 +139,7 @@ def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot,
     assert session.project.link is computed
 
 
-def test_the_example_link_shows_its_method_shift_direction_and_that_it_is_ambiguous(qtbot):
+def test_the_example_link_shows_its_method_shift_direction_and_confidence(qtbot):
     from pathlib import Path
 
     from herdstudio.core.project.disk.io import load_project
@@ -153,4 +153,4 @@ def test_the_example_link_shows_its_method_shift_direction_and_that_it_is_ambigu
     direction = "backwards" if link.reversed else "forwards"
     assert f"shift {link.shift} {direction}" in title and "what both views see" in title
     assert f"confidence {link.confidence:.2f}" in title
-    assert link.ambiguous and "ambiguous link" in title and plot.warning
+    assert not link.ambiguous and "ambiguous link" not in title and not plot.warning
