@@ -112,8 +112,9 @@ bpy.ops.import_anim.bvh(filepath=sys.argv[-1], update_scene_duration=True)
 arm = [o for o in bpy.data.objects if o.type == 'ARMATURE'][0]
 root = [b for b in arm.pose.bones if b.parent is None][0]
 scene = bpy.context.scene
+first, last = (int(round(f)) for f in arm.animation_data.action.frame_range)
 heads = []
-for frame in range(scene.frame_start, scene.frame_end + 1):
+for frame in range(first, last + 1):
     scene.frame_set(frame)
     heads.append(list(arm.matrix_world @ root.head))
 print('HERDSTUDIO ' + json.dumps({'bones': len(arm.data.bones), 'heads': heads}))
