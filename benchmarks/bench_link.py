@@ -39,7 +39,8 @@ from herdstudio.core.pose.kinematics import (  # noqa: E402
     pose_array,
     view_axis_vector,
 )
-from herdstudio.core.pose.linking import body_length, link_views  # noqa: E402
+from herdstudio.core.pose.linking import link_views  # noqa: E402
+from herdstudio.core.pose.linking_shared import body_length  # noqa: E402
 
 GRID = 24  # fitted phases: k / 24 covers every frame of 8- and 12-frame cycles at 12 shifts
 LENGTHS = ((12, 12), (12, 8), (8, 12))

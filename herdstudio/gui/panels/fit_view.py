@@ -2,7 +2,7 @@
 
 The canvas shows a crop of the photo around the snapshot (scene = crop pixels) with the
 mask tinted and the skeleton drawn from the core: joint positions from
-``kinematics.PlanarChain``, outlines from ``render.skeleton_polygons``. Dragging a bone
+``planar.PlanarChain``, outlines from ``render.skeleton_polygons``. Dragging a bone
 turns the joint it hangs from about its parent in the picture plane (within the joint's
 limits); the view previews it live and emits the new pose on release, one undo step.
 """
