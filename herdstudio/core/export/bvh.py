@@ -101,12 +101,38 @@ def project_motion(project: Project) -> tuple[Motion, list[str]]:
 
 
 def root_path(project: Project, motion: Motion) -> np.ndarray:
-    """(L, 3) root positions in template units: the anchor path and the travel (module doc)."""
+    """(L, 3) root positions in template units: the anchor path and the travel (module doc).
+
+    Parameters
+    ----------
+    project : Project
+        Read only: the snapshots' masks and the fits' placements.
+    motion : Motion
+        The motion the BVH holds (``project_motion``).
+
+    Returns
+    -------
+    (L, 3) float64 ndarray
+        ``anchor_path`` plus ``compose_travel.travel``: frame 0 travels nothing.
+    """
     return anchor_path(project, motion) + travel(motion.template, motion.rotations)
 
 
 def anchor_path(project: Project, motion: Motion) -> np.ndarray:
-    """(L, 3) root positions in place, from the sprites' anchor path (see the module doc)."""
+    """(L, 3) root positions in place, from the sprites' anchor path (see the module doc).
+
+    Parameters
+    ----------
+    project : Project
+        Read only: the snapshots' masks and the fits' placements.
+    motion : Motion
+        The motion the BVH holds; its first view whose picture holds the vertical is read.
+
+    Returns
+    -------
+    (L, 3) float64 ndarray
+        Template units; zeros when no view of the motion holds the vertical.
+    """
     for view_id in motion.views:
         basis = view_basis(project.views[view_id].axis)
         if abs(float(basis.up[1])) < 0.9:

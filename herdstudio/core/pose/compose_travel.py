@@ -51,7 +51,18 @@ def foot_joints(template: Template) -> list[int]:
 
 
 def leg_length(template: Template) -> float:
-    """How high the root stands above its feet at rest (template units; 1 without feet)."""
+    """How high the root stands above its feet at rest.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton (y up).
+
+    Returns
+    -------
+    float
+        Template units; 1.0 for a template without feet below the root.
+    """
     rest = _positions(template, np.tile([1.0, 0.0, 0.0, 0.0], (1, len(template.names), 1)))[0]
     feet = foot_joints(template)
     drop = float(-rest[feet, 1].mean()) if feet else 0.0
@@ -97,7 +108,18 @@ def forward_speed(template: Template, rotations: np.ndarray) -> tuple[float, str
 
 
 def heading_direction(rotations: np.ndarray) -> np.ndarray:
-    """(3,) unit direction on the ground of the root's mean forward axis (x if vertical)."""
+    """The direction on the ground of the root's mean forward axis over the cycle.
+
+    Parameters
+    ----------
+    rotations : (L, J, 4) float ndarray
+        Local unit quaternions per frame, the root's first.
+
+    Returns
+    -------
+    (3,) float64 ndarray
+        Unit length, y = 0; +x where the mean forward axis is vertical.
+    """
     forward = np.array([quat_to_matrix(q)[:, 0] for q in np.asarray(rotations, float)[:, 0]])
     ground = forward.mean(axis=0) * np.array([1.0, 0.0, 1.0])
     norm = float(np.linalg.norm(ground))

@@ -285,6 +285,27 @@ def link_observables(
     Each joint's mean over the cycle is taken out first (a different body tilt or limb
     held differently in the two fits is posture, not timing); costs are the RMS
     difference (body lengths) over the L frames and J joints.
+
+    Parameters
+    ----------
+    values_a, values_b : (N, J) float ndarray
+        Each frame's observables (body lengths), in cycle order, over the same J.
+    kind_a, kind_b : {"half", "full"}
+        A half cycle is made full by mirroring before aligning.
+    length : int, optional
+        The common length L both full cycles are resampled to.
+    direction : (3,) float ndarray, optional
+        The direction compared along, recorded in the result.
+
+    Returns
+    -------
+    LinkResult
+        ``method="shared"``.
+
+    Raises
+    ------
+    LinkError
+        Arrays of different joints, an empty cycle, or an unknown kind.
     """
     values_a, values_b = np.asarray(values_a, float), np.asarray(values_b, float)
     if values_a.ndim != 2 or values_b.ndim != 2 or values_a.shape[1] != values_b.shape[1]:
@@ -311,7 +332,34 @@ def link_views(
     length: int | None = None,
     parallel_degrees: float = PARALLEL_DEGREES,
 ) -> LinkResult:
-    """Link two views' fitted cycles by ``method`` (see the module doc) over shared joints."""
+    """Link two views' fitted cycles by ``method`` (see the module doc) over shared joints.
+
+    Parameters
+    ----------
+    a, b : ViewCycle
+        The two views' fitted cycles (with masks and placements, the shared method reads
+        the silhouettes).
+    method : {"auto", "shared", "report"}
+        ``"auto"``: Eq. 8 for (nearly) parallel axes, else ``"shared"``.
+    joints : sequence of str, optional
+        The joints compared (default: those both templates have).
+    length : int, optional
+        The common length L (default: the longer full cycle's).
+    parallel_degrees : float
+        Axes closer than this are parallel.
+
+    Returns
+    -------
+    LinkResult
+        The best shift and direction, every shift's cost, the confidence, the direction
+        compared along (``linking_shared.compared_direction``).
+
+    Raises
+    ------
+    LinkError
+        An unknown method, no joint in common, ``"shared"`` for parallel axes, or a
+        view without one mask and placement per pose.
+    """
     if method not in METHODS:
         raise LinkError(f"unknown link method {method!r}: use one of {', '.join(METHODS)}")
     if joints is None:

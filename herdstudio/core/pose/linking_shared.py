@@ -44,7 +44,20 @@ _FORWARD = np.array([1.0, 0.0, 0.0])
 def shared_direction(
     axis_a: ViewAxis, axis_b: ViewAxis, *, parallel_degrees: float = PARALLEL_DEGREES
 ) -> np.ndarray | None:
-    """The unit direction ``a1 x a2`` both views see, or None for (nearly) parallel axes."""
+    """The unit direction ``a1 x a2`` both views see, or None for (nearly) parallel axes.
+
+    Parameters
+    ----------
+    axis_a, axis_b : {"side", "top", "front"} or (x, y, z)
+        The two views' axes.
+    parallel_degrees : float
+        Axes closer than this share no direction.
+
+    Returns
+    -------
+    (3,) float64 ndarray or None
+        Unit length.
+    """
     cross = np.cross(view_axis_vector(axis_a), view_axis_vector(axis_b))
     norm = float(np.linalg.norm(cross))
     if norm < math.sin(math.radians(parallel_degrees)):
@@ -79,12 +92,36 @@ def compared_direction(
 
 
 def seen_share(axis: ViewAxis, direction: np.ndarray) -> float:
-    """How much of a unit ``direction`` the view's picture plane shows (1: all of it)."""
+    """How much of a unit ``direction`` the view's picture plane shows (1: all of it).
+
+    Parameters
+    ----------
+    axis : {"side", "top", "front"} or (x, y, z)
+        The view axis.
+    direction : (3,) float ndarray
+        A unit model direction.
+
+    Returns
+    -------
+    float
+        The length of its projection on the picture plane, in [0, 1].
+    """
     return float(np.linalg.norm(_in_plane(axis, direction)))
 
 
 def body_length(template: Template) -> float:
-    """The largest extent of the rest skeleton along x, y or z (the unit of observables)."""
+    """The largest extent of the rest skeleton along x, y or z (the unit of observables).
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton.
+
+    Returns
+    -------
+    float
+        Template units; 1.0 for a skeleton of no extent.
+    """
     rest = forward_kinematics(template)
     extent = float(np.max(rest.max(axis=0) - rest.min(axis=0)))
     return extent if extent > 1e-9 else 1.0
@@ -97,8 +134,31 @@ def observables(
     joints: Sequence[str],
     axis: ViewAxis,
 ) -> np.ndarray:
-    """(N, J) positions of ``joints`` along ``direction`` as the view along ``axis`` reads
-    them (module doc), relative to the root, in body lengths."""
+    """(N, J) positions of ``joints`` along ``direction`` as the view reads them.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton.
+    poses : sequence of dict of str to (w, x, y, z)
+        The fitted poses, one per frame.
+    direction : (3,) float ndarray
+        Unit model direction (read from the picture as the module doc says).
+    joints : sequence of str
+        The joints to read.
+    axis : {"side", "top", "front"} or (x, y, z)
+        The view axis.
+
+    Returns
+    -------
+    (N, J) float64 ndarray
+        Relative to the root, in body lengths (``body_length``).
+
+    Raises
+    ------
+    LinkError
+        The view does not see ``direction``.
+    """
     index = [template.index(name) for name in joints]
     reading = _reading(axis, direction)
     scale = body_length(template)

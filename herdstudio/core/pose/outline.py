@@ -19,6 +19,21 @@ def bone_ellipses(template: Template, uv: np.ndarray) -> tuple[np.ndarray, np.nd
     is an ellipse across the bone of the template width and, along the projected bone,
     of the projected length when the bone lies in the picture plane, never shorter than
     the width (seen end-on a bone is a disc, not a line). Row 0 (the root) is unused.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton (bone lengths and widths).
+    uv : (J, 2) float ndarray
+        Model-2D joint positions (``kinematics.skeleton_2d``).
+
+    Returns
+    -------
+    centres : (J, 2) float64 ndarray
+    axes : (J, 2) float64 ndarray
+        Half-axes along and across each bone.
+    angles : (J,) float64 ndarray
+        Radians, of each bone in the picture plane.
     """
     parents = template.parents
     start = uv[np.maximum(parents, 0)]
@@ -51,6 +66,29 @@ def initial_placement(
 
     The scale matches the geometric mean of the bounding-box ratios (width and height);
     the translation puts the skeleton's area centroid on the silhouette's centroid.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        The silhouette.
+    template : Template
+        The skeleton.
+    axis : {"side", "top", "front"} or (x, y, z)
+        The view axis.
+    flip : bool
+        The animal faces left.
+    pose : dict of str to (w, x, y, z), optional
+        The pose to place (the rest pose when None).
+
+    Returns
+    -------
+    kinematics.Placement
+        In the mask's pixels.
+
+    Raises
+    ------
+    FitError
+        An empty silhouette, or a template that draws nothing.
     """
     ys, xs = np.nonzero(mask)
     if xs.size == 0:

@@ -33,6 +33,18 @@ def limit_view(axis: ViewAxis) -> tuple[str, float]:
     """The named view whose limits apply to ``axis`` (the nearest one) and its sign.
 
     The sign is -1 when the axis looks from the opposite side, which mirrors the angles.
+
+    Parameters
+    ----------
+    axis : {"side", "top", "front"} or (x, y, z)
+        The view axis.
+
+    Returns
+    -------
+    name : {"side", "top", "front"}
+        The nearest named view.
+    sign : float
+        +1.0 or -1.0.
     """
     a = view_axis_vector(axis)
     dots = {name: float(np.dot(a, NAMED_VECTORS[name])) for name in LIMIT_VIEWS}
@@ -88,6 +100,17 @@ class PlanarChain:
     and ``e`` the projected base bone vectors, so evaluating a pose costs two small
     matrix products. ``tilts`` (radians per joint) records how far the base pose turned
     each joint out of the picture plane (``fit.tilt``), for the fit's pull towards rest.
+
+    Parameters
+    ----------
+    template : Template
+        The skeleton.
+    axis : {"side", "top", "front"} or (x, y, z)
+        The view axis the angles turn about.
+    base : dict of str to (w, x, y, z), optional
+        The pose theta = 0 stands for (the rest pose when None).
+    tilts : (J,) float ndarray, optional
+        How far ``base`` turns each joint out of the picture plane, radians.
     """
 
     def __init__(
