@@ -5,7 +5,9 @@ link of the stored cycles is shift 0, forward. For each of the 12 shifts k and b
 directions the rear cycle is re-indexed (started k frames later, and played backwards
 for the reversed direction) and linked to the front one from the stored fits: a link is
 right when it gives back the shift and direction that pair equal instants. Counted for
-the shared method on the silhouettes (the default), on the fitted joints, and Eq. 8.
+the shared method on the silhouettes (the default), on the fitted joints, and Eq. 8. The
+shared method compares along ``linking_shared.compared_direction``: for these two level
+oblique views, the body's forward axis (the limbs' stride), not the vertical.
 The observables are computed once per view and permuted (what ``link_views`` computes
 from the re-indexed cycle, without reading the masks 24 times).
 
@@ -23,7 +25,7 @@ import numpy as np
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
-from herdstudio.core.pose import linking  # noqa: E402
+from herdstudio.core.pose import linking, linking_shared  # noqa: E402
 from herdstudio.core.pose.posing import _view_cycle  # noqa: E402
 from herdstudio.core.project.disk.io import load_project  # noqa: E402
 
@@ -49,18 +51,19 @@ def main() -> None:
     project = load_project(parser.parse_args().project)
     front, rear = _view_cycle(project, "front"), _view_cycle(project, "rear")
     joints = [n for n in front.template.names if n in set(rear.template.names)]
-    direction = linking.shared_direction(front.axis, rear.axis)
+    direction = linking_shared.compared_direction(front.axis, rear.axis)
     bones = [n for n in joints if linking._drawn(front.template, n)]
     values = {
         "shared, silhouettes (default)": [
             linking._silhouette_values(v, direction, bones) for v in (front, rear)
         ],
         "shared, fitted joints": [
-            linking.observables(v.template, v.poses, direction, joints) for v in (front, rear)
+            linking_shared.observables(v.template, v.poses, direction, joints, v.axis)
+            for v in (front, rear)
         ],
     }
     quats = [linking._quaternions(v, joints) for v in (front, rear)]
-    print(f"plate 704, axes {front.axis} / {rear.axis}, shared direction {direction.round(3)}")
+    print(f"plate 704, axes {front.axis} / {rear.axis}, compared along {direction.round(3)}")
     print(
         f"{'method':32s} {'right':>6s} {'ambiguous':>9s} {'stored cycles: shift, dir, conf':>34s}"
     )

@@ -6,7 +6,7 @@ shift and its direction, the confidence and whether the link is ambiguous.
 
 from __future__ import annotations
 
-from herdstudio.core.pose.linking import shared_direction
+from herdstudio.core.pose.linking_shared import compared_direction
 from herdstudio.core.project.model import Project
 
 
@@ -22,8 +22,9 @@ def poses_link(project: Project) -> dict | None:
     dict or None
         None without a link. Keys: ``views``, ``method``, ``shift``, ``reversed``,
         ``direction``, ``confidence`` (None for a shift picked by hand), ``ambiguous``,
-        ``picked_by_hand``, ``compared_along`` (the model direction both views see for the
-        shared method, None for Eq. 8), ``cost`` and ``pairs``.
+        ``picked_by_hand``, ``compared_along`` (the model direction the shared method
+        compared along, ``linking_shared.compared_direction``; None for Eq. 8), ``cost``
+        and ``pairs``.
     """
     link = project.link
     if link is None:
@@ -31,7 +32,7 @@ def poses_link(project: Project) -> dict | None:
     along = None
     if link.method == "shared" and all(v in project.views for v in link.views):
         axes = [project.views[v].axis for v in link.views]
-        d = shared_direction(axes[0], axes[1])
+        d = compared_direction(axes[0], axes[1])
         along = None if d is None else [round(float(c), 6) for c in d]
     confidence = link.confidence
     return {

@@ -14,6 +14,15 @@ Public functions, by module:
   fitted).
 - ``compose.linked_motion``: The 3-D motion composed from the project's two linked views (see the
   module doc).
+- ``compose_travel.foot_joints``: The template's feet: leaf joints within ``FOOT_SHARE`` of the
+  lowest at rest.
+- ``compose_travel.leg_length``: How high the root stands above its feet at rest.
+- ``compose_travel.forward_speed``: The body's forward speed over a closed cycle, in template units
+  per frame.
+- ``compose_travel.heading_direction``: (3,) unit direction on the ground of the root's mean forward
+  axis.
+- ``compose_travel.travel``: (L, 3) root displacement of each frame: the forward speed along the
+  heading.
 - ``fit.placement.angle_grid``: Deltas for joint j on a ``step``-degree grid over its range (at most
   ``reach`` away).
 - ``fit.placement.tip``: The end of the single-child path below ``joint``.
@@ -92,9 +101,9 @@ Public functions, by module:
 - ``kinematics.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else
   None.
 - ``kinematics.view_basis``: The picture plane (right, up) of a view axis (see the module table).
-- ``kinematics.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and its
+- ``planar.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and its
   sign.
-- ``kinematics.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
+- ``planar.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
   unlimited).
 - ``kinematics.pose_array``: (J, 4) unit quaternions in template order; joints missing from ``pose``
   are at rest.
@@ -104,9 +113,9 @@ Public functions, by module:
   origin.
 - ``kinematics.skeleton_2d``: (J, 2) model-2D joint positions: forward kinematics projected along
   ``axis``.
-- ``kinematics.bone_ellipses``: Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected
+- ``outline.bone_ellipses``: Centres (J, 2), half-axes (J, 2) and angles (J,) of the projected
   bone ellipses.
-- ``kinematics.initial_placement``: A first placement of the (rest) skeleton over a silhouette, from
+- ``outline.initial_placement``: A first placement of the (rest) skeleton over a silhouette, from
   bbox and moments.
 - ``linking.mirror_half``: A half cycle a..b made full: a..b followed by the way back, ends not
   repeated.
@@ -130,14 +139,17 @@ Public functions, by module:
   L reversed.
 - ``linking.pick_shift``: ``link`` set by hand to ``shift`` in a direction: pairs and costs follow,
   confidence None.
-- ``linking.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for (nearly)
+- ``linking_shared.compared_direction``: The direction the shared link compares along; None for
   parallel axes.
-- ``linking.body_length``: The largest extent of the rest skeleton along x, y or z (the unit of
-  observables).
-- ``linking.observables``: (N, J) positions of ``joints`` along ``direction``, relative to the root,
-  in body lengths.
-- ``linking.bone_observables``: Per bone: the mean position along ``direction`` of the silhouette
-  pixels it covers.
+- ``linking_shared.seen_share``: How much of a unit ``direction`` the view's picture plane shows.
+- ``linking_shared.shared_direction``: The unit direction ``a1 x a2`` both views see, or None for
+  (nearly) parallel axes.
+- ``linking_shared.body_length``: The largest extent of the rest skeleton along x, y or z (the unit
+  of observables).
+- ``linking_shared.observables``: (N, J) positions of ``joints`` along ``direction`` as the view
+  reads them, relative to the root, in body lengths.
+- ``linking_shared.bone_observables``: Per bone: the mean position along ``direction`` of the
+  silhouette pixels it covers.
 - ``linking.link_cycles``: Eq. 7-8 (``method="report"``) on two cycles of poses (N, J, 4) over the
   same J joints.
 - ``linking.link_observables``: The shared-observable link (``method="shared"``) of two cycles of

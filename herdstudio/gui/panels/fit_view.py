@@ -2,7 +2,7 @@
 
 The canvas shows a crop of the photo around the snapshot (scene = crop pixels) with the
 mask tinted and the skeleton drawn from the core: joint positions from
-``kinematics.PlanarChain``, outlines from ``render.skeleton_polygons``. Dragging a bone
+``planar.PlanarChain``, outlines from ``render.skeleton_polygons``. Dragging a bone
 turns the joint it hangs from about its parent in the picture plane (within the joint's
 limits); the view previews it live and emits the new pose on release, one undo step.
 """
@@ -22,7 +22,8 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core.pose.kinematics import Placement, PlanarChain, Pose
+from herdstudio.core.pose.kinematics import Placement, Pose
+from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import skeleton_polygons
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.gui.canvas import ImageCanvas, cosmetic_pen
