@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from herdstudio.core.export.bvh import anchor_path, project_bvh, project_motion, root_path
+from herdstudio.core.pipeline import is_current
 from herdstudio.core.pose.compose_travel import (
     STRIDE_PER_LEG,
     foot_joints,
@@ -92,7 +93,7 @@ def test_a_standing_animal_gets_a_stride_of_its_size():
 
 def test_the_example_bvh_root_travels_forward_and_still_bobs():
     project = load_project(EXAMPLE)
-    motion, _ = project_motion(project)
+    motion, _ = project_motion(project, link_current=is_current(project, "link"))
     path, bob = root_path(project, motion), anchor_path(project, motion)
     assert motion.views == ("front", "rear")
     np.testing.assert_allclose(path - bob, travel(motion.template, motion.rotations))
@@ -127,7 +128,8 @@ def test_blender_moves_the_example_root_forward_over_the_cycle(tmp_path):
     if blender is None:
         pytest.skip("Blender is not installed (Debian package 'blender'; .ci/setup-blender)")
     project = load_project(EXAMPLE)
-    assert BVH.read_text() == project_bvh(project)[0]  # the shipped file is what the code exports
+    shipped, _ = project_bvh(project, link_current=is_current(project, "link"))
+    assert BVH.read_text() == shipped  # the shipped file is what the code exports
     script = tmp_path / "check.py"
     script.write_text(BLENDER_SCRIPT)
     run = subprocess.run(
@@ -142,7 +144,7 @@ def test_blender_moves_the_example_root_forward_over_the_cycle(tmp_path):
     heads = np.array(found["heads"])
     assert found["bones"] == len(DOG.names) and len(heads) == 12
     forward = heads[:, 0] - heads[0, 0]  # BVH x (the animal's forward) is Blender's x
-    motion, _ = project_motion(project)
+    motion, _ = project_motion(project, link_current=is_current(project, "link"))
     expected = root_path(project, motion)[:, 0]
     np.testing.assert_allclose(forward, expected - expected[0], atol=1e-3)
     assert forward[-1] > 0.3 * leg_length(DOG)  # more than the bob: it travels
