@@ -300,11 +300,13 @@ def check_cut_outputs(args: argparse.Namespace, project: Any) -> None:
 
 def herd_of(project: Any, view_id: str) -> tuple[list[Any], list[int]]:
     """The view's accepted cut-outs as members, and the indices of the unlocked ones: cut
-    from a rectangle (``cut_rect``); masks added from files or drawn by hand are locked."""
+    from a rectangle and not corrected by hand (``accept.is_unlocked``); the others are
+    locked."""
+    from herdstudio.core.cut.accept import is_unlocked
     from herdstudio.core.cut.shape_prior import Member
 
     snapshots = [s for s in project.snapshots_of(view_id) if s.mask.any()]
-    free = [i for i, s in enumerate(snapshots) if s.cut_rect is not None]
+    free = [i for i, s in enumerate(snapshots) if is_unlocked(s)]
     return [Member(s.mask, s.bbox) for s in snapshots], free
 
 
@@ -318,7 +320,7 @@ def give_back(project: Any, view_id: str, joint: Any) -> None:
         project.snapshots[old.id] = replace(old, mask=piece.mask, bbox=piece.bbox)
         print(
             f"{old.id} gave back {joint.taken[index]} px to the new cut (it was cut from a "
-            "rectangle; snapshots from files or drawn by hand are never changed)",
+            "rectangle; snapshots from files, drawn or corrected by hand are never changed)",
             file=sys.stderr,
         )
 

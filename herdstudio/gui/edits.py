@@ -20,12 +20,21 @@ BBox = tuple[int, int, int, int]
 
 
 def add_snapshot(
-    session: Session, view_id: str, mask: np.ndarray, bbox: BBox, *, cut_rect: BBox | None = None
+    session: Session,
+    view_id: str,
+    mask: np.ndarray,
+    bbox: BBox,
+    *,
+    cut_rect: BBox | None = None,
+    by_hand: bool = False,
 ) -> str:
     """Add a new snapshot of ``view_id`` (as ``herdstudio cut --project`` does); its id.
 
-    ``cut_rect`` is the rectangle the animal was cut from (None: drawn by hand)."""
-    snapshot = new_snapshot(session.project, view_id, mask, bbox, cut_rect=cut_rect)
+    ``cut_rect`` is the rectangle the animal was cut from (None: drawn by hand),
+    ``by_hand`` whether it was corrected by hand (locked)."""
+    snapshot = new_snapshot(
+        session.project, view_id, mask, bbox, cut_rect=cut_rect, by_hand=by_hand
+    )
     session.edit(f"Add snapshot {snapshot.id}", [("snapshots", snapshot.id, snapshot)])
     return snapshot.id
 
@@ -37,11 +46,14 @@ def replace_mask(
     bbox: BBox,
     *,
     cut_rect: BBox | None = None,
+    by_hand: bool = False,
 ) -> None:
     """Give a snapshot a new cut (keeps its id, name and flags); ``cut_rect`` is the
-    rectangle of the new cut (None: edited by hand only, the old rectangle is kept)."""
+    rectangle of the new cut (None: edited by hand only, the old rectangle is kept);
+    ``by_hand`` marks it corrected by hand (once set, it stays)."""
     old = session.project.snapshots[snapshot_id]
-    new = replace(old, mask=mask, bbox=bbox, cut_rect=cut_rect or old.cut_rect)
+    rect, hand = cut_rect or old.cut_rect, by_hand or old.by_hand
+    new = replace(old, mask=mask, bbox=bbox, cut_rect=rect, by_hand=hand)
     session.edit(f"Re-cut {_label(old)}", [("snapshots", snapshot_id, new)])
 
 

@@ -3,6 +3,7 @@
 Public functions, by module:
 
 - ``accept.members_of``: The accepted cut-outs of a view (the herd prior of a new cut).
+- ``accept.is_unlocked``: True for a cut a joint cut or Accept may take pixels back from.
 - ``accept.count_pieces``: 8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask.
 - ``accept.shape_flags``: The flags a mask earns alone: several pieces, the photo's border.
 - ``accept.box_fill``: The share of a box that a number of animal pixels fill.
@@ -19,6 +20,7 @@ Public functions, by module:
 - ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
 - ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
 - ``joint.joint_cut``: Cut several boxes together: each pixel to one animal or the background.
+- ``together.boxes_overlap``: True when two boxes (x, y, w, h) share a pixel.
 - ``together.cut_all``: Herd cuts left to right, then ``joint_cut`` shares out what they claim.
 - ``together.cut_one``: ``herd_cut``; a rectangle an earlier unlocked cut took is cut anyway.
 - ``expansion.alpha_expansion``: Multi-label graph cut (Potts, contrast-sensitive) by max-flow.

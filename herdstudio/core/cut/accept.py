@@ -47,6 +47,23 @@ def members_of(project: Project, view_id: str, *, exclude: Iterable[str] = ()) -
     ]
 
 
+def is_unlocked(snapshot: Snapshot) -> bool:
+    """True for a cut a joint cut or a new animal's Accept may take pixels back from.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+        An accepted cut-out.
+
+    Returns
+    -------
+    bool
+        It was cut from a rectangle (``cut_rect``) and not corrected by hand
+        (``by_hand``); masks from files, drawn or corrected by hand are locked.
+    """
+    return snapshot.cut_rect is not None and not snapshot.by_hand
+
+
 def count_pieces(mask: np.ndarray) -> int:
     """8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask's area."""
     count, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
@@ -214,9 +231,11 @@ def new_snapshot(
     *,
     name: str = "",
     cut_rect: Box | None = None,
+    by_hand: bool = False,
 ) -> Snapshot:
     """A new snapshot of ``view_id`` (fresh id) from a mask covering ``bbox``, cropped tight;
-    ``cut_rect`` is the rectangle it was cut from (None for a mask made elsewhere).
+    ``cut_rect`` is the rectangle it was cut from (None for a mask made elsewhere),
+    ``by_hand`` whether the user corrected it by hand (it is then locked).
 
     Raises ``MaskError`` for an empty mask and for an unknown view.
     """
@@ -227,7 +246,9 @@ def new_snapshot(
     if mask.size == 0:
         raise MaskError("the cut is empty: nothing to add as a snapshot")
     snapshot_id = project.new_id("s")
-    return Snapshot(snapshot_id, view_id, mask, tight, name=name, cut_rect=cut_rect)
+    return Snapshot(
+        snapshot_id, view_id, mask, tight, name=name, cut_rect=cut_rect, by_hand=by_hand
+    )
 
 
 def looks_like_mask(image: np.ndarray) -> bool:

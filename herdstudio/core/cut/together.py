@@ -33,7 +33,18 @@ ALL_TOO = HerdOptions(avoid_accepted=False)
 """A cut that may take accepted pixels (the joint cut then shares them out)."""
 
 
-def _overlaps(a: Box, b: Box) -> bool:
+def boxes_overlap(a: Box, b: Box) -> bool:
+    """True when two boxes share a pixel.
+
+    Parameters
+    ----------
+    a, b : tuple of int
+        Boxes (x, y, w, h) in photo pixels.
+
+    Returns
+    -------
+    bool
+    """
     return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
 
 
@@ -96,7 +107,7 @@ def cut_one(
     with ``ALL_TOO``) and the joint cut sharing out the pixels (module docstring).
     A rectangle that accepted pixels fill entirely counts as empty, not as an error."""
     box = cutting.check_rect(rect, cutting.check_image(image).shape[:2])
-    near = [i for i in free if _overlaps(members[i].bbox, box)]
+    near = [i for i in free if boxes_overlap(members[i].bbox, box)]
     kwargs = {"strokes": strokes, "iterations": iterations, "max_side": max_side, "rng": rng}
     try:
         first = herd_cut(image, rect, members=members, progress=progress, **kwargs)

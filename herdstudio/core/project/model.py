@@ -81,6 +81,8 @@ class Snapshot:
     ordering without deleting it. ``cut_rect`` (x, y, w, h) is the rectangle the animal
     was cut from (clipped to the photo), which the "much smaller than the herd" check
     measures its fill in; None for masks added from files or imported (the bbox serves).
+    ``by_hand`` marks a cut the user corrected by hand (brush, eraser, lasso, polygon): it
+    is locked, so a joint cut or a new animal's Accept never changes it.
     """
 
     id: str
@@ -91,6 +93,7 @@ class Snapshot:
     excluded: bool = False
     name: str = ""
     cut_rect: tuple[int, int, int, int] | None = None
+    by_hand: bool = False
 
     def __post_init__(self) -> None:
         mask = np.asarray(self.mask)

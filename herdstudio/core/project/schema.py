@@ -8,7 +8,7 @@ in-memory arrays when a save checks what it is about to write). Every problem ra
 Non-finite floats in results (an infinite cost) are written as the strings ``"inf"``,
 ``"-inf"`` and ``"nan"``, since JSON has no such numbers. Fields added to version 2 later
 (``results.headings`` and its ``herd_confidence`` and ``manual``, the link's quality
-fields, ``snapshots[].cut_rect``) are optional:
+fields, ``snapshots[].cut_rect`` and ``by_hand``) are optional:
 files saved before them load with their defaults.
 """
 
@@ -170,7 +170,7 @@ def _decode_snapshots(
             item,
             at,
             required=("id", "view", "mask", "bbox"),
-            optional=("flipped", "excluded", "name", "cut_rect"),
+            optional=("flipped", "excluded", "name", "cut_rect", "by_hand"),
         )
         snapshot_id = check.as_id(item["id"], f"{at}.id")
         if snapshot_id in snapshots or snapshot_id in project.views:
@@ -193,6 +193,7 @@ def _decode_snapshots(
             excluded=check.as_bool(item.get("excluded", False), f"{at}.excluded"),
             name=check.as_str(item.get("name", ""), f"{at}.name", empty=True),
             cut_rect=rect,
+            by_hand=check.as_bool(item.get("by_hand", False), f"{at}.by_hand"),
         )
     return snapshots
 
@@ -501,7 +502,8 @@ def _encode_axis(axis: ViewAxis) -> str | list[float]:
 
 
 def _encode_snapshot(s: Snapshot, mask_path: str) -> dict:
-    """A snapshot's entry; ``cut_rect`` only when known (masks from files have none)."""
+    """A snapshot's entry; ``cut_rect`` only when known (masks from files have none),
+    ``by_hand`` only when set."""
     entry = {
         "id": s.id,
         "view": s.view,
@@ -513,6 +515,8 @@ def _encode_snapshot(s: Snapshot, mask_path: str) -> dict:
     }
     if s.cut_rect is not None:
         entry["cut_rect"] = [int(v) for v in s.cut_rect]
+    if s.by_hand:
+        entry["by_hand"] = True
     return entry
 
 

@@ -78,8 +78,6 @@ class CutController(QObject):
         self.flag_memo = FlagMemo()
         self.snap = False
         """Brush and eraser strokes snap to the photo's regions."""
-        self.by_hand: set[str] = set()
-        """Snapshots accepted with brush/eraser/polygon edits in this session: locked."""
 
     @property
     def draft(self) -> Draft | None:
@@ -159,8 +157,7 @@ class CutController(QObject):
         if base.takes_back:
             options = ALL_TOO
         retake = self.herd_aware and previous is None and initial is None
-        project, by_hand = self.session.project, self.by_hand
-        free = free_indices(project, base.view, base.snapshot_id, by_hand) if retake else []
+        free = free_indices(self.session.project, base.view, base.snapshot_id) if retake else []
 
         def work(progress: Callable[[int, int], None]) -> Any:
             if retake:
@@ -198,7 +195,7 @@ class CutController(QObject):
             mask, bbox = joint.animals[0].mask, joint.animals[0].bbox
         elif base.takes_back:
             project, exclude = self.session.project, base.snapshot_id
-            mask, bbox = without_locked(project, base.view, exclude, self.by_hand, mask, bbox)
+            mask, bbox = without_locked(project, base.view, exclude, mask, bbox)
         size = self._size()
         for kind, payload in base.strokes:  # replay the hand edits over the new proposal
             if kind != "label":
@@ -265,23 +262,26 @@ class CutController(QObject):
             return None
         mask, bbox = crop_to_mask(draft.mask, offset=draft.bbox[:2])
         rect = None if draft.result is None else draft.result.state.rect  # None: by hand
+        hand = any(kind != "label" for kind, _ in draft.strokes)  # brush, eraser, lasso
         stack = self.session.undo_stack
         stack.beginMacro("Accept cut")
         if draft.snapshot_id and draft.snapshot_id in self.session.project.snapshots:
             snapshot_id = draft.snapshot_id
-            replace_mask(self.session, snapshot_id, mask, bbox, cut_rect=rect)
+            replace_mask(self.session, snapshot_id, mask, bbox, cut_rect=rect, by_hand=hand)
         else:
-            snapshot_id = add_snapshot(self.session, draft.view, mask, bbox, cut_rect=rect)
-        gave = take_back(self.session, draft.view, snapshot_id, (mask, bbox), self.by_hand)
+            snapshot_id = add_snapshot(
+                self.session, draft.view, mask, bbox, cut_rect=rect, by_hand=hand
+            )
+        gave = take_back(self.session, draft.view, snapshot_id, (mask, bbox))
         self._push("Clear draft", None)
         stack.endMacro()
-        if any(kind != "label" for kind, _ in draft.strokes):
-            self.by_hand.add(snapshot_id)
         self._drop_proposals_over(bbox)
         self.last_flags = self.snapshot_flags(snapshot_id)
         note = f" Check it: {describe_flags(self.last_flags)}." if self.last_flags else ""
         if gave:
             note += f" Taken back from {gave} (cut from a rectangle, not corrected by hand)."
+        if self.session.project.snapshots[snapshot_id].by_hand:
+            note += " Corrected by hand: locked, only your own strokes change it."
         self.message.emit(f"Snapshot {snapshot_id} saved in the project.{note}")
         return snapshot_id
 
@@ -331,7 +331,7 @@ class CutController(QObject):
             return False
         snapshots = [s for s in self.session.project.snapshots_of(view_id) if s.mask.any()]
         members = [Member(s.mask, s.bbox) for s in snapshots]
-        free = free_indices(self.session.project, view_id, None, self.by_hand)
+        free = free_indices(self.session.project, view_id, None)
         iterations = self.iterations
 
         def work(progress: Callable[[int, int], None]) -> Any:
@@ -340,10 +340,14 @@ class CutController(QObject):
             )
 
         self.message.emit(f"Cutting {len(boxes)} boxes together…")
-        self.runner.run(JOB, work, lambda joint: self._on_all(view_id, snapshots, boxes, joint))
+        self.runner.run(
+            JOB, work, lambda joint: self._on_all(view_id, snapshots, boxes, joint, free)
+        )
         return True
 
-    def _on_all(self, view_id: str, snapshots: list, boxes: list[BBox], joint: Any) -> None:
+    def _on_all(
+        self, view_id: str, snapshots: list, boxes: list[BBox], joint: Any, free: list[int]
+    ) -> None:
         """Add the animals as snapshots and apply the take-backs, as one undo step."""
         now = [s for s in self.session.project.snapshots_of(view_id) if s.mask.any()]
         if len(now) != len(snapshots) or any(
@@ -353,7 +357,7 @@ class CutController(QObject):
             return
         found = [(b, p) for b, p in zip(boxes, joint.animals, strict=True) if p is not None]
         if not found:
-            self.message.emit("No animal found in any box.")
+            self.message.emit(cut_all_words(snapshots, boxes, joint, free))
             return
         stack = self.session.undo_stack
         stack.beginMacro(f"Cut all boxes ({len(found)})")
@@ -363,7 +367,7 @@ class CutController(QObject):
         stack.endMacro()
         self.proposals = []
         self.proposals_changed.emit()
-        self.message.emit(cut_all_words(snapshots, len(boxes), len(found), joint))
+        self.message.emit(cut_all_words(snapshots, boxes, joint, free))
 
     # -- proposals ---------------------------------------------------------------------
 

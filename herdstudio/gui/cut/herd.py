@@ -2,19 +2,22 @@
 the project edits of "Cut all boxes" and of an Accept that takes pixels back.
 
 An earlier cut is *unlocked* (may give back pixels a new animal claims) when it was cut
-from a rectangle (``Snapshot.cut_rect``) and not corrected by hand in this session
-(``by_hand``: accepted with brush, eraser or polygon edits); masks from files, drawn by
-hand or corrected by hand are locked and never change without a stroke of the user.
+from a rectangle (``Snapshot.cut_rect``) and not corrected by hand (``Snapshot.by_hand``,
+saved in the project: accepted with brush, eraser, lasso or polygon edits); masks from
+files, drawn by hand or corrected by hand are locked and never change without a stroke of
+the user (``accept.is_unlocked``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from herdstudio.core.cut.accept import is_unlocked
 from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.together import boxes_overlap
 from herdstudio.core.project.model import Project, Snapshot
 from herdstudio.gui.cut.draft import BBox
 from herdstudio.gui.edits import add_snapshot, replace_mask
@@ -38,27 +41,20 @@ def herd(project: Project, view_id: str, exclude: str | None) -> list[Snapshot]:
     return [s for s in project.snapshots_of(view_id) if s.id != exclude and s.mask.any()]
 
 
-def free_indices(
-    project: Project, view_id: str, exclude: str | None, by_hand: Collection[str]
-) -> list[int]:
+def free_indices(project: Project, view_id: str, exclude: str | None) -> list[int]:
     """Indices in ``herd`` of the unlocked cuts (module docstring)."""
-    return [
-        i
-        for i, s in enumerate(herd(project, view_id, exclude))
-        if s.cut_rect is not None and s.id not in by_hand
-    ]
+    return [i for i, s in enumerate(herd(project, view_id, exclude)) if is_unlocked(s)]
 
 
 def without_locked(
     project: Project,
     view_id: str,
     exclude: str | None,
-    by_hand: Collection[str],
     mask: np.ndarray,
     bbox: BBox,
 ) -> tuple[np.ndarray, BBox]:
     """``mask`` without the pixels of the view's locked cuts."""
-    free = set(free_indices(project, view_id, exclude, by_hand))
+    free = set(free_indices(project, view_id, exclude))
     out = np.asarray(mask, bool).copy()
     for i, s in enumerate(herd(project, view_id, exclude)):
         if i not in free:
@@ -73,12 +69,11 @@ def take_back(
     view_id: str,
     new_id: str,
     cut: tuple[np.ndarray, BBox],
-    by_hand: Collection[str],
 ) -> str:
     """Unlocked cuts lose the pixels the accepted ``cut`` (mask, bbox) covers, never all
     of theirs; the names and pixel counts as words ('' if none)."""
     mask, bbox = cut
-    free = set(free_indices(session.project, view_id, new_id, by_hand))
+    free = set(free_indices(session.project, view_id, new_id))
     words = []
     for i, s in enumerate(herd(session.project, view_id, new_id)):
         if i not in free:
@@ -105,13 +100,28 @@ def apply_cut_all(
         add_snapshot(session, view_id, piece.mask, piece.bbox, cut_rect=rect)
 
 
-def cut_all_words(snapshots: Sequence[Snapshot], boxes: int, found: int, joint: Any) -> str:
-    """The status line after "Cut all boxes": how many animals, boxes without, take-backs."""
+def cut_all_words(
+    snapshots: Sequence[Snapshot], boxes: Sequence[BBox], joint: Any, free: Sequence[int]
+) -> str:
+    """The status line after "Cut all boxes": how many animals, boxes without, take-backs,
+    and the locked cuts (``free`` are the unlocked indices) over the boxes that held none."""
     gave = ", ".join(f"{snapshots[i].id} gave back {n} px" for i, n in joint.taken.items())
-    missed = boxes - found
+    empty = [b for b, p in zip(boxes, joint.animals, strict=True) if p is None]
+    found = len(boxes) - len(empty)
+    locked = [
+        s.id
+        for i, s in enumerate(snapshots)
+        if i not in set(free) and any(boxes_overlap(s.bbox, b) for b in empty)
+    ]
     return (
         f"{found} animal(s) cut together"
-        + (f"; {missed} box(es) held none" if missed else "")
+        + (f"; {len(empty)} box(es) held none" if empty else "")
         + (f"; {gave} (cut from a rectangle, not corrected by hand)" if gave else "")
+        + (
+            f"; {', '.join(locked)} locked (corrected by hand or not cut from a rectangle): "
+            "erase there by hand to free the pixels"
+            if locked
+            else ""
+        )
         + "."
     )
