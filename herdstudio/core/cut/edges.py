@@ -20,7 +20,9 @@ import math
 import cv2
 import numpy as np
 
-REFINE_MAX_PIXELS = 2_000_000
+REFINE_MAX_PIXELS = 1_000_000
+"""At most this many pixels in the refine grid (still 3x finer each way than the working
+image on a 24 MP photo; the guided filter costs ~60 ms there)."""
 GUIDE_RADIUS = 2.0
 """Guided-filter radius in working pixels (so it spans the resampling blur)."""
 GUIDE_EPS = 1e-3

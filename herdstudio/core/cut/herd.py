@@ -74,21 +74,12 @@ class HerdOptions:
     shape: bool = True
 
 
-def _full(members: Sequence[Member], shape: tuple[int, int]) -> np.ndarray:
-    """Every member's pixels on a photo-sized canvas."""
-    out = np.zeros(shape, bool)
-    for member in members:
-        x, y, w, h = member.bbox
-        out[y : y + h, x : x + w] |= member.mask
-    return out
-
-
 def _working_mask(full: np.ndarray, work: cutting.Work) -> np.ndarray:
     """A photo-sized bool mask resampled onto the crop's working grid."""
     x0, y0, x1, y1 = work.crop
     h, w = work.pixels.shape[:2]
     crop = full[y0:y1, x0:x1].astype(np.uint8) * 255
-    return cv2.resize(crop, (w, h), interpolation=cv2.INTER_AREA) > 127
+    return cut_init.shrink(crop, (w, h)) > 127
 
 
 def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.random.Generator):
@@ -132,7 +123,7 @@ class _Setup:
             labels[_working_mask(initial, work) & (labels != cv2.GC_BGD)] = cv2.GC_PR_FGD
         excluded = np.zeros(labels.shape, bool)
         if options.avoid_accepted and members:
-            excluded = _working_mask(_full(members, shape), work)
+            excluded = work.on_grid([(m.mask, m.bbox) for m in members])
             labels[excluded] = cv2.GC_BGD
         count = int(STRIP_SHARE * work.pixels.shape[0] * work.pixels.shape[1])
         strip = _strip(image, members, count, rng) if options.colour else None

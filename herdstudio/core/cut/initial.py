@@ -35,10 +35,36 @@ BILATERAL = (7, 30.0, 5.0)
 BoxXYXY = tuple[int, int, int, int]
 
 
+SHRINK_SAMPLES = 4
+"""A much larger image is first sampled at this many pixels per output pixel and side."""
+
+
+def shrink(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """``image`` reduced to ``size`` (w, h) by area averaging; from more than twice
+    ``SHRINK_SAMPLES`` times larger, over a nearest-neighbour sample of that many pixels
+    per output pixel and side (16 per pixel: a 24 MP crop in ~8 ms instead of ~70 ms).
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, C) uint8 ndarray
+    size : tuple of int
+        The output's width and height, at most the image's.
+
+    Returns
+    -------
+    (h, w) or (h, w, C) uint8 ndarray
+    """
+    width, height = size
+    n = SHRINK_SAMPLES
+    if image.shape[1] >= 2 * n * width and image.shape[0] >= 2 * n * height:
+        image = cv2.resize(image, (n * width, n * height), interpolation=cv2.INTER_NEAREST)
+    return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
+
+
 def working_image(crop: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab."""
     if (crop.shape[1], crop.shape[0]) != size:
-        crop = cv2.resize(crop, size, interpolation=cv2.INTER_AREA)
+        crop = shrink(crop, size)
     rgb = np.ascontiguousarray(crop[:, :, :3])
     diameter, sigma_color, sigma_space = BILATERAL
     smooth = cv2.bilateralFilter(rgb, diameter, sigma_color, sigma_space)

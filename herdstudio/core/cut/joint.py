@@ -74,10 +74,9 @@ def _full(members: Sequence[Member], frame: Box) -> np.ndarray:
     return out
 
 
-def _on_grid(canvas: np.ndarray, work: cutting.Work) -> np.ndarray:
-    """A bool canvas of the crop resampled onto the working grid."""
-    h, w = work.pixels.shape[:2]
-    return cv2.resize(canvas.astype(np.uint8) * 255, (w, h), interpolation=cv2.INTER_AREA) > 127
+def _on_grid(pieces: Sequence[Member], work: cutting.Work) -> np.ndarray:
+    """The pieces' pixels resampled onto the working grid."""
+    return work.on_grid([(m.mask, m.bbox) for m in pieces])
 
 
 def _union(boxes: Sequence[Box]) -> Box:
@@ -116,7 +115,7 @@ def _setup(image, rects, members, free, strokes, start, max_side) -> _Problem:
     crop = cutting.crop_box(_union([*rects, *(m.bbox for m in free_members)]), shape)
     work = cutting.Work.of(image, crop, max_side)
     grid = work.pixels.shape[:2]
-    fixed = _on_grid(_full(locked, work.crop), work) if locked else np.zeros(grid, bool)
+    fixed = _on_grid(locked, work) if locked else np.zeros(grid, bool)
     allowed, centres = [np.ones(grid, bool)], []
     for i, rect in enumerate(rects):
         x0, y0, x1, y1 = work.box(rect)
@@ -127,7 +126,7 @@ def _setup(image, rects, members, free, strokes, start, max_side) -> _Problem:
         allowed.append(inside & ~fixed)
         centres.append(((x0 + x1) / 2, (y0 + y1) / 2, max(1, x1 - x0), max(1, y1 - y0)))
     for member in free_members:
-        own = _on_grid(_full([member], work.crop), work) & ~fixed
+        own = _on_grid([member], work) & ~fixed
         allowed.append(own)
         x0, y0, x1, y1 = work.box(member.bbox)
         centres.append(((x0 + x1) / 2, (y0 + y1) / 2, max(1, x1 - x0), max(1, y1 - y0)))
@@ -161,7 +160,7 @@ def _own_labels(allowed, start, count: int, shape, work: cutting.Work, centres) 
         labels[allowed[label]] = label
     for i, piece in enumerate(start):
         if piece is not None:
-            labels[_on_grid(_full([piece], work.crop), work) & allowed[i + 1]] = i + 1
+            labels[_on_grid([piece], work) & allowed[i + 1]] = i + 1
     union = labels > 0
     allowed[0] &= ~union
     for inside in allowed[1:]:

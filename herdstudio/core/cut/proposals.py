@@ -39,6 +39,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.initial import shrink
 from herdstudio.core.cut.proposal_check import (
     edge_descriptors,
     edge_similarity,
@@ -313,7 +314,7 @@ def propose_boxes(
     height, width = image.shape[:2]
     scale = min(1.0, WORK_SIDE / max(height, width))
     size = (max(1, round(width * scale)), max(1, round(height * scale)))
-    small = cv2.resize(np.ascontiguousarray(image[:, :, :3]), size, interpolation=cv2.INTER_AREA)
+    small = np.ascontiguousarray(shrink(image, size)[:, :, :3])
     lab = cv2.cvtColor(cv2.GaussianBlur(small, (3, 3), 0), cv2.COLOR_RGB2LAB)
     taken_small = _taken(members, size, scale)
     evidence = likelihood(lab, taken_small)

@@ -22,6 +22,7 @@ import numpy as np
 from skimage.segmentation import slic
 
 from herdstudio.core.cut.cleanup import crop_to_mask
+from herdstudio.core.cut.initial import shrink
 from herdstudio.core.cut.strokes import Stroke, stroke_footprint
 from herdstudio.core.errors import MaskError
 
@@ -61,11 +62,11 @@ def _reduced(image: np.ndarray, crop: Box, max_side: int) -> tuple[np.ndarray, f
     """The crop (RGB) at most ``max_side`` a side, and its scale (working per photo px)."""
     x0, y0, x1, y1 = crop
     scale = min(1.0, max_side / max(x1 - x0, y1 - y0))
-    part = np.ascontiguousarray(image[y0:y1, x0:x1, :3])
+    part = image[y0:y1, x0:x1]
     if scale < 1.0:
         size = (max(1, round((x1 - x0) * scale)), max(1, round((y1 - y0) * scale)))
-        part = cv2.resize(part, size, interpolation=cv2.INTER_AREA)
-    return part, scale
+        part = shrink(part, size)
+    return np.ascontiguousarray(part[:, :, :3]), scale
 
 
 def snap_lasso(

@@ -12,6 +12,8 @@ animals; a box it leaves empty keeps its own cut), and the view's unlocked cut-o
 unlocked cut-outs overlap the rectangle (they took the animal, and their pixels were sure
 background) is it cut again as if they had not been cut, and ``joint_cut`` shares out the
 pixels both claim, so a drawn rectangle is not refused because an earlier cut took it.
+When unlocked cut-outs already cover most of the rectangle's centre (``TAKEN_CORE``) the
+first cut is skipped: it could only find nothing, and on 24 MP it costs a second.
 """
 
 from __future__ import annotations
@@ -31,6 +33,12 @@ from herdstudio.core.project.model import Progress, RngLike
 Box = tuple[int, int, int, int]
 ALL_TOO = HerdOptions(avoid_accepted=False)
 """A cut that may take accepted pixels (the joint cut then shares them out)."""
+RETRY_ITERATIONS = 3
+"""GrabCut iterations of the cut that may take accepted pixels (the joint cut after it
+decides the owners; more iterations barely change its outline)."""
+TAKEN_CORE = 0.5
+"""Unlocked cut-outs covering more than this share of the rectangle's central half (each
+way) took its animal: ``cut_one`` goes straight to the cut that may take their pixels."""
 
 
 def boxes_overlap(a: Box, b: Box) -> bool:
@@ -46,6 +54,20 @@ def boxes_overlap(a: Box, b: Box) -> bool:
     bool
     """
     return a[0] < b[0] + b[2] and b[0] < a[0] + a[2] and a[1] < b[1] + b[3] and b[1] < a[1] + a[3]
+
+
+def _core_taken(members: Sequence[Member], near: Sequence[int], box: Box) -> float:
+    """The share of ``box``'s central half (each way) that the members ``near`` cover."""
+    x, y, w, h = box
+    x0, y0, x1, y1 = x + w // 4, y + h // 4, x + w - w // 4, y + h - h // 4
+    core = np.zeros((max(1, y1 - y0), max(1, x1 - x0)), bool)
+    for i in near:
+        mx, my, mw, mh = members[i].bbox
+        ax0, ay0, ax1, ay1 = max(x0, mx), max(y0, my), min(x1, mx + mw), min(y1, my + mh)
+        if ax1 > ax0 and ay1 > ay0:
+            part = members[i].mask[ay0 - my : ay1 - my, ax0 - mx : ax1 - mx]
+            core[ay0 - y0 : ay1 - y0, ax0 - x0 : ax1 - x0] |= part
+    return float(core.mean())
 
 
 def _piece(result: cutting.CutResult) -> Member | None:
@@ -109,14 +131,16 @@ def cut_one(
     box = cutting.check_rect(rect, cutting.check_image(image).shape[:2])
     near = [i for i in free if boxes_overlap(members[i].bbox, box)]
     kwargs = {"strokes": strokes, "iterations": iterations, "max_side": max_side, "rng": rng}
+    first = None
     try:
-        first = herd_cut(image, rect, members=members, progress=progress, **kwargs)
+        if not near or _core_taken(members, near, box) <= TAKEN_CORE:
+            first = herd_cut(image, rect, members=members, progress=progress, **kwargs)
     except MaskError:
         if not near:
             raise
-        first = None
     if first is not None and (not first.is_empty or not near):
         return first, None
+    kwargs["iterations"] = min(iterations, RETRY_ITERATIONS)
     again = herd_cut(
         image,
         first.state.rect if first is not None else box,
@@ -132,6 +156,7 @@ def cut_one(
         strokes=[strokes],
         start=[_piece(again)],
         iterations=2,
+        max_side=max_side,
         rng=rng,
     )
     return again, joint
