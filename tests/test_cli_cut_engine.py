@@ -2,18 +2,13 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from factories.sam_synth import bright_pair, write_models
 from PIL import Image
 
 from herdstudio.cli import main
 from herdstudio.core.project.disk.io import load_project
-
-sys.path.insert(0, str(Path(__file__).parent / "core"))
-from sam_synth import bright_pair, write_models  # noqa: E402
 
 
 @pytest.fixture

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sam_synth import bright_pair, write_models
+from factories.sam_synth import bright_pair, write_models
 
 from herdstudio.core.cut.engine import GrabCutEngine, SamEngine, load_engine, stroke_points
 from herdstudio.core.cut.herd import Member, herd_cut

@@ -78,6 +78,8 @@ class CutController(QObject):
         self.flag_memo = FlagMemo()
         self.snap = False
         """Brush and eraser strokes snap to the photo's regions."""
+        self.engine: Any = None
+        """The cut engine (``engine_setting``): None is herd-aware GrabCut, else a model."""
 
     @property
     def draft(self) -> Draft | None:
@@ -159,7 +161,12 @@ class CutController(QObject):
         retake = self.herd_aware and previous is None and initial is None
         free = free_indices(self.session.project, base.view, base.snapshot_id) if retake else []
 
+        engine = self.engine
+
         def work(progress: Callable[[int, int], None]) -> Any:
+            if engine is not None:  # a model the user chose: its own cut, strokes as points
+                cut = engine.cut(image, rect, members=members, strokes=labels, progress=progress)
+                return cut, None
             if retake:
                 return cut_one(
                     image,

@@ -34,6 +34,7 @@ from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut.controller import CutController
+from herdstudio.gui.cut.engine_setting import EngineSetting
 from herdstudio.gui.cut.masks import MaskControls
 from herdstudio.gui.cut.overlays import CutOverlays
 from herdstudio.gui.cut.proposals import ProposalList, ProposalPicker
@@ -106,6 +107,8 @@ class CutPanel(QWidget):
         self.addAction(self.mask_controls.hide_action)
         self.picker = ProposalPicker(self)
         self.proposal_list = ProposalList(self)
+        self.engine_setting = EngineSetting(self.controller, self)
+        self.engine_setting.message.connect(self._say)
         self._make_tools()
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
@@ -232,6 +235,7 @@ class CutPanel(QWidget):
         bar.addSeparator()
         for name in ("snap", "similar", "cut_all", "herd"):
             bar.addAction(self.actions_by_name[name])
+        bar.addWidget(self.engine_setting)
         bar.addSeparator()
         bar.addWidget(self.mask_controls)
         bar.addSeparator()
