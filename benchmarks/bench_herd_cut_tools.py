@@ -16,7 +16,8 @@ Usage (repository root; data in ../shared/data)::
   joined along the edges (``snapping.snap_lasso``) or straight (the polygon tool); mean
   IoU per N and the clicks needed for IoU 0.90 (the smallest N tried that reaches it).
 
-Tuned/held out as bench_herd_cut.py (train photos tuned on; val photos only scored). The
+Speed (24 MP cuts, snapped strokes, the lasso) is in bench_herd_cut_speed.py. Tuned/held
+out as bench_herd_cut.py (train photos tuned on; val photos only scored). The
 snapping constants were set on the synthetic tests, not on these photos.
 """
 
@@ -190,71 +191,6 @@ def section_lasso(photos) -> None:
     print()
 
 
-def section_speed(repeats: int = 3) -> None:
-    """Seconds (median of ``repeats``) of the joint cut of a synthetic 12-animal herd and,
-    on a 24 MP photo, of a rectangle an earlier cut took (the retake path), a snapped
-    stroke (GUI thread) and a 6-click lasso (a worker)."""
-    sys.path.insert(0, str(Path(__file__).parent.parent / "tests" / "core"))
-    from factories.herd_synth import herd_photo
-    from test_joint_cut import CALF_RECT, LEFT_RECT, two_touching
-
-    from herdstudio.core.cut.joint import joint_cut
-    from herdstudio.core.cut.strokes import Stroke
-
-    def timed(fn):
-        times = []
-        for _ in range(repeats):
-            start = time.perf_counter()
-            fn()
-            times.append(time.perf_counter() - start)
-        return float(np.median(times))
-
-    image, animals = herd_photo(np.random.default_rng(0), count=12)
-    rects = [a[0] for a in animals]
-    starts = together.cut_all(image, rects).animals
-    herd_size = f"{image.shape[1]}x{image.shape[0]}"
-    small, _ = two_touching()
-    factor = 23
-    big = cv2.resize(small, None, fx=factor, fy=factor, interpolation=cv2.INTER_LINEAR)
-    size = f"{big.shape[1]}x{big.shape[0]}"
-
-    def scale(rect):
-        return tuple(v * factor for v in rect)
-
-    cow = herd.herd_cut(big, scale(LEFT_RECT))
-    members = [herd.Member(cow.mask, cow.bbox)]
-    stroke = Stroke(np.array([[150.0, 80.0], [160.0, 85.0]]) * factor, 40.0, "fg")
-    angles = np.linspace(0, 2 * np.pi, 6, endpoint=False)
-    clicks = np.stack([175 + 40 * np.cos(angles), 90 + 30 * np.sin(angles)], axis=1) * factor
-    rows = [
-        (
-            "cut_all, 12 animals (herd cuts + joint)",
-            herd_size,
-            lambda: together.cut_all(image, rects),
-        ),
-        (
-            "joint_cut, 12 animals, from the herd cuts",
-            herd_size,
-            lambda: joint_cut(image, rects, start=starts, iterations=2),
-        ),
-        ("joint_cut, 12 animals, from the boxes", herd_size, lambda: joint_cut(image, rects)),
-        ("herd_cut, first animal", size, lambda: herd.herd_cut(big, scale(LEFT_RECT))),
-        (
-            "cut_one, a rectangle an earlier cut took (retake)",
-            size,
-            lambda: together.cut_one(big, scale(CALF_RECT), members=members, free=[0]),
-        ),
-        ("snap_stroke (GUI thread)", size, lambda: snap_stroke(big, stroke)),
-        ("snap_lasso, 6 clicks (worker)", size, lambda: snap_lasso(big, clicks)),
-    ]
-    print(f"## Speed (median of {repeats} runs, seconds)\n")
-    print("| what | photo | s |")
-    print("|---|---|---|")
-    for what, where, fn in rows:
-        print(f"| {what} | {where} | {timed(fn):.3f} |", flush=True)
-    print()
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--section", nargs="+", default=["strokes", "lasso"])
@@ -264,8 +200,6 @@ def main() -> int:
         print(f"data not found: {base.COCO}", file=sys.stderr)
         return 2
     print(f"machine: {platform.machine()}, {platform.python_version()}, 2 cores shared\n")
-    if "speed" in args.section:
-        section_speed()
     if "lasso" in args.section:
         section_lasso(args.photos)
     if "strokes" in args.section:

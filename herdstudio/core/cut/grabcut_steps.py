@@ -34,6 +34,10 @@ CONVERGED = 0.001
 """GrabCut stops iterating early once an iteration flips at most this share of the crop's
 pixels (the rest would change next to nothing and cost ~0.1 s each on a 300 px crop)."""
 
+RETRY_ITERATIONS = 3
+"""GrabCut iterations of a second try within one cut (the plausibility retry seeded at
+the box's centre, the herd cut's reruns): each starts near an answer."""
+
 REFINE_REACH = 0.25
 """A refine changes labels only this far (share of the box's longer side) from its strokes."""
 

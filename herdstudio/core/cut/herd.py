@@ -247,10 +247,11 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     if initial is None:
         start = setup.background_like(start, strokes)
     labels = setup.run(start, iterations, steps)
+    again = min(iterations, cutting.RETRY_ITERATIONS)  # the reruns below start near an answer
     sides = setup.spill_sides(labels) if members and initial is None else []
     if sides:  # it ran into a neighbour: start again with a band of background there
-        steps.total += iterations
-        trimmed = setup.run(work.paint(setup.banded(sides), strokes), iterations, steps)
+        steps.total += again
+        trimmed = setup.run(work.paint(setup.banded(sides), strokes), again, steps)
         if setup.found(trimmed) >= SPILL_KEEP * setup.found(labels):
             labels = trimmed
     seeded = setup.found(labels) < seg.COLLAPSE_FRACTION and not any(
@@ -260,16 +261,16 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     if (options.shape and members and initial is None) and (
         small or setup.spans(labels) < SPAN_TRIGGER
     ):
-        steps.total += iterations
+        steps.total += again
         evidence = setup.evidence()
         prior = shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
         shaped = prior_labels(setup.labels, box, prior, evidence)
-        candidates = [labels, setup.run(work.paint(shaped, strokes), iterations, steps)]
+        candidates = [labels, setup.run(work.paint(shaped, strokes), again, steps)]
         if seeded or (not strokes and setup.spans(labels) < seg.PLAUSIBLE_SPAN):
-            candidates.append(setup.seeded(strokes, iterations, steps))
+            candidates.append(setup.seeded(strokes, again, steps))
         return work, max(candidates, key=lambda c: setup.agreement(c, prior))
     if seeded:  # found nothing: seed a core at the centre, as grabcut does
-        labels = setup.seeded(strokes, iterations, steps)
+        labels = setup.seeded(strokes, again, steps)
     return work, labels
 
 

@@ -41,6 +41,7 @@ from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut.cleanup import clean_mask, mask_to_bbox
 from herdstudio.core.cut.grabcut_steps import (
     DEFAULT_MAX_SIDE,
+    RETRY_ITERATIONS,
     Box,
     CutResult,
     CutState,
@@ -114,10 +115,11 @@ def _propose(
     found = np.count_nonzero(labels & 1)
     collapsed = found < COLLAPSE_FRACTION * area and not any(s.label == "fg" for s in strokes)
     if collapsed or (not strokes and _span(labels, box) < PLAUSIBLE_SPAN):
-        steps.total += iterations
+        again = min(iterations, RETRY_ITERATIONS)
+        steps.total += again
         # seeded without the background-like marking, which is what misled the first cut
         other = work.paint(cut_init.core_labels(start, box), strokes)
-        other = iterate(work, other, fit_models(work, other), iterations, steps)
+        other = iterate(work, other, fit_models(work, other), again, steps)
         if collapsed or _span(other, box) > _span(labels, box):
             labels = other
     return work, labels

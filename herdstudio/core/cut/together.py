@@ -33,9 +33,6 @@ from herdstudio.core.project.model import Progress, RngLike
 Box = tuple[int, int, int, int]
 ALL_TOO = HerdOptions(avoid_accepted=False)
 """A cut that may take accepted pixels (the joint cut then shares them out)."""
-RETRY_ITERATIONS = 3
-"""GrabCut iterations of the cut that may take accepted pixels (the joint cut after it
-decides the owners; more iterations barely change its outline)."""
 TAKEN_CORE = 0.5
 """Unlocked cut-outs covering more than this share of the rectangle's central half (each
 way) took its animal: ``cut_one`` goes straight to the cut that may take their pixels."""
@@ -140,7 +137,7 @@ def cut_one(
             raise
     if first is not None and (not first.is_empty or not near):
         return first, None
-    kwargs["iterations"] = min(iterations, RETRY_ITERATIONS)
+    kwargs["iterations"] = min(iterations, cutting.RETRY_ITERATIONS)  # the joint cut follows
     again = herd_cut(
         image,
         first.state.rect if first is not None else box,
