@@ -76,8 +76,12 @@ def test_choosing_a_sam_model_cuts_with_it_and_is_kept_for_the_next_panel(
     assert seen and (mask & (labels == 1)).sum() / (mask | (labels == 1)).sum() > 0.9
     runner.wait(5000)
 
-    again, runner2, _ = _panel(qtbot, tmp_path / "second")
-    assert isinstance(again.controller.engine, SamEngine)
+    again, runner2, _ = _panel(qtbot, tmp_path / "second")  # loaded by its first cut
+    assert again.controller.engine is not None and again.engine_setting.text() == "Engine: SAM"
+    again.set_tool("rect")
+    with qtbot.waitSignal(again.controller.cut_finished, timeout=10000):
+        drag(again.canvas, line((20, 25), (125, 97)))
+    assert again.controller.draft.has_mask
     dialog = _choose(qtbot, again, "grabcut", "")
     assert again.controller.engine is None and again.engine_setting.text() == "Engine: GrabCut"
     runner2.wait(5000)

@@ -26,6 +26,7 @@ Public functions, by module:
 - ``expansion.alpha_expansion``: Multi-label graph cut (Potts, contrast-sensitive) by max-flow.
 - ``engine.load_engine``: The cut engine by name: herd-aware GrabCut or a SAM ONNX model.
 - ``sam_model.SamModel``: A Segment Anything encoder and decoder as ONNX files.
+- ``sam_model.model_files``: The encoder and decoder files a model path names (checked to exist).
 - ``snapping.snap_lasso``: Lasso clicks joined along the photo's edges (IntelligentScissorsMB).
 - ``snapping.snap_stroke``: A brush stroke grown to the superpixels it covers.
 - ``shape_prior.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.

@@ -288,11 +288,36 @@ def herd_cut(
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> cutting.CutResult:
-    """Cut the animal in ``rect`` (x, y, w, h) with the view's accepted ``members`` as prior.
+    """Cut the animal in ``rect`` with the view's accepted ``members`` as prior.
 
-    Arguments as ``segmentation.grabcut``; ``initial`` is a photo-sized bool mask to start
-    from instead of the rectangle (a snapshot edited again; not among ``members``).
-    Without members and ``initial`` this is ``grabcut``. Raises as ``grabcut`` does.
+    Without members and ``initial`` this is ``segmentation.grabcut``.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB.
+    rect : (x, y, w, h)
+        The box around the animal, photo pixels.
+    members : sequence of Member
+        The view's accepted cut-outs (bool mask covering its bbox).
+    strokes, previous, iterations, max_side, progress, rng
+        As ``segmentation.grabcut``.
+    initial : (H, W) bool ndarray, optional
+        A mask to start from instead of the rectangle (a snapshot edited again; not
+        among ``members``).
+    options : HerdOptions
+        Which herd priors to use.
+
+    Returns
+    -------
+    CutResult
+        As ``segmentation.grabcut``; accepted pixels are never in it (unless under a
+        foreground stroke, or ``options.avoid_accepted`` is off).
+
+    Raises
+    ------
+    ImageError, MaskError, Cancelled
+        As ``segmentation.grabcut``.
     """
     members = tuple(m for m in members if m.mask.any())
     if not members and initial is None:

@@ -275,11 +275,43 @@ def joint_cut(
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> JointResult:
-    """Cut the animals of ``rects`` (x, y, w, h each) together (module docstring).
+    """Cut the animals of ``rects`` together (module docstring).
 
-    ``members`` are the view's accepted cut-outs: those at the indices ``free`` may give
-    pixels back to a new animal (never gain any), the others are locked. ``strokes[i]``
-    are the strokes of ``rects[i]``. Raises ``ImageError``/``MaskError`` for bad input.
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB.
+    rects : sequence of (x, y, w, h)
+        One box per animal, photo pixels.
+    members : sequence of Member
+        The view's accepted cut-outs: those at the indices ``free`` may give pixels back
+        to a new animal (never gain any), the others are locked.
+    free : sequence of int
+        Indices in ``members`` of the unlocked cut-outs.
+    strokes : sequence of sequence of Stroke, optional
+        ``strokes[i]`` are the strokes of ``rects[i]``.
+    start : sequence of Member or None, optional
+        Cuts to start from, one per rectangle; their union's outline stays.
+    iterations : int
+        Rounds of colour-model fits and alpha-expansion.
+    own_weight, gamma : float
+        The animal's own colour model's share; the contrast term's weight.
+    max_side : int
+        The longer side of the working image (all boxes together).
+    progress : callable ``(done, total) -> None``, optional
+        Called after each round; may raise ``Cancelled``.
+    rng : numpy.random.Generator, int or None
+        Seeds the colour-model fits.
+
+    Returns
+    -------
+    JointResult
+        The animals' cuts and the take-backs.
+
+    Raises
+    ------
+    ImageError, MaskError
+        An unusable photo; no rectangle, or one outside the photo.
     """
     image = cutting.check_image(image)
     if not rects:

@@ -37,10 +37,26 @@ MEAN = np.array([123.675, 116.28, 103.53], np.float32)
 STD = np.array([58.395, 57.12, 57.375], np.float32)
 
 
-def _files(path: Path) -> tuple[Path, Path]:
-    """The encoder and decoder files named by ``path``: a folder holding one file with
-    'encoder' and one with 'decoder' in its name, 'ENC.onnx,DEC.onnx', or either file
-    (the other is its sibling with the word swapped)."""
+def model_files(path: Path) -> tuple[Path, Path]:
+    """The encoder and decoder files named by ``path`` (checked to exist, not opened).
+
+    Parameters
+    ----------
+    path : Path
+        A folder holding one file with 'encoder' and one with 'decoder' in its name,
+        'ENC.onnx,DEC.onnx', or either file (the other is its sibling with the word
+        swapped).
+
+    Returns
+    -------
+    tuple of Path
+        The encoder and the decoder.
+
+    Raises
+    ------
+    InputFileError
+        One line naming what is missing.
+    """
     text = str(path)
     if "," in text:
         encoder, decoder = (Path(p) for p in text.split(",", 1))
@@ -95,8 +111,8 @@ class SamModel:
 
     @classmethod
     def load(cls, path: Path) -> SamModel:
-        """Open and check the model files (``_files``); InputFileError, one line, if not."""
-        encoder_file, decoder_file = _files(path)
+        """Open and check the model files (``model_files``); InputFileError, one line, if not."""
+        encoder_file, decoder_file = model_files(path)
         encoder, decoder = _session(encoder_file), _session(decoder_file)
         inputs = encoder.get_inputs()
         if len(inputs) != 1 or len(inputs[0].shape) not in (3, 4):

@@ -82,8 +82,33 @@ def cut_all(
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> JointResult:
-    """Cut every rectangle (x, y, w, h) of ``rects`` (module docstring); ``members`` are
-    the view's accepted cut-outs, those at indices ``free`` may give pixels back."""
+    """Cut every rectangle of ``rects`` together (module docstring).
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB.
+    rects : sequence of (x, y, w, h)
+        The boxes, photo pixels.
+    members : sequence of Member
+        The view's accepted cut-outs (bool mask covering its bbox).
+    free : sequence of int
+        Indices in ``members`` of the unlocked ones, which may give pixels back.
+    iterations, max_side, rng
+        As ``herd.herd_cut``.
+    progress : callable ``(done, total) -> None``, optional
+        Called after each box and at the end; may raise ``Cancelled``.
+
+    Returns
+    -------
+    JointResult
+        ``animals[i]`` the cut of ``rects[i]`` (None: nothing found), the take-backs.
+
+    Raises
+    ------
+    MaskError
+        No box, or a box outside the photo.
+    """
     image = cutting.check_image(image)
     if not rects:
         raise MaskError("no box to cut: draw rectangles or find similar animals first")
@@ -121,10 +146,35 @@ def cut_one(
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> tuple[cutting.CutResult, JointResult | None]:
-    """``herd_cut`` of one rectangle and None; when that is empty and free members overlap
-    the rectangle, the cut made as if they had not been cut (a refine continues from it,
-    with ``ALL_TOO``) and the joint cut sharing out the pixels (module docstring).
-    A rectangle that accepted pixels fill entirely counts as empty, not as an error."""
+    """Cut one rectangle, taking its animal back from unlocked cuts (module docstring).
+
+    A rectangle that accepted pixels fill entirely counts as empty, not as an error.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB.
+    rect : (x, y, w, h)
+        The box, photo pixels.
+    members, free
+        As ``cut_all``.
+    strokes : sequence of Stroke
+        The cut's hint strokes.
+    iterations, max_side, progress, rng
+        As ``herd.herd_cut``.
+
+    Returns
+    -------
+    tuple of (CutResult, JointResult or None)
+        The herd cut and None; or, when unlocked members had taken the animal, the cut
+        made as if they had not been cut (a refine continues from it, with ``ALL_TOO``)
+        and the joint cut sharing out the pixels both claim.
+
+    Raises
+    ------
+    MaskError
+        As ``herd.herd_cut``, when no unlocked member overlaps the rectangle.
+    """
     box = cutting.check_rect(rect, cutting.check_image(image).shape[:2])
     near = [i for i in free if boxes_overlap(members[i].bbox, box)]
     kwargs = {"strokes": strokes, "iterations": iterations, "max_side": max_side, "rng": rng}

@@ -3,14 +3,17 @@
 A button on the cut panel's tool bar ("Engine: GrabCut") opens a small dialog: the engine
 and, for SAM, the folder (or encoder file) of the model the user has, as
 ``herdstudio cut --engine sam --model PATH`` takes it. The choice is kept in QSettings
-(``cut/engine``, ``cut/model``) and applied again when the panel opens; a model that no
-longer loads falls back to GrabCut and says why. The controller's ``engine`` is None for
-GrabCut (the herd cut with its retake path) or the loaded ``SamEngine``.
+(``cut/engine``, ``cut/model``) and applied again when the panel opens: its files are
+checked then (a model that is gone falls back to GrabCut and says why) and it is loaded
+by the first cut, in the cut's worker, so opening the panel never waits for a model. OK
+in the dialog loads the model at once, to say at once whether it works. The controller's
+``engine`` is None for GrabCut (the herd cut with its retake path), else a SAM engine.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from PySide6.QtCore import QSettings, Signal
@@ -29,6 +32,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.cut.engine import load_engine
+from herdstudio.core.cut.sam_model import model_files
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.gui.settings import make_settings
 
@@ -49,6 +53,20 @@ def open_engine(name: str, model: str) -> Any:
     if name == "grabcut":
         return None
     return load_engine(name, model or None)
+
+
+class SavedSam:
+    """The saved SAM model, loaded by its first cut (in the cut's worker thread)."""
+
+    def __init__(self, model: str) -> None:
+        model_files(Path(model))  # gone: a one-line InputFileError now, not at the cut
+        self.model, self._engine = model, None
+
+    def cut(self, *args: Any, **kwargs: Any) -> Any:
+        """``SamEngine.cut`` of the model, loading it first when not loaded yet."""
+        if self._engine is None:
+            self._engine = load_engine("sam", self.model)
+        return self._engine.cut(*args, **kwargs)
 
 
 class EngineDialog(QDialog):
@@ -138,7 +156,7 @@ class EngineSetting(QToolButton):
         self.dialog: EngineDialog | None = None
         name, model = saved_choice(self._settings())
         try:
-            controller.engine = open_engine(name, model)
+            controller.engine = None if name == "grabcut" else SavedSam(model)
         except HerdstudioError as error:
             controller.engine = None
             self.setToolTip(f"The saved SAM model did not load ({error}); cutting with GrabCut")
