@@ -199,25 +199,23 @@ class Work:
 
     def on_grid(self, pieces: Sequence[tuple[np.ndarray, Box]]) -> np.ndarray:
         """Pixels of ``pieces`` ((h, w) bool mask, its bbox (x, y, w, h)) on the working
-        grid, each resampled over its own box only (no photo-sized canvas on 24 MP).
+        grid: a byte canvas of the crop reduced by ``initial.shrink`` (no photo-sized
+        canvas; on 24 MP a sample of the crop, not every pixel, is averaged).
 
         Returns
         -------
         (H', W') bool ndarray
-            True where a piece covers more than half of a working pixel.
+            True where the pieces cover more than half of a working pixel.
         """
-        out = np.zeros(self.pixels.shape[:2], bool)
-        (sx, sy), (cx0, cy0, cx1, cy1) = self.scale_xy, self.crop
+        cx0, cy0, cx1, cy1 = self.crop
+        canvas = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
         for mask, (x, y, w, h) in pieces:
             x0, y0, x1, y1 = max(x, cx0), max(y, cy0), min(x + w, cx1), min(y + h, cy1)
-            gx0, gx1 = round((x0 - cx0) * sx), round((x1 - cx0) * sx)
-            gy0, gy1 = round((y0 - cy0) * sy), round((y1 - cy0) * sy)
-            if gx1 <= gx0 or gy1 <= gy0:
-                continue
-            part = mask[y0 - y : y1 - y, x0 - x : x1 - x].astype(np.uint8) * 255
-            size = (gx1 - gx0, gy1 - gy0)
-            out[gy0:gy1, gx0:gx1] |= cut_init.shrink(part, size) > 127
-        return out
+            if x1 > x0 and y1 > y0:
+                part = canvas[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0]
+                part[mask[y0 - y : y1 - y, x0 - x : x1 - x]] = 255
+        size = (self.pixels.shape[1], self.pixels.shape[0])
+        return cut_init.shrink(canvas, size) > 127
 
     def paint(self, labels: np.ndarray, strokes: Sequence[Stroke]) -> np.ndarray:
         return paint_labels(labels, strokes, offset=self.offset, scale=self.scale_xy)
