@@ -41,8 +41,8 @@ SHRINK_SAMPLES = 4
 
 def shrink(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """``image`` reduced to ``size`` (w, h) by area averaging; from more than twice
-    ``SHRINK_SAMPLES`` times larger, over a nearest-neighbour sample of that many pixels
-    per output pixel and side (16 per pixel: a 24 MP crop in ~8 ms instead of ~70 ms).
+    ``SHRINK_SAMPLES`` times larger, over every k-th pixel, at least that many per output
+    pixel and side (16 or more per pixel: a 24 MP crop in ~10 ms instead of ~70 ms).
 
     Parameters
     ----------
@@ -56,8 +56,10 @@ def shrink(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """
     width, height = size
     n = SHRINK_SAMPLES
-    if image.shape[1] >= 2 * n * width and image.shape[0] >= 2 * n * height:
-        image = cv2.resize(image, (n * width, n * height), interpolation=cv2.INTER_NEAREST)
+    rows, cols = image.shape[:2]
+    if cols >= 2 * n * width and rows >= 2 * n * height:  # every k-th pixel, centred
+        ky, kx = rows // (n * height), cols // (n * width)
+        image = np.ascontiguousarray(image[ky // 2 :: ky, kx // 2 :: kx])
     return cv2.resize(image, size, interpolation=cv2.INTER_AREA)
 
 
