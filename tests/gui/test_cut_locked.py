@@ -49,6 +49,12 @@ def test_a_cut_touched_up_with_the_brush_is_locked_and_stays_so_after_saving(qtb
     assert "Corrected by hand: locked" in panel.status.text()
     assert free_indices(project, "side", None) == []
 
+    cut_rect(qtbot, panel, CALF_RECT)  # the locked cow keeps the calf: said, nothing lost
+    assert panel.controller.draft is not None and not panel.controller.draft.has_mask
+    assert f"its pixels belong to {cow_id}, locked" in panel.status.text()
+    assert panel.session.project.snapshots[cow_id] is cow
+    panel.controller.discard()
+
     cx, cy, cw, ch = CALF_RECT  # "Cut all boxes" over the calf: the cow gives nothing back
     panel.controller.proposals = [(cx + 4, cy + 4, cw - 8, ch - 8)]
     panel.controller.proposals_changed.emit()

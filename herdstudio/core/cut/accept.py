@@ -66,6 +66,8 @@ def is_unlocked(snapshot: Snapshot) -> bool:
 
 def count_pieces(mask: np.ndarray) -> int:
     """8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask's area."""
+    if not mask.size:
+        return 0
     count, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
     areas = stats[1:count, cv2.CC_STAT_AREA]
     return int((areas >= MIN_PIECE_SHARE * max(1, areas.sum())).sum())

@@ -30,6 +30,7 @@ from herdstudio.gui.cut.draft import BBox, Draft, DraftEdit, DraftModel
 from herdstudio.gui.cut.herd import (
     apply_cut_all,
     cut_all_words,
+    empty_words,
     free_indices,
     take_back,
     without_locked,
@@ -212,6 +213,12 @@ class CutController(QObject):
             base.evolve(mask=mask, bbox=bbox, result=result, pending=False, takes_back=takes_back),
             base,
         )
+        if not np.any(mask):  # nothing found: say why when locked cuts hold the animal
+            self.last_flags = ()
+            project, rect = self.session.project, result.state.rect
+            self.message.emit(empty_words(project, base.view, base.snapshot_id, rect))
+            self.cut_finished.emit()
+            return
         shape = (size[1], size[0])
         herd = [s for s in self.session.project.snapshots_of(base.view) if s.id != base.snapshot_id]
         herd_fill = self.flag_memo.herd_fill(herd)

@@ -100,6 +100,24 @@ def apply_cut_all(
         add_snapshot(session, view_id, piece.mask, piece.bbox, cut_rect=rect)
 
 
+def empty_words(project: Project, view_id: str, exclude: str | None, rect: BBox) -> str:
+    """The status line of a cut that found nothing in ``rect``: which locked cuts hold
+    pixels there (corrected by hand, or not cut from a rectangle), if any."""
+    free = set(free_indices(project, view_id, exclude))
+    locked = [
+        s.name or s.id
+        for i, s in enumerate(herd(project, view_id, exclude))
+        if i not in free and on_frame(s.mask, s.bbox, rect).any()
+    ]
+    if not locked:
+        return "No animal found in the rectangle: draw it around one animal, or add strokes."
+    return (
+        f"No animal found in the rectangle: its pixels belong to {', '.join(locked)}, locked "
+        "(corrected by hand or not cut from a rectangle). Erase them there by hand, or "
+        "paint this animal with the brush."
+    )
+
+
 def cut_all_words(
     snapshots: Sequence[Snapshot], boxes: Sequence[BBox], joint: Any, free: Sequence[int]
 ) -> str:
