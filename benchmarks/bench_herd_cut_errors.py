@@ -30,7 +30,7 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-import bench_herd_cut as bench  # noqa: E402
+import bench_herd_cut_data as bench  # noqa: E402
 
 from herdstudio.core.cut import herd  # noqa: E402
 from herdstudio.core.cut import initial as cut_init  # noqa: E402

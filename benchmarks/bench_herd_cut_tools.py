@@ -33,7 +33,7 @@ import cv2
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-import bench_herd_cut as base  # noqa: E402
+import bench_herd_cut_data as base  # noqa: E402
 
 from herdstudio.core.cut import herd, together  # noqa: E402
 from herdstudio.core.cut.snapping import snap_lasso, snap_stroke  # noqa: E402
