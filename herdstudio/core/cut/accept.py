@@ -38,7 +38,20 @@ FLAG_TEXT = {
 
 
 def members_of(project: Project, view_id: str, *, exclude: Iterable[str] = ()) -> list[Member]:
-    """The accepted cut-outs of a view (excluded ones too: they are still animals)."""
+    """The accepted cut-outs of a view (excluded ones too: they are still animals).
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+    exclude : iterable of str
+        Snapshot ids to leave out (the one being edited again).
+
+    Returns
+    -------
+    list of Member
+        Each non-empty snapshot's bool mask and bbox, in the view's order.
+    """
     skip = set(exclude)
     return [
         Member(s.mask, s.bbox)
@@ -65,7 +78,17 @@ def is_unlocked(snapshot: Snapshot) -> bool:
 
 
 def count_pieces(mask: np.ndarray) -> int:
-    """8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask's area."""
+    """8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask's area.
+
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray
+        May be empty (0 pieces).
+
+    Returns
+    -------
+    int
+    """
     if not mask.size:
         return 0
     count, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
@@ -74,7 +97,22 @@ def count_pieces(mask: np.ndarray) -> int:
 
 
 def shape_flags(mask: np.ndarray, bbox: Box, image_shape: tuple[int, int]) -> tuple[str, ...]:
-    """The flags a mask earns alone: ``"pieces"``, ``"border"`` (judged on its tight box)."""
+    """The flags a mask earns alone: ``"pieces"``, ``"border"`` (judged on its tight box).
+
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray
+        The cut, covering ``bbox``.
+    bbox : (x, y, w, h)
+        Photo pixels.
+    image_shape : (H, W)
+        The photo's size.
+
+    Returns
+    -------
+    tuple of str
+        Keys of ``FLAG_TEXT``.
+    """
     flags = []
     if count_pieces(mask) > 1:
         flags.append("pieces")
@@ -88,7 +126,17 @@ def shape_flags(mask: np.ndarray, bbox: Box, image_shape: tuple[int, int]) -> tu
 
 
 def box_fill(pixels: int, box: Box) -> float:
-    """The share of ``box`` (x, y, w, h) that ``pixels`` animal pixels fill."""
+    """The share of ``box`` that ``pixels`` animal pixels fill.
+
+    Parameters
+    ----------
+    pixels : int
+    box : (x, y, w, h)
+
+    Returns
+    -------
+    float
+    """
     return pixels / max(1, box[2] * box[3])
 
 
@@ -98,7 +146,17 @@ def _box(snapshot: Snapshot) -> Box:
 
 
 def median_fill(fills: Iterable[float]) -> float | None:
-    """The herd's fill: the median of its cut-outs' fills (None for no cut-outs)."""
+    """The herd's fill: the median of its cut-outs' fills.
+
+    Parameters
+    ----------
+    fills : iterable of float
+
+    Returns
+    -------
+    float or None
+        None for no cut-outs.
+    """
     values = list(fills)
     return float(np.median(values)) if values else None
 
@@ -111,11 +169,24 @@ def cut_flags(
     rect: Box | None = None,
     herd_fill: float | None = None,
 ) -> tuple[str, ...]:
-    """What to look at in a cut (keys of ``FLAG_TEXT``), in a fixed order.
+    """What to look at in a cut, in a fixed order.
 
-    ``mask`` covers ``bbox`` (x, y, w, h); ``rect`` is the rectangle it was cut from
-    (default: the bbox), whose fill is compared with ``herd_fill`` (``median_fill`` of the
-    other cut-outs' ``FlagMemo.fill``; None: no herd, no "small").
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray
+        The cut, covering ``bbox`` (x, y, w, h).
+    bbox : (x, y, w, h)
+    image_shape : (H, W)
+    rect : (x, y, w, h), optional
+        The rectangle it was cut from (default: the bbox), whose fill is compared with
+        ``herd_fill``.
+    herd_fill : float, optional
+        ``median_fill`` of the other cut-outs' ``FlagMemo.fill`` (None: no "small").
+
+    Returns
+    -------
+    tuple of str
+        Keys of ``FLAG_TEXT``.
     """
     fill = box_fill(int(np.count_nonzero(mask)), rect or bbox)
     return _with_small(shape_flags(mask, bbox, image_shape), fill, herd_fill)
@@ -134,6 +205,17 @@ def snapshot_flags(
 
     The rule the snapshot list, the cut panel's status line and the CLI all apply (a
     ``FlagMemo`` keeps its per-mask parts for a list shown on every edit).
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    image_shape : (H, W)
+    others : iterable of Snapshot
+
+    Returns
+    -------
+    tuple of str
+        Keys of ``FLAG_TEXT``.
     """
     return FlagMemo().flags_of(snapshot, image_shape, others)
 
@@ -221,7 +303,17 @@ def _median_without(herd: np.ndarray, fill: float) -> float | None:
 
 
 def describe_flags(flags: Iterable[str]) -> str:
-    """The flags as words, e.g. 'in several pieces, touches the photo's border'."""
+    """The flags as words, e.g. 'in several pieces, touches the photo's border'.
+
+    Parameters
+    ----------
+    flags : iterable of str
+        Keys of ``FLAG_TEXT``.
+
+    Returns
+    -------
+    str
+    """
     return ", ".join(FLAG_TEXT[f] for f in flags)
 
 
@@ -239,7 +331,25 @@ def new_snapshot(
     ``cut_rect`` is the rectangle it was cut from (None for a mask made elsewhere),
     ``by_hand`` whether the user corrected it by hand (it is then locked).
 
-    Raises ``MaskError`` for an empty mask and for an unknown view.
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+    mask : (h, w) bool ndarray
+        Covering ``bbox``.
+    bbox : (x, y, w, h)
+    name : str
+    cut_rect : (x, y, w, h), optional
+    by_hand : bool
+
+    Returns
+    -------
+    Snapshot
+
+    Raises
+    ------
+    MaskError
+        An empty mask, or an unknown view.
     """
     if view_id not in project.views:
         known = ", ".join(project.views) or "none"
@@ -258,6 +368,14 @@ def looks_like_mask(image: np.ndarray) -> bool:
     a varying alpha channel over an RGB of at most two colours.
 
     Judged on a grid of about 100 000 pixels (a photo shows many levels there).
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, C) uint8 ndarray
+
+    Returns
+    -------
+    bool
     """
     image = np.asarray(image)
     step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / 100_000)))
