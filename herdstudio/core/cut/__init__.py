@@ -62,6 +62,7 @@ Public functions, by module:
   ``fg_box``
 - ``edges.full_resolution_mask``: The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the
   working mask ``fg``.
+- ``initial.shrink``: An image reduced by area averaging, over every k-th pixel from far larger.
 - ``initial.working_image``: The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab.
 - ``initial.rect_labels``: Sure background outside ``box`` (x0, y0, x1, y1), a probable-background
   band
