@@ -3,6 +3,7 @@
 Public functions, by module:
 
 - ``accept.members_of``: The accepted cut-outs of a view (the herd prior of a new cut).
+- ``accept.is_unlocked``: True for a cut a joint cut or Accept may take pixels back from.
 - ``accept.count_pieces``: 8-connected pieces of at least ``MIN_PIECE_SHARE`` of the mask.
 - ``accept.shape_flags``: The flags a mask earns alone: several pieces, the photo's border.
 - ``accept.box_fill``: The share of a box that a number of animal pixels fill.
@@ -19,11 +20,13 @@ Public functions, by module:
 - ``hand_edits.apply_edit``: Apply a brush, eraser or polygon edit to a mask and its box.
 - ``herd.herd_cut``: ``segmentation.grabcut`` with the view's accepted cut-outs as prior.
 - ``joint.joint_cut``: Cut several boxes together: each pixel to one animal or the background.
+- ``together.boxes_overlap``: True when two boxes (x, y, w, h) share a pixel.
 - ``together.cut_all``: Herd cuts left to right, then ``joint_cut`` shares out what they claim.
 - ``together.cut_one``: ``herd_cut``; a rectangle an earlier unlocked cut took is cut anyway.
 - ``expansion.alpha_expansion``: Multi-label graph cut (Potts, contrast-sensitive) by max-flow.
 - ``engine.load_engine``: The cut engine by name: herd-aware GrabCut or a SAM ONNX model.
 - ``sam_model.SamModel``: A Segment Anything encoder and decoder as ONNX files.
+- ``sam_model.model_files``: The encoder and decoder files a model path names (checked to exist).
 - ``snapping.snap_lasso``: Lasso clicks joined along the photo's edges (IntelligentScissorsMB).
 - ``snapping.snap_stroke``: A brush stroke grown to the superpixels it covers.
 - ``shape_prior.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
@@ -59,6 +62,7 @@ Public functions, by module:
   ``fg_box``
 - ``edges.full_resolution_mask``: The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the
   working mask ``fg``.
+- ``initial.shrink``: An image reduced by area averaging, over every k-th pixel from far larger.
 - ``initial.working_image``: The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab.
 - ``initial.rect_labels``: Sure background outside ``box`` (x0, y0, x1, y1), a probable-background
   band

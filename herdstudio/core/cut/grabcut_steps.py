@@ -34,6 +34,10 @@ CONVERGED = 0.001
 """GrabCut stops iterating early once an iteration flips at most this share of the crop's
 pixels (the rest would change next to nothing and cost ~0.1 s each on a 300 px crop)."""
 
+RETRY_ITERATIONS = 3
+"""GrabCut iterations of a second try within one cut (the plausibility retry seeded at
+the box's centre, the herd cut's reruns): each starts near an answer."""
+
 REFINE_REACH = 0.25
 """A refine changes labels only this far (share of the box's longer side) from its strokes."""
 
@@ -192,6 +196,26 @@ class Work:
         x1 = max(x0 + 1, math.ceil((x + w - cx0) * sx))
         y1 = max(y0 + 1, math.ceil((y + h - cy0) * sy))
         return x0, y0, x1, y1
+
+    def on_grid(self, pieces: Sequence[tuple[np.ndarray, Box]]) -> np.ndarray:
+        """Pixels of ``pieces`` ((h, w) bool mask, its bbox (x, y, w, h)) on the working
+        grid: a byte canvas of the crop reduced by ``initial.shrink`` (no photo-sized
+        canvas; on 24 MP a sample of the crop, not every pixel, is averaged).
+
+        Returns
+        -------
+        (H', W') bool ndarray
+            True where the pieces cover more than half of a working pixel.
+        """
+        cx0, cy0, cx1, cy1 = self.crop
+        canvas = np.zeros((cy1 - cy0, cx1 - cx0), np.uint8)
+        for mask, (x, y, w, h) in pieces:
+            x0, y0, x1, y1 = max(x, cx0), max(y, cy0), min(x + w, cx1), min(y + h, cy1)
+            if x1 > x0 and y1 > y0:
+                part = canvas[y0 - cy0 : y1 - cy0, x0 - cx0 : x1 - cx0]
+                part[mask[y0 - y : y1 - y, x0 - x : x1 - x]] = 255
+        size = (self.pixels.shape[1], self.pixels.shape[0])
+        return cut_init.shrink(canvas, size) > 127
 
     def paint(self, labels: np.ndarray, strokes: Sequence[Stroke]) -> np.ndarray:
         return paint_labels(labels, strokes, offset=self.offset, scale=self.scale_xy)

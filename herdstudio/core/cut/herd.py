@@ -74,21 +74,12 @@ class HerdOptions:
     shape: bool = True
 
 
-def _full(members: Sequence[Member], shape: tuple[int, int]) -> np.ndarray:
-    """Every member's pixels on a photo-sized canvas."""
-    out = np.zeros(shape, bool)
-    for member in members:
-        x, y, w, h = member.bbox
-        out[y : y + h, x : x + w] |= member.mask
-    return out
-
-
 def _working_mask(full: np.ndarray, work: cutting.Work) -> np.ndarray:
     """A photo-sized bool mask resampled onto the crop's working grid."""
     x0, y0, x1, y1 = work.crop
     h, w = work.pixels.shape[:2]
     crop = full[y0:y1, x0:x1].astype(np.uint8) * 255
-    return cv2.resize(crop, (w, h), interpolation=cv2.INTER_AREA) > 127
+    return cut_init.shrink(crop, (w, h)) > 127
 
 
 def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.random.Generator):
@@ -132,7 +123,7 @@ class _Setup:
             labels[_working_mask(initial, work) & (labels != cv2.GC_BGD)] = cv2.GC_PR_FGD
         excluded = np.zeros(labels.shape, bool)
         if options.avoid_accepted and members:
-            excluded = _working_mask(_full(members, shape), work)
+            excluded = work.on_grid([(m.mask, m.bbox) for m in members])
             labels[excluded] = cv2.GC_BGD
         count = int(STRIP_SHARE * work.pixels.shape[0] * work.pixels.shape[1])
         strip = _strip(image, members, count, rng) if options.colour else None
@@ -256,10 +247,11 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     if initial is None:
         start = setup.background_like(start, strokes)
     labels = setup.run(start, iterations, steps)
+    again = min(iterations, cutting.RETRY_ITERATIONS)  # the reruns below start near an answer
     sides = setup.spill_sides(labels) if members and initial is None else []
     if sides:  # it ran into a neighbour: start again with a band of background there
-        steps.total += iterations
-        trimmed = setup.run(work.paint(setup.banded(sides), strokes), iterations, steps)
+        steps.total += again
+        trimmed = setup.run(work.paint(setup.banded(sides), strokes), again, steps)
         if setup.found(trimmed) >= SPILL_KEEP * setup.found(labels):
             labels = trimmed
     seeded = setup.found(labels) < seg.COLLAPSE_FRACTION and not any(
@@ -269,16 +261,16 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     if (options.shape and members and initial is None) and (
         small or setup.spans(labels) < SPAN_TRIGGER
     ):
-        steps.total += iterations
+        steps.total += again
         evidence = setup.evidence()
         prior = shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
         shaped = prior_labels(setup.labels, box, prior, evidence)
-        candidates = [labels, setup.run(work.paint(shaped, strokes), iterations, steps)]
+        candidates = [labels, setup.run(work.paint(shaped, strokes), again, steps)]
         if seeded or (not strokes and setup.spans(labels) < seg.PLAUSIBLE_SPAN):
-            candidates.append(setup.seeded(strokes, iterations, steps))
+            candidates.append(setup.seeded(strokes, again, steps))
         return work, max(candidates, key=lambda c: setup.agreement(c, prior))
     if seeded:  # found nothing: seed a core at the centre, as grabcut does
-        labels = setup.seeded(strokes, iterations, steps)
+        labels = setup.seeded(strokes, again, steps)
     return work, labels
 
 
@@ -296,11 +288,36 @@ def herd_cut(
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> cutting.CutResult:
-    """Cut the animal in ``rect`` (x, y, w, h) with the view's accepted ``members`` as prior.
+    """Cut the animal in ``rect`` with the view's accepted ``members`` as prior.
 
-    Arguments as ``segmentation.grabcut``; ``initial`` is a photo-sized bool mask to start
-    from instead of the rectangle (a snapshot edited again; not among ``members``).
-    Without members and ``initial`` this is ``grabcut``. Raises as ``grabcut`` does.
+    Without members and ``initial`` this is ``segmentation.grabcut``.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB.
+    rect : (x, y, w, h)
+        The box around the animal, photo pixels.
+    members : sequence of Member
+        The view's accepted cut-outs (bool mask covering its bbox).
+    strokes, previous, iterations, max_side, progress, rng
+        As ``segmentation.grabcut``.
+    initial : (H, W) bool ndarray, optional
+        A mask to start from instead of the rectangle (a snapshot edited again; not
+        among ``members``).
+    options : HerdOptions
+        Which herd priors to use.
+
+    Returns
+    -------
+    CutResult
+        As ``segmentation.grabcut``; accepted pixels are never in it (unless under a
+        foreground stroke, or ``options.avoid_accepted`` is off).
+
+    Raises
+    ------
+    ImageError, MaskError, Cancelled
+        As ``segmentation.grabcut``.
     """
     members = tuple(m for m in members if m.mask.any())
     if not members and initial is None:

@@ -134,7 +134,7 @@ def make_commands(panel: CutPanel) -> dict[str, QAction]:
 
 
 def build_toolbar(panel: CutPanel) -> ToolPanel:
-    """The tool bar: view, tools, brush size, herd commands, mask controls, cut commands."""
+    """The tool bar: view, tools, brush size, herd commands and engine, masks, cut commands."""
     bar = ToolPanel("cutTools")
     bar.addWidget(QLabel(" View "))
     bar.addWidget(panel.view_box)
@@ -148,6 +148,7 @@ def build_toolbar(panel: CutPanel) -> ToolPanel:
     bar.addSeparator()
     for name in ("snap", "similar", "cut_all", "herd"):
         bar.addAction(panel.actions_by_name[name])
+    bar.addWidget(panel.engine_setting)
     bar.addSeparator()
     bar.addWidget(panel.mask_controls)
     bar.addSeparator()

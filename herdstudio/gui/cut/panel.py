@@ -33,6 +33,7 @@ from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.gui.canvas import ImageCanvas
 from herdstudio.gui.cut import actions
 from herdstudio.gui.cut.controller import CutController
+from herdstudio.gui.cut.engine_setting import EngineSetting
 from herdstudio.gui.cut.masks import MaskControls
 from herdstudio.gui.cut.overlays import CutOverlays
 from herdstudio.gui.cut.proposals import ProposalList, ProposalPicker
@@ -87,6 +88,8 @@ class CutPanel(QWidget):
         self.addAction(self.mask_controls.hide_action)
         self.picker = ProposalPicker(self)
         self.proposal_list = ProposalList(self)
+        self.engine_setting = EngineSetting(self.controller, self)
+        self.engine_setting.message.connect(self._say)
         self._make_tools()
         self._build_layout()
         self.controller.drafts.changed.connect(self._render)
@@ -114,6 +117,7 @@ class CutPanel(QWidget):
 
     def _build_layout(self) -> None:
         self.tool_panel = bar = actions.build_toolbar(self)
+        self.actions_by_name["accept"].setObjectName("acceptAction")
         splitter = QSplitter(Qt.Orientation.Horizontal)
         splitter.addWidget(self.canvas)
         side = QSplitter(Qt.Orientation.Vertical)
