@@ -46,7 +46,26 @@ _BVH_KEYWORDS = {"HIERARCHY", "ROOT", "JOINT", "END", "SITE", "OFFSET", "CHANNEL
 
 
 def euler_zxy(quaternions: np.ndarray) -> np.ndarray:
-    """(..., 3) intrinsic Z, X, Y angles in degrees of (..., 4) (w, x, y, z) quaternions."""
+    """Intrinsic Z, X, Y angles in degrees of unit quaternions (BVH's channel order).
+
+    Parameters
+    ----------
+    quaternions : (..., 4) float ndarray
+        (w, x, y, z).
+
+    Returns
+    -------
+    (..., 3) float ndarray
+        Degrees.
+
+    Examples
+    --------
+    A quarter turn about y (up) is all Y:
+
+    >>> half = np.sqrt(0.5)
+    >>> (euler_zxy(np.array([half, 0.0, half, 0.0])).round(6) + 0.0).tolist()
+    [0.0, 0.0, 90.0]
+    """
     q = np.asarray(quaternions, float)
     shape = q.shape[:-1]
     xyzw = q.reshape(-1, 4)[:, [1, 2, 3, 0]]
@@ -61,7 +80,29 @@ def bvh_text(
     fps: float,
     scale: float = 1.0,
 ) -> str:
-    """A BVH file: ``template`` as the hierarchy, (L, J, 4) local rotations, (L, 3) root path."""
+    """A BVH file: ``template`` as the hierarchy, local rotations and the root's path.
+
+    Parameters
+    ----------
+    template : Template
+    rotations : (F, J, 4) float ndarray
+        Each frame's local joint rotations, (w, x, y, z), in template order.
+    translations : (F, 3) float ndarray
+        The root's position per frame, metres.
+    fps : float
+        The frame rate (``Frame Time`` is its inverse).
+    scale : float
+        Multiplies every offset and translation (BVH units per metre).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ExportError
+        For shapes that do not fit the template, no frames or a frame rate <= 0.
+    """
     rotations = np.asarray(rotations, float)
     translations = np.asarray(translations, float) * scale
     frames, joints = rotations.shape[:2]
@@ -220,8 +261,24 @@ def _root_offset(project: Project, snapshot_id: str) -> np.ndarray:
 
 
 def bvh_names(names: tuple[str, ...] | list[str]) -> list[str]:
-    """Joint names as BVH readers parse them: one token of ASCII letters, digits and
-    ``_ - . :`` (anything else becomes ``_``), never a keyword, each one unique."""
+    """Joint names as BVH readers parse them.
+
+    Each becomes one token of ASCII letters, digits and ``_ - . :`` (anything else becomes
+    ``_``), never a keyword, each one unique.
+
+    Parameters
+    ----------
+    names : sequence of str
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> bvh_names(["left knee", "End", "left knee"])
+    ['left_knee', 'End_', 'left_knee_2']
+    """
     out: list[str] = []
     for name in names:
         token = _BVH_UNSAFE.sub("_", name.encode("ascii", "replace").decode("ascii")) or "joint"

@@ -129,7 +129,17 @@ class PipelineReport:
 
 
 def edit_text(report: PipelineReport) -> str:
-    """``Compute 2 cycles, 7 fits`` from the computed records (the undo entry's label)."""
+    """The undo entry's label from the computed records, e.g. ``Compute 2 cycles, 7 fits``.
+
+    Parameters
+    ----------
+    report : PipelineReport
+
+    Returns
+    -------
+    str
+        "Update the results" when nothing was computed.
+    """
     parts = []
     for step in STEP_NAMES:
         n = report.count("computed", step)

@@ -22,8 +22,23 @@ _HEADING_OFF = "auto heading is off"
 
 
 class Run:
-    """One ``ensure``: the steps in order on the detached ``project``, with the progress
-    bookkeeping across them."""
+    """One ``ensure``: the steps in order on the detached ``project``, and their progress.
+
+    Parameters
+    ----------
+    project : Project
+        The detached copy the steps compute on.
+    report : PipelineReport
+        Filled in as the steps run.
+    progress : callable ``(done, total) -> None`` or None
+        Over all steps; may raise ``Cancelled``.
+    log : callable or None
+        Receives one line per step record (reused ones only with a note).
+    forced : set of str
+        Steps recomputed even when up to date.
+    hand_kept : bool
+        Recompute hand-corrected fits too (they are kept otherwise), as ``ensure``'s.
+    """
 
     def __init__(
         self,

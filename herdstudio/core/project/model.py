@@ -71,9 +71,17 @@ def as_rng(rng: RngLike) -> np.random.Generator:
 class View:
     """One source photo of the herd, seen along one axis, fitted with one template.
 
-    ``image`` is a path relative to the project folder (``images/...``); in a project
-    that was never saved it may be an absolute path, and saving copies the file in.
-    ``template`` is a built-in template name or a project-relative path to a JSON file.
+    Attributes
+    ----------
+    id : str
+    image : str
+        A path relative to the project folder (``images/...``); in a project that was never
+        saved it may be an absolute path, and saving copies the file in.
+    axis : str or (float, float, float)
+        The direction from the animal to the camera: a name (``"side"``, ``"top"``...) or a
+        vector in model coordinates (``check.parse_axis``).
+    template : str
+        A built-in template name or a project-relative path to a JSON file.
     """
 
     id: str
@@ -86,14 +94,34 @@ class View:
 class Snapshot:
     """One animal cut out of a view's photo.
 
-    ``mask`` covers exactly ``bbox`` (``mask.shape == (h, w)``), so a 24-megapixel photo
-    with twenty animals does not keep twenty photo-sized masks. ``flipped`` mirrors the
-    animal horizontally so it faces the herd's heading; ``excluded`` keeps it out of the
-    ordering without deleting it. ``cut_rect`` (x, y, w, h) is the rectangle the animal
-    was cut from (clipped to the photo), which the "much smaller than the herd" check
-    measures its fill in; None for masks added from files or imported (the bbox serves).
-    ``by_hand`` marks a cut the user corrected by hand (brush, eraser, lasso, polygon): it
-    is locked, so a joint cut or a new animal's Accept never changes it.
+    Attributes
+    ----------
+    id : str
+    view : str
+        The id of its view.
+    mask : (h, w) bool ndarray
+        Covers exactly ``bbox``, so a 24-megapixel photo with twenty animals does not keep
+        twenty photo-sized masks; frozen (read-only).
+    bbox : (x, y, w, h) tuple of int
+        In photo pixels.
+    flipped : bool
+        Mirrors the animal horizontally so it faces the herd's heading.
+    excluded : bool
+        Keeps it out of the ordering without deleting it.
+    name : str
+        The user's name for it ("" shows the id).
+    cut_rect : (x, y, w, h) tuple of int or None
+        The rectangle the animal was cut from (clipped to the photo), which the "much
+        smaller than the herd" check measures its fill in; None for masks added from files
+        or imported (the bbox serves).
+    by_hand : bool
+        The user corrected the cut by hand (brush, eraser, lasso, polygon): it is locked, so
+        a joint cut or a new animal's Accept never changes it.
+
+    Raises
+    ------
+    ValueError
+        For a mask that is not 2-D bool of the bbox's size, or a malformed ``cut_rect``.
     """
 
     id: str
@@ -134,8 +162,13 @@ class Snapshot:
 class OrderingConstraints:
     """What the user fixed by hand for one view's ordering; the optimizer respects it.
 
-    ``extremes`` forces the two extremal nodes; ``pinned`` is a partial order: these
-    snapshot ids must appear in the cycle, in this relative order.
+    Attributes
+    ----------
+    extremes : (str, str) or None
+        The two extremal snapshots of a half cycle, forced.
+    pinned : tuple of str
+        A partial order: these snapshot ids must appear in the cycle, in this relative
+        order.
     """
 
     extremes: tuple[str, str] | None = None
@@ -154,7 +187,46 @@ OUTLIER_C = 2.0
 
 @dataclass(frozen=True, slots=True)
 class Parameters:
-    """Tuning parameters of every step, saved with the project (the defaults are the method's)."""
+    """Tuning parameters of every step, saved with the project (the defaults are the method's).
+
+    Ranges and choices are in ``PARAMETER_RANGES`` and ``PARAMETER_CHOICES``.
+
+    Attributes
+    ----------
+    points : int
+        Contour points sampled per silhouette for its shape contexts.
+    shape_method, shape_cost : str
+        The shape-distance implementation and histogram cost.
+    rotation_invariant : bool
+        Shape contexts measured in each point's tangent frame.
+    lambda1, lambda2 : float
+        The weights of the unevenness and coverage terms of the path cost (Eq. 5).
+    outlier_c : float
+        ``c`` of the outlier threshold mu + c * sigma.
+    cycle : {"auto", "half", "full"}
+        The kind of cycle to look for.
+    optimizer : str
+        The motion-path search.
+    seed : int
+        Seeds every random step, so a run is repeatable.
+    fit_method : {"default", "random"}
+        The skeleton fit's search.
+    fps : float
+        Frames per second of playback and exports.
+    feather : float
+        The sprites' inward alpha ramp, output pixels.
+    match_colors : bool
+        Even out the sprites' lightness where the coats are alike (``tone``).
+    auto_heading : bool
+        Estimate each snapshot's facing and flip those facing away from the herd.
+    normalize_size : bool
+        Scale every frame of a cycle to one body size (off: keep the photo's sizes).
+    leave_out_partial : bool
+        Leave snapshots cut off by the photo's edge out of the ordering.
+    leave_out_view_pose : bool
+        Leave out front and rear views, lying animals, pieces and calves that would break
+        the cycle.
+    """
 
     points: int = SHAPE_POINTS
     shape_method: str = "herdstudio"
@@ -208,9 +280,25 @@ _RESULT_VALUE = {"edit": "value", "result": True}
 class Project:
     """The one mutable container: views, snapshots, parameters and computed results.
 
-    ``folder`` is where the project was loaded from or last saved to (None if never).
-    ``holds`` maps a snapshot id to how many frame steps it is shown (``core.project.holds``).
     Dicts keep insertion order, which is the order snapshots are shown in.
+
+    Attributes
+    ----------
+    views, snapshots : dict of str to View, Snapshot
+        By id.
+    parameters : Parameters
+    constraints : dict of str to OrderingConstraints
+        By view id.
+    holds : dict of str to float
+        How many frame steps a snapshot is shown (``core.project.holds``); 1 when absent.
+    distances, cycles, headings : dict of str to Distances, Cycle, Heading
+        The results per view id.
+    fits : dict of str to Fit
+        By snapshot id.
+    link : Link or None
+        The link of the two views' cycles.
+    folder : Path or None
+        Where the project was loaded from or last saved to (None if never).
     """
 
     views: dict[str, View] = field(default_factory=dict, metadata=_TABLE)

@@ -47,8 +47,23 @@ class ProjectFiles(Protocol):
 class Entry:
     """Where one result is read or written: its key, its view and what it may refer to.
 
-    ``check`` and ``files`` serve decoding, ``snapshots`` and ``matrix`` (which names a
-    distance matrix's file) encoding; ``done`` holds the fields decoded so far.
+    Attributes
+    ----------
+    project : Project
+    key : str
+        The result's key in its table (a view or snapshot id; "" for the link).
+    view : str or None
+        The view it belongs to.
+    check : Checker or None
+        Typed reads, for decoding.
+    files : ProjectFiles or None
+        The folder's files, for decoding (distance matrices).
+    matrix : callable or None
+        Names a distance matrix's file, for encoding.
+    result : Any
+        The result being encoded.
+    done : dict
+        The fields decoded so far.
     """
 
     project: Project

@@ -37,9 +37,16 @@ STALE_TEMP_SECONDS = 3600
 class SavePlan:
     """Names every file of the project being saved and records what must be written.
 
-    ``encode_project`` calls its ``name_*`` methods; ``write_files`` then writes what is
-    not in place yet. It also serves as the ``ProjectFiles`` of the in-memory arrays, so
-    that the document can be validated before anything touches the disk.
+    ``encode_project`` calls its ``name_*`` methods; ``write_files`` then writes what is not
+    in place yet. It also serves as the ``ProjectFiles`` of the in-memory arrays, so that the
+    document can be validated before anything touches the disk.
+
+    Parameters
+    ----------
+    project : Project
+        The project being saved (read only).
+    target : Path
+        The folder it is saved to (its own folder, or a new one for Save as).
     """
 
     def __init__(self, project: Project, target: Path):
