@@ -17,7 +17,7 @@ evaluation cheap (``aggregate_cost``).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,9 +166,62 @@ def batch_costs(
     )
 
 
-def removal_deltas(
-    d: np.ndarray, d2: np.ndarray, a: np.ndarray, v: np.ndarray, b: np.ndarray
+def step_deltas(
+    new: Sequence[np.ndarray], old: Sequence[np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray]:
-    """How the sums of steps (``d``) and of squared steps (``d2``) change when each node
-    ``v`` is cut out from between its neighbours ``a`` and ``b`` (arrays of node indices)."""
-    return d[a, b] - d[a, v] - d[v, b], d2[a, b] - d2[a, v] - d2[v, b]
+    """How the sums of steps and of squared steps change when the steps ``old`` give way
+    to the steps ``new`` (arrays of step lengths, added then subtracted left to right).
+
+    Parameters
+    ----------
+    new, old : sequence of float ndarray
+        Step lengths that come and go, all of one (broadcastable) shape.
+
+    Returns
+    -------
+    (float ndarray, float ndarray)
+        The change of the step sum and of the squared step sum.
+    """
+    ds1, ds2 = new[0], new[0] * new[0]
+    for step in new[1:]:
+        ds1, ds2 = ds1 + step, ds2 + step * step
+    for step in old:
+        ds1, ds2 = ds1 - step, ds2 - step * step
+    return ds1, ds2
+
+
+def swap_deltas(
+    at: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    u: np.ndarray,
+    v: np.ndarray,
+    around_u: tuple[np.ndarray, np.ndarray],
+    around_v: tuple[np.ndarray, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray]:
+    """How the sums of steps and of squared steps change when nodes ``u`` and ``v`` (never
+    neighbours on the path) trade places; ``around_u`` are u's (previous, next) nodes.
+
+    Parameters
+    ----------
+    at : callable ``(a, b) -> d[a, b]``
+        Gathers distances of node index arrays.
+    u, v : int ndarray
+        The nodes that trade places, one pair per element.
+    around_u, around_v : (int ndarray, int ndarray)
+        Each node's previous and next node on the path.
+
+    Returns
+    -------
+    (float ndarray, float ndarray)
+        The change of the step sum and of the squared step sum.
+    """
+    (ua, ub), (va, vb) = around_u, around_v
+    new = [at(ua, v), at(v, ub), at(va, u), at(u, vb)]
+    return step_deltas(new, [at(ua, u), at(u, ub), at(va, v), at(v, vb)])
+
+
+def removal_deltas(
+    d: np.ndarray, a: np.ndarray, v: np.ndarray, b: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """How the sums of steps and of squared steps change when each node ``v`` is cut out
+    from between its neighbours ``a`` and ``b`` (arrays of node indices into ``d``)."""
+    return step_deltas([d[a, b]], [d[a, v], d[v, b]])

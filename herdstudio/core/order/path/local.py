@@ -20,7 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path.cost import aggregate_cost, min_length, removal_deltas
+from herdstudio.core.order.path.cost import (
+    aggregate_cost,
+    min_length,
+    removal_deltas,
+    swap_deltas,
+)
 from herdstudio.core.order.path.search import Problem, SearchResult, pinned_ok
 from herdstudio.core.project.model import Progress
 
@@ -88,6 +93,10 @@ class _Neighbourhood:
             )
         )
 
+    def _at(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``d[a, b]`` (broadcast)."""
+        return self.d[a, b]
+
     def _moves(self) -> Iterator[_Move]:
         yield from (
             self._insert(),
@@ -116,7 +125,7 @@ class _Neighbourhood:
 
     def _removal_deltas(self, positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         v, a, b = self.p[positions], self.prev_of[positions], self.next_of[positions]
-        return removal_deltas(self.d, self.d2, a, v, b)
+        return removal_deltas(self.d, a, v, b)
 
     def _remove(self) -> _Move | None:
         pos = self.removable
@@ -227,14 +236,8 @@ class _Neighbourhood:
         if len(pos) < 2:
             return None
         i, j = pos[:, None], pos[None, :]
-        u, v = self.p[i], self.p[j]
-        ua, ub, va, vb = self.prev_of[i], self.next_of[i], self.prev_of[j], self.next_of[j]
-        d, d2 = self.d, self.d2
-        ds1 = d[ua, v] + d[v, ub] + d[va, u] + d[u, vb] - d[ua, u] - d[u, ub] - d[va, v] - d[v, vb]
-        ds2 = (
-            d2[ua, v] + d2[v, ub] + d2[va, u] + d2[u, vb]
-            - d2[ua, u] - d2[u, ub] - d2[va, v] - d2[v, vb]
-        )  # fmt: skip
+        around = (self.prev_of[i], self.next_of[i]), (self.prev_of[j], self.next_of[j])
+        ds1, ds2 = swap_deltas(self._at, self.p[i], self.p[j], *around)
         invalid = j <= i + 1
         if self.full:
             invalid = invalid | ((i == 0) & (j == self.length - 1))

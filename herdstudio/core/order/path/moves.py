@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.order.path.cost import aggregate_cost, min_length, removal_deltas
+from herdstudio.core.order.path.cost import aggregate_cost, min_length, step_deltas, swap_deltas
 from herdstudio.core.order.path.search import Problem, pinned_ok
 
 IMPROVEMENT = 1e-12
@@ -48,21 +48,27 @@ def neighbour_lists(distances: np.ndarray, k: int) -> np.ndarray:
 
 
 def carried_sums(d: np.ndarray, r: np.ndarray, old: list[int], new: list[int]) -> np.ndarray:
-    """``r`` (each node's summed distance to the path) of ``new``, from that of ``old``."""
+    """``r`` (each node's summed distance to the path) of ``new``, from that of ``old``.
+
+    ``d`` is symmetric, so the rows of the nodes that came and went are summed (one
+    contiguous read each) rather than their columns: the same numbers, added in the
+    same order.
+    """
     on, was = np.zeros(len(r), dtype=bool), np.zeros(len(r), dtype=bool)
     on[new], was[old] = True, True
     added, gone = np.flatnonzero(on & ~was), np.flatnonzero(was & ~on)
     if len(added) == 0 and len(gone) == 0:
         return r
-    return r + d[:, added].sum(axis=1) - d[:, gone].sum(axis=1)
+    return r + d[added].sum(axis=0) - d[gone].sum(axis=0)
 
 
 @dataclass(frozen=True, slots=True)
 class Graph:
-    """A problem with what every neighbourhood reuses: squared distances, candidate lists."""
+    """A problem with what every neighbourhood reuses: the flat matrix, candidate lists."""
 
     problem: Problem
-    d2: np.ndarray
+    flat: np.ndarray
+    """The distances raveled: ``d[a, b]`` is ``flat[a * N + b]``, gathered some 5x faster."""
     nn: np.ndarray
     keep: np.ndarray
     """Nodes that must stay on the path (extremes, pins)."""
@@ -72,18 +78,21 @@ class Graph:
         keep = np.zeros(problem.size, dtype=bool)
         keep[list(problem.extremes) + list(problem.pinned)] = True
         d = problem.distances
-        return cls(problem, d * d, neighbour_lists(d, k), keep)
+        return cls(problem, np.ascontiguousarray(d).ravel(), neighbour_lists(d, k), keep)
 
 
 @dataclass(frozen=True, slots=True)
 class _Moves:
-    """One kind of move over a grid: sum changes, validity, and a builder of the new path."""
+    """One kind of move: the sum changes of its allowed moves (flat), and their builder.
+
+    Only allowed moves are kept (a grid's disallowed cells are dropped before any
+    distance is gathered), in grid order, so the first of the cheapest is the same move.
+    """
 
     ds1: np.ndarray
     ds2: np.ndarray
     dlength: int
-    dpairs: np.ndarray | float
-    valid: np.ndarray
+    dpairs: np.ndarray | None
     build: Callable[[int], list[int]]
 
 
@@ -102,21 +111,20 @@ class SparseNeighbourhood:
         problem = graph.problem
         self.graph, self.path = graph, path
         self.full = problem.kind == "full"
-        self.d, self.d2, self.nn = problem.distances, graph.d2, graph.nn
+        self.d, self.flat, self.nn, self.n = problem.distances, graph.flat, graph.nn, problem.size
         p = np.asarray(path, dtype=np.intp)
         length = len(p)
         self.p, self.length = p, length
         positions = np.arange(length)
         self.pos_of = np.full(problem.size, -1, dtype=np.intp)
         self.pos_of[p] = positions
-        self.prev_of = p[(positions - 1) % length]
-        self.next_of = p[(positions + 1) % length]
+        self.prev_of = np.concatenate([p[-1:], p[:-1]])
+        self.next_of = np.concatenate([p[1:], p[:1]])
         self.edge_a = p if self.full else p[:-1]
         self.edge_b = self.next_of if self.full else p[1:]
-        self.w = self.d[self.edge_a, self.edge_b]
-        self.w2 = self.w * self.w
+        self.w = self.at(self.edge_a, self.edge_b)
         self.steps = len(self.w)
-        self.s1, self.s2 = float(self.w.sum()), float(self.w2.sum())
+        self.s1, self.s2 = float(self.w.sum()), float((self.w * self.w).sum())
         if r is None:
             members = np.zeros(problem.size)
             members[p] = 1.0
@@ -128,16 +136,19 @@ class SparseNeighbourhood:
         self.anchors = self.movable[near[self.movable]]
         self.removable = self.anchors[~graph.keep[p[self.anchors]]]
         edges = np.arange(self.steps)
-        self.edges = edges[near[edges] | near[(edges + 1) % length]]
-        self._insert_cand = np.zeros((0, 2 * self.nn.shape[1]), dtype=np.intp)
+        self.edges = edges if active is None else edges[near[edges] | near[(edges + 1) % length]]
         self.cost = self._aggregate(0.0, 0.0, 0, 0.0)
-        self.costed = 0  # moves costed by the last ``costs()``
+        self.costed = 0  # candidate moves looked at by the last ``costs()``, allowed or not
+
+    def at(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``d[a, b]`` (broadcast) through the flat matrix."""
+        return self.flat[a * self.n + b]
 
     def _aggregate(
         self,
         ds1: np.ndarray | float,
         ds2: np.ndarray | float,
-        dlength: int,
+        dlength: np.ndarray | int,
         dpairs: np.ndarray | float,
     ) -> np.ndarray | float:
         """Eq. 5 after moves that change the sums by these amounts."""
@@ -152,6 +163,20 @@ class SparseNeighbourhood:
             lambda2=problem.lambda2,
         )
 
+    def _batch(self, moves: list[_Moves]) -> np.ndarray:
+        """Eq. 5 after every move of several kinds, in one pass."""
+        if not moves:
+            return np.zeros(0)
+        sizes = [len(m.ds1) for m in moves]
+        dlength = np.repeat(np.array([m.dlength for m in moves], dtype=np.intp), sizes)
+        dpairs = [np.zeros(len(m.ds1)) if m.dpairs is None else m.dpairs for m in moves]
+        return self._aggregate(
+            np.concatenate([m.ds1 for m in moves]),
+            np.concatenate([m.ds2 for m in moves]),
+            dlength,
+            np.concatenate(dpairs),
+        )
+
     def sums_after(self, path: list[int]) -> np.ndarray:
         """``r`` of another path, updated from this one's by the nodes that came and went."""
         return carried_sums(self.d, self.r, self.path, path)
@@ -162,146 +187,142 @@ class SparseNeighbourhood:
         edges = self.edges
         a, b = self.edge_a[edges], self.edge_b[edges]
         cand = np.concatenate([self.nn[a], self.nn[b]], axis=1)
-        self._insert_cand = cand
-        valid = self.pos_of[cand] < 0
-        if not valid.any():
+        allowed = np.flatnonzero(self.pos_of[cand] < 0)
+        if len(allowed) == 0:
             return None
-        to, back, w = self.d[a[:, None], cand], self.d[cand, b[:, None]], self.w[edges][:, None]
-        ds1 = to + back - w
-        ds2 = to * to + back * back - w * w
-        width = cand.shape[1]
+        self.costed += cand.size
+        row = allowed // cand.shape[1]
+        v, edge = cand.ravel()[allowed], edges[row]
+        self._inserted = v, edge
+        ds1, ds2 = step_deltas([self.at(a[row], v), self.at(v, b[row])], [self.w[edge]])
 
         def build(flat: int) -> list[int]:
-            row, col = divmod(flat, width)
-            edge = int(edges[row])
-            return self.path[: edge + 1] + [int(cand[row, col])] + self.path[edge + 1 :]
+            at = int(edge[flat]) + 1
+            return self.path[:at] + [int(v[flat])] + self.path[at:]
 
-        return _Moves(ds1, ds2, 1, self.r[cand], valid, build)
-
-    def _removal(self, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        v, a, b = self.p[pos], self.prev_of[pos], self.next_of[pos]
-        return removal_deltas(self.d, self.d2, a, v, b)
+        return _Moves(ds1, ds2, 1, self.r[v], build)
 
     def _remove(self) -> _Moves | None:
         pos = self.removable
         if len(pos) == 0 or self.length - 1 < min_length(self.graph.problem.kind):
             return None
-        ds1, ds2 = self._removal(pos)
+        self.costed += len(pos)
+        v, a, b = self.p[pos], self.prev_of[pos], self.next_of[pos]
+        ds1, ds2 = step_deltas([self.at(a, b)], [self.at(a, v), self.at(v, b)])
 
         def build(flat: int) -> list[int]:
             i = int(pos[flat])
             return self.path[:i] + self.path[i + 1 :]
 
-        valid = np.ones(len(pos), dtype=bool)
-        return _Moves(ds1, ds2, -1, -self.r[self.p[pos]], valid, build)
+        return _Moves(ds1, ds2, -1, -self.r[v], build)
 
     def _replace(self) -> _Moves | None:
         pos = self.removable
         if len(pos) == 0:
             return None
-        u, a, b = self.p[pos][:, None], self.prev_of[pos][:, None], self.next_of[pos][:, None]
-        cand = np.concatenate([self.nn[self.prev_of[pos]], self.nn[self.next_of[pos]]], axis=1)
-        valid = self.pos_of[cand] < 0
-        ac, cb, au, ub = self.d[a, cand], self.d[cand, b], self.d[a, u], self.d[u, b]
-        ds1 = ac + cb - au - ub
-        ds2 = ac * ac + cb * cb - au * au - ub * ub
-        dpairs = self.r[cand] - self.d[u, cand] - self.r[u]
-        width = cand.shape[1]
+        before, after = self.prev_of[pos], self.next_of[pos]
+        cand = np.concatenate([self.nn[before], self.nn[after]], axis=1)
+        self.costed += cand.size
+        allowed = np.flatnonzero(self.pos_of[cand] < 0)
+        row = allowed // cand.shape[1]
+        c, u, a, b = cand.ravel()[allowed], self.p[pos][row], before[row], after[row]
+        new, old = [self.at(a, c), self.at(c, b)], [self.at(a, u), self.at(u, b)]
+        ds1, ds2 = step_deltas(new, old)
+        dpairs = self.r[c] - self.at(u, c) - self.r[u]
 
         def build(flat: int) -> list[int]:
-            row, col = divmod(flat, width)
             path = list(self.path)
-            path[int(pos[row])] = int(cand[row, col])
+            path[int(pos[row[flat]])] = int(c[flat])
             return path
 
-        return _Moves(ds1, ds2, 0, dpairs, valid, build)
+        return _Moves(ds1, ds2, 0, dpairs, build)
 
-    def _exchange(self, insert: _Moves | None, remove: _Moves | None) -> _Moves | None:
-        """One of the best removals with one of the best insertions elsewhere."""
+    def _exchange(
+        self, insert: _Moves | None, remove: _Moves | None, costs: np.ndarray
+    ) -> _Moves | None:
+        """One of the best removals with one of the best insertions elsewhere (``costs``:
+        those of the insertions, then of the removals)."""
         if insert is None or remove is None or self.steps < 3:
             return None
-        ins_cost = np.where(
-            insert.valid, self._aggregate(insert.ds1, insert.ds2, 1, insert.dpairs), np.inf
-        )
-        top_i = _best(ins_cost.ravel(), EXCHANGE_TOP)
-        top_r = _best(self._aggregate(remove.ds1, remove.ds2, -1, remove.dpairs), EXCHANGE_TOP)
+        count = len(insert.ds1)
+        top_i = _best(costs[:count], EXCHANGE_TOP)
+        top_r = _best(costs[count : count + len(remove.ds1)], EXCHANGE_TOP)
         if len(top_i) == 0 or len(top_r) == 0:
             return None
-        width = insert.valid.shape[1]
-        row, col = np.divmod(top_i, width)
-        v, edge = self._insert_cand[row, col], self.edges[row]
+        v, edge = self._inserted[0][top_i], self._inserted[1][top_i]
         pos = self.removable[top_r]
         u = self.p[pos]
-        ds1 = remove.ds1[top_r][:, None] + insert.ds1.ravel()[top_i][None, :]
-        ds2 = remove.ds2[top_r][:, None] + insert.ds2.ravel()[top_i][None, :]
-        dpairs = self.r[v][None, :] - self.d[u[:, None], v[None, :]] - self.r[u][:, None]
         near = (edge[None, :] == pos[:, None]) | (edge[None, :] == (pos[:, None] - 1) % self.length)
-        count = len(top_i)
+        self.costed += near.size
+        row, col = np.divmod(np.flatnonzero(~near), len(top_i))
+        ds1 = remove.ds1[top_r][row] + insert.ds1[top_i][col]
+        ds2 = remove.ds2[top_r][row] + insert.ds2[top_i][col]
+        dpairs = self.r[v][col] - self.at(u[row], v[col]) - self.r[u][row]
 
         def build(flat: int) -> list[int]:
-            row, col_ = divmod(flat, count)
-            i, at_edge = int(pos[row]), int(edge[col_])
+            i, at_edge = int(pos[row[flat]]), int(edge[col[flat]])
             path = self.path[:i] + self.path[i + 1 :]
             at = at_edge + 1 if at_edge < i else at_edge
-            return path[:at] + [int(v[col_])] + path[at:]
+            return path[:at] + [int(v[col[flat]])] + path[at:]
 
-        return _Moves(ds1, ds2, 0, dpairs, ~near, build)
+        return _Moves(ds1, ds2, 0, dpairs, build)
 
     # --- moves that keep the node set --------------------------------------------
 
-    def _or_opt(self) -> _Moves | None:
-        """Move a segment of 1-3 nodes so that its first or last node is next to one of its
-        neighbours (every segment length in one grid)."""
-        length, full = self.length, self.full
-        mov = self.movable
+    def _segments(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Or-opt's segments (start positions and lengths 1-3) with an active end."""
+        length, mov = self.length, self.movable
         marked = np.zeros(length, dtype=bool)
         marked[self.anchors] = True
         chosen, lengths = [], []
         for size in SEGMENTS:
-            if length - size < (3 if full else 2):
+            if length - size < (3 if self.full else 2):
                 continue
             fits = mov[mov + size - 1 <= mov[-1]]
             chosen.append(fits[marked[fits] | marked[fits + size - 1]])
             lengths.append(np.full(len(chosen[-1]), size, dtype=np.intp))
         if not chosen or sum(len(c) for c in chosen) == 0:
             return None
-        starts, sizes = np.concatenate(chosen), np.concatenate(lengths)
+        return np.concatenate(chosen), np.concatenate(lengths)
+
+    def _or_opt(self) -> _Moves | None:
+        """Move a segment of 1-3 nodes so that its first or last node is next to one of its
+        neighbours (every segment length in one grid: segment x candidate x side)."""
+        segments = self._segments()
+        if segments is None:
+            return None
+        starts, sizes = segments
+        length, k = self.length, self.nn.shape[1]
         first, last = self.p[starts], self.p[starts + sizes - 1]
-        a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
-        ab, af, lb = self.d[a, b], self.d[a, first], self.d[last, b]
-        rd1 = ab - af - lb
-        rd2 = ab * ab - af * af - lb * lb
-        k = self.nn.shape[1]
-        cand = np.concatenate([self.nn[first], self.nn[last]], axis=1)
-        cpos = self.pos_of[cand]
+        cpos = self.pos_of[np.concatenate([self.nn[first], self.nn[last]], axis=1)]
         q = np.empty((*cpos.shape, 2), dtype=cpos.dtype)  # edges (c, next c), (prev c, c)
         q[..., 0], q[..., 1] = cpos, cpos - 1
-        if full:
-            q = q % length
+        if self.full:
+            q %= length
         on = (cpos >= 0)[:, :, None]
-        rel = (q - (starts[:, None, None] - 1)) % length if full else q - starts[:, None, None] + 1
+        offset = starts[:, None, None] - 1
+        rel = (q - offset) % length if self.full else q - offset
         touches = (rel >= 0) & (rel <= sizes[:, None, None])
-        valid = on & ~touches & (q >= 0) & (q <= self.steps - 1)
-        qs = np.minimum(np.maximum(q, 0), self.steps - 1)
-        x, y = self.edge_a[qs], self.edge_b[qs]
-        # the way round that puts the neighbour c next to the node it is a neighbour of
-        flip = _flips(k)
-        f, t = first[:, None, None], last[:, None, None]
+        self.costed += q.size
+        allowed = np.flatnonzero(on & ~touches & (q >= 0) & (q <= self.steps - 1))
+        row, cell = np.divmod(allowed, 4 * k)
+        edge, flip = q.ravel()[allowed], _flips(k).ravel()[cell]
+        a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
+        rd1, rd2 = step_deltas([self.at(a, b)], [self.at(a, first), self.at(last, b)])
+        f, t = first[row], last[row]
         left, right = np.where(flip, t, f), np.where(flip, f, t)  # next to x, next to y
-        xl, ry, wq = self.d[x, left], self.d[right, y], self.w[qs]
-        ds1 = xl + ry - wq + rd1[:, None, None]
-        ds2 = xl * xl + ry * ry - wq * wq + rd2[:, None, None]
-        shape = ds1.shape
+        new = [self.at(self.edge_a[edge], left), self.at(right, self.edge_b[edge])]
+        ds1, ds2 = step_deltas(new, [self.w[edge]])
+        ds1, ds2 = ds1 + rd1[row], ds2 + rd2[row]
 
         def build(flat: int) -> list[int]:
-            row, col, which = np.unravel_index(flat, shape)
-            i, size, edge = int(starts[row]), int(sizes[row]), int(qs[row, col, which])
+            i, size, at_edge = int(starts[row[flat]]), int(sizes[row[flat]]), int(edge[flat])
             segment = self.path[i : i + size]
             rest = self.path[:i] + self.path[i + size :]
-            at = (edge if edge < i else edge - size) + 1
-            return rest[:at] + (segment[::-1] if flip[0, col, which] else segment) + rest[at:]
+            at = (at_edge if at_edge < i else at_edge - size) + 1
+            return rest[:at] + (segment[::-1] if flip[flat] else segment) + rest[at:]
 
-        return _Moves(ds1, ds2, 0, 0.0, valid, build)
+        return _Moves(ds1, ds2, 0, None, build)
 
     def _two_opt(self) -> _Moves | None:
         """Reverse path[i..j] so that a node's neighbour becomes its new neighbour."""
@@ -310,25 +331,22 @@ class SparseNeighbourhood:
             return None
         lo, hi = int(self.movable[0]), int(self.movable[-1])
         # from i: c in nn[prev(i)] gives j; from j: b in nn[next(j)] gives i
-        i1 = np.repeat(mov, self.nn.shape[1])
-        j1 = self.pos_of[self.nn[self.prev_of[mov]]].ravel()
-        j2 = np.repeat(mov, self.nn.shape[1])
-        i2 = self.pos_of[self.nn[self.next_of[mov]]].ravel()
-        i, j = np.concatenate([i1, i2]), np.concatenate([j1, j2])
+        rows = np.repeat(mov, self.nn.shape[1])
+        i = np.concatenate([rows, self.pos_of[self.nn[self.next_of[mov]]].ravel()])
+        j = np.concatenate([self.pos_of[self.nn[self.prev_of[mov]]].ravel(), rows])
         valid = (i >= lo) & (j <= hi) & (i < j) & (i >= 0)
         if self.full:
             valid &= ~((i == 0) & (j == self.length - 1))
-        i, j = np.where(valid, i, lo), np.where(valid, j, hi)
+        self.costed += len(i)
+        i, j = i[valid], j[valid]
         a, b, c, e = self.prev_of[i], self.p[i], self.p[j], self.next_of[j]
-        ac, be, ab, ce = self.d[a, c], self.d[b, e], self.d[a, b], self.d[c, e]
-        ds1 = ac + be - ab - ce
-        ds2 = ac * ac + be * be - ab * ab - ce * ce
+        ds1, ds2 = step_deltas([self.at(a, c), self.at(b, e)], [self.at(a, b), self.at(c, e)])
 
         def build(flat: int) -> list[int]:
             s, t = int(i[flat]), int(j[flat])
             return self.path[:s] + self.path[s : t + 1][::-1] + self.path[t + 1 :]
 
-        return _Moves(ds1, ds2, 0, 0.0, valid, build)
+        return _Moves(ds1, ds2, 0, None, build)
 
     def _swap(self) -> _Moves | None:
         """Exchange two nodes that are not neighbours, one next to the other's neighbour."""
@@ -343,17 +361,10 @@ class SparseNeighbourhood:
         valid = (j >= lo) & (j <= hi) & (gap >= 2)
         if self.full:
             valid &= gap <= self.length - 2
-        j = np.where(valid, j, i)
-        u, v = self.p[i], self.p[j]
+        self.costed += len(i)
+        i, j = i[valid], j[valid]
         ua, ub, va, vb = self.prev_of[i], self.next_of[i], self.prev_of[j], self.next_of[j]
-        d = self.d
-        new = d[ua, v], d[v, ub], d[va, u], d[u, vb]
-        old = d[ua, u], d[u, ub], d[va, v], d[v, vb]
-        ds1 = new[0] + new[1] + new[2] + new[3] - old[0] - old[1] - old[2] - old[3]
-        ds2 = (
-            new[0] * new[0] + new[1] * new[1] + new[2] * new[2] + new[3] * new[3]
-            - old[0] * old[0] - old[1] * old[1] - old[2] * old[2] - old[3] * old[3]
-        )  # fmt: skip
+        ds1, ds2 = swap_deltas(self.at, self.p[i], self.p[j], (ua, ub), (va, vb))
 
         def build(flat: int) -> list[int]:
             s, t = int(i[flat]), int(j[flat])
@@ -361,27 +372,22 @@ class SparseNeighbourhood:
             path[s], path[t] = path[t], path[s]
             return path
 
-        return _Moves(ds1, ds2, 0, 0.0, valid, build)
+        return _Moves(ds1, ds2, 0, None, build)
 
     # --- choosing ------------------------------------------------------------------
 
-    def _all(self) -> list[_Moves]:
-        insert, remove = self._insert(), self._remove()
-        moves = [insert, remove, self._replace(), self._exchange(insert, remove)]
-        moves.append(self._or_opt())
-        moves += [self._two_opt(), self._swap()]
-        return [m for m in moves if m is not None]
-
     def costs(self) -> np.ndarray:
-        """The cost after each candidate move, flat over every kind (inf: not allowed)."""
-        self._made = self._all()
-        costs = [
-            np.where(m.valid, self._aggregate(m.ds1, m.ds2, m.dlength, m.dpairs), np.inf).ravel()
-            for m in self._made
-        ]
-        self._offsets = np.cumsum([0, *(len(c) for c in costs)])
-        self.costed = int(self._offsets[-1])
-        return np.concatenate(costs) if costs else np.zeros(0)
+        """The cost after each allowed candidate move, flat over every kind."""
+        self.costed = 0
+        insert, remove = self._insert(), self._remove()
+        head = [m for m in (insert, remove, self._replace()) if m is not None]
+        head_costs = self._batch(head)
+        tail = [self._exchange(insert, remove, head_costs), self._or_opt()]
+        tail += [self._two_opt(), self._swap()]
+        tail = [m for m in tail if m is not None]
+        self._made = head + tail
+        self._offsets = np.cumsum([0, *(len(m.ds1) for m in self._made)])
+        return np.concatenate([head_costs, self._batch(tail)])
 
     def build(self, index: int) -> list[int]:
         """The path after move ``index`` of the last ``costs()`` (pinned order not checked)."""

@@ -66,6 +66,8 @@ def sparse_descend(
     is the path's ``r`` if known (see ``path.moves.carried_sums``).
     """
     steps, costed = 0, 0
+    size, full = graph.problem.size, graph.problem.kind == "full"
+    sides = _sides(path, size, full)
     while True:
         hood = SparseNeighbourhood(graph, path, sums, active)
         found = hood.best_move()
@@ -77,9 +79,10 @@ def sparse_descend(
             continue
         new = found[0]
         sums = hood.sums_after(new)
-        touched = changed_nodes(path, new, graph.problem.size, graph.problem.kind == "full")
+        new_sides = _sides(new, size, full)
+        touched = new_sides != sides
         active = touched if active is None else active | touched
-        path = new
+        path, sides = new, new_sides
         steps += 1
         if progress is not None and steps % PROGRESS_EVERY == 0:
             progress(0, 1)
