@@ -35,7 +35,8 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.core.cut.contours import sample_contour
-from herdstudio.core.order.shape_context import _opencv_matrix, distance_matrix
+from herdstudio.core.order.pairwise import opencv_matrix
+from herdstudio.core.order.shape_context import distance_matrix
 from herdstudio.core.project.disk.imageio import load_mask
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "mpeg7-dev"
@@ -100,7 +101,7 @@ def opencv_time(masks: list[np.ndarray], pairs: int | None, seed: int = 0) -> tu
     start = time.perf_counter()
     for subset in subsets:
         names = [str(k) for k in range(len(subset))]
-        _opencv_matrix(subset, rotation_invariant=False, workers=2, names=names, progress=None)
+        opencv_matrix(subset, rotation_invariant=False, workers=2, names=names, progress=None)
         count += len(subset) * (len(subset) - 1) // 2
     return (time.perf_counter() - start) / count, count
 

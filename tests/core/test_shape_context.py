@@ -11,6 +11,7 @@ import pytest
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.errors import Cancelled, MaskError, OrderingError
+from herdstudio.core.order import pairwise
 from herdstudio.core.order import shape_context as sc
 from herdstudio.core.project.disk.imageio import load_mask
 
@@ -158,7 +159,7 @@ def test_opencv_failures_are_reported(monkeypatch):
         def computeDistance(self, a, b):  # noqa: N802 - OpenCV's name
             raise cv2.error("bad contour")
 
-    monkeypatch.setattr(sc.cv2, "createShapeContextDistanceExtractor", Broken)
+    monkeypatch.setattr(pairwise.cv2, "createShapeContextDistanceExtractor", Broken)
     with pytest.raises(OrderingError, match="OpenCV's shape context failed on a and b"):
         sc.distance_matrix([ellipse(30, 10), ellipse(30, 20)], method="opencv", names=["a", "b"])
 

@@ -48,6 +48,10 @@ Public functions, by module:
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
 - ``ordering.compute_cycle``: The view's motion cycle, from its stored distances when fresh (else
   computed now).
+- ``path.cost.step_deltas``: How the sums of steps and of squared steps change when steps give way
+  to others.
+- ``path.cost.swap_deltas``: How those sums change when two nodes that are not neighbours trade
+  places.
 - ``path.cost.removal_deltas``: How the sums of steps and of squared steps change when each node is
   cut out from between its neighbours.
 - ``path.cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
@@ -99,6 +103,9 @@ Public functions, by module:
 - ``path.sparse.global_kick``: ``strength`` random valid moves anywhere on the path.
 - ``path.sparse.sparse_local_search``: Descend from the shortest path, then rounds of kick and
   descent on candidate lists (the default above 60 snapshots).
+- ``pairwise.blocks``: Upper-triangle block pairs covering every pair of an N x N matrix.
+- ``pairwise.run_blocks``: Run a function on every block on a thread pool, with progress and Stop.
+- ``pairwise.opencv_matrix``: OpenCV's ShapeContextDistanceExtractor on every pair, symmetrized.
 - ``shape_context.shape_context_counts``: Log-polar shape-context bin counts of one or many point
   sets.
 - ``shape_context.shape_contexts``: Normalized shape contexts: ``shape_context_counts / (n - 1)``,

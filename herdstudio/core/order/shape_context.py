@@ -27,18 +27,17 @@ Euclidean cost the GEMM runs in float32 on integer counts, where it is exact.
 
 from __future__ import annotations
 
+import functools
 import os
-import threading
-from collections.abc import Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-import cv2
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from herdstudio.core.cut.contours import sample_contour
-from herdstudio.core.errors import OrderingError
+from herdstudio.core.order.pairwise import Block, blocks, opencv_matrix, run_blocks
 from herdstudio.core.project.model import Progress
 
 METHODS = ("herdstudio", "opencv")
@@ -47,9 +46,13 @@ DEFAULT_COST = "hellinger"
 """Chosen by a held-out protocol (benchmarks/bench_ordering_defaults.py, RESULTS.md):
 Euclidean between square-root histograms beat the plain Euclidean cost on the tuning
 shapes and walking windows, and held up on the sequences kept aside."""
-BLOCK_POINTS = 1024
-"""Contour points per side of one block of the pairwise cost matrix (8 MB in float64)."""
+BLOCK_POINTS = 512
+"""Contour points per side of one block of the pairwise cost matrix (2 MB in float64: the
+two minima passes over it stay in the cache; 1024 was some 15 % slower at N = 60)."""
 
+
+R_INNER, R_OUTER = 1 / 8, 2.0
+"""Radii of the innermost and outermost bin edges, relative to the mean point distance."""
 
 MAX_POINTS = 2000
 """Most contour points per snapshot: keeps the integer GEMM below exact float32 range."""
@@ -60,8 +63,8 @@ def shape_context_counts(
     *,
     n_radial: int = 5,
     n_angular: int = 12,
-    r_inner: float = 1 / 8,
-    r_outer: float = 2.0,
+    r_inner: float = R_INNER,
+    r_outer: float = R_OUTER,
     rotation_invariant: bool = False,
     workers: int = 1,
 ) -> np.ndarray:
@@ -221,59 +224,6 @@ def _chi_square_terms(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
     return costs.min(axis=3).mean(axis=1) + costs.min(axis=1).mean(axis=2)
 
 
-def _blocks(count: int, size: int) -> list[tuple[int, int, int, int]]:
-    """Upper-triangle block pairs ``(i0, i1, j0, j1)`` covering every pair i <= j."""
-    starts = list(range(0, count, size))
-    return [
-        (i, min(i + size, count), j, min(j + size, count))
-        for a, i in enumerate(starts)
-        for j in starts[a:]
-    ]
-
-
-def _pairs_in(block: tuple[int, int, int, int]) -> int:
-    i0, i1, j0, j1 = block
-    if i0 == j0:
-        m = i1 - i0
-        return m * (m - 1) // 2
-    return (i1 - i0) * (j1 - j0)
-
-
-def _run_blocks(
-    tasks: Sequence[tuple[int, int, int, int]],
-    work,
-    store,
-    *,
-    workers: int,
-    progress: Progress | None,
-    total: int,
-) -> None:
-    """Run ``work(block)`` on a thread pool, ``store(block, result)`` and report progress.
-
-    At most ``2 * workers`` blocks are in flight (bounded memory); a ``Cancelled`` raised
-    by ``progress`` cancels the rest.
-    """
-    done = 0
-    pending: dict[Future, tuple[int, int, int, int]] = {}
-    queue = list(tasks)[::-1]
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        try:
-            while queue or pending:
-                while queue and len(pending) < 2 * workers:
-                    block = queue.pop()
-                    pending[pool.submit(work, block)] = block
-                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in finished:
-                    block = pending.pop(future)
-                    store(block, future.result())
-                    done += _pairs_in(block)
-                if progress is not None:
-                    progress(done, total)
-        finally:
-            for future in pending:
-                future.cancel()
-
-
 def counts_matrix(
     counts: np.ndarray,
     *,
@@ -302,89 +252,55 @@ def counts_matrix(
     else:
         values = counts.astype(np.float64)
 
-    def work(block: tuple[int, int, int, int]) -> np.ndarray:
+    def work(block: Block) -> np.ndarray:
         i0, i1, j0, j1 = block
         if cost == "chi-square":
             return _chi_square_terms(values[i0:i1], values[j0:j1])
         return _euclidean_terms(left[i0:i1], right[j0:j1])
 
-    def store(block: tuple[int, int, int, int], terms: np.ndarray) -> None:
+    def store(block: Block, terms: np.ndarray) -> None:
         i0, i1, j0, j1 = block
         matrix[i0:i1, j0:j1] = terms
         matrix[j0:j1, i0:i1] = terms.T
 
     total = count * (count - 1) // 2
     workers = workers or os.cpu_count() or 1
-    with threadpool_limits(limits=1, user_api="blas"):  # one BLAS thread per worker
-        tasks = _blocks(count, size)
-        _run_blocks(tasks, work, store, workers=workers, progress=progress, total=total)
+    with _blas().limit(limits=1, user_api="blas"):  # one BLAS thread per worker
+        run_blocks(
+            blocks(count, size), work, store, workers=workers, progress=progress, total=total
+        )
     np.fill_diagonal(matrix, 0.0)
     return (matrix + matrix.T) / (2.0 * scale)
 
 
-def _opencv_matrix(
-    points: np.ndarray,
-    *,
-    rotation_invariant: bool,
-    workers: int,
+@functools.cache
+def _blas() -> ThreadpoolController:
+    """The process's BLAS libraries, found once (``threadpool_limits`` looks each time, 1-15 ms)."""
+    return ThreadpoolController()
+
+
+def _snapshot_points(
+    masks: Sequence[np.ndarray],
     names: Sequence[str],
-    progress: Progress | None,
+    n_points: int,
+    workers: int,
+    describe: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> np.ndarray:
-    """OpenCV's ShapeContextDistanceExtractor on every pair, symmetrized (mean both ways)."""
-    count = len(points)
-    local = threading.local()
-    shapes = [np.ascontiguousarray(p, dtype=np.float32).reshape(1, -1, 2) for p in points]
+    """Every mask's sampled contour (N, n_points, 2), or ``describe`` of it, on ``workers``
+    threads (OpenCV's contour functions release the GIL) in chunks of masks, so that a
+    chunk's histograms follow its contours while they are in the cache; the first failing
+    mask in order raises."""
+    size = max(1, min(16, -(-len(masks) // (2 * workers))))
 
-    def extractor() -> cv2.ShapeContextDistanceExtractor:
-        if not hasattr(local, "extractor"):
-            local.extractor = cv2.createShapeContextDistanceExtractor()
-            local.extractor.setRotationInvariant(rotation_invariant)
-        return local.extractor
-
-    def work(block: tuple[int, int, int, int]) -> list[tuple[int, int, float]]:
-        i0, i1, j0, j1 = block
-        out = []
-        for i in range(i0, i1):
-            for j in range(max(j0, i + 1), j1):
-                try:
-                    ab = extractor().computeDistance(shapes[i], shapes[j])
-                    ba = extractor().computeDistance(shapes[j], shapes[i])
-                except cv2.error as error:
-                    message = str(error).strip().splitlines()[-1]
-                    raise OrderingError(
-                        f"OpenCV's shape context failed on {names[i]} and {names[j]}: {message}"
-                    ) from None
-                if not (np.isfinite(ab) and np.isfinite(ba)):
-                    raise OrderingError(
-                        f"OpenCV's shape context gave no finite distance for {names[i]} "
-                        f"and {names[j]}; try method='herdstudio'"
-                    )
-                out.append((i, j, 0.5 * (ab + ba)))
-        return out
-
-    matrix = np.zeros((count, count))
-
-    def store(block: tuple[int, int, int, int], values: list[tuple[int, int, float]]) -> None:
-        for i, j, value in values:
-            matrix[i, j] = matrix[j, i] = value
-
-    total = count * (count - 1) // 2
-    _run_blocks(_blocks(count, 8), work, store, workers=workers, progress=progress, total=total)
-    return matrix
-
-
-def _contour_points(
-    masks: Sequence[np.ndarray], names: Sequence[str], n_points: int, workers: int
-) -> np.ndarray:
-    """Every mask's sampled contour (N, n_points, 2), on ``workers`` threads (OpenCV's
-    contour functions release the GIL); the first failing mask in order raises."""
-
-    def one(item: tuple[np.ndarray, str]) -> np.ndarray:
-        return sample_contour(item[0], n_points, name=item[1]).points_xy
+    def chunk(start: int) -> np.ndarray:
+        part = zip(masks[start : start + size], names[start : start + size], strict=True)
+        points = np.array([sample_contour(m, n_points, name=name).points_xy for m, name in part])
+        points = points.reshape(-1, n_points, 2)
+        return points if describe is None else describe(points)
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        points = list(pool.map(one, zip(masks, names, strict=True)))
-    return np.array(points).reshape(len(masks), n_points, 2)
+        parts = list(pool.map(chunk, range(0, len(masks), size)))
+    return np.concatenate(parts) if parts else np.zeros((0, n_points, 2))
 
 
 def distance_matrix(
@@ -445,20 +361,14 @@ def distance_matrix(
         raise ValueError(f"unknown shape method {method!r}; use one of {METHODS}")
     names = list(names) if names is not None else [f"mask {i}" for i in range(len(masks))]
     workers = workers or os.cpu_count() or 1
-    points = _contour_points(masks, names, n_points, workers)
     if method == "opencv":
-        return _opencv_matrix(
-            points,
+        return opencv_matrix(
+            _snapshot_points(masks, names, n_points, workers),
             rotation_invariant=rotation_invariant,
             workers=workers,
             names=names,
             progress=progress,
         )
-    counts = shape_context_counts(
-        points,
-        n_radial=n_radial,
-        n_angular=n_angular,
-        rotation_invariant=rotation_invariant,
-        workers=workers,
-    )
+    options = (n_radial, n_angular, R_INNER, R_OUTER, rotation_invariant)
+    counts = _snapshot_points(masks, names, n_points, workers, lambda p: _counts(p, *options))
     return counts_matrix(counts, cost=cost, workers=workers, progress=progress)

@@ -56,7 +56,7 @@ def carried_sums(d: np.ndarray, r: np.ndarray, old: list[int], new: list[int]) -
     """
     on, was = np.zeros(len(r), dtype=bool), np.zeros(len(r), dtype=bool)
     on[new], was[old] = True, True
-    added, gone = np.flatnonzero(on & ~was), np.flatnonzero(was & ~on)
+    added, gone = _nonzero(on & ~was), _nonzero(was & ~on)
     if len(added) == 0 and len(gone) == 0:
         return r
     return r + d[added].sum(axis=0) - d[gone].sum(axis=0)
@@ -139,6 +139,7 @@ class SparseNeighbourhood:
         self.edges = edges if active is None else edges[near[edges] | near[(edges + 1) % length]]
         self.cost = self._aggregate(0.0, 0.0, 0, 0.0)
         self.costed = 0  # candidate moves looked at by the last ``costs()``, allowed or not
+        self._near: np.ndarray | None = None
 
     def at(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``d[a, b]`` (broadcast) through the flat matrix."""
@@ -187,7 +188,7 @@ class SparseNeighbourhood:
         edges = self.edges
         a, b = self.edge_a[edges], self.edge_b[edges]
         cand = np.concatenate([self.nn[a], self.nn[b]], axis=1)
-        allowed = np.flatnonzero(self.pos_of[cand] < 0)
+        allowed = _nonzero(self.pos_of[cand] < 0)
         if len(allowed) == 0:
             return None
         self.costed += cand.size
@@ -223,7 +224,7 @@ class SparseNeighbourhood:
         before, after = self.prev_of[pos], self.next_of[pos]
         cand = np.concatenate([self.nn[before], self.nn[after]], axis=1)
         self.costed += cand.size
-        allowed = np.flatnonzero(self.pos_of[cand] < 0)
+        allowed = _nonzero(self.pos_of[cand] < 0)
         row = allowed // cand.shape[1]
         c, u, a, b = cand.ravel()[allowed], self.p[pos][row], before[row], after[row]
         new, old = [self.at(a, c), self.at(c, b)], [self.at(a, u), self.at(u, b)]
@@ -254,7 +255,7 @@ class SparseNeighbourhood:
         u = self.p[pos]
         near = (edge[None, :] == pos[:, None]) | (edge[None, :] == (pos[:, None] - 1) % self.length)
         self.costed += near.size
-        row, col = np.divmod(np.flatnonzero(~near), len(top_i))
+        row, col = np.divmod(_nonzero(~near), len(top_i))
         ds1 = remove.ds1[top_r][row] + insert.ds1[top_i][col]
         ds2 = remove.ds2[top_r][row] + insert.ds2[top_i][col]
         dpairs = self.r[v][col] - self.at(u[row], v[col]) - self.r[u][row]
@@ -270,20 +271,20 @@ class SparseNeighbourhood:
     # --- moves that keep the node set --------------------------------------------
 
     def _segments(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """Or-opt's segments (start positions and lengths 1-3) with an active end."""
-        length, mov = self.length, self.movable
-        marked = np.zeros(length, dtype=bool)
-        marked[self.anchors] = True
-        chosen, lengths = [], []
-        for size in SEGMENTS:
-            if length - size < (3 if self.full else 2):
-                continue
-            fits = mov[mov + size - 1 <= mov[-1]]
-            chosen.append(fits[marked[fits] | marked[fits + size - 1]])
-            lengths.append(np.full(len(chosen[-1]), size, dtype=np.intp))
-        if not chosen or sum(len(c) for c in chosen) == 0:
+        """Or-opt's segments (start positions and lengths 1-3) with an active end, by
+        length, then by start."""
+        mov, shortest = self.movable, 3 if self.full else 2
+        sizes = np.array([size for size in SEGMENTS if self.length - size >= shortest])
+        if len(sizes) == 0 or len(mov) == 0:
             return None
-        return np.concatenate(chosen), np.concatenate(lengths)
+        marked = np.zeros(self.length + SEGMENTS[-1], dtype=bool)
+        marked[self.anchors] = True
+        ends = mov[None, :] + sizes[:, None] - 1
+        chosen = (ends <= mov[-1]) & (marked[mov][None, :] | marked[ends])
+        rows, cols = chosen.nonzero()
+        if len(rows) == 0:
+            return None
+        return mov[cols], sizes[rows]
 
     def _or_opt(self) -> _Moves | None:
         """Move a segment of 1-3 nodes so that its first or last node is next to one of its
@@ -304,7 +305,7 @@ class SparseNeighbourhood:
         rel = (q - offset) % length if self.full else q - offset
         touches = (rel >= 0) & (rel <= sizes[:, None, None])
         self.costed += q.size
-        allowed = np.flatnonzero(on & ~touches & (q >= 0) & (q <= self.steps - 1))
+        allowed = _nonzero(on & ~touches & (q >= 0) & (q <= self.steps - 1))
         row, cell = np.divmod(allowed, 4 * k)
         edge, flip = q.ravel()[allowed], _flips(k).ravel()[cell]
         a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
@@ -324,6 +325,15 @@ class SparseNeighbourhood:
 
         return _Moves(ds1, ds2, 0, None, build)
 
+    def _near_anchors(self) -> np.ndarray:
+        """(anchors, 2k) positions of the neighbours of each anchor's previous node, then of
+        its next node's (-1: off the path); shared by 2-opt and swap."""
+        if self._near is None:
+            mov = self.anchors
+            near = np.concatenate([self.nn[self.prev_of[mov]], self.nn[self.next_of[mov]]], axis=1)
+            self._near = self.pos_of[near]
+        return self._near
+
     def _two_opt(self) -> _Moves | None:
         """Reverse path[i..j] so that a node's neighbour becomes its new neighbour."""
         mov = self.anchors
@@ -331,9 +341,10 @@ class SparseNeighbourhood:
             return None
         lo, hi = int(self.movable[0]), int(self.movable[-1])
         # from i: c in nn[prev(i)] gives j; from j: b in nn[next(j)] gives i
-        rows = np.repeat(mov, self.nn.shape[1])
-        i = np.concatenate([rows, self.pos_of[self.nn[self.next_of[mov]]].ravel()])
-        j = np.concatenate([self.pos_of[self.nn[self.prev_of[mov]]].ravel(), rows])
+        k = self.nn.shape[1]
+        rows, near = np.repeat(mov, k), self._near_anchors()
+        i = np.concatenate([rows, near[:, k:].ravel()])
+        j = np.concatenate([near[:, :k].ravel(), rows])
         valid = (i >= lo) & (j <= hi) & (i < j) & (i >= 0)
         if self.full:
             valid &= ~((i == 0) & (j == self.length - 1))
@@ -355,8 +366,7 @@ class SparseNeighbourhood:
             return None
         lo, hi = int(self.movable[0]), int(self.movable[-1])
         i = np.repeat(mov, 2 * self.nn.shape[1])
-        near = np.concatenate([self.nn[self.prev_of[mov]], self.nn[self.next_of[mov]]], axis=1)
-        j = self.pos_of[near].ravel()
+        j = self._near_anchors().ravel()
         gap = (j - i) % self.length if self.full else np.abs(j - i)
         valid = (j >= lo) & (j <= hi) & (gap >= 2)
         if self.full:
@@ -406,12 +416,17 @@ class SparseNeighbourhood:
             return None
         if not pinned:
             return self.build(first), float(flat[first])
-        candidates = np.flatnonzero(flat < limit)
+        candidates = _nonzero(flat < limit)
         for index in candidates[np.argsort(flat[candidates], kind="stable")][:PIN_TRIES]:
             path = self.build(int(index))
             if pinned_ok(path, pinned, kind):
                 return path, float(flat[index])
         return None
+
+
+def _nonzero(mask: np.ndarray) -> np.ndarray:
+    """``np.flatnonzero`` without its wrappers (it runs a dozen times per descent step)."""
+    return mask.ravel().nonzero()[0]
 
 
 @functools.cache
@@ -425,7 +440,7 @@ def _flips(k: int) -> np.ndarray:
 
 def _best(costs: np.ndarray, count: int) -> np.ndarray:
     """Indices of the ``count`` lowest finite costs, lowest first."""
-    finite = np.flatnonzero(np.isfinite(costs))
+    finite = _nonzero(np.isfinite(costs))
     if len(finite) > count:
         finite = finite[np.argpartition(costs[finite], count - 1)[:count]]
     return finite[np.argsort(costs[finite], kind="stable")]
