@@ -165,18 +165,18 @@ class SparseNeighbourhood:
         )
 
     def _batch(self, moves: list[_Moves]) -> np.ndarray:
-        """Eq. 5 after every move of several kinds, in one pass."""
+        """Eq. 5 after every move of several kinds, in one pass (the same numbers as one
+        kind at a time: sums that do not change stay scalars)."""
         if not moves:
             return np.zeros(0)
+        ds1 = np.concatenate([m.ds1 for m in moves])
+        ds2 = np.concatenate([m.ds2 for m in moves])
+        if all(m.dlength == 0 and m.dpairs is None for m in moves):
+            return self._aggregate(ds1, ds2, 0, 0.0)
         sizes = [len(m.ds1) for m in moves]
         dlength = np.repeat(np.array([m.dlength for m in moves], dtype=np.intp), sizes)
         dpairs = [np.zeros(len(m.ds1)) if m.dpairs is None else m.dpairs for m in moves]
-        return self._aggregate(
-            np.concatenate([m.ds1 for m in moves]),
-            np.concatenate([m.ds2 for m in moves]),
-            dlength,
-            np.concatenate(dpairs),
-        )
+        return self._aggregate(ds1, ds2, dlength, np.concatenate(dpairs))
 
     def sums_after(self, path: list[int]) -> np.ndarray:
         """``r`` of another path, updated from this one's by the nodes that came and went."""
@@ -392,12 +392,11 @@ class SparseNeighbourhood:
         insert, remove = self._insert(), self._remove()
         head = [m for m in (insert, remove, self._replace()) if m is not None]
         head_costs = self._batch(head)
-        tail = [self._exchange(insert, remove, head_costs), self._or_opt()]
-        tail += [self._two_opt(), self._swap()]
-        tail = [m for m in tail if m is not None]
-        self._made = head + tail
+        exchange = [m for m in (self._exchange(insert, remove, head_costs),) if m is not None]
+        tail = [m for m in (self._or_opt(), self._two_opt(), self._swap()) if m is not None]
+        self._made = head + exchange + tail
         self._offsets = np.cumsum([0, *(len(m.ds1) for m in self._made)])
-        return np.concatenate([head_costs, self._batch(tail)])
+        return np.concatenate([head_costs, self._batch(exchange), self._batch(tail)])
 
     def build(self, index: int) -> list[int]:
         """The path after move ``index`` of the last ``costs()`` (pinned order not checked)."""
@@ -440,7 +439,10 @@ def _flips(k: int) -> np.ndarray:
 
 def _best(costs: np.ndarray, count: int) -> np.ndarray:
     """Indices of the ``count`` lowest finite costs, lowest first."""
-    finite = _nonzero(np.isfinite(costs))
-    if len(finite) > count:
-        finite = finite[np.argpartition(costs[finite], count - 1)[:count]]
-    return finite[np.argsort(costs[finite], kind="stable")]
+    finite = np.isfinite(costs)
+    index = None if finite.all() else _nonzero(finite)  # None: every index, no copy
+    values = costs if index is None else costs[index]
+    top = np.argpartition(values, count - 1)[:count] if len(values) > count else None
+    order = np.argsort(values if top is None else values[top], kind="stable")
+    top = order if top is None else top[order]
+    return top if index is None else index[top]

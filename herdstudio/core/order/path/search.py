@@ -251,6 +251,20 @@ def _pin_order(problem: Problem, pins: Sequence[int]) -> list[int]:
     return [v for v in pinned if v in pins]
 
 
+def _best_of_batch(
+    paths: np.ndarray,
+    lengths: np.ndarray,
+    costs: np.ndarray,
+    best_cost: float,
+    best_path: tuple[int, ...] | None,
+) -> tuple[float, tuple[int, ...] | None]:
+    """The best (cost, path) so far after a batch of costed random paths (ties: the earlier)."""
+    index = int(np.argmin(costs))
+    if costs[index] < best_cost:
+        return float(costs[index]), tuple(int(v) for v in paths[index, : lengths[index]])
+    return best_cost, best_path
+
+
 def random_search(
     problem: Problem,
     *,
@@ -264,10 +278,7 @@ def random_search(
         count = min(BATCH, evaluations - done)
         paths, lengths = sample_paths(problem, rng, count)
         costs = problem.costs(paths, lengths)
-        index = int(np.argmin(costs))
-        if costs[index] < best_cost:
-            best_cost = float(costs[index])
-            best_path = tuple(int(v) for v in paths[index, : lengths[index]])
+        best_cost, best_path = _best_of_batch(paths, lengths, costs, best_cost, best_path)
         done += count
         if progress is not None:
             progress(done, evaluations)
@@ -314,10 +325,7 @@ def annealing_xu(
             in_level += 1
             if in_level == k:
                 in_level, temperature = 0, temperature * factor
-        index = int(np.argmin(costs))
-        if costs[index] < best_cost:
-            best_cost = float(costs[index])
-            best_path = tuple(int(v) for v in paths[index, : lengths[index]])
+        best_cost, best_path = _best_of_batch(paths, lengths, costs, best_cost, best_path)
         done += count
         if progress is not None:
             progress(done, total)
