@@ -35,7 +35,6 @@ from pathlib import Path
 import numpy as np
 
 from herdstudio.core.cut.contours import sample_contour
-from herdstudio.core.order.pairwise import opencv_matrix
 from herdstudio.core.order.shape_context import distance_matrix
 from herdstudio.core.project.disk.imageio import load_mask
 
@@ -87,6 +86,8 @@ def child(n: int, out: str) -> None:
 
 def opencv_time(masks: list[np.ndarray], pairs: int | None, seed: int = 0) -> tuple[float, int]:
     """Seconds per pair of OpenCV's extractor on all pairs, or on ``pairs`` random pairs."""
+    from herdstudio.core.order.pairwise import opencv_matrix  # this tree's (not the baseline's)
+
     points = np.array([sample_contour(m, POINTS).points_xy for m in masks])
     if pairs is not None:
         rng = np.random.default_rng(seed)

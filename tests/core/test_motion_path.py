@@ -14,16 +14,13 @@ from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import ordering
 from herdstudio.core.order.path.cost import batch_costs, path_cost, played_cost
 from herdstudio.core.order.path.motion import find_extremes, find_outliers, order_cycle
-from herdstudio.core.order.path.search import (
-    Problem,
+from herdstudio.core.order.path.sampling import (
     annealing_xu,
-    count_paths,
-    exhaustive,
-    pinned_ok,
     random_search,
     sample_paths,
     xu_evaluations,
 )
+from herdstudio.core.order.path.search import Problem, count_paths, exhaustive, pinned_ok
 from herdstudio.core.project.model import OrderingConstraints, Project, Snapshot, View
 
 NO_OUTLIERS = 1e9

@@ -7,9 +7,10 @@ import pytest
 
 from herdstudio.core.errors import Cancelled
 from herdstudio.core.order.path import sparse as path_sparse
+from herdstudio.core.order.path.graph import Graph, neighbour_lists
 from herdstudio.core.order.path.local import iterated_local_search
 from herdstudio.core.order.path.motion import order_cycle
-from herdstudio.core.order.path.moves import Graph, SparseNeighbourhood, neighbour_lists
+from herdstudio.core.order.path.moves import SparseNeighbourhood
 from herdstudio.core.order.path.search import Problem, pinned_ok
 from herdstudio.core.order.path.sparse import global_kick, sparse_local_search
 

@@ -65,7 +65,7 @@ Public functions, by module:
   forth.
 - ``path.cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
   ``lengths[b]``.
-- ``path.local.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
+- ``path.kicks.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
   ``path``, or None where it cannot apply.
 - ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become its
   forced extremes.
@@ -74,28 +74,29 @@ Public functions, by module:
 - ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms and
   extremes.
 - ``path.local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
-- ``path.local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order, one
+- ``path.kicks.start_path``: The shortest allowed path: the extremes, the pinned nodes in order, one
   more if needed.
-- ``path.local.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
+- ``path.kicks.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
   stay valid.
 - ``path.local.patience``: Rounds without a new best after which the default local search stops.
 - ``path.local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
   descend.
-- ``path.moves.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
-- ``path.moves.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
+- ``path.graph.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
+- ``path.graph.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
+- ``path.graph.nonzero``: ``np.flatnonzero`` without its wrappers.
 - ``path.search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative order.
 - ``path.search.pinned_ok_batch``: ``pinned_ok`` for every row of a padded path batch.
 - ``path.search.count_paths``: How many distinct paths (full cycles up to rotation and reflection)
   ``size`` nodes have.
 - ``path.search.exhaustive``: The exact optimum by enumerating every path (ties: the first
   enumerated).
-- ``path.search.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
+- ``path.sampling.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
   their lengths.
-- ``path.search.random_search``: The best of ``evaluations`` random paths (the report's method).
-- ``path.search.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
+- ``path.sampling.random_search``: The best of ``evaluations`` random paths (the report's method).
+- ``path.sampling.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
   plus the first.
-- ``path.search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
-  the best seen.
+- ``path.sampling.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected;
+  returns the best seen.
 - ``path.sparse.rounds``: (most kick rounds, rounds without a new best before stopping) of a chain.
 - ``path.sparse.chains``: Independent kick chains of a default run (4 up to 100 nodes, then 2).
 - ``path.sparse.changed_nodes``: Mask of the nodes of ``new`` whose neighbours on the path differ.

@@ -47,8 +47,8 @@ DEFAULT_COST = "hellinger"
 Euclidean between square-root histograms beat the plain Euclidean cost on the tuning
 shapes and walking windows, and held up on the sequences kept aside."""
 BLOCK_POINTS = 512
-"""Contour points per side of one block of the pairwise cost matrix (2 MB in float64: the
-two minima passes over it stay in the cache; 1024 was some 15 % slower at N = 60)."""
+"""Contour points per side of one block of the pairwise cost matrix (2 MB in float64, so
+the two minima passes over it stay in the cache; no slower than 1024 points at N = 60)."""
 
 
 R_INNER, R_OUTER = 1 / 8, 2.0
@@ -74,6 +74,24 @@ def shape_context_counts(
     or (N, n, n_radial * n_angular): how many of the other ``n - 1`` points fall in each
     bin (bin index = radial * n_angular + angular, radial 0 innermost). Chunks of 16
     point sets run on ``workers`` threads.
+
+    Parameters
+    ----------
+    points_xy : (n, 2) or (N, n, 2) float ndarray
+        One or many point sets.
+    n_radial, n_angular : int
+        Log-polar bins.
+    r_inner, r_outer : float
+        Innermost and outermost bin edges, relative to the mean point distance.
+    rotation_invariant : bool
+        Angles from each point's tangent instead of absolute.
+    workers : int
+        Threads.
+
+    Returns
+    -------
+    (n, d) or (N, n, d) int32 ndarray
+        ``d = n_radial * n_angular`` bin counts per point.
     """
     points = np.asarray(points_xy, dtype=np.float64)
     single = points.ndim == 2
@@ -93,6 +111,18 @@ def shape_contexts(points_xy: np.ndarray, **options: Any) -> np.ndarray:
 
     Each histogram holds the share of the other points in each bin (it sums to 1 minus
     the share beyond the outer radius). Options as ``shape_context_counts``.
+
+    Parameters
+    ----------
+    points_xy : (n, 2) or (N, n, 2) float ndarray
+        One or many point sets.
+    **options
+        As ``shape_context_counts``.
+
+    Returns
+    -------
+    (n, d) or (N, n, d) float64 ndarray
+        The histograms.
     """
     counts = shape_context_counts(points_xy, **options)
     return counts / (counts.shape[-2] - 1)
@@ -136,7 +166,20 @@ def _counts(
 
 
 def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.ndarray:
-    """The (len(f), len(h)) matrix of per-point costs between two histogram sets."""
+    """The (len(f), len(h)) matrix of per-point costs between two histogram sets.
+
+    Parameters
+    ----------
+    f, h : (m, d) and (k, d) float ndarray
+        Histograms, one per row.
+    cost : {"euclidean", "chi-square", "hellinger"}
+        The point cost.
+
+    Returns
+    -------
+    (m, k) float64 ndarray
+        ``c(f_i, h_j)``.
+    """
     f, h = np.asarray(f, np.float64), np.asarray(h, np.float64)
     if cost == "euclidean":
         sq = (f * f).sum(1)[:, None] + (h * h).sum(1)[None, :] - 2.0 * f @ h.T
@@ -149,7 +192,20 @@ def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.
 
 
 def shape_distance(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> float:
-    """Eq. 1 between two histogram sets: nearest neighbours both ways, averaged, added."""
+    """Eq. 1 between two histogram sets: nearest neighbours both ways, averaged, added.
+
+    Parameters
+    ----------
+    f, h : (m, d) and (k, d) float ndarray
+        Histograms, one per row.
+    cost : {"euclidean", "chi-square", "hellinger"}
+        The point cost.
+
+    Returns
+    -------
+    float
+        ``mean_i min_j c + mean_j min_i c``.
+    """
     c = point_costs(f, h, cost=cost)
     return float(c.min(axis=1).mean() + c.min(axis=0).mean())
 
@@ -236,6 +292,29 @@ def counts_matrix(
 
     Distances are between the normalized histograms ``counts / (n - 1)``; both point
     costs scale linearly, so Eq. 1 runs on the integer counts and is divided at the end.
+
+    Parameters
+    ----------
+    counts : (N, n, d) int ndarray
+        ``shape_context_counts`` of N snapshots (n <= ``MAX_POINTS``).
+    cost : {"euclidean", "chi-square", "hellinger"}
+        The point cost.
+    workers : int, optional
+        Threads (default: the CPU count).
+    block_points : int
+        Contour points per side of one block of the pairwise cost matrix.
+    progress : callable ``(done, total) -> None``, optional
+        Pairs done; may raise ``Cancelled``.
+
+    Returns
+    -------
+    (N, N) float64 ndarray
+        Symmetric, zero diagonal.
+
+    Raises
+    ------
+    ValueError
+        An unknown cost, or more than ``MAX_POINTS`` points.
     """
     if cost not in COSTS:
         raise ValueError(f"unknown shape cost {cost!r}; use one of {COSTS}")

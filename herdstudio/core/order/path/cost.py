@@ -39,7 +39,18 @@ class CostTerms:
 
 
 def min_length(kind: CycleKind) -> int:
-    """Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full one."""
+    """Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full one.
+
+    Parameters
+    ----------
+    kind : {"half", "full"}
+        The cycle kind.
+
+    Returns
+    -------
+    int
+        2 or 3.
+    """
     return 2 if kind == "half" else 3
 
 
@@ -57,6 +68,20 @@ def aggregate_cost(
 
     ``pair_sum`` sums the distances of the unordered node pairs, so ``Cd`` =
     ``2 * pair_sum / (nodes * (nodes - 1))``.
+
+    Parameters
+    ----------
+    step_sum, step_sq_sum : float or float ndarray
+        Sum of the step lengths, and of their squares.
+    steps, pair_sum, nodes : float or ndarray
+        Step count, summed distance of the unordered node pairs, node count.
+    lambda1, lambda2 : float
+        Weights of ``Cu`` and of ``1 - Cd``.
+
+    Returns
+    -------
+    float or float ndarray
+        Eq. 5, broadcast over the inputs.
     """
     mean = step_sum / steps
     variance = np.maximum(step_sq_sum / steps - mean * mean, 0.0)
@@ -65,7 +90,22 @@ def aggregate_cost(
 
 
 def path_steps(distances: np.ndarray, path: Sequence[int], kind: CycleKind) -> np.ndarray:
-    """The step distances of a path, with the closing step last for a full cycle."""
+    """The step distances of a path, with the closing step last for a full cycle.
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+        The normalized matrix.
+    path : sequence of int
+        Node indices in playing order.
+    kind : {"half", "full"}
+        A full cycle also steps from the last node to the first.
+
+    Returns
+    -------
+    (L - 1,) or (L,) float ndarray
+        The steps in order.
+    """
     nodes = np.asarray(path, dtype=np.intp)
     following = np.roll(nodes, -1) if kind == "full" else nodes[1:]
     return distances[nodes[: len(following)], following]
@@ -121,6 +161,22 @@ def played_cost(
     The back-and-forth loop of a half path e1..e2 is e1..e2..e1: the same steps twice
     (so the same Cs and Cu), and every inner frame shown twice, which lowers its Cd
     (a frame and its repeat are at distance 0). ``cycle="auto"`` compares these.
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+        The normalized matrix.
+    path : sequence of int
+        Node indices in playing order.
+    kind : {"half", "full"}
+        How the path is played.
+    lambda1, lambda2 : float
+        Weights of ``Cu`` and of ``1 - Cd``.
+
+    Returns
+    -------
+    float
+        Eq. 5 of the played loop.
     """
     if kind == "full":
         return path_cost(distances, path, kind, lambda1=lambda1, lambda2=lambda2).cost
@@ -144,6 +200,24 @@ def batch_costs(
     """Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to ``lengths[b]``.
 
     Entries past a row's length are ignored (any node index may sit there).
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+        The normalized matrix.
+    paths : (B, W) int ndarray
+        One path per row.
+    lengths : (B,) int ndarray
+        Nodes of each row that count.
+    kind : {"half", "full"}
+        A full cycle also steps from the last node to the first.
+    lambda1, lambda2 : float
+        Weights of ``Cu`` and of ``1 - Cd``.
+
+    Returns
+    -------
+    (B,) float ndarray
+        Eq. 5 of each path.
     """
     count, width = paths.shape
     lengths = np.asarray(lengths, dtype=np.intp)
@@ -223,5 +297,18 @@ def removal_deltas(
     d: np.ndarray, a: np.ndarray, v: np.ndarray, b: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """How the sums of steps and of squared steps change when each node ``v`` is cut out
-    from between its neighbours ``a`` and ``b`` (arrays of node indices into ``d``)."""
+    from between its neighbours ``a`` and ``b``.
+
+    Parameters
+    ----------
+    d : (N, N) float ndarray
+        The normalized matrix.
+    a, v, b : int ndarray
+        Node indices, one removal per element.
+
+    Returns
+    -------
+    (float ndarray, float ndarray)
+        The change of the step sum and of the squared step sum.
+    """
     return step_deltas([d[a, b]], [d[a, v], d[v, b]])

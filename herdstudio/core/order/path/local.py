@@ -26,6 +26,7 @@ from herdstudio.core.order.path.cost import (
     removal_deltas,
     swap_deltas,
 )
+from herdstudio.core.order.path.kicks import kick, start_path
 from herdstudio.core.order.path.search import Problem, SearchResult, pinned_ok
 from herdstudio.core.project.model import Progress
 
@@ -301,7 +302,20 @@ class _Neighbourhood:
 
 
 def descend(problem: Problem, path: list[int]) -> tuple[list[int], float, int]:
-    """Steepest descent to a local optimum: (path, cost, moves costed)."""
+    """Steepest descent to a local optimum: (path, cost, moves costed).
+
+    Parameters
+    ----------
+    problem : Problem
+        The normalized matrix, kind, extremes and pins.
+    path : list of int
+        Where the descent starts (valid for the problem).
+
+    Returns
+    -------
+    (list of int, float, int)
+        The local optimum, its cost, the moves costed.
+    """
     evaluations = 0
     while True:
         hood = _Neighbourhood(problem, path)
@@ -312,74 +326,19 @@ def descend(problem: Problem, path: list[int]) -> tuple[list[int], float, int]:
         evaluations += counted
 
 
-def start_path(problem: Problem) -> list[int]:
-    """The shortest allowed path: the extremes, the pinned nodes in order, one more if needed."""
-    e1, e2 = problem.extremes
-    pinned = list(problem.pinned)
-    if problem.kind == "half":
-        inner = [v for v in pinned if v not in (e1, e2)]
-        reverse = (e1 in pinned and pinned.index(e1) == len(pinned) - 1) or (
-            e2 in pinned and pinned.index(e2) == 0
-        )
-        return [e1, *(inner[::-1] if reverse else inner), e2]
-    cycle = pinned or [e1]
-    for extreme in (e1, e2):
-        if extreme not in cycle:
-            cycle.append(extreme)
-    if len(cycle) < 3:
-        others = [v for v in range(problem.size) if v not in cycle]
-        costs = [problem.cost([*cycle, v]) for v in others]
-        cycle.append(others[int(np.argmin(costs))])
-    return cycle
-
-
-def kick(problem: Problem, path: list[int], rng: np.random.Generator, strength: int) -> list[int]:
-    """``strength`` random moves (remove, insert, replace, reverse, relocate) that stay valid."""
-    for _ in range(strength):
-        for _attempt in range(20):
-            unused = np.ones(problem.size, bool)
-            unused[path] = False
-            candidate = random_move(problem, path, unused, rng)
-            if candidate is not None and problem.allows(candidate):
-                path = candidate
-                break
-    return path
-
-
-def random_move(
-    problem: Problem, path: list[int], unused: np.ndarray, rng: np.random.Generator
-) -> list[int] | None:
-    """A kick: one random remove, insert, replace, reverse or relocate of ``path``, or
-    None where the drawn move cannot apply; ``unused`` (bool, one per node) marks the
-    nodes outside the path."""
-    length = len(path)
-    lo, hi = (0, length) if problem.kind == "full" else (1, length - 1)
-    move = int(rng.integers(5))
-    if move in (0, 2) and (hi - lo < 1 or (move == 0 and length <= min_length(problem.kind))):
-        return None
-    outside = np.flatnonzero(unused) if move in (1, 2) else None
-    if outside is not None and len(outside) == 0:
-        return None
-    if move == 0:  # remove
-        i = int(rng.integers(lo, hi))
-        return path[:i] + path[i + 1 :]
-    if move == 1:  # insert
-        at = int(rng.integers(1, length + (problem.kind == "full")))
-        return path[:at] + [int(rng.choice(outside))] + path[at:]
-    if move == 2:  # replace
-        i = int(rng.integers(lo, hi))
-        return path[:i] + [int(rng.choice(outside))] + path[i + 1 :]
-    if hi - lo < 2:
-        return None
-    s, t = sorted(int(x) for x in rng.choice(np.arange(lo, hi), size=2, replace=False))
-    if move == 3:  # reverse
-        return path[:s] + path[s : t + 1][::-1] + path[t + 1 :]
-    rest = path[:s] + path[s + 1 :]  # relocate
-    return rest[:t] + [path[s]] + rest[t:]
-
-
 def patience(size: int) -> int:
-    """Rounds without a new best after which the default local search stops."""
+    """Rounds without a new best after which the default local search stops.
+
+    Parameters
+    ----------
+    size : int
+        Nodes of the problem.
+
+    Returns
+    -------
+    int
+        ``max(18, size**2 // 64)``.
+    """
     return max(18, size * size // 64)
 
 
@@ -402,6 +361,24 @@ def iterated_local_search(
     stop depends only on the costs seen, so the run stays deterministic per seed. The
     kicked path is kept when it is no worse than the current one (so plateaus are
     crossed); the best path seen is returned.
+
+    Parameters
+    ----------
+    problem : Problem
+        The normalized matrix, kind, extremes and pins.
+    rng : numpy.random.Generator
+        Draws the kicks.
+    kicks : int, optional
+        Exactly this many rounds.
+    strength : int
+        Random moves per kick.
+    progress : callable ``(done, total) -> None``, optional
+        After every round; may raise ``Cancelled``.
+
+    Returns
+    -------
+    SearchResult
+        The best path seen, its cost and the moves costed.
     """
     stop_early = kicks is None
     kicks = 20 + 2 * problem.size if kicks is None else kicks

@@ -38,16 +38,18 @@ from herdstudio.core.errors import OrderingError
 from herdstudio.core.order.path import sparse as path_sparse
 from herdstudio.core.order.path.cost import LAMBDA1, LAMBDA2, path_cost, played_cost
 from herdstudio.core.order.path.local import iterated_local_search
-from herdstudio.core.order.path.search import (
-    EXHAUSTIVE_LIMIT,
+from herdstudio.core.order.path.sampling import (
     XU_SCHEDULE,
-    Problem,
-    SearchResult,
     annealing_xu,
-    count_paths,
-    exhaustive,
     random_search,
     xu_evaluations,
+)
+from herdstudio.core.order.path.search import (
+    EXHAUSTIVE_LIMIT,
+    Problem,
+    SearchResult,
+    count_paths,
+    exhaustive,
 )
 from herdstudio.core.progress import span
 from herdstudio.core.project.model import CycleKind, Progress, RngLike, as_rng

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from herdstudio.core.order.path.cost import aggregate_cost, min_length, step_deltas, swap_deltas
-from herdstudio.core.order.path.search import Problem, pinned_ok
+from herdstudio.core.order.path.graph import Graph, carried_sums, nonzero
+from herdstudio.core.order.path.search import pinned_ok
 
 IMPROVEMENT = 1e-12
 """A move must lower the cost by more than this to count (as in ``path.local``)."""
@@ -34,51 +35,6 @@ PIN_TRIES = 256
 
 SEGMENTS = (1, 2, 3)
 """Lengths of the segments moved by Or-opt."""
-
-
-def neighbour_lists(distances: np.ndarray, k: int) -> np.ndarray:
-    """The (N, k) nearest other nodes of every node, nearest first (k capped at N - 1)."""
-    n = len(distances)
-    k = max(1, min(k, n - 1))
-    masked = distances.copy()
-    np.fill_diagonal(masked, np.inf)
-    nearest = np.argpartition(masked, k - 1, axis=1)[:, :k]
-    order = np.argsort(np.take_along_axis(masked, nearest, axis=1), axis=1, kind="stable")
-    return np.take_along_axis(nearest, order, axis=1)
-
-
-def carried_sums(d: np.ndarray, r: np.ndarray, old: list[int], new: list[int]) -> np.ndarray:
-    """``r`` (each node's summed distance to the path) of ``new``, from that of ``old``.
-
-    ``d`` is symmetric, so the rows of the nodes that came and went are summed (one
-    contiguous read each) rather than their columns: the same numbers, added in the
-    same order.
-    """
-    on, was = np.zeros(len(r), dtype=bool), np.zeros(len(r), dtype=bool)
-    on[new], was[old] = True, True
-    added, gone = _nonzero(on & ~was), _nonzero(was & ~on)
-    if len(added) == 0 and len(gone) == 0:
-        return r
-    return r + d[added].sum(axis=0) - d[gone].sum(axis=0)
-
-
-@dataclass(frozen=True, slots=True)
-class Graph:
-    """A problem with what every neighbourhood reuses: the flat matrix, candidate lists."""
-
-    problem: Problem
-    flat: np.ndarray
-    """The distances raveled: ``d[a, b]`` is ``flat[a * N + b]``, gathered some 5x faster."""
-    nn: np.ndarray
-    keep: np.ndarray
-    """Nodes that must stay on the path (extremes, pins)."""
-
-    @classmethod
-    def of(cls, problem: Problem, k: int) -> Graph:
-        keep = np.zeros(problem.size, dtype=bool)
-        keep[list(problem.extremes) + list(problem.pinned)] = True
-        d = problem.distances
-        return cls(problem, np.ascontiguousarray(d).ravel(), neighbour_lists(d, k), keep)
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,7 +144,7 @@ class SparseNeighbourhood:
         edges = self.edges
         a, b = self.edge_a[edges], self.edge_b[edges]
         cand = np.concatenate([self.nn[a], self.nn[b]], axis=1)
-        allowed = _nonzero(self.pos_of[cand] < 0)
+        allowed = nonzero(self.pos_of[cand] < 0)
         if len(allowed) == 0:
             return None
         self.costed += cand.size
@@ -224,7 +180,7 @@ class SparseNeighbourhood:
         before, after = self.prev_of[pos], self.next_of[pos]
         cand = np.concatenate([self.nn[before], self.nn[after]], axis=1)
         self.costed += cand.size
-        allowed = _nonzero(self.pos_of[cand] < 0)
+        allowed = nonzero(self.pos_of[cand] < 0)
         row = allowed // cand.shape[1]
         c, u, a, b = cand.ravel()[allowed], self.p[pos][row], before[row], after[row]
         new, old = [self.at(a, c), self.at(c, b)], [self.at(a, u), self.at(u, b)]
@@ -255,7 +211,7 @@ class SparseNeighbourhood:
         u = self.p[pos]
         near = (edge[None, :] == pos[:, None]) | (edge[None, :] == (pos[:, None] - 1) % self.length)
         self.costed += near.size
-        row, col = np.divmod(_nonzero(~near), len(top_i))
+        row, col = np.divmod(nonzero(~near), len(top_i))
         ds1 = remove.ds1[top_r][row] + insert.ds1[top_i][col]
         ds2 = remove.ds2[top_r][row] + insert.ds2[top_i][col]
         dpairs = self.r[v][col] - self.at(u[row], v[col]) - self.r[u][row]
@@ -305,7 +261,7 @@ class SparseNeighbourhood:
         rel = (q - offset) % length if self.full else q - offset
         touches = (rel >= 0) & (rel <= sizes[:, None, None])
         self.costed += q.size
-        allowed = _nonzero(on & ~touches & (q >= 0) & (q <= self.steps - 1))
+        allowed = nonzero(on & ~touches & (q >= 0) & (q <= self.steps - 1))
         row, cell = np.divmod(allowed, 4 * k)
         edge, flip = q.ravel()[allowed], _flips(k).ravel()[cell]
         a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
@@ -415,17 +371,12 @@ class SparseNeighbourhood:
             return None
         if not pinned:
             return self.build(first), float(flat[first])
-        candidates = _nonzero(flat < limit)
+        candidates = nonzero(flat < limit)
         for index in candidates[np.argsort(flat[candidates], kind="stable")][:PIN_TRIES]:
             path = self.build(int(index))
             if pinned_ok(path, pinned, kind):
                 return path, float(flat[index])
         return None
-
-
-def _nonzero(mask: np.ndarray) -> np.ndarray:
-    """``np.flatnonzero`` without its wrappers (it runs a dozen times per descent step)."""
-    return mask.ravel().nonzero()[0]
 
 
 @functools.cache
@@ -440,7 +391,7 @@ def _flips(k: int) -> np.ndarray:
 def _best(costs: np.ndarray, count: int) -> np.ndarray:
     """Indices of the ``count`` lowest finite costs, lowest first."""
     finite = np.isfinite(costs)
-    index = None if finite.all() else _nonzero(finite)  # None: every index, no copy
+    index = None if finite.all() else nonzero(finite)  # None: every index, no copy
     values = costs if index is None else costs[index]
     top = np.argpartition(values, count - 1)[:count] if len(values) > count else None
     order = np.argsort(values if top is None else values[top], kind="stable")

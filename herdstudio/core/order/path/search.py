@@ -1,9 +1,10 @@
-"""Motion-path optimizers over a normalized snapshot graph (report §2.2.2, Appendix A).
+"""The motion-path problem, its pinned-order checks, and the exhaustive search (report §2.2.2).
 
-Three searches behind ``path.motion.order_cycle(method=...)``:
+``Problem`` is one search: a normalized matrix, the cycle kind, the extremes, the pins.
+``exhaustive`` enumerates every path, exactly; the default uses it where the count is
+small (<= ``EXHAUSTIVE_LIMIT`` paths: up to 10 kept snapshots for either kind). The
+report's random search and Xu et al.'s annealing are in ``path.sampling``:
 
-- ``exhaustive``: every path, exact; used by the default where the count is small
-  (<= ``EXHAUSTIVE_LIMIT`` paths: up to 10 kept snapshots for either kind).
 - ``random_search``: the report's random search. Each sample picks a length L uniformly
   in [2 (3 for a full cycle), N], then L - 2 of the other nodes uniformly, in random
   order. The report fixes start and stop; for a full cycle that would make the two
@@ -14,7 +15,8 @@ Three searches behind ``path.motion.order_cycle(method=...)``:
   (a worse path is accepted with probability exp(-dC / T)), keeping the best path seen.
   Its candidates do not depend on the current path, so they are costed in batches.
 
-The default optimizer (iterated local search) is in ``path.local``. Paths are node
+The default optimizer (iterated local search) is in ``path.local`` (``path.sparse``
+above 60 snapshots). Paths are node
 indices of the problem's matrix; a half path runs extremes[0] -> extremes[1].
 """
 
@@ -32,12 +34,6 @@ from herdstudio.core.project.model import CycleKind, Progress
 
 EXHAUSTIVE_LIMIT = 500_000
 """Largest number of distinct paths the default enumerates instead of searching."""
-
-BATCH = 8192
-"""Random paths costed per numpy batch."""
-
-XU_SCHEDULE = {"t0": 50_000.0, "k": 500, "factor": 0.992, "limit": 0.01}
-"""Xu et al. 2008, Appendix A."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,7 +92,22 @@ class SearchResult:
 
 
 def pinned_ok(path: Sequence[int], pinned: Sequence[int], kind: CycleKind) -> bool:
-    """Whether every pinned node is on ``path``, in the pinned relative order."""
+    """Whether every pinned node is on ``path``, in the pinned relative order.
+
+    Parameters
+    ----------
+    path : sequence of int
+        Node indices in playing order.
+    pinned : sequence of int
+        The pinned nodes in their order.
+    kind : {"half", "full"}
+        Half: read either way along the path; full: cyclically, either way round.
+
+    Returns
+    -------
+    bool
+        True without pins.
+    """
     if not pinned:
         return True
     index = {node: i for i, node in enumerate(path)}
@@ -115,7 +126,24 @@ def pinned_ok(path: Sequence[int], pinned: Sequence[int], kind: CycleKind) -> bo
 def pinned_ok_batch(
     paths: np.ndarray, lengths: np.ndarray, pinned: Sequence[int], kind: CycleKind
 ) -> np.ndarray:
-    """``pinned_ok`` for every row of a padded path batch."""
+    """``pinned_ok`` for every row of a padded path batch.
+
+    Parameters
+    ----------
+    paths : (B, W) int ndarray
+        One path per row.
+    lengths : (B,) int ndarray
+        Nodes of each row that count.
+    pinned : sequence of int
+        The pinned nodes in their order.
+    kind : {"half", "full"}
+        As ``pinned_ok``.
+
+    Returns
+    -------
+    (B,) bool ndarray
+        Whether each row keeps the pinned order.
+    """
     if not pinned:
         return np.ones(len(paths), dtype=bool)
     valid = np.arange(paths.shape[1])[None, :] < np.asarray(lengths)[:, None]
@@ -137,7 +165,20 @@ def pinned_ok_batch(
 
 
 def count_paths(size: int, kind: CycleKind) -> int:
-    """How many distinct paths (full cycles up to rotation and reflection) ``size`` nodes have."""
+    """How many distinct paths (full cycles up to rotation and reflection) ``size`` nodes have.
+
+    Parameters
+    ----------
+    size : int
+        Nodes, both extremes included.
+    kind : {"half", "full"}
+        The cycle kind.
+
+    Returns
+    -------
+    int
+        The count.
+    """
     inner = size - 2
     if kind == "half":
         return sum(math.perm(inner, k) for k in range(inner + 1))
@@ -159,7 +200,25 @@ def _permutations(k: int, kind: CycleKind) -> np.ndarray:
 
 
 def exhaustive(problem: Problem, *, progress: Progress | None = None) -> SearchResult:
-    """The exact optimum by enumerating every path (ties: the first enumerated)."""
+    """The exact optimum by enumerating every path (ties: the first enumerated).
+
+    Parameters
+    ----------
+    problem : Problem
+        The normalized matrix, kind, extremes and pins.
+    progress : callable ``(done, total) -> None``, optional
+        After each path length; may raise ``Cancelled``.
+
+    Returns
+    -------
+    SearchResult
+        The optimum, its cost and the paths costed.
+
+    Raises
+    ------
+    ValueError
+        No path satisfies the pins.
+    """
     e1, e2 = problem.extremes
     inner = np.array([v for v in range(problem.size) if v not in (e1, e2)], dtype=np.intp)
     best_cost, best_path, evaluations = np.inf, None, 0
@@ -189,144 +248,3 @@ def exhaustive(problem: Problem, *, progress: Progress | None = None) -> SearchR
     if best_path is None or not np.isfinite(best_cost):
         raise ValueError("no path satisfies the constraints")
     return SearchResult(best_path, best_cost, evaluations)
-
-
-# --- the report's random search and Xu et al.'s annealing ---------------------------
-
-
-def sample_paths(
-    problem: Problem, rng: np.random.Generator, count: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """``count`` random paths as in Appendix A, padded to (count, m), and their lengths.
-
-    Pinned nodes are always drawn, and placed in pinned order, so that most samples
-    are valid (``Problem.costs`` rules out the rest).
-    """
-    e1, e2 = problem.extremes
-    size = problem.size
-    inner = np.array([v for v in range(size) if v not in (e1, e2)], dtype=np.intp)
-    pins = [v for v in problem.pinned if v not in (e1, e2)]
-    is_pin = np.isin(inner, pins)
-    shortest = max(min_length(problem.kind), 2 + len(pins))
-    lengths = rng.integers(shortest, size + 1, size=count)
-    k = lengths - 2
-    keys = rng.random((count, len(inner))) - 2.0 * is_pin[None, :]
-    chosen = np.argsort(keys, axis=1)  # pins first, then a uniform random subset
-    shuffle = rng.random((count, len(inner)))
-    shuffle[np.arange(len(inner))[None, :] >= k[:, None]] = np.inf
-    order = np.take_along_axis(chosen, np.argsort(shuffle, axis=1), axis=1)
-    middle = inner[order]
-    if pins:
-        slots = np.isin(middle, pins) & (np.arange(len(inner))[None, :] < k[:, None])
-        middle[slots] = np.tile(_pin_order(problem, pins), count)
-    rows = np.arange(count)
-    paths = np.empty((count, size), dtype=np.intp)
-    paths[:, 0] = e1
-    if problem.kind == "half":
-        paths[:, 1:-1] = middle
-        paths[:, -1] = e2
-        paths[rows, k + 1] = e2
-        return paths, lengths
-    slot = 1 + np.floor(rng.random(count) * (k + 1)).astype(np.intp)  # e2's place
-    cols = np.arange(1, size)[None, :]
-    source = np.where(cols < slot[:, None], cols - 1, cols - 2)
-    source = np.clip(source, 0, len(inner) - 1)
-    paths[:, 1:] = np.take_along_axis(middle, source, axis=1)
-    paths[rows, slot] = e2
-    return paths, lengths
-
-
-def _pin_order(problem: Problem, pins: Sequence[int]) -> list[int]:
-    """The pinned inner nodes in the order they must appear after e1."""
-    pinned = list(problem.pinned)
-    e1, e2 = problem.extremes
-    if problem.kind == "half":
-        reverse = (e1 in pinned and pinned.index(e1) == len(pinned) - 1) or (
-            e2 in pinned and pinned.index(e2) == 0
-        )
-        return list(pins)[::-1] if reverse else list(pins)
-    if e1 in pinned:
-        start = pinned.index(e1)
-        pinned = pinned[start:] + pinned[:start]
-    return [v for v in pinned if v in pins]
-
-
-def _best_of_batch(
-    paths: np.ndarray,
-    lengths: np.ndarray,
-    costs: np.ndarray,
-    best_cost: float,
-    best_path: tuple[int, ...] | None,
-) -> tuple[float, tuple[int, ...] | None]:
-    """The best (cost, path) so far after a batch of costed random paths (ties: the earlier)."""
-    index = int(np.argmin(costs))
-    if costs[index] < best_cost:
-        return float(costs[index]), tuple(int(v) for v in paths[index, : lengths[index]])
-    return best_cost, best_path
-
-
-def random_search(
-    problem: Problem,
-    *,
-    rng: np.random.Generator,
-    evaluations: int,
-    progress: Progress | None = None,
-) -> SearchResult:
-    """The best of ``evaluations`` random paths (the report's method)."""
-    best_cost, best_path, done = np.inf, None, 0
-    while done < evaluations:
-        count = min(BATCH, evaluations - done)
-        paths, lengths = sample_paths(problem, rng, count)
-        costs = problem.costs(paths, lengths)
-        best_cost, best_path = _best_of_batch(paths, lengths, costs, best_cost, best_path)
-        done += count
-        if progress is not None:
-            progress(done, evaluations)
-    if best_path is None:
-        raise ValueError("no random path satisfied the constraints")
-    return SearchResult(best_path, best_cost, done)
-
-
-def xu_evaluations(*, t0: float, k: int, factor: float, limit: float) -> int:
-    """Paths drawn by Algorithm 1: K per temperature while T > limit, plus the first."""
-    levels = 0
-    temperature = t0
-    while temperature > limit:
-        levels += 1
-        temperature *= factor
-    return levels * k + 1
-
-
-def annealing_xu(
-    problem: Problem,
-    *,
-    rng: np.random.Generator,
-    t0: float = XU_SCHEDULE["t0"],
-    k: int = int(XU_SCHEDULE["k"]),
-    factor: float = XU_SCHEDULE["factor"],
-    limit: float = XU_SCHEDULE["limit"],
-    progress: Progress | None = None,
-) -> SearchResult:
-    """Xu et al.'s Algorithm 1 with the acceptance test corrected; returns the best seen."""
-    total = xu_evaluations(t0=t0, k=k, factor=factor, limit=limit)
-    paths, lengths = sample_paths(problem, rng, 1)
-    current = float(problem.costs(paths, lengths)[0])
-    best_cost, best_path = current, tuple(int(v) for v in paths[0, : lengths[0]])
-    temperature, in_level, done = t0, 0, 1
-    while done < total:
-        count = min(BATCH, total - done)
-        paths, lengths = sample_paths(problem, rng, count)
-        costs = problem.costs(paths, lengths)
-        draws = rng.random(count)
-        for cost, draw in zip(costs.tolist(), draws.tolist(), strict=True):
-            delta = cost - current
-            if delta <= 0 or draw < math.exp(-delta / temperature):
-                current = cost
-            in_level += 1
-            if in_level == k:
-                in_level, temperature = 0, temperature * factor
-        best_cost, best_path = _best_of_batch(paths, lengths, costs, best_cost, best_path)
-        done += count
-        if progress is not None:
-            progress(done, total)
-    return SearchResult(best_path, best_cost, done)

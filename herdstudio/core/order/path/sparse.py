@@ -10,7 +10,7 @@ full neighbourhood gets slow (O(N^3) numbers per step) and big (the issue measur
   touched are costed, until none improves; then the whole neighbourhood once more;
 - the sums ``r[v]`` (distance from v to the path's nodes, for Cd) are carried from one
   step to the next and updated by the nodes that came or went: O(N), not O(N L);
-- kicks (random moves anywhere, as ``path.local.kick``) keep membership in an array;
+- kicks (random moves anywhere, as ``path.kicks.kick``) keep membership in an array;
 - a few independent kick chains (``chains``): on big graphs the basin a chain ends in
   varies more than a longer chain improves.
 
@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from herdstudio.core.order.path.local import random_move, start_path
-from herdstudio.core.order.path.moves import Graph, SparseNeighbourhood, carried_sums
+from herdstudio.core.order.path.graph import Graph, carried_sums
+from herdstudio.core.order.path.kicks import random_move, start_path
+from herdstudio.core.order.path.moves import SparseNeighbourhood
 from herdstudio.core.order.path.search import Problem, SearchResult
 from herdstudio.core.project.model import Progress
 
@@ -41,12 +42,34 @@ PROGRESS_EVERY = 10
 
 
 def chains(size: int) -> int:
-    """Independent kick chains of a default run: 4 up to 100 nodes, 2 from 200 on."""
+    """Independent kick chains of a default run: 4 up to 100 nodes, 2 from 200 on.
+
+    Parameters
+    ----------
+    size : int
+        Nodes of the problem.
+
+    Returns
+    -------
+    int
+        2 to 4.
+    """
     return max(2, min(4, 400 // size))
 
 
 def rounds(size: int) -> tuple[int, int]:
-    """(most kick rounds, rounds without a new best before stopping) of a chain."""
+    """(most kick rounds, rounds without a new best before stopping) of a chain.
+
+    Parameters
+    ----------
+    size : int
+        Nodes of the problem.
+
+    Returns
+    -------
+    (int, int)
+        ``40 + size // 2`` and ``max(25, size // 8)``.
+    """
     return 40 + size // 2, max(25, size // 8)
 
 
@@ -63,7 +86,25 @@ def sparse_descend(
     moves anchored at active nodes are costed, and the nodes each move touches join
     it; once none of those improves, the whole neighbourhood is checked, and the
     descent ends only when that finds nothing either (a true local optimum). ``sums``
-    is the path's ``r`` if known (see ``path.moves.carried_sums``).
+    is the path's ``r`` if known (see ``path.graph.carried_sums``).
+
+    Parameters
+    ----------
+    graph : Graph
+        The problem and its candidate lists.
+    path : list of int
+        Where the descent starts.
+    progress : callable ``(done, total) -> None``, optional
+        Called every ``PROGRESS_EVERY`` steps; may raise ``Cancelled``.
+    active : (N,) bool ndarray, optional
+        The don't-look bits (None: every node).
+    sums : (N,) float ndarray, optional
+        ``r`` of ``path``.
+
+    Returns
+    -------
+    (list of int, float, int, (N,) float ndarray)
+        The local optimum, its cost, the candidate moves looked at, its ``r``.
     """
     steps, costed = 0, 0
     size, full = graph.problem.size, graph.problem.kind == "full"
@@ -89,7 +130,22 @@ def sparse_descend(
 
 
 def changed_nodes(old: list[int], new: list[int], size: int, full: bool) -> np.ndarray:
-    """Mask of the nodes of ``new`` whose neighbours on the path differ from ``old``."""
+    """Mask of the nodes of ``new`` whose neighbours on the path differ from ``old``.
+
+    Parameters
+    ----------
+    old, new : list of int
+        Two paths.
+    size : int
+        Nodes of the problem.
+    full : bool
+        Whether the paths are closed (full cycles).
+
+    Returns
+    -------
+    (size,) bool ndarray
+        True at the nodes of ``new`` with another pair of path neighbours.
+    """
     return _sides(new, size, full) != _sides(old, size, full)
 
 
@@ -108,7 +164,23 @@ def global_kick(
 ) -> list[int]:
     """``strength`` random valid moves anywhere (remove, insert, replace, reverse, relocate).
 
-    As ``path.local.kick``, with membership kept in an array so a move is O(L), not O(N L).
+    As ``path.kicks.kick``, with membership kept in an array so a move is O(L), not O(N L).
+
+    Parameters
+    ----------
+    graph : Graph
+        The problem.
+    path : list of int
+        The path to kick.
+    rng : numpy.random.Generator
+        Draws the moves.
+    strength : int
+        Random moves made.
+
+    Returns
+    -------
+    list of int
+        The kicked path (valid for the problem).
     """
     problem = graph.problem
     unused = np.ones(problem.size, dtype=bool)
@@ -133,7 +205,7 @@ def sparse_local_search(
     neighbours: int = NEIGHBOURS,
     progress: Progress | None = None,
 ) -> SearchResult:
-    """Descend from ``path.local.start_path``, then chains of kick-and-descend rounds.
+    """Descend from ``path.kicks.start_path``, then chains of kick-and-descend rounds.
 
     With ``kicks`` given, one chain of exactly that many rounds. By default ``chains(size)``
     independent chains from the same first local optimum (on big graphs the basin a
@@ -141,6 +213,26 @@ def sparse_local_search(
     ``rounds(size)[0]`` rounds, stopping after ``rounds(size)[1]`` in a row without a
     new best (the stop depends only on the costs seen, so the run is deterministic per
     seed). ``progress`` is called at least every ``PROGRESS_EVERY`` descent steps.
+
+    Parameters
+    ----------
+    problem : Problem
+        The normalized matrix, kind, extremes and pins.
+    rng : numpy.random.Generator
+        Draws the kicks.
+    kicks : int, optional
+        One chain of exactly this many rounds.
+    strength : int
+        Random moves per kick.
+    neighbours : int
+        Candidate-list length.
+    progress : callable ``(done, total) -> None``, optional
+        May raise ``Cancelled``.
+
+    Returns
+    -------
+    SearchResult
+        The best path seen, its cost and the candidate moves looked at.
     """
     graph = Graph.of(problem, neighbours)
     default = (chains(problem.size), rounds(problem.size))
