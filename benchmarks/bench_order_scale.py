@@ -5,14 +5,22 @@ Usage (from the repository root; the data lives in ../shared/data)::
     nice python benchmarks/bench_order_scale.py [--sizes 10 30 60 100 300 1000]
         [--families davis mpeg7] [--baseline-max 100] [--baseline-tree DIR]
     nice python benchmarks/bench_order_scale.py --e2e 300
+    nice python benchmarks/bench_order_scale.py --cli 2 --sizes 1000 --families gallop \
+        [--baseline-tree DIR]
 
 Snapshot graphs come from real masks: ``davis`` = every annotated frame of the DAVIS
 walking animals (bear, camel, dog, elephant: 312 frames), ``mpeg7`` = the 200 MPEG-7
-silhouettes (10 classes). N masks are drawn from the family with a fixed seed; past the
+silhouettes (10 classes), ``gallop`` = the 12 cut-outs of the Muybridge gallop example. N
+masks are drawn from the family with a fixed seed; past the
 family's size, jittered copies (rotation within 6 degrees, scale 0.9-1.1, a shear within
 0.08, then a 1-2 px erosion or dilation) make up the count, as the many near-identical
-birds of a flock photo. Distances are herdstudio's defaults (100 points, Euclidean) and
+birds of a flock photo. Distances are herdstudio's defaults (100 points, the default cost) and
 are cached in ``$TMPDIR/herdstudio-bench-scale`` (not timed).
+
+``--cli RUNS`` instead times the command ``herdstudio order --distances MATRIX --json``
+as a process (start-up, loading and checking the matrix and the quality verdict
+included) with ``/usr/bin/time``: wall and CPU (user + sys) seconds and peak RSS, RUNS
+times, alternating with ``--baseline-tree`` if given.
 
 ``--e2e N`` instead builds a one-view project of N DAVIS cut-outs (80 px high, as the
 birds of a flock photo) on a mosaic photo in a temporary folder and times
@@ -60,6 +68,8 @@ def family_masks(family: str) -> list[np.ndarray]:
     if family == "davis":
         root = DATA / "davis-animals" / "Annotations" / "480p"
         files = [p for s in DAVIS for p in sorted((root / s).glob("*.png"))]
+    elif family == "gallop":
+        files = sorted((REPO / "examples" / "muybridge-gallop" / "masks").glob("*.png"))
     else:
         files = sorted((DATA / "mpeg7-dev" / "shapes").glob("*.gif"))
     masks = []
@@ -210,6 +220,45 @@ def flock_project(n: int, folder: Path) -> Path:
     return save_project(project, folder / "flock.herd")
 
 
+def cli_row(path: Path, tree: Path) -> dict:
+    """``herdstudio order --distances PATH --json`` as a process of ``tree``: wall and CPU
+    seconds, peak RSS (``/usr/bin/time``), the cycle."""
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    command = ["/usr/bin/time", "-f", "TIME %e %U %S %M", sys.executable, "-m", "herdstudio"]
+    command += ["order", "--distances", str(path), "--json"]
+    load = os.getloadavg()[0]
+    done = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+    wall, user, system, rss = done.stderr.strip().splitlines()[-1].split()[1:]
+    cycle = json.loads(done.stdout)
+    return {
+        "wall": float(wall),
+        "cpu": float(user) + float(system),
+        "mb": int(rss) / 1024,
+        "load": load,
+        "cycle": (cycle.get("kind"), cycle.get("order"), cycle.get("outliers")),
+    }
+
+
+def cli_table(families: list[str], sizes: list[int], tree: Path | None, runs: int) -> None:
+    """Time the ``order --distances`` command on each family's matrix, this tree and
+    ``tree`` alternating, ``runs`` times each."""
+    print("| graph | N | run | tree | wall s | CPU s | MB | load | same cycle |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    trees = [("this", REPO)] + ([("baseline", tree.resolve())] if tree else [])
+    for family in families:
+        for n in sizes:
+            path = matrix_for(family, n)
+            for run in range(1, runs + 1):
+                rows = {name: cli_row(path, root) for name, root in trees}
+                same = len({str(row["cycle"]) for row in rows.values()}) == 1
+                for name, row in rows.items():
+                    print(
+                        f"| {family} | {n} | {run} | {name} | {row['wall']:.1f} | "
+                        f"{row['cpu']:.1f} | {row['mb']:.0f} | {row['load']:.1f} | {same} |",
+                        flush=True,
+                    )
+
+
 def end_to_end(n: int) -> None:
     """Build an N-snapshot project and time ``herdstudio run --export`` on it."""
     work = Path(tempfile.mkdtemp(prefix="herdstudio-e2e-"))
@@ -237,9 +286,15 @@ def main() -> None:
     parser.add_argument("--baseline-tree", type=Path, help="an older tree as the baseline")
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     parser.add_argument("--e2e", type=int, metavar="N", help="time run --export on N snapshots")
+    parser.add_argument(
+        "--cli", type=int, metavar="RUNS", help="time `order --distances` RUNS times"
+    )
     args = parser.parse_args()
     if args.child:
         child(*args.child)
+        return
+    if args.cli:
+        cli_table(args.families, args.sizes, args.baseline_tree, args.cli)
         return
     if args.e2e:
         end_to_end(args.e2e)

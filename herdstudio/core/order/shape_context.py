@@ -46,9 +46,8 @@ DEFAULT_COST = "hellinger"
 """Chosen by a held-out protocol (benchmarks/bench_ordering_defaults.py, RESULTS.md):
 Euclidean between square-root histograms beat the plain Euclidean cost on the tuning
 shapes and walking windows, and held up on the sequences kept aside."""
-BLOCK_POINTS = 512
-"""Contour points per side of one block of the pairwise cost matrix (2 MB in float64, so
-the two minima passes over it stay in the cache; no slower than 1024 points at N = 60)."""
+BLOCK_POINTS = 1024
+"""Contour points per side of one block of the pairwise cost matrix (8 MB in float64)."""
 
 
 R_INNER, R_OUTER = 1 / 8, 2.0
