@@ -235,7 +235,7 @@ def cli_row(path: Path, tree: Path) -> dict:
         "cpu": float(user) + float(system),
         "mb": int(rss) / 1024,
         "load": load,
-        "cycle": (cycle.get("kind"), cycle.get("order"), cycle.get("outliers")),
+        "cycle": (cycle["cycle"], cycle["order"], cycle["outliers"]),
     }
 
 
