@@ -226,8 +226,8 @@ def cli_row(path: Path, tree: Path) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     command = ["/usr/bin/time", "-f", "TIME %e %U %S %M", sys.executable, "-m", "herdstudio"]
     command += ["order", "--distances", str(path), "--json"]
-    load = os.getloadavg()[0]
-    done = subprocess.run(command, capture_output=True, text=True, env=env, check=True)
+    load = os.getloadavg()[0]  # cwd: ``-m`` puts it first on sys.path, before PYTHONPATH
+    done = subprocess.run(command, capture_output=True, text=True, env=env, cwd=tree, check=True)
     wall, user, system, rss = done.stderr.strip().splitlines()[-1].split()[1:]
     cycle = json.loads(done.stdout)
     return {
