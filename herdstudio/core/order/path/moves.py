@@ -242,6 +242,22 @@ class SparseNeighbourhood:
             return None
         return mov[cols], sizes[rows]
 
+    def _or_opt_allowed(
+        self, cpos: np.ndarray, starts: np.ndarray, sizes: np.ndarray
+    ) -> np.ndarray:
+        """(segments, 2k, 2): whether the segment may go into the step after (0) or before
+        (1) its candidate at path position ``cpos`` (-1: off the path): a step of the path
+        that neither touches the segment nor lies inside it."""
+        lo, hi = (starts - 1)[:, None], (starts + sizes - 1)[:, None]  # the steps it touches
+        if self.full:
+            on, length = cpos >= 0, self.length
+            after = on & ((cpos - lo) % length > hi - lo)
+            before = on & ((cpos - 1 - lo) % length > hi - lo)
+        else:
+            after = (cpos >= 0) & (cpos <= self.steps - 1) & ((cpos < lo) | (cpos > hi))
+            before = (cpos >= 1) & ((cpos <= lo) | (cpos > hi + 1))
+        return np.stack([after, before], axis=-1)
+
     def _or_opt(self) -> _Moves | None:
         """Move a segment of 1-3 nodes so that its first or last node is next to one of its
         neighbours (every segment length in one grid: segment x candidate x side)."""
@@ -252,18 +268,13 @@ class SparseNeighbourhood:
         length, k = self.length, self.nn.shape[1]
         first, last = self.p[starts], self.p[starts + sizes - 1]
         cpos = self.pos_of[np.concatenate([self.nn[first], self.nn[last]], axis=1)]
-        q = np.empty((*cpos.shape, 2), dtype=cpos.dtype)  # edges (c, next c), (prev c, c)
-        q[..., 0], q[..., 1] = cpos, cpos - 1
-        if self.full:
-            q %= length
-        on = (cpos >= 0)[:, :, None]
-        offset = starts[:, None, None] - 1
-        rel = (q - offset) % length if self.full else q - offset
-        touches = (rel >= 0) & (rel <= sizes[:, None, None])
-        self.costed += q.size
-        allowed = nonzero(on & ~touches & (q >= 0) & (q <= self.steps - 1))
+        self.costed += 2 * cpos.size
+        allowed = nonzero(self._or_opt_allowed(cpos, starts, sizes))
         row, cell = np.divmod(allowed, 4 * k)
-        edge, flip = q.ravel()[allowed], _flips(k).ravel()[cell]
+        edge = cpos.ravel()[allowed // 2] - allowed % 2  # (c, next c) or (prev c, c)
+        if self.full:
+            edge %= length
+        flip = _flips(k).ravel()[cell]
         a, b = self.prev_of[starts], self.p[(starts + sizes) % length]
         rd1, rd2 = step_deltas([self.at(a, b)], [self.at(a, first), self.at(last, b)])
         f, t = first[row], last[row]
