@@ -11,7 +11,7 @@ import pytest
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.errors import Cancelled, MaskError, OrderingError
-from herdstudio.core.order import pairwise
+from herdstudio.core.order import pairwise, point_costs
 from herdstudio.core.order import shape_context as sc
 from herdstudio.core.project.disk.imageio import load_mask
 
@@ -51,8 +51,8 @@ def test_eq1_by_hand():
     f = np.array([[1.0, 0.0], [0.0, 1.0]])
     h = np.array([[1.0, 0.0], [1.0, 1.0], [3.0, 0.0]])
     # f -> h: 0 and 1; mean 0.5.  h -> f: 0, 1, 2; mean 1.
-    assert sc.shape_distance(f, h) == pytest.approx(1.5)
-    assert sc.shape_distance(h, f) == pytest.approx(1.5)
+    assert point_costs.shape_distance(f, h) == pytest.approx(1.5)
+    assert point_costs.shape_distance(h, f) == pytest.approx(1.5)
 
 
 def test_counts_are_log_polar_histograms_of_the_other_points(rng):

@@ -107,13 +107,15 @@ Public functions, by module:
 - ``pairwise.blocks``: Upper-triangle block pairs covering every pair of an N x N matrix.
 - ``pairwise.run_blocks``: Run a function on every block on a thread pool, with progress and Stop.
 - ``pairwise.opencv_matrix``: OpenCV's ShapeContextDistanceExtractor on every pair, symmetrized.
+- ``point_costs.chi_square_costs``: The chi-square statistic of every pair of rows of two histogram
+  sets.
 - ``shape_context.shape_context_counts``: Log-polar shape-context bin counts of one or many point
   sets.
 - ``shape_context.shape_contexts``: Normalized shape contexts: ``shape_context_counts / (n - 1)``,
   float64.
-- ``shape_context.point_costs``: The (len(f), len(h)) matrix of per-point costs between two
+- ``point_costs.point_costs``: The (len(f), len(h)) matrix of per-point costs between two
   histogram sets.
-- ``shape_context.shape_distance``: Eq. 1 between two histogram sets: nearest neighbours both ways,
+- ``point_costs.shape_distance``: Eq. 1 between two histogram sets: nearest neighbours both ways,
   averaged, added.
 - ``shape_context.counts_matrix``: The symmetric (N, N) Eq. 1 matrix of N snapshots' shape-context
   counts (N, n, d).

@@ -38,10 +38,10 @@ from threadpoolctl import ThreadpoolController
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.order.pairwise import Block, blocks, opencv_matrix, run_blocks
+from herdstudio.core.order.point_costs import COSTS, chi_square_costs
 from herdstudio.core.project.model import Progress
 
 METHODS = ("herdstudio", "opencv")
-COSTS = ("euclidean", "chi-square", "hellinger")
 DEFAULT_COST = "hellinger"
 """Chosen by a held-out protocol (benchmarks/bench_ordering_defaults.py, RESULTS.md):
 Euclidean between square-root histograms beat the plain Euclidean cost on the tuning
@@ -164,73 +164,6 @@ def _counts(
     return counts.reshape(count, n, bins).astype(np.int32)
 
 
-def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.ndarray:
-    """The (len(f), len(h)) matrix of per-point costs between two histogram sets.
-
-    Parameters
-    ----------
-    f, h : (m, d) and (k, d) float ndarray
-        Histograms, one per row.
-    cost : {"euclidean", "chi-square", "hellinger"}
-        The point cost.
-
-    Returns
-    -------
-    (m, k) float64 ndarray
-        ``c(f_i, h_j)``.
-    """
-    f, h = np.asarray(f, np.float64), np.asarray(h, np.float64)
-    if cost == "euclidean":
-        sq = (f * f).sum(1)[:, None] + (h * h).sum(1)[None, :] - 2.0 * f @ h.T
-        return np.sqrt(np.maximum(sq, 0.0))
-    if cost == "chi-square":
-        return _chi_square_costs(f, h)
-    if cost == "hellinger":
-        return point_costs(np.sqrt(f), np.sqrt(h), cost="euclidean")
-    raise ValueError(f"unknown shape cost {cost!r}; use one of {COSTS}")
-
-
-def shape_distance(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> float:
-    """Eq. 1 between two histogram sets: nearest neighbours both ways, averaged, added.
-
-    Parameters
-    ----------
-    f, h : (m, d) and (k, d) float ndarray
-        Histograms, one per row.
-    cost : {"euclidean", "chi-square", "hellinger"}
-        The point cost.
-
-    Returns
-    -------
-    float
-        ``mean_i min_j c + mean_j min_i c``.
-    """
-    c = point_costs(f, h, cost=cost)
-    return float(c.min(axis=1).mean() + c.min(axis=0).mean())
-
-
-def _chi_square_costs(f: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """``0.5 * sum_k (f_k - h_k)^2 / (f_k + h_k)`` for every row pair, one bin at a time.
-
-    Uses ``(f - h)^2 / (f + h) = f + h - 4 f h / (f + h)``; a bin empty on either side
-    contributes ``f + h`` (its harmonic part is 0), so only shared bins are divided.
-    """
-    out = 0.5 * (f.sum(1)[:, None] + h.sum(1)[None, :])
-    product = np.empty_like(out)
-    total = np.empty_like(out)
-    for k in range(f.shape[1]):
-        a, b = f[:, k], h[:, k]
-        if not (a.any() and b.any()):
-            continue
-        np.multiply.outer(a, b, out=product)
-        np.add.outer(a, b, out=total)
-        total += 1e-300  # 0 / 0 -> 0
-        product /= total
-        product *= 2.0
-        out -= product
-    return np.maximum(out, 0.0)
-
-
 def _augmented(values: np.ndarray, dtype: type) -> tuple[np.ndarray, np.ndarray]:
     """``[v, |v|^2, 1]`` and ``[-2v, 1, |v|^2]`` per point: their dot is ``|v - v'|^2``.
 
@@ -274,7 +207,7 @@ def _chi_square_terms(fa: np.ndarray, fb: np.ndarray) -> np.ndarray:
     """Eq. 1 with the chi-square point cost (on counts) for every pair of two blocks."""
     na, n, d = fa.shape
     nb = fb.shape[0]
-    costs = _chi_square_costs(fa.reshape(na * n, d), fb.reshape(nb * n, d))
+    costs = chi_square_costs(fa.reshape(na * n, d), fb.reshape(nb * n, d))
     costs = costs.reshape(na, n, nb, n)
     return costs.min(axis=3).mean(axis=1) + costs.min(axis=1).mean(axis=2)
 
