@@ -10,6 +10,8 @@ move a segment of 1-3 nodes next to a neighbour (Or-opt, either way round), reve
 segment so that a neighbour becomes adjacent (2-opt), swap two nodes. Every move is
 costed exactly (Eq. 5 from the path's five sums, ``path.cost.aggregate_cost``), all at
 once with numpy; ``best_move`` returns the cheapest one that keeps the pinned order.
+Disallowed cells of each grid are dropped before any distance is gathered (through the
+raveled matrix, ``Graph.flat``), which keeps a descent step to some 150 numpy calls.
 """
 
 from __future__ import annotations
