@@ -11,6 +11,7 @@ import pytest
 
 from herdstudio.core.cut.contours import sample_contour
 from herdstudio.core.errors import Cancelled, MaskError, OrderingError
+from herdstudio.core.order import pairwise, point_costs
 from herdstudio.core.order import shape_context as sc
 from herdstudio.core.project.disk.imageio import load_mask
 
@@ -50,8 +51,8 @@ def test_eq1_by_hand():
     f = np.array([[1.0, 0.0], [0.0, 1.0]])
     h = np.array([[1.0, 0.0], [1.0, 1.0], [3.0, 0.0]])
     # f -> h: 0 and 1; mean 0.5.  h -> f: 0, 1, 2; mean 1.
-    assert sc.shape_distance(f, h) == pytest.approx(1.5)
-    assert sc.shape_distance(h, f) == pytest.approx(1.5)
+    assert point_costs.shape_distance(f, h) == pytest.approx(1.5)
+    assert point_costs.shape_distance(h, f) == pytest.approx(1.5)
 
 
 def test_counts_are_log_polar_histograms_of_the_other_points(rng):
@@ -158,7 +159,7 @@ def test_opencv_failures_are_reported(monkeypatch):
         def computeDistance(self, a, b):  # noqa: N802 - OpenCV's name
             raise cv2.error("bad contour")
 
-    monkeypatch.setattr(sc.cv2, "createShapeContextDistanceExtractor", Broken)
+    monkeypatch.setattr(pairwise.cv2, "createShapeContextDistanceExtractor", Broken)
     with pytest.raises(OrderingError, match="OpenCV's shape context failed on a and b"):
         sc.distance_matrix([ellipse(30, 10), ellipse(30, 20)], method="opencv", names=["a", "b"])
 

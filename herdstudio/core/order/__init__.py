@@ -48,6 +48,10 @@ Public functions, by module:
 - ``ordering.cycle_inputs``: Fingerprint of what the view's motion cycle is computed from.
 - ``ordering.compute_cycle``: The view's motion cycle, from ``distances`` when given (else computed
   now).
+- ``path.cost.step_deltas``: How the sums of steps and of squared steps change when steps give way
+  to others.
+- ``path.cost.swap_deltas``: How those sums change when two nodes that are not neighbours trade
+  places.
 - ``path.cost.removal_deltas``: How the sums of steps and of squared steps change when each node is
   cut out from between its neighbours.
 - ``path.cost.min_length``: Fewest nodes of a path of this kind: 2 for a half cycle, 3 for a full
@@ -61,35 +65,36 @@ Public functions, by module:
   forth.
 - ``path.cost.batch_costs``: Eq. 5 for many paths at once: ``paths`` (B, W) int, row b valid up to
   ``lengths[b]``.
-- ``path.local.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
+- ``path.kicks.random_move``: A kick: one random remove, insert, replace, reverse or relocate of
   ``path``, or None where it cannot apply.
 - ``pinned.pinned_constraints``: The constraints that pin ``order``: a half cycle's ends become its
   forced extremes.
 - ``pinned.score_order``: The view's cycle played in exactly ``order``: its Eq. 2-5 cost, terms and
   extremes.
 - ``path.local.descend``: Steepest descent to a local optimum: (path, cost, moves costed).
-- ``path.local.start_path``: The shortest allowed path: the extremes, the pinned nodes in order, one
+- ``path.kicks.start_path``: The shortest allowed path: the extremes, the pinned nodes in order, one
   more if needed.
-- ``path.local.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
+- ``path.kicks.kick``: ``strength`` random moves (remove, insert, replace, reverse, relocate) that
   stay valid.
 - ``path.local.patience``: Rounds without a new best after which the default local search stops.
 - ``path.local.iterated_local_search``: Descend from the shortest path, then rounds of kick-and-
   descend.
-- ``path.moves.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
-- ``path.moves.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
+- ``path.graph.carried_sums``: Each node's summed distance to the path ``new``, from ``old``'s.
+- ``path.graph.neighbour_lists``: The (N, k) nearest other nodes of every node, nearest first.
+- ``path.graph.nonzero``: ``np.flatnonzero`` without its wrappers.
 - ``path.search.pinned_ok``: Whether every pinned node is on ``path``, in the pinned relative order.
 - ``path.search.pinned_ok_batch``: ``pinned_ok`` for every row of a padded path batch.
 - ``path.search.count_paths``: How many distinct paths (full cycles up to rotation and reflection)
   ``size`` nodes have.
 - ``path.search.exhaustive``: The exact optimum by enumerating every path (ties: the first
   enumerated).
-- ``path.search.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
+- ``path.sampling.sample_paths``: ``count`` random paths as in Appendix A, padded to (count, m), and
   their lengths.
-- ``path.search.random_search``: The best of ``evaluations`` random paths (the report's method).
-- ``path.search.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
+- ``path.sampling.random_search``: The best of ``evaluations`` random paths (the report's method).
+- ``path.sampling.xu_evaluations``: Paths drawn by Algorithm 1: K per temperature while T > limit,
   plus the first.
-- ``path.search.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected; returns
-  the best seen.
+- ``path.sampling.annealing_xu``: Xu et al.'s Algorithm 1 with the acceptance test corrected;
+  returns the best seen.
 - ``path.sparse.rounds``: (most kick rounds, rounds without a new best before stopping) of a chain.
 - ``path.sparse.chains``: Independent kick chains of a default run (4 up to 100 nodes, then 2).
 - ``path.sparse.changed_nodes``: Mask of the nodes of ``new`` whose neighbours on the path differ.
@@ -97,13 +102,18 @@ Public functions, by module:
 - ``path.sparse.global_kick``: ``strength`` random valid moves anywhere on the path.
 - ``path.sparse.sparse_local_search``: Descend from the shortest path, then rounds of kick and
   descent on candidate lists (the default above 60 snapshots).
+- ``pairwise.blocks``: Upper-triangle block pairs covering every pair of an N x N matrix.
+- ``pairwise.run_blocks``: Run a function on every block on a thread pool, with progress and Stop.
+- ``pairwise.opencv_matrix``: OpenCV's ShapeContextDistanceExtractor on every pair, symmetrized.
+- ``point_costs.chi_square_costs``: The chi-square statistic of every pair of rows of two histogram
+  sets.
 - ``shape_context.shape_context_counts``: Log-polar shape-context bin counts of one or many point
   sets.
 - ``shape_context.shape_contexts``: Normalized shape contexts: ``shape_context_counts / (n - 1)``,
   float64.
-- ``shape_context.point_costs``: The (len(f), len(h)) matrix of per-point costs between two
+- ``point_costs.point_costs``: The (len(f), len(h)) matrix of per-point costs between two
   histogram sets.
-- ``shape_context.shape_distance``: Eq. 1 between two histogram sets: nearest neighbours both ways,
+- ``point_costs.shape_distance``: Eq. 1 between two histogram sets: nearest neighbours both ways,
   averaged, added.
 - ``shape_context.counts_matrix``: The symmetric (N, N) Eq. 1 matrix of N snapshots' shape-context
   counts (N, n, d).
