@@ -190,12 +190,17 @@ def pieces(project) -> dict[str, tuple[float, float]]:
 
 def worker(image_id: int, out: Path) -> None:
     """Build, run and save one photo's sprites (``out``.npz) and facts (``out``.json)."""
+    project, names = build_project(image_id, out.parent)
+    run_and_save(project, names, out)
+
+
+def run_and_save(project, names: dict[str, str], out: Path) -> None:
+    """Run the pipeline on ``project``; save its sprites (``out``.npz) and facts (.json)."""
     from herdstudio.core.animate.sprites import build_sprites
     from herdstudio.core.order.ordering import left_out_reasons
     from herdstudio.core.pipeline import run_pipeline
     from herdstudio.core.project.disk.io import save_project
 
-    project, names = build_project(image_id, out.parent)
     save_project(project, out.with_suffix(".herd"))
     started = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
@@ -222,8 +227,18 @@ def worker(image_id: int, out: Path) -> None:
         "normalize_size": project.parameters.normalize_size,
         "quality": None if quality is None else str(getattr(quality, "verdict", quality)),
         "seconds": seconds,
+        "facing": _facings(project),
     }
     out.with_suffix(".json").write_text(json.dumps(facts))
+
+
+def _facings(project) -> dict[str, list] | None:
+    """Each snapshot's (facing called, confidence) and the herd's, where estimated."""
+    heading = project.headings.get("side")
+    if heading is None:
+        return None
+    rows = {s: [f, float(heading.confidence.get(s, 0.0))] for s, f in heading.snapshots.items()}
+    return {"herd": heading.facing, "snapshots": rows}
 
 
 # --- the measuring side: this tree ----------------------------------------------------
@@ -236,10 +251,12 @@ def baseline_tree(folder: Path) -> Path:
     return extract_tree(BASELINE, folder)
 
 
-def run_worker(image_id: int, tree: Path, out: Path) -> tuple[dict, dict[str, list[np.ndarray]]]:
-    """The worker in a subprocess with ``tree`` on PYTHONPATH; its facts and frames."""
+def run_worker(
+    image_id: int | str, tree: Path, out: Path, script: str = __file__
+) -> tuple[dict, dict[str, list[np.ndarray]]]:
+    """``script``'s worker in a subprocess with ``tree`` on PYTHONPATH; its facts, frames."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    command = [sys.executable, __file__, "--worker", str(image_id), "--out", str(out)]
+    command = [sys.executable, script, "--worker", str(image_id), "--out", str(out)]
     done = subprocess.run(command, env=env, cwd=out.parent, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"{image_id} with {tree} failed:\n{done.stderr[-3000:]}")
