@@ -220,3 +220,16 @@ def test_info_and_order_json_report_the_facing(tmp_path, capsys):
         "by_hand": False,
     }
     assert set(facing["snapshots"]) == set(project.snapshots) and 0 <= facing["confidence"] <= 1
+
+
+def test_a_herd_whose_cues_contradict_its_pairs_has_no_high_confidence():
+    """One mirror group (the pairs say one facing) whose own cues split, as DAVIS's bear
+    does against the quadruped template: no snapshot keeps a high confidence."""
+    right = heading.Estimate(1, 0.1, fit_vote=0.1, silhouette_vote=0.6, body_lead=0.2)
+    left = heading.Estimate(1, 0.1, fit_vote=-0.1, silhouette_vote=-0.6, body_lead=-0.2)
+    mixed = heading.combine([right, right, right, left, left], np.zeros((5, 5)))
+    cap = heading.consistency(np.array([e.own for e in (right,) * 3 + (left,) * 2]), np.ones(5))
+    assert cap == pytest.approx(0.2)
+    assert max(mixed.confidence) <= cap
+    agreeing = heading.combine([right, right, right], np.zeros((3, 3)))
+    assert min(agreeing.confidence) > 0.9

@@ -19,7 +19,10 @@ animal is under ``SMALL`` pixels long (at most ``SMALL_CAP``); only
 three clear, agreeing cues may exceed that (on the tuning photos and 80 Weizmann horses,
 animals with all cues agreeing were right 98.5% of the time, with a split 53-71%). The
 herd's heading is the confidence-weighted majority, and its confidence is the mean signed
-agreement with it: near 0 when the snapshots disagree or are unsure. Each snapshot facing
+agreement with it: near 0 when the snapshots disagree or are unsure. No confidence
+exceeds the herd's ``consistency``: when the snapshots' own cues contradict what the
+pairwise comparison says (they face one way, their cues split), the cues do not read
+this kind of animal, whichever way they vote. Each snapshot facing
 the other way is flipped, so every fit of the view uses one facing (``view_flip``).
 """
 
@@ -162,10 +165,11 @@ def combine(estimates: Sequence[Estimate], pairs: np.ndarray) -> Facings:
     pairs = np.where(frontal[:, None] | frontal[None, :], 0.0, np.asarray(pairs, float))
     h = best_facings(own, pairs)
     margin = h * (own + PAIR_WEIGHT * (pairs @ h))
+    herd_cap = consistency(own, np.array([e.relative_group for e in estimates]))
     facings, confidence = [], []
     for i, e in enumerate(estimates):
         agreeing = e.votes * h[i]
-        value = float(np.tanh(max(margin[i], 0.0) / CONFIDENCE_UNIT))
+        value = min(float(np.tanh(max(margin[i], 0.0) / CONFIDENCE_UNIT)), herd_cap)
         split = bool(np.any(agreeing <= 0))
         value = min(value, SPLIT_CAP if split else WEAK_CAP if np.any(agreeing < STRONG) else 1)
         value = min(value, SMALL_CAP) if e.length < SMALL else value
@@ -173,6 +177,29 @@ def combine(estimates: Sequence[Estimate], pairs: np.ndarray) -> Facings:
         confidence.append(0.0 if e.frontal else round(value, 4))
     herd, herd_confidence = herd_facing(facings, confidence, float(margin @ h))
     return Facings(herd, herd_confidence, facings, confidence, list(estimates))
+
+
+def consistency(own: np.ndarray, groups: np.ndarray) -> float:
+    """How far the snapshots' own evidence agrees with their mirror groups, 0..1.
+
+    Parameters
+    ----------
+    own : (n,) float ndarray
+        Each snapshot's own evidence, positive = right (0 for "cannot tell").
+    groups : (n,) int ndarray
+        Each snapshot's mirror group (+1/-1) from the pairwise comparison.
+
+    Returns
+    -------
+    float
+        ``|own @ groups| / sum |own|``: 1 when every snapshot's cues point the way its
+        group does, near 0 when they cancel out (the cues do not read this species:
+        DAVIS's bear against the horse-like quadruped template, 0.3-0.45, where every
+        herd of the tuning photos and Weizmann horses is at 0.74 or more); 1 without
+        any own evidence. Every confidence of the herd is capped at this value.
+    """
+    total = float(np.abs(own).sum())
+    return 1.0 if total <= 0 else float(abs(own @ groups)) / total
 
 
 def herd_facing(
