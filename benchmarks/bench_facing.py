@@ -161,12 +161,12 @@ def _cell(s: dict) -> str:
     )
 
 
-def table(new: list[dict], old: list[dict], photos: list[int]) -> None:
+def table(new: list[dict], old: list[dict], photos: list[int], baseline: str = BASELINE) -> None:
     """Per photo and per column (tuned / held out): baseline and this tree."""
     print("cell: right/labelled left or right, hi = wrong at conf >= 0.9,")
     print("      w = the highest confidence of a wrong facing,")
     print("      ?N = 'cannot tell' among left/right-labelled, ?M/K among toward/away/unclear")
-    print(f"{'photo':<12}{'set':<10}{'baseline ' + BASELINE:<28}{'this tree':<28}herd (this)")
+    print(f"{'photo':<12}{'set':<10}{'baseline ' + baseline:<28}{'this tree':<28}herd (this)")
     horses = tuple(p for p in photos if str(p).startswith("weizmann-"))
     for group, members in (("tuned", TUNED), ("held out", HELD_OUT), ("weizmann", horses)):
         chosen = [p for p in photos if p in members]
@@ -212,7 +212,7 @@ def main() -> None:
                 f"old {o['called']:<6}{o['confidence']:.2f}  new {n['called']:<8}"
                 f"{n['confidence']:.2f}"
             )
-    table(new, old, [int(p) if p.isdigit() else p for p in keys])
+    table(new, old, [int(p) if p.isdigit() else p for p in keys], args.baseline)
 
 
 if __name__ == "__main__":
