@@ -22,7 +22,9 @@ Against the herd's medians, so it adapts to the species (``herd_reasons``):
   in flight, narrow and widen as they move);
 - *lying down*: ``LYING`` times flatter than the herd's median, with no leg gap in a herd
   that shows its legs;
-- *only a piece*: under ``EDGE_PIECE`` of the median area and cut by the photo's edge.
+- *only a piece*: cut by the photo's edge, and under ``EDGE_PIECE`` of the median area or,
+  in a herd that shows its legs, with no leg gap (under ``NO_LEGS``): a head or a rump
+  whose legs the frame cut off (COCO 312's head-only elephant).
 
 ``calf_reasons`` flags a cut-out much smaller than a herd that shows its legs
 (``CALF_AREA``) whose proportions differ (aspect or leg ratio); ``ordering`` leaves a
@@ -48,6 +50,7 @@ NARROWER = 0.75
 SYMMETRIC = 0.6
 LYING = 1.5
 LEGS_SHOWN = 0.25
+NO_LEGS = 0.1  # a leg gap under this: no legs with ground between them
 EDGE_PIECE = 0.35
 CALF_AREA = 0.5
 CALF_ASPECT = 1.2
@@ -180,6 +183,9 @@ def _view_pose(t: Traits, herd: Traits, cut: bool) -> ViewPose:
         why = f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
         return ViewPose("piece", "", why)
     legs_shown = herd.leg_gap >= LEGS_SHOWN
+    if cut and legs_shown and t.leg_gap < NO_LEGS:
+        why = "only a piece: cut by the photo's edge, with none of the legs the herd shows"
+        return ViewPose("piece", "", why)
     narrow_herd = herd.aspect < NARROW or legs_shown and t.aspect < NARROWER * herd.aspect
     if t.aspect < NARROW and t.symmetry >= SYMMETRIC and narrow_herd:
         why = (
@@ -187,7 +193,7 @@ def _view_pose(t: Traits, herd: Traits, cut: bool) -> ViewPose:
             f"{herd.aspect:.2f}) and symmetric ({t.symmetry:.2f})"
         )
         return ViewPose("front or rear", "", why)
-    if t.aspect > LYING * herd.aspect and t.leg_gap < 0.1 and legs_shown:
+    if t.aspect > LYING * herd.aspect and t.leg_gap < NO_LEGS and legs_shown:
         why = (
             f"lying down: {t.aspect / herd.aspect:.1f}x flatter than the herd, "
             "no legs under the body"
