@@ -215,7 +215,7 @@ def run_and_save(project, names: dict[str, str], out: Path) -> None:
         f"{kind}_{i}": s.rgba for kind, sset in frames.items() for i, s in enumerate(sset.sprites)
     }
     np.savez_compressed(out.with_suffix(".npz"), **arrays)
-    quality = getattr(cycle, "quality", None)
+    quality = _quality(project, cycle)
     facts = {
         "order": list(cycle.order),
         "kind": cycle.kind,
@@ -225,11 +225,20 @@ def run_and_save(project, names: dict[str, str], out: Path) -> None:
         "warnings": sorted({f"{w.category.__name__}: {w.message}" for w in caught}),
         "pieces": pieces(project),
         "normalize_size": project.parameters.normalize_size,
-        "quality": None if quality is None else str(getattr(quality, "verdict", quality)),
+        "quality": None if quality is None else quality.verdict,
         "seconds": seconds,
         "facing": _facings(project),
     }
     out.with_suffix(".json").write_text(json.dumps(facts))
+
+
+def _quality(project, cycle):
+    """The cycle's verdict where the tree has one (``quality.stored_quality``), else None."""
+    try:
+        from herdstudio.core.order.quality import stored_quality
+    except ImportError:
+        return None
+    return stored_quality(cycle, project.distances["side"])
 
 
 def _facings(project) -> dict[str, list] | None:

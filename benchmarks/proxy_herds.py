@@ -103,11 +103,14 @@ def herd_photo(
     rng = np.random.default_rng(1000 + seed)
     sizes = np.geomspace(NEAR, FAR, COUNT)
     tiles, truth = [], {}
+    pad = 6  # ground around every animal: none touches the photo's edge
     for size, (fid, mask, photo) in zip(sizes, pick(clip, seed), strict=True):
+        mask = np.pad(mask, pad)
+        if photo is not None:
+            photo = np.pad(photo, ((pad, pad), (pad, pad), (0, 0)), mode="edge")
         ys, xs = np.nonzero(mask)
-        pad = 6
-        rows = slice(max(0, ys.min() - pad), ys.max() + 1 + pad)
-        cols = slice(max(0, xs.min() - pad), xs.max() + 1 + pad)
+        rows = slice(ys.min() - pad, ys.max() + 1 + pad)
+        cols = slice(xs.min() - pad, xs.max() + 1 + pad)
         crop = mask[rows, cols]
         factor = size * HEIGHT / (ys.max() + 1 - ys.min())
         shape = (round(crop.shape[1] * factor), round(crop.shape[0] * factor))

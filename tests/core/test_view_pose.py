@@ -173,8 +173,8 @@ def test_real_herds_side_view_elephants_stay_and_birds_seen_from_behind_go(share
 
 def test_a_piece_cut_by_the_edge_with_no_legs_is_left_out_unless_pinned():
     """A head or rump whose legs the frame cut off (COCO 312's head-only elephant)."""
-    head = cv2.ellipse(np.zeros((34, 44), np.uint8), (22, 17), (22, 17), 0, 0, 360, 1, -1) > 0
-    head[10:24, 0] = True  # reaches the photo's left edge; as big as the others, no legs
+    head = cv2.ellipse(np.zeros((44, 38), np.uint8), (19, 22), (19, 22), 0, 0, 360, 1, -1) > 0
+    head[12:32, 0] = True  # reaches the photo's left edge; as big as the others, no legs
     project = herd_project({"head": head})
     box = project.snapshots["head"].bbox
     project.snapshots["head"] = dataclasses.replace(
@@ -182,6 +182,6 @@ def test_a_piece_cut_by_the_edge_with_no_legs_is_left_out_unless_pinned():
     )
     project.cycles["v"] = ordering.compute_cycle(project, "v")
     reason = ordering.left_out_reasons(project, "v")["head"]
-    assert reason == "only a piece: cut by the photo's edge, with none of the legs the herd shows"
+    assert reason.startswith("only a piece: cut by the photo's edge, shorter than the herd's")
     project.constraints["v"] = OrderingConstraints(pinned=("head",))
     assert "head" in ordering.compute_cycle(project, "v").order

@@ -23,8 +23,10 @@ Against the herd's medians, so it adapts to the species (``herd_reasons``):
 - *lying down*: ``LYING`` times flatter than the herd's median, with no leg gap in a herd
   that shows its legs;
 - *only a piece*: cut by the photo's edge, and under ``EDGE_PIECE`` of the median area or,
-  in a herd that shows its legs, with no leg gap (under ``NO_LEGS``): a head or a rump
-  whose legs the frame cut off (COCO 312's head-only elephant).
+  in a herd that shows its legs, with no leg gap (under ``NO_LEGS``) and ``NARROWER``
+  than the herd: a head or a rump whose legs the frame cut off (COCO 312's head-only
+  elephant; a whole galloper with its legs gathered, cut by the edge, is as long as the
+  herd's bodies).
 
 ``calf_reasons`` flags a cut-out much smaller than a herd that shows its legs
 (``CALF_AREA``) whose proportions differ (aspect or leg ratio); ``ordering`` leaves a
@@ -183,8 +185,11 @@ def _view_pose(t: Traits, herd: Traits, cut: bool) -> ViewPose:
         why = f"only a piece: {area:.0%} of the herd's median area, cut by the photo's edge"
         return ViewPose("piece", "", why)
     legs_shown = herd.leg_gap >= LEGS_SHOWN
-    if cut and legs_shown and t.leg_gap < NO_LEGS:
-        why = "only a piece: cut by the photo's edge, with none of the legs the herd shows"
+    if cut and legs_shown and t.leg_gap < NO_LEGS and t.aspect < NARROWER * herd.aspect:
+        why = (
+            "only a piece: cut by the photo's edge, shorter than the herd's bodies and "
+            "with none of the legs they show"
+        )
         return ViewPose("piece", "", why)
     narrow_herd = herd.aspect < NARROW or legs_shown and t.aspect < NARROWER * herd.aspect
     if t.aspect < NARROW and t.symmetry >= SYMMETRIC and narrow_herd:
