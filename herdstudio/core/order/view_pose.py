@@ -64,7 +64,21 @@ KINDS = ("only a piece", "lying down", "seen from the front or from behind")
 
 @dataclass(frozen=True, slots=True)
 class Traits:
-    """What a silhouette looks like: see the module docstring for each measure."""
+    """What a silhouette looks like: see the module docstring for each measure.
+
+    Attributes
+    ----------
+    area : int
+        Pixels of the mask as cut.
+    aspect : float
+        Width over height of its box.
+    symmetry : float
+        Best IoU with its own mirror image, 0..1.
+    leg_gap : float
+        Share of empty columns between the outer legs, 0..1.
+    leg_ratio : float
+        Share of the height below the body, 0..1.
+    """
 
     area: int
     aspect: float
@@ -74,7 +88,18 @@ class Traits:
 
 
 def silhouette_traits(mask: np.ndarray) -> Traits:
-    """The aspect, mirror symmetry, leg gap and leg ratio of one mask (area in pixels)."""
+    """The aspect, mirror symmetry, leg gap and leg ratio of one mask (area in pixels).
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        The cut-out's silhouette; measured on a copy whose long side is ``SIZE`` pixels.
+
+    Returns
+    -------
+    Traits
+        All zero but an aspect of 1 for an empty mask.
+    """
     mask = np.asarray(mask, bool)
     rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
     if rows.size == 0:
@@ -138,8 +163,17 @@ def _leg_ratio(mask: np.ndarray) -> float:
 
 @dataclass(frozen=True, slots=True)
 class ViewPose:
-    """One snapshot's view (``"side"``, ``"front or rear"``, ``"piece"``), its pose where the
-    silhouette tells (``"lying"``, else ``""``) and why it does not belong ("" if it does)."""
+    """One snapshot's view and pose, and why it does not belong to the cycle.
+
+    Attributes
+    ----------
+    view : str
+        ``"side"``, ``"front or rear"`` or ``"piece"``.
+    pose : str
+        ``"lying"`` where the silhouette tells, else ``""``.
+    reason : str
+        Why it is left out, in words; ``""`` when it belongs.
+    """
 
     view: str
     pose: str
@@ -151,7 +185,18 @@ def herd_view_poses(
 ) -> list[ViewPose]:
     """Each mask's view and pose against the herd's medians (the module docstring's rules).
 
-    Needs at least three masks to know what the herd looks like (fewer: all side-on).
+    Parameters
+    ----------
+    masks : sequence of (H, W) bool ndarray
+        The herd's silhouettes, one per snapshot.
+    edge_cut : sequence of bool, optional
+        Whether each mask reaches the photo's border (default: none does).
+
+    Returns
+    -------
+    list of ViewPose
+        One per mask; all side-on with no reason for fewer than three masks (too few to
+        know what the herd looks like).
     """
     traits = [_traits(m) for m in masks]
     if len(traits) < 3:
@@ -164,7 +209,20 @@ def herd_view_poses(
 def herd_reasons(
     masks: Sequence[np.ndarray], *, edge_cut: Sequence[bool] | None = None
 ) -> list[str]:
-    """For each mask, why its view or pose does not belong to a side-on cycle ("" if it does)."""
+    """For each mask, why its view or pose does not belong to a side-on cycle ("" if it does).
+
+    Parameters
+    ----------
+    masks : sequence of (H, W) bool ndarray
+        The herd's silhouettes.
+    edge_cut : sequence of bool, optional
+        Whether each mask reaches the photo's border.
+
+    Returns
+    -------
+    list of str
+        ``herd_view_poses``' reasons, in the order of ``masks``.
+    """
     return [v.reason for v in herd_view_poses(masks, edge_cut=edge_cut)]
 
 
@@ -208,12 +266,35 @@ def _view_pose(t: Traits, herd: Traits, cut: bool) -> ViewPose:
 
 
 def reason_rank(reason: str) -> int:
-    """Where a ``herd_reasons`` reason stands in ``KINDS`` (surest first)."""
+    """Where a ``herd_reasons`` reason stands in ``KINDS`` (surest first).
+
+    Parameters
+    ----------
+    reason : str
+        A reason as ``herd_reasons`` words it.
+
+    Returns
+    -------
+    int
+        Its kind's index in ``KINDS``; ``len(KINDS)`` for any other text.
+    """
     return next((i for i, kind in enumerate(KINDS) if reason.startswith(kind)), len(KINDS))
 
 
 def calf_reasons(masks: Sequence[np.ndarray]) -> list[str]:
-    """For each mask, a flag when it is much smaller than the herd with other proportions."""
+    """For each mask, a flag when it is much smaller than the herd with other proportions.
+
+    Parameters
+    ----------
+    masks : sequence of (H, W) bool ndarray
+        The silhouettes ordered together.
+
+    Returns
+    -------
+    list of str
+        "much smaller than the herd: a calf? (...)" with the numbers, or "" (always "" for
+        fewer than three masks, or in a herd that does not show its legs).
+    """
     traits = [_traits(m) for m in masks]
     if len(traits) < 3:
         return [""] * len(traits)
@@ -237,8 +318,18 @@ def calf_reasons(masks: Sequence[np.ndarray]) -> list[str]:
 def view_poses(project: Project, view_id: str) -> dict[str, ViewPose]:
     """Each snapshot's (not excluded) view and pose against the rest of the view's herd.
 
-    Only for a side view (``View.axis`` "side"): the rules know what a profile looks like;
-    for any other view, nothing is known (an empty dict).
+    Parameters
+    ----------
+    project : Project
+        Read only: the view's snapshots and its photo's size (for the edge test).
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    dict of str to ViewPose
+        By snapshot id; empty unless ``View.axis`` is "side" (the rules know what a
+        profile looks like, nothing else).
     """
     if project.views[view_id].axis != "side":
         return {}
@@ -251,12 +342,40 @@ def view_poses(project: Project, view_id: str) -> dict[str, ViewPose]:
 
 
 def view_reasons(project: Project, view_id: str) -> dict[str, str]:
-    """The view's snapshots (not excluded) whose view or pose does not belong, and why."""
+    """The view's snapshots (not excluded) whose view or pose does not belong, and why.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    dict of str to str
+        Snapshot id to reason, only the snapshots with one (``view_poses``).
+    """
     return {sid: v.reason for sid, v in view_poses(project, view_id).items() if v.reason}
 
 
 def view_calves(project: Project, view_id: str, ids: Sequence[str]) -> dict[str, str]:
-    """Of the snapshots ``ids`` (those ordered), the ones flagged as a calf, and why."""
+    """Of the snapshots ``ids`` (those ordered), the ones flagged as a calf, and why.
+
+    Parameters
+    ----------
+    project : Project
+        Read only: the snapshots' masks.
+    view_id : str
+        The view (kept for symmetry with ``view_reasons``).
+    ids : sequence of str
+        The snapshots ordered together.
+
+    Returns
+    -------
+    dict of str to str
+        Snapshot id to ``calf_reasons`` flag, only the flagged ones.
+    """
     reasons = calf_reasons([project.snapshots[sid].mask for sid in ids])
     return {sid: r for sid, r in zip(ids, reasons, strict=True) if r}
 
@@ -266,7 +385,20 @@ def breaking_calves(
 ) -> dict[str, float]:
     """The flagged ``calves`` whose nearest shape distance is ``CALF_BREAK`` times the herd's.
 
-    Values are that ratio (nearest distance over the median nearest distance of the others).
+    Parameters
+    ----------
+    matrix : (n, n) float ndarray
+        Shape distances between the snapshots ``ids``.
+    ids : sequence of str
+        The snapshot of each row of ``matrix``.
+    calves : sequence of str
+        The flagged ones (``view_calves``), a subset of ``ids``.
+
+    Returns
+    -------
+    dict of str to float
+        The calves that break the cycle, each with its nearest distance over the median
+        nearest distance of the others.
     """
     matrix = np.asarray(matrix, float) + np.diag(np.full(len(ids), np.inf))
     nearest = matrix.min(axis=1)
