@@ -11,7 +11,7 @@ import pytest
 
 from herdstudio.core.errors import Cancelled
 from herdstudio.core.pipeline import ensure
-from herdstudio.core.pose import heading
+from herdstudio.core.pose import facing_vote, heading
 from herdstudio.core.pose.facing_text import facing_report, head_point, is_uncertain
 from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.core.project.model import Project, Snapshot, View
@@ -189,8 +189,8 @@ def test_split_or_small_evidence_has_a_low_confidence():
     small = dataclasses.replace(clear, length=30)
     found = heading.combine([split, clear, small], np.zeros((3, 3)))
     assert found.facings == ["right", "right", "right"]
-    assert found.confidence[0] <= heading.SPLIT_CAP and found.confidence[1] > 0.9
-    assert found.confidence[2] <= heading.SMALL_CAP
+    assert found.confidence[0] <= facing_vote.SPLIT_CAP and found.confidence[1] > 0.9
+    assert found.confidence[2] <= facing_vote.SMALL_CAP
     assert dataclasses.replace(clear, symmetry=0.9, aspect=0.5).frontal
     alone = heading.combine(
         [dataclasses.replace(clear, symmetry=0.9, aspect=0.5)], np.zeros((1, 1))
@@ -228,7 +228,7 @@ def test_a_herd_whose_cues_contradict_its_pairs_has_no_high_confidence():
     right = heading.Estimate(1, 0.1, fit_vote=0.1, silhouette_vote=0.6, body_lead=0.2)
     left = heading.Estimate(1, 0.1, fit_vote=-0.1, silhouette_vote=-0.6, body_lead=-0.2)
     mixed = heading.combine([right, right, right, left, left], np.zeros((5, 5)))
-    cap = heading.consistency(np.array([e.own for e in (right,) * 3 + (left,) * 2]), np.ones(5))
+    cap = facing_vote.consistency(np.array([e.own for e in (right,) * 3 + (left,) * 2]), np.ones(5))
     assert cap == pytest.approx(0.2)
     assert max(mixed.confidence) <= cap
     agreeing = heading.combine([right, right, right], np.zeros((3, 3)))

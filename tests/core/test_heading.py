@@ -8,7 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from herdstudio.core.pose import heading, posing
+from herdstudio.core.pose import facing_vote, heading, posing
 from herdstudio.core.pose.fitting import angles_pose
 from herdstudio.core.pose.kinematics import Placement
 from herdstudio.core.pose.render import render_skeleton
@@ -80,5 +80,5 @@ def test_best_facings_follow_the_pairs_for_large_herds_too():
     np.fill_diagonal(pairs, 0.0)
     own = 0.5 * truth
     own[:3] = -own[:3]  # three whose own evidence is wrong
-    assert np.array_equal(heading.best_facings(own, pairs), truth)
-    assert np.array_equal(heading.best_facings(own[:8], pairs[:8, :8]), truth[:8])
+    assert np.array_equal(facing_vote.best_facings(own, pairs), truth)
+    assert np.array_equal(facing_vote.best_facings(own[:8], pairs[:8, :8]), truth[:8])

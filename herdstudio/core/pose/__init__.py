@@ -56,11 +56,14 @@ Public functions, by module:
 - ``facing_cues.soft_iou``: Soft IoU of two equally sized float masks.
 - ``heading.estimate_headings``: The facing of each mask of one photo and of the herd, with
   confidences.
-- ``heading.combine``: Facings, confidences and the herd's facing from the evidence and pairs.
-- ``heading.herd_facing``: The confidence-weighted majority and how far the snapshots agree.
-- ``heading.relative_groups``: The mirror group (+1/-1) of each mask and how clearly it belongs
-  there.
-- ``heading.best_facings``: Facings (+1/-1) maximising own evidence plus pairwise mirror agreement.
+- ``facing_vote.consistency``: How far the snapshots' own evidence agrees with their mirror
+  groups.
+- ``facing_vote.combine``: Facings, confidences and the herd's facing from the evidence and pairs.
+- ``facing_vote.herd_facing``: The confidence-weighted majority and how far the snapshots agree.
+- ``facing_vote.relative_groups``: The mirror group (+1/-1) of each mask and how clearly it
+  belongs there.
+- ``facing_vote.best_facings``: Facings (+1/-1) maximising own evidence plus pairwise mirror
+  agreement.
 - ``heading.heading_inputs``: Fingerprint of what a view's heading estimate depends on.
 - ``heading.compute_heading``: The heading estimate of every snapshot of a view and the herd's.
 - ``heading.wants_flip``: Whether a snapshot must be mirrored to face the herd.
