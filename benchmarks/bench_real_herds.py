@@ -199,7 +199,11 @@ def run_and_save(project, names: dict[str, str], out: Path) -> None:
     from herdstudio.core.animate.sprites import build_sprites
     from herdstudio.core.order.ordering import left_out_reasons
     from herdstudio.core.pipeline import run_pipeline
-    from herdstudio.core.project.disk.io import save_project
+
+    try:
+        from herdstudio.core.project.disk.io import save_project
+    except ImportError:  # trees before the project's disk package (7b3400f)
+        from herdstudio.core.project.io import save_project
 
     save_project(project, out.with_suffix(".herd"))
     started = time.perf_counter()
@@ -401,7 +405,7 @@ def main() -> int:
     photos = list(QUICK) if args.quick else args.photos
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores (shared), "
-        f"python {platform.python_version()}; baseline {BASELINE}"
+        f"python {platform.python_version()}; baseline {args.baseline or BASELINE}"
     )
     results: dict[int, dict[str, dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
