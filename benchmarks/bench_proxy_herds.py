@@ -45,11 +45,13 @@ KEYS += ("body spread, default", "body jump, default", "left out", "verdict")
 
 
 def worker(key: str, out: Path) -> None:
-    """``name``: run the pipeline on the proxy herd; ``name:mSEED``: only the heading of
-    the herd with animals mirrored at random; facts in ``out``.json."""
+    """``name`` or ``name:sSEED``: run the pipeline on the proxy herd (seed 0 or SEED);
+    ``name:mSEED``: only the heading of the herd with animals mirrored at random; facts
+    in ``out``.json."""
     name, _, mirrored = key.partition(":m")
     if not mirrored:
-        project, names, _ = proxy_herds.proxy_project(name, out.parent)
+        name, _, seed = name.partition(":s")
+        project, names, _ = proxy_herds.proxy_project(name, out.parent, seed=int(seed or 0))
         run_and_save(project, names, out)
         return
     from herdstudio.core.pose import heading
@@ -67,9 +69,10 @@ def facing_cell(called: dict[str, list], truth: dict[str, str]) -> str:
     return f"{right}/{len(truth)} hi{high}"
 
 
-def herd_row(name: str, tree: Path, tmp: Path, label: str) -> dict[str, object]:
-    """The pipeline's numbers on the proxy herd as pasted (all one facing)."""
-    facts, frames = run_worker(name, tree, tmp / f"{name}-{label}", __file__)
+def herd_row(name: str, tree: Path, tmp: Path, label: str, seed: int = 0) -> dict[str, object]:
+    """The pipeline's numbers on the proxy herd ``seed`` as pasted (all one facing)."""
+    key = f"{name}:s{seed}"
+    facts, frames = run_worker(key, tree, tmp / f"{name}-s{seed}-{label}", __file__)
     numbers = measure(facts, frames)
     row = {k: numbers[k] for k in KEYS}
     clip = proxy_herds.CLIPS[name]
@@ -112,6 +115,9 @@ def main() -> int:
     parser.add_argument("--clips", nargs="*", default=every, choices=every)
     parser.add_argument("--baseline", default=BASELINE)
     parser.add_argument("--seeds", type=int, default=3, help="mirrored herds per clip")
+    parser.add_argument(
+        "--herd-seeds", type=int, default=0, help="only this tree: N herds per clip, a row each"
+    )
     parser.add_argument("--worker", help=argparse.SUPPRESS)
     parser.add_argument("--out", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -122,6 +128,9 @@ def main() -> int:
         f"machine: {platform.machine()}, {os.cpu_count()} cores (shared), "
         f"python {platform.python_version()}; baseline {args.baseline}"
     )
+    if args.herd_seeds:
+        seeds_table(args.clips, args.herd_seeds)
+        return 0
     with tempfile.TemporaryDirectory() as tmp_name:
         tmp = Path(tmp_name)
         trees = {"baseline": extract_tree(args.baseline, tmp / "baseline"), "new": REPO}
@@ -135,6 +144,21 @@ def main() -> int:
             print(f"- {name} done", file=sys.stderr, flush=True)
     print_table(results, args.clips)
     return 0
+
+
+def seeds_table(clips: list[str], seeds: int) -> None:
+    """This tree only: the pipeline's numbers on ``seeds`` herds of each clip (other
+    frames, order and sizes), one row each: how much one herd's numbers tell."""
+    keys = ("frames", "outline spread, default", "outline jump, default")
+    keys += ("body spread, default", "body jump, default", "left out", "facing right")
+    print("| clip | seed | " + " | ".join(keys) + " |")
+    print("|---" * (len(keys) + 2) + "|")
+    with tempfile.TemporaryDirectory() as tmp_name:
+        for name in clips:
+            for seed in range(seeds):
+                row = herd_row(name, REPO, Path(tmp_name), "new", seed)
+                cells = " | ".join(_cell(row[k]) for k in keys)
+                print(f"| {name} | {seed} | {cells} |", flush=True)
 
 
 def print_table(results: dict[str, dict[str, dict]], clips: list[str]) -> None:
