@@ -190,12 +190,21 @@ def pieces(project) -> dict[str, tuple[float, float]]:
 
 def worker(image_id: int, out: Path) -> None:
     """Build, run and save one photo's sprites (``out``.npz) and facts (``out``.json)."""
+    project, names = build_project(image_id, out.parent)
+    run_and_save(project, names, out)
+
+
+def run_and_save(project, names: dict[str, str], out: Path) -> None:
+    """Run the pipeline on ``project``; save its sprites (``out``.npz) and facts (.json)."""
     from herdstudio.core.animate.sprites import build_sprites
     from herdstudio.core.order.ordering import left_out_reasons
     from herdstudio.core.pipeline import run_pipeline
-    from herdstudio.core.project.disk.io import save_project
 
-    project, names = build_project(image_id, out.parent)
+    try:
+        from herdstudio.core.project.disk.io import save_project
+    except ImportError:  # trees before the project's disk package (7b3400f)
+        from herdstudio.core.project.io import save_project
+
     save_project(project, out.with_suffix(".herd"))
     started = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
@@ -210,7 +219,7 @@ def worker(image_id: int, out: Path) -> None:
         f"{kind}_{i}": s.rgba for kind, sset in frames.items() for i, s in enumerate(sset.sprites)
     }
     np.savez_compressed(out.with_suffix(".npz"), **arrays)
-    quality = getattr(cycle, "quality", None)
+    quality = _quality(project, cycle)
     facts = {
         "order": list(cycle.order),
         "kind": cycle.kind,
@@ -220,10 +229,29 @@ def worker(image_id: int, out: Path) -> None:
         "warnings": sorted({f"{w.category.__name__}: {w.message}" for w in caught}),
         "pieces": pieces(project),
         "normalize_size": project.parameters.normalize_size,
-        "quality": None if quality is None else str(getattr(quality, "verdict", quality)),
+        "quality": None if quality is None else quality.verdict,
         "seconds": seconds,
+        "facing": _facings(project),
     }
     out.with_suffix(".json").write_text(json.dumps(facts))
+
+
+def _quality(project, cycle):
+    """The cycle's verdict where the tree has one (``quality.stored_quality``), else None."""
+    try:
+        from herdstudio.core.order.quality import stored_quality
+    except ImportError:
+        return None
+    return stored_quality(cycle, project.distances["side"])
+
+
+def _facings(project) -> dict[str, list] | None:
+    """Each snapshot's (facing called, confidence) and the herd's, where estimated."""
+    heading = project.headings.get("side")
+    if heading is None:
+        return None
+    rows = {s: [f, float(heading.confidence.get(s, 0.0))] for s, f in heading.snapshots.items()}
+    return {"herd": heading.facing, "snapshots": rows}
 
 
 # --- the measuring side: this tree ----------------------------------------------------
@@ -236,10 +264,12 @@ def baseline_tree(folder: Path) -> Path:
     return extract_tree(BASELINE, folder)
 
 
-def run_worker(image_id: int, tree: Path, out: Path) -> tuple[dict, dict[str, list[np.ndarray]]]:
-    """The worker in a subprocess with ``tree`` on PYTHONPATH; its facts and frames."""
+def run_worker(
+    image_id: int | str, tree: Path, out: Path, script: str = __file__
+) -> tuple[dict, dict[str, list[np.ndarray]]]:
+    """``script``'s worker in a subprocess with ``tree`` on PYTHONPATH; its facts, frames."""
     env = dict(os.environ, PYTHONPATH=str(tree))
-    command = [sys.executable, __file__, "--worker", str(image_id), "--out", str(out)]
+    command = [sys.executable, script, "--worker", str(image_id), "--out", str(out)]
     done = subprocess.run(command, env=env, cwd=out.parent, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"{image_id} with {tree} failed:\n{done.stderr[-3000:]}")
@@ -375,7 +405,7 @@ def main() -> int:
     photos = list(QUICK) if args.quick else args.photos
     print(
         f"machine: {platform.machine()}, {os.cpu_count()} cores (shared), "
-        f"python {platform.python_version()}; baseline {BASELINE}"
+        f"python {platform.python_version()}; baseline {args.baseline or BASELINE}"
     )
     results: dict[int, dict[str, dict]] = {}
     with tempfile.TemporaryDirectory() as tmp:
