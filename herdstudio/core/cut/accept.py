@@ -221,8 +221,16 @@ def snapshot_flags(
 
 
 class FlagMemo:
-    """``snapshot_flags`` with the per-mask parts (pixel count; pieces and border) kept
-    per mask value, so a list refreshed on every edit only looks at masks that changed."""
+    """``snapshot_flags`` with the per-mask parts kept, for a list refreshed on every edit.
+
+    The pixel count and the shape flags (pieces and border) are kept per snapshot id and
+    checked against the mask array's identity, so a refresh only looks at masks that
+    changed.
+
+    Attributes
+    ----------
+    None public; ``forget`` drops what is kept for deleted snapshots.
+    """
 
     def __init__(self) -> None:
         self._pixels: dict[str, tuple[np.ndarray, int]] = {}

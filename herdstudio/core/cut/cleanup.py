@@ -47,6 +47,20 @@ def drop_small_pieces(
 
     Pieces under ``min_area`` pixels go too (except the largest); pieces touching ``keep``
     (a bool mask, e.g. sure-foreground strokes) always stay.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        The cut-out; pieces are 8-connected.
+    keep_fraction, min_area
+        As for ``clean_mask``.
+    keep : (H, W) bool ndarray, optional
+        Pieces with a pixel here are never dropped.
+
+    Returns
+    -------
+    (H, W) bool ndarray
+        A new mask (a copy of ``mask`` when it has at most one piece).
     """
     labels, areas = _components(mask, 8)
     if len(areas) <= 2:
@@ -68,6 +82,20 @@ def fill_small_holes(
 
     A hole is a background region not touching the array's border; holes touching
     ``protect`` (e.g. sure-background strokes) stay open.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        The cut-out; holes are 4-connected.
+    max_hole_fraction
+        As for ``clean_mask``.
+    protect : (H, W) bool ndarray, optional
+        Holes with a pixel here are never filled.
+
+    Returns
+    -------
+    (H, W) bool ndarray
+        A new mask.
     """
     mask = np.asarray(mask, bool)
     labels, areas = _components(~mask, 4)
@@ -130,7 +158,26 @@ def clean_mask(
 
 
 def mask_to_bbox(mask: np.ndarray, *, offset: Sequence[int] = (0, 0)) -> BBox | None:
-    """The tight (x, y, w, h) box of a mask's True pixels (shifted by ``offset``), or None."""
+    """The tight (x, y, w, h) box of a mask's True pixels (shifted by ``offset``), or None.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+    offset : (x, y) sequence of int
+        Added to the box's corner, e.g. where a crop sits in the photo.
+
+    Returns
+    -------
+    (x, y, w, h) tuple of int or None
+        None for an empty mask.
+
+    Examples
+    --------
+    >>> mask = np.zeros((5, 6), bool)
+    >>> mask[1:3, 2:5] = True
+    >>> mask_to_bbox(mask), mask_to_bbox(mask, offset=(10, 20))
+    ((2, 1, 3, 2), (12, 21, 3, 2))
+    """
     mask = np.asarray(mask, bool)
     rows = np.flatnonzero(mask.any(axis=1))
     if rows.size == 0:
@@ -148,7 +195,17 @@ def mask_to_bbox(mask: np.ndarray, *, offset: Sequence[int] = (0, 0)) -> BBox | 
 def crop_to_mask(mask: np.ndarray, *, offset: Sequence[int] = (0, 0)) -> tuple[np.ndarray, BBox]:
     """The mask cut to its tight box, and that box in photo coordinates.
 
-    An empty mask gives a (0, 0) array and the box (offset x, offset y, 0, 0).
+    Parameters
+    ----------
+    mask, offset
+        As for ``mask_to_bbox``.
+
+    Returns
+    -------
+    crop : (h, w) bool ndarray
+        A copy; (0, 0) for an empty mask.
+    box : (x, y, w, h) tuple of int
+        ``mask_to_bbox``'s box; (offset x, offset y, 0, 0) for an empty mask.
     """
     mask = np.asarray(mask, bool)
     bbox = mask_to_bbox(mask, offset=offset)

@@ -28,10 +28,18 @@ counted as pieces by the snapshot flag."""
 
 @dataclass(frozen=True, slots=True)
 class Contour:
-    """A resampled outer contour: ``points_xy`` (n, 2) float64 in (x, y), closed implicitly.
+    """A resampled outer contour, closed implicitly (the last point joins the first).
 
-    ``pieces`` is the number of 8-connected pieces in the mask and ``dropped_pixels`` the
-    pixel count of the pieces left out of the shape (specks under ``MIN_PIECE_SHARE``).
+    Attributes
+    ----------
+    points_xy : (n, 2) float64 ndarray
+        (x, y) pixel coordinates, evenly spaced by arc length.
+    perimeter : float
+        Length in pixels of the outlines sampled.
+    pieces : int
+        The number of 8-connected pieces in the mask.
+    dropped_pixels : int
+        Pixels of the pieces left out of the shape (specks under ``MIN_PIECE_SHARE``).
     """
 
     points_xy: np.ndarray
@@ -43,8 +51,27 @@ class Contour:
 def largest_piece(mask: np.ndarray, *, name: str = "mask") -> tuple[np.ndarray, int, int]:
     """The largest 8-connected piece of ``mask``, the number of pieces, the pixels dropped.
 
-    Raises ``MaskError`` for a mask that is not 2-D, empty, or whose largest piece has
-    fewer than ``MIN_PIXELS`` pixels.
+    Parameters
+    ----------
+    mask : (H, W) ndarray
+        Any dtype; nonzero = the animal.
+    name : str
+        What to call the mask in errors.
+
+    Returns
+    -------
+    piece : (H, W) bool ndarray
+        The largest piece alone.
+    pieces : int
+        How many pieces ``mask`` has.
+    dropped : int
+        The pixels of all the other pieces.
+
+    Raises
+    ------
+    MaskError
+        A mask that is not 2-D, is empty, or whose largest piece has fewer than
+        ``MIN_PIXELS`` pixels.
     """
     mask = np.asarray(mask)
     if mask.ndim != 2:
@@ -65,7 +92,19 @@ def largest_piece(mask: np.ndarray, *, name: str = "mask") -> tuple[np.ndarray, 
 
 
 def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
-    """The outer boundary of every piece (pieces inside holes too) as (m, 2) float64 (x, y)."""
+    """The outer boundary of every piece (pieces inside holes too) as (m, 2) float64 (x, y).
+
+    Parameters
+    ----------
+    mask : (H, W) ndarray
+        Any dtype; nonzero = the animal. Pieces touching the border get closed outlines.
+
+    Returns
+    -------
+    list of (m, 2) float64 ndarray
+        One closed polyline per piece (the pixel centres on its edge), in OpenCV's order;
+        empty for an empty mask.
+    """
     padded = np.pad(np.asarray(mask != 0, dtype=np.uint8), 1)  # border pieces stay closed
     contours, hierarchy = cv2.findContours(padded, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if hierarchy is None:
@@ -78,7 +117,28 @@ def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
 
 
 def resample_closed(points_xy: np.ndarray, n: int) -> tuple[np.ndarray, float]:
-    """``n`` points spaced evenly by arc length along a closed polyline, and its length."""
+    """``n`` points spaced evenly by arc length along a closed polyline, and its length.
+
+    Parameters
+    ----------
+    points_xy : (m, 2) float ndarray
+        The polyline; its last point joins its first.
+    n : int
+
+    Returns
+    -------
+    points : (n, 2) float64 ndarray
+        Starting at ``points_xy[0]``.
+    perimeter : float
+        The closed polyline's length.
+
+    Examples
+    --------
+    >>> square = np.array([[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [0.0, 4.0]])
+    >>> points, length = resample_closed(square, 8)
+    >>> length, points[:3].tolist()
+    (16.0, [[0.0, 0.0], [2.0, 0.0], [4.0, 0.0]])
+    """
     closed = np.vstack([points_xy, points_xy[:1]])
     seg = np.hypot(*np.diff(closed, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
@@ -115,7 +175,9 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
     Raises
     ------
     MaskError
-        An empty or too small mask.
+        A mask that is not 2-D, empty, or too small.
+    ValueError
+        ``n_points`` under 3.
 
     Examples
     --------
@@ -153,8 +215,24 @@ def _kept_boundaries(mask: np.ndarray) -> tuple[list[np.ndarray], int, int]:
 
 
 def resample_pieces(boundaries: list[np.ndarray], n: int) -> tuple[np.ndarray, float]:
-    """``n`` points over several closed polylines, shared by length (each gets at least
-    one), evenly spaced along each; and the total length."""
+    """``n`` points over several closed polylines, shared by length, and the total length.
+
+    Each polyline gets at least one point, so ``n`` must be at least ``len(boundaries)``
+    (fewer points end in a ``ZeroDivisionError``); the points are evenly spaced along each.
+
+    Parameters
+    ----------
+    boundaries : list of (m, 2) float ndarray
+        Closed polylines, as from ``outer_boundaries``.
+    n : int
+
+    Returns
+    -------
+    points : (n, 2) float64 ndarray
+        Polyline after polyline, in the order of ``boundaries``.
+    total : float
+        The summed length of the polylines.
+    """
     lengths = np.array([resample_closed(b, 1)[1] for b in boundaries])
     total = float(lengths.sum())
     share = lengths / max(total, 1e-9) * n

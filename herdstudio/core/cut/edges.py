@@ -32,8 +32,22 @@ Box = tuple[int, int, int, int]
 
 
 def refine_region(fg_box: Box, crop: Box, scale_xy: tuple[float, float]) -> Box:
-    """The photo box (x0, y0, x1, y1) to rebuild: the working mask's box ``fg_box``
-    (x0, y0, x1, y1, working pixels) in photo pixels with room for the filter."""
+    """The photo box to rebuild: the working mask's box in photo pixels with room for the filter.
+
+    Parameters
+    ----------
+    fg_box : (x0, y0, x1, y1) tuple of int
+        The working mask's foreground box, in working pixels.
+    crop : (x0, y0, x1, y1) tuple of int
+        The photo box the working image covers.
+    scale_xy : (sx, sy) tuple of float
+        Working pixels per photo pixel.
+
+    Returns
+    -------
+    (x0, y0, x1, y1) tuple of int
+        Photo pixels, grown by the guided filter's reach and clipped to ``crop``.
+    """
     sx, sy = scale_xy
     cx0, cy0, cx1, cy1 = crop
     pad_x = math.ceil((1 + 2 * GUIDE_RADIUS) / sx)
@@ -66,8 +80,23 @@ def full_resolution_mask(
 ) -> np.ndarray:
     """The photo-resolution mask of ``region`` (x0, y0, x1, y1) from the working mask ``fg``.
 
-    ``crop`` (x0, y0, x1, y1) is the photo box ``fg`` covers at ``scale_xy`` working pixels
-    per photo pixel.
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB or RGBA (its luminance guides the edges).
+    fg : (h, w) bool ndarray
+        The working-resolution mask.
+    crop : (x0, y0, x1, y1) tuple of int
+        The photo box ``fg`` covers.
+    scale_xy : (sx, sy) tuple of float
+        Working pixels per photo pixel.
+    region : (x0, y0, x1, y1) tuple of int
+        The photo box to rebuild, as from ``refine_region``.
+
+    Returns
+    -------
+    (y1 - y0, x1 - x0) bool ndarray
+        The mask of ``region`` at photo resolution.
     """
     x0, y0, x1, y1 = region
     width, height = x1 - x0, y1 - y0

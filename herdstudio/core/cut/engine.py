@@ -49,7 +49,15 @@ class CutEngine(Protocol):
 
 
 class GrabCutEngine:
-    """Herd-aware GrabCut (``herd.herd_cut``) with its defaults."""
+    """Herd-aware GrabCut (``herd.herd_cut``) with its defaults.
+
+    Parameters
+    ----------
+    options : HerdOptions
+        Passed to ``herd_cut``.
+    iterations : int
+        GrabCut iterations per cut, passed to ``herd_cut``.
+    """
 
     def __init__(self, *, options: HerdOptions = HerdOptions(), iterations: int = 5) -> None:  # noqa: B008
         self.options, self.iterations = options, iterations
@@ -69,7 +77,19 @@ class GrabCutEngine:
 
 
 def stroke_points(strokes: Sequence[Stroke]) -> tuple[np.ndarray, np.ndarray]:
-    """Point prompts (N, 2) photo x, y and labels (1 animal, 0 not) from strokes."""
+    """Point prompts and their labels from strokes, at most ``POINTS_PER_STROKE`` per stroke.
+
+    Parameters
+    ----------
+    strokes : sequence of Stroke
+
+    Returns
+    -------
+    points : (N, 2) float64 ndarray
+        Photo (x, y), spread evenly along each stroke's points (its ends included).
+    labels : (N,) float32 ndarray
+        1.0 for a stroke that adds (a foreground label), 0.0 for one that removes.
+    """
     points, labels = [], []
     for stroke in strokes:
         path = np.asarray(stroke.points_xy, np.float64).reshape(-1, 2)
@@ -81,7 +101,16 @@ def stroke_points(strokes: Sequence[Stroke]) -> tuple[np.ndarray, np.ndarray]:
 
 
 class SamEngine:
-    """A SAM-family ONNX model: the box and the strokes (as points) are its prompts."""
+    """A SAM-family ONNX model: the box and the strokes (as points) are its prompts.
+
+    The image embedding of the last crop is kept, so a refine of the same photo and crop
+    only runs the decoder.
+
+    Parameters
+    ----------
+    model : SamModel
+        The loaded encoder and decoder.
+    """
 
     def __init__(self, model: SamModel) -> None:
         self.model = model
@@ -160,8 +189,24 @@ def _result(image, box, crop, mask, strokes) -> cutting.CutResult:
 
 
 def load_engine(name: str, model: str | Path | None = None) -> CutEngine:
-    """The engine ``name`` (one of ``ENGINES``); ``sam`` needs ``model`` (see
-    ``sam_model.SamModel.load``). Raises ``InputFileError`` with a one-line message."""
+    """The engine ``name`` (one of ``ENGINES``); ``sam`` needs ``model``.
+
+    Parameters
+    ----------
+    name : {"grabcut", "sam"}
+    model : str or Path, optional
+        The SAM model (see ``sam_model.SamModel.load``); must be None for ``grabcut``.
+
+    Returns
+    -------
+    CutEngine
+
+    Raises
+    ------
+    InputFileError
+        An unknown name, a model given to GrabCut, no model for SAM, or a model
+        ``SamModel.load`` cannot load; the message is one line.
+    """
     if name == "grabcut":
         if model is not None:
             raise InputFileError("--model is for --engine sam (GrabCut needs no model file)")

@@ -28,7 +28,16 @@ Window = tuple[int, int, int, int]  # y0, y1, x0, x1 (working pixels)
 
 @dataclass(frozen=True)
 class Pair:
-    """Neighbours (y, x) and (y + dy, x + dx); ``weight[y, x]`` is their Potts weight."""
+    """One neighbour direction: pixel (y, x) and its neighbour (y + dy, x + dx).
+
+    Attributes
+    ----------
+    dy, dx : int
+        The offset to the neighbour.
+    weight : (H, W) float32 ndarray
+        ``weight[y, x]`` is the Potts weight between (y, x) and its neighbour (0 where
+        the neighbour is outside the grid).
+    """
 
     dy: int
     dx: int
@@ -36,7 +45,21 @@ class Pair:
 
 
 def pair_weights(pixels: np.ndarray, *, gamma: float = GAMMA) -> list[Pair]:
-    """GrabCut's contrast-sensitive Potts weights between 8-neighbours of ``pixels``."""
+    """GrabCut's contrast-sensitive Potts weights between 8-neighbours of ``pixels``.
+
+    Parameters
+    ----------
+    pixels : (H, W, C) ndarray
+        The working image (any numeric dtype; differences are taken in its units).
+    gamma : float
+        The weight of two identical neighbours one pixel apart.
+
+    Returns
+    -------
+    list of Pair
+        Four pairs, for the offsets (0, 1), (1, 0), (1, 1) and (1, -1); ``beta`` is
+        1 / (2 mean |dI|^2) over all of them.
+    """
     lab = pixels.astype(np.float32)
     h, w = lab.shape[:2]
     offsets = ((0, 1), (1, 0), (1, 1), (1, -1))
@@ -68,9 +91,29 @@ def _slices(shape: tuple[int, ...], dy: int, dx: int) -> tuple[tuple[slice, slic
 def expand(
     labels: np.ndarray, costs: np.ndarray, alpha: int, pairs: Sequence[Pair], window: Window
 ):
-    """One expansion move of ``alpha`` inside ``window``: ``labels`` updated in place;
-    returns the number of pixels that changed. Pixels of the window's outer ring that
-    ``alpha`` may not take keep the cut exact at the window's border."""
+    """One expansion move of ``alpha`` inside ``window``, updating ``labels`` in place.
+
+    Only pairs inside the window are counted, so the move is exact when ``alpha`` is
+    ``BARRED`` on the window's outer ring (those pixels cannot change).
+
+    Parameters
+    ----------
+    labels : (H, W) int ndarray
+        The current labelling; changed in place.
+    costs : (L, H, W) float ndarray
+        ``costs[label, y, x]``.
+    alpha : int
+        The label to expand.
+    pairs : sequence of Pair
+        As from ``pair_weights``.
+    window : (y0, y1, x0, x1) tuple of int
+        The part of the grid the move may change.
+
+    Returns
+    -------
+    int
+        The number of pixels that changed to ``alpha``.
+    """
     y0, y1, x0, x1 = window
     cur = labels[y0:y1, x0:x1]
     rows, cols = np.indices(cur.shape)
@@ -108,8 +151,25 @@ def alpha_expansion(
     cycles: int = 2,
     progress: Progress | None = None,
 ) -> np.ndarray:
-    """Expansion moves of every label with a window (None: never expanded), cycled until
-    no pixel changes or ``cycles`` cycles; returns the new labels."""
+    """Expansion moves of every label with a window, cycled until nothing changes or ``cycles``.
+
+    Parameters
+    ----------
+    labels, costs, pairs
+        As for ``expand``; ``labels`` is not modified.
+    windows : sequence of (y0, y1, x0, x1) tuple of int or None
+        One per label; None: the label is never expanded.
+    cycles : int
+        At most this many passes over the labels.
+    progress : callable, optional
+        ``progress(done, total)`` after each move, ``total`` = ``cycles`` x the labels
+        with a window (an early stop leaves it short of ``total``).
+
+    Returns
+    -------
+    (H, W) ndarray
+        The new labelling, of ``labels``'s dtype.
+    """
     labels = labels.copy()
     moves = [i for i, w in enumerate(windows) if w is not None]
     for cycle in range(cycles):
@@ -124,7 +184,18 @@ def alpha_expansion(
 
 
 def energy(labels: np.ndarray, costs: np.ndarray, pairs: Sequence[Pair]) -> float:
-    """The energy of a labelling (for tests: every move lowers it or keeps it)."""
+    """The energy of a labelling (for tests: every move lowers it or keeps it).
+
+    Parameters
+    ----------
+    labels, costs, pairs
+        As for ``expand``.
+
+    Returns
+    -------
+    float
+        The summed costs plus the weights of the pairs labelled differently.
+    """
     rows, cols = np.indices(labels.shape)
     total = float(costs[labels, rows, cols].astype(np.float64).sum())
     for pair in pairs:

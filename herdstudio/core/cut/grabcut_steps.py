@@ -48,13 +48,25 @@ Box = tuple[int, int, int, int]
 class CutState:
     """What a refine starts from; treat as opaque outside this module.
 
-    ``image_shape`` (H, W) is the photo's; ``rect`` (x, y, w, h) the rectangle as used
-    (clipped to the photo, grown over foreground strokes); ``crop`` (x0, y0, x1, y1) the
-    photo box GrabCut works on; ``scale_xy`` its working pixels per photo pixel;
-    ``pixels`` the crop's working image (uint8 Lab, shared by every refine of a cut);
-    ``labels`` its uint8 GrabCut label map (``cv2.GC_BGD`` ... ``GC_PR_FGD``, after
-    clean-up); ``strokes`` every stroke painted into ``labels``, in order. Arrays are
-    read-only. About 4 bytes per working pixel (under 0.4 MB) plus the shared image.
+    Arrays are read-only. About 4 bytes per working pixel (under 0.4 MB) plus the shared
+    image.
+
+    Attributes
+    ----------
+    image_shape : (H, W) tuple of int
+        The photo's.
+    rect : (x, y, w, h) tuple of int
+        The rectangle as used (clipped to the photo, grown over foreground strokes).
+    crop : (x0, y0, x1, y1) tuple of int
+        The photo box GrabCut works on.
+    scale_xy : (sx, sy) tuple of float
+        Working pixels per photo pixel.
+    pixels : (h, w, 3) uint8 ndarray
+        The crop's working image, CIE Lab (shared by every refine of a cut).
+    labels : (h, w) uint8 ndarray
+        Its GrabCut label map (``cv2.GC_BGD`` ... ``GC_PR_FGD``, after clean-up).
+    strokes : tuple of Stroke
+        Every stroke painted into ``labels``, in order.
     """
 
     image_shape: tuple[int, int]
@@ -76,10 +88,16 @@ class CutState:
 
 @dataclass(frozen=True, eq=False)
 class CutResult:
-    """A cut: ``mask`` (bool, covering ``bbox`` = (x, y, w, h) in the photo) and ``state``.
+    """A cut: the mask in its photo box, and the state a refine continues from.
 
-    An empty cut has a (0, 0) mask and a zero-size bbox; ``state`` is kept so that strokes
-    can still refine it.
+    Attributes
+    ----------
+    mask : (h, w) bool ndarray
+        (0, 0) for an empty cut.
+    bbox : (x, y, w, h) tuple of int
+        Where ``mask`` sits in the photo; zero-size for an empty cut.
+    state : CutState
+        Kept for an empty cut too, so that strokes can still refine it.
     """
 
     mask: np.ndarray
@@ -101,6 +119,22 @@ class CutResult:
 
 
 def check_image(image: np.ndarray) -> np.ndarray:
+    """The photo as a contiguous array, checked to be something GrabCut can cut.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+
+    Returns
+    -------
+    (H, W, 3) or (H, W, 4) uint8 ndarray
+        ``image`` itself when already C-contiguous, else a contiguous copy.
+
+    Raises
+    ------
+    ImageError
+        Not 8-bit RGB or RGBA, or a side under ``MIN_RECT_SIDE`` pixels.
+    """
     image = np.asarray(image)
     if image.dtype != np.uint8 or image.ndim != 3 or image.shape[2] not in (3, 4):
         raise ImageError(
@@ -117,7 +151,25 @@ def _show(rect: Sequence[float]) -> str:
 
 
 def check_rect(rect: Sequence[float], shape: tuple[int, int]) -> Box:
-    """The rectangle as ints, clipped to the photo; MaskError when unusable."""
+    """The rectangle as ints, rounded outwards and clipped to the photo.
+
+    Parameters
+    ----------
+    rect : (x, y, w, h) sequence of float
+        Photo pixels.
+    shape : (H, W) tuple of int
+        The photo's.
+
+    Returns
+    -------
+    (x, y, w, h) tuple of int
+
+    Raises
+    ------
+    MaskError
+        Not four numbers, not finite, empty, outside the photo, or under
+        ``MIN_RECT_SIDE`` pixels a side inside it.
+    """
     try:
         x, y, w, h = (float(v) for v in rect)
     except (TypeError, ValueError):
@@ -138,7 +190,20 @@ def check_rect(rect: Sequence[float], shape: tuple[int, int]) -> Box:
 
 
 def grow_over_strokes(rect: Box, strokes: Sequence[Stroke], shape: tuple[int, int]) -> Box:
-    """The rectangle grown to hold every foreground stroke (clipped to the photo)."""
+    """The rectangle grown to hold every foreground stroke (clipped to the photo).
+
+    Parameters
+    ----------
+    rect : (x, y, w, h) tuple of int
+    strokes : sequence of Stroke
+        Only those that add (``Stroke.adds``) count.
+    shape : (H, W) tuple of int
+        The photo's.
+
+    Returns
+    -------
+    (x, y, w, h) tuple of int
+    """
     x0, y0, x1, y1 = rect[0], rect[1], rect[0] + rect[2], rect[1] + rect[3]
     for stroke in strokes:
         if stroke.adds:
@@ -151,6 +216,20 @@ def grow_over_strokes(rect: Box, strokes: Sequence[Stroke], shape: tuple[int, in
 
 
 def crop_box(rect: Box, shape: tuple[int, int]) -> Box:
+    """The photo box GrabCut works on: ``rect`` with a margin for the background model.
+
+    Parameters
+    ----------
+    rect : (x, y, w, h) tuple of int
+    shape : (H, W) tuple of int
+        The photo's; the box is clipped to it.
+
+    Returns
+    -------
+    (x0, y0, x1, y1) tuple of int
+        ``rect`` grown by ``MARGIN_FRACTION`` of its size per side, at least ``MARGIN_MIN``
+        pixels.
+    """
     x, y, w, h = rect
     mx = max(MARGIN_MIN, round(MARGIN_FRACTION * w))
     my = max(MARGIN_MIN, round(MARGIN_FRACTION * h))
@@ -159,13 +238,30 @@ def crop_box(rect: Box, shape: tuple[int, int]) -> Box:
 
 
 def seed_opencv(rng: RngLike) -> None:
-    """Seed OpenCV's (per-thread) RNG, which GrabCut's k-means start draws from."""
+    """Seed OpenCV's (per-thread) RNG, which GrabCut's k-means start draws from.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator, int or None
+        One integer is drawn from it.
+    """
     cv2.setRNGSeed(int(as_rng(rng).integers(0, 2**31 - 1)))
 
 
 @dataclass(frozen=True, eq=False)
 class Work:
-    """A crop's working image and the photo <-> working-pixel mapping."""
+    """A crop's working image and the photo <-> working-pixel mapping.
+
+    Attributes
+    ----------
+    crop : (x0, y0, x1, y1) tuple of int
+        The photo box.
+    scale_xy : (sx, sy) tuple of float
+        Working pixels per photo pixel (different when a thin crop keeps
+        ``MIN_WORK_SIDE`` rows or columns).
+    pixels : (h, w, 3) uint8 ndarray
+        The working image, CIE Lab (``initial.working_image``).
+    """
 
     crop: Box
     scale_xy: tuple[float, float]
@@ -227,7 +323,15 @@ class Work:
 
 
 class Steps:
-    """Progress over GrabCut's iterations (plus one step for the full-resolution mask)."""
+    """Progress over GrabCut's iterations (plus one step for the full-resolution mask).
+
+    Parameters
+    ----------
+    iterations : int
+        ``total`` is ``iterations + 1``.
+    progress : callable ``(done, total) -> None``, optional
+        Called on every ``step``; may raise ``Cancelled``.
+    """
 
     def __init__(self, iterations: int, progress: Progress | None) -> None:
         self.done, self.total, self.progress = 0, iterations + 1, progress
@@ -260,8 +364,27 @@ def iterate(
     iterations: int,
     steps: Steps,
 ) -> np.ndarray:
-    """Run GrabCut up to ``iterations`` times from ``labels`` and ``models`` (both updated),
-    fewer once it has converged (``CONVERGED``)."""
+    """Run GrabCut up to ``iterations`` times from ``labels`` and ``models`` (both updated).
+
+    It stops early once an iteration flips at most ``CONVERGED`` of the pixels, still
+    stepping ``steps`` for the iterations left so the bar fills up.
+
+    Parameters
+    ----------
+    work : Work
+    labels : (h, w) uint8 ndarray
+        GrabCut label codes; updated in place.
+    models : (bgd, fgd) tuple of (1, 65) float64 ndarray
+        GrabCut's colour models; updated in place.
+    iterations : int
+    steps : Steps
+        Stepped once per iteration.
+
+    Returns
+    -------
+    (h, w) uint8 ndarray
+        ``labels``.
+    """
     for done in range(iterations):
         before = labels & 1
         cv2.grabCut(work.pixels, labels, None, *models, 1, cv2.GC_EVAL)
@@ -274,7 +397,23 @@ def iterate(
 
 
 def fit_models(work: Work, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """GrabCut's colour models fitted (k-means) to the current labels."""
+    """GrabCut's colour models fitted (k-means) to the current labels.
+
+    Parameters
+    ----------
+    work : Work
+    labels : (h, w) uint8 ndarray
+        GrabCut label codes.
+
+    Returns
+    -------
+    (bgd, fgd) tuple of (1, 65) float64 ndarray
+
+    Raises
+    ------
+    MaskError
+        Fewer than ``MIN_SAMPLES`` foreground or background pixels.
+    """
     _check_samples(labels)
     models = (np.zeros((1, 65)), np.zeros((1, 65)))
     cv2.grabCut(work.pixels, labels, None, *models, 0, cv2.GC_INIT_WITH_MASK)
@@ -284,10 +423,33 @@ def fit_models(work: Work, labels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def refine_labels(
     state: CutState, new: Sequence[Stroke], iterations: int, steps: Steps
 ) -> tuple[Work, np.ndarray]:
-    """A refine: ``new`` strokes painted into the stored label map, the colour models
-    refitted to it and GrabCut iterated again on the stored working image; the labels
-    change only within ``REFINE_REACH`` of the new strokes (``near_strokes``), so a
-    stroke corrects where it is drawn and every earlier correction stays as it was."""
+    """A refine: the new strokes painted into the stored labels and GrabCut iterated again.
+
+    The colour models are refitted to the painted labels and GrabCut runs on the stored
+    working image; the labels change only within ``REFINE_REACH`` of the new strokes
+    (``near_strokes``), so a stroke corrects where it is drawn and every earlier
+    correction stays as it was.
+
+    Parameters
+    ----------
+    state : CutState
+    new : sequence of Stroke
+        The strokes not yet in ``state.labels``.
+    iterations : int
+    steps : Steps
+
+    Returns
+    -------
+    work : Work
+        ``state.work``.
+    labels : (h, w) uint8 ndarray
+        The new label map (``state.labels`` is not changed).
+
+    Raises
+    ------
+    MaskError
+        As ``fit_models``.
+    """
     work = state.work
     labels = work.paint(state.labels, new)
     refined = iterate(work, labels.copy(), fit_models(work, labels), iterations, steps)
@@ -296,7 +458,20 @@ def refine_labels(
 
 
 def near_strokes(work: Work, strokes: Sequence[Stroke], box: Box) -> np.ndarray:
-    """Working pixels within ``REFINE_REACH`` of the box's longer side from the strokes."""
+    """Working pixels within ``REFINE_REACH`` of the box's longer side from the strokes.
+
+    Parameters
+    ----------
+    work : Work
+    strokes : sequence of Stroke
+    box : (x0, y0, x1, y1) tuple of int
+        The rectangle in working pixels (``Work.box``).
+
+    Returns
+    -------
+    (h, w) bool ndarray
+        All True when no stroke touches the working grid.
+    """
     footprint = work.footprint(strokes)
     if not footprint.any():
         return np.ones(footprint.shape, bool)
@@ -306,7 +481,19 @@ def near_strokes(work: Work, strokes: Sequence[Stroke], box: Box) -> np.ndarray:
 
 
 def clean_labels(labels: np.ndarray) -> np.ndarray:
-    """Clean the foreground; write the change back into ``labels`` (probable codes only)."""
+    """Clean the foreground; write the change back into ``labels`` (probable codes only).
+
+    Parameters
+    ----------
+    labels : (h, w) uint8 ndarray
+        GrabCut label codes; changed in place (a dropped piece becomes ``GC_PR_BGD``, a
+        filled hole ``GC_PR_FGD``).
+
+    Returns
+    -------
+    (h, w) bool ndarray
+        The cleaned foreground (``cleanup.clean_mask`` with the sure labels as strokes).
+    """
     fg = (labels & 1).astype(bool)
     cleaned = clean_mask(fg, sure_fg=labels == cv2.GC_FGD, sure_bg=labels == cv2.GC_BGD)
     labels[fg & ~cleaned & (labels == cv2.GC_PR_FGD)] = cv2.GC_PR_BGD
@@ -315,7 +502,22 @@ def clean_labels(labels: np.ndarray) -> np.ndarray:
 
 
 def to_photo(image: np.ndarray, state: CutState, fg: np.ndarray) -> CutResult:
-    """The cleaned working mask at the photo's resolution, with sure strokes on top."""
+    """The cleaned working mask at the photo's resolution, with sure strokes on top.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo.
+    state : CutState
+    fg : (h, w) bool ndarray
+        The working foreground.
+
+    Returns
+    -------
+    CutResult
+        Nothing outside ``state.rect``; empty, with bbox (rect x, rect y, 0, 0), when
+        ``fg`` is.
+    """
     fg_box = mask_to_bbox(fg)
     if fg_box is None:
         return CutResult(np.zeros((0, 0), bool), (state.rect[0], state.rect[1], 0, 0), state)
@@ -336,7 +538,24 @@ def to_photo(image: np.ndarray, state: CutState, fg: np.ndarray) -> CutResult:
 def new_strokes(
     state: CutState, shape: tuple[int, int], rect: Box, strokes: tuple[Stroke, ...]
 ) -> tuple[Stroke, ...] | None:
-    """The strokes to add to ``state``, or None when it cannot be refined with them."""
+    """The strokes to add to ``state``, or None when it cannot be refined with them.
+
+    Parameters
+    ----------
+    state : CutState
+    shape : (H, W) tuple of int
+        The photo's.
+    rect : (x, y, w, h) tuple of int
+        The rectangle as used.
+    strokes : tuple of Stroke
+        Every stroke of the cut.
+
+    Returns
+    -------
+    tuple of Stroke or None
+        The strokes after ``state.strokes`` (possibly none); None when the photo shape or
+        the rectangle differ or ``strokes`` does not start with ``state.strokes``.
+    """
     old = state.strokes
     if state.image_shape != shape or state.rect != rect or len(strokes) < len(old):
         return None
@@ -347,8 +566,19 @@ def new_strokes(
 
 @dataclass(frozen=True, eq=False)
 class CutStart:
-    """A checked cut request: the photo, the rectangle as used, all strokes, the new
-    strokes to refine ``previous`` with (None: cut afresh) and the progress steps."""
+    """A checked cut request.
+
+    Attributes
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+    rect : (x, y, w, h) tuple of int
+        The rectangle as used.
+    strokes : tuple of Stroke
+        All of them.
+    new : tuple of Stroke or None
+        The strokes to refine ``previous`` with; None: cut afresh.
+    steps : Steps
+    """
 
     image: np.ndarray
     rect: Box
@@ -367,8 +597,25 @@ def start_cut(
     progress: Progress | None,
     rng: RngLike,
 ) -> CutStart:
-    """Check a cut's arguments (raising as ``segmentation.grabcut`` documents), seed
-    OpenCV's RNG and find whether ``previous`` can be refined with the strokes."""
+    """Check a cut's arguments, seed OpenCV's RNG, find whether ``previous`` can be refined.
+
+    Parameters
+    ----------
+    image, rect, strokes, previous, iterations, max_side, progress, rng
+        As for ``segmentation.grabcut``.
+
+    Returns
+    -------
+    CutStart
+
+    Raises
+    ------
+    ImageError, MaskError
+        As ``check_image`` and ``check_rect``; ``MaskError`` also for a stroke that is not
+        a ``Stroke``.
+    ValueError
+        ``iterations`` under 1 or ``max_side`` under 16.
+    """
     image = check_image(image)
     if iterations < 1 or max_side < 16:
         raise ValueError(f"need iterations >= 1 and max_side >= 16, got {iterations}, {max_side}")
@@ -383,7 +630,20 @@ def start_cut(
 
 
 def finish_cut(start: CutStart, work: Work, labels: np.ndarray) -> CutResult:
-    """The cleaned final labels as a photo-resolution ``CutResult`` (the last progress step)."""
+    """The cleaned final labels as a photo-resolution ``CutResult`` (the last progress step).
+
+    Parameters
+    ----------
+    start : CutStart
+    work : Work
+    labels : (h, w) uint8 ndarray
+        The final GrabCut labels; cleaned in place (``clean_labels``) and kept in the
+        result's state.
+
+    Returns
+    -------
+    CutResult
+    """
     fg = clean_labels(labels)
     shape = start.image.shape[:2]
     state = CutState(

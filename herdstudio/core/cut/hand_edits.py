@@ -18,15 +18,37 @@ BBox = tuple[int, int, int, int]
 
 
 def clip_box(x0: float, y0: float, x1: float, y1: float, width: int, height: int) -> BBox:
-    """The box (x0, y0)-(x1, y1), rounded outwards and clipped to a width x height photo,
-    as (x, y, w, h)."""
+    """The box (x0, y0)-(x1, y1) rounded outwards and clipped to a width x height photo.
+
+    Parameters
+    ----------
+    x0, y0, x1, y1 : float
+        Photo pixels.
+    width, height : int
+        The photo's size.
+
+    Returns
+    -------
+    (x, y, w, h) tuple of int
+        ``w`` or ``h`` is 0 for a box entirely outside the photo.
+    """
     ix0, iy0 = max(0, math.floor(x0)), max(0, math.floor(y0))
     ix1, iy1 = min(width, math.ceil(x1)), min(height, math.ceil(y1))
     return ix0, iy0, max(0, ix1 - ix0), max(0, iy1 - iy0)
 
 
 def union_box(a: BBox | None, b: BBox) -> BBox:
-    """The smallest (x, y, w, h) box holding both (an empty or missing ``a`` is ignored)."""
+    """The smallest (x, y, w, h) box holding both (an empty or missing ``a`` is ignored).
+
+    Parameters
+    ----------
+    a : (x, y, w, h) tuple of int or None
+    b : (x, y, w, h) tuple of int
+
+    Returns
+    -------
+    (x, y, w, h) tuple of int
+    """
     if a is None or a[2] == 0 or a[3] == 0:
         return b
     x0, y0 = min(a[0], b[0]), min(a[1], b[1])
@@ -35,7 +57,20 @@ def union_box(a: BBox | None, b: BBox) -> BBox:
 
 
 def reframe(mask: np.ndarray | None, bbox: BBox | None, frame: BBox) -> np.ndarray:
-    """``mask`` (covering ``bbox``) placed on a False canvas covering ``frame``."""
+    """``mask`` (covering ``bbox``) placed on a False canvas covering ``frame``.
+
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray or None
+    bbox : (x, y, w, h) tuple of int or None
+        Where ``mask`` sits in the photo; must lie inside ``frame``.
+    frame : (x, y, w, h) tuple of int
+
+    Returns
+    -------
+    (frame h, frame w) bool ndarray
+        All False when ``mask`` or ``bbox`` is None or ``mask`` is empty.
+    """
     out = np.zeros((frame[3], frame[2]), bool)
     if mask is not None and bbox is not None and mask.size:
         dx, dy = bbox[0] - frame[0], bbox[1] - frame[1]
@@ -46,9 +81,26 @@ def reframe(mask: np.ndarray | None, bbox: BBox | None, frame: BBox) -> np.ndarr
 def apply_edit(
     mask: np.ndarray | None, bbox: BBox | None, edit: tuple[str, Any], size: tuple[int, int]
 ) -> tuple[np.ndarray, BBox]:
-    """Apply one hand edit (``("stroke", Stroke)`` or ``("polygon", (points, subtract))``)
-    to ``mask`` covering ``bbox``; returns the new mask and its box. ``size`` is the
-    photo's (W, H)."""
+    """Apply one hand edit to ``mask`` covering ``bbox``; the new mask and its box.
+
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray or None
+        None for no mask yet.
+    bbox : (x, y, w, h) tuple of int or None
+        Where ``mask`` sits in the photo.
+    edit : ("stroke", Stroke) or ("polygon", ((N, 2) float ndarray, bool))
+        A stroke (added or removed by its label) or a lasso's photo points and whether
+        it subtracts.
+    size : (W, H) tuple of int
+        The photo's size; the box grows to hold the edit, clipped to the photo.
+
+    Returns
+    -------
+    mask : (h', w') bool ndarray
+    box : (x, y, w, h) tuple of int
+        The union of ``bbox`` and the edit's clipped extent (never shrinks).
+    """
     kind, payload = edit
     width, height = size
     if kind == "stroke":

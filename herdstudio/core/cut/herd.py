@@ -67,7 +67,17 @@ SPILL_KEEP = 0.5
 
 @dataclass(frozen=True)
 class HerdOptions:
-    """Which herd priors a cut uses (all on by default; the cut panel has a toggle)."""
+    """Which herd priors a cut uses (all on by default; the cut panel has a toggle).
+
+    Attributes
+    ----------
+    avoid_accepted : bool
+        The accepted animals' pixels are sure background.
+    colour : bool
+        The herd's colours join the foreground model (a strip below the working image).
+    shape : bool
+        The shape prior may be used when the colour cut fails.
+    """
 
     avoid_accepted: bool = True
     colour: bool = True

@@ -64,7 +64,20 @@ def shrink(image: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 def working_image(crop: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab."""
+    """The crop (RGB or RGBA) at ``size`` (w, h), smoothed, as 8-bit CIE Lab.
+
+    Parameters
+    ----------
+    crop : (h, w, 3) or (h, w, 4) uint8 ndarray
+        RGB; an alpha channel is ignored.
+    size : (w, h) tuple of int
+        Reduced with ``shrink`` when different from the crop's.
+
+    Returns
+    -------
+    (size h, size w, 3) uint8 ndarray
+        OpenCV's 8-bit Lab, bilaterally smoothed (``BILATERAL``).
+    """
     if (crop.shape[1], crop.shape[0]) != size:
         crop = shrink(crop, size)
     rgb = np.ascontiguousarray(crop[:, :, :3])
@@ -74,8 +87,22 @@ def working_image(crop: np.ndarray, size: tuple[int, int]) -> np.ndarray:
 
 
 def rect_labels(shape: tuple[int, int], box: BoxXYXY) -> np.ndarray:
-    """Sure background outside ``box`` (x0, y0, x1, y1), a probable-background band
-    inside its border, probable foreground within."""
+    """GrabCut start labels for a box: sure background outside, a band, probable foreground.
+
+    Parameters
+    ----------
+    shape : (h, w) tuple of int
+        The working image's.
+    box : (x0, y0, x1, y1) tuple of int
+        Working pixels.
+
+    Returns
+    -------
+    (h, w) uint8 ndarray
+        ``GC_BGD`` outside ``box``, ``GC_PR_BGD`` in a band of ``BAND_FRACTION`` (at least
+        one pixel) inside its border, ``GC_PR_FGD`` within; all of ``box`` is ``GC_PR_FGD``
+        when it is too thin for a band.
+    """
     x0, y0, x1, y1 = box
     labels = np.full(shape, cv2.GC_BGD, np.uint8)
     labels[y0:y1, x0:x1] = cv2.GC_PR_BGD
@@ -89,7 +116,19 @@ def rect_labels(shape: tuple[int, int], box: BoxXYXY) -> np.ndarray:
 
 
 def core_labels(labels: np.ndarray, box: BoxXYXY) -> np.ndarray:
-    """A copy of ``labels`` with a sure-foreground ellipse at the centre of ``box``."""
+    """A copy of ``labels`` with a sure-foreground ellipse at the centre of ``box``.
+
+    Parameters
+    ----------
+    labels : (h, w) uint8 ndarray
+        GrabCut label codes.
+    box : (x0, y0, x1, y1) tuple of int
+        Working pixels; the ellipse's axes are ``CORE_FRACTION`` of its size.
+
+    Returns
+    -------
+    (h, w) uint8 ndarray
+    """
     x0, y0, x1, y1 = box
     out = labels.copy()
     center = (round((x0 + x1 - 1) / 2), round((y0 + y1 - 1) / 2))
@@ -102,8 +141,20 @@ def core_labels(labels: np.ndarray, box: BoxXYXY) -> np.ndarray:
 
 
 def gmm_log_likelihood(model: np.ndarray, pixels: np.ndarray) -> np.ndarray:
-    """log p(pixel), float32 (N,), for ``pixels`` (N, 3) under an OpenCV GrabCut colour
-    model (1, 65): 5 weights, 5 means, 5 covariances, as ``cv2.grabCut`` stores them."""
+    """log p(pixel) of each pixel under an OpenCV GrabCut colour model.
+
+    Parameters
+    ----------
+    model : (1, 65) float64 ndarray
+        5 weights, 5 means, 5 covariances, as ``cv2.grabCut`` stores them.
+    pixels : (N, 3) ndarray
+        Colours in the model's space (the working image's Lab).
+
+    Returns
+    -------
+    (N,) float32 ndarray
+        All ``-inf`` for an unfitted model (no positive weight).
+    """
     flat = np.asarray(model, np.float64).ravel()
     k = 5
     weights, means = flat[:k], flat[k : 4 * k].reshape(k, 3)
@@ -128,8 +179,29 @@ def gmm_log_likelihood(model: np.ndarray, pixels: np.ndarray) -> np.ndarray:
 def mark_background_like(
     labels: np.ndarray, work: np.ndarray, bgd_model: np.ndarray, free: np.ndarray
 ) -> np.ndarray:
-    """A copy of ``labels`` where the most background-like ``free`` probable-foreground
-    pixels become probable background (see the module docstring)."""
+    """``labels`` with its most background-like free probable-foreground pixels as background.
+
+    See the module docstring: a pixel becomes ``GC_PR_BGD`` when the background model
+    explains it better than the ``NOVELTY_QUANTILE`` of the background pixels, and only
+    the ``MAX_BACKGROUND_SHARE`` most background-like of the candidates can.
+
+    Parameters
+    ----------
+    labels : (h, w) uint8 ndarray
+        GrabCut label codes.
+    work : (h, w, 3) uint8 ndarray
+        The working image.
+    bgd_model : (1, 65) float64 ndarray
+        GrabCut's background model fitted to ``labels``.
+    free : (h, w) bool ndarray
+        The pixels that may change.
+
+    Returns
+    -------
+    (h, w) uint8 ndarray
+        A copy; unchanged when there is no candidate, no background pixel, or the model is
+        unfitted.
+    """
     inside = free & (labels == cv2.GC_PR_FGD)
     background = (labels == cv2.GC_BGD) | (labels == cv2.GC_PR_BGD)
     if not inside.any() or not background.any():

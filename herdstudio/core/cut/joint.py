@@ -50,9 +50,18 @@ SAMPLES = 20_000
 
 @dataclass(frozen=True)
 class JointResult:
-    """``animals[i]`` is the cut of ``rects[i]`` (None: nothing found); ``retaken`` maps
-    the index of a free member that gave pixels back to its new, smaller cut (never an
-    empty one) and ``taken`` to the number of pixels it gave."""
+    """The animals of a joint cut, and what free members gave back to them.
+
+    Attributes
+    ----------
+    animals : tuple of Member or None
+        ``animals[i]`` is the cut of ``rects[i]``; None: nothing found.
+    retaken : dict of int to Member
+        For each free member (by index in ``members``) that gave pixels back, its new,
+        smaller cut (never an empty one).
+    taken : dict of int to int
+        For the same indices, the number of pixels it gave.
+    """
 
     animals: tuple[Member | None, ...]
     retaken: dict[int, Member] = field(default_factory=dict)

@@ -60,9 +60,27 @@ def _crop(
 
 
 def refine_box(small: np.ndarray, box: Sequence[float], silhouette: np.ndarray) -> FloatBox | None:
-    """The box (x, y, w, h) of the animal a cheap cut finds around ``box`` in ``small``
-    (uint8 RGB), started from ``silhouette`` (float [0, 1]) stretched over the box; None
-    when the cut finds nothing."""
+    """The box of the animal a cheap cut finds around ``box``, started from ``silhouette``.
+
+    Parameters
+    ----------
+    small : (H, W, 3) uint8 ndarray
+        The reduced photo, RGB.
+    box : (x, y, w, h) sequence of float
+        The candidate, in ``small``'s pixels.
+    silhouette : (h, w) float32 ndarray
+        The matched silhouette in [0, 1], stretched over ``box``.
+
+    Returns
+    -------
+    (x, y, w, h) tuple of float or None
+        The box of the cut's largest piece, in ``small``'s pixels; None when the box is too
+        small, the silhouette misses it, or the cut fails or finds nothing.
+
+    Notes
+    -----
+    Seeds OpenCV's RNG with 0 (the cut is deterministic).
+    """
     cropped = _crop(small, box)
     if cropped is None:
         return None
@@ -94,7 +112,17 @@ def refine_box(small: np.ndarray, box: Sequence[float], silhouette: np.ndarray) 
 
 
 def hog_window(box: Sequence[float]) -> tuple[int, int]:
-    """The (w, h) HOG window for boxes like ``box``: its aspect, ``HOG_SIDE`` long, in cells."""
+    """The (w, h) HOG window for boxes like ``box``: its aspect, ``HOG_SIDE`` long, in cells.
+
+    Parameters
+    ----------
+    box : (x, y, w, h) sequence of float
+
+    Returns
+    -------
+    (w, h) tuple of int
+        Multiples of 8, each at least 16.
+    """
     r = HOG_SIDE / max(1.0, box[2], box[3])
     return max(16, round(box[2] * r / 8) * 8), max(16, round(box[3] * r / 8) * 8)
 
@@ -102,8 +130,22 @@ def hog_window(box: Sequence[float]) -> tuple[int, int]:
 def edge_descriptors(
     gray: np.ndarray, box: Sequence[float], window: tuple[int, int]
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """Unit centred HOG vectors of ``box`` (grown by ``HOG_MARGIN``) in ``gray`` reduced
-    to ``window``, as seen and mirrored; None for a box off the photo."""
+    """Unit centred HOG vectors of ``box`` (grown by ``HOG_MARGIN``), as seen and mirrored.
+
+    Parameters
+    ----------
+    gray : (H, W) uint8 ndarray
+        The reduced photo's luminance.
+    box : (x, y, w, h) sequence of float
+        In ``gray``'s pixels.
+    window : (w, h) tuple of int
+        The box is reduced to this (``hog_window``).
+
+    Returns
+    -------
+    (seen, mirrored) tuple of 1-D float32 ndarray or None
+        None when less than 2 pixels of the box each way lie on the photo.
+    """
     x, y, w, h = box
     height, width = gray.shape
     x0, y0 = int(max(0, x - HOG_MARGIN * w)), int(max(0, y - HOG_MARGIN * h))
@@ -127,7 +169,20 @@ def edge_similarity(
     window: tuple[int, int],
     reference: tuple[np.ndarray, np.ndarray],
 ) -> float:
-    """Cosine similarity (0-1) of ``box``'s HOG with the reference's, the better facing."""
+    """Cosine similarity of ``box``'s HOG with the reference's, the better facing.
+
+    Parameters
+    ----------
+    gray, box, window
+        As for ``edge_descriptors``.
+    reference : (seen, mirrored) tuple of 1-D float32 ndarray
+        ``edge_descriptors`` of the example, with the same ``window``.
+
+    Returns
+    -------
+    float
+        In [0, 1]; 0 for a box off the photo.
+    """
     found = edge_descriptors(gray, box, window)
     if found is None:
         return 0.0

@@ -31,7 +31,20 @@ PEAKS_PER_TEMPLATE = 20
 
 
 def likelihood(lab: np.ndarray, inside: np.ndarray) -> np.ndarray:
-    """log(p(colour | animal) / p(colour)) per pixel, float32, from Lab histograms."""
+    """log(p(colour | animal) / p(colour)) per pixel, from Lab histograms.
+
+    Parameters
+    ----------
+    lab : (H, W, 3) uint8 ndarray
+        The reduced photo in OpenCV's 8-bit Lab.
+    inside : (H, W) bool ndarray
+        The accepted animals' pixels.
+
+    Returns
+    -------
+    (H, W) float32 ndarray
+        Positive where a colour is commoner on the animals than on the photo.
+    """
     channels, sizes, ranges = [0, 1, 2], [BINS // 2, BINS, BINS], [0, 256, 0, 256, 0, 256]
     animal = cv2.calcHist([lab], channels, inside.astype(np.uint8), sizes, ranges)
     photo = cv2.calcHist([lab], channels, None, sizes, ranges)
@@ -75,8 +88,24 @@ def _reduced(
 def match(
     evidence: np.ndarray, silhouette: np.ndarray, size: tuple[int, int]
 ) -> list[tuple[float, tuple[float, float]]]:
-    """The best local maxima of the template's score over the evidence, as (score, box
-    origin in working pixels); the box may reach ``OUTSIDE`` past the photo's border."""
+    """The best local maxima of the ringed template's score over the evidence.
+
+    Parameters
+    ----------
+    evidence : (H, W) float32 ndarray
+        From ``likelihood``.
+    silhouette : (h, w) float32 ndarray
+        In [0, 1].
+    size : (w, h) tuple of int
+        The template's box in working pixels.
+
+    Returns
+    -------
+    list of (score, (x, y)) tuple
+        At most ``PEAKS_PER_TEMPLATE``, best first, positive scores only; (x, y) is the
+        box's origin in working pixels and may lie up to ``OUTSIDE`` of the box past the
+        photo's border. Empty when the template does not fit.
+    """
     small, template, pad, sx, sy = _reduced(evidence, silhouette, size)
     mh, mw = template.shape[0] - 2 * pad, template.shape[1] - 2 * pad
     bx, by = pad + round(OUTSIDE * mw), pad + round(OUTSIDE * mh)
@@ -92,7 +121,20 @@ def match(
 
 
 def score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) -> float:
-    """The template's score with the silhouette stretched over ``box`` (working pixels)."""
+    """The template's score with the silhouette stretched over ``box``.
+
+    Parameters
+    ----------
+    evidence, silhouette
+        As for ``match``.
+    box : (x, y, w, h) sequence of int
+        Working pixels.
+
+    Returns
+    -------
+    float
+        As ``match`` scores; 0.0 for a box too far off the evidence.
+    """
     x, y, w, h = box
     small, template, pad, sx, sy = _reduced(evidence, silhouette, (w, h))
     margin = max(template.shape)

@@ -30,8 +30,18 @@ Box = tuple[int, int, int, int]
 
 
 def orientation_channels(gray: np.ndarray) -> np.ndarray:
-    """Gradient magnitude split by unsigned orientation, as the integral image of each
-    orientation: (``BINS``, H + 1, W + 1) float64, so any grid of cells costs alike."""
+    """Gradient magnitude split by unsigned orientation, as one integral image per orientation.
+
+    Parameters
+    ----------
+    gray : (H, W) ndarray
+        The reduced photo's luminance, any numeric dtype.
+
+    Returns
+    -------
+    (BINS, H + 1, W + 1) float64 ndarray
+        So any grid of cells costs alike.
+    """
     g = gray.astype(np.float32)
     gx = cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=1)
     gy = cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=1)
@@ -81,9 +91,26 @@ def _centred_cosine(cells: np.ndarray, template: np.ndarray) -> np.ndarray:
 def edge_matches(
     integral: np.ndarray, box: Sequence[int], scales: Sequence[float]
 ) -> list[tuple[float, Box, float, bool]]:
-    """Places where the gradient pattern of ``box`` (working pixels, in the photo whose
-    ``orientation_channels`` are ``integral``) recurs, at each of ``scales`` of its size and
-    mirrored: (centred cosine, box, scale, mirrored), the best ``PEAKS`` per scale and facing."""
+    """Places where the gradient pattern of ``box`` recurs, at each scale and mirrored.
+
+    Parameters
+    ----------
+    integral : (BINS, H + 1, W + 1) float64 ndarray
+        ``orientation_channels`` of the photo.
+    box : (x, y, w, h) sequence of int
+        The example, in working pixels (clipped to the photo).
+    scales : sequence of float
+        Sizes relative to the example's; a scale whose cells would be under ``MIN_CELL``
+        pixels or whose box would exceed 1.3 times the photo is skipped.
+
+    Returns
+    -------
+    list of (score, box, scale, mirrored) tuple
+        The centred cosine (at most 1), the (x, y, w, h) int box in working pixels, the
+        scale and whether the mirrored pattern matched; the best ``PEAKS`` positive local
+        maxima per scale and facing, in no overall order. Empty for a box with less than
+        2 pixels on the photo either way.
+    """
     x, y, w, h = box
     height, width = integral.shape[1] - 1, integral.shape[2] - 1
     side = max(w, h) / CELLS

@@ -96,9 +96,17 @@ Box = tuple[int, int, int, int]
 
 @dataclass(frozen=True)
 class Proposal:
-    """A box (x, y, w, h) in photo pixels where an animal may be, and its score: the
-    match relative to the accepted animal's own (1: as good as the example) times its
-    edge similarity to it (0-1)."""
+    """A box where an animal may be, and its score.
+
+    Attributes
+    ----------
+    bbox : (x, y, w, h) tuple of int
+        Photo pixels.
+    score : float
+        The match relative to the accepted animal's own (1: as good as the example), times
+        the size prior and its edge similarity to the example (0-1) to ``EDGE_POWER``; it
+        can exceed 1.
+    """
 
     bbox: Box
     score: float
@@ -123,7 +131,22 @@ def _intersection(a: Sequence[float], b: Sequence[float]) -> float:
 
 
 def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
-    """Intersection over union of two (x, y, w, h) boxes."""
+    """Intersection over union of two (x, y, w, h) boxes.
+
+    Parameters
+    ----------
+    a, b : (x, y, w, h) sequence of float
+
+    Returns
+    -------
+    float
+        In [0, 1]; 0 when both boxes are empty.
+
+    Examples
+    --------
+    >>> box_iou((0, 0, 4, 4), (2, 0, 4, 4))
+    0.3333333333333333
+    """
     inter = _intersection(a, b)
     union = a[2] * a[3] + b[2] * b[3] - inter
     return float(inter / union) if union > 0 else 0.0
@@ -303,10 +326,29 @@ def propose_boxes(
     min_score: float = MIN_SCORE,
     progress: Progress | None = None,
 ) -> list[Proposal]:
-    """Boxes of other animals like ``members`` in ``image`` (uint8 RGB), best first.
+    """Boxes of other animals like ``members`` in ``image``, best first.
 
-    ``dismissed`` boxes (the user said no) are not proposed again. Returns [] without
-    members.
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB (an alpha channel is ignored).
+    members : sequence of Member
+        The view's accepted cut-outs; empty masks are ignored.
+    dismissed : sequence of (x, y, w, h) tuple of int
+        Boxes the user said no to: a box with an IoU of 0.5 or more with one is not
+        proposed.
+    limit : int
+        At most this many proposals.
+    min_score : float
+        The lowest score a candidate may have.
+    progress : callable ``(done, total) -> None``, optional
+        Called before each colour template is matched (per member standing out by
+        colour, scale and facing); may raise ``Cancelled``.
+
+    Returns
+    -------
+    list of Proposal
+        ``[]`` without a member holding a pixel.
     """
     members = [m for m in members if m.mask.any()]
     if not members:

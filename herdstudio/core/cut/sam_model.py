@@ -102,7 +102,16 @@ def _session(file: Path) -> Any:
 
 @dataclass
 class SamModel:
-    """The two onnxruntime sessions and the encoder's input size ``size``."""
+    """The two onnxruntime sessions and the encoder's input size ``size``.
+
+    Attributes
+    ----------
+    encoder, decoder : onnxruntime.InferenceSession
+    size : int
+        The encoder's input side in pixels (``DEFAULT_SIZE`` when the model does not fix it).
+    rank : int
+        The encoder input's number of dimensions: 4 for (1, 3, S, S), 3 for (H, W, 3).
+    """
 
     encoder: Any
     decoder: Any

@@ -37,7 +37,15 @@ AGREEMENT_TEMPERATURE = 0.1
 
 @dataclass(frozen=True, eq=False)
 class Member:
-    """An accepted cut-out of the same view: ``mask`` (bool) covering ``bbox`` (x, y, w, h)."""
+    """An accepted cut-out of the same view.
+
+    Attributes
+    ----------
+    mask : (h, w) bool ndarray
+        Covering ``bbox``.
+    bbox : (x, y, w, h) tuple of int
+        Photo pixels.
+    """
 
     mask: np.ndarray
     bbox: Box
@@ -63,11 +71,28 @@ def _correlation(silhouette: np.ndarray, evidence: np.ndarray) -> float:
 def shape_prior(
     members: Sequence[Member], size: tuple[int, int], evidence: np.ndarray
 ) -> np.ndarray:
-    """The members' weighted mean silhouette in a (w, h) box, float32 (h, w) in [0, 1].
+    """The members' weighted mean silhouette in a (w, h) box.
 
-    ``evidence`` (h, w) is the colour log-likelihood ratio (animal vs background) in the
-    box; each member keeps the orientation that correlates better with it, and is
-    weighted by exp(correlation / ``AGREEMENT_TEMPERATURE``).
+    Each member (its tight silhouette scaled to the box) keeps the orientation, as it is or
+    mirrored, that correlates better with ``evidence``, and is weighted by
+    exp(correlation / ``AGREEMENT_TEMPERATURE``).
+
+    Parameters
+    ----------
+    members : sequence of Member
+    size : (w, h) tuple of int
+    evidence : (h, w) float ndarray
+        The colour log-likelihood ratio (animal vs background) in the box.
+
+    Returns
+    -------
+    (h, w) float32 ndarray
+        In [0, 1].
+
+    Raises
+    ------
+    MaskError
+        No members.
     """
     shapes = _silhouettes(members, size)
     if not shapes:
@@ -80,10 +105,27 @@ def shape_prior(
 
 
 def prior_labels(labels: np.ndarray, box: Box, prior: np.ndarray, evidence) -> np.ndarray:
-    """``labels`` (a GrabCut label map) with the inside of ``box`` (x0, y0, x1, y1) set
-    from the shape ``prior`` and the colour ``evidence`` (both box-sized): probable
-    foreground where their log-odds sum is positive, sure foreground on the prior's
-    eroded core where the colour agrees; sure background (accepted animals) is kept."""
+    """``labels`` with the inside of ``box`` set from the shape prior and the colour evidence.
+
+    Probable foreground where their weighted log-odds sum is positive, sure foreground on
+    the prior's eroded core where the colour agrees; sure background (accepted animals) is
+    kept.
+
+    Parameters
+    ----------
+    labels : (H, W) uint8 ndarray
+        A GrabCut label map; not modified.
+    box : (x0, y0, x1, y1) tuple of int
+        In ``labels``'s pixels.
+    prior : (y1 - y0, x1 - x0) float ndarray
+        From ``shape_prior``, in [0, 1].
+    evidence : (y1 - y0, x1 - x0) float ndarray
+        As for ``shape_prior``; clipped to [-10, 10].
+
+    Returns
+    -------
+    (H, W) uint8 ndarray
+    """
     x0, y0, x1, y1 = box
     p = np.clip(prior, PRIOR_CLIP, 1 - PRIOR_CLIP)
     score = PRIOR_WEIGHT * np.log(p / (1 - p)) + COLOUR_WEIGHT * np.clip(evidence, -10, 10)

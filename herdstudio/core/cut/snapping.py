@@ -77,7 +77,36 @@ def snap_lasso(
     max_side: int = LASSO_MAX_SIDE,
     margin: int = LASSO_MARGIN,
 ) -> np.ndarray:
-    """The path (M, 2) photo x, y through the clicks (N, 2) along the photo's edges."""
+    """The path through the clicks along the photo's edges, in photo pixels.
+
+    A segment whose snapped path is more than ``DETOUR`` times the straight line (plus
+    ``DETOUR_SLACK`` working pixels) is taken straight instead.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB (an alpha channel is ignored).
+    clicks_xy : (N, 2) float ndarray
+        Photo (x, y) of the clicks, N >= 2.
+    closed : bool
+        Also join the last click back to the first.
+    max_side : int
+        The crop around the clicks is reduced to at most this many pixels a side.
+    margin : int
+        Photo pixels around the clicks' box that the path may use.
+
+    Returns
+    -------
+    (M, 2) float64 ndarray
+        Photo (x, y) at working pixel centres, starting at the first click. Each segment
+        leaves out its end point (the next one's start), so an open path (``closed=False``)
+        stops one working pixel short of its last click.
+
+    Raises
+    ------
+    MaskError
+        Fewer than two clicks, or a click that is not finite.
+    """
     clicks = np.asarray(clicks_xy, np.float64).reshape(-1, 2)
     if len(clicks) < 2 or not np.isfinite(clicks).all():
         raise MaskError("the lasso needs at least two clicks along the outline")
@@ -119,7 +148,28 @@ def snap_stroke(
     cover_share: float = COVER_SHARE,
     area_cap: float = AREA_CAP,
 ) -> tuple[np.ndarray, Box]:
-    """The stroke's footprint grown to the regions it covers: (mask, bbox x, y, w, h)."""
+    """The stroke's footprint grown to the photo regions it covers.
+
+    Parameters
+    ----------
+    image : (H, W, 3) or (H, W, 4) uint8 ndarray
+        The photo, RGB (an alpha channel is ignored).
+    stroke : Stroke
+        Its label does not matter here (the caller adds or removes the result).
+    max_side : int
+        The crop around the stroke is reduced to at most this many pixels a side.
+    cover_share : float
+        A region is claimed when the stroke covers at least this share of it ...
+    area_cap : float
+        ... and it is at most this many times the stroke's own area (in working pixels).
+
+    Returns
+    -------
+    mask : (h, w) bool ndarray
+        The claimed regions and the stroke's exact footprint.
+    bbox : (x, y, w, h) tuple of int
+        Where ``mask`` sits in the photo.
+    """
     shape = image.shape[:2]
     pad = 3 * stroke.radius + 8
     crop = _crop(np.asarray(stroke.points_xy), pad, shape)
@@ -151,8 +201,22 @@ def _shifted(stroke: Stroke, crop: Box) -> Stroke:
 
 
 def outline(mask: np.ndarray, bbox: Box) -> np.ndarray:
-    """The outer outline (N, 2) at photo pixel centres of ``mask``'s largest piece (for a
-    ``("polygon", ...)`` hand edit: ``polygon_mask`` of it gives the piece, holes filled)."""
+    """The outer outline of ``mask``'s largest piece, at photo pixel centres.
+
+    For a ``("polygon", ...)`` hand edit: ``polygon_mask`` of it gives the piece, holes
+    filled.
+
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray
+    bbox : (x, y, w, h) tuple of int
+        Where ``mask`` sits in the photo.
+
+    Returns
+    -------
+    (N, 2) float64 ndarray
+        Photo (x, y); (0, 2) for an empty mask.
+    """
     contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         return np.zeros((0, 2), np.float64)

@@ -40,7 +40,22 @@ _LIMIT = 1e6
 
 @dataclass(frozen=True, eq=False)
 class Stroke:
-    """One brush path: ``points_xy`` (N, 2) in photo pixels, ``radius`` in pixels, ``label``."""
+    """One brush path: the discs of ``radius`` on its points and the capsules between them.
+
+    Attributes
+    ----------
+    points_xy : (N, 2) float64 ndarray
+        Photo pixels (x, y); read-only. A single (x, y) pair is taken as one point.
+    radius : float
+        In photo pixels, positive.
+    label : {"bg", "fg", "probable_bg", "probable_fg"}
+
+    Raises
+    ------
+    MaskError
+        Points that are not (N, 2) with N >= 1 or not finite, a radius that is not a
+        positive number, or an unknown label.
+    """
 
     points_xy: np.ndarray
     radius: float
@@ -136,9 +151,21 @@ def paint_labels(
 ) -> np.ndarray:
     """A copy of a GrabCut label map with each stroke painted in its label code, in order.
 
-    ``offset`` is the photo position of the map's top-left corner and ``scale`` its pixels
-    per photo pixel (one number, or (sx, sy)), so a map at a working resolution can be
-    painted with photo-space strokes.
+    Parameters
+    ----------
+    labels : (h, w) uint8 ndarray
+        GrabCut label codes (other integer dtypes are converted).
+    strokes : iterable of Stroke
+        In photo pixels; a later stroke paints over an earlier one.
+    offset : (x, y) sequence of float
+        The photo position of the map's top-left corner.
+    scale : float or (sx, sy) sequence of float
+        The map's pixels per photo pixel, so a map at a working resolution can be painted
+        with photo-space strokes (the radius is scaled by the mean of sx and sy).
+
+    Returns
+    -------
+    (h, w) uint8 ndarray
     """
     out = np.array(labels, dtype=np.uint8, copy=True)
     scale_xy = (scale, scale) if np.isscalar(scale) else tuple(scale)
@@ -154,7 +181,18 @@ def stroke_footprint(
     offset: Sequence[float] = (0.0, 0.0),
     scale: float | Sequence[float] = 1.0,
 ) -> np.ndarray:
-    """Where any of the strokes paints, as a bool mask of ``shape`` (as ``paint_labels``)."""
+    """Where any of the strokes paints, as a bool mask of ``shape``.
+
+    Parameters
+    ----------
+    shape : (h, w) tuple of int
+    strokes, offset, scale
+        As for ``paint_labels``.
+
+    Returns
+    -------
+    (h, w) bool ndarray
+    """
     out = np.zeros(shape, np.uint8)
     scale_xy = (scale, scale) if np.isscalar(scale) else tuple(scale)
     for stroke in strokes:
@@ -168,8 +206,29 @@ def paint_strokes(
     """A copy of a bool mask with brush strokes added and eraser strokes removed, in order.
 
     Foreground labels (``"fg"``, ``"probable_fg"``) add their swept disc, background labels
-    remove it. ``offset`` is the photo position of the mask's top-left corner (a snapshot's
-    mask covers its bbox); the mask does not grow, so paint outside it is clipped.
+    remove it; the mask does not grow, so paint outside it is clipped.
+
+    Parameters
+    ----------
+    mask : (h, w) bool ndarray
+    strokes : iterable of Stroke
+    offset : (x, y) sequence of float
+        The photo position of the mask's top-left corner (a snapshot's mask covers its bbox).
+
+    Returns
+    -------
+    (h, w) bool ndarray
+
+    Examples
+    --------
+    >>> blank = np.zeros((5, 7), bool)
+    >>> dot = Stroke(np.array([[3.5, 2.5]]), 1.0, "fg")
+    >>> paint_strokes(blank, [dot]).astype(int)
+    array([[0, 0, 0, 0, 0, 0, 0],
+           [0, 0, 0, 1, 0, 0, 0],
+           [0, 0, 1, 1, 1, 0, 0],
+           [0, 0, 0, 1, 0, 0, 0],
+           [0, 0, 0, 0, 0, 0, 0]])
     """
     canvas = np.asarray(mask, dtype=bool).astype(np.uint8)
     for stroke in strokes:
@@ -186,9 +245,20 @@ def polygon_mask(
     """The filled polygon (lasso) through ``points_xy`` as a bool mask of ``shape`` (H, W).
 
     Pixels inside the polygon or crossed by its outline are True (OpenCV's ``fillPoly``:
-    a polygon through pixel centres covers exactly those pixels and the ones between);
-    fewer than three points give an empty mask. ``offset`` is the photo position of the
-    mask's top-left corner.
+    a polygon through pixel centres covers exactly those pixels and the ones between).
+
+    Parameters
+    ----------
+    points_xy : (N, 2) float ndarray
+        Photo (x, y) vertices.
+    shape : (H, W) tuple of int
+    offset : (x, y) sequence of float
+        The photo position of the mask's top-left corner.
+
+    Returns
+    -------
+    (H, W) bool ndarray
+        All False for fewer than three points or a point that is not finite.
     """
     height, width = (int(v) for v in shape)
     out = np.zeros((height, width), np.uint8)
