@@ -257,8 +257,8 @@ class Work:
     crop : (x0, y0, x1, y1) tuple of int
         The photo box.
     scale_xy : (sx, sy) tuple of float
-        Working pixels per photo pixel (different when a thin crop keeps
-        ``MIN_WORK_SIDE`` rows or columns).
+        Working pixels per photo pixel (not equal: rounding, and a thin crop keeps at
+        least ``MIN_WORK_SIDE`` rows or columns).
     pixels : (h, w, 3) uint8 ndarray
         The working image, CIE Lab (``initial.working_image``).
     """
@@ -637,8 +637,8 @@ def finish_cut(start: CutStart, work: Work, labels: np.ndarray) -> CutResult:
     start : CutStart
     work : Work
     labels : (h, w) uint8 ndarray
-        The final GrabCut labels; cleaned in place (``clean_labels``) and kept in the
-        result's state.
+        The final GrabCut labels; cleaned in place (``clean_labels``) and kept, made
+        read-only, in the result's state.
 
     Returns
     -------

@@ -68,7 +68,7 @@ def refine_box(small: np.ndarray, box: Sequence[float], silhouette: np.ndarray) 
         The reduced photo, RGB.
     box : (x, y, w, h) sequence of float
         The candidate, in ``small``'s pixels.
-    silhouette : (h, w) float32 ndarray
+    silhouette : (h, w) float ndarray
         The matched silhouette in [0, 1], stretched over ``box``.
 
     Returns
