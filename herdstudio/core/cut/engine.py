@@ -103,8 +103,8 @@ def stroke_points(strokes: Sequence[Stroke]) -> tuple[np.ndarray, np.ndarray]:
 class SamEngine:
     """A SAM-family ONNX model: the box and the strokes (as points) are its prompts.
 
-    The image embedding of the last crop is kept, so a refine of the same photo and crop
-    only runs the decoder.
+    The image embedding of the last crop is kept (keyed by the image array's ``id`` and
+    the crop), so a refine of the same array and crop only runs the decoder.
 
     Parameters
     ----------

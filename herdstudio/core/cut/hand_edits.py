@@ -44,6 +44,7 @@ def union_box(a: BBox | None, b: BBox) -> BBox:
     ----------
     a : (x, y, w, h) tuple of int or None
     b : (x, y, w, h) tuple of int
+        Counted even when empty: its corner (x, y) is then inside the union.
 
     Returns
     -------
@@ -99,7 +100,9 @@ def apply_edit(
     -------
     mask : (h', w') bool ndarray
     box : (x, y, w, h) tuple of int
-        The union of ``bbox`` and the edit's clipped extent (never shrinks).
+        The union of ``bbox`` and the edit's clipped extent (never shrinks). An edit
+        entirely off the photo still adds its clipped extent's corner, so the box can
+        then reach past the photo.
     """
     kind, payload = edit
     width, height = size
