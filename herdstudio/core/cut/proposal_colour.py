@@ -128,12 +128,13 @@ def score_at(evidence: np.ndarray, silhouette: np.ndarray, box: Sequence[int]) -
     evidence, silhouette
         As for ``match``.
     box : (x, y, w, h) sequence of int
-        Working pixels.
+        Working pixels, on the photo: a box far off its left or top edge is read at
+        wrapped (negative) indices.
 
     Returns
     -------
     float
-        As ``match`` scores; 0.0 for a box too far off the evidence.
+        As ``match`` scores; 0.0 for a box whose window does not fit the padded evidence.
     """
     x, y, w, h = box
     small, template, pad, sx, sy = _reduced(evidence, silhouette, (w, h))
