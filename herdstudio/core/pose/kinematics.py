@@ -79,13 +79,46 @@ def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def quat_about(axis: np.ndarray, angle: float) -> np.ndarray:
-    """The unit quaternion turning by ``angle`` radians about the unit vector ``axis``."""
+    """The unit quaternion turning by ``angle`` radians about the unit vector ``axis``.
+
+    Parameters
+    ----------
+    axis : (3,) float array_like
+        Unit length (not normalized here).
+    angle : float
+        Radians, right-handed (counter-clockwise seen from the tip of ``axis``).
+
+    Returns
+    -------
+    (4,) float ndarray
+        (w, x, y, z).
+
+    Examples
+    --------
+    >>> np.round(quat_about(np.array([0.0, 1.0, 0.0]), np.pi), 6) + 0.0
+    array([0., 0., 1., 0.])
+    """
     half = 0.5 * angle
     return np.concatenate([[math.cos(half)], math.sin(half) * np.asarray(axis, float)])
 
 
 def quat_normalize(q: np.ndarray) -> np.ndarray:
-    """q scaled to unit length; ValueError for a zero or non-finite quaternion."""
+    """q scaled to unit length; ValueError for a zero or non-finite quaternion.
+
+    Parameters
+    ----------
+    q : (4,) float array_like
+        (w, x, y, z), any length.
+
+    Returns
+    -------
+    (4,) float ndarray
+
+    Raises
+    ------
+    ValueError
+        The norm is below 1e-12 or not finite.
+    """
     q = np.asarray(q, float)
     norm = float(np.linalg.norm(q))
     if not math.isfinite(norm) or norm < 1e-12:
@@ -94,7 +127,23 @@ def quat_normalize(q: np.ndarray) -> np.ndarray:
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """The 3x3 rotation matrix of a unit quaternion."""
+    """The 3x3 rotation matrix of a unit quaternion.
+
+    Parameters
+    ----------
+    q : (4,) float array_like
+        (w, x, y, z); normalized first.
+
+    Returns
+    -------
+    (3, 3) float ndarray
+        Acts on column vectors: ``quat_to_matrix(q) @ v``.
+
+    Raises
+    ------
+    ValueError
+        As for ``quat_normalize``.
+    """
     w, x, y, z = quat_normalize(q)
     return np.array(
         [
@@ -106,14 +155,50 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
 
 
 def twist_angle(q: np.ndarray, axis: np.ndarray) -> float:
-    """Angle (radians, in (-pi, pi]) of the twist of q about ``axis`` (swing-twist split)."""
+    """Angle (radians, in [-pi, pi]) of the twist of q about ``axis`` (swing-twist split).
+
+    Parameters
+    ----------
+    q : (4,) float array_like
+        A unit quaternion (w, x, y, z).
+    axis : (3,) float array_like
+        Unit length.
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> z = np.array([0.0, 0.0, 1.0])
+    >>> round(twist_angle(quat_about(z, 0.5), z), 6), round(twist_angle(quat_about(z, 0.5), -z), 6)
+    (0.5, -0.5)
+    """
     w, *v = np.asarray(q, float)
     angle = 2.0 * math.atan2(float(np.dot(v, axis)), w)
     return math.remainder(angle, 2 * math.pi)
 
 
 def slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
-    """Spherical interpolation from a (t=0) to b (t=1) along the shorter arc."""
+    """Spherical interpolation from a (t=0) to b (t=1) along the shorter arc.
+
+    Parameters
+    ----------
+    a, b : (4,) float array_like
+        Quaternions (w, x, y, z); normalized first.
+    t : float
+        Share of the way from a to b.
+
+    Returns
+    -------
+    (4,) float ndarray
+        Unit length; b's sign may be flipped to take the shorter arc.
+
+    Raises
+    ------
+    ValueError
+        As for ``quat_normalize``.
+    """
     a, b = quat_normalize(a), quat_normalize(b)
     dot = float(np.dot(a, b))
     if dot < 0:
@@ -129,7 +214,13 @@ def slerp(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class ViewBasis:
-    """The picture plane of a view axis: ``axis`` points to the camera."""
+    """The picture plane of a view axis: ``axis`` points to the camera.
+
+    Attributes
+    ----------
+    axis, right, up : (3,) float ndarray
+        Orthonormal, ``up = axis x right`` (see the module table).
+    """
 
     axis: np.ndarray
     right: np.ndarray
@@ -187,6 +278,25 @@ def axis_about_vertical(degrees: float) -> tuple[float, float, float]:
 
     0 is ``side`` (+z), 90 ``front`` (+x), -90 the rear (-x), 180 the other side: a
     three-quarter view from the front is about 45, one from behind about -45.
+
+    Parameters
+    ----------
+    degrees : float
+
+    Returns
+    -------
+    (x, y, z) tuple of float
+        Unit length, y = 0; components rounded to 12 decimals.
+
+    Raises
+    ------
+    FitError
+        ``degrees`` is not finite.
+
+    Examples
+    --------
+    >>> axis_about_vertical(90), axis_about_vertical(180)
+    ((1.0, 0.0, 0.0), (0.0, 0.0, -1.0))
     """
     if not math.isfinite(degrees):
         raise FitError(f"a view angle must be a finite number of degrees, not {degrees}")
@@ -195,7 +305,23 @@ def axis_about_vertical(degrees: float) -> tuple[float, float, float]:
 
 
 def axis_degrees(axis: ViewAxis) -> float | None:
-    """The angle about the vertical of a (nearly) horizontal axis (see above), else None."""
+    """The angle about the vertical of a (nearly) horizontal axis (see above), else None.
+
+    Parameters
+    ----------
+    axis : {"side", "top", "front"} or (x, y, z)
+
+    Returns
+    -------
+    float or None
+        Degrees in [-180, 180], the inverse of ``axis_about_vertical``; None when the unit
+        axis has ``|y| > 1e-6``.
+
+    Raises
+    ------
+    FitError
+        As for ``view_axis_vector``.
+    """
     a = view_axis_vector(axis)
     if abs(a[1]) > 1e-6:
         return None
@@ -203,7 +329,21 @@ def axis_degrees(axis: ViewAxis) -> float | None:
 
 
 def view_basis(axis: ViewAxis) -> ViewBasis:
-    """The picture plane (right, up) of a view axis (see the module table)."""
+    """The picture plane (right, up) of a view axis (see the module table).
+
+    Parameters
+    ----------
+    axis : {"side", "top", "front"} or (x, y, z)
+
+    Returns
+    -------
+    ViewBasis
+
+    Raises
+    ------
+    FitError
+        As for ``view_axis_vector``.
+    """
     a = view_axis_vector(axis)
     world_up = np.array([0.0, 1.0, 0.0]) - a[1] * a
     if np.linalg.norm(world_up) > 1e-6:
@@ -220,7 +360,25 @@ def view_basis(axis: ViewAxis) -> ViewBasis:
 
 
 def pose_array(template: Template, pose: Pose | None) -> np.ndarray:
-    """(J, 4) unit quaternions in template order; joints missing from ``pose`` are at rest."""
+    """(J, 4) unit quaternions in template order; joints missing from ``pose`` are at rest.
+
+    Parameters
+    ----------
+    template : Template
+    pose : dict of str to (w, x, y, z) or None
+        Normalized on the way in; None is the rest pose.
+
+    Returns
+    -------
+    (J, 4) float ndarray
+
+    Raises
+    ------
+    FitError
+        A joint's quaternion is zero or not finite.
+    TemplateError
+        A joint name the template does not have.
+    """
     out = np.tile(np.array(IDENTITY), (len(template.joints), 1))
     for name, q in (pose or {}).items():
         try:
@@ -231,7 +389,18 @@ def pose_array(template: Template, pose: Pose | None) -> np.ndarray:
 
 
 def global_rotations(template: Template, pose: Pose | None) -> np.ndarray:
-    """(J, 3, 3) global rotation of every joint (parent's global times local)."""
+    """(J, 3, 3) global rotation of every joint (parent's global times local).
+
+    Parameters
+    ----------
+    template, pose
+        As for ``pose_array``.
+
+    Returns
+    -------
+    (J, 3, 3) float ndarray
+        Rotation matrices in template order.
+    """
     local = pose_array(template, pose)
     out = np.empty((len(local), 3, 3))
     for i, parent in enumerate(template.parents):
@@ -302,6 +471,14 @@ class Placement:
     """Maps model-2D (u, v) to image (x, y): x = tx + f*scale*u, y = ty - scale*v.
 
     f = -1 when ``flip`` (the animal faces left), else +1; (tx, ty) is where the root lands.
+
+    Attributes
+    ----------
+    tx, ty : float
+        Image pixels.
+    scale : float
+        Pixels per model unit.
+    flip : bool
     """
 
     tx: float

@@ -69,6 +69,22 @@ class LinkResult:
     both are kept for plotting); ``pairs[i] = (i, k)`` pairs frame i of the first
     resampled full cycle with frame k of the second; ``length`` is L; ``method`` is
     ``"shared"`` or ``"report"``; ``direction`` the one compared along (None for Eq. 8).
+
+    Attributes
+    ----------
+    shift : int
+        In [0, L).
+    reversed : bool
+    costs, costs_forward, costs_reversed : (L,) float ndarray
+        Cost of each shift s in [0, L).
+    pairs : tuple of (int, int)
+        L pairs.
+    length : int
+    method : {"shared", "report"}
+    confidence : float
+        In [0, 1] (see the module doc).
+    ambiguous : bool
+    direction : (x, y, z) tuple of float or None
     """
 
     shift: int
@@ -91,6 +107,16 @@ class ViewCycle:
     With ``masks`` (bool silhouettes, one per pose) and ``placements`` (each fit's
     placement on its mask) the shared link reads the silhouettes (``bone_observables``);
     without, the fitted joints (``observables``).
+
+    Attributes
+    ----------
+    template : Template
+    axis : {"side", "top", "front"} or (x, y, z)
+    poses : sequence of dict of str to (w, x, y, z)
+        The fitted poses in cycle order (a half cycle not yet mirrored).
+    kind : {"full", "half"}
+    masks : sequence of (H, W) bool ndarray, optional
+    placements : sequence of Placement, optional
     """
 
     template: Template
@@ -102,25 +128,91 @@ class ViewCycle:
 
 
 def mirror_half(frames: Sequence[T]) -> list[T]:
-    """A half cycle a..b made full: a..b followed by the way back, ends not repeated."""
+    """A half cycle a..b made full: a..b followed by the way back, ends not repeated.
+
+    Parameters
+    ----------
+    frames : sequence
+        N items.
+
+    Returns
+    -------
+    list
+        2N - 2 items for N >= 2 (N for N < 2).
+
+    Examples
+    --------
+    >>> mirror_half("abcd")
+    ['a', 'b', 'c', 'd', 'c', 'b']
+    """
     frames = list(frames)
     return frames + frames[-2:0:-1]
 
 
 def full_cycle(frames: Sequence[T], kind: CycleKind) -> list[T]:
-    """The frames of a full cycle: mirrored when ``kind == "half"``, else unchanged."""
+    """The frames of a full cycle: mirrored when ``kind == "half"``, else unchanged.
+
+    Parameters
+    ----------
+    frames : sequence
+    kind : {"half", "full"}
+
+    Returns
+    -------
+    list
+
+    Raises
+    ------
+    LinkError
+        An unknown ``kind``.
+    """
     if kind not in ("half", "full"):
         raise LinkError(f"unknown cycle kind {kind!r}: use 'half' or 'full'")
     return mirror_half(frames) if kind == "half" else list(frames)
 
 
 def resample_positions(count: int, length: int) -> np.ndarray:
-    """Where each of ``length`` evenly spaced samples falls in a closed cycle of ``count``."""
+    """Where each of ``length`` evenly spaced samples falls in a closed cycle of ``count``.
+
+    Parameters
+    ----------
+    count : int
+        Frames in the cycle.
+    length : int
+        Samples wanted.
+
+    Returns
+    -------
+    (length,) float ndarray
+        Fractional frame indices in [0, count), the first 0.
+
+    Examples
+    --------
+    >>> resample_positions(4, 8)
+    array([0. , 0.5, 1. , 1.5, 2. , 2.5, 3. , 3.5])
+    """
     return np.arange(length) * (count / length)
 
 
 def resample_cycle(poses: np.ndarray, length: int) -> np.ndarray:
-    """A closed cycle of poses (N, J, 4) resampled to (length, J, 4) by slerp."""
+    """A closed cycle of poses (N, J, 4) resampled to (length, J, 4) by slerp.
+
+    Parameters
+    ----------
+    poses : (N, J, 4) float array_like
+        Unit quaternions (w, x, y, z); the last frame interpolates towards the first.
+    length : int
+
+    Returns
+    -------
+    (length, J, 4) float ndarray
+        A copy of ``poses`` when N == length.
+
+    Raises
+    ------
+    LinkError
+        N == 0 or ``length < 1``.
+    """
     poses = np.asarray(poses, float)
     count = len(poses)
     if count == 0 or length < 1:
@@ -137,7 +229,22 @@ def resample_cycle(poses: np.ndarray, length: int) -> np.ndarray:
 
 
 def resample_values(values: np.ndarray, length: int) -> np.ndarray:
-    """A closed cycle of values (N, ...) resampled to (length, ...) by linear interpolation."""
+    """A closed cycle of values (N, ...) resampled to (length, ...) by linear interpolation.
+
+    Parameters
+    ----------
+    values : (N, ...) float array_like
+    length : int
+
+    Returns
+    -------
+    (length, ...) float ndarray
+
+    Raises
+    ------
+    LinkError
+        N == 0 or ``length < 1``.
+    """
     values = np.asarray(values, float)
     count = len(values)
     if count == 0 or length < 1:
@@ -149,19 +256,53 @@ def resample_values(values: np.ndarray, length: int) -> np.ndarray:
 
 
 def pose_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(La, Lb) matrix of Eq. 8 summed over joints between every pose of a and of b."""
+    """(La, Lb) matrix of Eq. 8 summed over joints between every pose of a and of b.
+
+    Parameters
+    ----------
+    a : (La, J, 4) float array_like
+        Unit quaternions (w, x, y, z).
+    b : (Lb, J, 4) float array_like
+
+    Returns
+    -------
+    (La, Lb) float ndarray
+        Each entry in [0, J].
+    """
     dots = np.einsum("ijc,kjc->ikj", np.asarray(a, float), np.asarray(b, float))
     return (1.0 - dots**2).sum(axis=2)
 
 
 def position_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(La, Lb) matrix of mean squared differences of observables (L, J) over joints."""
+    """(La, Lb) matrix of mean squared differences of observables (L, J) over joints.
+
+    Parameters
+    ----------
+    a : (La, J) float array_like
+    b : (Lb, J) float array_like
+
+    Returns
+    -------
+    (La, Lb) float ndarray
+    """
     a, b = np.asarray(a, float), np.asarray(b, float)
     return ((a[:, None, :] - b[None, :, :]) ** 2).mean(axis=2)
 
 
 def shift_costs(distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 7 for every shift: (forward, reversed) cost arrays from a square distance matrix."""
+    """Eq. 7 for every shift: (forward, reversed) cost arrays from a square distance matrix.
+
+    Parameters
+    ----------
+    distances : (L, L) float ndarray
+        ``distances[i, k]`` between frame i of the first cycle and frame k of the second.
+
+    Returns
+    -------
+    forward, reversed : (L,) float ndarray
+        Entry s sums ``distances[i, (i + s) % L]``, resp. ``distances[i, (s - i) % L]``,
+        over i.
+    """
     length = len(distances)
     i = np.arange(length)
     shifts = np.arange(length)[:, None]
@@ -178,7 +319,24 @@ def link_confidence(
     *,
     direction_matters: bool = True,
 ) -> float:
-    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart."""
+    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart.
+
+    Parameters
+    ----------
+    forward, backward : (L,) float ndarray
+        As from ``shift_costs``.
+    shift : int
+        The chosen shift.
+    is_reversed : bool
+        Whether the chosen shift is of ``backward``.
+    direction_matters : bool
+        False leaves the other direction out of the rivals (a mirrored half cycle).
+
+    Returns
+    -------
+    float
+        0 when there is no rival or the rival's cost is at most 1e-15.
+    """
     chosen, other = (backward, forward) if is_reversed else (forward, backward)
     length = len(chosen)
     best = float(chosen[shift])
@@ -196,7 +354,25 @@ def link_confidence(
 
 
 def shift_pairs(length: int, shift: int, is_reversed: bool) -> tuple[tuple[int, int], ...]:
-    """Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod L reversed."""
+    """Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod L reversed.
+
+    Parameters
+    ----------
+    length : int
+        L.
+    shift : int
+    is_reversed : bool
+
+    Returns
+    -------
+    tuple of (int, int)
+        L pairs, i = 0 .. L - 1.
+
+    Examples
+    --------
+    >>> shift_pairs(4, 1, False), shift_pairs(4, 1, True)
+    (((0, 1), (1, 2), (2, 3), (3, 0)), ((0, 1), (1, 0), (2, 3), (3, 2)))
+    """
     i = np.arange(length)
     partner = (shift - i) % length if is_reversed else (i + shift) % length
     return tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True))
@@ -207,6 +383,25 @@ def pick_shift(link: Link, shift: int, is_reversed: bool) -> Link:
 
     For a link the user overrides where the cost curve is ambiguous; it keeps its inputs,
     so it stays valid until the fits or cycles change.
+
+    Parameters
+    ----------
+    link : Link
+        The project's stored link.
+    shift : int
+        In [0, L), L = ``len(link.pairs)``.
+    is_reversed : bool
+
+    Returns
+    -------
+    Link
+        ``costs`` those of the picked direction, ``confidence`` None, ``ambiguous`` False.
+
+    Raises
+    ------
+    LinkError
+        ``shift`` outside [0, L), or the other direction picked on a link that kept no
+        costs for it.
     """
     length = len(link.pairs)
     if not 0 <= shift < length:
