@@ -51,6 +51,17 @@ class Motion:
 
     ``sources[view][i] = (snapshot_a, snapshot_b, t)``: frame i of ``view`` lies a share t
     of the way from snapshot a to snapshot b of its full cycle (for the root's path).
+
+    Attributes
+    ----------
+    template : Template
+        J joints; the first view's template for a linked motion.
+    rotations : (L, J, 4) float ndarray
+        Unit quaternions (w, x, y, z), local to each parent joint.
+    views : tuple of str
+        One view id, or the link's two.
+    sources : dict of str to tuple of (str, str, float)
+        L entries per view.
     """
 
     template: Template
@@ -64,7 +75,17 @@ class Motion:
 
 
 def compose_rotations(first: np.ndarray, second: np.ndarray) -> np.ndarray:
-    """Per joint and frame ``q1 * q2`` (the second view's rotation first), unit length."""
+    """Per joint and frame ``q1 * q2`` (the second view's rotation first), unit length.
+
+    Parameters
+    ----------
+    first, second : (..., 4) float array_like
+        Quaternions (w, x, y, z); the leading shapes broadcast.
+
+    Returns
+    -------
+    (..., 4) float ndarray
+    """
     q = quat_multiply(np.asarray(first, float), np.asarray(second, float))
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
@@ -93,6 +114,11 @@ def combine_rotations(
         The views' axes (towards each camera), in the parent joints' frames.
     tilting : (2, J) float array_like
         The out-of-plane weight of each view and joint.
+
+    Returns
+    -------
+    (..., J, 4) float ndarray
+        Unit quaternions (w, x, y, z).
     """
     rotations = [_log(np.asarray(q, float)) for q in (first, second)]
     eye = np.eye(3)
@@ -109,7 +135,17 @@ def combine_rotations(
 
 
 def tilt_weights(template: Template, axis) -> np.ndarray:
-    """(J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along ``axis``, else 0."""
+    """(J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along ``axis``, else 0.
+
+    Parameters
+    ----------
+    template : Template
+    axis : {"side", "top", "front"} or (x, y, z)
+
+    Returns
+    -------
+    (J,) float ndarray
+    """
     chain = PlanarChain(template, axis)
     active = [j for j in range(len(template.names)) if chain.has_children[j]]
     out = np.zeros(len(template.names))
@@ -135,7 +171,24 @@ def _exp(r: np.ndarray) -> np.ndarray:
 
 
 def frame_sources(order: Sequence[str], length: int) -> tuple[FrameSource, ...]:
-    """Where each of ``length`` resampled frames falls between two snapshots of ``order``."""
+    """Where each of ``length`` resampled frames falls between two snapshots of ``order``.
+
+    Parameters
+    ----------
+    order : sequence of str
+        A closed cycle of snapshot ids (the last is followed by the first).
+    length : int
+
+    Returns
+    -------
+    tuple of (str, str, float)
+        ``length`` entries (snapshot a, snapshot b, t), t in [0, 1).
+
+    Examples
+    --------
+    >>> frame_sources(["a", "b"], 4)
+    (('a', 'b', 0.0), ('a', 'b', 0.5), ('b', 'a', 0.0), ('b', 'a', 0.5))
+    """
     count = len(order)
     out = []
     for position in resample_positions(count, length):
@@ -145,7 +198,28 @@ def frame_sources(order: Sequence[str], length: int) -> tuple[FrameSource, ...]:
 
 
 def view_motion(project: Project, view_id: str) -> Motion:
-    """The planar motion of one view's fitted cycle (full cycle, frames as fitted)."""
+    """The planar motion of one view's fitted cycle (full cycle, frames as fitted).
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+
+    Returns
+    -------
+    Motion
+        One frame per snapshot of the full cycle.
+
+    Raises
+    ------
+    LinkError
+        The view has no cycle, or a snapshot of it has no fit.
+    FitError
+        An unknown view.
+    TemplateError
+        As for ``posing.view_template``.
+    """
     template = view_template(project, view_id)
     order = _full_order(project, view_id)
     rotations = np.array([pose_array(template, project.fits[sid].pose) for sid in order])
@@ -153,7 +227,27 @@ def view_motion(project: Project, view_id: str) -> Motion:
 
 
 def linked_motion(project: Project) -> Motion:
-    """The 3-D motion composed from the project's two linked views (see the module doc)."""
+    """The 3-D motion composed from the project's two linked views (see the module doc).
+
+    Parameters
+    ----------
+    project : Project
+        Read only: its link, both views' cycles and fits.
+
+    Returns
+    -------
+    Motion
+        ``len(link.pairs)`` frames over the first view's template.
+
+    Raises
+    ------
+    LinkError
+        No link, a view without a cycle, or a snapshot without a fit.
+    FitError
+        An unknown view.
+    TemplateError
+        As for ``posing.view_template``.
+    """
     link = project.link
     if link is None:
         raise LinkError("the project has no link between two views: link them first")

@@ -132,7 +132,26 @@ def mask_placement(snapshot: Snapshot, placement: Placement) -> Placement:
 
 
 def fit_inputs(project: Project, snapshot_id: str) -> str:
-    """Fingerprint of what a snapshot's fit depends on: mask, bbox, view, template, method."""
+    """Fingerprint of what a snapshot's fit depends on: mask, bbox, view, template, method.
+
+    Also the seed, the fit budget and, once the view has a heading, its facing.
+
+    Parameters
+    ----------
+    project : Project
+    snapshot_id : str
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    FitError
+        An unknown snapshot or view.
+    TemplateError
+        As for ``view_template``.
+    """
     snapshot = _snapshot(project, snapshot_id)
     view = _view(project, snapshot.view)
     axis = view.axis if isinstance(view.axis, str) else [float(c) for c in view.axis]
@@ -157,6 +176,11 @@ def view_flip(project: Project, view_id: str) -> bool | None:
 
     From the view's heading (``heading.compute_heading``): every oriented mask of the view
     faces the herd, so every fit faces it too, never backwards.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
 
     Returns
     -------
@@ -415,7 +439,17 @@ LINK_VERSION = "link-2"
 
 def link_inputs(project: Project) -> str:
     """Fingerprint of what the link reads: both cycles, their fits' poses and placements,
-    the silhouettes (the shared link measures them) and the views' axes."""
+    the silhouettes (the shared link measures them) and the views' axes.
+
+    Parameters
+    ----------
+    project : Project
+        The first two views with a cycle are read; fewer is not an error.
+
+    Returns
+    -------
+    str
+    """
     views = _linked_views(project, strict=False)
     parts = []
     for view_id in views:
