@@ -72,6 +72,19 @@ class FitResult:
     ``angles`` are the in-plane angles in degrees relative to the rest pose (the fit's
     parameters); ``working_iou`` is the IoU on the working canvas the search ran on;
     ``tilts`` how far each joint turned out of the picture plane (degrees, ``fit.tilt``).
+
+    Attributes
+    ----------
+    pose : dict of str to (w, x, y, z)
+        Unit quaternion per joint, every joint of the template.
+    placement : Placement
+    iou : float
+        In [0, 1].
+    evaluations : int
+        IoU evaluations the search spent.
+    angles : dict of str to float
+    working_iou : float
+    tilts : dict of str to float
     """
 
     pose: dict[str, tuple[float, float, float, float]]
@@ -214,7 +227,26 @@ def fit_pose(
 def measure_iou(
     template: Template, pose: Pose, axis: ViewAxis, placement: Placement, mask: np.ndarray
 ) -> float:
-    """IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels a side."""
+    """IoU of the drawn skeleton with ``mask``, at most ``REPORT_SIDE`` pixels a side.
+
+    Parameters
+    ----------
+    template, pose, axis
+        As for ``kinematics.skeleton_2d``.
+    placement : Placement
+        In ``mask`` pixels.
+    mask : (H, W) bool array_like
+
+    Returns
+    -------
+    float
+        In [0, 1]; for a mask larger than ``REPORT_SIDE`` both are scaled down first.
+
+    Raises
+    ------
+    MaskError
+        An empty mask.
+    """
     mask = np.asarray(mask, bool)
     if not mask.any():
         raise MaskError("the mask is empty: it has no foreground pixel")
@@ -263,13 +295,45 @@ def _start_placements(
 
 
 def pose_angles(template: Template, pose: Pose, axis: ViewAxis) -> dict[str, float]:
-    """In-plane angles (degrees, relative to rest) of an in-plane ``pose`` for ``axis``."""
+    """In-plane angles (degrees, relative to rest) of an in-plane ``pose`` for ``axis``.
+
+    Parameters
+    ----------
+    template, pose, axis
+        As for ``kinematics.skeleton_2d``.
+
+    Returns
+    -------
+    dict of str to float
+        Every joint, in [-180, 180]: each joint's twist about the view axis in its
+        parent's frame (what turns out of the plane is ignored).
+    """
     chain = PlanarChain(template, axis, pose)
     return {n: math.degrees(a) for n, a in zip(template.names, chain.base_angles, strict=True)}
 
 
 def angles_pose(template: Template, angles: Mapping[str, float], axis: ViewAxis) -> Pose:
-    """The pose of in-plane angles (degrees, relative to rest; missing joints at rest)."""
+    """The pose of in-plane angles (degrees, relative to rest; missing joints at rest).
+
+    The inverse of ``pose_angles`` for in-plane poses.
+
+    Parameters
+    ----------
+    template : Template
+    angles : dict of str to float
+        Degrees per joint.
+    axis : {"side", "top", "front"} or (x, y, z)
+
+    Returns
+    -------
+    dict of str to (w, x, y, z)
+        Every joint, unit quaternions with w >= 0.
+
+    Raises
+    ------
+    TemplateError
+        A joint the template does not have.
+    """
     chain = PlanarChain(template, axis)
     theta = np.zeros(len(template.names))
     for name, degrees in angles.items():
