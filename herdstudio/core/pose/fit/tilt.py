@@ -33,6 +33,18 @@ def tilt_joints(chain: PlanarChain, active: list[int]) -> list[int]:
     """Active non-root joints whose bones lean out of the picture plane (parent first).
 
     In-plane turns keep a bone's depth, so this holds for every pose of the chain.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+    active : list of int
+        Joint indices the search may turn.
+
+    Returns
+    -------
+    list of int
+        The joints of ``active`` whose summed child bones have a depth (along the view
+        axis) between ``DEPTH_MIN`` and ``DEPTH_MAX`` of their length, in ``active``'s order.
     """
     out = []
     for j in active:
@@ -46,7 +58,21 @@ def tilt_joints(chain: PlanarChain, active: list[int]) -> list[int]:
 
 
 def tilt_range(chain: PlanarChain, j: int) -> tuple[float, float]:
-    """(lo, hi) of the further tilt of joint j (radians), 0 inside; (0, 0) if it cannot."""
+    """(lo, hi) of the further tilt of joint j (radians), 0 inside; (0, 0) if it cannot.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+        Its ``tilts`` are the tilt already taken.
+    j : int
+        Joint index.
+
+    Returns
+    -------
+    lo, hi : float
+        The template's limits for the view along the tilt axis (``UNLIMITED`` where it
+        gives none) less the tilt already taken; ``lo <= 0 <= hi``.
+    """
     axis = _tilt_axis(chain, j)
     if axis is None:
         return 0.0, 0.0
@@ -58,7 +84,21 @@ def tilt_range(chain: PlanarChain, j: int) -> tuple[float, float]:
 
 def tilted_chain(chain: PlanarChain, theta: np.ndarray, deltas: dict[int, float]) -> PlanarChain:
     """The chain whose base is the pose of ``theta`` with each joint j of ``deltas``
-    tilted by ``deltas[j]`` radians (each about its own axis in that pose)."""
+    tilted by ``deltas[j]`` radians (each about its own axis in that pose).
+
+    Parameters
+    ----------
+    chain : PlanarChain
+    theta : (J,) float ndarray
+        In-plane angles (radians) on top of ``chain``'s base.
+    deltas : dict of int to float
+        Joint index to tilt; joints seen end-on are left untilted.
+
+    Returns
+    -------
+    PlanarChain
+        Along the same axis, ``tilts`` increased by the tilts applied.
+    """
     pose = chain.pose(theta)
     tilts = chain.tilts.copy()
     rotations = _global_rotations(chain, theta)
@@ -78,7 +118,19 @@ def same_side(before: PlanarChain, after: PlanarChain, joints) -> bool:
     """Whether every joint's bones lean towards the same side of the picture plane in
     both chains' base poses: a silhouette cannot tell a bone leaning towards the camera
     from one leaning away, so a tilt may not carry a bone across (the fit keeps the
-    template's side)."""
+    template's side).
+
+    Parameters
+    ----------
+    before, after : PlanarChain
+        Along the same view axis.
+    joints : iterable of int
+
+    Returns
+    -------
+    bool
+        False also where a joint has no bone or a bone lies in the picture plane.
+    """
     view = before.basis.axis
     for j in joints:
         old = _bone_vector(before, j, before.rotations)
@@ -93,7 +145,21 @@ def tilt_groups(
 ) -> list[dict[int, float]]:
     """The tilting joints as groups {joint: sign}: a mirror pair tilts together, as each
     other's mirror image (in a side view the two wings cover each other, so neither
-    could shorten alone), a joint without a tilting partner alone."""
+    could shorten alone), a joint without a tilting partner alone.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+    joints : list of int
+        The tilting joints (``tilt_joints``).
+    theta : (J,) float ndarray, optional
+        In-plane angles (radians) the tilt axes are taken at; the base pose when None.
+
+    Returns
+    -------
+    list of dict of int to float
+        Each group maps its joints to +1.0 or -1.0, the sign its tilt is applied with.
+    """
     template = chain.template
     mirror = np.diag([1.0, 1.0, -1.0])  # the templates' mirror plane is x-y
     groups, seen = [], set()
