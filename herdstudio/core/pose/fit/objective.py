@@ -33,6 +33,36 @@ class Objective:
     Bones are drawn in two layers, the trunk (bones with no mirror partner above them:
     body, neck, head, tail) and the limbs (mirror-paired bones and what hangs from them),
     so that the overlap of limbs with the trunk can be measured at every evaluation.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+        The pose parameterisation; ``use_chain`` swaps it for another base pose.
+    canvas : WorkingCanvas
+        The silhouette to score against.
+    budget : int
+        IoU evaluations; the one past it raises ``BudgetExhausted``.
+    progress : callable ``(done, total) -> None`` or None
+        Called every ``PROGRESS_EVERY`` evaluations; may raise ``Cancelled``.
+    rest_weight, overlap_weight : float
+        As for ``fitting.fit_pose``.
+
+    Attributes
+    ----------
+    theta : (J,) float ndarray
+        The current in-plane angles (radians, on top of the chain's base pose).
+    placement : Placement
+        The current placement, on the canvas.
+    score : float
+        The current state's score, -inf until it is scored.
+    evaluations : int
+    best_theta, best_placement, best_chain, best_score, best_iou
+        The best state evaluated so far (by score, or by IoU where asked).
+
+    Raises
+    ------
+    FitError
+        The template draws nothing (every bone has width 0).
     """
 
     def __init__(

@@ -22,6 +22,17 @@ class Tree:
 
     ``pairs`` are (joint, its only active child); ``chains`` are the pairs that start a
     limb, neck or tail (joint, child, tip), the tip being the chain's last joint.
+
+    Attributes
+    ----------
+    active : list of int
+        The joints the search turns.
+    pairs : list of (int, int)
+    chains : list of (int, int, int)
+    loose : list of int
+        Active joints hanging from the rigid trunk that start no chain (ears...).
+    trunk : (T,) int ndarray
+        Indices into the objective's drawn bones that only the root moves.
     """
 
     active: list[int]
@@ -62,6 +73,22 @@ def angle_grid(
     """Deltas for joint j on a ``step``-degree grid over its range (at most ``reach`` away).
 
     Without jitter the grid holds 0 (the current angle); ``jitter`` (degrees) shifts it.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+        Its limits ``lo``/``hi`` bound the grid.
+    objective : Objective
+        Its current ``theta[j]`` is the grid's origin.
+    j : int
+        Joint index.
+    step, jitter, reach : float
+        Degrees.
+
+    Returns
+    -------
+    (K,) float ndarray
+        Angle changes in radians, ascending; empty if no grid point lies in range.
     """
     current = objective.theta[j]
     lo = max(chain.lo[j] - current, -math.radians(reach))
@@ -74,7 +101,19 @@ def angle_grid(
 
 
 def tip(chain: PlanarChain, joint: int) -> int:
-    """The end of the single-child path below ``joint``."""
+    """The end of the single-child path below ``joint``.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+    joint : int
+
+    Returns
+    -------
+    int
+        The first joint at or below ``joint`` with no child or several; ``joint`` itself
+        when it branches.
+    """
     while True:
         below = np.flatnonzero(chain.parents == joint)
         if len(below) != 1:
@@ -89,6 +128,24 @@ def scan_root(
 
     Each tilt is re-centred on the silhouette's centroid before it is scored, so that a
     body turned about the pelvis is not judged off-centre.
+
+    Parameters
+    ----------
+    objective : Objective
+        Every tilt scored counts against its budget.
+    start : Placement
+        On the working canvas; its scale and flip are kept.
+    keep : int
+
+    Returns
+    -------
+    list of ((J,) float ndarray, Placement)
+        At most ``keep`` (theta, placement), best first; theta is 0 but for the root angle.
+
+    Raises
+    ------
+    BudgetExhausted
+        The budget ran out.
     """
     chain = objective.chain
     scored = []
@@ -114,6 +171,23 @@ def placement_search(
     Every step is tried first with the chains' tips kept where they are in the picture
     (two-link IK on each limb, neck and tail: the body moves, the feet stay planted), then
     as a plain move: coordinate steps alone cannot shift a body whose legs already fit.
+
+    Parameters
+    ----------
+    objective : Objective
+        Moved from its current state; a better state becomes current.
+    tree : Tree
+        The body tilt is searched only when the root is active.
+    coarse : bool
+        Start from steps four times larger: 6% of the canvas height, 0.08 in log-scale,
+        8 degrees.
+    planted : bool
+        Try each step with the chains' tips kept first.
+
+    Raises
+    ------
+    BudgetExhausted
+        The budget ran out.
     """
     side = objective.canvas.target.shape[0]
     steps = np.array([0.06 * side, 0.06 * side, 0.08, math.radians(8.0)])
@@ -230,6 +304,20 @@ def two_link_ik(pj, pc, pe, target, l1: float, l2: float) -> list[tuple[float, f
 
     The chain is j -> c (length l1) -> tip (length l2, the bones below c kept rigid);
     both bends are returned. An unreachable target is approached as near as possible.
+
+    Parameters
+    ----------
+    pj, pc, pe : (2,) float array_like
+        Model-2D positions of j, c and the tip.
+    target : (2,) float array_like
+        Model 2-D.
+    l1, l2 : float
+        |pc - pj| and |pe - pc|; both must be positive.
+
+    Returns
+    -------
+    list of (float, float)
+        Two (dj, dc) in radians, each in [-pi, pi]: dc is c's change on top of dj.
     """
     jx, jy = float(pj[0]), float(pj[1])
     ox, oy = float(target[0]) - jx, float(target[1]) - jy

@@ -39,7 +39,25 @@ TILT_SHARE = 0.25  # of the budget, kept for the tilts when some bone may tilt
 def search_random(
     objective: Objective, starts: list[Placement], active: list[int], rng: np.random.Generator
 ) -> None:
-    """The report's search: random angles for all joints at once; the best IoU is kept."""
+    """The report's search: random angles for all joints at once; the best IoU is kept.
+
+    Runs until the budget is spent; the objective's best state is the result.
+
+    Parameters
+    ----------
+    objective : Objective
+    starts : list of Placement
+        On the working canvas; the one with the best rest-pose IoU is kept throughout.
+    active : list of int
+        Joints drawn at random, uniformly within their limits (+-pi where unlimited);
+        the others stay at 0.
+    rng : numpy.random.Generator
+
+    Raises
+    ------
+    BudgetExhausted
+        Always, when the budget is spent.
+    """
     chain = objective.chain
     theta0 = np.zeros(len(chain.lo))
     best = max(starts, key=lambda p: objective.evaluate(theta0, p, by="iou"))
@@ -65,6 +83,19 @@ def search_default(
 
     ``local`` (a refit from a given pose) skips the hypotheses, the growing, the coarse
     scans and the tilts: only shrinking steps around the given pose.
+
+    Parameters
+    ----------
+    objective, starts, active, rng
+        As for ``search_random``; ``starts`` are scored with the full objective.
+    local : bool
+    foreshorten : bool
+        Keep ``TILT_SHARE`` of the budget for tilting the joints of ``fit.tilt``.
+
+    Raises
+    ------
+    BudgetExhausted
+        When the budget is spent: always, but for a ``local`` search that ends first.
     """
     tree = Tree.of(objective.chain, active, objective.bone_parents)
     if local:
@@ -155,6 +186,19 @@ def settle_limbs(objective: Objective, theta: np.ndarray, placement: Placement) 
     or when it is tucked into the trunk (under 30% outside) though at rest it hangs out:
     its bending then only hid false positives (folded against or into the body, the
     report's Fig. 9), and the plausible answer is the rest pose, not a folded one.
+
+    Parameters
+    ----------
+    objective : Objective
+    theta : (J,) float ndarray
+        In-plane angles (radians) of the fit.
+    placement : Placement
+        On the working canvas.
+
+    Returns
+    -------
+    (J,) float ndarray
+        A copy of ``theta`` with the unsupported limbs at 0.
     """
     chain = objective.chain
     joints = chain.template.joints
