@@ -71,6 +71,7 @@ class Motion:
 
     @property
     def frames(self) -> int:
+        """L, the number of frames."""
         return len(self.rotations)
 
 

@@ -227,7 +227,17 @@ class ViewBasis:
     up: np.ndarray
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        """Orthographic projection of (..., 3) model points to (..., 2) (u right, v up)."""
+        """Orthographic projection of (..., 3) model points to (..., 2) (u right, v up).
+
+        Parameters
+        ----------
+        points : (..., 3) float array_like
+
+        Returns
+        -------
+        (..., 2) float ndarray
+            (p . right, p . up).
+        """
         points = np.asarray(points, float)
         return np.stack([points @ self.right, points @ self.up], axis=-1)
 
@@ -492,7 +502,18 @@ class Placement:
         object.__setattr__(self, "flip", bool(self.flip))
 
     def apply(self, uv: np.ndarray) -> np.ndarray:
-        """(..., 2) model-2D points to image pixels."""
+        """(..., 2) model-2D points to image pixels.
+
+        Parameters
+        ----------
+        uv : (..., 2) float array_like
+            Model 2-D, v up.
+
+        Returns
+        -------
+        (..., 2) float ndarray
+            Image (x, y), y down.
+        """
         uv = np.asarray(uv, float)
         f = -1.0 if self.flip else 1.0
         return np.stack(
@@ -500,10 +521,38 @@ class Placement:
         )
 
     def as_dict(self) -> dict[str, float]:
+        """The placement as stored in a project (``flip`` as 0.0 or 1.0).
+
+        Returns
+        -------
+        dict of str to float
+            Keys ``tx``, ``ty``, ``scale``, ``flip``.
+        """
         return {"tx": self.tx, "ty": self.ty, "scale": self.scale, "flip": float(self.flip)}
 
     @classmethod
     def from_dict(cls, data: Mapping[str, float]) -> Placement:
+        """The placement of an ``as_dict`` mapping.
+
+        Parameters
+        ----------
+        data : mapping of str to float
+            ``tx``, ``ty``, ``scale`` and ``flip``; other keys are ignored.
+
+        Returns
+        -------
+        Placement
+
+        Raises
+        ------
+        FitError
+            A key missing or a value that is not a number.
+
+        Examples
+        --------
+        >>> Placement.from_dict({"tx": 10, "ty": 20, "scale": 2, "flip": 1.0})
+        Placement(tx=10.0, ty=20.0, scale=2.0, flip=True)
+        """
         try:
             return cls(
                 float(data["tx"]), float(data["ty"]), float(data["scale"]), bool(data["flip"])

@@ -159,7 +159,18 @@ class PlanarChain:
         self.has_children = has_children
 
     def positions(self, theta: np.ndarray) -> np.ndarray:
-        """(J, 2) model-2D joint positions for in-plane angles ``theta``."""
+        """(J, 2) model-2D joint positions for in-plane angles ``theta``.
+
+        Parameters
+        ----------
+        theta : (J,) float ndarray
+            Radians on top of the base pose, per joint in template order.
+
+        Returns
+        -------
+        (J, 2) float ndarray
+            (u, v), v up; the root at the origin.
+        """
         turn = (self.ancestors @ theta)[self._parent_or_self]
         c, s = np.cos(turn), np.sin(turn)
         ex, ey = self._ex, self._ey  # zero for the root, which has no bone
@@ -169,11 +180,33 @@ class PlanarChain:
         return self.ancestors @ bones
 
     def total_angles(self, theta: np.ndarray) -> np.ndarray:
-        """In-plane angle of every joint relative to rest (base angle + theta)."""
+        """In-plane angle of every joint relative to rest (base angle + theta).
+
+        Parameters
+        ----------
+        theta : (J,) float ndarray
+            Radians.
+
+        Returns
+        -------
+        (J,) float ndarray
+            Radians.
+        """
         return self.base_angles + theta
 
     def pose(self, theta: np.ndarray) -> dict[str, tuple[float, float, float, float]]:
-        """The 3-D pose (joint -> unit quaternion) of in-plane angles ``theta``."""
+        """The 3-D pose (joint -> unit quaternion) of in-plane angles ``theta``.
+
+        Parameters
+        ----------
+        theta : (J,) float ndarray
+            Radians on top of the base pose.
+
+        Returns
+        -------
+        dict of str to (w, x, y, z)
+            Every joint, local rotations with w >= 0.
+        """
         out = {}
         for j, name in enumerate(self.template.names):
             turn = quat_about(self.local_axes[j], float(theta[j]))

@@ -202,7 +202,25 @@ class WorkingCanvas:
     def from_mask(
         cls, mask: np.ndarray, *, side: int = FIT_SIDE, margin: float = 0.15
     ) -> WorkingCanvas:
-        """Crop ``mask`` to its bbox grown by ``margin`` on each side; scale the longer side."""
+        """Crop ``mask`` to its bbox grown by ``margin`` on each side; scale the longer side.
+
+        Parameters
+        ----------
+        mask : (H, W) bool array_like
+        side : int
+            The canvas's side in pixels; a smaller crop is not scaled up.
+        margin : float
+            Share of the bbox's longer side added on each side; the crop is square.
+
+        Returns
+        -------
+        WorkingCanvas
+
+        Raises
+        ------
+        MaskError
+            A mask that is not 2-D, is empty, or vanishes when scaled down.
+        """
         mask = np.asarray(mask, bool)
         if mask.ndim != 2:
             raise MaskError(f"a mask must be a 2-D image, not shape {mask.shape}")
@@ -231,7 +249,17 @@ class WorkingCanvas:
         return cls(target, origin, factor, area, coverage)
 
     def to_canvas(self, placement: Placement) -> Placement:
-        """A placement in mask pixels expressed on this canvas."""
+        """A placement in mask pixels expressed on this canvas.
+
+        Parameters
+        ----------
+        placement : Placement
+
+        Returns
+        -------
+        Placement
+            The inverse of ``to_mask``.
+        """
         return Placement(
             (placement.tx - self.origin[0]) * self.factor,
             (placement.ty - self.origin[1]) * self.factor,
@@ -240,7 +268,17 @@ class WorkingCanvas:
         )
 
     def to_mask(self, placement: Placement) -> Placement:
-        """A placement on this canvas expressed in mask pixels."""
+        """A placement on this canvas expressed in mask pixels.
+
+        Parameters
+        ----------
+        placement : Placement
+
+        Returns
+        -------
+        Placement
+            The inverse of ``to_canvas``.
+        """
         return Placement(
             placement.tx / self.factor + self.origin[0],
             placement.ty / self.factor + self.origin[1],

@@ -127,18 +127,44 @@ class Template:
         object.__setattr__(self, "names", names)
 
     def index(self, name: str) -> int:
-        """Position of a joint by name; TemplateError names the template if unknown."""
+        """Position of a joint by name; TemplateError names the template if unknown.
+
+        Parameters
+        ----------
+        name : str
+
+        Returns
+        -------
+        int
+            The row of the joint in ``names``, ``parents``, ``offsets`` and ``widths``.
+
+        Raises
+        ------
+        TemplateError
+            No joint of that name.
+        """
         try:
             return self.names.index(name)
         except ValueError:
             raise TemplateError(f"template {self.name!r} has no joint {name!r}") from None
 
     def children(self, name: str) -> tuple[str, ...]:
-        """Names of a joint's direct children, in template order."""
+        """Names of a joint's direct children, in template order.
+
+        Parameters
+        ----------
+        name : str
+            Any name; an unknown one has no children.
+
+        Returns
+        -------
+        tuple of str
+        """
         return tuple(j.name for j in self.joints if j.parent == name)
 
     @property
     def root(self) -> str:
+        """The root joint's name (the first joint)."""
         return self.names[0]
 
 
