@@ -133,6 +133,13 @@ class Objective:
         """Go on from another base pose of the same template (a tilt, ``fit.tilt``).
 
         ``theta`` (default: the base) becomes current, unscored until ``set_state``.
+
+        Parameters
+        ----------
+        chain : PlanarChain
+            Of the same template and axis.
+        theta : (J,) float ndarray, optional
+            Radians on top of ``chain``'s base pose.
         """
         self._set_geometry(chain)
         self.theta = np.zeros(len(chain.lo)) if theta is None else theta.copy()
@@ -144,6 +151,18 @@ class Objective:
 
         The polygons are inset by ``AA_INSET`` canvas pixels at ``scale``: the anti-aliased
         fill adds about that much outline, and the inset keeps the drawn area the ellipse's.
+
+        Parameters
+        ----------
+        theta : (J,) float ndarray
+            In-plane angles (radians) on top of the chain's base pose.
+        scale : float
+            Canvas pixels per model unit.
+
+        Returns
+        -------
+        (B, K, 2) float ndarray
+            B drawn bones, K points each, model 2-D.
         """
         positions = self.chain.positions(theta)
         turn = self.bone_angles0 + (self.chain.ancestors @ theta)[self.bone_parents]
@@ -255,7 +274,28 @@ class Objective:
             self.best_chain = self.chain
 
     def evaluate(self, theta: np.ndarray, placement: Placement, *, by: str = "score") -> float:
-        """Score (or IoU, ``by="iou"``) of a full pose; the best so far is remembered."""
+        """Score (or IoU, ``by="iou"``) of a full pose; the best so far is remembered.
+
+        Parameters
+        ----------
+        theta : (J,) float ndarray
+            As for ``model_polygons``.
+        placement : Placement
+            On the canvas.
+        by : {"score", "iou"}
+            What is returned and what the best so far is judged by.
+
+        Returns
+        -------
+        float
+            The IoU in [0, 1], or the score: IoU less the pull towards rest and the fold
+            penalty.
+
+        Raises
+        ------
+        BudgetExhausted
+            The budget is spent (this evaluation is not made).
+        """
         self.trunk[:] = 0
         self.limbs[:] = 0
         polys = self.model_polygons(theta, placement.scale)
@@ -265,7 +305,18 @@ class Objective:
         return value if by == "iou" else score
 
     def centred(self, theta: np.ndarray, placement: Placement) -> Placement:
-        """``placement`` moved so that the drawn bones' centroid lies on the silhouette's."""
+        """``placement`` moved so that the drawn bones' centroid lies on the silhouette's.
+
+        Parameters
+        ----------
+        theta, placement
+            As for ``evaluate``; not an evaluation.
+
+        Returns
+        -------
+        Placement
+            The same scale and flip.
+        """
         polys = self.model_polygons(theta, placement.scale)
         centre = (polys.mean(axis=1) * self.bone_areas[:, None]).sum(0) / self.bone_areas.sum()
         f = -placement.scale if placement.flip else placement.scale
@@ -275,13 +326,42 @@ class Objective:
         )
 
     def set_state(self, theta: np.ndarray, placement: Placement, score: float | None = None):
-        """Make (theta, placement) current; scores it unless ``score`` is given."""
+        """Make (theta, placement) current; scores it unless ``score`` is given.
+
+        Parameters
+        ----------
+        theta, placement
+            As for ``evaluate``.
+        score : float, optional
+            The state's known score; without it one evaluation is spent.
+
+        Raises
+        ------
+        BudgetExhausted
+            As for ``evaluate``.
+        """
         self.theta, self.placement = theta.copy(), placement
         self.polys = self.model_polygons(self.theta, placement.scale)
         self.score = self.evaluate(self.theta, placement) if score is None else score
 
     def try_state(self, theta: np.ndarray, placement: Placement) -> bool:
-        """Score (theta, placement); make it current if it beats the current score."""
+        """Score (theta, placement); make it current if it beats the current score.
+
+        Parameters
+        ----------
+        theta, placement
+            As for ``evaluate``.
+
+        Returns
+        -------
+        bool
+            Whether it became current.
+
+        Raises
+        ------
+        BudgetExhausted
+            As for ``evaluate``.
+        """
         score = self.evaluate(theta, placement)
         if score > self.score:
             self.set_state(theta, placement, score)
@@ -298,14 +378,35 @@ class Objective:
         )
 
     def uncovered_without(self, j: int) -> np.ndarray:
-        """Target pixels (uint8 0/255) not covered by the bones that joint j does not move."""
+        """Target pixels (uint8 0/255) not covered by the bones that joint j does not move.
+
+        Parameters
+        ----------
+        j : int
+            Joint index; the current state is drawn.
+
+        Returns
+        -------
+        (S, S) uint8 ndarray
+        """
         self._prepare_static(j)
         cv2.max(self.static_trunk, self.static_limbs, dst=self.union)
         drawn = np.where(self.union > 127, 255, 0).astype(np.uint8)
         return cv2.bitwise_and(self.canvas.target, cv2.bitwise_not(drawn))
 
     def canvas_to_model(self, xy: np.ndarray) -> np.ndarray:
-        """(N, 2) canvas pixels to model-2D points under the current placement."""
+        """(N, 2) canvas pixels to model-2D points under the current placement.
+
+        Parameters
+        ----------
+        xy : (N, 2) float ndarray
+            Canvas (x, y), y down.
+
+        Returns
+        -------
+        (N, 2) float ndarray
+            Model 2-D (u, v), v up.
+        """
         p = self.placement
         f = -p.scale if p.flip else p.scale
         return np.stack([(xy[:, 0] - p.tx) / f, (p.ty - xy[:, 1]) / p.scale], axis=1)
@@ -328,7 +429,24 @@ class Objective:
         return score, value
 
     def scan_joint(self, j: int, deltas: np.ndarray) -> bool:
-        """Try turning joint j by each delta (only its subtree is redrawn); keep the best."""
+        """Try turning joint j by each delta (only its subtree is redrawn); keep the best.
+
+        Parameters
+        ----------
+        j : int
+        deltas : (K,) float ndarray
+            Angle changes, radians; the limits are not checked here.
+
+        Returns
+        -------
+        bool
+            Whether a delta beat the current score (and became current).
+
+        Raises
+        ------
+        BudgetExhausted
+            As for ``evaluate``.
+        """
         moved = self.moved[j]
         if moved.size == 0 or len(deltas) == 0:
             return False
@@ -355,6 +473,24 @@ class Objective:
         This steps j's bones' angle in the picture (a "global" angle, report §3.1.1)
         instead of its local one: the bones below keep their directions and only shift,
         so a thigh can be corrected without swinging the whole leg off the silhouette.
+
+        Parameters
+        ----------
+        j : int
+        kids : (K,) int ndarray
+            j's children; a child whose turn back would leave its limits keeps its angle.
+        deltas : (D,) float ndarray
+            As for ``scan_joint``.
+
+        Returns
+        -------
+        bool
+            As for ``scan_joint``.
+
+        Raises
+        ------
+        BudgetExhausted
+            As for ``evaluate``.
         """
         moved = self.moved[j]
         if moved.size == 0 or len(deltas) == 0:
@@ -380,7 +516,19 @@ class Objective:
     def limb_support(self, theta: np.ndarray, placement: Placement, j: int) -> tuple[int, ...]:
         """(drawn, outside the trunk, on the silhouette outside the trunk) pixel counts
         of the bones joint j moves: a coverage count for ``settle_limbs``, not an IoU
-        evaluation (not counted against the budget)."""
+        evaluation (not counted against the budget).
+
+        Parameters
+        ----------
+        theta, placement
+            As for ``evaluate``.
+        j : int
+
+        Returns
+        -------
+        drawn, outside, on : int
+            Canvas pixel counts.
+        """
         polys = self.model_polygons(theta, placement.scale)
         limb, trunk = np.zeros_like(self.scratch), np.zeros_like(self.scratch)
         self._draw(self.moved[j], polys[self.moved[j]], placement, trunk, limb)
@@ -399,6 +547,19 @@ class Objective:
         Used to grow the skeleton from the root: the bones below j stay hidden so that
         their rest pose does not bias j's angle. These partial scores are not comparable
         with full ones, so the best-so-far is left alone and the state needs rescoring.
+
+        Parameters
+        ----------
+        j : int
+        deltas : (K,) float ndarray
+            As for ``scan_joint``.
+        visible : (B,) bool ndarray
+            Per drawn bone, whether it is drawn.
+
+        Raises
+        ------
+        BudgetExhausted
+            As for ``evaluate`` (each delta is one evaluation).
         """
         moved = self.moved[j][visible[self.moved[j]]]
         static = self.static_bones[j][visible[self.static_bones[j]]]
@@ -434,6 +595,24 @@ class Objective:
         """Try every (delta_j, delta_c) for joint j and its child c (a limb folding at c).
 
         The best is kept if it beats the current score, or in any case with ``force``.
+
+        Parameters
+        ----------
+        j, c : int
+            A joint and its child.
+        deltas_j, deltas_c : (K,) float ndarray
+            As for ``scan_joint``; (0, 0) is skipped.
+        force : bool
+
+        Returns
+        -------
+        bool
+            Whether a pair became current.
+
+        Raises
+        ------
+        BudgetExhausted
+            As for ``evaluate``.
         """
         moved = self.moved[j]
         static_off = self._prepare_static(j)

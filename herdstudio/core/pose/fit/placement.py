@@ -44,7 +44,20 @@ class Tree:
     @classmethod
     def of(cls, chain: PlanarChain, active: list[int], bone_parents: np.ndarray) -> Tree:
         """``loose``: joints hanging from the rigid trunk that start no chain; ``trunk``:
-        the drawn bones only the root moves (indices into the objective's bones)."""
+        the drawn bones only the root moves (indices into the objective's bones).
+
+        Parameters
+        ----------
+        chain : PlanarChain
+        active : list of int
+            The joints the search turns, parents first.
+        bone_parents : (B,) int ndarray
+            The parent joint of each drawn bone (``Objective.bone_parents``).
+
+        Returns
+        -------
+        Tree
+        """
         children = {j: [k for k in active if chain.parents[k] == j] for j in active}
         pairs = [(j, children[j][0]) for j in active if len(children[j]) == 1]
         inner = {c for _, c in pairs}
