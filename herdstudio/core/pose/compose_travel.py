@@ -41,7 +41,7 @@ def foot_joints(template: Template) -> list[int]:
     Returns
     -------
     list of int
-        Joint indices, in template order (empty for a template without leaves).
+        Joint indices, in template order (empty when no leaf is that low).
     """
     rest = _positions(template, np.tile([1.0, 0.0, 0.0, 0.0], (1, len(template.names), 1)))[0]
     leaves = [i for i in range(len(template.names)) if i not in set(template.parents)]

@@ -184,7 +184,7 @@ def bone_observables(
     distance to the bone's segment less half its width), relative to the root, in body
     lengths, read as the module doc says. A bone the fit turned the wrong way (to stand in
     for foreshortening) still gets the pixels of the limb it explains, and their position
-    is what both views see. A bone with no pixel gets its fitted midpoint.
+    is what both views see. A bone with fewer than three pixels gets its fitted midpoint.
 
     Parameters
     ----------
@@ -205,6 +205,11 @@ def bone_observables(
     -------
     (B,) float64 ndarray
         Body lengths.
+
+    Raises
+    ------
+    LinkError
+        The view does not see ``direction``.
     """
     d = _reading(axis, direction)
     rows, cols = np.nonzero(mask)

@@ -18,7 +18,8 @@ def bone_ellipses(template: Template, uv: np.ndarray) -> tuple[np.ndarray, np.nd
     Each bone is a spheroid (its length by its width) seen along the axis: the outline
     is an ellipse across the bone of the template width and, along the projected bone,
     of the projected length when the bone lies in the picture plane, never shorter than
-    the width (seen end-on a bone is a disc, not a line). Row 0 (the root) is unused.
+    the width for a bone at least as long as it is wide (seen end-on a bone is a disc, not
+    a line). Row 0 (the root) is unused.
 
     Parameters
     ----------
