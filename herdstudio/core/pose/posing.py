@@ -232,7 +232,9 @@ def compute_fit(
     FitError
         An unknown snapshot or view.
     TemplateError
-        A template that cannot be loaded.
+        A template that cannot be loaded, or a locked joint it does not have.
+    MaskError
+        The snapshot's mask is empty.
     """
     snapshot = _snapshot(project, snapshot_id)
     view = _view(project, snapshot.view)
@@ -363,6 +365,8 @@ def drag_joint(project: Project, fit: Fit, joint: str, xy: Sequence[float]) -> F
     ------
     FitError
         For the root (move the placement instead).
+    TemplateError
+        For an unknown joint.
     """
     snapshot = _snapshot(project, fit.snapshot_id)
     view = _view(project, snapshot.view)

@@ -50,7 +50,7 @@ class Joint:
         None for the root.
     offset : (float, float, float)
         The rest offset from the parent, model coordinates (x forward, y up, z towards the
-        side camera), metres.
+        side camera), template units (metres for the built-ins).
     width : float or None
         The drawn bone width; None means the template default
         (``width_factor * length**1.5``).
