@@ -29,7 +29,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose import heading
 from herdstudio.core.pose.facing_text import (
-    facing_text,
+    facing_words,
     head_point,
     is_uncertain,
     photo_facing,
@@ -148,7 +148,7 @@ class FacingReview(QDialog):
     def _caption(self, sid: str) -> str:
         project = self.session.project
         estimate = project.headings[project.snapshots[sid].view]
-        text = f"{sid}: {facing_text(project, sid)}"
+        text = f"{sid}: {facing_words(project, sid)}"
         if sid in estimate.manual:
             return text + " (by hand)"
         badge = " ⚠" if is_uncertain(project, sid) else ""

@@ -29,7 +29,7 @@ Public functions, by module:
 - ``sam_model.model_files``: The encoder and decoder files a model path names (checked to exist).
 - ``snapping.snap_lasso``: Lasso clicks joined along the photo's edges (IntelligentScissorsMB).
 - ``snapping.snap_stroke``: A brush stroke grown to the superpixels it covers.
-- ``shape_prior.shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
+- ``shape_prior.herd_shape_prior``: The accepted cut-outs' weighted mean silhouette in a box.
 - ``shape_prior.prior_labels``: GrabCut start labels from the shape prior and the colour.
 - ``proposals.box_iou``: Intersection over union of two (x, y, w, h) boxes.
 - ``proposals.propose_boxes``: Boxes of other animals like the accepted ones, best first.

@@ -44,7 +44,7 @@ from herdstudio.core.cut import grabcut_steps as cutting
 from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
-from herdstudio.core.cut.shape_prior import Member, prior_labels, shape_prior
+from herdstudio.core.cut.shape_prior import Member, herd_shape_prior, prior_labels
 from herdstudio.core.cut.strokes import Stroke, stroke_footprint
 from herdstudio.core.project.model import Progress, RngLike
 
@@ -273,7 +273,7 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     ):
         steps.total += again
         evidence = setup.evidence()
-        prior = shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
+        prior = herd_shape_prior(members, (box[2] - box[0], box[3] - box[1]), evidence)
         shaped = prior_labels(setup.labels, box, prior, evidence)
         candidates = [labels, setup.run(work.paint(shaped, strokes), again, steps)]
         if seeded or (not strokes and setup.spans(labels) < seg.PLAUSIBLE_SPAN):

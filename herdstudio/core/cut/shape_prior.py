@@ -68,7 +68,7 @@ def _correlation(silhouette: np.ndarray, evidence: np.ndarray) -> float:
     return float((a * b).sum() / denominator) if denominator > 0 else 0.0
 
 
-def shape_prior(
+def herd_shape_prior(
     members: Sequence[Member], size: tuple[int, int], evidence: np.ndarray
 ) -> np.ndarray:
     """The members' weighted mean silhouette in a (w, h) box.

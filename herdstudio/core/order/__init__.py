@@ -111,7 +111,7 @@ Public functions, by module:
   sets.
 - ``shape_context.shape_contexts``: Normalized shape contexts: ``shape_context_counts / (n - 1)``,
   float64.
-- ``point_costs.point_costs``: The (len(f), len(h)) matrix of per-point costs between two
+- ``point_costs.cost_matrix``: The (len(f), len(h)) matrix of per-point costs between two
   histogram sets.
 - ``point_costs.shape_distance``: Eq. 1 between two histogram sets: nearest neighbours both ways,
   averaged, added.

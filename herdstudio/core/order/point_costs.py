@@ -13,7 +13,7 @@ import numpy as np
 COSTS = ("euclidean", "chi-square", "hellinger")
 
 
-def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.ndarray:
+def cost_matrix(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.ndarray:
     """The (len(f), len(h)) matrix of per-point costs between two histogram sets.
 
     Parameters
@@ -35,7 +35,7 @@ def point_costs(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> np.
     if cost == "chi-square":
         return chi_square_costs(f, h)
     if cost == "hellinger":
-        return point_costs(np.sqrt(f), np.sqrt(h), cost="euclidean")
+        return cost_matrix(np.sqrt(f), np.sqrt(h), cost="euclidean")
     raise ValueError(f"unknown shape cost {cost!r}; use one of {COSTS}")
 
 
@@ -54,7 +54,7 @@ def shape_distance(f: np.ndarray, h: np.ndarray, *, cost: str = "euclidean") -> 
     float
         ``mean_i min_j c + mean_j min_i c``.
     """
-    c = point_costs(f, h, cost=cost)
+    c = cost_matrix(f, h, cost=cost)
     return float(c.min(axis=1).mean() + c.min(axis=0).mean())
 
 

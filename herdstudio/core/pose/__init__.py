@@ -80,7 +80,7 @@ Public functions, by module:
   values.
 - ``heading.apply_heading``: Flip the snapshots facing away from the herd; the ids changed.
 - ``heading.set_facing``: The heading with the user's facing of one snapshot, and its flip.
-- ``facing_text.facing_text``: A snapshot's facing in words ("cannot tell").
+- ``facing_text.facing_words``: A snapshot's facing in words ("cannot tell").
 - ``facing_text.is_uncertain``: Whether a snapshot's facing is "cannot tell" or of low confidence.
 - ``heading.snapshot_heading``: How a snapshot's heading reads for the user ("right (flipped)").
 - ``facing_text.facing_report``: The view's facings for ``order --json``.

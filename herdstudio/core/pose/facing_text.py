@@ -17,7 +17,7 @@ from herdstudio.core.project.model import Project
 LOW_CONFIDENCE = 0.65  # below this a snapshot's estimated facing is shown as uncertain
 
 
-def facing_text(project: Project, snapshot_id: str) -> str:
+def facing_words(project: Project, snapshot_id: str) -> str:
     """A snapshot's facing in words: ``"left"``, ``"right"`` or ``"cannot tell"``."""
     heading = project.headings.get(project.snapshots[snapshot_id].view)
     if heading is None or snapshot_id not in heading.snapshots:
@@ -71,7 +71,7 @@ def facing_lines(project: Project, view_id: str) -> list[str]:
     uncertain = [sid for sid in heading.snapshots if is_uncertain(project, sid)]
     if uncertain:
         items = ", ".join(
-            f"{sid} ({facing_text(project, sid)}, {heading.confidence.get(sid, 0.0):.2f})"
+            f"{sid} ({facing_words(project, sid)}, {heading.confidence.get(sid, 0.0):.2f})"
             for sid in uncertain
         )
         lines.append(f"facing to check (cannot tell or low confidence): {items}")

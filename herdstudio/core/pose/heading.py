@@ -17,7 +17,7 @@ from herdstudio.core.errors import FitError
 from herdstudio.core.pose import facing_cues as cues
 from herdstudio.core.pose import fitting
 from herdstudio.core.pose.facing_cues import UNKNOWN
-from herdstudio.core.pose.facing_text import facing_text
+from herdstudio.core.pose.facing_text import facing_words
 from herdstudio.core.pose.facing_vote import (
     Estimate,
     Facings,
@@ -327,7 +327,7 @@ def snapshot_heading(project: Project, snapshot_id: str) -> str:
         ``" (flipped)"`` when it is mirrored to face the herd and ``", set by hand"``
         for the user's; ``""`` if not estimated.
     """
-    text = facing_text(project, snapshot_id)
+    text = facing_words(project, snapshot_id)
     if not text:
         return ""
     heading = project.headings[project.snapshots[snapshot_id].view]
