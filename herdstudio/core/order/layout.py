@@ -71,11 +71,23 @@ def classical_mds(distances: np.ndarray, *, dims: int = 2) -> np.ndarray:
 def separate_nodes(coords: np.ndarray, *, min_gap: float, iterations: int = 300) -> np.ndarray:
     """``coords`` scaled to fit [-1, 1] and nudged apart until no two are closer than ``min_gap``.
 
-    MDS puts near-identical snapshots on top of each other (their thumbnails then hide
-    one another); a small, deterministic repulsion step pushes every too-close pair
-    apart along the line joining them (coincident points along a fixed per-pair
-    direction), so the picture stays the MDS one where nodes do not collide.
-    ``min_gap`` is in the units of the fitted layout (the span is 2).
+    MDS puts near-identical snapshots on top of each other (their thumbnails then hide one
+    another); a small, deterministic repulsion step pushes every too-close pair apart along
+    the line joining them (coincident points along a fixed per-pair direction), so the
+    picture stays the MDS one where nodes do not collide.
+
+    Parameters
+    ----------
+    coords : (N, 2) or (N, D) float ndarray
+        The MDS layout; only the first two columns are used.
+    min_gap : float
+        In the units of the fitted layout (its span is 2).
+    iterations : int
+        The most repulsion rounds.
+
+    Returns
+    -------
+    (N, 2) float64 ndarray
     """
     xy = np.array(coords, dtype=np.float64)[:, :2]
     n = len(xy)

@@ -45,8 +45,20 @@ def partial_reasons(
 ) -> list[str]:
     """For each mask, why it looks like only part of an animal ("" when it looks whole).
 
-    ``edge_cut[i]`` says whether mask i touches the photo's border. Needs at least three
-    masks to know what the herd looks like (fewer: nothing is called partial).
+    Needs at least three masks to know what the herd looks like (fewer: nothing is called
+    partial).
+
+    Parameters
+    ----------
+    masks : sequence of (h, w) bool ndarray
+        The view's cut-outs.
+    edge_cut : sequence of bool, optional
+        Whether mask i touches the photo's border.
+
+    Returns
+    -------
+    list of str
+        One reason (``"partial: ..."``) or "" per mask.
     """
     n = len(masks)
     if n < 3:
@@ -81,7 +93,22 @@ def partial_reasons(
 
 
 def medians_without_each(values: np.ndarray) -> np.ndarray:
-    """``out[i]`` = the median of ``values`` without ``values[i]`` (n >= 2): one sort, not n."""
+    """``out[i]`` = the median of ``values`` without ``values[i]``: one sort, not n.
+
+    Parameters
+    ----------
+    values : (n,) float ndarray
+        n >= 2.
+
+    Returns
+    -------
+    (n,) float ndarray
+
+    Examples
+    --------
+    >>> medians_without_each(np.array([1.0, 2.0, 10.0])).tolist()
+    [6.0, 5.5, 1.5]
+    """
     order = np.argsort(values, kind="stable")
     ranks = np.empty(len(values), int)
     ranks[order] = np.arange(len(values))
@@ -121,7 +148,18 @@ def _aspect(mask: np.ndarray) -> float:
 
 
 def touches_edge(snapshot: Snapshot, photo_size: tuple[int, int] | None) -> bool:
-    """Whether the snapshot's mask reaches the border of its photo ((width, height))."""
+    """Whether the snapshot's mask reaches the border of its photo.
+
+    Parameters
+    ----------
+    snapshot : Snapshot
+    photo_size : (int, int) or None
+        The photo's (width, height); None checks the left and top borders only.
+
+    Returns
+    -------
+    bool
+    """
     x, y, w, h = snapshot.bbox
     mask = snapshot.mask
     if x <= 0 and mask[:, 0].any() or y <= 0 and mask[0].any():
@@ -133,7 +171,18 @@ def touches_edge(snapshot: Snapshot, photo_size: tuple[int, int] | None) -> bool
 
 
 def photo_size(project: Project, view_id: str) -> tuple[int, int] | None:
-    """The (width, height) of a view's photo read from its header, None if unreadable."""
+    """The (width, height) of a view's photo read from its header.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    (int, int) or None
+        None if the photo cannot be read.
+    """
     try:
         from PIL import Image
 
@@ -144,7 +193,17 @@ def photo_size(project: Project, view_id: str) -> tuple[int, int] | None:
 
 
 def view_partials(project: Project, view_id: str) -> dict[str, str]:
-    """The view's partial snapshots (not excluded by hand) and why, by snapshot id."""
+    """The view's partial snapshots (not excluded by hand) and why, by snapshot id.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    dict of str to str
+    """
     snapshots = project.snapshots_of(view_id, include_excluded=False)
     size = photo_size(project, view_id)
     reasons = partial_reasons(
@@ -163,12 +222,24 @@ def not_in_cycle_reasons(
     """A readable reason for every snapshot of the view that is not in its cycle.
 
     Reasons: ``"excluded by hand"``; ``"partial: ..."``; ``"outlier: ..."`` (its nearest
-    shape distance against the threshold mu + c sigma); ``"not chosen by the optimizer"``
-    (a cycle shorter than the snapshots left). ``partials`` are those the ordering left
-    out before it started, with their reasons (``ordering.ordered_left_out``: partial, or a
-    view or pose that does not belong); ``calves`` the snapshots flagged as a calf, whose
-    reason an outlier takes. Without a cycle yet, only the exclusions and those left out
-    before ordering are known.
+    shape distance against the threshold mu + c sigma); ``"not chosen by the optimizer"`` (a
+    cycle shorter than the snapshots left). Without a cycle yet, only the exclusions and
+    those left out before ordering are known.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+    partials : mapping of str to str
+        Those the ordering left out before it started, with their reasons
+        (``ordering.ordered_left_out``: partial, or a view or pose that does not belong).
+    calves : mapping of str to str, optional
+        The snapshots flagged as a calf, whose reason an outlier takes.
+
+    Returns
+    -------
+    dict of str to str
+        By snapshot id, in project order.
     """
     cycle = project.cycles.get(view_id)
     in_cycle = set(cycle.order) if cycle is not None else set()

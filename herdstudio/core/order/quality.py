@@ -37,7 +37,21 @@ JERKY_WORST = 1.25
 
 @dataclass(frozen=True, slots=True)
 class Quality:
-    """A cycle's verdict and its numbers: steps as shares of the median pair distance."""
+    """A cycle's verdict and its numbers: steps as shares of the median pair distance.
+
+    Attributes
+    ----------
+    verdict : str
+        "smooth", "uneven", "jerky", "no clear motion" or "too few frames for a loop".
+    frames : int
+        Frames in the cycle.
+    played_frames : int
+        Frames shown per loop (a half cycle plays back and forth).
+    mean_step, worst_step : float
+        The mean and largest step between neighbours, over ``median_pair``.
+    median_pair : float
+        The median shape distance of all pairs of the view's snapshots.
+    """
 
     verdict: str
     frames: int
@@ -71,10 +85,22 @@ class Quality:
 def cycle_quality(
     order: Sequence[str], distances: Distances, *, kind: str = "full"
 ) -> Quality | None:
-    """The verdict of a cycle played in ``order`` (ids of ``distances``); None if unknown.
+    """The verdict of a cycle played in ``order``.
 
-    None when an id of ``order`` is not in ``distances`` (stale distances) or the view
-    has fewer than 2 pairs to measure the herd's spread by.
+    Parameters
+    ----------
+    order : sequence of str
+        Snapshot ids of ``distances``.
+    distances : Distances
+        The view's shape distances.
+    kind : {"full", "half"}
+        A full cycle's last frame steps back to its first.
+
+    Returns
+    -------
+    Quality or None
+        None when an id of ``order`` is not in ``distances`` (stale distances), the view has
+        fewer than 3 snapshots, or the order fewer than 2.
     """
     ids = {sid: i for i, sid in enumerate(distances.snapshot_ids)}
     if any(sid not in ids for sid in order) or len(ids) < 3 or len(order) < 2:
@@ -104,15 +130,35 @@ def _verdict(frames: int, mean: float, worst: float) -> str:
 
 
 def stored_quality(cycle: Cycle | None, distances: Distances | None) -> Quality | None:
-    """The verdict of a stored cycle over its view's stored distances (None if either is
-    missing or they do not match)."""
+    """The verdict of a stored cycle over its view's stored distances.
+
+    Parameters
+    ----------
+    cycle : Cycle or None
+    distances : Distances or None
+
+    Returns
+    -------
+    Quality or None
+        None if either is missing or they do not match.
+    """
     if cycle is None or distances is None:
         return None
     return cycle_quality(cycle.order, distances, kind=cycle.kind)
 
 
 def quality_notes(project: Project, views: Sequence[str]) -> tuple[str, ...]:
-    """``cycle of view 'side': smooth: ...`` for each view with a stored cycle to judge."""
+    """``cycle of view 'side': smooth: ...`` for each view with a stored cycle to judge.
+
+    Parameters
+    ----------
+    project : Project
+    views : sequence of str
+
+    Returns
+    -------
+    tuple of str
+    """
     notes = []
     for view in views:
         quality = stored_quality(project.cycles.get(view), project.distances.get(view))

@@ -40,7 +40,22 @@ WEIGHTS = np.array([2.0, 1.0, 3.0])  # of the cues in ``CUES`` (COCO 143/312/520
 
 
 def fit_vote(template: Template, mask: np.ndarray, axis: ViewAxis, *, rng: int = 0) -> float:
-    """IoU of a quick fit facing right minus one facing left (positive: faces right)."""
+    """IoU of a quick fit facing right minus one facing left (positive: faces right).
+
+    Parameters
+    ----------
+    template : Template
+    mask : (H, W) bool ndarray
+        A cut-out as the photo shows it.
+    axis : ViewAxis
+    rng : int
+        Seeds both fits.
+
+    Returns
+    -------
+    float
+        In [-1, 1].
+    """
     right, left = (
         fitting.fit_pose(template, mask, axis=axis, flip=flip, budget=QUICK_BUDGET, rng=rng).iou
         for flip in (False, True)
@@ -49,16 +64,41 @@ def fit_vote(template: Template, mask: np.ndarray, axis: ViewAxis, *, rng: int =
 
 
 def silhouette_vote(mask: np.ndarray, reference: np.ndarray) -> float:
-    """Correlation of the mask's head/tail profiles with the template facing right,
-    minus with it facing left (the template's profiles mirrored)."""
+    """The mask's head/tail profiles against the template's, facing right minus facing left.
+
+    The correlation with the template's profiles, minus that of the mirrored mask.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        A cut-out as the photo shows it.
+    reference : (64,) float ndarray
+        ``template_profiles`` of the template.
+
+    Returns
+    -------
+    float
+        Positive: faces right.
+    """
     profile = _profiles(np.asarray(mask, bool))
     mirrored = _profiles(np.asarray(mask, bool)[:, ::-1])
     return float(_corr(profile, reference) - _corr(mirrored, reference))
 
 
 def body_lead(mask: np.ndarray) -> float:
-    """How far the upper body's centroid lies right of the legs' (lowest quarter's), as a
-    share of the silhouette's width (positive: the head end is on the right)."""
+    """How far the upper body's centroid lies right of the legs' (lowest quarter's).
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        A cut-out as the photo shows it.
+
+    Returns
+    -------
+    float
+        A share of the silhouette's width; positive: the head end is on the right, 0 when
+        either part is empty.
+    """
     box = _scaled(mask, 64)
     h, w = box.shape
     cols = np.arange(w, dtype=float)
@@ -70,7 +110,20 @@ def body_lead(mask: np.ndarray) -> float:
 
 
 def mirror_symmetry(mask: np.ndarray) -> tuple[float, float]:
-    """(soft IoU of the silhouette with its own mirror image, width / height)."""
+    """How nearly the silhouette is its own mirror image, and how wide it is.
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        A cut-out as the photo shows it.
+
+    Returns
+    -------
+    symmetry : float
+        Soft IoU of the silhouette with its mirror image.
+    aspect : float
+        Width / height of its tight box.
+    """
     tight = _tight(np.asarray(mask, bool))
     box = boxed(mask)
     h, w = tight.shape
@@ -78,19 +131,50 @@ def mirror_symmetry(mask: np.ndarray) -> tuple[float, float]:
 
 
 def cannot_tell(symmetry: float, aspect: float) -> bool:
-    """A tall silhouette that is nearly its own mirror image: seen from front or back."""
+    """A tall silhouette that is nearly its own mirror image: seen from front or back.
+
+    Parameters
+    ----------
+    symmetry, aspect : float
+        As ``mirror_symmetry`` gives them.
+
+    Returns
+    -------
+    bool
+    """
     return symmetry >= SYMMETRIC and aspect < 1.0
 
 
 def votes(fit: float, silhouette: float, lead: float) -> np.ndarray:
-    """The three cues as votes in -1..1, in the order of ``CUES``."""
+    """The three cues as votes in -1..1, in the order of ``CUES``.
+
+    Parameters
+    ----------
+    fit, silhouette, lead : float
+        ``fit_vote``, ``silhouette_vote`` and ``body_lead``.
+
+    Returns
+    -------
+    (3,) float ndarray
+    """
     return np.array(
         [np.tanh(fit / FIT_UNIT), float(np.clip(silhouette, -1, 1)), np.tanh(lead / BODY_UNIT)]
     )
 
 
 def template_profiles(template: Template, axis: ViewAxis) -> np.ndarray:
-    """The profiles of the template's rest pose drawn facing right."""
+    """The profiles of the template's rest pose drawn facing right.
+
+    Parameters
+    ----------
+    template : Template
+    axis : ViewAxis
+
+    Returns
+    -------
+    (64,) float ndarray
+        Zeros when the template draws nothing.
+    """
     unit = np.zeros((64, 128), bool)
     unit[8:56, 8:120] = True
     placement = initial_placement(unit, template, axis, flip=False)
@@ -99,12 +183,33 @@ def template_profiles(template: Template, axis: ViewAxis) -> np.ndarray:
 
 
 def boxed_stack(masks: Sequence[np.ndarray]) -> np.ndarray:
-    """Every mask ``boxed``, flattened: (n, BOX pixels) float32."""
+    """Every mask ``boxed``, flattened.
+
+    Parameters
+    ----------
+    masks : sequence of (H_i, W_i) bool ndarray
+
+    Returns
+    -------
+    (n, 1536) float32 ndarray
+        One row of ``BOX``'s 48 x 32 pixels per mask; (0, 1) for none.
+    """
     return np.stack([boxed(m).ravel() for m in masks]) if masks else np.zeros((0, 1))
 
 
 def boxed(mask: np.ndarray) -> np.ndarray:
-    """The tight mask scaled to ``BOX`` and blurred a little (soft, for a robust IoU)."""
+    """The tight mask scaled to ``BOX`` and blurred a little (soft, for a robust IoU).
+
+    Parameters
+    ----------
+    mask : (H, W) bool ndarray
+        A cut-out as the photo shows it.
+
+    Returns
+    -------
+    (32, 48) float32 ndarray
+        ``BOX`` is (width, height), as OpenCV sizes are.
+    """
     box = cv2.resize(
         _tight(np.asarray(mask, bool)).astype(np.float32), BOX, interpolation=cv2.INTER_AREA
     )
@@ -112,6 +217,18 @@ def boxed(mask: np.ndarray) -> np.ndarray:
 
 
 def soft_iou(a: np.ndarray, b: np.ndarray) -> float:
+    """The IoU of two soft masks: the sum of their minimum over the sum of their maximum.
+
+    Parameters
+    ----------
+    a, b : float ndarray
+        Of one shape, values in [0, 1].
+
+    Returns
+    -------
+    float
+        0 when both are empty.
+    """
     union = np.maximum(a, b).sum()
     return float(np.minimum(a, b).sum() / union) if union > 0 else 0.0
 

@@ -18,7 +18,18 @@ LOW_CONFIDENCE = 0.65  # below this a snapshot's estimated facing is shown as un
 
 
 def facing_words(project: Project, snapshot_id: str) -> str:
-    """A snapshot's facing in words: ``"left"``, ``"right"`` or ``"cannot tell"``."""
+    """A snapshot's facing in words: ``"left"``, ``"right"`` or ``"cannot tell"``.
+
+    Parameters
+    ----------
+    project : Project
+    snapshot_id : str
+
+    Returns
+    -------
+    str
+        "" when its view has no estimate for it.
+    """
     heading = project.headings.get(project.snapshots[snapshot_id].view)
     if heading is None or snapshot_id not in heading.snapshots:
         return ""
@@ -27,7 +38,19 @@ def facing_words(project: Project, snapshot_id: str) -> str:
 
 
 def is_uncertain(project: Project, snapshot_id: str) -> bool:
-    """Whether a snapshot's estimated facing is "cannot tell" or below ``LOW_CONFIDENCE``."""
+    """Whether a snapshot's estimated facing is "cannot tell" or below ``LOW_CONFIDENCE``.
+
+    A facing set by hand is never uncertain.
+
+    Parameters
+    ----------
+    project : Project
+    snapshot_id : str
+
+    Returns
+    -------
+    bool
+    """
     heading = project.headings.get(project.snapshots[snapshot_id].view)
     if heading is None or snapshot_id not in heading.snapshots:
         return False
@@ -38,8 +61,19 @@ def is_uncertain(project: Project, snapshot_id: str) -> bool:
 
 
 def facing_report(project: Project, view_id: str) -> dict | None:
-    """The view's facings for ``order --json``: the herd's and each snapshot's side and
-    confidence (None when the view has no estimate)."""
+    """The view's facings for ``order --json``.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    dict or None
+        ``herd``, its ``confidence`` and ``snapshots``: per id its ``side``, ``confidence``
+        and ``by_hand``; None when the view has no estimate.
+    """
     heading = project.headings.get(view_id)
     if heading is None:
         return None
@@ -58,7 +92,18 @@ def facing_report(project: Project, view_id: str) -> dict | None:
 
 
 def facing_lines(project: Project, view_id: str) -> list[str]:
-    """``info`` / ``order`` lines: the herd's confidence and the snapshots to check."""
+    """``info`` / ``order`` lines: the herd's confidence and the snapshots to check.
+
+    Parameters
+    ----------
+    project : Project
+    view_id : str
+
+    Returns
+    -------
+    list of str
+        Empty when the view has no estimate.
+    """
     heading = project.headings.get(view_id)
     if heading is None:
         return []
@@ -81,7 +126,18 @@ def facing_lines(project: Project, view_id: str) -> list[str]:
 
 
 def photo_facing(project: Project, snapshot_id: str) -> str:
-    """Which way the view's skeleton faces over this snapshot in the photo."""
+    """Which way the view's skeleton faces over this snapshot in the photo.
+
+    Parameters
+    ----------
+    project : Project
+    snapshot_id : str
+
+    Returns
+    -------
+    {"left", "right"}
+        The herd's facing ("right" without an estimate), mirrored for a flipped snapshot.
+    """
     snapshot = project.snapshots[snapshot_id]
     heading = project.headings.get(snapshot.view)
     herd = heading.facing if heading is not None else "right"
@@ -91,8 +147,21 @@ def photo_facing(project: Project, snapshot_id: str) -> str:
 
 
 def head_point(project: Project, snapshot_id: str) -> tuple[float, float]:
-    """Where the skeleton's head (its most forward joint at rest) lies on the snapshot's
-    mask as cut (pixels): from its fit, else the rest skeleton placed as it would face."""
+    """Where the skeleton's head lies on the snapshot's mask as cut.
+
+    The head is the template's most forward joint at rest; it is taken from the snapshot's
+    fit, else from the rest skeleton placed as it would face.
+
+    Parameters
+    ----------
+    project : Project
+    snapshot_id : str
+
+    Returns
+    -------
+    (float, float)
+        (x, y) in pixels of the snapshot's mask.
+    """
     snapshot = project.snapshots[snapshot_id]
     template = view_template(project, snapshot.view)
     head = int(np.argmax(forward_kinematics(template)[:, 0]))

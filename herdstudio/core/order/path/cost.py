@@ -27,7 +27,15 @@ from herdstudio.core.project.model import LAMBDA1, LAMBDA2, CycleKind
 
 @dataclass(frozen=True, slots=True)
 class CostTerms:
-    """The cost of one path and its parts (Eq. 2-5)."""
+    """The cost of one path and its parts (Eq. 2-5).
+
+    Attributes
+    ----------
+    cost : float
+        ``Cs + lambda1 * Cu + lambda2 * (1 - Cd)``.
+    Cs, Cu, Cd : float
+        Smoothness, unevenness and coverage.
+    """
 
     cost: float
     Cs: float

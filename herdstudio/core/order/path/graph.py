@@ -70,7 +70,18 @@ def carried_sums(d: np.ndarray, r: np.ndarray, old: list[int], new: list[int]) -
 
 @dataclass(frozen=True, slots=True)
 class Graph:
-    """A problem with what every neighbourhood reuses: the flat matrix, candidate lists."""
+    """A problem with what every neighbourhood reuses: the flat matrix, candidate lists.
+
+    Attributes
+    ----------
+    problem : Problem
+    flat : (N * N,) float ndarray
+        The distances raveled: ``d[a, b]`` is ``flat[a * N + b]``, gathered some 5x faster.
+    nn : (N, k) int ndarray
+        Each node's nearest other nodes (``neighbour_lists``).
+    keep : (N,) bool ndarray
+        Nodes that must stay on the path (extremes, pins).
+    """
 
     problem: Problem
     flat: np.ndarray

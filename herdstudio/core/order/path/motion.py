@@ -65,12 +65,30 @@ METHODS = ("default", "random", "annealing-xu", "exhaustive", "local")
 
 @dataclass(frozen=True, slots=True)
 class OrderResult:
-    """A motion cycle as indices into the input matrix: the fields it shares with ``Cycle``
-    (order, kind, cost, terms, outliers, extremes), which ``as_cycle`` names by id.
+    """A motion cycle as indices into the input matrix.
 
-    ``terms`` holds ``Cs``, ``Cu``, ``Cd``; ``alternatives`` the best cost found for each
-    kind tried (both for ``cycle="auto"``) and ``loop_costs`` the cost of each as played
-    (``path.cost.played_cost``); ``evaluations`` counts the paths costed.
+    It holds the fields it shares with ``Cycle``, which ``as_cycle`` names by id.
+
+    Attributes
+    ----------
+    order : tuple of int
+        Row indices in playing order.
+    kind : {"full", "half"}
+    cost : float
+        Eq. 5.
+    terms : dict of str to float
+        ``Cs``, ``Cu``, ``Cd``.
+    outliers : tuple of int
+    extremes : (int, int)
+        The two extremal nodes.
+    method : str
+        The search that found it.
+    evaluations : int
+        Paths costed.
+    alternatives : dict of str to float
+        The best cost found for each kind tried (both for ``cycle="auto"``).
+    loop_costs : dict of str to float
+        The cost of each as played (``path.cost.played_cost``).
     """
 
     order: tuple[int, ...]
@@ -116,7 +134,22 @@ class OrderResult:
 
 
 def check_distances(distances: np.ndarray) -> np.ndarray:
-    """The matrix as float64 if it is square, finite, non-negative and symmetric."""
+    """The matrix as float64 if it is square, finite, non-negative and symmetric.
+
+    Parameters
+    ----------
+    distances : (N, N) ndarray
+
+    Returns
+    -------
+    (N, N) float64 ndarray
+        Exactly symmetric (the mean of it and its transpose), zero diagonal.
+
+    Raises
+    ------
+    OrderingError
+        Naming what is wrong (and the first asymmetric pair).
+    """
     d = np.asarray(distances)
     if d.ndim != 2 or d.shape[0] != d.shape[1]:
         raise OrderingError(f"the distance matrix must be square, got shape {d.shape}")
@@ -140,7 +173,20 @@ def check_distances(distances: np.ndarray) -> np.ndarray:
 
 
 def find_outliers(distances: np.ndarray, nodes: Sequence[int], *, c: float = 2.0) -> list[int]:
-    """Nodes whose smallest distance to the other ``nodes`` exceeds mu + c * sigma of those."""
+    """Nodes whose smallest distance to the other ``nodes`` exceeds mu + c * sigma of those.
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+    nodes : sequence of int
+        The nodes considered (fewer than 3: none is an outlier).
+    c : float
+        The threshold's multiple of the standard deviation.
+
+    Returns
+    -------
+    list of int
+    """
     nodes = list(nodes)
     if len(nodes) < 3:
         return []
@@ -151,7 +197,18 @@ def find_outliers(distances: np.ndarray, nodes: Sequence[int], *, c: float = 2.0
 
 
 def find_extremes(distances: np.ndarray, nodes: Sequence[int]) -> tuple[int, int]:
-    """The two of ``nodes`` farthest apart (ties: the first pair in input order)."""
+    """The two of ``nodes`` farthest apart (ties: the first pair in input order).
+
+    Parameters
+    ----------
+    distances : (N, N) float ndarray
+    nodes : sequence of int
+
+    Returns
+    -------
+    (int, int)
+        The smaller index first.
+    """
     nodes = sorted(nodes)
     sub = distances[np.ix_(nodes, nodes)]
     i, j = np.unravel_index(int(np.argmax(sub)), sub.shape)

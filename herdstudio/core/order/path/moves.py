@@ -55,7 +55,18 @@ class _Moves:
 
 
 class SparseNeighbourhood:
-    """The candidate-list moves from one path, costed exactly and at once."""
+    """The candidate-list moves from one path, costed exactly and at once.
+
+    Parameters
+    ----------
+    graph : Graph
+    path : list of int
+        The current path.
+    r : (N,) float ndarray, optional
+        Each node's summed distance to the path, carried from the last step.
+    active : (N,) bool ndarray, optional
+        Only moves anchored at these nodes are costed; None: every node.
+    """
 
     def __init__(
         self,

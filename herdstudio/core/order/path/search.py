@@ -38,10 +38,19 @@ EXHAUSTIVE_LIMIT = 500_000
 
 @dataclass(frozen=True, slots=True)
 class Problem:
-    """One motion-path search: a normalized (m, m) matrix, the kind, fixed extremes, pins.
+    """One motion-path search: a normalized matrix, the kind, fixed extremes, pins.
 
-    ``pinned`` nodes must all be on the path in this relative order (read either way
-    along a half path; cyclically, either way round, on a full one).
+    Attributes
+    ----------
+    distances : (m, m) float ndarray
+        Normalized shape distances.
+    kind : {"full", "half"}
+    extremes : (int, int)
+    pinned : tuple of int
+        Nodes that must all be on the path in this relative order (read either way along a
+        half path; cyclically, either way round, on a full one).
+    lambda1, lambda2 : float
+        The weights of Eq. 5.
     """
 
     distances: np.ndarray
@@ -84,7 +93,14 @@ class Problem:
 
 @dataclass(frozen=True, slots=True)
 class SearchResult:
-    """The best path found, its cost and how many paths were costed to find it."""
+    """The best path found, its cost and how many paths were costed to find it.
+
+    Attributes
+    ----------
+    path : tuple of int
+    cost : float
+    evaluations : int
+    """
 
     path: tuple[int, ...]
     cost: float
