@@ -15,17 +15,21 @@ from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import forward_kinematics, quat_about, view_basis
 from herdstudio.core.pose.linking import (
     ViewCycle,
-    full_cycle,
-    link_confidence,
     link_cycles,
     link_observables,
     link_views,
-    mirror_half,
+)
+from herdstudio.core.pose.linking_cost import (
+    link_confidence,
     pick_shift,
     pose_distances,
+    shift_pairs,
+)
+from herdstudio.core.pose.linking_cycle import (
+    full_cycle,
+    mirror_half,
     resample_cycle,
     resample_positions,
-    shift_pairs,
 )
 from herdstudio.core.pose.linking_shared import (
     body_length,

@@ -64,7 +64,7 @@ def _click(qtbot, plot, x: float) -> None:
 
 
 def test_clicking_a_bar_picks_that_shift_and_direction_by_hand(qtbot):
-    from herdstudio.core.pose.linking import pick_shift
+    from herdstudio.core.pose.linking_cost import pick_shift
 
     plot = LinkPlot()
     qtbot.addWidget(plot)

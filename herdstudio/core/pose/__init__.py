@@ -120,28 +120,28 @@ Public functions, by module:
   bone ellipses.
 - ``outline.initial_placement``: A first placement of the (rest) skeleton over a silhouette, from
   bbox and moments.
-- ``linking.mirror_half``: A half cycle a..b made full: a..b followed by the way back, ends not
-  repeated.
-- ``linking.full_cycle``: The frames of a full cycle: mirrored when ``kind == "half"``, else
+- ``linking_cycle.mirror_half``: A half cycle a..b made full: a..b followed by the way back, ends
+  not repeated.
+- ``linking_cycle.full_cycle``: The frames of a full cycle: mirrored when ``kind == "half"``, else
   unchanged.
-- ``linking.resample_positions``: Where each of ``length`` evenly spaced samples falls in a closed
-  cycle of ``count``.
-- ``linking.resample_cycle``: A closed cycle of poses (N, J, 4) resampled to (length, J, 4) by
+- ``linking_cycle.resample_positions``: Where each of ``length`` evenly spaced samples falls in a
+  closed cycle of ``count``.
+- ``linking_cycle.resample_cycle``: A closed cycle of poses (N, J, 4) resampled to (length, J, 4) by
   slerp.
-- ``linking.pose_distances``: (La, Lb) matrix of Eq. 8 summed over joints between every pose of a
-  and of b.
-- ``linking.shift_costs``: Eq. 7 for every shift: (forward, reversed) cost arrays from a square
+- ``linking_cost.pose_distances``: (La, Lb) matrix of Eq. 8 summed over joints between every pose of
+  a and of b.
+- ``linking_cost.shift_costs``: Eq. 7 for every shift: (forward, reversed) cost arrays from a square
   distance matrix.
-- ``linking.resample_values``: A closed cycle of values (N, ...) resampled to (length, ...) by
+- ``linking_cycle.resample_values``: A closed cycle of values (N, ...) resampled to (length, ...) by
   linear interpolation.
-- ``linking.position_distances``: (La, Lb) matrix of mean squared differences of observables (L, J)
-  over joints.
-- ``linking.link_confidence``: ``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing
-  tells them apart.
-- ``linking.shift_pairs``: Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod
-  L reversed.
-- ``linking.pick_shift``: ``link`` set by hand to ``shift`` in a direction: pairs and costs follow,
-  confidence None.
+- ``linking_cost.position_distances``: (La, Lb) matrix of mean squared differences of observables
+  (L, J) over joints.
+- ``linking_cost.link_confidence``: ``1 - best / rival`` in [0, 1] (see ``linking``); 0 when
+  nothing tells them apart.
+- ``linking_cost.shift_pairs``: Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i)
+  mod L reversed.
+- ``linking_cost.pick_shift``: ``link`` set by hand to ``shift`` in a direction: pairs and costs
+  follow, confidence None.
 - ``linking_shared.compared_direction``: The direction the shared link compares along; None for
   parallel axes.
 - ``linking_shared.seen_share``: How much of a unit ``direction`` the view's picture plane shows.

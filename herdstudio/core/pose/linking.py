@@ -27,25 +27,35 @@ there (axes within ``PARALLEL_DEGREES``) and ``"shared"`` everywhere else.
 
 Confidence: ``1 - best / rival``, how much the best shift beats its rival: the cheaper of
 the best shift of the same direction outside the chosen shift's neighbours (+-1 frame,
-for cycles of at least ``NEIGHBOURS_FROM`` frames) and the best shift of the other
-direction (left out when a cycle is a mirrored half cycle, which plays the same both
+for cycles of at least ``linking_cost.NEIGHBOURS_FROM`` frames) and the best shift of the
+other direction (left out when a cycle is a mirrored half cycle, which plays the same both
 ways). A link with confidence below ``AMBIGUOUS_BELOW`` is ``ambiguous``: two clearly
 different alignments explain the views about equally well (within 10%). A cycle of fewer
 than ``quality.MIN_FRAMES`` frames shows no gait to sync (three standing animals, say): its
 link has confidence 0 and is ambiguous, whatever the costs say.
+
+The resampling lives in ``linking_cycle``, the shift costs, confidence and frame pairs in
+``linking_cost``, the shared direction and observables in ``linking_shared``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
-from typing import TypeVar
+from dataclasses import dataclass
 
 import numpy as np
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.order.quality import MIN_FRAMES
-from herdstudio.core.pose.kinematics import Placement, Pose, pose_array, slerp
+from herdstudio.core.pose.kinematics import Placement, Pose, pose_array
+from herdstudio.core.pose.linking_cost import (
+    link_confidence,
+    pose_distances,
+    position_distances,
+    shift_costs,
+    shift_pairs,
+)
+from herdstudio.core.pose.linking_cycle import full_cycle, resample_cycle, resample_values
 from herdstudio.core.pose.linking_shared import (
     PARALLEL_DEGREES,
     bone_observables,
@@ -53,12 +63,10 @@ from herdstudio.core.pose.linking_shared import (
     observables,
 )
 from herdstudio.core.pose.skeleton import Template
-from herdstudio.core.project.model import CycleKind, Link, ViewAxis
+from herdstudio.core.project.model import CycleKind, ViewAxis
 
-T = TypeVar("T")
 METHODS = ("auto", "shared", "report")
 AMBIGUOUS_BELOW = 0.1
-NEIGHBOURS_FROM = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,301 +133,6 @@ class ViewCycle:
     kind: CycleKind = "full"
     masks: Sequence[np.ndarray] | None = None
     placements: Sequence[Placement] | None = None
-
-
-def mirror_half(frames: Sequence[T]) -> list[T]:
-    """A half cycle a..b made full: a..b followed by the way back, ends not repeated.
-
-    Parameters
-    ----------
-    frames : sequence
-        N items.
-
-    Returns
-    -------
-    list
-        2N - 2 items for N >= 2 (N for N < 2).
-
-    Examples
-    --------
-    >>> mirror_half("abcd")
-    ['a', 'b', 'c', 'd', 'c', 'b']
-    """
-    frames = list(frames)
-    return frames + frames[-2:0:-1]
-
-
-def full_cycle(frames: Sequence[T], kind: CycleKind) -> list[T]:
-    """The frames of a full cycle: mirrored when ``kind == "half"``, else unchanged.
-
-    Parameters
-    ----------
-    frames : sequence
-    kind : {"half", "full"}
-
-    Returns
-    -------
-    list
-
-    Raises
-    ------
-    LinkError
-        An unknown ``kind``.
-    """
-    if kind not in ("half", "full"):
-        raise LinkError(f"unknown cycle kind {kind!r}: use 'half' or 'full'")
-    return mirror_half(frames) if kind == "half" else list(frames)
-
-
-def resample_positions(count: int, length: int) -> np.ndarray:
-    """Where each of ``length`` evenly spaced samples falls in a closed cycle of ``count``.
-
-    Parameters
-    ----------
-    count : int
-        Frames in the cycle.
-    length : int
-        Samples wanted.
-
-    Returns
-    -------
-    (length,) float ndarray
-        Fractional frame indices in [0, count), the first 0.
-
-    Examples
-    --------
-    >>> resample_positions(4, 8)
-    array([0. , 0.5, 1. , 1.5, 2. , 2.5, 3. , 3.5])
-    """
-    return np.arange(length) * (count / length)
-
-
-def resample_cycle(poses: np.ndarray, length: int) -> np.ndarray:
-    """A closed cycle of poses (N, J, 4) resampled to (length, J, 4) by slerp.
-
-    Parameters
-    ----------
-    poses : (N, J, 4) float array_like
-        Unit quaternions (w, x, y, z); the last frame interpolates towards the first.
-    length : int
-
-    Returns
-    -------
-    (length, J, 4) float ndarray
-        A copy of ``poses`` when N == length.
-
-    Raises
-    ------
-    LinkError
-        N == 0 or ``length < 1``.
-    """
-    poses = np.asarray(poses, float)
-    count = len(poses)
-    if count == 0 or length < 1:
-        raise LinkError("cannot resample an empty cycle")
-    if count == length:
-        return poses.copy()
-    out = np.empty((length, *poses.shape[1:]))
-    for k, position in enumerate(resample_positions(count, length)):
-        i = int(np.floor(position))
-        t = position - i
-        a, b = poses[i % count], poses[(i + 1) % count]
-        out[k] = [slerp(qa, qb, t) for qa, qb in zip(a, b, strict=True)]
-    return out
-
-
-def resample_values(values: np.ndarray, length: int) -> np.ndarray:
-    """A closed cycle of values (N, ...) resampled to (length, ...) by linear interpolation.
-
-    Parameters
-    ----------
-    values : (N, ...) float array_like
-    length : int
-
-    Returns
-    -------
-    (length, ...) float ndarray
-
-    Raises
-    ------
-    LinkError
-        N == 0 or ``length < 1``.
-    """
-    values = np.asarray(values, float)
-    count = len(values)
-    if count == 0 or length < 1:
-        raise LinkError("cannot resample an empty cycle")
-    position = resample_positions(count, length)
-    i = np.floor(position).astype(int)
-    t = (position - i).reshape(-1, *([1] * (values.ndim - 1)))
-    return (1 - t) * values[i % count] + t * values[(i + 1) % count]
-
-
-def pose_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(La, Lb) matrix of Eq. 8 summed over joints between every pose of a and of b.
-
-    Parameters
-    ----------
-    a : (La, J, 4) float array_like
-        Unit quaternions (w, x, y, z).
-    b : (Lb, J, 4) float array_like
-
-    Returns
-    -------
-    (La, Lb) float ndarray
-        Each entry in [0, J].
-    """
-    dots = np.einsum("ijc,kjc->ikj", np.asarray(a, float), np.asarray(b, float))
-    return (1.0 - dots**2).sum(axis=2)
-
-
-def position_distances(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(La, Lb) matrix of mean squared differences of observables (L, J) over joints.
-
-    Parameters
-    ----------
-    a : (La, J) float array_like
-    b : (Lb, J) float array_like
-
-    Returns
-    -------
-    (La, Lb) float ndarray
-    """
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    return ((a[:, None, :] - b[None, :, :]) ** 2).mean(axis=2)
-
-
-def shift_costs(distances: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. 7 for every shift: (forward, reversed) cost arrays from a square distance matrix.
-
-    Parameters
-    ----------
-    distances : (L, L) float ndarray
-        ``distances[i, k]`` between frame i of the first cycle and frame k of the second.
-
-    Returns
-    -------
-    forward, reversed : (L,) float ndarray
-        Entry s sums ``distances[i, (i + s) % L]``, resp. ``distances[i, (s - i) % L]``,
-        over i.
-    """
-    length = len(distances)
-    i = np.arange(length)
-    shifts = np.arange(length)[:, None]
-    forward = distances[i[None, :], (i[None, :] + shifts) % length].sum(axis=1)
-    backward = distances[i[None, :], (shifts - i[None, :]) % length].sum(axis=1)
-    return forward, backward
-
-
-def link_confidence(
-    forward: np.ndarray,
-    backward: np.ndarray,
-    shift: int,
-    is_reversed: bool,
-    *,
-    direction_matters: bool = True,
-) -> float:
-    """``1 - best / rival`` in [0, 1] (see the module doc); 0 when nothing tells them apart.
-
-    Parameters
-    ----------
-    forward, backward : (L,) float ndarray
-        As from ``shift_costs``.
-    shift : int
-        The chosen shift.
-    is_reversed : bool
-        Whether the chosen shift is of ``backward``.
-    direction_matters : bool
-        False leaves the other direction out of the rivals (a mirrored half cycle).
-
-    Returns
-    -------
-    float
-        0 when there is no rival or the rival's cost is at most 1e-15.
-    """
-    chosen, other = (backward, forward) if is_reversed else (forward, backward)
-    length = len(chosen)
-    best = float(chosen[shift])
-    reach = 1 if length >= NEIGHBOURS_FROM else 0
-    near = {(shift + k) % length for k in range(-reach, reach + 1)}
-    rivals = [float(c) for s, c in enumerate(chosen) if s not in near]
-    if direction_matters:
-        rivals.append(float(np.min(other)))
-    if not rivals:
-        return 0.0
-    rival = min(rivals)
-    if rival <= 1e-15:
-        return 0.0
-    return float(min(1.0, max(0.0, 1.0 - best / rival)))
-
-
-def shift_pairs(length: int, shift: int, is_reversed: bool) -> tuple[tuple[int, int], ...]:
-    """Frame pairs (i, k) of a shift: k = (i + shift) mod L, or (shift - i) mod L reversed.
-
-    Parameters
-    ----------
-    length : int
-        L.
-    shift : int
-    is_reversed : bool
-
-    Returns
-    -------
-    tuple of (int, int)
-        L pairs, i = 0 .. L - 1.
-
-    Examples
-    --------
-    >>> shift_pairs(4, 1, False), shift_pairs(4, 1, True)
-    (((0, 1), (1, 2), (2, 3), (3, 0)), ((0, 1), (1, 0), (2, 3), (3, 2)))
-    """
-    i = np.arange(length)
-    partner = (shift - i) % length if is_reversed else (i + shift) % length
-    return tuple((int(x), int(y)) for x, y in zip(i, partner, strict=True))
-
-
-def pick_shift(link: Link, shift: int, is_reversed: bool) -> Link:
-    """``link`` set by hand to ``shift`` in a direction: pairs and costs follow, confidence None.
-
-    For a link the user overrides where the cost curve is ambiguous; it keeps its inputs,
-    so it stays valid until the fits or cycles change.
-
-    Parameters
-    ----------
-    link : Link
-        The project's stored link.
-    shift : int
-        In [0, L), L = ``len(link.pairs)``.
-    is_reversed : bool
-
-    Returns
-    -------
-    Link
-        ``costs`` those of the picked direction, ``confidence`` None, ``ambiguous`` False.
-
-    Raises
-    ------
-    LinkError
-        ``shift`` outside [0, L), or the other direction picked on a link that kept no
-        costs for it.
-    """
-    length = len(link.pairs)
-    if not 0 <= shift < length:
-        raise LinkError(f"shift {shift} is outside the cycle of {length} frames")
-    costs = link.costs_reversed if is_reversed else link.costs_forward
-    if len(costs) != length:
-        if is_reversed != link.reversed:
-            raise LinkError("this link has no costs of the other direction: link the views again")
-        costs = link.costs
-    return replace(
-        link,
-        shift=shift,
-        reversed=is_reversed,
-        costs=tuple(costs),
-        pairs=shift_pairs(length, shift, is_reversed),
-        confidence=None,
-        ambiguous=False,
-    )
 
 
 def link_cycles(

@@ -29,7 +29,7 @@ from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pipeline import PipelineReport
 from herdstudio.core.pose import posing
 from herdstudio.core.pose.kinematics import Placement, Pose
-from herdstudio.core.pose.linking import pick_shift
+from herdstudio.core.pose.linking_cost import pick_shift
 from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
