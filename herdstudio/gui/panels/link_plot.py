@@ -4,7 +4,7 @@ Bars side by side per shift: playing the second view forwards (blue) and backwar
 (violet); the chosen shift is orange. A clear minimum means the two cycles lock in step;
 another bar almost as low (the link's confidence is small) means the link is a guess, and
 the plot says so in its title. Clicking a bar picks that shift and direction by hand
-(``linking.pick_shift``, through the page that owns the plot). The numbers come from
+(``linking_cost.pick_shift``, through the page that owns the plot). The numbers come from
 ``Link.costs_forward`` and ``Link.costs_reversed`` (projects saved before those existed:
 ``Link.costs`` alone).
 """
