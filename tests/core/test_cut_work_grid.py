@@ -8,8 +8,7 @@ import cv2
 import numpy as np
 from factories.herd_synth import CALF_RECT, LEFT_RECT, two_touching
 
-from herdstudio.core.cut import grabcut_steps as cutting
-from herdstudio.core.cut import herd, together
+from herdstudio.core.cut import grabcut_work, herd, together
 from herdstudio.core.cut.initial import shrink
 
 
@@ -25,7 +24,7 @@ def test_shrink_is_area_averaging_and_close_to_it_from_far_larger_images():
 
 def test_on_grid_equals_the_photo_canvas_resampled():
     image, truth = two_touching()
-    work = cutting.Work.of(image, (10, 20, 250, 150), 100)
+    work = grabcut_work.Work.of(image, (10, 20, 250, 150), 100)
     pieces = []
     for label in (1, 2):
         ys, xs = np.nonzero(truth == label)

@@ -72,18 +72,18 @@ Public functions, by module:
   GrabCut colour
 - ``initial.mark_background_like``: A copy of ``labels`` where the most background-like ``free``
   probable-foreground
-- ``grabcut_steps.check_image``: The photo as GrabCut needs it (8-bit RGB or RGBA), or ImageError.
-- ``grabcut_steps.check_rect``: The rectangle as ints clipped to the photo, or MaskError.
-- ``grabcut_steps.grow_over_strokes``: The rectangle grown to hold every foreground stroke.
-- ``grabcut_steps.crop_box``: The photo box GrabCut works on: the rectangle and a margin.
-- ``grabcut_steps.seed_opencv``: Seed OpenCV's RNG, which GrabCut's k-means start draws from.
+- ``grabcut_request.check_image``: The photo as GrabCut needs it (8-bit RGB or RGBA), or ImageError.
+- ``grabcut_request.check_rect``: The rectangle as ints clipped to the photo, or MaskError.
+- ``grabcut_request.grow_over_strokes``: The rectangle grown to hold every foreground stroke.
+- ``grabcut_request.crop_box``: The photo box GrabCut works on: the rectangle and a margin.
+- ``grabcut_request.seed_opencv``: Seed OpenCV's RNG, which GrabCut's k-means start draws from.
 - ``grabcut_steps.iterate``: GrabCut iterations from labels and models, stopping once converged.
 - ``grabcut_steps.fit_models``: GrabCut's colour models fitted to a label map.
 - ``grabcut_steps.refine_labels``: A refine's label map: new strokes painted, GrabCut again.
 - ``grabcut_steps.clean_labels``: The cleaned foreground, written back into the label map.
 - ``grabcut_steps.to_photo``: The working mask at the photo's resolution, sure strokes on top.
-- ``grabcut_steps.new_strokes``: The strokes a stored cut can be refined with, or None.
-- ``grabcut_steps.start_cut``: Check a cut's arguments, seed, find what a refine adds.
+- ``grabcut_request.new_strokes``: The strokes a stored cut can be refined with, or None.
+- ``grabcut_request.start_cut``: Check a cut's arguments, seed, find what a refine adds.
 - ``grabcut_steps.finish_cut``: Final labels to a photo-resolution ``CutResult``.
 - ``segmentation.grabcut``: Cut the animal in ``rect`` (x, y, w, h) out of ``image`` (uint8 RGB;
   alpha ignored).

@@ -17,7 +17,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 
-from herdstudio.core.cut import grabcut_steps as cutting
+from herdstudio.core.cut import grabcut_request, grabcut_work
 from herdstudio.core.cut.herd import HerdOptions, herd_cut
 from herdstudio.core.cut.sam_model import SamModel
 from herdstudio.core.cut.shape_prior import Member
@@ -42,10 +42,10 @@ class CutEngine(Protocol):
         *,
         members: Sequence[Member] = (),
         strokes: Sequence[Stroke] = (),
-        previous: cutting.CutResult | None = None,
+        previous: grabcut_work.CutResult | None = None,
         progress: Progress | None = None,
         rng: RngLike = 0,
-    ) -> cutting.CutResult: ...
+    ) -> grabcut_work.CutResult: ...
 
 
 class GrabCutEngine:
@@ -125,9 +125,13 @@ class SamEngine:
         return self._cache[2]
 
     def cut(self, image, rect, *, members=(), strokes=(), previous=None, progress=None, rng=0):
-        image = cutting.check_image(image)  # ``strokes`` are all of them: a refine is a new cut
+        image = grabcut_request.check_image(
+            image
+        )  # ``strokes`` are all of them: a refine is a new cut
         shape = image.shape[:2]
-        box = cutting.grow_over_strokes(cutting.check_rect(rect, shape), strokes, shape)
+        box = grabcut_request.grow_over_strokes(
+            grabcut_request.check_rect(rect, shape), strokes, shape
+        )
         x, y, w, h = box
         mx, my = round(SAM_MARGIN * w), round(SAM_MARGIN * h)
         crop = (
@@ -172,20 +176,20 @@ def _avoid(mask: np.ndarray, members: Sequence[Member], strokes: Sequence[Stroke
         part &= ~(member.mask & ~sure[my : my + mh, mx : mx + mw])
 
 
-def _result(image, box, crop, mask, strokes) -> cutting.CutResult:
+def _result(image, box, crop, mask, strokes) -> grabcut_work.CutResult:
     """A ``CutResult`` whose state holds the SAM mask as GrabCut labels (for refines)."""
     from herdstudio.core.cut.cleanup import crop_to_mask
 
-    work = cutting.Work.of(image, crop, cutting.DEFAULT_MAX_SIDE)
+    work = grabcut_work.Work.of(image, crop, grabcut_work.DEFAULT_MAX_SIDE)
     h, w = work.pixels.shape[:2]
     x0, y0, x1, y1 = crop
     small = cv2.resize(mask[y0:y1, x0:x1].astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST)
     labels = np.where(small > 0, cv2.GC_PR_FGD, cv2.GC_PR_BGD).astype(np.uint8)
-    state = cutting.CutState(
+    state = grabcut_work.CutState(
         image.shape[:2], box, crop, work.scale_xy, work.pixels, labels, strokes
     )
     cut, bbox = crop_to_mask(mask)
-    return cutting.CutResult(cut, bbox, state)
+    return grabcut_work.CutResult(cut, bbox, state)
 
 
 def load_engine(name: str, model: str | Path | None = None) -> CutEngine:

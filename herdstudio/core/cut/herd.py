@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from herdstudio.core.cut import grabcut_steps as cutting
+from herdstudio.core.cut import grabcut_request, grabcut_steps, grabcut_work
 from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut import segmentation as seg
 from herdstudio.core.cut.cleanup import crop_to_mask, mask_to_bbox
@@ -84,7 +84,7 @@ class HerdOptions:
     shape: bool = True
 
 
-def _working_mask(full: np.ndarray, work: cutting.Work) -> np.ndarray:
+def _working_mask(full: np.ndarray, work: grabcut_work.Work) -> np.ndarray:
     """A photo-sized bool mask resampled onto the crop's working grid."""
     x0, y0, x1, y1 = work.crop
     h, w = work.pixels.shape[:2]
@@ -97,7 +97,7 @@ def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.ran
     samples = []
     for member in members:
         x, y, w, h = member.bbox
-        scale = min(1.0, cutting.DEFAULT_MAX_SIDE / max(w, h))
+        scale = min(1.0, grabcut_work.DEFAULT_MAX_SIDE / max(w, h))
         size = (max(1, round(w * scale)), max(1, round(h * scale)))
         lab = cut_init.working_image(image[y : y + h, x : x + w], size)
         inside = cv2.resize(member.mask.astype(np.uint8), size, interpolation=cv2.INTER_NEAREST)
@@ -115,17 +115,17 @@ def _strip(image: np.ndarray, members: Sequence[Member], count: int, rng: np.ran
 class _Setup:
     """A herd-aware cut's working image, start labels and the herd colour strip below."""
 
-    work: cutting.Work
+    work: grabcut_work.Work
     box: Box
     labels: np.ndarray
     excluded: np.ndarray
-    augmented: cutting.Work
+    augmented: grabcut_work.Work
     extra: int
 
     @classmethod
     def of(cls, image, rect, members, initial, options, max_side, rng) -> _Setup:
         shape = image.shape[:2]
-        work = cutting.Work.of(image, cutting.crop_box(rect, shape), max_side)
+        work = grabcut_work.Work.of(image, grabcut_request.crop_box(rect, shape), max_side)
         box = work.box(rect)
         labels = cut_init.rect_labels(work.pixels.shape[:2], box)
         if initial is not None:  # "edit again": start from the snapshot's own mask
@@ -144,7 +144,7 @@ class _Setup:
         block = np.repeat(strip[-1:], rows * width, axis=0)
         block[: len(strip)] = strip
         pixels = np.concatenate([work.pixels, work.pixels[-1:], block.reshape(rows, width, 3)])
-        augmented = cutting.Work(work.crop, work.scale_xy, np.ascontiguousarray(pixels))
+        augmented = grabcut_work.Work(work.crop, work.scale_xy, np.ascontiguousarray(pixels))
         return cls(work, box, labels, excluded, augmented, rows + 1)
 
     def background_like(self, start: np.ndarray, strokes) -> np.ndarray:
@@ -153,7 +153,7 @@ class _Setup:
         learnt the accepted animals' colours (they are the new animal's colours too)."""
         fit = start.copy()
         fit[self.excluded & (fit == cv2.GC_BGD)] = cv2.GC_PR_FGD
-        background = cutting.fit_models(self.augmented, self.padded(fit))[0]
+        background = grabcut_steps.fit_models(self.augmented, self.padded(fit))[0]
         free = ~self.work.footprint(strokes) & ~self.excluded
         return cut_init.mark_background_like(start, self.work.pixels, background, free)
 
@@ -168,13 +168,15 @@ class _Setup:
     def crop_rows(self, labels: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(labels[: self.work.pixels.shape[0]])
 
-    def run(self, start: np.ndarray, iterations: int, steps: cutting.Steps) -> np.ndarray:
+    def run(self, start: np.ndarray, iterations: int, steps: grabcut_work.Steps) -> np.ndarray:
         """GrabCut from ``start`` on the augmented image; the crop's final labels."""
         labels = self.padded(start)
-        models = cutting.fit_models(self.augmented, labels)
-        return self.crop_rows(cutting.iterate(self.augmented, labels, models, iterations, steps))
+        models = grabcut_steps.fit_models(self.augmented, labels)
+        return self.crop_rows(
+            grabcut_steps.iterate(self.augmented, labels, models, iterations, steps)
+        )
 
-    def seeded(self, strokes, iterations: int, steps: cutting.Steps) -> np.ndarray:
+    def seeded(self, strokes, iterations: int, steps: grabcut_work.Steps) -> np.ndarray:
         """GrabCut again with a sure-foreground core at the rectangle's centre."""
         steps.total += iterations
         start = self.work.paint(cut_init.core_labels(self.labels, self.box), strokes)
@@ -182,7 +184,7 @@ class _Setup:
 
     def evidence(self) -> np.ndarray:
         """The colour log-likelihood ratio (herd vs surroundings) inside the box."""
-        bgd, fgd = cutting.fit_models(self.augmented, self.padded(self.labels.copy()))
+        bgd, fgd = grabcut_steps.fit_models(self.augmented, self.padded(self.labels.copy()))
         x0, y0, x1, y1 = self.box
         inside = self.work.pixels[y0:y1, x0:x1].reshape(-1, 3)
         ratio = cut_init.gmm_log_likelihood(fgd, inside) - cut_init.gmm_log_likelihood(bgd, inside)
@@ -191,9 +193,9 @@ class _Setup:
     def spill_sides(self, labels: np.ndarray) -> list[str]:
         """The rectangle's sides where the cut runs into herd-coloured pixels outside it:
         an animal the user boxed ends inside its box, a neighbour does not."""
-        if not self.extra and np.count_nonzero(labels & 1) < cutting.MIN_SAMPLES:
+        if not self.extra and np.count_nonzero(labels & 1) < grabcut_steps.MIN_SAMPLES:
             return []  # nothing found and no herd colours: no colour model to judge by
-        bgd, fgd = cutting.fit_models(self.augmented, self.padded(labels.copy()))
+        bgd, fgd = grabcut_steps.fit_models(self.augmented, self.padded(labels.copy()))
         pixels = self.work.pixels.reshape(-1, 3)
         ratio = cut_init.gmm_log_likelihood(fgd, pixels) - cut_init.gmm_log_likelihood(bgd, pixels)
         animal = (ratio > 0).reshape(labels.shape[:2]) & ~self.excluded
@@ -257,7 +259,7 @@ def _propose(image, rect, strokes, members, initial, options, iterations, max_si
     if initial is None:
         start = setup.background_like(start, strokes)
     labels = setup.run(start, iterations, steps)
-    again = min(iterations, cutting.RETRY_ITERATIONS)  # the reruns below start near an answer
+    again = min(iterations, grabcut_steps.RETRY_ITERATIONS)  # the reruns below start near an answer
     sides = setup.spill_sides(labels) if members and initial is None else []
     if sides:  # it ran into a neighbour: start again with a band of background there
         steps.total += again
@@ -290,14 +292,14 @@ def herd_cut(
     *,
     members: Sequence[Member] = (),
     strokes: Sequence[Stroke] = (),
-    previous: cutting.CutResult | None = None,
+    previous: grabcut_work.CutResult | None = None,
     initial: np.ndarray | None = None,
     options: HerdOptions = HerdOptions(),  # noqa: B008 - frozen, so safe as a default
     iterations: int = 5,
-    max_side: int = cutting.DEFAULT_MAX_SIDE,
+    max_side: int = grabcut_work.DEFAULT_MAX_SIDE,
     progress: Progress | None = None,
     rng: RngLike = 0,
-) -> cutting.CutResult:
+) -> grabcut_work.CutResult:
     """Cut the animal in ``rect`` with the view's accepted ``members`` as prior.
 
     Without members and ``initial`` this is ``segmentation.grabcut``.
@@ -341,7 +343,9 @@ def herd_cut(
             progress=progress,
             rng=rng,
         )
-    start = cutting.start_cut(image, rect, strokes, previous, iterations, max_side, progress, rng)
+    start = grabcut_request.start_cut(
+        image, rect, strokes, previous, iterations, max_side, progress, rng
+    )
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
     if start.new is None:
         work, labels = _propose(
@@ -357,16 +361,18 @@ def herd_cut(
             generator,
         )
     else:
-        work, labels = cutting.refine_labels(previous.state, start.new, iterations, start.steps)
-    result = cutting.finish_cut(start, work, labels)
+        work, labels = grabcut_steps.refine_labels(
+            previous.state, start.new, iterations, start.steps
+        )
+    result = grabcut_steps.finish_cut(start, work, labels)
     if options.avoid_accepted:
         result = _without_members(result, members, start.strokes)
     return result
 
 
 def _without_members(
-    result: cutting.CutResult, members: Sequence[Member], strokes: Sequence[Stroke]
-) -> cutting.CutResult:
+    result: grabcut_work.CutResult, members: Sequence[Member], strokes: Sequence[Stroke]
+) -> grabcut_work.CutResult:
     """The result minus accepted pixels, except where a foreground stroke paints."""
     if result.is_empty:
         return result
@@ -384,4 +390,4 @@ def _without_members(
     if not (taken & result.mask).any():
         return result
     mask, bbox = crop_to_mask(result.mask & ~taken, offset=(x, y))
-    return cutting.CutResult(mask, bbox, result.state)
+    return grabcut_work.CutResult(mask, bbox, result.state)

@@ -26,8 +26,7 @@ import cv2
 import numpy as np
 
 from herdstudio.core.cut import edges as cut_edges
-from herdstudio.core.cut import expansion
-from herdstudio.core.cut import grabcut_steps as cutting
+from herdstudio.core.cut import expansion, grabcut_request, grabcut_steps, grabcut_work
 from herdstudio.core.cut.cleanup import clean_mask, crop_to_mask, mask_to_bbox
 from herdstudio.core.cut.initial import gmm_log_likelihood
 from herdstudio.core.cut.shape_prior import Member
@@ -83,7 +82,7 @@ def _full(members: Sequence[Member], frame: Box) -> np.ndarray:
     return out
 
 
-def _on_grid(pieces: Sequence[Member], work: cutting.Work) -> np.ndarray:
+def _on_grid(pieces: Sequence[Member], work: grabcut_work.Work) -> np.ndarray:
     """The pieces' pixels resampled onto the working grid."""
     return work.on_grid([(m.mask, m.bbox) for m in pieces])
 
@@ -100,7 +99,7 @@ def _union(boxes: Sequence[Box]) -> Box:
 class _Problem:
     """The working grid, each label's allowed pixels and window, the start labels."""
 
-    work: cutting.Work
+    work: grabcut_work.Work
     allowed: list[np.ndarray]  # per label (0 = background), bool on the grid
     windows: list[expansion.Window | None]
     labels: np.ndarray
@@ -121,8 +120,8 @@ def _setup(image, rects, members, free, strokes, start, max_side) -> _Problem:
     shape = image.shape[:2]
     free_members = [members[i] for i in free]
     locked = [m for i, m in enumerate(members) if i not in set(free)]
-    crop = cutting.crop_box(_union([*rects, *(m.bbox for m in free_members)]), shape)
-    work = cutting.Work.of(image, crop, max_side)
+    crop = grabcut_request.crop_box(_union([*rects, *(m.bbox for m in free_members)]), shape)
+    work = grabcut_work.Work.of(image, crop, max_side)
     grid = work.pixels.shape[:2]
     fixed = _on_grid(locked, work) if locked else np.zeros(grid, bool)
     allowed, centres = [np.ones(grid, bool)], []
@@ -160,7 +159,7 @@ def _setup(image, rects, members, free, strokes, start, max_side) -> _Problem:
     return _Problem(work, allowed, windows, labels, fixed, centres)
 
 
-def _own_labels(allowed, start, count: int, shape, work: cutting.Work, centres) -> np.ndarray:
+def _own_labels(allowed, start, count: int, shape, work: grabcut_work.Work, centres) -> np.ndarray:
     """Start labels from the free members' masks and the ``start`` cuts over them; every
     label is then confined to the start's union (the animals' pixels), and a rectangle
     without a start cut begins with the union's pixels nearest its centre."""
@@ -196,7 +195,7 @@ def _start_labels(allowed: list[np.ndarray], centres, grid: tuple[int, int]) -> 
 
 def _fit(pixels: np.ndarray, others: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
     """GrabCut's foreground GMM (1, 65) fitted to ``pixels`` (N, 3), or None if too few."""
-    if len(pixels) < cutting.MIN_SAMPLES or len(others) < cutting.MIN_SAMPLES:
+    if len(pixels) < grabcut_steps.MIN_SAMPLES or len(others) < grabcut_steps.MIN_SAMPLES:
         return None
     if len(pixels) > SAMPLES:
         pixels = pixels[rng.choice(len(pixels), SAMPLES, replace=False)]
@@ -322,14 +321,14 @@ def joint_cut(
     ImageError, MaskError
         An unusable photo; no rectangle, or one outside the photo.
     """
-    image = cutting.check_image(image)
+    image = grabcut_request.check_image(image)
     if not rects:
         raise MaskError("no rectangle to cut: draw or propose a box around each animal")
     shape = image.shape[:2]
-    boxes = [cutting.check_rect(r, shape) for r in rects]
+    boxes = [grabcut_request.check_rect(r, shape) for r in rects]
     members = list(members)
     generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-    cutting.seed_opencv(rng)
+    grabcut_request.seed_opencv(rng)
     problem = _setup(image, boxes, members, list(free), strokes, start, max_side)
     pairs = expansion.pair_weights(problem.work.pixels, gamma=gamma)
     for step in range(iterations):

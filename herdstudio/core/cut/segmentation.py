@@ -39,21 +39,15 @@ import numpy as np
 
 from herdstudio.core.cut import initial as cut_init
 from herdstudio.core.cut.cleanup import clean_mask, mask_to_bbox
+from herdstudio.core.cut.grabcut_request import crop_box, start_cut
 from herdstudio.core.cut.grabcut_steps import (
-    DEFAULT_MAX_SIDE,
     RETRY_ITERATIONS,
-    Box,
-    CutResult,
-    CutState,
-    Steps,
-    Work,
-    crop_box,
     finish_cut,
     fit_models,
     iterate,
     refine_labels,
-    start_cut,
 )
+from herdstudio.core.cut.grabcut_work import DEFAULT_MAX_SIDE, Box, CutResult, CutState, Steps, Work
 from herdstudio.core.cut.strokes import (
     LABEL_CODES,
     Stroke,

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from herdstudio.core.cut import grabcut_steps as cutting
+from herdstudio.core.cut import grabcut_request, grabcut_steps, grabcut_work
 from herdstudio.core.cut.herd import HerdOptions, herd_cut
 from herdstudio.core.cut.joint import JointResult, joint_cut
 from herdstudio.core.cut.shape_prior import Member
@@ -67,7 +67,7 @@ def _core_taken(members: Sequence[Member], near: Sequence[int], box: Box) -> flo
     return float(core.mean())
 
 
-def _piece(result: cutting.CutResult) -> Member | None:
+def _piece(result: grabcut_work.CutResult) -> Member | None:
     return None if result.is_empty else Member(result.mask, result.bbox)
 
 
@@ -78,7 +78,7 @@ def cut_all(
     members: Sequence[Member] = (),
     free: Sequence[int] = (),
     iterations: int = 5,
-    max_side: int = cutting.DEFAULT_MAX_SIDE,
+    max_side: int = grabcut_work.DEFAULT_MAX_SIDE,
     progress: Progress | None = None,
     rng: RngLike = 0,
 ) -> JointResult:
@@ -109,11 +109,11 @@ def cut_all(
     MaskError
         No box, or a box outside the photo.
     """
-    image = cutting.check_image(image)
+    image = grabcut_request.check_image(image)
     if not rects:
         raise MaskError("no box to cut: draw rectangles or find similar animals first")
     shape = image.shape[:2]
-    boxes = [cutting.check_rect(r, shape) for r in rects]
+    boxes = [grabcut_request.check_rect(r, shape) for r in rects]
     order = sorted(range(len(boxes)), key=lambda i: boxes[i][0])
     herd = list(members)
     start: list[Member | None] = [None] * len(boxes)
@@ -142,10 +142,10 @@ def cut_one(
     free: Sequence[int] = (),
     strokes: Sequence[Stroke] = (),
     iterations: int = 5,
-    max_side: int = cutting.DEFAULT_MAX_SIDE,
+    max_side: int = grabcut_work.DEFAULT_MAX_SIDE,
     progress: Progress | None = None,
     rng: RngLike = 0,
-) -> tuple[cutting.CutResult, JointResult | None]:
+) -> tuple[grabcut_work.CutResult, JointResult | None]:
     """Cut one rectangle, taking its animal back from unlocked cuts (module docstring).
 
     A rectangle that accepted pixels fill entirely counts as empty, not as an error.
@@ -175,7 +175,7 @@ def cut_one(
     MaskError
         As ``herd.herd_cut``, when no unlocked member overlaps the rectangle.
     """
-    box = cutting.check_rect(rect, cutting.check_image(image).shape[:2])
+    box = grabcut_request.check_rect(rect, grabcut_request.check_image(image).shape[:2])
     near = [i for i in free if boxes_overlap(members[i].bbox, box)]
     kwargs = {"strokes": strokes, "iterations": iterations, "max_side": max_side, "rng": rng}
     first = None
@@ -187,7 +187,7 @@ def cut_one(
             raise
     if first is not None and (not first.is_empty or not near):
         return first, None
-    kwargs["iterations"] = min(iterations, cutting.RETRY_ITERATIONS)  # the joint cut follows
+    kwargs["iterations"] = min(iterations, grabcut_steps.RETRY_ITERATIONS)  # the joint cut follows
     again = herd_cut(
         image,
         first.state.rect if first is not None else box,
