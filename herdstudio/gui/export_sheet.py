@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.animate.playback import Playback
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.export.frames import file_stems, frame_paths
 from herdstudio.core.export.sheet import pack_sheet

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import QStandardPaths
 
-from herdstudio.core.animate.sprites import Sprite, SpriteSet, build_sprites, sprites_inputs
+from herdstudio.core.animate.sprite_set import Sprite, SpriteSet, sprites_inputs
+from herdstudio.core.animate.sprites import build_sprites
 from herdstudio.core.project.model import Project
 
 log = logging.getLogger(__name__)

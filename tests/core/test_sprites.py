@@ -9,12 +9,8 @@ import pytest
 from factories.export_synth import draw_animal, synthetic_project
 
 from herdstudio.core.animate.canvas import feather_alpha
-from herdstudio.core.animate.sprites import (
-    Sprite,
-    build_sprites,
-    ground_anchor,
-    sprites_inputs,
-)
+from herdstudio.core.animate.sprite_set import Sprite, sprites_inputs
+from herdstudio.core.animate.sprites import build_sprites, ground_anchor
 from herdstudio.core.animate.tone import match_cycle_colors
 from herdstudio.core.errors import ExportError
 from herdstudio.core.project.model import Cycle, Fit, Parameters, Project, Snapshot, View

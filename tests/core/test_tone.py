@@ -9,7 +9,7 @@ import numpy as np
 from factories.export_synth import synthetic_project
 
 from herdstudio.cli import main
-from herdstudio.core.animate.sprites import Sprite
+from herdstudio.core.animate.sprite_set import Sprite
 from herdstudio.core.animate.tone import (
     coat_of,
     coats_alike,

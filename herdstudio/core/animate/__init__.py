@@ -40,11 +40,12 @@ Public functions, by module:
 - ``timeline.step_durations_ms``: Whole-millisecond durations of the steps, rounded cumulatively.
 - ``playback.replace_sync``: A copy of ``playback`` with one view's sync changed (e.g. a manual
   phase nudge).
-- ``sprites.view_order``: The frames of a view: its cycle's order and kind, else its snapshots in
+- ``sprite_set.view_order``: The frames of a view: its cycle's order and kind, else its snapshots in
   project order.
-- ``sprites.sprites_inputs``: The fingerprint of what ``build_sprites`` would build for this view.
+- ``sprite_set.sprites_inputs``: The fingerprint of what ``build_sprites`` would build for this
+  view.
 - ``sprites.build_sprites``: The sprites of one view in cycle order (see the module docstring).
-- ``sprites.canvas_placement``: A fit's placement on a sprite's canvas, for the overlay.
+- ``sprite_set.canvas_placement``: A fit's placement on a sprite's canvas, for the overlay.
 - ``sprites.ground_anchor``: The ground contact of a mask: its column centroid at the bottom edge
   of the mask.
 - ``tone.opaque_lab``: CIELAB (L* 0-100, a*, b*) of a sprite's opaque pixels.

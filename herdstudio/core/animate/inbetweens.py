@@ -18,7 +18,7 @@ from dataclasses import replace
 
 from herdstudio.core.animate.morph import Morph, MorphMethod, cross_dissolve
 from herdstudio.core.animate.playback import Playback, Sync, Track
-from herdstudio.core.animate.sprites import Sprite, SpriteSet
+from herdstudio.core.animate.sprite_set import Sprite, SpriteSet
 from herdstudio.core.errors import ExportError
 from herdstudio.core.project.model import Progress
 

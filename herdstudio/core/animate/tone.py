@@ -23,7 +23,7 @@ import cv2
 import numpy as np
 
 if TYPE_CHECKING:
-    from herdstudio.core.animate.sprites import Sprite
+    from herdstudio.core.animate.sprite_set import Sprite
 
 MATCH_TOLERANCE = 0.6
 """Frames whose mean lightness (L*, 0-100) is within this of the cycle's (and lightness

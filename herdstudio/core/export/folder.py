@@ -22,7 +22,8 @@ from pathlib import Path
 
 from herdstudio.core.animate.inbetweens import with_inbetweens
 from herdstudio.core.animate.playback import Inbetween, Playback, PlayMode
-from herdstudio.core.animate.sprites import SpriteSet, build_sprites
+from herdstudio.core.animate.sprite_set import SpriteSet
+from herdstudio.core.animate.sprites import build_sprites
 from herdstudio.core.errors import ExportError
 from herdstudio.core.export.bvh import bvh_files, bvh_notes
 from herdstudio.core.export.frames import file_stems, frame_files

@@ -15,7 +15,7 @@ import numpy as np
 from PIL import Image
 
 from herdstudio.core.animate.playback import Playback
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.export.sheet import Sheet
 
 PREVIEW_GAP = 8

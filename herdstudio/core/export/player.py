@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 
 from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.export.sheet import Sheet
 
 

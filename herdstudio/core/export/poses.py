@@ -10,7 +10,7 @@ from collections.abc import Mapping
 
 from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
-from herdstudio.core.animate.sprites import Sprite, SpriteSet
+from herdstudio.core.animate.sprite_set import Sprite, SpriteSet
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.export.frames import frame_paths
 from herdstudio.core.export.link_json import poses_link

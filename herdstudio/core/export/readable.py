@@ -13,7 +13,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.errors import ExportError
 
 Resample = Literal["nearest", "smooth"]

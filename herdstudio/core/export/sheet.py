@@ -26,7 +26,7 @@ import numpy as np
 
 from herdstudio import __version__
 from herdstudio.core.animate.playback import Playback
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.errors import ExportError
 
 MAX_SHEET_WIDTH = 4096

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from herdstudio.core.animate.sprites import SpriteSet, sprites_inputs
+from herdstudio.core.animate.sprite_set import SpriteSet, sprites_inputs
 from herdstudio.core.order.ordering import distances_inputs
 from herdstudio.core.pipeline.steps import same_inputs
 from herdstudio.core.project.model import Distances, Project

@@ -17,7 +17,7 @@ from PySide6.QtGui import QColor, QImage, QPainter, QPen, QPixmap
 
 from herdstudio.core.animate.morph import Morph, cross_dissolve
 from herdstudio.core.animate.playback import Playback, ViewFrame
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.project.model import Progress
 from herdstudio.gui.imaging import to_qimage
 

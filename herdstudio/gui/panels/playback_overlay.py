@@ -11,8 +11,8 @@ from __future__ import annotations
 from PySide6.QtCore import QPointF
 from PySide6.QtGui import QPolygonF
 
-from herdstudio.core.animate.sprites import SpriteSet
-from herdstudio.core.animate.sprites import canvas_placement as sprite_canvas_placement
+from herdstudio.core.animate.sprite_set import SpriteSet
+from herdstudio.core.animate.sprite_set import canvas_placement as sprite_canvas_placement
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.posing import view_template

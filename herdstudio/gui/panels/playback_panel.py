@@ -21,7 +21,7 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.animate.playback import FrameRef, Playback, ViewFrame
-from herdstudio.core.animate.sprites import SpriteSet
+from herdstudio.core.animate.sprite_set import SpriteSet
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pipeline import sprites_current
 from herdstudio.core.project.model import Progress
