@@ -71,7 +71,7 @@ def test_a_half_and_half_herd_has_low_confidence(shared_data):
 @pytest.mark.slow
 def test_coco_597_elephants_all_face_right(shared_data):
     """COCO 597 (read only: its licence allows no derivatives): seven elephants walking right."""
-    from test_motion_path import coco_masks
+    from test_motion_path_projects import coco_masks
 
     estimate = heading.compute_heading(
         herd_project(coco_masks(shared_data, 597, 22), "elephant"), "side"
