@@ -4,8 +4,9 @@
 typed error saying what to change), ``grow_over_strokes`` and ``crop_box`` fix the photo box
 the cut works on, and ``start_cut`` does all of that for ``segmentation.grabcut`` and
 ``herd.herd_cut``, also finding which strokes a stored cut can be refined with
-(``new_strokes``). Kept apart from ``grabcut_steps`` because the joint and together cuts
-check their boxes the same way without running those steps.
+(``new_strokes``). Kept apart from ``grabcut_steps`` because checking a request is its
+own concern: the joint cut checks its boxes the same way, then runs its own graph cut
+instead of those steps.
 """
 
 from __future__ import annotations
