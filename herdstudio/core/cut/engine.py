@@ -125,9 +125,8 @@ class SamEngine:
         return self._cache[2]
 
     def cut(self, image, rect, *, members=(), strokes=(), previous=None, progress=None, rng=0):
-        image = grabcut_request.check_image(
-            image
-        )  # ``strokes`` are all of them: a refine is a new cut
+        # ``strokes`` are all of them: a refine is a new cut
+        image = grabcut_request.check_image(image)
         shape = image.shape[:2]
         box = grabcut_request.grow_over_strokes(
             grabcut_request.check_rect(rect, shape), strokes, shape
