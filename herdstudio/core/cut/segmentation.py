@@ -27,8 +27,9 @@ stored working image, so a refine skips the crop, the reduction and the initiali
 When ``previous`` does not fit (other photo or rectangle, strokes removed, a foreground
 stroke outside the rectangle) the cut starts afresh with all the strokes. GrabCut's k-means
 start is seeded (``rng``), so the same input gives the same mask. The steps shared with
-``herd.herd_cut`` (the checks, the working image, the colour models and iterations, the
-refine, the way back to the photo) are in ``grabcut_steps``.
+``herd.herd_cut`` are in three modules: the checks and the start in ``grabcut_request``,
+the working image and the cut's state in ``grabcut_work``, the colour models, iterations,
+refine and the way back to the photo in ``grabcut_steps``.
 """
 
 from __future__ import annotations
