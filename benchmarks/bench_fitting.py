@@ -34,7 +34,7 @@ from herdstudio.core.pose.fitting import DEFAULT_BUDGET, fit_pose
 from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import render_skeleton
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.disk.imageio import load_mask
 
 DATA = Path(__file__).resolve().parent.parent.parent / "shared" / "data"

@@ -34,13 +34,10 @@ from herdstudio.core.pose.compose import (  # noqa: E402
     compose_rotations,
     tilt_weights,
 )
-from herdstudio.core.pose.kinematics import (  # noqa: E402
-    forward_kinematics,
-    pose_array,
-    view_axis_vector,
-)
+from herdstudio.core.pose.kinematics import forward_kinematics, pose_array  # noqa: E402
 from herdstudio.core.pose.linking import link_views  # noqa: E402
 from herdstudio.core.pose.linking_shared import body_length  # noqa: E402
+from herdstudio.core.pose.view_axes import view_axis_vector  # noqa: E402
 
 GRID = 24  # fitted phases: k / 24 covers every frame of 8- and 12-frame cycles at 12 shifts
 LENGTHS = ((12, 12), (12, 8), (8, 12))

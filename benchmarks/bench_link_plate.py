@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 
 from herdstudio.core.pose import linking, linking_shared  # noqa: E402
-from herdstudio.core.pose.posing import _view_cycle  # noqa: E402
+from herdstudio.core.pose.link_step import _view_cycle  # noqa: E402
 from herdstudio.core.project.disk.io import load_project  # noqa: E402
 
 EXAMPLE = REPO / "examples" / "mastiff-two-views"

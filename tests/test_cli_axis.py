@@ -11,7 +11,7 @@ from PIL import Image
 from herdstudio.cli import main
 from herdstudio.commands.fitting import parse_view
 from herdstudio.core.errors import FitError
-from herdstudio.core.pose.kinematics import axis_about_vertical, axis_degrees, view_basis
+from herdstudio.core.pose.view_axes import axis_about_vertical, axis_degrees, view_basis
 from herdstudio.core.project.disk.io import load_project
 
 

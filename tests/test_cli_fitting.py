@@ -12,7 +12,7 @@ from herdstudio.cli import main
 from herdstudio.core.pose.kinematics import Placement
 from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import render_skeleton
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.disk.atomic import atomic_save_png
 from herdstudio.core.project.disk.imageio import save_mask
 from herdstudio.core.project.model import Cycle, Snapshot

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from herdstudio.core import pipeline
+from herdstudio.core.pose.link_step import _view_cycle, compute_link
 from herdstudio.core.pose.linking import (
     AMBIGUOUS_BELOW,
     _drawn,
@@ -22,7 +23,6 @@ from herdstudio.core.pose.linking import (
     link_observables,
 )
 from herdstudio.core.pose.linking_shared import compared_direction
-from herdstudio.core.pose.posing import _view_cycle, compute_link
 from herdstudio.core.project.disk.io import load_project
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "mastiff-two-views"

@@ -81,7 +81,7 @@ def parse_degrees(text: str) -> float | None:
 
 def parse_view(text: str) -> ViewAxis:
     """``side``/``top``/``front``, ``x,y,z`` or an angle about the vertical (FitError if bad)."""
-    from herdstudio.core.pose.kinematics import axis_about_vertical
+    from herdstudio.core.pose.view_axes import axis_about_vertical
 
     if text in NAMED_AXES:
         return text
@@ -104,8 +104,8 @@ def parse_view(text: str) -> ViewAxis:
 def run_fit(args: argparse.Namespace) -> int:
     """``herdstudio fit``: fit, print, and optionally save an overlay."""
     from herdstudio.core.pose.fitting import DEFAULT_BUDGET, fit_pose
-    from herdstudio.core.pose.kinematics import view_axis_vector
-    from herdstudio.core.pose.skeleton import load_template
+    from herdstudio.core.pose.template_json import load_template
+    from herdstudio.core.pose.view_axes import view_axis_vector
     from herdstudio.core.project.disk.imageio import load_mask
     from herdstudio.core.project.disk.safefile import load_json_file
 
@@ -183,13 +183,13 @@ def run_link(args: argparse.Namespace) -> int:
     """``herdstudio link``: fit what is missing or stale, link, save."""
     from herdstudio.core.export.link_json import poses_link
     from herdstudio.core.pipeline import run_pipeline
-    from herdstudio.core.pose import posing
+    from herdstudio.core.pose import link_step
     from herdstudio.core.project.disk.io import load_project
 
     project = load_project(args.project)
     views = [v for v in project.views if v in project.cycles]
     if len(views) != 2:
-        posing.compute_link(project)  # raises the LinkError that says what is missing
+        link_step.compute_link(project)  # raises the LinkError that says what is missing
         raise LinkError("linking needs exactly two views with a motion cycle")
     report = run_pipeline(project, ("fit", "link"), views=views, sprites=False)
     fitted = [r.key for r in report.records if r.step == "fit" and r.action == "computed"]
@@ -236,7 +236,7 @@ def _relink_by_method(project: Project, views: list[str], method: str) -> None:
     ``ensure`` keeps the link fresh; this only honours the method asked for on the command
     line (``auto`` resolves to ``shared`` unless the two views' axes are nearly parallel).
     """
-    from herdstudio.core.pose import posing
+    from herdstudio.core.pose import link_step
     from herdstudio.core.pose.linking_shared import shared_direction
     from herdstudio.core.project.disk.io import save_project
 
@@ -245,5 +245,5 @@ def _relink_by_method(project: Project, views: list[str], method: str) -> None:
         axes = [project.views[v].axis for v in views]
         wanted = "report" if shared_direction(axes[0], axes[1]) is None else "shared"
     if project.link is not None and project.link.method != wanted:
-        project.link = posing.compute_link(project, method=method)
+        project.link = link_step.compute_link(project, method=method)
         save_project(project)

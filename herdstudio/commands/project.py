@@ -91,7 +91,7 @@ def run_new(args: argparse.Namespace) -> int:
 def angle_axis(text: str) -> str | tuple[float, float, float]:
     """An ``--axis`` angle (``45``, ``-45deg``) as its horizontal vector; other text as given."""
     from herdstudio.commands.fitting import parse_degrees
-    from herdstudio.core.pose.kinematics import axis_about_vertical
+    from herdstudio.core.pose.view_axes import axis_about_vertical
 
     degrees = parse_degrees(text)
     return text if degrees is None else axis_about_vertical(degrees)
@@ -99,7 +99,7 @@ def angle_axis(text: str) -> str | tuple[float, float, float]:
 
 def _warn_unknown_templates(project: Project) -> None:
     """A template name that is neither built in nor a file: fitting will fail until changed."""
-    from herdstudio.core.pose.skeleton import builtin_templates
+    from herdstudio.core.pose.template_json import builtin_templates
     from herdstudio.core.project.check import is_template_path
 
     known = builtin_templates()

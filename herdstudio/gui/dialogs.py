@@ -22,14 +22,10 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.pose.kinematics import (
-    Placement,
-    axis_about_vertical,
-    axis_degrees,
-    skeleton_2d,
-)
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.render import draw_polygons, skeleton_polygons
-from herdstudio.core.pose.skeleton import builtin_templates, load_template
+from herdstudio.core.pose.template_json import builtin_templates, load_template
+from herdstudio.core.pose.view_axes import axis_about_vertical, axis_degrees
 from herdstudio.core.project.model import NAMED_AXES, ViewAxis
 from herdstudio.gui.imaging import to_qpixmap
 from herdstudio.gui.shortcuts import shortcuts_html

@@ -29,11 +29,11 @@ from herdstudio.core.export.bvh import (
 )
 from herdstudio.core.export.folder import export_project
 from herdstudio.core.pipeline import is_current
-from herdstudio.core.pose import posing
+from herdstudio.core.pose import link_step
 from herdstudio.core.pose.compose import compose_rotations, linked_motion, view_motion
 from herdstudio.core.pose.fitting import angles_pose
-from herdstudio.core.pose.kinematics import quat_about
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.quaternions import quat_about
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.model import Cycle, Fit, Project, Snapshot, View
 
 TEMPLATE = load_template("goose")
@@ -127,7 +127,7 @@ def test_one_view_bvh_holds_the_planar_motion(tmp_path):
 
 def test_two_linked_views_give_the_composed_3d_motion(tmp_path):
     project = _project({"side": 12, "top": 8})
-    project.link = posing.compute_link(project)
+    project.link = link_step.compute_link(project)
     assert project.link.method == "shared" and len(project.link.pairs) == 12
     motion, notes = project_motion(project, link_current=is_current(project, "link"))
     assert motion.views == ("side", "top") and motion.frames == 12
@@ -141,7 +141,7 @@ def test_two_linked_views_give_the_composed_3d_motion(tmp_path):
 
 def test_a_stale_link_exports_one_view_and_says_so():
     project = _project({"side": 6, "top": 6})
-    project.link = posing.compute_link(project)
+    project.link = link_step.compute_link(project)
     sid = "top00"
     fit = project.fits[sid]
     project.fits[sid] = Fit(sid, "goose", {}, fit.placement, 0.9, "in")  # a hand edit
@@ -190,7 +190,7 @@ def test_blender_imports_the_bvh_with_every_joint_and_frame(tmp_path):
     if blender is None:
         pytest.skip("Blender is not installed (Debian package 'blender'; .ci/setup-blender)")
     project = _project({"side": 12, "top": 8})
-    project.link = posing.compute_link(project)
+    project.link = link_step.compute_link(project)
     path = tmp_path / "motion.bvh"
     path.write_text(project_bvh(project, link_current=is_current(project, "link"))[0])
     script = tmp_path / "check.py"

@@ -25,8 +25,8 @@ from herdstudio.core.pose.compose_travel import (
     leg_length,
     travel,
 )
-from herdstudio.core.pose.kinematics import quat_about
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.quaternions import quat_about
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.disk.io import load_project
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "mastiff-two-views"

@@ -21,13 +21,9 @@ from herdstudio.core.pose.fit.tilt import (  # noqa: E402
     tilted_chain,
 )
 from herdstudio.core.pose.fitting import fit_pose  # noqa: E402
-from herdstudio.core.pose.kinematics import (  # noqa: E402
-    forward_kinematics,
-    global_rotations,
-    quat_about,
-    skeleton_2d,
-)
+from herdstudio.core.pose.kinematics import forward_kinematics, global_rotations, skeleton_2d  # noqa: E402
 from herdstudio.core.pose.planar import PlanarChain  # noqa: E402
+from herdstudio.core.pose.quaternions import quat_about  # noqa: E402
 
 X = np.array([1.0, 0.0, 0.0])
 

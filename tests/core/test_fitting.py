@@ -12,7 +12,7 @@ from herdstudio.core.pose.fitting import fit_pose, measure_iou
 from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.render import render_skeleton, skeleton_polygons
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
 
 SPREAD = 20.0  # degrees: a plausible pose turns each joint at most this far from rest
 TOLERANCE = 20.0  # degrees, on the picture-plane direction of what an observable joint turns

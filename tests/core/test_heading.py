@@ -12,7 +12,7 @@ from herdstudio.core.pose import facing_vote, heading, posing
 from herdstudio.core.pose.fitting import angles_pose
 from herdstudio.core.pose.kinematics import Placement
 from herdstudio.core.pose.render import render_skeleton
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.model import Project, Snapshot, View
 
 LEGS = ("stifle_r", "stifle_l", "elbow_r", "elbow_l", "hock_r", "knee_r")

@@ -8,20 +8,19 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import FitError
-from herdstudio.core.pose.kinematics import (
-    Placement,
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
+from herdstudio.core.pose.outline import initial_placement
+from herdstudio.core.pose.planar import PlanarChain, joint_limits
+from herdstudio.core.pose.quaternions import (
     quat_about,
     quat_multiply,
     quat_to_matrix,
-    skeleton_2d,
     slerp,
     twist_angle,
-    view_basis,
 )
-from herdstudio.core.pose.outline import initial_placement
-from herdstudio.core.pose.planar import PlanarChain, joint_limits
 from herdstudio.core.pose.render import render_skeleton
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
+from herdstudio.core.pose.view_axes import view_basis
 
 AXES = ["side", "top", "front", (0.3, 0.5, 0.8), (0.0, -1.0, 0.0), (-1.0, 0.2, 0.1)]
 

@@ -21,7 +21,7 @@ with warnings.catch_warnings():  # bvhio 1.5 imports PyGLM as "glm", which PyGLM
 from herdstudio.core.cut.segmentation import grabcut
 from herdstudio.core.export.bvh import project_bvh
 from herdstudio.core.pipeline import is_current, run_pipeline
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.disk.imageio import load_image
 from herdstudio.core.project.model import Project, Snapshot, View
 

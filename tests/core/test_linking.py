@@ -11,8 +11,8 @@ import pytest
 from factories.project_samples import sample_project, write_photos
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose import posing
-from herdstudio.core.pose.kinematics import forward_kinematics, quat_about, view_basis
+from herdstudio.core.pose import link_step
+from herdstudio.core.pose.kinematics import forward_kinematics
 from herdstudio.core.pose.linking import (
     ViewCycle,
     full_cycle,
@@ -34,7 +34,9 @@ from herdstudio.core.pose.linking_shared import (
     observables,
     shared_direction,
 )
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.quaternions import quat_about
+from herdstudio.core.pose.template_json import load_template
+from herdstudio.core.pose.view_axes import view_basis
 from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.core.project.model import Cycle, Project, Snapshot, View
 
@@ -162,30 +164,30 @@ def _fit(sid, pose):
 def test_compute_link_on_a_project():
     a = _cycle(8)
     project = _project({"side": a, "top": np.roll(a, -3, axis=0)}, {"side": "full", "top": "full"})
-    link = posing.compute_link(project)
+    link = link_step.compute_link(project)
     assert link.views == ("side", "top")
     assert link.shift == 5 and not link.reversed
     assert len(link.costs) == 8 and len(link.pairs) == 8
-    assert link.inputs == posing.link_inputs(project)
+    assert link.inputs == link_step.link_inputs(project)
     sid = project.cycles["top"].order[0]
     moved = dict(project.fits[sid].pose, hip_r=(1.0, 0.0, 0.0, 0.0))
     project.fits[sid] = _fit(sid, moved)
-    assert posing.link_inputs(project) != link.inputs  # a hand edit makes the link stale
+    assert link_step.link_inputs(project) != link.inputs  # a hand edit makes the link stale
 
 
 def test_compute_link_says_what_is_missing():
     a = _cycle(6)
     project = _project({"side": a}, {"side": "full"})
     with pytest.raises(LinkError, match="two views"):
-        posing.compute_link(project)
+        link_step.compute_link(project)
     project = _project({"side": a, "top": a}, {"side": "full", "top": "half"})
     del project.cycles["top"]
     with pytest.raises(LinkError, match="top have no motion cycle"):
-        posing.compute_link(project)
+        link_step.compute_link(project)
     project = _project({"side": a, "top": a}, {"side": "full", "top": "full"})
     del project.fits["top02"]
     with pytest.raises(LinkError, match="top02 have no fitted skeleton"):
-        posing.compute_link(project)
+        link_step.compute_link(project)
 
 
 # --- the shared-observable link (issue 12) ----------------------------------------------------
@@ -268,11 +270,11 @@ def test_a_mirrored_half_cycle_does_not_count_the_other_direction_as_a_rival():
 def test_the_project_link_stores_method_both_directions_and_confidence():
     a = _cycle(8)
     project = _project({"side": a, "top": np.roll(a, -3, axis=0)}, {"side": "full", "top": "full"})
-    link = posing.compute_link(project, method="report")
+    link = link_step.compute_link(project, method="report")
     assert link.method == "report" and link.shift == 5
     assert len(link.costs_forward) == len(link.costs_reversed) == 8
     assert link.confidence is not None and 0.0 <= link.confidence <= 1.0
-    assert posing.compute_link(project).method == "shared"
+    assert link_step.compute_link(project).method == "shared"
 
 
 def test_a_saved_link_keeps_method_costs_and_confidence_and_old_files_still_load(tmp_path):
@@ -305,7 +307,7 @@ def test_a_saved_link_keeps_method_costs_and_confidence_and_old_files_still_load
 def test_pick_shift_sets_pairs_and_costs_of_the_chosen_direction():
     a = _cycle(8)
     project = _project({"side": a, "top": np.roll(a, -3, axis=0)}, {"side": "full", "top": "full"})
-    link = posing.compute_link(project)
+    link = link_step.compute_link(project)
     picked = pick_shift(link, 2, True)
     assert picked.pairs == shift_pairs(8, 2, True) and picked.pairs[3] == (3, 7)
     assert picked.costs == link.costs_reversed and picked.confidence is None

@@ -15,7 +15,7 @@ from factories.export_synth import synthetic_project
 from herdstudio.core import pipeline
 from herdstudio.core.errors import Cancelled, OrderingError, TemplateError
 from herdstudio.core.order import ordering
-from herdstudio.core.pose import heading, posing
+from herdstudio.core.pose import heading, link_step, posing
 from herdstudio.core.project.model import (
     Cycle,
     Distances,
@@ -39,8 +39,10 @@ class FakeSteps:
             "compute_cycle",
         ):
             monkeypatch.setattr(ordering, name, getattr(self, name))
-        for name in ("fit_inputs", "compute_fit", "link_inputs", "compute_link"):
+        for name in ("fit_inputs", "compute_fit"):
             monkeypatch.setattr(posing, name, getattr(self, name))
+        for name in ("link_inputs", "compute_link"):
+            monkeypatch.setattr(link_step, name, getattr(self, name))
         for name in ("heading_inputs", "compute_heading"):
             monkeypatch.setattr(heading, name, getattr(self, name))
         self.fail_on: str | None = None

@@ -6,9 +6,9 @@ import math
 
 import pytest
 
-from herdstudio.core.pose.kinematics import axis_about_vertical
 from herdstudio.core.pose.planar import joint_limits
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
+from herdstudio.core.pose.view_axes import axis_about_vertical
 
 DOG = load_template("dog")
 

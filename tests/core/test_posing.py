@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import FitError, TemplateError
-from herdstudio.core.pose import posing
+from herdstudio.core.pose import hand_edits, posing
 from herdstudio.core.pose.kinematics import Placement
 from herdstudio.core.pose.render import iou, render_skeleton
-from herdstudio.core.pose.skeleton import load_template, template_to_json
+from herdstudio.core.pose.template_json import load_template, template_to_json
 from herdstudio.core.project.model import Parameters, Project, Snapshot, View
 
 BBOX = (500, 300, 360, 240)
@@ -74,15 +74,15 @@ def test_fit_inputs_follow_what_the_fit_depends_on(fitted):
 def test_a_hand_edit_is_manual_locked_and_rescored(fitted):
     project, _, fit = fitted[False]
     bent = (math.cos(0.5), 0.0, 0.0, math.sin(0.5))
-    edited = posing.set_joint_rotation(project, fit, "poll", bent)
+    edited = hand_edits.set_joint_rotation(project, fit, "poll", bent)
     assert edited.manual and edited.locked == ("poll",)
     assert edited.pose["poll"] == pytest.approx(bent)
     assert edited.iou < fit.iou
     assert edited.inputs == fit.inputs
     with pytest.raises(TemplateError, match="no joint 'wing'"):
-        posing.set_joint_rotation(project, fit, "wing", bent)
+        hand_edits.set_joint_rotation(project, fit, "wing", bent)
     with pytest.raises(FitError):
-        posing.set_joint_rotation(project, fit, "poll", (0, 0, 0, 0))
+        hand_edits.set_joint_rotation(project, fit, "poll", (0, 0, 0, 0))
 
 
 @pytest.mark.parametrize("flipped", [False, True])
@@ -93,7 +93,7 @@ def test_dragging_a_joint_points_its_bone_at_the_drop(fitted, flipped):
     xy = posing.skeleton_xy(project, fit)
     muzzle, poll = names.index("muzzle"), names.index("poll")
     target = xy[poll] + np.array([60.0, 10.0])
-    dragged = posing.drag_joint(project, fit, "muzzle", target)
+    dragged = hand_edits.drag_joint(project, fit, "muzzle", target)
     assert dragged.locked == ("poll",) and dragged.manual
     after = posing.skeleton_xy(project, dragged)
     direction = after[muzzle] - after[poll]
@@ -102,13 +102,13 @@ def test_dragging_a_joint_points_its_bone_at_the_drop(fitted, flipped):
     assert cosine == pytest.approx(1.0, abs=1e-6)
     np.testing.assert_allclose(after[poll], xy[poll], atol=1e-6)
     with pytest.raises(FitError, match="root"):
-        posing.drag_joint(project, fit, "pelvis", target)
+        hand_edits.drag_joint(project, fit, "pelvis", target)
 
 
 def test_a_refit_keeps_the_locked_joints(fitted):
     project, _, fit = fitted[False]
     bent = (math.cos(0.3), 0.0, 0.0, math.sin(0.3))
-    edited = posing.set_joint_rotation(project, fit, "poll", bent)
+    edited = hand_edits.set_joint_rotation(project, fit, "poll", bent)
     again = posing.refit(project, edited)
     assert again.pose["poll"] == pytest.approx(bent)
     assert again.locked == ("poll",) and again.manual

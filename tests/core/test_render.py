@@ -12,7 +12,7 @@ from herdstudio.core.errors import MaskError
 from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.outline import bone_ellipses
 from herdstudio.core.pose.render import WorkingCanvas, ellipse_polygons, iou, render_skeleton
-from herdstudio.core.pose.skeleton import load_template, template_from_json
+from herdstudio.core.pose.template_json import load_template, template_from_json
 
 STICK = template_from_json(
     {

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from herdstudio.core.errors import TemplateError
-from herdstudio.core.pose.skeleton import (
+from herdstudio.core.pose.template_json import (
     builtin_templates,
     load_template,
     template_from_json,

@@ -27,7 +27,7 @@ from herdstudio.cli import main
 from herdstudio.core.order import ordering
 from herdstudio.core.pipeline import stale_results
 from herdstudio.core.pose import posing
-from herdstudio.core.pose.skeleton import load_template, template_to_json
+from herdstudio.core.pose.template_json import load_template, template_to_json
 from herdstudio.core.project.disk.io import save_project
 from herdstudio.core.project.model import Project
 

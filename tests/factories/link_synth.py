@@ -17,10 +17,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from herdstudio.core.pose.fitting import fit_pose
-from herdstudio.core.pose.kinematics import Placement, quat_about, quat_multiply, skeleton_2d
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.linking import ViewCycle
+from herdstudio.core.pose.quaternions import quat_about, quat_multiply
 from herdstudio.core.pose.render import render_skeleton, skeleton_polygons
-from herdstudio.core.pose.skeleton import Template, load_template
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.template_json import load_template
 
 X, Y, Z = np.eye(3)
 PIXELS_PER_UNIT = 220.0

@@ -86,7 +86,7 @@ def horse_project(folder: Path, n: int = 2, seed: int = 7) -> Project:
     from herdstudio.core.pose.fitting import angles_pose
     from herdstudio.core.pose.kinematics import Placement
     from herdstudio.core.pose.render import render_skeleton
-    from herdstudio.core.pose.skeleton import load_template
+    from herdstudio.core.pose.template_json import load_template
 
     rng = np.random.default_rng(seed)
     template = load_template("horse")

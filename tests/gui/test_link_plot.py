@@ -97,7 +97,7 @@ def test_the_skeleton_panel_links_then_takes_a_hand_picked_shift_undoably(qtbot,
     from PySide6.QtCore import Qt
 
     from herdstudio.core.pose.fitting import angles_pose
-    from herdstudio.core.pose.skeleton import load_template
+    from herdstudio.core.pose.template_json import load_template
     from herdstudio.core.project.model import Cycle, Fit, Snapshot, View
     from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
     from herdstudio.gui.session import Session

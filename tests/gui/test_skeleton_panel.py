@@ -3,7 +3,7 @@ from factories.shell_helpers import bone_point, shown
 from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
-from herdstudio.core.pose.skeleton import load_template, template_to_json
+from herdstudio.core.pose.template_json import load_template, template_to_json
 from herdstudio.core.project.model import Project
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.panels.template_edits import set_offset

@@ -7,7 +7,7 @@ from PySide6.QtCore import QPoint, Qt
 from PySide6.QtTest import QTest
 
 from herdstudio.core.pose.kinematics import forward_kinematics
-from herdstudio.core.pose.skeleton import load_template
+from herdstudio.core.pose.template_json import load_template
 from herdstudio.core.project.model import Project
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.session import Session
@@ -175,7 +175,7 @@ def test_a_core_error_is_shown_whole(qtbot, editor, tmp_path, monkeypatch):
     from PySide6.QtGui import QTextDocument
     from PySide6.QtWidgets import QFileDialog
 
-    from herdstudio.core.pose.skeleton import template_to_json
+    from herdstudio.core.pose.template_json import template_to_json
 
     data = template_to_json(load_template("quadruped"))
     joint = next(j for j in data["joints"] if j["name"] == "stifle_r")

@@ -195,7 +195,7 @@ def test_save_as_refuses_a_folder_with_files_or_inside_the_project(scene):
 @pytest.mark.parametrize("joint", ["neck bone", "neck{", "End Site", "End", "häls", "MOTION"])
 def test_bvh_joint_names_are_one_safe_token_each(scene, joint):
     from herdstudio.core.export.bvh import bvh_text
-    from herdstudio.core.pose.skeleton import load_template
+    from herdstudio.core.pose.template_json import load_template
 
     template = load_template(weird_template(scene, joint))
     frames = 2

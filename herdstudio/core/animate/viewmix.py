@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from herdstudio.core.pose.kinematics import view_axis_vector
+from herdstudio.core.pose.view_axes import view_axis_vector
 from herdstudio.core.project.model import ViewAxis
 
 

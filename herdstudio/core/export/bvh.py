@@ -31,8 +31,8 @@ from herdstudio.core.animate.sprites import ground_anchor
 from herdstudio.core.errors import ExportError, FitError, LinkError, TemplateError
 from herdstudio.core.pose.compose import Motion, linked_motion, view_motion
 from herdstudio.core.pose.compose_travel import travel
-from herdstudio.core.pose.kinematics import view_basis
 from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.view_axes import view_basis
 from herdstudio.core.project.model import Project
 
 ROOT_CHANNELS = "Xposition Yposition Zposition Zrotation Xrotation Yrotation"

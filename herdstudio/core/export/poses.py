@@ -15,7 +15,7 @@ from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.export.frames import frame_paths
 from herdstudio.core.export.link_json import poses_link
 from herdstudio.core.export.sheet import Sheet
-from herdstudio.core.pose.skeleton import load_template, template_to_json
+from herdstudio.core.pose.template_json import load_template, template_to_json
 from herdstudio.core.project.model import Fit, Project
 
 

@@ -9,7 +9,7 @@ from typing import Any
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.order import ordering
 from herdstudio.core.pipeline.report import Status, Step
-from herdstudio.core.pose import heading, posing
+from herdstudio.core.pose import heading, link_step, posing
 from herdstudio.core.project.edit import DELETE, Change
 from herdstudio.core.project.model import TABLE_FIELDS, Progress, Project
 
@@ -70,7 +70,7 @@ def _compute_cycle(project: Project, key: str, progress: Progress | None) -> str
 
 
 def _compute_link(project: Project, _key: str, _progress: Progress | None) -> str:
-    project.link = posing.compute_link(project)
+    project.link = link_step.compute_link(project)
     return ""
 
 
@@ -109,7 +109,7 @@ STEP_TABLE: dict[Step, StepSpec] = {
         StepSpec(
             "link",
             "link",
-            lambda p, _k: posing.link_inputs(p),
+            lambda p, _k: link_step.link_inputs(p),
             _compute_link,
             "the link of the two views is stale",
         ),

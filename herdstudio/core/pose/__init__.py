@@ -88,22 +88,21 @@ Public functions, by module:
   check.
 - ``facing_text.photo_facing``: Which way the view's skeleton faces over a snapshot in the photo.
 - ``facing_text.head_point``: Where the skeleton's head lies on a snapshot's mask as cut.
-- ``kinematics.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
-- ``kinematics.quat_about``: The unit quaternion turning by ``angle`` radians about the unit vector
+- ``quaternions.quat_multiply``: Hamilton product a * b (apply b, then a); works on (..., 4) arrays.
+- ``quaternions.quat_about``: The unit quaternion turning by ``angle`` radians about the unit vector
   ``axis``.
-- ``kinematics.quat_normalize``: q scaled to unit length; ValueError for a zero or non-finite
+- ``quaternions.quat_normalize``: q scaled to unit length; ValueError for a zero or non-finite
   quaternion.
-- ``kinematics.quat_to_matrix``: The 3x3 rotation matrix of a unit quaternion.
-- ``kinematics.twist_angle``: Angle (radians, in (-pi, pi]) of the twist of q about ``axis``
+- ``quaternions.quat_to_matrix``: The 3x3 rotation matrix of a unit quaternion.
+- ``quaternions.twist_angle``: Angle (radians, in (-pi, pi]) of the twist of q about ``axis``
   (swing-twist split).
-- ``kinematics.slerp``: Spherical interpolation from a (t=0) to b (t=1) along the shorter arc.
-- ``kinematics.view_axis_vector``: The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a
+- ``quaternions.slerp``: Spherical interpolation from a (t=0) to b (t=1) along the shorter arc.
+- ``view_axes.view_axis_vector``: The unit view axis of ``"side"``, ``"top"``, ``"front"`` or a
   3-vector.
-- ``kinematics.axis_about_vertical``: The horizontal view axis turned ``degrees`` about the vertical
+- ``view_axes.axis_about_vertical``: The horizontal view axis turned ``degrees`` about the vertical
   from the side view.
-- ``kinematics.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else
-  None.
-- ``kinematics.view_basis``: The picture plane (right, up) of a view axis (see the module table).
+- ``view_axes.axis_degrees``: The angle about the vertical of a (nearly) horizontal axis, else None.
+- ``view_axes.view_basis``: The picture plane (right, up) of a view axis (see the module table).
 - ``planar.limit_view``: The named view whose limits apply to ``axis`` (the nearest one) and its
   sign.
 - ``planar.joint_limits``: Per-joint (min, max) in-plane angles in radians for a view (+-inf:
@@ -170,17 +169,17 @@ Public functions, by module:
 - ``posing.compute_fit``: Fit the view's template to a snapshot (the project's fit method and seed).
 - ``posing.refit``: Refit the unlocked joints of a fit from its current pose (its locked joints
   kept).
-- ``posing.set_joint_rotation``: A copy of ``fit`` with one joint's local rotation replaced (a hand
-  edit).
-- ``posing.drag_joint``: Turn the parent of ``joint`` in the picture plane so that ``joint`` points
-  at ``xy``.
+- ``hand_edits.set_joint_rotation``: A copy of ``fit`` with one joint's local rotation replaced (a
+  hand edit).
+- ``hand_edits.drag_joint``: Turn the parent of ``joint`` in the picture plane so that ``joint``
+  points at ``xy``.
 - ``posing.skeleton_xy``: (J, 2) photo-pixel positions of a fit's joints, in template order (for
   overlays).
 - ``posing.bone_outlines``: Photo-pixel outline (16, 2) of every drawn bone ellipse, keyed by its
   joint.
-- ``posing.link_inputs``: Fingerprint of the two linked views' cycles and of the poses of their
+- ``link_step.link_inputs``: Fingerprint of the two linked views' cycles and of the poses of their
   fits.
-- ``posing.compute_link``: Link the cycles of the project's two views through their fits
+- ``link_step.compute_link``: Link the cycles of the project's two views through their fits
   (``linking.link_views``).
 - ``render.ellipse_polygons``: (N, 16, 2) polygon vertices of N ellipses (centre, (half-length,
   half-width), angle).
@@ -192,12 +191,13 @@ Public functions, by module:
 - ``render.render_skeleton``: The skeleton drawn as filled bone ellipses: a bool mask of ``shape``
   (H, W).
 - ``render.iou``: Intersection over union of two masks of one shape (Eq. 6); 0 if both are empty.
-- ``skeleton.builtin_templates``: Names of the templates shipped in ``resources/skeletons``, sorted.
-- ``skeleton.load_template``: A built-in template by name (``"horse"``) or a template JSON file by
-  path.
-- ``skeleton.template_from_json``: Validate a template's JSON object and build the Template
+- ``template_json.builtin_templates``: Names of the templates shipped in ``resources/skeletons``,
+  sorted.
+- ``template_json.load_template``: A built-in template by name (``"horse"``) or a template JSON file
+  by path.
+- ``template_json.template_from_json``: Validate a template's JSON object and build the Template
   (TemplateError if bad).
-- ``skeleton.template_to_json``: The JSON object of a template (``load_template`` reads it back
+- ``template_json.template_to_json``: The JSON object of a template (``load_template`` reads it back
   unchanged).
 """
 

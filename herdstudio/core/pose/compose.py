@@ -35,11 +35,13 @@ import numpy as np
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.pose.fit.tilt import tilt_joints
-from herdstudio.core.pose.kinematics import pose_array, quat_multiply, view_axis_vector
+from herdstudio.core.pose.kinematics import pose_array
 from herdstudio.core.pose.linking import full_cycle, resample_cycle, resample_positions
 from herdstudio.core.pose.planar import PlanarChain
 from herdstudio.core.pose.posing import view_template
+from herdstudio.core.pose.quaternions import quat_multiply
 from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.view_axes import view_axis_vector
 from herdstudio.core.project.model import Project
 
 FrameSource = tuple[str, str, float]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from herdstudio.core.pose.kinematics import quat_to_matrix
+from herdstudio.core.pose.quaternions import quat_to_matrix
 from herdstudio.core.pose.skeleton import Template
 
 CONTACT_SHARE = 0.25  # of a foot's height range over the cycle, above its lowest

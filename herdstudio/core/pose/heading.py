@@ -27,7 +27,8 @@ from herdstudio.core.pose.facing_vote import (
 )
 from herdstudio.core.pose.kinematics import ViewAxis
 from herdstudio.core.pose.posing import view_template
-from herdstudio.core.pose.skeleton import Template, template_to_json
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.template_json import template_to_json
 from herdstudio.core.progress import span
 from herdstudio.core.project.model import (
     Heading,

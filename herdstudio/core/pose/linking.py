@@ -45,13 +45,14 @@ import numpy as np
 
 from herdstudio.core.errors import LinkError
 from herdstudio.core.order.quality import MIN_FRAMES
-from herdstudio.core.pose.kinematics import Placement, Pose, pose_array, slerp
+from herdstudio.core.pose.kinematics import Placement, Pose, pose_array
 from herdstudio.core.pose.linking_shared import (
     PARALLEL_DEGREES,
     bone_observables,
     compared_direction,
     observables,
 )
+from herdstudio.core.pose.quaternions import slerp
 from herdstudio.core.pose.skeleton import Template
 from herdstudio.core.project.model import CycleKind, Link, ViewAxis
 

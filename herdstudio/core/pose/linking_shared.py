@@ -24,15 +24,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.kinematics import (
-    Placement,
-    Pose,
-    forward_kinematics,
-    skeleton_2d,
-    view_axis_vector,
-    view_basis,
-)
+from herdstudio.core.pose.kinematics import Placement, Pose, forward_kinematics, skeleton_2d
 from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.view_axes import view_axis_vector, view_basis
 from herdstudio.core.project.model import ViewAxis
 
 PARALLEL_DEGREES = 20.0

@@ -13,19 +13,10 @@ import math
 
 import numpy as np
 
-from herdstudio.core.pose.kinematics import (
-    NAMED_VECTORS,
-    Pose,
-    global_rotations,
-    pose_array,
-    quat_about,
-    quat_multiply,
-    quat_normalize,
-    twist_angle,
-    view_axis_vector,
-    view_basis,
-)
+from herdstudio.core.pose.kinematics import Pose, global_rotations, pose_array
+from herdstudio.core.pose.quaternions import quat_about, quat_multiply, quat_normalize, twist_angle
 from herdstudio.core.pose.skeleton import LIMIT_VIEWS, Template
+from herdstudio.core.pose.view_axes import NAMED_VECTORS, view_axis_vector, view_basis
 from herdstudio.core.project.model import ViewAxis
 
 

@@ -1,48 +1,27 @@
-"""Project-level pose steps: fit a snapshot, correct a fit by hand, link two views.
+"""Project-level fitting: a view's template, photo and mask placements, fitting a snapshot.
 
 Fits store their placement in *photo* pixels (the snapshot's bbox offset and its
-``flipped`` mirroring are folded in), so a fit can be drawn straight over the photo;
-the fitter itself works on the snapshot's oriented mask. A hand edit keeps the fit's
-``inputs`` (it is a correction of the current mask, not stale) and sets ``manual``.
+``flipped`` mirroring are folded in), so a fit can be drawn straight over the photo
+(``skeleton_xy``, ``bone_outlines``); the fitter itself works on the snapshot's oriented
+mask. The corrections of a fit by hand (``hand_edits``) and the link of two views
+(``link_step``) build on these steps in modules of their own.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from herdstudio.core.errors import FitError, LinkError, TemplateError
+from herdstudio.core.errors import FitError, TemplateError
 from herdstudio.core.pose import fitting
-from herdstudio.core.pose.kinematics import (
-    Placement,
-    global_rotations,
-    quat_about,
-    quat_multiply,
-    quat_normalize,
-    skeleton_2d,
-    view_basis,
-)
-from herdstudio.core.pose.linking import ViewCycle, link_views
+from herdstudio.core.pose.kinematics import Placement, skeleton_2d
 from herdstudio.core.pose.render import skeleton_polygons
-from herdstudio.core.pose.skeleton import (
-    Template,
-    builtin_templates,
-    load_template,
-    template_to_json,
-)
-from herdstudio.core.project.model import (
-    Fit,
-    Link,
-    Progress,
-    Project,
-    Snapshot,
-    fingerprint,
-    mask_digest,
-)
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.template_json import builtin_templates, load_template, template_to_json
+from herdstudio.core.project.model import Fit, Progress, Project, Snapshot, fingerprint, mask_digest
 
 Quaternion = tuple[float, float, float, float]
 
@@ -288,106 +267,7 @@ def refit(project: Project, fit: Fit, *, progress: Progress | None = None) -> Fi
     return replace(new, manual=fit.manual)
 
 
-# --- manual override --------------------------------------------------------------------------
-
-
-def set_joint_rotation(
-    project: Project, fit: Fit, joint: str, rotation: Sequence[float], *, lock: bool = True
-) -> Fit:
-    """A copy of ``fit`` with one joint's local rotation replaced (a hand edit).
-
-    The IoU is recomputed and the fit is marked ``manual``.
-
-    Parameters
-    ----------
-    project : Project
-        Read only.
-    fit : Fit
-    joint : str
-        The joint's name.
-    rotation : sequence of 4 floats
-        A quaternion (w, x, y, z); normalised here.
-    lock : bool
-        Add the joint to ``locked`` so a refit keeps it.
-
-    Returns
-    -------
-    Fit
-
-    Raises
-    ------
-    FitError
-        For a zero or non-finite quaternion, or an unknown snapshot.
-    TemplateError
-        For an unknown joint.
-    """
-    snapshot = _snapshot(project, fit.snapshot_id)
-    template = view_template(project, snapshot.view)
-    template.index(joint)
-    try:
-        q = quat_normalize(np.asarray(rotation, float).reshape(4))
-    except ValueError as error:
-        raise FitError(f"joint {joint!r}: {error}") from None
-    pose = dict(fit.pose)
-    pose[joint] = tuple(float(c) for c in (q if q[0] >= 0 else -q))
-    locked = tuple(fit.locked) + ((joint,) if lock and joint not in fit.locked else ())
-    return replace(
-        fit,
-        pose=pose,
-        iou=_fit_iou(project, snapshot, template, pose, fit.placement),
-        inputs=fit_inputs(project, fit.snapshot_id),
-        locked=locked,
-        manual=True,
-    )
-
-
-def drag_joint(project: Project, fit: Fit, joint: str, xy: Sequence[float]) -> Fit:
-    """Turn the parent of ``joint`` in the picture plane so that ``joint`` points at ``xy``.
-
-    The parent's rotation is the one edited (and locked), as when dragging a bone's tip.
-
-    Parameters
-    ----------
-    project : Project
-        Read only.
-    fit : Fit
-    joint : str
-        The joint whose handle was dropped.
-    xy : sequence of 2 floats
-        Where it was dropped, photo pixels.
-
-    Returns
-    -------
-    Fit
-        ``fit`` itself when the drop leaves the bone's direction undefined.
-
-    Raises
-    ------
-    FitError
-        For the root (move the placement instead).
-    TemplateError
-        For an unknown joint.
-    """
-    snapshot = _snapshot(project, fit.snapshot_id)
-    view = _view(project, snapshot.view)
-    template = view_template(project, snapshot.view)
-    j = template.index(joint)
-    parent = int(template.parents[j])
-    if parent < 0:
-        raise FitError(f"{joint!r} is the root: move the whole skeleton with the placement")
-    placement = Placement.from_dict(fit.placement)
-    points = placement.apply(skeleton_2d(template, fit.pose, view.axis))
-    now = points[j] - points[parent]
-    wanted = np.asarray(xy, float) - points[parent]
-    if np.linalg.norm(now) < 1e-9 or np.linalg.norm(wanted) < 1e-9:
-        return fit
-    image_delta = math.atan2(wanted[1], wanted[0]) - math.atan2(now[1], now[0])
-    delta = image_delta if placement.flip else -image_delta  # image y points down
-    grand = int(template.parents[parent])
-    frame = np.eye(3) if grand < 0 else global_rotations(template, fit.pose)[grand]
-    axis = frame.T @ view_basis(view.axis).axis
-    q = quat_multiply(quat_about(axis, delta), np.asarray(fit.pose[template.names[parent]]))
-    return set_joint_rotation(project, fit, template.names[parent], q)
+# --- a fit in photo pixels -------------------------------------------------------------------
 
 
 def skeleton_xy(project: Project, fit: Fit) -> np.ndarray:
@@ -426,152 +306,6 @@ def bone_outlines(project: Project, fit: Fit) -> dict[str, np.ndarray]:
     polygons, drawn = skeleton_polygons(template, uv)
     placed = Placement.from_dict(fit.placement).apply(polygons)
     return {template.names[j]: poly for j, poly in zip(drawn, placed, strict=True)}
-
-
-def _fit_iou(project, snapshot, template, pose, placement) -> float:
-    local = mask_placement(snapshot, Placement.from_dict(placement))
-    axis = _view(project, snapshot.view).axis
-    return fitting.measure_iou(template, pose, axis, local, snapshot.oriented_mask())
-
-
-# --- linking ----------------------------------------------------------------------------------
-
-
-LINK_VERSION = "link-2"
-"""Bumped when the linking method changes, so links made by an older method are stale."""
-
-
-def link_inputs(project: Project) -> str:
-    """Fingerprint of what the link reads: both cycles, their fits' poses and placements,
-    the silhouettes (the shared link measures them) and the views' axes.
-
-    Parameters
-    ----------
-    project : Project
-        The first two views with a cycle are read; fewer is not an error.
-
-    Returns
-    -------
-    str
-    """
-    views = _linked_views(project, strict=False)
-    parts = []
-    for view_id in views:
-        cycle = project.cycles[view_id]
-        fits = {}
-        for sid in cycle.order:
-            fit = project.fits.get(sid)
-            snapshot = project.snapshots.get(sid)
-            fits[sid] = (
-                None
-                if fit is None or snapshot is None
-                else [_rounded_pose(fit.pose), fit.placement, mask_digest(snapshot.mask)]
-            )
-        axis = project.views[view_id].axis
-        parts.append([view_id, str(axis), cycle.kind, list(cycle.order), fits])
-    return fingerprint(LINK_VERSION, parts)
-
-
-def compute_link(project: Project, *, method: str = "auto") -> Link:
-    """Link the cycles of the project's two views through their fits (``linking.link_views``).
-
-    Parameters
-    ----------
-    project : Project
-        Read only: exactly two views with a cycle, every snapshot of both cycles fitted.
-    method : {"auto", "shared", "report"}
-        ``"auto"``: the joint positions both views see (Eq. 8 when the axes are nearly
-        parallel); ``"shared"``; or ``"report"`` (Eq. 7-8 on the quaternions).
-
-    Returns
-    -------
-    Link
-        The shift and direction that best align the two cycles, the cost of every shift in
-        both directions, the confidence and the frame pairs.
-
-    Raises
-    ------
-    LinkError
-        Not exactly two views with a cycle, unfitted snapshots, or templates with no
-        joint in common; the message says which.
-    """
-    first, second = _linked_views(project, strict=True)
-    joints = _shared_joints(project, first, second)
-    cycles = [_view_cycle(project, view_id) for view_id in (first, second)]
-    result = link_views(cycles[0], cycles[1], method=method, joints=joints)
-    return Link(
-        views=(first, second),
-        shift=result.shift,
-        reversed=result.reversed,
-        costs=tuple(float(c) for c in result.costs),
-        pairs=result.pairs,
-        inputs=link_inputs(project),
-        method=result.method,
-        costs_forward=tuple(float(c) for c in result.costs_forward),
-        costs_reversed=tuple(float(c) for c in result.costs_reversed),
-        confidence=result.confidence,
-        ambiguous=result.ambiguous,
-    )
-
-
-def _linked_views(project: Project, *, strict: bool) -> list[str]:
-    with_cycles = [v for v in project.views if v in project.cycles]
-    if len(with_cycles) == 2 or not strict:
-        return with_cycles[:2]
-    if len(project.views) < 2:
-        raise LinkError(
-            f"linking needs two views (say side and top); this project has {len(project.views)}"
-        )
-    if len(with_cycles) < 2:
-        missing = [v for v in project.views if v not in project.cycles]
-        raise LinkError(
-            f"view(s) {', '.join(missing)} have no motion cycle yet: order their snapshots first"
-        )
-    raise LinkError(
-        f"linking needs exactly two views with a cycle; this project has {len(with_cycles)} "
-        f"({', '.join(with_cycles)})"
-    )
-
-
-def _shared_joints(project: Project, first: str, second: str) -> list[str]:
-    names_a = view_template(project, first).names
-    names_b = set(view_template(project, second).names)
-    shared = [n for n in names_a if n in names_b]
-    if not shared:
-        raise LinkError(f"views {first!r} and {second!r} use templates with no joint in common")
-    return shared
-
-
-def _view_cycle(project: Project, view_id: str) -> ViewCycle:
-    """A view's cycle for linking: fitted poses, silhouettes and placements on them."""
-    order = _fitted_order(project, view_id)
-    snapshots = [project.snapshots[sid] for sid in order]
-    return ViewCycle(
-        view_template(project, view_id),
-        project.views[view_id].axis,
-        [project.fits[sid].pose for sid in order],
-        project.cycles[view_id].kind,
-        masks=[snapshot.oriented_mask() for snapshot in snapshots],
-        placements=[
-            mask_placement(snapshot, Placement.from_dict(project.fits[snapshot.id].placement))
-            for snapshot in snapshots
-        ],
-    )
-
-
-def _fitted_order(project: Project, view_id: str) -> tuple[str, ...]:
-    order = project.cycles[view_id].order
-    missing = [sid for sid in order if sid not in project.fits]
-    if missing:
-        raise LinkError(
-            f"view {view_id!r}: snapshot(s) {', '.join(missing)} have no fitted skeleton; "
-            "fit them first"
-        )
-    return tuple(order)
-
-
-def _rounded_pose(pose: Mapping[str, Sequence[float]]) -> dict[str, list[float]]:
-    return {name: [round(float(c), 6) for c in q] for name, q in sorted(pose.items())}
 
 
 def _snapshot(project: Project, snapshot_id: str) -> Snapshot:

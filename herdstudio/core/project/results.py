@@ -169,7 +169,7 @@ class Link:
         Frame ``i`` of ``views[0]`` pairs with frame ``pairs[i][1]`` of ``views[1]``, after
         both cycles are made full and resampled to a common length.
     inputs : str
-        The fingerprint it was computed from (``posing.link_inputs``).
+        The fingerprint it was computed from (``link_step.link_inputs``).
     method : {"report", "shared"}
         Eq. 8, or the joint positions both views see.
     costs_forward, costs_reversed : tuple of float

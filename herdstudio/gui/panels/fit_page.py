@@ -1,7 +1,7 @@
 """The fit page of the skeleton panel: each snapshot's fitted skeleton, corrected by hand.
 
 Fitting is the core's (``core.posing.compute_fit``, run in the JobRunner); so is the
-link between two views (``posing.compute_link``). By hand the user drags a bone to turn
+link between two views (``link_step.compute_link``). By hand the user drags a bone to turn
 it (the fit becomes ``manual``), locks joints, and refits the unlocked rest from the
 current pose. Each of those is one undoable session edit.
 """
@@ -27,7 +27,7 @@ from PySide6.QtWidgets import (
 from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pipeline import PipelineReport
-from herdstudio.core.pose import posing
+from herdstudio.core.pose import hand_edits, link_step, posing
 from herdstudio.core.pose.kinematics import Placement, Pose
 from herdstudio.core.pose.linking import pick_shift
 from herdstudio.core.project.model import Fit, Progress
@@ -290,7 +290,7 @@ class FitPage(QWidget):
         if fit is None:
             return
         self._iou_timer.stop()
-        new = posing.set_joint_rotation(self.session.project, fit, joint, pose[joint])
+        new = hand_edits.set_joint_rotation(self.session.project, fit, joint, pose[joint])
         self.selected_joint = joint
         self.session.edit(f"Turn {joint} of {sid}", [("fits", sid, new)])
 
@@ -391,7 +391,7 @@ class FitPage(QWidget):
         def done(link) -> None:
             self.session.edit("Link the two views", [("link", "", link)])
 
-        self.runner.run(LINK_JOB, lambda _p: posing.compute_link(project), done)
+        self.runner.run(LINK_JOB, lambda _p: link_step.compute_link(project), done)
 
     def pick_link_shift(self, shift: int, reversed_: bool) -> None:
         """Set the link to a shift and direction the user clicked in the link plot (undoable)."""
@@ -411,7 +411,7 @@ class FitPage(QWidget):
         if fit is None or self._pending_pose is None or self._pending_joint is None:
             return
         joint, pose = self._pending_joint, self._pending_pose
-        preview = posing.set_joint_rotation(self.session.project, fit, joint, pose[joint])
+        preview = hand_edits.set_joint_rotation(self.session.project, fit, joint, pose[joint])
         self.preview_iou = preview.iou
         self.iou_label.setText(f"IoU {self.preview_iou:.3f} (was {fit.iou:.3f})")
 

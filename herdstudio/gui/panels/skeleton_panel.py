@@ -15,7 +15,7 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QTabWidget, QVBo
 
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose.posing import view_template
-from herdstudio.core.pose.skeleton import builtin_templates, load_template, template_to_json
+from herdstudio.core.pose.template_json import builtin_templates, load_template, template_to_json
 from herdstudio.gui.panels.fit_page import FitPage
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.session import Session

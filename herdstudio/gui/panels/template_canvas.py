@@ -39,9 +39,10 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import TemplateError
-from herdstudio.core.pose.kinematics import forward_kinematics, view_basis
+from herdstudio.core.pose.kinematics import forward_kinematics
 from herdstudio.core.pose.render import skeleton_polygons
 from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.view_axes import view_basis
 from herdstudio.core.project.model import ViewAxis
 from herdstudio.gui.panels.template_edits import set_offset
 

@@ -38,12 +38,8 @@ from PySide6.QtWidgets import (
 )
 
 from herdstudio.core.errors import HerdstudioError
-from herdstudio.core.pose.skeleton import (
-    Template,
-    builtin_templates,
-    load_template,
-    template_to_json,
-)
+from herdstudio.core.pose.skeleton import Template
+from herdstudio.core.pose.template_json import builtin_templates, load_template, template_to_json
 from herdstudio.core.project.disk.atomic import atomic_write_json
 from herdstudio.core.project.model import NAMED_AXES
 from herdstudio.core.project.outputs import check_template_output

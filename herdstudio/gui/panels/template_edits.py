@@ -14,7 +14,8 @@ from collections.abc import Callable, Mapping
 import numpy as np
 
 from herdstudio.core.errors import TemplateError
-from herdstudio.core.pose.skeleton import Joint, Template, template_from_json, template_to_json
+from herdstudio.core.pose.skeleton import Joint, Template
+from herdstudio.core.pose.template_json import template_from_json, template_to_json
 
 Vector = tuple[float, float, float]
 

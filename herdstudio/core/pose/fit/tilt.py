@@ -22,8 +22,8 @@ import math
 
 import numpy as np
 
-from herdstudio.core.pose.kinematics import quat_about, quat_multiply, quat_normalize
 from herdstudio.core.pose.planar import PlanarChain, joint_limits
+from herdstudio.core.pose.quaternions import quat_about, quat_multiply, quat_normalize
 
 DEPTH_MIN, DEPTH_MAX = 0.25, 0.97  # |depth| / length of the bones a joint may tilt
 UNLIMITED = math.radians(60.0)  # the tilt range of a joint without limits for that view
