@@ -15,7 +15,7 @@ from typing import TypeVar
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.kinematics import slerp
+from herdstudio.core.pose.quaternions import slerp
 from herdstudio.core.project.model import CycleKind
 
 T = TypeVar("T")
