@@ -15,7 +15,7 @@ subprocess writes the sprites; everything is measured here with the same code:
 - *spread* and *jump* of the frames' outline centre (alpha centroid) and body centre
   (silhouette trunk), as a share of the sprite width: ``bench_herd_animation.centre_stats``
   (the measure of issue 11, RESULTS.md), wrap-around included for full cycles; with each
-  tree's default sizes, and with the photo's sizes (``normalize_scale=False``) too; the
+  tree's default sizes, and with the photo's sizes (``normalize_size=False``) too; the
   animals' widths in the frames (the "pulse"), and the outline measures as a share of
   the median animal's width (a canvas grown by one big animal shrinks the others);
 - *colour change* of every sprite against its cut-out (the same sprite built with tone
@@ -194,6 +194,14 @@ def worker(image_id: int, out: Path) -> None:
     run_and_save(project, names, out)
 
 
+def _size_keyword(build_sprites) -> str:
+    """``build_sprites``' size switch: ``normalize_size`` (``normalize_scale`` in older trees)."""
+    import inspect
+
+    names = inspect.signature(build_sprites).parameters
+    return "normalize_size" if "normalize_size" in names else "normalize_scale"
+
+
 def run_and_save(project, names: dict[str, str], out: Path) -> None:
     """Run the pipeline on ``project``; save its sprites (``out``.npz) and facts (.json)."""
     from herdstudio.core.animate.sprites import build_sprites
@@ -214,7 +222,8 @@ def run_and_save(project, names: dict[str, str], out: Path) -> None:
     cycle = project.cycles["side"]
     frames = {"default": report.sprites["side"]}
     frames["raw"] = build_sprites(project, "side", match_colors=False)
-    frames["photo_sizes"] = build_sprites(project, "side", normalize_scale=False)
+    keep_sizes = {_size_keyword(build_sprites): False}  # the photo's sizes
+    frames["photo_sizes"] = build_sprites(project, "side", **keep_sizes)
     arrays = {
         f"{kind}_{i}": s.rgba for kind, sset in frames.items() for i, s in enumerate(sset.sprites)
     }
