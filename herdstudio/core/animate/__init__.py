@@ -28,7 +28,7 @@ Public functions, by module:
 - ``viewmix.mix_weight``: Weight of the second view: 0 near the first axis, 1 near the second,
   smoothstep between.
 - ``viewmix.axis_vector``: Unit animal-to-camera direction of a named or custom axis
-  (``kinematics``' convention).
+  (``view_axes``' convention).
 - ``viewmix.axis_angle``: Degrees between the first two axes (0 with fewer than two).
 - ``viewmix.view_mix``: Weights of the first two views at an angle from the first view's axis.
 - ``tracks.sync_from_link``: Per-view ``Sync`` from a link between two views (others start at 0).

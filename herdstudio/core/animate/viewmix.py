@@ -65,7 +65,7 @@ def mix_weight(angle: float, span: float, crossfade: float) -> float:
 
 
 def axis_vector(axis: ViewAxis) -> np.ndarray:
-    """Unit animal-to-camera direction of a named or custom axis (``kinematics``' convention).
+    """Unit animal-to-camera direction of a named or custom axis (``view_axes``' convention).
 
     Parameters
     ----------

@@ -130,7 +130,7 @@ def fit_pose(
     mask : (H, W) bool ndarray
         The silhouette, True = the animal.
     axis : str or (x, y, z)
-        The direction from the animal to the camera (``kinematics`` conventions).
+        The direction from the animal to the camera (``view_axes`` conventions).
     method : {"default", "random"}
         The search; ``"random"`` is the report's.
     init : dict of str to (w, x, y, z), optional
