@@ -69,7 +69,7 @@ def decompose(image, animals) -> np.ndarray:
     return np.mean(rows, axis=0)
 
 
-def colour_ceiling(image, rect, truth) -> float:
+def color_ceiling(image, rect, truth) -> float:
     """IoU of one cut from the rectangle with colour models fitted to the true mask."""
     x, y, w, h = rect
     height, width = image.shape[:2]
@@ -111,7 +111,7 @@ def main() -> int:
         if not animals:
             continue
         parts = decompose(image, animals)
-        ceiling = [colour_ceiling(image, rect, truth) for rect, truth in animals]
+        ceiling = [color_ceiling(image, rect, truth) for rect, truth in animals]
         totals += [parts] * len(animals)
         ceilings += ceiling
         cells = " | ".join(f"{v:.3f}" for v in parts)

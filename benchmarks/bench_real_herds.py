@@ -20,7 +20,7 @@ subprocess writes the sprites; everything is measured here with the same code:
   the median animal's width (a canvas grown by one big animal shrinks the others);
 - *colour change* of every sprite against its cut-out (the same sprite built with tone
   matching off): CIELAB ΔE of the mean colour and of the histograms
-  (``tone.colour_change``), the largest over the photo's sprites; and whether the
+  (``tone.color_change``), the largest over the photo's sprites; and whether the
   herd's coats differ by this tree's rule (``tone.coats_alike``);
 - *mask pieces*: the largest share of a snapshot's mask outside its largest piece, the
   largest share left out of the shape distances, and how many raw Python warnings the
@@ -296,7 +296,7 @@ def measure(facts: dict, frames: dict[str, list[np.ndarray]]) -> dict[str, objec
     """The table's numbers for one photo and one tree."""
     from bench_herd_animation import centre_stats
 
-    from herdstudio.core.animate.tone import coat_of, coats_alike, colour_change
+    from herdstudio.core.animate.tone import coat_of, coats_alike, color_change
 
     closed = facts["kind"] == "full"
     out: dict[str, object] = {"frames": f"{facts['frames']} ({facts['kind']})"}
@@ -312,7 +312,7 @@ def measure(facts: dict, frames: dict[str, list[np.ndarray]]) -> dict[str, objec
         out[f"outline spread / jump of the median animal's width, {key}"] = (
             f"{100 * stats['spread'] * per_animal:.1f} / {100 * stats['jump'] * per_animal:.1f}"
         )
-    changes = [colour_change(r, m) for r, m in zip(frames["raw"], frames["default"], strict=True)]
+    changes = [color_change(r, m) for r, m in zip(frames["raw"], frames["default"], strict=True)]
     out["ΔE mean colour (max)"] = max(c[0] for c in changes)
     out["ΔE histogram (max)"] = max(c[1] for c in changes)
     coats = [c for c in (coat_of(r) for r in frames["raw"]) if c is not None]

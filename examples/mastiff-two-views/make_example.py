@@ -263,8 +263,8 @@ def check_overlay(folder: Path, view: str, out: Path) -> None:
     _, cells = crop_view(cv2.imread(str(PLATE)), VIEWS[view][0])
     for cell, strokes in zip(cells, STROKES[view], strict=True):
         for kind, sx, sy, radius in strokes:
-            colour = (0, 255, 0) if kind == "fg" else (255, 128, 0)
-            cv2.circle(image, (cell[0] + sx, cell[1] + sy), radius, colour, 1)
+            color = (0, 255, 0) if kind == "fg" else (255, 128, 0)
+            cv2.circle(image, (cell[0] + sx, cell[1] + sy), radius, color, 1)
     cv2.imwrite(str(out), cv2.resize(image, None, fx=2, fy=2, interpolation=cv2.INTER_CUBIC))
 
 

@@ -123,7 +123,7 @@ def _export_options(parser: argparse.ArgumentParser) -> None:
     readable.add_argument(
         "--no-match-colours",
         "--no-match-colors",
-        dest="match_colours",
+        dest="match_colors",
         action="store_false",
         default=None,
         help="keep each frame's own tone (default: matched across the cycle where it differs)",
@@ -227,7 +227,7 @@ def _timing(args: argparse.Namespace) -> dict:
         "inbetweens": args.inbetweens,
         "overwrite": args.overwrite,
         "readable": readable,
-        "match_colors": args.match_colours,
+        "match_colors": args.match_colors,
         "normalize_size": args.normalize_size,
     }
 

@@ -45,7 +45,7 @@ def _spy_spill_sides(monkeypatch) -> list[tuple[int, int, list[str]]]:
 
 @pytest.mark.parametrize("shape", [True, False], ids=["shape prior on", "shape prior off"])
 @pytest.mark.parametrize("where", ["inside an accepted animal", "a photo of plain grass"])
-def test_colour_off_with_members_on_a_box_with_nothing_in_it(accepted, monkeypatch, shape, where):
+def test_color_off_with_members_on_a_box_with_nothing_in_it(accepted, monkeypatch, shape, where):
     image, members = accepted
     rect = _inside(members[0])
     if where == "a photo of plain grass":
@@ -53,7 +53,7 @@ def test_colour_off_with_members_on_a_box_with_nothing_in_it(accepted, monkeypat
         image[:] = GRASS
         rect = (100, 40, 80, 60)
     calls = _spy_spill_sides(monkeypatch)
-    options = herd.HerdOptions(colour=False, shape=shape)
+    options = herd.HerdOptions(color=False, shape=shape)
     result = herd.herd_cut(image, rect, members=members, options=options)
     extra, samples, sides = calls[0]
     assert extra == 0 and samples < 10 and sides == []  # the early return was taken

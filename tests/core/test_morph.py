@@ -10,9 +10,9 @@ from herdstudio.core.animate.morph import Morph, align_cyclic, cross_dissolve, i
 from herdstudio.core.errors import HerdstudioError
 
 
-def disc(cx: float, cy: float, r: float, colour=(200, 40, 40), size=(60, 100)) -> np.ndarray:
+def disc(cx: float, cy: float, r: float, color=(200, 40, 40), size=(60, 100)) -> np.ndarray:
     rgba = np.zeros((*size, 4), np.uint8)
-    cv2.circle(rgba, (round(cx), round(cy)), round(r), (*colour, 255), -1)
+    cv2.circle(rgba, (round(cx), round(cy)), round(r), (*color, 255), -1)
     return rgba
 
 
@@ -22,14 +22,14 @@ def centroid(rgba: np.ndarray) -> np.ndarray:
 
 
 def test_dissolve_ends_and_middle():
-    a, b = disc(30, 30, 10), disc(70, 30, 10, colour=(20, 20, 220))
+    a, b = disc(30, 30, 10), disc(70, 30, 10, color=(20, 20, 220))
     assert np.array_equal(cross_dissolve(a, b, 0), a)
     assert np.array_equal(cross_dissolve(a, b, 1), b)
     mid = cross_dissolve(a, b, 0.5)
     assert mid[30, 30, 3] == 128 and mid[30, 70, 3] == 128
 
 
-def test_dissolve_with_transparency_keeps_the_colour():
+def test_dissolve_with_transparency_keeps_the_color():
     a = disc(50, 30, 20)
     empty = np.zeros_like(a)
     half = cross_dissolve(a, empty, 0.5)

@@ -155,7 +155,7 @@ def test_a_flat_photo_gets_no_proposals():
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_an_animal_of_another_colour_but_the_same_shape_is_found(seed):
+def test_an_animal_of_another_color_but_the_same_shape_is_found(seed):
     """A pale animal in a dark herd (a white sheep beside the black one that was cut): the
     colour evidence does not see it, the accepted animal's outline does."""
     rng = np.random.default_rng(seed)

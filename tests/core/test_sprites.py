@@ -127,7 +127,7 @@ def test_max_side_caps_the_canvas():
     assert sprites.scale < 1
 
 
-def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
+def test_color_matching_moves_each_sprite_toward_the_cycle_mean():
     base = np.zeros((20, 20, 4), np.uint8)
     base[5:15, 5:15] = (100, 100, 100, 255)
     bright = base.copy()
@@ -139,7 +139,7 @@ def test_colour_matching_moves_each_sprite_toward_the_cycle_mean():
     assert np.all(matched[0].rgba[0, 0] == 0)
 
 
-def test_colour_matching_keeps_the_placement_for_overlays():
+def test_color_matching_keeps_the_placement_for_overlays():
     base = np.zeros((20, 20, 4), np.uint8)
     base[5:15, 5:15] = (100, 100, 100, 255)
     bright = base.copy()

@@ -13,7 +13,7 @@ from herdstudio.core.animate.sprite_set import Sprite
 from herdstudio.core.animate.tone import (
     coat_of,
     coats_alike,
-    colour_change,
+    color_change,
     match_cycle_colors,
     opaque_lab,
 )
@@ -105,8 +105,8 @@ def test_one_coat_in_unlike_light_is_matched_in_lightness_only():
         assert np.allclose(a[1:], b[1:], atol=1.5)
 
 
-def test_colour_change_is_zero_for_the_same_pixels_and_grows_with_a_shift():
+def test_color_change_is_zero_for_the_same_pixels_and_grows_with_a_shift():
     rgba = flat(BROWN)
-    assert colour_change(rgba, rgba) == (0.0, 0.0)
-    mean, hist = colour_change(rgba, flat(WHITE))
+    assert color_change(rgba, rgba) == (0.0, 0.0)
+    mean, hist = color_change(rgba, flat(WHITE))
     assert mean > 40 and hist > 40

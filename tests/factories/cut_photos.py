@@ -21,6 +21,6 @@ def leg_photo(seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
     labels = np.zeros((140, 120), np.uint8)
     cv2.ellipse(labels, (60, 35), (40, 20), 0, 0, 360, 1, -1)
     labels[50:115, 57:64] = 2  # the leg
-    colours = np.array([(70, 140, 60), (140, 90, 50), (140, 90, 50)], np.float64)
-    image = colours[labels] + rng.normal(0, 5, (140, 120, 3))
+    colors = np.array([(70, 140, 60), (140, 90, 50), (140, 90, 50)], np.float64)
+    image = colors[labels] + rng.normal(0, 5, (140, 120, 3))
     return np.clip(image, 0, 255).astype(np.uint8), labels == 2

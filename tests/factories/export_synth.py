@@ -64,9 +64,9 @@ def _photo_and_snapshots(
             cx = mask.shape[1] - cx
         h, w = mask.shape
         y = 8 + int(rng.integers(0, 8))
-        colour = np.array([120 + 8 * i, 80 + 5 * i, 50], np.uint8)
+        color = np.array([120 + 8 * i, 80 + 5 * i, 50], np.uint8)
         region = photo[y : y + h, x : x + w]
-        region[mask] = colour
+        region[mask] = color
         region[mask] = np.clip(
             region[mask].astype(int) + rng.integers(-12, 12, (mask.sum(), 3)), 0, 255
         )

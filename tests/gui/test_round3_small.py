@@ -87,23 +87,23 @@ def _mask(w=30, h=24):
     return mask
 
 
-def test_snapshot_colours_stay_after_a_delete(qtbot, tmp_path):
+def test_snapshot_colors_stay_after_a_delete(qtbot, tmp_path):
     session = Session(one_view_project(write_photo(tmp_path / "herd.png")))
     panel, runner = shown_cut_panel(qtbot, session)
     for k in range(3):
         add_snapshot(session, "side", _mask(), (10 + 60 * k, 20, 30, 24))
-    colours = {
+    colors = {
         sid: panel.overlays.snapshot_items(sid).label.brush().color().name()
         for sid in ("s01", "s02", "s03")
     }
-    assert len(set(colours.values())) == 3
+    assert len(set(colors.values())) == 3
     panel.snapshots.select("s01")
     delete = panel.snapshots.actions_by_name["delete"].associatedObjects()
     button = next(w for w in delete if isinstance(w, QToolButton))
     qtbot.mouseClick(button, LEFT)
     assert "s01" not in session.project.snapshots
     for sid in ("s02", "s03"):
-        assert panel.overlays.snapshot_items(sid).label.brush().color().name() == colours[sid]
+        assert panel.overlays.snapshot_items(sid).label.brush().color().name() == colors[sid]
     runner.wait(5000)
 
 

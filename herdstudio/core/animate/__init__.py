@@ -58,7 +58,7 @@ Public functions, by module:
 - ``tone.coats_alike``: True when no two frames' coats differ (then matching evens the light).
 - ``tone.match_cycle_colors``: Bring each sprite's lightness to the cycle's where the coats are
   alike; hue kept.
-- ``tone.colour_change``: CIELAB ΔE of the mean colours and of the histograms of two sprites.
+- ``tone.color_change``: CIELAB ΔE of the mean colours and of the histograms of two sprites.
 - ``sprites.build_all_sprites``: ``build_sprites`` for every view that has frames, keyed by view
   id.
 """

@@ -43,9 +43,9 @@ def cross_dissolve(a: np.ndarray, b: np.ndarray, t: float) -> np.ndarray:
     t = float(np.clip(t, 0.0, 1.0))
     fa, fb = a.astype(np.float32) / 255.0, b.astype(np.float32) / 255.0
     alpha = (1 - t) * fa[..., 3:] + t * fb[..., 3:]
-    colour = (1 - t) * fa[..., :3] * fa[..., 3:] + t * fb[..., :3] * fb[..., 3:]
-    colour = np.divide(colour, alpha, out=np.zeros_like(colour), where=alpha > 1e-6)
-    out = np.concatenate([colour, alpha], axis=2)
+    color = (1 - t) * fa[..., :3] * fa[..., 3:] + t * fb[..., :3] * fb[..., 3:]
+    color = np.divide(color, alpha, out=np.zeros_like(color), where=alpha > 1e-6)
+    out = np.concatenate([color, alpha], axis=2)
     return np.round(np.clip(out, 0, 1) * 255).astype(np.uint8)
 
 
@@ -210,8 +210,8 @@ def _premultiply(rgba: np.ndarray) -> np.ndarray:
 
 def _unpremultiply(f: np.ndarray) -> np.ndarray:
     alpha = f[..., 3:]
-    colour = np.divide(f[..., :3], alpha, out=np.zeros_like(f[..., :3]), where=alpha > 1e-6)
-    out = np.concatenate([colour, alpha], axis=2)
+    color = np.divide(f[..., :3], alpha, out=np.zeros_like(f[..., :3]), where=alpha > 1e-6)
+    out = np.concatenate([color, alpha], axis=2)
     return np.round(np.clip(out, 0, 1) * 255).astype(np.uint8)
 
 

@@ -206,7 +206,7 @@ def _lightness_matched(
     return np.dstack([rgb, rgba[..., 3]])
 
 
-def colour_change(before: np.ndarray, after: np.ndarray) -> tuple[float, float]:
+def color_change(before: np.ndarray, after: np.ndarray) -> tuple[float, float]:
     """How far ``after``'s opaque colours moved from ``before``'s.
 
     Parameters

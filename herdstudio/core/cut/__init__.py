@@ -37,9 +37,9 @@ Public functions, by module:
 - ``proposal_check.hog_window``: The HOG window for boxes like a given one (its aspect).
 - ``proposal_check.edge_descriptors``: Unit centred HOG vectors of a box, as seen and mirrored.
 - ``proposal_check.edge_similarity``: Cosine similarity of a box's HOG with a reference's.
-- ``proposal_colour.likelihood``: Per-pixel log likelihood ratio of the animals' colours.
-- ``proposal_colour.match``: The best places of a ringed silhouette template on the evidence.
-- ``proposal_colour.score_at``: The ringed template's score at one given box.
+- ``proposal_color.likelihood``: Per-pixel log likelihood ratio of the animals' colours.
+- ``proposal_color.match``: The best places of a ringed silhouette template on the evidence.
+- ``proposal_color.score_at``: The ringed template's score at one given box.
 - ``proposal_edges.orientation_channels``: Integral images of the gradient per orientation.
 - ``proposal_edges.edge_matches``: Where a box's gradient pattern recurs, at scales, mirrored.
 - ``cleanup.drop_small_pieces``: Keep the largest piece and every piece of at least

@@ -389,9 +389,9 @@ def looks_like_mask(image: np.ndarray) -> bool:
     step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / 100_000)))
     sample = image[::step, ::step]
     pixels = sample.reshape(-1, sample.shape[2]) if sample.ndim == 3 else sample.reshape(-1, 1)
-    colours = np.unique(pixels[:, :3], axis=0)
-    if len(colours) > 2:
+    colors = np.unique(pixels[:, :3], axis=0)
+    if len(colors) > 2:
         return False
     if pixels.shape[1] == 4 and len(np.unique(pixels[:, 3])) >= 2:
         return True  # the picture is in the alpha channel alone
-    return len(colours) == 2 and bool((np.ptp(colours.astype(np.int16), axis=1) == 0).all())
+    return len(colors) == 2 and bool((np.ptp(colors.astype(np.int16), axis=1) == 0).all())

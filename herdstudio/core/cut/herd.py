@@ -7,7 +7,7 @@
    working label map, and removed from the full-resolution mask, so a new cut never takes
    an animal already cut. A user's stroke always wins: strokes are painted after the
    exclusion, and pixels under a foreground stroke are never removed.
-2. **The herd's colours** (``colour``): a strip of the members' pixels (sorted by
+2. **The herd's colours** (``color``): a strip of the members' pixels (sorted by
    lightness, so the strip is smooth and barely changes GrabCut's contrast term) is
    appended below the working image as sure foreground, so GrabCut's foreground colour
    model holds the herd's colours at every iteration.
@@ -80,7 +80,7 @@ class HerdOptions:
     """
 
     avoid_accepted: bool = True
-    colour: bool = True
+    color: bool = True
     shape: bool = True
 
 
@@ -136,7 +136,7 @@ class _Setup:
             excluded = work.on_grid([(m.mask, m.bbox) for m in members])
             labels[excluded] = cv2.GC_BGD
         count = int(STRIP_SHARE * work.pixels.shape[0] * work.pixels.shape[1])
-        strip = _strip(image, members, count, rng) if options.colour else None
+        strip = _strip(image, members, count, rng) if options.color else None
         if strip is None:
             return cls(work, box, labels, excluded, work, 0)
         width = work.pixels.shape[1]

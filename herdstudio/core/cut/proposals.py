@@ -3,11 +3,11 @@
 After one or more accepted cut-outs, ``propose_boxes`` finds boxes of the photo that
 look like them, in three steps:
 
-- **evidence** (``proposal_colour.likelihood``): a colour histogram of the accepted
+- **evidence** (``proposal_color.likelihood``): a colour histogram of the accepted
   animals' pixels back-projected onto the photo, a per-pixel log likelihood ratio;
 - **matching**: each accepted silhouette (and its mirror image), at ``SCALES`` of its
   size, is matched against that evidence as a ringed zero-sum template
-  (``proposal_colour.match``): a box scores high where animal-coloured pixels take the
+  (``proposal_color.match``): a box scores high where animal-coloured pixels take the
   animal's shape *and* stop at its outline, so a box straddling two animals or cutting a
   piece out of a larger animal-coloured region (a tree behind elephants) scores low.
   Scores are relative to the accepted animal's own score at its own place (1: as good as
@@ -46,7 +46,7 @@ from herdstudio.core.cut.proposal_check import (
     hog_window,
     refine_box,
 )
-from herdstudio.core.cut.proposal_colour import likelihood, match, score_at
+from herdstudio.core.cut.proposal_color import likelihood, match, score_at
 from herdstudio.core.cut.proposal_edges import edge_matches, orientation_channels
 from herdstudio.core.cut.shape_prior import Member
 from herdstudio.core.project.model import Progress

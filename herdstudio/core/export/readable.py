@@ -141,8 +141,8 @@ def _scaled(sprites: SpriteSet, factor: float, resample: Resample) -> SpriteSet:
         method = cv2.INTER_CUBIC if factor > 1 else cv2.INTER_AREA
         f = np.clip(cv2.resize(f, size, interpolation=method), 0.0, 1.0)
         alpha = f[..., 3:]
-        colour = np.divide(f[..., :3], alpha, out=np.zeros_like(f[..., :3]), where=alpha > 1e-4)
-        frames.append(np.round(np.dstack([np.clip(colour, 0, 1), alpha]) * 255).astype(np.uint8))
+        color = np.divide(f[..., :3], alpha, out=np.zeros_like(f[..., :3]), where=alpha > 1e-4)
+        frames.append(np.round(np.dstack([np.clip(color, 0, 1), alpha]) * 255).astype(np.uint8))
     return _shifted(sprites, frames, 0.0, 0.0, size[0] / w)
 
 

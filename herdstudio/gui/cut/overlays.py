@@ -42,7 +42,7 @@ PALETTE = tuple(
         "#7bdff2", "#b5e48c", "#f4a261", "#9d8df1", "#e9ff70", "#f15bb5",
     )
 )  # fmt: skip
-"""One colour per cut-out, by the number in its id (``colour_of``)."""
+"""One colour per cut-out, by the number in its id (``color_of``)."""
 OVERLAY_SIDE = 2560
 """Snapshot tints are rendered so that the photo's longer side is at most this many pixels."""
 DIMMED = 0.3
@@ -50,7 +50,7 @@ DIMMED = 0.3
 LABEL_KIND = {"bg": "bg", "fg": "fg", "probable_bg": "probable_bg", "probable_fg": "probable_fg"}
 
 
-def colour_of(snapshot_id: str) -> QColor:
+def color_of(snapshot_id: str) -> QColor:
     """A snapshot's colour, from its id: the same for its whole life (a delete of another
     snapshot never recolours it)."""
     digits = re.search(r"(\d+)$", snapshot_id)
@@ -158,7 +158,7 @@ class CutOverlays:
         """Photo pixels per overlay pixel (1 for photos under ``OVERLAY_SIDE``)."""
         return max(1, math.ceil(self.photo_side / OVERLAY_SIDE))
 
-    def _render(self, snapshot: Snapshot, colour: QColor, fill: int = 70) -> QGraphicsPixmapItem:
+    def _render(self, snapshot: Snapshot, color: QColor, fill: int = 70) -> QGraphicsPixmapItem:
         """The snapshot's tint (``fill`` alpha; 0: the outline only) as a pixmap item at
         overlay resolution."""
         self.renders += 1
@@ -167,26 +167,26 @@ class CutOverlays:
         if factor > 1:
             size = (max(1, round(mask.shape[1] / factor)), max(1, round(mask.shape[0] / factor)))
             mask = cv2.resize(mask.astype(np.uint8) * 255, size, interpolation=cv2.INTER_AREA) > 127
-        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, colour, alpha=fill)))
+        item = QGraphicsPixmapItem(to_qpixmap(mask_overlay(mask, color, alpha=fill)))
         item.setTransformationMode(Qt.TransformationMode.FastTransformation)
         item.setScale(snapshot.mask.shape[1] / mask.shape[1] if mask.shape[1] else 1.0)
         item.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
         return item
 
-    def _items(self, snapshot: Snapshot, colour: QColor) -> _Shown:
-        key = (id(snapshot.mask), colour.name())
+    def _items(self, snapshot: Snapshot, color: QColor) -> _Shown:
+        key = (id(snapshot.mask), color.name())
         shown = self._shown.get(snapshot.id)
         if shown is not None and shown.key == key:
             return shown
         if shown is not None:
             self._drop(snapshot.id)
-        tint = self._render(snapshot, colour)
+        tint = self._render(snapshot, color)
         self.canvas.add_item(tint, z=2)
         frame = QGraphicsRectItem(QRectF(*snapshot.bbox))
         self.canvas.add_item(frame, z=3)
         label = LabelItem()
         label.setFlag(QGraphicsItem.GraphicsItemFlag.ItemIgnoresTransformations)
-        label.setBrush(QBrush(colour))
+        label.setBrush(QBrush(color))
         label.setPos(float(snapshot.bbox[0]), float(snapshot.bbox[1]))
         self.canvas.add_item(label, z=16)
         shown = _Shown(key, tint, frame, label)
@@ -202,7 +202,7 @@ class CutOverlays:
     def _outline(self, snapshot: Snapshot, shown: _Shown) -> QGraphicsPixmapItem:
         """The snapshot's outline-only item, rendered once when first needed."""
         if shown.outline is None:
-            shown.outline = self._render(snapshot, QColor(colour_of(snapshot.id)), fill=0)
+            shown.outline = self._render(snapshot, QColor(color_of(snapshot.id)), fill=0)
             self.canvas.add_item(shown.outline, z=2)
         return shown.outline
 
@@ -223,7 +223,7 @@ class CutOverlays:
         for gone in set(self._shown) - {s.id for s in snapshots}:
             self._drop(gone)
         for snapshot in snapshots:
-            shown = self._items(snapshot, colour_of(snapshot.id))
+            shown = self._items(snapshot, color_of(snapshot.id))
             visible = snapshot.id != hidden and snapshot.id not in self.hidden_ids
             is_selected = snapshot.id in selected
             opacity = DIMMED if cutting else (0.45 if snapshot.excluded else 1.0)
@@ -235,9 +235,9 @@ class CutOverlays:
                 if item is not None:
                     item.setVisible(visible and item is mask_item)
                     item.setOpacity(opacity * self.opacity)
-            colour = QColor(colour_of(snapshot.id))
+            color = QColor(color_of(snapshot.id))
             shown.frame.setPen(
-                cosmetic_pen(colour, 2.5 if is_selected else 1.0, Qt.PenStyle.SolidLine)
+                cosmetic_pen(color, 2.5 if is_selected else 1.0, Qt.PenStyle.SolidLine)
                 if is_selected
                 else QPen(Qt.PenStyle.NoPen)
             )
