@@ -1,4 +1,4 @@
-"""How long the real window blocks its GUI thread on Accept, undo, redo (target: <= 100 ms).
+"""How long the real window blocks its GUI thread on each action of issue 22's item 8.
 
 Usage (from the repository root)::
 
@@ -6,18 +6,20 @@ Usage (from the repository root)::
 
 Builds a 24-megapixel photo (6000 x 4000) with 44 dark "animals", a project with 30 of
 them cut out, their distances and cycle, opens it in the real ``MainWindow`` (offscreen)
-and drives it as a user would: opens it, then again in a new window (the worst block,
-and the seconds until no background job runs, e.g. the playback sprites), three GrabCut
-cuts, each Accepted (Enter's action), then three undos and three redos (the Edit menu's
-actions), then a switch to each other tab.
-A 2 ms timer on the GUI thread records every gap between its ticks; the worst gap
-during an action, less the timer period, is how long the GUI was frozen.
+and drives it as a user would: opens it, then again in a new window (sprites kept may be
+used), the first switch to the skeleton panel, then per repeat a rectangle → the GrabCut
+cut shown, Accept (Enter's action), then the undos and redos (the Edit menu's actions),
+then per repeat Delete of one snapshot (the list's action), Save (Ctrl+S's action) and
+Recompute (the graph panel's button), and a switch to each other tab.
+A 5 ms timer on the GUI thread records every gap between its ticks; the worst gap during
+an action, less the timer period, is how long the GUI was frozen (target: <= 100 ms).
+"open → usable" is the seconds until the window answers within 100 ms from then on
+(target: <= 1 s); "→ list filled", "→ photo shown" and "→ idle" (no job runs) follow.
 
 Each code tree runs in its own process (``PYTHONPATH`` = the tree); ``--baseline``
-names the tree to compare with (e.g. ``git archive 14fb650 | tar -x -C /tmp/base``). Two more,
-diagnostic columns (``--no-diagnostic`` drops them) run both trees with the cut panel's
-snapshot overlays stubbed out (``CutOverlays.show_snapshots`` a no-op): what the rest of
-the window costs once the overlays are cached (issue 13 gives that part to the cut panel).
+names the tree to compare with (e.g. ``git archive 9afeccc | tar -x -C /tmp/base``).
+``--where`` prints, per action, the GUI thread's stacks while it was blocked
+(``gui_block_where``).
 """
 
 from __future__ import annotations
@@ -37,18 +39,28 @@ import numpy as np
 WIDTH, HEIGHT = 6000, 4000
 COLUMNS, ROWS = 11, 4
 CUT = 30
-TICK_MS = 2
+TICK_MS = 5
+USABLE_MS = 100
 ACTIONS = (
     "open",
+    "open → usable (s)",
+    "open → list filled (s)",
+    "open → photo shown (s)",
     "open → idle (s)",
     "reopen",
+    "reopen → usable (s)",
     "reopen → idle (s)",
+    "first switch to skeleton",
+    "rectangle → cut shown",
     "accept",
     "undo",
     "redo",
+    "delete",
+    "save",
+    "recompute",
     "show tab",
 )
-"""Rows of the table: worst block in ms, or (s) seconds until no background job runs."""
+"""Rows of the table: worst block in ms, or (s) seconds from the start of the open."""
 
 
 def _centres() -> list[tuple[int, int]]:
@@ -101,9 +113,9 @@ def _project(folder: Path) -> None:
 
 
 class Monitor:
-    """Ticks every 2 ms on the GUI thread; the longest gap is the worst block."""
+    """Ticks every 5 ms on the GUI thread; the longest gap is the worst block."""
 
-    def __init__(self) -> None:
+    def __init__(self, where: bool = False) -> None:
         from PySide6.QtCore import QTimer
 
         self.timer = QTimer()
@@ -111,25 +123,65 @@ class Monitor:
         self.timer.timeout.connect(self._tick)
         self.last = 0.0
         self.worst = 0.0
+        self.long_end = 0.0
+        """When the last gap longer than ``USABLE_MS`` ended."""
+        self.where = None
+        if where:
+            sys.path.insert(0, str(Path(__file__).resolve().parent))
+            from gui_block_where import Where
+
+            self.where = Where(lambda: self.last)
 
     def _tick(self) -> None:
         now = time.perf_counter()
-        self.worst = max(self.worst, now - self.last)
+        gap = now - self.last
+        self.worst = max(self.worst, gap)
+        if gap * 1000 > USABLE_MS + TICK_MS:
+            self.long_end = now
+        if os.environ.get("GAPDEBUG") and gap > 0.03:
+            print(f"gap {gap*1000:.0f} ms", file=sys.stderr)
         self.last = now
 
-    def measure(self, action, *, settle: float, busy) -> float:
-        """Worst block (ms) from ``action`` until ``settle`` s passed and nothing runs."""
+    def measure(self, label: str, action, *, busy, settle: float = 0.5, marks=None) -> float:
+        """Worst block (ms) from ``action`` until ``settle`` s passed and nothing runs.
+
+        ``marks`` maps names to predicates; the seconds until each first held are stored
+        in ``self.marks`` (with "returned": the action's return, "usable" and "idle").
+        """
         from PySide6.QtCore import QTimer
         from PySide6.QtWidgets import QApplication
 
-        self.worst, self.last = 0.0, time.perf_counter()
+        marks = dict(marks or {})
+        self.marks: dict[str, float] = {}
+        self.worst, self.long_end = 0.0, 0.0
+        start = self.last = time.perf_counter()
+
+        def run() -> None:
+            action()
+            self.marks["returned"] = time.perf_counter() - start
+
+        if self.where is not None:
+            self.where.label = label
+        if os.environ.get("GAPDEBUG"):
+            print(f"-- {label}", file=sys.stderr)
         self.timer.start()
-        QTimer.singleShot(0, action)
-        start = time.perf_counter()
-        while time.perf_counter() - start < settle or (busy() and time.perf_counter() - start < 60):
+        QTimer.singleShot(0, run)
+        while True:
             QApplication.processEvents()
+            now = time.perf_counter()
+            for name, held in list(marks.items()):
+                if held():
+                    self.marks[name] = now - start
+                    del marks[name]
+            idle = "returned" in self.marks and not busy() and not marks
+            if (idle and now - start >= settle) or now - start > 120:
+                break
             time.sleep(0.0005)
+        self.marks["idle"] = now - start
+        self.marks["usable"] = max(self.marks.get("returned", now - start), self.long_end - start)
         self.timer.stop()
+        if self.where is not None:
+            self.where.label = ""
         return max(0.0, 1000 * self.worst - TICK_MS)
 
 
@@ -144,68 +196,101 @@ def _wait(predicate, timeout: float = 120.0) -> None:
         time.sleep(0.002)
 
 
-def run_child(repeats: int, *, stub_overlays: bool = False) -> dict[str, list[float]]:
+def run_child(repeats: int, where: bool = False) -> dict[str, list[float]]:
     """Drive the window of the tree on ``PYTHONPATH``; worst block per action, in ms."""
     from PySide6.QtWidgets import QApplication
 
     app = QApplication.instance() or QApplication([])
-    if stub_overlays:
-        from herdstudio.gui.cut.overlays import CutOverlays
-
-        CutOverlays.show_snapshots = lambda *args, **kwargs: None
     with tempfile.TemporaryDirectory(prefix="bench-gui-") as name:
-        return _drive(app, Path(name), repeats)
+        os.environ["HERDSTUDIO_CACHE_DIR"] = str(Path(name) / "cache")
+        monitor = Monitor(where)
+        results = _drive(app, Path(name), repeats, monitor)
+        if monitor.where is not None:
+            monitor.where.stop()
+            print(monitor.where.report(), file=sys.stderr)
+        return results
 
 
-def _drive(app: object, tmp: Path, repeats: int) -> dict[str, list[float]]:
-    """Open the benchmark project in a real ``MainWindow`` and time each action."""
+def _window(tmp: Path):
     from PySide6.QtCore import QSettings
 
     from herdstudio.gui.main_window import MainWindow
     from herdstudio.gui.recovery import RecoveryStore
 
-    folder = tmp / "herd.herd"
-    _project(folder)
     settings = QSettings(str(tmp / "settings.ini"), QSettings.Format.IniFormat)
-    monitor = Monitor()
-    results: dict[str, list[float]] = {"accept": [], "undo": [], "redo": [], "show tab": []}
-    for name in ("open", "reopen"):  # a new window: sprites kept on disk may be used
-        window = MainWindow(settings=settings, recovery=RecoveryStore(tmp / "recovery"))
-        window.show_error = lambda t, m: print(f"error: {t}: {m}", file=sys.stderr)
-        window.ask_save_changes = lambda: "discard"
-        window.resize(1600, 1000)
-        window.show()
+    window = MainWindow(settings=settings, recovery=RecoveryStore(tmp / "recovery"))
+    window.show_error = lambda t, m: print(f"error: {t}: {m}", file=sys.stderr)
+    window.ask_save_changes = lambda: "discard"
+    window.resize(1600, 1000)
+    window.show()
+    return window
+
+
+def _open(app, tmp: Path, folder: Path, monitor: Monitor, results: dict) -> object:
+    """Open the project twice, each in a new window; the second stays open."""
+    for name in ("open", "reopen"):
+        window = _window(tmp)
         cut = window.panels["cut"]
         loaded: list[str] = []
         cut.image_loaded.connect(loaded.append)
         busy = lambda w=window: w.runner.is_running()  # noqa: E731
-        started = time.perf_counter()
         opened = lambda w=window: w.open_project(folder)  # noqa: E731
-        results[name] = [monitor.measure(opened, settle=0.5, busy=busy)]
-        results[f"{name} → idle (s)"] = [time.perf_counter() - started]
+        filled = lambda c=cut: c.snapshots.list.count() == CUT  # noqa: E731
+        marks = {"list": filled, "photo": lambda d=loaded: bool(d)}
+        results[name] = [monitor.measure(name, opened, busy=busy, marks=marks)]
+        for mark, row in (("usable", "usable"), ("list", "list filled"), ("photo", "photo shown")):
+            results.setdefault(f"{name} → {row} (s)", []).append(monitor.marks.get(mark, -1))
+        results[f"{name} → idle (s)"] = [monitor.marks["idle"]]
         if name == "open":
             window.close()
-            app.processEvents()  # type: ignore[attr-defined]
-    _wait(lambda: bool(loaded))
+            app.processEvents()
+    return window
+
+
+def _drive(app, tmp: Path, repeats: int, monitor: Monitor) -> dict[str, list[float]]:
+    """Open the benchmark project in a real ``MainWindow`` and time each action."""
+    folder = tmp / "herd.herd"
+    _project(folder)
+    results: dict[str, list[float]] = {}
+    window = _open(app, tmp, folder, monitor, results)
+    busy = lambda: window.runner.is_running()  # noqa: E731
+    cut = window.panels["cut"]
+    _wait(lambda: cut.image is not None)
+
+    def record(row: str, action, **kwargs) -> None:
+        results.setdefault(row, []).append(monitor.measure(row, action, busy=busy, **kwargs))
+
+    record("first switch to skeleton", lambda: window.show_panel("skeleton"))
+    record("show tab", lambda: window.show_panel("cut"))
     for k in range(CUT, CUT + repeats):
         mask, (x, y, w, h) = _ellipse(k)
         done: list[bool] = []
         cut.controller.cut_finished.connect(lambda d=done: d.append(True))
-        cut.controller.start_rect("side", (x - 25, y - 25, w + 50, h + 50))
-        _wait(lambda d=done: bool(d) and not busy())
+        rect = (x - 25, y - 25, w + 50, h + 50)
+        record(
+            "rectangle → cut shown",
+            lambda r=rect: cut.controller.start_rect("side", r),
+            marks={"cut": lambda d=done: bool(d)},
+        )
         cut.controller.cut_finished.disconnect()
-        accept = cut.actions_by_name["accept"]
-        results["accept"].append(monitor.measure(accept.trigger, settle=0.5, busy=busy))
+        record("accept", cut.actions_by_name["accept"].trigger)
     assert len(window.session.project.snapshots) == CUT + repeats, "Accept did not add"
     for name in ("undo", "redo"):
-        action = window.actions_by_name[name]
         for _ in range(repeats):
-            results[name].append(monitor.measure(action.trigger, settle=0.5, busy=busy))
-    for key in ("graph", "skeleton", "playback", "cut"):
-        show = lambda k=key: window.show_panel(k)  # noqa: E731
-        results["show tab"].append(monitor.measure(show, settle=0.5, busy=busy))
+            record(name, window.actions_by_name[name].trigger)
+    for k in range(repeats):
+        window.show_panel("cut")
+        cut.snapshots.select(f"s{k + 1:02d}")
+        record("delete", cut.snapshots.actions_by_name["delete"].trigger)
+        stack = window.session.undo_stack
+        record("save", window.actions_by_name["save"].trigger, marks={"clean": stack.isClean})
+        assert stack.isClean(), "Save did not save"
+        record("show tab", lambda: window.show_panel("graph"))
+        record("recompute", window.panels["graph"].recompute_button.click)
+    for key in ("skeleton", "playback", "cut"):
+        record("show tab", lambda k=key: window.show_panel(k))
     window.close()
-    app.processEvents()  # type: ignore[attr-defined]
+    app.processEvents()
     return results
 
 
@@ -215,49 +300,50 @@ def main() -> None:
         "--baseline", type=Path, help="another code tree to compare with (e.g. a git archive)"
     )
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--no-diagnostic", action="store_true", help="skip the stubbed run")
+    parser.add_argument("--where", action="store_true", help="print where the GUI blocked")
     parser.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
-    parser.add_argument("--stub-overlays", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if not 1 <= args.repeats <= len(_centres()) - CUT:
         parser.error(f"--repeats must be 1..{len(_centres()) - CUT}")
     if args.child:
-        print(json.dumps(run_child(args.repeats, stub_overlays=args.stub_overlays)))
+        print(json.dumps(run_child(args.repeats, args.where)))
         return
     here = Path(__file__).resolve().parent.parent
-    trees = {"this tree": (here, False)}
+    trees = {"this tree": here}
     if args.baseline is not None and args.baseline.resolve() != here:
         if not args.baseline.is_dir():
             parser.error(f"--baseline {args.baseline}: not a folder")
-        trees[f"baseline {args.baseline}"] = (args.baseline, False)
-    if not args.no_diagnostic:
-        trees["this tree, overlays stubbed"] = (here, True)
-        if len(trees) == 3:
-            trees[f"baseline {args.baseline}, overlays stubbed"] = (args.baseline, True)
+        trees[f"baseline {args.baseline}"] = args.baseline
     table = {}
-    for label, (tree, stub) in trees.items():
+    for label, tree in trees.items():
         env = dict(os.environ, PYTHONPATH=str(tree), QT_QPA_PLATFORM="offscreen")
         command = [sys.executable, str(Path(__file__).resolve()), "--child"]
-        command += ["--repeats", str(args.repeats)] + ["--stub-overlays"] * stub
+        command += ["--repeats", str(args.repeats)] + ["--where"] * args.where
         out = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+        if args.where:
+            print(f"# where {label} blocked\n{out.stderr}", file=sys.stderr)
         if out.returncode != 0:
             print(f"{label} failed:\n{out.stderr[-2000:]}", file=sys.stderr)
             continue
         table[label] = json.loads(out.stdout.strip().splitlines()[-1])
+    _print_table(table)
+
+
+def _print_table(table: dict[str, dict[str, list[float]]]) -> None:
     print(
         f"# GUI-thread blocks, 24 MP photo, {CUT} snapshots ({platform.node()}, "
-        f"{os.cpu_count()} cores)\n"
+        f"{os.cpu_count()} cores, load {os.getloadavg()[0]:.1f})\n"
     )
     labels = list(table)
-    print("| action | " + " | ".join(f"{lb}: worst ms (each run)" for lb in labels) + " |")
+    print("| action | " + " | ".join(f"{lb}: worst (each run)" for lb in labels) + " |")
     print("|---" * (len(labels) + 1) + "|")
     for action in ACTIONS:
         cells = []
         for lb in labels:
-            values = table[lb][action]
-            digits = 1 if action.endswith("(s)") else 0
+            values = table[lb].get(action, [])
+            digits = 2 if action.endswith("(s)") else 0
             listed = ", ".join(f"{v:.{digits}f}" for v in values)
-            cells.append(f"**{max(values):.{digits}f}** ({listed})")
+            cells.append(f"**{max(values):.{digits}f}** ({listed})" if values else "—")
         print(f"| {action} | " + " | ".join(cells) + " |")
 
 

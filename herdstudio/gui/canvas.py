@@ -15,10 +15,12 @@ from PySide6.QtCore import QPointF, QRectF, Qt, Signal
 from PySide6.QtGui import (
     QBrush,
     QColor,
+    QImage,
     QKeyEvent,
     QMouseEvent,
     QPainter,
     QPen,
+    QPixmap,
     QResizeEvent,
     QWheelEvent,
 )
@@ -87,14 +89,15 @@ class ImageCanvas(QGraphicsView):
 
     # -- content -------------------------------------------------------------------
 
-    def set_image(self, image: np.ndarray | None) -> None:
-        """Show ``image`` (uint8 RGB/RGBA/gray) as the photo, or nothing; keeps the zoom."""
+    def set_image(self, image: np.ndarray | None, shown: QImage | None = None) -> None:
+        """Show ``image`` (uint8 RGB/RGBA/gray) as the photo, or nothing; keeps the zoom.
+        ``shown`` is its ``imaging.display_image``, made off the GUI thread."""
         if image is None:
             self._image_item.setPixmap(to_qpixmap(np.zeros((1, 1), np.uint8)))
             self._image_item.setVisible(False)
             self.scene().setSceneRect(QRectF(0, 0, 1, 1))
             return
-        self._image_item.setPixmap(to_qpixmap(image))
+        self._image_item.setPixmap(to_qpixmap(image) if shown is None else QPixmap.fromImage(shown))
         self._image_item.setVisible(True)
         height, width = image.shape[:2]
         margin = max(width, height) * 0.05

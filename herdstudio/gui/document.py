@@ -15,18 +15,21 @@ from typing import Protocol
 from PySide6.QtCore import QObject, QSettings, Signal
 
 from herdstudio.core.errors import HerdstudioError
+from herdstudio.core.project.changes import carry_known
 from herdstudio.core.project.disk import io as project_io
-from herdstudio.core.project.model import Project, ViewAxis
+from herdstudio.core.project.model import TABLE_FIELDS, VALUE_FIELDS, Project, ViewAxis
 from herdstudio.core.project.outputs import check_save_folder
 from herdstudio.gui.recovery import RecoveryEntry, RecoveryStore
 from herdstudio.gui.session import Session
 from herdstudio.gui.settings import add_recent_project
+from herdstudio.gui.workers import JobRunner
 
 log = logging.getLogger(__name__)
 PHOTO_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".webp")
 MAX_VIEWS = 2
 SAVE_LOCK_WAIT = 2.0
 """Seconds a GUI save waits for another saver of the folder (a `herdstudio run`, say)."""
+SAVE_JOB, AUTOSAVE_JOB = "save", "autosave"
 
 
 class Prompts(Protocol):
@@ -72,6 +75,7 @@ class Document(QObject):
         self.recovery = recovery
         self.prompts = prompts
         self._recovery_key: Path | None = None
+        self._save_again = False
 
     @property
     def folder(self) -> Path | None:
@@ -170,6 +174,53 @@ class Document(QObject):
         self.message.emit(f"Saved {folder}")
         return True
 
+    def save_in_background(self, runner: JobRunner) -> None:
+        """Ctrl+S: write a snapshot of the project in a worker, so the window never waits
+        for the disk. Edits made meanwhile stay unsaved (the document stays dirty); a
+        failure is shown and keeps it dirty. A project not on disk yet asks for its
+        folder and is saved at once (``save``)."""
+        if self.folder is None:
+            self.save()
+            return
+        if runner.is_running(SAVE_JOB):
+            self._save_again = True  # once this one has written (never two at a time)
+            return
+        project, folder = self.session.project, self.folder
+        before, copy = project.detached(), project.detached()
+        carry_known(project, copy)  # the copy is checked against other programs' saves
+
+        def work(_progress: object) -> Path:
+            return project_io.save_project(copy, folder, wait=SAVE_LOCK_WAIT)
+
+        job = runner.run(SAVE_JOB, work, lambda _: self._saved(project, before, copy, runner))
+        job.signals.failed.connect(self._save_failed)
+        self.message.emit(f"Saving {folder}…")
+
+    def _saved(self, project: Project, before: Project, copy: Project, runner: JobRunner) -> None:
+        """The background save wrote ``copy``: clean if nothing changed since ``before``."""
+        if self.session.project is not project:
+            return  # another project was opened meanwhile (that one asked to be saved)
+        carry_known(copy, project)
+        unchanged = _same_state(before, project)
+        for view_id, view in copy.views.items():  # photos copied into the folder
+            if project.views.get(view_id) is before.views.get(view_id) is not view:
+                project.views[view_id] = view
+        project.folder = copy.folder
+        if unchanged:
+            self.session.undo_stack.setClean()
+        self.recovery.clear(self._recovery_key)
+        self._recovery_key = project.folder
+        add_recent_project(self.settings, project.folder)
+        self.folder_changed.emit()
+        self.message.emit(f"Saved {project.folder}")
+        if self._save_again:
+            self._save_again = False
+            self.save_in_background(runner)
+
+    def _save_failed(self, message: str) -> None:
+        self._save_again = False
+        self.prompts.show_error("Cannot save the project", message)
+
     def autosave(self) -> bool:
         """Write the recovery copy if there are unsaved edits; True if written."""
         if not self.dirty or not self.session.project.views:
@@ -181,6 +232,19 @@ class Document(QObject):
             self.message.emit(f"Autosave failed: {error}")
             return False
         return True
+
+    def autosave_in_background(self, runner: JobRunner) -> None:
+        """The autosave timer: ``autosave`` in a worker, on a snapshot of the project."""
+        if not self.dirty or not self.session.project.views or runner.is_running(AUTOSAVE_JOB):
+            return
+        project, key = self.session.project.detached(), self._recovery_key
+
+        def done(_: object) -> None:
+            if not self.dirty:  # saved meanwhile: the copy is not needed
+                self.recovery.clear(self._recovery_key)
+
+        job = runner.run(AUTOSAVE_JOB, lambda _p: self.recovery.write(project, key), done)
+        job.signals.failed.connect(lambda error: self.message.emit(f"Autosave failed: {error}"))
 
     def maybe_close(self) -> bool:
         """Ask to save unsaved edits; False if the user cancels closing."""
@@ -202,3 +266,12 @@ class Document(QObject):
         self.session.set_project(project)
         self._recovery_key = self.folder
         self.folder_changed.emit()
+
+
+def _same_state(a: Project, b: Project) -> bool:
+    """Whether ``b`` holds the very values ``a`` held (values are frozen: identity is enough)."""
+    for name in TABLE_FIELDS:
+        x, y = getattr(a, name), getattr(b, name)
+        if x.keys() != y.keys() or any(x[k] is not y[k] for k in x):
+            return False
+    return all(getattr(a, name) is getattr(b, name) for name in VALUE_FIELDS)

@@ -42,6 +42,17 @@ def to_qpixmap(array: np.ndarray) -> QPixmap:
     return QPixmap.fromImage(to_qimage(array))
 
 
+def display_image(array: np.ndarray) -> QImage:
+    """``to_qimage`` already in the format the screen draws (32 bits per pixel), so that
+    ``QPixmap.fromImage`` on the GUI thread is a cheap copy; safe in a worker thread (a
+    24 MP photo takes a few hundred ms here)."""
+    image = to_qimage(array)
+    alpha = image.hasAlphaChannel()
+    return image.convertToFormat(
+        QImage.Format.Format_ARGB32_Premultiplied if alpha else QImage.Format.Format_RGB32
+    )
+
+
 def mask_overlay(
     mask: np.ndarray, color: QColor = OVERLAY_COLOR, *, alpha: int = 110, outline: bool = True
 ) -> np.ndarray:

@@ -29,6 +29,7 @@ from herdstudio.gui.export_dialog import ExportDialog
 from herdstudio.gui.facing_review import FacingReview
 from herdstudio.gui.folder_dialog import ask_folder
 from herdstudio.gui.job_status import JobStatus
+from herdstudio.gui.panels import thumbnails
 from herdstudio.gui.panels.graph_panel import GraphPanel
 from herdstudio.gui.panels.playback_panel import PlaybackPanel
 from herdstudio.gui.panels.skeleton_panel import SkeletonPanel
@@ -38,8 +39,8 @@ from herdstudio.gui.settings import make_settings, recent_projects, recovery_roo
 from herdstudio.gui.workers import JobRunner
 
 AUTOSAVE_MS = 30_000
-SHOWN_BY_THEIR_PANEL = ("export", "order ")
-"""Jobs whose failure their own dialog or panel shows (in red): no second dialog."""
+SHOWN_BY_THEIR_PANEL = ("export", "order ", "save", "autosave")
+"""Jobs whose failure their own dialog or panel (or the document) shows: no second dialog."""
 PANELS = (
     ("cut", "Cut", CutPanel),
     ("graph", "Graph", GraphPanel),
@@ -66,6 +67,8 @@ class MainWindow(QMainWindow):
         self.document = Document(
             self.session, self.settings, recovery or RecoveryStore(recovery_root()), self, self
         )
+        self.session.project_replaced.connect(self._read_thumbnail_photos)  # before the panels
+        self._read_thumbnail_photos()
         self.tabs = QTabWidget()
         self.tabs.setDocumentMode(True)
         self.panels: dict[str, QWidget] = {}
@@ -81,7 +84,9 @@ class MainWindow(QMainWindow):
         self._connect()
         self._autosave_timer = QTimer(self)
         self._autosave_timer.setInterval(AUTOSAVE_MS)
-        self._autosave_timer.timeout.connect(self.document.autosave)
+        self._autosave_timer.timeout.connect(
+            lambda: self.document.autosave_in_background(self.runner)
+        )
         self._autosave_timer.start()
         self._update_title()
         self._restore_layout()
@@ -115,7 +120,13 @@ class MainWindow(QMainWindow):
             lambda: self.open_project(),
             "Open a project folder",
         )
-        a("save", "&Save", ["Ctrl+S"], self.document.save, "Save the project")
+        a(
+            "save",
+            "&Save",
+            ["Ctrl+S"],
+            lambda: self.document.save_in_background(self.runner),
+            "Save the project",
+        )
         a("save_as", "Save &as…", ["Ctrl+Shift+S"], lambda: self.document.save_as())
         a("export", "&Export…", ["Ctrl+E"], self.export, "Export the animation")
         a("views", "&Views…", [], self.edit_views, "Set each view's axis and template")
@@ -177,6 +188,11 @@ class MainWindow(QMainWindow):
             fit_page.message.connect(self._show_message)
         self.runner.failed.connect(self._on_job_failed)
         warning_relay.install().warned.connect(self._show_message)
+
+    def _read_thumbnail_photos(self) -> None:
+        """Read the photos for the thumbnails in the background: the panels show
+        silhouettes until they come (the window never waits for a 24 MP decode)."""
+        thumbnails.load_in_background(self.runner, self.session.project)
 
     def _show_message(self, text: str) -> None:
         self.statusBar().showMessage(text, 8000)

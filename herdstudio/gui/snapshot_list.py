@@ -10,7 +10,7 @@ a badge (⚠) naming the flag; a facing that cannot be told or is unsure carries
 
 from __future__ import annotations
 
-from PySide6.QtCore import QItemSelectionModel, QSize, Qt, Signal
+from PySide6.QtCore import QItemSelectionModel, QSize, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QColor, QIcon, QKeySequence
 from PySide6.QtWidgets import (
     QAbstractItemView,
@@ -32,10 +32,13 @@ from herdstudio.core.project.disk.imageio import image_info
 from herdstudio.core.project.model import Snapshot
 from herdstudio.gui import edits
 from herdstudio.gui.facing_review import toggle_facing
-from herdstudio.gui.panels.thumbnails import Thumbnails
+from herdstudio.gui.panels.thumbnails import Thumbnails, feed
 from herdstudio.gui.session import Session
 
 THUMB = 72
+CHUNK = 6
+"""Items whose flags, tooltip and thumbnail one event-loop turn fills in (a long list
+fills in over a few turns, so opening a project never freezes the window)."""
 UNSURE_TEXT = "facing uncertain: cannot tell, or the cues disagree"
 ID_ROLE = Qt.ItemDataRole.UserRole
 
@@ -51,6 +54,8 @@ class SnapshotList(QWidget):
 
     selected = Signal(str)
     selection = Signal(list)
+    filled = Signal()
+    """Every item shows its flags and thumbnail (``flags`` is complete)."""
     edit_requested = Signal(str)
     message = Signal(str)
 
@@ -68,6 +73,8 @@ class SnapshotList(QWidget):
         self.flag_memo = flag_memo if flag_memo is not None else FlagMemo()
         self._photo_shapes: dict[str, tuple[int, int]] = {}
         self._thumbs = Thumbnails(THUMB)
+        self._items: dict[str, QListWidgetItem] = {}
+        self._todo: list[str] = []
         self.title = QLabel("Snapshots")
         self.title.setObjectName("sectionTitle")
         self.list = QListWidget()
@@ -109,6 +116,7 @@ class SnapshotList(QWidget):
         layout.addLayout(buttons)
         session.changed.connect(self._on_changed)
         session.project_replaced.connect(self.refresh)
+        feed().ready.connect(self._on_photo)
 
     def set_view(self, view_id: str | None) -> None:
         """Show the snapshots of ``view_id``."""
@@ -127,13 +135,6 @@ class SnapshotList(QWidget):
                 self.list.scrollToItem(item)
                 return
 
-    def _flags(self, shown: list[Snapshot]) -> dict[str, tuple[str, ...]]:
-        """Each snapshot's flags against the others shown (the per-mask parts memoized)."""
-        if not shown:
-            return {}
-        self.flag_memo.forget(self.session.project.snapshots)
-        return self.flag_memo.flags(shown, self._photo_shape(shown[0].view))
-
     def _photo_shape(self, view_id: str) -> tuple[int, int]:
         path = str(self.session.project.image_path(view_id))
         if path not in self._photo_shapes:
@@ -144,40 +145,89 @@ class SnapshotList(QWidget):
                 self._photo_shapes[path] = (1 << 30, 1 << 30)
         return self._photo_shapes[path]
 
-    def refresh(self) -> None:
-        """Rebuild the items from the project, keeping the selection."""
-        keep = set(self.selected_ids())
+    def _shown(self) -> list[Snapshot]:
         project = self.session.project
+        return project.snapshots_of(self.view_id) if self.view_id in project.views else []
+
+    def refresh(self) -> None:
+        """Rebuild the items from the project, keeping the selection: the names at once,
+        their flags, tooltips and thumbnails ``CHUNK`` per event-loop turn (``filled``)."""
+        keep = set(self.selected_ids())
+        shown = self._shown()
+        self.flag_memo.forget(self.session.project.snapshots)
         self.list.blockSignals(True)
         self.list.clear()
-        shown = project.snapshots_of(self.view_id) if self.view_id in project.views else []
-        self.flags = self._flags(shown)
+        self._items = {}
         for snapshot in shown:
-            icon = QIcon(self._thumbs.get(project, snapshot.id))
-            icon.addPixmap(self._thumbs.get(project, snapshot.id), QIcon.Mode.Selected)
-            flags = self.flags[snapshot.id]
-            unsure = is_uncertain(project, snapshot.id)
-            item = QListWidgetItem(icon, self._text(snapshot, flags, unsure))
+            item = QListWidgetItem(self._text(snapshot))
             item.setData(ID_ROLE, snapshot.id)
-            facing = snapshot_heading(project, snapshot.id)
-            warning = "".join(f"\n⚠ {FLAG_TEXT[f]}" for f in flags)
-            if unsure:
-                warning += f"\n⇄? {UNSURE_TEXT} (Edit > Review facing)"
-            rect = snapshot.cut_rect
-            item.setToolTip(
-                f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
-                + (f", cut from a {rect[2]}x{rect[3]} px rectangle" if rect else "")
-                + (f"; facing: {facing} (H: it faces the other way)" if facing else "")
-                + warning
-            )
-            if snapshot.excluded:
-                item.setForeground(QColor(130, 130, 130))
             self.list.addItem(item)
             item.setSelected(snapshot.id in keep)
+            self._items[snapshot.id] = item
         self.list.blockSignals(False)
+        self.flags = {}
+        self._todo = [s.id for s in shown]
         self.title.setText(f"Snapshots ({len(shown)})")
+        self._fill_some()
         if keep != set(self.selected_ids()):
             self._on_selection()
+
+    @property
+    def is_filled(self) -> bool:
+        """Whether every item shows its flags, tooltip and thumbnail."""
+        return not self._todo
+
+    def _fill_some(self) -> None:
+        """Fill in the next ``CHUNK`` items; the rest in the next event-loop turn."""
+        if not self._todo:
+            return
+        batch, self._todo = self._todo[:CHUNK], self._todo[CHUNK:]
+        shown = self._shown()
+        for sid in batch:
+            self._fill(sid, shown)
+        if self._todo:
+            QTimer.singleShot(0, self, self._fill_some)
+        else:
+            self.filled.emit()
+
+    def _fill(self, snapshot_id: str, shown: list[Snapshot]) -> None:
+        """One item's text, flags, tooltip, thumbnail and colour, from the project."""
+        project, item = self.session.project, self._items.get(snapshot_id)
+        snapshot = project.snapshots.get(snapshot_id)
+        if item is None or snapshot is None:
+            return
+        flags = self.flag_memo.flags_of(snapshot, self._photo_shape(snapshot.view), shown)
+        self.flags[snapshot_id] = flags
+        unsure = is_uncertain(project, snapshot.id)
+        item.setText(self._text(snapshot, flags, unsure))
+        self._set_icon(item, snapshot_id)
+        facing = snapshot_heading(project, snapshot.id)
+        warning = "".join(f"\n⚠ {FLAG_TEXT[f]}" for f in flags)
+        if unsure:
+            warning += f"\n⇄? {UNSURE_TEXT} (Edit > Review facing)"
+        rect = snapshot.cut_rect
+        item.setToolTip(
+            f"{snapshot.id}: {snapshot.bbox[2]}x{snapshot.bbox[3]} px at {snapshot.bbox[:2]}"
+            + (f", cut from a {rect[2]}x{rect[3]} px rectangle" if rect else "")
+            + (f"; facing: {facing} (H: it faces the other way)" if facing else "")
+            + warning
+        )
+        if snapshot.excluded:
+            item.setForeground(QColor(130, 130, 130))
+        else:
+            item.setData(Qt.ItemDataRole.ForegroundRole, None)
+
+    def _set_icon(self, item: QListWidgetItem, snapshot_id: str) -> None:
+        pixmap = self._thumbs.get(self.session.project, snapshot_id)
+        icon = QIcon(pixmap)
+        icon.addPixmap(pixmap, QIcon.Mode.Selected)
+        item.setIcon(icon)
+
+    def _on_photo(self) -> None:
+        """A thumbnail photo arrived: the silhouettes given out become thumbnails."""
+        for sid, item in self._items.items():
+            if sid not in self._todo and not self._thumbs.is_final(sid):
+                self._set_icon(item, sid)
 
     @staticmethod
     def _text(snapshot: object, cut: tuple[str, ...] = (), unsure: bool = False) -> str:
@@ -190,8 +240,48 @@ class SnapshotList(QWidget):
         return name + badge + (f"\n({', '.join(flags)})" if flags else "")
 
     def _on_changed(self, field: str, key: str) -> None:
-        if field in ("snapshots", "views"):
+        if field == "views":
             self.refresh()
+        elif field == "snapshots":
+            self._update(key)
+
+    def _update(self, snapshot_id: str) -> None:
+        """One snapshot added, changed or deleted: that item, and the flags of the others
+        that changed with it (the herd's fill), not the whole list."""
+        snapshot = self.session.project.snapshots.get(snapshot_id)
+        ours = snapshot is not None and snapshot.view == self.view_id
+        item = self._items.get(snapshot_id)
+        if item is None and not ours:
+            return
+        before = set(self.selected_ids())
+        shown = self._shown()
+        self.list.blockSignals(True)
+        if not ours:
+            self.list.takeItem(self.list.row(item))
+            del self._items[snapshot_id]
+            self.flags.pop(snapshot_id, None)
+            self.flag_memo.forget(self.session.project.snapshots)
+        elif item is None:
+            item = QListWidgetItem(self._text(snapshot))
+            item.setData(ID_ROLE, snapshot_id)
+            self.list.insertItem([s.id for s in shown].index(snapshot_id), item)
+            self._items[snapshot_id] = item
+        if ours and snapshot_id not in self._todo:
+            self._fill(snapshot_id, shown)
+        self._refill_changed_flags(shown, snapshot_id)
+        self.list.blockSignals(False)
+        self.title.setText(f"Snapshots ({len(shown)})")
+        if before != set(self.selected_ids()):
+            self._on_selection()
+
+    def _refill_changed_flags(self, shown: list[Snapshot], changed: str) -> None:
+        """Refill the filled items whose flags an edit of ``changed`` changed."""
+        if not shown:
+            return
+        now = self.flag_memo.flags(shown, self._photo_shape(shown[0].view))
+        for sid, flags in now.items():
+            if sid != changed and sid in self.flags and self.flags[sid] != flags:
+                self._fill(sid, shown)
 
     def _on_selection(self) -> None:
         ids = self.selected_ids()

@@ -30,6 +30,24 @@ def remember(project: Project, file: Path, data: bytes) -> None:
     _KNOWN[project] = (str(Path(file).resolve()), _digest(data))
 
 
+def carry_known(source: Project, target: Project) -> None:
+    """Let ``target`` know what ``source`` knows of its file (nothing if it knows nothing).
+
+    A background save writes a detached copy: the copy is checked as the project would
+    be, and afterwards the project knows what the copy wrote.
+
+    Parameters
+    ----------
+    source : Project
+        The project (or copy) whose knowledge is carried over.
+    target : Project
+        Its detached copy (or the project the copy was saved for).
+    """
+    known = _KNOWN.get(source)
+    if known is not None:
+        _KNOWN[target] = known
+
+
 def was_loaded(project: Project) -> bool:
     """Whether ``project`` came from (or was since saved to) a folder on disk by this process."""
     return project in _KNOWN

@@ -218,8 +218,9 @@ class CutOverlays:
     ) -> None:
         """Tint each of the view's snapshots in its own colour with its name at its box;
         outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden`` and the
-        ``hidden_ids``; ``opacity`` and ``outline_only`` say how the masks are drawn."""
-        snapshots = project.snapshots_of(view_id) if view_id else []
+        ``hidden_ids``; ``opacity`` and ``outline_only`` say how the masks are drawn.
+        Nothing is drawn before the photo is shown (tints are rendered at its resolution)."""
+        snapshots = project.snapshots_of(view_id) if view_id and self.photo_side else []
         for gone in set(self._shown) - {s.id for s in snapshots}:
             self._drop(gone)
         for snapshot in snapshots:

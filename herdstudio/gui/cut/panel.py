@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QAction, QActionGroup, QKeySequence
+from PySide6.QtGui import QAction, QActionGroup, QImage, QKeySequence
 from PySide6.QtWidgets import (
     QComboBox,
     QDoubleSpinBox,
@@ -38,6 +38,7 @@ from herdstudio.gui.cut.masks import MaskControls
 from herdstudio.gui.cut.overlays import CutOverlays
 from herdstudio.gui.cut.proposals import ProposalList, ProposalPicker
 from herdstudio.gui.cut.tools import STROKE_KINDS, LassoTool, PolygonTool, RectTool, StrokeTool
+from herdstudio.gui.imaging import display_image
 from herdstudio.gui.panels.thumbnails import remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
@@ -113,6 +114,7 @@ class CutPanel(QWidget):
         self.snapshots.message.connect(self.status.setText)
         self.snapshots.selected.connect(self._on_selected)
         self.snapshots.selection.connect(self._on_selection)
+        self.snapshots.filled.connect(self._render)  # the flags, filled in from the list
         session.undo_stack.indexChanged.connect(self._on_undo_index)
         self._undo_index = session.undo_stack.index()
         self._undo_count = session.undo_stack.count()
@@ -412,16 +414,16 @@ class CutPanel(QWidget):
         path = self.session.project.image_path(view_id)
         self.runner.run(
             "load photo",
-            lambda progress: load_image(path),
-            lambda image: self._on_image(view_id, image),
+            lambda progress: _loaded(load_image(path)),
+            lambda loaded: self._on_image(view_id, *loaded),
         )
 
-    def _on_image(self, view_id: str, image: np.ndarray) -> None:
+    def _on_image(self, view_id: str, image: np.ndarray, shown: QImage | None = None) -> None:
         if view_id != self.view_id:
             return
         self.image = image
         remember_photo(self.session.project, view_id, image)
-        self.canvas.set_image(image)
+        self.canvas.set_image(image, shown)
         self.canvas.fit_to_window()
         self.size_box.setValue(max(3.0, round(min(image.shape[:2]) / 80)))
         self._render()
@@ -472,3 +474,8 @@ class CutPanel(QWidget):
         draft = self.controller.draft
         self.actions_by_name["cancel"].setEnabled(self.runner.is_running("grabcut"))
         self.actions_by_name["accept"].setEnabled(draft is not None and draft.has_mask)
+
+
+def _loaded(image: np.ndarray) -> tuple[np.ndarray, QImage]:
+    """The photo and the image the canvas draws, made in the worker (not the GUI thread)."""
+    return image, display_image(image)

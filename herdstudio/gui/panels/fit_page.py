@@ -37,7 +37,13 @@ from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.fit_actions import ask_replace_hand_fit, make_actions, tool_button
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
-from herdstudio.gui.panels.thumbnails import Thumbnails, view_photo
+from herdstudio.gui.panels.thumbnails import (
+    Thumbnails,
+    cached_photo,
+    feed,
+    load_photo_in_background,
+    photo_known,
+)
 from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
@@ -92,6 +98,8 @@ class FitPage(QWidget):
         self._iou_timer.timeout.connect(self._update_preview_iou)
         self._pending_pose: Pose | None = None
         self._pending_joint: str | None = None
+        self._without_photo = False
+        """The crop shown is the mask alone: the photo was not loaded yet."""
         self._build()
         self._connect()
         self.refresh()
@@ -130,7 +138,8 @@ class FitPage(QWidget):
             self, lambda full: self.refresh() if full else self._refresh_view()
         )
         self.session.changed.connect(self._on_changed)
-        self.session.project_replaced.connect(self.refresh)
+        self.session.project_replaced.connect(self._on_replaced)
+        feed().ready.connect(self._on_photo)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
         self.strip.currentItemChanged.connect(self._on_strip_current)
         self.canvas.pose_dragged.connect(self.set_pose)
@@ -217,7 +226,10 @@ class FitPage(QWidget):
             self.canvas.show_skeleton(None, "side", None, None)
             self.iou_label.setText("")
             return
-        photo = view_photo(project, snapshot.view)
+        photo = cached_photo(project, snapshot.view)  # never read on the GUI thread
+        self._without_photo = photo is None and not photo_known(project, snapshot.view)
+        if self._without_photo:
+            load_photo_in_background(self.runner, project, snapshot.view)
         shape = (
             photo.shape
             if photo is not None
@@ -428,3 +440,14 @@ class FitPage(QWidget):
     def _on_changed(self, field: str, key: str) -> None:
         if field in WATCHED:
             self._deferred.request(full=field == "views")
+
+    def _on_replaced(self) -> None:
+        """Another project: the view box at once (the template editor reads it), the
+        strip and the canvas once shown."""
+        refill_view_box(self.view_box, self.session.project)
+        self._deferred.request(full=True)
+
+    def _on_photo(self) -> None:
+        """A photo arrived: the strip's silhouettes and a crop shown without it catch up."""
+        if self.thumbnails.pending or self._without_photo:
+            self._deferred.request()

@@ -38,7 +38,7 @@ from herdstudio.gui.panels.cycle_strip import ThumbStrip, shelf_caption
 from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
-from herdstudio.gui.panels.thumbnails import Thumbnails
+from herdstudio.gui.panels.thumbnails import Thumbnails, feed
 from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
@@ -143,7 +143,8 @@ class GraphPanel(QWidget):
 
     def _connect(self) -> None:
         self.session.changed.connect(self._on_changed)
-        self.session.project_replaced.connect(self.refresh)
+        self.session.project_replaced.connect(self._on_replaced)
+        feed().ready.connect(self._on_photo)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
         self.recompute_button.clicked.connect(self.recompute)
         self.unpin_button.clicked.connect(self.unpin)
@@ -321,6 +322,17 @@ class GraphPanel(QWidget):
     def _on_changed(self, field: str, _key: str) -> None:
         if field in WATCHED:
             self._deferred.request(full=field == "views")
+
+    def _on_replaced(self) -> None:
+        """Another project: the view box at once, the graph and strips once shown."""
+        refill_view_box(self.view_box, self.session.project)
+        self.view_box.setEnabled(self.view_box.count() > 1)
+        self._deferred.request(full=True)
+
+    def _on_photo(self) -> None:
+        """A thumbnail photo arrived: redraw with it if silhouettes are shown."""
+        if self.thumbnails.pending:
+            self._deferred.request()
 
     def _edit(self, verb: str, *args: object) -> None:
         """A hand edit of the current view's cycle (see ``cycle_edits.CycleEditor``)."""
