@@ -62,6 +62,7 @@ def _save_and_check(qtbot, window, folder) -> None:
     panel = window.panels["graph"]
     panel.strip.setFocus()
     QTest.keyClick(panel.strip, Qt.Key.Key_S, Qt.KeyboardModifier.ControlModifier)
+    qtbot.waitUntil(lambda: not window.runner.is_running("save"))  # Ctrl+S writes in a worker
     assert not window.errors, window.errors
     assert not window.isWindowModified()
     saved = load_project(folder)
@@ -152,6 +153,7 @@ def test_a_failing_recompute_keeps_the_previous_cycle_and_saves(qtbot, gallop):
     assert not window.errors  # shown once, in the panel (and the status bar), no dialog
     assert "between other pinned" in window.statusBar().currentMessage()
     QTest.keyClick(panel.strip, Qt.Key.Key_S, Qt.KeyboardModifier.ControlModifier)
+    qtbot.waitUntil(lambda: not window.runner.is_running("save"))  # Ctrl+S writes in a worker
     assert not window.errors and not window.isWindowModified()
     data = json.loads((folder / "project.json").read_text())
     assert data["parameters"]["cycle"] == "half"

@@ -127,6 +127,7 @@ def test_template_edits_are_not_lost_on_quit(qtbot, make_window, saved_project, 
     editor.canvas.setFocus()
     moved = _move_head(editor)
     QTest.keyClick(window, Qt.Key.Key_S, CTRL)  # saves the project, not the template
+    qtbot.waitUntil(lambda: not window.runner.is_running("save"))  # Ctrl+S writes in a worker
     assert not window.isWindowModified()
     window.template_answer = "cancel"
     QTest.keyClick(window, Qt.Key.Key_Q, CTRL)

@@ -39,7 +39,7 @@ from herdstudio.gui.cut.overlays import CutOverlays
 from herdstudio.gui.cut.proposals import ProposalList, ProposalPicker
 from herdstudio.gui.cut.tools import STROKE_KINDS, LassoTool, PolygonTool, RectTool, StrokeTool
 from herdstudio.gui.imaging import display_image
-from herdstudio.gui.panels.thumbnails import remember_photo
+from herdstudio.gui.panels.thumbnails import expect_photo, remember_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.snapshot_list import SnapshotList
 from herdstudio.gui.tool_panel import ToolPanel
@@ -412,6 +412,7 @@ class CutPanel(QWidget):
         if view_id is None:
             return
         path = self.session.project.image_path(view_id)
+        expect_photo(self.session.project, view_id)  # other panels wait for it, not read it
         self.runner.run(
             "load photo",
             lambda progress: _loaded(load_image(path)),

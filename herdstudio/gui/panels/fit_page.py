@@ -37,13 +37,7 @@ from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.fit_actions import ask_replace_hand_fit, make_actions, tool_button
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
-from herdstudio.gui.panels.thumbnails import (
-    Thumbnails,
-    cached_photo,
-    feed,
-    load_photo_in_background,
-    photo_known,
-)
+from herdstudio.gui.panels.thumbnails import Thumbnails, feed, photo_expected, view_photo
 from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
@@ -226,10 +220,8 @@ class FitPage(QWidget):
             self.canvas.show_skeleton(None, "side", None, None)
             self.iou_label.setText("")
             return
-        photo = cached_photo(project, snapshot.view)  # never read on the GUI thread
-        self._without_photo = photo is None and not photo_known(project, snapshot.view)
-        if self._without_photo:
-            load_photo_in_background(self.runner, project, snapshot.view)
+        self._without_photo = photo_expected(project, snapshot.view)  # shown once read
+        photo = None if self._without_photo else view_photo(project, snapshot.view)
         shape = (
             photo.shape
             if photo is not None

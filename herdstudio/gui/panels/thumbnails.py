@@ -93,6 +93,7 @@ def remember_photo(project: Project, view_id: str, photo: np.ndarray) -> None:
     key = _key(project, view_id)
     if key is not None:
         _keep(_PHOTOS, key, photo)
+        _LOADING.discard(key)
         if _SOURCES.get(key) is None:
             _PROMISED.discard(key)
             feed().ready.emit()
@@ -104,28 +105,18 @@ def cached_photo(project: Project, view_id: str) -> np.ndarray | None:
     return _PHOTOS.get(key) if key is not None else None
 
 
-def photo_known(project: Project, view_id: str) -> bool:
-    """Whether the view's full photo was read (or found unreadable) already."""
-    return _key(project, view_id) in _PHOTOS
-
-
-def load_photo_in_background(runner: object, project: Project, view_id: str) -> None:
-    """Read the view's full photo in the ``runner``; ``feed().ready`` fires once it is kept."""
+def expect_photo(project: Project, view_id: str) -> None:
+    """A panel is reading the view's full photo in the background (``remember_photo``
+    follows): until then ``photo_expected`` says so, and nobody reads it again."""
     key = _key(project, view_id)
-    if key is None or key in _PHOTOS or key in _LOADING:
-        return
-    _LOADING.add(key)
+    _LOADING.clear()  # one at a time: a read given up (another view chosen) is forgotten
+    if key is not None and key not in _PHOTOS:
+        _LOADING.add(key)
 
-    def work(progress: Callable[[int, int], None]) -> np.ndarray | None:
-        return _load_or_none(key[0])
 
-    def done(photo: np.ndarray | None) -> None:
-        _LOADING.discard(key)
-        _keep(_PHOTOS, key, photo)
-        feed().ready.emit()
-
-    job = runner.run(f"read photo {view_id}", work, done)  # type: ignore[attr-defined]
-    job.signals.cancelled.connect(lambda: _LOADING.discard(key))
+def photo_expected(project: Project, view_id: str) -> bool:
+    """Whether the view's full photo is being read in the background (``expect_photo``)."""
+    return _key(project, view_id) in _LOADING
 
 
 def _load_or_none(path: str) -> np.ndarray | None:
@@ -187,7 +178,8 @@ def load_in_background(runner: object, project: Project) -> None:
             _PROMISED.discard(key)
         feed().ready.emit()
 
-    runner.run(JOB, work, done)  # type: ignore[attr-defined]
+    job = runner.run(JOB, work, done)  # type: ignore[attr-defined]
+    job.signals.cancelled.connect(lambda: _PROMISED.difference_update(keys))
 
 
 def _source(project: Project, view_id: str) -> Source | None | bool:
