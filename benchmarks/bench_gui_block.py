@@ -13,8 +13,9 @@ then per repeat Delete of one snapshot (the list's action), Save (Ctrl+S's actio
 Recompute (the graph panel's button), and a switch to each other tab.
 A 5 ms timer on the GUI thread records every gap between its ticks; the worst gap during
 an action, less the timer period, is how long the GUI was frozen (target: <= 100 ms).
-"open → usable" is the seconds until the window answers within 100 ms from then on
-(target: <= 1 s); "→ list filled", "→ photo shown" and "→ idle" (no job runs) follow.
+"open → usable" is the seconds until the window shows the project's snapshots and answers
+within 100 ms from then on (target: <= 1 s); "→ list filled" (every thumbnail from the
+photo), "→ photo shown" and "→ idle" (no job runs) follow.
 
 Each code tree runs in its own process (``PYTHONPATH`` = the tree); ``--baseline``
 names the tree to compare with (e.g. ``git archive 9afeccc | tar -x -C /tmp/base``).
@@ -25,6 +26,7 @@ names the tree to compare with (e.g. ``git archive 9afeccc | tar -x -C /tmp/base
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import platform
@@ -138,8 +140,6 @@ class Monitor:
         self.worst = max(self.worst, gap)
         if gap * 1000 > USABLE_MS + TICK_MS:
             self.long_end = now
-        if os.environ.get("GAPDEBUG") and gap > 0.03:
-            print(f"gap {gap*1000:.0f} ms", file=sys.stderr)
         self.last = now
 
     def measure(self, label: str, action, *, busy, settle: float = 0.5, marks=None) -> float:
@@ -162,8 +162,6 @@ class Monitor:
 
         if self.where is not None:
             self.where.label = label
-        if os.environ.get("GAPDEBUG"):
-            print(f"-- {label}", file=sys.stderr)
         self.timer.start()
         QTimer.singleShot(0, run)
         while True:
@@ -226,19 +224,33 @@ def _window(tmp: Path):
     return window
 
 
+def _filled(snapshots) -> bool:
+    """Every item of the list complete: flags and thumbnails from the photo, not silhouettes."""
+    thumbs = getattr(snapshots, "_thumbs", None)
+    done = getattr(snapshots, "is_filled", True) and not getattr(thumbs, "pending", False)
+    return snapshots.list.count() == CUT and done
+
+
 def _open(app, tmp: Path, folder: Path, monitor: Monitor, results: dict) -> object:
-    """Open the project twice, each in a new window; the second stays open."""
+    """Open the project twice (as File > Open does), each in a new window; the second stays."""
     for name in ("open", "reopen"):
         window = _window(tmp)
         cut = window.panels["cut"]
         loaded: list[str] = []
         cut.image_loaded.connect(loaded.append)
         busy = lambda w=window: w.runner.is_running()  # noqa: E731
-        opened = lambda w=window: w.open_project(folder)  # noqa: E731
-        filled = lambda c=cut: c.snapshots.list.count() == CUT  # noqa: E731
-        marks = {"list": filled, "photo": lambda d=loaded: bool(d)}
+        background = "background" in inspect.signature(window.open_project).parameters
+        kwargs = {"background": True} if background else {}
+        opened = lambda w=window, k=kwargs: w.open_project(folder, **k)  # noqa: E731
+        marks = {
+            "listed": lambda c=cut: c.snapshots.list.count() == CUT,
+            "list": lambda c=cut: _filled(c.snapshots),
+            "photo": lambda d=loaded: bool(d),
+        }
         results[name] = [monitor.measure(name, opened, busy=busy, marks=marks)]
-        for mark, row in (("usable", "usable"), ("list", "list filled"), ("photo", "photo shown")):
+        usable = max(monitor.marks["usable"], monitor.marks.get("listed", -1))
+        results.setdefault(f"{name} → usable (s)", []).append(usable)
+        for mark, row in (("list", "list filled"), ("photo", "photo shown")):
             results.setdefault(f"{name} → {row} (s)", []).append(monitor.marks.get(mark, -1))
         results[f"{name} → idle (s)"] = [monitor.marks["idle"]]
         if name == "open":

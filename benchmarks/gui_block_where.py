@@ -15,7 +15,7 @@ from collections.abc import Callable
 
 LATE_S = 0.03
 SAMPLE_S = 0.002
-DEPTH = 14
+DEPTH = 8
 
 
 class Where:

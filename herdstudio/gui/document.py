@@ -29,7 +29,7 @@ PHOTO_SUFFIXES = (".jpg", ".jpeg", ".png", ".tif", ".tiff", ".bmp", ".webp")
 MAX_VIEWS = 2
 SAVE_LOCK_WAIT = 2.0
 """Seconds a GUI save waits for another saver of the folder (a `herdstudio run`, say)."""
-SAVE_JOB, AUTOSAVE_JOB = "save", "autosave"
+SAVE_JOB, AUTOSAVE_JOB, OPEN_JOB = "save", "autosave", "open project"
 
 
 class Prompts(Protocol):
@@ -117,11 +117,32 @@ class Document(QObject):
         except HerdstudioError as error:
             self.prompts.show_error("Cannot open the project", str(error))
             return False
-        project.folder = Path(folder)
+        self._opened(project, Path(folder))
+        return True
+
+    def open_in_background(self, folder: Path, runner: JobRunner) -> None:
+        """File > Open: read the project (its masks) in a worker and show it once read;
+        the window answers meanwhile. Edits made to the old project while it is read are
+        asked about again (``maybe_close``) before it is replaced."""
+        stack = self.session.undo_stack
+        old, state = self.session.project, (stack.index(), stack.count())
+
+        def done(project: Project) -> None:
+            same = self.session.project is old and (stack.index(), stack.count()) == state
+            if same or self.maybe_close():
+                self._opened(project, Path(folder))
+
+        job = runner.run(OPEN_JOB, lambda _p: project_io.load_project(folder), done)
+        job.signals.failed.connect(
+            lambda error: self.prompts.show_error("Cannot open the project", error)
+        )
+        self.message.emit(f"Opening {folder}…")
+
+    def _opened(self, project: Project, folder: Path) -> None:
+        project.folder = folder
         self._replace(project)
         add_recent_project(self.settings, folder)
-        self.offer_recovery(Path(folder))
-        return True
+        self.offer_recovery(folder)
 
     def offer_recovery(self, folder: Path | None) -> bool:
         """If a crashed session left edits of ``folder`` (None = unsaved), offer them."""

@@ -39,7 +39,7 @@ from herdstudio.gui.settings import make_settings, recent_projects, recovery_roo
 from herdstudio.gui.workers import JobRunner
 
 AUTOSAVE_MS = 30_000
-SHOWN_BY_THEIR_PANEL = ("export", "order ", "save", "autosave")
+SHOWN_BY_THEIR_PANEL = ("export", "order ", "save", "autosave", "open project")
 """Jobs whose failure their own dialog or panel (or the document) shows: no second dialog."""
 PANELS = (
     ("cut", "Cut", CutPanel),
@@ -117,7 +117,7 @@ class MainWindow(QMainWindow):
             "open",
             "&Open project…",
             ["Ctrl+O"],
-            lambda: self.open_project(),
+            lambda: self.open_project(background=True),
             "Open a project folder",
         )
         a(
@@ -264,13 +264,17 @@ class MainWindow(QMainWindow):
             paths = [Path(f) for f in files]
         return bool(paths) and self.document.new_from_photos(paths)
 
-    def open_project(self, folder: Path | None = None) -> bool:
-        """Open a project folder (asks for it if not given)."""
+    def open_project(self, folder: Path | None = None, *, background: bool = False) -> bool:
+        """Open a project folder (asks for it if not given); ``background`` (the menu's
+        way) reads it in a worker and returns at once."""
         if not self.document.maybe_close():
             return False
         if folder is None:
             chosen = QFileDialog.getExistingDirectory(self, "Open a project folder")
             folder = Path(chosen) if chosen else None
+        if folder is not None and background:
+            self.document.open_in_background(Path(folder), self.runner)
+            return True
         return folder is not None and self.document.open_project(folder)
 
     def show_panel(self, key: str) -> None:
@@ -313,7 +317,9 @@ class MainWindow(QMainWindow):
         items = recent_projects(self.settings)
         for folder in items:
             action = self.recent_menu.addAction(folder)
-            action.triggered.connect(lambda _=False, f=folder: self.open_project(Path(f)))
+            action.triggered.connect(
+                lambda _=False, f=folder: self.open_project(Path(f), background=True)
+            )
         self.recent_menu.setEnabled(bool(items))
 
     def _restore_layout(self) -> None:

@@ -16,6 +16,7 @@ from PySide6.QtWidgets import QHBoxLayout, QLabel, QPushButton, QTabWidget, QVBo
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pose.posing import view_template
 from herdstudio.core.pose.skeleton import builtin_templates, load_template, template_to_json
+from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.fit_page import FitPage
 from herdstudio.gui.panels.template_editor import TemplateEditor
 from herdstudio.gui.session import Session
@@ -49,8 +50,17 @@ class SkeletonPanel(QWidget):
         layout.setContentsMargins(0, 0, 0, 0)
         layout.addWidget(self.tabs)
         self.fit_page.view_box.currentIndexChanged.connect(lambda _i: self._name_use_button())
-        session.project_replaced.connect(self._load_view_template)
+        self._template_load = DeferredRefresh(
+            template_page, lambda _full: self._load_view_template()
+        )
+        session.project_replaced.connect(self._on_replaced)
         self._load_view_template()
+
+    def _on_replaced(self) -> None:
+        """Another project: its first view's template opens once the Template tab is shown
+        (drawing it costs the window a moment, on every open)."""
+        self._template_load.request()
+        self._name_use_button()
 
     def select_snapshot(self, snapshot_id: str) -> None:
         """Show a snapshot and its fit."""
