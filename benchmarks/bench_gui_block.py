@@ -226,9 +226,7 @@ def _window(tmp: Path):
 
 def _filled(snapshots) -> bool:
     """Every item of the list complete: flags and thumbnails from the photo, not silhouettes."""
-    thumbs = getattr(snapshots, "_thumbs", None)
-    done = getattr(snapshots, "is_filled", True) and not getattr(thumbs, "pending", False)
-    return snapshots.list.count() == CUT and done
+    return snapshots.list.count() == CUT and getattr(snapshots, "is_filled", True)
 
 
 def _open(app, tmp: Path, folder: Path, monitor: Monitor, results: dict) -> object:

@@ -55,7 +55,7 @@ class SnapshotList(QWidget):
     selected = Signal(str)
     selection = Signal(list)
     filled = Signal()
-    """Every item shows its flags and thumbnail (``flags`` is complete)."""
+    """Every item shows its flags (``flags`` is complete) and tooltip."""
     edit_requested = Signal(str)
     message = Signal(str)
 
@@ -75,6 +75,8 @@ class SnapshotList(QWidget):
         self._thumbs = Thumbnails(THUMB)
         self._items: dict[str, QListWidgetItem] = {}
         self._todo: list[str] = []
+        self._icons: list[str] = []
+        """Items whose silhouette waits to become a thumbnail (``_on_photo``)."""
         self.title = QLabel("Snapshots")
         self.title.setObjectName("sectionTitle")
         self.list = QListWidget()
@@ -174,8 +176,8 @@ class SnapshotList(QWidget):
 
     @property
     def is_filled(self) -> bool:
-        """Whether every item shows its flags, tooltip and thumbnail."""
-        return not self._todo
+        """Whether every item shows its flags, tooltip and thumbnail (from the photo)."""
+        return not self._todo and not self._icons and not self._thumbs.pending
 
     def _fill_some(self) -> None:
         """Fill in the next ``CHUNK`` items; the rest in the next event-loop turn."""
@@ -224,10 +226,19 @@ class SnapshotList(QWidget):
         item.setIcon(icon)
 
     def _on_photo(self) -> None:
-        """A thumbnail photo arrived: the silhouettes given out become thumbnails."""
-        for sid, item in self._items.items():
-            if sid not in self._todo and not self._thumbs.is_final(sid):
-                self._set_icon(item, sid)
+        """A thumbnail photo arrived: the silhouettes given out become thumbnails,
+        ``CHUNK`` per event-loop turn."""
+        waiting = [sid for sid in self._items if not self._thumbs.is_final(sid)]
+        self._icons = [sid for sid in waiting if sid not in self._todo]
+        self._set_some_icons()
+
+    def _set_some_icons(self) -> None:
+        batch, self._icons = self._icons[:CHUNK], self._icons[CHUNK:]
+        for sid in batch:
+            if sid in self._items:
+                self._set_icon(self._items[sid], sid)
+        if self._icons:
+            QTimer.singleShot(0, self, self._set_some_icons)
 
     @staticmethod
     def _text(snapshot: object, cut: tuple[str, ...] = (), unsure: bool = False) -> str:

@@ -88,7 +88,7 @@ def test_open_shows_the_list_at_once_and_fills_it_in_from_the_background(
     assert window.runner.is_running(thumbnails.JOB)
     with qtbot.waitSignal(snapshots.filled, timeout=10000):
         pass
-    qtbot.waitUntil(lambda: not window.runner.is_running(thumbnails.JOB))
+    qtbot.waitUntil(lambda: snapshots.is_filled)  # the thumbnails, from the photo read meanwhile
     assert set(snapshots.flags) == set(window.session.project.snapshots)
     for row in range(ANIMALS):
         item = snapshots.list.item(row)

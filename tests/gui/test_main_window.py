@@ -125,7 +125,7 @@ def test_photo_that_breaks_after_saving_shows_a_dialog(qtbot, window, tmp_path):
     folder = tmp_path / "p.herd"
     window.document.save_as(folder)
     (folder / "images" / "herd.png").write_bytes(b"\x89PNG truncated")
-    with qtbot.waitSignal(window.runner.finished, timeout=5000):
+    with qtbot.waitSignal(window.runner.failed, timeout=5000):  # not another job's end
         window.panels["cut"].show_view("side")
     assert window.errors and "herd.png" in window.errors[-1][1]
 

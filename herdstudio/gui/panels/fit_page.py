@@ -24,7 +24,6 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError
 from herdstudio.core.pipeline import PipelineReport
 from herdstudio.core.pose import posing
@@ -35,6 +34,7 @@ from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
 from herdstudio.gui.panels.deferred import DeferredRefresh
 from herdstudio.gui.panels.fit_actions import ask_replace_hand_fit, make_actions, tool_button
+from herdstudio.gui.panels.fit_jobs import plan_fit_all
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
 from herdstudio.gui.panels.thumbnails import Thumbnails, feed, photo_expected, view_photo
@@ -131,7 +131,9 @@ class FitPage(QWidget):
         self._deferred = DeferredRefresh(
             self, lambda full: self.refresh() if full else self._refresh_view()
         )
+        self._stale: str | None = None
         self.session.changed.connect(self._on_changed)
+        self.session.undo_stack.indexChanged.connect(self._flush)
         self.session.project_replaced.connect(self._on_replaced)
         feed().ready.connect(self._on_photo)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
@@ -356,37 +358,21 @@ class FitPage(QWidget):
         Hand-corrected fits are kept (as ``herdstudio run`` keeps them) unless
         ``manual_too`` (the "Refit hand-corrected too" menu entry) asks to replace them.
         """
-        project = detached(self.session.project)
-        usable = [s for s in self.snapshot_order() if not project.snapshots[s].excluded]
-        entries = pipeline.status(project, ["fit"], keys=usable)
-        manual = [e.key for e in entries if e.state == "hand-kept"]
-        todo = [
-            entry.key
-            for entry in entries
-            if entry.needed or (manual_too and entry.state == "hand-kept")
-        ]
-        kept = "" if manual_too or not manual else f" Kept {len(manual)} hand-corrected fit(s)."
-        if not todo:
-            self._say(f"Every snapshot already has an up-to-date fit.{kept}")
+        plan = plan_fit_all(
+            detached(self.session.project), self.snapshot_order(), manual_too=manual_too
+        )
+        if not plan.todo:
+            self._say(f"Every snapshot already has an up-to-date fit.{plan.kept}")
             return
-
-        def work(progress: Progress) -> PipelineReport:
-            return pipeline.ensure(
-                project, ("fit",), keys=todo, hand_kept=manual_too, progress=progress
-            )
 
         def done(report: PipelineReport) -> None:
             fitted = [r.key for r in report.records if r.action == "computed"]
             if report.edit is not None:
                 self.session.edit(f"Fit {len(fitted)} snapshots", report.edit.changes)
-            replaced = sum(sid in manual for sid in fitted)
-            note = (
-                f" Replaced {replaced} hand-corrected fit(s) (Ctrl+Z undoes)." if replaced else ""
-            )
-            self._say(f"Fitted {len(fitted)} snapshots.{note}{kept}")
+            self._say(plan.words(fitted))
 
-        self._say(f"Fitting {len(todo)} snapshots…")
-        self.runner.run(FIT_ALL_JOB, work, done)
+        self._say(f"Fitting {len(plan.todo)} snapshots…")
+        self.runner.run(FIT_ALL_JOB, plan.work, done)
 
     def link_views(self) -> None:
         """Link the two views' cycles in the background."""
@@ -429,9 +415,18 @@ class FitPage(QWidget):
         if item is not None:
             self.select_snapshot(item.data(Qt.ItemDataRole.UserRole))
 
-    def _on_changed(self, field: str, key: str) -> None:
+    def _on_changed(self, field: str, _key: str) -> None:
+        """Note what changed; the refresh comes once the whole edit is applied (an edit
+        of many swaps, such as a recompute or Fit all, refreshes once, not per swap)."""
         if field in WATCHED:
-            self._deferred.request(full=field == "views")
+            self._stale = "full" if field == "views" or self._stale == "full" else "view"
+            QTimer.singleShot(0, self, self._flush)  # for a change made outside an undo step
+
+    def _flush(self, *_: object) -> None:
+        """The edit is complete (the undo stack moved): refresh now, or once shown."""
+        if self._stale is not None:
+            full, self._stale = self._stale == "full", None
+            self._deferred.request(full=full)
 
     def _on_replaced(self) -> None:
         """Another project: the view box at once (the template editor reads it), the
