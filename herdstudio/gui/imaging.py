@@ -43,14 +43,24 @@ def to_qpixmap(array: np.ndarray) -> QPixmap:
 
 
 def display_image(array: np.ndarray) -> QImage:
-    """``to_qimage`` already in the format the screen draws (32 bits per pixel), so that
-    ``QPixmap.fromImage`` on the GUI thread is a cheap copy; safe in a worker thread (a
-    24 MP photo takes a few hundred ms here)."""
-    image = to_qimage(array)
-    alpha = image.hasAlphaChannel()
-    return image.convertToFormat(
-        QImage.Format.Format_ARGB32_Premultiplied if alpha else QImage.Format.Format_RGB32
-    )
+    """A photo (uint8 RGB or RGBA) as a QImage that owns its pixels, already in the
+    format the screen draws (32 bits per pixel), so ``QPixmap.fromImage`` on the GUI
+    thread shares it instead of converting. Made for a worker thread: the pixels are
+    written by numpy, which lets the GUI thread run meanwhile (Qt's own copy and
+    conversion of a 24 MP photo hold Python's lock for a few hundred ms)."""
+    array = np.asarray(array)
+    height, width = array.shape[:2]
+    alpha = array.ndim == 3 and array.shape[2] == 4
+    if array.ndim != 3 or array.shape[2] not in (3, 4) or array.dtype != np.uint8:
+        return to_qimage(array)
+    fmt = QImage.Format.Format_ARGB32 if alpha else QImage.Format.Format_RGB32
+    image = QImage(width, height, fmt)
+    pixels = np.frombuffer(image.bits(), np.uint8).reshape(height, image.bytesPerLine())
+    bgra = pixels[:, : 4 * width].reshape(height, width, 4)
+    for channel, source in ((0, 2), (1, 1), (2, 0)):  # 0xAARRGGBB: B, G, R, A in memory
+        bgra[..., channel] = array[..., source]
+    bgra[..., 3] = array[..., 3] if alpha else 255
+    return image
 
 
 def mask_overlay(
