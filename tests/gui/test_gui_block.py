@@ -143,3 +143,15 @@ def test_delete_and_undo_change_only_that_item_of_the_list(qtbot, window, herd):
     ids = [snapshots.list.item(row).data(0x0100) for row in range(ANIMALS)]
     assert ids == list(window.session.project.snapshots)  # back in its place
     assert snapshots.title.text() == f"Snapshots ({ANIMALS})"
+
+
+def test_a_background_save_still_refuses_to_overwrite_another_programs_save(qtbot, window, herd):
+    assert window.open_project(herd)
+    edits.rename_snapshot(window.session, "s01", "Ada")
+    text = (herd / "project.json").read_text()  # another program (`herdstudio run`) saves
+    (herd / "project.json").write_text(text + "\n")
+    window.actions_by_name["save"].trigger()
+    qtbot.waitUntil(lambda: not window.runner.is_running("save"))
+    assert window.errors and "another program" in window.errors[-1]
+    assert window.isWindowModified()  # nothing lost: the edit is still to be saved
+    qtbot.waitUntil(lambda: not window.runner.is_running())
