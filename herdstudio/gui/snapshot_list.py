@@ -36,7 +36,7 @@ from herdstudio.gui.panels.thumbnails import Thumbnails, feed
 from herdstudio.gui.session import Session
 
 THUMB = 72
-CHUNK = 6
+CHUNK = 3
 """Items whose flags, tooltip and thumbnail one event-loop turn fills in (a long list
 fills in over a few turns, so opening a project never freezes the window)."""
 UNSURE_TEXT = "facing uncertain: cannot tell, or the cues disagree"

@@ -44,6 +44,7 @@ def test_uncertain_facing_carries_a_badge_in_the_snapshot_list(qtbot, session):
     listing = SnapshotList(session)
     qtbot.addWidget(listing)
     listing.set_view("side")
+    qtbot.waitUntil(lambda: listing.is_filled)  # a few items per event-loop turn (issue 22)
     texts = {listing.list.item(i).text().split("\n")[0] for i in range(listing.list.count())}
     assert "front ⇄?" in texts and "h01" in texts
     front = next(i for i in range(listing.list.count()) if "front" in listing.list.item(i).text())

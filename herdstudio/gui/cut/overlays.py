@@ -45,6 +45,9 @@ PALETTE = tuple(
 """One colour per cut-out, by the number in its id (``colour_of``)."""
 OVERLAY_SIDE = 2560
 """Snapshot tints are rendered so that the photo's longer side is at most this many pixels."""
+RENDER_CHUNK = 8
+"""New snapshot tints rendered per ``show_snapshots`` call (the photo of a big herd arrives
+with all of them to render)."""
 DIMMED = 0.3
 """Opacity of the other cut-outs while a cut is in progress."""
 LABEL_KIND = {"bg": "bg", "fg": "fg", "probable_bg": "probable_bg", "probable_fg": "probable_fg"}
@@ -102,6 +105,8 @@ class CutOverlays:
         self._shown: dict[str, _Shown] = {}
         self.proposal_items: list[QGraphicsRectItem] = []
         self.renders = 0
+        self.drawn_all = True
+        """Whether the last ``show_snapshots`` drew every snapshot (see ``RENDER_CHUNK``)."""
         self.photo_side = 0
         self.opacity = 1.0
         """How strongly the masks are drawn (the mask display controls' slider)."""
@@ -219,11 +224,20 @@ class CutOverlays:
         """Tint each of the view's snapshots in its own colour with its name at its box;
         outline the ``selected`` ones; dim all while ``cutting``; hide ``hidden`` and the
         ``hidden_ids``; ``opacity`` and ``outline_only`` say how the masks are drawn.
-        Nothing is drawn before the photo is shown (tints are rendered at its resolution)."""
+        Nothing is drawn before the photo is shown (tints are rendered at its resolution);
+        at most ``RENDER_CHUNK`` new tints per call (``drawn_all`` False: call again)."""
         snapshots = project.snapshots_of(view_id) if view_id and self.photo_side else []
         for gone in set(self._shown) - {s.id for s in snapshots}:
             self._drop(gone)
+        budget = RENDER_CHUNK
+        self.drawn_all = True
         for snapshot in snapshots:
+            shown = self._shown.get(snapshot.id)
+            if shown is None or shown.key != (id(snapshot.mask), colour_of(snapshot.id).name()):
+                if budget == 0:  # the rest next time (``drawn_all``): a herd never freezes
+                    self.drawn_all = False
+                    continue
+                budget -= 1
             shown = self._items(snapshot, colour_of(snapshot.id))
             visible = snapshot.id != hidden and snapshot.id not in self.hidden_ids
             is_selected = snapshot.id in selected

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QActionGroup, QImage, QKeySequence
 from PySide6.QtWidgets import (
     QComboBox,
@@ -469,6 +469,8 @@ class CutPanel(QWidget):
             cutting=draft is not None,
             flags=self.snapshots.flags,
         )
+        if not self.overlays.drawn_all:  # a big herd's tints, a few per event-loop turn
+            QTimer.singleShot(0, self, self._render)
         self._update_actions()
 
     def _update_actions(self, *_: object) -> None:
