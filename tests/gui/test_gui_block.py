@@ -155,3 +155,19 @@ def test_a_background_save_still_refuses_to_overwrite_another_programs_save(qtbo
     assert window.errors and "another program" in window.errors[-1]
     assert window.isWindowModified()  # nothing lost: the edit is still to be saved
     qtbot.waitUntil(lambda: not window.runner.is_running())
+
+
+def test_file_open_reads_the_project_in_a_worker(qtbot, window, herd, tmp_path):
+    with qtbot.waitSignal(window.session.project_replaced, timeout=10000):
+        assert window.open_project(herd, background=True)
+        assert not window.session.project.snapshots  # returned before reading it
+    assert len(window.session.project.snapshots) == ANIMALS
+    assert window.windowTitle().startswith("herd.herd") and not window.errors
+    broken = tmp_path / "broken.herd"
+    broken.mkdir()
+    (broken / "project.json").write_text("{ not json")
+    before = window.session.project
+    assert window.open_project(broken, background=True)
+    qtbot.waitUntil(lambda: not window.runner.is_running("open project"))
+    assert len(window.errors) == 1 and window.session.project is before  # one dialog, kept
+    qtbot.waitUntil(lambda: not window.runner.is_running())
