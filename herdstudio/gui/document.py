@@ -132,10 +132,8 @@ class Document(QObject):
             if same or self.maybe_close():
                 self._opened(project, Path(folder))
 
-        job = runner.run(OPEN_JOB, lambda _p: project_io.load_project(folder), done)
-        job.signals.failed.connect(
-            lambda error: self.prompts.show_error("Cannot open the project", error)
-        )
+        failed = lambda error: self.prompts.show_error("Cannot open the project", error)  # noqa: E731
+        runner.run(OPEN_JOB, lambda _p: project_io.load_project(folder), done, failed)
         self.message.emit(f"Opening {folder}…")
 
     def _opened(self, project: Project, folder: Path) -> None:
@@ -213,8 +211,8 @@ class Document(QObject):
         def work(_progress: object) -> Path:
             return project_io.save_project(copy, folder, wait=SAVE_LOCK_WAIT)
 
-        job = runner.run(SAVE_JOB, work, lambda _: self._saved(project, before, copy, runner))
-        job.signals.failed.connect(self._save_failed)
+        saved = lambda _: self._saved(project, before, copy, runner)  # noqa: E731
+        runner.run(SAVE_JOB, work, saved, self._save_failed)
         self.message.emit(f"Saving {folder}…")
 
     def _saved(self, project: Project, before: Project, copy: Project, runner: JobRunner) -> None:
@@ -264,8 +262,8 @@ class Document(QObject):
             if not self.dirty:  # saved meanwhile: the copy is not needed
                 self.recovery.clear(self._recovery_key)
 
-        job = runner.run(AUTOSAVE_JOB, lambda _p: self.recovery.write(project, key), done)
-        job.signals.failed.connect(lambda error: self.message.emit(f"Autosave failed: {error}"))
+        failed = lambda error: self.message.emit(f"Autosave failed: {error}")  # noqa: E731
+        runner.run(AUTOSAVE_JOB, lambda _p: self.recovery.write(project, key), done, failed)
 
     def maybe_close(self) -> bool:
         """Ask to save unsaved edits; False if the user cancels closing."""

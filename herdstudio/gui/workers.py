@@ -97,14 +97,19 @@ class JobRunner(QObject):
         name: str,
         fn: Callable[[Callable[[int, int], None]], Any],
         on_done: Callable[[Any], None] | None = None,
+        on_failed: Callable[[str], None] | None = None,
     ) -> Job:
-        """Start ``fn(progress)`` in the pool; ``on_done(result)`` runs on the GUI thread."""
+        """Start ``fn(progress)`` in the pool; ``on_done(result)`` (or ``on_failed(message)``)
+        runs on the GUI thread (both are connected before the job starts: a job that fails
+        at once is never missed)."""
         self.cancel(name)
         job = Job(name, fn)
         self.jobs[name] = job
         job.signals.progress.connect(lambda d, t: self.progress.emit(name, d, t))
         if on_done is not None:
             job.signals.done.connect(on_done)
+        if on_failed is not None:
+            job.signals.failed.connect(on_failed)
         job.signals.failed.connect(lambda message: self.failed.emit(name, message))
         for signal in (job.signals.done, job.signals.failed, job.signals.cancelled):
             signal.connect(lambda *_: self._finish(job))

@@ -151,8 +151,8 @@ def test_a_background_save_still_refuses_to_overwrite_another_programs_save(qtbo
     text = (herd / "project.json").read_text()  # another program (`herdstudio run`) saves
     (herd / "project.json").write_text(text + "\n")
     window.actions_by_name["save"].trigger()
-    qtbot.waitUntil(lambda: not window.runner.is_running("save"))
-    assert window.errors and "another program" in window.errors[-1]
+    qtbot.waitUntil(lambda: bool(window.errors))
+    assert "another program" in window.errors[-1]
     assert window.isWindowModified()  # nothing lost: the edit is still to be saved
     qtbot.waitUntil(lambda: not window.runner.is_running())
 
@@ -168,6 +168,7 @@ def test_file_open_reads_the_project_in_a_worker(qtbot, window, herd, tmp_path):
     (broken / "project.json").write_text("{ not json")
     before = window.session.project
     assert window.open_project(broken, background=True)
-    qtbot.waitUntil(lambda: not window.runner.is_running("open project"))
+    qtbot.waitUntil(lambda: bool(window.errors))
+    qtbot.waitUntil(lambda: not window.runner.is_running())
     assert len(window.errors) == 1 and window.session.project is before  # one dialog, kept
     qtbot.waitUntil(lambda: not window.runner.is_running())
