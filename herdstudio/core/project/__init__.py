@@ -25,8 +25,8 @@ Public functions, by module:
   (``Edit`` applies and reverts lists of them).
 - ``changes.remember``: Record that ``file`` holds ``data`` as far as ``project`` knows (after a
   load or save).
-- ``changes.carry_known``: Let ``target`` know what ``source`` knows of its file (nothing if it knows
-  nothing).
+- ``changes.carry_known``: Let ``target`` know what ``source`` knows of its file (nothing if it
+  knows nothing).
 - ``changes.was_loaded``: Whether ``project`` came from (or was since saved to) a folder on disk by
   this process.
 - ``changes.check_unchanged``: Raise ``ProjectChangedError`` if another program rewrote ``file``
