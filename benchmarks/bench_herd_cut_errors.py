@@ -14,7 +14,7 @@ cut accepted as it comes). Per photo, the mean share of each animal's union (cut
   for this cut, by design);
 - ``missed``: the other missed pixels.
 
-``color ceiling``: one graph cut with GrabCut's colour models fitted to the *true* mask
+``colour ceiling``: one graph cut with GrabCut's colour models fitted to the *true* mask
 (frozen, ``cv2.GC_EVAL_FREEZE_MODEL``) on the tool's working image (smoothed Lab), from
 the rectangle: the best a cut by colour and contrast alone could do with perfect colour
 models. Where it is far below 0.80, no better colour model reaches the target.
