@@ -15,6 +15,8 @@ from collections.abc import Callable
 from PySide6.QtCore import QEvent, QObject, QTimer
 from PySide6.QtWidgets import QWidget
 
+from herdstudio.gui.session import Session
+
 
 class DeferredRefresh(QObject):
     """Calls ``refresh(full)`` now if ``widget`` is visible, else once on its next show."""
@@ -60,3 +62,30 @@ class DeferredRefresh(QObject):
         if watched is self._widget and event.type() == QEvent.Type.Show:
             self._flush()
         return False
+
+
+class EditRefresh(QObject):
+    """Asks ``deferred`` for one refresh per session edit that touches a ``watched`` field.
+
+    An edit of many swaps (a recompute, Fit all) fires ``changed`` for each; the fields are
+    noted and the refresh comes once the undo stack has moved (the edit is complete), or at
+    the next turn of the event loop for a change made outside an undo step. A change of
+    ``views`` asks for a full refresh.
+    """
+
+    def __init__(self, session: Session, deferred: DeferredRefresh, watched: tuple[str, ...]):
+        super().__init__(deferred)
+        self._deferred, self._watched = deferred, watched
+        self._stale: str | None = None  # None, "view" or "full"
+        session.changed.connect(self._on_changed)
+        session.undo_stack.indexChanged.connect(self._flush)
+
+    def _on_changed(self, field: str, _key: str) -> None:
+        if field in self._watched:
+            self._stale = "full" if field == "views" or self._stale == "full" else "view"
+            QTimer.singleShot(0, self, self._flush)
+
+    def _flush(self, *_: object) -> None:
+        if self._stale is not None:
+            full, self._stale = self._stale == "full", None
+            self._deferred.request(full=full)

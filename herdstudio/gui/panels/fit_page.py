@@ -32,7 +32,7 @@ from herdstudio.core.pose.linking_cost import pick_shift
 from herdstudio.core.project.model import Fit, Progress
 from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_strip import ThumbStrip
-from herdstudio.gui.panels.deferred import DeferredRefresh
+from herdstudio.gui.panels.deferred import DeferredRefresh, EditRefresh
 from herdstudio.gui.panels.fit_actions import ask_replace_hand_fit, make_actions, tool_button
 from herdstudio.gui.panels.fit_jobs import plan_fit_all
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
@@ -131,9 +131,7 @@ class FitPage(QWidget):
         self._deferred = DeferredRefresh(
             self, lambda full: self.refresh() if full else self._refresh_view()
         )
-        self._stale: str | None = None
-        self.session.changed.connect(self._on_changed)
-        self.session.undo_stack.indexChanged.connect(self._flush)
+        EditRefresh(self.session, self._deferred, WATCHED)
         self.session.project_replaced.connect(self._on_replaced)
         feed().ready.connect(self._on_photo)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
@@ -414,19 +412,6 @@ class FitPage(QWidget):
     def _on_strip_current(self, item, _old) -> None:
         if item is not None:
             self.select_snapshot(item.data(Qt.ItemDataRole.UserRole))
-
-    def _on_changed(self, field: str, _key: str) -> None:
-        """Note what changed; the refresh comes once the whole edit is applied (an edit
-        of many swaps, such as a recompute or Fit all, refreshes once, not per swap)."""
-        if field in WATCHED:
-            self._stale = "full" if field == "views" or self._stale == "full" else "view"
-            QTimer.singleShot(0, self, self._flush)  # for a change made outside an undo step
-
-    def _flush(self, *_: object) -> None:
-        """The edit is complete (the undo stack moved): refresh now, or once shown."""
-        if self._stale is not None:
-            full, self._stale = self._stale == "full", None
-            self._deferred.request(full=full)
 
     def _on_replaced(self) -> None:
         """Another project: the view box at once (the template editor reads it), the

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from PySide6.QtCore import QPoint, Qt, QTimer
+from PySide6.QtCore import QPoint, Qt
 from PySide6.QtGui import QPixmap
 from PySide6.QtWidgets import (
     QComboBox,
@@ -35,7 +35,7 @@ from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip, shelf_caption
-from herdstudio.gui.panels.deferred import DeferredRefresh
+from herdstudio.gui.panels.deferred import DeferredRefresh, EditRefresh
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
 from herdstudio.gui.panels.thumbnails import Thumbnails, feed
@@ -142,9 +142,7 @@ class GraphPanel(QWidget):
         layout.addLayout(bottom)
 
     def _connect(self) -> None:
-        self._stale: str | None = None
-        self.session.changed.connect(self._on_changed)
-        self.session.undo_stack.indexChanged.connect(self._flush)
+        EditRefresh(self.session, self._deferred, WATCHED)
         self.session.project_replaced.connect(self._on_replaced)
         feed().ready.connect(self._on_photo)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
@@ -320,19 +318,6 @@ class GraphPanel(QWidget):
             self.editor.unpin(self.view_id)
 
     # -- signals ---------------------------------------------------------------------
-
-    def _on_changed(self, field: str, _key: str) -> None:
-        """Note what changed; the refresh comes once the whole edit is applied (an edit
-        of many swaps, such as a recompute or Fit all, refreshes once, not per swap)."""
-        if field in WATCHED:
-            self._stale = "full" if field == "views" or self._stale == "full" else "view"
-            QTimer.singleShot(0, self, self._flush)  # for a change made outside an undo step
-
-    def _flush(self, *_: object) -> None:
-        """The edit is complete (the undo stack moved): refresh now, or once shown."""
-        if self._stale is not None:
-            full, self._stale = self._stale == "full", None
-            self._deferred.request(full=full)
 
     def _on_replaced(self) -> None:
         """Another project: the view box at once, the graph and strips once shown."""
