@@ -116,6 +116,7 @@ def _two_view_project(tmp_path):
     return tmp_path / "herd.herd"
 
 
+@pytest.mark.slow
 def test_link_fits_what_is_missing_links_and_saves(tmp_path, capsys):
     from herdstudio.core.project.disk.io import load_project
 
@@ -142,6 +143,7 @@ def test_link_without_two_cycles_is_one_line_and_exit_2(tmp_path, capsys):
     assert "no motion cycle" in err and err.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_link_json_reports_shift_direction_confidence_method_and_both_costs(tmp_path, capsys):
     from herdstudio.core.project.disk.io import load_project
 

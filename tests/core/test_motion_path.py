@@ -11,7 +11,8 @@ import pytest
 
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order.path.cost import batch_costs, path_cost, played_cost
-from herdstudio.core.order.path.motion import find_extremes, find_outliers, order_cycle
+from herdstudio.core.order.path.motion import order_cycle
+from herdstudio.core.order.path.nodes import find_extremes, find_outliers
 from herdstudio.core.order.path.sampling import (
     annealing_xu,
     random_search,

@@ -89,6 +89,7 @@ def test_traits_do_not_depend_on_resolution():
     assert silhouette_traits(front_view(28)).symmetry > 0.85
 
 
+@pytest.mark.slow
 def test_order_json_and_info_carry_the_reasons_and_the_quality(tmp_path, capsys):
     from PIL import Image
 

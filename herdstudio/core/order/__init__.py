@@ -29,11 +29,11 @@ Public functions, by module:
   herd's.
 - ``layout.separate_nodes``: ``coords`` scaled to fit [-1, 1] and nudged apart until no two are
   closer than ``min_gap``.
-- ``path.motion.check_distances``: The matrix as float64 if it is square, finite, non-negative and
+- ``path.nodes.check_distances``: The matrix as float64 if it is square, finite, non-negative and
   symmetric.
-- ``path.motion.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu + c
+- ``path.nodes.find_outliers``: Nodes whose smallest distance to the other ``nodes`` exceeds mu + c
   * sigma of those.
-- ``path.motion.find_extremes``: The two of ``nodes`` farthest apart (ties: the first pair in input
+- ``path.nodes.find_extremes``: The two of ``nodes`` farthest apart (ties: the first pair in input
   order).
 - ``path.motion.order_cycle``: Order the snapshots of a distance matrix into a motion cycle (see
   module docstring).

@@ -25,7 +25,7 @@ import numpy as np
 from herdstudio.core.errors import OrderingError
 from herdstudio.core.order.ordering import cycle_inputs
 from herdstudio.core.order.path.cost import min_length, path_cost
-from herdstudio.core.order.path.motion import check_distances, find_extremes, find_outliers
+from herdstudio.core.order.path.nodes import check_distances, find_extremes, find_outliers
 from herdstudio.core.project.model import (
     Cycle,
     CycleKind,
