@@ -8,7 +8,7 @@ from pathlib import Path
 
 from herdstudio.core import pipeline
 from herdstudio.core.errors import HerdstudioError, MaskError, ProjectFileError, printable
-from herdstudio.core.order.ordering import flagged_reasons, left_out_reasons
+from herdstudio.core.order.ordering import left_out_and_flagged
 from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.pose.facing_text import facing_lines
 from herdstudio.core.project.disk.imageio import image_info
@@ -178,10 +178,9 @@ def summarize(project: Project) -> list[str]:
             f"  cycle {view_id}: {cycle.kind}, {len(cycle.order)} frames, cost "
             f"{cycle.cost:.4g}, {state['cycle', view_id]}"
         )
-        lines += [
-            f"    left out {s}: {why}" for s, why in left_out_reasons(project, view_id).items()
-        ]
-        lines += [f"    flagged {s}: {why}" for s, why in flagged_reasons(project, view_id).items()]
+        left_out, flagged = left_out_and_flagged(project, view_id)
+        lines += [f"    left out {s}: {why}" for s, why in left_out.items()]
+        lines += [f"    flagged {s}: {why}" for s, why in flagged.items()]
         quality = stored_quality(cycle, project.distances.get(view_id))
         lines += [f"    quality: {quality.text}"] if quality is not None else []
         lines += _hold_lines(project, cycle.order)

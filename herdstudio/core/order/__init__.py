@@ -41,6 +41,8 @@ Public functions, by module:
 - ``ordering.compute_distances``: The shape-distance matrix of the view's snapshots that are not
   excluded.
 - ``ordering.left_out_reasons``: Why each snapshot of the view is not in its cycle, by id.
+- ``ordering.left_out_and_flagged``: ``left_out_reasons`` and ``flagged_reasons`` of one view, each
+  rule run once.
 - ``ordering.ordered_left_out``: The snapshots the ordering leaves out before it starts (partial,
   view or pose), and why.
 - ``ordering.flagged_reasons``: Snapshots the ordering keeps although a rule flags them, and why.

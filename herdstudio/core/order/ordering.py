@@ -71,12 +71,34 @@ def left_out_reasons(project: Project, view_id: str) -> dict[str, str]:
         Excluded by hand, partial, its view or pose, a calf, outlier, or not chosen by the
         optimizer.
     """
-    return not_in_cycle_reasons(
-        project,
-        view_id,
-        partials=ordered_left_out(project, view_id),
-        calves=flagged_calves(project, view_id),
-    )
+    return left_out_and_flagged(project, view_id)[0]
+
+
+def left_out_and_flagged(project: Project, view_id: str) -> tuple[dict[str, str], dict[str, str]]:
+    """``left_out_reasons`` and ``flagged_reasons`` of one view, each rule run once.
+
+    The graph panel and ``info`` show both; asked apart, the view/pose and calf rules
+    would run twice over every snapshot.
+
+    Parameters
+    ----------
+    project : Project
+        Read only.
+    view_id : str
+        The view.
+
+    Returns
+    -------
+    left_out, flagged : dict of str to str
+        The reasons by snapshot id.
+    """
+    left, kept = _left_out_and_kept(project, view_id)
+    calves = flagged_calves(project, view_id)
+    reasons = not_in_cycle_reasons(project, view_id, partials=left, calves=calves)
+    cycle = project.cycles.get(view_id)
+    if cycle is not None:
+        calves = {k: v for k, v in calves.items() if k in cycle.order}
+    return reasons, {**kept, **calves}
 
 
 def ordered_left_out(project: Project, view_id: str) -> dict[str, str]:
@@ -120,12 +142,7 @@ def flagged_reasons(project: Project, view_id: str) -> dict[str, str]:
     dict of str to str
         The reason by snapshot id.
     """
-    kept = _left_out_and_kept(project, view_id)[1]
-    cycle = project.cycles.get(view_id)
-    calves = flagged_calves(project, view_id)
-    if cycle is not None:
-        calves = {k: v for k, v in calves.items() if k in cycle.order}
-    return {**kept, **calves}
+    return left_out_and_flagged(project, view_id)[1]
 
 
 def _left_out_and_kept(project: Project, view_id: str) -> tuple[dict[str, str], dict[str, str]]:

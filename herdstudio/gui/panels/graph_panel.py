@@ -30,7 +30,7 @@ from PySide6.QtWidgets import (
 
 from herdstudio.core import pipeline
 from herdstudio.core.order.layout import classical_mds
-from herdstudio.core.order.ordering import flagged_reasons, left_out_reasons
+from herdstudio.core.order.ordering import left_out_and_flagged
 from herdstudio.core.order.quality import stored_quality
 from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
@@ -215,7 +215,7 @@ class GraphPanel(QWidget):
 
     def _show_strips(self, project: Project, view, cycle) -> None:
         order = [s for s in (cycle.order if cycle else ()) if s in project.snapshots]
-        flagged = flagged_reasons(project, view) if view else {}
+        reasons, flagged = left_out_and_flagged(project, view) if view else ({}, {})
         strip = []
         for k, sid in enumerate(order):
             entry = self._entry(project, sid, str(k + 1))
@@ -223,7 +223,6 @@ class GraphPanel(QWidget):
                 (*entry[:3], f"{entry[3]}: flagged, {flagged[sid]}" if sid in flagged else entry[3])
             )
         self.strip.set_items(strip)
-        reasons = left_out_reasons(project, view) if view else {}
         shelf = []
         for snapshot in project.snapshots_of(view) if view else []:
             if snapshot.id in order or snapshot.id not in reasons:
