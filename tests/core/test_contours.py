@@ -10,6 +10,7 @@ import pytest
 from herdstudio.core.cut.contours import (
     MIN_PIXELS,
     resample_closed,
+    resample_pieces,
     sample_contour,
 )
 from herdstudio.core.errors import MaskError
@@ -114,3 +115,14 @@ def test_resample_closed_includes_the_closing_segment():
 def test_not_a_2d_mask():
     with pytest.raises(MaskError, match="2-D"):
         sample_contour(np.ones((3, 3, 3), dtype=bool), 10)
+
+
+def test_fewer_points_than_pieces_go_to_the_longest_pieces():
+    square = lambda x, side: np.array(  # noqa: E731 - a closed square outline
+        [[x, 0], [x + side, 0], [x + side, side], [x, side]], float
+    )
+    pieces = [square(0, 2), square(10, 8), square(30, 1), square(40, 5)]
+    points, total = resample_pieces(pieces, 2)
+    assert points.shape == (2, 2)
+    assert 10 <= points[0, 0] <= 18 and 40 <= points[1, 0] <= 45  # the two longest, in order
+    assert total == pytest.approx(4 * (2 + 8 + 1 + 5))

@@ -217,14 +217,15 @@ def _kept_boundaries(mask: np.ndarray) -> tuple[list[np.ndarray], int, int]:
 def resample_pieces(boundaries: list[np.ndarray], n: int) -> tuple[np.ndarray, float]:
     """``n`` points over several closed polylines, shared by length, and the total length.
 
-    Each polyline gets at least one point, so ``n`` must be at least ``len(boundaries)``
-    (fewer points end in a ``ZeroDivisionError``); the points are evenly spaced along each.
+    Each polyline gets at least one point, evenly spaced along it; with fewer points than
+    polylines, only the ``n`` longest get one (the total still counts them all).
 
     Parameters
     ----------
     boundaries : list of (m, 2) float ndarray
         Closed polylines, as from ``outer_boundaries``.
     n : int
+        At least 1.
 
     Returns
     -------
@@ -235,7 +236,10 @@ def resample_pieces(boundaries: list[np.ndarray], n: int) -> tuple[np.ndarray, f
     """
     lengths = np.array([resample_closed(b, 1)[1] for b in boundaries])
     total = float(lengths.sum())
-    share = lengths / max(total, 1e-9) * n
+    if n < len(boundaries):  # a point each for the longest, in their order
+        keep = sorted(int(i) for i in np.argsort(-lengths, kind="stable")[:n])
+        boundaries, lengths = [boundaries[i] for i in keep], lengths[keep]
+    share = lengths / max(float(lengths.sum()), 1e-9) * n
     counts = np.maximum(np.floor(share).astype(int), 1)
     while counts.sum() > n:
         counts[int(np.argmax(counts))] -= 1
