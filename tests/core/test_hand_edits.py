@@ -47,3 +47,10 @@ def test_accepting_crops_to_the_painted_pixels():
     mask[2:5, 20:25] = True
     cropped, box = crop_to_mask(mask, offset=(20, 20))
     assert box == (40, 22, 5, 3) and cropped.all()
+
+
+def test_a_stroke_entirely_off_the_photo_leaves_the_box_alone():
+    mask = np.ones((5, 5), bool)
+    stroke = Stroke(np.array([[200.0, 50.0]]), 3.0, "fg")
+    new, box = apply_edit(mask, (10, 10, 5, 5), ("stroke", stroke), (100, 100))
+    assert box == (10, 10, 5, 5) and new.shape == (5, 5) and new.all()

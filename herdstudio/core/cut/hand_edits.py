@@ -38,13 +38,13 @@ def clip_box(x0: float, y0: float, x1: float, y1: float, width: int, height: int
 
 
 def union_box(a: BBox | None, b: BBox) -> BBox:
-    """The smallest (x, y, w, h) box holding both (an empty or missing ``a`` is ignored).
+    """The smallest (x, y, w, h) box holding both (an empty or missing one is ignored).
 
     Parameters
     ----------
     a : (x, y, w, h) tuple of int or None
     b : (x, y, w, h) tuple of int
-        Counted even when empty: its corner (x, y) is then inside the union.
+        An empty one (an edit entirely off the photo, clipped away) leaves ``a`` as it is.
 
     Returns
     -------
@@ -52,6 +52,8 @@ def union_box(a: BBox | None, b: BBox) -> BBox:
     """
     if a is None or a[2] == 0 or a[3] == 0:
         return b
+    if b[2] == 0 or b[3] == 0:
+        return a
     x0, y0 = min(a[0], b[0]), min(a[1], b[1])
     x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
     return x0, y0, x1 - x0, y1 - y0
@@ -100,9 +102,8 @@ def apply_edit(
     -------
     mask : (h', w') bool ndarray
     box : (x, y, w, h) tuple of int
-        The union of ``bbox`` and the edit's clipped extent (never shrinks). An edit
-        entirely off the photo still adds its clipped extent's corner, so the box can
-        then reach past the photo.
+        The union of ``bbox`` and the edit's clipped extent (never shrinks); an edit
+        entirely off the photo leaves it as it was.
     """
     kind, payload = edit
     width, height = size
