@@ -114,14 +114,18 @@ class SamEngine:
 
     def __init__(self, model: SamModel) -> None:
         self.model = model
-        self._cache: tuple[int, tuple[int, ...], np.ndarray] | None = None
+        self._cache: tuple[np.ndarray, tuple[int, ...], np.ndarray] | None = None
 
     def _embedding(self, image: np.ndarray, crop: tuple[int, int, int, int]) -> np.ndarray:
-        """The encoder's output for the crop, kept for the refines of the same crop."""
-        key = (id(image), crop)
-        if self._cache is None or self._cache[:2] != key:
+        """The encoder's output for the crop, kept for the refines of the same crop.
+
+        The cache holds the photo array itself and compares it by identity, so another
+        photo can never be taken for it (an ``id`` may be reused once an array is freed).
+        """
+        cached = self._cache
+        if cached is None or cached[0] is not image or cached[1] != crop:
             x0, y0, x1, y1 = crop
-            self._cache = (*key, self.model.encode(image[y0:y1, x0:x1, :3]))
+            self._cache = (image, crop, self.model.encode(image[y0:y1, x0:x1, :3]))
         return self._cache[2]
 
     def cut(self, image, rect, *, members=(), strokes=(), previous=None, progress=None, rng=0):
