@@ -35,7 +35,8 @@ class Job(QRunnable):
         self._fn = fn
         self._cancel = threading.Event()
         self.ended = threading.Event()
-        """Set when ``run`` has handed over its outcome (the pool thread is returning)."""
+        """Set when ``run`` has its outcome, just before handing it over (the pool thread
+        then only emits it and returns)."""
         self.setAutoDelete(False)
 
     def cancel(self) -> None:
@@ -54,24 +55,24 @@ class Job(QRunnable):
     @Slot()
     def run(self) -> None:
         try:
-            self._run()
+            signal, args = self._outcome()
         finally:
-            self.ended.set()
+            self.ended.set()  # before the hand-over: whoever sees the outcome sees ``ended``
+        signal.emit(*args)
 
-    def _run(self) -> None:
+    def _outcome(self) -> tuple[Any, tuple]:
+        """The signal that reports how the call ended, and its arguments."""
         try:
             result = self._fn(self._progress)
         except Cancelled:
-            self.signals.cancelled.emit()
+            return self.signals.cancelled, ()
         except HerdstudioError as error:
-            self.signals.failed.emit(str(error))
+            return self.signals.failed, (str(error),)
         except Exception as error:  # a bug: report it with its traceback, never crash
-            self.signals.failed.emit(f"{error!r}\n\n{traceback.format_exc()}")
-        else:
-            if self._cancel.is_set():
-                self.signals.cancelled.emit()
-            else:
-                self.signals.done.emit(result)
+            return self.signals.failed, (f"{error!r}\n\n{traceback.format_exc()}",)
+        if self._cancel.is_set():
+            return self.signals.cancelled, ()
+        return self.signals.done, (result,)
 
 
 class JobRunner(QObject):
