@@ -220,6 +220,7 @@ class FitPage(QWidget):
             self.canvas.show_skeleton(None, "side", None, None)
             self.iou_label.setText("")
             return
+        waited = self._without_photo
         self._without_photo = photo_expected(project, snapshot.view)  # shown once read
         photo = None if self._without_photo else view_photo(project, snapshot.view)
         shape = (
@@ -235,7 +236,7 @@ class FitPage(QWidget):
         self.canvas.show_crop(crop, mask_tint(snapshot.mask), at)
         fit = project.fits.get(sid)
         self._show_fit(fit)
-        if new_crop:
+        if new_crop or (waited and photo is not None):  # the photo has just arrived: frame it
             self.canvas.fit_to_window()
         self.snapshot_shown.emit(sid)
 

@@ -96,7 +96,7 @@ def remember_photo(project: Project, view_id: str, photo: np.ndarray) -> None:
         _LOADING.discard(key)
         if _SOURCES.get(key) is None:
             _PROMISED.discard(key)
-            feed().ready.emit()
+        feed().ready.emit()  # also for a panel that shows the photo itself (the fit page)
 
 
 def cached_photo(project: Project, view_id: str) -> np.ndarray | None:
