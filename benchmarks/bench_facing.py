@@ -63,6 +63,7 @@ def facing_rows(photo_id: int) -> list[dict]:
             "snapshot": sid,
             "annotation": row["annotation_id"],
             "label": row["facing"],
+            "sure": row["confidence"] == "high",
             "called": estimate.snapshots[sid],
             "confidence": float(estimate.confidence[sid]),
             "herd": estimate.facing,
@@ -72,9 +73,9 @@ def facing_rows(photo_id: int) -> list[dict]:
     ]
 
 
-def weizmann_rows(herd: int) -> list[dict]:
-    """``facing_rows`` for herd ``herd`` of Weizmann horses (all photographed facing left;
-    each mirrored with probability 1/2, seeded): a held-out check on real silhouettes."""
+def weizmann_project(herd: int) -> tuple[Project, dict[str, str]]:
+    """Herd ``herd`` of Weizmann horses (all photographed facing left; each mirrored with
+    probability 1/2, seeded) and each snapshot's true facing."""
     rng = np.random.default_rng(100 + herd)
     project = Project()
     project.views["side"] = View("side", "missing.png", "side", "horse")
@@ -91,6 +92,13 @@ def weizmann_rows(herd: int) -> list[dict]:
         sid = f"w{number:03d}"
         project.snapshots[sid] = Snapshot(sid, "side", crop, (k * 300, 0, *crop.shape[::-1]))
         truth[sid] = "right" if mirrored else "left"
+    return project, truth
+
+
+def weizmann_rows(herd: int) -> list[dict]:
+    """``facing_rows`` for herd ``herd`` of Weizmann horses (``weizmann_project``): a
+    held-out check on real silhouettes."""
+    project, truth = weizmann_project(herd)
     estimate = heading.compute_heading(project, "side")
     return [
         {
@@ -98,6 +106,7 @@ def weizmann_rows(herd: int) -> list[dict]:
             "snapshot": sid,
             "annotation": sid,
             "label": label,
+            "sure": True,
             "called": estimate.snapshots[sid],
             "confidence": float(estimate.confidence[sid]),
             "herd": estimate.facing,
@@ -125,6 +134,7 @@ def summary(rows: list[dict]) -> dict[str, float | int]:
     worst = max((r["confidence"] for r in wrong_high), default=0.0)
     wrong_high = [r for r in wrong_high if r["confidence"] >= HIGH]
     others = [r for r in rows if r["label"] not in ("left", "right")]
+    sure = [r for r in sided if r.get("sure", True)]
     fitted = [
         r for r in sided if (r["herd"] if r["called"] == "unknown" else r["called"]) == r["label"]
     ]
@@ -133,12 +143,46 @@ def summary(rows: list[dict]) -> dict[str, float | int]:
         "right": len(right),
         "accuracy": len(right) / len(sided) if sided else float("nan"),
         "fitted": len(fitted) / len(sided) if sided else float("nan"),
+        "sure": len(sure),
+        "sure_right": sum(r["called"] == r["label"] for r in sure),
         "wrong_high": len(wrong_high),
         "worst": worst,
         "unknown_sided": len(unknown),
         "others": len(others),
         "unknown_others": sum(r["called"] not in ("left", "right") for r in others),
     }
+
+
+def contact_sheet(rows: list[dict], path: Path, size: int = 160) -> int:
+    """Write the cut-outs of the wrongly called animals, each captioned with photo,
+    snapshot, label, call and confidence, to ``path`` (PNG); the number drawn."""
+    tiles = []
+    for r in rows:
+        if r["label"] not in ("left", "right") or r["called"] == r["label"]:
+            continue
+        photo = str(r["photo"])
+        project = (
+            weizmann_project(int(photo.split("-")[1]))[0]
+            if photo.startswith("weizmann-")
+            else photo_project(int(photo))[0]
+        )
+        mask = project.snapshots[r["snapshot"]].mask.astype(np.uint8) * 255
+        scale = (size - 8) / max(mask.shape)
+        shape = (max(1, round(mask.shape[1] * scale)), max(1, round(mask.shape[0] * scale)))
+        mask = cv2.resize(mask, shape, interpolation=cv2.INTER_NEAREST)
+        tile = np.full((size + 20, size, 3), 60, np.uint8)
+        tile[20 : 20 + mask.shape[0], 4 : 4 + mask.shape[1]] = mask[..., None]
+        caption = (
+            f"{photo[-6:]} {r['snapshot']} {r['label'][0]}>{r['called'][0]} {r['confidence']:.2f}"
+        )
+        cv2.putText(tile, caption, (2, 14), cv2.FONT_HERSHEY_SIMPLEX, 0.36, (80, 80, 255), 1)
+        tiles.append(tile)
+    drawn = len(tiles)
+    if tiles:
+        tiles += [np.zeros_like(tiles[0])] * (-drawn % 6)
+        lines = [np.hstack(tiles[k : k + 6]) for k in range(0, len(tiles), 6)]
+        cv2.imwrite(str(path), np.vstack(lines))
+    return drawn
 
 
 def baseline_rows(photos: list[str], baseline: str, tmp: Path) -> list[dict]:
@@ -185,7 +229,9 @@ def table(new: list[dict], old: list[dict], photos: list[int], baseline: str = B
         print(
             f"{'all ' + group:<22}{_cell(os_):<28}{_cell(ns):<28}"
             f"acc {os_['accuracy']:.0%} -> {ns['accuracy']:.0%}, "
-            f"as fitted {os_['fitted']:.0%} -> {ns['fitted']:.0%}"
+            f"as fitted {os_['fitted']:.0%} -> {ns['fitted']:.0%}, "
+            f"high-confidence labels {os_['sure_right']}/{os_['sure']} -> "
+            f"{ns['sure_right']}/{ns['sure']}"
         )
 
 
@@ -196,6 +242,7 @@ def main() -> None:
     parser.add_argument("--rows", nargs="*", help=argparse.SUPPRESS)
     parser.add_argument("--herds", type=int, default=HERDS, help="Weizmann herds (0: none)")
     parser.add_argument("--detail", action="store_true", help="print every animal's row")
+    parser.add_argument("--sheet", type=Path, help="PNG of this tree's wrong calls' cut-outs")
     args = parser.parse_args()
     if args.rows is not None:  # the baseline subprocess: rows as JSON
         print(json.dumps([r for p in args.rows for r in rows_of(p)]))
@@ -213,6 +260,8 @@ def main() -> None:
                 f"{n['confidence']:.2f}"
             )
     table(new, old, [int(p) if p.isdigit() else p for p in keys], args.baseline)
+    if args.sheet is not None:
+        print(f"{contact_sheet(new, args.sheet)} wrong calls drawn in {args.sheet}")
 
 
 if __name__ == "__main__":
