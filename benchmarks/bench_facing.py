@@ -3,6 +3,7 @@
 Usage (from the repository root; the photos live in ../shared/data/coco-herds)::
 
     nice python benchmarks/bench_facing.py [--baseline 7b3400f] [--photos 597 312]
+        [--sheet wrong.png]
 
 Each photo becomes one project: one snapshot per labelled animal (its COCO instance
 polygons for the train photos, its panoptic segment for the val photos 5992 and 7108;
@@ -14,7 +15,9 @@ or right (a "cannot tell" counts as not right), how many wrong facings carry a c
 labelled toward / away / unclear). The photos tuned on and those kept aside are separate
 columns; "as fitted" counts a "cannot tell" as the herd's facing, which its fit follows.
 Ten herds of eight Weizmann horses (all photographed facing left, each mirrored at
-random) are a third column. The baseline runs the same code from ``git archive
+random) are a third column. Each summary also gives the accuracy on the labels marked
+"high" confidence only, and ``--sheet PATH`` writes this tree's wrongly called cut-outs,
+captioned, as one PNG to look at. The baseline runs the same code from ``git archive
 BASELINE`` in a subprocess.
 
 ``facing_rows(photo_id)`` is importable (``bench_real_herds`` reuses it).
