@@ -123,3 +123,23 @@ def test_combining_two_views_counts_a_turn_both_see_once():
     # where no bone may tilt, each view gives only its own axis' turn
     planar = combine_rotations(flap, in_plane[1], (side, front), np.zeros((2, 1)))
     np.testing.assert_allclose(planar, in_plane[1], atol=1e-5)
+
+
+def test_a_view_seeing_a_bone_at_full_length_weighs_against_turning_it_out_of_its_plane():
+    from herdstudio.core.pose.compose import FLAT_WEIGHT, tilt_weights
+
+    template = goose()
+    side, top = np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    weights = np.array([tilt_weights(template, a) for a in ("side", "top")])
+    pelvis, wing = template.index("pelvis"), template.index("shoulder_r")
+    assert weights[0, pelvis] == FLAT_WEIGHT  # the side sees the body at full length
+    assert 0.0 < weights[0, wing] < FLAT_WEIGHT  # and the wing leaning towards it tilted
+    # the top turns the pelvis about its axis; the side saw the body unturned: a compromise
+    turn = np.array([quat_about(top, 0.6), quat_about(top, 0.6)])
+    rest = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+    got = combine_rotations(rest, turn, (side, top), weights[:, [pelvis, pelvis]])
+    expected = quat_about(top, 0.6 / (1.0 + FLAT_WEIGHT))
+    np.testing.assert_allclose(got[0], expected, atol=1e-5)
+    # without that evidence (weight 0) the top's turn would be taken whole
+    alone = combine_rotations(rest, turn, (side, top), np.zeros((2, 2)))
+    np.testing.assert_allclose(alone[0], quat_about(top, 0.6), atol=1e-5)

@@ -9,9 +9,12 @@ paired with frame ``link.pairs[i][1]`` of the second. An in-plane fit turns each
 about its view axis in the parent joint's frame; a fit that foreshortens (``fit.tilt``)
 also tilts the bones that lean out of its picture plane. Per joint and frame the two
 rotation vectors are combined (``combine_rotations``): each view is trusted along its own
-axis (weight 1) and, where its bones may tilt, across it (weight ``TILT_WEIGHT``), so a turn
-seen by both views counts once. For in-plane fits along perpendicular axes this is, to
-first order, the product
+axis (weight 1), across it where its bones may tilt (weight ``TILT_WEIGHT``) and, where
+its bones lie in its picture plane, against any turn out of that plane (weight
+``FLAT_WEIGHT``: it saw them at full length), so a turn seen by both views counts once
+and one view's turn of a bone that the other saw unturned is not taken whole. For
+in-plane fits along perpendicular axes, without that evidence, this is to first order
+the product
 
     q = q1 * q2 = R(a1, t1) R(a2, t2)
 
@@ -34,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from herdstudio.core.errors import LinkError
-from herdstudio.core.pose.fit.tilt import tilt_joints
+from herdstudio.core.pose.fit.tilt import flat_joints, tilt_joints
 from herdstudio.core.pose.kinematics import pose_array
 from herdstudio.core.pose.linking_cycle import full_cycle, resample_cycle, resample_positions
 from herdstudio.core.pose.planar import PlanarChain
@@ -94,6 +97,7 @@ def compose_rotations(first: np.ndarray, second: np.ndarray) -> np.ndarray:
 
 
 TILT_WEIGHT = 0.5  # a view's out-of-plane turn (foreshortening) against its in-plane one
+FLAT_WEIGHT = 1.0  # a view's evidence against turning a bone it sees at full length
 _UNSEEN = 1e-6  # the weight of a turn a view cannot see (keeps the system solvable)
 
 
@@ -103,8 +107,9 @@ def combine_rotations(
     """Per joint and frame the rotation both views' fits agree on best, unit length.
 
     Each view's rotation vector r_v is trusted along its own axis a_v (the in-plane turn)
-    with weight 1 and across it (the tilt out of the picture, ``fit.tilt``) with weight
-    ``tilting[v, j]`` (0 where joint j could not tilt in view v): r is the weighted least
+    with weight 1 and across it (the tilt out of the picture, ``fit.tilt``, or no turn
+    out of it for bones seen at full length) with weight ``tilting[v, j]`` (see
+    ``tilt_weights``; 0 where view v cannot tell): r is the weighted least
     squares ``sum_v M_v (r - r_v) = 0``, ``M_v = a a' + w (I - a a')``. A turn seen by
     both views is counted once, not twice as ``compose_rotations`` would; for in-plane
     fits along perpendicular axes it is ``t1 a1 + t2 a2``, that product to first order.
@@ -116,7 +121,7 @@ def combine_rotations(
     axes : two (3,) unit vectors
         The views' axes (towards each camera), in the parent joints' frames.
     tilting : (2, J) float array_like
-        The out-of-plane weight of each view and joint.
+        The out-of-plane weight of each view and joint (``tilt_weights``).
 
     Returns
     -------
@@ -137,13 +142,19 @@ def combine_rotations(
     return _exp(solved)
 
 
-def tilt_weights(template: Template, axis) -> np.ndarray:
-    """(J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along ``axis``, else 0.
+def tilt_weights(template: Template, axis, *, flat: float | None = None) -> np.ndarray:
+    """(J,) each joint's out-of-plane weight in a view along ``axis``.
+
+    ``TILT_WEIGHT`` where the fit may tilt the joint's bones (first-order evidence of the
+    tilt), ``flat`` (default ``FLAT_WEIGHT``) where they lie in the picture plane: seen
+    at full length, they contradict any large turn out of it (a turn by p shortens them
+    by 1 - cos p). 0 where they are seen end-on, and for joints the fit cannot turn.
 
     Parameters
     ----------
     template : Template
     axis : {"side", "top", "front"} or (x, y, z)
+    flat : float, optional
 
     Returns
     -------
@@ -152,6 +163,7 @@ def tilt_weights(template: Template, axis) -> np.ndarray:
     chain = PlanarChain(template, axis)
     active = [j for j in range(len(template.names)) if chain.has_children[j]]
     out = np.zeros(len(template.names))
+    out[flat_joints(chain, active)] = FLAT_WEIGHT if flat is None else flat
     out[tilt_joints(chain, active)] = TILT_WEIGHT
     return out
 

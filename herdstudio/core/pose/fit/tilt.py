@@ -57,6 +57,32 @@ def tilt_joints(chain: PlanarChain, active: list[int]) -> list[int]:
     return out
 
 
+def flat_joints(chain: PlanarChain, active: list[int]) -> list[int]:
+    """Active joints (the root too) whose summed child bones lie in the picture plane.
+
+    Parameters
+    ----------
+    chain : PlanarChain
+    active : list of int
+        Joint indices the search may turn.
+
+    Returns
+    -------
+    list of int
+        The joints of ``active`` whose bones' depth (along the view axis) is under
+        ``DEPTH_MIN`` of their length: the view sees them at full length.
+    """
+    out = []
+    for j in active:
+        vector = _bone_vector(chain, j, chain.rotations)
+        if vector is None:
+            continue
+        depth = abs(float(vector @ chain.basis.axis)) / float(np.linalg.norm(vector))
+        if depth < DEPTH_MIN:
+            out.append(j)
+    return out
+
+
 def tilt_range(chain: PlanarChain, j: int) -> tuple[float, float]:
     """(lo, hi) of the further tilt of joint j (radians), 0 inside; (0, 0) if it cannot.
 
