@@ -6,8 +6,7 @@ Public functions, by module:
   unit length.
 - ``compose.combine_rotations``: Per joint and frame the rotation both views' fits agree on best,
   unit length.
-- ``compose.tilt_weights``: (J,) ``TILT_WEIGHT`` for the joints whose fits may tilt along ``axis``,
-  else 0.
+- ``compose.tilt_weights``: (J,) each joint's out-of-plane weight in a view along ``axis``.
 - ``compose.frame_sources``: Where each of ``length`` resampled frames falls between two snapshots
   of ``order``.
 - ``compose.view_motion``: The planar motion of one view's fitted cycle (full cycle, frames as
@@ -40,6 +39,8 @@ Public functions, by module:
   support.
 - ``fit.tilt.tilt_joints``: Active non-root joints whose bones lean out of the picture plane (parent
   first).
+- ``fit.tilt.flat_joints``: Active joints (the root too) whose summed child bones lie in the
+  picture plane.
 - ``fit.tilt.tilt_range``: (lo, hi) of the further tilt of joint j (radians), 0 inside.
 - ``fit.tilt.tilted_chain``: The chain whose base is the pose of ``theta`` with joints tilted.
 - ``fit.tilt.same_side``: Whether the joints' bones lean to the same side of the picture plane in
