@@ -105,15 +105,30 @@ def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
         One closed polyline per piece (the pixel centres on its edge), in OpenCV's order;
         empty for an empty mask.
     """
-    padded = np.pad(np.asarray(mask != 0, dtype=np.uint8), 1)  # border pieces stay closed
+    padded, x0, y0 = _padded_crop(mask)
     contours, hierarchy = cv2.findContours(padded, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if hierarchy is None:
         return []
+    origin = np.array([x0 - 1.0, y0 - 1.0])
     return [
-        c[:, 0, :].astype(np.float64) - 1.0
+        c[:, 0, :].astype(np.float64) + origin
         for c, h in zip(contours, hierarchy[0], strict=True)
         if h[3] < 0
     ]
+
+
+def _padded_crop(mask: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """The mask's bounding box as uint8 0/1 with a 1-pixel zero border, and the box's corner.
+
+    Cropping keeps the pixels' raster order, so ``findContours`` traces the same outlines
+    from the same starting pixels as on the whole mask (only shifted), at the box's cost.
+    """
+    mask = np.asarray(mask)
+    binary = np.ascontiguousarray(mask if mask.dtype == np.bool_ else mask != 0).view(np.uint8)
+    x0, y0, w, h = cv2.boundingRect(binary)
+    padded = np.zeros((h + 2, w + 2), np.uint8)
+    padded[1:-1, 1:-1] = binary[y0 : y0 + h, x0 : x0 + w]
+    return padded, x0, y0
 
 
 def resample_closed(points_xy: np.ndarray, n: int) -> tuple[np.ndarray, float]:
@@ -195,8 +210,10 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
     if len(outer) == 1 and np.count_nonzero(mask) >= MIN_PIXELS:
         points, perimeter = resample_closed(outer[0], n_points)  # the common case
         return Contour(points, perimeter, 1, 0)
-    largest_piece(mask, name=name)  # refuses an empty or too small mask
-    boundaries, pieces, dropped = _kept_boundaries(mask)
+    crop, x0, y0 = _padded_crop(mask)  # the same pieces and outlines, shifted
+    largest_piece(crop, name=name)  # refuses an empty or too small mask
+    boundaries, pieces, dropped = _kept_boundaries(crop)
+    boundaries = [b + np.array([x0 - 1.0, y0 - 1.0]) for b in boundaries]
     points, perimeter = resample_pieces(boundaries, n_points)
     return Contour(points, perimeter, pieces, dropped)
 
