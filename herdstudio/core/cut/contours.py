@@ -76,19 +76,26 @@ def largest_piece(mask: np.ndarray, *, name: str = "mask") -> tuple[np.ndarray, 
     mask = np.asarray(mask)
     if mask.ndim != 2:
         raise MaskError(f"{name}: a mask must be 2-D, got shape {mask.shape}")
+    labels, areas = _pieces(mask, name)
+    best = int(np.argmax(areas))
+    dropped = int(areas.sum() - areas[best])
+    return labels == best + 1, len(areas), dropped
+
+
+def _pieces(mask: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-connected pieces' labels (1, 2, ...) and areas; refuses an empty or too small
+    mask (``largest_piece``'s errors)."""
     binary = np.ascontiguousarray(mask != 0, dtype=np.uint8)
     count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
     if count <= 1:
         raise MaskError(f"{name}: the mask is empty (no animal pixel)")
     areas = stats[1:, cv2.CC_STAT_AREA]
-    best = int(np.argmax(areas))
-    if areas[best] < MIN_PIXELS:
+    if areas.max() < MIN_PIXELS:
         raise MaskError(
-            f"{name}: the mask is too small ({int(areas[best])} pixels in its largest piece; "
+            f"{name}: the mask is too small ({int(areas.max())} pixels in its largest piece; "
             f"at least {MIN_PIXELS} are needed)"
         )
-    dropped = int(areas.sum() - areas[best])
-    return labels == best + 1, int(count - 1), dropped
+    return labels, areas
 
 
 def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
@@ -211,24 +218,22 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
         points, perimeter = resample_closed(outer[0], n_points)  # the common case
         return Contour(points, perimeter, 1, 0)
     crop, x0, y0 = _padded_crop(mask)  # the same pieces and outlines, shifted
-    largest_piece(crop, name=name)  # refuses an empty or too small mask
-    boundaries, pieces, dropped = _kept_boundaries(crop)
+    boundaries, pieces, dropped = _kept_boundaries(crop, name)
     boundaries = [b + np.array([x0 - 1.0, y0 - 1.0]) for b in boundaries]
     points, perimeter = resample_pieces(boundaries, n_points)
     return Contour(points, perimeter, pieces, dropped)
 
 
-def _kept_boundaries(mask: np.ndarray) -> tuple[list[np.ndarray], int, int]:
+def _kept_boundaries(mask: np.ndarray, name: str) -> tuple[list[np.ndarray], int, int]:
     """The outer boundary of each piece of at least ``MIN_PIECE_SHARE`` of the mask,
-    largest piece first; the number of pieces; the pixels of the specks left out."""
-    binary = np.ascontiguousarray(mask != 0, dtype=np.uint8)
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
-    areas = stats[1:, cv2.CC_STAT_AREA]
+    largest piece first; the number of pieces; the pixels of the specks left out.
+    An empty or too small mask raises ``MaskError``."""
+    labels, areas = _pieces(mask, name)
     keep = [int(i) for i in np.argsort(-areas, kind="stable")]
     keep = [i for i in keep if areas[i] >= MIN_PIECE_SHARE * areas.sum()] or keep[:1]
     boundaries = [max(outer_boundaries(labels == i + 1), key=len) for i in keep]
     dropped = int(areas.sum() - areas[keep].sum())
-    return boundaries, int(count - 1), dropped
+    return boundaries, len(areas), dropped
 
 
 def resample_pieces(boundaries: list[np.ndarray], n: int) -> tuple[np.ndarray, float]:
