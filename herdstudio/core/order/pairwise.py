@@ -24,7 +24,10 @@ Block = tuple[int, int, int, int]
 
 
 def blocks(count: int, size: int) -> list[Block]:
-    """Upper-triangle block pairs ``(i0, i1, j0, j1)`` covering every pair i <= j.
+    """Upper-triangle block pairs ``(i0, i1, j0, j1)`` covering every pair i <= j once.
+
+    A block on the diagonal is cut in three (two half-size diagonal blocks and the square
+    between them), so a quarter of the pairs below its diagonal are not computed.
 
     Parameters
     ----------
@@ -39,11 +42,16 @@ def blocks(count: int, size: int) -> list[Block]:
         Row range, then column range, with ``i0 <= j0``.
     """
     starts = list(range(0, count, size))
-    return [
-        (i, min(i + size, count), j, min(j + size, count))
-        for a, i in enumerate(starts)
-        for j in starts[a:]
-    ]
+    out = []
+    for a, i in enumerate(starts):
+        i1 = min(i + size, count)
+        half = i + (i1 - i + 1) // 2
+        if i1 - i > 1:
+            out += [(i, half, i, half), (i, half, half, i1), (half, i1, half, i1)]
+        else:
+            out.append((i, i1, i, i1))
+        out += [(i, i1, j, min(j + size, count)) for j in starts[a + 1 :]]
+    return out
 
 
 def _pairs_in(block: Block) -> int:
