@@ -140,14 +140,16 @@ def _counts(
     x, y = points[..., 0], points[..., 1]
     dx = x[:, None, :] - x[:, :, None]  # [s, i, j] = x_j - x_i
     dy = y[:, None, :] - y[:, :, None]
-    radius = np.sqrt(dx * dx + dy * dy)
+    radius = np.multiply(dx, dx)  # sqrt(dx^2 + dy^2) in place (fewer temporaries)
+    radius += dy * dy
+    np.sqrt(radius, out=radius)
     mean = radius.sum(axis=(1, 2)) / (n * (n - 1))
     scale = np.maximum(mean, np.finfo(float).tiny)[:, None, None]
     edges = np.logspace(np.log10(r_inner), np.log10(r_outer), n_radial)
     ring = np.zeros(radius.shape, dtype=np.int32)  # 0: inside r_inner ... n_radial: outside
     for edge in edges:
         ring += radius >= edge * scale
-    angle = np.arctan2(dy, dx)
+    angle = np.arctan2(dy, dx, out=dx)
     if rotation_invariant:
         tangent = np.roll(points, -1, axis=1) - np.roll(points, 1, axis=1)
         angle = np.mod(angle - np.arctan2(tangent[..., 1], tangent[..., 0])[:, :, None], 2 * np.pi)
