@@ -76,19 +76,26 @@ def largest_piece(mask: np.ndarray, *, name: str = "mask") -> tuple[np.ndarray, 
     mask = np.asarray(mask)
     if mask.ndim != 2:
         raise MaskError(f"{name}: a mask must be 2-D, got shape {mask.shape}")
+    labels, areas = _pieces(mask, name)
+    best = int(np.argmax(areas))
+    dropped = int(areas.sum() - areas[best])
+    return labels == best + 1, len(areas), dropped
+
+
+def _pieces(mask: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The 8-connected pieces' labels (1, 2, ...) and areas; refuses an empty or too small
+    mask (``largest_piece``'s errors)."""
     binary = np.ascontiguousarray(mask != 0, dtype=np.uint8)
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
+    count, labels = cv2.connectedComponents(binary, connectivity=8)  # 3x faster than stats
     if count <= 1:
         raise MaskError(f"{name}: the mask is empty (no animal pixel)")
-    areas = stats[1:, cv2.CC_STAT_AREA]
-    best = int(np.argmax(areas))
-    if areas[best] < MIN_PIXELS:
+    areas = np.bincount(labels.ravel(), minlength=count)[1:]
+    if areas.max() < MIN_PIXELS:
         raise MaskError(
-            f"{name}: the mask is too small ({int(areas[best])} pixels in its largest piece; "
+            f"{name}: the mask is too small ({int(areas.max())} pixels in its largest piece; "
             f"at least {MIN_PIXELS} are needed)"
         )
-    dropped = int(areas.sum() - areas[best])
-    return labels == best + 1, int(count - 1), dropped
+    return labels, areas
 
 
 def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
@@ -105,15 +112,30 @@ def outer_boundaries(mask: np.ndarray) -> list[np.ndarray]:
         One closed polyline per piece (the pixel centres on its edge), in OpenCV's order;
         empty for an empty mask.
     """
-    padded = np.pad(np.asarray(mask != 0, dtype=np.uint8), 1)  # border pieces stay closed
+    padded, x0, y0 = _padded_crop(mask)
     contours, hierarchy = cv2.findContours(padded, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
     if hierarchy is None:
         return []
+    origin = np.array([x0 - 1.0, y0 - 1.0])
     return [
-        c[:, 0, :].astype(np.float64) - 1.0
+        c[:, 0, :].astype(np.float64) + origin
         for c, h in zip(contours, hierarchy[0], strict=True)
         if h[3] < 0
     ]
+
+
+def _padded_crop(mask: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """The mask's bounding box as uint8 0/1 with a 1-pixel zero border, and the box's corner.
+
+    Cropping keeps the pixels' raster order, so ``findContours`` traces the same outlines
+    from the same starting pixels as on the whole mask (only shifted), at the box's cost.
+    """
+    mask = np.asarray(mask)
+    binary = np.ascontiguousarray(mask if mask.dtype == np.bool_ else mask != 0).view(np.uint8)
+    x0, y0, w, h = cv2.boundingRect(binary)
+    padded = np.zeros((h + 2, w + 2), np.uint8)
+    padded[1:-1, 1:-1] = binary[y0 : y0 + h, x0 : x0 + w]
+    return padded, x0, y0
 
 
 def resample_closed(points_xy: np.ndarray, n: int) -> tuple[np.ndarray, float]:
@@ -195,23 +217,23 @@ def sample_contour(mask: np.ndarray, n_points: int = 100, *, name: str = "mask")
     if len(outer) == 1 and np.count_nonzero(mask) >= MIN_PIXELS:
         points, perimeter = resample_closed(outer[0], n_points)  # the common case
         return Contour(points, perimeter, 1, 0)
-    largest_piece(mask, name=name)  # refuses an empty or too small mask
-    boundaries, pieces, dropped = _kept_boundaries(mask)
+    crop, x0, y0 = _padded_crop(mask)  # the same pieces and outlines, shifted
+    boundaries, pieces, dropped = _kept_boundaries(crop, name)
+    boundaries = [b + np.array([x0 - 1.0, y0 - 1.0]) for b in boundaries]
     points, perimeter = resample_pieces(boundaries, n_points)
     return Contour(points, perimeter, pieces, dropped)
 
 
-def _kept_boundaries(mask: np.ndarray) -> tuple[list[np.ndarray], int, int]:
+def _kept_boundaries(mask: np.ndarray, name: str) -> tuple[list[np.ndarray], int, int]:
     """The outer boundary of each piece of at least ``MIN_PIECE_SHARE`` of the mask,
-    largest piece first; the number of pieces; the pixels of the specks left out."""
-    binary = np.ascontiguousarray(mask != 0, dtype=np.uint8)
-    count, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=8)
-    areas = stats[1:, cv2.CC_STAT_AREA]
+    largest piece first; the number of pieces; the pixels of the specks left out.
+    An empty or too small mask raises ``MaskError``."""
+    labels, areas = _pieces(mask, name)
     keep = [int(i) for i in np.argsort(-areas, kind="stable")]
     keep = [i for i in keep if areas[i] >= MIN_PIECE_SHARE * areas.sum()] or keep[:1]
     boundaries = [max(outer_boundaries(labels == i + 1), key=len) for i in keep]
     dropped = int(areas.sum() - areas[keep].sum())
-    return boundaries, int(count - 1), dropped
+    return boundaries, len(areas), dropped
 
 
 def resample_pieces(boundaries: list[np.ndarray], n: int) -> tuple[np.ndarray, float]:
