@@ -25,6 +25,7 @@ not in its cycle.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping, Sequence
 
 import numpy as np
@@ -173,6 +174,9 @@ def touches_edge(snapshot: Snapshot, photo_size: tuple[int, int] | None) -> bool
 def photo_size(project: Project, view_id: str) -> tuple[int, int] | None:
     """The (width, height) of a view's photo read from its header.
 
+    Remembered per path and modification time, so a redraw that asks again does not
+    open the file (``stat`` only).
+
     Parameters
     ----------
     project : Project
@@ -183,10 +187,27 @@ def photo_size(project: Project, view_id: str) -> tuple[int, int] | None:
     (int, int) or None
         None if the photo cannot be read.
     """
+    path = str(project.image_path(view_id))
+    try:
+        key = (path, os.stat(path).st_mtime_ns)
+    except (OSError, ValueError):
+        return None
+    if key not in _SIZES:
+        if len(_SIZES) >= _SIZES_KEPT:
+            _SIZES.clear()
+        _SIZES[key] = _header_size(path)
+    return _SIZES[key]
+
+
+_SIZES: dict[tuple[str, int], tuple[int, int] | None] = {}
+_SIZES_KEPT = 64
+
+
+def _header_size(path: str) -> tuple[int, int] | None:
     try:
         from PIL import Image
 
-        with Image.open(project.image_path(view_id)) as image:
+        with Image.open(path) as image:
             return image.size
     except (OSError, ValueError):
         return None

@@ -23,6 +23,7 @@ from herdstudio.core.errors import OrderingError
 from herdstudio.core.order import pinned
 from herdstudio.core.order.path.cost import min_length
 from herdstudio.core.pipeline import PipelineReport, Step, commit, ensure, usable_distances
+from herdstudio.core.project.edit import Edit
 from herdstudio.core.project.model import (
     Cycle,
     CycleKind,
@@ -32,6 +33,7 @@ from herdstudio.core.project.model import (
     Snapshot,
 )
 from herdstudio.gui.panels.background import detached
+from herdstudio.gui.panels.graph_facts import FactsCache, GraphFacts, graph_facts
 from herdstudio.gui.session import DELETE, Session
 from herdstudio.gui.workers import JobRunner
 
@@ -64,10 +66,19 @@ class CycleEditor(QObject):
 
     message = Signal(str)
 
-    def __init__(self, session: Session, runner: JobRunner, parent: QObject | None = None) -> None:
+    def __init__(
+        self,
+        session: Session,
+        runner: JobRunner,
+        parent: QObject | None = None,
+        *,
+        facts: FactsCache | None = None,
+    ) -> None:
         super().__init__(parent)
         self.session = session
         self.runner = runner
+        self.facts = facts if facts is not None else FactsCache()
+        """The graph's facts; a recompute hands over those of the project its edit makes."""
         self.own_pins = dict(session.project.constraints)
         """The constraints the project came with (an example's pin): Unpin goes back to them."""
         session.project_replaced.connect(
@@ -76,10 +87,22 @@ class CycleEditor(QObject):
 
     def recompute(self, view: str) -> None:
         """Order the view in the background; the result is one undoable edit."""
-        work = recompute_job(detached(self.session.project), view)
+        project = detached(self.session.project)
+        job = recompute_job(project, view)
 
-        def done(report: PipelineReport) -> None:
+        def work(progress: Progress) -> tuple[PipelineReport, GraphFacts | None]:
+            report = job(progress)
+            if report.edit is None:
+                return report, None
+            after = project.detached()
+            Edit(report.edit.text, report.edit.changes).apply(after)
+            return report, graph_facts(after, view)
+
+        def done(result: tuple[PipelineReport, GraphFacts | None]) -> None:
+            report, facts = result
             if report.edit is not None:
+                if facts is not None:
+                    self.facts.put(view, facts)
                 self.session.edit(f"Order the snapshots of {view}", report.edit.changes)
 
         self.runner.run(job_name(view), work, done)

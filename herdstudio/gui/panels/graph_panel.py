@@ -28,14 +28,13 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from herdstudio.core import pipeline
-from herdstudio.core.order.layout import classical_mds
-from herdstudio.core.order.ordering import left_out_and_flagged
 from herdstudio.core.order.quality import stored_quality
-from herdstudio.core.project.model import Cycle, Distances, OrderingConstraints, Project
+from herdstudio.core.project.model import Cycle, OrderingConstraints, Project
+from herdstudio.gui.panels.background import detached
 from herdstudio.gui.panels.cycle_edits import CycleEditor, job_name
 from herdstudio.gui.panels.cycle_strip import ThumbStrip, shelf_caption
 from herdstudio.gui.panels.deferred import DeferredRefresh, EditRefresh
+from herdstudio.gui.panels.graph_facts import FactsCache, GraphFacts, graph_facts
 from herdstudio.gui.panels.graph_view import GraphScene, GraphView
 from herdstudio.gui.panels.ordering_form import OrderingForm
 from herdstudio.gui.panels.thumbnails import Thumbnails, feed
@@ -43,6 +42,7 @@ from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
 
+FACTS_JOB = "graph facts"
 WATCHED = ("views", "snapshots", "constraints", "distances", "cycles", "parameters")
 
 
@@ -53,9 +53,9 @@ class GraphPanel(QWidget):
         super().__init__(parent)
         self.session = session
         self.runner = runner
-        self.editor = CycleEditor(session, runner, self)
+        self.facts = FactsCache()
+        self.editor = CycleEditor(session, runner, self, facts=self.facts)
         self.thumbnails = Thumbnails(72)
-        self._layout_cache: tuple[Distances, np.ndarray] | None = None
         self.view_box = QComboBox()
         self.view_box.setToolTip("Which view's snapshots to order")
         self.graph = GraphView()
@@ -143,6 +143,7 @@ class GraphPanel(QWidget):
 
     def _connect(self) -> None:
         EditRefresh(self.session, self._deferred, WATCHED)
+        self.session.undo_stack.indexChanged.connect(self._prefetch)
         self.session.project_replaced.connect(self._on_replaced)
         feed().ready.connect(self._on_photo)
         self.view_box.currentIndexChanged.connect(lambda _i: self._refresh_view())
@@ -175,19 +176,28 @@ class GraphPanel(QWidget):
         project, view = self.session.project, self.view_id
         cycle = project.cycles.get(view) if view else None
         distances = project.distances.get(view) if view else None
-        self._show_graph(project, view, distances, cycle)
-        self._show_strips(project, view, cycle)
-        self._show_cost(project, view, cycle)
+        facts = self.facts.get(project, view) if view else None
+        self._show_graph(project, view, distances, cycle, facts)
+        self._show_strips(project, view, cycle, facts)
+        self._show_cost(project, view, cycle, facts)
         pinned = bool(view and project.constraints.get(view, OrderingConstraints()).pinned)
         self.unpin_button.setEnabled(pinned)
         self.recompute_button.setEnabled(view is not None)
 
-    def _positions(self, distances: Distances) -> np.ndarray:
-        if self._layout_cache is None or self._layout_cache[0] is not distances:
-            self._layout_cache = (distances, classical_mds(distances.matrix))
-        return self._layout_cache[1]
+    def _prefetch(self, *_: object) -> None:
+        """Hidden after an edit: work the graph's facts out in the background, so that
+        showing the tab only looks them up."""
+        project, view = self.session.project, self.view_id
+        if self.isVisible() or view is None or self.facts.holds(project, view):
+            return
+        copy = detached(project)
+        self.runner.run(
+            FACTS_JOB,
+            lambda _progress: graph_facts(copy, view),
+            lambda facts: self.facts.put(view, facts),
+        )
 
-    def _show_graph(self, project: Project, view, distances, cycle) -> None:
+    def _show_graph(self, project: Project, view, distances, cycle, facts) -> None:
         if view is None:
             self.graph.show_graph(None, "Open a photo and cut some animals out first")
             return
@@ -197,7 +207,7 @@ class GraphPanel(QWidget):
         ids = tuple(s for s in distances.snapshot_ids if s in project.snapshots)
         keep = [distances.snapshot_ids.index(s) for s in ids]
         matrix = distances.matrix[np.ix_(keep, keep)]
-        positions = self._positions(distances)[keep]
+        positions = facts.positions[keep]
         self.graph.show_graph(
             GraphScene(
                 ids=ids,
@@ -213,9 +223,9 @@ class GraphPanel(QWidget):
             )
         )
 
-    def _show_strips(self, project: Project, view, cycle) -> None:
+    def _show_strips(self, project: Project, view, cycle, facts: GraphFacts | None) -> None:
         order = [s for s in (cycle.order if cycle else ()) if s in project.snapshots]
-        reasons, flagged = left_out_and_flagged(project, view) if view else ({}, {})
+        reasons, flagged = (facts.reasons, facts.flagged) if facts else ({}, {})
         strip = []
         for k, sid in enumerate(order):
             entry = self._entry(project, sid, str(k + 1))
@@ -239,7 +249,9 @@ class GraphPanel(QWidget):
         label = snapshot.name or snapshot.id
         return snapshot_id, caption, self.thumbnails.get(project, snapshot_id), label
 
-    def _show_cost(self, project: Project, view, cycle: Cycle | None) -> None:
+    def _show_cost(
+        self, project: Project, view, cycle: Cycle | None, facts: GraphFacts | None
+    ) -> None:
         self._show_quality(project, view, cycle)
         if cycle is None:
             self.cost_label.setText("<i>No cycle yet</i>")
@@ -266,7 +278,7 @@ class GraphPanel(QWidget):
             for name, value, note in rows
         )
         self.cost_label.setText(f"<table>{cells}</table>{summary}")
-        stale = pipeline.status(project, ["cycle"], keys=[view])[0].state == "stale"
+        stale = bool(facts and facts.stale)
         self.status.setText(
             "<span style='color:#b06000'>Out of date: the snapshots or parameters changed."
             " Press Recompute.</span>"

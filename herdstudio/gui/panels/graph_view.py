@@ -64,6 +64,19 @@ def edge_pairs(distances: np.ndarray, neighbours: int = NEIGHBOURS) -> list[tupl
     return sorted(pairs)
 
 
+_PENS: dict[tuple[int, float], QPen] = {}
+_NODE_BRUSH = pg.mkBrush(NODE_FILL)
+
+
+def _ring_pen(color: QColor, width: float) -> QPen:
+    """One pen object per ring style: pyqtgraph's symbol atlas caches rendered symbols by
+    the pen object, so new pens on every redraw would render each ring again."""
+    key = (color.rgba(), width)
+    if key not in _PENS:
+        _PENS[key] = pg.mkPen(color, width=width)
+    return _PENS[key]
+
+
 class GraphView(pg.GraphicsLayoutWidget):
     """A zoomable, pannable picture of the snapshot graph."""
 
@@ -197,13 +210,12 @@ class GraphView(pg.GraphicsLayoutWidget):
         rank = {s: k + 1 for k, s in enumerate(scene.order)}
         spots = []
         for i, snapshot_id in enumerate(scene.ids):
-            pen, width = self._ring_style(scene, snapshot_id)
             spots.append(
                 {
                     "pos": tuple(xy[i]),
                     "size": self.node_size + 10,
-                    "pen": pg.mkPen(pen, width=width),
-                    "brush": pg.mkBrush(NODE_FILL),
+                    "pen": _ring_pen(*self._ring_style(scene, snapshot_id)),
+                    "brush": _NODE_BRUSH,
                     "symbol": "s" if snapshot_id in scene.extremes else "o",
                     "data": snapshot_id,
                 }
