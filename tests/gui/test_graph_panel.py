@@ -30,6 +30,7 @@ def ordered(qtbot, tmp_path):
     panel = shown(qtbot, GraphPanel(session, runner), (1300, 850))
     with qtbot.waitSignal(runner.finished, timeout=30000):
         qtbot.mouseClick(panel.recompute_button, Qt.MouseButton.LeftButton)
+    qtbot.waitUntil(lambda: panel.graph.is_drawn, timeout=10000)  # nodes come a turn later
     yield session, runner, panel
     runner.wait(30000)  # no job may outlive the test's widgets
 
@@ -135,6 +136,7 @@ def test_the_gallop_example_shows_its_twelve_frame_cycle(qtbot):
     session = Session(load_project(folder))
     panel = GraphPanel(session, JobRunner())
     qtbot.addWidget(panel)
+    qtbot.waitUntil(lambda: panel.graph.is_drawn, timeout=10000)
     cycle = session.project.cycles["side"]
     assert len(panel.graph.node_items) == len(session.project.distances["side"].snapshot_ids)
     assert len(panel.graph.path_points) == len(cycle.order) + (cycle.kind == "full")
@@ -185,6 +187,7 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
     panel.show()
     qtbot.waitExposed(panel)
     view = panel.graph
+    qtbot.waitUntil(lambda: view.is_drawn and bool(view.node_items), timeout=10000)
     centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
     ids = sorted(centres)
     gaps = [
@@ -195,6 +198,7 @@ def test_gallop_graph_nodes_do_not_overlap(qtbot):
     assert min(gaps) >= view.node_size, min(gaps)
     panel.resize(1300, 850)  # and bigger again: still apart
     qtbot.wait(10)
+    qtbot.waitUntil(lambda: view.is_drawn and bool(view.node_items), timeout=10000)
     centres = {sid: view.mapFromScene(view.node_scene_pos(sid)) for sid in view.node_items}
     a, b = centres["f01"], centres["f02"]
     assert math.hypot((a - b).x(), (a - b).y()) >= view.node_size

@@ -82,6 +82,7 @@ class GraphView(pg.GraphicsLayoutWidget):
 
     node_clicked = Signal(str)
     node_menu_requested = Signal(str, QPoint)
+    drawn = Signal()
 
     def __init__(self, parent: QWidget | None = None, *, node_size: int = 56) -> None:
         super().__init__(parent)
@@ -96,15 +97,30 @@ class GraphView(pg.GraphicsLayoutWidget):
         self._respread.setSingleShot(True)
         self._respread.setInterval(0)
         self._respread.timeout.connect(lambda: self.show_graph(self.scene_data))
+        self._nodes_due: tuple[GraphScene, np.ndarray] | None = None
+        self._nodes_timer = QTimer(self)
+        self._nodes_timer.setSingleShot(True)
+        self._nodes_timer.setInterval(0)
+        self._nodes_timer.timeout.connect(self._draw_due_nodes)
         self.node_items: dict[str, QGraphicsPixmapItem] = {}
         self.path_points = np.zeros((0, 2))
         self._rings = pg.ScatterPlotItem(pxMode=True, hoverable=True, tip=self._tip)
         self._rings.sigClicked.connect(self._on_rings_clicked)
         self._placeholder = pg.TextItem("", color=EDGE_COLOR, anchor=(0.5, 0.5))
 
+    @property
+    def is_drawn(self) -> bool:
+        """Whether the last ``show_graph`` is drawn in full (its nodes come a turn later)."""
+        return self._nodes_due is None
+
     def show_graph(self, scene: GraphScene | None, message: str = "") -> None:
-        """Redraw from ``scene``; with None, show ``message`` instead of a graph."""
+        """Redraw from ``scene``; with None, show ``message`` instead of a graph.
+
+        The edges and the cycle are drawn now, the nodes at the next turn of the event
+        loop (``drawn`` then fires), so no single turn blocks the window for the whole scene.
+        """
         self._respread.stop()
+        self._nodes_due = None
         self.viewbox.clear()
         self.node_items = {}
         self.path_points = np.zeros((0, 2))
@@ -114,13 +130,22 @@ class GraphView(pg.GraphicsLayoutWidget):
             self.viewbox.addItem(self._placeholder)
             self._placeholder.setPos(0, 0)
             self.viewbox.setRange(xRange=(-1, 1), yRange=(-1, 1))
+            self.drawn.emit()
             return
         self._gap = self._node_gap()
         xy = separate_nodes(self._normalised(scene.positions), min_gap=self._gap)
         self._draw_edges(scene, xy)
         self._draw_cycle(scene, xy)
-        self._draw_nodes(scene, xy)
         self.frame_all()
+        self._nodes_due = (scene, xy)
+        self._nodes_timer.start()
+
+    def _draw_due_nodes(self) -> None:
+        if self._nodes_due is not None:
+            scene, xy = self._nodes_due
+            self._nodes_due = None
+            self._draw_nodes(scene, xy)
+            self.drawn.emit()
 
     def frame_all(self) -> None:
         """Show the whole graph (the layout is normalised to [-1, 1]; nodes need a margin)."""
