@@ -37,7 +37,13 @@ from herdstudio.gui.panels.fit_actions import ask_replace_hand_fit, make_actions
 from herdstudio.gui.panels.fit_jobs import plan_fit_all
 from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
-from herdstudio.gui.panels.thumbnails import Thumbnails, feed, photo_expected, view_photo
+from herdstudio.gui.panels.thumbnails import (
+    Thumbnails,
+    cached_photo,
+    feed,
+    load_photo_in_background,
+    photo_expected,
+)
 from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
 from herdstudio.gui.workers import JobRunner
@@ -220,8 +226,10 @@ class FitPage(QWidget):
             self.canvas.show_skeleton(None, "side", None, None)
             self.iou_label.setText("")
             return
-        self._without_photo = photo_expected(project, snapshot.view)  # shown once read
-        photo = None if self._without_photo else view_photo(project, snapshot.view)
+        self._without_photo = photo_expected(project, snapshot.view) or (
+            load_photo_in_background(self.runner, project, snapshot.view)
+        )  # the crop is shown without the photo until it arrives (``_on_photo``)
+        photo = None if self._without_photo else cached_photo(project, snapshot.view)
         shape = (
             photo.shape
             if photo is not None

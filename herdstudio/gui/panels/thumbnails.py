@@ -119,6 +119,27 @@ def photo_expected(project: Project, view_id: str) -> bool:
     return _key(project, view_id) in _LOADING
 
 
+def load_photo_in_background(runner: object, project: Project, view_id: str) -> bool:
+    """Read the view's full photo in the ``runner`` (a ``JobRunner``) unless it is known or
+    being read; whether it is still to come (``feed().ready`` fires when it arrives)."""
+    key = _key(project, view_id)
+    if key is None or key in _PHOTOS:
+        return False
+    if key in _LOADING:
+        return True
+    _LOADING.add(key)
+
+    def done(photo: np.ndarray | None) -> None:
+        _keep(_PHOTOS, key, photo)
+        _LOADING.discard(key)
+        feed().ready.emit()
+
+    job = runner.run(f"photo {key[0]}", lambda _progress: _load_or_none(key[0]), done)  # type: ignore[attr-defined]
+    for signal in (job.signals.cancelled, job.signals.failed):
+        signal.connect(lambda *_: _LOADING.discard(key))
+    return True
+
+
 def _load_or_none(path: str) -> np.ndarray | None:
     from herdstudio.core.project.disk.imageio import load_image
 
@@ -240,6 +261,14 @@ def snapshot_rgba(project: Project, snapshot: Snapshot, *, side: int = 0) -> np.
     return rgba[:, ::-1] if snapshot.flipped else rgba
 
 
+def _same_picture(a: Snapshot, b: Snapshot) -> bool:
+    """Whether two snapshot values draw the same thumbnail (a step that replaces a snapshot
+    by an equal copy, like the heading's, keeps its mask array)."""
+    return a is b or (
+        a.mask is b.mask and a.bbox == b.bbox and a.flipped == b.flipped and a.view == b.view
+    )
+
+
 class Thumbnails:
     """Square thumbnails of ``size`` pixels, cached per snapshot value.
 
@@ -267,7 +296,9 @@ class Thumbnails:
             return QPixmap()
         cached = self._cache.get(snapshot_id)
         source = _source(project, snapshot.view)
-        if cached is not None and cached[0] is snapshot and (cached[2] or source is False):
+        fresh = cached is not None and _same_picture(cached[0], snapshot)
+        if fresh and (cached[2] or source is False):
+            self._cache[snapshot_id] = (snapshot, *cached[1:])
             return cached[1]
         rgba = _reduced(snapshot, source or None, 2 * self.size)
         if snapshot.flipped:
