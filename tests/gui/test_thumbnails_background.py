@@ -12,11 +12,13 @@ from herdstudio.gui.workers import JobRunner
 def test_a_views_photo_is_read_in_the_background_once(qtbot, tmp_path):
     project = ellipse_project(tmp_path / "proj", 4)
     runner = JobRunner()
+    assert not thumbnails.load_photo_in_background(runner, project, "side")  # not the window's
+    with qtbot.waitSignal(runner.finished, timeout=30000):
+        thumbnails.load_in_background(runner, project)  # as the window does when it opens one
     assert thumbnails.cached_photo(project, "side") is None
-    with qtbot.waitSignal(thumbnails.feed().ready, timeout=30000):
+    with qtbot.waitSignal(runner.finished, timeout=30000):
         assert thumbnails.load_photo_in_background(runner, project, "side")
         assert thumbnails.photo_expected(project, "side")  # nobody else reads it meanwhile
-    runner.wait(30000)
     photo = thumbnails.cached_photo(project, "side")
     with Image.open(project.image_path("side")) as image:
         assert photo is not None and photo.shape[:2] == image.size[::-1]

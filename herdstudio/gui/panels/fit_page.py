@@ -39,10 +39,10 @@ from herdstudio.gui.panels.fit_view import FitCanvas, crop_box, mask_tint
 from herdstudio.gui.panels.link_plot import LinkPlot
 from herdstudio.gui.panels.thumbnails import (
     Thumbnails,
-    cached_photo,
     feed,
     load_photo_in_background,
     photo_expected,
+    view_photo,
 )
 from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
@@ -229,7 +229,7 @@ class FitPage(QWidget):
         self._without_photo = photo_expected(project, snapshot.view) or (
             load_photo_in_background(self.runner, project, snapshot.view)
         )  # the crop is shown without the photo until it arrives (``_on_photo``)
-        photo = None if self._without_photo else cached_photo(project, snapshot.view)
+        photo = None if self._without_photo else view_photo(project, snapshot.view)
         shape = (
             photo.shape
             if photo is not None

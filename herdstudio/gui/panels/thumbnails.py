@@ -42,6 +42,8 @@ _PHOTOS: dict[Key, np.ndarray | None] = {}
 _SOURCES: dict[Key, Source | None] = {}
 _PROMISED: set[Key] = set()
 _LOADING: set[Key] = set()
+_WINDOW: set[Key] = set()
+"""Photos of a project the window opened (``load_in_background``): read off the GUI thread."""
 _KEEP = 2
 
 
@@ -121,9 +123,13 @@ def photo_expected(project: Project, view_id: str) -> bool:
 
 def load_photo_in_background(runner: object, project: Project, view_id: str) -> bool:
     """Read the view's full photo in the ``runner`` (a ``JobRunner``) unless it is known or
-    being read; whether it is still to come (``feed().ready`` fires when it arrives)."""
+    being read; whether it is still to come (``feed().ready`` fires when it arrives).
+
+    Only for a project the window opened (``load_in_background``): a widget used on its
+    own reads the photo itself (``view_photo``), as its thumbnails do.
+    """
     key = _key(project, view_id)
-    if key is None or key in _PHOTOS:
+    if key is None or key in _PHOTOS or key not in _WINDOW:
         return False
     if key in _LOADING:
         return True
@@ -181,6 +187,7 @@ def load_in_background(runner: object, project: Project) -> None:
     """Read the views' thumbnail photos in the ``runner`` (a ``JobRunner``); until they
     arrive, thumbnails are silhouettes, then ``feed().ready`` fires."""
     keys = [k for k in (_key(project, v) for v in project.views) if k is not None]
+    _WINDOW.update(keys)
     keys = [k for k in keys if k not in _SOURCES and _PHOTOS.get(k) is None]
     if not keys:
         return
