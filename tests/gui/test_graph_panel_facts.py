@@ -6,7 +6,7 @@ from factories.synthetic_projects import ellipse_project
 from PySide6.QtCore import Qt
 
 from herdstudio.gui.panels import graph_facts as facts_module
-from herdstudio.gui.panels.graph_panel import FACTS_JOB, GraphPanel
+from herdstudio.gui.panels.graph_panel import GraphPanel
 from herdstudio.gui.session import Session
 from herdstudio.gui.workers import JobRunner
 
@@ -53,10 +53,8 @@ def test_a_hidden_panel_works_the_facts_out_in_the_background(qtbot, tmp_path, m
     runner.wait(30000)
     panel.hide()
     sid = session.project.cycles["side"].order[0]
-    with qtbot.waitSignal(runner.finished, timeout=30000) as blocker:
-        panel.editor.leave_out("side", sid)  # as the cycle strip's Delete does
-    assert blocker.args == [FACTS_JOB]
-    assert panel.facts.holds(session.project, "side")
+    panel.editor.leave_out("side", sid)  # as the cycle strip's Delete does
+    qtbot.waitUntil(lambda: panel.facts.holds(session.project, "side"), timeout=30000)
     calls = _record_gui_computations(monkeypatch)
     panel.show()
     qtbot.waitUntil(lambda: panel.graph.is_drawn, timeout=10000)

@@ -40,7 +40,7 @@ from herdstudio.gui.panels.ordering_form import OrderingForm
 from herdstudio.gui.panels.thumbnails import Thumbnails, feed
 from herdstudio.gui.session import Session
 from herdstudio.gui.view_box import refill_view_box
-from herdstudio.gui.workers import JobRunner
+from herdstudio.gui.workers import Job, JobRunner
 
 FACTS_JOB = "graph facts"
 WATCHED = ("views", "snapshots", "constraints", "distances", "cycles", "parameters")
@@ -56,6 +56,7 @@ class GraphPanel(QWidget):
         self.facts = FactsCache()
         self.editor = CycleEditor(session, runner, self, facts=self.facts)
         self.thumbnails = Thumbnails(72)
+        self._facts_jobs: list[Job] = []
         self.view_box = QComboBox()
         self.view_box.setToolTip("Which view's snapshots to order")
         self.graph = GraphView()
@@ -186,16 +187,19 @@ class GraphPanel(QWidget):
 
     def _prefetch(self, *_: object) -> None:
         """Hidden after an edit: work the graph's facts out in the background, so that
-        showing the tab only looks them up."""
+        showing the tab only looks them up. A job of the runner's pool but not one of its
+        named jobs: it outlives nothing (its result goes to this panel, if still there)."""
         project, view = self.session.project, self.view_id
         if self.isVisible() or view is None or self.facts.holds(project, view):
             return
         copy = detached(project)
-        self.runner.run(
-            FACTS_JOB,
-            lambda _progress: graph_facts(copy, view),
-            lambda facts: self.facts.put(view, facts),
-        )
+        job = Job(FACTS_JOB, lambda _progress: (view, graph_facts(copy, view)))
+        job.signals.done.connect(self._on_facts)
+        self._facts_jobs = [j for j in self._facts_jobs if not j.ended.is_set()] + [job]
+        self.runner.pool.start(job)
+
+    def _on_facts(self, result: tuple[str, GraphFacts]) -> None:
+        self.facts.put(*result)
 
     def _show_graph(self, project: Project, view, distances, cycle, facts) -> None:
         if view is None:
