@@ -4,7 +4,9 @@ Nodes are laid out from the distance matrix (``core.layout.classical_mds``); the
 is the core's ``Cycle``. Recompute runs ``core.ordering`` in the JobRunner. Dragging
 thumbnails in the cycle strip pins that order (``OrderingConstraints.pinned``), which the
 optimizer then respects; dragging one out to "Left out" excludes it. Every change is one
-undoable session edit.
+undoable session edit. The reasons, staleness and layout (``graph_facts``) come from the
+recompute job, or from a background job while the panel is hidden, so a redraw on the GUI
+thread only looks them up; the graph's nodes are drawn a turn after its edges.
 """
 
 from __future__ import annotations
