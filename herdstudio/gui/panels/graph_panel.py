@@ -341,7 +341,6 @@ class GraphPanel(QWidget):
         refill_view_box(self.view_box, self.session.project)
         self.view_box.setEnabled(self.view_box.count() > 1)
         self._deferred.request(full=True)
-        self._prefetch()
 
     def _on_photo(self) -> None:
         """A thumbnail photo arrived: redraw with it if silhouettes are shown."""
