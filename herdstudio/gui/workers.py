@@ -13,6 +13,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any
 
+import shiboken6
 from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal, Slot
 
 from herdstudio.core.errors import Cancelled, HerdstudioError
@@ -48,9 +49,19 @@ class Job(QRunnable):
         return self._cancel.is_set()
 
     def _progress(self, done: int, total: int) -> None:
-        if self._cancel.is_set():
+        if self._cancel.is_set() or not self._emit("progress", int(done), int(total)):
             raise Cancelled(f"{self.name} cancelled")
-        self.signals.progress.emit(int(done), int(total))
+
+    def _emit(self, signal: str, *args: Any) -> bool:
+        """Emit ``signal`` if anyone can still receive it; False once the window that asked
+        is gone (Qt deleted the signals' object at shutdown: there is nothing left to tell)."""
+        if not shiboken6.isValid(self.signals):
+            return False
+        try:
+            getattr(self.signals, signal).emit(*args)
+        except RuntimeError:  # deleted between the check and the emit
+            return False
+        return True
 
     @Slot()
     def run(self) -> None:
@@ -58,21 +69,21 @@ class Job(QRunnable):
             signal, args = self._outcome()
         finally:
             self.ended.set()  # before the hand-over: whoever sees the outcome sees ``ended``
-        signal.emit(*args)
+        self._emit(signal, *args)
 
-    def _outcome(self) -> tuple[Any, tuple]:
-        """The signal that reports how the call ended, and its arguments."""
+    def _outcome(self) -> tuple[str, tuple]:
+        """The name of the signal that reports how the call ended, and its arguments."""
         try:
             result = self._fn(self._progress)
         except Cancelled:
-            return self.signals.cancelled, ()
+            return "cancelled", ()
         except HerdstudioError as error:
-            return self.signals.failed, (str(error),)
+            return "failed", (str(error),)
         except Exception as error:  # a bug: report it with its traceback, never crash
-            return self.signals.failed, (f"{error!r}\n\n{traceback.format_exc()}",)
+            return "failed", (f"{error!r}\n\n{traceback.format_exc()}",)
         if self._cancel.is_set():
-            return self.signals.cancelled, ()
-        return self.signals.done, (result,)
+            return "cancelled", ()
+        return "done", (result,)
 
 
 class JobRunner(QObject):
