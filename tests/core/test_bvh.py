@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
-import subprocess
 import warnings
 from pathlib import Path
 
@@ -16,6 +13,7 @@ with warnings.catch_warnings():  # bvhio 1.5 imports PyGLM as "glm", which PyGLM
     warnings.simplefilter("ignore", PendingDeprecationWarning)
     import bvhio
 
+from factories.blender import blender_or_skip, blender_reads
 from factories.link_synth import render_view, true_pose
 
 from herdstudio.core.errors import ExportError, LinkError
@@ -170,15 +168,7 @@ def test_export_folder_writes_motion_bvh_and_notes(tmp_path):
     )
 
 
-# Debian 12's Blender 3.4 opens BVH files with mode "rU", which Python 3.11 removed; the
-# check gives its importer a plain open() (nothing else is patched).
-BLENDER_SCRIPT = """
-import bpy, builtins, json, sys
-import io_anim_bvh.import_bvh as importer
-importer.open = lambda path, mode="r", *a, **k: builtins.open(path, mode.replace("U", ""), *a, **k)
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_anim.bvh(filepath=sys.argv[-1], update_scene_duration=True)
-arm = [o for o in bpy.data.objects if o.type == 'ARMATURE'][0]
+BLENDER_KEYS = """
 keys = {len(curve.keyframe_points) for curve in arm.animation_data.action.fcurves}
 print('HERDSTUDIO ' + json.dumps({'bones': len(arm.data.bones), 'frames': sorted(keys)}))
 """
@@ -186,22 +176,10 @@ print('HERDSTUDIO ' + json.dumps({'bones': len(arm.data.bones), 'frames': sorted
 
 @pytest.mark.slow
 def test_blender_imports_the_bvh_with_every_joint_and_frame(tmp_path):
-    blender = shutil.which("blender")
-    if blender is None:
-        pytest.skip("Blender is not installed (Debian package 'blender'; .ci/setup-blender)")
+    blender_or_skip()
     project = _project({"side": 12, "top": 8})
     project.link = link_step.compute_link(project)
     path = tmp_path / "motion.bvh"
     path.write_text(project_bvh(project, link_current=is_current(project, "link"))[0])
-    script = tmp_path / "check.py"
-    script.write_text(BLENDER_SCRIPT)
-    run = subprocess.run(
-        [blender, "-b", "--factory-startup", "--python", str(script), "--", str(path)],
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    lines = [x for x in run.stdout.splitlines() if x.startswith("HERDSTUDIO ")]
-    assert lines, f"Blender printed no result:\n{run.stdout[-2000:]}\n{run.stderr[-2000:]}"
-    found = json.loads(lines[-1].split(" ", 1)[1])
+    found = blender_reads(path, BLENDER_KEYS, tmp_path)
     assert found == {"bones": len(TEMPLATE.names), "frames": [12]}  # every curve: 12 keys

@@ -6,14 +6,12 @@ two-view example's BVH is imported into Blender, where its root must travel forw
 
 from __future__ import annotations
 
-import json
 import math
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from factories.blender import blender_or_skip, blender_reads
 
 from herdstudio.core.export.bvh import anchor_path, project_bvh, project_motion, root_path
 from herdstudio.core.pipeline import is_current
@@ -102,15 +100,7 @@ def test_the_example_bvh_root_travels_forward_and_still_bobs():
     assert np.ptp(bob[:, 1]) > 0.005  # and still bobs over its feet
 
 
-# Debian 12's Blender 3.4 opens BVH files with mode "rU", which Python 3.11 removed; the
-# check gives its importer a plain open() (nothing else is patched).
-BLENDER_SCRIPT = """
-import bpy, builtins, json, sys
-import io_anim_bvh.import_bvh as importer
-importer.open = lambda path, mode="r", *a, **k: builtins.open(path, mode.replace("U", ""), *a, **k)
-bpy.ops.wm.read_factory_settings(use_empty=True)
-bpy.ops.import_anim.bvh(filepath=sys.argv[-1], update_scene_duration=True)
-arm = [o for o in bpy.data.objects if o.type == 'ARMATURE'][0]
+BLENDER_ROOT = """
 root = [b for b in arm.pose.bones if b.parent is None][0]
 scene = bpy.context.scene
 first, last = (int(round(f)) for f in arm.animation_data.action.frame_range)
@@ -124,23 +114,11 @@ print('HERDSTUDIO ' + json.dumps({'bones': len(arm.data.bones), 'heads': heads})
 
 @pytest.mark.slow
 def test_blender_moves_the_example_root_forward_over_the_cycle(tmp_path):
-    blender = shutil.which("blender")
-    if blender is None:
-        pytest.skip("Blender is not installed (Debian package 'blender'; .ci/setup-blender)")
+    blender_or_skip()
     project = load_project(EXAMPLE)
     shipped, _ = project_bvh(project, link_current=is_current(project, "link"))
     assert BVH.read_text() == shipped  # the shipped file is what the code exports
-    script = tmp_path / "check.py"
-    script.write_text(BLENDER_SCRIPT)
-    run = subprocess.run(
-        [blender, "-b", "--factory-startup", "--python", str(script), "--", str(BVH)],
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    lines = [x for x in run.stdout.splitlines() if x.startswith("HERDSTUDIO ")]
-    assert lines, f"Blender printed no result:\n{run.stdout[-2000:]}\n{run.stderr[-2000:]}"
-    found = json.loads(lines[-1].split(" ", 1)[1])
+    found = blender_reads(BVH, BLENDER_ROOT, tmp_path)
     heads = np.array(found["heads"])
     assert found["bones"] == len(DOG.names) and len(heads) == 12
     forward = heads[:, 0] - heads[0, 0]  # BVH x (the animal's forward) is Blender's x
