@@ -9,6 +9,16 @@ import numpy as np
 from PIL import Image
 
 
+def frame_delays(path: Path) -> list[int]:
+    """The delay of every frame of a GIF or APNG, in ms, as Pillow reads them."""
+    with Image.open(path) as image:
+        out = []
+        for k in range(image.n_frames):
+            image.seek(k)
+            out.append(image.info["duration"])
+        return out
+
+
 def rgba(path: Path) -> np.ndarray:
     with Image.open(path) as image:
         return np.asarray(image.convert("RGBA"))
@@ -55,10 +65,6 @@ def check_previews(folder: Path) -> None:
             changes.add(round(t))
             t += ms
     for name, unit in (("preview.gif", 10), ("preview.apng", 1)):
-        with Image.open(folder / name) as image:
-            durations = []
-            for k in range(image.n_frames):
-                image.seek(k)
-                durations.append(image.info["duration"])
+        durations = frame_delays(folder / name)
         assert len(durations) == len(changes), (name, durations)
         assert abs(sum(durations) - period) <= unit, (name, sum(durations), period)

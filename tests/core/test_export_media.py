@@ -6,6 +6,7 @@ import json
 import re
 
 import pytest
+from export_checks import frame_delays
 from factories.export_synth import make_link, synthetic_project
 from PIL import Image
 
@@ -14,21 +15,12 @@ from herdstudio.core.export.frames import file_stems
 from herdstudio.core.export.media import godot_string, rounded_durations
 
 
-def durations(path) -> list[int]:
-    with Image.open(path) as image:
-        out = []
-        for k in range(image.n_frames):
-            image.seek(k)
-            out.append(image.info["duration"])
-        return out
-
-
 @pytest.mark.parametrize(("speed", "ms"), [(1.0, 100), (2.0, 50), (0.5, 200)])
 def test_previews_follow_the_cycle_and_the_speed(tmp_path, speed, ms):
     project = synthetic_project(tmp_path / "p", views=(("side", 6, "half"),))
     export_project(project, tmp_path / "out", formats="gif apng", fps=10, speed=speed)
     for name in ("preview.gif", "preview.apng"):
-        frames = durations(tmp_path / "out" / name)
+        frames = frame_delays(tmp_path / "out" / name)
         assert len(frames) == 10  # the half cycle of 6 played 0..5..1
         assert frames == [ms] * 10
 
@@ -37,11 +29,11 @@ def test_two_views_side_by_side_change_whenever_either_view_does(tmp_path):
     project = synthetic_project(tmp_path / "p", views=(("side", 4, "full"), ("top", 3, "full")))
     project.link = make_link(project, shift=0)
     export_project(project, tmp_path / "out", formats=["apng", "gif"], fps=12)
-    frames = durations(tmp_path / "out" / "preview.apng")
+    frames = frame_delays(tmp_path / "out" / "preview.apng")
     # changes at k/4 and k/3 of a 4/12 s period: 0, 1/4, 1/3, 1/2, 2/3, 3/4
     assert len(frames) == 6
     assert sum(frames) == pytest.approx(333, abs=1)
-    assert sum(durations(tmp_path / "out" / "preview.gif")) == pytest.approx(330, abs=10)
+    assert sum(frame_delays(tmp_path / "out" / "preview.gif")) == pytest.approx(330, abs=10)
     with Image.open(tmp_path / "out" / "preview.apng") as image:
         assert image.mode == "RGBA"
 
@@ -130,6 +122,6 @@ def test_inbetweens_double_the_frames_and_keep_the_period(tmp_path, method):
         # every original frame keeps its place at twice the index, in sync
         assert vb["sequence"][::2] == [2 * i for i in va["sequence"]]
     assert b["period_ms"] == a["period_ms"]
-    assert len(durations(tmp_path / "b" / "preview.apng")) > len(
-        durations(tmp_path / "a" / "preview.apng")
+    assert len(frame_delays(tmp_path / "b" / "preview.apng")) > len(
+        frame_delays(tmp_path / "a" / "preview.apng")
     )

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from export_checks import frame_delays
 from factories.export_synth import synthetic_project
 from factories.project_samples import sample_project, write_photos
-from PIL import Image
 
 from herdstudio.cli import main
 from herdstudio.core.animate.inbetweens import dense_holds
@@ -104,7 +104,7 @@ def test_from_project_and_the_exports_honour_the_stored_holds(tmp_path):
     sheet = json.loads((out / "sprites.json").read_text())
     assert [f["duration"] for f in sheet["frames"].values()] == [100, 200, 100, 100]
     for name in ("preview.gif", "preview.apng"):
-        assert delays(out / name) == [100, 200, 100, 100]
+        assert frame_delays(out / name) == [100, 200, 100, 100]
     godot = (out / "sprites.tres").read_text()
     assert [float(d) for d in _godot_durations(godot)] == [1, 2, 1, 1]
     data = player_json(out / "player.html")
@@ -112,15 +112,6 @@ def test_from_project_and_the_exports_honour_the_stored_holds(tmp_path):
     assert data["period"] == pytest.approx(0.5)
     poses = json.loads((out / "poses.json").read_text())
     assert poses["views"][0]["step_ms"] == [100, 200, 100, 100]
-
-
-def delays(path) -> list[int]:
-    with Image.open(path) as image:
-        out = []
-        for k in range(image.n_frames):
-            image.seek(k)
-            out.append(image.info["duration"])
-        return out
 
 
 def _godot_durations(text: str) -> list[str]:
