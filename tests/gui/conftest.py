@@ -145,6 +145,22 @@ def desktop_font(qapp) -> Iterator[None]:
 
 
 @pytest.fixture
+def pair(qtbot, tmp_path):
+    """A cut panel shown on a cow and a calf of one colour, touching, and their true labels
+    (``herd_synth.two_touching``)."""
+    from factories.herd_synth import two_touching
+    from factories.shell_helpers import one_view_project, shown_cut_panel, write_photo
+
+    from herdstudio.gui.session import Session
+
+    image, truth = two_touching()
+    session = Session(one_view_project(write_photo(tmp_path / "pair.png", image)))
+    panel, runner = shown_cut_panel(qtbot, session)
+    yield panel, truth
+    runner.wait(5000)
+
+
+@pytest.fixture
 def herd(qtbot, tmp_path):
     """A cut panel shown on a photo of four animals in a bush, and the animals' boxes and
     masks (``shell_helpers.shown_herd``)."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from factories.cut_photos import disc_photo, leg_photo
-from factories.herd_synth import CALF_RECT, LEFT_RECT, herd_photo, in_photo, two_touching
+from factories.herd_synth import CALF_RECT, LEFT_RECT, herd_photo, in_photo
 from factories.shell_helpers import (
     click,
     drag,
@@ -201,16 +201,6 @@ def test_cli_cut_into_a_project_equals_the_panels_accept(qtbot, tmp_path):
     by_gui = session.project.snapshots[sid]
     assert sid == "s02" and by_gui.bbox == by_cli.bbox
     assert np.array_equal(by_gui.mask, by_cli.mask)
-
-
-@pytest.fixture
-def pair(qtbot, tmp_path):
-    image, truth = two_touching()
-    photo = write_photo(tmp_path / "pair.png", image)
-    session = Session(one_view_project(photo))
-    panel, runner = shown_cut_panel(qtbot, session)
-    yield panel, truth
-    runner.wait(5000)
 
 
 def test_a_rectangle_an_earlier_cut_took_is_cut_and_accept_takes_its_pixels_back(qtbot, pair):

@@ -4,27 +4,13 @@ project is saved and opened again."""
 
 from __future__ import annotations
 
-import pytest
-from factories.shell_helpers import drag, line, one_view_project, shown_cut_panel, write_photo
+from factories.shell_helpers import drag, line
 from PySide6.QtCore import Qt
 from PySide6.QtTest import QTest
 
 from herdstudio.commands.cut import herd_of
 from herdstudio.core.project.disk.io import load_project, save_project
 from herdstudio.gui.cut.herd import free_indices
-from herdstudio.gui.session import Session
-
-
-@pytest.fixture
-def pair(qtbot, tmp_path):
-    from factories.herd_synth import two_touching
-
-    image, truth = two_touching()
-    photo = write_photo(tmp_path / "pair.png", image)
-    session = Session(one_view_project(photo))
-    panel, runner = shown_cut_panel(qtbot, session)
-    yield panel, truth, tmp_path
-    runner.wait(5000)
 
 
 def cut_rect(qtbot, panel, rect) -> None:
@@ -34,10 +20,10 @@ def cut_rect(qtbot, panel, rect) -> None:
         drag(panel.canvas, line((x, y), (x + w, y + h)))
 
 
-def test_a_cut_touched_up_with_the_brush_is_locked_and_stays_so_after_saving(qtbot, pair):
+def test_a_cut_touched_up_with_the_brush_is_locked_and_stays_so_after_saving(qtbot, pair, tmp_path):
     from factories.herd_synth import CALF_RECT, LEFT_RECT
 
-    panel, truth, tmp_path = pair
+    panel, truth = pair
     cut_rect(qtbot, panel, LEFT_RECT)  # the cow's cut takes the calf too
     panel.set_tool("brush")
     drag(panel.canvas, line((70.5, 80.5), (100.5, 80.5)))  # a touch-up inside the cow
@@ -78,7 +64,7 @@ def test_a_cut_touched_up_with_the_brush_is_locked_and_stays_so_after_saving(qtb
 def test_a_cut_accepted_without_hand_edits_stays_unlocked(qtbot, pair):
     from factories.herd_synth import LEFT_RECT
 
-    panel, _, _ = pair
+    panel, _ = pair
     cut_rect(qtbot, panel, LEFT_RECT)
     QTest.keyClick(panel.canvas, Qt.Key.Key_Return)
     cow = panel.session.project.snapshots[panel.snapshots.selected_ids()[0]]
