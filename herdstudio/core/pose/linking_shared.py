@@ -66,10 +66,8 @@ def compared_direction(
 
     Parameters
     ----------
-    axis_a, axis_b : {"side", "top", "front"} or (x, y, z)
-        The two views' axes.
-    parallel_degrees : float
-        Axes closer than this share no direction.
+    axis_a, axis_b, parallel_degrees
+        As for ``shared_direction``.
 
     Returns
     -------
